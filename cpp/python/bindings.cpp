@@ -147,10 +147,11 @@ NB_MODULE(_core, m) {
   m.def("make_planar2", &make_planar2, "m1"_a, "m2"_a, "l1"_a, "l2"_a, "lc1"_a, "lc2"_a,
         "I1"_a, "I2"_a, "g"_a);
   m.def("make_urdf_link",
-        [](const std::string& path, const std::vector<std::string>& joints, const Vec& g) {
+        [](const std::string& path, const std::vector<std::string>& joints, const Vec& g,
+           const std::string& dynamics) {
           if (g.size() != 3) throw std::invalid_argument("gravity: expected 3 values");
-          return make_urdf_link(path, joints, Eigen::Vector3d(g[0], g[1], g[2]));
-        }, "path"_a, "joints"_a, "gravity"_a);
+          return make_urdf_link(path, joints, Eigen::Vector3d(g[0], g[1], g[2]), dynamics);
+        }, "path"_a, "joints"_a, "gravity"_a, "dynamics"_a = "auto");
   m.def("urdf_joint_names", &urdf_joint_names, "path"_a);
 
   nb::enum_<TermKind>(m, "TermKind")

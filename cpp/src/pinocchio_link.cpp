@@ -1,5 +1,9 @@
 // The only translation unit that includes Pinocchio: URDF parsing and the rigid-body
 // algorithms (ABA, RNEA, CRBA, Coriolis matrix, gravity) behind the LinkModel interface.
+// When every joint is a 1-DOF revolute joint, forward and inverse dynamics (the calls
+// on the simulation's hot path) go to flexjoint's own RevoluteTree, built from this
+// model; Pinocchio keeps the mass matrix, Coriolis matrix and energies, and is the
+// reference the tree is tested against.
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/energy.hpp>
@@ -9,32 +13,69 @@
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include <cmath>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 
 #include "flexjoint/link_model.hpp"
+#include "flexjoint/revolute_tree.hpp"
 
 namespace flexjoint {
 namespace {
 
 namespace pin = pinocchio;
 
+// The model as a RevoluteTree, or nothing when a joint is not a plain 1-DOF revolute
+// joint (prismatic, helical, ...).  Each joint's axis is read off its motion subspace and
+// checked against its placement at a test angle.
+std::optional<RevoluteTree> as_revolute_tree(const pin::Model& model) {
+  std::vector<RevoluteBody> bodies;
+  for (pin::JointIndex j = 1; j < model.joints.size(); ++j) {
+    const auto& jm = model.joints[j];
+    if (jm.nq() != 1 || jm.nv() != 1 || jm.idx_v() != static_cast<int>(j) - 1) return std::nullopt;
+    auto jd = jm.createData();
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nq);
+    const double angle = 0.7;
+    q[jm.idx_q()] = angle;
+    jm.calc(jd, q);
+    const Eigen::Matrix<double, 6, 1> S = jd.S().matrix().col(0);  // [linear; angular]
+    const Eigen::Vector3d axis = S.tail<3>();
+    if (S.head<3>().norm() > 1e-12 || std::abs(axis.norm() - 1.0) > 1e-12) return std::nullopt;
+    const pin::SE3 M = jd.M();
+    const Eigen::Matrix3d expect = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+    if (M.translation().norm() > 1e-12 || (M.rotation() - expect).norm() > 1e-12)
+      return std::nullopt;
+    RevoluteBody b;
+    b.parent = static_cast<int>(model.parents[j]) - 1;
+    b.R_parent = model.jointPlacements[j].rotation();
+    b.p_parent = model.jointPlacements[j].translation();
+    b.axis = axis;
+    b.mass = model.inertias[j].mass();
+    b.com = model.inertias[j].lever();
+    b.inertia = model.inertias[j].inertia().matrix();
+    bodies.push_back(b);
+  }
+  return RevoluteTree(bodies, model.gravity.linear());
+}
+
 class PinocchioLink final : public LinkModel {
  public:
-  PinocchioLink(pin::Model model, std::string name)
-      : model_(std::move(model)), data_(model_), name_(std::move(name)) {
-    zero_ = Vec::Zero(model_.nv);
-  }
-  PinocchioLink(const PinocchioLink& o) : model_(o.model_), data_(o.model_), name_(o.name_), zero_(o.zero_) {}
+  PinocchioLink(pin::Model model, std::string name, std::optional<RevoluteTree> tree)
+      : model_(std::move(model)), data_(model_), name_(std::move(name)), tree_(std::move(tree)) {}
+  PinocchioLink(const PinocchioLink& o)
+      : model_(o.model_), data_(o.model_), name_(o.name_), tree_(o.tree_) {}
   int nq() const override { return model_.nv; }
   std::string name() const override { return name_; }
   void forward_dynamics(const Vec& q, const Vec& dq, const Vec& tau, Vec& ddq) override {
+    if (tree_) return tree_->forward_dynamics(q, dq, tau, ddq);
     // WORLD convention: the same ddq (1e-14 relative) with fewer spatial transforms
     // per joint than LOCAL, Pinocchio's default (see docs/performance.md).
     pin::aba(model_, data_, q, dq, tau, pin::Convention::WORLD);
     ddq = data_.ddq;
   }
   void inverse_dynamics(const Vec& q, const Vec& dq, const Vec& ddq, Vec& tau) override {
+    if (tree_) return tree_->inverse_dynamics(q, dq, ddq, tau);
     tau = pin::rnea(model_, data_, q, dq, ddq);
   }
   void gravity(const Vec& q, Vec& g) override { g = pin::computeGeneralizedGravity(model_, data_, q); }
@@ -58,7 +99,7 @@ class PinocchioLink final : public LinkModel {
   pin::Model model_;
   pin::Data data_;
   std::string name_;
-  Vec zero_;
+  std::optional<RevoluteTree> tree_;
 };
 
 pin::Model load(const std::string& path) {
@@ -85,7 +126,11 @@ std::vector<std::string> urdf_joint_names(const std::string& urdf_path) {
 
 std::unique_ptr<LinkModel> make_urdf_link(const std::string& urdf_path,
                                           const std::vector<std::string>& joints,
-                                          const Eigen::Vector3d& gravity) {
+                                          const Eigen::Vector3d& gravity,
+                                          const std::string& dynamics) {
+  if (dynamics != "auto" && dynamics != "native" && dynamics != "pinocchio")
+    throw std::invalid_argument("robot.dynamics: '" + dynamics +
+                                "', expected 'auto', 'native' or 'pinocchio'");
   pin::Model full = load(urdf_path);
   std::vector<pin::JointIndex> keep;
   for (const auto& name : joints) {
@@ -116,7 +161,12 @@ std::unique_ptr<LinkModel> make_urdf_link(const std::string& urdf_path,
                                   "' has a non-Euclidean configuration (continuous joint)");
   }
   reduced.gravity.linear(gravity);
-  return std::make_unique<PinocchioLink>(std::move(reduced), urdf_path);
+  std::optional<RevoluteTree> tree;
+  if (dynamics != "pinocchio") tree = as_revolute_tree(reduced);
+  if (dynamics == "native" && !tree)
+    throw std::invalid_argument("robot.dynamics: 'native' needs every kept joint to be a 1-DOF "
+                                "revolute joint; use 'auto' or 'pinocchio' for " + urdf_path);
+  return std::make_unique<PinocchioLink>(std::move(reduced), urdf_path, std::move(tree));
 }
 
 }  // namespace flexjoint

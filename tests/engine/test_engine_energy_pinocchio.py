@@ -72,18 +72,23 @@ URDF = """<?xml version="1.0"?>
 def models(tmp_path_factory):
     path = tmp_path_factory.mktemp("urdf") / "planar2.urdf"
     path.write_text(URDF.format(**ARM))
-    pin = UrdfRobot(str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0)).build()
+    pin = UrdfRobot(str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0),
+                    dynamics="pinocchio").build()
+    native = UrdfRobot(str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0),
+                       dynamics="native").build()
     cf = PlanarArm2(**ARM).build()
-    return pin, cf
+    return pin, native, cf
 
 
 def test_pinocchio_equals_closed_form(models):
-    pin, cf = models
+    """Both URDF backends (Pinocchio's ABA/RNEA and flexjoint's revolute tree) against
+    the textbook formulas."""
+    pin, native, cf = models
     rng = np.random.default_rng(1)
     for _ in range(20):
         q, dq, ddq = rng.uniform(-3, 3, 2), rng.uniform(-4, 4, 2), rng.uniform(-10, 10, 2)
         M, C, g, V = closed_form(q, dq)
-        for lm in (pin, cf):
+        for lm in (pin, native, cf):
             np.testing.assert_allclose(lm.mass_matrix(q), M, rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(lm.coriolis_matrix(q, dq), C, rtol=1e-10, atol=1e-12)
             np.testing.assert_allclose(lm.gravity(q), g, rtol=1e-12, atol=1e-12)

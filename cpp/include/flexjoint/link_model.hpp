@@ -51,10 +51,14 @@ std::unique_ptr<LinkModel> make_inverted_stick(double inertia, double mgl);
 std::unique_ptr<LinkModel> make_planar2(double m1, double m2, double l1, double l2, double lc1,
                                         double lc2, double I1, double I2, double g);
 // Any URDF robot through Pinocchio.  Joints not in `joints` are locked at 0.
-// Throws std::invalid_argument naming the file or the joint.
+// dynamics: "auto" runs forward/inverse dynamics on flexjoint's RevoluteTree when every
+// kept joint is a 1-DOF revolute joint and on Pinocchio otherwise; "native" requires the
+// tree; "pinocchio" always uses Pinocchio's ABA/RNEA.
+// Throws std::invalid_argument naming the file, the joint or the option.
 std::unique_ptr<LinkModel> make_urdf_link(const std::string& urdf_path,
                                           const std::vector<std::string>& joints,
-                                          const Eigen::Vector3d& gravity);
+                                          const Eigen::Vector3d& gravity,
+                                          const std::string& dynamics = "auto");
 // Names of the 1-DOF actuated joints of a URDF (for error messages / listing).
 std::vector<std::string> urdf_joint_names(const std::string& urdf_path);
 

@@ -147,8 +147,13 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     from flexjoint.models import Constant
     from flexjoint.sim.simulate import simulate
 
+    import dataclasses
+
     rb = robot("lugre")
-    link = rb.links.build()
+    # The yardstick is one call of Pinocchio's ABA; the simulation itself runs on the
+    # default backend (flexjoint's revolute-tree dynamics for the Panda).
+    link = dataclasses.replace(rb.links, dynamics="pinocchio").build()
+    native = rb.links.build()
     x0, g = initial_state(rb)
     ff = [Constant(float(v)) for v in g]
     ref = reference()
@@ -168,17 +173,19 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     # Interleave ABA and step timings so that a drift of the machine hits both alike;
     # each ratio is formed per round, the median over the rounds is reported.
     ratios: dict = {k: [] for k in sims}
-    aba_times = []
+    aba_times, native_times = [], []
     rounds = 3 if quick else repeats
     progress(f"panda: {rounds} rounds of ABA / step timings")
     for _ in range(rounds):
         aba = link.time_forward_dynamics(x0[:7], dq, tau, aba_calls)
         aba_times.append(aba)
+        native_times.append(native.time_forward_dynamics(x0[:7], dq, tau, aba_calls))
         for key, sim in sims.items():
             step = sim.time_steps(steps) / steps
             ratios[key].append(step / aba)
             out.setdefault("_step_" + key[0] + key[1], []).append(step)
     out["panda_aba_us"] = median(aba_times) * 1e6
+    out["panda_native_fd_us"] = median(native_times) * 1e6
     for (tag, integ), r in ratios.items():
         name = "panda" + tag + ("_step_over_aba" if integ == "semi_implicit" else "_rk4_step_over_aba")
         out[name] = median(r)

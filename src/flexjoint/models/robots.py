@@ -141,6 +141,9 @@ def panda_urdf_path() -> Path:
     raise ParameterError("robot.urdf", "panda", "the example-robot-data wheel to be installed")
 
 
+DYNAMICS_BACKENDS = ("auto", "native", "pinocchio")
+
+
 @dataclass(frozen=True)
 class UrdfRobot(LinkModel):
     """Any URDF robot through Pinocchio; joints not listed are locked at zero.
@@ -150,11 +153,17 @@ class UrdfRobot(LinkModel):
     path : URDF file
     joints : names of the kept 1-DOF joints, in kinematic order
     gravity : gravity vector in the world frame [m/s^2]
+    dynamics : who computes forward and inverse dynamics on the simulation's hot path.
+        ``"auto"`` (default): flexjoint's own articulated-body code for revolute trees
+        (about 2.5x faster than Pinocchio's ABA on the Panda, equal to 1e-13), Pinocchio
+        for anything else; ``"native"``: require the former; ``"pinocchio"``: always
+        Pinocchio. Mass and Coriolis matrices always come from Pinocchio.
     """
 
     path: str
     joints: tuple
     gravity_vector: tuple = (0.0, 0.0, -9.81)
+    dynamics: str = "auto"
 
     def __post_init__(self):
         path = os.fspath(self.path)
@@ -174,6 +183,9 @@ class UrdfRobot(LinkModel):
         if len(g) != 3:
             raise ParameterError("robot.gravity", self.gravity_vector, "3 numbers [m/s^2]")
         object.__setattr__(self, "gravity_vector", g)
+        if self.dynamics not in DYNAMICS_BACKENDS:
+            raise ParameterError("robot.dynamics", self.dynamics,
+                                 " or ".join(repr(d) for d in DYNAMICS_BACKENDS))
 
     @staticmethod
     def available_joints(path: str) -> list[str]:
@@ -197,8 +209,12 @@ class UrdfRobot(LinkModel):
         from flexjoint import _core
 
         try:
-            return _core.make_urdf_link(self.path, list(self.joints), np.asarray(self.gravity_vector))
+            return _core.make_urdf_link(self.path, list(self.joints),
+                                        np.asarray(self.gravity_vector), self.dynamics)
         except ValueError as e:
+            if str(e).startswith("robot.dynamics"):
+                raise ParameterError("robot.dynamics", self.dynamics,
+                                     "'auto' or 'pinocchio': a kept joint is not revolute") from None
             raise ParameterError("robot.joints", list(self.joints), str(e)) from None
 
 

@@ -84,8 +84,8 @@ def link_model(sc):
         if r.kind == "planar2":
             return PlanarArm2(r.m1, r.m2, r.l1, r.l2, r.lc1, r.lc2, r.I1, r.I2, r.g)
         if r.kind == "panda":
-            return UrdfRobot(str(panda_urdf_path()), PANDA_JOINTS, r.gravity)
-        return UrdfRobot(urdf_path(r, sc.base_dir), tuple(r.joints), r.gravity)
+            return UrdfRobot(str(panda_urdf_path()), PANDA_JOINTS, r.gravity, r.dynamics)
+        return UrdfRobot(urdf_path(r, sc.base_dir), tuple(r.joints), r.gravity, r.dynamics)
     except ParameterError as e:
         raise _perr(file, "robot", e) from None
 

@@ -228,6 +228,7 @@ class UrdfRobotModel(_M):
     joints: list[StrictStr] = Field(min_length=1)
     gravity: Gravity = (0.0, 0.0, -9.81)
     ee_frame: Optional[StrictStr] = None
+    dynamics: Literal["auto", "native", "pinocchio"] = "auto"
 
 
 class PandaRobot(_M):
@@ -245,6 +246,7 @@ class PandaRobot(_M):
     preset: Optional[Literal["panda_fjr"]] = None
     damping_ratio: Num("nonneg", "-") = 0.0
     torque_limits: StrictBool = True
+    dynamics: Literal["auto", "native", "pinocchio"] = "auto"
 
 
 RobotModel = Annotated[Union[InertiaRobot, StickRobot, Planar2Robot, UrdfRobotModel, PandaRobot],

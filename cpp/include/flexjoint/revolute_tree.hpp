@@ -1,0 +1,79 @@
+// Rigid-body dynamics of a kinematic tree whose joints are all 1-DOF revolute joints,
+// written for speed without Pinocchio: the articulated-body algorithm (forward dynamics)
+// and the recursive Newton-Euler algorithm (inverse dynamics), both in world
+// coordinates (Featherstone, Rigid Body Dynamics Algorithms, 2008, ch. 5 and 7).
+//
+// The tree is described once by plain numbers (typically extracted from a Pinocchio model
+// in pinocchio_link.cpp) and every call then works on fixed-size 3x3 / 6x6 blocks with no
+// variant dispatch and no heap allocation.  At construction each body frame is re-oriented
+// so that its joint axis is the local z axis; a joint rotation then costs one sin/cos pair
+// and 12 multiplications.
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+namespace flexjoint {
+
+// One body and the revolute joint that connects it to its parent.
+struct RevoluteBody {
+  int parent = -1;                                     // parent body index, -1: fixed base
+  Eigen::Matrix3d R_parent = Eigen::Matrix3d::Identity();  // joint frame in parent frame (q = 0)
+  Eigen::Vector3d p_parent = Eigen::Vector3d::Zero();  // joint origin in parent frame [m]
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();     // rotation axis, joint frame (unit)
+  double mass = 0.0;                                   // [kg]
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();       // centre of mass, joint frame [m]
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   // about the COM, joint frame [kg m^2]
+};
+
+class RevoluteTree {
+ public:
+  // Bodies are listed parents first (parent < index).  gravity: world frame [m/s^2].
+  // Throws std::invalid_argument on a malformed description.
+  RevoluteTree(const std::vector<RevoluteBody>& bodies, const Eigen::Vector3d& gravity);
+  int nq() const { return static_cast<int>(fixed_.size()); }
+  // ddq = M(q)^-1 (tau - C(q,dq) dq - g(q)).  Allocates nothing.
+  void forward_dynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                        const Eigen::VectorXd& tau, Eigen::VectorXd& ddq);
+  // tau = M(q) ddq + C(q,dq) dq + g(q).  Allocates nothing.
+  void inverse_dynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                        const Eigen::VectorXd& ddq, Eigen::VectorXd& tau);
+
+ private:
+  using Vec3 = Eigen::Vector3d;
+  using Mat3 = Eigen::Matrix3d;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  // Constant per-body data, in the re-oriented (axis = z) joint frame.
+  struct Fixed {
+    int parent;
+    Mat3 R;      // joint frame in the (re-oriented) parent frame at q = 0
+    Vec3 p;      // joint origin in the parent frame
+    double mass;
+    Vec3 com;
+    Mat3 inertia;
+  };
+  // Per-call workspace, world coordinates.  Spatial vectors are [angular; linear] about
+  // the world origin.
+  struct Work {
+    Mat3 R;        // body orientation
+    Vec3 p;        // joint origin
+    Vec3 axis;     // S = [axis; p x axis]
+    Vec3 moment;   // p x axis
+    Vec3 w, v;     // spatial velocity
+    Vec3 cw, cv;   // velocity-product acceleration  v x (S dq)
+    Vec3 com;      // centre of mass
+    Mat3 Ic;       // rotational inertia about the COM
+    Mat6 IA;       // articulated inertia
+    Vec6 pA;       // articulated bias force
+    Vec6 U;        // IA S
+    double D, u;
+  };
+  void kinematics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq);
+
+  std::vector<Fixed> fixed_;
+  std::vector<Work> work_;
+  Vec3 gravity_;
+};
+
+}  // namespace flexjoint
