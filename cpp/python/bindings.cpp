@@ -114,6 +114,14 @@ NB_MODULE(_core, m) {
              l.inverse_dynamics(q, dq, ddq, tau);
              return tau;
            }, "q"_a, "dq"_a, "ddq"_a)
+      .def("computed_torque",
+           [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
+              bool with_gravity) {
+             Vec tau(l.nq());
+             l.computed_torque(q, dq, v, a, with_gravity, tau);
+             return tau;
+           }, "q"_a, "dq"_a, "v"_a, "a"_a, "with_gravity"_a = true,
+           "M(q) a + C(q,dq) v (+ g(q)) [Nm].")
       .def("gravity", [](LinkModel& l, const Vec& q) {
              Vec g(l.nq());
              l.gravity(q, g);

@@ -1,9 +1,10 @@
 // The only translation unit that includes Pinocchio: URDF parsing and the rigid-body
 // algorithms (ABA, RNEA, CRBA, Coriolis matrix, gravity) behind the LinkModel interface.
-// When every joint is a 1-DOF revolute joint, forward and inverse dynamics (the calls
-// on the simulation's hot path) go to flexjoint's own RevoluteTree, built from this
-// model; Pinocchio keeps the mass matrix, Coriolis matrix and energies, and is the
-// reference the tree is tested against.
+// When every joint is a 1-DOF revolute joint, forward and inverse dynamics, gravity and
+// the computed-torque form (the calls on the simulation's and the controllers' hot
+// paths) go to flexjoint's own RevoluteTree, built from this model; Pinocchio keeps the
+// mass matrix, Coriolis matrix and energies, and is the reference the tree is tested
+// against.
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/energy.hpp>
@@ -78,7 +79,15 @@ class PinocchioLink final : public LinkModel {
     if (tree_) return tree_->inverse_dynamics(q, dq, ddq, tau);
     tau = pin::rnea(model_, data_, q, dq, ddq);
   }
-  void gravity(const Vec& q, Vec& g) override { g = pin::computeGeneralizedGravity(model_, data_, q); }
+  void gravity(const Vec& q, Vec& g) override {
+    if (tree_) return tree_->gravity(q, g);
+    g = pin::computeGeneralizedGravity(model_, data_, q);
+  }
+  void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
+                       bool with_gravity, Vec& tau) override {
+    if (tree_) return tree_->computed_torque(q, dq, v, a, with_gravity, tau);
+    LinkModel::computed_torque(q, dq, v, a, with_gravity, tau);
+  }
   void mass_matrix(const Vec& q, Mat& M) override {
     pin::crba(model_, data_, q);
     data_.M.triangularView<Eigen::StrictlyLower>() =

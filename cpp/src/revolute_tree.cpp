@@ -52,7 +52,8 @@ RevoluteTree::RevoluteTree(const std::vector<RevoluteBody>& bodies, const Vec3& 
                                   ", expected -1 or a lower body index");
     if (std::abs(b.axis.norm() - 1.0) > 1e-9)
       throw std::invalid_argument(who + ": joint axis is not a unit vector");
-    if (!(b.mass >= 0.0)) throw std::invalid_argument(who + ": negative mass");
+    if (!(b.mass >= 0.0))
+      throw std::invalid_argument(who + ": mass " + std::to_string(b.mass) + " kg, expected >= 0");
     P[i] = frame_with_z(b.axis);
     const Mat3 Pp = b.parent < 0 ? Mat3::Identity() : P[b.parent];
     Fixed f;
@@ -65,6 +66,7 @@ RevoluteTree::RevoluteTree(const std::vector<RevoluteBody>& bodies, const Vec3& 
     fixed_.push_back(f);
   }
   work_.resize(fixed_.size());
+  zero_ = Eigen::VectorXd::Zero(nq());
 }
 
 void RevoluteTree::kinematics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) {
@@ -112,6 +114,7 @@ void RevoluteTree::kinematics(const Eigen::VectorXd& q, const Eigen::VectorXd& d
 void RevoluteTree::forward_dynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
                                     const Eigen::VectorXd& tau, Eigen::VectorXd& ddq) {
   const int n = nq();
+  if (ddq.size() != n) ddq.resize(n);  // callers pass a sized vector: no allocation
   kinematics(q, dq);
   // Rigid-body inertias and bias forces v x* (I v), world frame.
   for (int i = 0; i < n; ++i) {
@@ -170,29 +173,51 @@ void RevoluteTree::forward_dynamics(const Eigen::VectorXd& q, const Eigen::Vecto
 
 void RevoluteTree::inverse_dynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
                                     const Eigen::VectorXd& ddq, Eigen::VectorXd& tau) {
+  computed_torque(q, dq, dq, ddq, true, tau);
+}
+
+void RevoluteTree::gravity(const Eigen::VectorXd& q, Eigen::VectorXd& g) {
+  computed_torque(q, zero_, zero_, zero_, true, g);
+}
+
+void RevoluteTree::computed_torque(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                                   const Eigen::VectorXd& v, const Eigen::VectorXd& a,
+                                   bool with_gravity, Eigen::VectorXd& tau) {
   const int n = nq();
+  if (tau.size() != n) tau.resize(n);  // callers pass a sized vector: no allocation
   kinematics(q, dq);
-  // Accelerations and body forces f = I a + v x* (I v), root to leaves; forces are
-  // accumulated in pA.
+  // Reference velocities vr and accelerations ar = J a + Jdot v, root to leaves, and the
+  // body forces  f = I ar + B(I, v) vr;  forces are accumulated in pA, accelerations
+  // kept in cw, cv.
   for (int i = 0; i < n; ++i) {
     Work& w = work_[i];
     const int p = fixed_[i].parent;
-    Vec3 aw, av;
+    const double vj = v[i], aj = a[i];
+    // (v x S) vj, with the actual body velocity v.
+    Vec3 aw = w.axis * aj + w.w.cross(w.axis) * vj;
+    Vec3 av = w.moment * aj + (w.w.cross(w.moment) + w.v.cross(w.axis)) * vj;
+    w.wr = w.axis * vj;
+    w.vr = w.moment * vj;
     if (p < 0) {
-      aw = w.axis * ddq[i];
-      av = w.moment * ddq[i] - gravity_;
+      if (with_gravity) av -= gravity_;
     } else {
-      aw = work_[p].cw + w.cw + w.axis * ddq[i];
-      av = work_[p].cv + w.cv + w.moment * ddq[i];
+      const Work& wp = work_[p];
+      aw += wp.cw;
+      av += wp.cv;
+      w.wr += wp.wr;
+      w.vr += wp.vr;
     }
     w.cw = aw;
     w.cv = av;
     const double m = fixed_[i].mass;
-    Vec3 fa, fl, ha, hl;
-    apply_inertia(m, w.com, w.Ic, aw, av, fa, fl);
+    // B(I, v) vr = 1/2 (v x* (I vr) - I (v x vr) + vr x* (I v))
+    const Vec3 xw = w.w.cross(w.wr), xv = w.w.cross(w.vr) + w.v.cross(w.wr);
+    Vec3 fa, fl, hra, hrl, ha, hl;
+    apply_inertia(m, w.com, w.Ic, aw - 0.5 * xw, av - 0.5 * xv, fa, fl);
+    apply_inertia(m, w.com, w.Ic, w.wr, w.vr, hra, hrl);
     apply_inertia(m, w.com, w.Ic, w.w, w.v, ha, hl);
-    w.pA.head<3>() = fa + w.w.cross(ha) + w.v.cross(hl);
-    w.pA.tail<3>() = fl + w.w.cross(hl);
+    w.pA.head<3>() = fa + 0.5 * (w.w.cross(hra) + w.v.cross(hrl) + w.wr.cross(ha) + w.vr.cross(hl));
+    w.pA.tail<3>() = fl + 0.5 * (w.w.cross(hrl) + w.wr.cross(hl));
   }
   // Joint torques, leaves to root.
   for (int i = n - 1; i >= 0; --i) {

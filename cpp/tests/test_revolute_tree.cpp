@@ -56,6 +56,21 @@ void check_against_closed_form(RevoluteTree tree) {
     ref->inverse_dynamics(q, dq, ddq, tau_ref);
     CHECK((tau_back - tau_ref).norm() <= 1e-11 * (1.0 + tau_ref.norm()));
     CHECK((tau_back - tau).norm() <= 1e-10 * (1.0 + tau.norm()));
+    // M a + C(q,dq) v (+ g) with a reference velocity v != dq: the Christoffel C of the
+    // closed form.
+    Vec v(2), a(2);
+    for (int i = 0; i < 2; ++i) {
+      v[i] = U(rng);
+      a[i] = 3.0 * U(rng);
+    }
+    for (bool grav : {true, false}) {
+      tree.computed_torque(q, dq, v, a, grav, tau_back);
+      ref->computed_torque(q, dq, v, a, grav, tau_ref);
+      CHECK((tau_back - tau_ref).norm() <= 1e-11 * (1.0 + tau_ref.norm()));
+    }
+    tree.gravity(q, tau_back);
+    ref->gravity(q, tau_ref);
+    CHECK((tau_back - tau_ref).norm() <= 1e-11 * (1.0 + tau_ref.norm()));
   }
 }
 }  // namespace

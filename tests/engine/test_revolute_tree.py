@@ -72,3 +72,20 @@ def test_non_revolute_joint_falls_back_or_errors(tmp_path):
 def test_unknown_dynamics_backend():
     with pytest.raises(ParameterError, match=r"robot.dynamics.*'fast'.*'auto'"):
         UrdfRobot(UrdfRobot.panda().path, UrdfRobot.panda().joints, dynamics="fast")
+
+
+def test_native_computed_torque_equals_matrix_form(panda):
+    """M a + C(q,dq) v (+ g) by the Slotine-Li recursion against Pinocchio's M, C, g."""
+    native, pin = panda
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        q, dq = rng.uniform(-2.5, 2.5, 7), rng.uniform(-3, 3, 7)
+        v, a = rng.uniform(-3, 3, 7), rng.uniform(-20, 20, 7)
+        M, C, g = pin.mass_matrix(q), pin.coriolis_matrix(q, dq), pin.gravity(q)
+        for grav in (True, False):
+            want = M @ a + C @ v + (g if grav else 0.0)
+            np.testing.assert_allclose(native.computed_torque(q, dq, v, a, grav), want,
+                                       rtol=1e-10, atol=1e-10 * np.abs(want).max())
+            np.testing.assert_allclose(pin.computed_torque(q, dq, v, a, grav), want,
+                                       rtol=1e-12, atol=1e-12 * np.abs(want).max())
+        np.testing.assert_allclose(native.gravity(q), g, rtol=1e-11, atol=1e-11)

@@ -30,8 +30,9 @@ class LinkModel {
   virtual void coriolis_matrix(const Vec& q, const Vec& dq, Mat& C) = 0;
   // Computed-torque form  tau = M(q) a + C(q,dq) v (+ g(q)); used by the cascaded outer
   // loop with reference velocity v and acceleration a.  Allocates nothing once the
-  // workspace has been used once.
-  void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
+  // workspace has been used once.  The default forms M and C; a model with a recursive
+  // algorithm for it overrides.
+  virtual void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
                        bool with_gravity, Vec& tau);
   virtual std::unique_ptr<LinkModel> clone() const = 0;
   // Potential energy of gravity (for energy checks); kinetic energy is 0.5 dq' M dq.

@@ -1,7 +1,11 @@
 // Rigid-body dynamics of a kinematic tree whose joints are all 1-DOF revolute joints,
 // written for speed without Pinocchio: the articulated-body algorithm (forward dynamics)
 // and the recursive Newton-Euler algorithm (inverse dynamics), both in world
-// coordinates (Featherstone, Rigid Body Dynamics Algorithms, 2008, ch. 5 and 7).
+// coordinates (Featherstone, Rigid Body Dynamics Algorithms, 2008, ch. 5 and 7), and the
+// Slotine-Li form of the Newton-Euler recursion for  M(q) a + C(q,dq) v + g(q)  with the
+// Christoffel-consistent C, body by body  B(I, v) = 1/2 (v x* I - I v x + (I v) xbar*)
+// (Echeandia & Wensing, J. Comput. Nonlinear Dynam. 16(9), 2021) -- the same C as
+// Pinocchio's computeCoriolisMatrix, without forming M or C.
 //
 // The tree is described once by plain numbers (typically extracted from a Pinocchio model
 // in pinocchio_link.cpp) and every call then works on fixed-size 3x3 / 6x6 blocks with no
@@ -38,6 +42,12 @@ class RevoluteTree {
   // tau = M(q) ddq + C(q,dq) dq + g(q).  Allocates nothing.
   void inverse_dynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
                         const Eigen::VectorXd& ddq, Eigen::VectorXd& tau);
+  // tau = M(q) a + C(q,dq) v (+ g(q)).  Allocates nothing.
+  void computed_torque(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                       const Eigen::VectorXd& v, const Eigen::VectorXd& a, bool with_gravity,
+                       Eigen::VectorXd& tau);
+  // g(q).  Allocates nothing.
+  void gravity(const Eigen::VectorXd& q, Eigen::VectorXd& g);
 
  private:
   using Vec3 = Eigen::Vector3d;
@@ -61,7 +71,8 @@ class RevoluteTree {
     Vec3 axis;     // S = [axis; p x axis]
     Vec3 moment;   // p x axis
     Vec3 w, v;     // spatial velocity
-    Vec3 cw, cv;   // velocity-product acceleration  v x (S dq)
+    Vec3 cw, cv;   // velocity-product acceleration  v x (S dq); then accelerations
+    Vec3 wr, vr;   // reference velocity (computed_torque)
     Vec3 com;      // centre of mass
     Mat3 Ic;       // rotational inertia about the COM
     Mat6 IA;       // articulated inertia
@@ -73,6 +84,7 @@ class RevoluteTree {
 
   std::vector<Fixed> fixed_;
   std::vector<Work> work_;
+  Eigen::VectorXd zero_;
   Vec3 gravity_;
 };
 

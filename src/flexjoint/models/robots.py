@@ -153,11 +153,12 @@ class UrdfRobot(LinkModel):
     path : URDF file
     joints : names of the kept 1-DOF joints, in kinematic order
     gravity : gravity vector in the world frame [m/s^2]
-    dynamics : who computes forward and inverse dynamics on the simulation's hot path.
-        ``"auto"`` (default): flexjoint's own articulated-body code for revolute trees
-        (about 2.5x faster than Pinocchio's ABA on the Panda, equal to 1e-13), Pinocchio
-        for anything else; ``"native"``: require the former; ``"pinocchio"``: always
-        Pinocchio. Mass and Coriolis matrices always come from Pinocchio.
+    dynamics : who computes forward and inverse dynamics, gravity and the computed-torque
+        form M a + C v + g (the simulation's and the controllers' hot paths).
+        ``"auto"`` (default): flexjoint's own recursive algorithms for revolute trees
+        (forward dynamics 2.7x faster than Pinocchio's ABA on the Panda, equal to 1e-13),
+        Pinocchio for anything else; ``"native"``: require the former; ``"pinocchio"``:
+        always Pinocchio. Mass and Coriolis matrices always come from Pinocchio.
     """
 
     path: str
