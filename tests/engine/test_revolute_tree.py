@@ -89,3 +89,49 @@ def test_native_computed_torque_equals_matrix_form(panda):
             np.testing.assert_allclose(pin.computed_torque(q, dq, v, a, grav), want,
                                        rtol=1e-12, atol=1e-12 * np.abs(want).max())
         np.testing.assert_allclose(native.gravity(q), g, rtol=1e-11, atol=1e-11)
+
+
+BRANCHED = """<?xml version="1.0"?>
+<robot name="branched">
+  <link name="base"/>
+  {links}
+  <joint name="ja" type="revolute"><parent link="base"/><child link="a"/>
+    <origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="0 0 1"/>{lim}</joint>
+  <joint name="jb" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0.1 0 0.2" rpy="0.3 -0.2 0.5"/><axis xyz="0 1 0"/>{lim}</joint>
+  <joint name="je" type="revolute"><parent link="b"/><child link="e"/>
+    <origin xyz="0 0.25 0" rpy="0 0.4 0"/><axis xyz="1 0 0"/>{lim}</joint>
+  <joint name="jc" type="revolute"><parent link="a"/><child link="c"/>
+    <origin xyz="-0.1 0.05 0.2" rpy="-0.6 0 0.1"/><axis xyz="1 1 0"/>{lim}</joint>
+  <joint name="jd" type="revolute"><parent link="c"/><child link="d"/>
+    <origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="0 0 -1"/>{lim}</joint>
+</robot>
+"""
+LINK = """<link name="{n}"><inertial><origin xyz="{c}" rpy="0.2 0.1 -0.3"/><mass value="{m}"/>
+  <inertia ixx="{i}" ixy="0.001" ixz="-0.002" iyy="{j}" iyz="0.0005" izz="{k}"/></inertial></link>"""
+
+
+def test_branched_tree_with_mixed_axes_equals_pinocchio(tmp_path):
+    """Two branches off one body, joint axes along x, y, z, -z and an unaligned axis,
+    rotated joint origins and inertias: the tree must still equal Pinocchio."""
+    links = "\n".join(LINK.format(n=n, c=c, m=m, i=0.02 + 0.01 * k, j=0.03, k=0.025)
+                      for k, (n, c, m) in enumerate([("a", "0.01 0.02 0.1", 3.0),
+                                                     ("b", "0.05 0.1 0", 1.5),
+                                                     ("e", "0 0.1 0.02", 0.7),
+                                                     ("c", "0 -0.02 0.15", 1.2),
+                                                     ("d", "0.03 0 0.1", 0.9)]))
+    lim = '<limit lower="-3" upper="3" effort="100" velocity="10"/>'
+    path = tmp_path / "branched.urdf"
+    path.write_text(BRANCHED.format(links=links, lim=lim))
+    joints = ("ja", "jb", "je", "jc", "jd")
+    native = UrdfRobot(str(path), joints, dynamics="native").build()
+    pin = UrdfRobot(str(path), joints, dynamics="pinocchio").build()
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        q, dq, v = rng.uniform(-2, 2, 5), rng.uniform(-3, 3, 5), rng.uniform(-3, 3, 5)
+        tau, a = rng.uniform(-10, 10, 5), rng.uniform(-10, 10, 5)
+        for got, want in ((native.forward_dynamics(q, dq, tau), pin.forward_dynamics(q, dq, tau)),
+                          (native.inverse_dynamics(q, dq, a), pin.inverse_dynamics(q, dq, a)),
+                          (native.computed_torque(q, dq, v, a), pin.computed_torque(q, dq, v, a)),
+                          (native.gravity(q), pin.gravity(q))):
+            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
