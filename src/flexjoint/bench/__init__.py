@@ -11,7 +11,8 @@ noisy machine in absolute terms says little):
    Python RK4 loop at the same step; ``fjr1_speedup_vs_numpy_loop`` and
    ``fjr1_speedup_vs_solve_ivp`` (RK45, rtol 1e-8, fixed) are context;
 2. :mod:`~flexjoint.bench.panda`: the 7-DOF Panda with LuGre friction: cost of one
-   physics step over one native ABA call, and the real-time factor;
+   physics step over one call of Pinocchio's ABA (the yardstick; the engine itself runs
+   flexjoint's revolute-tree dynamics, timed alongside), and the real-time factor;
 3. :mod:`~flexjoint.bench.mujoco_fjr`: flexjoint against MuJoCo on the same
    flexible-joint Panda, at equal accuracy and at the same step;
 4. :mod:`~flexjoint.bench.ticks`: wall time of single controller ticks.
