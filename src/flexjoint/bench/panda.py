@@ -173,22 +173,28 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     # Interleave ABA and step timings so that a drift of the machine hits both alike;
     # each ratio is formed per round, the median over the rounds is reported.
     ratios: dict = {k: [] for k in sims}
+    ratios_native: dict = {k: [] for k in sims}
     aba_times, native_times = [], []
     rounds = 3 if quick else repeats
     progress(f"panda: {rounds} rounds of ABA / step timings")
     for _ in range(rounds):
         aba = link.time_forward_dynamics(x0[:7], dq, tau, aba_calls)
         aba_times.append(aba)
-        native_times.append(native.time_forward_dynamics(x0[:7], dq, tau, aba_calls))
+        native_fd = native.time_forward_dynamics(x0[:7], dq, tau, aba_calls)
+        native_times.append(native_fd)
         for key, sim in sims.items():
             step = sim.time_steps(steps) / steps
             ratios[key].append(step / aba)
+            ratios_native[key].append(step / native_fd)
             out.setdefault("_step_" + key[0] + key[1], []).append(step)
     out["panda_aba_us"] = median(aba_times) * 1e6
     out["panda_native_fd_us"] = median(native_times) * 1e6
     for (tag, integ), r in ratios.items():
         name = "panda" + tag + ("_step_over_aba" if integ == "semi_implicit" else "_rk4_step_over_aba")
         out[name] = median(r)
+        # the same step over flexjoint's own forward dynamics: what the step adds to the
+        # dynamics it integrates, independent of which ABA is faster
+        out[name.replace("_over_aba", "_over_native_fd")] = median(ratios_native[(tag, integ)])
         out["panda" + tag + f"_{integ}_step_us"] = median(out.pop("_step_" + tag + integ)) * 1e6
     # Real-time factor: full runs through simulate() (logging every 1 ms included).
     duration = 1.0 if quick else DURATION
