@@ -1,14 +1,14 @@
 """flexjoint's revolute-tree dynamics (the default for URDF robots with revolute joints)
 against Pinocchio on the 7-DOF Panda, and the backend option's errors."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import flexjoint as fj
 from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, UrdfRobot
-
-import dataclasses
 
 
 @pytest.fixture(scope="module")

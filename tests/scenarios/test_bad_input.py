@@ -155,6 +155,8 @@ CASES = {
     "lugre-params-without-scale": (add(LETIEN + 'lugre_scale_params = ["f_c"]\n'),
                                    "variants.1.controllers.0.lugre_scale_params"),
     "urdf-missing": (sub('[robot]\nkind = "inertia"\nJ = [1.0]', '[robot]\nkind = "urdf"\nurdf = "nowhere/robot.urdf"\njoints = ["j1"]'), "robot.urdf"),
+    "dynamics-unknown": (sub(INERTIA, PANDA + '\ndynamics = "fast"').replace(
+        "[drive]\nB = 2.3\nK = 2e4\n", ""), "robot.dynamics"),
 }
 
 
