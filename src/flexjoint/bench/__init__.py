@@ -35,8 +35,9 @@ __all__ = ["run_all", "register", "HEADLINE_KEYS"]
 
 #: keys that every report has (a value may be null when a part could not run)
 HEADLINE_KEYS = (
-    "fjr1_wall_s", "fjr1_speedup_vs_python", "panda_step_over_aba",
-    "panda_rk4_step_over_aba", "panda_realtime_factor", "mujoco_speedup",
+    "fjr1_wall_s", "fjr1_speedup_vs_python", "panda_aba_us", "panda_native_fd_us",
+    "panda_step_over_aba", "panda_rk4_step_over_aba", "panda_step_over_native_fd",
+    "panda_rk4_step_over_native_fd", "panda_realtime_factor", "mujoco_speedup",
     "mujoco_speedup_same_step", "tick_median_us", "tick_p999_us",
 )
 
