@@ -14,7 +14,9 @@
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include <Eigen/Cholesky>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <optional>
 #include <stdexcept>
@@ -123,6 +125,31 @@ pin::Model load(const std::string& path) {
   return model;
 }
 
+// A kept joint that moves no mass (a massless child link without descendants, or a point
+// mass on its axis) makes M(q) singular and every forward dynamics NaN: refuse the model
+// with the joint's name instead of a divergence at the first step.
+void check_mass_matrix(const pin::Model& model, const std::vector<std::string>& joints,
+                       const std::string& path) {
+  pin::Data data(model);
+  pin::crba(model, data, pin::neutral(model));
+  const Eigen::MatrixXd M = data.M.selfadjointView<Eigen::Upper>();
+  const double scale = M.diagonal().cwiseAbs().maxCoeff();
+  for (int i = 0; i < M.rows(); ++i)
+    if (!(M(i, i) > 1e-12 * scale) || !(M(i, i) > 0.0)) {
+      char diag[32];
+      std::snprintf(diag, sizeof diag, "%.3g", M(i, i));
+      throw std::invalid_argument("robot.joints: joint '" + joints[i] +
+                                  "' moves no mass: mass-matrix diagonal " + diag +
+                                  " kg m^2 at q = 0 in " + path +
+                                  "; expected a joint whose child link has an <inertial> (or "
+                                  "leave it out: it is then locked)");
+    }
+  Eigen::LLT<Eigen::MatrixXd> llt(M);
+  if (llt.info() != Eigen::Success)
+    throw std::invalid_argument("robot.joints: the mass matrix of the kept joints of " + path +
+                                " is singular at q = 0; expected a positive-definite one");
+}
+
 }  // namespace
 
 std::vector<std::string> urdf_joint_names(const std::string& urdf_path) {
@@ -170,6 +197,7 @@ std::unique_ptr<LinkModel> make_urdf_link(const std::string& urdf_path,
                                   "' has a non-Euclidean configuration (continuous joint)");
   }
   reduced.gravity.linear(gravity);
+  check_mass_matrix(reduced, joints, urdf_path);
   std::optional<RevoluteTree> tree;
   if (dynamics != "pinocchio") tree = as_revolute_tree(reduced);
   if (dynamics == "native" && !tree)

@@ -135,3 +135,28 @@ def test_branched_tree_with_mixed_axes_equals_pinocchio(tmp_path):
                           (native.computed_torque(q, dq, v, a), pin.computed_torque(q, dq, v, a)),
                           (native.gravity(q), pin.gravity(q))):
             np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
+
+
+MASSLESS = """<?xml version="1.0"?>
+<robot name="m">
+  <link name="base"/>
+  <link name="a"><inertial><origin xyz="0.1 0 0"/><mass value="1.0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="tool"/><origin xyz="0.2 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("dynamics", ["auto", "pinocchio"])
+def test_joint_moving_no_mass_is_refused_by_name(tmp_path, dynamics):
+    path = tmp_path / "massless.urdf"
+    path.write_text(MASSLESS)
+    with pytest.raises(ParameterError, match=r"robot.joints: got 'j2', expected .*'j2' moves no mass"):
+        UrdfRobot(str(path), ("j1", "j2"), dynamics=dynamics).build()
+    # the massive joint alone (j2 locked) is fine
+    one = UrdfRobot(str(path), ("j1",), dynamics=dynamics).build()
+    assert one.forward_dynamics(np.zeros(1), np.zeros(1), np.ones(1))[0] > 0

@@ -10,6 +10,7 @@ model-based controller.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -216,6 +217,11 @@ class UrdfRobot(LinkModel):
             if str(e).startswith("robot.dynamics"):
                 raise ParameterError("robot.dynamics", self.dynamics,
                                      "'auto' or 'pinocchio': a kept joint is not revolute") from None
+            # "robot.joints: joint 'NAME' DETAIL; expected WHAT" names one joint
+            m = re.match(r"robot\.joints: joint '([^']+)' (.*); expected (.*)$", str(e))
+            if m:
+                name, detail, expected = m.groups()
+                raise ParameterError("robot.joints", name, f"{expected}; '{name}' {detail}") from None
             raise ParameterError("robot.joints", list(self.joints), str(e)) from None
 
 
