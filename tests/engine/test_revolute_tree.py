@@ -11,6 +11,11 @@ from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, UrdfRobot
 
 
+def assert_close(got, want, tol):
+    """Equal to ``tol`` relative, per entry and against the largest entry of ``want``."""
+    np.testing.assert_allclose(got, want, rtol=tol, atol=tol * np.abs(want).max())
+
+
 @pytest.fixture(scope="module")
 def panda():
     links = UrdfRobot.panda()
@@ -26,12 +31,8 @@ def test_native_dynamics_equal_pinocchio_on_panda(panda):
     for _ in range(100):
         q, dq = rng.uniform(-2.5, 2.5, 7), rng.uniform(-3, 3, 7)
         tau, ddq = rng.uniform(-40, 40, 7), rng.uniform(-20, 20, 7)
-        a_pin = pin.forward_dynamics(q, dq, tau)
-        np.testing.assert_allclose(native.forward_dynamics(q, dq, tau), a_pin,
-                                   rtol=1e-11, atol=1e-11 * np.abs(a_pin).max())
-        t_pin = pin.inverse_dynamics(q, dq, ddq)
-        np.testing.assert_allclose(native.inverse_dynamics(q, dq, ddq), t_pin,
-                                   rtol=1e-11, atol=1e-11 * np.abs(t_pin).max())
+        assert_close(native.forward_dynamics(q, dq, tau), pin.forward_dynamics(q, dq, tau), 1e-11)
+        assert_close(native.inverse_dynamics(q, dq, ddq), pin.inverse_dynamics(q, dq, ddq), 1e-11)
         # and against the mass-matrix form  M ddq + C dq + g
         M, C, g = pin.mass_matrix(q), pin.coriolis_matrix(q, dq), pin.gravity(q)
         np.testing.assert_allclose(native.inverse_dynamics(q, dq, ddq), M @ ddq + C @ dq + g,
@@ -84,10 +85,8 @@ def test_native_computed_torque_equals_matrix_form(panda):
         M, C, g = pin.mass_matrix(q), pin.coriolis_matrix(q, dq), pin.gravity(q)
         for grav in (True, False):
             want = M @ a + C @ v + (g if grav else 0.0)
-            np.testing.assert_allclose(native.computed_torque(q, dq, v, a, grav), want,
-                                       rtol=1e-10, atol=1e-10 * np.abs(want).max())
-            np.testing.assert_allclose(pin.computed_torque(q, dq, v, a, grav), want,
-                                       rtol=1e-12, atol=1e-12 * np.abs(want).max())
+            assert_close(native.computed_torque(q, dq, v, a, grav), want, 1e-10)
+            assert_close(pin.computed_torque(q, dq, v, a, grav), want, 1e-12)
         np.testing.assert_allclose(native.gravity(q), g, rtol=1e-11, atol=1e-11)
 
 
@@ -134,7 +133,7 @@ def test_branched_tree_with_mixed_axes_equals_pinocchio(tmp_path):
                           (native.inverse_dynamics(q, dq, a), pin.inverse_dynamics(q, dq, a)),
                           (native.computed_torque(q, dq, v, a), pin.computed_torque(q, dq, v, a)),
                           (native.gravity(q), pin.gravity(q))):
-            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
+            assert_close(got, want, 1e-10)
 
 
 MASSLESS = """<?xml version="1.0"?>

@@ -22,6 +22,8 @@ says which (``panda_controllers``).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from flexjoint.bench._common import median, progress
@@ -146,8 +148,6 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     """Step cost relative to one native ABA call, and the real-time factor."""
     from flexjoint.models import Constant
     from flexjoint.sim.simulate import simulate
-
-    import dataclasses
 
     rb = robot("lugre")
     # The yardstick is one call of Pinocchio's ABA; the simulation itself runs on the

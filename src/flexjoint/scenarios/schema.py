@@ -27,6 +27,8 @@ from typing import Annotated, Any, Literal, Optional, Union
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
+from flexjoint.models.robots import DYNAMICS_BACKENDS
+
 __all__ = ["ScenarioModel", "CONTROLLER_MODELS"]
 
 
@@ -218,6 +220,8 @@ def _gravity(v: Any):
 
 
 Gravity = Annotated[tuple, BeforeValidator(_gravity)]
+#: who computes a URDF robot's dynamics (see flexjoint.models.UrdfRobot)
+Dynamics = Literal[DYNAMICS_BACKENDS]
 
 
 class UrdfRobotModel(_M):
@@ -228,7 +232,7 @@ class UrdfRobotModel(_M):
     joints: list[StrictStr] = Field(min_length=1)
     gravity: Gravity = (0.0, 0.0, -9.81)
     ee_frame: Optional[StrictStr] = None
-    dynamics: Literal["auto", "native", "pinocchio"] = "auto"
+    dynamics: Dynamics = "auto"
 
 
 class PandaRobot(_M):
@@ -246,7 +250,7 @@ class PandaRobot(_M):
     preset: Optional[Literal["panda_fjr"]] = None
     damping_ratio: Num("nonneg", "-") = 0.0
     torque_limits: StrictBool = True
-    dynamics: Literal["auto", "native", "pinocchio"] = "auto"
+    dynamics: Dynamics = "auto"
 
 
 RobotModel = Annotated[Union[InertiaRobot, StickRobot, Planar2Robot, UrdfRobotModel, PandaRobot],
