@@ -43,8 +43,11 @@ def test_matplotlib_imported_lazily():
     # python-control itself imports matplotlib, so check our modules' top-level imports instead
     import ast
 
-    for name in ("__init__", "_common", "_poly", "qfilter", "dob", "analysis", "plots", "cli"):
-        path = os.path.join(REPO, "src", "flexjoint", "design", name + ".py")
+    folder = os.path.join(REPO, "src", "flexjoint", "design")
+    names = sorted(f[:-3] for f in os.listdir(folder) if f.endswith(".py"))
+    assert {"qfilter", "dob", "responses", "plots", "cli"} <= set(names)
+    for name in names:
+        path = os.path.join(folder, name + ".py")
         tree = ast.parse(open(path, encoding="utf-8").read())
         for node in tree.body:
             if isinstance(node, ast.Import):

@@ -6,8 +6,22 @@ qfilter
     Q-filter families (binomial, Butterworth, Kim & Chung) and ``C <-> Q``.
 dob
     ``Q`` and ``P_n^{-1} Q`` filters, discretisation, state-space hand-off.
+responses
+    Frequency responses, ``S = 1 - Q``, ``T = Q``, rejection bandwidth.
+noise
+    Sensor-noise gains of ``P_n^{-1} Q`` and ``Q``.
+robustness
+    Small-gain margins: multiplicative uncertainty, measurement delay.
+intervals
+    Largest ``tau`` for an interval plant.
+bounds
+    Lee & Jung's time-constant bounds.
+l2gain
+    L2 gain of Kim & Chung's PD/PID inner controller.
+outer_loop
+    Stability of a PD outer loop on ``P_n``.
 analysis
-    ``S = 1 - Q``, ``T = Q``, bandwidth, noise, robustness, bounds, L2 gain.
+    All of the above in one namespace.
 plots
     Bode plots and time-constant sweeps (matplotlib imported lazily).
 cli
@@ -26,10 +40,14 @@ _LAZY = {
                 "kim_inner_controller", "kim_nominal_plant", "kim_q", "q_from_c", "q_from_spec"),
     "dob": ("coeffs_dict", "discretize", "discretize_dob", "discretize_inner_controller",
             "dob_filters", "to_discrete_ss", "to_sos"),
-    "analysis": ("delay_effect", "frequency_response", "l2_gain", "max_tau_for_interval_plant",
-                 "noise_gain", "pd_outer_loop", "rejection_bandwidth", "robust_stability_margin",
-                 "sensitivity", "complementary_sensitivity", "tau_bounds",
-                 "plant_natural_frequency"),
+    "responses": ("frequency_response", "sensitivity", "complementary_sensitivity",
+                  "rejection_bandwidth"),
+    "noise": ("noise_gain",),
+    "robustness": ("robust_stability_margin", "delay_effect"),
+    "intervals": ("max_tau_for_interval_plant",),
+    "bounds": ("tau_bounds", "plant_natural_frequency", "check_tau_bounds"),
+    "l2gain": ("l2_gain",),
+    "outer_loop": ("pd_outer_loop",),
 }
 _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
 
@@ -57,5 +75,5 @@ __all__ = [
     "to_discrete_ss", "to_sos", "coeffs_dict",
     "frequency_response", "sensitivity", "complementary_sensitivity", "rejection_bandwidth",
     "noise_gain", "robust_stability_margin", "max_tau_for_interval_plant", "tau_bounds",
-    "plant_natural_frequency", "delay_effect", "l2_gain", "pd_outer_loop",
+    "plant_natural_frequency", "check_tau_bounds", "delay_effect", "l2_gain", "pd_outer_loop",
 ]

@@ -209,8 +209,8 @@ def _kim_params(args: argparse.Namespace, num=None, den=None):
 
 
 def _qfilter(args: argparse.Namespace):
-    from .analysis import rejection_bandwidth
     from .dob import coeffs_dict, discretize, discretize_inner_controller
+    from .responses import rejection_bandwidth
     from .qfilter import check_q, kim_gains, kim_inner_controller, q_from_spec
 
     bn, dn = _kim_params(args)
@@ -273,10 +273,11 @@ def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines
 def _dob(args: argparse.Namespace):
     import control
 
-    from .analysis import (check_tau_bounds, noise_gain, plant_natural_frequency, rejection_bandwidth,
-                           tau_bounds)
+    from .bounds import check_tau_bounds, plant_natural_frequency, tau_bounds
     from .dob import coeffs_dict, discretize_dob, dob_filters
+    from .noise import noise_gain
     from .qfilter import q_from_spec
+    from .responses import rejection_bandwidth
 
     if args.ts is None:
         raise ParameterError("--ts", None, "a sampling period [s] for the discrete DOB filters")
