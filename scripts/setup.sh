@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 need_apt=()
 [ -f /usr/include/doctest/doctest.h ] || need_apt+=(doctest-dev)
 command -v ccache >/dev/null || need_apt+=(ccache)
+command -v clang-format >/dev/null || need_apt+=(clang-format)
 if [ "${FLEXJOINT_NO_BROWSER:-0}" != 1 ]; then
   command -v chromium >/dev/null || need_apt+=(chromium)
 fi

@@ -33,8 +33,7 @@ int main() {
   // Gains: pole placement (flexjoint.design.cascade_gains.place_cascade_poles) for
   // p = 5 rad/s, w1 = 95.40 rad/s, xi1 = 0.76, w2 = 179.57 rad/s, xi2 = 0.61 with
   // K_q = 5 Nm s/rad, Lambda = 5 1/s.
-  const double KP = 8957.4116, KI = 40658.219, KD = 168.31457, KT = 1.5369421,
-               KS = 0.0067893567;
+  const double KP = 8957.4116, KI = 40658.219, KD = 168.31457, KT = 1.5369421, KS = 0.0067893567;
   CascadeOuterOptions oo;
   oo.diff_cutoff_hz = 200.0;
   sim.add_block(std::make_shared<CascadeOuter>(make_inertia_link(Vec::Constant(1, M)), K * one,
@@ -42,10 +41,9 @@ int main() {
                 12);
   StateFeedbackOptions so;
   so.hold_ticks = 3;
-  sim.add_block(std::make_shared<CascadeInner>(J * one, KP * one, KI * one, KD * one, KT * one,
-                                               KS * one, so,
-                                               std::make_shared<FrictionObserver>(J * one,
-                                                                                  2 * M_PI * 20 * one)),
+  sim.add_block(std::make_shared<CascadeInner>(
+                    J * one, KP * one, KI * one, KD * one, KT * one, KS * one, so,
+                    std::make_shared<FrictionObserver>(J * one, 2 * M_PI * 20 * one)),
                 4);
   SignalTerm s;
   s.kind = TermKind::Quintic;
@@ -59,7 +57,8 @@ int main() {
     return 1;
   }
   double peak = 0.0;
-  for (int k = 0; k < log.samples; ++k) peak = std::fmax(peak, std::fabs(log.theta[k] - log.q_d[k]));
+  for (int k = 0; k < log.samples; ++k)
+    peak = std::fmax(peak, std::fabs(log.theta[k] - log.q_d[k]));
   const double final_err = std::fabs(log.q[log.samples - 1] - 0.5);
   std::printf("cascade_joint: peak |theta - q_d| = %.3e rad, final |q - q_d| = %.3e rad\n", peak,
               final_err);

@@ -64,10 +64,12 @@ int main() {
   const double theta = sim.state()[2];
   const double stiffness = 15.0 / theta;
   const double e_n = dob->theta_n()[0] - theta;
-  std::printf("theta(9.9 s) = %.5f rad, realised stiffness %.2f Nm/rad (K_C = 50), "
-              "theta_n - theta = %.2e rad\n", theta, stiffness, e_n);
-  const bool ok = std::isfinite(stiffness) && std::fabs(stiffness - 50.0) < 2.0 &&
-                  std::fabs(e_n) < 1e-3;
+  std::printf(
+      "theta(9.9 s) = %.5f rad, realised stiffness %.2f Nm/rad (K_C = 50), "
+      "theta_n - theta = %.2e rad\n",
+      theta, stiffness, e_n);
+  const bool ok =
+      std::isfinite(stiffness) && std::fabs(stiffness - 50.0) < 2.0 && std::fabs(e_n) < 1e-3;
   std::printf("%s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
 }

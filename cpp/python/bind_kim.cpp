@@ -14,8 +14,8 @@ using namespace flexjoint;
 
 void bind_kim(nb::module_& m) {
   nb::class_<GravityCompPD, Block>(m, "GravityCompPD")
-      .def(nb::init<const Vec&, const Vec&, const Vec&, const LinkModel&>(), "Kc"_a, "Kd"_a,
-           "K"_a, "model"_a,
+      .def(nb::init<const Vec&, const Vec&, const Vec&, const LinkModel&>(), "Kc"_a, "Kd"_a, "K"_a,
+           "model"_a,
            "tau_m = -Kc (theta - theta_d) - Kd dtheta + g(q_d), theta_d = q_d + K^-1 g(q_d).");
   nb::class_<InertiaReshaping, Block>(m, "InertiaReshaping")
       .def(nb::init<std::shared_ptr<Block>, const Vec&>(), "inner"_a, "r"_a,
@@ -24,8 +24,7 @@ void bind_kim(nb::module_& m) {
   nb::class_<MotorDOB, Block>(m, "MotorDOB")
       .def(nb::init<std::shared_ptr<Block>, const Vec&, const Vec&, std::vector<DiscreteSS>,
                     const Vec&, bool, const Vec&>(),
-           "inner"_a, "Bn"_a, "Dn"_a, "C0"_a, "c1"_a, "estimated_feedback"_a,
-           "passivity_eps"_a,
+           "inner"_a, "Bn"_a, "Dn"_a, "C0"_a, "c1"_a, "estimated_feedback"_a, "passivity_eps"_a,
            "Kim & Chung motor-side DOB: tau_a = C0(z) e_n + c1 (dtheta_n - dtheta).")
       .def_prop_ro("inner", &MotorDOB::inner)
       .def_prop_ro("estimated_feedback", &MotorDOB::estimated_feedback)

@@ -93,9 +93,9 @@ CascadeOuter::CascadeOuter(std::unique_ptr<LinkModel> model, const Vec& K, const
   check_size(Lambda, n, "cascade outer Lambda");
   for (int i = 0; i < n; ++i)
     if (!(K[i] > 0.0)) throw std::invalid_argument("cascade outer: K must be positive");
-  for (Vec* v : {&qh_, &dqh_, &eq_, &deq_, &v_, &acc_, &tau_, &tau_prev_, &d_, &d_prev_, &dd_,
-                 &thd_, &ddqh_, &dddqd_, &ddqd_prev_, &f1_, &f2_, &qp_, &dqp_,
-                 &qdp_, &dqdp_, &ddqdp_})
+  for (Vec* v : {&qh_, &dqh_,    &eq_,  &deq_, &v_,    &acc_,   &tau_,       &tau_prev_,
+                 &d_,  &d_prev_, &dd_,  &thd_, &ddqh_, &dddqd_, &ddqd_prev_, &f1_,
+                 &f2_, &qp_,     &dqp_, &qdp_, &dqdp_, &ddqdp_})
     v->setZero(n);
 }
 
@@ -108,8 +108,8 @@ void CascadeOuter::configure(double Ts) {
 }
 
 void CascadeOuter::reset(const Bus&) {
-  for (Vec* v : {&eq_, &deq_, &tau_, &tau_prev_, &d_, &d_prev_, &dd_, &thd_, &ddqh_, &dddqd_,
-                 &ddqd_prev_})
+  for (Vec* v :
+       {&eq_, &deq_, &tau_, &tau_prev_, &d_, &d_prev_, &dd_, &thd_, &ddqh_, &dddqd_, &ddqd_prev_})
     v->setZero();
   started_ = false;
   // warm the model's workspace so that step() does not allocate
@@ -122,8 +122,8 @@ void CascadeOuter::reset(const Bus&) {
   ddqh_.setZero();
 }
 
-void CascadeOuter::law(const Vec& q, const Vec& dq, const Vec& qd, const Vec& dqd,
-                       const Vec& ddqd, Vec& out, Vec* eq, Vec* deq) {
+void CascadeOuter::law(const Vec& q, const Vec& dq, const Vec& qd, const Vec& dqd, const Vec& ddqd,
+                       Vec& out, Vec* eq, Vec* deq) {
   const int n = this->n();
   for (int i = 0; i < n; ++i) {
     const double e = qd[i] - q[i], de = dqd[i] - dq[i];
@@ -237,8 +237,8 @@ void CascadeOuter::log(double* out) const {
 
 // ---- set-point source -----------------------------------------------------------------
 
-void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth,
-                         double& ddth, double& td, double& dtd) const {
+void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
+                         double& td, double& dtd) const {
   if (!bus.has_motor_setpoint) {
     th = bus.q_d[i];
     dth = bus.dq_d[i];
@@ -248,8 +248,8 @@ void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& d
     return;
   }
   // time since the outer block's last tick (both blocks start at t = 0)
-  const double dt = (extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts
-                                                     : 0.0;
+  const double dt =
+      (extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
   th = bus.theta_d[i] + bus.dtheta_d[i] * dt;
   dth = bus.dtheta_d[i] + bus.ddtheta_d[i] * dt;
   ddth = bus.ddtheta_d[i];
@@ -259,8 +259,8 @@ void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& d
 
 // ---- inner state feedback -------------------------------------------------------------
 
-CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD,
-                           const Vec& KT, const Vec& KS, StateFeedbackOptions opt,
+CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD, const Vec& KT,
+                           const Vec& KS, StateFeedbackOptions opt,
                            std::shared_ptr<FrictionCompensator> friction)
     : J_(J), KP_(KP), KI_(KI), KD_(KD), KT_(KT), KS_(KS), opt_(opt), fric_(std::move(friction)) {
   const int n = static_cast<int>(J.size());

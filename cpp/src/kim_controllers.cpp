@@ -17,9 +17,8 @@ void check_size(const Vec& v, int n, const char* what) {
 std::shared_ptr<Block> check_inner(std::shared_ptr<Block> b, int n, const char* what) {
   if (!b) throw std::invalid_argument(std::string(what) + ": null block");
   if (b->n() != n)
-    throw std::invalid_argument(std::string(what) + ": wrapped block '" + b->kind() +
-                                "' has " + std::to_string(b->n()) + " joints, expected " +
-                                std::to_string(n));
+    throw std::invalid_argument(std::string(what) + ": wrapped block '" + b->kind() + "' has " +
+                                std::to_string(b->n()) + " joints, expected " + std::to_string(n));
   return b;
 }
 
@@ -115,7 +114,11 @@ MotorDOB::MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn,
                    std::vector<DiscreteSS> C0, const Vec& c1, bool estimated_feedback,
                    const Vec& passivity_eps)
     : inner_(check_inner(std::move(inner), static_cast<int>(Bn.size()), "motor_dob")),
-      Bn_(Bn), Dn_(Dn), c1_(c1), eps_(passivity_eps), C0_(std::move(C0)),
+      Bn_(Bn),
+      Dn_(Dn),
+      c1_(c1),
+      eps_(passivity_eps),
+      C0_(std::move(C0)),
       estimated_(estimated_feedback) {
   const int n = static_cast<int>(Bn.size());
   check_size(Dn, n, "motor_dob.Dn");
@@ -220,7 +223,9 @@ void MotorDOB::log(double* out) const {
 ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
                        std::vector<DiscreteSS> q, bool measure_link)
     : outer_(check_inner(std::move(outer), static_cast<int>(pn_inv_q.size()), "classic_dob")),
-      pnq_(std::move(pn_inv_q)), q_(std::move(q)), link_(measure_link) {
+      pnq_(std::move(pn_inv_q)),
+      q_(std::move(q)),
+      link_(measure_link) {
   const int n = static_cast<int>(pnq_.size());
   if (static_cast<int>(q_.size()) != n)
     throw std::invalid_argument("classic_dob.Q: expected one filter per joint");

@@ -48,13 +48,9 @@ class InertiaLink final : public LinkModel {
   }
   void gravity(const Vec&, Vec& g) override { g.setZero(J_.size()); }
   void mass_matrix(const Vec&, Mat& M) override { M = J_.asDiagonal(); }
-  void coriolis_matrix(const Vec&, const Vec&, Mat& C) override {
-    C.setZero(J_.size(), J_.size());
-  }
+  void coriolis_matrix(const Vec&, const Vec&, Mat& C) override { C.setZero(J_.size(), J_.size()); }
   double potential_energy(const Vec&) override { return 0.0; }
-  std::unique_ptr<LinkModel> clone() const override {
-    return std::make_unique<InertiaLink>(*this);
-  }
+  std::unique_ptr<LinkModel> clone() const override { return std::make_unique<InertiaLink>(*this); }
 
  private:
   Vec J_, inv_J_;
@@ -90,8 +86,8 @@ class InvertedStick final : public LinkModel {
 
 class Planar2 final : public LinkModel {
  public:
-  Planar2(double m1, double m2, double l1, double l2, double lc1, double lc2, double I1,
-          double I2, double g)
+  Planar2(double m1, double m2, double l1, double l2, double lc1, double lc2, double I1, double I2,
+          double g)
       : m1_(m1), m2_(m2), l1_(l1), l2_(l2), lc1_(lc1), lc2_(lc2), I1_(I1), I2_(I2), g_(g) {}
   int nq() const override { return 2; }
   std::string name() const override { return "planar2"; }

@@ -85,8 +85,8 @@ class PinocchioLink final : public LinkModel {
     if (tree_) return tree_->gravity(q, g);
     g = pin::computeGeneralizedGravity(model_, data_, q);
   }
-  void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
-                       bool with_gravity, Vec& tau) override {
+  void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a, bool with_gravity,
+                       Vec& tau) override {
     if (tree_) return tree_->computed_torque(q, dq, v, a, with_gravity, tau);
     LinkModel::computed_torque(q, dq, v, a, with_gravity, tau);
   }
@@ -201,8 +201,10 @@ std::unique_ptr<LinkModel> make_urdf_link(const std::string& urdf_path,
   std::optional<RevoluteTree> tree;
   if (dynamics != "pinocchio") tree = as_revolute_tree(reduced);
   if (dynamics == "native" && !tree)
-    throw std::invalid_argument("robot.dynamics: 'native' needs every kept joint to be a 1-DOF "
-                                "revolute joint; use 'auto' or 'pinocchio' for " + urdf_path);
+    throw std::invalid_argument(
+        "robot.dynamics: 'native' needs every kept joint to be a 1-DOF "
+        "revolute joint; use 'auto' or 'pinocchio' for " +
+        urdf_path);
   return std::make_unique<PinocchioLink>(std::move(reduced), urdf_path, std::move(tree));
 }
 

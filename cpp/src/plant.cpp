@@ -8,7 +8,8 @@
 // The hot loops below run over n joints, n small (1..7): GCC's loop versioning for
 // vectorisation and its memcpy pattern replacement cost more than they save there.
 #if defined(__GNUC__) && !defined(__clang__)
-#define FJ_SMALL_LOOPS __attribute__((optimize("no-tree-vectorize", "no-tree-loop-distribute-patterns")))
+#define FJ_SMALL_LOOPS \
+  __attribute__((optimize("no-tree-vectorize", "no-tree-loop-distribute-patterns")))
 #else
 #define FJ_SMALL_LOOPS
 #endif
@@ -20,18 +21,22 @@ namespace {
 // phi_3 = (e^c - 1 - c - c^2/2)/c^3), by Taylor series near 0 (no cancellation);
 // em1 = e^c - 1 is given by the caller.
 // 1 / k! for k = 0..18 (Horner coefficients of the phi series).
+// clang-format off
 constexpr double kInvFact[19] = {
     1.0, 1.0, 1.0 / 2, 1.0 / 6, 1.0 / 24, 1.0 / 120, 1.0 / 720, 1.0 / 5040, 1.0 / 40320,
     1.0 / 362880, 1.0 / 3628800, 1.0 / 39916800, 1.0 / 479001600, 1.0 / 6227020800.0,
     1.0 / 87178291200.0, 1.0 / 1307674368000.0, 1.0 / 20922789888000.0,
     1.0 / 355687428096000.0, 1.0 / 6402373705728000.0};
+// clang-format on
 
 // Smallest number of Taylor terms m (j = 0..m-1) with |c|^m / (m+1)! < 0.5e-17: the
 // truncation error relative to phi_k(c) is below 1e-17 for every k >= 1 (k = 1 is the
 // worst case).  kTermLimit[m] = (0.5e-17 (m+1)!)^(1/m), rounded down.
+// clang-format off
 constexpr double kTermLimit[17] = {
     0.0,     1e-17,   5.47e-9, 4.93e-6, 1.56e-4, 1.29e-3, 5.41e-3, 1.53e-2, 3.40e-2,
     6.40e-2, 1.07e-1, 1.64e-1, 2.36e-1, 3.24e-1, 4.26e-1, 5.42e-1, 6.73e-1};
+// clang-format on
 
 inline int taylor_terms(double abs_c) {
   int m = 1;
@@ -106,7 +111,9 @@ Plant::Plant(std::unique_ptr<LinkModel> link, std::vector<DriveParams> drives,
   }
   const int N = 5 * n_;
   for (Vec* v : {&k1_, &k2_, &k3_, &k4_, &xs_}) v->setZero(N);
-  for (Vec* v : {&a0_, &e_half_, &e_full_, &p1h_, &b1_, &b2_, &b4_, &za_, &q_, &dq_, &ddq_, &tau_link_, &tau_s_}) v->setZero(n_);
+  for (Vec* v : {&a0_, &e_half_, &e_full_, &p1h_, &b1_, &b2_, &b4_, &za_, &q_, &dq_, &ddq_,
+                 &tau_link_, &tau_s_})
+    v->setZero(n_);
 }
 
 void Plant::saturate(const Vec& u, Vec& tau_m) const {
@@ -119,16 +126,18 @@ void Plant::saturate(const Vec& u, Vec& tau_m) const {
 }
 
 FJ_SMALL_LOOPS void Plant::rhs_split(const double* x, const PlantInputs& in,
-                      const double* __restrict a0, double* __restrict dx,
-                      const double* a_known, int stage_time) {
+                                     const double* __restrict a0, double* __restrict dx,
+                                     const double* a_known, int stage_time) {
   const int n = n_;
   const double* __restrict tau_m = in.tau_m.data();
   // External torques at the stage time: 0 = step start, 1 = middle, 2 = end.
   const bool vary = in.ext_varying && stage_time > 0;
   const double* __restrict ext_l =
-      !vary ? in.tau_ext_l.data() : (stage_time == 1 ? in.tau_ext_l_mid.data() : in.tau_ext_l_end.data());
+      !vary ? in.tau_ext_l.data()
+            : (stage_time == 1 ? in.tau_ext_l_mid.data() : in.tau_ext_l_end.data());
   const double* __restrict ext_m =
-      !vary ? in.tau_ext_m.data() : (stage_time == 1 ? in.tau_ext_m_mid.data() : in.tau_ext_m_end.data());
+      !vary ? in.tau_ext_m.data()
+            : (stage_time == 1 ? in.tau_ext_m_mid.data() : in.tau_ext_m_end.data());
   double* q = q_.data();
   double* dq = dq_.data();
   double* tl = tau_link_.data();
@@ -140,7 +149,8 @@ FJ_SMALL_LOOPS void Plant::rhs_split(const double* x, const PlantInputs& in,
     double tau_f, dz = 0.0;
     if (f.kind == FrictionKind::LuGre) {
       const double z = x[4 * n + i];
-      const double a = a_known ? a_known[i] : rate_fast(f, inv_vs_[i], stribeck_r2_max_[i], v, tau_s);
+      const double a =
+          a_known ? a_known[i] : rate_fast(f, inv_vs_[i], stribeck_r2_max_[i], v, tau_s);
       const double zdot = v - a * z;
       tau_f = -(f.sigma0 * z + f.sigma1 * zdot + f.f_v * v);
       dz = v - (a - a0[i]) * z;
@@ -277,8 +287,7 @@ FJ_SMALL_LOOPS void Plant::step_rk4(double h, const PlantInputs& in, Vec& xv) {
   const double* b2 = b2_.data();
   const double* b4 = b4_.data();
   for (int i = 0; i < n; ++i) {
-    for (int j = i; j < z0; j += n)
-      x[j] += h6 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    for (int j = i; j < z0; j += n) x[j] += h6 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
     const int j = z0 + i;
     x[j] = ef[i] * x[j] + h * (b1[i] * k1[j] + b2[i] * (k2[j] + k3[j]) + b4[i] * k4[j]);
   }

@@ -122,7 +122,8 @@ void RevoluteTree::forward_dynamics(const Eigen::VectorXd& q, const Eigen::Vecto
     Work& w = work_[i];
     const Vec3& c = w.com;
     const Mat3 cx = skew(c);
-    w.IA.topLeftCorner<3, 3>() = w.Ic + m * (c.squaredNorm() * Mat3::Identity() - c * c.transpose());
+    w.IA.topLeftCorner<3, 3>() =
+        w.Ic + m * (c.squaredNorm() * Mat3::Identity() - c * c.transpose());
     w.IA.topRightCorner<3, 3>() = m * cx;
     w.IA.bottomLeftCorner<3, 3>() = -m * cx;
     w.IA.bottomRightCorner<3, 3>() = m * Mat3::Identity();

@@ -216,8 +216,8 @@ SimLog Simulator::run(double duration) {
   SimLog log;
   log.n = n;
   log.t.assign(samples, 0.0);
-  for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f,
-                  &log.u, &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
+  for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f, &log.u,
+                  &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
     v->assign(static_cast<std::size_t>(samples) * n, 0.0);
   log_counts_.clear();
   for (std::size_t b = 0; b < blocks_.size(); ++b) {

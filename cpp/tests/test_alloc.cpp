@@ -77,9 +77,8 @@ TEST_CASE("no heap allocation per physics step (RK4 and semi-implicit, LuGre, PD
     std::vector<SensorParams> sp(2);
     sp[0].tau_noise = 0.1;
     sp[1].exact_velocity = false;
-    auto plant = std::make_unique<Plant>(
-        make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), d,
-        std::vector<FrictionParams>{f, f});
+    auto plant = std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
+                                         d, std::vector<FrictionParams>{f, f});
     SimOptions o;
     o.integrator = method;
     o.sensor_delay = 2;

@@ -20,8 +20,8 @@ Simulator make_arm_sim(std::vector<FrictionParams> fr) {
   }
   std::vector<SensorParams> sp(2);
   sp[1].exact_velocity = false;
-  auto plant = std::make_unique<Plant>(
-      make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), d, fr);
+  auto plant =
+      std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), d, fr);
   SimOptions o;
   o.h = 1.0 / 12000.0;
   return Simulator(std::move(plant), sp, o);
@@ -43,10 +43,10 @@ TEST_CASE("cascade outer + inner + friction compensation: no allocation per step
     Simulator sim = make_arm_sim({f, f});
     CascadeOuterOptions oo;
     oo.diff_cutoff_hz = 100.0;
-    sim.add_block(std::make_shared<CascadeOuter>(
-                      make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), 7743.0 * one,
-                      5.0 * one, 2.0 * one, oo),
-                  12);
+    sim.add_block(
+        std::make_shared<CascadeOuter>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
+                                       7743.0 * one, 5.0 * one, 2.0 * one, oo),
+        12);
     std::shared_ptr<FrictionCompensator> comp;
     if (variant == 0) comp = std::make_shared<FrictionObserver>(0.6 * one, 120.0 * one);
     if (variant == 1) comp = std::make_shared<LuGreCompensator>(std::vector<FrictionParams>{f, f});
@@ -57,10 +57,10 @@ TEST_CASE("cascade outer + inner + friction compensation: no allocation per step
                                                    1.5 * one, 0.006 * one, so, comp),
                     4);
     } else {
-      sim.add_block(std::make_shared<MotorPID>(2000 * one, 500 * one, 40 * one, true, 3,
-                                               std::make_shared<FrictionObserver>(0.6 * one,
-                                                                                  120.0 * one)),
-                    4);
+      sim.add_block(
+          std::make_shared<MotorPID>(2000 * one, 500 * one, 40 * one, true, 3,
+                                     std::make_shared<FrictionObserver>(0.6 * one, 120.0 * one)),
+          4);
     }
     SignalTerm s;
     s.kind = TermKind::Sine;
@@ -93,8 +93,8 @@ TEST_CASE("friction observer converges to a constant motor-side torque") {
   const Vec one = Vec::Ones(1);
   auto obs = std::make_shared<FrictionObserver>(0.6 * one, 100.0 * one);
   StateFeedbackOptions so;
-  sim.add_block(std::make_shared<CascadeInner>(0.6 * one, 8000 * one, 0 * one, 150 * one,
-                                               1.5 * one, 0.006 * one, so, obs),
+  sim.add_block(std::make_shared<CascadeInner>(0.6 * one, 8000 * one, 0 * one, 150 * one, 1.5 * one,
+                                               0.006 * one, so, obs),
                 4);
   SignalTerm c;
   c.kind = TermKind::Constant;

@@ -54,10 +54,10 @@ TEST_CASE("7-DOF Panda cascade with friction observer: no allocation per step") 
     StateFeedbackOptions so;
     so.hold_ticks = 3;
     auto obs = std::make_shared<FrictionObserver>(Bv, Vec::Constant(7, 60.0));
-    sim.add_block(std::make_shared<CascadeInner>(Bv, 0.5 * Kv, 0.5 * Kv, 0.02 * Kv,
-                                                 Vec::Constant(7, 1.0), Vec::Constant(7, 0.001),
-                                                 so, obs),
-                  4);
+    sim.add_block(
+        std::make_shared<CascadeInner>(Bv, 0.5 * Kv, 0.5 * Kv, 0.02 * Kv, Vec::Constant(7, 1.0),
+                                       Vec::Constant(7, 0.001), so, obs),
+        4);
     sim.reset();
     for (int k = 0; k < 240; ++k) sim.step();  // warm-up: 20 ms
     const long before = flexjoint_test_alloc_count();

@@ -49,16 +49,14 @@ std::unique_ptr<Simulator> planar_sim() {
   }
   auto plant = std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
                                        d, std::vector<FrictionParams>{f, f});
-  return std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2),
-                                     SimOptions{});
+  return std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), SimOptions{});
 }
 
 }  // namespace
 
 TEST_CASE("kim blocks: no heap allocation per step") {
   auto link = make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81);
-  const Vec Kc = Vec::Constant(2, 100.0), Kd = Vec::Constant(2, 10.0),
-            K = Vec::Constant(2, 2000.0);
+  const Vec Kc = Vec::Constant(2, 100.0), Kd = Vec::Constant(2, 10.0), K = Vec::Constant(2, 2000.0);
   for (int variant = 0; variant < 4; ++variant) {
     auto sim = planar_sim();
     auto gc = std::make_shared<GravityCompPD>(Kc, Kd, K, *link);
@@ -71,9 +69,9 @@ TEST_CASE("kim blocks: no heap allocation per step") {
           std::vector<DiscreteSS>{integrator_plus_gain(1.0, 50.0), integrator_plus_gain(1.0, 50.0)},
           Vec::Constant(2, 150.0), true, Vec::Constant(2, 1e-3));
     if (variant == 3)
-      top = std::make_shared<ClassicDOB>(gc, std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)},
-                                         std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)},
-                                         false);
+      top =
+          std::make_shared<ClassicDOB>(gc, std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)},
+                                       std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)}, false);
     sim->add_block(top, 10);
     SignalTerm s;
     s.kind = TermKind::Sine;

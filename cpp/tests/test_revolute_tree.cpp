@@ -33,8 +33,8 @@ RevoluteTree planar_tree(const Eigen::Matrix3d& Q, const Eigen::Matrix3d& G) {
   b1.axis = G.transpose() * Q * Vector3d::UnitZ();
   b1.mass = m2;
   b1.com = G.transpose() * Q * Vector3d(lc2, 0, 0);
-  b1.inertia = G.transpose() * Q * Eigen::Vector3d(0.003, 0.002, I2).asDiagonal() *
-               Q.transpose() * G;
+  b1.inertia =
+      G.transpose() * Q * Eigen::Vector3d(0.003, 0.002, I2).asDiagonal() * Q.transpose() * G;
   return RevoluteTree({b0, b1}, Q * Vector3d(0, -g0, 0));
 }
 

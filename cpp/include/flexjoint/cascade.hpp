@@ -1,7 +1,8 @@
 // Le-Tien & Albu-Schaeffer (DLR): cascaded control of elastic joint robots.
 //
 //   outer loop (CascadeOuter, e.g. 1 kHz): computed torque on the rigid-body model
-//       e_q = q_d - q,  s = de_q + Lambda e_q,  dq_r = dq_d + Lambda e_q,  ddq_r = ddq_d + Lambda de_q
+//       e_q = q_d - q,  s = de_q + Lambda e_q,
+//       dq_r = dq_d + Lambda e_q,  ddq_r = ddq_d + Lambda de_q
 //       tau_d   = M(q) ddq_r + C(q,dq) dq_r + g(q) + K_q s                     (eq. 14)
 //       theta_d = q_d + K^-1 tau_d                                           (eq. 15)
 //       dtau_d (derivatives = Model, default): the exact time derivative of the law (14)
@@ -139,8 +140,8 @@ struct SetpointSource {
   bool extrapolate = true;
   long tick = 0;
   // fills theta_d, dtheta_d, ddtheta_d, tau_d, dtau_d of joint i at the current tick
-  void get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
-           double& td, double& dtd) const;
+  void get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth, double& td,
+           double& dtd) const;
 };
 
 struct StateFeedbackOptions {

@@ -77,9 +77,8 @@ class InertiaReshaping : public Block {
 // The nominal state starts at the measured (theta, dtheta) of the first tick.
 class MotorDOB : public Block {
  public:
-  MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn,
-           std::vector<DiscreteSS> C0, const Vec& c1, bool estimated_feedback,
-           const Vec& passivity_eps);
+  MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn, std::vector<DiscreteSS> C0,
+           const Vec& c1, bool estimated_feedback, const Vec& passivity_eps);
   std::string kind() const override { return "motor_dob"; }
   int n() const override { return static_cast<int>(Bn_.size()); }
   void configure(double Ts) override;

@@ -33,7 +33,7 @@ class LinkModel {
   // workspace has been used once.  The default forms M and C; a model with a recursive
   // algorithm for it overrides.
   virtual void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
-                       bool with_gravity, Vec& tau);
+                               bool with_gravity, Vec& tau);
   virtual std::unique_ptr<LinkModel> clone() const = 0;
   // Potential energy of gravity (for energy checks); kinetic energy is 0.5 dq' M dq.
   virtual double potential_energy(const Vec& q) = 0;

@@ -3,7 +3,8 @@
 //   B ddtheta + tau_s            = tau_m + tau_f + tau_ext_motor
 //   tau_s = K (theta - q) + D (dtheta - dq)
 // with the motor-side friction tau_f (static models, or LuGre with bristle state z):
-//   dz/dt = v - sigma0 |v| z / g(v, tau_s),  tau_f = -(sigma0 z + sigma1 dz/dt + f_v v),  v = dtheta.
+//   dz/dt = v - sigma0 |v| z / g(v, tau_s),  tau_f = -(sigma0 z + sigma1 dz/dt + f_v v),
+//   v = dtheta.
 // State x = [q, dq, theta, dtheta, z] (5 n values).
 #pragma once
 #include <memory>
@@ -24,9 +25,9 @@ struct DriveParams {
 enum class Integrator : int { RK4 = 0, SemiImplicit = 1 };
 
 struct PlantInputs {
-  Vec tau_m;       // motor torque applied (after saturation) [Nm], held over the step
-  Vec tau_ext_l;   // external torque on the link [Nm] at the step start
-  Vec tau_ext_m;   // external torque on the motor [Nm] at the step start
+  Vec tau_m;      // motor torque applied (after saturation) [Nm], held over the step
+  Vec tau_ext_l;  // external torque on the link [Nm] at the step start
+  Vec tau_ext_m;  // external torque on the motor [Nm] at the step start
   // External torques at the middle and the end of the step, used by the RK4 stages
   // when `ext_varying` is set (the engine sets it for time-varying external signals),
   // so that a smooth load keeps the integrator's fourth order.

@@ -21,13 +21,13 @@ namespace flexjoint {
 
 // One body and the revolute joint that connects it to its parent.
 struct RevoluteBody {
-  int parent = -1;                                     // parent body index, -1: fixed base
+  int parent = -1;                                         // parent body index, -1: fixed base
   Eigen::Matrix3d R_parent = Eigen::Matrix3d::Identity();  // joint frame in parent frame (q = 0)
-  Eigen::Vector3d p_parent = Eigen::Vector3d::Zero();  // joint origin in parent frame [m]
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();     // rotation axis, joint frame (unit)
-  double mass = 0.0;                                   // [kg]
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();       // centre of mass, joint frame [m]
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   // about the COM, joint frame [kg m^2]
+  Eigen::Vector3d p_parent = Eigen::Vector3d::Zero();      // joint origin in parent frame [m]
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();         // rotation axis, joint frame (unit)
+  double mass = 0.0;                                       // [kg]
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();           // centre of mass, joint frame [m]
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();       // about the COM, joint frame [kg m^2]
 };
 
 class RevoluteTree {
@@ -57,8 +57,8 @@ class RevoluteTree {
   // Constant per-body data, in the re-oriented (axis = z) joint frame.
   struct Fixed {
     int parent;
-    Mat3 R;      // joint frame in the (re-oriented) parent frame at q = 0
-    Vec3 p;      // joint origin in the parent frame
+    Mat3 R;  // joint frame in the (re-oriented) parent frame at q = 0
+    Vec3 p;  // joint origin in the parent frame
     double mass;
     Vec3 com;
     Mat3 inertia;
@@ -66,18 +66,18 @@ class RevoluteTree {
   // Per-call workspace, world coordinates.  Spatial vectors are [angular; linear] about
   // the world origin.
   struct Work {
-    Mat3 R;        // body orientation
-    Vec3 p;        // joint origin
-    Vec3 axis;     // S = [axis; p x axis]
-    Vec3 moment;   // p x axis
-    Vec3 w, v;     // spatial velocity
-    Vec3 cw, cv;   // velocity-product acceleration  v x (S dq); then accelerations
-    Vec3 wr, vr;   // reference velocity (computed_torque)
-    Vec3 com;      // centre of mass
-    Mat3 Ic;       // rotational inertia about the COM
-    Mat6 IA;       // articulated inertia
-    Vec6 pA;       // articulated bias force
-    Vec6 U;        // IA S
+    Mat3 R;       // body orientation
+    Vec3 p;       // joint origin
+    Vec3 axis;    // S = [axis; p x axis]
+    Vec3 moment;  // p x axis
+    Vec3 w, v;    // spatial velocity
+    Vec3 cw, cv;  // velocity-product acceleration  v x (S dq); then accelerations
+    Vec3 wr, vr;  // reference velocity (computed_torque)
+    Vec3 com;     // centre of mass
+    Mat3 Ic;      // rotational inertia about the COM
+    Mat6 IA;      // articulated inertia
+    Vec6 pA;      // articulated bias force
+    Vec6 U;       // IA S
     double D, u;
   };
   void kinematics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq);

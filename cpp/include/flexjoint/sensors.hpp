@@ -1,7 +1,7 @@
 // Sensors of the digital controller: motor encoder, link encoder and joint-torque sensor,
 // each with resolution (encoders), noise and bias (JTS), and one delay (all channels) in
-// samples of the sensor rate (the fastest controller rate).  Noise is drawn from a seeded generator of
-// our own (xoshiro256** + Box-Muller) so results are identical across platforms.
+// samples of the sensor rate (the fastest controller rate).  Noise is drawn from a seeded generator
+// of our own (xoshiro256** + Box-Muller) so results are identical across platforms.
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
@@ -37,12 +37,11 @@ class Rng {
 
 class SensorBank {
  public:
-  void configure(const std::vector<SensorParams>& params, double Ts, int delay,
-                 std::uint64_t seed);
+  void configure(const std::vector<SensorParams>& params, double Ts, int delay, std::uint64_t seed);
   void reset();
   // Sample the true state (one sensor period) into the delay line.
-  void sample(const Vec& q, const Vec& dq, const Vec& theta, const Vec& dtheta,
-              const Vec& tau_s, const Vec& dtau_s);
+  void sample(const Vec& q, const Vec& dq, const Vec& theta, const Vec& dtheta, const Vec& tau_s,
+              const Vec& dtau_s);
   // The delayed measurement as seen by the controller.
   const Measurement& read() const { return line_[read_index()]; }
   int n() const { return n_; }

@@ -15,12 +15,12 @@
 namespace flexjoint {
 
 struct SimOptions {
-  double h = 1e-4;                       // physics step [s]
+  double h = 1e-4;  // physics step [s]
   Integrator integrator = Integrator::RK4;
-  int log_every = 1;                     // log one sample every log_every physics steps
-  double state_bound = 1e6;              // |x_i| above this counts as divergence
+  int log_every = 1;         // log one sample every log_every physics steps
+  double state_bound = 1e6;  // |x_i| above this counts as divergence
   std::uint64_t seed = 0;
-  int sensor_delay = 0;                  // [sensor samples]
+  int sensor_delay = 0;  // [sensor samples]
 };
 
 // Everything recorded by a run, row-major (sample, joint).
@@ -29,7 +29,7 @@ struct SimLog {
   int samples = 0;
   std::vector<double> t;
   std::vector<double> q, dq, theta, dtheta, z, tau_s, tau_f, u, tau_ext_l, tau_ext_m, q_d;
-  std::vector<std::string> block_names;          // "<block index>.<kind>.<signal>"
+  std::vector<std::string> block_names;           // "<block index>.<kind>.<signal>"
   std::vector<std::vector<double>> block_values;  // one vector (samples * n) per name
   // divergence
   bool diverged = false;
