@@ -186,6 +186,176 @@ def test_local_pool_retries_runs_of_a_dead_worker(tmp_path):
     assert (df.loc[df.status == "failed", "error"].str.startswith("ValueError")).all()
 
 
+class _SyncPool:
+    """A stand-in for ProcessPoolExecutor that runs each task at submit, in this process.
+
+    Pools number ``breaks`` (0 = the first pool made) break on run ``victim``: its future
+    reports the broken pool (it was on the worker that died) and the next submit raises
+    BrokenProcessPool, as a pool whose manager thread has seen a worker die does.  Every
+    other run's future already holds its record when submit returns.
+    """
+
+    breaks: set = set()
+    victim = -1
+    made: list = []
+
+    def __init__(self, max_workers=None, mp_context=None, initializer=None):
+        self.will_break = len(self.made) in self.breaks
+        self.broken = False
+        self.made.append(self)
+
+    def submit(self, fn, task):
+        from concurrent.futures import Future
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self.broken:
+            raise BrokenProcessPool("A child process terminated abruptly, the process pool "
+                                    "is not usable anymore")
+        f = Future()
+        if self.will_break and task.index == self.victim:
+            self.broken = True
+            f.set_exception(BrokenProcessPool("terminated abruptly while the future was running"))
+        else:
+            f.set_result(fn(task))
+        return f
+
+    def shutdown(self, wait=True, cancel_futures=False):
+        pass
+
+
+def _tasks(n, attempt=1):
+    from flexjoint.sweep.runner import RunTask
+
+    return [RunTask(index=i, cell=0, scenario="unused", overrides={"a": 1.0, "b": 0.5},
+                    runner=analytic_runner, attempt=attempt) for i in range(n)]
+
+
+def test_local_pool_broken_at_submit_is_retried_on_a_fresh_pool(monkeypatch):
+    """submit() raising BrokenProcessPool (the pool broke after the last wait) is a broken
+    pool like any other: records already computed are kept, the run on the dead worker is
+    charged one attempt, the run whose submit was refused none."""
+    import concurrent.futures
+
+    from flexjoint.sweep.engines import local_records
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", _SyncPool)
+    # 2 workers: 4 runs in flight; first pool: runs 0-3 finish, 4 and 5 finish unseen,
+    # 6 is on the dead worker, the submit of run 7 raises
+    monkeypatch.setattr(_SyncPool, "breaks", {0})
+    monkeypatch.setattr(_SyncPool, "victim", 6)
+    monkeypatch.setattr(_SyncPool, "made", [])
+    recs = list(local_records(_tasks(12), 2))
+    assert sorted(r["index"] for r in recs) == list(range(12))
+    assert len(_SyncPool.made) == 2
+    assert {r["index"]: r["attempts"] for r in recs if r["attempts"] != 1} == {6: 2}
+    assert all(r["status"] == "ok" for r in recs)
+
+    # the attempt limit still holds: a run whose pools keep breaking ends as failed
+    monkeypatch.setattr(_SyncPool, "breaks", {0, 1, 2})
+    monkeypatch.setattr(_SyncPool, "victim", 1)
+    monkeypatch.setattr(_SyncPool, "made", [])
+    recs = {r["index"]: r for r in local_records(_tasks(4), 2)}
+    assert sorted(recs) == [0, 1, 2, 3] and len(_SyncPool.made) == 4
+    assert recs[1]["status"] == "failed" and recs[1]["attempts"] == 3
+    assert recs[1]["error"] == "worker process died (3 attempts)"
+    assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 2, 3))
+
+
+def test_local_pool_worker_dies_just_before_a_submit(tmp_path, monkeypatch):
+    """A real pool whose worker is killed, and seen dead, right before the 5th submit: that
+    submit raises BrokenProcessPool; the sweep goes on on a fresh pool and loses no run."""
+    import concurrent.futures
+    import signal
+    import time
+
+    real = concurrent.futures.ProcessPoolExecutor
+    killed = []
+
+    class KillBeforeSubmit(real):
+        calls = 0
+
+        def submit(self, fn, *args, **kwargs):
+            type(self).calls += 1
+            if type(self).calls == 5:  # runs 0-3 in flight on 2 workers
+                p = next(p for p in self._processes.values() if p.is_alive())
+                os.kill(p.pid, signal.SIGKILL)
+                killed.append(p.pid)
+                deadline = time.monotonic() + 30
+                while not self._broken and time.monotonic() < deadline:
+                    time.sleep(0.005)
+                assert self._broken, "the pool did not notice its dead worker"
+            return super().submit(fn, *args, **kwargs)
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", KillBeforeSubmit)
+    s = spec(runs=12, overrides={"delay": 0.2})
+    r = run_sweep(s, tmp_path / "o", runner=analytic_runner, workers=2, progress=False,
+                  figures=False)
+    df = r.frame().set_index("index")
+    assert killed and list(df.index) == list(range(12)) and r.computed == 12
+    assert (df.loc[[0, 1, 2, 3], "attempts"] > 1).any()  # the runs in flight were retried
+    assert df.loc[4, "attempts"] == 1  # its submit was refused: it never ran on that pool
+    assert (df.loc[df.status == "failed", "error"].str.startswith("ValueError")).all()
+
+
+def test_dask_engine_asks_the_future_not_its_status(monkeypatch):
+    """A Dask run that finished can lose its result when its worker dies before the result
+    is fetched; the scheduler recomputes it.  Its status is then "lost" (result() waits
+    for the recomputation), or result() raises what the recomputation raised
+    (KilledWorker): neither may become a bogus failed record or end the sweep."""
+    pytest.importorskip("distributed")
+    import distributed
+    from distributed.scheduler import KilledWorker
+
+    from flexjoint.sweep import engines
+
+    class Future:
+        def __init__(self, fn, task, key):
+            self.fn, self.task, self.key = fn, task, key
+            lost = task.attempt == 1 and task.index in (2, 5)
+            self.status = "lost" if lost and task.index == 2 else "finished"
+
+        def result(self):
+            if self.task.attempt == 1 and self.task.index == 5:
+                raise KilledWorker(self.key, None, 3)  # its recomputation killed workers
+            return self.fn(self.task)  # (recomputed for run 2)
+
+        def exception(self):
+            return None  # (after waiting, as Future.exception does)
+
+        def release(self):
+            pass
+
+    class Client:
+        loop = None
+
+        def run(self, fn):
+            pass
+
+        def submit(self, fn, task, pure, key):
+            return Future(fn, task, key)
+
+        def close(self):
+            pass
+
+    class AsCompleted:
+        def __init__(self, futures, loop=None):
+            self.queue = list(futures)
+
+        def add(self, f):
+            self.queue.append(f)
+
+        def __iter__(self):
+            while self.queue:
+                yield self.queue.pop(0)
+
+    monkeypatch.setattr(engines, "_connect", lambda scheduler, workers: (Client(), None))
+    monkeypatch.setattr(distributed, "as_completed", AsCompleted)
+    recs = {r["index"]: r for r in engines.dask_records(_tasks(8), 2)}
+    assert sorted(recs) == list(range(8))
+    assert all(r["status"] == "ok" for r in recs.values()), recs[2]
+    assert {i: r["attempts"] for i, r in recs.items() if r["attempts"] != 1} == {5: 2}
+
+
 def test_record_files_are_whole_json(tmp_path):
     s = spec()
     st = RunStore(tmp_path / "o", s)

@@ -2,9 +2,10 @@
 
 ``local``  a process pool over the cores of this machine (``concurrent.futures``;
            ``fork`` from a single-threaded process, else ``forkserver``).  A worker process that dies (killed, out of
-           memory, crashed in native code) breaks the pool: its in-flight runs are
-           retried on a fresh pool, up to ``max_attempts``; a run that still cannot finish
-           is recorded as failed ("worker process died").
+           memory, crashed in native code) breaks the pool, whether a run's future or
+           the next ``submit`` reports it: the records already computed are kept, the
+           in-flight runs are retried on a fresh pool, up to ``max_attempts``; a run that
+           still cannot finish is recorded as failed ("worker process died").
 ``dask``   a Dask distributed cluster: an existing scheduler (``scheduler="tcp://..."``)
            or a ``LocalCluster`` started here.  Dask itself reschedules the runs of a
            worker that dies; a run whose workers die too often (``KilledWorker``) is
@@ -111,26 +112,63 @@ def _mp_context():
         return mp.get_context("spawn")
 
 
+def _new_pool(workers: int):
+    """A fresh process pool of ``workers`` processes (replaced in tests)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=workers, mp_context=_mp_context(),
+                               initializer=_worker_init)
+
+
+def _submit_broken(ex, e: BaseException) -> bool:
+    """Whether ``ex.submit`` raising ``e`` means that the pool broke.
+
+    ``submit`` raises :class:`BrokenProcessPool` once the pool's manager thread has seen a
+    worker die, which can happen between a run finishing and the next submit.  In a
+    narrow window of that thread (it marks the pool broken, then shut down, without the
+    lock ``submit`` takes) ``submit`` can instead raise ``RuntimeError("cannot schedule new
+    futures after shutdown")``; this engine never shuts a pool down before it is done with
+    it, so that error also means a broken pool.
+    """
+    from concurrent.futures.process import BrokenProcessPool
+
+    return isinstance(e, BrokenProcessPool) or (
+        isinstance(e, RuntimeError) and bool(getattr(ex, "_broken", False)))
+
+
 def local_records(tasks: Sequence[RunTask], workers: int | None = None, *,
                   max_attempts: int = 3) -> Iterator[dict]:
-    """Run ``tasks`` on a local process pool of ``workers`` processes; yield records."""
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    """Run ``tasks`` on a local process pool of ``workers`` processes; yield records.
+
+    A broken pool, whether a future reports it or ``submit`` raises it, is handled the
+    same way: every record already computed is yielded, the runs that were in flight on
+    the broken pool are charged one attempt and run again on a fresh pool (or recorded as
+    failed after ``max_attempts``), and the runs not yet submitted keep their attempt.
+    """
+    from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
     workers = workers or default_workers()
     pending = deque(tasks)
     window = 2 * workers
     while pending:
-        ctx = _mp_context()
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+        ex = _new_pool(workers)
         inflight: dict = {}
         clean = False
         try:
             broken = False
             while (pending or inflight) and not broken:
                 while pending and len(inflight) < window:
-                    t = pending.popleft()
-                    inflight[ex.submit(execute, t)] = t
+                    try:
+                        f = ex.submit(execute, pending[0])
+                    except (BrokenProcessPool, RuntimeError) as e:
+                        if not _submit_broken(ex, e):
+                            raise
+                        broken = True  # pending[0] was never submitted: not charged
+                        break
+                    inflight[f] = pending.popleft()
+                if broken:
+                    break
                 done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
                 for f in done:
                     t = inflight.pop(f)
@@ -144,7 +182,22 @@ def local_records(tasks: Sequence[RunTask], workers: int | None = None, *,
                         rec = _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
                     yield rec
             if broken:
-                for t in sorted(inflight.values(), key=lambda t: t.index, reverse=True):
+                # Once the pool is marked broken no future gets a result any more, and
+                # those that got one before keep it: yield them (runs that finished
+                # after the wait above), then retry the runs that lost their pool.
+                lost = []
+                for f, t in list(inflight.items()):
+                    if not f.done() or f.cancelled():
+                        lost.append(t)  # unresolved: lost with the pool
+                        continue
+                    e = f.exception()
+                    if isinstance(e, BrokenProcessPool):
+                        lost.append(t)
+                        continue
+                    del inflight[f]
+                    yield f.result() if e is None else _failed(
+                        t, f"{type(e).__name__}: {e}".splitlines()[0])
+                for t in sorted(lost, key=lambda t: t.index, reverse=True):
                     if t.attempt >= max_attempts:
                         yield _failed(t, f"worker process died ({t.attempt} attempts)")
                     else:
@@ -189,6 +242,8 @@ def dask_records(tasks: Sequence[RunTask], workers: int | None = None, *,
                  scheduler: str | None = None, key_prefix: str = "flexjoint-run",
                  max_attempts: int = 3) -> Iterator[dict]:
     """Run ``tasks`` on a Dask cluster; yield records as runs finish."""
+    from concurrent.futures import CancelledError
+
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -214,25 +269,27 @@ def dask_records(tasks: Sequence[RunTask], workers: int | None = None, *,
         ac = as_completed(futures, loop=client.loop)
         for f in ac:
             t = by_key.pop(f.key)
-            if f.status == "finished":
+            # Ask the future itself, not its status: a run that finished can lose its result
+            # (its worker died since) and is then recomputed, so its status may be "lost" or
+            # "pending" here, and result() waits for the recomputation (and raises what
+            # that raises, e.g. KilledWorker).
+            try:
                 rec = f.result()
-            elif f.status == "cancelled":
+            except CancelledError:
                 raise SweepError("--scheduler", scheduler or "LocalCluster",
                                  "a cluster that stays up (run cancelled: lost the scheduler; "
-                                 "run the same command again to resume)")
-            else:
-                exc = f.exception()
-                if isinstance(exc, KilledWorker) and t.attempt < max_attempts:
+                                 "run the same command again to resume)") from None
+            except KilledWorker:
+                if t.attempt < max_attempts:
                     nt = replace(t, attempt=t.attempt + 1)
                     nf = submit(nt)
                     by_key[nf.key] = nt
                     ac.add(nf)
                     f.release()
                     continue
-                if isinstance(exc, KilledWorker):
-                    rec = _failed(t, f"worker process died ({t.attempt} attempts)")
-                else:
-                    rec = _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0])
+                rec = _failed(t, f"worker process died ({t.attempt} attempts)")
+            except Exception as exc:  # e.g. a runner that cannot be pickled
+                rec = _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0])
             f.release()
             yield rec
     finally:
