@@ -224,7 +224,7 @@ class _SyncPool:
 
 
 def _tasks(n, attempt=1):
-    from flexjoint.sweep.runner import RunTask
+    from flexjoint.sweep.execute import RunTask
 
     return [RunTask(index=i, cell=0, scenario="unused", overrides={"a": 1.0, "b": 0.5},
                     runner=analytic_runner, attempt=attempt) for i in range(n)]

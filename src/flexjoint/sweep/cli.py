@@ -42,7 +42,7 @@ def register(subparsers) -> None:
 
 def main(args) -> int:
     """Run the sweep described by parsed ``args``; return the exit status."""
-    from flexjoint.sweep.run import run_sweep
+    from flexjoint.sweep.study import run_sweep
     from flexjoint.sweep.schema import load_sweep
 
     if args.scheduler is not None and args.engine != "dask":

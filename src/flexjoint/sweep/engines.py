@@ -27,7 +27,7 @@ from collections import deque
 from dataclasses import replace
 from typing import Iterator, Sequence
 
-from flexjoint.sweep.runner import RunTask, execute
+from flexjoint.sweep.execute import RunTask, execute
 from flexjoint.sweep.schema import SweepError
 
 __all__ = ["ENGINES", "local_records", "dask_records", "default_workers"]
@@ -37,7 +37,7 @@ ENGINES = ("local", "dask")
 
 # imported once in the forkserver (local) or up front on each Dask worker, so that workers
 # start warm instead of each paying ~2 s of imports (python-control, scipy, the core)
-PRELOAD = ("flexjoint.sweep.runner", "flexjoint.scenarios", "flexjoint.design", "flexjoint.sim")
+PRELOAD = ("flexjoint.sweep.execute", "flexjoint.scenarios", "flexjoint.design", "flexjoint.sim")
 
 
 def _warm() -> int:

@@ -1,4 +1,7 @@
-"""``run_sweep``: plan the runs, skip the finished ones, run the rest, assemble the table."""
+"""The study driver: ``run_sweep`` plans the runs, skips the finished ones, hands the rest
+to an engine (:mod:`flexjoint.sweep.engines`), persists each record as it arrives and
+assembles the table; ``reproduce_run`` re-runs one run alone.  It runs in the process
+that drives the sweep; one run is executed by :mod:`flexjoint.sweep.execute`."""
 
 from __future__ import annotations
 
@@ -9,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Iterator
 
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
-from flexjoint.sweep.runner import RunTask
+from flexjoint.sweep.execute import RunTask
 from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
 from flexjoint.sweep.schema import SweepError, SweepSpec, load_sweep
 from flexjoint.sweep.store import RunStore
@@ -176,9 +179,9 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int):
         sc = load(spec.scenario_ref())
     except ScenarioError as e:
         raise SweepError("scenario", spec.scenario, f"a loadable scenario ({e})") from None
-    from flexjoint.sweep import runner as _runner
+    from flexjoint.sweep import execute as _execute
 
-    _runner._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
+    _execute._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
     nominal = nominal or _Nominal(sc)
     check_scenario_fields(spec, sc, nominal, runs)
     return nominal
@@ -186,7 +189,7 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int):
 
 def reproduce_run(spec: SweepSpec | str, index: int, *, runner=None, nominal=None) -> dict:
     """Re-run run ``index`` of a sweep alone (same draws, same overrides); return its record."""
-    from flexjoint.sweep.runner import execute
+    from flexjoint.sweep.execute import execute
 
     spec = spec if isinstance(spec, SweepSpec) else load_sweep(spec)
     nominal = _prepare(spec, runner, nominal, index + 1)

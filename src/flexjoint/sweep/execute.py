@@ -1,5 +1,8 @@
 """Execute one run of a sweep (in a worker process) and turn its outcome into a record.
 
+A :class:`RunTask` is what the driver (:mod:`flexjoint.sweep.study`) sends to a worker;
+:func:`execute` runs it and returns its record.
+
 A *runner* is any picklable callable ``runner(scenario, overrides) -> outcome``, where
 ``outcome`` has ``metrics`` (flat ``{name: float}``), ``claims`` (list of dicts with
 ``claim`` and ``holds``, or ``{name: bool}``) and ``diverged`` (``{variant: {"t", "state"}}``),
