@@ -31,8 +31,8 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(pinocchio REQUIRED)
 
 # --- core library (everything but Pinocchio compiles in seconds) ----------------------
-# Every cpp/src/*.cpp except the Pinocchio unit belongs to the core (new controllers
-# only add files).
+# Every cpp/src/*.cpp except the Pinocchio unit belongs to the core; each is named after
+# its header in cpp/include/flexjoint/ (a new concept only adds files).
 file(GLOB FLEXJOINT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 list(FILTER FLEXJOINT_CORE_SOURCES EXCLUDE REGEX "pinocchio_.*\\.cpp$")
 add_library(flexjoint_core STATIC ${FLEXJOINT_CORE_SOURCES})
@@ -53,6 +53,7 @@ if(FLEXJOINT_BUILD_PYTHON)
     COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
     OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
   find_package(nanobind CONFIG REQUIRED)
+  # cpp/python/module.cpp and one bind_<concept>.cpp per header of the core
   file(GLOB FLEXJOINT_BIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/python/*.cpp)
   nanobind_add_module(_core NOMINSIZE ${FLEXJOINT_BIND_SOURCES})
   target_link_libraries(_core PRIVATE flexjoint_pinocchio flexjoint_core)

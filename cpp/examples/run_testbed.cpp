@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "flexjoint/controllers.hpp"
+#include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
 
 using namespace flexjoint;

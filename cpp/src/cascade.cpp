@@ -1,83 +1,13 @@
 // Le-Tien & Albu-Schaeffer cascade: outer computed-torque loop, inner state feedback with
-// position integrators, motor PID, friction compensation (see cascade.hpp for the laws).
+// position integrators (see cascade.hpp for the laws).
 #include "flexjoint/cascade.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
+#include "flexjoint/checks.hpp"
+
 namespace flexjoint {
-
-namespace {
-
-void check_size(const Vec& v, int n, const char* what) {
-  if (v.size() != n)
-    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(n) +
-                                " values, got " + std::to_string(v.size()));
-}
-
-}  // namespace
-
-// ---- LuGre compensation -------------------------------------------------------------
-
-LuGreCompensator::LuGreCompensator(std::vector<FrictionParams> params) : p_(std::move(params)) {
-  if (p_.empty()) throw std::invalid_argument("lugre compensation: no friction parameters");
-  z_.setZero(static_cast<int>(p_.size()));
-}
-
-void LuGreCompensator::estimate(const Bus& bus, Vec& fhat) {
-  for (int i = 0; i < n(); ++i) {
-    const FrictionParams& f = p_[i];
-    const double v = bus.y.dtheta[i];
-    const double ts = bus.y.tau_s[i];
-    if (f.kind == FrictionKind::LuGre) {
-      const double a = lugre_rate(f, v, ts);
-      const double zdot = v - a * z_[i];
-      fhat[i] = -(f.sigma0 * z_[i] + f.sigma1 * zdot + f.f_v * v);
-      // exact solution of dz/dt = v - a z over one tick with v, tau_s held
-      if (a * Ts_ > 1e-12) {
-        const double zss = v / a;
-        z_[i] = zss + (z_[i] - zss) * std::exp(-a * Ts_);
-      } else {
-        z_[i] += v * Ts_;
-      }
-    } else {
-      fhat[i] = static_friction(f, v, ts);
-    }
-  }
-}
-
-// ---- friction observer --------------------------------------------------------------
-
-FrictionObserver::FrictionObserver(const Vec& Bn, const Vec& L) : Bn_(Bn), L_(L) {
-  if (Bn.size() == 0) throw std::invalid_argument("friction observer: no joints");
-  check_size(L, static_cast<int>(Bn.size()), "friction observer L");
-  for (int i = 0; i < Bn.size(); ++i)
-    if (!(Bn[i] > 0.0) || !(L[i] > 0.0))
-      throw std::invalid_argument("friction observer: Bn and L must be positive");
-  I_.setZero(Bn.size());
-  r_.setZero(Bn.size());
-}
-
-void FrictionObserver::reset() {
-  I_.setZero();
-  r_.setZero();
-  started_ = false;
-}
-
-void FrictionObserver::estimate(const Bus& bus, Vec& fhat) {
-  if (!started_) {
-    for (int i = 0; i < n(); ++i) I_[i] = Bn_[i] * bus.y.dtheta[i];
-    started_ = true;
-  }
-  for (int i = 0; i < n(); ++i) {
-    r_[i] = L_[i] * (Bn_[i] * bus.y.dtheta[i] - I_[i]);
-    fhat[i] = r_[i];
-  }
-}
-
-void FrictionObserver::applied(const Bus& bus, const Vec& u) {
-  for (int i = 0; i < n(); ++i) I_[i] += Ts_ * (u[i] - bus.y.tau_s[i] + r_[i]);
-}
 
 // ---- outer loop -----------------------------------------------------------------------
 
@@ -235,28 +165,6 @@ void CascadeOuter::log(double* out) const {
   }
 }
 
-// ---- set-point source -----------------------------------------------------------------
-
-void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
-                         double& td, double& dtd) const {
-  if (!bus.has_motor_setpoint) {
-    th = bus.q_d[i];
-    dth = bus.dq_d[i];
-    ddth = bus.ddq_d[i];
-    td = 0.0;
-    dtd = 0.0;
-    return;
-  }
-  // time since the outer block's last tick (both blocks start at t = 0)
-  const double dt =
-      (extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
-  th = bus.theta_d[i] + bus.dtheta_d[i] * dt;
-  dth = bus.dtheta_d[i] + bus.ddtheta_d[i] * dt;
-  ddth = bus.ddtheta_d[i];
-  td = bus.tau_d[i] + bus.dtau_d[i] * dt;
-  dtd = bus.dtau_d[i];
-}
-
 // ---- inner state feedback -------------------------------------------------------------
 
 CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD, const Vec& KT,
@@ -335,62 +243,6 @@ void CascadeInner::log(double* out) const {
     out[3 * n + i] = fhat_[i];
     out[4 * n + i] = thd_[i];
     out[5 * n + i] = td_[i];
-  }
-}
-
-// ---- motor PID ------------------------------------------------------------------------
-
-MotorPID::MotorPID(const Vec& KP, const Vec& KI, const Vec& KD, bool torque_feedforward,
-                   int hold_ticks, std::shared_ptr<FrictionCompensator> friction)
-    : KP_(KP), KI_(KI), KD_(KD), ff_(torque_feedforward), fric_(std::move(friction)) {
-  const int n = static_cast<int>(KP.size());
-  if (n == 0) throw std::invalid_argument("motor pid: no joints");
-  check_size(KI, n, "motor pid KI");
-  check_size(KD, n, "motor pid KD");
-  if (fric_ && fric_->n() != n)
-    throw std::invalid_argument("motor pid: friction compensation has the wrong joint count");
-  if (hold_ticks < 1) throw std::invalid_argument("motor pid: hold_ticks must be >= 1");
-  sp_.hold_ticks = hold_ticks;
-  for (Vec* v : {&e_, &xi_, &fhat_, &thd_}) v->setZero(n);
-}
-
-void MotorPID::configure(double Ts) {
-  Block::configure(Ts);
-  if (fric_) fric_->configure(Ts);
-}
-
-void MotorPID::reset(const Bus&) {
-  for (Vec* v : {&e_, &xi_, &fhat_, &thd_}) v->setZero();
-  sp_.tick = 0;
-  if (fric_) fric_->reset();
-}
-
-void MotorPID::step(Bus& bus) {
-  const int n = this->n();
-  if (fric_) fric_->estimate(bus, fhat_);
-  for (int i = 0; i < n; ++i) {
-    double th, dth, ddth, td, dtd;
-    sp_.get(bus, i, Ts_, th, dth, ddth, td, dtd);
-    const double e = th - bus.y.theta[i];
-    const double de = dth - bus.y.dtheta[i];
-    double u = (ff_ ? td : 0.0) + KP_[i] * e + KD_[i] * de + KI_[i] * xi_[i];
-    xi_[i] += Ts_ * e;
-    if (fric_) u -= fhat_[i];
-    bus.u[i] = u;
-    e_[i] = e;
-    thd_[i] = th;
-  }
-  if (fric_) fric_->applied(bus, bus.u);
-  ++sp_.tick;
-}
-
-void MotorPID::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = e_[i];
-    out[n + i] = xi_[i];
-    out[2 * n + i] = fhat_[i];
-    out[3 * n + i] = thd_[i];
   }
 }
 

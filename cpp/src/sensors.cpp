@@ -5,19 +5,6 @@
 
 namespace flexjoint {
 
-void Measurement::resize(int n) {
-  for (Vec* v : {&theta, &dtheta, &q, &dq, &tau_s, &dtau_s}) v->setZero(n);
-}
-
-void Bus::resize(int n_) {
-  n = n_;
-  t = 0.0;
-  has_motor_setpoint = false;
-  y.resize(n);
-  for (Vec* v : {&q_d, &dq_d, &ddq_d, &theta_d, &dtheta_d, &ddtheta_d, &tau_d, &dtau_d, &u, &u_ff})
-    v->setZero(n);
-}
-
 // xoshiro256** seeded with splitmix64 (public-domain algorithms by Blackman & Vigna).
 void Rng::seed_(std::uint64_t seed) {
   std::uint64_t z = seed;

@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "flexjoint/controllers.hpp"
+#include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
 
 static std::atomic<long> g_allocs{0};

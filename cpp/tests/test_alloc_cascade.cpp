@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include "flexjoint/cascade.hpp"
+#include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
 
 long flexjoint_test_alloc_count();

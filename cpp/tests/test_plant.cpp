@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "flexjoint/controllers.hpp"
+#include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
 
 using namespace flexjoint;

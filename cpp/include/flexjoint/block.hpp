@@ -48,6 +48,18 @@ struct Bus {
   }
 };
 
+// Set-point handling shared by the inner blocks: the set-point of an outer block (held
+// between its ticks, optionally extrapolated to first order over `hold_ticks` inner ticks),
+// or the link reference q_d (tau_d = 0) when there is no outer block.
+struct SetpointSource {
+  int hold_ticks = 1;  // inner ticks per outer tick; > 1 enables the extrapolation
+  bool extrapolate = true;
+  long tick = 0;
+  // fills theta_d, dtheta_d, ddtheta_d, tau_d, dtau_d of joint i at the current tick
+  void get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth, double& td,
+           double& dtd) const;
+};
+
 class Block {
  public:
   virtual ~Block() = default;
@@ -67,5 +79,8 @@ class Block {
  protected:
   double Ts_ = 0.0;
 };
+
+// Log names of a wrapper: its own, then those of the wrapped block as "<kind>.<name>".
+std::vector<std::string> with_inner(std::vector<std::string> own, const Block& inner);
 
 }  // namespace flexjoint

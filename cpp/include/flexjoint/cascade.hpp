@@ -14,11 +14,12 @@
 //   inner loop (CascadeInner, e.g. 3 kHz): state feedback with a position integrator
 //       u = J ddtheta_d + tau_d + K_P e + K_D de + K_I int(e) + K_T e_tau + K_S de_tau - tau_f_hat
 //       e = theta_d - theta,  e_tau = tau_d - tau_s                             (eq. 10)
-//   friction compensation (a component of the motor-level blocks): model-based LuGre with
-//   its own bristle state, or a motor-side friction observer (nominal motor inertia B_n).
+//   friction compensation (a component of the motor-level blocks, friction_compensation.hpp):
+//   model-based LuGre with its own bristle state, or a motor-side friction observer.
 //
 // tau_f_hat is an estimate of the plant's friction torque tau_f (which acts on the motor
 // and opposes dtheta), so the compensation adds -tau_f_hat to the command.
+// Controller 1 of the paper (PID on the motor position) is MotorPID in motor_controllers.hpp.
 // Nothing in step() allocates; the inner blocks call no rigid-body algorithm.
 #pragma once
 #include <memory>
@@ -26,65 +27,10 @@
 #include <vector>
 
 #include "flexjoint/block.hpp"
-#include "flexjoint/friction.hpp"
+#include "flexjoint/friction_compensation.hpp"
 #include "flexjoint/link_model.hpp"
 
 namespace flexjoint {
-
-// ---- friction compensation ----------------------------------------------------------
-
-class FrictionCompensator {
- public:
-  virtual ~FrictionCompensator() = default;
-  virtual std::string kind() const = 0;
-  virtual int n() const = 0;
-  virtual void configure(double Ts) { Ts_ = Ts; }
-  virtual void reset() = 0;
-  // Estimate tau_f_hat [Nm] of the motor friction for this tick (from the measurements).
-  virtual void estimate(const Bus& bus, Vec& tau_f_hat) = 0;
-  // The total command u [Nm] held until the next tick (used by the observer).
-  virtual void applied(const Bus& bus, const Vec& u) { (void)bus, (void)u; }
-
- protected:
-  double Ts_ = 0.0;
-};
-
-// Model-based LuGre compensation with the controller's own (possibly wrong) parameters:
-//   dz/dt = v - sigma0 |v| z / g(v, tau_s),  tau_f_hat = -(sigma0 z + sigma1 dz/dt + f_v v)
-// with v the measured dtheta and tau_s the measured joint torque; z is advanced by the
-// exact solution for v, tau_s held over one tick (stable for any sigma0).
-class LuGreCompensator final : public FrictionCompensator {
- public:
-  explicit LuGreCompensator(std::vector<FrictionParams> params);
-  std::string kind() const override { return "lugre"; }
-  int n() const override { return static_cast<int>(p_.size()); }
-  void reset() override { z_.setZero(); }
-  void estimate(const Bus& bus, Vec& tau_f_hat) override;
-  const Vec& z() const { return z_; }
-
- private:
-  std::vector<FrictionParams> p_;
-  Vec z_;
-};
-
-// Motor-side friction observer (momentum form, Le-Tien et al. 2010 [18] / the idea of Kim
-// & Chung's motor-side DOB): with the nominal motor  B_n ddtheta + tau_s = u + tau_f
-//   r = L (B_n dtheta - I),  dI/dt = u - tau_s + r,   I(0) = B_n dtheta(0)
-// so that  dr/dt = L (tau_f - r): r = tau_f_hat is tau_f through a first-order low-pass
-// of bandwidth L [rad/s] (exactly, if B_n = B).  Discretised with the held command u.
-class FrictionObserver final : public FrictionCompensator {
- public:
-  FrictionObserver(const Vec& Bn, const Vec& L);
-  std::string kind() const override { return "friction_observer"; }
-  int n() const override { return static_cast<int>(Bn_.size()); }
-  void reset() override;
-  void estimate(const Bus& bus, Vec& tau_f_hat) override;
-  void applied(const Bus& bus, const Vec& u) override;
-
- private:
-  Vec Bn_, L_, I_, r_;
-  bool started_ = false;
-};
 
 // ---- outer loop -----------------------------------------------------------------------
 
@@ -130,19 +76,7 @@ class CascadeOuter final : public Block {
   bool started_ = false;
 };
 
-// ---- motor-level blocks ---------------------------------------------------------------
-
-// Set-point handling shared by the inner blocks: the set-point of an outer block (held
-// between its ticks, optionally extrapolated to first order over `hold_ticks` inner ticks),
-// or the link reference q_d (tau_d = 0) when there is no outer block.
-struct SetpointSource {
-  int hold_ticks = 1;  // inner ticks per outer tick; > 1 enables the extrapolation
-  bool extrapolate = true;
-  long tick = 0;
-  // fills theta_d, dtheta_d, ddtheta_d, tau_d, dtau_d of joint i at the current tick
-  void get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth, double& td,
-           double& dtd) const;
-};
+// ---- inner loop -----------------------------------------------------------------------
 
 struct StateFeedbackOptions {
   bool tracking = true;     // use reference derivatives and J ddtheta_d (else set-point form)
@@ -176,31 +110,6 @@ class CascadeInner : public Block {
   std::shared_ptr<FrictionCompensator> fric_;
   SetpointSource sp_;
   Vec e_, et_, xi_, fhat_, thd_, td_;
-};
-
-// Controller 1: PID on the motor position,
-//   u = tau_ff + K_P e + K_I int(e) + K_D de - tau_f_hat,  e = theta_d - theta,
-// de = dtheta_d - dtheta; tau_ff = tau_d of the outer block when `torque_feedforward`.
-class MotorPID final : public Block {
- public:
-  MotorPID(const Vec& KP, const Vec& KI, const Vec& KD, bool torque_feedforward, int hold_ticks,
-           std::shared_ptr<FrictionCompensator> friction);
-  std::string kind() const override { return "motor_pid"; }
-  int n() const override { return static_cast<int>(KP_.size()); }
-  void configure(double Ts) override;
-  void reset(const Bus& bus) override;
-  void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override {
-    return {"e_theta", "xi", "tau_f_hat", "theta_d"};
-  }
-  void log(double* out) const override;
-
- private:
-  Vec KP_, KI_, KD_;
-  bool ff_;
-  std::shared_ptr<FrictionCompensator> fric_;
-  SetpointSource sp_;
-  Vec e_, xi_, fhat_, thd_;
 };
 
 }  // namespace flexjoint

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "flexjoint/controllers.hpp"
-#include "flexjoint/kim.hpp"
+#include "flexjoint/dob.hpp"
+#include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
 
 using namespace flexjoint;

@@ -1,22 +1,21 @@
-// Python binding of the native core (nanobind).  Thin: arrays in, arrays out; shaping
-// and validation with readable errors happen in the Python layer (flexjoint.sim).
+// Binding of the engine: the bus, the block base class and the basic blocks, drive and
+// sensor parameters, the simulator (block.hpp, basic_blocks.hpp, plant.hpp, sensors.hpp,
+// simulator.hpp).
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/function.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
-#include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/vector.h>
 
 #include <chrono>
 #include <stdexcept>
 
-#include "flexjoint/controllers.hpp"
-#include "flexjoint/dfilter.hpp"
+#include "bind.hpp"
+#include "flexjoint/basic_blocks.hpp"
 #include "flexjoint/simulator.hpp"
 
-namespace nb = nanobind;
 using namespace nb::literals;
 using namespace flexjoint;
 
@@ -86,157 +85,9 @@ class TimingBlock final : public Block {
   long cap_, count_ = 0;
 };
 
-template <class T>
-std::vector<T> make_vec(std::size_t n) {
-  return std::vector<T>(n);
-}
-
 }  // namespace
 
-// Further binding units (one per controller family) register themselves here.
-void bind_controllers(nb::module_& m);
-
-NB_MODULE(_core, m) {
-  m.doc() = "flexjoint native core: plant, friction, integrators, sensors, blocks, engine";
-
-  nb::class_<LinkModel>(m, "LinkModel")
-      .def_prop_ro("nq", &LinkModel::nq)
-      .def_prop_ro("name", &LinkModel::name)
-      .def(
-          "forward_dynamics",
-          [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& tau) {
-            Vec ddq(l.nq());
-            l.forward_dynamics(q, dq, tau, ddq);
-            return ddq;
-          },
-          "q"_a, "dq"_a, "tau"_a)
-      .def(
-          "inverse_dynamics",
-          [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& ddq) {
-            Vec tau(l.nq());
-            l.inverse_dynamics(q, dq, ddq, tau);
-            return tau;
-          },
-          "q"_a, "dq"_a, "ddq"_a)
-      .def(
-          "computed_torque",
-          [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
-             bool with_gravity) {
-            Vec tau(l.nq());
-            l.computed_torque(q, dq, v, a, with_gravity, tau);
-            return tau;
-          },
-          "q"_a, "dq"_a, "v"_a, "a"_a, "with_gravity"_a = true, "M(q) a + C(q,dq) v (+ g(q)) [Nm].")
-      .def(
-          "gravity",
-          [](LinkModel& l, const Vec& q) {
-            Vec g(l.nq());
-            l.gravity(q, g);
-            return g;
-          },
-          "q"_a)
-      .def(
-          "mass_matrix",
-          [](LinkModel& l, const Vec& q) {
-            Mat M(l.nq(), l.nq());
-            l.mass_matrix(q, M);
-            return M;
-          },
-          "q"_a)
-      .def(
-          "coriolis_matrix",
-          [](LinkModel& l, const Vec& q, const Vec& dq) {
-            Mat C(l.nq(), l.nq());
-            l.coriolis_matrix(q, dq, C);
-            return C;
-          },
-          "q"_a, "dq"_a)
-      .def("potential_energy", &LinkModel::potential_energy, "q"_a)
-      .def("clone", &LinkModel::clone)
-      .def(
-          "time_forward_dynamics",
-          [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& tau, long calls) {
-            Vec ddq(l.nq());
-            nb::gil_scoped_release r;
-            const auto t0 = std::chrono::steady_clock::now();
-            for (long i = 0; i < calls; ++i) l.forward_dynamics(q, dq, tau, ddq);
-            const auto t1 = std::chrono::steady_clock::now();
-            return std::chrono::duration<double>(t1 - t0).count() / calls;
-          },
-          "q"_a, "dq"_a, "tau"_a, "calls"_a,
-          "Mean wall time [s] of one native forward-dynamics call.");
-
-  m.def("make_inertia_link", &make_inertia_link, "J"_a);
-  m.def("make_inverted_stick", &make_inverted_stick, "inertia"_a, "mgl"_a);
-  m.def("make_planar2", &make_planar2, "m1"_a, "m2"_a, "l1"_a, "l2"_a, "lc1"_a, "lc2"_a, "I1"_a,
-        "I2"_a, "g"_a);
-  m.def(
-      "make_urdf_link",
-      [](const std::string& path, const std::vector<std::string>& joints, const Vec& g,
-         const std::string& dynamics) {
-        if (g.size() != 3) throw std::invalid_argument("gravity: expected 3 values");
-        return make_urdf_link(path, joints, Eigen::Vector3d(g[0], g[1], g[2]), dynamics);
-      },
-      "path"_a, "joints"_a, "gravity"_a, "dynamics"_a = "auto");
-  m.def("urdf_joint_names", &urdf_joint_names, "path"_a);
-
-  nb::enum_<TermKind>(m, "TermKind")
-      .value("constant", TermKind::Constant)
-      .value("step", TermKind::Step)
-      .value("pulse", TermKind::Pulse)
-      .value("sine", TermKind::Sine)
-      .value("quintic", TermKind::Quintic)
-      .value("table", TermKind::Table)
-      .value("ramp", TermKind::Ramp);
-
-  nb::class_<SignalTerm>(m, "SignalTerm")
-      .def(nb::init<>())
-      .def_rw("kind", &SignalTerm::kind)
-      .def_rw("a", &SignalTerm::a)
-      .def_rw("b", &SignalTerm::b)
-      .def_rw("t0", &SignalTerm::t0)
-      .def_rw("t1", &SignalTerm::t1)
-      .def_rw("f", &SignalTerm::f)
-      .def_rw("phase", &SignalTerm::phase)
-      .def_rw("ramp", &SignalTerm::ramp)
-      .def_rw("ts", &SignalTerm::ts)
-      .def_rw("ys", &SignalTerm::ys);
-
-  nb::class_<Signal>(m, "Signal")
-      .def(nb::init<>())
-      .def("add", &Signal::add, "term"_a)
-      .def_prop_ro("empty", &Signal::empty)
-      .def(
-          "eval",
-          [](const Signal& s, const Vec& t) {
-            Mat out(t.size(), 3);
-            for (int i = 0; i < t.size(); ++i) {
-              const SignalValue v = s.eval(t[i]);
-              out(i, 0) = v.y;
-              out(i, 1) = v.dy;
-              out(i, 2) = v.ddy;
-            }
-            return out;
-          },
-          "t"_a, "Values and first two derivatives at the times t, shape (len(t), 3).");
-
-  nb::class_<DiscreteSS>(m, "DiscreteSS")
-      .def(nb::init<const Eigen::MatrixXd&, const Eigen::VectorXd&, const Eigen::RowVectorXd&,
-                    double>(),
-           "A"_a, "B"_a, "C"_a, "D"_a)
-      .def_prop_ro("order", &DiscreteSS::order)
-      .def("reset", &DiscreteSS::reset)
-      .def("step", &DiscreteSS::step, "u"_a)
-      .def("dc_gain", &DiscreteSS::dc_gain)
-      .def(
-          "filter",
-          [](DiscreteSS& f, const Vec& u) {
-            Vec y(u.size());
-            for (int i = 0; i < u.size(); ++i) y[i] = f.step(u[i]);
-            return y;
-          },
-          "u"_a);
-
+void bind_engine(nb::module_& m) {
   nb::class_<Bus>(m, "Bus")
       .def_ro("n", &Bus::n)
       .def_ro("t", &Bus::t)
@@ -267,9 +118,6 @@ NB_MODULE(_core, m) {
       .def("log_names", &Block::log_names);
 
   nb::class_<OpenLoop, Block>(m, "OpenLoop").def(nb::init<int>(), "n"_a);
-  nb::class_<MotorPD, Block>(m, "MotorPD")
-      .def(nb::init<const Vec&, const Vec&, bool>(), "Kc"_a, "Kd"_a,
-           "use_setpoint_velocity"_a = false);
   nb::class_<CallbackBlock, Block>(m, "CallbackBlock")
       .def(
           "__init__",
@@ -281,23 +129,6 @@ NB_MODULE(_core, m) {
           },
           "n"_a, "fn"_a);
 
-  nb::enum_<FrictionKind>(m, "FrictionKind")
-      .value("none", FrictionKind::None)
-      .value("viscous", FrictionKind::Viscous)
-      .value("coulomb", FrictionKind::Coulomb)
-      .value("stribeck", FrictionKind::Stribeck)
-      .value("lugre", FrictionKind::LuGre);
-  nb::class_<FrictionParams>(m, "FrictionParams")
-      .def(nb::init<>())
-      .def_rw("kind", &FrictionParams::kind)
-      .def_rw("f_v", &FrictionParams::f_v)
-      .def_rw("f_c", &FrictionParams::f_c)
-      .def_rw("f_s", &FrictionParams::f_s)
-      .def_rw("v_s", &FrictionParams::v_s)
-      .def_rw("f_l", &FrictionParams::f_l)
-      .def_rw("sigma0", &FrictionParams::sigma0)
-      .def_rw("sigma1", &FrictionParams::sigma1)
-      .def_rw("v_eps", &FrictionParams::v_eps);
   nb::class_<DriveParams>(m, "DriveParams")
       .def(nb::init<>())
       .def_rw("B", &DriveParams::B)
@@ -313,12 +144,6 @@ NB_MODULE(_core, m) {
       .def_rw("tau_noise", &SensorParams::tau_noise)
       .def_rw("tau_bias", &SensorParams::tau_bias)
       .def_rw("exact_velocity", &SensorParams::exact_velocity);
-  m.def("lugre_static_friction", [](const FrictionParams& p, double v, double tau_s) {
-    // Steady sliding friction of LuGre (dz/dt = 0): -(g(v) sgn v + f_v v).
-    const double g = friction_level(p, v, tau_s);
-    return -(g * (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0)) + p.f_v * v);
-  });
-  m.def("static_friction", &static_friction, "p"_a, "v"_a, "tau_s"_a);
 
   nb::enum_<Integrator>(m, "Integrator")
       .value("rk4", Integrator::RK4)
@@ -427,5 +252,33 @@ NB_MODULE(_core, m) {
           "block sees the real bus: sampled plant state, references and outer "
           "set-points; each figure includes one steady_clock reading, ~20 ns).");
 
-  bind_controllers(m);
+  m.def(
+      "time_block_step",
+      [](Block& block, const Vec& theta, const Vec& tau_s, long calls, bool with_setpoint) {
+        // Wall time [s] of each of `calls` step() calls on a synthetic bus (benchmarks).
+        const int n = block.n();
+        if (theta.size() != n || tau_s.size() != n)
+          throw std::invalid_argument("time_block_step: theta and tau_s need n values");
+        Bus bus;
+        bus.resize(n);
+        bus.y.theta = theta;
+        bus.y.tau_s = tau_s;
+        bus.has_motor_setpoint = with_setpoint;
+        if (!(block.Ts() > 0.0)) block.configure(1.0 / 3000.0);
+        block.reset(bus);
+        std::vector<double> t(static_cast<std::size_t>(calls));
+        {
+          nb::gil_scoped_release r;
+          for (long k = 0; k < calls; ++k) {
+            bus.y.dtheta[0] = 1e-3 * static_cast<double>(k % 7);
+            const auto t0 = std::chrono::steady_clock::now();
+            block.step(bus);
+            const auto t1 = std::chrono::steady_clock::now();
+            t[static_cast<std::size_t>(k)] = std::chrono::duration<double>(t1 - t0).count();
+          }
+        }
+        return t;
+      },
+      "block"_a, "theta"_a, "tau_s"_a, "calls"_a, "with_setpoint"_a = true,
+      "Wall time [s] of each step() of a block on a synthetic bus (for benchmarks).");
 }

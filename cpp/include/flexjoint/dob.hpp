@@ -1,17 +1,14 @@
-// Controllers and observers of Kim & Chung (IROS 2014, motor-side dynamics reshaping with
-// a DOB) and the classic DOB of Lee & Jung (one-wheel robot), as engine blocks.
+// Disturbance observers (DOB) around a controller block, as engine blocks:
 //
-//   GravityCompPD   tau_m = -K_C (theta - theta_d) - K_D dtheta + g(q_d),
-//                   theta_d = q_d + K^-1 g(q_d)                           (Kim & Chung eq. 43)
-//   InertiaReshaping  tau_m = r tau_c + (1 - r) tau_s,  r = B / B_theta     (eq. 42)
-//   MotorDOB        nominal motor  B_n ddtheta_n + D_n dtheta_n + tau_s = tau_c + tau_k,
-//                   tau_m = tau_c + tau_k + tau_a,  tau_a = C(z) e_n,  e_n = theta_n - theta
-//                   (Fig. 3; eqs. 6-8 for tau_k)
-//   ClassicDOB      d_hat = (P_n^-1 Q)(z) y - Q(z) u,  u = v - d_hat        (Lee & Jung Fig. 7)
+//   MotorDOB    Kim & Chung (IROS 2014), motor-side dynamics reshaping: nominal motor
+//               B_n ddtheta_n + D_n dtheta_n + tau_s = tau_c + tau_k,
+//               tau_m = tau_c + tau_k + tau_a,  tau_a = C(z) e_n,  e_n = theta_n - theta
+//               (Fig. 3; eqs. 6-8 for tau_k)
+//   ClassicDOB  Lee & Jung (one-wheel robot): d_hat = (P_n^-1 Q)(z) y - Q(z) u,
+//               u = v - d_hat                                               (Fig. 7)
 //
-// Wrappers (InertiaReshaping, MotorDOB, ClassicDOB) hold the wrapped block and run it at
-// their own tick; its logged signals are appended to theirs as "<inner kind>.<name>".
-// Nothing in step() allocates.
+// Both hold the wrapped block and run it at their own tick; its logged signals are
+// appended to theirs as "<inner kind>.<name>".  Nothing in step() allocates.
 #pragma once
 #include <memory>
 #include <string>
@@ -19,47 +16,8 @@
 
 #include "flexjoint/block.hpp"
 #include "flexjoint/dfilter.hpp"
-#include "flexjoint/link_model.hpp"
 
 namespace flexjoint {
-
-// PD on the motor position plus gravity compensation at the desired link position.
-// Writes the motor set-point for inner/outer-aware blocks: theta_d, dtheta_d = dq_d,
-// ddtheta_d = ddq_d, tau_d = g(q_d), dtau_d = 0, has_motor_setpoint = true.
-class GravityCompPD : public Block {
- public:
-  // Kc [Nm/rad], Kd [Nm s/rad], K joint stiffness [Nm/rad] (> 0), model: link model whose
-  // gravity g(q_d) is used (cloned: the block owns its copy and workspace).
-  GravityCompPD(const Vec& Kc, const Vec& Kd, const Vec& K, const LinkModel& model);
-  std::string kind() const override { return "gravity_comp_pd"; }
-  int n() const override { return static_cast<int>(Kc_.size()); }
-  void reset(const Bus&) override;
-  void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override { return {"theta_d", "g_d", "e_theta"}; }
-  void log(double* out) const override;
-
- private:
-  Vec Kc_, Kd_, K_, g_, theta_d_, e_;
-  std::unique_ptr<LinkModel> model_;
-};
-
-// Inertia reshaping around any motor-level controller producing tau_c on bus.u.
-class InertiaReshaping : public Block {
- public:
-  InertiaReshaping(std::shared_ptr<Block> inner, const Vec& r);
-  std::string kind() const override { return "inertia_reshaping"; }
-  int n() const override { return static_cast<int>(r_.size()); }
-  void configure(double Ts) override;
-  void reset(const Bus& bus) override;
-  void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override;
-  void log(double* out) const override;
-  const std::shared_ptr<Block>& inner() const { return inner_; }
-
- private:
-  std::shared_ptr<Block> inner_;
-  Vec r_, tau_c_;
-};
 
 // Kim & Chung's motor-side DOB (Fig. 3) around any motor-level controller.
 //

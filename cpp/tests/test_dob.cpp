@@ -1,10 +1,12 @@
-// Kim & Chung / Lee & Jung blocks: allocation-free stepping and basic behaviour.
+// Motor-level blocks and disturbance observers (Kim & Chung, Lee & Jung): allocation-free
+// stepping and basic behaviour.
 #include <doctest/doctest.h>
 
 #include <cmath>
 
-#include "flexjoint/controllers.hpp"
-#include "flexjoint/kim.hpp"
+#include "flexjoint/basic_blocks.hpp"
+#include "flexjoint/dob.hpp"
+#include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
 
 long flexjoint_test_alloc_count();  // defined in test_alloc.cpp
@@ -54,7 +56,7 @@ std::unique_ptr<Simulator> planar_sim() {
 
 }  // namespace
 
-TEST_CASE("kim blocks: no heap allocation per step") {
+TEST_CASE("gravity compensation, inertia reshaping, DOBs: no heap allocation per step") {
   auto link = make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81);
   const Vec Kc = Vec::Constant(2, 100.0), Kd = Vec::Constant(2, 10.0), K = Vec::Constant(2, 2000.0);
   for (int variant = 0; variant < 4; ++variant) {

@@ -1,5 +1,5 @@
-// Basic blocks of the engine: open loop, motor-side PD (impedance), and a generic
-// callback block (used by the Python binding for user controllers, the slow path).
+// Basic blocks of the engine: open loop, and a generic callback block (used by the Python
+// binding for user controllers, the slow path).
 #pragma once
 #include <functional>
 
@@ -18,24 +18,6 @@ class OpenLoop : public Block {
 
  private:
   int n_;
-};
-
-// Motor-side PD / impedance:  u = -K_C (theta - theta_d) - K_D (dtheta - dtheta_d) + u_0
-// theta_d is the outer set-point if an outer block wrote one, otherwise q_d (+ K^-1 g
-// handled by the gravity-compensation block of the controllers issue).
-class MotorPD : public Block {
- public:
-  MotorPD(const Vec& Kc, const Vec& Kd, bool use_setpoint_velocity = false);
-  std::string kind() const override { return "motor_pd"; }
-  int n() const override { return static_cast<int>(Kc_.size()); }
-  void reset(const Bus&) override;
-  void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override { return {"e_theta"}; }
-  void log(double* out) const override;
-
- private:
-  Vec Kc_, Kd_, e_;
-  bool use_dsp_;
 };
 
 // Calls a function (t, measurement, bus) -> writes bus.u.  May allocate (slow path).

@@ -1,119 +1,20 @@
-// Kim & Chung / Lee & Jung controllers and observers (see kim.hpp for the equations).
+// Disturbance observers: Kim & Chung's motor-side DOB and Lee & Jung's classic DOB (see
+// dob.hpp for the equations).
+#include "flexjoint/dob.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
-#include "flexjoint/kim.hpp"
+#include "flexjoint/checks.hpp"
 
 namespace flexjoint {
 
-namespace {
+// ---- motor-side DOB -------------------------------------------------------------------
 
-void check_size(const Vec& v, int n, const char* what) {
-  if (v.size() != n)
-    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(n) +
-                                " values, got " + std::to_string(v.size()));
-}
-
-std::shared_ptr<Block> check_inner(std::shared_ptr<Block> b, int n, const char* what) {
-  if (!b) throw std::invalid_argument(std::string(what) + ": null block");
-  if (b->n() != n)
-    throw std::invalid_argument(std::string(what) + ": wrapped block '" + b->kind() + "' has " +
-                                std::to_string(b->n()) + " joints, expected " + std::to_string(n));
-  return b;
-}
-
-std::vector<std::string> with_inner(std::vector<std::string> own, const Block& inner) {
-  for (const auto& s : inner.log_names()) own.push_back(inner.kind() + "." + s);
-  return own;
-}
-
-}  // namespace
-
-// ---------------------------------------------------------------- GravityCompPD ----
-GravityCompPD::GravityCompPD(const Vec& Kc, const Vec& Kd, const Vec& K, const LinkModel& model)
-    : Kc_(Kc), Kd_(Kd), K_(K), model_(model.clone()) {
-  const int n = static_cast<int>(Kc.size());
-  check_size(Kd, n, "gravity_comp_pd.Kd");
-  check_size(K, n, "gravity_comp_pd.K");
-  if (model_->nq() != n) throw std::invalid_argument("gravity_comp_pd.model: wrong joint count");
-  for (int i = 0; i < n; ++i)
-    if (!(K[i] > 0)) throw std::invalid_argument("gravity_comp_pd.K: must be positive");
-  g_.setZero(n);
-  theta_d_.setZero(n);
-  e_.setZero(n);
-}
-
-void GravityCompPD::reset(const Bus&) {
-  g_.setZero();
-  theta_d_.setZero();
-  e_.setZero();
-}
-
-void GravityCompPD::step(Bus& bus) {
-  model_->gravity(bus.q_d, g_);
-  for (int i = 0; i < Kc_.size(); ++i) {
-    // eq. 43: theta_d = q_d + K^-1 g(q_d); the gravity set-point is held constant
-    bus.write_motor_setpoint(i, K_[i], g_[i], 0.0, 0.0);
-    theta_d_[i] = bus.theta_d[i];
-    e_[i] = bus.y.theta[i] - theta_d_[i];
-    bus.u[i] = -Kc_[i] * e_[i] - Kd_[i] * bus.y.dtheta[i] + g_[i];
-  }
-}
-
-void GravityCompPD::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = theta_d_[i];
-    out[n + i] = g_[i];
-    out[2 * n + i] = e_[i];
-  }
-}
-
-// ------------------------------------------------------------- InertiaReshaping ----
-InertiaReshaping::InertiaReshaping(std::shared_ptr<Block> inner, const Vec& r)
-    : inner_(check_inner(std::move(inner), static_cast<int>(r.size()), "inertia_reshaping")),
-      r_(r) {
-  for (int i = 0; i < r.size(); ++i)
-    if (!(r[i] > 0)) throw std::invalid_argument("inertia_reshaping.r: must be positive");
-  tau_c_.setZero(r.size());
-}
-
-void InertiaReshaping::configure(double Ts) {
-  Block::configure(Ts);
-  inner_->configure(Ts);
-}
-
-void InertiaReshaping::reset(const Bus& bus) {
-  inner_->reset(bus);
-  tau_c_.setZero();
-}
-
-void InertiaReshaping::step(Bus& bus) {
-  inner_->step(bus);
-  for (int i = 0; i < r_.size(); ++i) {
-    tau_c_[i] = bus.u[i];
-    bus.u[i] = r_[i] * tau_c_[i] + (1.0 - r_[i]) * bus.y.tau_s[i];
-  }
-}
-
-std::vector<std::string> InertiaReshaping::log_names() const {
-  return with_inner({"tau_c", "r"}, *inner_);
-}
-
-void InertiaReshaping::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = tau_c_[i];
-    out[n + i] = r_[i];
-  }
-  inner_->log(out + 2 * n);
-}
-
-// --------------------------------------------------------------------- MotorDOB ----
 MotorDOB::MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn,
                    std::vector<DiscreteSS> C0, const Vec& c1, bool estimated_feedback,
                    const Vec& passivity_eps)
-    : inner_(check_inner(std::move(inner), static_cast<int>(Bn.size()), "motor_dob")),
+    : inner_(check_wrapped(std::move(inner), static_cast<int>(Bn.size()), "motor_dob")),
       Bn_(Bn),
       Dn_(Dn),
       c1_(c1),
@@ -219,10 +120,11 @@ void MotorDOB::log(double* out) const {
   inner_->log(out + 6 * n);
 }
 
-// ------------------------------------------------------------------- ClassicDOB ----
+// ---- classic DOB ----------------------------------------------------------------------
+
 ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
                        std::vector<DiscreteSS> q, bool measure_link)
-    : outer_(check_inner(std::move(outer), static_cast<int>(pn_inv_q.size()), "classic_dob")),
+    : outer_(check_wrapped(std::move(outer), static_cast<int>(pn_inv_q.size()), "classic_dob")),
       pnq_(std::move(pn_inv_q)),
       q_(std::move(q)),
       link_(measure_link) {

@@ -1,26 +1,18 @@
-// Binding of the Kim & Chung / Lee & Jung blocks (kim.hpp).  Validation with readable
-// messages happens in flexjoint.sim.controllers; the checks here are a safety net.
+// Binding of the disturbance observers (dob.hpp).  Validation with readable messages
+// happens in flexjoint.sim.controllers.dob; the checks here are a safety net.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
-#include "flexjoint/kim.hpp"
+#include "bind.hpp"
+#include "flexjoint/dob.hpp"
 
-namespace nb = nanobind;
 using namespace nb::literals;
 using namespace flexjoint;
 
-void bind_kim(nb::module_& m) {
-  nb::class_<GravityCompPD, Block>(m, "GravityCompPD")
-      .def(nb::init<const Vec&, const Vec&, const Vec&, const LinkModel&>(), "Kc"_a, "Kd"_a, "K"_a,
-           "model"_a,
-           "tau_m = -Kc (theta - theta_d) - Kd dtheta + g(q_d), theta_d = q_d + K^-1 g(q_d).");
-  nb::class_<InertiaReshaping, Block>(m, "InertiaReshaping")
-      .def(nb::init<std::shared_ptr<Block>, const Vec&>(), "inner"_a, "r"_a,
-           "tau_m = r tau_c + (1 - r) tau_s, r = B / B_theta.")
-      .def_prop_ro("inner", &InertiaReshaping::inner);
+void bind_dob(nb::module_& m) {
   nb::class_<MotorDOB, Block>(m, "MotorDOB")
       .def(nb::init<std::shared_ptr<Block>, const Vec&, const Vec&, std::vector<DiscreteSS>,
                     const Vec&, bool, const Vec&>(),

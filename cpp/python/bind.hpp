@@ -1,0 +1,17 @@
+// Internal header of the binding units of flexjoint._core: one unit per header of the
+// core (bind_<concept>.cpp defines bind_<concept>(m)); module.cpp calls them in an order
+// where every base class is registered before the classes derived from it.
+#pragma once
+#include <nanobind/nanobind.h>
+
+namespace nb = nanobind;
+
+void bind_link_model(nb::module_& m);             // link_model.hpp
+void bind_signal(nb::module_& m);                 // signal.hpp
+void bind_dfilter(nb::module_& m);                // dfilter.hpp
+void bind_friction(nb::module_& m);               // friction.hpp
+void bind_engine(nb::module_& m);                 // block.hpp, basic_blocks.hpp, simulator.hpp
+void bind_friction_compensation(nb::module_& m);  // friction_compensation.hpp
+void bind_motor_controllers(nb::module_& m);      // motor_controllers.hpp
+void bind_dob(nb::module_& m);                    // dob.hpp
+void bind_cascade(nb::module_& m);                // cascade.hpp

@@ -1,0 +1,46 @@
+// The bus of the blocks (see block.hpp).
+#include "flexjoint/block.hpp"
+
+namespace flexjoint {
+
+void Measurement::resize(int n) {
+  for (Vec* v : {&theta, &dtheta, &q, &dq, &tau_s, &dtau_s}) v->setZero(n);
+}
+
+void Bus::resize(int n_) {
+  n = n_;
+  t = 0.0;
+  has_motor_setpoint = false;
+  y.resize(n);
+  for (Vec* v : {&q_d, &dq_d, &ddq_d, &theta_d, &dtheta_d, &ddtheta_d, &tau_d, &dtau_d, &u, &u_ff})
+    v->setZero(n);
+}
+
+// ---- set-point source -----------------------------------------------------------------
+
+void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
+                         double& td, double& dtd) const {
+  if (!bus.has_motor_setpoint) {
+    th = bus.q_d[i];
+    dth = bus.dq_d[i];
+    ddth = bus.ddq_d[i];
+    td = 0.0;
+    dtd = 0.0;
+    return;
+  }
+  // time since the outer block's last tick (both blocks start at t = 0)
+  const double dt =
+      (extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
+  th = bus.theta_d[i] + bus.dtheta_d[i] * dt;
+  dth = bus.dtheta_d[i] + bus.ddtheta_d[i] * dt;
+  ddth = bus.ddtheta_d[i];
+  td = bus.tau_d[i] + bus.dtau_d[i] * dt;
+  dtd = bus.dtau_d[i];
+}
+
+std::vector<std::string> with_inner(std::vector<std::string> own, const Block& inner) {
+  for (const auto& s : inner.log_names()) own.push_back(inner.kind() + "." + s);
+  return own;
+}
+
+}  // namespace flexjoint

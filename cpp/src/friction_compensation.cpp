@@ -1,0 +1,73 @@
+// Friction compensation of the motor-level blocks (see friction_compensation.hpp).
+#include "flexjoint/friction_compensation.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "flexjoint/checks.hpp"
+
+namespace flexjoint {
+
+// ---- LuGre compensation -------------------------------------------------------------
+
+LuGreCompensator::LuGreCompensator(std::vector<FrictionParams> params) : p_(std::move(params)) {
+  if (p_.empty()) throw std::invalid_argument("lugre compensation: no friction parameters");
+  z_.setZero(static_cast<int>(p_.size()));
+}
+
+void LuGreCompensator::estimate(const Bus& bus, Vec& fhat) {
+  for (int i = 0; i < n(); ++i) {
+    const FrictionParams& f = p_[i];
+    const double v = bus.y.dtheta[i];
+    const double ts = bus.y.tau_s[i];
+    if (f.kind == FrictionKind::LuGre) {
+      const double a = lugre_rate(f, v, ts);
+      const double zdot = v - a * z_[i];
+      fhat[i] = -(f.sigma0 * z_[i] + f.sigma1 * zdot + f.f_v * v);
+      // exact solution of dz/dt = v - a z over one tick with v, tau_s held
+      if (a * Ts_ > 1e-12) {
+        const double zss = v / a;
+        z_[i] = zss + (z_[i] - zss) * std::exp(-a * Ts_);
+      } else {
+        z_[i] += v * Ts_;
+      }
+    } else {
+      fhat[i] = static_friction(f, v, ts);
+    }
+  }
+}
+
+// ---- friction observer --------------------------------------------------------------
+
+FrictionObserver::FrictionObserver(const Vec& Bn, const Vec& L) : Bn_(Bn), L_(L) {
+  if (Bn.size() == 0) throw std::invalid_argument("friction observer: no joints");
+  check_size(L, static_cast<int>(Bn.size()), "friction observer L");
+  for (int i = 0; i < Bn.size(); ++i)
+    if (!(Bn[i] > 0.0) || !(L[i] > 0.0))
+      throw std::invalid_argument("friction observer: Bn and L must be positive");
+  I_.setZero(Bn.size());
+  r_.setZero(Bn.size());
+}
+
+void FrictionObserver::reset() {
+  I_.setZero();
+  r_.setZero();
+  started_ = false;
+}
+
+void FrictionObserver::estimate(const Bus& bus, Vec& fhat) {
+  if (!started_) {
+    for (int i = 0; i < n(); ++i) I_[i] = Bn_[i] * bus.y.dtheta[i];
+    started_ = true;
+  }
+  for (int i = 0; i < n(); ++i) {
+    r_[i] = L_[i] * (Bn_[i] * bus.y.dtheta[i] - I_[i]);
+    fhat[i] = r_[i];
+  }
+}
+
+void FrictionObserver::applied(const Bus& bus, const Vec& u) {
+  for (int i = 0; i < n(); ++i) I_[i] += Ts_ * (u[i] - bus.y.tau_s[i] + r_[i]);
+}
+
+}  // namespace flexjoint

@@ -1,0 +1,172 @@
+// Motor-level controllers (see motor_controllers.hpp for the laws).
+#include "flexjoint/motor_controllers.hpp"
+
+#include <stdexcept>
+
+#include "flexjoint/checks.hpp"
+
+namespace flexjoint {
+
+// ---- motor PD -------------------------------------------------------------------------
+
+MotorPD::MotorPD(const Vec& Kc, const Vec& Kd, bool use_setpoint_velocity)
+    : Kc_(Kc), Kd_(Kd), use_dsp_(use_setpoint_velocity) {
+  if (Kc.size() != Kd.size()) throw std::invalid_argument("motor_pd: Kc and Kd sizes differ");
+  e_.setZero(Kc.size());
+}
+
+void MotorPD::reset(const Bus&) { e_.setZero(); }
+
+void MotorPD::step(Bus& bus) {
+  const Vec& th_d = bus.has_motor_setpoint ? bus.theta_d : bus.q_d;
+  const Vec& dth_d = bus.has_motor_setpoint ? bus.dtheta_d : bus.dq_d;
+  for (int i = 0; i < Kc_.size(); ++i) {
+    e_[i] = bus.y.theta[i] - th_d[i];
+    const double de = bus.y.dtheta[i] - (use_dsp_ ? dth_d[i] : 0.0);
+    bus.u[i] = -Kc_[i] * e_[i] - Kd_[i] * de;
+  }
+}
+
+void MotorPD::log(double* out) const {
+  for (int i = 0; i < Kc_.size(); ++i) out[i] = e_[i];
+}
+
+// ---- gravity compensation -------------------------------------------------------------
+
+GravityCompPD::GravityCompPD(const Vec& Kc, const Vec& Kd, const Vec& K, const LinkModel& model)
+    : Kc_(Kc), Kd_(Kd), K_(K), model_(model.clone()) {
+  const int n = static_cast<int>(Kc.size());
+  check_size(Kd, n, "gravity_comp_pd.Kd");
+  check_size(K, n, "gravity_comp_pd.K");
+  if (model_->nq() != n) throw std::invalid_argument("gravity_comp_pd.model: wrong joint count");
+  for (int i = 0; i < n; ++i)
+    if (!(K[i] > 0)) throw std::invalid_argument("gravity_comp_pd.K: must be positive");
+  g_.setZero(n);
+  theta_d_.setZero(n);
+  e_.setZero(n);
+}
+
+void GravityCompPD::reset(const Bus&) {
+  g_.setZero();
+  theta_d_.setZero();
+  e_.setZero();
+}
+
+void GravityCompPD::step(Bus& bus) {
+  model_->gravity(bus.q_d, g_);
+  for (int i = 0; i < Kc_.size(); ++i) {
+    // eq. 43: theta_d = q_d + K^-1 g(q_d); the gravity set-point is held constant
+    bus.write_motor_setpoint(i, K_[i], g_[i], 0.0, 0.0);
+    theta_d_[i] = bus.theta_d[i];
+    e_[i] = bus.y.theta[i] - theta_d_[i];
+    bus.u[i] = -Kc_[i] * e_[i] - Kd_[i] * bus.y.dtheta[i] + g_[i];
+  }
+}
+
+void GravityCompPD::log(double* out) const {
+  const int n = this->n();
+  for (int i = 0; i < n; ++i) {
+    out[i] = theta_d_[i];
+    out[n + i] = g_[i];
+    out[2 * n + i] = e_[i];
+  }
+}
+
+// ---- inertia reshaping ----------------------------------------------------------------
+
+InertiaReshaping::InertiaReshaping(std::shared_ptr<Block> inner, const Vec& r)
+    : inner_(check_wrapped(std::move(inner), static_cast<int>(r.size()), "inertia_reshaping")),
+      r_(r) {
+  for (int i = 0; i < r.size(); ++i)
+    if (!(r[i] > 0)) throw std::invalid_argument("inertia_reshaping.r: must be positive");
+  tau_c_.setZero(r.size());
+}
+
+void InertiaReshaping::configure(double Ts) {
+  Block::configure(Ts);
+  inner_->configure(Ts);
+}
+
+void InertiaReshaping::reset(const Bus& bus) {
+  inner_->reset(bus);
+  tau_c_.setZero();
+}
+
+void InertiaReshaping::step(Bus& bus) {
+  inner_->step(bus);
+  for (int i = 0; i < r_.size(); ++i) {
+    tau_c_[i] = bus.u[i];
+    bus.u[i] = r_[i] * tau_c_[i] + (1.0 - r_[i]) * bus.y.tau_s[i];
+  }
+}
+
+std::vector<std::string> InertiaReshaping::log_names() const {
+  return with_inner({"tau_c", "r"}, *inner_);
+}
+
+void InertiaReshaping::log(double* out) const {
+  const int n = this->n();
+  for (int i = 0; i < n; ++i) {
+    out[i] = tau_c_[i];
+    out[n + i] = r_[i];
+  }
+  inner_->log(out + 2 * n);
+}
+
+// ---- motor PID ------------------------------------------------------------------------
+
+MotorPID::MotorPID(const Vec& KP, const Vec& KI, const Vec& KD, bool torque_feedforward,
+                   int hold_ticks, std::shared_ptr<FrictionCompensator> friction)
+    : KP_(KP), KI_(KI), KD_(KD), ff_(torque_feedforward), fric_(std::move(friction)) {
+  const int n = static_cast<int>(KP.size());
+  if (n == 0) throw std::invalid_argument("motor pid: no joints");
+  check_size(KI, n, "motor pid KI");
+  check_size(KD, n, "motor pid KD");
+  if (fric_ && fric_->n() != n)
+    throw std::invalid_argument("motor pid: friction compensation has the wrong joint count");
+  if (hold_ticks < 1) throw std::invalid_argument("motor pid: hold_ticks must be >= 1");
+  sp_.hold_ticks = hold_ticks;
+  for (Vec* v : {&e_, &xi_, &fhat_, &thd_}) v->setZero(n);
+}
+
+void MotorPID::configure(double Ts) {
+  Block::configure(Ts);
+  if (fric_) fric_->configure(Ts);
+}
+
+void MotorPID::reset(const Bus&) {
+  for (Vec* v : {&e_, &xi_, &fhat_, &thd_}) v->setZero();
+  sp_.tick = 0;
+  if (fric_) fric_->reset();
+}
+
+void MotorPID::step(Bus& bus) {
+  const int n = this->n();
+  if (fric_) fric_->estimate(bus, fhat_);
+  for (int i = 0; i < n; ++i) {
+    double th, dth, ddth, td, dtd;
+    sp_.get(bus, i, Ts_, th, dth, ddth, td, dtd);
+    const double e = th - bus.y.theta[i];
+    const double de = dth - bus.y.dtheta[i];
+    double u = (ff_ ? td : 0.0) + KP_[i] * e + KD_[i] * de + KI_[i] * xi_[i];
+    xi_[i] += Ts_ * e;
+    if (fric_) u -= fhat_[i];
+    bus.u[i] = u;
+    e_[i] = e;
+    thd_[i] = th;
+  }
+  if (fric_) fric_->applied(bus, bus.u);
+  ++sp_.tick;
+}
+
+void MotorPID::log(double* out) const {
+  const int n = this->n();
+  for (int i = 0; i < n; ++i) {
+    out[i] = e_[i];
+    out[n + i] = xi_[i];
+    out[2 * n + i] = fhat_[i];
+    out[3 * n + i] = thd_[i];
+  }
+}
+
+}  // namespace flexjoint
