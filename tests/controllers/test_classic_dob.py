@@ -60,7 +60,7 @@ def test_matches_python_control_closed_loop(method, mn):
     Jt = J + BM
     Pn = control.tf([1.0], [Jt, 0.0, 0.0])
     Q = binomial_q(mn[0], mn[1], 0.2)
-    spec = ClassicDOB(MotorPD(Kp, Kd, rate_hz=1 / TS), Pn=Pn, Q=Q, method=method)
+    spec = ClassicDOB(outer=MotorPD(Kc=Kp, Kd=Kd, rate_hz=1 / TS), Pn=Pn, Q=Q, method=method)
     pq, qz = spec.filters
     T = 3.0
     N = int(round(T / TS)) + 1
@@ -89,7 +89,7 @@ def test_one_wheel_robot_rejects_sinusoidal_disturbance():
     # 0.01 < tau < 1.13 s): |1 - Q20| = 0.31, |1 - Q31| = 0.07 at j pi.
     stick = InvertedStick.one_wheel()
     robot = FlexibleJointRobot(stick, stiff_drive(stick.inertia))
-    pd = MotorPD(150.0, 30.0, rate_hz=1 / TS)
+    pd = MotorPD(Kc=150.0, Kd=30.0, rate_hz=1 / TS)
     Pn = control.tf([0.095], [1.0, 0.0, -5.57])
     dist = Sine(5.0, 0.5)
     base = simulate(robot, pd, 10.0, external_torque_link=dist, log_every=100)
@@ -97,7 +97,7 @@ def test_one_wheel_robot_rejects_sinusoidal_disturbance():
     rms_pd = np.sqrt(np.mean(base.q[w, 0] ** 2))
     ratio = {}
     for mn in ((2, 0), (3, 1)):
-        spec = ClassicDOB(pd, Pn=Pn, Q=binomial_q(mn[0], mn[1], 0.05))
+        spec = ClassicDOB(outer=pd, Pn=Pn, Q=binomial_q(mn[0], mn[1], 0.05))
         r = simulate(robot, spec, 10.0, external_torque_link=dist, log_every=100)
         ratio[mn] = np.sqrt(np.mean(r.q[w, 0] ** 2)) / rms_pd
         assert set(r.signals) >= {"0.classic_dob.d_hat", "0.classic_dob.v", "0.classic_dob.y"}
@@ -106,16 +106,16 @@ def test_one_wheel_robot_rejects_sinusoidal_disturbance():
 
 def test_given_discrete_filters_equal_designed_ones():
     Pn = control.tf([1.0], [10.51, 0.0, 0.0])
-    a = ClassicDOB(MotorPD(200.0, 40.0, rate_hz=100.0), Pn=Pn, Q=binomial_q(2, 0, 0.2))
+    a = ClassicDOB(outer=MotorPD(Kc=200.0, Kd=40.0, rate_hz=100.0), Pn=Pn, Q=binomial_q(2, 0, 0.2))
     pq, qz = a.filters
-    b = ClassicDOB(MotorPD(200.0, 40.0, rate_hz=100.0), pn_inv_q_z=pq, q_z=qz)
+    b = ClassicDOB(outer=MotorPD(Kc=200.0, Kd=40.0, rate_hz=100.0), pn_inv_q_z=pq, q_z=qz)
     robot = FlexibleJointRobot(InertiaLinks((10.5,)), stiff_drive(10.5))
     ra = simulate(robot, a, 1.0, reference=Step(0.1), log_every=100)
     rb = simulate(robot, b, 1.0, reference=Step(0.1), log_every=100)
     assert np.array_equal(ra.q, rb.q)
 
 
-PD100 = MotorPD(200.0, 40.0, rate_hz=100.0)
+PD100 = MotorPD(Kc=200.0, Kd=40.0, rate_hz=100.0)
 PN = control.tf([1.0], [10.5, 0.0, 0.0])
 Q20 = binomial_q(2, 0, 0.2)
 
@@ -138,7 +138,7 @@ Q20 = binomial_q(2, 0, 0.2)
 ])
 def test_bad_input_names_the_field(kw, field):
     with pytest.raises(ParameterError) as e:
-        ClassicDOB(PD100, **kw)
+        ClassicDOB(outer=PD100, **kw)
     msg = str(e.value)
     assert msg.startswith(field), msg
     assert "\n" not in msg
@@ -146,7 +146,7 @@ def test_bad_input_names_the_field(kw, field):
 
 def test_continuous_input_with_unspecified_period_is_rejected():
     with pytest.raises(ParameterError) as e:
-        ClassicDOB(PD100, Pn=control.tf([1.0], [10.5, 0.0, 0.0], True), Q=Q20)
+        ClassicDOB(outer=PD100, Pn=control.tf([1.0], [10.5, 0.0, 0.0], True), Q=Q20)
     msg = str(e.value)
     assert msg.startswith("classic_dob.Pn:") and "continuous-time" in msg, msg
 
@@ -157,7 +157,7 @@ def test_direct_filter_with_unspecified_period_is_rejected(bad):
               q_z=control.tf([0.5], [1.0, -0.5], 0.01))
     kw[bad] = control.tf(kw[bad].num[0][0], kw[bad].den[0][0], True)
     with pytest.raises(ParameterError) as e:
-        ClassicDOB(PD100, **kw)
+        ClassicDOB(outer=PD100, **kw)
     msg = str(e.value)
     assert msg.startswith(f"classic_dob.{bad}:"), msg
     assert "sample period" in msg and "dt = 0" not in msg, msg

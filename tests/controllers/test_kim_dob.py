@@ -24,7 +24,7 @@ from kim_reference import closed_loop_response, motor_dob_controller, plant_1dof
 
 B, J, K, FV, TS = 2.3, 1.0, 2e4, 0.01, 0.002
 D = Drive.damping_for_ratio(0.08, B, K, J)  # ~8 % joint damping (SPEC notes)
-PD = MotorPD(50.0, 5.0, rate_hz=500.0)
+PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0)
 
 
 def linear_robot(fv=FV):
@@ -38,7 +38,7 @@ def test_matches_python_control_closed_loop(order, feedback):
     N = int(round(T / TS)) + 1
     r = np.full(N, 0.1)
     d = np.where(np.arange(N) * TS >= 1.0 - 1e-12, 1.0, 0.0)
-    spec = MotorDOB(PD, Bn=B, Dn=FV, order=order, feedback=feedback)
+    spec = MotorDOB(inner=PD, Bn=B, Dn=FV, order=order, feedback=feedback)
     c1, C0z = spec.inner_controllers()[0]
     ctrl = motor_dob_controller(50.0, 5.0, B, FV, c1, C0z, TS, feedback == "estimated")
     ref = closed_loop_response(plant_1dof(B, K, D, J, FV, TS), ctrl, r, d,
@@ -64,10 +64,10 @@ def test_perfect_nominal_model_leaves_response_unchanged():
     ref = Quintic(0.0, 1.0, 0.0, 0.2)
     errs = {}
     for rate in (500.0, 1000.0):
-        pd = MotorPD(50.0, 5.0, rate_hz=rate)
+        pd = MotorPD(Kc=50.0, Kd=5.0, rate_hz=rate)
         r0 = simulate(linear_robot(), pd, 3.0, reference=ref, log_every=10)
         for order in ("1", "3-2"):
-            r1 = simulate(linear_robot(), MotorDOB(pd, Bn=B, Dn=FV, order=order), 3.0,
+            r1 = simulate(linear_robot(), MotorDOB(inner=pd, Bn=B, Dn=FV, order=order), 3.0,
                           reference=ref, log_every=10)
             errs[rate, order] = np.max(np.abs(r1.theta - r0.theta))
             assert np.max(np.abs(r1.q - r0.q)) < 1e-3 * 0.2
@@ -82,7 +82,7 @@ def test_constant_disturbance_rejected_by_3_2_offset_with_1st():
     robot = linear_robot(fv)
     out = {}
     for order in ("1", "3-2"):
-        spec = MotorDOB(PD, Bn=B, Dn=fv, order=order, tau=tau)
+        spec = MotorDOB(inner=PD, Bn=B, Dn=fv, order=order, tau=tau)
         r = simulate(robot, spec, 6.0, external_torque_motor=Step(d, t0=0.5), log_every=20)
         out[order] = r.signal("e_n")[-1, 0]
         assert abs(r.theta[-1, 0] - r.signal("theta_n")[-1, 0] + out[order]) < 1e-12
@@ -108,7 +108,7 @@ def run_testbed(spec, T=20.0):
 
 
 def test_testbed_dob_realises_50_nm_per_rad_and_follows_nominal():
-    r = run_testbed(MotorDOB(PD, Bn=B, Dn=FV, order="3-2", tau=0.01))
+    r = run_testbed(MotorDOB(inner=PD, Bn=B, Dn=FV, order="3-2", tau=0.01))
     i = np.searchsorted(r.t, 9.9)
     stiffness = 15.0 / r.theta[i, 0]
     assert abs(stiffness - 50.0) < 1.0, stiffness
@@ -123,7 +123,7 @@ def test_testbed_dob_realises_50_nm_per_rad_and_follows_nominal():
 def test_testbed_measured_feedback_does_not_converge(order, min_ratio):
     rng = {}
     for fb in ("estimated", "measured"):
-        r = run_testbed(MotorDOB(PD, Bn=B, Dn=FV, order=order, tau=0.01, feedback=fb))
+        r = run_testbed(MotorDOB(inner=PD, Bn=B, Dn=FV, order=order, tau=0.01, feedback=fb))
         last = r.t > 18.0
         rng[fb] = (np.ptp(r.signal("e_n")[last, 0]), np.ptp(r.signal("theta_n")[last, 0]))
     # estimated: theta_n and e_n have settled (1st order: to an offset)
@@ -135,11 +135,11 @@ def test_testbed_measured_feedback_does_not_converge(order, min_ratio):
 
 # ------------------------------------------------------------------------ passivity term
 def test_passivity_term_satisfies_eq6_when_active():
-    spec = MotorDOB(PD, Bn=B, Dn=FV, order="3-2", passivity_epsilon=1e-3)
+    spec = MotorDOB(inner=PD, Bn=B, Dn=FV, order="3-2", passivity_epsilon=1e-3)
     r = run_testbed(spec, T=8.0)
     tk = r.signal("tau_k")[:, 0]
     assert np.any(tk != 0.0) and np.all(np.isfinite(tk))
-    zero = run_testbed(MotorDOB(PD, Bn=B, Dn=FV, order="3-2"), T=8.0)
+    zero = run_testbed(MotorDOB(inner=PD, Bn=B, Dn=FV, order="3-2"), T=8.0)
     assert np.all(zero.signal("tau_k") == 0.0)
 
 
@@ -162,15 +162,15 @@ def test_bad_input_names_the_field(kw, field):
     args = dict(Bn=B, Dn=FV)
     args.update(kw)
     with pytest.raises(ParameterError) as e:
-        MotorDOB(PD, **args)
+        MotorDOB(inner=PD, **args)
     assert str(e.value).startswith(field + ":"), str(e.value)
     assert "\n" not in str(e.value)
 
 
 def test_bad_inner_and_size():
     with pytest.raises(ParameterError, match="^motor_dob.inner:"):
-        MotorDOB("pd", Bn=B)
-    spec = MotorDOB(PD, Bn=[B, B, B], Dn=FV)
+        MotorDOB(inner="pd", Bn=B)
+    spec = MotorDOB(inner=PD, Bn=[B, B, B], Dn=FV)
     with pytest.raises(ParameterError, match="^motor_dob.Bn:"):
         simulate(linear_robot(), spec, 0.1)
 
@@ -178,9 +178,9 @@ def test_bad_inner_and_size():
 def test_designed_q_and_given_c_equal_the_order_design():
     from flexjoint.design.qfilter import kim_inner_controller, kim_q
 
-    a = MotorDOB(PD, Bn=B, Dn=FV, order="3-1", tau=0.02)
-    b = MotorDOB(PD, Bn=B, Dn=FV, q=kim_q("3-1", 0.02, B, FV))
-    c = MotorDOB(PD, Bn=B, Dn=FV, c=kim_inner_controller("3-1", 0.02, B, FV))
+    a = MotorDOB(inner=PD, Bn=B, Dn=FV, order="3-1", tau=0.02)
+    b = MotorDOB(inner=PD, Bn=B, Dn=FV, q=kim_q("3-1", 0.02, B, FV))
+    c = MotorDOB(inner=PD, Bn=B, Dn=FV, c=kim_inner_controller("3-1", 0.02, B, FV))
     ra, rb, rc = (simulate(linear_robot(), s, 1.0, reference=Step(0.1), log_every=20)
                   for s in (a, b, c))
     assert np.max(np.abs(ra.theta - rc.theta)) == 0.0
@@ -195,7 +195,7 @@ def test_discrete_system_without_period_is_rejected(field, sys):
     # python-control's dt=True means "discrete, period unspecified": not continuous, so it
     # must not be discretised a second time
     with pytest.raises(ParameterError) as e:
-        MotorDOB(PD, Bn=B, Dn=FV, **{field: sys})
+        MotorDOB(inner=PD, Bn=B, Dn=FV, **{field: sys})
     msg = str(e.value)
     assert msg.startswith(f"motor_dob.{field}:") and "continuous-time" in msg, msg
     assert "\n" not in msg

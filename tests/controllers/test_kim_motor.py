@@ -17,7 +17,7 @@ from kim_reference import closed_loop_response, pd_controller, plant_1dof
 
 B, J, K, FV, TS = 2.3, 1.0, 2e4, 0.01, 0.002
 D = Drive.damping_for_ratio(0.08, B, K, J)
-PD = MotorPD(50.0, 5.0, rate_hz=500.0)
+PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0)
 
 
 def linear_robot():
@@ -25,9 +25,9 @@ def linear_robot():
 
 
 @pytest.mark.parametrize("spec,r_factor", [
-    (GravityCompPD(50.0, 5.0), 1.0),  # no gravity: the motor PD
-    (InertiaReshaping(PD, B_theta=B / 4), 4.0),
-    (InertiaReshaping(GravityCompPD(50.0, 5.0), B_theta=B / 2), 2.0),
+    (GravityCompPD(Kc=50.0, Kd=5.0), 1.0),  # no gravity: the motor PD
+    (InertiaReshaping(inner=PD, B_theta=B / 4), 4.0),
+    (InertiaReshaping(inner=GravityCompPD(Kc=50.0, Kd=5.0), B_theta=B / 2), 2.0),
 ])
 def test_matches_python_control_closed_loop(spec, r_factor):
     T = 2.0
@@ -44,7 +44,7 @@ def test_matches_python_control_closed_loop(spec, r_factor):
 
 
 def test_inertia_reshaping_logs_tau_c_and_r():
-    res = simulate(linear_robot(), InertiaReshaping(PD, B_theta=B / 4), 0.5,
+    res = simulate(linear_robot(), InertiaReshaping(inner=PD, B_theta=B / 4), 0.5,
                    reference=Step(0.1), log_every=20)
     assert np.all(res.signal("r") == 4.0)
     tau_c = res.signal("tau_c")[:, 0]
@@ -58,7 +58,7 @@ def test_testbed_inertia_reshaping_realises_about_60():
                         f_v=FV)
     robot = FlexibleJointRobot(InertiaLinks((J,)), Drive(B=B, K=K, D=D), fr)
     load = Ramp(10.0, 5.0) + Ramp(-10.0, 6.5)  # +15 Nm on the link, ramped over 1.5 s
-    r = simulate(robot, InertiaReshaping(PD, B_theta=B / 4), 10.0,
+    r = simulate(robot, InertiaReshaping(inner=PD, B_theta=B / 4), 10.0,
                  external_torque_link=load, log_every=20)
     stiffness = 15.0 / r.theta[np.searchsorted(r.t, 9.9), 0]
     # friction / r = 12 / 4 Nm still opposes the load: K_real = 15 / ((15 - 3) / 50) = 62.5
@@ -71,7 +71,7 @@ def test_gravity_comp_pd_planar_arm_converges_to_qd():
     drive = Drive(B=0.5, K=2000.0, D=Drive.damping_for_ratio(0.1, 0.5, 2000.0, 0.1))
     robot = FlexibleJointRobot(arm, drive, Friction.viscous(0.5))
     qd = np.array([0.2, 0.0])
-    r = simulate(robot, GravityCompPD(100.0, 10.0), 6.0, reference=[Step(0.2), Step(0.0)],
+    r = simulate(robot, GravityCompPD(Kc=100.0, Kd=10.0), 6.0, reference=[Step(0.2), Step(0.0)],
                  q0=[0.0, 0.0], log_every=50)
     assert np.max(np.abs(r.q[-1] - qd)) < 1e-5
     theta_d = qd + arm.gravity(qd) / 2000.0
@@ -83,7 +83,7 @@ def test_gravity_comp_pd_planar_arm_converges_to_qd():
 def test_gravity_comp_pd_wrong_model_leaves_error():
     robot = FlexibleJointRobot(PlanarArm2(), Drive(B=0.5, K=2000.0, D=10.0),
                                Friction.viscous(0.5))
-    wrong = GravityCompPD(100.0, 10.0, model=PlanarArm2(m2=0.5))
+    wrong = GravityCompPD(Kc=100.0, Kd=10.0, model=PlanarArm2(m2=0.5))
     r = simulate(robot, wrong, 6.0, reference=[Step(0.2), Step(0.0)], log_every=50)
     assert np.max(np.abs(r.q[-1] - [0.2, 0.0])) > 1e-3
 
@@ -92,15 +92,15 @@ def test_gravity_comp_pd_wrong_model_leaves_error():
 def panda_specs():
     import control as ct
 
-    gc = GravityCompPD(200.0, 20.0, rate_hz=1000.0)
+    gc = GravityCompPD(Kc=200.0, Kd=20.0, rate_hz=1000.0)
     pn = ct.tf([1.0], [1.0, 0.0, 0.0])
     return {
         "gravity_comp_pd": gc,
-        "inertia_reshaping": InertiaReshaping(gc, B_theta=0.25),
-        "motor_dob_estimated": MotorDOB(gc, Bn=0.5, Dn=2.0, order="3-2", tau=0.01),
-        "motor_dob_measured": MotorDOB(gc, Bn=0.5, Dn=2.0, order="3-1", tau=0.01,
+        "inertia_reshaping": InertiaReshaping(inner=gc, B_theta=0.25),
+        "motor_dob_estimated": MotorDOB(inner=gc, Bn=0.5, Dn=2.0, order="3-2", tau=0.01),
+        "motor_dob_measured": MotorDOB(inner=gc, Bn=0.5, Dn=2.0, order="3-1", tau=0.01,
                                        feedback="measured"),
-        "classic_dob": ClassicDOB(gc, Pn=pn, Q=ct.tf([1.0], [0.01**2, 2 * 0.01, 1.0]),
+        "classic_dob": ClassicDOB(outer=gc, Pn=pn, Q=ct.tf([1.0], [0.01**2, 2 * 0.01, 1.0]),
                                   output="theta"),
     }
 
@@ -124,16 +124,16 @@ def test_panda_runs_deterministically(key):
 
 # ---------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("make,field", [
-    (lambda: GravityCompPD(-1.0, 5.0), "gravity_comp_pd.Kc"),
-    (lambda: GravityCompPD(50.0, [5.0, -1.0]), "gravity_comp_pd.Kd"),
-    (lambda: GravityCompPD(50.0, 5.0, rate_hz=0.0), "gravity_comp_pd.rate_hz"),
-    (lambda: GravityCompPD(50.0, 5.0, model="arm"), "gravity_comp_pd.model"),
-    (lambda: InertiaReshaping(PD, B_theta=0.0), "inertia_reshaping.B_theta"),
-    (lambda: InertiaReshaping(PD, B_theta=-1.0), "inertia_reshaping.B_theta"),
-    (lambda: InertiaReshaping(PD), "inertia_reshaping.B_theta"),
-    (lambda: InertiaReshaping(PD, B_theta=1.0, B=-2.0), "inertia_reshaping.B"),
-    (lambda: InertiaReshaping(PD, B_theta=1.0, rate_hz=1000.0), "inertia_reshaping.rate_hz"),
-    (lambda: InertiaReshaping("pd", B_theta=1.0), "inertia_reshaping.inner"),
+    (lambda: GravityCompPD(Kc=-1.0, Kd=5.0), "gravity_comp_pd.Kc"),
+    (lambda: GravityCompPD(Kc=50.0, Kd=[5.0, -1.0]), "gravity_comp_pd.Kd"),
+    (lambda: GravityCompPD(Kc=50.0, Kd=5.0, rate_hz=0.0), "gravity_comp_pd.rate_hz"),
+    (lambda: GravityCompPD(Kc=50.0, Kd=5.0, model="arm"), "gravity_comp_pd.model"),
+    (lambda: InertiaReshaping(inner=PD, B_theta=0.0), "inertia_reshaping.B_theta"),
+    (lambda: InertiaReshaping(inner=PD, B_theta=-1.0), "inertia_reshaping.B_theta"),
+    (lambda: InertiaReshaping(inner=PD), "inertia_reshaping.B_theta"),
+    (lambda: InertiaReshaping(inner=PD, B_theta=1.0, B=-2.0), "inertia_reshaping.B"),
+    (lambda: InertiaReshaping(inner=PD, B_theta=1.0, rate_hz=1000.0), "inertia_reshaping.rate_hz"),
+    (lambda: InertiaReshaping(inner="pd", B_theta=1.0), "inertia_reshaping.inner"),
 ])
 def test_bad_input_names_the_field(make, field):
     with pytest.raises(ParameterError) as e:
@@ -145,13 +145,13 @@ def test_bad_input_names_the_field(make, field):
 def test_bad_sizes_at_build():
     robot = linear_robot()
     with pytest.raises(ParameterError, match="^gravity_comp_pd.Kc:"):
-        simulate(robot, GravityCompPD([1.0, 2.0], 5.0), 0.1)
+        simulate(robot, GravityCompPD(Kc=[1.0, 2.0], Kd=5.0), 0.1)
     with pytest.raises(ParameterError, match="^gravity_comp_pd.model:"):
-        simulate(robot, GravityCompPD(50.0, 5.0, model=PlanarArm2()), 0.1)
+        simulate(robot, GravityCompPD(Kc=50.0, Kd=5.0, model=PlanarArm2()), 0.1)
     with pytest.raises(ParameterError, match="^inertia_reshaping.B_theta:"):
-        simulate(robot, InertiaReshaping(PD, B_theta=[1.0, 1.0]), 0.1)
+        simulate(robot, InertiaReshaping(inner=PD, B_theta=[1.0, 1.0]), 0.1)
 
 
 def test_rate_is_inherited():
-    assert InertiaReshaping(MotorPD(rate_hz=1000.0), B_theta=1.0).rate_hz == 1000.0
-    assert InertiaReshaping(MotorPD(rate_hz=1000.0), B_theta=1.0, rate_hz=1000.0).rate_hz == 1000.0
+    assert InertiaReshaping(inner=MotorPD(rate_hz=1000.0), B_theta=1.0).rate_hz == 1000.0
+    assert InertiaReshaping(inner=MotorPD(rate_hz=1000.0), B_theta=1.0, rate_hz=1000.0).rate_hz == 1000.0

@@ -23,7 +23,7 @@ def unstable(bus):
 
 def test_divergence_raises_with_time_state_and_partial_result():
     with pytest.raises(fj.SimulationDiverged) as info:
-        fj.simulate(robot(), PythonController(unstable, rate_hz=1000.0), 5.0)
+        fj.simulate(robot(), PythonController(fn=unstable, rate_hz=1000.0), 5.0)
     e = info.value
     msg = str(e)
     m = re.search(r"t = ([0-9.e+-]+) s: (q|dq|theta|dtheta|z)\[0\] = (\S+)", msg)
@@ -38,10 +38,10 @@ def test_divergence_raises_with_time_state_and_partial_result():
 
 
 def test_divergence_without_raising_and_nan():
-    res = fj.simulate(robot(), PythonController(unstable, rate_hz=1000.0), 5.0,
+    res = fj.simulate(robot(), PythonController(fn=unstable, rate_hz=1000.0), 5.0,
                       raise_on_divergence=False)
     assert res.diverged and res.t_diverged < 5.0 and len(res) > 1
-    res = fj.simulate(robot(), PythonController(lambda bus: setattr(bus, "u", np.array([math.nan]) if bus.t > 0.01 else np.zeros(1)),
+    res = fj.simulate(robot(), PythonController(fn=lambda bus: setattr(bus, "u", np.array([math.nan]) if bus.t > 0.01 else np.zeros(1)),
                                                 rate_hz=1000.0), 1.0, raise_on_divergence=False)
     assert res.diverged and "= nan" in res.diverged_state
     assert np.all(np.isfinite(res.theta))

@@ -33,7 +33,7 @@ def test_motor_pd_equals_python_control_zoh_at_block_rate():
     resp = control.forced_response(cl, np.arange(N + 1) * Ts, np.full(N + 1, r0))
     X = np.asarray(resp.states).T
 
-    r = fj.simulate(robot(), MotorPD(KC, KD, rate_hz=500.0), T, h=h, reference=Step(r0))
+    r = fj.simulate(robot(), MotorPD(Kc=KC, Kd=KD, rate_hz=500.0), T, h=h, reference=Step(r0))
     every = int(round(Ts / h))
     Y = np.column_stack([r.q[:, 0], r.dq[:, 0], r.theta[:, 0], r.dtheta[:, 0]])[::every]
     assert Y.shape == X.shape
@@ -54,7 +54,7 @@ def _recorder(store, fields=("t", "theta", "dtheta", "tau_s")):
 
 def _noisy(seed, sensors, delay=0, rate=1000.0):
     seen = []
-    r = fj.simulate(robot(), [MotorPD(KC, KD, rate_hz=rate), PythonController(_recorder(seen), rate_hz=rate)],
+    r = fj.simulate(robot(), [MotorPD(Kc=KC, Kd=KD, rate_hz=rate), PythonController(fn=_recorder(seen), rate_hz=rate)],
                     0.5, reference=Step(0.05), sensors=sensors, seed=seed, sensor_delay=delay,
                     external_torque_link=Sine(3.0, 2.0))
     return r, np.array(seen)
@@ -100,9 +100,9 @@ def test_measurement_delay_in_samples(delay):
     seen0 = []
     seend = []
     # open loop so the trajectory does not depend on what the controller sees
-    fj.simulate(robot(), PythonController(_recorder(seen0), rate_hz=1000.0), 0.2,
+    fj.simulate(robot(), PythonController(fn=_recorder(seen0), rate_hz=1000.0), 0.2,
                 feedforward=Step(5.0, 0.05), sensors=ff, seed=1)
-    fj.simulate(robot(), PythonController(_recorder(seend), rate_hz=1000.0), 0.2,
+    fj.simulate(robot(), PythonController(fn=_recorder(seend), rate_hz=1000.0), 0.2,
                 feedforward=Step(5.0, 0.05), sensors=ff, seed=1, sensor_delay=delay)
     s0, sd = np.array(seen0), np.array(seend)
     np.testing.assert_array_equal(sd[:, 0], s0[:, 0])  # same tick times
@@ -117,8 +117,8 @@ def test_measurement_delay_in_samples(delay):
 def test_backward_difference_velocities():
     sens = Sensors(exact_velocity=False, theta_resolution=1e-5)
     seen = []
-    fj.simulate(robot(), [MotorPD(KC, KD, rate_hz=2000.0),
-                          PythonController(_recorder(seen, ("t", "theta", "dtheta", "tau_s")), rate_hz=2000.0)],
+    fj.simulate(robot(), [MotorPD(Kc=KC, Kd=KD, rate_hz=2000.0),
+                          PythonController(fn=_recorder(seen, ("t", "theta", "dtheta", "tau_s")), rate_hz=2000.0)],
                 0.3, reference=Step(0.05), sensors=sens)
     s = np.array(seen)
     assert s[0, 2] == 0.0
@@ -137,8 +137,8 @@ def test_multirate_ticks_and_zoh():
     def fast_fn(bus):
         fast.append(bus.t)
 
-    r = fj.simulate(robot(), [PythonController(slow_fn, rate_hz=1000.0),
-                              PythonController(fast_fn, rate_hz=3000.0)], T, h=h)
+    r = fj.simulate(robot(), [PythonController(fn=slow_fn, rate_hz=1000.0),
+                              PythonController(fn=fast_fn, rate_hz=3000.0)], T, h=h)
     assert len(slow) == round(T * 1000) + 1
     assert len(fast) == round(T * 3000) + 1
     np.testing.assert_allclose(slow, np.arange(len(slow)) / 1000.0, atol=1e-12)

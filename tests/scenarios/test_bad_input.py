@@ -129,7 +129,7 @@ CASES = {
     # inconsistent rates / sizes / times
     "rate-not-multiple": (sub("rate_hz = 500.0", "rate_hz = 300.0"), "variants.0.controllers.0.rate_hz"),
     "dob-inner-rate": (add(DOB.replace('kind = "motor_dob"', 'kind = "motor_dob"\nrate_hz = 1000.0')),
-                       "variants.1.controllers.0.inner.rate_hz"),
+                       "variants.1.controllers.0.rate_hz"),
     "tau-below-period": (add(DOB.replace("tau = 0.01", "tau = 0.001")), "variants.1.controllers.0.tau"),
     "drive-length": (sub("B = 2.3", "B = [2.3, 2.3]"), "drive.B"),
     "pulse-off-before-on": (sub("t_off = 0.5", "t_off = 0.05"), "signals.external_torque_link.0.t_off"),

@@ -83,7 +83,9 @@ def test_overrides_change_physics():
     sc2 = sc.with_overrides({"friction.f_c": 6.0, "friction.f_s": 7.0,
                              "variants.dob.controllers.0.tau": 0.02})
     assert sc2.model.friction.f_c == 6.0 and sc.model.friction.f_c == 12.0
-    assert sc2.model.variants[2].controllers[0].tau == 0.02
+    from flexjoint.scenarios import build
+
+    assert build.controller_specs(sc2, sc2.model.variants[2])[0].tau == 0.02
     r = run(sc2, variants=["pd"], keep_results=False)
     base = run(sc, variants=["pd"], keep_results=False)
     # less friction: the PD moves further under the same load
@@ -103,7 +105,7 @@ def test_override_errors_name_the_field():
 
 
 def test_cartesian_metric_uses_forward_kinematics():
-    from flexjoint.scenarios.metrics import _FK
+    from flexjoint.scenarios.kinematics import _FK
     from flexjoint.models.robots import panda_urdf_path
 
     fk = _FK.get(str(panda_urdf_path()), tuple(f"panda_joint{i}" for i in range(1, 8)), "panda_hand")

@@ -71,7 +71,7 @@ def run(duration: float = DURATION, tb: Testbed = TESTBED, log_every: int = LOG_
     from flexjoint.sim.blocks import MotorPD
     from flexjoint.sim.simulate import simulate
 
-    return simulate(robot(tb), MotorPD(tb.Kc, tb.Kd, rate_hz=RATE_HZ), duration, h=H,
+    return simulate(robot(tb), MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=RATE_HZ), duration, h=H,
                     integrator="rk4", external_torque_link=external_torque(tb),
                     log_every=log_every)
 

@@ -90,9 +90,9 @@ def controllers(rb, h: float, cascade: bool = False):
         return specs, ("Le-Tien controller 5: cascade + friction observer ("
                        + ", ".join(f"{s.name} {s.rate_hz:g} Hz" for s in specs) + ")")
     if abs(h - H12) < 1e-15:
-        return ([MotorPD(kc, kd, rate_hz=1000.0), MotorPD(kc, kd, rate_hz=3000.0)],
+        return ([MotorPD(Kc=kc, Kd=kd, rate_hz=1000.0), MotorPD(Kc=kc, Kd=kd, rate_hz=3000.0)],
                 "motor_pd 1 kHz + motor_pd 3 kHz")
-    return [MotorPD(kc, kd, rate_hz=1000.0)], "motor_pd 1 kHz"
+    return [MotorPD(Kc=kc, Kd=kd, rate_hz=1000.0)], "motor_pd 1 kHz"
 
 
 def reference():

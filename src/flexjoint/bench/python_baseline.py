@@ -183,7 +183,7 @@ def _engine_samples(t0: float, t1: float, h: float):
     from flexjoint.sim.simulate import simulate
 
     per = int(round(1.0 / (RATE_HZ * h)))
-    r = simulate(robot(), MotorPD(TESTBED.Kc, TESTBED.Kd, rate_hz=RATE_HZ), t1, h=h,
+    r = simulate(robot(), MotorPD(Kc=TESTBED.Kc, Kd=TESTBED.Kd, rate_hz=RATE_HZ), t1, h=h,
                  integrator="rk4", external_torque_link=external_torque(), log_every=per)
     i0 = int(round(t0 * RATE_HZ))
     return np.column_stack([r.q[:, 0], r.theta[:, 0]])[i0:]

@@ -27,7 +27,7 @@ def _time_plot(p, run, variants, labels):
     from matplotlib.figure import Figure
 
     from flexjoint.errors import ParameterError
-    from flexjoint.scenarios.metrics import series
+    from flexjoint.scenarios.series import series
 
     fig = Figure(figsize=(8.0, 3.0 + 0.4 * len(p.series)), layout="constrained")
     ax = fig.subplots(1, 1)
@@ -57,17 +57,24 @@ def _time_plot(p, run, variants, labels):
 
 
 def _q_filters(sc, variants) -> dict:
+    """The continuous Q-filters of the variants' DOBs (the first joint's), by label."""
+    from flexjoint.design import kim_q
     from flexjoint.scenarios import build
+    from flexjoint.sim.controllers import ClassicDOB, MotorDOB
 
     out = {}
     for v in variants:
         var = sc.model.variants[sc.variants.index(v)]
-        for c in var.controllers:
-            label = var.label or v
-            if c.kind == "motor_dob":
-                out[f"{label} (Kim {c.order}, tau={c.tau:g})"] = build.dob_q(c)
-            elif c.kind == "classic_dob":
-                out[f"{label} ({c.q}, tau={c.tau:g})"] = build.classic_q(c)
+        label = var.label or v
+        for c in build.controllers(sc, var):
+            if isinstance(c, MotorDOB) and c.c is None and c.q is None:
+                Bn = np.atleast_1d(np.asarray(c.Bn, float))[0]
+                Dn = np.atleast_1d(np.asarray(c.Dn, float))[0]
+                out[f"{label} (Kim {c.order}, tau={c.tau:g})"] = kim_q(c.order, c.tau, Bn, Dn)
+            elif isinstance(c, ClassicDOB) and c.q_filter is not None:
+                name = c.Q if isinstance(c.Q, str) else "Q"
+                tau = f", tau={c.tau:g}" if c.tau is not None else ""
+                out[f"{label} ({name}{tau})"] = c.q_filter
     return out
 
 
@@ -83,7 +90,7 @@ def _bode_plot(p, sc, variants, Ts):
 def _cartesian_plot(p, run, variants, labels):
     from matplotlib.figure import Figure
 
-    from flexjoint.scenarios.metrics import cartesian_error
+    from flexjoint.scenarios.kinematics import cartesian_error
 
     fig = Figure(figsize=(8.0, 3.2), layout="constrained")
     ax = fig.subplots(1, 1)
@@ -122,12 +129,13 @@ def scenario_figures(run) -> list[tuple[str, bytes]]:
 
 
 def _dob_period(sc, variants) -> Any:
+    """The sampling period [s] of the first DOB among the variants (None: no DOB)."""
+    from flexjoint.scenarios import build
+    from flexjoint.sim.controllers import ClassicDOB, MotorDOB
+
     for v in variants:
         var = sc.model.variants[sc.variants.index(v)]
-        for c in var.controllers:
-            rate = getattr(c, "rate_hz", None)
-            inner = getattr(c, "inner", None) or getattr(c, "outer", None)
-            rate = rate or getattr(inner, "rate_hz", None)
-            if c.kind in ("motor_dob", "classic_dob") and rate:
-                return 1.0 / rate
+        for c in build.controllers(sc, var):
+            if isinstance(c, (MotorDOB, ClassicDOB)):
+                return 1.0 / c.rate_hz
     return None

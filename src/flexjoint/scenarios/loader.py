@@ -19,20 +19,12 @@ from typing import Any, Mapping
 
 from pydantic import BaseModel, ValidationError
 
-from flexjoint.errors import FlexjointError, ParameterError
+from flexjoint.scenarios import build, validate
 from flexjoint.scenarios import schema as S
+from flexjoint.scenarios.errors import ScenarioError, from_parameter_error, short
 
-__all__ = ["Scenario", "ScenarioError", "load", "list_scenarios", "data_dir"]
-
-
-class ScenarioError(FlexjointError, ValueError):
-    """A scenario file is malformed: names the file, the field and what was expected."""
-
-    def __init__(self, file: str, field: str, message: str):
-        self.file = file
-        self.field = field
-        self.detail = message
-        super().__init__(f"{file}: {field}: {message}")
+__all__ = ["Scenario", "ScenarioError", "from_parameter_error", "load", "list_scenarios",
+           "data_dir"]
 
 
 def data_dir() -> Path:
@@ -56,11 +48,6 @@ def list_scenarios() -> list[tuple[str, str]]:
 # ---------------------------------------------------------------------------------------
 # Error formatting
 # ---------------------------------------------------------------------------------------
-def _short(v: Any) -> str:
-    t = repr(v)
-    return t if len(t) <= 80 else t[:77] + "..."
-
-
 def _unwrap(tp):
     """Yield the BaseModel classes an annotation can hold (through Optional/list/Union)."""
     origin = typing.get_origin(tp)
@@ -150,26 +137,19 @@ def _format_validation(file: str, err: ValidationError, raw: dict) -> ScenarioEr
         field_k = _dotted(path + ["kind"]) if path[-1:] != ["kind"] else field
         got = ctx.get("tag", "nothing")
         return ScenarioError(file, field_k,
-                             f"got {_short(got)}, expected one of {ctx.get('expected_tags', '')}")
+                             f"got {short(got)}, expected one of {ctx.get('expected_tags', '')}")
     if typ == "literal_error":
-        return ScenarioError(file, field, f"got {_short(inp)}, expected {ctx.get('expected')}")
+        return ScenarioError(file, field, f"got {short(inp)}, expected {ctx.get('expected')}")
     if typ == "value_error":
         msg = str(e["msg"]).removeprefix("Value error, ")
-        return ScenarioError(file, field, f"got {_short(inp)}, expected {msg}")
+        return ScenarioError(file, field, f"got {short(inp)}, expected {msg}")
     if typ in ("too_short", "too_long"):
         lim = ctx.get("min_length") if typ == "too_short" else ctx.get("max_length")
         word = "at least" if typ == "too_short" else "at most"
-        return ScenarioError(file, field, f"got {_short(inp)}, expected {word} {lim} item(s)")
+        return ScenarioError(file, field, f"got {short(inp)}, expected {word} {lim} item(s)")
     if typ in _TYPE_WORDS:
-        return ScenarioError(file, field, f"got {_short(inp)}, expected {_TYPE_WORDS[typ]}")
-    return ScenarioError(file, field, f"got {_short(inp)}, expected {e['msg']}")
-
-
-def from_parameter_error(file: str, prefix: str, err: ParameterError) -> ScenarioError:
-    """Re-home a model constructor's ParameterError under the TOML path ``prefix``."""
-    leaf = err.name.split(".")[-1].split("[")[0]
-    field = f"{prefix}.{leaf}" if prefix else err.name
-    return ScenarioError(file, field, f"got {_short(err.value)}, expected {err.expected}")
+        return ScenarioError(file, field, f"got {short(inp)}, expected {_TYPE_WORDS[typ]}")
+    return ScenarioError(file, field, f"got {short(inp)}, expected {e['msg']}")
 
 
 # ---------------------------------------------------------------------------------------
@@ -295,9 +275,7 @@ def _validate(raw: dict, source: str, base_dir: str) -> Scenario:
         model = S.ScenarioModel.model_validate(raw)
     except ValidationError as e:
         raise _format_validation(label, e, raw) from None
-    from flexjoint.scenarios import build
-
     n = build.robot_dof(model, label, base_dir)
     sc = Scenario(model=model, raw=raw, source=source, base_dir=base_dir, n=n)
-    build.check(sc)
+    validate.check(sc)
     return sc

@@ -17,38 +17,12 @@ from typing import Any
 import numpy as np
 
 from flexjoint.errors import ParameterError
+from flexjoint.scenarios.errors import ScenarioError, from_parameter_error
+from flexjoint.scenarios.kinematics import cartesian_error
+from flexjoint.scenarios.series import check_series, known_series, series, series_names
 from flexjoint.sim.result import SERIES
 
-__all__ = ["check_series", "series", "compute", "KINDS"]
-
-_NAME = r"[A-Za-z_][A-Za-z0-9_.]*"
-_EXPR = re.compile(rf"^\s*({_NAME})\s*(?:([-+])\s*({_NAME})\s*)?$")
-
-
-def check_series(expr: str) -> None:
-    """Raise ValueError unless ``expr`` is ``name`` or ``name -/+ name``."""
-    if not isinstance(expr, str) or not _EXPR.match(expr):
-        raise ValueError(f"got {expr!r}, expected a series like \"q\", \"q_d - q\" or "
-                         "\"theta_n - theta\"")
-
-
-def _one(res, name: str) -> np.ndarray:
-    if name in SERIES:
-        return getattr(res, name)
-    return res.signal(name)
-
-
-def series(res, expr: str) -> np.ndarray:
-    """The (samples, n) array of a series expression on a SimulationResult."""
-    m = _EXPR.match(expr)
-    if not m:
-        check_series(expr)
-    a = _one(res, m.group(1))
-    if m.group(2):
-        b = _one(res, m.group(3))
-        a = a - b if m.group(2) == "-" else a + b
-    return np.asarray(a, dtype=float)
-
+__all__ = ["check_series", "series", "compute", "compute_all", "default_series", "KINDS"]
 
 def _window_mask(t: np.ndarray, window) -> np.ndarray:
     if window is None:
@@ -81,73 +55,13 @@ def _detrended(res, x: np.ndarray, detrend_s: float) -> np.ndarray:
     return x - _moving_average(x, max(1, int(round(detrend_s / dt))))
 
 
-class _FK:
-    """End-effector position of a URDF robot (Pinocchio Python bindings)."""
-
-    _cache: dict = {}
-
-    def __init__(self, urdf: str, joints: tuple[str, ...], frame: str | None):
-        import pinocchio as pin
-
-        full = pin.buildModelFromUrdf(urdf)
-        lock = [full.getJointId(nm) for nm in full.names[1:] if nm not in joints]
-        model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-        self.pin = pin
-        self.model = model
-        self.data = model.createData()
-        if frame is None:
-            frame = model.frames[-1].name
-        elif not model.existFrame(frame):
-            import os
-
-            raise ParameterError("robot.ee_frame", frame, f"a frame of {os.path.basename(urdf)}")
-        self.frame = model.getFrameId(frame)
-        order = [model.names[i] for i in range(1, model.njoints)]
-        self.perm = [order.index(j) for j in joints]
-
-    @classmethod
-    def get(cls, urdf: str, joints: tuple[str, ...], frame: str | None) -> "_FK":
-        key = (urdf, joints, frame)
-        if key not in cls._cache:
-            cls._cache[key] = cls(urdf, joints, frame)
-        return cls._cache[key]
-
-    def positions(self, Q: np.ndarray) -> np.ndarray:
-        pin, model, data = self.pin, self.model, self.data
-        out = np.empty((Q.shape[0], 3))
-        qv = np.zeros(model.nq)
-        for i in range(Q.shape[0]):
-            qv[self.perm] = Q[i]
-            pin.framesForwardKinematics(model, data, qv)
-            out[i] = data.oMf[self.frame].translation
-        return out
-
-
-def end_effector(sc) -> _FK:
-    """Forward kinematics of the scenario's URDF robot to ``robot.ee_frame`` (default:
-    the model's last frame).  Raises ParameterError ``robot.ee_frame`` for a frame the
-    URDF does not have."""
-    from flexjoint.scenarios import build
-
-    urdf = build.urdf_file(sc)
-    r = sc.model.robot
-    joints = (tuple(f"panda_joint{i}" for i in range(1, 8)) if r.kind == "panda"
-              else tuple(r.joints))
-    return _FK.get(urdf, joints, build.ee_frame(sc))
-
-
-def cartesian_error(res, sc) -> np.ndarray:
-    """||p(q_d) - p(q)|| [m] of the end effector at every logged sample."""
-    fk = end_effector(sc)
-    return np.linalg.norm(fk.positions(res.q_d) - fk.positions(res.q), axis=1)
-
-
 def default_series(spec) -> str:
     """The series a metric reads: ``spec.series``, else ``u`` for ``effort_noise`` and
     ``q`` for the other kinds."""
     return spec.series or ("u" if spec.kind == "effort_noise" else "q")
 
 
+#: the metric kinds (the scenario schema's ``metrics.kind`` takes these)
 KINDS = ("stiffness", "residual", "mean", "rms", "peak", "final", "osc_amplitude",
          "osc_rms", "effort_noise", "cartesian_rms", "cartesian_peak", "cartesian_final", "diverged")
 
@@ -227,9 +141,6 @@ def compute(spec, res, sc, cache: dict | None = None) -> float:
 
 def compute_all(sc, variant: str, res) -> dict[str, float]:
     """Every metric of the scenario that applies to ``variant``, named ``variant.metric``."""
-    from flexjoint.scenarios import build
-    from flexjoint.scenarios.loader import ScenarioError
-
     out: dict[str, float] = {}
     cache: dict[str, Any] = {}
     logged = sc.derived.get("logged", {})
@@ -240,15 +151,15 @@ def compute_all(sc, variant: str, res) -> dict[str, float]:
             out[f"{variant}.{spec.name}"] = compute(spec, res, sc, cache)
         except ParameterError as e:
             if e.name == "robot.ee_frame":
-                raise build._perr(sc.source, "", e) from None
+                raise from_parameter_error(sc.source, "", e) from None
             # NaN only for a block signal that another variant logs but this one does not
             pool = [k for v in (spec.variants or sc.variants) for k in logged.get(v, ())]
             pool += list(res.signals)
             keys = [("series", default_series(spec))] + (
                 [("load", spec.load)] if spec.kind == "stiffness" else [])
             for key, expr in keys:
-                for nm in build.series_names(expr):
-                    if not build.known_series(nm, pool):
+                for nm in series_names(expr):
+                    if not known_series(nm, pool):
                         raise ScenarioError(sc.source, f"metrics.{i}.{key}",
                                             f"got {expr!r}: unknown name {nm!r}, expected a "
                                             f"series from {list(SERIES)} or a logged block "

@@ -13,7 +13,8 @@ Structure::
     [friction]     kind = none | viscous | coulomb | stribeck | lugre | letien
     [sensors]      encoder resolution / noise, JTS noise / bias, delay
     [[signals.<channel>]]   reference, external_torque_link, external_torque_motor, feedforward
-    [[variants]]   name, label, [[variants.controllers]] (outer first), overrides
+    [[variants]]   name, label, [[variants.controllers]] (outer first, each a table of
+                   a flexjoint.sim block description: kind + its keyword arguments)
     [[metrics]]    name, kind, series, window, joint, variants
     [[claims]]     id, text, published, metric, op, value | ref, ...
     [[plots]]      kind, title, series, variants, window
@@ -28,8 +29,9 @@ from typing import Annotated, Any, Literal, Optional, Union
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
 from flexjoint.models.robots import DYNAMICS_BACKENDS
+from flexjoint.scenarios.metrics import KINDS as METRIC_KINDS
 
-__all__ = ["ScenarioModel", "CONTROLLER_MODELS"]
+__all__ = ["ScenarioModel"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -370,144 +372,12 @@ class SignalsModel(_M):
 
 
 # ---------------------------------------------------------------------------------------
-# Controllers (kind -> model); the mapping to block specs is in build.py
+# Controllers: the block descriptions of flexjoint.sim own their tables' keys and rules
+# (flexjoint.sim.blocks.from_table); the schema only checks that each is a table.
 # ---------------------------------------------------------------------------------------
-Rate = Num("pos", "Hz")
-Gain = Vec("nonneg")
-
-
-class MotorPDModel(_M):
-    """Motor-side PD: ``u = -Kc (theta - theta_d) - Kd dtheta``."""
-
-    kind: Literal["motor_pd"]
-    Kc: Vec("nonneg", "Nm/rad") = 50.0
-    Kd: Vec("nonneg", "Nm s/rad") = 5.0
-    rate_hz: Rate = 500.0
-    track_velocity: StrictBool = False
-
-
-class OpenLoopModel(_M):
-    kind: Literal["open_loop"]
-    rate_hz: Rate = 1000.0
-
-
-class GravityCompPDModel(_M):
-    """Kim & Chung eq. (43): PD on the motor with gravity compensation g(q_d)."""
-
-    kind: Literal["gravity_comp_pd"]
-    Kc: Vec("nonneg", "Nm/rad") = 50.0
-    Kd: Vec("nonneg", "Nm s/rad") = 5.0
-    rate_hz: Rate = 500.0
-
-
-class InertiaReshapingModel(_M):
-    """Kim & Chung eq. (42): ``tau_m = r tau_c + (1 - r) tau_s``, ``r = B / B_theta``."""
-
-    kind: Literal["inertia_reshaping"]
-    B_theta: Vec("pos", "kg m^2")
-    inner: "ControllerModel"
-    rate_hz: Optional[Rate] = None
-
-
-class MotorDOBModel(_M):
-    """Kim & Chung motor-side DOB around a motor-level controller ``inner``.
-
-    The Q-filter is designed from ``order`` (Remarks 1-3) and ``tau`` [s] with the
-    nominal motor ``Bn``, ``Dn``; ``feedback`` selects estimated (theta_n, the paper's
-    scheme) or measured (theta) feedback into the inner controller.
-    """
-
-    kind: Literal["motor_dob"]
-    inner: "ControllerModel"
-    order: Literal["1", "2-1", "3-1", "3-2"] = "3-2"
-    tau: Num("pos", "s")
-    Bn: Vec("pos", "kg m^2")
-    Dn: Vec("nonneg", "Nm s/rad") = 0.01
-    feedback: Literal["estimated", "measured"] = "estimated"
-    rate_hz: Optional[Rate] = None
-    method: Literal["zoh", "tustin", "backward_euler", "forward_euler", "matched"] = "tustin"
-    passivity_epsilon: Num("nonneg", "rad/s") = 0.0
-
-
-class ClassicDOBModel(_M):
-    """Classic DOB (Lee & Jung) on a rigid nominal plant ``Pn = num / den`` with a
-    binomial Q-filter ``Q<m><n>`` of time constant ``tau`` around ``outer``."""
-
-    kind: Literal["classic_dob"]
-    outer: "ControllerModel"
-    q: Annotated[str, Pred(
-        lambda v: isinstance(v, str) and bool(
-            re.match(r"^(Q\d\d|binomial:\d+,\d+|butterworth:\d+)$", v)),
-        "a Q-filter like \"Q20\", \"Q31\", \"binomial:M,N\" or \"butterworth:N\"")]
-    tau: Num("pos", "s")
-    Pn_num: list[Num("finite")] = Field(min_length=1)
-    Pn_den: list[Num("finite")] = Field(min_length=1)
-    rate_hz: Optional[Rate] = None
-    output: Literal["q", "theta"] = "q"
-    method: Literal["zoh", "tustin", "backward_euler", "forward_euler", "matched", "exact"] = "zoh"
-
-
-class LetienPoles(_M):
-    """Closed-loop poles (s + p)(s^2 + 2 xi1 w1 s + w1^2)(s^2 + 2 xi2 w2 s + w2^2)."""
-
-    p: Num("pos", "rad/s")
-    w1: Num("pos", "rad/s")
-    xi1: Num("pos", "-")
-    w2: Num("pos", "rad/s")
-    xi2: Num("pos", "-")
-
-
-KqGain = Annotated[Union[str, float, list], BeforeValidator(
-    _or_word("auto", "nonneg", "Nm s/rad"))]
-_LUGRE_PARAMS = ("f_c", "f_s", "f_v", "f_l", "sigma1")
-
-
-class LetienModel(_M):
-    """One of Le-Tien & Albu-Schaeffer's controllers 1-5 (a cascade of blocks, built by
-    :func:`flexjoint.sim.controllers.cascade.letien_controller`).
-
-    ``friction_compensation = false`` drops the LuGre / observer compensation (the
-    paper's step experiment); ``lugre_scale`` scales the friction model used by the LuGre
-    compensation against the robot's (a coarse model): the parameters listed in
-    ``lugre_scale_params`` (default all levels: f_c, f_s, f_v, f_l, sigma1, as
-    :meth:`Friction.scaled`); ``poles`` replaces the default pole placement; ``Kq``,
-    ``Lambda`` are the outer-loop gains of eq. (14), ``Kq = "auto"`` takes per joint
-    ``Kq_margin`` times the smallest K_q passing the Lyapunov conditions.
-    """
-
-    kind: Literal["letien"]
-    number: Annotated[int, Pred(
-        lambda v: isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 5,
-        "a controller number 1..5")]
-    inner_rate_hz: Rate = 3000.0
-    outer_rate_hz: Rate = 1000.0
-    friction_compensation: StrictBool = True
-    lugre_scale: Num("nonneg", "-") = 1.0
-    lugre_scale_params: Optional[Annotated[list, Pred(
-        lambda v: isinstance(v, list) and v and all(x in _LUGRE_PARAMS for x in v)
-        and len(set(v)) == len(v),
-        f"a list of distinct friction parameters from {list(_LUGRE_PARAMS)}")]] = None
-    observer_bandwidth_hz: Num("pos", "Hz") = 20.0
-    Kq: KqGain = 5.0
-    Kq_margin: Num("pos", "-") = 1.5
-    Lambda: Vec("nonneg", "1/s") = 5.0
-    diff_cutoff_hz: Num("pos", "Hz") = 200.0
-    poles: Optional[LetienPoles] = None
-    checked: StrictBool = True
-
-
-ControllerModel = Annotated[Union[MotorPDModel, OpenLoopModel, GravityCompPDModel,
-                                  InertiaReshapingModel, MotorDOBModel, ClassicDOBModel,
-                                  LetienModel],
-                            Field(discriminator="kind")]
-
-CONTROLLER_MODELS = {m.model_fields["kind"].annotation.__args__[0]: m
-                     for m in (MotorPDModel, OpenLoopModel, GravityCompPDModel,
-                               InertiaReshapingModel, MotorDOBModel, ClassicDOBModel,
-                               LetienModel)}
-
-for _m in (InertiaReshapingModel, MotorDOBModel, ClassicDOBModel):
-    _m.model_rebuild()
+ControllerTable = Annotated[dict, Pred(
+    lambda v: isinstance(v, dict),
+    "a controller table (kind = \"motor_pd\", \"motor_dob\", ...)")]
 
 
 # ---------------------------------------------------------------------------------------
@@ -516,15 +386,13 @@ for _m in (InertiaReshapingModel, MotorDOBModel, ClassicDOBModel):
 class VariantModel(_M):
     name: Slug
     label: StrictStr = ""
-    controllers: list[ControllerModel] = Field(min_length=1)
+    controllers: list[ControllerTable] = Field(min_length=1)
     signals: Optional[SignalsModel] = None
     sensors: Optional[SensorsModel] = None
     seed: Optional[NonnegInt] = None
 
 
-MetricKind = Literal["stiffness", "residual", "mean", "rms", "peak", "final", "osc_amplitude",
-                     "osc_rms", "effort_noise", "cartesian_rms", "cartesian_peak", "cartesian_final",
-                     "diverged"]
+MetricKind = Literal[METRIC_KINDS]
 
 
 class MetricModel(_M):

@@ -1,31 +1,180 @@
 """Python descriptions of the controller blocks run by the native engine.
 
-A block description is frozen: gains and a rate.  ``build(robot)`` creates the native
-block (fresh state) for one simulation.  Controllers of the papers live in
+A block description is frozen, typed and keyword-only: gains and a rate.  It is the one
+owner of its parameters: their names, types, defaults and rules.  The Python API and a
+scenario file's controller table (``kind = "motor_pd"`` ...) go through the same
+constructor, so both accept and reject exactly the same inputs with the same message
+(:func:`from_table` turns a table into a description).  ``build(robot)`` creates the
+native block (fresh state) for one simulation.  Controllers of the papers live in
 :mod:`flexjoint.sim.controllers`; this module has the engine's basic blocks.
+
+Rules read from the field types, for every description:
+
+* a field typed ``Literal[...]`` takes one of its values (from the shared constants of
+  the design layer, e.g. :data:`flexjoint.design.qfilter.KIM_ORDERS`);
+* a field typed ``bool`` takes ``True`` or ``False`` (not 0/1);
+* a field whose ``metadata`` says ``table=False`` holds a Python object (a model, a
+  transfer function, a callback) and has no key in a scenario table.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Callable
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
-from flexjoint.errors import ParameterError, check_positive, check_vector
+from flexjoint.errors import ParameterError, check_choice, check_positive, check_vector
+
+__all__ = ["ControllerSpec", "BlockSpec", "OpenLoop", "MotorPD", "PythonController",
+           "BLOCK_KINDS", "from_table", "table_keys", "gains", "check_gain_signs",
+           "period_steps", "OBJECT"]
+
+#: TOML ``kind`` -> description class (filled as the classes are defined)
+BLOCK_KINDS: dict[str, type] = {}
+
+#: ``field(metadata=OBJECT)``: a Python object, not a key of a scenario table
+OBJECT = {"table": False}
 
 
-class BlockSpec:
-    """Base class: a block with a rate [Hz] and a ``build(robot)`` method."""
+def period_steps(rate_hz: float, h: float, name: str) -> int:
+    """Number of physics steps per tick of a block at ``rate_hz`` [Hz] with the physics
+    step ``h`` [s]; raises :class:`ParameterError` ``<name>.rate_hz`` unless it is a
+    whole number (the one rate rule of the engine, used by ``simulate`` and scenarios)."""
+    steps = 1.0 / (rate_hz * h)
+    k = int(round(steps))
+    if k < 1 or abs(steps - k) > 1e-6 * max(1.0, steps):
+        raise ParameterError(
+            f"{name}.rate_hz", rate_hz,
+            f"a rate whose period is an integer multiple of the physics step h = {h:g} s "
+            f"(e.g. {1.0 / (h * max(1, k)):g} Hz)")
+    return k
 
-    rate_hz: float
-    name: str = "block"
 
-    def build(self, robot):  # pragma: no cover - abstract
-        raise NotImplementedError
+class ControllerSpec:
+    """Base class of a controller description: one block, or a factory of several
+    (e.g. :class:`flexjoint.sim.controllers.LetienController`).
 
-    def _check_rate(self) -> None:
-        object.__setattr__(self, "rate_hz", check_positive(f"{self.name}.rate_hz", self.rate_hz, "Hz"))
+    ``kind`` is its name in scenario files; ``blocks(robot)`` the block descriptions it
+    stands for, outer loop first.
+    """
+
+    kind: ClassVar[str] = ""
+    name: str
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        kind = cls.__dict__.get("kind")
+        if kind:
+            BLOCK_KINDS[kind] = cls
+
+    def blocks(self, robot) -> list:
+        """The block descriptions this controller stands for, outer loop first."""
+        return [self]
+
+    # -- field rules from the types ----------------------------------------------------
+    @classmethod
+    def _hints(cls) -> dict:
+        hints = cls.__dict__.get("_hints_cache")
+        if hints is None:
+            hints = typing.get_type_hints(cls)
+            cls._hints_cache = hints
+        return hints
+
+    def _check_fields(self) -> None:
+        """Check every ``Literal`` and ``bool`` field against its type."""
+        hints = self._hints()
+        for f in dataclasses.fields(self):
+            if not f.init:
+                continue
+            tp = hints.get(f.name)
+            value = getattr(self, f.name)
+            for choices, optional in _literal_choices(tp):
+                if value is None and optional:
+                    break
+                check_choice(f"{self.name}.{f.name}", value, choices)
+            if tp is bool and not isinstance(value, (bool, np.bool_)):
+                raise ParameterError(f"{self.name}.{f.name}", value, "true or false")
+
+
+def _literal_choices(tp):
+    """``[(choices, optional)]`` when ``tp`` is ``Literal[...]`` or ``Optional[Literal]``."""
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        return [(typing.get_args(tp), False)]
+    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
+        args = typing.get_args(tp)
+        lits = [a for a in args if typing.get_origin(a) is typing.Literal]
+        if lits:
+            return [(tuple(x for a in lits for x in typing.get_args(a)), type(None) in args)]
+    return []
+
+
+def table_keys(cls) -> tuple[str, ...]:
+    """The keys a scenario table of this description may have (besides ``kind``)."""
+    return tuple(f.name for f in dataclasses.fields(cls)
+                 if f.init and f.metadata.get("table", True) and f.name != "name")
+
+
+def _nested(cls, key: str) -> bool:
+    """Does field ``key`` hold a nested controller description (``inner``, ``friction`` ...)?"""
+    return key in getattr(cls, "nested_fields", ())
+
+
+def from_table(table: Any, where: str = "controller") -> ControllerSpec:
+    """The controller description of a scenario table ``{kind = ..., <field> = ...}``.
+
+    Every key is a keyword of the description's constructor (see :func:`table_keys`);
+    nested tables (``inner``, ``outer``, ``friction``) become nested descriptions.
+    Errors are :class:`ParameterError` named by the dotted path from ``where``, with the
+    constructor's own expectation, e.g.
+    ``controllers.0.tau: got 0.001, expected a time constant above ...``.
+
+    >>> from_table({"kind": "motor_pd", "Kc": 30.0, "rate_hz": 1000.0})
+    MotorPD(Kc=30.0, Kd=5.0, rate_hz=1000.0, track_velocity=False, name='motor_pd')
+    """
+    if not isinstance(table, Mapping):
+        raise ParameterError(where, table, "a table with a 'kind' key (a controller)")
+    kinds = ", ".join(sorted(BLOCK_KINDS))
+    if "kind" not in table:
+        raise ParameterError(f"{where}.kind", None, f"one of {kinds}")
+    kind = table["kind"]
+    cls = BLOCK_KINDS.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise ParameterError(f"{where}.kind", kind, f"one of {kinds}")
+    allowed = table_keys(cls)
+    kw = {}
+    for key, value in table.items():
+        if key == "kind":
+            continue
+        if key not in allowed:
+            raise ParameterError(f"{where}.{key}", value,
+                                 f"no such key in a {kind} table: one of {', '.join(allowed)}")
+        if _nested(cls, key) and isinstance(value, Mapping):
+            value = from_table(value, f"{where}.{key}")
+        kw[key] = _frozen(value)
+    try:
+        return cls(**kw)
+    except ParameterError as e:
+        raise rehome(e, where) from None
+
+
+def rehome(err: ParameterError, where: str) -> ParameterError:
+    """``err`` (named ``<kind>.<field>``) renamed to ``<where>.<field>``; errors already
+    under ``where`` (from a nested table) are kept."""
+    if err.name == where or err.name.startswith(where + "."):
+        return err
+    leaf = err.name.split(".", 1)[1] if "." in err.name else err.name
+    return ParameterError(f"{where}.{leaf}", err.value, err.expected)
+
+
+def _frozen(v: Any) -> Any:
+    """Lists of a table as tuples (descriptions are frozen and hashable)."""
+    if isinstance(v, list):
+        return tuple(_frozen(x) for x in v)
+    return v
 
 
 def gains(name: str, value: Any, n: int, unit: str, allow_zero: bool = True) -> np.ndarray:
@@ -40,6 +189,9 @@ def gains(name: str, value: Any, n: int, unit: str, allow_zero: bool = True) -> 
 
 def check_gain_signs(name: str, value: Any, unit: str, positive: bool = False) -> None:
     """Check at construction that a gain (scalar or per joint) is finite and >= 0 (> 0)."""
+    if isinstance(value, (bool, np.bool_)) or (
+            isinstance(value, (list, tuple)) and any(isinstance(x, bool) for x in value)):
+        raise ParameterError(name, value, f"a number or one per joint [{unit}]")
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
     except (TypeError, ValueError):
@@ -52,12 +204,27 @@ def check_gain_signs(name: str, value: Any, unit: str, positive: bool = False) -
                                           f"values [{unit}]")
 
 
-@dataclass(frozen=True)
+class BlockSpec(ControllerSpec):
+    """Base class: one block with a rate [Hz] and a ``build(robot)`` method."""
+
+    rate_hz: float
+    name: str = "block"
+
+    def build(self, robot):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _check_rate(self) -> None:
+        object.__setattr__(self, "rate_hz", check_positive(f"{self.name}.rate_hz", self.rate_hz, "Hz"))
+        self._check_fields()
+
+
+@dataclass(frozen=True, kw_only=True)
 class OpenLoop(BlockSpec):
     """No feedback: the motor torque is the simulation's ``feedforward`` signal."""
 
+    kind: ClassVar[str] = "open_loop"
     rate_hz: float = 1000.0
-    name: str = "open_loop"
+    name: str = field(default="open_loop", metadata=OBJECT)
 
     def __post_init__(self):
         self._check_rate()
@@ -68,7 +235,7 @@ class OpenLoop(BlockSpec):
         return _core.OpenLoop(robot.n)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MotorPD(BlockSpec):
     """Motor-side PD / impedance (Kim & Chung):
     ``u = -K_C (theta - theta_d) - K_D dtheta`` with ``theta_d = q_d``, or the set-point of
@@ -76,27 +243,28 @@ class MotorPD(BlockSpec):
     With ``track_velocity`` the damping acts on ``dtheta - dtheta_d``.
     """
 
+    kind: ClassVar[str] = "motor_pd"
     Kc: Any = 50.0
     Kd: Any = 5.0
     rate_hz: float = 500.0
     track_velocity: bool = False
-    name: str = "motor_pd"
+    name: str = field(default="motor_pd", metadata=OBJECT)
 
     def __post_init__(self):
         self._check_rate()
-        check_gain_signs("motor_pd.Kc", self.Kc, "Nm/rad")
-        check_gain_signs("motor_pd.Kd", self.Kd, "Nm s/rad")
+        check_gain_signs(f"{self.name}.Kc", self.Kc, "Nm/rad")
+        check_gain_signs(f"{self.name}.Kd", self.Kd, "Nm s/rad")
 
     def build(self, robot):
         from flexjoint import _core
 
         n = robot.n
-        return _core.MotorPD(gains("motor_pd.Kc", self.Kc, n, "Nm/rad"),
-                             gains("motor_pd.Kd", self.Kd, n, "Nm s/rad"),
+        return _core.MotorPD(gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
+                             gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
                              bool(self.track_velocity))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PythonController(BlockSpec):
     """A user controller written in Python: ``fn(bus)`` sets ``bus.u`` (n torques [Nm]).
 
@@ -105,12 +273,12 @@ class PythonController(BlockSpec):
     outer set-point (``theta_d``, ``tau_d``).  This is the explicitly slow path: the
     interpreter runs at every tick.  ``bus`` is a view of the engine's bus, valid only
     during the call: copy what you want to keep (its array properties already return
-    copies).
+    copies).  It has no scenario-table form (a callable is not data).
     """
 
-    fn: Callable = None
+    fn: Callable = field(default=None, metadata=OBJECT)
     rate_hz: float = 500.0
-    name: str = "python"
+    name: str = field(default="python", metadata=OBJECT)
 
     def __post_init__(self):
         self._check_rate()

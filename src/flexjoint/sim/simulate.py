@@ -11,22 +11,29 @@ from flexjoint.errors import ParameterError, SimulationDiverged, check_positive,
 from flexjoint.models.robots import FlexibleJointRobot
 from flexjoint.models.sensors import Sensors
 from flexjoint.models.signals import Signal, as_signal
-from flexjoint.sim.blocks import BlockSpec
+from flexjoint.sim.blocks import BlockSpec, ControllerSpec, period_steps
 from flexjoint.sim.result import SimulationResult
 
 INTEGRATORS = ("rk4", "semi_implicit")
 
 
-def period_steps(rate_hz: float, h: float, name: str) -> int:
-    """Number of physics steps per tick of a block at ``rate_hz``; must be an integer."""
-    steps = 1.0 / (rate_hz * h)
-    k = int(round(steps))
-    if k < 1 or abs(steps - k) > 1e-6 * max(1.0, steps):
-        raise ParameterError(
-            f"{name}.rate_hz", rate_hz,
-            f"a rate whose period is an integer multiple of the physics step h = {h:g} s "
-            f"(e.g. {1.0 / (h * max(1, k)):g} Hz)")
-    return k
+def expand_controllers(controllers, robot) -> list[BlockSpec]:
+    """The block descriptions of ``controllers`` (one description or a sequence, outer
+    loop first), factories such as ``LetienController`` expanded for ``robot``."""
+    if isinstance(controllers, ControllerSpec):
+        controllers = [controllers]
+    if isinstance(controllers, (str, bytes)) or not hasattr(controllers, "__iter__"):
+        raise ParameterError("controllers", controllers,
+                             "a flexjoint controller (e.g. MotorPD) or a list of them")
+    out: list[BlockSpec] = []
+    for i, c in enumerate(controllers):
+        if not isinstance(c, ControllerSpec):
+            raise ParameterError(f"controllers[{i}]", c, "a flexjoint block (e.g. MotorPD)")
+        for b in c.blocks(robot):
+            if not isinstance(b, BlockSpec):  # a factory returned something else
+                raise ParameterError(f"controllers[{i}]", b, "a flexjoint block")
+            out.append(b)
+    return out
 
 
 def _per_joint_signals(name: str, value, n: int) -> list[Signal]:
@@ -50,7 +57,7 @@ def _per_joint_signals(name: str, value, n: int) -> list[Signal]:
 
 def simulate(
     robot: FlexibleJointRobot,
-    controllers: Sequence[BlockSpec] | BlockSpec = (),
+    controllers: Sequence[ControllerSpec] | ControllerSpec = (),
     duration: float = 1.0,
     *,
     h: float = 1e-4,
@@ -106,7 +113,7 @@ def simulate(
     >>> from flexjoint.models import FlexibleJointRobot, InertiaLinks, Drive, Step
     >>> from flexjoint.sim.blocks import MotorPD
     >>> robot = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4, D=17.0))
-    >>> r = simulate(robot, MotorPD(50.0, 5.0, rate_hz=500.0), 10.0, reference=Step(0.1))
+    >>> r = simulate(robot, MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0), 10.0, reference=Step(0.1))
     >>> round(float(r.theta[-1, 0]), 3)
     0.1
     """
@@ -119,12 +126,7 @@ def simulate(
     duration = check_positive("duration", duration, "s")
     if integrator not in INTEGRATORS:
         raise ParameterError("integrator", integrator, "one of " + ", ".join(INTEGRATORS))
-    if isinstance(controllers, BlockSpec):
-        controllers = [controllers]
-    controllers = list(controllers)
-    for i, c in enumerate(controllers):
-        if not isinstance(c, BlockSpec):
-            raise ParameterError(f"controllers[{i}]", c, "a flexjoint block (e.g. MotorPD)")
+    controllers = expand_controllers(controllers, robot)
     if not isinstance(log_every, (int, np.integer)) or log_every < 1:
         raise ParameterError("log_every", log_every, "an integer >= 1")
     if not isinstance(sensor_delay, (int, np.integer)) or sensor_delay < 0:

@@ -6,7 +6,8 @@ Kim & Chung (IROS 2014) and Lee & Jung:
 Le-Tien & Albu-Schaeffer:
     :class:`CascadeOuter`, :class:`CascadeInner`, :class:`StateFeedback`,
     :class:`MotorPID`, friction compensation :class:`LuGreCompensation` and
-    :class:`FrictionObserver`, and :func:`letien_controller` (``cascade``).
+    :class:`FrictionObserver`, and the comparison controllers 1-5 as one description,
+    :class:`LetienController` (or the block list of :func:`letien_controller`) (``cascade``).
 The engine's basic blocks (:class:`~flexjoint.sim.blocks.MotorPD`, ``OpenLoop``,
 ``PythonController``) live in :mod:`flexjoint.sim.blocks`.
 """
@@ -15,6 +16,7 @@ from flexjoint.sim.controllers.cascade import (
     CascadeInner,
     CascadeOuter,
     FrictionObserver,
+    LetienController,
     LuGreCompensation,
     MotorPID,
     StateFeedback,
@@ -34,5 +36,6 @@ __all__ = [
     "MotorPID",
     "LuGreCompensation",
     "FrictionObserver",
+    "LetienController",
     "letien_controller",
 ]

@@ -1,4 +1,4 @@
-"""Le-Tien & Albu-Schaeffer (DLR) cascaded control of elastic joint robots (paper 002).
+"""Le-Tien & Albu-Schaeffer (DLR) cascaded control of elastic joint robots.
 
 Blocks (run by the native engine; outer loop first)::
 
@@ -24,21 +24,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Sequence
+from typing import Any, ClassVar, Literal, Mapping, Sequence
 
 import numpy as np
 
 from flexjoint.errors import ParameterError, check_nonnegative, check_positive, check_vector
 from flexjoint.models.friction import Friction
-from flexjoint.sim.blocks import BlockSpec, gains
+from flexjoint.sim.blocks import OBJECT, BlockSpec, ControllerSpec, check_gain_signs, gains
 
 __all__ = ["LuGreCompensation", "FrictionObserver", "CascadeOuter", "CascadeInner",
-           "MotorPID", "StateFeedback", "letien_controller", "pid_gains"]
+           "MotorPID", "StateFeedback", "LetienController", "letien_controller", "pid_gains",
+           "DERIVATIVES", "LUGRE_LEVELS"]
 
 
 # ---- friction compensation ----------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class LuGreCompensation:
     """Model-based LuGre friction compensation (Le-Tien eq. 4-5).
 
@@ -76,7 +77,7 @@ class LuGreCompensation:
         return _core.LuGreCompensator([x.to_core() for x in f])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FrictionObserver:
     """Motor-side friction observer (Le-Tien et al. 2010 [18]; the idea of Kim & Chung's
     motor-side DOB) with the nominal motor ``B_n theta'' + tau_s = u + tau_f``::
@@ -142,10 +143,11 @@ def _robot_B_K(robot):
 
 # ---- outer loop -------------------------------------------------------------------------
 
-_DERIVATIVES = ("model", "difference")
+#: how the outer loop obtains the set-point derivatives (CascadeOuter.derivatives)
+DERIVATIVES = ("model", "difference")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class CascadeOuter(BlockSpec):
     """Outer computed-torque loop (Le-Tien eq. 14-15); writes ``tau_d``, ``theta_d`` and
     their derivatives on the bus.
@@ -172,18 +174,21 @@ class CascadeOuter(BlockSpec):
     setpoint : set-point mode for controller 2: ``tau_d = g(q_d)``, zero derivatives
     """
 
+    kind: ClassVar[str] = "cascade_outer"
     Kq: Any = 5.0
     Lambda: Any = 5.0
     rate_hz: float = 1000.0
-    model: Any = None
+    model: Any = field(default=None, metadata=OBJECT)
     diff_cutoff_hz: float = 200.0
     link_from_torque: bool = True
     setpoint: bool = False
-    derivatives: str = "model"
-    name: str = "cascade_outer"
+    derivatives: Literal[DERIVATIVES] = "model"
+    name: str = field(default="cascade_outer", metadata=OBJECT)
 
     def __post_init__(self):
         self._check_rate()
+        check_gain_signs(f"{self.name}.Kq", self.Kq, "Nm s/rad", positive=True)
+        check_gain_signs(f"{self.name}.Lambda", self.Lambda, "1/s", positive=True)
         object.__setattr__(self, "diff_cutoff_hz",
                            check_nonnegative("cascade_outer.diff_cutoff_hz", self.diff_cutoff_hz, "Hz"))
         if self.diff_cutoff_hz >= self.rate_hz / 2:
@@ -193,12 +198,6 @@ class CascadeOuter(BlockSpec):
 
         if self.model is not None and not isinstance(self.model, LinkModel):
             raise ParameterError("cascade_outer.model", self.model, "None or a flexjoint LinkModel")
-        if self.derivatives not in _DERIVATIVES:
-            raise ParameterError("cascade_outer.derivatives", self.derivatives,
-                                 " or ".join(repr(x) for x in _DERIVATIVES))
-        for f in ("link_from_torque", "setpoint"):
-            if not isinstance(getattr(self, f), bool):
-                raise ParameterError(f"cascade_outer.{f}", getattr(self, f), "true or false")
 
     def build(self, robot):
         from flexjoint import _core
@@ -217,7 +216,7 @@ class CascadeOuter(BlockSpec):
 
 # ---- motor-level blocks -------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class CascadeInner(BlockSpec):
     """Inner state feedback with position integrators (Le-Tien eq. 10)::
 
@@ -236,6 +235,7 @@ class CascadeInner(BlockSpec):
     J : motor inertia of the feed-forward ``J ddtheta_d`` [kg m^2]; None = robot's ``B``
     """
 
+    kind: ClassVar[str] = "cascade_inner"
     KP: Any = 1000.0
     KI: Any = 0.0
     KD: Any = 10.0
@@ -243,19 +243,23 @@ class CascadeInner(BlockSpec):
     KS: Any = 0.001
     rate_hz: float = 3000.0
     integrators: bool = True
-    friction: Any = None
+    friction: Any = field(default=None, metadata=OBJECT)
     outer_rate_hz: float | None = None
     extrapolate: bool = True
     J: Any = None
-    name: str = "cascade_inner"
+    name: str = field(default="cascade_inner", metadata=OBJECT)
     _tracking = True
 
     def __post_init__(self):
         self._check_rate()
         _check_friction_field(self.friction, self.name)
         _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name)
-        if not isinstance(self.integrators, bool):
-            raise ParameterError(f"{self.name}.integrators", self.integrators, "true or false")
+        nm = self.name
+        for key, unit in (("KP", "Nm/rad"), ("KI", "Nm/(rad s)"), ("KD", "Nm s/rad"),
+                          ("KT", "-"), ("KS", "s")):
+            check_gain_signs(f"{nm}.{key}", getattr(self, key), unit)
+        if self.J is not None:
+            check_gain_signs(f"{nm}.J", self.J, "kg m^2", positive=True)
 
     def build(self, robot):
         from flexjoint import _core
@@ -276,7 +280,7 @@ class CascadeInner(BlockSpec):
                                   bool(self.extrapolate), fr)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StateFeedback(CascadeInner):
     """Set-point state feedback on motor position, joint torque and their derivatives
     (Albu-Schaeffer & Hirzinger [5]; Le-Tien controller 2)::
@@ -287,8 +291,9 @@ class StateFeedback(CascadeInner):
     ``tau_d = g(q_d)``) or ``theta_d = q_d``, ``tau_d = 0`` without one.  No integrators.
     """
 
+    kind: ClassVar[str] = "state_feedback"
     integrators: bool = False
-    name: str = "state_feedback"
+    name: str = field(default="state_feedback", metadata=OBJECT)
     _tracking = False
 
     def __post_init__(self):
@@ -297,7 +302,7 @@ class StateFeedback(CascadeInner):
             raise ParameterError("state_feedback.integrators", True, "False (set-point controller)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MotorPID(BlockSpec):
     """PID on the motor position (Le-Tien controller 1)::
 
@@ -307,19 +312,22 @@ class MotorPID(BlockSpec):
     else ``theta_d = q_d``.  ``KP`` [Nm/rad], ``KI`` [Nm/(rad s)], ``KD`` [Nm s/rad].
     """
 
+    kind: ClassVar[str] = "motor_pid"
     KP: Any = 1000.0
     KI: Any = 0.0
     KD: Any = 10.0
     rate_hz: float = 3000.0
-    friction: Any = None
+    friction: Any = field(default=None, metadata=OBJECT)
     torque_feedforward: bool = True
     outer_rate_hz: float | None = None
-    name: str = "motor_pid"
+    name: str = field(default="motor_pid", metadata=OBJECT)
 
     def __post_init__(self):
         self._check_rate()
         _check_friction_field(self.friction, self.name)
         _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name)
+        for key, unit in (("KP", "Nm/rad"), ("KI", "Nm/(rad s)"), ("KD", "Nm s/rad")):
+            check_gain_signs(f"{self.name}.{key}", getattr(self, key), unit)
 
     def build(self, robot):
         from flexjoint import _core
@@ -395,7 +403,7 @@ def letien_controller(number: int, robot, *, friction_model=None, observer_bandw
     _hold_ticks(inner_rate_hz, outer_rate_hz, "inner")
     design = design_cascade(robot, Kq=Kq, Lambda=Lambda, poles=poles, checked=checked,
                             Kq_margin=Kq_margin)
-    lugre = LuGreCompensation(friction_model) if friction_compensation else None
+    lugre = LuGreCompensation(friction=friction_model) if friction_compensation else None
     outer = CascadeOuter(Kq=design.Kq, Lambda=design.Lambda, rate_hz=outer_rate_hz, model=model,
                          diff_cutoff_hz=diff_cutoff_hz, derivatives=derivatives)
     common = dict(rate_hz=inner_rate_hz, outer_rate_hz=outer_rate_hz)
@@ -414,3 +422,120 @@ def letien_controller(number: int, robot, *, friction_model=None, observer_bandw
         return [outer, CascadeInner(**g, integrators=True, friction=lugre, **common)]
     obs = FrictionObserver(bandwidth_hz=observer_bandwidth_hz) if friction_compensation else None
     return [outer, CascadeInner(**g, integrators=True, friction=obs, **common)]
+
+
+#: the friction levels a coarse LuGre model of LetienController may scale
+LUGRE_LEVELS = ("f_c", "f_s", "f_v", "f_l", "sigma1")
+_POLE_KEYS = ("p", "w1", "xi1", "w2", "xi2")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LetienController(ControllerSpec):
+    """Le-Tien & Albu-Schaeffer's comparison controller ``number`` (1..5) as one
+    description: :func:`letien_controller` designs its blocks for the robot it runs on.
+
+    Scenario tables use the same keys (``kind = "letien"``).  Beyond
+    :func:`letien_controller`'s parameters: ``lugre_scale`` scales the friction model of
+    the LuGre compensation against the robot's (a coarse model), the levels listed in
+    ``lugre_scale_params`` (default every level: f_c, f_s, f_v, f_l, sigma1, as
+    :meth:`Friction.scaled`); ``poles`` is a mapping ``{p, w1, xi1, w2, xi2}`` of the
+    closed-loop poles ``(s + p)(s^2 + 2 xi1 w1 s + w1^2)(s^2 + 2 xi2 w2 s + w2^2)``.
+
+    >>> LetienController(number=4).kind
+    'letien'
+    """
+
+    kind: ClassVar[str] = "letien"
+    number: int = None
+    inner_rate_hz: float = 3000.0
+    outer_rate_hz: float = 1000.0
+    friction_compensation: bool = True
+    lugre_scale: float | None = None
+    lugre_scale_params: tuple | None = None
+    observer_bandwidth_hz: float = 20.0
+    Kq: Any = 5.0
+    Kq_margin: float = 1.5
+    Lambda: Any = 5.0
+    diff_cutoff_hz: float = 200.0
+    derivatives: Literal[DERIVATIVES] = "model"
+    poles: Any = None
+    checked: bool = True
+    friction_model: Any = field(default=None, metadata=OBJECT)
+    model: Any = field(default=None, metadata=OBJECT)
+    name: str = field(default="letien", metadata=OBJECT)
+
+    def __post_init__(self):
+        nm = self.name
+        self._check_fields()
+        n = self.number
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= 5:
+            raise ParameterError(f"{nm}.number", n, "a controller number 1..5 (Le-Tien Sec. V)")
+        outer = check_positive(f"{nm}.outer_rate_hz", self.outer_rate_hz, "Hz")
+        inner = check_positive(f"{nm}.inner_rate_hz", self.inner_rate_hz, "Hz")
+        if inner < outer:
+            raise ParameterError(f"{nm}.inner_rate_hz", self.inner_rate_hz,
+                                 f"an inner-loop rate >= the outer-loop rate {outer:g} Hz")
+        ratio = inner / outer
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ParameterError(f"{nm}.outer_rate_hz", self.outer_rate_hz,
+                                 f"a rate dividing the inner-loop rate {inner:g} Hz")
+        check_positive(f"{nm}.observer_bandwidth_hz", self.observer_bandwidth_hz, "Hz")
+        check_positive(f"{nm}.Kq_margin", self.Kq_margin, "-")
+        check_positive(f"{nm}.diff_cutoff_hz", self.diff_cutoff_hz, "Hz")
+        if not (isinstance(self.Kq, str) and self.Kq == "auto"):
+            if isinstance(self.Kq, str):
+                raise ParameterError(f"{nm}.Kq", self.Kq, "\"auto\", or a number or one per "
+                                                          "joint [Nm s/rad]")
+            check_gain_signs(f"{nm}.Kq", self.Kq, "Nm s/rad")
+        check_gain_signs(f"{nm}.Lambda", self.Lambda, "1/s")
+        if self.lugre_scale is not None:
+            check_nonnegative(f"{nm}.lugre_scale", self.lugre_scale, "-")
+            if self.friction_model is not None:
+                raise ParameterError(f"{nm}.lugre_scale", self.lugre_scale,
+                                     "None when friction_model is given")
+        p = self.lugre_scale_params
+        if p is not None:
+            if (not isinstance(p, (list, tuple)) or not p or len(set(p)) != len(p)
+                    or not all(isinstance(x, str) and x in LUGRE_LEVELS for x in p)):
+                raise ParameterError(f"{nm}.lugre_scale_params", p, "a list of distinct "
+                                     f"friction parameters from {list(LUGRE_LEVELS)}")
+            if self.lugre_scale is None:
+                raise ParameterError(f"{nm}.lugre_scale_params", p, "'lugre_scale' as well "
+                                     "(the factor applied to these parameters)")
+        if self.poles is not None:
+            poles = self.poles
+            if not isinstance(poles, Mapping) or set(poles) != set(_POLE_KEYS):
+                raise ParameterError(f"{nm}.poles", poles,
+                                     f"a table with the keys {', '.join(_POLE_KEYS)}")
+            for k in _POLE_KEYS:
+                check_positive(f"{nm}.poles.{k}", poles[k], "rad/s" if k[0] != "x" else "-")
+
+    def friction_for(self, robot):
+        """The friction model of the LuGre compensation for ``robot``: ``friction_model``,
+        or the robot's scaled by ``lugre_scale`` (None: the robot's own, exact)."""
+        if self.friction_model is not None:
+            return self.friction_model
+        if self.lugre_scale is None or self.lugre_scale == 1.0:
+            return None
+        params = self.lugre_scale_params
+        if params is None:
+            return tuple(f.scaled(self.lugre_scale) for f in robot.friction)
+        return tuple(replace(f, **{k: getattr(f, k) * self.lugre_scale for k in params})
+                     for f in robot.friction)
+
+    def blocks(self, robot) -> list:
+        Kq = self.Kq if isinstance(self.Kq, str) else np.asarray(self.Kq, float)
+        poles = None if self.poles is None else {k: float(v) for k, v in self.poles.items()}
+        try:
+            return list(letien_controller(
+                int(self.number), robot, friction_model=self.friction_for(robot),
+                observer_bandwidth_hz=float(self.observer_bandwidth_hz), Kq=Kq,
+                Lambda=np.asarray(self.Lambda, float), poles=poles,
+                outer_rate_hz=float(self.outer_rate_hz), inner_rate_hz=float(self.inner_rate_hz),
+                model=self.model, diff_cutoff_hz=float(self.diff_cutoff_hz),
+                friction_compensation=self.friction_compensation, checked=self.checked,
+                Kq_margin=float(self.Kq_margin), derivatives=self.derivatives))
+        except ParameterError as e:
+            if e.name.startswith(self.name + "."):
+                raise
+            raise ParameterError(f"{self.name}.{e.name}", e.value, e.expected) from None

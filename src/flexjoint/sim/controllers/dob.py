@@ -10,63 +10,37 @@ and executed by the native core as discrete state-space recursions
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar, Literal, Mapping
 
 import numpy as np
 
+from flexjoint.design.specs import C_METHODS, DOB_METHODS, KIM_ORDERS
 from flexjoint.errors import ParameterError, check_choice, check_nonnegative
-from flexjoint.sim.blocks import BlockSpec, gains
+from flexjoint.sim.blocks import OBJECT, BlockSpec, gains
 from flexjoint.sim.controllers.motor import check_gain_signs, inherit_rate
 
 __all__ = ["MotorDOB", "ClassicDOB", "ORDERS", "FEEDBACK", "split_derivative"]
 
-#: Q-filter orders of Kim & Chung (Remarks 1-3); "1st" is accepted for "1".
-ORDERS = ("1", "2-1", "3-1", "3-2")
+#: Q-filter orders of Kim & Chung (Remarks 1-3); "1st" is accepted for "1".  The orders and
+#: the discretisation methods (C_METHODS: the proper part of C(s); DOB_METHODS: the classic
+#: DOB's filters) belong to flexjoint.design.specs and are re-exported here.
+ORDERS = KIM_ORDERS
 FEEDBACK = ("estimated", "measured")
-#: discretisation methods of the proper part of C(s) (see flexjoint.design.dob.METHODS)
-C_METHODS = ("tustin", "zoh", "foh", "matched", "backward_euler", "forward_euler")
-DOB_METHODS = C_METHODS + ("exact",)
 
 
 # ----------------------------------------------------------------------------- helpers
-def _coeffs(sys: Any, name: str) -> tuple[np.ndarray, np.ndarray, float]:
-    import control
+def _coeffs(sys: Any, name: str) -> tuple[np.ndarray, np.ndarray, Any]:
+    """``(num, den, dt)``, ``dt`` True if unspecified: :func:`flexjoint.design._poly.tf_parts`."""
+    from flexjoint.design._poly import tf_parts
 
-    if isinstance(sys, control.StateSpace):
-        sys = control.ss2tf(sys)
-    if not isinstance(sys, control.TransferFunction):
-        raise ParameterError(name, _tfstr(sys), "a control.TransferFunction")
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise ParameterError(name, f"{sys.noutputs}x{sys.ninputs} system", "a SISO system")
-    num = _trim(np.asarray(sys.num[0][0], float))
-    den = _trim(np.asarray(sys.den[0][0], float))
-    if not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)) or not np.any(den):
-        raise ParameterError(name, _tfstr(sys), "finite coefficients and a non-zero denominator")
-    dt = sys.dt
-    if dt is True:  # python-control: discrete, sample period unspecified
-        return num, den, True
-    dt = 0.0 if dt in (None, 0, False) else float(dt)
-    return num, den, dt
-
-
-def _trim(p: np.ndarray) -> np.ndarray:
-    p = np.atleast_1d(p).ravel()
-    scale = np.max(np.abs(p)) if p.size else 0.0
-    if scale == 0.0:
-        return np.zeros(1)
-    nz = np.nonzero(np.abs(p) > 1e-14 * scale)[0]
-    return p[nz[0]:].copy()
+    return tf_parts(sys, name)
 
 
 def _tfstr(sys: Any) -> Any:
     """A one-line description of a python-control system for error messages."""
-    try:
-        num = np.round(np.asarray(sys.num[0][0], float), 9).tolist()
-        den = np.round(np.asarray(sys.den[0][0], float), 9).tolist()
-    except Exception:  # not a SISO TF: leave it to ParameterError's repr
-        return sys
-    dt = getattr(sys, "dt", 0)
-    return f"tf(num={num}, den={den}" + (f", dt={dt})" if dt else ")")
+    from flexjoint.design._poly import tf_repr
+
+    return tf_repr(sys)
 
 
 def _reraise(prefix: str, err: ParameterError) -> ParameterError:
@@ -74,34 +48,16 @@ def _reraise(prefix: str, err: ParameterError) -> ParameterError:
 
 
 def split_derivative(C: Any, name: str = "C"):
-    r"""Split a controller with at most one excess zero into ``C(s) = c_1 s + C_0(s)``.
-
-    ``C_0`` is proper; ``c_1 = 0`` when ``C`` is proper.  Kim & Chung's PD and PID inner
-    controllers (Remarks 2-3) have ``c_1 = k``: the block applies ``c_1`` to the velocity
-    error ``dtheta_n - dtheta`` (both available exactly at the tick) and discretises only
-    ``C_0``.
+    r"""``C(s) = c_1 s + C_0(s)``: :func:`flexjoint.design.dob.split_derivative`.
 
     Returns
     -------
     c1 : float
     C0 : control.TransferFunction (continuous)
     """
-    import control
+    from flexjoint.design.dob import split_derivative as split
 
-    num, den, dt = _coeffs(C, name)
-    if dt:
-        raise ParameterError(name, _tfstr(C), "a continuous-time C(s)")
-    excess = len(num) - len(den)
-    if excess > 1:
-        raise ParameterError(name, f"improper C(s) (numerator degree exceeds the "
-                                   f"denominator's by {excess})",
-                             "a proper C(s) or one with a single derivative (PD/PID)")
-    if excess == 1:
-        c1 = num[0] / den[0]
-        rem = num - c1 * np.concatenate([den, [0.0]])
-        num0 = _trim(rem[1:])
-        return float(c1), control.tf(num0, den)
-    return 0.0, control.tf(num, den)
+    return split(C, name)
 
 
 def _ss_filter(sysd: Any, name: str, allow_integrators: bool):
@@ -132,22 +88,8 @@ def _ss_filter(sysd: Any, name: str, allow_integrators: bool):
                             np.asarray(Cm, float).ravel(), float(np.asarray(D).ravel()[0]))
 
 
-def _discretize(sys, Ts, method, name):
-    from flexjoint.design.dob import discretize
-
-    num, den, _ = _coeffs(sys, name)
-    if len(den) == 1 and len(num) == 1:  # a static gain
-        import control
-
-        return control.tf([num[0] / den[0]], [1.0], Ts)
-    try:
-        return discretize(sys, Ts, method)
-    except ParameterError as e:
-        raise _reraise(name, e) from None
-
-
 # ----------------------------------------------------------------------------- MotorDOB
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MotorDOB(BlockSpec):
     r"""Kim & Chung's motor-side DOB around any motor-level controller (Fig. 3).
 
@@ -198,44 +140,43 @@ class MotorDOB(BlockSpec):
     Examples
     --------
     >>> from flexjoint.sim.blocks import MotorPD
-    >>> dob = MotorDOB(MotorPD(50.0, 5.0, rate_hz=500.0), Bn=2.3, Dn=0.01, order="3-2")
+    >>> dob = MotorDOB(inner=MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0), Bn=2.3, Dn=0.01, order="3-2")
     >>> dob.rate_hz
     500.0
     """
 
+    kind: ClassVar[str] = "motor_dob"
+    nested_fields: ClassVar[tuple] = ("inner",)
     inner: BlockSpec = None
     Bn: Any = None
     Dn: Any = 0.0
-    order: str = "3-2"
+    order: Literal[ORDERS] = "3-2"
     tau: float = 0.01
-    feedback: str = "estimated"
+    feedback: Literal[FEEDBACK] = "estimated"
     rate_hz: float | None = None
-    c: Any = None
-    q: Any = None
-    method: str = "tustin"
+    c: Any = field(default=None, metadata=OBJECT)
+    q: Any = field(default=None, metadata=OBJECT)
+    method: Literal[C_METHODS] = "tustin"
     passivity_epsilon: float = 0.0
-    name: str = "motor_dob"
+    name: str = field(default="motor_dob", metadata=OBJECT)
     _design: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self):
         nm = self.name
         inherit_rate(self, self.inner)
+        if self.order in ("1st", 1):
+            object.__setattr__(self, "order", "1")
+        self._check_fields()
         if self.Bn is None:
             raise ParameterError(f"{nm}.Bn", None, "a positive nominal inertia [kg m^2]")
         check_gain_signs(f"{nm}.Bn", self.Bn, "kg m^2", positive=True)
         check_gain_signs(f"{nm}.Dn", self.Dn, "Nm s/rad")
-        order = "1" if self.order in ("1st", 1) else str(self.order)
-        check_choice(f"{nm}.order", order, ORDERS)
-        object.__setattr__(self, "order", order)
-        check_choice(f"{nm}.feedback", self.feedback, FEEDBACK)
-        check_choice(f"{nm}.method", self.method, C_METHODS)
         check_nonnegative(f"{nm}.passivity_epsilon", self.passivity_epsilon, "rad/s")
         if self.c is not None and self.q is not None:
             raise ParameterError(f"{nm}.q", _tfstr(self.q), "None when c is given (give one of c, q)")
         if self.c is None and self.q is None:
-            from flexjoint.errors import check_positive
-
-            check_positive(f"{nm}.tau", self.tau, "s")
+            object.__setattr__(self, "tau", check_tau_above_period(
+                f"{nm}.tau", self.tau, 1.0 / self.rate_hz))
         Bn = np.atleast_1d(np.asarray(self.Bn, float))
         Dn = np.atleast_1d(np.asarray(self.Dn, float))
         m = max(Bn.size, Dn.size)
@@ -246,6 +187,7 @@ class MotorDOB(BlockSpec):
 
     # one joint: (c1, C0(z) filter arguments)
     def _design_joint(self, Bn: float, Dn: float):
+        from flexjoint.design.dob import discretize_motor_dob
         from flexjoint.design.qfilter import (c_from_q, kim_inner_controller,
                                               kim_nominal_plant, q_from_c)
 
@@ -272,7 +214,7 @@ class MotorDOB(BlockSpec):
                 raise
             raise _reraise(nm, e) from None
         src = "c" if self.c is not None else ("q" if self.q is not None else "order")
-        c1, C0 = split_derivative(C, f"{nm}.{src}")
+        c1, C0z = discretize_motor_dob(C, Ts, self.method, name=f"{nm}.{src}")
         # the equivalent Q = Pn C / (1 + Pn C) must be stable
         Qe = q_from_c(C, Pn)
         _, dQ, _ = _coeffs(Qe, f"{nm}.{src}")
@@ -281,7 +223,6 @@ class MotorDOB(BlockSpec):
             raise ParameterError(f"{nm}.{src}", f"Q = Pn C/(1 + Pn C) with poles "
                                                 f"{np.round(poles, 6).tolist()}",
                                  "a C(s) whose equivalent Q-filter is stable")
-        C0z = _discretize(C0, Ts, self.method, f"{nm}.{src}")
         _ss_filter(C0z, f"{nm}.C(z)", allow_integrators=True)  # check now
         return float(c1), C0z
 
@@ -307,7 +248,7 @@ class MotorDOB(BlockSpec):
 
 
 # ---------------------------------------------------------------------------- ClassicDOB
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ClassicDOB(BlockSpec):
     r"""Classic DOB on a rigid plant (Lee & Jung, Fig. 7) around any outer controller.
 
@@ -344,26 +285,34 @@ class ClassicDOB(BlockSpec):
     S. Lee and S. Jung, one-wheel robot DOB, eqs. (13)-(23), Fig. 7.
     """
 
+    kind: ClassVar[str] = "classic_dob"
+    nested_fields: ClassVar[tuple] = ("outer",)
     outer: BlockSpec = None
     Pn: Any = None
     Q: Any = None
+    tau: float | None = None
     rate_hz: float | None = None
-    method: str = "zoh"
-    pn_inv_q_z: Any = None
-    q_z: Any = None
-    output: str = "q"
-    name: str = "classic_dob"
+    method: Literal[DOB_METHODS] = "zoh"
+    pn_inv_q_z: Any = field(default=None, metadata=OBJECT)
+    q_z: Any = field(default=None, metadata=OBJECT)
+    output: Literal["q", "theta"] = "q"
+    name: str = field(default="classic_dob", metadata=OBJECT)
     _filters: tuple = field(default=(), init=False, repr=False, compare=False)
+    _q_continuous: Any = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         nm = self.name
         inherit_rate(self, self.outer, "outer")
-        check_choice(f"{nm}.output", self.output, ("q", "theta"))
+        self._check_fields()
         Ts = 1.0 / self.rate_hz
+        Pn, Q = self._continuous(Ts)
         direct = self.pn_inv_q_z is not None or self.q_z is not None
         if direct:
             if self.Pn is not None or self.Q is not None:
                 raise ParameterError(f"{nm}.Pn", self.Pn,
+                                     "None when pn_inv_q_z and q_z are given")
+            if self.tau is not None:
+                raise ParameterError(f"{nm}.tau", self.tau,
                                      "None when pn_inv_q_z and q_z are given")
             if self.pn_inv_q_z is None or self.q_z is None:
                 missing = "pn_inv_q_z" if self.pn_inv_q_z is None else "q_z"
@@ -380,9 +329,7 @@ class ClassicDOB(BlockSpec):
                                          f"{Ts:g} s")
             pq, qz = self.pn_inv_q_z, self.q_z
         else:
-            check_choice(f"{nm}.method", self.method, DOB_METHODS)
-            for fname in ("Pn", "Q"):
-                sys = getattr(self, fname)
+            for fname, sys in (("Pn", Pn), ("Q", Q)):
                 if sys is None:
                     raise ParameterError(f"{nm}.{fname}", None, "a continuous control.TransferFunction")
                 _, _, dt = _coeffs(sys, f"{nm}.{fname}")
@@ -391,7 +338,7 @@ class ClassicDOB(BlockSpec):
             from flexjoint.design.dob import discretize_dob
 
             try:
-                d = discretize_dob(self.Pn, self.Q, Ts, self.method)
+                d = discretize_dob(Pn, Q, Ts, self.method)
             except ParameterError as e:
                 raise _reraise(nm, e) from None
             pq, qz = d.pn_inv_q, d.q
@@ -402,6 +349,32 @@ class ClassicDOB(BlockSpec):
         if abs(1.0 - Dq) < 1e-9:
             raise ParameterError(f"{nm}.q_z", _tfstr(qz), "a Q(z) with direct feedthrough D != 1")
         object.__setattr__(self, "_filters", (pq, qz))
+        object.__setattr__(self, "_q_continuous", Q)
+
+    def _continuous(self, Ts: float):
+        """``(Pn, Q)`` as continuous systems: ``Pn`` from a ``{num, den}`` table, ``Q``
+        from a Q-filter name (``"Q31"``, ``"binomial:3,1"`` ...) and ``tau``."""
+        nm = self.name
+        Pn, Q = self.Pn, self.Q
+        if isinstance(Pn, Mapping):
+            Pn = _tf_from_table(f"{nm}.Pn", Pn)
+        if isinstance(Q, str):
+            from flexjoint.design import q_from_spec
+
+            tau = check_tau_above_period(f"{nm}.tau", self.tau, Ts)
+            try:
+                Q = q_from_spec(Q, tau)
+            except ParameterError as e:
+                raise ParameterError(f"{nm}.Q", self.Q, e.expected) from None
+        elif self.tau is not None:
+            raise ParameterError(f"{nm}.tau", self.tau,
+                                 "None unless Q is a Q-filter name such as \"Q31\"")
+        return Pn, Q
+
+    @property
+    def q_filter(self):
+        """The continuous Q-filter (None when the discrete filters were given)."""
+        return self._q_continuous
 
     @property
     def filters(self):
@@ -418,6 +391,41 @@ class ClassicDOB(BlockSpec):
                                 [_ss_filter(pq, f"{nm}.pn_inv_q_z", False) for _ in range(n)],
                                 [_ss_filter(qz, f"{nm}.q_z", False) for _ in range(n)],
                                 self.output == "q")
+
+
+def check_tau_above_period(name: str, tau: Any, Ts: float) -> float:
+    """A Q-filter time constant [s] above the sampling period ``Ts`` (Lee & Jung's lower
+    bound: a faster Q-filter cannot be realised at that rate)."""
+    from flexjoint.errors import check_positive
+
+    if tau is None:
+        raise ParameterError(name, None, "a Q-filter time constant [s]")
+    tau = check_positive(name, tau, "s")
+    if tau <= Ts:
+        raise ParameterError(name, tau, f"a time constant above the sampling period {Ts:g} s "
+                                        "(Lee & Jung's lower bound)")
+    return tau
+
+
+def _tf_from_table(name: str, table: Mapping):
+    """``{num = [...], den = [...]}`` (coefficients, highest power first) -> tf."""
+    import control
+
+    keys = set(table)
+    if keys != {"num", "den"}:
+        raise ParameterError(name, dict(table), "a table {num = [...], den = [...]} of "
+                                                "coefficients, highest power first")
+    out = []
+    for k in ("num", "den"):
+        v = table[k]
+        if (not isinstance(v, (list, tuple)) or not v
+                or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
+                or not np.all(np.isfinite(np.asarray(v, float)))):
+            raise ParameterError(f"{name}.{k}", v, "a non-empty list of finite coefficients")
+        out.append([float(x) for x in v])
+    if not any(out[1]):
+        raise ParameterError(f"{name}.den", table["den"], "a non-zero denominator")
+    return control.tf(out[0], out[1])
 
 
 def _feedthrough(sysd) -> float:

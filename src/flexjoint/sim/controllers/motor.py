@@ -6,13 +6,13 @@ The plain motor PD / impedance controller is :class:`flexjoint.sim.blocks.MotorP
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 
 from flexjoint.errors import ParameterError, check_positive
-from flexjoint.sim.blocks import BlockSpec, check_gain_signs, gains
+from flexjoint.sim.blocks import OBJECT, BlockSpec, check_gain_signs, gains
 
 __all__ = ["GravityCompPD", "InertiaReshaping", "inherit_rate", "check_gain_signs"]
 
@@ -39,7 +39,7 @@ def inherit_rate(spec: BlockSpec, inner: Any, inner_field: str = "inner") -> Non
         object.__setattr__(spec, "rate_hz", rate)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GravityCompPD(BlockSpec):
     r"""Motor PD with gravity compensation (Kim & Chung eq. 43).
 
@@ -67,11 +67,12 @@ class GravityCompPD(BlockSpec):
     M. J. Kim and W. K. Chung, IROS 2014, eq. (43).
     """
 
+    kind: ClassVar[str] = "gravity_comp_pd"
     Kc: Any = 50.0
     Kd: Any = 5.0
     rate_hz: float = 500.0
-    model: Any = None
-    name: str = "gravity_comp_pd"
+    model: Any = field(default=None, metadata=OBJECT)
+    name: str = field(default="gravity_comp_pd", metadata=OBJECT)
 
     def __post_init__(self):
         self._check_rate()
@@ -98,7 +99,7 @@ class GravityCompPD(BlockSpec):
                                    K, model.build())
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class InertiaReshaping(BlockSpec):
     r"""Inertia reshaping around a motor-level controller (Kim & Chung eq. 42).
 
@@ -124,14 +125,17 @@ class InertiaReshaping(BlockSpec):
     Kim & Chung, IROS 2014, eq. (42) and sec. IV (r = 4).
     """
 
+    kind: ClassVar[str] = "inertia_reshaping"
+    nested_fields: ClassVar[tuple] = ("inner",)
     inner: BlockSpec = None
     B_theta: Any = None
     rate_hz: float | None = None
     B: Any = None
-    name: str = "inertia_reshaping"
+    name: str = field(default="inertia_reshaping", metadata=OBJECT)
 
     def __post_init__(self):
         inherit_rate(self, self.inner)
+        self._check_fields()
         if self.B_theta is None:
             raise ParameterError(f"{self.name}.B_theta", None, "a positive inertia [kg m^2]")
         check_gain_signs(f"{self.name}.B_theta", self.B_theta, "kg m^2", positive=True)

@@ -1,0 +1,88 @@
+"""Where a scenario's robot comes from (URDF paths) and its end-effector kinematics
+(Pinocchio's Python bindings), for Cartesian metrics."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+from flexjoint.models.robots import PANDA_JOINTS, panda_urdf_path
+
+__all__ = ["urdf_path", "urdf_file", "ee_frame", "end_effector", "cartesian_error"]
+
+
+def urdf_path(r, base_dir: str) -> str:
+    """The URDF file of a ``kind = "urdf"`` robot table, relative to ``base_dir``."""
+    return r.urdf if os.path.isabs(r.urdf) else os.path.join(base_dir, r.urdf)
+
+
+def urdf_file(sc) -> str | None:
+    """URDF path of the robot (for forward kinematics), or None for closed-form robots."""
+    r = sc.model.robot
+    if r.kind == "panda":
+        return str(panda_urdf_path())
+    if r.kind == "urdf":
+        return urdf_path(r, sc.base_dir)
+    return None
+
+
+def ee_frame(sc) -> str | None:
+    """The robot table's ``ee_frame`` (None: the model's last frame)."""
+    return getattr(sc.model.robot, "ee_frame", None)
+
+
+class _FK:
+    """End-effector position of a URDF robot (Pinocchio Python bindings)."""
+
+    _cache: dict = {}
+
+    def __init__(self, urdf: str, joints: tuple[str, ...], frame: str | None):
+        import pinocchio as pin
+
+        full = pin.buildModelFromUrdf(urdf)
+        lock = [full.getJointId(nm) for nm in full.names[1:] if nm not in joints]
+        model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+        self.pin = pin
+        self.model = model
+        self.data = model.createData()
+        if frame is None:
+            frame = model.frames[-1].name
+        elif not model.existFrame(frame):
+            raise ParameterError("robot.ee_frame", frame, f"a frame of {os.path.basename(urdf)}")
+        self.frame = model.getFrameId(frame)
+        order = [model.names[i] for i in range(1, model.njoints)]
+        self.perm = [order.index(j) for j in joints]
+
+    @classmethod
+    def get(cls, urdf: str, joints: tuple[str, ...], frame: str | None) -> "_FK":
+        key = (urdf, joints, frame)
+        if key not in cls._cache:
+            cls._cache[key] = cls(urdf, joints, frame)
+        return cls._cache[key]
+
+    def positions(self, Q: np.ndarray) -> np.ndarray:
+        pin, model, data = self.pin, self.model, self.data
+        out = np.empty((Q.shape[0], 3))
+        qv = np.zeros(model.nq)
+        for i in range(Q.shape[0]):
+            qv[self.perm] = Q[i]
+            pin.framesForwardKinematics(model, data, qv)
+            out[i] = data.oMf[self.frame].translation
+        return out
+
+
+def end_effector(sc) -> _FK:
+    """Forward kinematics of the scenario's URDF robot to ``robot.ee_frame`` (default:
+    the model's last frame).  Raises ParameterError ``robot.ee_frame`` for a frame the
+    URDF does not have."""
+    r = sc.model.robot
+    joints = PANDA_JOINTS if r.kind == "panda" else tuple(r.joints)
+    return _FK.get(urdf_file(sc), tuple(joints), ee_frame(sc))
+
+
+def cartesian_error(res, sc) -> np.ndarray:
+    """||p(q_d) - p(q)|| [m] of the end effector at every logged sample."""
+    fk = end_effector(sc)
+    return np.linalg.norm(fk.positions(res.q_d) - fk.positions(res.q), axis=1)

@@ -1,0 +1,51 @@
+"""Series expressions of metrics and plots: a logged quantity or block signal, or the
+difference / sum of two (``"q"``, ``"q_d - q"``, ``"theta_n - theta"``)."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from flexjoint.sim.result import SERIES
+
+__all__ = ["check_series", "series_names", "known_series", "series"]
+
+_NAME = r"[A-Za-z_][A-Za-z0-9_.]*"
+_EXPR = re.compile(rf"^\s*({_NAME})\s*(?:([-+])\s*({_NAME})\s*)?$")
+
+
+def check_series(expr: str) -> None:
+    """Raise ValueError unless ``expr`` is ``name`` or ``name -/+ name``."""
+    if not isinstance(expr, str) or not _EXPR.match(expr):
+        raise ValueError(f"got {expr!r}, expected a series like \"q\", \"q_d - q\" or "
+                         "\"theta_n - theta\"")
+
+
+def series_names(expr: str) -> list[str]:
+    """The one or two names of a series expression ``name`` / ``name -/+ name``."""
+    check_series(expr)
+    mt = _EXPR.match(expr)
+    return [g for g in (mt.group(1), mt.group(3)) if g]
+
+
+def known_series(name: str, logged_names) -> bool:
+    """Is ``name`` a result series, or a full name or suffix of a logged block signal?"""
+    return name in SERIES or any(k == name or k.endswith("." + name) for k in logged_names)
+
+
+def _one(res, name: str) -> np.ndarray:
+    if name in SERIES:
+        return getattr(res, name)
+    return res.signal(name)
+
+
+def series(res, expr: str) -> np.ndarray:
+    """The (samples, n) array of a series expression on a SimulationResult."""
+    check_series(expr)
+    m = _EXPR.match(expr)
+    a = _one(res, m.group(1))
+    if m.group(2):
+        b = _one(res, m.group(3))
+        a = a - b if m.group(2) == "-" else a + b
+    return np.asarray(a, dtype=float)
