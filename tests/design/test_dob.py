@@ -7,8 +7,9 @@ import pytest
 import scipy.signal as ss
 
 from flexjoint.design import DesignWarning
-from flexjoint.design.dob import (METHODS, coeffs_dict, discretize, discretize_dob, discretize_inner_controller,
-                                  dob_filters, to_discrete_ss, to_sos)
+from flexjoint.design.dob import (C_METHODS, METHODS, coeffs_dict, discretize, discretize_dob,
+                                  discretize_inner_controller, discretize_motor_dob, dob_filters,
+                                  split_derivative, to_discrete_ss, to_sos)
 from flexjoint.design.qfilter import binomial_q, butterworth_q, kim_inner_controller, kim_q
 from flexjoint.errors import ParameterError
 
@@ -304,3 +305,54 @@ def test_to_sos_cascade():
     u = np.random.default_rng(2).standard_normal(300)
     b = np.concatenate([np.zeros(len(den) - len(num)), num])
     assert np.allclose(ss.sosfilt(sos, u), ss.lfilter(b, den, u), atol=1e-10)
+
+
+# ---------------------------------------------------------------- the motor-DOB inner controller
+@pytest.mark.parametrize("order", ["1", "2-1", "3-1", "3-2"])
+def test_split_derivative_recombines(order):
+    C = kim_inner_controller(order, 0.01, 2.3, 0.01)
+    c1, C0 = split_derivative(C)
+    w = np.logspace(-1, 4, 50)
+    assert np.allclose(c1 * 1j * w + response(C0, w), response(C, w), rtol=1e-12)
+    n0, d0 = coeffs(C0)
+    assert len(n0) <= len(d0)                                  # C0 proper
+    assert (c1 == 0.0) == (order == "3-1")
+
+
+def test_split_derivative_errors():
+    with pytest.raises(ParameterError, match=r"^C: .*single derivative"):
+        split_derivative(control.tf([1.0, 2.0, 3.0], [1.0]))
+    with pytest.raises(ParameterError, match=r"^c: .*continuous-time"):
+        split_derivative(control.tf([1.0, 2.0], [1.0, 0.5], 0.01), name="c")
+    with pytest.raises(ParameterError, match="finite coefficients"):
+        split_derivative(control.tf([math.nan, 1.0], [1.0, 1.0]))
+
+
+@pytest.mark.parametrize("method", C_METHODS)
+@pytest.mark.parametrize("order", ["1", "2-1", "3-1", "3-2"])
+def test_discretize_motor_dob(order, method):
+    C = kim_inner_controller(order, 0.01, 2.3, 0.01)
+    c1, C0z = discretize_motor_dob(C, 0.002, method)
+    c1_ref, C0 = split_derivative(C)
+    assert c1 == c1_ref and C0z.dt == 0.002
+    n0, d0 = coeffs(C0)
+    if len(n0) == len(d0) == 1:                                # PD: the same gain for every method
+        assert coeffs_dict(C0z) == {"num": [n0[0]], "den": [1.0]}
+    else:
+        assert coeffs_dict(C0z) == coeffs_dict(discretize(C0, 0.002, method))
+    # the proper 3-1 controller: C0 = C, as discretize_inner_controller gives it
+    if order == "3-1":
+        assert coeffs_dict(C0z) == coeffs_dict(discretize_inner_controller(C, 0.002, method))
+
+
+def test_discretize_motor_dob_prewarp_and_errors():
+    C = kim_inner_controller("3-2", 0.01, 2.3, 0.01)
+    _, plain = discretize_motor_dob(C, 0.002, "tustin")
+    _, warped = discretize_motor_dob(C, 0.002, "tustin", prewarp_hz=10.0)
+    assert coeffs_dict(plain) != coeffs_dict(warped)
+    with pytest.raises(ParameterError, match=r"^motor_dob\.order\.prewarp_hz: "):
+        discretize_motor_dob(C, 0.002, "zoh", prewarp_hz=10.0, name="motor_dob.order")
+    with pytest.raises(ParameterError, match="method"):
+        discretize_motor_dob(C, 0.002, "exact")
+    with pytest.raises(ParameterError, match="Ts"):
+        discretize_motor_dob(C, 0.0)

@@ -2,6 +2,9 @@
 
 Modules
 -------
+specs
+    Names shared with the other layers (Kim orders, discretisation methods) and the
+    Q-filter spec parser; imported with the package (it needs no python-control).
 qfilter
     Q-filter families (binomial, Butterworth, Kim & Chung) and ``C <-> Q``.
 dob
@@ -32,6 +35,7 @@ Bound violations are reported as :class:`DesignWarning`; invalid input raises
 """
 
 from ._common import DesignWarning
+from .specs import C_METHODS, DOB_METHODS, KIM_ORDERS, METHODS, Q_FAMILIES, parse_q_spec
 
 # The functions are imported on first use: python-control and SciPy's signal module take
 # about a second to import, which every ``flexjoint`` command would otherwise pay.
@@ -69,6 +73,7 @@ def __dir__():
 
 __all__ = [
     "DesignWarning",
+    "KIM_ORDERS", "METHODS", "C_METHODS", "DOB_METHODS", "Q_FAMILIES", "parse_q_spec",
     "binomial_q", "butterworth_q", "kim_q", "kim_inner_controller", "kim_gains",
     "kim_nominal_plant", "q_from_c", "c_from_q", "check_q", "q_from_spec",
     "dob_filters", "discretize", "discretize_dob", "discretize_inner_controller",

@@ -2,7 +2,9 @@
 
 Everything here works on plain coefficient arrays, highest power first, so the
 public modules can do the algebra quickly and wrap the result in a
-:class:`control.TransferFunction` only at the end.
+:class:`control.TransferFunction` only at the end.  The block specs of
+:mod:`flexjoint.sim.controllers.dob` use the same helpers (``tf_parts``,
+``tf_repr``) rather than their own copies.
 """
 
 from __future__ import annotations
@@ -29,11 +31,33 @@ def trim(p: Any) -> np.ndarray:
     if scale == 0.0:
         return np.zeros(1)
     nz = np.nonzero(np.abs(a) > 1e-14 * scale)[0]
+    if nz.size == 0:                    # a non-finite scale (nan/inf): left to the caller
+        return a.copy()
     return a[nz[0]:].copy()
 
 
-def tf_coeffs(sys: Any, name: str = "sys") -> Coeffs:
-    """Return ``(num, den)`` of a SISO python-control system (TF or SS)."""
+def tf_repr(sys: Any) -> Any:
+    """A one-line description of a python-control system for error messages.
+
+    ``tf(num=[...], den=[...])`` (``, dt=...`` for a discrete system), or ``sys``
+    itself when it is not a SISO transfer function.
+    """
+    try:
+        num = np.round(np.asarray(sys.num[0][0], float), 9).tolist()
+        den = np.round(np.asarray(sys.den[0][0], float), 9).tolist()
+    except Exception:  # not a SISO TF: leave it to ParameterError's repr
+        return sys
+    dt = getattr(sys, "dt", 0)
+    return f"tf(num={num}, den={den}" + (f", dt={dt})" if dt else ")")
+
+
+def tf_parts(sys: Any, name: str = "sys") -> Tuple[np.ndarray, np.ndarray, Any]:
+    """Return ``(num, den, dt)`` of a SISO python-control system (TF or SS).
+
+    ``num`` and ``den`` are trimmed (:func:`trim`), finite, ``den`` not zero.
+    ``dt`` is 0.0 for a continuous system, the sampling period, or ``True`` for
+    a discrete system whose period is unspecified (python-control's ``dt=True``).
+    """
     if isinstance(sys, control.StateSpace):
         sys = control.ss2tf(sys)
     if not isinstance(sys, control.TransferFunction):
@@ -42,8 +66,17 @@ def tf_coeffs(sys: Any, name: str = "sys") -> Coeffs:
         raise ParameterError(name, f"{sys.noutputs}x{sys.ninputs} system", "a SISO system")
     num = trim(sys.num[0][0])
     den = trim(sys.den[0][0])
-    if not np.any(den):
-        raise ParameterError(name, sys, "a non-zero denominator")
+    if not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)) or not np.any(den):
+        raise ParameterError(name, tf_repr(sys), "finite coefficients and a non-zero denominator")
+    dt = sys.dt
+    if dt is True:
+        return num, den, True
+    return num, den, 0.0 if dt in (None, 0, False) else float(dt)
+
+
+def tf_coeffs(sys: Any, name: str = "sys") -> Coeffs:
+    """Return ``(num, den)`` of a SISO python-control system (TF or SS); see :func:`tf_parts`."""
+    num, den, _ = tf_parts(sys, name)
     return num, den
 
 

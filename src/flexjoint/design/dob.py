@@ -10,6 +10,11 @@ stable, which needs ``rel.deg(Q) >= rel.deg(P_n)`` and a minimum-phase
 ``P_n``.  The C++ core runs any discrete filter as the state-space recursion
 ``x[k+1] = A x[k] + B u[k]``, ``y[k] = C x[k] + D u[k]``; :func:`to_discrete_ss`
 produces that hand-off.
+
+Kim & Chung's equivalent form runs an inner controller ``C(s)`` instead;
+:func:`discretize_motor_dob` gives the ``(c_1, C_0(z))`` pair their motor-DOB block
+runs.  The block specs of :mod:`flexjoint.sim.controllers.dob` and the
+``flexjoint design`` command call these same functions.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from flexjoint.errors import ParameterError, check_choice, check_positive
 from . import _poly as P
 from ._common import DesignWarning, check_ts
 from .qfilter import check_q
+from .specs import C_METHODS, DOB_METHODS, METHODS
 
 __all__ = [
     "DOBFilters",
@@ -37,14 +43,15 @@ __all__ = [
     "discretize",
     "discretize_dob",
     "discretize_inner_controller",
+    "split_derivative",
+    "discretize_motor_dob",
     "to_discrete_ss",
     "to_sos",
     "coeffs_dict",
     "METHODS",
+    "C_METHODS",
+    "DOB_METHODS",
 ]
-
-#: Methods accepted by :func:`discretize` (``"exact"`` only by :func:`discretize_dob`).
-METHODS = ("zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler")
 
 
 @dataclass(frozen=True)
@@ -346,7 +353,7 @@ def discretize_dob(Pn: Any, Q: Any, Ts: float, method: str = "zoh",
     Ts : float
         Sampling period [s].
     method : str
-        One of :data:`METHODS` or ``"exact"``.
+        One of :data:`DOB_METHODS` (:data:`METHODS` and ``"exact"``).
     prewarp_hz : float, optional
         Tustin prewarping frequency [Hz].
     tau : float, optional
@@ -407,7 +414,7 @@ def discretize_dob(Pn: Any, Q: Any, Ts: float, method: str = "zoh",
         if len(num) > len(den):
             raise ParameterError("Q", "relative degree", "rel.deg(Q(z)) >= rel.deg(Pn(z))")
         return DiscreteDOB(qd, P.make_tf(num, den, Ts), Ts, "exact", pnd)
-    check_choice("method", method, METHODS + ("exact",))
+    check_choice("method", method, DOB_METHODS)
     if improper:
         qm = "zoh" if method == "exact" else method
         qd = discretize(filters.q, Ts, qm, prewarp_hz)
@@ -469,6 +476,126 @@ def discretize_inner_controller(C: Any, Ts: float, method: str = "backward_euler
         den = np.polymul(den, filt)
         C = P.make_tf(num, den)
     return discretize(C, Ts, method, prewarp_hz)
+
+
+def split_derivative(C: Any, name: str = "C") -> Tuple[float, control.TransferFunction]:
+    r"""Split a controller with at most one excess zero into ``C(s) = c_1 s + C_0(s)``.
+
+    ``C_0`` is proper; ``c_1 = 0`` when ``C`` is proper.  Kim & Chung's PD and PID
+    inner controllers (Remarks 2-3) have ``c_1 = k``: the motor-DOB block applies
+    ``c_1`` to the velocity error ``dθ_n - dθ`` (both known exactly at the tick) and
+    discretises only ``C_0`` (:func:`discretize_motor_dob`).
+
+    Parameters
+    ----------
+    C : control.TransferFunction
+        Continuous controller, numerator degree at most denominator degree + 1.
+    name : str
+        Name used in the error messages.
+
+    Returns
+    -------
+    c1 : float
+        Derivative gain [N m s/rad].
+    C0 : control.TransferFunction
+        Proper remainder, continuous.
+
+    Raises
+    ------
+    ParameterError
+        A discrete ``C``, or more than one excess zero.
+
+    References
+    ----------
+    Kim & Chung, IROS 2014, eq. (11), (14) (``a = k(ė + K_P e [+ K_I ∫e])``).
+
+    Examples
+    --------
+    >>> import control
+    >>> c1, C0 = split_derivative(control.tf([23.0, 0.1], [1.0]))
+    >>> c1, [float(x) for x in C0.num[0][0]]
+    (23.0, [0.1])
+    """
+    num, den, dt = P.tf_parts(C, name)
+    if dt:
+        raise ParameterError(name, P.tf_repr(C), "a continuous-time C(s)")
+    excess = len(num) - len(den)
+    if excess > 1:
+        raise ParameterError(name, f"improper C(s) (numerator degree exceeds the "
+                                   f"denominator's by {excess})",
+                             "a proper C(s) or one with a single derivative (PD/PID)")
+    if excess == 1:
+        c1 = num[0] / den[0]
+        rem = num - c1 * np.concatenate([den, [0.0]])
+        num0 = P.trim(rem[1:])
+        return float(c1), control.tf(num0, den)
+    return 0.0, control.tf(num, den)
+
+
+def discretize_motor_dob(C: Any, Ts: float, method: str = "tustin",
+                         prewarp_hz: Optional[float] = None,
+                         name: str = "C") -> Tuple[float, control.TransferFunction]:
+    r"""Kim & Chung's inner controller as the motor-DOB block runs it: ``(c_1, C_0(z))``.
+
+    ``C(s) = c_1 s + C_0(s)`` (:func:`split_derivative`); the block computes
+
+    .. math::
+
+        \tau_a[k] = c_1\,(\dot\theta_n[k] - \dot\theta[k]) + C_0(z)\,(\theta_n - \theta)[k]
+
+    with ``C_0(z)`` the discretisation of ``C_0(s)`` by ``method``.  A static
+    ``C_0`` (the PD orders ``"1"``, ``"2-1"``) stays the same gain for every method.
+    :class:`flexjoint.sim.controllers.MotorDOB` and ``flexjoint design dob|qfilter``
+    both call this function, so the coefficients printed are the ones simulated.
+
+    Parameters
+    ----------
+    C : control.TransferFunction
+        Continuous inner controller (at most one excess zero), e.g. from
+        :func:`flexjoint.design.qfilter.kim_inner_controller`.
+    Ts : float
+        Sampling period [s].
+    method : str
+        One of :data:`C_METHODS`.
+    prewarp_hz : float, optional
+        Tustin prewarping frequency [Hz].
+    name : str
+        Name of ``C`` in the error messages (errors of the discretisation are
+        reported as ``<name>.<parameter>``).
+
+    Returns
+    -------
+    c1 : float
+        Gain on the velocity error [N m s/rad].
+    C0z : control.TransferFunction
+        ``C_0(z)`` [N m/rad], ``dt = Ts``.
+
+    Raises
+    ------
+    ParameterError
+        From :func:`split_derivative` or :func:`discretize`.
+
+    References
+    ----------
+    Kim & Chung, IROS 2014, Fig. 3, eq. (11), (14), sec. IV (500 Hz).
+
+    Examples
+    --------
+    >>> from flexjoint.design.qfilter import kim_inner_controller
+    >>> c1, C0z = discretize_motor_dob(kim_inner_controller("3-2", 0.01, 2.3, 0.01), 0.002)
+    >>> round(c1, 6), coeffs_dict(C0z)["den"]
+    (689.99, [1.0, -1.0])
+    """
+    Ts = check_ts(Ts)
+    method = check_choice("method", method, C_METHODS)
+    c1, C0 = split_derivative(C, name)
+    num, den, _ = P.tf_parts(C0, name)
+    if len(den) == 1 and len(num) == 1:  # a static gain
+        return c1, control.tf([num[0] / den[0]], [1.0], Ts)
+    try:
+        return c1, discretize(C0, Ts, method, prewarp_hz)
+    except ParameterError as e:
+        raise ParameterError(f"{name}.{e.name}", P.tf_repr(e.value), e.expected) from None
 
 
 # --------------------------------------------------------------------------- #

@@ -30,6 +30,7 @@ from flexjoint.errors import ParameterError, check_nonnegative, check_positive
 
 from . import _poly as P
 from ._common import check_order, check_tau
+from .specs import KIM_ORDERS, Q_FAMILIES, check_binomial_orders, check_kim_order, parse_q_spec
 
 __all__ = [
     "binomial_q",
@@ -44,11 +45,10 @@ __all__ = [
     "c_from_q",
     "check_q",
     "q_from_spec",
+    "parse_q_spec",
     "KIM_ORDERS",
+    "Q_FAMILIES",
 ]
-
-#: Q-filter orders of Kim & Chung (Remarks 1-3), as "relative degree" labels.
-KIM_ORDERS = ("1", "2-1", "3-1", "3-2")
 
 
 # --------------------------------------------------------------------------- #
@@ -100,10 +100,7 @@ def binomial_q(m: int, n: int, tau: float) -> control.TransferFunction:
     >>> [round(float(c), 6) for c in num], [round(float(c), 6) for c in den]
     ([75.0, 125.0], [1.0, 15.0, 75.0, 125.0])
     """
-    m = check_order(m, "m", 1)
-    n = check_order(n, "n", 0)
-    if m <= n:
-        raise ParameterError("m", m, f"an integer > n = {n} (Q_mn needs m > n to be strictly proper)")
+    m, n = check_binomial_orders(m, n)
     tau = check_tau(tau)
     num = np.array([math.comb(m, r) * tau**r for r in range(n, -1, -1)])
     den = np.array([math.comb(m, r) * tau**r for r in range(m, -1, -1)])
@@ -169,11 +166,7 @@ def butterworth_q(order: int, tau: float) -> control.TransferFunction:
 # Kim & Chung families
 # --------------------------------------------------------------------------- #
 def _check_kim(order: Any, tau: Any, Bn: Any, Dn: Any):
-    if order not in KIM_ORDERS:
-        o = str(order).strip()
-        if o not in KIM_ORDERS:
-            raise ParameterError("order", order, "one of " + ", ".join(repr(x) for x in KIM_ORDERS))
-        order = o
+    order = check_kim_order(order)
     tau = check_tau(tau)
     Bn = check_positive("Bn", Bn, "kg m^2")
     Dn = check_nonnegative("Dn", Dn, "N m s/rad")
@@ -605,7 +598,8 @@ def q_from_spec(spec: str, tau: float, Bn: Optional[float] = None,
 
     Accepted forms: ``"binomial:M,N"`` (``Q_MN``), ``"butterworth:N"``,
     ``"kim:ORDER"`` with ``ORDER`` in ``1, 2-1, 3-1, 3-2`` (needs ``Bn`` and
-    ``Dn``), and the shorthand ``"QMN"`` (e.g. ``"Q31"``).
+    ``Dn``), and the shorthand ``"QMN"`` (e.g. ``"Q31"``); the text is parsed
+    and checked by :func:`parse_q_spec`.
 
     Parameters
     ----------
@@ -622,7 +616,8 @@ def q_from_spec(spec: str, tau: float, Bn: Optional[float] = None,
     Raises
     ------
     ParameterError
-        Unknown family or malformed arguments.
+        Unknown family or malformed arguments (from :func:`parse_q_spec`),
+        missing ``Bn``/``Dn`` for the Kim family.
 
     References
     ----------
@@ -633,25 +628,11 @@ def q_from_spec(spec: str, tau: float, Bn: Optional[float] = None,
     >>> [float(c) for c in q_from_spec("Q20", 1.0).den[0][0]]
     [1.0, 2.0, 1.0]
     """
-    text = str(spec).strip()
-    low = text.lower()
-    expected = "'binomial:M,N', 'butterworth:N', 'kim:1|2-1|3-1|3-2' or 'QMN'"
-    if low.startswith("q") and len(low) == 3 and low[1:].isdigit():
-        return binomial_q(int(low[1]), int(low[2]), tau)
-    family, sep, args = low.partition(":")
-    if not sep:
-        raise ParameterError("q", spec, expected)
+    family, params = parse_q_spec(spec)
     if family == "binomial":
-        parts = [p for p in args.replace(" ", "").split(",") if p]
-        if len(parts) != 2 or not all(p.lstrip("-").isdigit() for p in parts):
-            raise ParameterError("q", spec, "'binomial:M,N' with integers M > N >= 0")
-        return binomial_q(int(parts[0]), int(parts[1]), tau)
-    if family in ("butterworth", "butter"):
-        if not args.strip().isdigit():
-            raise ParameterError("q", spec, "'butterworth:N' with an integer N >= 1")
-        return butterworth_q(int(args), tau)
-    if family == "kim":
-        if Bn is None or Dn is None:
-            raise ParameterError("Bn/Dn", (Bn, Dn), "the nominal inertia and damping for a Kim & Chung Q")
-        return kim_q(args.strip(), tau, Bn, Dn)
-    raise ParameterError("q", spec, expected)
+        return binomial_q(*params, tau)
+    if family == "butterworth":
+        return butterworth_q(*params, tau)
+    if Bn is None or Dn is None:
+        raise ParameterError("Bn/Dn", (Bn, Dn), "the nominal inertia and damping for a Kim & Chung Q")
+    return kim_q(*params, tau, Bn, Dn)
