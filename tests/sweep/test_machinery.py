@@ -197,11 +197,12 @@ class _SyncPool:
 
     breaks: set = set()
     victim = -1
+    orphan = False  # the victim's future is never resolved (the pool is only marked broken)
     made: list = []
 
     def __init__(self, max_workers=None, mp_context=None, initializer=None):
         self.will_break = len(self.made) in self.breaks
-        self.broken = False
+        self.broken = self._broken = False
         self.made.append(self)
 
     def submit(self, fn, task):
@@ -213,8 +214,9 @@ class _SyncPool:
                                     "is not usable anymore")
         f = Future()
         if self.will_break and task.index == self.victim:
-            self.broken = True
-            f.set_exception(BrokenProcessPool("terminated abruptly while the future was running"))
+            self.broken = self._broken = True
+            if not self.orphan:
+                f.set_exception(BrokenProcessPool("terminated abruptly while the future was running"))
         else:
             f.set_result(fn(task))
         return f
@@ -259,6 +261,23 @@ def test_local_pool_broken_at_submit_is_retried_on_a_fresh_pool(monkeypatch):
     assert recs[1]["status"] == "failed" and recs[1]["attempts"] == 3
     assert recs[1]["error"] == "worker process died (3 attempts)"
     assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 2, 3))
+
+
+def test_local_pool_marked_broken_with_an_unresolved_future_does_not_hang(monkeypatch):
+    """The last run's future is never resolved by a pool marked broken: the wait notices."""
+    import concurrent.futures
+
+    from flexjoint.sweep import engines
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", _SyncPool)
+    monkeypatch.setattr(engines, "_POLL_S", 0.05)
+    monkeypatch.setattr(_SyncPool, "breaks", {0})
+    monkeypatch.setattr(_SyncPool, "victim", 5)
+    monkeypatch.setattr(_SyncPool, "orphan", True)
+    monkeypatch.setattr(_SyncPool, "made", [])
+    recs = {r["index"]: r for r in engines.local_records(_tasks(6), 2)}
+    assert sorted(recs) == list(range(6)) and len(_SyncPool.made) == 2
+    assert recs[5]["status"] == "ok" and recs[5]["attempts"] == 2
 
 
 def test_local_pool_worker_dies_just_before_a_submit(tmp_path, monkeypatch):

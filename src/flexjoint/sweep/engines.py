@@ -112,6 +112,9 @@ def _mp_context():
         return mp.get_context("spawn")
 
 
+_POLL_S = 1.0  # how often a wait for runs also checks that the pool is not broken
+
+
 def _new_pool(workers: int):
     """A fresh process pool of ``workers`` processes (replaced in tests)."""
     from concurrent.futures import ProcessPoolExecutor
@@ -169,7 +172,13 @@ def local_records(tasks: Sequence[RunTask], workers: int | None = None, *,
                     inflight[f] = pending.popleft()
                 if broken:
                     break
-                done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+                done, _ = wait(list(inflight), timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                if not done:
+                    # a pool marked broken that left a future unresolved (CPython marks it
+                    # broken, then fails its futures, without the lock submit() holds: a
+                    # submit in between leaves one that nothing will resolve)
+                    broken = bool(getattr(ex, "_broken", False))
+                    continue
                 for f in done:
                     t = inflight.pop(f)
                     try:
