@@ -23,7 +23,7 @@ void LuGreCompensator::estimate(const Bus& bus, Vec& fhat) {
     if (f.kind == FrictionKind::LuGre) {
       const double a = lugre_rate(f, v, ts);
       const double zdot = v - a * z_[i];
-      fhat[i] = -(f.sigma0 * z_[i] + f.sigma1 * zdot + f.f_v * v);
+      fhat[i] = lugre_torque(f, z_[i], zdot, v);
       // exact solution of dz/dt = v - a z over one tick with v, tau_s held
       if (a * Ts_ > 1e-12) {
         const double zss = v / a;

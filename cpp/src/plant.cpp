@@ -56,19 +56,6 @@ inline void phi123_series(double c, int m, double& p1, double& p2, double& p3) {
   p2 = s2;
   p3 = s3;
 }
-// LuGre rate a = sigma0 |v| / g(v, tau_s) as lugre_rate(), with 1 / v_s precomputed
-// and the Stribeck term skipped for r^2 = (v/v_s)^2 >= r2_max (it is below 2^-60 f_c).
-inline double rate_fast(const FrictionParams& f, double inv_vs, double r2_max, double v,
-                        double tau_s) {
-  double g = f.f_c + f.f_l * std::fabs(tau_s);
-  if (f.f_s != f.f_c) {
-    const double r = v * inv_vs;
-    const double r2 = r * r;
-    if (r2 < r2_max) g += (f.f_s - f.f_c) * std::exp(-r2);
-  }
-  return f.sigma0 * std::fabs(v) / (g > 1e-12 ? g : 1e-12);
-}
-
 }  // namespace
 
 void PlantInputs::resize(int n) {
@@ -100,14 +87,7 @@ Plant::Plant(std::unique_ptr<LinkModel> link, std::vector<DriveParams> drives,
     if (!(drives_[i].K > 0.0)) throw std::invalid_argument("drive.K must be positive");
     if (friction_[i].kind == FrictionKind::LuGre) any_lugre_ = true;
     inv_B_.push_back(1.0 / drives_[i].B);
-    const FrictionParams& f = friction_[i];
-    inv_vs_.push_back(1.0 / f.v_s);
-    // exp(-r^2) |f_s - f_c| < 2^-60 f_c  <=>  r^2 > 60 ln 2 + ln(|f_s - f_c| / f_c):
-    // beyond, the Stribeck term does not change g = f_c + f_l |tau_s| + ... in double.
-    const double dfs = std::fabs(f.f_s - f.f_c);
-    stribeck_r2_max_.push_back(f.f_c > 0.0 && dfs > 0.0
-                                   ? std::max(0.0, 60.0 * std::log(2.0) + std::log(dfs / f.f_c))
-                                   : HUGE_VAL);
+    level_cache_.push_back(friction_level_cache(friction_[i]));
   }
   const int N = 5 * n_;
   for (Vec* v : {&k1_, &k2_, &k3_, &k4_, &xs_}) v->setZero(N);
@@ -149,10 +129,9 @@ FJ_SMALL_LOOPS void Plant::rhs_split(const double* x, const PlantInputs& in,
     double tau_f, dz = 0.0;
     if (f.kind == FrictionKind::LuGre) {
       const double z = x[4 * n + i];
-      const double a =
-          a_known ? a_known[i] : rate_fast(f, inv_vs_[i], stribeck_r2_max_[i], v, tau_s);
+      const double a = a_known ? a_known[i] : lugre_rate(f, v, tau_s, &level_cache_[i]);
       const double zdot = v - a * z;
-      tau_f = -(f.sigma0 * z + f.sigma1 * zdot + f.f_v * v);
+      tau_f = lugre_torque(f, z, zdot, v);
       dz = v - (a - a0[i]) * z;
     } else if (f.kind == FrictionKind::None) {
       tau_f = 0.0;
@@ -238,7 +217,7 @@ FJ_SMALL_LOOPS void Plant::step_rk4(double h, const PlantInputs& in, Vec& xv) {
     if (f.kind == FrictionKind::LuGre) {
       const double v = x[3 * n + i];
       const double tau_s = drives_[i].K * (x[2 * n + i] - x[i]) + drives_[i].D * (v - x[n + i]);
-      a0 = rate_fast(f, inv_vs_[i], stribeck_r2_max_[i], v, tau_s);
+      a0 = lugre_rate(f, v, tau_s, &level_cache_[i]);
     }
     etd_coefficients(i, a0, h);
   }
@@ -316,7 +295,7 @@ void Plant::step(Integrator method, double h, const PlantInputs& in, Vec& x) {
       const double phi = ah > 1e-9 ? -std::expm1(-ah) / a : h * (1.0 - 0.5 * ah);
       const double z_new = z + (v - a * z) * phi;
       const double zdot = (z_new - z) / h;
-      tau_f = -(f.sigma0 * z_new + f.sigma1 * zdot + f.f_v * v);
+      tau_f = lugre_torque(f, z_new, zdot, v);
       x[4 * n + i] = z_new;
     } else {
       tau_f = static_friction(f, v, tau_s);
@@ -347,7 +326,7 @@ void Plant::outputs(const Vec& x, PlantOutputs& out) {
     if (f.kind == FrictionKind::LuGre) {
       const double z = x[4 * n + i];
       const double zdot = v - lugre_rate(f, v, tau_s) * z;
-      out.tau_f[i] = -(f.sigma0 * z + f.sigma1 * zdot + f.f_v * v);
+      out.tau_f[i] = lugre_torque(f, z, zdot, v);
     } else {
       out.tau_f[i] = static_friction(f, v, tau_s);
     }

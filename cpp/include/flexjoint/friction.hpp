@@ -1,7 +1,12 @@
 // Motor-side friction models: viscous, Coulomb, Stribeck and LuGre with the
 // load-dependent level g(v, tau_s) = f_c + f_l |tau_s| + (f_s - f_c) exp(-(v/v_s)^2)
 // (Le-Tien & Albu-Schaeffer, Table II).  All torques in Nm on the link side of the gear.
+//
+// This header is the one implementation of these laws: the plant and its integrators,
+// the friction compensation of the controllers and, through the binding
+// (_core.friction_level, _core.steady_friction), flexjoint.models.Friction all call it.
 #pragma once
+#include <algorithm>
 #include <cmath>
 
 namespace flexjoint {
@@ -20,12 +25,34 @@ struct FrictionParams {
   double v_eps = 1e-3;  // smoothing velocity of sgn(v) for the static models [rad/s]
 };
 
-// Level g(v, tau_s) [Nm] of the Stribeck curve with load dependence.
-inline double friction_level(const FrictionParams& p, double v, double tau_s) {
+// Constants of one friction model for evaluating g on the integrators' hot path: 1 / v_s,
+// and the r^2 = (v / v_s)^2 beyond which the Stribeck term (f_s - f_c) exp(-r^2) is below
+// 2^-60 f_c, so that skipping it does not change g = f_c + f_l |tau_s| + ... in double.
+struct FrictionLevelCache {
+  double inv_vs = 0.0;
+  double r2_max = HUGE_VAL;
+};
+
+inline FrictionLevelCache friction_level_cache(const FrictionParams& p) {
+  FrictionLevelCache c;
+  c.inv_vs = 1.0 / p.v_s;
+  // exp(-r^2) |f_s - f_c| < 2^-60 f_c  <=>  r^2 > 60 ln 2 + ln(|f_s - f_c| / f_c)
+  const double dfs = std::fabs(p.f_s - p.f_c);
+  c.r2_max = p.f_c > 0.0 && dfs > 0.0 ? std::max(0.0, 60.0 * std::log(2.0) + std::log(dfs / p.f_c))
+                                      : HUGE_VAL;
+  return c;
+}
+
+// Level g(v, tau_s) [Nm] of the Stribeck curve with load dependence.  With `fast` (the
+// plant's hot path) r = v * (1 / v_s) instead of v / v_s and the negligible Stribeck tail
+// is skipped: the same g to within a few ulp (cpp/tests/test_friction.cpp).
+inline double friction_level(const FrictionParams& p, double v, double tau_s,
+                             const FrictionLevelCache* fast = nullptr) {
   double g = p.f_c + p.f_l * std::fabs(tau_s);
   if (p.f_s != p.f_c) {
-    const double r = v / p.v_s;
-    g += (p.f_s - p.f_c) * std::exp(-r * r);
+    const double r = fast ? v * fast->inv_vs : v / p.v_s;
+    const double r2 = r * r;
+    if (!fast || r2 < fast->r2_max) g += (p.f_s - p.f_c) * std::exp(-r2);
   }
   return g;
 }
@@ -50,9 +77,29 @@ inline double static_friction(const FrictionParams& p, double v, double tau_s) {
 }
 
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of  dz/dt = v - a z.
-inline double lugre_rate(const FrictionParams& p, double v, double tau_s) {
-  const double g = friction_level(p, v, tau_s);
+inline double lugre_rate(const FrictionParams& p, double v, double tau_s,
+                         const FrictionLevelCache* fast = nullptr) {
+  const double g = friction_level(p, v, tau_s, fast);
   return p.sigma0 * std::fabs(v) / (g > 1e-12 ? g : 1e-12);
+}
+
+// LuGre friction torque tau_f = -(sigma0 z + sigma1 dz/dt + f_v v) (acting on the motor).
+inline double lugre_torque(const FrictionParams& p, double z, double zdot, double v) {
+  return -(p.sigma0 * z + p.sigma1 * zdot + p.f_v * v);
+}
+
+// Steady sliding friction of LuGre at constant v (dz/dt = 0): the Stribeck curve with load
+// term, -(g(v, tau_s) sgn v + f_v v).
+inline double lugre_steady_friction(const FrictionParams& p, double v, double tau_s) {
+  const double g = friction_level(p, v, tau_s);
+  return -(g * (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0)) + p.f_v * v);
+}
+
+// Steady friction torque at constant velocity v of any model: the LuGre Stribeck curve, or
+// the memoryless law of the other kinds.
+inline double steady_friction(const FrictionParams& p, double v, double tau_s) {
+  return p.kind == FrictionKind::LuGre ? lugre_steady_friction(p, v, tau_s)
+                                       : static_friction(p, v, tau_s);
 }
 
 }  // namespace flexjoint

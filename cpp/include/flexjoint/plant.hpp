@@ -78,9 +78,8 @@ class Plant {
   std::vector<FrictionParams> friction_;
   bool any_lugre_ = false;
   std::vector<double> inv_B_;  // 1 / B per joint (multiplications on the hot path)
-  // Per joint for the LuGre rate on the RK4 path: 1 / v_s, and the (v/v_s)^2 beyond
-  // which the Stribeck term is below 2^-60 f_c (skipped; it does not change g).
-  std::vector<double> inv_vs_, stribeck_r2_max_;
+  // Per joint: the constants of the LuGre level g on the RK4 path (friction.hpp).
+  std::vector<FrictionLevelCache> level_cache_;
   // workspace
   Vec k1_, k2_, k3_, k4_, xs_, a0_, e_half_, e_full_, p1h_, b1_, b2_, b4_, za_;
   Vec q_, dq_, ddq_, tau_link_, tau_s_;

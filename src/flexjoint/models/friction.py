@@ -127,24 +127,20 @@ class Friction:
                          f_s=f_c * f_s_over_f_c)
 
     # -- evaluation ----------------------------------------------------------------
-    def level(self, v: float, tau_s: float = 0.0) -> float:
-        """g(v, tau_s) [Nm]."""
-        import math
+    # Both evaluate the native core's implementation (cpp/include/flexjoint/friction.hpp),
+    # the same code the plant, its integrators and the friction compensation run.
+    def level(self, v, tau_s=0.0):
+        """g(v, tau_s) [Nm]; v and tau_s are numbers or arrays (broadcast)."""
+        from flexjoint import _core
 
-        return self.f_c + self.f_l * abs(tau_s) + (self.f_s - self.f_c) * math.exp(-(v / self.v_s) ** 2)
+        return _elementwise(_core.friction_level, self.to_core(), v, tau_s)
 
-    def steady_state(self, v: float, tau_s: float = 0.0) -> float:
+    def steady_state(self, v, tau_s=0.0):
         """Steady sliding friction torque [Nm] at constant velocity v (the Stribeck curve
-        for LuGre), sign opposite to v."""
-        import math
+        for LuGre), sign opposite to v; v and tau_s are numbers or arrays (broadcast)."""
+        from flexjoint import _core
 
-        if self.kind == "none":
-            return 0.0
-        if self.kind == "viscous":
-            return -self.f_v * v
-        if self.kind == "lugre":
-            return -(self.level(v, tau_s) * math.copysign(1.0, v) * (v != 0) + self.f_v * v)
-        return -(self.f_v * v + self.level(v, tau_s) * math.tanh(v / self.v_eps))
+        return _elementwise(_core.steady_friction, self.to_core(), v, tau_s)
 
     def scaled(self, factor: float) -> "Friction":
         """The same model with every level and coefficient scaled by ``factor`` (for
@@ -163,3 +159,12 @@ class Friction:
         p.f_v, p.f_c, p.f_s, p.v_s = self.f_v, self.f_c, self.f_s, self.v_s
         p.f_l, p.sigma0, p.sigma1, p.v_eps = self.f_l, self.sigma0, self.sigma1, self.v_eps
         return p
+
+
+def _elementwise(fn, p, v, tau_s):
+    """fn(p, v, tau_s) of the core over broadcast arrays; a float for scalar inputs."""
+    import numpy as np
+
+    va, ta = np.broadcast_arrays(np.asarray(v, dtype=float), np.asarray(tau_s, dtype=float))
+    out = np.asarray(fn(p, np.ascontiguousarray(va).ravel(), np.ascontiguousarray(ta).ravel()))
+    return float(out[0]) if va.ndim == 0 else out.reshape(va.shape)
