@@ -62,9 +62,11 @@ def test_dob_kim_3_2(capsys):
     assert rc == 0, err
     data = json.loads(out)
     assert data["pn_inv_q_improper"] is True and data["method"] == "zoh+backward_euler"
-    assert data["c_z_method"] == "backward_euler"
+    # C = c1 s + C0(s): c1 on the velocity error, C0 (the PI part) by --method, as MotorDOB runs it
+    assert data["c_z_method"] == "zoh" and data["c1"] == pytest.approx(3 * 2.3 / 0.01 - 0.01)
+    assert data["c_z"]["den"] == [1.0, -1.0]
     assert data["tau_bounds"]["upper"] is None          # integrator plant: no upper bound
-    assert {"q_s", "pn_inv_q_z", "c_s", "c_z"} <= set(data)
+    assert {"q_s", "pn_inv_q_z", "c_s", "c_z", "c1"} <= set(data)
 
 
 def test_qfilter_kim_31_table(capsys, tmp_path):

@@ -44,6 +44,7 @@ class _Lazy:
 
 P = _Lazy("flexjoint.design._poly")
 from ._common import DesignWarning
+from .specs import DOB_METHODS, KIM_ORDERS, METHODS, parse_q_spec
 
 __all__ = ["register", "main", "build_parser"]
 
@@ -76,12 +77,12 @@ def _floats(values: Sequence[str], name: str) -> List[float]:
 
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--q", required=True, metavar="SPEC",
-                   help="Q-filter: binomial:M,N | butterworth:N | kim:1|2-1|3-1|3-2 | QMN")
+                   help="Q-filter: binomial:M,N | butterworth:N | kim:" + "|".join(KIM_ORDERS) + " | QMN")
     p.add_argument("--tau", required=True, type=float, help="Q time constant [s]")
     p.add_argument("--ts", type=float, default=None, help="sampling period [s]")
     p.add_argument("--method", default="zoh",
-                   help="discretisation: zoh, foh, tustin, matched, backward_euler, forward_euler"
-                        " (dob also: exact)")
+                   help="discretisation: " + ", ".join(METHODS) + " (dob also: "
+                        + ", ".join(m for m in DOB_METHODS if m not in METHODS) + ")")
     p.add_argument("--prewarp-hz", type=float, default=None, help="tustin prewarp frequency [Hz]")
     p.add_argument("--bn", type=float, default=None, help="nominal inertia B_n [kg m^2] (kim family)")
     p.add_argument("--dn", type=float, default=None, help="nominal damping D_n [N m s/rad] (kim family)")
@@ -208,8 +209,33 @@ def _kim_params(args: argparse.Namespace, num=None, den=None):
     return bn, dn
 
 
+def _kim_order(args: argparse.Namespace) -> Optional[str]:
+    """The Kim & Chung order of ``--q``, or None for the other families."""
+    family, params = parse_q_spec(args.q)
+    return params[0] if family == "kim" else None
+
+
+def _kim_discrete(args: argparse.Namespace, C: Any, method: str):
+    """``C(s)`` discretised as the motor-DOB block runs it: ``(C0(z), payload fields, lines)``.
+
+    One path with :class:`flexjoint.sim.controllers.MotorDOB`:
+    :func:`flexjoint.design.dob.discretize_motor_dob` splits ``C = c1 s + C0`` and
+    discretises ``C0``; ``c1`` acts on the velocity error.
+    """
+    from .dob import coeffs_dict, discretize_motor_dob
+
+    c1, C0z = discretize_motor_dob(C, args.ts, method,
+                                   prewarp_hz=args.prewarp_hz if method == "tustin" else None)
+    fields = {"c1": c1, "c_z": coeffs_dict(C0z), "c_z_method": method}
+    lines = []
+    if c1:
+        lines.append(f"{'c1':<14} {c1:.6g} N m s/rad on the velocity error (C = c1 s + C0)")
+    lines.append(_tf_line(f"{'C0' if c1 else 'C'}(z) {method}", C0z, "z"))
+    return C0z, fields, lines
+
+
 def _qfilter(args: argparse.Namespace):
-    from .dob import coeffs_dict, discretize, discretize_inner_controller
+    from .dob import coeffs_dict, discretize
     from .responses import rejection_bandwidth
     from .qfilter import check_q, kim_gains, kim_inner_controller, q_from_spec
 
@@ -230,8 +256,8 @@ def _qfilter(args: argparse.Namespace):
              f"{'rel. degree':<14} {payload['relative_degree']}",
              f"{'rejection bw':<14} {wb:.6g} rad/s ({wb / (2 * math.pi):.6g} Hz, |1-Q| = -3 dB)"]
     C = None
-    if args.q.strip().lower().startswith("kim:"):
-        order = args.q.split(":", 1)[1].strip()
+    order = _kim_order(args)
+    if order is not None:
         C = kim_inner_controller(order, args.tau, bn, dn)
         g = kim_gains(order, args.tau, bn, dn)
         payload["c_s"] = coeffs_dict(C)
@@ -248,12 +274,9 @@ def _qfilter(args: argparse.Namespace):
         payload["q_z_ss"] = _ss_dict(Qz)
         lines.append(_tf_line(f"Q(z) {args.method}", Qz, "z"))
         if C is not None:
-            cm = "backward_euler" if len(P.tf_coeffs(C)[0]) > len(P.tf_coeffs(C)[1]) else args.method
-            Cz = discretize_inner_controller(C, args.ts, cm,
-                                             prewarp_hz=args.prewarp_hz if cm == "tustin" else None)
-            payload["c_z"] = coeffs_dict(Cz)
-            payload["c_z_method"] = cm
-            lines.append(_tf_line(f"C(z) {cm}", Cz, "z"))
+            _, fields, clines = _kim_discrete(args, C, args.method)
+            payload.update(fields)
+            lines.extend(clines)
     if args.plot:
         _save_bode(args, Q, None, f"{args.q}, tau = {args.tau:g} s", payload, lines)
     return payload, lines
@@ -286,7 +309,8 @@ def _dob(args: argparse.Namespace):
     Pn = control.tf(num, den)
     bn, dn = _kim_params(args, P.trim(num), P.trim(den))
     Q = q_from_spec(args.q, args.tau, bn, dn)
-    kim = args.q.strip().lower().startswith("kim:")
+    order = _kim_order(args)
+    kim = order is not None
     f = dob_filters(Pn, Q, allow_improper=kim)
     w = plant_natural_frequency(Pn, args.omega_convention)
     bounds = tau_bounds(args.ts, w, args.rule)
@@ -310,18 +334,15 @@ def _dob(args: argparse.Namespace):
                                  "output_peak": ng.output_peak, "torque_rms": ng.torque_rms,
                                  "output_rms": ng.output_rms}
     if kim:
-        from .dob import discretize_inner_controller
         from .qfilter import kim_inner_controller
 
-        order = args.q.split(":", 1)[1].strip()
         C = kim_inner_controller(order, args.tau, bn, dn)
-        cn, cd = P.tf_coeffs(C)
-        cm = "backward_euler" if len(cn) > len(cd) or args.method == "exact" else args.method
-        Cz = discretize_inner_controller(C, args.ts, cm, prewarp_hz=args.prewarp_hz if cm == "tustin" else None)
+        # "exact" concerns the classic filters; C0 then takes backward Euler
+        C0z, cfields, clines = _kim_discrete(args, C, "backward_euler" if args.method == "exact"
+                                             else args.method)
         payload["c_s"] = coeffs_dict(C)
-        payload["c_z"] = coeffs_dict(Cz)
-        payload["c_z_method"] = cm
-        payload["ss"]["c"] = _ss_dict(Cz)
+        payload.update(cfields)
+        payload["ss"]["c"] = _ss_dict(C0z)
     upper = "inf" if math.isinf(bounds.upper) else f"{bounds.upper:.4g}"
     lines = [f"DOB for Pn = ({P.fmt_poly(np.array(num))}) / ({P.fmt_poly(np.array(den))}), "
              f"Q = {args.q}, tau = {args.tau:g} s, Ts = {args.ts:g} s, method = {args.method}",
@@ -340,7 +361,7 @@ def _dob(args: argparse.Namespace):
                      f"RMS {ng.torque_rms:.6g} N m per rad RMS white noise")
     if kim:
         lines.append(_tf_line("C(s)", C, "s"))
-        lines.append(_tf_line(f"C(z) {cm}", Cz, "z"))
+        lines.extend(clines)
     if args.plot:
         _save_bode(args, Q, Pn, f"DOB {args.q}, tau = {args.tau:g} s", payload, lines)
     return payload, lines
@@ -350,8 +371,10 @@ def cmd_qfilter(args: argparse.Namespace) -> int:
     """Run ``flexjoint design qfilter``; return the exit status.
 
     Prints ``Q(s)``, ``Q(0)``, the relative degree, the rejection bandwidth
-    (``|1 - Q| = -3 dB``), with ``--ts`` the discrete ``Q(z)`` and for the Kim
-    & Chung family the inner controller ``C(s)``/``C(z)`` (Remarks 1-3).
+    (``|1 - Q| = -3 dB``), with ``--ts`` the discrete ``Q(z)``, and for the Kim
+    & Chung family the inner controller ``C(s)`` (Remarks 1-3) and, with ``--ts``,
+    ``c1`` and ``C0(z)`` as the motor-DOB block runs them
+    (:func:`flexjoint.design.dob.discretize_motor_dob`).
 
     Parameters
     ----------
