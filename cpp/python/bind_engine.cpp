@@ -75,8 +75,7 @@ class TimingBlock final : public Block {
     const auto t1 = std::chrono::steady_clock::now();
     if (count_ < cap_) out_[count_++] = std::chrono::duration<double>(t1 - t0).count();
   }
-  std::vector<std::string> log_names() const override { return inner_->log_names(); }
-  void log(double* out) const override { inner_->log(out); }
+  void visit_log(LogVisitor& v) const override { inner_->visit_log(v); }
   long count() const { return count_; }
 
  private:

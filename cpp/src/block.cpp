@@ -38,9 +38,49 @@ void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& d
   dtd = bus.dtau_d[i];
 }
 
-std::vector<std::string> with_inner(std::vector<std::string> own, const Block& inner) {
-  for (const auto& s : inner.log_names()) own.push_back(inner.kind() + "." + s);
-  return own;
+// ---- log ------------------------------------------------------------------------------
+
+void LogVisitor::wrapped(const Block& inner) { inner.visit_log(*this); }
+
+namespace {
+
+class NameList final : public LogVisitor {
+ public:
+  void signal(const char* name, const Vec&) override { names.push_back(prefix + name); }
+  void wrapped(const Block& inner) override {
+    const std::string outer = prefix;
+    prefix += inner.kind() + ".";
+    inner.visit_log(*this);
+    prefix = outer;
+  }
+  std::vector<std::string> names;
+  std::string prefix;
+};
+
+class ValueWriter final : public LogVisitor {
+ public:
+  ValueWriter(double* out, int n) : out_(out), n_(n) {}
+  void signal(const char*, const Vec& values) override {
+    eigen_assert(values.size() == n_);
+    for (int i = 0; i < n_; ++i) *out_++ = values[i];
+  }
+
+ private:
+  double* out_;
+  int n_;
+};
+
+}  // namespace
+
+std::vector<std::string> Block::log_names() const {
+  NameList list;
+  visit_log(list);
+  return list.names;
+}
+
+void Block::log(double* out) const {
+  ValueWriter w(out, n());
+  visit_log(w);
 }
 
 }  // namespace flexjoint

@@ -154,17 +154,6 @@ void CascadeOuter::step(Bus& bus) {
   started_ = true;
 }
 
-void CascadeOuter::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = tau_[i];
-    out[n + i] = thd_[i];
-    out[2 * n + i] = d_[i];
-    out[3 * n + i] = dd_[i];
-    out[4 * n + i] = eq_[i];
-  }
-}
-
 // ---- inner state feedback -------------------------------------------------------------
 
 CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD, const Vec& KT,
@@ -232,18 +221,6 @@ void CascadeInner::step(Bus& bus) {
   }
   if (fric_) fric_->applied(bus, bus.u);
   ++sp_.tick;
-}
-
-void CascadeInner::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = e_[i];
-    out[n + i] = et_[i];
-    out[2 * n + i] = xi_[i];
-    out[3 * n + i] = fhat_[i];
-    out[4 * n + i] = thd_[i];
-    out[5 * n + i] = td_[i];
-  }
 }
 
 }  // namespace flexjoint

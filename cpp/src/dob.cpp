@@ -107,19 +107,6 @@ void MotorDOB::step(Bus& bus) {
   }
 }
 
-std::vector<std::string> MotorDOB::log_names() const {
-  return with_inner({"theta_n", "dtheta_n", "e_n", "tau_a", "tau_c", "tau_k"}, *inner_);
-}
-
-void MotorDOB::log(double* out) const {
-  // Values of the last tick (theta_n at that tick, so that e_n = theta_n - theta).
-  const int n = this->n();
-  const Vec* sig[] = {&th_nk_, &dth_nk_, &e_n_, &tau_a_, &tau_c_, &tau_k_};
-  for (int s = 0; s < 6; ++s)
-    for (int i = 0; i < n; ++i) out[s * n + i] = (*sig[s])[i];
-  inner_->log(out + 6 * n);
-}
-
 // ---- classic DOB ----------------------------------------------------------------------
 
 ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
@@ -169,20 +156,6 @@ void ClassicDOB::step(Bus& bus) {
     q_[i].step(u);
     bus.u[i] = u;
   }
-}
-
-std::vector<std::string> ClassicDOB::log_names() const {
-  return with_inner({"d_hat", "v", "y"}, *outer_);
-}
-
-void ClassicDOB::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = d_hat_[i];
-    out[n + i] = v_[i];
-    out[2 * n + i] = y_[i];
-  }
-  outer_->log(out + 3 * n);
 }
 
 }  // namespace flexjoint

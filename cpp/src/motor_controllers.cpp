@@ -27,10 +27,6 @@ void MotorPD::step(Bus& bus) {
   }
 }
 
-void MotorPD::log(double* out) const {
-  for (int i = 0; i < Kc_.size(); ++i) out[i] = e_[i];
-}
-
 // ---- gravity compensation -------------------------------------------------------------
 
 GravityCompPD::GravityCompPD(const Vec& Kc, const Vec& Kd, const Vec& K, const LinkModel& model)
@@ -63,15 +59,6 @@ void GravityCompPD::step(Bus& bus) {
   }
 }
 
-void GravityCompPD::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = theta_d_[i];
-    out[n + i] = g_[i];
-    out[2 * n + i] = e_[i];
-  }
-}
-
 // ---- inertia reshaping ----------------------------------------------------------------
 
 InertiaReshaping::InertiaReshaping(std::shared_ptr<Block> inner, const Vec& r)
@@ -98,19 +85,6 @@ void InertiaReshaping::step(Bus& bus) {
     tau_c_[i] = bus.u[i];
     bus.u[i] = r_[i] * tau_c_[i] + (1.0 - r_[i]) * bus.y.tau_s[i];
   }
-}
-
-std::vector<std::string> InertiaReshaping::log_names() const {
-  return with_inner({"tau_c", "r"}, *inner_);
-}
-
-void InertiaReshaping::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = tau_c_[i];
-    out[n + i] = r_[i];
-  }
-  inner_->log(out + 2 * n);
 }
 
 // ---- motor PID ------------------------------------------------------------------------
@@ -157,16 +131,6 @@ void MotorPID::step(Bus& bus) {
   }
   if (fric_) fric_->applied(bus, bus.u);
   ++sp_.tick;
-}
-
-void MotorPID::log(double* out) const {
-  const int n = this->n();
-  for (int i = 0; i < n; ++i) {
-    out[i] = e_[i];
-    out[n + i] = xi_[i];
-    out[2 * n + i] = fhat_[i];
-    out[3 * n + i] = thd_[i];
-  }
 }
 
 }  // namespace flexjoint

@@ -60,6 +60,20 @@ struct SetpointSource {
            double& dtd) const;
 };
 
+class Block;
+
+// Receives a block's logged signals in their fixed order (Block::visit_log).  The same
+// declaration lists the names (Block::log_names) and writes the values (Block::log), so
+// the two cannot drift apart.
+class LogVisitor {
+ public:
+  virtual ~LogVisitor() = default;
+  // One logged signal: n values, one per joint (a member of the block).
+  virtual void signal(const char* name, const Vec& values) = 0;
+  // The signals of a block wrapped by the visited one, named "<inner kind>.<name>".
+  virtual void wrapped(const Block& inner);
+};
+
 class Block {
  public:
   virtual ~Block() = default;
@@ -71,16 +85,17 @@ class Block {
   double Ts() const { return Ts_; }
   virtual void reset(const Bus& bus) = 0;
   virtual void step(Bus& bus) = 0;
-  // Internal signals for the log: names (each a vector of n values) and their values.
-  virtual std::vector<std::string> log_names() const { return {}; }
-  // Writes log_names().size() * n() values.
-  virtual void log(double* out) const { (void)out; }
+  // The one declaration of the internal signals for the log: v.signal(name, values) for
+  // each (values: a vector of n() values), v.wrapped(inner) for a wrapped block.
+  virtual void visit_log(LogVisitor& v) const { (void)v; }
+  // Names of the logged signals ("<inner kind>.<name>" for those of wrapped blocks).
+  std::vector<std::string> log_names() const;
+  // Writes the values of the logged signals, signal after signal (log_names().size() * n()
+  // values).  Allocation free.
+  void log(double* out) const;
 
  protected:
   double Ts_ = 0.0;
 };
-
-// Log names of a wrapper: its own, then those of the wrapped block as "<kind>.<name>".
-std::vector<std::string> with_inner(std::vector<std::string> own, const Block& inner);
 
 }  // namespace flexjoint

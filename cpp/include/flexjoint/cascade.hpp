@@ -52,10 +52,13 @@ class CascadeOuter final : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override {
-    return {"tau_d", "theta_d", "dtau_d", "ddtau_d", "e_q"};
+  void visit_log(LogVisitor& v) const override {
+    v.signal("tau_d", tau_);
+    v.signal("theta_d", thd_);
+    v.signal("dtau_d", d_);
+    v.signal("ddtau_d", dd_);
+    v.signal("e_q", eq_);
   }
-  void log(double* out) const override;
   // time step [s] of the model-based central differences (a fraction of Ts)
   double eps() const { return eps_; }
 
@@ -98,10 +101,14 @@ class CascadeInner : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override {
-    return {"e_theta", "e_tau", "xi", "tau_f_hat", "theta_d", "tau_d"};
+  void visit_log(LogVisitor& v) const override {
+    v.signal("e_theta", e_);
+    v.signal("e_tau", et_);
+    v.signal("xi", xi_);
+    v.signal("tau_f_hat", fhat_);
+    v.signal("theta_d", thd_);
+    v.signal("tau_d", td_);
   }
-  void log(double* out) const override;
   const Vec& integrator_state() const { return xi_; }
 
  private:

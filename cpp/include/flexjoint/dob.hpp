@@ -42,8 +42,16 @@ class MotorDOB : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override;
-  void log(double* out) const override;
+  // Values of the last tick (theta_n at that tick, so that e_n = theta_n - theta).
+  void visit_log(LogVisitor& v) const override {
+    v.signal("theta_n", th_nk_);
+    v.signal("dtheta_n", dth_nk_);
+    v.signal("e_n", e_n_);
+    v.signal("tau_a", tau_a_);
+    v.signal("tau_c", tau_c_);
+    v.signal("tau_k", tau_k_);
+    v.wrapped(*inner_);
+  }
   bool estimated_feedback() const { return estimated_; }
   const std::shared_ptr<Block>& inner() const { return inner_; }
   // Nominal-model state (for tests and real-time use).
@@ -81,8 +89,12 @@ class ClassicDOB : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override;
-  void log(double* out) const override;
+  void visit_log(LogVisitor& v) const override {
+    v.signal("d_hat", d_hat_);
+    v.signal("v", v_);
+    v.signal("y", y_);
+    v.wrapped(*outer_);
+  }
   const std::shared_ptr<Block>& outer() const { return outer_; }
 
  private:

@@ -34,8 +34,7 @@ class MotorPD : public Block {
   int n() const override { return static_cast<int>(Kc_.size()); }
   void reset(const Bus&) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override { return {"e_theta"}; }
-  void log(double* out) const override;
+  void visit_log(LogVisitor& v) const override { v.signal("e_theta", e_); }
 
  private:
   Vec Kc_, Kd_, e_;
@@ -54,8 +53,11 @@ class GravityCompPD : public Block {
   int n() const override { return static_cast<int>(Kc_.size()); }
   void reset(const Bus&) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override { return {"theta_d", "g_d", "e_theta"}; }
-  void log(double* out) const override;
+  void visit_log(LogVisitor& v) const override {
+    v.signal("theta_d", theta_d_);
+    v.signal("g_d", g_);
+    v.signal("e_theta", e_);
+  }
 
  private:
   Vec Kc_, Kd_, K_, g_, theta_d_, e_;
@@ -71,8 +73,11 @@ class InertiaReshaping : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override;
-  void log(double* out) const override;
+  void visit_log(LogVisitor& v) const override {
+    v.signal("tau_c", tau_c_);
+    v.signal("r", r_);
+    v.wrapped(*inner_);
+  }
   const std::shared_ptr<Block>& inner() const { return inner_; }
 
  private:
@@ -92,10 +97,12 @@ class MotorPID final : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  std::vector<std::string> log_names() const override {
-    return {"e_theta", "xi", "tau_f_hat", "theta_d"};
+  void visit_log(LogVisitor& v) const override {
+    v.signal("e_theta", e_);
+    v.signal("xi", xi_);
+    v.signal("tau_f_hat", fhat_);
+    v.signal("theta_d", thd_);
   }
-  void log(double* out) const override;
 
  private:
   Vec KP_, KI_, KD_;

@@ -1,0 +1,107 @@
+// Logged signals come from one declaration per block (Block::visit_log): the names and the
+// values written by log() always agree in number and order, wrapped blocks are prefixed
+// by their kind, and writing the values allocates nothing.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "flexjoint/basic_blocks.hpp"
+#include "flexjoint/cascade.hpp"
+#include "flexjoint/dob.hpp"
+#include "flexjoint/motor_controllers.hpp"
+#include "flexjoint/simulator.hpp"
+
+long flexjoint_test_alloc_count();  // defined in test_alloc.cpp
+
+using namespace flexjoint;
+
+namespace {
+
+std::unique_ptr<Simulator> arm_sim() {
+  std::vector<DriveParams> d(2);
+  for (auto& x : d) {
+    x.B = 0.5;
+    x.K = 2000.0;
+    x.D = 5.0;
+  }
+  auto plant = std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
+                                       d, std::vector<FrictionParams>(2));
+  return std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), SimOptions{});
+}
+
+DiscreteSS lowpass(double a) {
+  Eigen::MatrixXd A(1, 1);
+  A(0, 0) = a;
+  Eigen::VectorXd B = Eigen::VectorXd::Ones(1);
+  Eigen::RowVectorXd C(1);
+  C[0] = 1.0 - a;
+  return DiscreteSS(A, B, C, 0.0);
+}
+
+}  // namespace
+
+TEST_CASE("log names and values agree for every block, wrapped blocks prefixed") {
+  auto link = make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81);
+  const Vec one = Vec::Ones(2);
+  const auto gc = [&] {
+    return std::make_shared<GravityCompPD>(100 * one, 10 * one, 2000 * one, *link);
+  };
+  struct Case {
+    std::shared_ptr<Block> block;
+    std::vector<std::string> names;
+  };
+  std::vector<Case> cases;
+  cases.push_back({std::make_shared<OpenLoop>(2), {}});
+  cases.push_back({std::make_shared<MotorPD>(50 * one, 5 * one), {"e_theta"}});
+  cases.push_back({gc(), {"theta_d", "g_d", "e_theta"}});
+  cases.push_back({std::make_shared<MotorPID>(200 * one, 50 * one, 10 * one, true, 1, nullptr),
+                   {"e_theta", "xi", "tau_f_hat", "theta_d"}});
+  cases.push_back(
+      {std::make_shared<MotorDOB>(std::make_shared<InertiaReshaping>(gc(), 2 * one), 0.5 * one,
+                                  0.5 * one, std::vector<DiscreteSS>(2, DiscreteSS::gain(50.0)),
+                                  150 * one, true, 1e-3 * one),
+       {"theta_n", "dtheta_n", "e_n", "tau_a", "tau_c", "tau_k", "inertia_reshaping.tau_c",
+        "inertia_reshaping.r", "inertia_reshaping.gravity_comp_pd.theta_d",
+        "inertia_reshaping.gravity_comp_pd.g_d", "inertia_reshaping.gravity_comp_pd.e_theta"}});
+  cases.push_back({std::make_shared<ClassicDOB>(std::make_shared<MotorPD>(50 * one, 5 * one),
+                                                std::vector<DiscreteSS>(2, lowpass(0.9)),
+                                                std::vector<DiscreteSS>(2, lowpass(0.9)), true),
+                   {"d_hat", "v", "y", "motor_pd.e_theta"}});
+  cases.push_back({std::make_shared<CascadeOuter>(link->clone(), 2000 * one, 5 * one, 2 * one,
+                                                  CascadeOuterOptions{}),
+                   {"tau_d", "theta_d", "dtau_d", "ddtau_d", "e_q"}});
+  cases.push_back(
+      {std::make_shared<CascadeInner>(0.5 * one, 800 * one, 400 * one, 15 * one, 1.5 * one,
+                                      0.006 * one, StateFeedbackOptions{}, nullptr),
+       {"e_theta", "e_tau", "xi", "tau_f_hat", "theta_d", "tau_d"}});
+  for (auto& c : cases) {
+    CAPTURE(c.block->kind());
+    auto sim = arm_sim();
+    sim->add_block(c.block, 10);
+    SignalTerm s;
+    s.kind = TermKind::Sine;
+    s.a = 0.1;
+    s.f = 2.0;
+    sim->set_reference(0, Signal({s}));
+    sim->reset();
+    for (int k = 0; k < 95; ++k) sim->step();
+    CHECK(c.block->log_names() == c.names);
+    const std::size_t want = c.names.size() * 2;
+    std::vector<double> buf(want + 8, -12345.0);
+    const long before = flexjoint_test_alloc_count();
+    c.block->log(buf.data());
+    const long allocs = flexjoint_test_alloc_count() - before;
+    CHECK(allocs == 0);
+    for (std::size_t i = 0; i < want; ++i) CHECK(buf[i] != -12345.0);
+    for (std::size_t i = want; i < buf.size(); ++i) CHECK(buf[i] == -12345.0);
+    // names and values in the same order: the gravity set-point of GravityCompPD
+    if (c.block->kind() == "gravity_comp_pd") {
+      Vec g(2);
+      link->gravity(sim->bus().q_d, g);
+      CHECK(buf[2] == g[0]);  // "g_d", joint 0
+      CHECK(buf[3] == g[1]);
+    }
+  }
+}
