@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import os
 import re
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Literal, Sequence
 
 import numpy as np
 
@@ -27,7 +28,10 @@ PANDA_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 class LinkModel:
     """Base class of link models: ``n`` joints, ``build()`` -> native model."""
 
-    n: int
+    @property
+    def n(self) -> int:  # pragma: no cover - abstract
+        """Number of joints."""
+        raise NotImplementedError
 
     def build(self):  # pragma: no cover - abstract
         raise NotImplementedError
@@ -142,7 +146,9 @@ def panda_urdf_path() -> Path:
     raise ParameterError("robot.urdf", "panda", "the example-robot-data wheel to be installed")
 
 
-DYNAMICS_BACKENDS = ("auto", "native", "pinocchio")
+#: who computes a URDF robot's dynamics (UrdfRobot's ``dynamics``)
+Dynamics = Literal["auto", "native", "pinocchio"]
+DYNAMICS_BACKENDS: tuple[str, ...] = typing.get_args(Dynamics)
 
 
 @dataclass(frozen=True)

@@ -78,8 +78,12 @@ def end_effector(sc) -> _FK:
     the model's last frame).  Raises ParameterError ``robot.ee_frame`` for a frame the
     URDF does not have."""
     r = sc.model.robot
+    urdf = urdf_file(sc)
+    if urdf is None:
+        raise ParameterError("robot.kind", r.kind, "a robot with a URDF (urdf or panda) for "
+                                                   "end-effector kinematics")
     joints = PANDA_JOINTS if r.kind == "panda" else tuple(r.joints)
-    return _FK.get(urdf_file(sc), tuple(joints), ee_frame(sc))
+    return _FK.get(urdf, tuple(joints), ee_frame(sc))
 
 
 def cartesian_error(res, sc) -> np.ndarray:

@@ -11,8 +11,8 @@ joint (or all joints).
 from __future__ import annotations
 
 import math
-import re
-from typing import Any
+import typing
+from typing import Any, Literal
 
 import numpy as np
 
@@ -62,8 +62,10 @@ def default_series(spec) -> str:
 
 
 #: the metric kinds (the scenario schema's ``metrics.kind`` takes these)
-KINDS = ("stiffness", "residual", "mean", "rms", "peak", "final", "osc_amplitude",
-         "osc_rms", "effort_noise", "cartesian_rms", "cartesian_peak", "cartesian_final", "diverged")
+MetricKind = Literal["stiffness", "residual", "mean", "rms", "peak", "final", "osc_amplitude",
+                     "osc_rms", "effort_noise", "cartesian_rms", "cartesian_peak",
+                     "cartesian_final", "diverged"]
+KINDS: tuple[str, ...] = typing.get_args(MetricKind)
 
 
 def compute(spec, res, sc, cache: dict | None = None) -> float:

@@ -28,8 +28,8 @@ from typing import Annotated, Any, Literal, Optional, Union
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
-from flexjoint.models.robots import DYNAMICS_BACKENDS
-from flexjoint.scenarios.metrics import KINDS as METRIC_KINDS
+from flexjoint.models.robots import Dynamics
+from flexjoint.scenarios.metrics import MetricKind
 
 __all__ = ["ScenarioModel"]
 
@@ -70,14 +70,20 @@ def _checker(kind: str, unit: str, allow_inf: bool = False):
     return check, what
 
 
-def Num(kind: str, unit: str = "", allow_inf: bool = False):
-    """Annotated float: ``kind`` in pos / nonneg / finite."""
+#: a per-joint value of a table: one number for every joint, or one per joint
+PerJoint = Union[float, list[float]]
+
+
+def Num(kind: str, unit: str = "", allow_inf: bool = False) -> BeforeValidator:
+    """Validator of a float, for ``Annotated[float, Num(...)]``: ``kind`` in pos /
+    nonneg / finite."""
     check, _ = _checker(kind, unit, allow_inf)
-    return Annotated[float, BeforeValidator(check)]
+    return BeforeValidator(check)
 
 
-def Vec(kind: str, unit: str = "", allow_inf: bool = False):
-    """Annotated per-joint value: a number or a non-empty list of numbers."""
+def Vec(kind: str, unit: str = "", allow_inf: bool = False) -> BeforeValidator:
+    """Validator of a per-joint value, for ``Annotated[PerJoint, Vec(...)]``: a number or
+    a non-empty list of numbers."""
     check, what = _checker(kind, unit, allow_inf)
 
     def vcheck(v: Any):
@@ -97,12 +103,12 @@ def Vec(kind: str, unit: str = "", allow_inf: bool = False):
         except ValueError:
             raise ValueError(f"{what}, or a list of them (one per joint)") from None
 
-    return Annotated[Union[float, list], BeforeValidator(vcheck)]
+    return BeforeValidator(vcheck)
 
 
 def _or_word(word: str, kind: str, unit: str):
     """BeforeValidator: the string ``word`` or a per-joint number / list (see :func:`Vec`)."""
-    vcheck = Vec(kind, unit).__metadata__[0].func
+    vcheck: Any = Vec(kind, unit).func
 
     def check(v: Any):
         if v == word:
@@ -115,13 +121,13 @@ def _or_word(word: str, kind: str, unit: str):
     return check
 
 
-def _int_checker(minimum: int, what: str):
+def _int_checker(minimum: int, what: str) -> BeforeValidator:
     def check(v: Any) -> int:
         if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
             raise ValueError(what)
         return int(v)
 
-    return Annotated[int, BeforeValidator(check)]
+    return BeforeValidator(check)
 
 
 def _window(v: Any):
@@ -168,12 +174,12 @@ def _slug(v: Any) -> str:
     return v
 
 
-Pos = Num("pos")
+Pos = Annotated[float, Num("pos")]
 Slug = Annotated[str, BeforeValidator(_slug)]
 Window = Annotated[tuple, BeforeValidator(_window)]
 JointSel = Annotated[Union[int, str, list], BeforeValidator(_joint_sel)]
-PosInt = _int_checker(1, "an integer >= 1")
-NonnegInt = _int_checker(0, "an integer >= 0")
+PosInt = Annotated[int, _int_checker(1, "an integer >= 1")]
+NonnegInt = Annotated[int, _int_checker(0, "an integer >= 0")]
 
 
 class _M(BaseModel):
@@ -187,30 +193,30 @@ class InertiaRobot(_M):
     """Independent link inertias, no gravity (1-DOF testbeds)."""
 
     kind: Literal["inertia"]
-    J: Vec("pos", "kg m^2")
+    J: Annotated[PerJoint, Vec("pos", "kg m^2")]
 
 
 class StickRobot(_M):
     """Inverted stick ``inertia q'' - mgl sin q = tau`` (Lee & Jung)."""
 
     kind: Literal["inverted_stick"]
-    inertia: Num("pos", "kg m^2") = 10.5
-    mgl: Num("nonneg", "Nm") = 58.5
+    inertia: Annotated[float, Num("pos", "kg m^2")] = 10.5
+    mgl: Annotated[float, Num("nonneg", "Nm")] = 58.5
 
 
 class Planar2Robot(_M):
     """Two-link arm in a vertical plane."""
 
     kind: Literal["planar2"]
-    m1: Num("pos", "kg") = 1.0
-    m2: Num("pos", "kg") = 1.0
-    l1: Num("pos", "m") = 0.5
-    l2: Num("pos", "m") = 0.5
-    lc1: Num("nonneg", "m") = 0.25
-    lc2: Num("nonneg", "m") = 0.25
-    I1: Num("nonneg", "kg m^2") = 0.02
-    I2: Num("nonneg", "kg m^2") = 0.02
-    g: Num("nonneg", "m/s^2") = 9.81
+    m1: Annotated[float, Num("pos", "kg")] = 1.0
+    m2: Annotated[float, Num("pos", "kg")] = 1.0
+    l1: Annotated[float, Num("pos", "m")] = 0.5
+    l2: Annotated[float, Num("pos", "m")] = 0.5
+    lc1: Annotated[float, Num("nonneg", "m")] = 0.25
+    lc2: Annotated[float, Num("nonneg", "m")] = 0.25
+    I1: Annotated[float, Num("nonneg", "kg m^2")] = 0.02
+    I2: Annotated[float, Num("nonneg", "kg m^2")] = 0.02
+    g: Annotated[float, Num("nonneg", "m/s^2")] = 9.81
 
 
 def _gravity(v: Any):
@@ -222,8 +228,6 @@ def _gravity(v: Any):
 
 
 Gravity = Annotated[tuple, BeforeValidator(_gravity)]
-#: who computes a URDF robot's dynamics (see flexjoint.models.UrdfRobot)
-Dynamics = Literal[DYNAMICS_BACKENDS]
 
 
 class UrdfRobotModel(_M):
@@ -250,7 +254,7 @@ class PandaRobot(_M):
     gravity: Gravity = (0.0, 0.0, -9.81)
     ee_frame: StrictStr = "panda_hand"
     preset: Optional[Literal["panda_fjr"]] = None
-    damping_ratio: Num("nonneg", "-") = 0.0
+    damping_ratio: Annotated[float, Num("nonneg", "-")] = 0.0
     torque_limits: StrictBool = True
     dynamics: Dynamics = "auto"
 
@@ -263,39 +267,39 @@ RobotModel = Annotated[Union[InertiaRobot, StickRobot, Planar2Robot, UrdfRobotMo
 # Drive, friction, sensors
 # ---------------------------------------------------------------------------------------
 class DriveModel(_M):
-    B: Vec("pos", "kg m^2")
-    K: Vec("pos", "Nm/rad")
-    D: Vec("nonneg", "Nm s/rad") = 0.0
-    tau_max: Vec("pos", "Nm", allow_inf=True) = math.inf
+    B: Annotated[PerJoint, Vec("pos", "kg m^2")]
+    K: Annotated[PerJoint, Vec("pos", "Nm/rad")]
+    D: Annotated[PerJoint, Vec("nonneg", "Nm s/rad")] = 0.0
+    tau_max: Annotated[PerJoint, Vec("pos", "Nm", allow_inf=True)] = math.inf
 
 
 class FrictionModel(_M):
     """Motor-side friction; ``kind = "letien"`` takes the rows ``joints`` of Le-Tien Table II."""
 
     kind: Literal["none", "viscous", "coulomb", "stribeck", "lugre", "letien"] = "none"
-    f_c: Vec("nonneg", "Nm") = 0.0
-    f_s: Optional[Vec("nonneg", "Nm")] = None
-    v_s: Vec("pos", "rad/s") = 0.01
-    f_v: Vec("nonneg", "Nm s/rad") = 0.0
-    f_l: Vec("nonneg", "-") = 0.0
-    sigma0: Vec("nonneg", "Nm/rad") = 0.0
-    sigma1: Vec("nonneg", "Nm s/rad") = 0.0
-    v_eps: Vec("pos", "rad/s") = 1e-3
+    f_c: Annotated[PerJoint, Vec("nonneg", "Nm")] = 0.0
+    f_s: Optional[Annotated[PerJoint, Vec("nonneg", "Nm")]] = None
+    v_s: Annotated[PerJoint, Vec("pos", "rad/s")] = 0.01
+    f_v: Annotated[PerJoint, Vec("nonneg", "Nm s/rad")] = 0.0
+    f_l: Annotated[PerJoint, Vec("nonneg", "-")] = 0.0
+    sigma0: Annotated[PerJoint, Vec("nonneg", "Nm/rad")] = 0.0
+    sigma1: Annotated[PerJoint, Vec("nonneg", "Nm s/rad")] = 0.0
+    v_eps: Annotated[PerJoint, Vec("pos", "rad/s")] = 1e-3
     joints: Optional[Annotated[list, Pred(
         lambda v: isinstance(v, list) and v and all(
             isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 7 for j in v),
         "a list of Le-Tien Table II rows 1..7 (one per joint)")]] = None
-    f_s_over_f_c: Num("pos", "-") = 1.0
-    scale: Num("nonneg", "-") = 1.0
+    f_s_over_f_c: Annotated[float, Num("pos", "-")] = 1.0
+    scale: Annotated[float, Num("nonneg", "-")] = 1.0
 
 
 class SensorsModel(_M):
-    theta_resolution: Num("nonneg", "rad") = 0.0
-    q_resolution: Num("nonneg", "rad") = 0.0
-    theta_noise: Num("nonneg", "rad") = 0.0
-    q_noise: Num("nonneg", "rad") = 0.0
-    tau_noise: Num("nonneg", "Nm") = 0.0
-    tau_bias: Num("finite", "Nm") = 0.0
+    theta_resolution: Annotated[float, Num("nonneg", "rad")] = 0.0
+    q_resolution: Annotated[float, Num("nonneg", "rad")] = 0.0
+    theta_noise: Annotated[float, Num("nonneg", "rad")] = 0.0
+    q_noise: Annotated[float, Num("nonneg", "rad")] = 0.0
+    tau_noise: Annotated[float, Num("nonneg", "Nm")] = 0.0
+    tau_bias: Annotated[float, Num("finite", "Nm")] = 0.0
     exact_velocity: StrictBool = True
     delay: NonnegInt = 0
 
@@ -320,30 +324,30 @@ class ConstantTerm(_Term):
 class StepTerm(_Term):
     kind: Literal["step"]
     amplitude: NumOrList
-    t0: Num("nonneg", "s") = 0.0
+    t0: Annotated[float, Num("nonneg", "s")] = 0.0
 
 
 class PulseTerm(_Term):
     kind: Literal["pulse"]
     amplitude: NumOrList
-    t_on: Num("nonneg", "s")
-    t_off: Num("pos", "s")
-    ramp: Num("nonneg", "s") = 0.0
+    t_on: Annotated[float, Num("nonneg", "s")]
+    t_off: Annotated[float, Num("pos", "s")]
+    ramp: Annotated[float, Num("nonneg", "s")] = 0.0
 
 
 class SineTerm(_Term):
     kind: Literal["sine"]
     amplitude: NumOrList
-    freq_hz: Num("pos", "Hz")
-    phase: Num("finite", "rad") = 0.0
+    freq_hz: Annotated[float, Num("pos", "Hz")]
+    phase: Annotated[float, Num("finite", "rad")] = 0.0
     offset: NumOrList = 0.0
-    t0: Num("nonneg", "s") = 0.0
+    t0: Annotated[float, Num("nonneg", "s")] = 0.0
 
 
 class QuinticTerm(_Term):
     kind: Literal["quintic"]
-    t0: Num("nonneg", "s")
-    t1: Num("pos", "s")
+    t0: Annotated[float, Num("nonneg", "s")]
+    t1: Annotated[float, Num("pos", "s")]
     y0: NumOrList = 0.0
     y1: NumOrList = 1.0
 
@@ -351,13 +355,13 @@ class QuinticTerm(_Term):
 class RampTerm(_Term):
     kind: Literal["ramp"]
     slope: NumOrList
-    t0: Num("nonneg", "s") = 0.0
+    t0: Annotated[float, Num("nonneg", "s")] = 0.0
 
 
 class TableTerm(_Term):
     kind: Literal["table"]
-    t: list[Num("finite", "s")] = Field(min_length=2)
-    y: list[Num("finite")] = Field(min_length=2)
+    t: list[Annotated[float, Num("finite", "s")]] = Field(min_length=2)
+    y: list[Annotated[float, Num("finite")]] = Field(min_length=2)
 
 
 SignalTerm = Annotated[Union[ConstantTerm, StepTerm, PulseTerm, SineTerm, QuinticTerm, RampTerm,
@@ -392,9 +396,6 @@ class VariantModel(_M):
     seed: Optional[NonnegInt] = None
 
 
-MetricKind = Literal[METRIC_KINDS]
-
-
 class MetricModel(_M):
     """One metric, computed for each listed variant and named ``<variant>.<name>``."""
 
@@ -406,7 +407,7 @@ class MetricModel(_M):
     joint: JointSel = 0
     variants: Optional[list[Slug]] = None
     load: StrictStr = "tau_ext_link"
-    detrend_s: Num("pos", "s") = 0.5
+    detrend_s: Annotated[float, Num("pos", "s")] = 0.5
     unit: StrictStr = ""
     description: StrictStr = ""
 
@@ -419,13 +420,13 @@ class ClaimModel(_M):
     published: StrictStr = ""
     metric: StrictStr
     op: Literal["<", "<=", ">", ">=", "within", "between"]
-    value: Optional[Num("finite")] = None
+    value: Optional[Annotated[float, Num("finite")]] = None
     ref: Optional[StrictStr] = None
-    factor: Num("finite") = 1.0
-    rel_tol: Optional[Num("pos")] = None
-    abs_tol: Optional[Num("pos")] = None
-    lo: Optional[Num("finite")] = None
-    hi: Optional[Num("finite")] = None
+    factor: Annotated[float, Num("finite")] = 1.0
+    rel_tol: Optional[Annotated[float, Num("pos")]] = None
+    abs_tol: Optional[Annotated[float, Num("pos")]] = None
+    lo: Optional[Annotated[float, Num("finite")]] = None
+    hi: Optional[Annotated[float, Num("finite")]] = None
     note: StrictStr = ""
 
 
@@ -449,13 +450,13 @@ class ScenarioModel(_M):
     title: StrictStr
     paper: StrictStr = ""
     description: StrictStr = ""
-    duration: Num("pos", "s")
-    h: Num("pos", "s") = 1e-4
+    duration: Annotated[float, Num("pos", "s")]
+    h: Annotated[float, Num("pos", "s")] = 1e-4
     integrator: Literal["rk4", "semi_implicit"] = "rk4"
     seed: NonnegInt = 0
     log_every: PosInt = 1
-    state_bound: Num("pos") = 1e6
-    q0: Optional[Vec("finite", "rad")] = None
+    state_bound: Annotated[float, Num("pos")] = 1e6
+    q0: Optional[Annotated[PerJoint, Vec("finite", "rad")]] = None
     theta0: Optional[ThetaInit] = None
     robot: RobotModel
     drive: Optional[DriveModel] = None

@@ -15,17 +15,22 @@ _NAME = r"[A-Za-z_][A-Za-z0-9_.]*"
 _EXPR = re.compile(rf"^\s*({_NAME})\s*(?:([-+])\s*({_NAME})\s*)?$")
 
 
-def check_series(expr: str) -> None:
-    """Raise ValueError unless ``expr`` is ``name`` or ``name -/+ name``."""
-    if not isinstance(expr, str) or not _EXPR.match(expr):
+def _parse(expr: str) -> re.Match:
+    m = _EXPR.match(expr) if isinstance(expr, str) else None
+    if m is None:
         raise ValueError(f"got {expr!r}, expected a series like \"q\", \"q_d - q\" or "
                          "\"theta_n - theta\"")
+    return m
+
+
+def check_series(expr: str) -> None:
+    """Raise ValueError unless ``expr`` is ``name`` or ``name -/+ name``."""
+    _parse(expr)
 
 
 def series_names(expr: str) -> list[str]:
     """The one or two names of a series expression ``name`` / ``name -/+ name``."""
-    check_series(expr)
-    mt = _EXPR.match(expr)
+    mt = _parse(expr)
     return [g for g in (mt.group(1), mt.group(3)) if g]
 
 
@@ -42,8 +47,7 @@ def _one(res, name: str) -> np.ndarray:
 
 def series(res, expr: str) -> np.ndarray:
     """The (samples, n) array of a series expression on a SimulationResult."""
-    check_series(expr)
-    m = _EXPR.match(expr)
+    m = _parse(expr)
     a = _one(res, m.group(1))
     if m.group(2):
         b = _one(res, m.group(3))
