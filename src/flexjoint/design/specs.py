@@ -10,13 +10,18 @@ re-export the names that belong to them.
 from __future__ import annotations
 
 import re
-from typing import Any, Iterable, Tuple
+import typing
+from typing import Any, Iterable, Literal, Tuple
 
 from flexjoint.errors import ParameterError, check_choice
 
 from ._common import check_order
 
 __all__ = [
+    "KimOrder",
+    "Method",
+    "CMethod",
+    "DobMethod",
     "KIM_ORDERS",
     "METHODS",
     "C_METHODS",
@@ -27,18 +32,24 @@ __all__ = [
     "check_kim_order",
 ]
 
-#: Q-filter orders of Kim & Chung (Remarks 1-3), as "relative degree" labels.
-KIM_ORDERS = ("1", "2-1", "3-1", "3-2")
+#: Q-filter orders of Kim & Chung (Remarks 1-3), as "relative degree" labels (the type
+#: of a field taking one; the tuple below is derived from it).
+KimOrder = Literal["1", "2-1", "3-1", "3-2"]
+KIM_ORDERS: Tuple[str, ...] = typing.get_args(KimOrder)
 
 #: Methods of :func:`flexjoint.design.dob.discretize`.
-METHODS = ("zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler")
+Method = Literal["zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler"]
+METHODS: Tuple[str, ...] = typing.get_args(Method)
 
 #: Methods for the proper part ``C_0(s)`` of Kim & Chung's inner controller
 #: (:func:`flexjoint.design.dob.discretize_motor_dob`).
+CMethod = Method
 C_METHODS = METHODS
 
 #: Methods of :func:`flexjoint.design.dob.discretize_dob` (the classic DOB filters).
-DOB_METHODS = METHODS + ("exact",)
+DobMethod = Literal["zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler",
+                    "exact"]
+DOB_METHODS: Tuple[str, ...] = typing.get_args(DobMethod)
 
 #: Families of :func:`parse_q_spec`, as returned in its first element.
 Q_FAMILIES = ("binomial", "butterworth", "kim")

@@ -16,6 +16,7 @@ All torques in Nm on the link side of the gear.
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass
 
 from flexjoint.errors import ParameterError, check_choice, check_nonnegative, check_positive
@@ -85,7 +86,7 @@ class Friction:
         set_("v_eps", check_positive("friction.v_eps", self.v_eps, "rad/s"))
         if self.kind == "lugre":
             set_("sigma0", check_positive("friction.sigma0", self.sigma0, "Nm/rad"))
-            if self.f_c + self.f_s <= 0 and self.f_l <= 0:
+            if self.f_c + typing.cast(float, self.f_s) <= 0 and self.f_l <= 0:
                 raise ParameterError(
                     "friction.f_c", self.f_c, "a positive Coulomb level for LuGre [Nm]"
                 )
@@ -148,7 +149,8 @@ class Friction:
         from dataclasses import replace
 
         k = check_nonnegative("factor", factor)
-        return replace(self, f_v=self.f_v * k, f_c=self.f_c * k, f_s=self.f_s * k,
+        return replace(self, f_v=self.f_v * k, f_c=self.f_c * k,
+                       f_s=typing.cast(float, self.f_s) * k,
                        f_l=self.f_l * k, sigma1=self.sigma1 * k)
 
     def to_core(self):

@@ -37,6 +37,7 @@ BLOCK_KINDS: dict[str, type] = {}
 
 #: ``field(metadata=OBJECT)``: a Python object, not a key of a scenario table
 OBJECT = {"table": False}
+_HINTS: dict[type, dict] = {}
 
 
 def period_steps(rate_hz: float, h: float, name: str) -> int:
@@ -77,16 +78,16 @@ class ControllerSpec:
     # -- field rules from the types ----------------------------------------------------
     @classmethod
     def _hints(cls) -> dict:
-        hints = cls.__dict__.get("_hints_cache")
+        hints = _HINTS.get(cls)
         if hints is None:
-            hints = typing.get_type_hints(cls)
-            cls._hints_cache = hints
+            hints = _HINTS[cls] = typing.get_type_hints(cls)
         return hints
 
     def _check_fields(self) -> None:
         """Check every ``Literal`` and ``bool`` field against its type."""
         hints = self._hints()
-        for f in dataclasses.fields(self):
+        me: Any = self  # a dataclass instance (every concrete description is one)
+        for f in dataclasses.fields(me):
             if not f.init:
                 continue
             tp = hints.get(f.name)
@@ -112,7 +113,7 @@ def _literal_choices(tp):
     return []
 
 
-def table_keys(cls) -> tuple[str, ...]:
+def table_keys(cls: Any) -> tuple[str, ...]:
     """The keys a scenario table of this description may have (besides ``kind``)."""
     return tuple(f.name for f in dataclasses.fields(cls)
                  if f.init and f.metadata.get("table", True) and f.name != "name")
@@ -276,7 +277,7 @@ class PythonController(BlockSpec):
     copies).  It has no scenario-table form (a callable is not data).
     """
 
-    fn: Callable = field(default=None, metadata=OBJECT)
+    fn: Callable | None = field(default=None, metadata=OBJECT)
     rate_hz: float = 500.0
     name: str = field(default="python", metadata=OBJECT)
 

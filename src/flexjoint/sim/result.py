@@ -92,7 +92,7 @@ class SimulationResult:
         raise ParameterError("signal", name, "one of " + ", ".join(self.signals) if not hits
                              else "a unique name; candidates: " + ", ".join(hits))
 
-    def to_dataframe(self):
+    def to_dataframe(self) -> Any:
         """A wide pandas DataFrame indexed by ``t``: columns ``q[0]``, ``theta[0]``, ...
         and every block signal; units in ``df.attrs["units"]``."""
         import pandas as pd

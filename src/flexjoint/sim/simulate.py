@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import math
+import typing
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from flexjoint.errors import ParameterError, SimulationDiverged, check_positive, check_vector
+from flexjoint.models.drive import Drive
+from flexjoint.models.friction import Friction
 from flexjoint.models.robots import FlexibleJointRobot
 from flexjoint.models.sensors import Sensors
 from flexjoint.models.signals import Signal, as_signal
@@ -141,10 +144,13 @@ def simulate(
         raise ParameterError("sensors", sensors, f"a Sensors or {n} of them")
 
     link = robot.links.build()
+    # one drive and one friction model per joint after FlexibleJointRobot's checks
+    drives = typing.cast("Sequence[Drive]", robot.drives)
+    friction = typing.cast("Sequence[Friction]", robot.friction)
     sim = _core.Simulator(
         link,
-        [d.to_core() for d in robot.drives],
-        [f.to_core() for f in robot.friction],
+        [d.to_core() for d in drives],
+        [f.to_core() for f in friction],
         [s.to_core() for s in sens],
         h,
         getattr(_core.Integrator, integrator),
@@ -183,8 +189,10 @@ def simulate(
             "rates_hz": rates, "blocks": [c.name for c in controllers], "n": n}
     result = SimulationResult.from_core(d, meta)
     if result.diverged and raise_on_divergence:
+        t_div = float(result.t_diverged if result.t_diverged is not None else math.nan)
+        state = result.diverged_state or "?"
         raise SimulationDiverged(
-            f"simulation diverged at t = {result.t_diverged:.6g} s: {result.diverged_state} "
+            f"simulation diverged at t = {t_div:.6g} s: {state} "
             f"(bound {state_bound:g}); {len(result)} samples kept in .result",
-            result.t_diverged, result.diverged_state, result)
+            t_div, state, result)
     return result

@@ -23,6 +23,7 @@ See docs/controllers-letien.md for the reconstruction of the equations.
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, Literal, Mapping, Sequence
 
@@ -144,7 +145,8 @@ def _robot_B_K(robot):
 # ---- outer loop -------------------------------------------------------------------------
 
 #: how the outer loop obtains the set-point derivatives (CascadeOuter.derivatives)
-DERIVATIVES = ("model", "difference")
+Derivatives = Literal["model", "difference"]
+DERIVATIVES: tuple[str, ...] = typing.get_args(Derivatives)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -182,7 +184,7 @@ class CascadeOuter(BlockSpec):
     diff_cutoff_hz: float = 200.0
     link_from_torque: bool = True
     setpoint: bool = False
-    derivatives: Literal[DERIVATIVES] = "model"
+    derivatives: Derivatives = "model"
     name: str = field(default="cascade_outer", metadata=OBJECT)
 
     def __post_init__(self):
@@ -348,17 +350,17 @@ def pid_gains(J, M, K, w: float | None = None, xi: float = 0.7, p: float | None 
     ``(s + p)(s^2 + 2 xi w s + w^2)``; default ``w = 0.35 sqrt(K (1/J + 1/M))``,
     ``p = w / 10``.  Returns ``(KP, KI, KD)``."""
     J, M, K = (np.asarray(x, float) for x in (J, M, K))
-    w = 0.35 * np.sqrt(K * (1 / J + 1 / M)) if w is None else np.asarray(w, float)
-    p = w / 10.0 if p is None else np.asarray(p, float)
+    wn = 0.35 * np.sqrt(K * (1 / J + 1 / M)) if w is None else np.asarray(w, float)
+    pr = wn / 10.0 if p is None else np.asarray(p, float)
     I = J + M
-    return I * (w ** 2 + 2 * xi * w * p), I * w ** 2 * p, I * (2 * xi * w + p)
+    return I * (wn ** 2 + 2 * xi * wn * pr), I * wn ** 2 * pr, I * (2 * xi * wn + pr)
 
 
 def letien_controller(number: int, robot, *, friction_model=None, observer_bandwidth_hz: float = 20.0,
                       Kq: Any = 5.0, Lambda: Any = 5.0, poles=None, outer_rate_hz: float = 1000.0,
                       inner_rate_hz: float = 3000.0, model=None, diff_cutoff_hz: float = 200.0,
                       friction_compensation: bool = True, checked: bool = True,
-                      Kq_margin: float = 1.5, derivatives: str = "model") -> list:
+                      Kq_margin: float = 1.5, derivatives: Derivatives = "model") -> list:
     """Block list of Le-Tien & Albu-Schaeffer's comparison controller ``number`` (1..5).
 
     1. PID on the motor position + LuGre compensation (reference from the outer loop)
@@ -406,7 +408,7 @@ def letien_controller(number: int, robot, *, friction_model=None, observer_bandw
     lugre = LuGreCompensation(friction=friction_model) if friction_compensation else None
     outer = CascadeOuter(Kq=design.Kq, Lambda=design.Lambda, rate_hz=outer_rate_hz, model=model,
                          diff_cutoff_hz=diff_cutoff_hz, derivatives=derivatives)
-    common = dict(rate_hz=inner_rate_hz, outer_rate_hz=outer_rate_hz)
+    common: dict[str, Any] = dict(rate_hz=inner_rate_hz, outer_rate_hz=outer_rate_hz)
     if number == 1:
         B, K = _robot_B_K(robot)
         KP, KI, KD = pid_gains(B, design.M, K)
@@ -415,7 +417,8 @@ def letien_controller(number: int, robot, *, friction_model=None, observer_bandw
         return [replace(outer, setpoint=True),
                 StateFeedback(KP=design.KP, KD=design.KD, KT=design.KT, KS=design.KS,
                               friction=lugre, **common)]
-    g = dict(KP=design.KP, KI=design.KI, KD=design.KD, KT=design.KT, KS=design.KS)
+    g: dict[str, Any] = dict(KP=design.KP, KI=design.KI, KD=design.KD, KT=design.KT,
+                             KS=design.KS)
     if number == 3:
         return [outer, CascadeInner(**g, integrators=False, friction=lugre, **common)]
     if number == 4:
@@ -446,7 +449,7 @@ class LetienController(ControllerSpec):
     """
 
     kind: ClassVar[str] = "letien"
-    number: int = None
+    number: int | None = None
     inner_rate_hz: float = 3000.0
     outer_rate_hz: float = 1000.0
     friction_compensation: bool = True
@@ -457,7 +460,7 @@ class LetienController(ControllerSpec):
     Kq_margin: float = 1.5
     Lambda: Any = 5.0
     diff_cutoff_hz: float = 200.0
-    derivatives: Literal[DERIVATIVES] = "model"
+    derivatives: Derivatives = "model"
     poles: Any = None
     checked: bool = True
     friction_model: Any = field(default=None, metadata=OBJECT)
@@ -528,7 +531,7 @@ class LetienController(ControllerSpec):
         poles = None if self.poles is None else {k: float(v) for k, v in self.poles.items()}
         try:
             return list(letien_controller(
-                int(self.number), robot, friction_model=self.friction_for(robot),
+                int(typing.cast(int, self.number)), robot, friction_model=self.friction_for(robot),
                 observer_bandwidth_hz=float(self.observer_bandwidth_hz), Kq=Kq,
                 Lambda=np.asarray(self.Lambda, float), poles=poles,
                 outer_rate_hz=float(self.outer_rate_hz), inner_rate_hz=float(self.inner_rate_hz),

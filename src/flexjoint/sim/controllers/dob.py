@@ -14,8 +14,10 @@ from typing import Any, ClassVar, Literal, Mapping
 
 import numpy as np
 
-from flexjoint.design.specs import C_METHODS, DOB_METHODS, KIM_ORDERS
-from flexjoint.errors import ParameterError, check_choice, check_nonnegative
+import typing
+
+from flexjoint.design.specs import C_METHODS, DOB_METHODS, KIM_ORDERS, CMethod, DobMethod, KimOrder
+from flexjoint.errors import ParameterError, check_nonnegative
 from flexjoint.sim.blocks import OBJECT, BlockSpec, gains
 from flexjoint.sim.controllers.motor import check_gain_signs, inherit_rate
 
@@ -25,7 +27,10 @@ __all__ = ["MotorDOB", "ClassicDOB", "ORDERS", "FEEDBACK", "split_derivative"]
 #: the discretisation methods (C_METHODS: the proper part of C(s); DOB_METHODS: the classic
 #: DOB's filters) belong to flexjoint.design.specs and are re-exported here.
 ORDERS = KIM_ORDERS
-FEEDBACK = ("estimated", "measured")
+Feedback = Literal["estimated", "measured"]
+FEEDBACK: tuple[str, ...] = typing.get_args(Feedback)
+#: what the classic DOB measures as y
+Output = Literal["q", "theta"]
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -147,16 +152,16 @@ class MotorDOB(BlockSpec):
 
     kind: ClassVar[str] = "motor_dob"
     nested_fields: ClassVar[tuple] = ("inner",)
-    inner: BlockSpec = None
+    inner: BlockSpec | None = None
     Bn: Any = None
     Dn: Any = 0.0
-    order: Literal[ORDERS] = "3-2"
+    order: KimOrder = "3-2"
     tau: float = 0.01
-    feedback: Literal[FEEDBACK] = "estimated"
-    rate_hz: float | None = None
+    feedback: Feedback = "estimated"
+    rate_hz: float = None  # type: ignore[assignment]  # None: the wrapped block's rate
     c: Any = field(default=None, metadata=OBJECT)
     q: Any = field(default=None, metadata=OBJECT)
-    method: Literal[C_METHODS] = "tustin"
+    method: CMethod = "tustin"
     passivity_epsilon: float = 0.0
     name: str = field(default="motor_dob", metadata=OBJECT)
     _design: tuple = field(default=(), init=False, repr=False, compare=False)
@@ -287,15 +292,15 @@ class ClassicDOB(BlockSpec):
 
     kind: ClassVar[str] = "classic_dob"
     nested_fields: ClassVar[tuple] = ("outer",)
-    outer: BlockSpec = None
+    outer: BlockSpec | None = None
     Pn: Any = None
     Q: Any = None
     tau: float | None = None
-    rate_hz: float | None = None
-    method: Literal[DOB_METHODS] = "zoh"
+    rate_hz: float = None  # type: ignore[assignment]  # None: the wrapped block's rate
+    method: DobMethod = "zoh"
     pn_inv_q_z: Any = field(default=None, metadata=OBJECT)
     q_z: Any = field(default=None, metadata=OBJECT)
-    output: Literal["q", "theta"] = "q"
+    output: Output = "q"
     name: str = field(default="classic_dob", metadata=OBJECT)
     _filters: tuple = field(default=(), init=False, repr=False, compare=False)
     _q_continuous: Any = field(default=None, init=False, repr=False, compare=False)

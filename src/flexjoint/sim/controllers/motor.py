@@ -127,9 +127,9 @@ class InertiaReshaping(BlockSpec):
 
     kind: ClassVar[str] = "inertia_reshaping"
     nested_fields: ClassVar[tuple] = ("inner",)
-    inner: BlockSpec = None
+    inner: BlockSpec | None = None
     B_theta: Any = None
-    rate_hz: float | None = None
+    rate_hz: float = None  # type: ignore[assignment]  # None: the wrapped block's rate
     B: Any = None
     name: str = field(default="inertia_reshaping", metadata=OBJECT)
 
