@@ -76,6 +76,8 @@ class TimingBlock final : public Block {
     if (count_ < cap_) out_[count_++] = std::chrono::duration<double>(t1 - t0).count();
   }
   void visit_log(LogVisitor& v) const override { inner_->visit_log(v); }
+  BusContract contract() const override { return inner_->contract(); }
+  void connect(Channels available) override { inner_->connect(available); }
   long count() const { return count_; }
 
  private:
@@ -83,6 +85,14 @@ class TimingBlock final : public Block {
   double* out_;
   long cap_, count_ = 0;
 };
+
+// The names of the channels in c, one per channel.
+std::vector<std::string> channel_list(Channels c) {
+  std::vector<std::string> out;
+  for (Channels k = 0; k < channel::count; ++k)
+    if (c & (1u << k)) out.push_back(channel_names(1u << k));
+  return out;
+}
 
 }  // namespace
 
@@ -114,19 +124,35 @@ void bind_engine(nb::module_& m) {
       .def_prop_ro("kind", &Block::kind)
       .def_prop_ro("n", &Block::n)
       .def_prop_ro("Ts", &Block::Ts)
-      .def("log_names", &Block::log_names);
+      .def("log_names", &Block::log_names)
+      .def_prop_ro(
+          "reads", [](const Block& b) { return channel_list(b.contract().reads); },
+          "Bus channels the block needs (always provided, or written by a block before it).")
+      .def_prop_ro(
+          "optional_reads", [](const Block& b) { return channel_list(b.contract().optional); },
+          "Bus channels the block uses when a block before it writes them.")
+      .def_prop_ro(
+          "writes", [](const Block& b) { return channel_list(b.contract().writes); },
+          "Bus channels the block writes.");
 
   nb::class_<OpenLoop, Block>(m, "OpenLoop").def(nb::init<int>(), "n"_a);
   nb::class_<CallbackBlock, Block>(m, "CallbackBlock")
       .def(
           "__init__",
-          [](CallbackBlock* self, int n, nb::callable fn) {
-            new (self) CallbackBlock(n, [fn](Bus& bus) {
-              nb::gil_scoped_acquire g;
-              fn(nb::cast(&bus, nb::rv_policy::reference));
-            });
+          [](CallbackBlock* self, int n, nb::callable fn, const std::vector<std::string>& reads) {
+            Channels r = 0;
+            for (const auto& name : reads) r |= channel_from_name(name);
+            new (self) CallbackBlock(
+                n,
+                [fn](Bus& bus) {
+                  nb::gil_scoped_acquire g;
+                  fn(nb::cast(&bus, nb::rv_policy::reference));
+                },
+                r);
           },
-          "n"_a, "fn"_a);
+          "n"_a, "fn"_a, "reads"_a = std::vector<std::string>{},
+          "fn(bus) sets bus.u; `reads`: bus channels (e.g. 'tau_d') it needs from a block "
+          "before it.");
 
   nb::class_<DriveParams>(m, "DriveParams")
       .def(nb::init<>())
@@ -262,7 +288,7 @@ void bind_engine(nb::module_& m) {
         bus.resize(n);
         bus.y.theta = theta;
         bus.y.tau_s = tau_s;
-        bus.has_motor_setpoint = with_setpoint;
+        block.connect(with_setpoint ? channel::all : channel::always_provided);
         if (!(block.Ts() > 0.0)) block.configure(1.0 / 3000.0);
         block.reset(bus);
         std::vector<double> t(static_cast<std::size_t>(calls));

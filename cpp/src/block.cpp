@@ -1,7 +1,36 @@
 // The bus of the blocks (see block.hpp).
 #include "flexjoint/block.hpp"
 
+#include <stdexcept>
+
 namespace flexjoint {
+
+// ---- channels -------------------------------------------------------------------------
+
+namespace {
+const char* const kChannelNames[channel::count] = {
+    "measurement", "reference", "theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d", "u"};
+}  // namespace
+
+std::string channel_names(Channels c) {
+  std::string out;
+  for (Channels k = 0; k < channel::count; ++k) {
+    if (!(c & (1u << k))) continue;
+    if (!out.empty()) out += ", ";
+    out += kChannelNames[k];
+  }
+  return out;
+}
+
+Channels channel_from_name(const std::string& name) {
+  for (Channels k = 0; k < channel::count; ++k)
+    if (name == kChannelNames[k]) return 1u << k;
+  if (name == "motor_setpoint") return channel::motor_setpoint;
+  throw std::invalid_argument("bus channel '" + name + "': expected one of " +
+                              channel_names(channel::all) + ", motor_setpoint");
+}
+
+// ---- bus ------------------------------------------------------------------------------
 
 void Measurement::resize(int n) {
   for (Vec* v : {&theta, &dtheta, &q, &dq, &tau_s, &dtau_s}) v->setZero(n);
@@ -10,7 +39,6 @@ void Measurement::resize(int n) {
 void Bus::resize(int n_) {
   n = n_;
   t = 0.0;
-  has_motor_setpoint = false;
   y.resize(n);
   for (Vec* v : {&q_d, &dq_d, &ddq_d, &theta_d, &dtheta_d, &ddtheta_d, &tau_d, &dtau_d, &u, &u_ff})
     v->setZero(n);
@@ -20,7 +48,7 @@ void Bus::resize(int n_) {
 
 void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
                          double& td, double& dtd) const {
-  if (!bus.has_motor_setpoint) {
+  if (!outer) {
     th = bus.q_d[i];
     dth = bus.dq_d[i];
     ddth = bus.ddq_d[i];

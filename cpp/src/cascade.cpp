@@ -116,7 +116,6 @@ void CascadeOuter::step(Bus& bus) {
       bus.ddtheta_d[i] = 0.0;
       d_[i] = dd_[i] = 0.0;
     }
-    bus.has_motor_setpoint = true;
     return;
   }
   for (int i = 0; i < n; ++i) {
@@ -180,6 +179,17 @@ CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec
 void CascadeInner::configure(double Ts) {
   Block::configure(Ts);
   if (fric_) fric_->configure(Ts);
+}
+
+BusContract CascadeInner::contract() const {
+  BusContract c{channel::measurement | channel::reference, 0, channel::u};
+  sp_.declare(c);
+  return c;
+}
+
+void CascadeInner::connect(Channels available) {
+  Block::connect(available);
+  sp_.outer = this->available(channel::motor_setpoint);
 }
 
 void CascadeInner::reset(const Bus&) {

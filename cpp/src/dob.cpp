@@ -58,6 +58,18 @@ void MotorDOB::configure(double Ts) {
   }
 }
 
+BusContract MotorDOB::contract() const {
+  BusContract c = inner_->contract();
+  c.reads |= channel::measurement;
+  c.writes |= channel::u;
+  return c;
+}
+
+void MotorDOB::connect(Channels available) {
+  Block::connect(available);
+  inner_->connect(available);
+}
+
 void MotorDOB::reset(const Bus& bus) {
   inner_->reset(bus);
   for (auto& f : C0_) f.reset();
@@ -133,6 +145,18 @@ ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_
 void ClassicDOB::configure(double Ts) {
   Block::configure(Ts);
   outer_->configure(Ts);
+}
+
+BusContract ClassicDOB::contract() const {
+  BusContract c = outer_->contract();
+  c.reads |= channel::measurement;
+  c.writes |= channel::u;
+  return c;
+}
+
+void ClassicDOB::connect(Channels available) {
+  Block::connect(available);
+  outer_->connect(available);
 }
 
 void ClassicDOB::reset(const Bus& bus) {

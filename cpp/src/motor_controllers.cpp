@@ -18,8 +18,8 @@ MotorPD::MotorPD(const Vec& Kc, const Vec& Kd, bool use_setpoint_velocity)
 void MotorPD::reset(const Bus&) { e_.setZero(); }
 
 void MotorPD::step(Bus& bus) {
-  const Vec& th_d = bus.has_motor_setpoint ? bus.theta_d : bus.q_d;
-  const Vec& dth_d = bus.has_motor_setpoint ? bus.dtheta_d : bus.dq_d;
+  const Vec& th_d = available(channel::theta_d) ? bus.theta_d : bus.q_d;
+  const Vec& dth_d = available(channel::dtheta_d) ? bus.dtheta_d : bus.dq_d;
   for (int i = 0; i < Kc_.size(); ++i) {
     e_[i] = bus.y.theta[i] - th_d[i];
     const double de = bus.y.dtheta[i] - (use_dsp_ ? dth_d[i] : 0.0);
@@ -74,6 +74,18 @@ void InertiaReshaping::configure(double Ts) {
   inner_->configure(Ts);
 }
 
+BusContract InertiaReshaping::contract() const {
+  BusContract c = inner_->contract();
+  c.reads |= channel::measurement;
+  c.writes |= channel::u;
+  return c;
+}
+
+void InertiaReshaping::connect(Channels available) {
+  Block::connect(available);
+  inner_->connect(available);
+}
+
 void InertiaReshaping::reset(const Bus& bus) {
   inner_->reset(bus);
   tau_c_.setZero();
@@ -106,6 +118,17 @@ MotorPID::MotorPID(const Vec& KP, const Vec& KI, const Vec& KD, bool torque_feed
 void MotorPID::configure(double Ts) {
   Block::configure(Ts);
   if (fric_) fric_->configure(Ts);
+}
+
+BusContract MotorPID::contract() const {
+  BusContract c{channel::measurement | channel::reference, 0, channel::u};
+  sp_.declare(c);
+  return c;
+}
+
+void MotorPID::connect(Channels available) {
+  Block::connect(available);
+  sp_.outer = this->available(channel::motor_setpoint);
 }
 
 void MotorPID::reset(const Bus&) {

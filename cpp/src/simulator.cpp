@@ -35,8 +35,31 @@ void Simulator::add_block(std::shared_ptr<Block> block, int period_steps) {
     throw std::invalid_argument("block '" + block->kind() + "' was built for " +
                                 std::to_string(block->n()) + " joints, the robot has " +
                                 std::to_string(n()));
+  // The bus contract: blocks run in the order added, so a block sees the channels that are
+  // always provided and those written by the blocks before it.
+  const BusContract c = block->contract();
+  Channels available = channel::always_provided;
+  for (const auto& b : blocks_) available |= b->contract().writes;
+  const std::string self = "block " + std::to_string(blocks_.size()) + " '" + block->kind() + "'";
+  if (const Channels missing = c.reads & ~available)
+    throw std::invalid_argument(self + " reads " + channel_names(missing) +
+                                " from the bus, but no block before it writes " +
+                                (missing & (missing - 1) ? "them" : "it") +
+                                " (blocks run in the order given: add the outer block that "
+                                "writes the set-point, e.g. cascade_outer, before it)");
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    const BusContract e = blocks_[i]->contract();
+    if (const Channels late = c.writes & (e.reads | e.optional) & ~available_[i])
+      throw std::invalid_argument(
+          self + " writes " + channel_names(late) + ", which block " + std::to_string(i) + " '" +
+          blocks_[i]->kind() +
+          "' before it reads (blocks run in the order given: add the block that writes the "
+          "set-point before the blocks that read it)");
+  }
   block->configure(period_steps * opt_.h);
+  block->connect(available);
   blocks_.push_back(std::move(block));
+  available_.push_back(available);
   periods_.push_back(period_steps);
   // first step index k >= k_ with k % period == 0
   next_tick_.push_back((k_ + period_steps - 1) / period_steps * period_steps);

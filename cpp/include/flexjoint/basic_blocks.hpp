@@ -15,24 +15,32 @@ class OpenLoop : public Block {
   int n() const override { return n_; }
   void reset(const Bus&) override {}
   void step(Bus& bus) override { bus.u.setZero(); }
+  BusContract contract() const override { return {0, 0, channel::u}; }
 
  private:
   int n_;
 };
 
-// Calls a function (t, measurement, bus) -> writes bus.u.  May allocate (slow path).
+// Calls a function fn(bus) that writes bus.u.  May allocate (slow path).  The function
+// sees the whole bus: the measurements, the reference and whatever set-points blocks
+// before it wrote (optional reads); `reads` declares set-point channels it cannot do
+// without.
 class CallbackBlock : public Block {
  public:
   using Fn = std::function<void(Bus&)>;
-  CallbackBlock(int n, Fn fn) : n_(n), fn_(std::move(fn)) {}
+  CallbackBlock(int n, Fn fn, Channels reads = 0) : n_(n), fn_(std::move(fn)), reads_(reads) {}
   std::string kind() const override { return "callback"; }
   int n() const override { return n_; }
   void reset(const Bus&) override {}
   void step(Bus& bus) override { fn_(bus); }
+  BusContract contract() const override {
+    return {channel::always_provided | reads_, channel::motor_setpoint & ~reads_, channel::u};
+  }
 
  private:
   int n_;
   Fn fn_;
+  Channels reads_;
 };
 
 }  // namespace flexjoint

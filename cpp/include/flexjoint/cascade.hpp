@@ -52,6 +52,9 @@ class CascadeOuter final : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
+  BusContract contract() const override {
+    return {channel::measurement | channel::reference, 0, channel::motor_setpoint};
+  }
   void visit_log(LogVisitor& v) const override {
     v.signal("tau_d", tau_);
     v.signal("theta_d", thd_);
@@ -101,6 +104,9 @@ class CascadeInner : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
+  // The outer set-point if a block before writes it (needed with hold_ticks > 1), else q_d.
+  BusContract contract() const override;
+  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("e_theta", e_);
     v.signal("e_tau", et_);

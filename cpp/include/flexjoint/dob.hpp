@@ -42,6 +42,8 @@ class MotorDOB : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
+  BusContract contract() const override;
+  void connect(Channels available) override;
   // Values of the last tick (theta_n at that tick, so that e_n = theta_n - theta).
   void visit_log(LogVisitor& v) const override {
     v.signal("theta_n", th_nk_);
@@ -89,6 +91,8 @@ class ClassicDOB : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
+  BusContract contract() const override;
+  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("d_hat", d_hat_);
     v.signal("v", v_);

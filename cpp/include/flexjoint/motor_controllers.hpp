@@ -34,6 +34,12 @@ class MotorPD : public Block {
   int n() const override { return static_cast<int>(Kc_.size()); }
   void reset(const Bus&) override;
   void step(Bus& bus) override;
+  // theta_d (and dtheta_d with use_setpoint_velocity) if a block before writes them, else
+  // q_d (dq_d).
+  BusContract contract() const override {
+    return {channel::measurement | channel::reference,
+            channel::theta_d | (use_dsp_ ? channel::dtheta_d : 0u), channel::u};
+  }
   void visit_log(LogVisitor& v) const override { v.signal("e_theta", e_); }
 
  private:
@@ -43,7 +49,7 @@ class MotorPD : public Block {
 
 // PD on the motor position plus gravity compensation at the desired link position.
 // Writes the motor set-point for inner/outer-aware blocks: theta_d, dtheta_d = dq_d,
-// ddtheta_d = ddq_d, tau_d = g(q_d), dtau_d = 0, has_motor_setpoint = true.
+// ddtheta_d = ddq_d, tau_d = g(q_d), dtau_d = 0 (channel::motor_setpoint).
 class GravityCompPD : public Block {
  public:
   // Kc [Nm/rad], Kd [Nm s/rad], K joint stiffness [Nm/rad] (> 0), model: link model whose
@@ -53,6 +59,9 @@ class GravityCompPD : public Block {
   int n() const override { return static_cast<int>(Kc_.size()); }
   void reset(const Bus&) override;
   void step(Bus& bus) override;
+  BusContract contract() const override {
+    return {channel::measurement | channel::reference, 0, channel::motor_setpoint | channel::u};
+  }
   void visit_log(LogVisitor& v) const override {
     v.signal("theta_d", theta_d_);
     v.signal("g_d", g_);
@@ -73,6 +82,8 @@ class InertiaReshaping : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
+  BusContract contract() const override;
+  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("tau_c", tau_c_);
     v.signal("r", r_);
@@ -97,6 +108,9 @@ class MotorPID final : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
+  // The outer set-point if a block before writes it (needed with hold_ticks > 1), else q_d.
+  BusContract contract() const override;
+  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("e_theta", e_);
     v.signal("xi", xi_);

@@ -43,7 +43,10 @@ class Simulator {
   Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sensors, SimOptions opt);
   int n() const { return plant_->n(); }
   Plant& plant() { return *plant_; }
-  // Adds a block ticking every `period_steps` physics steps.
+  // Adds a block ticking every `period_steps` physics steps, after the blocks already
+  // added.  Checks the bus contract: every channel the block needs must be always provided
+  // or written by a block before it, and it must not write a channel that a block before
+  // it reads; throws std::invalid_argument naming the blocks and the channels.
   void add_block(std::shared_ptr<Block> block, int period_steps);
   void set_reference(int joint, Signal s);
   void set_external_torque(int joint, bool motor_side, Signal s);
@@ -73,6 +76,7 @@ class Simulator {
   SimOptions opt_;
   SensorBank sensors_;
   std::vector<std::shared_ptr<Block>> blocks_;
+  std::vector<Channels> available_;  // bus channels each block sees (Block::connect)
   std::vector<int> periods_;
   int sensor_period_ = 1;
   // Step index of each block's next tick and of the next sensor sample (counters instead
