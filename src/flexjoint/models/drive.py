@@ -26,7 +26,7 @@ class Drive:
     Examples
     --------
     >>> Drive(B=2.3, K=2e4, D=17.0).natural_frequency_hz(link_inertia=1.0)  # doctest: +ELLIPSIS
-    27.0...
+    26.96...
     """
 
     B: float
