@@ -4,6 +4,10 @@
 #pragma once
 #include <nanobind/nanobind.h>
 
+#include <string>
+
+#include "flexjoint/checks.hpp"
+
 namespace nb = nanobind;
 
 void bind_link_model(nb::module_& m);             // link_model.hpp
@@ -15,3 +19,10 @@ void bind_friction_compensation(nb::module_& m);  // friction_compensation.hpp
 void bind_motor_controllers(nb::module_& m);      // motor_controllers.hpp
 void bind_dob(nb::module_& m);                    // dob.hpp
 void bind_cascade(nb::module_& m);                // cascade.hpp
+
+// Every array argument of a binding is checked before it reaches the core's raw loops:
+// ValueError "<fn>: <arg> has 3 values, expected 7 (one per joint)".
+inline void check_arg(const char* fn, const char* arg, Eigen::Index got, Eigen::Index expected,
+                      const char* meaning = "one per joint") {
+  flexjoint::check_length(std::string(fn) + ": " + arg, got, expected, meaning);
+}

@@ -94,6 +94,8 @@ std::vector<std::string> channel_list(Channels c) {
   return out;
 }
 
+constexpr const char* kStateMeaning = "5 per joint: q, dq, theta, dtheta, z";
+
 }  // namespace
 
 void bind_engine(nb::module_& m) {
@@ -114,9 +116,7 @@ void bind_engine(nb::module_& m) {
       .def_prop_rw(
           "u", [](const Bus& b) { return Vec(b.u); },
           [](Bus& b, const Vec& u) {
-            if (u.size() != b.n)
-              throw std::invalid_argument("controller output u: expected " + std::to_string(b.n) +
-                                          " values, got " + std::to_string(u.size()));
+            check_length("controller output u", u.size(), b.n);
             b.u = u;
           });
 
@@ -218,6 +218,10 @@ void bind_engine(nb::module_& m) {
       .def(
           "derivative",
           [](Simulator& s, const Vec& x, const Vec& tau_m, const Vec& ext_l, const Vec& ext_m) {
+            check_arg("derivative", "x", x.size(), 5 * s.n(), kStateMeaning);
+            check_arg("derivative", "tau_m", tau_m.size(), s.n());
+            check_arg("derivative", "tau_ext_link", ext_l.size(), s.n());
+            check_arg("derivative", "tau_ext_motor", ext_m.size(), s.n());
             PlantInputs in;
             in.resize(s.n());
             in.tau_m = tau_m;
@@ -229,7 +233,12 @@ void bind_engine(nb::module_& m) {
           },
           "x"_a, "tau_m"_a, "tau_ext_link"_a, "tau_ext_motor"_a)
       .def(
-          "energy", [](Simulator& s, const Vec& x) { return s.plant().energy(x); }, "x"_a)
+          "energy",
+          [](Simulator& s, const Vec& x) {
+            check_arg("energy", "x", x.size(), 5 * s.n(), kStateMeaning);
+            return s.plant().energy(x);
+          },
+          "x"_a)
       .def(
           "time_steps",
           [](Simulator& s, long steps) {
@@ -282,8 +291,12 @@ void bind_engine(nb::module_& m) {
       [](Block& block, const Vec& theta, const Vec& tau_s, long calls, bool with_setpoint) {
         // Wall time [s] of each of `calls` step() calls on a synthetic bus (benchmarks).
         const int n = block.n();
-        if (theta.size() != n || tau_s.size() != n)
-          throw std::invalid_argument("time_block_step: theta and tau_s need n values");
+        check_arg("time_block_step", "theta", theta.size(), n);
+        check_arg("time_block_step", "tau_s", tau_s.size(), n);
+        if (n < 1 || calls < 0)
+          throw std::invalid_argument(
+              "time_block_step: expected a block of >= 1 joint and "
+              "calls >= 0");
         Bus bus;
         bus.resize(n);
         bus.y.theta = theta;

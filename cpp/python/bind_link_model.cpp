@@ -14,6 +14,16 @@
 using namespace nb::literals;
 using namespace flexjoint;
 
+namespace {
+
+// q (and dq): one value per joint of the model.
+void check_state(const LinkModel& l, const char* fn, const Vec& q, const Vec* dq = nullptr) {
+  check_arg(fn, "q", q.size(), l.nq());
+  if (dq) check_arg(fn, "dq", dq->size(), l.nq());
+}
+
+}  // namespace
+
 void bind_link_model(nb::module_& m) {
   nb::class_<LinkModel>(m, "LinkModel")
       .def_prop_ro("nq", &LinkModel::nq)
@@ -21,6 +31,8 @@ void bind_link_model(nb::module_& m) {
       .def(
           "forward_dynamics",
           [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& tau) {
+            check_state(l, "forward_dynamics", q, &dq);
+            check_arg("forward_dynamics", "tau", tau.size(), l.nq());
             Vec ddq(l.nq());
             l.forward_dynamics(q, dq, tau, ddq);
             return ddq;
@@ -29,6 +41,8 @@ void bind_link_model(nb::module_& m) {
       .def(
           "inverse_dynamics",
           [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& ddq) {
+            check_state(l, "inverse_dynamics", q, &dq);
+            check_arg("inverse_dynamics", "ddq", ddq.size(), l.nq());
             Vec tau(l.nq());
             l.inverse_dynamics(q, dq, ddq, tau);
             return tau;
@@ -38,6 +52,9 @@ void bind_link_model(nb::module_& m) {
           "computed_torque",
           [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
              bool with_gravity) {
+            check_state(l, "computed_torque", q, &dq);
+            check_arg("computed_torque", "v", v.size(), l.nq());
+            check_arg("computed_torque", "a", a.size(), l.nq());
             Vec tau(l.nq());
             l.computed_torque(q, dq, v, a, with_gravity, tau);
             return tau;
@@ -46,6 +63,7 @@ void bind_link_model(nb::module_& m) {
       .def(
           "gravity",
           [](LinkModel& l, const Vec& q) {
+            check_state(l, "gravity", q);
             Vec g(l.nq());
             l.gravity(q, g);
             return g;
@@ -54,6 +72,7 @@ void bind_link_model(nb::module_& m) {
       .def(
           "mass_matrix",
           [](LinkModel& l, const Vec& q) {
+            check_state(l, "mass_matrix", q);
             Mat M(l.nq(), l.nq());
             l.mass_matrix(q, M);
             return M;
@@ -62,16 +81,28 @@ void bind_link_model(nb::module_& m) {
       .def(
           "coriolis_matrix",
           [](LinkModel& l, const Vec& q, const Vec& dq) {
+            check_state(l, "coriolis_matrix", q, &dq);
             Mat C(l.nq(), l.nq());
             l.coriolis_matrix(q, dq, C);
             return C;
           },
           "q"_a, "dq"_a)
-      .def("potential_energy", &LinkModel::potential_energy, "q"_a)
+      .def(
+          "potential_energy",
+          [](LinkModel& l, const Vec& q) {
+            check_state(l, "potential_energy", q);
+            return l.potential_energy(q);
+          },
+          "q"_a)
       .def("clone", &LinkModel::clone)
       .def(
           "time_forward_dynamics",
           [](LinkModel& l, const Vec& q, const Vec& dq, const Vec& tau, long calls) {
+            check_state(l, "time_forward_dynamics", q, &dq);
+            check_arg("time_forward_dynamics", "tau", tau.size(), l.nq());
+            if (calls < 1)
+              throw std::invalid_argument("time_forward_dynamics: calls is " +
+                                          std::to_string(calls) + ", expected >= 1");
             Vec ddq(l.nq());
             nb::gil_scoped_release r;
             const auto t0 = std::chrono::steady_clock::now();
@@ -90,7 +121,7 @@ void bind_link_model(nb::module_& m) {
       "make_urdf_link",
       [](const std::string& path, const std::vector<std::string>& joints, const Vec& g,
          const std::string& dynamics) {
-        if (g.size() != 3) throw std::invalid_argument("gravity: expected 3 values");
+        check_arg("make_urdf_link", "gravity", g.size(), 3, "x, y, z [m/s^2]");
         return make_urdf_link(path, joints, Eigen::Vector3d(g[0], g[1], g[2]), dynamics);
       },
       "path"_a, "joints"_a, "gravity"_a, "dynamics"_a = "auto");

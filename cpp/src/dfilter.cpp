@@ -2,6 +2,9 @@
 
 #include <Eigen/LU>
 #include <stdexcept>
+#include <string>
+
+#include "flexjoint/checks.hpp"
 
 namespace flexjoint {
 
@@ -9,8 +12,11 @@ DiscreteSS::DiscreteSS(const Eigen::MatrixXd& A, const Eigen::VectorXd& B,
                        const Eigen::RowVectorXd& C, double D)
     : A_(A), B_(B), C_(C), D_(D) {
   const auto n = A.rows();
-  if (A.cols() != n || B.size() != n || C.size() != n)
-    throw std::invalid_argument("filter: A must be square and B, C of matching size");
+  if (A.cols() != n)
+    throw std::invalid_argument("filter: A is " + std::to_string(n) + " x " +
+                                std::to_string(A.cols()) + ", expected a square matrix");
+  check_length("filter: B", B.size(), n, "the order of A");
+  check_length("filter: C", C.size(), n, "the order of A");
   x_ = Eigen::VectorXd::Zero(n);
   tmp_ = Eigen::VectorXd::Zero(n);
 }

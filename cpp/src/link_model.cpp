@@ -151,6 +151,8 @@ class Planar2 final : public LinkModel {
 }  // namespace
 
 std::unique_ptr<LinkModel> make_inertia_link(const Vec& J) {
+  if (J.size() == 0)
+    throw std::invalid_argument("make_inertia_link: J has no values, expected one per joint");
   return std::make_unique<InertiaLink>(J);
 }
 std::unique_ptr<LinkModel> make_inverted_stick(double inertia, double mgl) {

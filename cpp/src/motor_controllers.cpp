@@ -11,7 +11,7 @@ namespace flexjoint {
 
 MotorPD::MotorPD(const Vec& Kc, const Vec& Kd, bool use_setpoint_velocity)
     : Kc_(Kc), Kd_(Kd), use_dsp_(use_setpoint_velocity) {
-  if (Kc.size() != Kd.size()) throw std::invalid_argument("motor_pd: Kc and Kd sizes differ");
+  check_size(Kd, static_cast<int>(Kc.size()), "motor_pd Kd");
   e_.setZero(Kc.size());
 }
 

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "flexjoint/checks.hpp"
 
 namespace flexjoint {
 namespace {
@@ -59,7 +63,27 @@ void table(const SignalTerm& s, double t, SignalValue& v) {
   v.dy += slope;
 }
 
+void check_term(const SignalTerm& s) {
+  if (s.kind != TermKind::Table) return;
+  check_length("signal table: ys", static_cast<Eigen::Index>(s.ys.size()),
+               static_cast<Eigen::Index>(s.ts.size()), "one per time in ts");
+  for (std::size_t i = 1; i < s.ts.size(); ++i)
+    if (!(s.ts[i] > s.ts[i - 1]))
+      throw std::invalid_argument("signal table: ts must increase, got ts[" +
+                                  std::to_string(i - 1) + "] = " + std::to_string(s.ts[i - 1]) +
+                                  ", ts[" + std::to_string(i) + "] = " + std::to_string(s.ts[i]));
+}
+
 }  // namespace
+
+Signal::Signal(std::vector<SignalTerm> terms) : terms_(std::move(terms)) {
+  for (const auto& s : terms_) check_term(s);
+}
+
+void Signal::add(const SignalTerm& term) {
+  check_term(term);
+  terms_.push_back(term);
+}
 
 SignalValue Signal::eval(double t) const {
   SignalValue v;

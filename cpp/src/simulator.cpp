@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "flexjoint/checks.hpp"
+
 namespace flexjoint {
 
 Simulator::Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sensors,
@@ -14,7 +16,9 @@ Simulator::Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sen
   if (!(opt_.h > 0.0)) throw std::invalid_argument("h: physics step must be positive");
   if (opt_.log_every < 1) throw std::invalid_argument("log_every must be >= 1");
   if (static_cast<int>(sensor_params_.size()) != n)
-    throw std::invalid_argument("sensors: expected one entry per joint");
+    throw std::invalid_argument("sensors: expected " + std::to_string(n) +
+                                " entries (one per joint), got " +
+                                std::to_string(sensor_params_.size()));
   ref_.assign(n, Signal{});
   ext_l_.assign(n, Signal{});
   ext_m_.assign(n, Signal{});
@@ -90,7 +94,7 @@ void Simulator::set_feedforward(int j, Signal s) {
   ff_[j] = std::move(s);
 }
 void Simulator::set_initial_state(const Vec& x0) {
-  if (x0.size() != 5 * n()) throw std::invalid_argument("x0: expected 5 n values");
+  check_length("set_initial_state: x0", x0.size(), 5 * n(), "5 per joint: q, dq, theta, dtheta, z");
   x0_ = x0;
 }
 

@@ -22,11 +22,8 @@ inline void check_length(const std::string& what, Eigen::Index got, Eigen::Index
   throw std::invalid_argument(msg);
 }
 
-inline void check_size(const Vec& v, int n, const char* what) {
-  if (v.size() != n)
-    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(n) +
-                                " values, got " + std::to_string(v.size()));
-}
+// A per-joint vector argument of a constructor.
+inline void check_size(const Vec& v, int n, const char* what) { check_length(what, v.size(), n); }
 
 // A block wrapped by another one (DOB, inertia reshaping): not null, built for n joints.
 inline std::shared_ptr<Block> check_wrapped(std::shared_ptr<Block> b, int n, const char* what) {

@@ -29,8 +29,10 @@ struct SignalValue {
 class Signal {
  public:
   Signal() = default;
-  explicit Signal(std::vector<SignalTerm> terms) : terms_(std::move(terms)) {}
-  void add(const SignalTerm& term) { terms_.push_back(term); }
+  // Both check each term (a table needs as many ys as ts, ts increasing) and throw
+  // std::invalid_argument naming the problem.
+  explicit Signal(std::vector<SignalTerm> terms);
+  void add(const SignalTerm& term);
   bool empty() const { return terms_.empty(); }
   // Value and derivatives at time t [s]; allocation free.
   SignalValue eval(double t) const;
