@@ -57,10 +57,10 @@ def robot(tb: Testbed = TESTBED):
 
 
 def external_torque(tb: Testbed = TESTBED):
-    from flexjoint.models import Pulse
+    from flexjoint.models import Pulse, Signal
 
     terms = [Pulse(sign * tb.load, t_on, t_off, ramp=tb.ramp) for t_on, t_off, sign in tb.pulses]
-    sig = terms[0]
+    sig: Signal = terms[0]
     for t in terms[1:]:
         sig = sig + t
     return sig

@@ -334,7 +334,7 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     out["mujoco_motion_amplitude_rad"] = float(np.max(np.abs(ref - ref[0])))
     found = find_steps(T, ref)
     out["mujoco_steps"] = found
-    tp = {}
+    tp: dict[str, float | None] = {}
     for key, best in found.items():
         if best is None:
             tp[key] = None
@@ -342,14 +342,15 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
         sim, integ = key.split("_", 1)
         tp[key] = throughput(sim, integ, best["rate_hz"], T_time, reps)
     out["mujoco_throughput_sim_s_per_wall_s"] = tp
-    fj = [v for k, v in tp.items() if k.startswith("flexjoint") and v]
-    mj = [v for k, v in tp.items() if k.startswith("mujoco") and v]
+    measured = {k: v for k, v in tp.items() if v}  # the configurations that ran (in order)
+    fj = [v for k, v in measured.items() if k.startswith("flexjoint")]
+    mj = [v for k, v in measured.items() if k.startswith("mujoco")]
     best_fj = max(fj) if fj else None
     best_mj = max(mj) if mj else None
-    out["mujoco_best_flexjoint"] = max((k for k in tp if k.startswith("flexjoint") and tp[k]),
-                                       key=lambda k: tp[k], default=None)
-    out["mujoco_best_mujoco"] = max((k for k in tp if k.startswith("mujoco") and tp[k]),
-                                    key=lambda k: tp[k], default=None)
+    out["mujoco_best_flexjoint"] = max((k for k in measured if k.startswith("flexjoint")),
+                                       key=measured.__getitem__, default=None)
+    out["mujoco_best_mujoco"] = max((k for k in measured if k.startswith("mujoco")),
+                                    key=measured.__getitem__, default=None)
     out["mujoco_speedup_unpaired"] = best_fj / best_mj if best_fj and best_mj else None
     # The headline ratio from interleaved rounds (flexjoint, MuJoCo, flexjoint, ...) of
     # the two winners, one ratio per round, the median reported: a drift of the shared
@@ -358,8 +359,10 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     if kf and km:
         ratios = []
         for _ in range(reps if quick else 2 * reps + 1):
-            a = throughput(*kf.split("_", 1), found[kf]["rate_hz"], T_time, 1)
-            b = throughput(*km.split("_", 1), found[km]["rate_hz"], T_time, 1)
+            sim_f, integ_f = kf.split("_", 1)
+            sim_m, integ_m = km.split("_", 1)
+            a = throughput(sim_f, integ_f, found[kf]["rate_hz"], T_time, 1)
+            b = throughput(sim_m, integ_m, found[km]["rate_hz"], T_time, 1)
             ratios.append(a / b)
         out["mujoco_speedup_rounds"] = ratios
         out["mujoco_speedup"] = median(ratios)

@@ -210,9 +210,9 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
                              feedforward=ff, q0=x0[:7], theta0=x0[14:21],
                              log_every=int(round(1e-3 / h)))
                 walls.append(time.perf_counter() - t0)
-            key = "panda" + tag + ("_realtime_factor" if integ == "semi_implicit"
-                                   else "_rk4_realtime_factor")
-            out[key] = duration / median(walls)
+            rtf_key = "panda" + tag + ("_realtime_factor" if integ == "semi_implicit"
+                                       else "_rk4_realtime_factor")
+            out[rtf_key] = duration / median(walls)
             if integ == "rk4" and tag == "_cascade":
                 out["panda_tracking_error_max_rad"] = float(np.max(np.abs(r.q - r.q_d)))
     out["panda_h_s"] = H12

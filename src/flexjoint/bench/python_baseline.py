@@ -155,9 +155,9 @@ def simulate_scipy(duration: float, tb: Testbed = TESTBED, t_start: float = 0.0,
         sol = solve_ivp(f, (t, t + Ts), x, method=method, rtol=rtol, atol=atol, args=(u,))
         x = sol.y[:, -1]
         nfev += sol.nfev
-        if samples:
+        if rows is not None:  # with samples
             rows.append(x)
-    if samples:
+    if rows is not None:
         return np.array(rows), nfev
     return x
 

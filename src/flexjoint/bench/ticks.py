@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from flexjoint.bench._common import progress
+from flexjoint.errors import ParameterError
 
 
 def bench(quick: bool = False) -> dict:
@@ -39,6 +40,8 @@ def bench(quick: bool = False) -> dict:
         per_block[f"{i}.{spec.name}"] = stats
         if i == fastest:
             head = stats
+    if head is None:  # the fastest block is one of the timed blocks
+        raise ParameterError("controllers", label, "at least one block to time")
     return {"tick_median_us": head["median_us"], "tick_p999_us": head["p999_us"],
             "tick_controller": label, "tick_block": f"{fastest}.{specs[fastest].name}",
             "tick_blocks": per_block}

@@ -1,6 +1,7 @@
-"""Gain design of Le-Tien & Albu-Schaeffer's cascaded controller (paper 002, Sec. IV).
+"""Gain design of Le-Tien & Albu-Schaeffer's cascaded controller.
 
-Per joint, with the Coriolis term neglected and the worst-case (largest) link inertia
+Sec. IV of Le-Tien & Albu-Schaeffer, *Cascaded control using a state feedback controller
+with position integrator terms for elastic joint robots*.  Per joint, with the Coriolis term neglected and the worst-case (largest) link inertia
 ``M``, the closed loop of the inner state feedback (eq. 10) and the outer computed-torque
 loop (eq. 14) is the fifth-order linear system (eqs. 30-32)::
 
@@ -463,21 +464,22 @@ def design_cascade(robot, Kq: Any = 5.0, Lambda: Any = 5.0, poles: Sequence[dict
             raise ParameterError(f"poles[{i}]", pi, "a dict with keys p, w1, xi1, w2, xi2")
     Kq = (np.array([minimal_Kq(J[i], K[i], Mw[i], Lam[i], plist[i], Kq_margin) for i in range(n)])
           if auto else Kq_in)
-    G, conds = [], []
+    rows, conds = [], []
     for i in range(n):
         pi = plist[i]
         if not isinstance(pi, dict) or set(pi) != {"p", "w1", "xi1", "w2", "xi2"}:
             raise ParameterError(f"poles[{i}]", pi, "a dict with keys p, w1, xi1, w2, xi2")
         g = place_cascade_poles(J[i], K[i], Mw[i], Kq[i], Lam[i], **pi)
-        G.append(g.as_tuple())
+        rows.append(g.as_tuple())
         conds += check_lyapunov(J[i], K[i], Kq[i], Lam[i], g, joint=i).conditions
     check = LyapunovCheck(conds)
     if checked and not check.ok:
         name, value, margin = check.failed()[0]
         raise ParameterError("gains", f"{name}: value {value:.6g}, margin {margin:.3g}",
                              "gains satisfying the Lyapunov conditions (18), (26), (27), (29)")
-    G = np.array(G)
-    return CascadeDesign(*[G[:, k].copy() for k in range(5)], Kq, Lam, Mw, tuple(plist), check)
+    G = np.array(rows)  # one row (KP, KI, KD, KT, KS) per joint
+    KP, KI, KD, KT, KS = (G[:, k].copy() for k in range(5))
+    return CascadeDesign(KP, KI, KD, KT, KS, Kq, Lam, Mw, tuple(plist), check)
 
 
 def table_iii_poles(row: Sequence[float], J: float, K: float, M: float,

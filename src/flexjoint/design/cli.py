@@ -21,7 +21,7 @@ import math
 import sys
 import types
 import warnings
-from typing import Any, List, Optional, Sequence
+from typing import Any, List, NoReturn, Optional, Sequence
 
 import numpy as np
 
@@ -51,7 +51,7 @@ __all__ = ["register", "main", "build_parser"]
 PROG = "flexjoint design"
 
 
-def _one_line_error(self: argparse.ArgumentParser, message: str) -> None:
+def _one_line_error(self: argparse.ArgumentParser, message: str) -> NoReturn:
     sys.stderr.write(f"{PROG}: error: {message}\n")
     raise SystemExit(2)
 
@@ -333,7 +333,7 @@ def _dob(args: argparse.Namespace):
         payload["noise_gain"] = {"torque_peak": ng.torque_peak, "torque_hf": ng.torque_hf,
                                  "output_peak": ng.output_peak, "torque_rms": ng.torque_rms,
                                  "output_rms": ng.output_rms}
-    if kim:
+    if order is not None:  # kim
         from .qfilter import kim_inner_controller
 
         C = kim_inner_controller(order, args.tau, bn, dn)
@@ -462,7 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
     0.2
     """
     parser = argparse.ArgumentParser(prog="flexjoint")
-    parser.error = types.MethodType(_one_line_error, parser)
+    # a per-instance override of ArgumentParser.error (deliberate: one-line errors on this
+    # parser only), which mypy's method-assign check flags as a general rule
+    parser.error = types.MethodType(_one_line_error, parser)  # type: ignore[method-assign]
     sub = parser.add_subparsers(dest="command")
     sub.required = True
     register(sub)

@@ -158,11 +158,14 @@ def max_tau_for_interval_plant(q_family: Union[str, Callable[[float], Any]], Pn:
     >>> r.tau_max
     inf
     """
+    family: Callable[[float], Any]
     if isinstance(q_family, str):
         spec = q_family
 
-        def family(tau: float) -> Any:
+        def from_spec(tau: float) -> Any:
             return q_from_spec(spec, tau, Bn, Dn)
+
+        family = from_spec
     elif callable(q_family):
         family = q_family
     else:
@@ -176,22 +179,22 @@ def max_tau_for_interval_plant(q_family: Union[str, Callable[[float], Any]], Pn:
     check_positive("tau_search[0]", lo_t, "s")
     if not hi_t > lo_t:
         raise ParameterError("tau_search", tau_search, "(low, high) with high > low")
-    k_num = k_den = None
-    if controller is not None:
-        k_num, k_den = P.tf_coeffs(controller, "controller")
+    # (num, den) of the outer controller, None without one
+    k_coeffs = None if controller is None else P.tf_coeffs(controller, "controller")
     pts = _box_points(nb + db, edge_points)
     plants = [(p[: len(nb)], p[len(nb):]) for p in pts]
 
     def stable_all(tau: float):
         Q = family(tau)
         qn, qd = P.tf_coeffs(Q, "Q")
-        if controller is None:
+        if k_coeffs is None:
             C = c_from_q(Q, Pn)
             cn, cd = P.tf_coeffs(C)
         for n_p, d_p in plants:
-            if controller is None:
+            if k_coeffs is None:
                 chi = P.polyadd(P.polymul(d_p, cd), P.polymul(n_p, cn))
             else:
+                k_num, k_den = k_coeffs
                 t1 = P.polymul(P.polymul(P.polysub_clean(qd, qn), d_p), P.polymul(npn, k_den))
                 t2 = P.polymul(P.polymul(qn, n_p), P.polymul(dpn, k_den))
                 t3 = P.polymul(P.polymul(n_p, k_num), P.polymul(qd, npn))

@@ -170,11 +170,13 @@ def plot_tau_sweep(family: Union[str, Callable[[float], Any]] = "binomial:2,0",
     """
     from matplotlib.figure import Figure
 
+    make: Callable[[float], Any]
     if isinstance(family, str):
         spec = family
 
-        def make(tau: float) -> Any:
+        def from_spec(tau: float) -> Any:
             return q_from_spec(spec, tau, Bn, Dn)
+        make = from_spec
         label = family
     elif callable(family):
         make = family

@@ -630,9 +630,12 @@ def q_from_spec(spec: str, tau: float, Bn: Optional[float] = None,
     """
     family, params = parse_q_spec(spec)
     if family == "binomial":
-        return binomial_q(*params, tau)
+        m, n = params
+        return binomial_q(m, n, tau)
     if family == "butterworth":
-        return butterworth_q(*params, tau)
+        (order,) = params
+        return butterworth_q(order, tau)
     if Bn is None or Dn is None:
         raise ParameterError("Bn/Dn", (Bn, Dn), "the nominal inertia and damping for a Kim & Chung Q")
-    return kim_q(*params, tau, Bn, Dn)
+    (kim_order,) = params
+    return kim_q(kim_order, tau, Bn, Dn)

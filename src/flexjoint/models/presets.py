@@ -1,9 +1,10 @@
 """Ready-made robots: Le-Tien & Albu-Schaeffer's joint-1 testbed and a Panda-like FJR.
 
 The Franka Panda's drive parameters are not public; :func:`panda_fjr` puts LWR-class
-elastic drives (paper 002, Tables I-II) under the Panda URDF with one documented rule,
-so that every joint resembles the paper's testbed (Table I: B = 0.6322 kg m^2,
-K = 7743 Nm/rad, link 0.3405 kg m^2: inertia ratio 0.54, joint mode 29.8 Hz).
+elastic drives (Le-Tien & Albu-Schaeffer, Tables I-II) under the Panda URDF with one
+documented rule, so that every joint resembles the paper's testbed (Table I:
+B = 0.6322 kg m^2, K = 7743 Nm/rad, link 0.3405 kg m^2: inertia ratio 0.54, joint mode
+29.8 Hz).
 """
 
 from __future__ import annotations

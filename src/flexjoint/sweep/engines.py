@@ -199,13 +199,13 @@ def local_records(tasks: Sequence[RunTask], workers: int | None = None, *,
                     if not f.done() or f.cancelled():
                         lost.append(t)  # unresolved: lost with the pool
                         continue
-                    e = f.exception()
-                    if isinstance(e, BrokenProcessPool):
+                    exc = f.exception()
+                    if isinstance(exc, BrokenProcessPool):
                         lost.append(t)
                         continue
                     del inflight[f]
-                    yield f.result() if e is None else _failed(
-                        t, f"{type(e).__name__}: {e}".splitlines()[0])
+                    yield f.result() if exc is None else _failed(
+                        t, f"{type(exc).__name__}: {exc}".splitlines()[0])
                 for t in sorted(lost, key=lambda t: t.index, reverse=True):
                     if t.attempt >= max_attempts:
                         yield _failed(t, f"worker process died ({t.attempt} attempts)")

@@ -101,7 +101,7 @@ def claim_probabilities(df, folder: str, by: str | None = None) -> list[str]:
     cols = [c for c in df.columns if c.startswith("claim:")]
     if not cols:
         return []
-    paths = []
+    paths: list[str] = []
     fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(cols) + 1.2))
     ps, lo, hi, labels = [], [], [], []
     for c in cols:
@@ -120,10 +120,10 @@ def claim_probabilities(df, folder: str, by: str | None = None) -> list[str]:
     ax.invert_yaxis()
     ax.set_xlabel("probability that the claim holds")
     fig.tight_layout()
-    p = os.path.join(folder, "claims.png")
-    fig.savefig(p, dpi=90)
+    path = os.path.join(folder, "claims.png")
+    fig.savefig(path, dpi=90)
     plt.close(fig)
-    paths.append(p)
+    paths.append(path)
     if by is not None and by in df.columns:
         values = sorted(df[by].dropna().unique().tolist())
         fig, ax = plt.subplots(figsize=(7.5, 4.0))
@@ -140,10 +140,10 @@ def claim_probabilities(df, folder: str, by: str | None = None) -> list[str]:
         ax.set_ylim(-0.03, 1.03)
         ax.legend(fontsize=6, loc="best")
         fig.tight_layout()
-        p = os.path.join(folder, f"claims-by-{_safe(by.split(':', 1)[-1])}.png")
-        fig.savefig(p, dpi=90)
+        path = os.path.join(folder, f"claims-by-{_safe(by.split(':', 1)[-1])}.png")
+        fig.savefig(path, dpi=90)
         plt.close(fig)
-        paths.append(p)
+        paths.append(path)
     return paths
 
 

@@ -23,7 +23,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from flexjoint.sweep.schema import SweepSpec, Vary
+from flexjoint.sweep.schema import SweepError, SweepSpec, Vary
 
 __all__ = ["RunDraw", "apply_mode", "draw", "draw_value", "grid_cell", "run_rng"]
 
@@ -60,30 +60,47 @@ def grid_cell(spec: SweepSpec, index: int) -> tuple[int, dict[str, Any]]:
     out: dict[str, Any] = {}
     rest = cell
     for v in reversed(spec.grids):  # last grid fastest
-        rest, k = divmod(rest, len(v.grid))
-        out[v.field] = v.grid[k]
+        points = v.grid_points()
+        rest, k = divmod(rest, len(points))
+        out[v.field] = points[k]
     return cell, {v.field: out[v.field] for v in spec.grids}
 
 
 def draw_value(v: Vary, rng: np.random.Generator) -> float:
     """One variate ``x`` of a random :class:`Vary` entry."""
     if v.dist == "uniform":
-        return float(rng.uniform(v.low, v.high))
+        return float(rng.uniform(_needed(v, "low", v.low), _needed(v, "high", v.high)))
     if v.dist == "loguniform":
-        return float(math.exp(rng.uniform(math.log(v.low), math.log(v.high))))
+        low, high = _needed(v, "low", v.low), _needed(v, "high", v.high)
+        return float(math.exp(rng.uniform(math.log(low), math.log(high))))
+    mean, std = _needed(v, "mean", v.mean), _needed(v, "std", v.std)
     lo = -math.inf if v.low is None else v.low
     hi = math.inf if v.high is None else v.high
     for _ in range(_MAX_REDRAWS):  # truncation by redrawing (the window holds >= 1e-3 mass)
-        x = float(rng.normal(v.mean, v.std))
+        x = float(rng.normal(mean, std))
         if lo <= x <= hi:
             return x
     raise RuntimeError(f"vary {v.field!r}: no normal draw inside [{lo}, {hi}]")
 
 
-def apply_mode(v: Vary, x: Any, nominal: Callable[[str], Any], field: str | None = None) -> Any:
-    """The value a field takes for variate ``x`` under ``v.mode``."""
+def _needed(v: Vary, name: str, value: float | None) -> float:
+    """A distribution parameter that :class:`Vary` validated as present for ``v.dist``."""
+    if value is None:
+        raise SweepError(f"vary {v.field!r}: {name}", None, f"a number (dist {v.dist!r} needs it)")
+    return value
+
+
+def apply_mode(v: Vary, x: Any, nominal: Callable[[str], Any] | None,
+               field: str | None = None) -> Any:
+    """The value a field takes for variate ``x`` under ``v.mode``.
+
+    ``nominal`` may be None only in mode ``absolute`` (the nominal value is not used).
+    """
     if v.mode == "absolute":
         return x
+    if nominal is None:
+        raise SweepError(f"vary {v.field!r}: nominal", None,
+                         f"the scenario's nominal value (mode {v.mode!r} needs it)")
     base = nominal(field or v.field)
     if v.mode == "relative":
         return base * (1.0 + x)

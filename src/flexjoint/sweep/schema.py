@@ -136,6 +136,12 @@ class Vary(BaseModel):
     def is_grid(self) -> bool:
         return self.grid is not None
 
+    def grid_points(self) -> list[Any]:
+        """The grid of a grid entry (:class:`SweepError` for a random one)."""
+        if self.grid is None:
+            raise SweepError(f"vary {self.field!r}: grid", None, "a grid (this entry is a random draw)")
+        return self.grid
+
 
 def _bad(name: str, value: Any, expected: str):
     """Raise a validation error that keeps name, value and expectation apart."""
@@ -222,7 +228,7 @@ class SweepSpec(BaseModel):
         """Number of grid points (product of grid sizes; 1 without grids)."""
         n = 1
         for v in self.grids:
-            n *= len(v.grid)
+            n *= len(v.grid_points())
         return n
 
     def fingerprint(self) -> str:

@@ -87,7 +87,7 @@ class RunStore:
 
     def done(self) -> set[int]:
         """Indices of the runs already persisted."""
-        out = set()
+        out: set[int] = set()
         if not os.path.isdir(self.runs_dir):
             return out
         for name in os.listdir(self.runs_dir):
@@ -221,8 +221,8 @@ def records_to_frame(records: Iterable[dict], spec: SweepSpec):
             cols[f"metric:{m}"].append(_num(metrics.get(m)))
         claims = r.get("claims") or {}
         for c in claim_names:
-            v = claims.get(c)
-            cols[f"claim:{c}"].append(None if v is None else bool(v))
+            claim = claims.get(c)
+            cols[f"claim:{c}"].append(None if claim is None else bool(claim))
     df = pd.DataFrame(cols)
     for c in claim_names:
         df[f"claim:{c}"] = df[f"claim:{c}"].astype("boolean")

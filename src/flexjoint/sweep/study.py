@@ -110,7 +110,7 @@ def _scale_base(v: Any, path: str):
 
 
 class _Nominal:
-    def __init__(self, sc):
+    def __init__(self, sc) -> None:
         self._get = scenario_nominal(sc)
         self._cache: dict[str, Any] = {}
 
@@ -138,7 +138,7 @@ def check_scenario_fields(spec: SweepSpec, sc, nominal, runs: int) -> None:
     base = {k: _plain(v) for k, v in d0.overrides(spec).items()}
     trials = [base]
     for v in spec.grids:
-        for k, g in enumerate(v.grid):
+        for k, g in enumerate(v.grid_points()):
             if k == 0:
                 continue
             vals = dict(base)
@@ -256,7 +256,12 @@ def run_sweep(
         raise SweepError("--runs", runs, "an integer >= 1")
     if scheduler is not None and engine != "dask":
         raise SweepError("--scheduler", scheduler, "no scheduler unless --engine dask")
-    total = runs if runs is not None else int(spec.runs)
+    if runs is not None:
+        total = runs
+    elif spec.runs is not None:  # the sweep's validation fills it in when the file has none
+        total = int(spec.runs)
+    else:
+        raise SweepError("runs", None, "a run count (given, or filled in by the sweep's validation)")
     nominal = _prepare(spec, runner, nominal, total)
     out = os.fspath(out) if out is not None else os.path.join("flexjoint-sweeps", spec.name)
     store = RunStore(out, spec, durable=durable)
