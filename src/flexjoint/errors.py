@@ -21,6 +21,7 @@ __all__ = [
     "check_finite",
     "check_vector",
     "check_choice",
+    "did_you_mean",
 ]
 
 
@@ -107,11 +108,23 @@ def check_vector(name: str, value: Any, n: int, unit: str = "") -> np.ndarray:
     return arr
 
 
+def did_you_mean(value: Any, choices: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the choice closest to a mistyped string, or ``""``."""
+    import difflib
+
+    if not isinstance(value, str):
+        return ""
+    by_lower = {str(c).lower(): str(c) for c in choices}
+    close = difflib.get_close_matches(value.lower(), list(by_lower), n=1, cutoff=0.6)
+    return f" (did you mean {by_lower[close[0]]!r}?)" if close else ""
+
+
 def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
-    """Return ``value`` if it is one of ``choices``, else raise."""
+    """Return ``value`` if it is one of ``choices``, else raise (suggesting the closest)."""
     options = list(choices)
     if value not in options:
-        raise ParameterError(name, value, "one of " + ", ".join(repr(c) for c in options))
+        raise ParameterError(name, value, "one of " + ", ".join(repr(c) for c in options)
+                             + did_you_mean(value, options))
     return value
 
 

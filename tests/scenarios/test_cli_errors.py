@@ -75,3 +75,14 @@ def test_reproduce_worker_error_does_not_wait(tmp_path, capsys, monkeypatch):
     assert status == 2 and err[-1] == "flexjoint reproduce: error: fake: a worker error", err
     assert elapsed < 20, elapsed
     assert os.listdir(tmp_path) == []  # neither the output nor its temporary folder
+
+
+def test_run_of_a_sweep_name_says_it_is_a_sweep(tmp_path):
+    err = _one_line("run", "kim2014-friction", "--out", str(tmp_path / "r"))
+    assert "is a sweep" in err and "flexjoint sweep kim2014-friction" in err, err
+    assert not (tmp_path / "r").exists()
+
+
+def test_run_of_a_mistyped_name_suggests_the_closest(tmp_path):
+    err = _one_line("run", "kim2014-testbd", "--out", str(tmp_path / "r"))
+    assert "did you mean 'kim2014-testbed'?" in err, err

@@ -216,3 +216,21 @@ def test_scenarios_doc_lists_every_kind_with_its_keys():
     assert set(rows) == set(BLOCK_KINDS)
     for kind, keys in rows.items():
         assert keys == list(table_keys(BLOCK_KINDS[kind])), kind
+
+
+def test_unknown_names_get_a_suggestion():
+    with pytest.raises(ParameterError, match=r"did you mean 'motor_pd'\?"):
+        from_table({"kind": "motor_pdd"})
+    with pytest.raises(ParameterError, match=r"did you mean 'Kc'\?"):
+        from_table({"kind": "motor_pd", "kc": 1.0})
+    with pytest.raises(ParameterError, match=r"did you mean 'tustin'\?"):
+        MotorDOB(inner=MotorPD(), Bn=2.3, method="tustn")
+    with pytest.raises(ParameterError) as e:
+        MotorDOB(inner=MotorPD(), Bn=2.3, method="xyz")
+    assert "did you mean" not in str(e.value)
+
+
+def test_simulate_misuse_is_a_parameter_error():
+    for bad in (None, "motor_pd", 3.0, [MotorPD(), "x"]):
+        with pytest.raises(ParameterError, match="controllers"):
+            simulate(_robot(), bad, 0.1)

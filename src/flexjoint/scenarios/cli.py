@@ -56,10 +56,25 @@ def _command_line() -> str:
     return "flexjoint " + " ".join(sys.argv[1:])
 
 
+def _refuse_sweep(name: str) -> None:
+    """``flexjoint run`` of a shipped sweep's name: say so instead of "not found"."""
+    from flexjoint.scenarios import list_scenarios
+    from flexjoint.scenarios.errors import ScenarioError
+    from flexjoint.sweep import list_sweeps
+
+    if name in {n for n, _ in list_scenarios()} or os.path.exists(name):
+        return
+    sweeps = [item[0] if isinstance(item, (tuple, list)) else item for item in list_sweeps()]
+    if name in sweeps:
+        raise ScenarioError(name, "file", f"is a sweep, expected a scenario: run it with "
+                                          f"`flexjoint sweep {name}`")
+
+
 def cmd_run(args) -> int:
     from flexjoint.report.rundir import atomic_dir, write_scenario_dir
     from flexjoint.scenarios import load, run
 
+    _refuse_sweep(args.scenario)
     sc = load(args.scenario)
     out = Path(args.out) if args.out else Path("results") / sc.name
     res = run(sc, variants=args.variant)

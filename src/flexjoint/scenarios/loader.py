@@ -19,6 +19,7 @@ from typing import Any, Mapping
 
 from pydantic import BaseModel, ValidationError
 
+from flexjoint.errors import did_you_mean
 from flexjoint.scenarios import build, validate
 from flexjoint.scenarios import schema as S
 from flexjoint.scenarios.errors import ScenarioError, from_parameter_error, short
@@ -257,7 +258,8 @@ def load(name_or_path: str | os.PathLike) -> Scenario:
         path = Path(text)
         if not path.is_file():
             names = ", ".join(shipped)
-            raise ScenarioError(text, "file", f"not found, expected a TOML file or one of: {names}")
+            raise ScenarioError(text, "file", f"not found, expected a TOML file or one of: {names}"
+                                + did_you_mean(text, shipped))
     label = str(path)
     try:
         with open(path, "rb") as f:

@@ -26,7 +26,8 @@ from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
-from flexjoint.errors import ParameterError, check_choice, check_positive, check_vector
+from flexjoint.errors import (ParameterError, check_choice, check_positive, check_vector,
+                              did_you_mean)
 
 __all__ = ["ControllerSpec", "BlockSpec", "OpenLoop", "MotorPD", "PythonController",
            "BLOCK_KINDS", "from_table", "table_keys", "gains", "check_gain_signs",
@@ -144,7 +145,7 @@ def from_table(table: Any, where: str = "controller") -> ControllerSpec:
     kind = table["kind"]
     cls = BLOCK_KINDS.get(kind) if isinstance(kind, str) else None
     if cls is None:
-        raise ParameterError(f"{where}.kind", kind, f"one of {kinds}")
+        raise ParameterError(f"{where}.kind", kind, f"one of {kinds}" + did_you_mean(kind, BLOCK_KINDS))
     allowed = table_keys(cls)
     kw = {}
     for key, value in table.items():
@@ -152,7 +153,8 @@ def from_table(table: Any, where: str = "controller") -> ControllerSpec:
             continue
         if key not in allowed:
             raise ParameterError(f"{where}.{key}", value,
-                                 f"no such key in a {kind} table: one of {', '.join(allowed)}")
+                                 f"no such key in a {kind} table: one of {', '.join(allowed)}"
+                                 + did_you_mean(key, allowed))
         if _nested(cls, key) and isinstance(value, Mapping):
             value = from_table(value, f"{where}.{key}")
         kw[key] = _frozen(value)
