@@ -19,4 +19,8 @@ def __getattr__(name):  # lazy: importing flexjoint must not build or load the c
     raise AttributeError(f"module 'flexjoint' has no attribute {name!r}")
 
 
+def __dir__():  # tab completion sees the lazy names too
+    return sorted(set(globals()) | set(__all__))
+
+
 __all__ = ["FlexjointError", "ParameterError", "SimulationDiverged", "simulate", "SimulationResult"]

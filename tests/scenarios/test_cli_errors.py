@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from flexjoint.cli import main as cli_main
 
@@ -86,3 +87,34 @@ def test_run_of_a_sweep_name_says_it_is_a_sweep(tmp_path):
 def test_run_of_a_mistyped_name_suggests_the_closest(tmp_path):
     err = _one_line("run", "kim2014-testbd", "--out", str(tmp_path / "r"))
     assert "did you mean 'kim2014-testbed'?" in err, err
+
+
+def test_run_strict_exit_status(tmp_path):
+    from flexjoint.scenarios import load, run
+
+    # a claim that cannot hold: the stick's PD residual below zero
+    base = load("leejung-onewheel")
+    names = base.variants
+    claim = f"""
+[[claims]]
+id = "impossible"
+text = "a metric below -1"
+metric = "{names[0]}.{base.model.metrics[0].name}"
+op = "<"
+value = -1.0
+"""
+    p = tmp_path / "strict.toml"
+    src = Path(__file__).parents[2] / "src/flexjoint/scenarios/data/leejung-onewheel.toml"
+    p.write_text(src.read_text() + claim)
+    ok = subprocess.run([FLEXJOINT, "run", "leejung-onewheel", "--strict", "--out",
+                         str(tmp_path / "a")], capture_output=True, text=True, timeout=300)
+    holds = all(c["holds"] for c in run(base, keep_results=False).claims)
+    assert ok.returncode == (0 if holds else 1), ok.stderr
+    bad = subprocess.run([FLEXJOINT, "run", str(p), "--strict", "--out", str(tmp_path / "b")],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 1, (bad.returncode, bad.stderr)
+    assert "--strict" in bad.stderr and "impossible" in bad.stderr, bad.stderr
+    assert (tmp_path / "b").is_dir()  # the run directory is still written
+    lax = subprocess.run([FLEXJOINT, "run", str(p), "--out", str(tmp_path / "c")],
+                         capture_output=True, text=True, timeout=300)
+    assert lax.returncode == 0, lax.stderr

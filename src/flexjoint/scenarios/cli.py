@@ -22,6 +22,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", default=None, help="run directory (default results/<name>)")
     p.add_argument("--variant", action="append", default=None,
                    help="run only this variant (repeatable)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit with status 1 when a claim does not hold or a variant diverged")
     p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser("reproduce", help="run the papers' experiments and write the report")
@@ -82,8 +84,17 @@ def cmd_run(args) -> int:
         write_scenario_dir(res, tmp, command=_command_line())
     _print_claims(res.claims)
     for v, d in res.diverged.items():
-        print(f"{sc.name}.{v}: diverged at t = {d['t']:.4g} s ({d['state']})")
+        print(f"{sc.name}.{v}: diverged at t = {d['t']:.4g} s ({d['state']}); if the "
+              f"controller is meant to be stable, try a smaller physics step "
+              f"(h = {sc.model.h:g} s now, e.g. h = {sc.model.h / 2:g})")
     print(f"run directory: {out}")
+    if args.strict:
+        failed = [c["claim"] for c in res.claims if not c["holds"]]
+        if failed or res.diverged:
+            what = ([f"claims that do not hold: {', '.join(failed)}"] if failed else []) + (
+                [f"diverged: {', '.join(res.diverged)}"] if res.diverged else [])
+            sys.stderr.write(f"flexjoint run: --strict: {'; '.join(what)}\n")
+            return 1
     return 0
 
 
