@@ -156,3 +156,14 @@ def test_scenarios_import_at_module_level_only():
 @pytest.mark.parametrize("layer", LAYERS[:-1])
 def test_every_layer_is_a_package(layer):
     assert (PKG / layer).is_dir() or (PKG / f"{layer}.py").is_file()
+
+
+def test_tests_mirror_the_package_layout():
+    """tests/<path> for every sub-package src/flexjoint/<path>, tests/core for the native
+    core (flexjoint._core, cpp/), and no test folder without a package."""
+    tests = PKG.parents[1] / "tests"
+    packages = {p.parent.relative_to(PKG).as_posix() for p in PKG.rglob("__init__.py")} - {"."}
+    folders = {p.parent.relative_to(tests).as_posix() for p in tests.rglob("test_*.py")} - {"."}
+    folders |= {f.rpartition("/")[0] for f in folders if "/" in f}
+    assert packages <= folders, f"packages without tests: {sorted(packages - folders)}"
+    assert folders - packages <= {"core"}, f"test folders of no package: {folders - packages}"

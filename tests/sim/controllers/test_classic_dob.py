@@ -12,8 +12,7 @@ import pytest
 from flexjoint.design.dob import to_discrete_ss
 from flexjoint.design.qfilter import binomial_q
 from flexjoint.errors import ParameterError
-from flexjoint.models import (Drive, FlexibleJointRobot, InertiaLinks, InvertedStick, Sine,
-                              Step)
+from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks, InvertedStick, Sine, Step
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.controllers.dob import ClassicDOB
 

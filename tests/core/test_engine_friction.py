@@ -7,7 +7,15 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
-from flexjoint.models import Constant, Drive, FlexibleJointRobot, Friction, InertiaLinks, Quintic, Ramp
+from flexjoint.models import (
+    Constant,
+    Drive,
+    FlexibleJointRobot,
+    Friction,
+    InertiaLinks,
+    Quintic,
+    Ramp,
+)
 from flexjoint.sim import MotorPD
 
 FC, FS, VS, FL, FV = 12.0, 14.0, 0.05, 0.1, 0.8

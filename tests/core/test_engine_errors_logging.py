@@ -8,8 +8,18 @@ import pandas as pd
 import pytest
 
 import flexjoint as fj
-from flexjoint.models import (Drive, FlexibleJointRobot, Friction, InertiaLinks, PlanarArm2,
-                              Pulse, Sine, Step, Table, UrdfRobot)
+from flexjoint.models import (
+    Drive,
+    FlexibleJointRobot,
+    Friction,
+    InertiaLinks,
+    PlanarArm2,
+    Pulse,
+    Sine,
+    Step,
+    Table,
+    UrdfRobot,
+)
 from flexjoint.sim import MotorPD, PythonController
 
 

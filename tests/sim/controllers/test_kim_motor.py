@@ -3,17 +3,25 @@ reshaping (eq. 42), against python-control closed loops, on the 2-DOF planar arm
 heavy-friction testbed, and deterministically on the 7-DOF Panda (every block of this
 family)."""
 
-import control
 import numpy as np
 import pytest
+from kim_reference import closed_loop_response, pd_controller, plant_1dof
 
 from flexjoint.errors import ParameterError
-from flexjoint.models import (Drive, FlexibleJointRobot, Friction, InertiaLinks, PlanarArm2,
-                              Quintic, Ramp, Step, UrdfRobot)
+from flexjoint.models import (
+    Drive,
+    FlexibleJointRobot,
+    Friction,
+    InertiaLinks,
+    PlanarArm2,
+    Quintic,
+    Ramp,
+    Step,
+    UrdfRobot,
+)
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.controllers.dob import ClassicDOB, MotorDOB
 from flexjoint.sim.controllers.motor import GravityCompPD, InertiaReshaping
-from kim_reference import closed_loop_response, pd_controller, plant_1dof
 
 B, J, K, FV, TS = 2.3, 1.0, 2e4, 0.01, 0.002
 D = Drive.damping_for_ratio(0.08, B, K, J)

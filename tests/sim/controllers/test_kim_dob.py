@@ -14,13 +14,12 @@
 import control
 import numpy as np
 import pytest
+from kim_reference import closed_loop_response, motor_dob_controller, plant_1dof
 
 from flexjoint.errors import ParameterError
-from flexjoint.models import (Drive, FlexibleJointRobot, Friction, InertiaLinks, Quintic,
-                              Ramp, Step)
+from flexjoint.models import Drive, FlexibleJointRobot, Friction, InertiaLinks, Quintic, Ramp, Step
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.controllers.dob import MotorDOB
-from kim_reference import closed_loop_response, motor_dob_controller, plant_1dof
 
 B, J, K, FV, TS = 2.3, 1.0, 2e4, 0.01, 0.002
 D = Drive.damping_for_ratio(0.08, B, K, J)  # ~8 % joint damping (SPEC notes)

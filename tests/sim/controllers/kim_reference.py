@@ -53,15 +53,19 @@ def motor_dob_controller(Kc, Kd, Bn, Dn, c1, C0z, Ts, estimated=True):
         Lw[:2] = [-Kc, -Kd]
     Lw[3] = Kc
     # e = Ex x + Ew w,  de = Fx x + Fw w
-    Ex = np.zeros(nx); Ex[0] = 1.0
+    Ex = np.zeros(nx)
+    Ex[0] = 1.0
     Ew = np.array([-1.0, 0, 0, 0])
-    Fx = np.zeros(nx); Fx[1] = 1.0
+    Fx = np.zeros(nx)
+    Fx[1] = 1.0
     Fw = np.array([0, -1.0, 0, 0])
-    Cx = np.zeros(nx); Cx[2:] = Cc.ravel()
+    Cx = np.zeros(nx)
+    Cx[2:] = Cc.ravel()
     dc = float(Dc.ravel()[0])
     ux = Lx + Cx + dc * Ex + c1 * Fx
     uw = Lw + dc * Ew + c1 * Fw
-    A = np.zeros((nx, nx)); Bw = np.zeros((nx, 4))
+    A = np.zeros((nx, nx))
+    Bw = np.zeros((nx, 4))
     # nominal: xn+ = An xn + bn (tau_c - tau_s)
     A[:2, :] += np.outer(bn, Lx)
     A[:2, :2] += An

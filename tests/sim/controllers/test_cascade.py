@@ -8,10 +8,24 @@ import numpy as np
 import pytest
 
 from flexjoint.errors import ParameterError
-from flexjoint.models import Constant, Drive, Friction, FlexibleJointRobot, InertiaLinks, Quintic, Step
-from flexjoint.sim.controllers.cascade import (CascadeInner, CascadeOuter, FrictionObserver,
-                                               LuGreCompensation, MotorPID, StateFeedback,
-                                               letien_controller)
+from flexjoint.models import (
+    Constant,
+    Drive,
+    FlexibleJointRobot,
+    Friction,
+    InertiaLinks,
+    Quintic,
+    Step,
+)
+from flexjoint.sim.controllers.cascade import (
+    CascadeInner,
+    CascadeOuter,
+    FrictionObserver,
+    LuGreCompensation,
+    MotorPID,
+    StateFeedback,
+    letien_controller,
+)
 from flexjoint.sim.simulate import simulate
 
 J, K, M = 0.6322, 7743.0, 0.3405  # Table I

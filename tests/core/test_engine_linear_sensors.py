@@ -1,9 +1,9 @@
 """Small-signal FJR + motor PD against python-control; sensors: seed, noise, quantisation,
 delay, backward differences; multi-rate ticks and zero-order hold."""
 
+import control
 import numpy as np
 import pytest
-import control
 
 import flexjoint as fj
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks, Sensors, Sine, Step
