@@ -46,7 +46,7 @@ def chain_kim(Pn, omega):
 
 
 def measure(fn, *args, repeat=300):
-    fn(*args)                                            # warm-up (imports, caches)
+    fn(*args)  # warm-up (imports, caches)
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -60,15 +60,23 @@ def main() -> int:
     omega = np.logspace(-2, np.log10(np.pi / 0.01), 1000)
     cases = [
         ("Lee & Jung Q31, zoh, Ts=0.01", chain_lee_jung, control.tf([0.095], [1, 0, -5.57]), omega),
-        ("Kim & Chung 3-1 + C(z), tustin, Ts=0.002", chain_kim, control.tf([1], [2.3, 0.01, 0]),
-         np.logspace(-1, np.log10(np.pi / 0.002), 1000)),
+        (
+            "Kim & Chung 3-1 + C(z), tustin, Ts=0.002",
+            chain_kim,
+            control.tf([1], [2.3, 0.01, 0]),
+            np.logspace(-1, np.log10(np.pi / 0.002), 1000),
+        ),
     ]
-    print(f"python-control {control.__version__}, numpy {np.__version__}, python {sys.version.split()[0]}")
+    print(
+        f"python-control {control.__version__}, numpy {np.__version__}, python {sys.version.split()[0]}"
+    )
     for name, fn, Pn, w in cases:
         med, best, p90 = measure(fn, Pn, w)
         verdict = "OK" if med < 10e-3 else "SLOWER THAN 10 ms"
-        print(f"{name:<45} median {med * 1e3:7.3f} ms  best {best * 1e3:7.3f} ms  "
-              f"p90 {p90 * 1e3:7.3f} ms  [{verdict}]")
+        print(
+            f"{name:<45} median {med * 1e3:7.3f} ms  best {best * 1e3:7.3f} ms  "
+            f"p90 {p90 * 1e3:7.3f} ms  [{verdict}]"
+        )
     return 0
 
 

@@ -30,8 +30,14 @@ SWEEP = {
     "scenario": "kim2014-testbed",
     "seed": 1,
     "vary": [
-        {"field": "friction.f_c", "also": ["friction.f_s"], "dist": "uniform",
-         "low": -0.5, "high": 1.0, "mode": "relative"},
+        {
+            "field": "friction.f_c",
+            "also": ["friction.f_s"],
+            "dist": "uniform",
+            "low": -0.5,
+            "high": 1.0,
+            "mode": "relative",
+        },
         {"field": "drive.B", "dist": "uniform", "low": -0.3, "high": 0.3, "mode": "relative"},
     ],
 }
@@ -42,17 +48,29 @@ def timed(spec, out, runs, workers, **kw):
 
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
-    res = run_sweep(spec, out, runs=runs, progress=False, figures=False,
-                    workers=None if "scheduler" in kw else workers, **kw)
+    res = run_sweep(
+        spec,
+        out,
+        runs=runs,
+        progress=False,
+        figures=False,
+        workers=None if "scheduler" in kw else workers,
+        **kw,
+    )
     wall = time.perf_counter() - t0
     assert res.runs == runs and res.computed == runs, res
     run_s = res.frame()["elapsed_s"]
     # busy: share of the workers' wall time spent inside runs (the rest: start-up,
     # scheduling, persisting); mean_run_s rises when other work competes for the cores
-    return {"wall_s": round(wall, 2), "runs_per_s": round(runs / wall, 2),
-            "mean_run_s": round(float(run_s.mean()), 4),
-            "busy": round(float(run_s.sum()) / (wall * workers), 3),
-            "ok": res.ok, "diverged": res.diverged, "failed": res.failed}
+    return {
+        "wall_s": round(wall, 2),
+        "runs_per_s": round(runs / wall, 2),
+        "mean_run_s": round(float(run_s.mean()), 4),
+        "busy": round(float(run_s.sum()) / (wall * workers), 3),
+        "ok": res.ok,
+        "diverged": res.diverged,
+        "failed": res.failed,
+    }
 
 
 def main(argv=None) -> int:
@@ -75,12 +93,23 @@ def main(argv=None) -> int:
         from distributed import LocalCluster
 
         t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                               host="127.0.0.1", dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=2,
+            processes=True,
+            threads_per_worker=1,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
         out["dask_cluster_start_s"] = round(time.perf_counter() - t0, 2)
         try:
-            out["dask_2"] = timed(spec, os.path.join(tmp, "d2"), args.runs, 2, engine="dask",
-                                  scheduler=cluster.scheduler_address)
+            out["dask_2"] = timed(
+                spec,
+                os.path.join(tmp, "d2"),
+                args.runs,
+                2,
+                engine="dask",
+                scheduler=cluster.scheduler_address,
+            )
         finally:
             cluster.close()
     finally:
@@ -91,16 +120,22 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"{args.runs} runs of kim2014-testbed (load average {out['load_before']:.2f} -> "
-              f"{out['load_after']:.2f}, {out['cores']} cores)")
+        print(
+            f"{args.runs} runs of kim2014-testbed (load average {out['load_before']:.2f} -> "
+            f"{out['load_after']:.2f}, {out['cores']} cores)"
+        )
         for k in ("local_1", "local_2", "dask_2"):
             r = out[k]
-            print(f"  {k:8s} {r['wall_s']:8.2f} s  {r['runs_per_s']:7.2f} runs/s  "
-                  f"mean run {r['mean_run_s']:.3f} s  busy {100 * r['busy']:.1f} %  "
-                  f"(ok {r['ok']}, diverged {r['diverged']}, failed {r['failed']})")
+            print(
+                f"  {k:8s} {r['wall_s']:8.2f} s  {r['runs_per_s']:7.2f} runs/s  "
+                f"mean run {r['mean_run_s']:.3f} s  busy {100 * r['busy']:.1f} %  "
+                f"(ok {r['ok']}, diverged {r['diverged']}, failed {r['failed']})"
+            )
         print(f"  speed-up 2 over 1 process: {out['speedup_2_over_1']:.2f}x (target >= 1.8)")
-        print(f"  Dask overhead vs local pool: {100 * out['dask_overhead']:+.1f} % (target <= 20 %); "
-              f"cluster start {out['dask_cluster_start_s']:.1f} s, not included")
+        print(
+            f"  Dask overhead vs local pool: {100 * out['dask_overhead']:+.1f} % (target <= 20 %); "
+            f"cluster start {out['dask_cluster_start_s']:.1f} s, not included"
+        )
     return 0
 
 

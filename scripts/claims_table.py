@@ -23,17 +23,23 @@ def main(results: str) -> int:
     doc = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"
     text = doc.read_text()
     held = sum(1 for c in claims if c["holds"])
-    rows = ["| scenario | claim | published | criterion | ours | verdict |",
-            "|---|---|---|---|---|---|"]
+    rows = [
+        "| scenario | claim | published | criterion | ours | verdict |",
+        "|---|---|---|---|---|---|",
+    ]
     for c in sorted(claims, key=lambda c: (c["scenario"], c["claim"])):
         crit = c["criterion"].replace("|", "\\|")
         verdict = "holds" if c["holds"] else "**does not hold**"
-        rows.append(f"| {c['scenario']} | {c['claim']} | {c['published']} | `{crit}` | "
-                    f"{fmt(c['value'])} | {verdict} |")
+        rows.append(
+            f"| {c['scenario']} | {c['claim']} | {c['published']} | `{crit}` | "
+            f"{fmt(c['value'])} | {verdict} |"
+        )
     table = "\n".join(rows)
     pattern = re.compile(r"## Claims: \d+ of \d+ hold\n\n(\|.*\n)+")
     if not pattern.search(text):
-        sys.stderr.write("claims_table: no '## Claims: N of M hold' table in docs/reproduction.md\n")
+        sys.stderr.write(
+            "claims_table: no '## Claims: N of M hold' table in docs/reproduction.md\n"
+        )
         return 2
     text = pattern.sub(f"## Claims: {held} of {len(claims)} hold\n\n{table}\n", text, count=1)
     doc.write_text(text)

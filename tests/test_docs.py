@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = sorted([ROOT / "README.md", *(ROOT / "docs").glob("*.md"),
-               *(ROOT / "benchmarks").glob("*.md")])
+DOCS = sorted(
+    [ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "benchmarks").glob("*.md")]
+)
 #: a repository path in backticks: starts at a top-level folder, ends in a file name
 PATH = re.compile(r"`((?:src|cpp|docs|tests|scripts|benchmarks|\.ci)/[A-Za-z0-9_./*<>{}-]+)`")
 MODULE = re.compile(r"`(flexjoint(?:\.[a-z_][a-z0-9_]*)+)")

@@ -99,8 +99,12 @@ def _scenario_graph():
         deps = set()
         for name, _, _ in _imports(path):
             target = _resolve(name, mods)
-            if target and target.startswith("flexjoint.scenarios") and target != mod \
-                    and target != "flexjoint.scenarios":
+            if (
+                target
+                and target.startswith("flexjoint.scenarios")
+                and target != mod
+                and target != "flexjoint.scenarios"
+            ):
                 deps.add(target)
         graph[mod] = deps
     return graph
@@ -115,7 +119,7 @@ def _cycle(graph):
         stack.append(n)
         for m in sorted(graph.get(n, ())):
             if state.get(m) == 1:
-                return stack[stack.index(m):] + [m]
+                return stack[stack.index(m) :] + [m]
             if m not in state:
                 c = visit(m)
                 if c:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import re
 import secrets
-from typing import Callable
+from collections.abc import Callable
 
 __all__ = ["atomic_write", "temp_name_pattern"]
 
@@ -46,7 +46,9 @@ def _fsync_dir(directory: str) -> None:
         os.close(fd)
 
 
-def atomic_write(path: str | os.PathLike, write_fn: Callable[[str], object], durable: bool = False) -> None:
+def atomic_write(
+    path: str | os.PathLike, write_fn: Callable[[str], object], durable: bool = False
+) -> None:
     """Write ``path`` atomically: readers see the old file or the whole new one.
 
     ``write_fn(tmp_path)`` writes the content to a temporary file in the same directory

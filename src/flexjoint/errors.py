@@ -8,7 +8,8 @@ line, e.g. ``drive.B: got -1.0, expected a positive number [kg m^2]``.
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -123,8 +124,11 @@ def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
     """Return ``value`` if it is one of ``choices``, else raise (suggesting the closest)."""
     options = list(choices)
     if value not in options:
-        raise ParameterError(name, value, "one of " + ", ".join(repr(c) for c in options)
-                             + did_you_mean(value, options))
+        raise ParameterError(
+            name,
+            value,
+            "one of " + ", ".join(repr(c) for c in options) + did_you_mean(value, options),
+        )
     return value
 
 

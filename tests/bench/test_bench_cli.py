@@ -18,8 +18,12 @@ def _positive(v):
 
 @pytest.fixture(scope="module")
 def report():
-    out = subprocess.run([sys.executable, "-m", "flexjoint.cli", "bench", "--quick", "--json"],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "flexjoint.cli", "bench", "--quick", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     lines = [ln for ln in out.stdout.splitlines() if ln.strip()]
     assert len(lines) == 1, out.stdout[-2000:]  # one JSON object, nothing else on stdout
@@ -27,9 +31,17 @@ def report():
 
 
 def test_headline_keys_finite_positive(report):
-    keys = ["fjr1_wall_s", "fjr1_speedup_vs_python", "panda_step_over_aba",
-            "panda_rk4_step_over_aba", "panda_realtime_factor", "tick_median_us",
-            "tick_p999_us", "panda_10khz_step_over_aba", "panda_10khz_realtime_factor"]
+    keys = [
+        "fjr1_wall_s",
+        "fjr1_speedup_vs_python",
+        "panda_step_over_aba",
+        "panda_rk4_step_over_aba",
+        "panda_realtime_factor",
+        "tick_median_us",
+        "tick_p999_us",
+        "panda_10khz_step_over_aba",
+        "panda_10khz_realtime_factor",
+    ]
     for k in keys:
         assert _positive(report[k]), (k, report.get(k))
     assert report["tick_p999_us"] >= report["tick_median_us"]
@@ -41,8 +53,13 @@ def test_mujoco_figures(report):
     for k in ("mujoco_speedup", "mujoco_speedup_same_step", "mujoco_speedup_same_step_rk4"):
         assert _positive(report[k]), (k, report.get(k))
     steps = report["mujoco_steps"]
-    assert set(steps) == {"flexjoint_rk4", "flexjoint_semi_implicit", "mujoco_Euler",
-                          "mujoco_implicitfast", "mujoco_RK4"}
+    assert set(steps) == {
+        "flexjoint_rk4",
+        "flexjoint_semi_implicit",
+        "mujoco_Euler",
+        "mujoco_implicitfast",
+        "mujoco_RK4",
+    }
     for k, v in steps.items():
         assert v is not None, k
         assert _positive(v["h_s"]) and v["error_rad"] <= report["mujoco_accuracy_tol_rad"]
@@ -93,11 +110,16 @@ def test_scipy_baseline_reaches_the_engine_accuracy(report):
     # accuracy (RK4, h = 1e-4 s) on the same metric against the same tight reference
     best = report["scipy_equal_accuracy_best"]
     assert best is not None and best["method"] in ("RK45", "LSODA")
-    assert report["scipy_equal_accuracy_theta_error_rad"] <= report["engine_rk4_1e-4_theta_error_rad"]
+    assert (
+        report["scipy_equal_accuracy_theta_error_rad"] <= report["engine_rk4_1e-4_theta_error_rad"]
+    )
     # the reference resolves the engine's error: ten times finer steps, a much smaller
     # error (RK4 with the load evaluated at the stage times)
-    assert (report["engine_rk4_1e-5_theta_error_window_rad"]
-            < 0.1 * report["engine_rk4_1e-4_theta_error_window_rad"])
+    assert (
+        report["engine_rk4_1e-5_theta_error_window_rad"]
+        < 0.1 * report["engine_rk4_1e-4_theta_error_window_rad"]
+    )
     assert _positive(report["fjr1_speedup_vs_python_loop"])
     assert report["fjr1_speedup_vs_python"] == pytest.approx(
-        report["scipy_equal_accuracy_wall_30s_scaled"] / report["fjr1_wall_s"])
+        report["scipy_equal_accuracy_wall_30s_scaled"] / report["fjr1_wall_s"]
+    )

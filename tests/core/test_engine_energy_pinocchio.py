@@ -17,18 +17,28 @@ def closed_form(q, dq):
     here from the textbook formulas (q1 from the horizontal x axis, gravity along -y)."""
     a = ARM
     c2, s2 = math.cos(q[1]), math.sin(q[1])
-    M11 = a["I1"] + a["I2"] + a["m1"] * a["lc1"] ** 2 + a["m2"] * (
-        a["l1"] ** 2 + a["lc2"] ** 2 + 2 * a["l1"] * a["lc2"] * c2)
+    M11 = (
+        a["I1"]
+        + a["I2"]
+        + a["m1"] * a["lc1"] ** 2
+        + a["m2"] * (a["l1"] ** 2 + a["lc2"] ** 2 + 2 * a["l1"] * a["lc2"] * c2)
+    )
     M12 = a["I2"] + a["m2"] * (a["lc2"] ** 2 + a["l1"] * a["lc2"] * c2)
     M22 = a["I2"] + a["m2"] * a["lc2"] ** 2
     M = np.array([[M11, M12], [M12, M22]])
     hh = -a["m2"] * a["l1"] * a["lc2"] * s2
     C = np.array([[hh * dq[1], hh * (dq[0] + dq[1])], [-hh * dq[0], 0.0]])
     c1, c12 = math.cos(q[0]), math.cos(q[0] + q[1])
-    g = a["g"] * np.array([(a["m1"] * a["lc1"] + a["m2"] * a["l1"]) * c1 + a["m2"] * a["lc2"] * c12,
-                           a["m2"] * a["lc2"] * c12])
-    V = a["g"] * ((a["m1"] * a["lc1"] + a["m2"] * a["l1"]) * math.sin(q[0])
-                  + a["m2"] * a["lc2"] * math.sin(q[0] + q[1]))
+    g = a["g"] * np.array(
+        [
+            (a["m1"] * a["lc1"] + a["m2"] * a["l1"]) * c1 + a["m2"] * a["lc2"] * c12,
+            a["m2"] * a["lc2"] * c12,
+        ]
+    )
+    V = a["g"] * (
+        (a["m1"] * a["lc1"] + a["m2"] * a["l1"]) * math.sin(q[0])
+        + a["m2"] * a["lc2"] * math.sin(q[0] + q[1])
+    )
     return M, C, g, V
 
 
@@ -41,8 +51,12 @@ def test_passive_planar_fjr_conserves_energy():
     E = np.empty(len(r))
     for k in range(len(r)):
         M, _, _, V = closed_form(r.q[k], r.dq[k])
-        E[k] = (0.5 * r.dq[k] @ M @ r.dq[k] + V + 0.5 * np.sum(B * r.dtheta[k] ** 2)
-                + 0.5 * np.sum(K * (r.theta[k] - r.q[k]) ** 2))
+        E[k] = (
+            0.5 * r.dq[k] @ M @ r.dq[k]
+            + V
+            + 0.5 * np.sum(B * r.dtheta[k] ** 2)
+            + 0.5 * np.sum(K * (r.theta[k] - r.q[k]) ** 2)
+        )
     assert r.t[-1] == pytest.approx(10.0)
     assert np.ptp(r.q[:, 0]) > 0.5  # the arm really swings
     drift = np.abs(E - E[0]).max() / abs(E[0])
@@ -72,10 +86,12 @@ URDF = """<?xml version="1.0"?>
 def models(tmp_path_factory):
     path = tmp_path_factory.mktemp("urdf") / "planar2.urdf"
     path.write_text(URDF.format(**ARM))
-    pin = UrdfRobot(str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0),
-                    dynamics="pinocchio").build()
-    native = UrdfRobot(str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0),
-                       dynamics="native").build()
+    pin = UrdfRobot(
+        str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0), dynamics="pinocchio"
+    ).build()
+    native = UrdfRobot(
+        str(path), ("j1", "j2"), gravity_vector=(0.0, -9.81, 0.0), dynamics="native"
+    ).build()
     cf = PlanarArm2(**ARM).build()
     return pin, native, cf
 
@@ -106,8 +122,12 @@ def test_pinocchio_fjr_run_equals_closed_form_run(models, tmp_path):
     path = tmp_path / "planar2.urdf"
     path.write_text(URDF.format(**ARM))
     drives = Drive(B=0.3, K=600.0, D=0.5)
-    r_pin = fj.simulate(FlexibleJointRobot(UrdfRobot(str(path), ("j1", "j2"), (0.0, -9.81, 0.0)), drives),
-                        [], 0.5, q0=[0.2, 0.3])
+    r_pin = fj.simulate(
+        FlexibleJointRobot(UrdfRobot(str(path), ("j1", "j2"), (0.0, -9.81, 0.0)), drives),
+        [],
+        0.5,
+        q0=[0.2, 0.3],
+    )
     r_cf = fj.simulate(FlexibleJointRobot(PlanarArm2(**ARM), drives), [], 0.5, q0=[0.2, 0.3])
     np.testing.assert_allclose(r_pin.q, r_cf.q, atol=1e-9)
     np.testing.assert_allclose(r_pin.tau_s, r_cf.tau_s, atol=1e-6)

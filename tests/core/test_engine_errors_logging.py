@@ -48,11 +48,19 @@ def test_divergence_raises_with_time_state_and_partial_result():
 
 
 def test_divergence_without_raising_and_nan():
-    res = fj.simulate(robot(), PythonController(fn=unstable, rate_hz=1000.0), 5.0,
-                      raise_on_divergence=False)
+    res = fj.simulate(
+        robot(), PythonController(fn=unstable, rate_hz=1000.0), 5.0, raise_on_divergence=False
+    )
     assert res.diverged and res.t_diverged < 5.0 and len(res) > 1
-    res = fj.simulate(robot(), PythonController(fn=lambda bus: setattr(bus, "u", np.array([math.nan]) if bus.t > 0.01 else np.zeros(1)),
-                                                rate_hz=1000.0), 1.0, raise_on_divergence=False)
+    res = fj.simulate(
+        robot(),
+        PythonController(
+            fn=lambda bus: setattr(bus, "u", np.array([math.nan]) if bus.t > 0.01 else np.zeros(1)),
+            rate_hz=1000.0,
+        ),
+        1.0,
+        raise_on_divergence=False,
+    )
     assert res.diverged and "= nan" in res.diverged_state
     assert np.all(np.isfinite(res.theta))
 
@@ -60,8 +68,9 @@ def test_divergence_without_raising_and_nan():
 @pytest.mark.parametrize("log_every", [1, 3, 10])
 def test_log_every_times(log_every):
     h, T = 1e-4, 0.1
-    r = fj.simulate(robot(), MotorPD(rate_hz=1000.0), T, h=h, log_every=log_every,
-                    reference=Step(0.1))
+    r = fj.simulate(
+        robot(), MotorPD(rate_hz=1000.0), T, h=h, log_every=log_every, reference=Step(0.1)
+    )
     steps = round(T / h)
     k = np.arange(0, steps + 1, log_every)
     np.testing.assert_allclose(r.t, k * h, atol=1e-12)
@@ -71,12 +80,28 @@ def test_log_every_times(log_every):
 
 
 def test_dataframe_and_parquet_roundtrip(tmp_path):
-    r = fj.simulate(FlexibleJointRobot(PlanarArm2(), Drive(B=0.5, K=800.0)), MotorPD(rate_hz=500.0),
-                    0.05, reference=[Step(0.1), Step(-0.1)], log_every=5)
+    r = fj.simulate(
+        FlexibleJointRobot(PlanarArm2(), Drive(B=0.5, K=800.0)),
+        MotorPD(rate_hz=500.0),
+        0.05,
+        reference=[Step(0.1), Step(-0.1)],
+        log_every=5,
+    )
     df = r.to_dataframe()
     assert df.index.name == "t" and len(df) == len(r)
-    for name in ("q", "dq", "theta", "dtheta", "z", "tau_s", "tau_f", "u", "tau_ext_link",
-                 "tau_ext_motor", "q_d"):
+    for name in (
+        "q",
+        "dq",
+        "theta",
+        "dtheta",
+        "z",
+        "tau_s",
+        "tau_f",
+        "u",
+        "tau_ext_link",
+        "tau_ext_motor",
+        "q_d",
+    ):
         for j in range(2):
             assert f"{name}[{j}]" in df.columns
     assert "0.motor_pd.e_theta[1]" in df.columns
@@ -117,16 +142,31 @@ def test_bad_physical_parameters():
 
 def test_bad_simulation_setup():
     r2 = FlexibleJointRobot(PlanarArm2(), Drive(B=0.5, K=800.0))
-    _raises(lambda: fj.simulate(robot(), MotorPD(rate_hz=3000.0), 0.1, h=1e-4), "rate_hz", "3000", "integer multiple")
+    _raises(
+        lambda: fj.simulate(robot(), MotorPD(rate_hz=3000.0), 0.1, h=1e-4),
+        "rate_hz",
+        "3000",
+        "integer multiple",
+    )
     _raises(lambda: fj.simulate(robot(), MotorPD(rate_hz=20000.0), 0.1, h=1e-4), "rate_hz", "20000")
-    _raises(lambda: FlexibleJointRobot(PlanarArm2(), [Drive(1, 1)] * 3), "drives", "2 (one per joint)")
-    _raises(lambda: FlexibleJointRobot(PlanarArm2(), Drive(1, 1), [Friction()] * 3), "friction", "2")
+    _raises(
+        lambda: FlexibleJointRobot(PlanarArm2(), [Drive(1, 1)] * 3), "drives", "2 (one per joint)"
+    )
+    _raises(
+        lambda: FlexibleJointRobot(PlanarArm2(), Drive(1, 1), [Friction()] * 3), "friction", "2"
+    )
     _raises(lambda: fj.simulate(r2, [], 0.1, q0=[0.1, 0.2, 0.3]), "q0", "2 numbers")
     _raises(lambda: fj.simulate(r2, [], 0.1, theta0=[0.1]), "theta0")
     _raises(lambda: fj.simulate(r2, MotorPD(Kc=[1.0, 2.0, 3.0]), 0.1), "motor_pd.Kc", "2 numbers")
     _raises(lambda: fj.simulate(r2, MotorPD(Kd=[-1.0, 1.0]), 0.1), "motor_pd.Kd", "non-negative")
-    _raises(lambda: fj.simulate(r2, [], 0.1, reference=[Step(1.0)] * 3), "reference", "2 (one per joint)")
-    _raises(lambda: fj.simulate(robot(), [], 0.1, integrator="euler"), "integrator", "'euler'", "rk4")
+    _raises(
+        lambda: fj.simulate(r2, [], 0.1, reference=[Step(1.0)] * 3),
+        "reference",
+        "2 (one per joint)",
+    )
+    _raises(
+        lambda: fj.simulate(robot(), [], 0.1, integrator="euler"), "integrator", "'euler'", "rk4"
+    )
     _raises(lambda: fj.simulate(robot(), [], 0.1, h=0.0), "h", "positive")
     _raises(lambda: fj.simulate(robot(), [], -1.0), "duration")
     _raises(lambda: fj.simulate(robot(), [], 0.1, log_every=0), "log_every")
@@ -135,7 +175,12 @@ def test_bad_simulation_setup():
 
 
 def test_bad_urdf(tmp_path):
-    _raises(lambda: UrdfRobot(str(tmp_path / "missing.urdf"), ("j1",)), "robot.urdf", "missing.urdf", "existing")
+    _raises(
+        lambda: UrdfRobot(str(tmp_path / "missing.urdf"), ("j1",)),
+        "robot.urdf",
+        "missing.urdf",
+        "existing",
+    )
     p = tmp_path / "one.urdf"
     p.write_text("""<robot name="one"><link name="a"/><link name="b">
       <inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
@@ -155,7 +200,11 @@ def test_bad_signals():
     _raises(lambda: Step(math.nan), "step.amplitude", "finite")
     _raises(lambda: Table([0.0, 1.0, 1.0], [0.0, 1.0, 2.0]), "table.t", "increasing")
     _raises(lambda: Table([0.0, 1.0], [0.0]), "table.y")
-    _raises(lambda: fj.simulate(robot(), [], 0.1, external_torque_link="big"), "external_torque_link", "'big'")
+    _raises(
+        lambda: fj.simulate(robot(), [], 0.1, external_torque_link="big"),
+        "external_torque_link",
+        "'big'",
+    )
 
 
 def test_readme_examples_run(tmp_path):
@@ -185,7 +234,7 @@ def test_feedforward_without_controllers_drives_the_motor():
     r = fj.simulate(robot, [], 2.0, feedforward=Constant(4.0))
     assert np.allclose(r.u[:, 0], 4.0)
     # q(t) ~ 0.5 * u / (B + J) * t^2 for the rigid motion
-    assert abs(r.q[-1, 0] - 0.5 * 4.0 / 2.0 * 2.0 ** 2) < 0.02
+    assert abs(r.q[-1, 0] - 0.5 * 4.0 / 2.0 * 2.0**2) < 0.02
 
 
 def test_errors_survive_pickling():

@@ -29,18 +29,32 @@ def stribeck(v, tau_s):
 
 def robot(sigma0):
     return FlexibleJointRobot(
-        InertiaLinks((1.0,)), Drive(B=2.3, K=2e4, D=10.0),
-        Friction.lugre(f_c=FC, f_s=FS, v_s=VS, f_l=FL, f_v=FV, sigma0=sigma0,
-                       sigma1=0.6 * math.sqrt(sigma0 * 2.3)))
+        InertiaLinks((1.0,)),
+        Drive(B=2.3, K=2e4, D=10.0),
+        Friction.lugre(
+            f_c=FC,
+            f_s=FS,
+            v_s=VS,
+            f_l=FL,
+            f_v=FV,
+            sigma0=sigma0,
+            sigma1=0.6 * math.sqrt(sigma0 * 2.3),
+        ),
+    )
 
 
 @pytest.mark.parametrize("v", [0.02, 0.05, 0.2, 1.0, -0.3])
 def test_steady_sliding_friction_is_the_stribeck_curve(v):
     # stiff velocity-tracking PD on the motor, ramp reference theta_d = v t; a constant
     # link load of -6 Nm makes the steady joint torque 6 Nm (load term f_l |tau_s|).
-    r = fj.simulate(robot(5e3), MotorPD(Kc=2e4, Kd=600.0, rate_hz=10000.0, track_velocity=True),
-                    3.0, reference=Ramp(v), external_torque_link=Constant(-6.0 * np.sign(v)),
-                    log_every=10)
+    r = fj.simulate(
+        robot(5e3),
+        MotorPD(Kc=2e4, Kd=600.0, rate_hz=10000.0, track_velocity=True),
+        3.0,
+        reference=Ramp(v),
+        external_torque_link=Constant(-6.0 * np.sign(v)),
+        log_every=10,
+    )
     tail = slice(-50, None)
     assert np.allclose(r.dtheta[tail, 0], v, rtol=1e-6)
     tau_s = r.tau_s[-1, 0]

@@ -23,8 +23,9 @@ def test_motor_pd_equals_python_control_zoh_at_block_rate():
     by ``forced_response``.  Compared at the block ticks (the sampled system is exact
     there; in between the engine's RK4 at h = 1e-4 is the only difference)."""
     Ts, h, T, r0 = 1 / 500, 1e-4, 1.0, 0.1
-    A = np.array([[0, 1, 0, 0], [-K / J, -D / J, K / J, D / J],
-                  [0, 0, 0, 1], [K / B, D / B, -K / B, -D / B]])
+    A = np.array(
+        [[0, 1, 0, 0], [-K / J, -D / J, K / J, D / J], [0, 0, 0, 1], [K / B, D / B, -K / B, -D / B]]
+    )
     Bu = np.array([[0], [0], [0], [1 / B]])
     Pd = control.c2d(control.ss(A, Bu, np.eye(4), 0), Ts, "zoh")
     Kfb = np.array([[0, 0, KC, KD]])
@@ -49,14 +50,22 @@ def test_motor_pd_equals_python_control_zoh_at_block_rate():
 def _recorder(store, fields=("t", "theta", "dtheta", "tau_s")):
     def fn(bus):
         store.append([bus.t] + [float(getattr(bus, f)[0]) for f in fields[1:]])
+
     return fn
 
 
 def _noisy(seed, sensors, delay=0, rate=1000.0):
     seen = []
-    r = fj.simulate(robot(), [MotorPD(Kc=KC, Kd=KD, rate_hz=rate), PythonController(fn=_recorder(seen), rate_hz=rate)],
-                    0.5, reference=Step(0.05), sensors=sensors, seed=seed, sensor_delay=delay,
-                    external_torque_link=Sine(3.0, 2.0))
+    r = fj.simulate(
+        robot(),
+        [MotorPD(Kc=KC, Kd=KD, rate_hz=rate), PythonController(fn=_recorder(seen), rate_hz=rate)],
+        0.5,
+        reference=Step(0.05),
+        sensors=sensors,
+        seed=seed,
+        sensor_delay=delay,
+        external_torque_link=Sine(3.0, 2.0),
+    )
     return r, np.array(seen)
 
 
@@ -79,8 +88,8 @@ def test_jts_noise_statistics_and_encoder_quantisation():
     true_tau = r.tau_s[rows, 0]
     e = seen[:, 3] - true_tau
     assert seen.shape[0] == 501
-    assert np.mean(e) == pytest.approx(0.2, abs=0.08)      # bias
-    assert np.std(e) == pytest.approx(0.5, rel=0.1)        # tau_noise
+    assert np.mean(e) == pytest.approx(0.2, abs=0.08)  # bias
+    assert np.std(e) == pytest.approx(0.5, rel=0.1)  # tau_noise
     # encoder: noise then quantisation to multiples of 1e-4 rad
     th = seen[:, 1]
     np.testing.assert_allclose(th / 1e-4, np.rint(th / 1e-4), atol=1e-6)
@@ -100,10 +109,23 @@ def test_measurement_delay_in_samples(delay):
     seen0 = []
     seend = []
     # open loop so the trajectory does not depend on what the controller sees
-    fj.simulate(robot(), PythonController(fn=_recorder(seen0), rate_hz=1000.0), 0.2,
-                feedforward=Step(5.0, 0.05), sensors=ff, seed=1)
-    fj.simulate(robot(), PythonController(fn=_recorder(seend), rate_hz=1000.0), 0.2,
-                feedforward=Step(5.0, 0.05), sensors=ff, seed=1, sensor_delay=delay)
+    fj.simulate(
+        robot(),
+        PythonController(fn=_recorder(seen0), rate_hz=1000.0),
+        0.2,
+        feedforward=Step(5.0, 0.05),
+        sensors=ff,
+        seed=1,
+    )
+    fj.simulate(
+        robot(),
+        PythonController(fn=_recorder(seend), rate_hz=1000.0),
+        0.2,
+        feedforward=Step(5.0, 0.05),
+        sensors=ff,
+        seed=1,
+        sensor_delay=delay,
+    )
     s0, sd = np.array(seen0), np.array(seend)
     np.testing.assert_array_equal(sd[:, 0], s0[:, 0])  # same tick times
     np.testing.assert_array_equal(sd[delay:, 1:], s0[:-delay, 1:])
@@ -117,9 +139,16 @@ def test_measurement_delay_in_samples(delay):
 def test_backward_difference_velocities():
     sens = Sensors(exact_velocity=False, theta_resolution=1e-5)
     seen = []
-    fj.simulate(robot(), [MotorPD(Kc=KC, Kd=KD, rate_hz=2000.0),
-                          PythonController(fn=_recorder(seen, ("t", "theta", "dtheta", "tau_s")), rate_hz=2000.0)],
-                0.3, reference=Step(0.05), sensors=sens)
+    fj.simulate(
+        robot(),
+        [
+            MotorPD(Kc=KC, Kd=KD, rate_hz=2000.0),
+            PythonController(fn=_recorder(seen, ("t", "theta", "dtheta", "tau_s")), rate_hz=2000.0),
+        ],
+        0.3,
+        reference=Step(0.05),
+        sensors=sens,
+    )
     s = np.array(seen)
     assert s[0, 2] == 0.0
     np.testing.assert_allclose(s[1:, 2], np.diff(s[:, 1]) / (1 / 2000.0), rtol=1e-12, atol=1e-9)
@@ -137,8 +166,15 @@ def test_multirate_ticks_and_zoh():
     def fast_fn(bus):
         fast.append(bus.t)
 
-    r = fj.simulate(robot(), [PythonController(fn=slow_fn, rate_hz=1000.0),
-                              PythonController(fn=fast_fn, rate_hz=3000.0)], T, h=h)
+    r = fj.simulate(
+        robot(),
+        [
+            PythonController(fn=slow_fn, rate_hz=1000.0),
+            PythonController(fn=fast_fn, rate_hz=3000.0),
+        ],
+        T,
+        h=h,
+    )
     assert len(slow) == round(T * 1000) + 1
     assert len(fast) == round(T * 3000) + 1
     np.testing.assert_allclose(slow, np.arange(len(slow)) / 1000.0, atol=1e-12)

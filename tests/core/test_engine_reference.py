@@ -53,8 +53,16 @@ def reference(p, h=H, duration=T):
         tau_m = (TM1 if mid > sw["m1"] else 0.0) + (TM2 if mid > sw["m2"] else 0.0)
         tau_e = TP if sw["on"] < mid < sw["off"] else 0.0
         ks = np.nonzero((grid >= a - 1e-9) & (grid <= b + 1e-9))[0]
-        sol = solve_ivp(rhs, (a, b), x, method="Radau", rtol=1e-11, atol=1e-13,
-                        t_eval=np.clip(grid[ks], a, b), args=(tau_m, tau_e, p))
+        sol = solve_ivp(
+            rhs,
+            (a, b),
+            x,
+            method="Radau",
+            rtol=1e-11,
+            atol=1e-13,
+            t_eval=np.clip(grid[ks], a, b),
+            args=(tau_m, tau_e, p),
+        )
         assert sol.success
         out[ks] = sol.y.T
         x = sol.y[:, -1]
@@ -63,12 +71,27 @@ def reference(p, h=H, duration=T):
 
 def engine(p, integrator, h=H):
     robot = FlexibleJointRobot(
-        InertiaLinks((p["J"],)), Drive(B=p["B"], K=p["K"], D=p["D"]),
-        Friction.lugre(f_c=p["fc"], f_s=p["fs"], v_s=p["vs"], f_l=p["fl"], f_v=p["fv"],
-                       sigma0=p["s0"], sigma1=p["s1"]))
-    r = fj.simulate(robot, OpenLoop(rate_hz=1.0 / h), T, h=h, integrator=integrator,
-                    feedforward=Step(TM1, T_M1) + Step(TM2, T_M2),
-                    external_torque_link=Pulse(TP, T_P_ON, T_P_OFF))
+        InertiaLinks((p["J"],)),
+        Drive(B=p["B"], K=p["K"], D=p["D"]),
+        Friction.lugre(
+            f_c=p["fc"],
+            f_s=p["fs"],
+            v_s=p["vs"],
+            f_l=p["fl"],
+            f_v=p["fv"],
+            sigma0=p["s0"],
+            sigma1=p["s1"],
+        ),
+    )
+    r = fj.simulate(
+        robot,
+        OpenLoop(rate_hz=1.0 / h),
+        T,
+        h=h,
+        integrator=integrator,
+        feedforward=Step(TM1, T_M1) + Step(TM2, T_M2),
+        external_torque_link=Pulse(TP, T_P_ON, T_P_OFF),
+    )
     return r, np.column_stack([r.q[:, 0], r.dq[:, 0], r.theta[:, 0], r.dtheta[:, 0], r.z[:, 0]])
 
 

@@ -3,9 +3,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import control
-import numpy as np
 import pytest
-
 
 
 @pytest.fixture

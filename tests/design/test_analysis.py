@@ -30,7 +30,11 @@ def test_package_names_resolve(name):
 
 
 def test_package_import_is_light():
-    code = ("import sys, flexjoint.design as d; "
-            "print('control' in sys.modules, 'scipy.signal' in sys.modules, d.KIM_ORDERS)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    code = (
+        "import sys, flexjoint.design as d; "
+        "print('control' in sys.modules, 'scipy.signal' in sys.modules, d.KIM_ORDERS)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
     assert out.split()[:2] == ["False", "False"]

@@ -4,10 +4,16 @@ Table III."""
 import numpy as np
 import pytest
 
+from flexjoint.design.cascade_gains import (
+    LETIEN_TABLE_III,
+    CascadeGains,
+    check_lyapunov,
+    closed_loop_matrix,
+    design_cascade,
+    lyapunov_matrices,
+    place_cascade_poles,
+)
 from flexjoint.errors import ParameterError
-from flexjoint.design.cascade_gains import (LETIEN_TABLE_III, CascadeGains, check_lyapunov,
-                                            closed_loop_matrix, design_cascade,
-                                            lyapunov_matrices, place_cascade_poles)
 
 J, K, M = 0.6322, 7743.0, 0.3405  # Table I
 
@@ -25,9 +31,11 @@ def physical_closed_loop(J, K, M, Kq, Lam, g):
     return A
 
 
-POLES = [dict(p=2.0, w1=95.0, xi1=0.76, w2=180.0, xi2=0.61),
-         dict(p=5.0, w1=60.0, xi1=0.9, w2=200.0, xi2=0.5),
-         dict(p=10.0, w1=120.0, xi1=0.7, w2=160.0, xi2=0.7)]
+POLES = [
+    dict(p=2.0, w1=95.0, xi1=0.76, w2=180.0, xi2=0.61),
+    dict(p=5.0, w1=60.0, xi1=0.9, w2=200.0, xi2=0.5),
+    dict(p=10.0, w1=120.0, xi1=0.7, w2=160.0, xi2=0.7),
+]
 
 
 @pytest.mark.parametrize("poles", POLES)
@@ -36,7 +44,9 @@ def test_pole_placement_gives_requested_poles(poles, Kq, Lam):
     g = place_cascade_poles(J, K, M, Kq, Lam, **poles)
     got = np.sort_complex(np.linalg.eigvals(physical_closed_loop(J, K, M, Kq, Lam, g)))
     p, w1, x1, w2, x2 = (poles[k] for k in ("p", "w1", "xi1", "w2", "xi2"))
-    want = np.concatenate([[-p], np.roots([1, 2 * x1 * w1, w1 ** 2]), np.roots([1, 2 * x2 * w2, w2 ** 2])])
+    want = np.concatenate(
+        [[-p], np.roots([1, 2 * x1 * w1, w1**2]), np.roots([1, 2 * x2 * w2, w2**2])]
+    )
     want = np.sort_complex(want)
     assert np.max(np.abs(got - want) / np.abs(want)) < 1e-6
     # the module's eq. (32) matrix has the same spectrum
@@ -54,9 +64,15 @@ def test_lyapunov_identity_matches_hessian():
     s = np.array([0, 0, 0, Lam, 1.0])
     et = np.array([0, K, 0, -K, 0])
     o = np.outer
-    P = (J * o(de, de) + J * Lam * (o(e, de) + o(de, e)) + (KP + KD * Lam) * o(e, e)
-         + KI * (o(x, e) + o(e, x)) + KI * Lam * o(x, x) + (1 + KT) * M * o(s, s)
-         + (1 + KT + KS * Lam) / K * o(et, et))
+    P = (
+        J * o(de, de)
+        + J * Lam * (o(e, de) + o(de, e))
+        + (KP + KD * Lam) * o(e, e)
+        + KI * (o(x, e) + o(e, x))
+        + KI * Lam * o(x, x)
+        + (1 + KT) * M * o(s, s)
+        + (1 + KT + KS * Lam) / K * o(et, et)
+    )
     T = np.vstack([de, e, s, et])
     H = lyapunov_matrices(J, K, Kq, Lam, g)
     lhs = A.T @ P + P @ A
@@ -92,8 +108,9 @@ def test_table_iii_row_1_is_reproduced():
     """Read as (K_I, K_P, K_D, K_T, K_S, K_q, Lambda), Table III row 1 is the pole
     placement for p = 2, w1 = 95.15 (xi 0.761), w2 = 179.6 (xi 0.608) on Table I."""
     KI, KP, KD, KT, KS, Kq, Lam = LETIEN_TABLE_III[0]
-    g = place_cascade_poles(J, K, M, Kq, Lam, p=1.9957, w1=95.155, xi1=0.76090, w2=179.635,
-                            xi2=0.60762)
+    g = place_cascade_poles(
+        J, K, M, Kq, Lam, p=1.9957, w1=95.155, xi1=0.76090, w2=179.635, xi2=0.60762
+    )
     np.testing.assert_allclose(g.as_tuple(), (KP, KI, KD, KT, KS), rtol=2e-3)
     for row in LETIEN_TABLE_III[:1]:
         KI, KP, KD, KT, KS, Kq, Lam = row
@@ -159,6 +176,6 @@ def test_panda_preset_design_auto():
     for i, drv in enumerate(robot.drives):
         w0 = np.sqrt(drv.K * (1 / drv.B + 1 / d.M[i]))
         np.testing.assert_allclose(w0 / (2 * np.pi), PANDA_MODE_HZ[i], rtol=0.02)
-        assert d.poles[i]["w2"] * Ts < 0.1              # w2 << pi / Ts
+        assert d.poles[i]["w2"] * Ts < 0.1  # w2 << pi / Ts
         A = closed_loop_matrix(drv.B, drv.K, d.M[i], d.Kq[i], d.Lambda[i], d.joint(i))
         assert np.max(np.abs(np.linalg.eigvals(sl.expm(A * Ts)))) < 1.0

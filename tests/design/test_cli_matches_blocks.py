@@ -59,34 +59,96 @@ def assert_core_runs(ss, sysd, allow_integrators):
 @pytest.mark.parametrize("method", C_METHODS)
 @pytest.mark.parametrize("order", KIM_ORDERS)
 def test_motor_dob_runs_the_printed_inner_controller(order, method, capsys):
-    data = run_json(["design", "dob", "--num", "1", "--den", str(BN), str(DN), "0", "--q", f"kim:{order}",
-                     "--tau", str(TAU), "--ts", str(TS), "--method", method, "--json"], capsys)
-    spec = MotorDOB(inner=MotorPD(Kc=50.0, Kd=5.0, rate_hz=1 / TS), Bn=BN, Dn=DN, order=order, tau=TAU,
-                    method=method)
-    (c1, C0z), = spec.inner_controllers()
+    data = run_json(
+        [
+            "design",
+            "dob",
+            "--num",
+            "1",
+            "--den",
+            str(BN),
+            str(DN),
+            "0",
+            "--q",
+            f"kim:{order}",
+            "--tau",
+            str(TAU),
+            "--ts",
+            str(TS),
+            "--method",
+            method,
+            "--json",
+        ],
+        capsys,
+    )
+    spec = MotorDOB(
+        inner=MotorPD(Kc=50.0, Kd=5.0, rate_hz=1 / TS),
+        Bn=BN,
+        Dn=DN,
+        order=order,
+        tau=TAU,
+        method=method,
+    )
+    ((c1, C0z),) = spec.inner_controllers()
     assert data["c1"] == c1 and data["c_z_method"] == method
-    assert data["c_z"] == coeffs_dict(C0z)                  # exact equality, not approx
+    assert data["c_z"] == coeffs_dict(C0z)  # exact equality, not approx
     assert data["ss"]["c"] == ss_dict(C0z)
     assert_core_runs(data["ss"]["c"], C0z, allow_integrators=True)
-    if order == "3-1":                                       # proper C: no derivative part
+    if order == "3-1":  # proper C: no derivative part
         assert c1 == 0.0
     else:
         assert c1 > 0.0
 
 
 def test_motor_dob_exact_method_discretises_c0_by_backward_euler(capsys):
-    data = run_json(["design", "dob", "--num", "1", "--den", str(BN), str(DN), "0", "--q", "kim:3-2",
-                     "--tau", str(TAU), "--ts", str(TS), "--method", "exact", "--json"], capsys)
-    spec = MotorDOB(inner=MotorPD(Kc=50.0, Kd=5.0, rate_hz=1 / TS), Bn=BN, Dn=DN, order="3-2", tau=TAU,
-                    method="backward_euler")
-    (c1, C0z), = spec.inner_controllers()
+    data = run_json(
+        [
+            "design",
+            "dob",
+            "--num",
+            "1",
+            "--den",
+            str(BN),
+            str(DN),
+            "0",
+            "--q",
+            "kim:3-2",
+            "--tau",
+            str(TAU),
+            "--ts",
+            str(TS),
+            "--method",
+            "exact",
+            "--json",
+        ],
+        capsys,
+    )
+    spec = MotorDOB(
+        inner=MotorPD(Kc=50.0, Kd=5.0, rate_hz=1 / TS),
+        Bn=BN,
+        Dn=DN,
+        order="3-2",
+        tau=TAU,
+        method="backward_euler",
+    )
+    ((c1, C0z),) = spec.inner_controllers()
     assert data["c_z_method"] == "backward_euler"
     assert data["c1"] == c1 and data["c_z"] == coeffs_dict(C0z)
 
 
 @pytest.mark.parametrize("order", KIM_ORDERS)
 def test_qfilter_command_prints_the_same_inner_controller(order, capsys):
-    argv = ["--q", f"kim:{order}", "--tau", str(TAU), "--ts", str(TS), "--method", "tustin", "--json"]
+    argv = [
+        "--q",
+        f"kim:{order}",
+        "--tau",
+        str(TAU),
+        "--ts",
+        str(TS),
+        "--method",
+        "tustin",
+        "--json",
+    ]
     q = run_json(["design", "qfilter", "--bn", str(BN), "--dn", str(DN), *argv], capsys)
     d = run_json(["design", "dob", "--num", "1", "--den", str(BN), str(DN), "0", *argv], capsys)
     assert (q["c1"], q["c_z"], q["c_z_method"]) == (d["c1"], d["c_z"], d["c_z_method"])
@@ -104,10 +166,29 @@ def test_classic_dob_runs_the_printed_filters(q, method, capsys):
     # "exact" on the one-wheel plant has a sampling zero at z = -1 (the block refuses it)
     plant = FIRST_ORDER if method == "exact" else ONEWHEEL
     argv, num, den, tau = plant
-    data = run_json(["design", "dob", *argv, "--q", q, "--tau", str(tau), "--ts", "0.01",
-                     "--method", method, "--json"], capsys)
-    spec = ClassicDOB(outer=MotorPD(Kc=100.0, Kd=20.0, rate_hz=100.0), Pn=control.tf(num, den),
-                      Q=q_from_spec(q, tau), method=method)
+    data = run_json(
+        [
+            "design",
+            "dob",
+            *argv,
+            "--q",
+            q,
+            "--tau",
+            str(tau),
+            "--ts",
+            "0.01",
+            "--method",
+            method,
+            "--json",
+        ],
+        capsys,
+    )
+    spec = ClassicDOB(
+        outer=MotorPD(Kc=100.0, Kd=20.0, rate_hz=100.0),
+        Pn=control.tf(num, den),
+        Q=q_from_spec(q, tau),
+        method=method,
+    )
     pq, qz = spec.filters
     assert data["pn_inv_q_z"] == coeffs_dict(pq) and data["q_z"] == coeffs_dict(qz)
     assert data["ss"]["pn_inv_q"] == ss_dict(pq) and data["ss"]["q"] == ss_dict(qz)

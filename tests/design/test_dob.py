@@ -1,19 +1,27 @@
 import math
-import warnings
 
 import control
 import numpy as np
 import pytest
 import scipy.signal as ss
+from fj_design_helpers import coeffs, response
 
 from flexjoint.design import DesignWarning
-from flexjoint.design.dob import (C_METHODS, METHODS, coeffs_dict, discretize, discretize_dob,
-                                  discretize_inner_controller, discretize_motor_dob, dob_filters,
-                                  split_derivative, to_discrete_ss, to_sos)
+from flexjoint.design.dob import (
+    C_METHODS,
+    METHODS,
+    coeffs_dict,
+    discretize,
+    discretize_dob,
+    discretize_inner_controller,
+    discretize_motor_dob,
+    dob_filters,
+    split_derivative,
+    to_discrete_ss,
+    to_sos,
+)
 from flexjoint.design.qfilter import binomial_q, butterworth_q, kim_inner_controller, kim_q
 from flexjoint.errors import ParameterError
-
-from fj_design_helpers import coeffs, response
 
 # Lee & Jung eq. (22) and (23), as printed
 EQ22 = (["263.2", "-526.1", "262.8"], ["1", "-1.902", "0.9048"])
@@ -49,13 +57,21 @@ FILTERS = {
     "Q20": lambda: binomial_q(2, 0, 0.2),
     "Q31": lambda: binomial_q(3, 1, 0.2),
     "butter3": lambda: butterworth_q(3, 0.05),
-    "PninvQ31": lambda: dob_filters(control.tf([0.095], [1, 0, -5.57]), binomial_q(3, 1, 0.2)).pn_inv_q,
+    "PninvQ31": lambda: (
+        dob_filters(control.tf([0.095], [1, 0, -5.57]), binomial_q(3, 1, 0.2)).pn_inv_q
+    ),
     # lead pole 3/tau = 60 rad/s, well below Nyquist (1571 rad/s at Ts = 0.002)
     "kim31_C": lambda: kim_inner_controller("3-1", 0.05, 2.3, 0.01),
 }
 # relative error allowed below 2 % of Nyquist (ZOH/matched: half-sample delay ~ w Ts / 2 = 0.03)
-TOL = {"zoh": 0.1, "foh": 0.01, "tustin": 0.01, "matched": 0.05, "backward_euler": 0.06,
-       "forward_euler": 0.06}
+TOL = {
+    "zoh": 0.1,
+    "foh": 0.01,
+    "tustin": 0.01,
+    "matched": 0.05,
+    "backward_euler": 0.06,
+    "forward_euler": 0.06,
+}
 
 
 @pytest.mark.parametrize("name", sorted(FILTERS))
@@ -74,8 +90,9 @@ def test_discrete_matches_continuous_below_nyquist(name, method):
     assert np.all(np.isfinite(response(sys_d, np.array([0.99 * math.pi / Ts]))))
 
 
-@pytest.mark.parametrize("method,order", [("zoh", 1), ("matched", 2), ("backward_euler", 1), ("tustin", 2),
-                                          ("foh", 2)])
+@pytest.mark.parametrize(
+    "method,order", [("zoh", 1), ("matched", 2), ("backward_euler", 1), ("tustin", 2), ("foh", 2)]
+)
 def test_discretisation_error_converges(method, order):
     # matched is 2nd order here: Pn^-1 Q is biproper, so the first-order errors of the
     # pole and zero maps cancel in the DC gain matching
@@ -87,7 +104,7 @@ def test_discretisation_error_converges(method, order):
         return np.max(np.abs(hd - hc) / (np.abs(hc) + 0.1 * np.max(np.abs(hc))))
 
     ratio = err(0.01) / err(0.0025)
-    assert ratio == pytest.approx(4.0 ** order, rel=0.25)
+    assert ratio == pytest.approx(4.0**order, rel=0.25)
 
 
 def test_tustin_prewarp_exact_at_frequency():
@@ -161,7 +178,7 @@ def test_dob_non_minimum_phase_rejected():
     with pytest.raises(ParameterError, match="minimum-phase"):
         dob_filters(control.tf([-1.0, 2.0], [1.0, 3.0, 2.0]), binomial_q(2, 1, 0.1))
     with pytest.raises(ParameterError, match="minimum-phase"):
-        dob_filters(control.tf([1.0, 0.0], [1.0, 3.0, 2.0]), binomial_q(2, 1, 0.1))   # zero at 0
+        dob_filters(control.tf([1.0, 0.0], [1.0, 3.0, 2.0]), binomial_q(2, 1, 0.1))  # zero at 0
 
 
 def test_dob_allow_improper_for_kim(pn_kim):
@@ -185,7 +202,7 @@ def test_discretize_dob_warns_below_sampling_bound(pn_onewheel):
 def test_exact_method_kim(pn_kim):
     Q = binomial_q(3, 1, 0.02)
     Ts = 0.002
-    with pytest.warns(DesignWarning, match="unit circle"):    # sampling zero at -0.999997
+    with pytest.warns(DesignWarning, match="unit circle"):  # sampling zero at -0.999997
         d = discretize_dob(pn_kim, Q, Ts, "exact")
     # by construction Pn(z) * (Pn^-1 Q)(z) = Q_zoh(z)
     w = np.logspace(-1, math.log10(0.9 * math.pi / Ts), 50)
@@ -208,7 +225,7 @@ def test_exact_method_warns_on_unit_circle_zero(pn_onewheel):
 
 
 def test_exact_method_rejects_unstable_sampling_zeros():
-    Pn = control.tf([1.0], [1.0, 3.0, 3.0, 1.0])        # relative degree 3: a sampling zero near -3.7
+    Pn = control.tf([1.0], [1.0, 3.0, 3.0, 1.0])  # relative degree 3: a sampling zero near -3.7
     with pytest.raises(ParameterError, match="sampling zeros"):
         discretize_dob(Pn, binomial_q(3, 0, 0.1), 0.01, "exact")
 
@@ -228,8 +245,10 @@ def test_inner_controller_pd_backward_euler():
     assert np.allclose(response(Cf, w), response(C, w), rtol=0.02)
 
 
-@pytest.mark.parametrize("order,method", [("3-1", "tustin"), ("3-1", "matched"), ("3-2", "backward_euler"),
-                                          ("2-1", "backward_euler")])
+@pytest.mark.parametrize(
+    "order,method",
+    [("3-1", "tustin"), ("3-1", "matched"), ("3-2", "backward_euler"), ("2-1", "backward_euler")],
+)
 def test_inner_controller_kim_matches(order, method):
     C = kim_inner_controller(order, 0.01, 2.3, 0.01)
     Cz = discretize_inner_controller(C, 0.002, method)
@@ -249,10 +268,15 @@ def _simulate(A, B, C, D, u):
 
 HANDOFF = {
     "Q20z": lambda: discretize(binomial_q(2, 0, 0.2), 0.01),
-    "PninvQ31z": lambda: discretize_dob(control.tf([0.095], [1, 0, -5.57]), binomial_q(3, 1, 0.2), 0.01).pn_inv_q,
-    "kim32_Cz": lambda: discretize_inner_controller(kim_inner_controller("3-2", 0.01, 2.3, 0.01), 0.002),
-    "kim31_Cz": lambda: discretize_inner_controller(kim_inner_controller("3-1", 0.01, 2.3, 0.01), 0.002,
-                                                    "tustin"),
+    "PninvQ31z": lambda: (
+        discretize_dob(control.tf([0.095], [1, 0, -5.57]), binomial_q(3, 1, 0.2), 0.01).pn_inv_q
+    ),
+    "kim32_Cz": lambda: discretize_inner_controller(
+        kim_inner_controller("3-2", 0.01, 2.3, 0.01), 0.002
+    ),
+    "kim31_Cz": lambda: discretize_inner_controller(
+        kim_inner_controller("3-1", 0.01, 2.3, 0.01), 0.002, "tustin"
+    ),
     "butter6": lambda: discretize(butterworth_q(6, 0.05), 0.01, "tustin"),
 }
 
@@ -276,6 +300,7 @@ def test_to_discrete_ss_balanced_and_minimal():
     sysd = discretize(binomial_q(3, 1, 0.2), 0.01)
     A, B, C, D = to_discrete_ss(sysd)
     import scipy.linalg as sla
+
     Wc = sla.solve_discrete_lyapunov(A, B @ B.T)
     Wo = sla.solve_discrete_lyapunov(A.T, C.T @ C)
     assert np.allclose(Wc, Wo, atol=1e-7 * np.max(np.abs(Wc)))
@@ -283,7 +308,9 @@ def test_to_discrete_ss_balanced_and_minimal():
     # well conditioned: the balanced A has norm ~ 1 (the canonical form of this filter has ~3)
     assert np.linalg.norm(A, 2) < 1.5
     # common factor (z - 0.5) removed: state dimension equals the reduced denominator order
-    red = control.tf(np.polymul([1.0, -0.5], [0.2, 0.1]), np.polymul([1.0, -0.5], [1.0, -0.9]), 0.01)
+    red = control.tf(
+        np.polymul([1.0, -0.5], [0.2, 0.1]), np.polymul([1.0, -0.5], [1.0, -0.9]), 0.01
+    )
     A2, *_ = to_discrete_ss(red)
     assert A2.shape == (1, 1) and A2[0, 0] == pytest.approx(0.9)
     Ad, Bd, Cd, Dd = to_discrete_ss(control.tf([3.0], [2.0], 0.01))
@@ -315,7 +342,7 @@ def test_split_derivative_recombines(order):
     w = np.logspace(-1, 4, 50)
     assert np.allclose(c1 * 1j * w + response(C0, w), response(C, w), rtol=1e-12)
     n0, d0 = coeffs(C0)
-    assert len(n0) <= len(d0)                                  # C0 proper
+    assert len(n0) <= len(d0)  # C0 proper
     assert (c1 == 0.0) == (order == "3-1")
 
 
@@ -336,7 +363,7 @@ def test_discretize_motor_dob(order, method):
     c1_ref, C0 = split_derivative(C)
     assert c1 == c1_ref and C0z.dt == 0.002
     n0, d0 = coeffs(C0)
-    if len(n0) == len(d0) == 1:                                # PD: the same gain for every method
+    if len(n0) == len(d0) == 1:  # PD: the same gain for every method
         assert coeffs_dict(C0z) == {"num": [n0[0]], "den": [1.0]}
     else:
         assert coeffs_dict(C0z) == coeffs_dict(discretize(C0, 0.002, method))

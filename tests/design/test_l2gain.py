@@ -5,12 +5,11 @@ import math
 import control
 import numpy as np
 import pytest
+from fj_design_helpers import response
 
 from flexjoint.design.l2gain import l2_gain
 from flexjoint.design.qfilter import kim_gains
 from flexjoint.errors import ParameterError
-
-from fj_design_helpers import response
 
 
 @pytest.mark.parametrize("gamma", [0.25, 0.5, 2.0])

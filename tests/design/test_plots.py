@@ -1,20 +1,22 @@
 import os
 
-import control
 import pytest
+from fj_design_helpers import REPO
 
 from flexjoint.design.plots import plot_bode, plot_tau_sweep
 from flexjoint.design.qfilter import binomial_q
 from flexjoint.errors import ParameterError
 
-from fj_design_helpers import REPO
-
 
 def test_plot_bode_with_plant_and_discrete(tmp_path, pn_onewheel):
     from matplotlib.figure import Figure
 
-    fig = plot_bode({"Q20": binomial_q(2, 0, 0.2), "Q31": binomial_q(3, 1, 0.2)}, pn_onewheel, Ts=0.01,
-                    title="one-wheel")
+    fig = plot_bode(
+        {"Q20": binomial_q(2, 0, 0.2), "Q31": binomial_q(3, 1, 0.2)},
+        pn_onewheel,
+        Ts=0.01,
+        title="one-wheel",
+    )
     assert isinstance(fig, Figure) and len(fig.axes) == 3
     # Q and 1-Q per filter plus the discrete overlay on the top axis
     assert len(fig.axes[0].lines) >= 6

@@ -3,13 +3,23 @@ import math
 import control
 import numpy as np
 import pytest
-
-from flexjoint.design.qfilter import (KIM_ORDERS, binomial_q, butterworth_q, c_from_q, check_q, kim_gains,
-                                      kim_inner_controller, kim_nominal_plant, kim_q, lead_max_phase,
-                                      q_from_c, q_from_spec)
-from flexjoint.errors import ParameterError
-
 from fj_design_helpers import coeffs, response
+
+from flexjoint.design.qfilter import (
+    KIM_ORDERS,
+    binomial_q,
+    butterworth_q,
+    c_from_q,
+    check_q,
+    kim_gains,
+    kim_inner_controller,
+    kim_nominal_plant,
+    kim_q,
+    lead_max_phase,
+    q_from_c,
+    q_from_spec,
+)
+from flexjoint.errors import ParameterError
 
 W = np.logspace(-2, 4, 300)
 
@@ -36,7 +46,7 @@ def test_binomial_all_valid_orders(m):
         num, den = coeffs(q)
         assert len(den) - len(num) == m - n
         assert abs(np.polyval(num, 0) / np.polyval(den, 0) - 1) < 1e-12
-        assert np.allclose(np.roots(den), -20.0, rtol=2e-2)      # all poles at -1/tau
+        assert np.allclose(np.roots(den), -20.0, rtol=2e-2)  # all poles at -1/tau
         # the first n+1 coefficients of 1 - Q vanish: |1 - Q| ~ (tau w)^(n+1) at low frequency
         w = 1e-3
         s_low = abs(1 - response(q, np.array([w]))[0])
@@ -110,7 +120,7 @@ def test_remark1_gives_exactly_q31(Dn, tau):
     Q = q_from_c(C, Pn)
     qn, qd = coeffs(Q)
     bn, bd = coeffs(binomial_q(3, 1, tau))
-    assert len(qd) == 4 and len(qn) == 2            # the PI zero cancelled the plant pole
+    assert len(qd) == 4 and len(qn) == 2  # the PI zero cancelled the plant pole
     assert np.allclose(qn, bn, rtol=1e-9) and np.allclose(qd, bd, rtol=1e-9)
     assert same_tf(kim_q("3-1", tau, Bn, Dn), binomial_q(3, 1, tau))
 
@@ -118,11 +128,17 @@ def test_remark1_gives_exactly_q31(Dn, tau):
 def test_remark1_lead_parameters():
     g = kim_gains("3-1", 0.2, 2.3, 0.01)
     assert g.alpha == pytest.approx(1 / 9, rel=1e-15)
-    assert g.alpha == pytest.approx((1 - math.sin(math.radians(g.phi_max_deg)))
-                                    / (1 + math.sin(math.radians(g.phi_max_deg))), rel=1e-12)
+    assert g.alpha == pytest.approx(
+        (1 - math.sin(math.radians(g.phi_max_deg))) / (1 + math.sin(math.radians(g.phi_max_deg))),
+        rel=1e-12,
+    )
     assert round(g.phi_max_deg, 2) == 53.13
     assert g.omega_max == pytest.approx(1 / 0.2, rel=1e-12)
-    assert g.KL == pytest.approx(2.3 / (3 * 0.04)) and g.T == pytest.approx(0.6) and g.TI == pytest.approx(230.0)
+    assert (
+        g.KL == pytest.approx(2.3 / (3 * 0.04))
+        and g.T == pytest.approx(0.6)
+        and g.TI == pytest.approx(230.0)
+    )
     # the lead's phase at 1/tau really is its maximum, 53.13 deg
     lead = control.tf([g.T, 1], [g.alpha * g.T, 1])
     w = np.logspace(-1, 2, 20001)
@@ -182,7 +198,7 @@ def test_round_trip_c_q_c(order):
     C = kim_inner_controller(order, tau, Bn, Dn)
     C2 = c_from_q(q_from_c(C, Pn), Pn)
     assert same_tf(C, C2, rtol=1e-7)
-    assert len(coeffs(C2)[1]) == len(coeffs(C)[1])       # no spurious pole-zero pairs left
+    assert len(coeffs(C2)[1]) == len(coeffs(C)[1])  # no spurious pole-zero pairs left
 
 
 @pytest.mark.parametrize("spec", ["binomial:2,0", "binomial:3,1", "binomial:4,2", "butterworth:3"])
@@ -206,12 +222,21 @@ def test_c_from_q_rejects_q_equal_one(pn_kim):
         c_from_q(control.tf([1.0], [1.0]), pn_kim)
 
 
-@pytest.mark.parametrize("spec,kw", [
-    ("binomial:2,0", {}), ("binomial:3,1", {}), ("binomial:5,3", {}), ("Q41", {}),
-    ("butterworth:1", {}), ("butterworth:4", {}),
-    ("kim:1", {"Bn": 2.3, "Dn": 0.01}), ("kim:2-1", {"Bn": 2.3, "Dn": 0.01}),
-    ("kim:3-1", {"Bn": 2.3, "Dn": 0.01}), ("kim:3-2", {"Bn": 2.3, "Dn": 0.01}),
-])
+@pytest.mark.parametrize(
+    "spec,kw",
+    [
+        ("binomial:2,0", {}),
+        ("binomial:3,1", {}),
+        ("binomial:5,3", {}),
+        ("Q41", {}),
+        ("butterworth:1", {}),
+        ("butterworth:4", {}),
+        ("kim:1", {"Bn": 2.3, "Dn": 0.01}),
+        ("kim:2-1", {"Bn": 2.3, "Dn": 0.01}),
+        ("kim:3-1", {"Bn": 2.3, "Dn": 0.01}),
+        ("kim:3-2", {"Bn": 2.3, "Dn": 0.01}),
+    ],
+)
 def test_q_at_zero_is_one_for_every_family(spec, kw):
     for tau in (0.003, 0.2, 1.0):
         Q = q_from_spec(spec, tau, **kw)
@@ -219,7 +244,9 @@ def test_q_at_zero_is_one_for_every_family(spec, kw):
         check_q(Q)
 
 
-@pytest.mark.parametrize("bad", ["binomial:3", "binomial:a,b", "foo:1", "kim", "butterworth:x", "Q2"])
+@pytest.mark.parametrize(
+    "bad", ["binomial:3", "binomial:a,b", "foo:1", "kim", "butterworth:x", "Q2"]
+)
 def test_q_from_spec_errors(bad):
     with pytest.raises(ParameterError, match="q"):
         q_from_spec(bad, 0.1)

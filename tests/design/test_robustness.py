@@ -5,14 +5,12 @@ import math
 import control
 import numpy as np
 import pytest
+from fj_design_helpers import response
 
 from flexjoint.design.qfilter import binomial_q, butterworth_q
 from flexjoint.design.responses import rejection_bandwidth
 from flexjoint.design.robustness import delay_effect, robust_stability_margin
 from flexjoint.errors import ParameterError
-
-from fj_design_helpers import response
-
 
 W = np.logspace(-3, 4, 20000)
 
@@ -34,8 +32,9 @@ def test_robust_stability_margin_dynamic_weight():
         r = robust_stability_margin(Q, Wt)
         ref = np.max(np.abs(response(Q, W) * response(Wt, W)))
         assert r.peak == pytest.approx(ref, rel=1e-4)
-        assert abs(response(Q, np.array([r.omega_peak]))[0] * response(Wt, np.array([r.omega_peak]))[0]) \
-            == pytest.approx(r.peak, rel=1e-9)
+        assert abs(
+            response(Q, np.array([r.omega_peak]))[0] * response(Wt, np.array([r.omega_peak]))[0]
+        ) == pytest.approx(r.peak, rel=1e-9)
     with pytest.raises(ParameterError, match="proper"):
         robust_stability_margin(binomial_q(2, 0, 0.2), control.tf([1, 0], [1]))
 
@@ -51,7 +50,9 @@ def test_delay_effect():
     for f, ok in ((0.99, True), (1.01, False)):
         d = e.max_delay * f
         assert (np.max(np.abs((np.exp(-1j * w * d) - 1) * response(Q, w))) < 1) == ok
-    assert e.phase_lag_deg_at_bandwidth == pytest.approx(math.degrees(rejection_bandwidth(Q) * 0.01))
+    assert e.phase_lag_deg_at_bandwidth == pytest.approx(
+        math.degrees(rejection_bandwidth(Q) * 0.01)
+    )
     # a faster Q tolerates less delay
     assert delay_effect(binomial_q(2, 0, 0.02), 0.0).max_delay < e.max_delay
     assert not delay_effect(binomial_q(2, 0, 0.02), 0.1).robust

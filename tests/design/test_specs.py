@@ -4,8 +4,14 @@ import pytest
 
 import flexjoint.design as design
 from flexjoint.design import dob, qfilter, specs
-from flexjoint.design.specs import (C_METHODS, DOB_METHODS, KIM_ORDERS, METHODS, Q_FAMILIES,
-                                    parse_q_spec)
+from flexjoint.design.specs import (
+    C_METHODS,
+    DOB_METHODS,
+    KIM_ORDERS,
+    METHODS,
+    Q_FAMILIES,
+    parse_q_spec,
+)
 from flexjoint.errors import ParameterError
 
 
@@ -18,40 +24,67 @@ def test_one_owner_for_every_constant():
     for mod in (design, qfilter):
         assert mod.KIM_ORDERS is KIM_ORDERS
     for mod in (design, dob):
-        assert mod.METHODS is METHODS and mod.C_METHODS is C_METHODS and mod.DOB_METHODS is DOB_METHODS
+        assert (
+            mod.METHODS is METHODS and mod.C_METHODS is C_METHODS and mod.DOB_METHODS is DOB_METHODS
+        )
     assert sim_dob.ORDERS is KIM_ORDERS
     assert sim_dob.C_METHODS is C_METHODS and sim_dob.DOB_METHODS is DOB_METHODS
     assert qfilter.parse_q_spec is design.parse_q_spec is parse_q_spec
 
 
-@pytest.mark.parametrize("text,expected", [
-    ("Q20", ("binomial", (2, 0))), ("q31", ("binomial", (3, 1))), ("binomial:3,1", ("binomial", (3, 1))),
-    ("Binomial: 5, 3", ("binomial", (5, 3))), ("butterworth:4", ("butterworth", (4,))),
-    ("butter:2", ("butterworth", (2,))), (" kim:3-2 ", ("kim", ("3-2",))), ("KIM: 1", ("kim", ("1",))),
-])
+@pytest.mark.parametrize(
+    "text,expected",
+    [
+        ("Q20", ("binomial", (2, 0))),
+        ("q31", ("binomial", (3, 1))),
+        ("binomial:3,1", ("binomial", (3, 1))),
+        ("Binomial: 5, 3", ("binomial", (5, 3))),
+        ("butterworth:4", ("butterworth", (4,))),
+        ("butter:2", ("butterworth", (2,))),
+        (" kim:3-2 ", ("kim", ("3-2",))),
+        ("KIM: 1", ("kim", ("1",))),
+    ],
+)
 def test_parse_q_spec(text, expected):
     assert parse_q_spec(text) == expected
     family, params = expected
-    assert family in Q_FAMILIES and all(type(p) is (str if family == "kim" else int) for p in params)
+    assert family in Q_FAMILIES and all(
+        type(p) is (str if family == "kim" else int) for p in params
+    )
 
 
-@pytest.mark.parametrize("text,needle", [
-    ("binomial:3", "q: got 'binomial:3', expected 'binomial:M,N' with integers M > N >= 0"),
-    ("binomial:a,b", "expected 'binomial:M,N' with integers"),
-    ("butterworth:x", "q: got 'butterworth:x', expected 'butterworth:N' with an integer N >= 1"),
-    ("butterworth:-2", "expected 'butterworth:N' with an integer N >= 1"),
-    ("foo:1", "q: got 'foo:1', expected 'binomial:M,N', 'butterworth:N', 'kim:1|2-1|3-1|3-2' or 'QMN'"),
-    ("Q2", "expected 'binomial:M,N'"), ("Q100", "expected 'binomial:M,N'"), ("kim", "expected"), ("", "q: got ''"),
-    ("binomial:2,2", "m: got 2, expected an integer > n = 2"),          # range: named as binomial_q names it
-    ("binomial:-1,0", "m: got -1, expected an integer >= 1"),
-    ("butterworth:0", "order: got 0, expected an integer >= 1"),
-    ("kim:4-1", "order: got '4-1', expected one of '1', '2-1', '3-1', '3-2'"),
-])
+@pytest.mark.parametrize(
+    "text,needle",
+    [
+        ("binomial:3", "q: got 'binomial:3', expected 'binomial:M,N' with integers M > N >= 0"),
+        ("binomial:a,b", "expected 'binomial:M,N' with integers"),
+        (
+            "butterworth:x",
+            "q: got 'butterworth:x', expected 'butterworth:N' with an integer N >= 1",
+        ),
+        ("butterworth:-2", "expected 'butterworth:N' with an integer N >= 1"),
+        (
+            "foo:1",
+            "q: got 'foo:1', expected 'binomial:M,N', 'butterworth:N', 'kim:1|2-1|3-1|3-2' or 'QMN'",
+        ),
+        ("Q2", "expected 'binomial:M,N'"),
+        ("Q100", "expected 'binomial:M,N'"),
+        ("kim", "expected"),
+        ("", "q: got ''"),
+        (
+            "binomial:2,2",
+            "m: got 2, expected an integer > n = 2",
+        ),  # range: named as binomial_q names it
+        ("binomial:-1,0", "m: got -1, expected an integer >= 1"),
+        ("butterworth:0", "order: got 0, expected an integer >= 1"),
+        ("kim:4-1", "order: got '4-1', expected one of '1', '2-1', '3-1', '3-2'"),
+    ],
+)
 def test_parse_q_spec_errors(text, needle):
     with pytest.raises(ParameterError) as err:
         parse_q_spec(text)
     assert needle in str(err.value)
-    with pytest.raises(ParameterError) as err2:                       # q_from_spec says the same
+    with pytest.raises(ParameterError) as err2:  # q_from_spec says the same
         qfilter.q_from_spec(text, 0.1, 2.3, 0.01)
     assert str(err2.value) == str(err.value)
 
@@ -59,8 +92,11 @@ def test_parse_q_spec_errors(text, needle):
 def test_parse_q_spec_families_and_name():
     classic = ("binomial", "butterworth")
     assert parse_q_spec("Q31", classic) == ("binomial", (3, 1))
-    with pytest.raises(ParameterError, match=r"^dob\.q: got 'kim:3-1', expected 'binomial:M,N', "
-                                             r"'butterworth:N' or 'QMN'$"):
+    with pytest.raises(
+        ParameterError,
+        match=r"^dob\.q: got 'kim:3-1', expected 'binomial:M,N', "
+        r"'butterworth:N' or 'QMN'$",
+    ):
         parse_q_spec("kim:3-1", classic, name="dob.q")
     with pytest.raises(ParameterError, match="expected 'butterworth:N'$"):
         parse_q_spec("Q31", ("butterworth",))
@@ -68,8 +104,20 @@ def test_parse_q_spec_families_and_name():
         parse_q_spec("Q31", ("chebyshev",))
 
 
-@pytest.mark.parametrize("text", ["Q20", "Q41", "binomial:5,3", "butterworth:1", "butterworth:6",
-                                  "kim:1", "kim:2-1", "kim:3-1", "kim:3-2"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "Q20",
+        "Q41",
+        "binomial:5,3",
+        "butterworth:1",
+        "butterworth:6",
+        "kim:1",
+        "kim:2-1",
+        "kim:3-1",
+        "kim:3-2",
+    ],
+)
 def test_a_spec_that_parses_builds_a_filter(text):
     qfilter.check_q(qfilter.q_from_spec(text, 0.05, 2.3, 0.01))
 

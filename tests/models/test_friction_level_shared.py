@@ -16,7 +16,7 @@ TAU = np.linspace(-40.0, 25.0, V.size)
 
 def documented_level(f, v, tau_s):
     """docs/engine.md, written out independently."""
-    return f.f_c + f.f_l * np.abs(tau_s) + (f.f_s - f.f_c) * np.exp(-(v / f.v_s) ** 2)
+    return f.f_c + f.f_l * np.abs(tau_s) + (f.f_s - f.f_c) * np.exp(-((v / f.v_s) ** 2))
 
 
 def test_python_level_is_the_core_level():
@@ -29,12 +29,20 @@ def test_python_level_is_the_core_level():
 
 @pytest.mark.parametrize("kind", ["none", "viscous", "coulomb", "stribeck", "lugre"])
 def test_steady_state_is_the_core_law(kind):
-    f = Friction(kind, f_v=0.5, f_c=12.0, f_s=14.0, v_s=0.05, f_l=0.05,
-                 sigma0=1e5 if kind == "lugre" else 0.0)
+    f = Friction(
+        kind,
+        f_v=0.5,
+        f_c=12.0,
+        f_s=14.0,
+        v_s=0.05,
+        f_l=0.05,
+        sigma0=1e5 if kind == "lugre" else 0.0,
+    )
     got = f.steady_state(V, TAU)
     g = documented_level(f, V, TAU)
-    want = {"none": 0.0 * V, "viscous": -f.f_v * V,
-            "lugre": -(g * np.sign(V) + f.f_v * V)}.get(kind, -(f.f_v * V + g * np.tanh(V / f.v_eps)))
+    want = {"none": 0.0 * V, "viscous": -f.f_v * V, "lugre": -(g * np.sign(V) + f.f_v * V)}.get(
+        kind, -(f.f_v * V + g * np.tanh(V / f.v_eps))
+    )
     np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
     assert isinstance(f.steady_state(V[7], TAU[7]), float)
     assert f.steady_state(V[7], TAU[7]) == got[7]
@@ -46,8 +54,18 @@ def test_plant_integrates_with_the_same_level():
     drive = _core.DriveParams()
     drive.B, drive.K, drive.D = 2.3, 2e4, 10.0
     sens = _core.SensorParams()
-    sim = _core.Simulator(_core.make_inertia_link(np.ones(1)), [drive], [FR.to_core()], [sens],
-                          1e-4, _core.Integrator.rk4, 1, 1e6, 0, 0)
+    sim = _core.Simulator(
+        _core.make_inertia_link(np.ones(1)),
+        [drive],
+        [FR.to_core()],
+        [sens],
+        1e-4,
+        _core.Integrator.rk4,
+        1,
+        1e6,
+        0,
+        0,
+    )
     z = 1e-4
     for v, tau_s in zip(V, TAU):
         if v == 0.0:

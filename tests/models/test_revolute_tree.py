@@ -35,8 +35,9 @@ def test_native_dynamics_equal_pinocchio_on_panda(panda):
         assert_close(native.inverse_dynamics(q, dq, ddq), pin.inverse_dynamics(q, dq, ddq), 1e-11)
         # and against the mass-matrix form  M ddq + C dq + g
         M, C, g = pin.mass_matrix(q), pin.coriolis_matrix(q, dq), pin.gravity(q)
-        np.testing.assert_allclose(native.inverse_dynamics(q, dq, ddq), M @ ddq + C @ dq + g,
-                                   rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(
+            native.inverse_dynamics(q, dq, ddq), M @ ddq + C @ dq + g, rtol=1e-10, atol=1e-10
+        )
 
 
 def test_native_and_pinocchio_runs_agree():
@@ -44,8 +45,15 @@ def test_native_and_pinocchio_runs_agree():
     runs = []
     for dyn in ("native", "pinocchio"):
         links = dataclasses.replace(UrdfRobot.panda(), dynamics=dyn)
-        runs.append(fj.simulate(FlexibleJointRobot(links, drives), [], 0.2, h=1e-4,
-                                q0=[0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.7]))
+        runs.append(
+            fj.simulate(
+                FlexibleJointRobot(links, drives),
+                [],
+                0.2,
+                h=1e-4,
+                q0=[0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.7],
+            )
+        )
     assert np.ptp(runs[0].q, axis=0).max() > 1e-3  # the unpowered arm sags and swings
     np.testing.assert_allclose(runs[0].q, runs[1].q, atol=1e-10)
 
@@ -113,12 +121,18 @@ LINK = """<link name="{n}"><inertial><origin xyz="{c}" rpy="0.2 0.1 -0.3"/><mass
 def test_branched_tree_with_mixed_axes_equals_pinocchio(tmp_path):
     """Two branches off one body, joint axes along x, y, z, -z and an unaligned axis,
     rotated joint origins and inertias: the tree must still equal Pinocchio."""
-    links = "\n".join(LINK.format(n=n, c=c, m=m, i=0.02 + 0.01 * k, j=0.03, k=0.025)
-                      for k, (n, c, m) in enumerate([("a", "0.01 0.02 0.1", 3.0),
-                                                     ("b", "0.05 0.1 0", 1.5),
-                                                     ("e", "0 0.1 0.02", 0.7),
-                                                     ("c", "0 -0.02 0.15", 1.2),
-                                                     ("d", "0.03 0 0.1", 0.9)]))
+    links = "\n".join(
+        LINK.format(n=n, c=c, m=m, i=0.02 + 0.01 * k, j=0.03, k=0.025)
+        for k, (n, c, m) in enumerate(
+            [
+                ("a", "0.01 0.02 0.1", 3.0),
+                ("b", "0.05 0.1 0", 1.5),
+                ("e", "0 0.1 0.02", 0.7),
+                ("c", "0 -0.02 0.15", 1.2),
+                ("d", "0.03 0 0.1", 0.9),
+            ]
+        )
+    )
     lim = '<limit lower="-3" upper="3" effort="100" velocity="10"/>'
     path = tmp_path / "branched.urdf"
     path.write_text(BRANCHED.format(links=links, lim=lim))
@@ -129,10 +143,12 @@ def test_branched_tree_with_mixed_axes_equals_pinocchio(tmp_path):
     for _ in range(50):
         q, dq, v = rng.uniform(-2, 2, 5), rng.uniform(-3, 3, 5), rng.uniform(-3, 3, 5)
         tau, a = rng.uniform(-10, 10, 5), rng.uniform(-10, 10, 5)
-        for got, want in ((native.forward_dynamics(q, dq, tau), pin.forward_dynamics(q, dq, tau)),
-                          (native.inverse_dynamics(q, dq, a), pin.inverse_dynamics(q, dq, a)),
-                          (native.computed_torque(q, dq, v, a), pin.computed_torque(q, dq, v, a)),
-                          (native.gravity(q), pin.gravity(q))):
+        for got, want in (
+            (native.forward_dynamics(q, dq, tau), pin.forward_dynamics(q, dq, tau)),
+            (native.inverse_dynamics(q, dq, a), pin.inverse_dynamics(q, dq, a)),
+            (native.computed_torque(q, dq, v, a), pin.computed_torque(q, dq, v, a)),
+            (native.gravity(q), pin.gravity(q)),
+        ):
             assert_close(got, want, 1e-10)
 
 
@@ -154,7 +170,9 @@ MASSLESS = """<?xml version="1.0"?>
 def test_joint_moving_no_mass_is_refused_by_name(tmp_path, dynamics):
     path = tmp_path / "massless.urdf"
     path.write_text(MASSLESS)
-    with pytest.raises(ParameterError, match=r"robot.joints: got 'j2', expected .*'j2' moves no mass"):
+    with pytest.raises(
+        ParameterError, match=r"robot.joints: got 'j2', expected .*'j2' moves no mass"
+    ):
         UrdfRobot(str(path), ("j1", "j2"), dynamics=dynamics).build()
     # the massive joint alone (j2 locked) is fine
     one = UrdfRobot(str(path), ("j1",), dynamics=dynamics).build()

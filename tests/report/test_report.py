@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -20,8 +19,12 @@ IDS = ["kim2014-testbed", "leejung-onewheel"]
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "results"
-    r = subprocess.run([FLEXJOINT, "reproduce", *IDS, "--out", str(out), "--json"],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [FLEXJOINT, "reproduce", *IDS, "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     return out, r
 
@@ -34,7 +37,8 @@ def test_json_claims(reproduced):
         assert {"scenario", "claim", "metric", "value", "criterion", "holds"} <= c.keys()
         assert c["scenario"] in IDS and isinstance(c["holds"], bool)
     assert json.loads((out / "claims.json").read_text()) == json.loads(r.stdout) or len(
-        json.loads((out / "claims.json").read_text())) == len(claims)
+        json.loads((out / "claims.json").read_text())
+    ) == len(claims)
 
 
 def test_run_directory_layout(reproduced):
@@ -54,7 +58,7 @@ def test_run_directory_layout(reproduced):
 def test_report_is_self_contained(reproduced):
     html = (reproduced[0] / "report.html").read_text()
     assert "<img" in html and "data:image/png;base64," in html
-    for bad in ("http://", "https://", "<link ", "src=\"//"):
+    for bad in ("http://", "https://", "<link ", 'src="//'):
         assert bad not in html, bad
     assert "does not hold" in html or "holds" in html
 
@@ -62,10 +66,23 @@ def test_report_is_self_contained(reproduced):
 @pytest.mark.skipif(not os.path.exists(CHROMIUM), reason="chromium not installed")
 def test_report_renders_in_headless_chromium(reproduced, tmp_path):
     page = reproduced[0] / "report.html"
-    r = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-                        "--enable-logging=stderr", "--v=0", f"--user-data-dir={tmp_path / 'prof'}",
-                        "--virtual-time-budget=5000", "--dump-dom", page.as_uri()],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-logging=stderr",
+            "--v=0",
+            f"--user-data-dir={tmp_path / 'prof'}",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     dom = r.stdout
     assert 'data-images-ok="true"' in dom, dom[:500]
     n = int(dom.split('data-images="')[1].split('"')[0])
@@ -76,21 +93,29 @@ def test_report_renders_in_headless_chromium(reproduced, tmp_path):
 
 def test_interrupted_reproduce_leaves_no_corrupt_directory(tmp_path):
     out = tmp_path / "results"
-    proc = subprocess.Popen([FLEXJOINT, "reproduce", "--out", str(out), "--jobs", "1"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [FLEXJOINT, "reproduce", "--out", str(out), "--jobs", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     # wait until the run has started writing into its temporary directory
     deadline = time.time() + 60
-    while time.time() < deadline and not any(p.name.startswith(".results.tmp-")
-                                             for p in tmp_path.iterdir()):
+    while time.time() < deadline and not any(
+        p.name.startswith(".results.tmp-") for p in tmp_path.iterdir()
+    ):
         time.sleep(0.05)
     time.sleep(0.5)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     assert proc.returncode != 0
     assert not out.exists()  # never half-written in place
-    r = subprocess.run([FLEXJOINT, "reproduce", "kim2014-planar", "--out", str(out)],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [FLEXJOINT, "reproduce", "kim2014-planar", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert (out / "report.html").is_file() and (out / "kim2014-planar" / "metrics.json").is_file()
     assert [p.name for p in tmp_path.iterdir()] == ["results"]  # stale temp dir cleaned

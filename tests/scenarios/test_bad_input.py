@@ -82,19 +82,33 @@ INERTIA = '[robot]\nkind = "inertia"\nJ = [1.0]'
 
 CASES = {
     # unknown keys
-    "unknown-top": (add('colour = "red"\n').replace('colour = "red"\n', "").replace(
-        'name = "bad"', 'name = "bad"\ncolour = "red"'), "colour"),
+    "unknown-top": (
+        add('colour = "red"\n')
+        .replace('colour = "red"\n', "")
+        .replace('name = "bad"', 'name = "bad"\ncolour = "red"'),
+        "colour",
+    ),
     "unknown-drive": (sub("K = 2e4", "K = 2e4\nstiff = 1.0"), "drive.stiff"),
-    "unknown-controller-key": (sub("Kd = 5.0", "Kd = 5.0\nKi = 1.0"), "variants.0.controllers.0.Ki"),
+    "unknown-controller-key": (
+        sub("Kd = 5.0", "Kd = 5.0\nKi = 1.0"),
+        "variants.0.controllers.0.Ki",
+    ),
     "unknown-friction-key": (sub("f_c = 1.0", "f_c = 1.0\nmu = 0.3"), "friction.mu"),
-    "unknown-signal-key": (sub("t_off = 0.5", "t_off = 0.5\nwidth = 2"), "signals.external_torque_link.0.width"),
+    "unknown-signal-key": (
+        sub("t_off = 0.5", "t_off = 0.5\nwidth = 2"),
+        "signals.external_torque_link.0.width",
+    ),
     "unknown-robot-key": (sub("J = [1.0]", "J = [1.0]\nmass = 3.0"), "robot.mass"),
     # wrong types
     "duration-string": (sub("duration = 1.0", 'duration = "long"'), "duration"),
     "J-string": (sub("J = [1.0]", 'J = "one"'), "robot.J"),
     "Kc-bool": (sub("Kc = 50.0", "Kc = true"), "variants.0.controllers.0.Kc"),
-    "variants-table": (sub("[[variants]]\nname = \"pd\"", "[variants]\nname = \"pd\"").replace(
-        "[[variants.controllers]]", "[[variants.controllers]]"), "variants"),
+    "variants-table": (
+        sub('[[variants]]\nname = "pd"', '[variants]\nname = "pd"').replace(
+            "[[variants.controllers]]", "[[variants.controllers]]"
+        ),
+        "variants",
+    ),
     "seed-float": (sub("h = 1e-4", "h = 1e-4\nseed = 1.5"), "seed"),
     "exact-velocity-string": (add('[sensors]\nexact_velocity = "yes"\n'), "sensors.exact_velocity"),
     "toml-syntax": (BASE + "this is = = not toml\n", "(syntax)"),
@@ -114,49 +128,99 @@ CASES = {
     "negative-friction": (sub("f_c = 1.0", "f_c = -1.0"), "friction.f_c"),
     "zero-sigma0-lugre": (sub("sigma0 = 1000.0", "sigma0 = 0.0"), "friction.sigma0"),
     "f_s-below-f_c": (sub("f_c = 1.0", "f_c = 1.0\nf_s = 0.5"), "friction.f_s"),
-    "negative-rate": (sub("rate_hz = 500.0", "rate_hz = -500.0"), "variants.0.controllers.0.rate_hz"),
+    "negative-rate": (
+        sub("rate_hz = 500.0", "rate_hz = -500.0"),
+        "variants.0.controllers.0.rate_hz",
+    ),
     "negative-gain": (sub("Kc = 50.0", "Kc = -50.0"), "variants.0.controllers.0.Kc"),
     "zero-tau": (add(DOB.replace("tau = 0.01", "tau = 0.0")), "variants.1.controllers.0.tau"),
     "nan-B": (sub("B = 2.3", "B = nan"), "drive.B"),
     # unknown names
     "unknown-robot": (sub('kind = "inertia"', 'kind = "scara"'), "robot.kind"),
-    "unknown-controller": (sub('kind = "motor_pd"', 'kind = "fuzzy"'), "variants.0.controllers.0.kind"),
+    "unknown-controller": (
+        sub('kind = "motor_pd"', 'kind = "fuzzy"'),
+        "variants.0.controllers.0.kind",
+    ),
     "unknown-friction": (sub('kind = "lugre"', 'kind = "dahl"'), "friction.kind"),
-    "unknown-dob-order": (add(DOB.replace("tau = 0.01", 'tau = 0.01\norder = "4-2"')), "variants.1.controllers.0.order"),
-    "unknown-metric-variant": (sub('series = "q - q_d"', 'series = "q - q_d"\nvariants = ["nope"]'), "metrics.0.variants"),
+    "unknown-dob-order": (
+        add(DOB.replace("tau = 0.01", 'tau = 0.01\norder = "4-2"')),
+        "variants.1.controllers.0.order",
+    ),
+    "unknown-metric-variant": (
+        sub('series = "q - q_d"', 'series = "q - q_d"\nvariants = ["nope"]'),
+        "metrics.0.variants",
+    ),
     "unknown-claim-metric": (sub('metric = "pd.err"', 'metric = "pd.error"'), "claims.0.metric"),
     "unknown-series": (sub('series = "q - q_d"', 'series = "q * 2"'), "metrics.0.series"),
     # inconsistent rates / sizes / times
-    "rate-not-multiple": (sub("rate_hz = 500.0", "rate_hz = 300.0"), "variants.0.controllers.0.rate_hz"),
-    "dob-inner-rate": (add(DOB.replace('kind = "motor_dob"', 'kind = "motor_dob"\nrate_hz = 1000.0')),
-                       "variants.1.controllers.0.rate_hz"),
-    "tau-below-period": (add(DOB.replace("tau = 0.01", "tau = 0.001")), "variants.1.controllers.0.tau"),
+    "rate-not-multiple": (
+        sub("rate_hz = 500.0", "rate_hz = 300.0"),
+        "variants.0.controllers.0.rate_hz",
+    ),
+    "dob-inner-rate": (
+        add(DOB.replace('kind = "motor_dob"', 'kind = "motor_dob"\nrate_hz = 1000.0')),
+        "variants.1.controllers.0.rate_hz",
+    ),
+    "tau-below-period": (
+        add(DOB.replace("tau = 0.01", "tau = 0.001")),
+        "variants.1.controllers.0.tau",
+    ),
     "drive-length": (sub("B = 2.3", "B = [2.3, 2.3]"), "drive.B"),
-    "pulse-off-before-on": (sub("t_off = 0.5", "t_off = 0.05"), "signals.external_torque_link.0.t_off"),
-    "window-outside": (sub('series = "q - q_d"', 'series = "q - q_d"\nwindow = [0.5, 5.0]'), "metrics.0.window"),
-    "signal-joint": (sub("t_off = 0.5", "t_off = 0.5\njoint = 3"), "signals.external_torque_link.0.joint"),
-    "duplicate-variant": (add(BASE[BASE.index("[[variants]]"):BASE.index("[[metrics]]")]), "variants.1.name"),
+    "pulse-off-before-on": (
+        sub("t_off = 0.5", "t_off = 0.05"),
+        "signals.external_torque_link.0.t_off",
+    ),
+    "window-outside": (
+        sub('series = "q - q_d"', 'series = "q - q_d"\nwindow = [0.5, 5.0]'),
+        "metrics.0.window",
+    ),
+    "signal-joint": (
+        sub("t_off = 0.5", "t_off = 0.5\njoint = 3"),
+        "signals.external_torque_link.0.joint",
+    ),
+    "duplicate-variant": (
+        add(BASE[BASE.index("[[variants]]") : BASE.index("[[metrics]]")]),
+        "variants.1.name",
+    ),
     # files
     # presets, initial deflection, outer-loop gains (in-process only, see SUBPROCESS)
     "preset-with-drive": (sub(INERTIA, PANDA), "drive"),
-    "preset-unknown": (sub(INERTIA, PANDA.replace("panda_fjr", "lwr4")).replace(
-        "[drive]\nB = 2.3\nK = 2e4\n", ""), "robot.preset"),
-    "preset-negative-damping": (sub(INERTIA, PANDA + "\ndamping_ratio = -0.1").replace(
-        "[drive]\nB = 2.3\nK = 2e4\n", ""), "robot.damping_ratio"),
-    "damping-without-preset": (sub(INERTIA, '[robot]\nkind = "panda"\ndamping_ratio = 0.1'),
-                               "robot.damping_ratio"),
+    "preset-unknown": (
+        sub(INERTIA, PANDA.replace("panda_fjr", "lwr4")).replace("[drive]\nB = 2.3\nK = 2e4\n", ""),
+        "robot.preset",
+    ),
+    "preset-negative-damping": (
+        sub(INERTIA, PANDA + "\ndamping_ratio = -0.1").replace("[drive]\nB = 2.3\nK = 2e4\n", ""),
+        "robot.damping_ratio",
+    ),
+    "damping-without-preset": (
+        sub(INERTIA, '[robot]\nkind = "panda"\ndamping_ratio = 0.1'),
+        "robot.damping_ratio",
+    ),
     "missing-drive-table": (sub("[drive]\nB = 2.3\nK = 2e4\n", ""), "drive"),
     "theta0-word": (sub("h = 1e-4", 'h = 1e-4\ntheta0 = "hot"'), "theta0"),
     "theta0-length": (sub("h = 1e-4", "h = 1e-4\ntheta0 = [0.0, 0.1]"), "theta0"),
     "Kq-word": (add(LETIEN + 'Kq = "fast"\n'), "variants.1.controllers.0.Kq"),
     "Kq-negative": (add(LETIEN + "Kq = -1.0\n"), "variants.1.controllers.0.Kq"),
-    "lugre-params-unknown": (add(LETIEN + 'lugre_scale = 0.7\nlugre_scale_params = ["mu"]\n'),
-                             "variants.1.controllers.0.lugre_scale_params"),
-    "lugre-params-without-scale": (add(LETIEN + 'lugre_scale_params = ["f_c"]\n'),
-                                   "variants.1.controllers.0.lugre_scale_params"),
-    "urdf-missing": (sub('[robot]\nkind = "inertia"\nJ = [1.0]', '[robot]\nkind = "urdf"\nurdf = "nowhere/robot.urdf"\njoints = ["j1"]'), "robot.urdf"),
-    "dynamics-unknown": (sub(INERTIA, PANDA + '\ndynamics = "fast"').replace(
-        "[drive]\nB = 2.3\nK = 2e4\n", ""), "robot.dynamics"),
+    "lugre-params-unknown": (
+        add(LETIEN + 'lugre_scale = 0.7\nlugre_scale_params = ["mu"]\n'),
+        "variants.1.controllers.0.lugre_scale_params",
+    ),
+    "lugre-params-without-scale": (
+        add(LETIEN + 'lugre_scale_params = ["f_c"]\n'),
+        "variants.1.controllers.0.lugre_scale_params",
+    ),
+    "urdf-missing": (
+        sub(
+            '[robot]\nkind = "inertia"\nJ = [1.0]',
+            '[robot]\nkind = "urdf"\nurdf = "nowhere/robot.urdf"\njoints = ["j1"]',
+        ),
+        "robot.urdf",
+    ),
+    "dynamics-unknown": (
+        sub(INERTIA, PANDA + '\ndynamics = "fast"').replace("[drive]\nB = 2.3\nK = 2e4\n", ""),
+        "robot.dynamics",
+    ),
 }
 
 
@@ -227,10 +291,20 @@ def test_bad_file_in_process(name, files, capsys):
 
 
 def test_missing_file_and_unknown_name(tmp_path):
-    r = subprocess.run([FLEXJOINT, "run", str(tmp_path / "nothere.toml")], capture_output=True,
-                       text=True, timeout=60)
-    assert r.returncode == 2 and "nothere.toml" in r.stderr and len(r.stderr.strip().splitlines()) == 1
-    r = subprocess.run([FLEXJOINT, "reproduce", "no-such-scenario", "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [FLEXJOINT, "run", str(tmp_path / "nothere.toml")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert (
+        r.returncode == 2 and "nothere.toml" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    )
+    r = subprocess.run(
+        [FLEXJOINT, "reproduce", "no-such-scenario", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2 and "no-such-scenario" in r.stderr
     assert not (tmp_path / "o").exists()

@@ -15,8 +15,7 @@ FLEXJOINT = os.path.join(os.path.dirname(sys.executable), "flexjoint")
 
 
 def _one_line(*args, cwd=None):
-    done = subprocess.run([FLEXJOINT, *args], capture_output=True, text=True, timeout=120,
-                          cwd=cwd)
+    done = subprocess.run([FLEXJOINT, *args], capture_output=True, text=True, timeout=120, cwd=cwd)
     err = done.stderr.strip()
     assert done.returncode == 2, (done.returncode, done.stderr)
     assert "Traceback" not in done.stderr and err and "\n" not in err, done.stderr
@@ -35,8 +34,9 @@ def test_reproduce_jobs_zero(tmp_path):
 
 
 def test_reproduce_duplicate_id(tmp_path):
-    err = _one_line("reproduce", "--out", str(tmp_path / "r"), "leejung-onewheel",
-                    "leejung-onewheel")
+    err = _one_line(
+        "reproduce", "--out", str(tmp_path / "r"), "leejung-onewheel", "leejung-onewheel"
+    )
     assert err.startswith("flexjoint reproduce: error: ids: got ['leejung-onewheel', "), err
     assert err.count("reproduce") == 1 and "expected each scenario once" in err, err
     assert not (tmp_path / "r").exists()
@@ -48,8 +48,7 @@ def test_sweep_out_is_a_file(tmp_path):
     err = _one_line("sweep", "kim2014-friction", "--out", str(f), "--quiet", "--no-figures")
     assert err.startswith("flexjoint sweep: error: ") and str(f) in err, err
     # a folder below a regular file: an OSError from mkdir, still one line
-    err = _one_line("sweep", "kim2014-friction", "--out", str(f / "sub"), "--quiet",
-                    "--no-figures")
+    err = _one_line("sweep", "kim2014-friction", "--out", str(f / "sub"), "--quiet", "--no-figures")
     assert err.startswith("flexjoint sweep: error: ") and str(f) in err, err
     assert f.read_text() == "x"
 
@@ -106,15 +105,27 @@ value = -1.0
     p = tmp_path / "strict.toml"
     src = Path(__file__).parents[2] / "src/flexjoint/scenarios/data/leejung-onewheel.toml"
     p.write_text(src.read_text() + claim)
-    ok = subprocess.run([FLEXJOINT, "run", "leejung-onewheel", "--strict", "--out",
-                         str(tmp_path / "a")], capture_output=True, text=True, timeout=300)
+    ok = subprocess.run(
+        [FLEXJOINT, "run", "leejung-onewheel", "--strict", "--out", str(tmp_path / "a")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     holds = all(c["holds"] for c in run(base, keep_results=False).claims)
     assert ok.returncode == (0 if holds else 1), ok.stderr
-    bad = subprocess.run([FLEXJOINT, "run", str(p), "--strict", "--out", str(tmp_path / "b")],
-                         capture_output=True, text=True, timeout=300)
+    bad = subprocess.run(
+        [FLEXJOINT, "run", str(p), "--strict", "--out", str(tmp_path / "b")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert bad.returncode == 1, (bad.returncode, bad.stderr)
     assert "--strict" in bad.stderr and "impossible" in bad.stderr, bad.stderr
     assert (tmp_path / "b").is_dir()  # the run directory is still written
-    lax = subprocess.run([FLEXJOINT, "run", str(p), "--out", str(tmp_path / "c")],
-                         capture_output=True, text=True, timeout=300)
+    lax = subprocess.run(
+        [FLEXJOINT, "run", str(p), "--out", str(tmp_path / "c")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert lax.returncode == 0, lax.stderr

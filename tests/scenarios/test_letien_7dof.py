@@ -46,8 +46,7 @@ def test_outer_gains_auto_and_coarse_lugre(sc):
     specs = build.controllers(sc, var)
     outer = specs[0]
     # docs/controllers-letien.md: K_q = (2.72, 2.88, 4.31, 4.99, 0.257, 0.299, 0.085)
-    np.testing.assert_allclose(outer.Kq, (2.72, 2.88, 4.31, 4.99, 0.257, 0.299, 0.085),
-                               rtol=0.01)
+    np.testing.assert_allclose(outer.Kq, (2.72, 2.88, 4.31, 4.99, 0.257, 0.299, 0.085), rtol=0.01)
     np.testing.assert_allclose(outer.Lambda, 5.0)
     fm = specs[1].friction.friction
     for f, true in zip(fm, build.robot(sc).friction):
@@ -66,13 +65,17 @@ def test_no_saturation_and_reported_accuracy(sc, shipped_runs):
     assert m["c1-pid.joint_rms"] == pytest.approx(4.7e-4, rel=0.05)
     assert m["c4-cascade-int.joint_rms"] == pytest.approx(1.0e-4, rel=0.05)
     assert m["c5-observer.joint_rms"] == pytest.approx(3.0e-5, rel=0.05)
-    assert 0 < m["c5-observer.cart_rms"] < m["c4-cascade-int.cart_rms"] < m["c1-pid.cart_rms"] < 1e-3
+    assert (
+        0 < m["c5-observer.cart_rms"] < m["c4-cascade-int.cart_rms"] < m["c1-pid.cart_rms"] < 1e-3
+    )
 
 
 def test_preset_options_and_friction_table_override(sc):
     from flexjoint.models import Friction
 
-    damped = build.robot(sc.with_overrides({"robot.damping_ratio": 0.05, "robot.torque_limits": False}))
+    damped = build.robot(
+        sc.with_overrides({"robot.damping_ratio": 0.05, "robot.torque_limits": False})
+    )
     assert all(d.D > 0 and d.tau_max == float("inf") for d in damped.drives)
     assert [d.K for d in damped.drives] == list(presets.PANDA_K)
     # an explicit [friction] table replaces the preset's friction; the drives stay

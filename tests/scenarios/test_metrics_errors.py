@@ -6,8 +6,8 @@ import subprocess
 
 import numpy as np
 import pytest
-
 from conftest import FLEXJOINT
+
 from flexjoint.scenarios import load, run
 from flexjoint.scenarios.loader import ScenarioError, data_dir
 from flexjoint.scenarios.metrics import _detrended, compute_all, series
@@ -84,8 +84,12 @@ def test_wrong_ee_frame_through_the_cli(tmp_path):
     text = (data_dir() / "letien-7dof.toml").read_text()
     assert 'ee_frame = "panda_hand"' in text
     p = _write(tmp_path, text.replace('ee_frame = "panda_hand"', 'ee_frame = "panda_hnad"'))
-    r = subprocess.run([FLEXJOINT, "run", str(p), "--out", str(tmp_path / "out")],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [FLEXJOINT, "run", str(p), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert str(p) in lines[0] and "robot.ee_frame" in lines[0] and "Traceback" not in r.stderr
@@ -104,12 +108,18 @@ def test_effort_noise_reads_an_explicit_q(tmp_path):
     assert math.isnan(out.metrics["pd.est"])
 
 
-@pytest.mark.parametrize("old,new,field", [
-    ('series = "theta_n - theta"', 'series = "theta_nn - theta"', "metrics.2.series"),
-    ('series = "theta_n - theta"', 'series = "theta_n - thetaa"', "metrics.2.series"),
-    ('kind = "rms"\nseries = "theta_n - theta"',
-     'kind = "stiffness"\nseries = "q"\nload = "tau_ext_lnk"', "metrics.2.load"),
-])
+@pytest.mark.parametrize(
+    "old,new,field",
+    [
+        ('series = "theta_n - theta"', 'series = "theta_nn - theta"', "metrics.2.series"),
+        ('series = "theta_n - theta"', 'series = "theta_n - thetaa"', "metrics.2.series"),
+        (
+            'kind = "rms"\nseries = "theta_n - theta"',
+            'kind = "stiffness"\nseries = "q"\nload = "tau_ext_lnk"',
+            "metrics.2.load",
+        ),
+    ],
+)
 def test_typo_in_a_series_is_a_scenario_error(tmp_path, old, new, field):
     assert old in BASE
     p = _write(tmp_path, BASE.replace(old, new, 1))
@@ -133,8 +143,12 @@ def test_typo_in_a_series_after_validation_is_not_nan(tmp_path):
 
 def test_typo_in_a_series_through_the_cli(tmp_path):
     p = _write(tmp_path, BASE.replace('"theta_n - theta"', '"theta_nn - theta"'))
-    r = subprocess.run([FLEXJOINT, "run", str(p), "--out", str(tmp_path / "out")],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [FLEXJOINT, "run", str(p), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert "metrics.2.series" in lines[0] and "theta_nn" in lines[0]

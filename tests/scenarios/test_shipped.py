@@ -9,13 +9,23 @@ import pytest
 from flexjoint.scenarios import list_scenarios, load, run
 
 NAMES = [n for n, _ in list_scenarios()]
-SHIPPED = {"kim2014-testbed", "kim2014-feedback", "kim2014-planar", "leejung-onewheel",
-           "letien-step", "letien-ptp", "letien-7dof"}
+SHIPPED = {
+    "kim2014-testbed",
+    "kim2014-feedback",
+    "kim2014-planar",
+    "leejung-onewheel",
+    "letien-step",
+    "letien-ptp",
+    "letien-7dof",
+}
 
 # Claims that do not hold in the model's physics, with the reason in the scenario file
 # (claim note) and docs/reproduction.md.
-DOES_NOT_HOLD = {("leejung-onewheel", "pd-destabilised"), ("letien-step", "c2-best-transient"),
-                 ("letien-7dof", "c4-less-oscillation")}
+DOES_NOT_HOLD = {
+    ("leejung-onewheel", "pd-destabilised"),
+    ("letien-step", "c2-best-transient"),
+    ("letien-7dof", "c4-less-oscillation"),
+}
 
 
 def test_all_seven_shipped():
@@ -30,7 +40,9 @@ def test_runs_with_finite_values(name, shipped_runs):
     for v, res in r.results.items():
         for key in ("q", "theta", "tau_s", "u"):
             assert np.all(np.isfinite(getattr(res, key))), (v, key)
-        assert res.t[-1] == pytest.approx(r.scenario.model.duration, abs=2 * r.scenario.model.h * r.scenario.model.log_every)
+        assert res.t[-1] == pytest.approx(
+            r.scenario.model.duration, abs=2 * r.scenario.model.h * r.scenario.model.log_every
+        )
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -80,8 +92,9 @@ def test_variant_subset_and_claim_subset():
 
 def test_overrides_change_physics():
     sc = load("kim2014-testbed")
-    sc2 = sc.with_overrides({"friction.f_c": 6.0, "friction.f_s": 7.0,
-                             "variants.dob.controllers.0.tau": 0.02})
+    sc2 = sc.with_overrides(
+        {"friction.f_c": 6.0, "friction.f_s": 7.0, "variants.dob.controllers.0.tau": 0.02}
+    )
     assert sc2.model.friction.f_c == 6.0 and sc.model.friction.f_c == 12.0
     from flexjoint.scenarios import build
 
@@ -105,10 +118,12 @@ def test_override_errors_name_the_field():
 
 
 def test_cartesian_metric_uses_forward_kinematics():
-    from flexjoint.scenarios.kinematics import _FK
     from flexjoint.models.robots import panda_urdf_path
+    from flexjoint.scenarios.kinematics import _FK
 
-    fk = _FK.get(str(panda_urdf_path()), tuple(f"panda_joint{i}" for i in range(1, 8)), "panda_hand")
+    fk = _FK.get(
+        str(panda_urdf_path()), tuple(f"panda_joint{i}" for i in range(1, 8)), "panda_hand"
+    )
     p0 = fk.positions(np.zeros((1, 7)))[0]
     # at q = 0 the Panda's hand is straight above the base: x ~ 0.088 m, z ~ 0.93 m
     assert p0[0] == pytest.approx(0.088, abs=0.01) and p0[2] > 0.8

@@ -19,9 +19,8 @@ from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
 from flexjoint.scenarios import ScenarioError
 from flexjoint.scenarios.loader import _validate
 from flexjoint.sim import simulate
-from flexjoint.sim.blocks import BLOCK_KINDS, OBJECT, from_table, period_steps, table_keys
+from flexjoint.sim.blocks import BLOCK_KINDS, OBJECT, MotorPD, from_table, period_steps, table_keys
 from flexjoint.sim.controllers import ClassicDOB, MotorDOB
-from flexjoint.sim.blocks import MotorPD
 
 PD = {"kind": "motor_pd", "Kc": 50.0, "Kd": 5.0, "rate_hz": 500.0}
 #: a valid table of every kind (1-joint inertia robot, h = 1e-4 s)
@@ -31,8 +30,13 @@ VALID = {
     "gravity_comp_pd": {"kind": "gravity_comp_pd", "Kc": 50.0, "Kd": 5.0},
     "inertia_reshaping": {"kind": "inertia_reshaping", "inner": dict(PD), "B_theta": 0.5},
     "motor_dob": {"kind": "motor_dob", "inner": dict(PD), "Bn": 2.3, "tau": 0.01},
-    "classic_dob": {"kind": "classic_dob", "outer": dict(PD, rate_hz=100.0), "Q": "Q31",
-                    "tau": 0.2, "Pn": {"num": [0.095], "den": [1.0, 0.0, -5.57]}},
+    "classic_dob": {
+        "kind": "classic_dob",
+        "outer": dict(PD, rate_hz=100.0),
+        "Q": "Q31",
+        "tau": 0.2,
+        "Pn": {"num": [0.095], "den": [1.0, 0.0, -5.57]},
+    },
     "cascade_outer": {"kind": "cascade_outer", "rate_hz": 1000.0},
     "cascade_inner": {"kind": "cascade_inner", "rate_hz": 2000.0, "KI": 10.0},
     "state_feedback": {"kind": "state_feedback", "rate_hz": 2000.0},
@@ -48,7 +52,8 @@ def _bad_values(cls, key):
     if tp is bool:
         return ["yes", 1]
     if typing.get_origin(tp) is typing.Literal or any(
-            typing.get_origin(a) is typing.Literal for a in typing.get_args(tp)):
+        typing.get_origin(a) is typing.Literal for a in typing.get_args(tp)
+    ):
         return ["nonsense", 3]
     if key in getattr(cls, "nested_fields", ()):
         return ["a block", 5.0]
@@ -63,14 +68,24 @@ def _bad_values(cls, key):
     return [-1.0, "abc", True, math.nan]
 
 
-CASES = [(kind, key, bad) for kind, cls in sorted(BLOCK_KINDS.items())
-         for key in table_keys(cls) for bad in _bad_values(cls, key)]
+CASES = [
+    (kind, key, bad)
+    for kind, cls in sorted(BLOCK_KINDS.items())
+    for key in table_keys(cls)
+    for bad in _bad_values(cls, key)
+]
 
 
 def _scenario(table):
-    return {"name": "eq", "title": "t", "duration": 0.5, "h": 1e-4,
-            "robot": {"kind": "inertia", "J": [1.0]}, "drive": {"B": 2.3, "K": 2e4},
-            "variants": [{"name": "v", "controllers": [table]}]}
+    return {
+        "name": "eq",
+        "title": "t",
+        "duration": 0.5,
+        "h": 1e-4,
+        "robot": {"kind": "inertia", "J": [1.0]},
+        "drive": {"B": 2.3, "K": 2e4},
+        "variants": [{"name": "v", "controllers": [table]}],
+    }
 
 
 def _python(table):
@@ -120,7 +135,8 @@ def test_same_inputs_same_errors(kind, key, bad):
         # accepted by Python: the scenario accepts it too, or refuses it only for the
         # robot it runs on (per-joint sizes, the physics step) -- never for its type
         assert toml_err is None or not toml_err.field.startswith(
-            f"variants.0.controllers.0.{key}"), toml_err
+            f"variants.0.controllers.0.{key}"
+        ), toml_err
         return
     assert toml_err is not None, f"Python refused {py_err}, the scenario accepted it"
     leaf = py_err.name.split(".", 1)[1] if "." in py_err.name else py_err.name
@@ -151,8 +167,12 @@ def test_tau_above_the_period_is_the_python_apis_rule_too():
     with pytest.raises(ParameterError, match=r"motor_dob\.tau: .*sampling period 0\.002 s"):
         MotorDOB(inner=MotorPD(rate_hz=500.0), Bn=2.3, tau=0.001)
     with pytest.raises(ParameterError, match=r"classic_dob\.tau: .*sampling period 0\.01 s"):
-        ClassicDOB(outer=MotorPD(rate_hz=100.0), Q="Q31", tau=0.005,
-                   Pn=control.tf([0.095], [1.0, 0.0, -5.57]))
+        ClassicDOB(
+            outer=MotorPD(rate_hz=100.0),
+            Q="Q31",
+            tau=0.005,
+            Pn=control.tf([0.095], [1.0, 0.0, -5.57]),
+        )
 
 
 def test_constants_have_one_owner():

@@ -13,6 +13,8 @@ def analytic_runner(scenario, overrides):
     if a > 1.8:
         raise ValueError(f"a: got {a}, expected <= 1.8")
     diverged = {"v": {"t": 1.5, "state": "q[0] = nan"}} if b > 0.9 else {}
-    return {"metrics": {"v.prod": a * b, "v.sum": a + b},
-            "claims": [{"scenario": scenario, "claim": "positive", "holds": a * b > 0}],
-            "diverged": diverged}
+    return {
+        "metrics": {"v.prod": a * b, "v.sum": a + b},
+        "claims": [{"scenario": scenario, "claim": "positive", "holds": a * b > 0}],
+        "diverged": diverged,
+    }

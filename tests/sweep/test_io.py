@@ -15,6 +15,7 @@ def _writer(text):
     def write(tmp):
         with open(tmp, "w") as fh:
             fh.write(text)
+
     return write
 
 
@@ -95,6 +96,7 @@ def test_concurrent_threads_do_not_collide(tmp_path):
             with open(tmp, "w") as fh:
                 barrier.wait(timeout=5)  # all four temp files exist at the same time
                 fh.write(str(k) * 1000)
+
         try:
             atomic_write(target, write)
         except BaseException as e:  # pragma: no cover - reported below
@@ -115,8 +117,21 @@ def _result():
     n = 5
     t = np.linspace(0.0, 0.04, n)
     z = np.zeros((n, 1))
-    return SimulationResult(t=t, q=z, dq=z, theta=z, dtheta=z, z=z, tau_s=z, tau_f=z, u=z,
-                            tau_ext_link=z, tau_ext_motor=z, q_d=z, signals={})
+    return SimulationResult(
+        t=t,
+        q=z,
+        dq=z,
+        theta=z,
+        dtheta=z,
+        z=z,
+        tau_s=z,
+        tau_f=z,
+        u=z,
+        tau_ext_link=z,
+        tau_ext_motor=z,
+        q_d=z,
+        signals={},
+    )
 
 
 def test_to_parquet_on_unwritable_target_leaves_no_temp(tmp_path):
@@ -137,13 +152,23 @@ def test_store_cleans_table_temporaries(tmp_path):
     from flexjoint.sweep import load_sweep
     from flexjoint.sweep.store import RunStore
 
-    spec = load_sweep({"name": "io", "scenario": "unused", "runs": 2, "seed": 1,
-                       "vary": [{"field": "a", "grid": [1.0, 2.0]}]})
+    spec = load_sweep(
+        {
+            "name": "io",
+            "scenario": "unused",
+            "runs": 2,
+            "seed": 1,
+            "vary": [{"field": "a", "grid": [1.0, 2.0]}],
+        }
+    )
     st = RunStore(tmp_path / "o", spec)
     st.open()
     out = tmp_path / "o"
-    stale = [".results.parquet.4242.0a1b2c.tmp", "results.parquet.4242.tmp",
-             ".sweep.json.77.ff00.tmp"]
+    stale = [
+        ".results.parquet.4242.0a1b2c.tmp",
+        "results.parquet.4242.tmp",
+        ".sweep.json.77.ff00.tmp",
+    ]
     for n in stale:
         (out / n).write_text("x")
     (out / "runs" / ".r00000001.json.12.ab.tmp").write_text("{")

@@ -9,14 +9,17 @@ import os
 import numpy as np
 import pandas as pd
 import pytest
+from sweep_fakes import analytic_runner
 
 from flexjoint.sweep import SweepError, draw, list_sweeps, load_sweep, run_sweep
 from flexjoint.sweep.sampler import grid_cell
 from flexjoint.sweep.store import RunStore
-from sweep_fakes import analytic_runner
 
 BASE = {
-    "name": "fake", "scenario": "unused", "runs": 24, "seed": 7,
+    "name": "fake",
+    "scenario": "unused",
+    "runs": 24,
+    "seed": 7,
     "vary": [
         {"field": "a", "grid": [0.5, 1.0, 2.0]},
         {"field": "b", "dist": "uniform", "low": -1.0, "high": 1.0},
@@ -31,17 +34,35 @@ def spec(**kw):
 
 
 # --- schema ----------------------------------------------------------------------------
-@pytest.mark.parametrize("vary, words", [
-    ({"field": "b", "dist": "uniform", "low": 1.0, "high": 0.5}, "low: got 1.0, expected a value below high"),
-    ({"field": "b", "dist": "normal", "mean": 0.0, "std": -1.0}, "std: got -1.0, expected a positive number"),
-    ({"field": "b", "dist": "loguniform", "low": 0.0, "high": 2.0}, "low: got 0.0, expected a positive number"),
-    ({"field": "b", "dist": "uniform", "low": 0.0}, "high: got None"),
-    ({"field": "b", "dist": "gamma", "low": 0.0, "high": 1.0}, "dist"),
-    ({"field": "b", "grid": [1.0], "dist": "uniform", "low": 0, "high": 1}, "exactly one of grid"),
-    ({"field": "b", "grid": []}, "at least one value"),
-    ({"field": "b", "dist": "uniform", "low": 0, "high": 1, "sigma": 2}, "no such key"),
-    ({"field": "b", "dist": "normal", "mean": 0.0, "std": 1.0, "low": 9.0, "high": 10.0}, "truncation"),
-])
+@pytest.mark.parametrize(
+    "vary, words",
+    [
+        (
+            {"field": "b", "dist": "uniform", "low": 1.0, "high": 0.5},
+            "low: got 1.0, expected a value below high",
+        ),
+        (
+            {"field": "b", "dist": "normal", "mean": 0.0, "std": -1.0},
+            "std: got -1.0, expected a positive number",
+        ),
+        (
+            {"field": "b", "dist": "loguniform", "low": 0.0, "high": 2.0},
+            "low: got 0.0, expected a positive number",
+        ),
+        ({"field": "b", "dist": "uniform", "low": 0.0}, "high: got None"),
+        ({"field": "b", "dist": "gamma", "low": 0.0, "high": 1.0}, "dist"),
+        (
+            {"field": "b", "grid": [1.0], "dist": "uniform", "low": 0, "high": 1},
+            "exactly one of grid",
+        ),
+        ({"field": "b", "grid": []}, "at least one value"),
+        ({"field": "b", "dist": "uniform", "low": 0, "high": 1, "sigma": 2}, "no such key"),
+        (
+            {"field": "b", "dist": "normal", "mean": 0.0, "std": 1.0, "low": 9.0, "high": 10.0},
+            "truncation",
+        ),
+    ],
+)
 def test_invalid_distributions_are_one_line_errors(vary, words):
     with pytest.raises(SweepError) as e:
         spec(vary=[vary])
@@ -59,13 +80,17 @@ def test_other_schema_errors():
     with pytest.raises(SweepError, match="maps.0.x"):
         spec(maps=[{"x": "zz", "y": "b", "color": "positive"}])
     # a grid-only sweep needs no run count: one run per grid point
-    s = spec(runs=None, vary=[{"field": "a", "grid": [1, 2]}, {"field": "c", "grid": ["x", "y", "z"]}])
+    s = spec(
+        runs=None, vary=[{"field": "a", "grid": [1, 2]}, {"field": "c", "grid": ["x", "y", "z"]}]
+    )
     assert s.runs == 6 and s.n_cells == 6
 
 
 def test_file_errors_name_the_file(tmp_path):
     p = tmp_path / "bad.toml"
-    p.write_text('scenario = "x"\nruns = 3\n[[vary]]\nfield = "b"\ndist = "loguniform"\nlow = -1.0\nhigh = 2.0\n')
+    p.write_text(
+        'scenario = "x"\nruns = 3\n[[vary]]\nfield = "b"\ndist = "loguniform"\nlow = -1.0\nhigh = 2.0\n'
+    )
     with pytest.raises(SweepError, match=r"^bad.toml: vary.0 \(b\).low: got -1.0"):
         load_sweep(str(p))
     with pytest.raises(SweepError, match="shipped sweep name"):
@@ -97,16 +122,26 @@ def test_draws_reproducible_from_seed_and_index_alone():
 
 
 def test_grid_cycles_and_distributions_in_range():
-    s = spec(runs=300, vary=[
-        {"field": "a", "grid": [1, 2]}, {"field": "c", "grid": [10, 20, 30]},
-        {"field": "u", "dist": "loguniform", "low": 0.1, "high": 10.0},
-        {"field": "n", "dist": "normal", "mean": 1.0, "std": 0.5, "low": 0.5},
-        {"field": "r", "dist": "uniform", "low": -0.5, "high": 1.0, "mode": "relative"},
-        {"field": "k", "dist": "uniform", "low": 0.7, "high": 1.3, "mode": "scale"},
-    ])
+    s = spec(
+        runs=300,
+        vary=[
+            {"field": "a", "grid": [1, 2]},
+            {"field": "c", "grid": [10, 20, 30]},
+            {"field": "u", "dist": "loguniform", "low": 0.1, "high": 10.0},
+            {"field": "n", "dist": "normal", "mean": 1.0, "std": 0.5, "low": 0.5},
+            {"field": "r", "dist": "uniform", "low": -0.5, "high": 1.0, "mode": "relative"},
+            {"field": "k", "dist": "uniform", "low": 0.7, "high": 1.3, "mode": "scale"},
+        ],
+    )
     cells = [grid_cell(s, i)[1] for i in range(6)]
-    assert cells == [{"a": 1, "c": 10}, {"a": 1, "c": 20}, {"a": 1, "c": 30},
-                     {"a": 2, "c": 10}, {"a": 2, "c": 20}, {"a": 2, "c": 30}]
+    assert cells == [
+        {"a": 1, "c": 10},
+        {"a": 1, "c": 20},
+        {"a": 1, "c": 30},
+        {"a": 2, "c": 10},
+        {"a": 2, "c": 20},
+        {"a": 2, "c": 30},
+    ]
     nominal = {"r": 4.0, "k": 2.0}.__getitem__
     ds = [draw(s, i, nominal) for i in range(300)]
     u = np.array([d.values["u"] for d in ds])
@@ -149,14 +184,25 @@ def test_local_sweep_records_every_status_and_resumes(tmp_path):
     r2 = run_sweep(s, out, runner=analytic_runner, workers=2, progress=False, figures=False)
     assert (r2.computed, r2.resumed, r2.runs) == (5, 19, 24)
     assert not [f for f in os.listdir(out / "runs") if f.endswith(".tmp")]
-    pd.testing.assert_frame_equal(r2.frame().drop(columns=["elapsed_s", "worker"]),
-                                  df.drop(columns=["elapsed_s", "worker"]))
+    pd.testing.assert_frame_equal(
+        r2.frame().drop(columns=["elapsed_s", "worker"]), df.drop(columns=["elapsed_s", "worker"])
+    )
     # extend the same sweep to more runs: only the new ones run
-    r3 = run_sweep(s, out, runs=30, runner=analytic_runner, workers=1, progress=False, figures=False)
+    r3 = run_sweep(
+        s, out, runs=30, runner=analytic_runner, workers=1, progress=False, figures=False
+    )
     assert (r3.computed, r3.runs) == (6, 30)
     # failed runs count as finished, unless asked to retry them
-    r4 = run_sweep(s, out, runs=30, runner=analytic_runner, workers=1, progress=False,
-                   figures=False, retry_failed=True)
+    r4 = run_sweep(
+        s,
+        out,
+        runs=30,
+        runner=analytic_runner,
+        workers=1,
+        progress=False,
+        figures=False,
+        retry_failed=True,
+    )
     assert (r4.computed, r4.runs, r4.failed) == (10, 30, 10)
     # a different sweep is refused in the same folder
     with pytest.raises(SweepError, match="different sweep|holds results"):
@@ -178,8 +224,15 @@ def test_local_pool_retries_runs_of_a_dead_worker(tmp_path):
             killed.append(pid)
             os.kill(pid, signal.SIGKILL)
 
-    r = run_sweep(s, tmp_path / "o", runner=analytic_runner, workers=2, progress=False,
-                  figures=False, on_record=kill_one)
+    r = run_sweep(
+        s,
+        tmp_path / "o",
+        runner=analytic_runner,
+        workers=2,
+        progress=False,
+        figures=False,
+        on_record=kill_one,
+    )
     df = r.frame()
     assert killed and list(df["index"]) == list(range(12))
     assert (df["attempts"] > 1).any()  # the runs in flight were retried
@@ -210,13 +263,16 @@ class _SyncPool:
         from concurrent.futures.process import BrokenProcessPool
 
         if self.broken:
-            raise BrokenProcessPool("A child process terminated abruptly, the process pool "
-                                    "is not usable anymore")
+            raise BrokenProcessPool(
+                "A child process terminated abruptly, the process pool is not usable anymore"
+            )
         f = Future()
         if self.will_break and task.index == self.victim:
             self.broken = self._broken = True
             if not self.orphan:
-                f.set_exception(BrokenProcessPool("terminated abruptly while the future was running"))
+                f.set_exception(
+                    BrokenProcessPool("terminated abruptly while the future was running")
+                )
         else:
             f.set_result(fn(task))
         return f
@@ -228,8 +284,17 @@ class _SyncPool:
 def _tasks(n, attempt=1):
     from flexjoint.sweep.execute import RunTask
 
-    return [RunTask(index=i, cell=0, scenario="unused", overrides={"a": 1.0, "b": 0.5},
-                    runner=analytic_runner, attempt=attempt) for i in range(n)]
+    return [
+        RunTask(
+            index=i,
+            cell=0,
+            scenario="unused",
+            overrides={"a": 1.0, "b": 0.5},
+            runner=analytic_runner,
+            attempt=attempt,
+        )
+        for i in range(n)
+    ]
 
 
 def test_local_pool_broken_at_submit_is_retried_on_a_fresh_pool(monkeypatch):
@@ -307,8 +372,9 @@ def test_local_pool_worker_dies_just_before_a_submit(tmp_path, monkeypatch):
 
     monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", KillBeforeSubmit)
     s = spec(runs=12, overrides={"delay": 0.2})
-    r = run_sweep(s, tmp_path / "o", runner=analytic_runner, workers=2, progress=False,
-                  figures=False)
+    r = run_sweep(
+        s, tmp_path / "o", runner=analytic_runner, workers=2, progress=False, figures=False
+    )
     df = r.frame().set_index("index")
     assert killed and list(df.index) == list(range(12)) and r.computed == 12
     assert (df.loc[[0, 1, 2, 3], "attempts"] > 1).any()  # the runs in flight were retried

@@ -76,8 +76,9 @@ def reference(sweep_file, tmp_path_factory):
 def cluster(reference):  # after the local reference: keeps that process single-threaded
     from distributed import LocalCluster
 
-    c = LocalCluster(n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1",
-                     dashboard_address=None)
+    c = LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    )
     yield c
     c.close()
 
@@ -99,7 +100,9 @@ def test_local_sweep_table_and_figures(reference, sweep_file):
     ok = df[df.status == "ok"]
     assert ok["metric:dob.realised_stiffness"].between(45, 55).all()
     # varied parameters as applied: f_s moves with f_c, B within +-30 %
-    assert (df["param:friction.f_s"] / df["param:friction.f_c"]).sub(14.0 / 12.0).abs().max() < 1e-12
+    assert (df["param:friction.f_s"] / df["param:friction.f_c"]).sub(
+        14.0 / 12.0
+    ).abs().max() < 1e-12
     assert df["draw:friction.f_c"].between(-0.5, 1.0).all()
     assert df["param:drive.B"].between(2.3 * 0.7, 2.3 * 1.3).all()
     claims = [c for c in df.columns if c.startswith("claim:")]
@@ -111,13 +114,20 @@ def test_local_sweep_table_and_figures(reference, sweep_file):
     row = df.loc[df["index"] == 7].iloc[0]
     assert rec["status"] == row["status"]
     assert rec["metrics"]["dob.realised_stiffness"] == pytest.approx(
-        row["metric:dob.realised_stiffness"], rel=1e-12, nan_ok=True)
+        row["metric:dob.realised_stiffness"], rel=1e-12, nan_ok=True
+    )
 
 
 def test_same_table_on_dask(reference, cluster, sweep_file, tmp_path):
     _, ref = reference
-    res = run_sweep(sweep_file, tmp_path / "dask", engine="dask",
-                    scheduler=cluster.scheduler_address, progress=False, figures=False)
+    res = run_sweep(
+        sweep_file,
+        tmp_path / "dask",
+        engine="dask",
+        scheduler=cluster.scheduler_address,
+        progress=False,
+        figures=False,
+    )
     assert res.computed == RUNS
     pd.testing.assert_frame_equal(stable(res.frame()), stable(ref))
 
@@ -136,12 +146,20 @@ def test_dask_worker_killed_mid_sweep(reference, cluster, sweep_file, tmp_path):
             os.kill(pid, signal.SIGKILL)
             killed.append(pid)
 
-    res = run_sweep(sweep_file, tmp_path / "dask-kill", engine="dask",
-                    scheduler=cluster.scheduler_address, progress=False, figures=False,
-                    on_record=kill)
+    res = run_sweep(
+        sweep_file,
+        tmp_path / "dask-kill",
+        engine="dask",
+        scheduler=cluster.scheduler_address,
+        progress=False,
+        figures=False,
+        on_record=kill,
+    )
     assert killed and not _gone(killed)
     df = res.frame()
-    assert sorted(os.listdir(tmp_path / "dask-kill" / "runs")) == [f"r{i:08d}.json" for i in range(RUNS)]
+    assert sorted(os.listdir(tmp_path / "dask-kill" / "runs")) == [
+        f"r{i:08d}.json" for i in range(RUNS)
+    ]
     assert list(df["index"]) == list(range(RUNS))  # every run exactly once
     pd.testing.assert_frame_equal(stable(df), stable(ref))
     # the cluster heals: the nanny restarted the worker
@@ -158,7 +176,10 @@ def _cli(*args):
 def _wait_records(folder, n, proc, timeout=90):
     t0 = time.time()
     while time.time() - t0 < timeout:
-        if os.path.isdir(folder) and len([f for f in os.listdir(folder) if f.endswith(".json")]) >= n:
+        if (
+            os.path.isdir(folder)
+            and len([f for f in os.listdir(folder) if f.endswith(".json")]) >= n
+        ):
             return
         if proc.poll() is not None:
             raise AssertionError(f"sweep ended early: {proc.returncode} {proc.stderr.read()}")
@@ -193,11 +214,27 @@ def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path
     out = tmp_path / "cli"
     runs_dir = out / "runs"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    args = (sweep_file, "--out", str(out), "--workers", "2", "--no-figures", "--runs", str(RUNS_CLI))
+    args = (
+        sweep_file,
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--no-figures",
+        "--runs",
+        str(RUNS_CLI),
+    )
 
     # Ctrl-C: status 130, the finished runs are kept and already tabled
-    p = subprocess.Popen(_cli(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         env=env, cwd=REPO, preexec_fn=_default_sigint)
+    p = subprocess.Popen(
+        _cli(*args),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=REPO,
+        preexec_fn=_default_sigint,
+    )
     _wait_records(runs_dir, 3, p)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
@@ -207,8 +244,9 @@ def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path
     assert len(pd.read_parquet(out / "results.parquet")) == n_int
 
     # SIGKILL of the sweep process while runs are in flight
-    p = subprocess.Popen(_cli(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         env=env, cwd=REPO)
+    p = subprocess.Popen(
+        _cli(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO
+    )
     _wait_records(runs_dir, n_int + 3, p)
     kids = [c.pid for c in psutil.Process(p.pid).children(recursive=True)]
     os.kill(p.pid, signal.SIGKILL)
@@ -221,8 +259,14 @@ def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path
     assert n_int + 3 <= n_kill < RUNS_CLI
 
     # resume: only the missing runs are computed; every run present exactly once
-    done = subprocess.run(_cli(*args, "--json", "--quiet"),
-                          capture_output=True, text=True, env=env, cwd=REPO, timeout=300)
+    done = subprocess.run(
+        _cli(*args, "--json", "--quiet"),
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=REPO,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout.strip().splitlines()[-1])
     assert summary["runs"] == RUNS_CLI and summary["computed"] == RUNS_CLI - n_kill
@@ -258,26 +302,71 @@ def test_bad_input(sweep_file, tmp_path, capsys):
     assert "kim2014-friction" in err
     # a scheduler that cannot be reached: status 2, the runs already saved stay
     out = tmp_path / "o3"
-    assert cli_main(["sweep", sweep_file, "--out", str(out), "--runs", "3", "--workers", "1",
-                     "--quiet", "--no-figures"]) == 0
+    assert (
+        cli_main(
+            [
+                "sweep",
+                sweep_file,
+                "--out",
+                str(out),
+                "--runs",
+                "3",
+                "--workers",
+                "1",
+                "--quiet",
+                "--no-figures",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     before = sorted(os.listdir(out / "runs"))
     t0 = time.time()
-    err = _one_line_error(capsys, ["sweep", sweep_file, "--out", str(out), "--engine", "dask",
-                                   "--scheduler", "tcp://127.0.0.1:9", "--quiet"])
+    err = _one_line_error(
+        capsys,
+        [
+            "sweep",
+            sweep_file,
+            "--out",
+            str(out),
+            "--engine",
+            "dask",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "--quiet",
+        ],
+    )
     assert "--scheduler" in err and "tcp://127.0.0.1:9" in err and time.time() - t0 < 30
     assert sorted(os.listdir(out / "runs")) == before and len(before) == 3
-    err = _one_line_error(capsys, ["sweep", sweep_file, "--scheduler", "tcp://127.0.0.1:9", "--quiet"])
+    err = _one_line_error(
+        capsys, ["sweep", sweep_file, "--scheduler", "tcp://127.0.0.1:9", "--quiet"]
+    )
     assert "--engine dask" in err
 
 
 def test_cli_dask_local_cluster(reference, sweep_file, tmp_path):
     """--engine dask without --scheduler: the CLI starts (and stops) its own LocalCluster."""
     _, ref = reference
-    done = subprocess.run(_cli(sweep_file, "--out", str(tmp_path / "d"), "--engine", "dask",
-                               "--workers", "2", "--runs", "6", "--json", "--quiet",
-                               "--no-figures"),
-                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    done = subprocess.run(
+        _cli(
+            sweep_file,
+            "--out",
+            str(tmp_path / "d"),
+            "--engine",
+            "dask",
+            "--workers",
+            "2",
+            "--runs",
+            "6",
+            "--json",
+            "--quiet",
+            "--no-figures",
+        ),
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout.strip().splitlines()[-1])
     assert (summary["runs"], summary["engine"], summary["workers"]) == (6, "dask", 2)

@@ -35,10 +35,19 @@ __all__ = ["run_all", "register", "HEADLINE_KEYS"]
 
 #: keys that every report has (a value may be null when a part could not run)
 HEADLINE_KEYS = (
-    "fjr1_wall_s", "fjr1_speedup_vs_python", "panda_aba_us", "panda_native_fd_us",
-    "panda_step_over_aba", "panda_rk4_step_over_aba", "panda_step_over_native_fd",
-    "panda_rk4_step_over_native_fd", "panda_realtime_factor", "mujoco_speedup",
-    "mujoco_speedup_same_step", "tick_median_us", "tick_p999_us",
+    "fjr1_wall_s",
+    "fjr1_speedup_vs_python",
+    "panda_aba_us",
+    "panda_native_fd_us",
+    "panda_step_over_aba",
+    "panda_rk4_step_over_aba",
+    "panda_step_over_native_fd",
+    "panda_rk4_step_over_native_fd",
+    "panda_realtime_factor",
+    "mujoco_speedup",
+    "mujoco_speedup_same_step",
+    "tick_median_us",
+    "tick_p999_us",
 )
 
 #: target of each headline figure: (key, comparison, bound)
@@ -75,8 +84,11 @@ def verdicts(report: dict) -> dict:
             out[key] = "n/a"
             continue
         ok = {"<": v < bound, "<=": v <= bound, ">=": v >= bound}[op]
-        out[key] = f"{'PASS' if ok else 'FAIL'} ({v:.4g} {op} {bound:g})" if ok else \
-            f"FAIL ({v:.4g}, target {op} {bound:g})"
+        out[key] = (
+            f"{'PASS' if ok else 'FAIL'} ({v:.4g} {op} {bound:g})"
+            if ok
+            else f"FAIL ({v:.4g}, target {op} {bound:g})"
+        )
     return out
 
 
@@ -86,37 +98,47 @@ def run_all(quick: bool = False) -> dict:
     from flexjoint.bench import fjr1, mujoco_fjr, panda, python_baseline, ticks
 
     t_start = time.perf_counter()
-    report: dict = {"quick": bool(quick), "python": platform.python_version(),
-                    "machine": platform.machine(), "cpus": os.cpu_count()}
+    report: dict = {
+        "quick": bool(quick),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+    }
     progress("fjr1: native engine, 30 s simulated")
     report.update(fjr1.bench(repeats=3 if quick else 7))
     progress("fjr1: plain-Python baseline")
     base = python_baseline.bench(sim_seconds=0.1 if quick else 1.0)
     report.update(base)
     # the scalar RK4 loop (same discrete model as the engine, agrees to 1e-16)
-    report["fjr1_speedup_vs_python_loop"] = (base["python_baseline_wall_30s_scaled"]
-                                             / report["fjr1_wall_s"])
+    report["fjr1_speedup_vs_python_loop"] = (
+        base["python_baseline_wall_30s_scaled"] / report["fjr1_wall_s"]
+    )
     report.update(python_baseline.agreement(duration=6.0 if not quick else 5.5))
     # the headline: a solve_ivp prototype at the engine's accuracy (h = 1e-4 s)
     progress("fjr1: solve_ivp prototype at the engine's accuracy (method/tolerance search)")
     if quick:
-        eq = python_baseline.equal_accuracy(window=(5.0, 7.0), methods=("RK45", "LSODA"),
-                                            tols=(1e-6, 1e-9, 1e-11), full_run=False)
+        eq = python_baseline.equal_accuracy(
+            window=(5.0, 7.0), methods=("RK45", "LSODA"), tols=(1e-6, 1e-9, 1e-11), full_run=False
+        )
     else:
         eq = python_baseline.equal_accuracy()
     report.update(eq)
     if eq.get("scipy_equal_accuracy_speedup"):  # engine timed next to the SciPy run
         report["fjr1_speedup_vs_python"] = eq["scipy_equal_accuracy_speedup"]
     elif eq.get("scipy_equal_accuracy_wall_30s_scaled"):
-        report["fjr1_speedup_vs_python"] = (eq["scipy_equal_accuracy_wall_30s_scaled"]
-                                            / report["fjr1_wall_s"])
+        report["fjr1_speedup_vs_python"] = (
+            eq["scipy_equal_accuracy_wall_30s_scaled"] / report["fjr1_wall_s"]
+        )
     if not quick:
         progress("fjr1: numpy-array and solve_ivp prototypes (context)")
         var = python_baseline.bench_variants(sim_seconds=0.2)
         report.update(var)
-        report["fjr1_speedup_vs_numpy_loop"] = var["python_numpy_wall_30s_scaled"] / report["fjr1_wall_s"]
-        report["fjr1_speedup_vs_solve_ivp"] = (var["python_scipy_solve_ivp_wall_30s_scaled"]
-                                               / report["fjr1_wall_s"])
+        report["fjr1_speedup_vs_numpy_loop"] = (
+            var["python_numpy_wall_30s_scaled"] / report["fjr1_wall_s"]
+        )
+        report["fjr1_speedup_vs_solve_ivp"] = (
+            var["python_scipy_solve_ivp_wall_30s_scaled"] / report["fjr1_wall_s"]
+        )
     progress("panda: step cost and real-time factor")
     report.update(panda.bench(quick=quick))
     progress("mujoco: comparison on the flexible-joint Panda")
@@ -165,10 +187,12 @@ def _cmd(args) -> int:
 def register(subparsers) -> None:
     """Add ``flexjoint bench [--quick] [--json]`` to the CLI."""
     p = subparsers.add_parser(
-        "bench", help="run the performance benchmarks",
+        "bench",
+        help="run the performance benchmarks",
         description="Time the native engine: the 1-DOF testbed against plain Python, the "
-                    "7-DOF Panda against native ABA, flexjoint against MuJoCo at equal "
-                    "accuracy, and single controller ticks.")
+        "7-DOF Panda against native ABA, flexjoint against MuJoCo at equal "
+        "accuracy, and single controller ticks.",
+    )
     p.add_argument("--quick", action="store_true", help="short runs (a few seconds, rough figures)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd)

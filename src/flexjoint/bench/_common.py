@@ -6,7 +6,7 @@ import math
 import statistics
 import sys
 import time
-from typing import Callable
+from collections.abc import Callable
 
 
 def progress(message: str) -> None:

@@ -51,8 +51,9 @@ def robot(tb: Testbed = TESTBED):
     return FlexibleJointRobot(
         InertiaLinks((tb.J,)),
         Drive(B=tb.B, K=tb.K, D=tb.D),
-        Friction.lugre(f_c=tb.f_c, f_s=tb.f_s, v_s=tb.v_s, sigma0=tb.sigma0,
-                       sigma1=tb.sigma1, f_v=tb.f_v),
+        Friction.lugre(
+            f_c=tb.f_c, f_s=tb.f_s, v_s=tb.v_s, sigma0=tb.sigma0, sigma1=tb.sigma1, f_v=tb.f_v
+        ),
     )
 
 
@@ -71,15 +72,24 @@ def run(duration: float = DURATION, tb: Testbed = TESTBED, log_every: int = LOG_
     from flexjoint.sim.blocks import MotorPD
     from flexjoint.sim.simulate import simulate
 
-    return simulate(robot(tb), MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=RATE_HZ), duration, h=H,
-                    integrator="rk4", external_torque_link=external_torque(tb),
-                    log_every=log_every)
+    return simulate(
+        robot(tb),
+        MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=RATE_HZ),
+        duration,
+        h=H,
+        integrator="rk4",
+        external_torque_link=external_torque(tb),
+        log_every=log_every,
+    )
 
 
 def bench(repeats: int = 7) -> dict:
     """Median wall time [s] of the full 30 s run (Python set-up included)."""
     wall = median_time(lambda: run(DURATION), repeats)
     r = run(DURATION)
-    return {"fjr1_wall_s": wall, "fjr1_steps": int(round(DURATION / H)),
-            "fjr1_ns_per_step": wall / (DURATION / H) * 1e9,
-            "fjr1_final_theta": float(r.theta[-1, 0])}
+    return {
+        "fjr1_wall_s": wall,
+        "fjr1_steps": int(round(DURATION / H)),
+        "fjr1_ns_per_step": wall / (DURATION / H) * 1e9,
+        "fjr1_final_theta": float(r.theta[-1, 0]),
+    }

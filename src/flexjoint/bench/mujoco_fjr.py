@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 from flexjoint.bench._common import median, progress
-from flexjoint.bench.panda import B, D, K, Q0
+from flexjoint.bench.panda import Q0, B, D, K
 
 ROTOR_MASS = 1e-7  #: [kg]
 ROTOR_INERTIA = 1e-10  #: [kg m^2]
@@ -40,8 +40,13 @@ H_REF = 1e-5  #: reference step [s]
 #: candidate physics rates [Hz] (h = 1 / rate): steps of about 19 % (2^(1/4)), rounded to
 #: multiples of SAMPLE_HZ, from 400 Hz to 100 kHz
 RATES = tuple(sorted({int(round(400 * 2 ** (k / 4) / SAMPLE_HZ)) * SAMPLE_HZ for k in range(33)}))
-PAIRS = (("flexjoint", "rk4"), ("flexjoint", "semi_implicit"),
-         ("mujoco", "Euler"), ("mujoco", "implicitfast"), ("mujoco", "RK4"))
+PAIRS = (
+    ("flexjoint", "rk4"),
+    ("flexjoint", "semi_implicit"),
+    ("mujoco", "Euler"),
+    ("mujoco", "implicitfast"),
+    ("mujoco", "RK4"),
+)
 
 
 def import_mujoco():
@@ -103,7 +108,7 @@ def mjcf(integrator: str = "RK4", timestep: float = 1e-4) -> str:
             f'diaginertia="{ROTOR_INERTIA!r} {ROTOR_INERTIA!r} {ROTOR_INERTIA!r}"/>',
             f'{indent}  <joint name="r{i}" type="hinge" axis="{axis}" armature="{float(B[i - 1])!r}" '
             f'damping="{float(fv[i - 1])!r}"/>',
-            f'{indent}</body>',
+            f"{indent}</body>",
             f'{indent}<body name="link{i}" pos="{_fmt(pos)}" quat="{_fmt(q)}">',
             f'{indent}  <inertial pos="{_fmt(I.lever)}" mass="{float(I.mass)!r}" '
             f'fullinertia="{_fmt([c[0, 0], c[1, 1], c[2, 2], c[0, 1], c[0, 2], c[1, 2]])}"/>',
@@ -117,7 +122,8 @@ def mjcf(integrator: str = "RK4", timestep: float = 1e-4) -> str:
     tendons = "\n".join(
         f'    <fixed name="s{i}" stiffness="{K!r}" damping="{D!r}" springlength="0">'
         f'<joint joint="r{i}" coef="1"/><joint joint="j{i}" coef="-1"/></fixed>'
-        for i in range(1, 8))
+        for i in range(1, 8)
+    )
     motors = "\n".join(f'    <motor name="m{i}" joint="r{i}" gear="1"/>' for i in range(1, 8))
     return f"""<mujoco model="panda_flexible_joints">
   <compiler angle="radian" autolimits="true"/>
@@ -228,15 +234,20 @@ def scenario():
 
 def flexjoint_trajectory(rate: int, integrator: str, T: float):
     """Link angles on the 10 ms grid (incl. t = 0) from flexjoint at h = 1 / rate."""
-    from flexjoint.models import Constant
-
     from flexjoint.bench.panda import build_simulator
+    from flexjoint.models import Constant
 
     q0, th0, v0, tau = scenario()
     x0 = np.concatenate([q0, v0, th0, v0, np.zeros(7)])
-    sim, _ = build_simulator(robot(), [], 1.0 / rate, integrator, x0=x0,
-                             ext_motor=[Constant(float(v)) for v in tau],
-                             log_every=rate // SAMPLE_HZ)
+    sim, _ = build_simulator(
+        robot(),
+        [],
+        1.0 / rate,
+        integrator,
+        x0=x0,
+        ext_motor=[Constant(float(v)) for v in tau],
+        log_every=rate // SAMPLE_HZ,
+    )
     d = sim.run(T)
     out = np.full((int(round(T * SAMPLE_HZ)) + 1, 7), np.nan)
     q = np.asarray(d["q"])[: out.shape[0]]
@@ -281,8 +292,10 @@ def find_steps(T: float, ref, progress_label: str = "") -> dict:
                 best = {"rate_hz": rate, "h_s": 1.0 / rate, "error_rad": err}
                 break
         found[f"{sim}_{integ}"] = best
-        progress(f"mujoco comparison: {sim} {integ}: largest step "
-                 + (f"{best['h_s']:.3g} s (error {best['error_rad']:.2g} rad)" if best else "none"))
+        progress(
+            f"mujoco comparison: {sim} {integ}: largest step "
+            + (f"{best['h_s']:.3g} s (error {best['error_rad']:.2g} rad)" if best else "none")
+        )
     return found
 
 
@@ -297,8 +310,9 @@ def throughput(sim: str, integ: str, rate: int, T: float, repeats: int) -> float
         from flexjoint.models import Constant
 
         x0 = np.concatenate([q0, v0, th0, v0, np.zeros(7)])
-        s, _ = build_simulator(robot(), [], 1.0 / rate, integ, x0=x0,
-                               ext_motor=[Constant(float(v)) for v in tau])
+        s, _ = build_simulator(
+            robot(), [], 1.0 / rate, integ, x0=x0, ext_motor=[Constant(float(v)) for v in tau]
+        )
         s.time_steps(min(steps, 1000))
         for _ in range(repeats):
             walls.append(s.time_steps(steps))
@@ -323,8 +337,12 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     T = 0.2 if quick else 1.0
     T_time = 0.2 if quick else 2.0
     reps = 2 if quick else repeats
-    out: dict = {"mujoco_version": mujoco.__version__, "mujoco_accuracy_tol_rad": TOL,
-                 "mujoco_accuracy_window_s": T, "mujoco_friction": "viscous (rotor damping = f_v)"}
+    out: dict = {
+        "mujoco_version": mujoco.__version__,
+        "mujoco_accuracy_tol_rad": TOL,
+        "mujoco_accuracy_window_s": T,
+        "mujoco_friction": "viscous (rotor damping = f_v)",
+    }
     out["mujoco_dynamics_agreement"] = dynamics_agreement()
     progress(f"mujoco comparison: reference flexjoint rk4 h = {H_REF:g} s over {T:g} s")
     ref = flexjoint_trajectory(int(round(1 / H_REF)), "rk4", T)
@@ -347,10 +365,12 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     mj = [v for k, v in measured.items() if k.startswith("mujoco")]
     best_fj = max(fj) if fj else None
     best_mj = max(mj) if mj else None
-    out["mujoco_best_flexjoint"] = max((k for k in measured if k.startswith("flexjoint")),
-                                       key=measured.__getitem__, default=None)
-    out["mujoco_best_mujoco"] = max((k for k in measured if k.startswith("mujoco")),
-                                    key=measured.__getitem__, default=None)
+    out["mujoco_best_flexjoint"] = max(
+        (k for k in measured if k.startswith("flexjoint")), key=measured.__getitem__, default=None
+    )
+    out["mujoco_best_mujoco"] = max(
+        (k for k in measured if k.startswith("mujoco")), key=measured.__getitem__, default=None
+    )
     out["mujoco_speedup_unpaired"] = best_fj / best_mj if best_fj and best_mj else None
     # The headline ratio from interleaved rounds (flexjoint, MuJoCo, flexjoint, ...) of
     # the two winners, one ratio per round, the median reported: a drift of the shared

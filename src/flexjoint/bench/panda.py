@@ -66,8 +66,9 @@ def _cascade_specs(rb):
     except ImportError as e:
         return None, f"no cascade module ({e})"
     try:
-        return cascade.letien_controller(5, rb, outer_rate_hz=1000.0, inner_rate_hz=3000.0,
-                                         Kq="auto", Lambda=5.0), ""
+        return cascade.letien_controller(
+            5, rb, outer_rate_hz=1000.0, inner_rate_hz=3000.0, Kq="auto", Lambda=5.0
+        ), ""
     except Exception as e:  # a design that fails its checks: say so, fall back
         return None, f"cascade design failed: {e}"
 
@@ -87,11 +88,16 @@ def controllers(rb, h: float, cascade: bool = False):
         specs, why = _cascade_specs(rb)
         if specs is None:
             raise RuntimeError(f"the Le-Tien cascade is not available: {why}")
-        return specs, ("Le-Tien controller 5: cascade + friction observer ("
-                       + ", ".join(f"{s.name} {s.rate_hz:g} Hz" for s in specs) + ")")
+        return specs, (
+            "Le-Tien controller 5: cascade + friction observer ("
+            + ", ".join(f"{s.name} {s.rate_hz:g} Hz" for s in specs)
+            + ")"
+        )
     if abs(h - H12) < 1e-15:
-        return ([MotorPD(Kc=kc, Kd=kd, rate_hz=1000.0), MotorPD(Kc=kc, Kd=kd, rate_hz=3000.0)],
-                "motor_pd 1 kHz + motor_pd 3 kHz")
+        return (
+            [MotorPD(Kc=kc, Kd=kd, rate_hz=1000.0), MotorPD(Kc=kc, Kd=kd, rate_hz=3000.0)],
+            "motor_pd 1 kHz + motor_pd 3 kHz",
+        )
     return [MotorPD(Kc=kc, Kd=kd, rate_hz=1000.0)], "motor_pd 1 kHz"
 
 
@@ -103,18 +109,35 @@ def reference():
     return [Quintic(t0=0.5, t1=2.5, y0=float(q), y1=float(q) + STEP) for q in PANDA_READY]
 
 
-def build_simulator(rb, specs, h: float, integrator: str, feedforward=None, x0=None,
-                    ext_motor=None, ref=None, log_every: int = 1):
+def build_simulator(
+    rb,
+    specs,
+    h: float,
+    integrator: str,
+    feedforward=None,
+    x0=None,
+    ext_motor=None,
+    ref=None,
+    log_every: int = 1,
+):
     """A native simulator, set up as :func:`flexjoint.simulate` does (for step timing
     without logging)."""
     from flexjoint import _core
     from flexjoint.models import Sensors
     from flexjoint.sim.simulate import period_steps
 
-    sim = _core.Simulator(rb.links.build(), [d.to_core() for d in rb.drives],
-                          [f.to_core() for f in rb.friction],
-                          [Sensors().to_core() for _ in range(rb.n)], h,
-                          getattr(_core.Integrator, integrator), int(log_every), 1e6, 0, 0)
+    sim = _core.Simulator(
+        rb.links.build(),
+        [d.to_core() for d in rb.drives],
+        [f.to_core() for f in rb.friction],
+        [Sensors().to_core() for _ in range(rb.n)],
+        h,
+        getattr(_core.Integrator, integrator),
+        int(log_every),
+        1e6,
+        0,
+        0,
+    )
     periods = []
     for i, c in enumerate(specs):
         k = period_steps(c.rate_hz, h, f"controllers[{i}]")
@@ -168,8 +191,9 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
         specs, label = controllers(rb, h, casc)
         out["panda_controllers" + tag] = label
         for integ in ("semi_implicit", "rk4"):
-            sims[(tag, integ)] = build_simulator(rb, specs, h, integ, feedforward=ff, x0=x0,
-                                                 ref=ref)[0]
+            sims[(tag, integ)] = build_simulator(
+                rb, specs, h, integ, feedforward=ff, x0=x0, ref=ref
+            )[0]
     # Interleave ABA and step timings so that a drift of the machine hits both alike;
     # each ratio is formed per round, the median over the rounds is reported.
     ratios: dict = {k: [] for k in sims}
@@ -190,7 +214,9 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     out["panda_aba_us"] = median(aba_times) * 1e6
     out["panda_native_fd_us"] = median(native_times) * 1e6
     for (tag, integ), r in ratios.items():
-        name = "panda" + tag + ("_step_over_aba" if integ == "semi_implicit" else "_rk4_step_over_aba")
+        name = (
+            "panda" + tag + ("_step_over_aba" if integ == "semi_implicit" else "_rk4_step_over_aba")
+        )
         out[name] = median(r)
         # the same step over flexjoint's own forward dynamics: what the step adds to the
         # dynamics it integrates, independent of which ABA is faster
@@ -206,12 +232,24 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
             walls = []
             for _ in range(1 if quick else 3):
                 t0 = time.perf_counter()
-                r = simulate(rb, specs, duration, h=h, integrator=integ, reference=ref,
-                             feedforward=ff, q0=x0[:7], theta0=x0[14:21],
-                             log_every=int(round(1e-3 / h)))
+                r = simulate(
+                    rb,
+                    specs,
+                    duration,
+                    h=h,
+                    integrator=integ,
+                    reference=ref,
+                    feedforward=ff,
+                    q0=x0[:7],
+                    theta0=x0[14:21],
+                    log_every=int(round(1e-3 / h)),
+                )
                 walls.append(time.perf_counter() - t0)
-            rtf_key = "panda" + tag + ("_realtime_factor" if integ == "semi_implicit"
-                                       else "_rk4_realtime_factor")
+            rtf_key = (
+                "panda"
+                + tag
+                + ("_realtime_factor" if integ == "semi_implicit" else "_rk4_realtime_factor")
+            )
             out[rtf_key] = duration / median(walls)
             if integ == "rk4" and tag == "_cascade":
                 out["panda_tracking_error_max_rad"] = float(np.max(np.abs(r.q - r.q_d)))

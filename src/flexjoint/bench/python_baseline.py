@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 
-from flexjoint.bench.fjr1 import H, RATE_HZ, TESTBED, Testbed
+from flexjoint.bench.fjr1 import RATE_HZ, TESTBED, H, Testbed
 
 
 def _load(tb: Testbed, t: float) -> float:
@@ -71,9 +71,15 @@ def simulate_python(duration: float, tb: Testbed = TESTBED, h: float = H):
         # the load at the stage times, as the engine evaluates external torques
         ext, ext_m, ext_e = _load(tb, t), _load(tb, t + hh), _load(tb, t + h * (1.0 - 1e-9))
         a1, b1, c1, d1, e1 = f(q, dq, th, v, z, u, ext)
-        a2, b2, c2, d2, e2 = f(q + hh * a1, dq + hh * b1, th + hh * c1, v + hh * d1, z + hh * e1, u, ext_m)
-        a3, b3, c3, d3, e3 = f(q + hh * a2, dq + hh * b2, th + hh * c2, v + hh * d2, z + hh * e2, u, ext_m)
-        a4, b4, c4, d4, e4 = f(q + h * a3, dq + h * b3, th + h * c3, v + h * d3, z + h * e3, u, ext_e)
+        a2, b2, c2, d2, e2 = f(
+            q + hh * a1, dq + hh * b1, th + hh * c1, v + hh * d1, z + hh * e1, u, ext_m
+        )
+        a3, b3, c3, d3, e3 = f(
+            q + hh * a2, dq + hh * b2, th + hh * c2, v + hh * d2, z + hh * e2, u, ext_m
+        )
+        a4, b4, c4, d4, e4 = f(
+            q + h * a3, dq + h * b3, th + h * c3, v + h * d3, z + h * e3, u, ext_e
+        )
         h6 = h / 6.0
         q += h6 * (a1 + 2 * a2 + 2 * a3 + a4)
         dq += h6 * (b1 + 2 * b2 + 2 * b3 + b4)
@@ -95,7 +101,7 @@ def simulate_numpy(duration: float, tb: Testbed = TESTBED, h: float = H):
     def f(x, u, ext):
         q, dq, th, v, z = x
         ts = K * (th - q) + D * (v - dq)
-        g = fc + (fs - fc) * np.exp(-(v / vs) ** 2)
+        g = fc + (fs - fc) * np.exp(-((v / vs) ** 2))
         zdot = v - s0 * np.abs(v) * z / g
         tf = -(s0 * z + s1 * zdot + fv * v)
         return np.array([dq, (ts + ext) / J, v, (u + tf - ts) / B, zdot])
@@ -132,9 +138,15 @@ def _scipy_rhs(tb: Testbed):
     return f
 
 
-def simulate_scipy(duration: float, tb: Testbed = TESTBED, t_start: float = 0.0,
-                   method: str = "RK45", rtol: float = 1e-8, atol: float = 1e-10,
-                   samples: bool = False):
+def simulate_scipy(
+    duration: float,
+    tb: Testbed = TESTBED,
+    t_start: float = 0.0,
+    method: str = "RK45",
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    samples: bool = False,
+):
     """SciPy's ``solve_ivp`` over each 2 ms control period with the PD command held (the
     way a SciPy prototype of a sampled controller is written), from rest at ``t_start``
     [s].  The load torque is evaluated continuously (the exact ramps).
@@ -183,8 +195,15 @@ def _engine_samples(t0: float, t1: float, h: float):
     from flexjoint.sim.simulate import simulate
 
     per = int(round(1.0 / (RATE_HZ * h)))
-    r = simulate(robot(), MotorPD(Kc=TESTBED.Kc, Kd=TESTBED.Kd, rate_hz=RATE_HZ), t1, h=h,
-                 integrator="rk4", external_torque_link=external_torque(), log_every=per)
+    r = simulate(
+        robot(),
+        MotorPD(Kc=TESTBED.Kc, Kd=TESTBED.Kd, rate_hz=RATE_HZ),
+        t1,
+        h=h,
+        integrator="rk4",
+        external_torque_link=external_torque(),
+        log_every=per,
+    )
     i0 = int(round(t0 * RATE_HZ))
     return np.column_stack([r.q[:, 0], r.theta[:, 0]])[i0:]
 
@@ -199,8 +218,13 @@ def _errors(t0: float, t1: float, ref_theta):
     return float(np.max(np.abs(e4 - ref_theta))), float(np.max(np.abs(e5 - ref_theta)))
 
 
-def equal_accuracy(window=WINDOW, methods=SCIPY_METHODS, tols=SCIPY_TOLS,
-                   full_duration: float = 30.0, full_run: bool = True) -> dict:
+def equal_accuracy(
+    window=WINDOW,
+    methods=SCIPY_METHODS,
+    tols=SCIPY_TOLS,
+    full_duration: float = 30.0,
+    full_run: bool = True,
+) -> dict:
     """The SciPy prototype at the accuracy of the engine's RK4 at h = 1e-4 s.
 
     Metric: the largest |theta error| at the 2 ms control instants against a tight
@@ -218,8 +242,9 @@ def equal_accuracy(window=WINDOW, methods=SCIPY_METHODS, tols=SCIPY_TOLS,
 
     t0, t1 = window
     dur = t1 - t0
-    ref, _ = simulate_scipy(dur, t_start=t0, method=REF_METHOD, rtol=REF_RTOL,
-                            atol=REF_ATOL, samples=True)
+    ref, _ = simulate_scipy(
+        dur, t_start=t0, method=REF_METHOD, rtol=REF_RTOL, atol=REF_ATOL, samples=True
+    )
     ref_th = ref[:, 2]
     err_engine, err_fine = _errors(t0, t1, ref_th)
     tried = {}
@@ -227,13 +252,18 @@ def equal_accuracy(window=WINDOW, methods=SCIPY_METHODS, tols=SCIPY_TOLS,
     for method in methods:
         for tol in tols:  # loosest first
             tw = time.perf_counter()
-            Y, nfev = simulate_scipy(dur, t_start=t0, method=method, rtol=tol,
-                                     atol=tol * 1e-3, samples=True)
+            Y, nfev = simulate_scipy(
+                dur, t_start=t0, method=method, rtol=tol, atol=tol * 1e-3, samples=True
+            )
             wall = time.perf_counter() - tw
             err = float(np.max(np.abs(Y[:, 2] - ref_th)))
             ok = err <= err_engine
-            tried[f"{method}_{tol:g}"] = {"theta_error_rad": err, "wall_s": wall,
-                                          "nfev": int(nfev), "meets": ok}
+            tried[f"{method}_{tol:g}"] = {
+                "theta_error_rad": err,
+                "wall_s": wall,
+                "nfev": int(nfev),
+                "meets": ok,
+            }
             if ok:
                 # time the candidate once more, keep the faster run (timing noise)
                 tw = time.perf_counter()
@@ -241,16 +271,24 @@ def equal_accuracy(window=WINDOW, methods=SCIPY_METHODS, tols=SCIPY_TOLS,
                 wall = min(wall, time.perf_counter() - tw)
                 tried[f"{method}_{tol:g}"]["wall_s"] = wall
                 if best is None or wall < best["wall_s"]:
-                    best = {"method": method, "rtol": tol, "atol": tol * 1e-3,
-                            "wall_s": wall, "theta_error_rad": err, "nfev": int(nfev)}
+                    best = {
+                        "method": method,
+                        "rtol": tol,
+                        "atol": tol * 1e-3,
+                        "wall_s": wall,
+                        "theta_error_rad": err,
+                        "nfev": int(nfev),
+                    }
                 break
-    out = {"scipy_equal_accuracy_metric": "max |theta error| at the 2 ms control instants "
-                                          "vs solve_ivp DOP853 rtol 1e-12 atol 1e-14",
-           "scipy_equal_accuracy_window_s": [t0, t1],
-           "engine_rk4_1e-4_theta_error_window_rad": err_engine,
-           "engine_rk4_1e-5_theta_error_window_rad": err_fine,
-           "scipy_equal_accuracy_tried": tried,
-           "scipy_equal_accuracy_best": best}
+    out = {
+        "scipy_equal_accuracy_metric": "max |theta error| at the 2 ms control instants "
+        "vs solve_ivp DOP853 rtol 1e-12 atol 1e-14",
+        "scipy_equal_accuracy_window_s": [t0, t1],
+        "engine_rk4_1e-4_theta_error_window_rad": err_engine,
+        "engine_rk4_1e-5_theta_error_window_rad": err_fine,
+        "scipy_equal_accuracy_tried": tried,
+        "scipy_equal_accuracy_best": best,
+    }
     if best is None:
         return out
     if not full_run:
@@ -259,8 +297,9 @@ def equal_accuracy(window=WINDOW, methods=SCIPY_METHODS, tols=SCIPY_TOLS,
         out["engine_rk4_1e-4_theta_error_rad"] = err_engine
         out["scipy_equal_accuracy_theta_error_rad"] = best["theta_error_rad"]
         return out
-    ref_full, _ = simulate_scipy(full_duration, method=REF_METHOD, rtol=REF_RTOL,
-                                 atol=REF_ATOL, samples=True)
+    ref_full, _ = simulate_scipy(
+        full_duration, method=REF_METHOD, rtol=REF_RTOL, atol=REF_ATOL, samples=True
+    )
     ref_full = ref_full[:, 2]
     err_engine_full, err_fine_full = _errors(0.0, full_duration, ref_full)
     from flexjoint.bench._common import median_time
@@ -272,23 +311,28 @@ def equal_accuracy(window=WINDOW, methods=SCIPY_METHODS, tols=SCIPY_TOLS,
         # adjacent timings (a drift of the shared machine hits both alike)
         eng_before = median_time(lambda: engine_run(full_duration), 3)
         tw = time.perf_counter()
-        Y, nfev = simulate_scipy(full_duration, method=best["method"], rtol=tol,
-                                 atol=tol * 1e-3, samples=True)
+        Y, nfev = simulate_scipy(
+            full_duration, method=best["method"], rtol=tol, atol=tol * 1e-3, samples=True
+        )
         wall = time.perf_counter() - tw
         eng_after = median_time(lambda: engine_run(full_duration), 3)
         err = float(np.max(np.abs(Y[:, 2] - ref_full)))
         if err <= err_engine_full:
             break
         tol *= 0.1
-    out.update({"scipy_equal_accuracy_timed_s": full_duration,
-                "scipy_equal_accuracy_rtol_full": tol,
-                "scipy_equal_accuracy_wall_30s_scaled": wall * 30.0 / full_duration,
-                "scipy_equal_accuracy_nfev_full": int(nfev),
-                "scipy_equal_accuracy_engine_wall_s": min(eng_before, eng_after),
-                "scipy_equal_accuracy_speedup": wall / min(eng_before, eng_after),
-                "scipy_equal_accuracy_theta_error_rad": err,
-                "engine_rk4_1e-4_theta_error_rad": err_engine_full,
-                "engine_rk4_1e-5_theta_error_rad": err_fine_full})
+    out.update(
+        {
+            "scipy_equal_accuracy_timed_s": full_duration,
+            "scipy_equal_accuracy_rtol_full": tol,
+            "scipy_equal_accuracy_wall_30s_scaled": wall * 30.0 / full_duration,
+            "scipy_equal_accuracy_nfev_full": int(nfev),
+            "scipy_equal_accuracy_engine_wall_s": min(eng_before, eng_after),
+            "scipy_equal_accuracy_speedup": wall / min(eng_before, eng_after),
+            "scipy_equal_accuracy_theta_error_rad": err,
+            "engine_rk4_1e-4_theta_error_rad": err_engine_full,
+            "engine_rk4_1e-5_theta_error_rad": err_fine_full,
+        }
+    )
     return out
 
 
@@ -298,13 +342,17 @@ def bench_variants(sim_seconds: float = 0.2, full_duration: float = 30.0) -> dic
     ``solve_ivp`` is timed from 5 s on, while the first load ramps in (at rest it would
     take one step per period and look unrealistically cheap)."""
     out = {}
-    runs = (("numpy", lambda d: simulate_numpy(d)),
-            ("scipy_solve_ivp", lambda d: simulate_scipy(d, t_start=5.0)))  # RK45 1e-8
+    runs = (
+        ("numpy", lambda d: simulate_numpy(d)),
+        ("scipy_solve_ivp", lambda d: simulate_scipy(d, t_start=5.0)),
+    )  # RK45 1e-8
     for name, fn in runs:
         fn(0.01)
         t0 = time.perf_counter()
         fn(sim_seconds)
-        out[f"python_{name}_wall_30s_scaled"] = (time.perf_counter() - t0) * full_duration / sim_seconds
+        out[f"python_{name}_wall_30s_scaled"] = (
+            (time.perf_counter() - t0) * full_duration / sim_seconds
+        )
     return out
 
 
@@ -317,10 +365,12 @@ def bench(sim_seconds: float = 1.0, full_duration: float = 30.0) -> dict:
     t0 = time.perf_counter()
     simulate_python(sim_seconds)
     wall = time.perf_counter() - t0
-    return {"python_baseline_simulated_s": sim_seconds,
-            "python_baseline_wall_s": wall,
-            "python_baseline_wall_30s_scaled": wall * full_duration / sim_seconds,
-            "python_baseline_us_per_step": wall / (sim_seconds / H) * 1e6}
+    return {
+        "python_baseline_simulated_s": sim_seconds,
+        "python_baseline_wall_s": wall,
+        "python_baseline_wall_30s_scaled": wall * full_duration / sim_seconds,
+        "python_baseline_us_per_step": wall / (sim_seconds / H) * 1e6,
+    }
 
 
 def agreement(duration: float = 7.0) -> dict:
@@ -330,6 +380,8 @@ def agreement(duration: float = 7.0) -> dict:
 
     th, q, _ = simulate_python(duration)
     r = run(duration, log_every=int(round(duration / H)))
-    return {"baseline_vs_engine_theta": abs(th - float(r.theta[-1, 0])),
-            "baseline_vs_engine_q": abs(q - float(r.q[-1, 0])),
-            "baseline_theta": th}
+    return {
+        "baseline_vs_engine_theta": abs(th - float(r.theta[-1, 0])),
+        "baseline_vs_engine_q": abs(q - float(r.q[-1, 0])),
+        "baseline_theta": th,
+    }

@@ -10,7 +10,7 @@ public modules can do the algebra quickly and wrap the result in a
 from __future__ import annotations
 
 import math
-from typing import Any, Tuple
+from typing import Any
 
 import control
 import numpy as np
@@ -19,7 +19,7 @@ from flexjoint.errors import ParameterError
 
 __all__: list[str] = []
 
-Coeffs = Tuple[np.ndarray, np.ndarray]
+Coeffs = tuple[np.ndarray, np.ndarray]
 
 
 def trim(p: Any) -> np.ndarray:
@@ -31,9 +31,9 @@ def trim(p: Any) -> np.ndarray:
     if scale == 0.0:
         return np.zeros(1)
     nz = np.nonzero(np.abs(a) > 1e-14 * scale)[0]
-    if nz.size == 0:                    # a non-finite scale (nan/inf): left to the caller
+    if nz.size == 0:  # a non-finite scale (nan/inf): left to the caller
         return a.copy()
-    return a[nz[0]:].copy()
+    return a[nz[0] :].copy()
 
 
 def tf_repr(sys: Any) -> Any:
@@ -51,7 +51,7 @@ def tf_repr(sys: Any) -> Any:
     return f"tf(num={num}, den={den}" + (f", dt={dt})" if dt else ")")
 
 
-def tf_parts(sys: Any, name: str = "sys") -> Tuple[np.ndarray, np.ndarray, Any]:
+def tf_parts(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray, Any]:
     """Return ``(num, den, dt)`` of a SISO python-control system (TF or SS).
 
     ``num`` and ``den`` are trimmed (:func:`trim`), finite, ``den`` not zero.
@@ -189,9 +189,14 @@ def polymul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return trim(np.polymul(a, b))
 
 
-def peak_gain(num: np.ndarray, den: np.ndarray, dt: float = 0.0,
-              wmin: float | None = None, wmax: float | None = None,
-              weight: Any = None) -> Tuple[float, float]:
+def peak_gain(
+    num: np.ndarray,
+    den: np.ndarray,
+    dt: float = 0.0,
+    wmin: float | None = None,
+    wmax: float | None = None,
+    weight: Any = None,
+) -> tuple[float, float]:
     """Peak of ``|G(jω) W(jω)|`` over ω (a numerical H∞ norm) and its frequency.
 
     A log grid of 2000 points is refined around the best point with a bounded
@@ -234,8 +239,12 @@ def peak_gain(num: np.ndarray, den: np.ndarray, dt: float = 0.0,
     a = grid[max(k - 1, 0)]
     b = grid[min(k + 1, len(grid) - 1)]
     if b > a:
-        res = minimize_scalar(lambda w: -float(mag(np.array([w]))[0]), bounds=(a, b),
-                              method="bounded", options={"xatol": 1e-10 * max(b, 1.0)})
+        res = minimize_scalar(
+            lambda w: -float(mag(np.array([w]))[0]),
+            bounds=(a, b),
+            method="bounded",
+            options={"xatol": 1e-10 * max(b, 1.0)},
+        )
         if -res.fun > vals[k]:
             return float(-res.fun), float(res.x)
     return float(vals[k]), float(grid[k])

@@ -26,7 +26,12 @@ from .intervals import IntervalResult, max_tau_for_interval_plant
 from .l2gain import L2Gain, l2_gain
 from .noise import NoiseGain, noise_gain
 from .outer_loop import OuterLoop, pd_outer_loop
-from .responses import complementary_sensitivity, frequency_response, rejection_bandwidth, sensitivity
+from .responses import (
+    complementary_sensitivity,
+    frequency_response,
+    rejection_bandwidth,
+    sensitivity,
+)
 from .robustness import DelayEffect, RobustMargin, delay_effect, robust_stability_margin
 
 __all__ = [

@@ -51,8 +51,13 @@ class TauBounds:
 
     def as_dict(self) -> dict:
         """Plain-dict form (JSON friendly; ``upper = None`` for infinity)."""
-        return {"lower": self.lower, "upper": None if math.isinf(self.upper) else self.upper,
-                "omega_n": self.omega_n, "f_n": self.f_n, "rule": self.rule}
+        return {
+            "lower": self.lower,
+            "upper": None if math.isinf(self.upper) else self.upper,
+            "omega_n": self.omega_n,
+            "f_n": self.f_n,
+            "rule": self.rule,
+        }
 
 
 def tau_bounds(Ts: float, omega_n: float, rule: str = "period") -> TauBounds:
@@ -104,8 +109,11 @@ def tau_bounds(Ts: float, omega_n: float, rule: str = "period") -> TauBounds:
     else:
         upper = 1.0 / f_n if rule == "period" else 1.0 / omega_n
     if not upper > Ts:
-        warnings.warn(f"empty tau range: upper bound {upper:.6g} s <= sampling bound Ts = {Ts:.6g} s",
-                      DesignWarning, stacklevel=2)
+        warnings.warn(
+            f"empty tau range: upper bound {upper:.6g} s <= sampling bound Ts = {Ts:.6g} s",
+            DesignWarning,
+            stacklevel=2,
+        )
     return TauBounds(Ts, upper, omega_n, f_n, rule)
 
 
@@ -181,11 +189,19 @@ def check_tau_bounds(tau: float, bounds: TauBounds) -> bool:
     """
     tau = check_tau(tau)
     if tau <= bounds.lower:
-        warnings.warn(f"tau = {tau:.6g} s is below the sampling bound {bounds.lower:.6g} s "
-                      "(Lee & Jung eq. 19)", DesignWarning, stacklevel=2)
+        warnings.warn(
+            f"tau = {tau:.6g} s is below the sampling bound {bounds.lower:.6g} s "
+            "(Lee & Jung eq. 19)",
+            DesignWarning,
+            stacklevel=2,
+        )
         return False
     if tau >= bounds.upper:
-        warnings.warn(f"tau = {tau:.6g} s is above the natural-frequency bound {bounds.upper:.6g} s "
-                      f"(rule {bounds.rule!r}, Lee & Jung eq. 19)", DesignWarning, stacklevel=2)
+        warnings.warn(
+            f"tau = {tau:.6g} s is above the natural-frequency bound {bounds.upper:.6g} s "
+            f"(rule {bounds.rule!r}, Lee & Jung eq. 19)",
+            DesignWarning,
+            stacklevel=2,
+        )
         return False
     return True

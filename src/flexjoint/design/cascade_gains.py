@@ -29,18 +29,31 @@ one gets ``dV/dt = -z^T H z / (1 + K_T)`` with ``z = (e', e, s, e_tau)`` per joi
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from flexjoint.errors import ParameterError, check_positive
 
 __all__ = [
-    "LETIEN_TABLE_I", "LETIEN_TABLE_III", "CascadeGains", "LyapunovCheck", "CascadeDesign",
-    "closed_loop_matrix", "characteristic_polynomial", "place_cascade_poles",
-    "check_lyapunov", "lyapunov_matrices", "worst_case_link_inertia", "design_cascade",
-    "default_poles", "minimal_Kq", "TABLE_III_PATTERN", "table_iii_poles",
+    "LETIEN_TABLE_I",
+    "LETIEN_TABLE_III",
+    "CascadeGains",
+    "LyapunovCheck",
+    "CascadeDesign",
+    "closed_loop_matrix",
+    "characteristic_polynomial",
+    "place_cascade_poles",
+    "check_lyapunov",
+    "lyapunov_matrices",
+    "worst_case_link_inertia",
+    "design_cascade",
+    "default_poles",
+    "minimal_Kq",
+    "TABLE_III_PATTERN",
+    "table_iii_poles",
 ]
 
 #: Table I (joint-1 testbed): motor inertia J [kg m^2], stiffness K [Nm/rad], link inertia [kg m^2].
@@ -97,15 +110,21 @@ class LyapunovCheck:
         return [c for c in self.conditions if not c[2] > 0]
 
     def __str__(self) -> str:
-        rows = [f"{'ok ' if m > 0 else 'FAIL'} {name}: value {v:.6g}, margin {m:.3g}"
-                for name, v, m in self.conditions]
+        rows = [
+            f"{'ok ' if m > 0 else 'FAIL'} {name}: value {v:.6g}, margin {m:.3g}"
+            for name, v, m in self.conditions
+        ]
         return "\n".join(rows)
 
 
 def _joint_params(J, K, M, Kq, Lam):
-    return (check_positive("J", J, "kg m^2"), check_positive("K", K, "Nm/rad"),
-            check_positive("M", M, "kg m^2"), check_positive("Kq", Kq, "Nm s/rad"),
-            check_positive("Lambda", Lam, "1/s"))
+    return (
+        check_positive("J", J, "kg m^2"),
+        check_positive("K", K, "Nm/rad"),
+        check_positive("M", M, "kg m^2"),
+        check_positive("Kq", Kq, "Nm s/rad"),
+        check_positive("Lambda", Lam, "1/s"),
+    )
 
 
 def closed_loop_matrix(J, K, M, Kq, Lam, gains: CascadeGains) -> np.ndarray:
@@ -125,7 +144,7 @@ def closed_loop_matrix(J, K, M, Kq, Lam, gains: CascadeGains) -> np.ndarray:
     # link:   M e_q'' = K y - (M Lam + Kq) e_q' - Kq Lam e_q,  e_q = e - y
     c1, c0 = Lam + Kq / M, Kq * Lam / M
     link = np.array([0.0, -c0, -c1, K / M + c0, c1])  # e_q'' in the state
-    r5 = r3 - link                                    # y'' = e'' - e_q''
+    r5 = r3 - link  # y'' = e'' - e_q''
     A = np.zeros((5, 5))
     A[0, 1] = A[1, 2] = A[3, 4] = 1.0
     A[2] = r3
@@ -184,8 +203,10 @@ def place_cascade_poles(J, K, M, Kq, Lam, p, w1, xi1, w2, xi2) -> CascadeGains:
     w2 = check_positive("poles.w2", w2, "rad/s")
     xi1 = check_positive("poles.xi1", xi1)
     xi2 = check_positive("poles.xi2", xi2)
-    target = np.polymul([1.0, p], np.polymul([1.0, 2 * xi1 * w1, w1 ** 2],
-                                             [1.0, 2 * xi2 * w2, w2 ** 2]))
+    target = np.polymul(
+        [1.0, p], np.polymul([1.0, 2 * xi1 * w1, w1**2], [1.0, 2 * xi2 * w2, w2**2])
+    )
+
     # the (un-normalised) polynomial is affine in the gains: c(g) = c0 + G g
     def raw(g):
         KP, KI, KD, KT, KS = g
@@ -201,9 +222,11 @@ def place_cascade_poles(J, K, M, Kq, Lam, p, w1, xi1, w2, xi2) -> CascadeGains:
     for name, v in zip(GAIN_NAMES, g):
         if not (math.isfinite(v) and v > 0):
             raise ParameterError(
-                f"poles -> {name}", float(v),
+                f"poles -> {name}",
+                float(v),
                 f"poles giving a positive {name} (p = {p:g}, w1 = {w1:g}, xi1 = {xi1:g}, "
-                f"w2 = {w2:g}, xi2 = {xi2:g} rad/s are not reachable with positive gains)")
+                f"w2 = {w2:g}, xi2 = {xi2:g} rad/s are not reachable with positive gains)",
+            )
     return CascadeGains(*map(float, g))
 
 
@@ -216,12 +239,14 @@ def lyapunov_matrices(J, K, Kq, Lam, gains: CascadeGains):
     c, b = KS * K, Lam / K
     a1, a2 = KD - J * Lam, KP * Lam - KI
     a3, a4 = (1 + KT) * Kq, (1 + KT) * Lam / K
-    H = np.array([
-        [a1 + c, c * Lam, -c / 2, -c * b],
-        [c * Lam, a2 + c * Lam ** 2, -c * Lam / 2, -c * Lam * b],
-        [-c / 2, -c * Lam / 2, a3, c * b / 2],
-        [-c * b, -c * Lam * b, c * b / 2, a4 + c * b ** 2],
-    ])
+    H = np.array(
+        [
+            [a1 + c, c * Lam, -c / 2, -c * b],
+            [c * Lam, a2 + c * Lam**2, -c * Lam / 2, -c * Lam * b],
+            [-c / 2, -c * Lam / 2, a3, c * b / 2],
+            [-c * b, -c * Lam * b, c * b / 2, a4 + c * b**2],
+        ]
+    )
     return H
 
 
@@ -252,9 +277,14 @@ def check_lyapunov(J, K, Kq, Lam, gains: CascadeGains, joint: int | None = None)
     KP, KI, KD, KT, KS = gains.as_tuple()
     sfx = "" if joint is None else f" [joint {joint}]"
     conds = []
-    lhs, rhs = KP * Lam + KD * Lam ** 2, KI + J * Lam ** 3
-    conds.append((f"(18) V > 0: K_P Lambda + K_D Lambda^2 > K_I + J Lambda^3{sfx}",
-                  lhs - rhs, (lhs - rhs) / rhs if KI > 0 else -1.0))
+    lhs, rhs = KP * Lam + KD * Lam**2, KI + J * Lam**3
+    conds.append(
+        (
+            f"(18) V > 0: K_P Lambda + K_D Lambda^2 > K_I + J Lambda^3{sfx}",
+            lhs - rhs,
+            (lhs - rhs) / rhs if KI > 0 else -1.0,
+        )
+    )
     if not KI > 0:
         conds.append((f"K_I > 0{sfx}", KI, -1.0))
     if not 1 + KT > 0:
@@ -267,8 +297,13 @@ def check_lyapunov(J, K, Kq, Lam, gains: CascadeGains, joint: int | None = None)
     conds.append((f"(27) H_a > 0: det H_a > 0{sfx}", det, _rel_eig(Ha) if Ha[0, 0] > 0 else -1.0))
     if det > 0 and Ha[0, 0] > 0:
         S = Hc - Hb.T @ np.linalg.solve(Ha, Hb)
-        conds.append((f"(29) Schur complement H_c - H_b^T H_a^-1 H_b > 0{sfx}",
-                      float(np.min(np.linalg.eigvalsh(S))), _rel_eig(S)))
+        conds.append(
+            (
+                f"(29) Schur complement H_c - H_b^T H_a^-1 H_b > 0{sfx}",
+                float(np.min(np.linalg.eigvalsh(S))),
+                _rel_eig(S),
+            )
+        )
     else:
         conds.append((f"(29) Schur complement H_c - H_b^T H_a^-1 H_b > 0{sfx}", float("nan"), -1.0))
     return LyapunovCheck(conds)
@@ -293,7 +328,12 @@ def worst_case_link_inertia(links, samples: int = 256, seed: int = 0) -> np.ndar
 
 #: The Table III pole pattern of joint 1 relative to its joint-mode frequency
 #: w0 = sqrt(K (1/J + 1/M)) = 187.05 rad/s (Table I): w1 = 95.155, w2 = 179.635 rad/s.
-TABLE_III_PATTERN = {"a": 95.155 / 187.0502, "xi1": 0.76090, "b": 179.635 / 187.0502, "xi2": 0.60762}
+TABLE_III_PATTERN = {
+    "a": 95.155 / 187.0502,
+    "xi1": 0.76090,
+    "b": 179.635 / 187.0502,
+    "xi2": 0.60762,
+}
 
 
 def default_poles(J, K, M, Lambda: float = 5.0) -> dict:
@@ -319,8 +359,13 @@ def default_poles(J, K, M, Lambda: float = 5.0) -> dict:
     Lambda = check_positive("Lambda", Lambda, "1/s")
     w0 = math.sqrt(K * (1.0 / J + 1.0 / M))
     t = TABLE_III_PATTERN
-    return {"p": float(Lambda), "w1": t["a"] * w0, "xi1": t["xi1"], "w2": t["b"] * w0,
-            "xi2": t["xi2"]}
+    return {
+        "p": float(Lambda),
+        "w1": t["a"] * w0,
+        "xi1": t["xi1"],
+        "w2": t["b"] * w0,
+        "xi2": t["xi2"],
+    }
 
 
 def _lyap_ok(J, K, M, Kq, Lam, poles) -> bool:
@@ -355,9 +400,13 @@ def minimal_Kq(J, K, M, Lambda: float, poles: dict | None = None, margin: float 
     grid = M * np.logspace(-3, 3, 61)
     ok = [i for i, kq in enumerate(grid) if _lyap_ok(J, K, M, kq, Lambda, P)]
     if not ok:
-        raise ParameterError("Kq", "auto", f"a K_q in [{grid[0]:.3g}, {grid[-1]:.3g}] Nm s/rad "
-                             f"satisfying the Lyapunov conditions for J = {J:g}, K = {K:g}, "
-                             f"M = {M:g} (none found: change the poles or the drive)")
+        raise ParameterError(
+            "Kq",
+            "auto",
+            f"a K_q in [{grid[0]:.3g}, {grid[-1]:.3g}] Nm s/rad "
+            f"satisfying the Lyapunov conditions for J = {J:g}, K = {K:g}, "
+            f"M = {M:g} (none found: change the poles or the drive)",
+        )
     if ok[0] == 0:
         return float(grid[0]) * margin
     lo, hi = float(grid[ok[0] - 1]), float(grid[ok[0]])
@@ -376,8 +425,12 @@ def _legacy_poles(J, K, M, Lambda):
     outside the range of the scaled Table III pattern (e.g. M/J > 1)."""
     xi1, xi2, ab = 0.76, 0.61, 0.75
     wl = math.sqrt(K / M)
-    T = 1.71 * (1.0 + M / J) - 4 * xi1 * xi2 * ab + ab ** 2
-    b = 1.19 if (T * T < 4 * ab ** 2 or M / J < 0.54) else math.sqrt((T + math.sqrt(T * T - 4 * ab ** 2)) / 2.0)
+    T = 1.71 * (1.0 + M / J) - 4 * xi1 * xi2 * ab + ab**2
+    b = (
+        1.19
+        if (T * T < 4 * ab**2 or M / J < 0.54)
+        else math.sqrt((T + math.sqrt(T * T - 4 * ab**2)) / 2.0)
+    )
     return {"p": 5.0, "w1": ab / b * wl, "xi1": xi1, "w2": b * wl, "xi2": xi2}
 
 
@@ -420,8 +473,15 @@ def _vec(name, v, n, unit):
     return arr
 
 
-def design_cascade(robot, Kq: Any = 5.0, Lambda: Any = 5.0, poles: Sequence[dict] | dict | None = None,
-                   M: Any = None, checked: bool = True, Kq_margin: float = 1.5) -> CascadeDesign:
+def design_cascade(
+    robot,
+    Kq: Any = 5.0,
+    Lambda: Any = 5.0,
+    poles: Sequence[dict] | dict | None = None,
+    M: Any = None,
+    checked: bool = True,
+    Kq_margin: float = 1.5,
+) -> CascadeDesign:
     """Design the inner-loop gains of every joint of ``robot`` by pole placement.
 
     Parameters
@@ -462,8 +522,11 @@ def design_cascade(robot, Kq: Any = 5.0, Lambda: Any = 5.0, poles: Sequence[dict
     for i, pi in enumerate(plist):
         if not isinstance(pi, dict) or set(pi) != {"p", "w1", "xi1", "w2", "xi2"}:
             raise ParameterError(f"poles[{i}]", pi, "a dict with keys p, w1, xi1, w2, xi2")
-    Kq = (np.array([minimal_Kq(J[i], K[i], Mw[i], Lam[i], plist[i], Kq_margin) for i in range(n)])
-          if auto else Kq_in)
+    Kq = (
+        np.array([minimal_Kq(J[i], K[i], Mw[i], Lam[i], plist[i], Kq_margin) for i in range(n)])
+        if auto
+        else Kq_in
+    )
     rows, conds = [], []
     for i in range(n):
         pi = plist[i]
@@ -475,20 +538,26 @@ def design_cascade(robot, Kq: Any = 5.0, Lambda: Any = 5.0, poles: Sequence[dict
     check = LyapunovCheck(conds)
     if checked and not check.ok:
         name, value, margin = check.failed()[0]
-        raise ParameterError("gains", f"{name}: value {value:.6g}, margin {margin:.3g}",
-                             "gains satisfying the Lyapunov conditions (18), (26), (27), (29)")
+        raise ParameterError(
+            "gains",
+            f"{name}: value {value:.6g}, margin {margin:.3g}",
+            "gains satisfying the Lyapunov conditions (18), (26), (27), (29)",
+        )
     G = np.array(rows)  # one row (KP, KI, KD, KT, KS) per joint
     KP, KI, KD, KT, KS = (G[:, k].copy() for k in range(5))
     return CascadeDesign(KP, KI, KD, KT, KS, Kq, Lam, Mw, tuple(plist), check)
 
 
-def table_iii_poles(row: Sequence[float], J: float, K: float, M: float,
-                    order: str = "KI,KP,KD,KT,KS,Kq,Lambda") -> np.ndarray:
+def table_iii_poles(
+    row: Sequence[float], J: float, K: float, M: float, order: str = "KI,KP,KD,KT,KS,Kq,Lambda"
+) -> np.ndarray:
     """Closed-loop poles of one Table III row read in the given column ``order``, with the
     joint parameters ``J, K, M`` (Table I for joint 1)."""
     names = [s.strip() for s in order.split(",")]
     if sorted(names) != sorted(["KI", "KP", "KD", "KT", "KS", "Kq", "Lambda"]) or len(row) != 7:
-        raise ParameterError("order", order, "a permutation of KI,KP,KD,KT,KS,Kq,Lambda for 7 numbers")
+        raise ParameterError(
+            "order", order, "a permutation of KI,KP,KD,KT,KS,Kq,Lambda for 7 numbers"
+        )
     v = dict(zip(names, map(float, row)))
     g = CascadeGains(v["KP"], v["KI"], v["KD"], v["KT"], v["KS"])
     return np.roots(characteristic_polynomial(J, K, M, v["Kq"], v["Lambda"], g))

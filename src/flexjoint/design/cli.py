@@ -21,12 +21,12 @@ import math
 import sys
 import types
 import warnings
-from typing import Any, List, NoReturn, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any, NoReturn
 
 import numpy as np
 
 from flexjoint.errors import FlexjointError, ParameterError
-
 
 
 class _Lazy:
@@ -43,8 +43,8 @@ class _Lazy:
 
 
 P = _Lazy("flexjoint.design._poly")
-from ._common import DesignWarning
-from .specs import DOB_METHODS, KIM_ORDERS, METHODS, parse_q_spec
+from ._common import DesignWarning  # noqa: E402  (after the lazy proxy P above)
+from .specs import DOB_METHODS, KIM_ORDERS, METHODS, parse_q_spec  # noqa: E402
 
 __all__ = ["register", "main", "build_parser"]
 
@@ -56,8 +56,8 @@ def _one_line_error(self: argparse.ArgumentParser, message: str) -> NoReturn:
     raise SystemExit(2)
 
 
-def _floats(values: Sequence[str], name: str) -> List[float]:
-    out: List[float] = []
+def _floats(values: Sequence[str], name: str) -> list[float]:
+    out: list[float] = []
     for v in values:
         for part in str(v).replace(";", ",").split(","):
             part = part.strip()
@@ -66,7 +66,9 @@ def _floats(values: Sequence[str], name: str) -> List[float]:
             try:
                 x = float(part)
             except ValueError:
-                raise ParameterError(name, v, "numbers, highest power first (e.g. 1 0 -5.57)") from None
+                raise ParameterError(
+                    name, v, "numbers, highest power first (e.g. 1 0 -5.57)"
+                ) from None
             if not math.isfinite(x):
                 raise ParameterError(name, v, "finite numbers")
             out.append(x)
@@ -76,16 +78,30 @@ def _floats(values: Sequence[str], name: str) -> List[float]:
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--q", required=True, metavar="SPEC",
-                   help="Q-filter: binomial:M,N | butterworth:N | kim:" + "|".join(KIM_ORDERS) + " | QMN")
+    p.add_argument(
+        "--q",
+        required=True,
+        metavar="SPEC",
+        help="Q-filter: binomial:M,N | butterworth:N | kim:" + "|".join(KIM_ORDERS) + " | QMN",
+    )
     p.add_argument("--tau", required=True, type=float, help="Q time constant [s]")
     p.add_argument("--ts", type=float, default=None, help="sampling period [s]")
-    p.add_argument("--method", default="zoh",
-                   help="discretisation: " + ", ".join(METHODS) + " (dob also: "
-                        + ", ".join(m for m in DOB_METHODS if m not in METHODS) + ")")
+    p.add_argument(
+        "--method",
+        default="zoh",
+        help="discretisation: "
+        + ", ".join(METHODS)
+        + " (dob also: "
+        + ", ".join(m for m in DOB_METHODS if m not in METHODS)
+        + ")",
+    )
     p.add_argument("--prewarp-hz", type=float, default=None, help="tustin prewarp frequency [Hz]")
-    p.add_argument("--bn", type=float, default=None, help="nominal inertia B_n [kg m^2] (kim family)")
-    p.add_argument("--dn", type=float, default=None, help="nominal damping D_n [N m s/rad] (kim family)")
+    p.add_argument(
+        "--bn", type=float, default=None, help="nominal inertia B_n [kg m^2] (kim family)"
+    )
+    p.add_argument(
+        "--dn", type=float, default=None, help="nominal damping D_n [N m s/rad] (kim family)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="save a Bode plot")
     p.add_argument("--strict", action="store_true", help="treat design warnings as errors (exit 2)")
@@ -118,37 +134,56 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     >>> args.func.__name__
     'cmd_qfilter'
     """
-    design = subparsers.add_parser("design", help="disturbance-observer design (Q-filters, DOB filters)",
-                                   description="Disturbance-observer design: Q-filters and DOB filters.")
+    design = subparsers.add_parser(
+        "design",
+        help="disturbance-observer design (Q-filters, DOB filters)",
+        description="Disturbance-observer design: Q-filters and DOB filters.",
+    )
     design.error = types.MethodType(_one_line_error, design)
     sub = design.add_subparsers(dest="design_command", metavar="{qfilter,dob}")
     sub.required = True
 
-    pq = sub.add_parser("qfilter", help="design a Q-filter and show its properties",
-                        description="Design a Q-filter; print Q(s), Q(z), bandwidth, and for the "
-                                    "Kim & Chung family the inner controller C(s).")
+    pq = sub.add_parser(
+        "qfilter",
+        help="design a Q-filter and show its properties",
+        description="Design a Q-filter; print Q(s), Q(z), bandwidth, and for the "
+        "Kim & Chung family the inner controller C(s).",
+    )
     pq.error = types.MethodType(_one_line_error, pq)
     _add_common(pq)
     pq.set_defaults(func=cmd_qfilter)
 
-    pd = sub.add_parser("dob", help="DOB filters Q and Pn^-1 Q for a nominal plant",
-                        description="Build, check and discretise the DOB filters for a nominal "
-                                    "plant Pn = num/den (coefficients highest power first).")
+    pd = sub.add_parser(
+        "dob",
+        help="DOB filters Q and Pn^-1 Q for a nominal plant",
+        description="Build, check and discretise the DOB filters for a nominal "
+        "plant Pn = num/den (coefficients highest power first).",
+    )
     pd.error = types.MethodType(_one_line_error, pd)
     pd.add_argument("--num", nargs="+", required=True, help="numerator of Pn, highest power first")
-    pd.add_argument("--den", nargs="+", required=True, help="denominator of Pn, highest power first")
+    pd.add_argument(
+        "--den", nargs="+", required=True, help="denominator of Pn, highest power first"
+    )
     _add_common(pd)
-    pd.add_argument("--omega-convention", choices=("lee_jung", "physical"), default="lee_jung",
-                    help="natural frequency for the tau bound (default lee_jung: reproduces "
-                         "0.01 < tau < 1.13 s of Lee & Jung eq. 19)")
-    pd.add_argument("--rule", choices=("period", "bandwidth"), default="period",
-                    help="tau upper bound: 1/f_n (period, Lee & Jung) or 1/omega_n")
+    pd.add_argument(
+        "--omega-convention",
+        choices=("lee_jung", "physical"),
+        default="lee_jung",
+        help="natural frequency for the tau bound (default lee_jung: reproduces "
+        "0.01 < tau < 1.13 s of Lee & Jung eq. 19)",
+    )
+    pd.add_argument(
+        "--rule",
+        choices=("period", "bandwidth"),
+        default="period",
+        help="tau upper bound: 1/f_n (period, Lee & Jung) or 1/omega_n",
+    )
     pd.set_defaults(func=cmd_dob, ts=None)
     return design
 
 
 # --------------------------------------------------------------------------- #
-def _emit(args: argparse.Namespace, payload: dict, lines: List[str], caught: list) -> int:
+def _emit(args: argparse.Namespace, payload: dict, lines: list[str], caught: list) -> int:
     messages = [str(w.message) for w in caught]
     for m in messages:
         sys.stderr.write(f"{PROG}: warning: {m}\n")
@@ -171,7 +206,7 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(type(obj).__name__)
 
 
-def _finite(x: float) -> Optional[float]:
+def _finite(x: float) -> float | None:
     return float(x) if x is not None and math.isfinite(x) else None
 
 
@@ -203,13 +238,19 @@ def _run(func, args: argparse.Namespace) -> int:
 
 def _kim_params(args: argparse.Namespace, num=None, den=None):
     bn, dn = args.bn, args.dn
-    if (bn is None or dn is None) and num is not None and len(num) == 1 and len(den) == 3 and den[2] == 0:
+    if (
+        (bn is None or dn is None)
+        and num is not None
+        and len(num) == 1
+        and len(den) == 3
+        and den[2] == 0
+    ):
         bn = den[0] / num[0] if bn is None else bn
         dn = den[1] / num[0] if dn is None else dn
     return bn, dn
 
 
-def _kim_order(args: argparse.Namespace) -> Optional[str]:
+def _kim_order(args: argparse.Namespace) -> str | None:
     """The Kim & Chung order of ``--q``, or None for the other families."""
     family, params = parse_q_spec(args.q)
     return params[0] if family == "kim" else None
@@ -224,8 +265,9 @@ def _kim_discrete(args: argparse.Namespace, C: Any, method: str):
     """
     from .dob import coeffs_dict, discretize_motor_dob
 
-    c1, C0z = discretize_motor_dob(C, args.ts, method,
-                                   prewarp_hz=args.prewarp_hz if method == "tustin" else None)
+    c1, C0z = discretize_motor_dob(
+        C, args.ts, method, prewarp_hz=args.prewarp_hz if method == "tustin" else None
+    )
     fields = {"c1": c1, "c_z": coeffs_dict(C0z), "c_z_method": method}
     lines = []
     if c1:
@@ -236,8 +278,8 @@ def _kim_discrete(args: argparse.Namespace, C: Any, method: str):
 
 def _qfilter(args: argparse.Namespace):
     from .dob import coeffs_dict, discretize
-    from .responses import rejection_bandwidth
     from .qfilter import check_q, kim_gains, kim_inner_controller, q_from_spec
+    from .responses import rejection_bandwidth
 
     bn, dn = _kim_params(args)
     Q = q_from_spec(args.q, args.tau, bn, dn)
@@ -245,16 +287,21 @@ def _qfilter(args: argparse.Namespace):
     num, den = P.tf_coeffs(Q)
     wb = rejection_bandwidth(Q)
     payload: dict = {
-        "q_spec": args.q, "tau": args.tau, "q_s": coeffs_dict(Q),
-        "dc_gain": P.dc_value(num, den), "relative_degree": P.rel_degree(num, den),
+        "q_spec": args.q,
+        "tau": args.tau,
+        "q_s": coeffs_dict(Q),
+        "dc_gain": P.dc_value(num, den),
+        "relative_degree": P.rel_degree(num, den),
         "rejection_bandwidth_rad_s": _finite(wb),
         "poles": [[float(p.real), float(p.imag)] for p in np.roots(den)],
     }
-    lines = [f"Q-filter {args.q}, tau = {args.tau:g} s",
-             _tf_line("Q(s)", Q, "s"),
-             f"{'Q(0)':<14} {payload['dc_gain']:.12g}",
-             f"{'rel. degree':<14} {payload['relative_degree']}",
-             f"{'rejection bw':<14} {wb:.6g} rad/s ({wb / (2 * math.pi):.6g} Hz, |1-Q| = -3 dB)"]
+    lines = [
+        f"Q-filter {args.q}, tau = {args.tau:g} s",
+        _tf_line("Q(s)", Q, "s"),
+        f"{'Q(0)':<14} {payload['dc_gain']:.12g}",
+        f"{'rel. degree':<14} {payload['relative_degree']}",
+        f"{'rejection bw':<14} {wb:.6g} rad/s ({wb / (2 * math.pi):.6g} Hz, |1-Q| = -3 dB)",
+    ]
     C = None
     order = _kim_order(args)
     if order is not None:
@@ -264,8 +311,10 @@ def _qfilter(args: argparse.Namespace):
         payload["kim_gains"] = {k: _finite(v) for k, v in vars(g).items() if k != "order"}
         lines.append(_tf_line("C(s)", C, "s"))
         if order == "3-1":
-            lines.append(f"{'lead':<14} alpha = {g.alpha:.6g}, phi_max = {g.phi_max_deg:.4f} deg "
-                         f"at {g.omega_max:.6g} rad/s")
+            lines.append(
+                f"{'lead':<14} alpha = {g.alpha:.6g}, phi_max = {g.phi_max_deg:.4f} deg "
+                f"at {g.omega_max:.6g} rad/s"
+            )
     if args.ts is not None:
         Qz = discretize(Q, args.ts, args.method, args.prewarp_hz)
         payload["ts"] = args.ts
@@ -286,8 +335,13 @@ def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines
     """Write the ``--plot`` Bode figure of Q (and Pn^-1 Q when Pn is given)."""
     from .plots import plot_bode
 
-    fig = plot_bode({args.q: Q}, Pn, Ts=args.ts, method=args.method if args.method != "exact" else "zoh",
-                    title=title)
+    fig = plot_bode(
+        {args.q: Q},
+        Pn,
+        Ts=args.ts,
+        method=args.method if args.method != "exact" else "zoh",
+        title=title,
+    )
     fig.savefig(args.plot, dpi=110)
     payload["plot"] = args.plot
     lines.append(f"plot written to {args.plot}")
@@ -321,44 +375,63 @@ def _dob(args: argparse.Namespace):
     tb = bounds.as_dict()
     tb["convention"] = args.omega_convention
     payload: dict = {
-        "pn": coeffs_dict(Pn), "q_spec": args.q, "tau": args.tau, "ts": args.ts, "method": d.method,
-        "q_s": coeffs_dict(f.q), "pn_inv_q_s": coeffs_dict(f.pn_inv_q),
-        "q_z": coeffs_dict(d.q), "pn_inv_q_z": coeffs_dict(d.pn_inv_q),
+        "pn": coeffs_dict(Pn),
+        "q_spec": args.q,
+        "tau": args.tau,
+        "ts": args.ts,
+        "method": d.method,
+        "q_s": coeffs_dict(f.q),
+        "pn_inv_q_s": coeffs_dict(f.pn_inv_q),
+        "q_z": coeffs_dict(d.q),
+        "pn_inv_q_z": coeffs_dict(d.pn_inv_q),
         "ss": {"q": _ss_dict(d.q), "pn_inv_q": _ss_dict(d.pn_inv_q)},
-        "tau_bounds": tb, "rejection_bandwidth_rad_s": _finite(wb),
+        "tau_bounds": tb,
+        "rejection_bandwidth_rad_s": _finite(wb),
         "pn_inv_q_improper": improper,
     }
     if not improper:
         ng = noise_gain(Pn, Q, args.ts, args.method if args.method != "exact" else "zoh")
-        payload["noise_gain"] = {"torque_peak": ng.torque_peak, "torque_hf": ng.torque_hf,
-                                 "output_peak": ng.output_peak, "torque_rms": ng.torque_rms,
-                                 "output_rms": ng.output_rms}
+        payload["noise_gain"] = {
+            "torque_peak": ng.torque_peak,
+            "torque_hf": ng.torque_hf,
+            "output_peak": ng.output_peak,
+            "torque_rms": ng.torque_rms,
+            "output_rms": ng.output_rms,
+        }
     if order is not None:  # kim
         from .qfilter import kim_inner_controller
 
         C = kim_inner_controller(order, args.tau, bn, dn)
         # "exact" concerns the classic filters; C0 then takes backward Euler
-        C0z, cfields, clines = _kim_discrete(args, C, "backward_euler" if args.method == "exact"
-                                             else args.method)
+        C0z, cfields, clines = _kim_discrete(
+            args, C, "backward_euler" if args.method == "exact" else args.method
+        )
         payload["c_s"] = coeffs_dict(C)
         payload.update(cfields)
         payload["ss"]["c"] = _ss_dict(C0z)
     upper = "inf" if math.isinf(bounds.upper) else f"{bounds.upper:.4g}"
-    lines = [f"DOB for Pn = ({P.fmt_poly(np.array(num))}) / ({P.fmt_poly(np.array(den))}), "
-             f"Q = {args.q}, tau = {args.tau:g} s, Ts = {args.ts:g} s, method = {args.method}",
-             _tf_line("Q(s)", f.q, "s"),
-             _tf_line("Pn^-1 Q(s)", f.pn_inv_q, "s"),
-             _tf_line("Q(z)", d.q, "z"),
-             _tf_line("Pn^-1 Q(z)", d.pn_inv_q, "z"),
-             f"{'tau bounds':<14} {bounds.lower:.4g} < tau < {upper} s "
-             f"(omega = {bounds.omega_n:.4g} rad/s, {args.omega_convention}, rule {args.rule})",
-             f"{'rejection bw':<14} {wb:.6g} rad/s"]
+    lines = [
+        f"DOB for Pn = ({P.fmt_poly(np.array(num))}) / ({P.fmt_poly(np.array(den))}), "
+        f"Q = {args.q}, tau = {args.tau:g} s, Ts = {args.ts:g} s, method = {args.method}",
+        _tf_line("Q(s)", f.q, "s"),
+        _tf_line("Pn^-1 Q(s)", f.pn_inv_q, "s"),
+        _tf_line("Q(z)", d.q, "z"),
+        _tf_line("Pn^-1 Q(z)", d.pn_inv_q, "z"),
+        f"{'tau bounds':<14} {bounds.lower:.4g} < tau < {upper} s "
+        f"(omega = {bounds.omega_n:.4g} rad/s, {args.omega_convention}, rule {args.rule})",
+        f"{'rejection bw':<14} {wb:.6g} rad/s",
+    ]
     if improper:
-        lines.insert(5, f"{'':<14} (Pn^-1 Q is improper: realised by backward Euler, i.e. it uses "
-                        "the measured velocity; Kim & Chung run C(z) instead)")
+        lines.insert(
+            5,
+            f"{'':<14} (Pn^-1 Q is improper: realised by backward Euler, i.e. it uses "
+            "the measured velocity; Kim & Chung run C(z) instead)",
+        )
     else:
-        lines.append(f"{'noise gain':<14} |Pn^-1 Q| peak {ng.torque_peak:.6g} N m/rad, "
-                     f"RMS {ng.torque_rms:.6g} N m per rad RMS white noise")
+        lines.append(
+            f"{'noise gain':<14} |Pn^-1 Q| peak {ng.torque_peak:.6g} N m/rad, "
+            f"RMS {ng.torque_rms:.6g} N m per rad RMS white noise"
+        )
     if kim:
         lines.append(_tf_line("C(s)", C, "s"))
         lines.extend(clines)
@@ -471,7 +544,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python -m flexjoint.design.cli [design] {qfilter,dob} ...``.
 
     Parameters

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from typing import Any
 
 import control
 import numpy as np
@@ -105,12 +105,16 @@ class DiscreteDOB:
     pn_inv_q: control.TransferFunction
     Ts: float
     method: str
-    pn: Optional[control.TransferFunction] = None
+    pn: control.TransferFunction | None = None
 
 
 def _zlist(z: np.ndarray) -> list:
-    return [complex(round(x.real, 6), round(x.imag, 6)) if abs(x.imag) > 1e-12 else round(float(x.real), 6)
-            for x in np.atleast_1d(z)]
+    return [
+        complex(round(x.real, 6), round(x.imag, 6))
+        if abs(x.imag) > 1e-12
+        else round(float(x.real), 6)
+        for x in np.atleast_1d(z)
+    ]
 
 
 def dob_filters(Pn: Any, Q: Any, allow_improper: bool = False) -> DOBFilters:
@@ -171,13 +175,18 @@ def dob_filters(Pn: Any, Q: Any, allow_improper: bool = False) -> DOBFilters:
         raise ParameterError("Pn", Pn, "a proper nominal plant")
     if r_q < r_pn and not allow_improper:
         raise ParameterError(
-            "Q", f"relative degree {r_q}",
-            f"relative degree >= {r_pn} (that of Pn), else Pn^-1 Q is improper")
+            "Q",
+            f"relative degree {r_q}",
+            f"relative degree >= {r_pn} (that of Pn), else Pn^-1 Q is improper",
+        )
     zeros = np.roots(npn) if len(npn) > 1 else np.array([])
     if zeros.size and np.max(zeros.real) >= -1e-12 * max(1.0, np.max(np.abs(zeros))):
         bad = zeros[zeros.real >= -1e-12 * max(1.0, np.max(np.abs(zeros)))]
-        raise ParameterError("Pn zeros", _zlist(bad),
-                             "a minimum-phase nominal plant (zeros of Pn are poles of Pn^-1 Q)")
+        raise ParameterError(
+            "Pn zeros",
+            _zlist(bad),
+            "a minimum-phase nominal plant (zeros of Pn are poles of Pn^-1 Q)",
+        )
     num, den = P.cancel(P.polymul(dpn, nq), P.polymul(npn, dq))
     return DOBFilters(P.make_tf(npn, dpn), P.make_tf(nq, dq), P.make_tf(num, den), r_pn, r_q)
 
@@ -211,7 +220,7 @@ def _matched(num: np.ndarray, den: np.ndarray, Ts: float) -> P.Coeffs:
     r = len(poles) - len(zeros)
     zd = np.exp(zeros * Ts)
     pd = np.exp(poles * Ts)
-    if r > 1:                                   # keep one sample of delay
+    if r > 1:  # keep one sample of delay
         zd = np.concatenate([zd, -np.ones(r - 1)])
     nd = np.real(np.poly(zd)) if zd.size else np.array([1.0])
     dd = np.real(np.poly(pd)) if pd.size else np.array([1.0])
@@ -220,8 +229,12 @@ def _matched(num: np.ndarray, den: np.ndarray, Ts: float) -> P.Coeffs:
     tol = 1e-9
     nz0 = int(np.sum(np.abs(zeros) < tol))
     np0 = int(np.sum(np.abs(poles) < tol))
-    num_c = P.trim(np.real(np.poly(zeros[np.abs(zeros) >= tol]))) * num[0] if zeros.size else num.copy()
-    den_c = P.trim(np.real(np.poly(poles[np.abs(poles) >= tol]))) * den[0] if poles.size else den.copy()
+    num_c = (
+        P.trim(np.real(np.poly(zeros[np.abs(zeros) >= tol]))) * num[0] if zeros.size else num.copy()
+    )
+    den_c = (
+        P.trim(np.real(np.poly(poles[np.abs(poles) >= tol]))) * den[0] if poles.size else den.copy()
+    )
     zd_r = zd[np.abs(zd - 1.0) >= 1e-12]
     pd_r = pd[np.abs(pd - 1.0) >= 1e-12]
     nd_r = np.real(np.poly(zd_r)) if zd_r.size else np.array([1.0])
@@ -230,12 +243,15 @@ def _matched(num: np.ndarray, den: np.ndarray, Ts: float) -> P.Coeffs:
     # near s = 0: G(s) ~ kc s^(nz0-np0); near z = 1: (z - 1) ~ s Ts
     kd = np.polyval(nd_r, 1.0) / np.polyval(dd_r, 1.0) * Ts ** (nz0 - np0)
     if kd == 0 or not np.isfinite(kd):
-        raise ParameterError("sys", "zero gain at DC", "a system with a finite, non-zero matched gain")
+        raise ParameterError(
+            "sys", "zero gain at DC", "a system with a finite, non-zero matched gain"
+        )
     return nd * (kc / kd), dd
 
 
-def discretize(sys: Any, Ts: float, method: str = "zoh",
-               prewarp_hz: Optional[float] = None) -> control.TransferFunction:
+def discretize(
+    sys: Any, Ts: float, method: str = "zoh", prewarp_hz: float | None = None
+) -> control.TransferFunction:
     r"""Discretise a SISO continuous system.
 
     Methods (``s`` replaced or the system sampled):
@@ -299,8 +315,11 @@ def discretize(sys: Any, Ts: float, method: str = "zoh",
         raise ParameterError("prewarp_hz", prewarp_hz, "None unless method='tustin'")
     improper = len(num) > len(den)
     if improper and method != "backward_euler":
-        raise ParameterError("sys", f"improper system (relative degree {len(den) - len(num)})",
-                             "a proper system for method %r (use 'backward_euler' for a PD)" % method)
+        raise ParameterError(
+            "sys",
+            f"improper system (relative degree {len(den) - len(num)})",
+            f"a proper system for method {method!r} (use 'backward_euler' for a PD)",
+        )
     if method in ("zoh", "foh"):
         nd, dd, _ = ss.cont2discrete((num, den), Ts, method=method)
         nd = np.atleast_1d(np.squeeze(nd))
@@ -310,7 +329,9 @@ def discretize(sys: Any, Ts: float, method: str = "zoh",
         else:
             f = check_positive("prewarp_hz", prewarp_hz, "Hz")
             if not f < 0.5 / Ts:
-                raise ParameterError("prewarp_hz", f, f"a frequency below Nyquist {0.5 / Ts:.6g} Hz")
+                raise ParameterError(
+                    "prewarp_hz", f, f"a frequency below Nyquist {0.5 / Ts:.6g} Hz"
+                )
             w = 2.0 * math.pi * f
             c = w / math.tan(w * Ts / 2.0)
         nd, dd = _substitute(num, den, np.array([c, -c]), np.array([1.0, 1.0]))
@@ -324,9 +345,15 @@ def discretize(sys: Any, Ts: float, method: str = "zoh",
     return P.make_tf(nd, dd, Ts)
 
 
-def discretize_dob(Pn: Any, Q: Any, Ts: float, method: str = "zoh",
-                   prewarp_hz: Optional[float] = None, tau: Optional[float] = None,
-                   allow_improper: bool = False) -> DiscreteDOB:
+def discretize_dob(
+    Pn: Any,
+    Q: Any,
+    Ts: float,
+    method: str = "zoh",
+    prewarp_hz: float | None = None,
+    tau: float | None = None,
+    allow_improper: bool = False,
+) -> DiscreteDOB:
     r"""Discrete DOB filters ``Q(z)`` and ``P_n^{-1}Q(z)`` for the controller.
 
     For the methods of :func:`discretize` both filters are discretised
@@ -391,8 +418,12 @@ def discretize_dob(Pn: Any, Q: Any, Ts: float, method: str = "zoh",
     filters = dob_filters(Pn, Q, allow_improper=allow_improper)
     improper = filters.rel_degree_q < filters.rel_degree_pn
     if tau is not None and float(tau) < Ts:
-        warnings.warn(f"tau = {float(tau):.6g} s is below the sampling bound Ts = {Ts:.6g} s "
-                      "(Lee & Jung eq. 19)", DesignWarning, stacklevel=2)
+        warnings.warn(
+            f"tau = {float(tau):.6g} s is below the sampling bound Ts = {Ts:.6g} s "
+            "(Lee & Jung eq. 19)",
+            DesignWarning,
+            stacklevel=2,
+        )
     if method == "exact" and not improper:
         pnd = discretize(filters.pn, Ts, "zoh")
         qd = discretize(filters.q, Ts, "zoh")
@@ -403,13 +434,18 @@ def discretize_dob(Pn: Any, Q: Any, Ts: float, method: str = "zoh",
             rmax = float(np.max(np.abs(zeros)))
             if rmax > 1.0 + 1e-9:
                 raise ParameterError(
-                    "Pn(z) zeros", _zlist(zeros),
+                    "Pn(z) zeros",
+                    _zlist(zeros),
                     "sampling zeros inside the unit circle for method='exact' (its inverse is "
-                    "unstable); use zoh/tustin/matched on Pn^-1 Q instead")
+                    "unstable); use zoh/tustin/matched on Pn^-1 Q instead",
+                )
             if rmax > 1.0 - 1e-3:
-                warnings.warn(f"method='exact': Pn(z) has a sampling zero on the unit circle "
-                              f"(|z| = {rmax:.9f}); Pn^-1 Q(z) then has an undamped pole there",
-                              DesignWarning, stacklevel=2)
+                warnings.warn(
+                    f"method='exact': Pn(z) has a sampling zero on the unit circle "
+                    f"(|z| = {rmax:.9f}); Pn^-1 Q(z) then has an undamped pole there",
+                    DesignWarning,
+                    stacklevel=2,
+                )
         num, den = P.cancel(P.polymul(nqd, dpd), P.polymul(dqd, npd))
         if len(num) > len(den):
             raise ParameterError("Q", "relative degree", "rel.deg(Q(z)) >= rel.deg(Pn(z))")
@@ -425,9 +461,13 @@ def discretize_dob(Pn: Any, Q: Any, Ts: float, method: str = "zoh",
     return DiscreteDOB(qd, pd, Ts, method, None)
 
 
-def discretize_inner_controller(C: Any, Ts: float, method: str = "backward_euler",
-                                derivative_tau: Optional[float] = None,
-                                prewarp_hz: Optional[float] = None) -> control.TransferFunction:
+def discretize_inner_controller(
+    C: Any,
+    Ts: float,
+    method: str = "backward_euler",
+    derivative_tau: float | None = None,
+    prewarp_hz: float | None = None,
+) -> control.TransferFunction:
     r"""Discretise Kim & Chung's inner controller ``C(s)`` for the inner loop.
 
     ``C`` acts on ``e = θ_n - θ`` and gives ``τ_a``.  The PD forms
@@ -478,7 +518,7 @@ def discretize_inner_controller(C: Any, Ts: float, method: str = "backward_euler
     return discretize(C, Ts, method, prewarp_hz)
 
 
-def split_derivative(C: Any, name: str = "C") -> Tuple[float, control.TransferFunction]:
+def split_derivative(C: Any, name: str = "C") -> tuple[float, control.TransferFunction]:
     r"""Split a controller with at most one excess zero into ``C(s) = c_1 s + C_0(s)``.
 
     ``C_0`` is proper; ``c_1 = 0`` when ``C`` is proper.  Kim & Chung's PD and PID
@@ -521,9 +561,11 @@ def split_derivative(C: Any, name: str = "C") -> Tuple[float, control.TransferFu
         raise ParameterError(name, P.tf_repr(C), "a continuous-time C(s)")
     excess = len(num) - len(den)
     if excess > 1:
-        raise ParameterError(name, f"improper C(s) (numerator degree exceeds the "
-                                   f"denominator's by {excess})",
-                             "a proper C(s) or one with a single derivative (PD/PID)")
+        raise ParameterError(
+            name,
+            f"improper C(s) (numerator degree exceeds the denominator's by {excess})",
+            "a proper C(s) or one with a single derivative (PD/PID)",
+        )
     if excess == 1:
         c1 = num[0] / den[0]
         rem = num - c1 * np.concatenate([den, [0.0]])
@@ -532,9 +574,9 @@ def split_derivative(C: Any, name: str = "C") -> Tuple[float, control.TransferFu
     return 0.0, control.tf(num, den)
 
 
-def discretize_motor_dob(C: Any, Ts: float, method: str = "tustin",
-                         prewarp_hz: Optional[float] = None,
-                         name: str = "C") -> Tuple[float, control.TransferFunction]:
+def discretize_motor_dob(
+    C: Any, Ts: float, method: str = "tustin", prewarp_hz: float | None = None, name: str = "C"
+) -> tuple[float, control.TransferFunction]:
     r"""Kim & Chung's inner controller as the motor-DOB block runs it: ``(c_1, C_0(z))``.
 
     ``C(s) = c_1 s + C_0(s)`` (:func:`split_derivative`); the block computes
@@ -601,7 +643,7 @@ def discretize_motor_dob(C: Any, Ts: float, method: str = "tustin",
 # --------------------------------------------------------------------------- #
 # hand-off formats
 # --------------------------------------------------------------------------- #
-def coeffs_dict(sys: Any) -> Dict[str, list]:
+def coeffs_dict(sys: Any) -> dict[str, list]:
     """Coefficients of a SISO system as ``{"num": [...], "den": [...]}``, ``den[0] = 1``.
 
     Parameters
@@ -628,7 +670,7 @@ def coeffs_dict(sys: Any) -> Dict[str, list]:
     return {"num": [float(x) for x in num / den[0]], "den": [float(x) for x in den / den[0]]}
 
 
-def to_discrete_ss(sysd: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def to_discrete_ss(sysd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     r"""Minimal, well-conditioned state-space realisation of a discrete SISO filter.
 
     .. math::
@@ -714,7 +756,7 @@ def _balanced(A, B, C, D):
     U, sv, Vt = np.linalg.svd(Lo.T @ Lc)
     if np.min(sv) <= 1e-14 * np.max(sv):
         raise np.linalg.LinAlgError("near non-minimal")
-    s_inv_half = np.diag(sv ** -0.5)
+    s_inv_half = np.diag(sv**-0.5)
     T = Lc @ Vt.T @ s_inv_half
     Ti = s_inv_half @ U.T @ Lo.T
     return Ti @ A @ T, Ti @ B, C @ T, D

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Sequence, Tuple, Union
+from typing import Any
 
 import numpy as np
 
@@ -40,11 +41,11 @@ class IntervalResult:
 
     tau_max: float
     tau_min: float
-    worst_plant: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]]
+    worst_plant: tuple[tuple[float, ...], tuple[float, ...]] | None
     n_plants: int
 
 
-def _box_points(bounds: Sequence[Tuple[float, float]], edge_points: int):
+def _box_points(bounds: Sequence[tuple[float, float]], edge_points: int):
     lo = np.array([b[0] for b in bounds], dtype=float)
     hi = np.array([b[1] for b in bounds], dtype=float)
     free = [i for i in range(len(bounds)) if hi[i] > lo[i]]
@@ -56,7 +57,7 @@ def _box_points(bounds: Sequence[Tuple[float, float]], edge_points: int):
         pts.append(x)
     ts = np.linspace(0.0, 1.0, edge_points + 2)[1:-1]
     for corner in itertools.product((0, 1), repeat=max(len(free) - 1, 0)):
-        for k, i in enumerate(free):
+        for i in free:
             others = [f for f in free if f != i]
             for t in ts:
                 x = lo.copy()
@@ -79,17 +80,25 @@ def _parse_bounds(bounds: Any, name: str) -> list:
                 raise ValueError
             out.append((lo, hi))
     except (TypeError, ValueError, IndexError):
-        raise ParameterError(name, bounds, "a list of numbers or (low, high) pairs, highest power first") from None
+        raise ParameterError(
+            name, bounds, "a list of numbers or (low, high) pairs, highest power first"
+        ) from None
     if not out:
         raise ParameterError(name, bounds, "at least one coefficient")
     return out
 
 
-def max_tau_for_interval_plant(q_family: Union[str, Callable[[float], Any]], Pn: Any,
-                               num_bounds: Any, den_bounds: Any, controller: Any = None,
-                               tau_search: Tuple[float, float] = (1e-4, 10.0),
-                               edge_points: int = 3, Bn: Optional[float] = None,
-                               Dn: Optional[float] = None) -> IntervalResult:
+def max_tau_for_interval_plant(
+    q_family: str | Callable[[float], Any],
+    Pn: Any,
+    num_bounds: Any,
+    den_bounds: Any,
+    controller: Any = None,
+    tau_search: tuple[float, float] = (1e-4, 10.0),
+    edge_points: int = 3,
+    Bn: float | None = None,
+    Dn: float | None = None,
+) -> IntervalResult:
     r"""Largest Q time constant that keeps the DOB stable for an interval plant.
 
     The real plant is ``P(s) = N(s)/D(s)`` with every coefficient in an
@@ -173,7 +182,9 @@ def max_tau_for_interval_plant(q_family: Union[str, Callable[[float], Any]], Pn:
     nb = _parse_bounds(num_bounds, "num_bounds")
     db = _parse_bounds(den_bounds, "den_bounds")
     if db[0][0] <= 0.0 <= db[0][1]:
-        raise ParameterError("den_bounds[0]", db[0], "an interval not containing 0 (leading coefficient)")
+        raise ParameterError(
+            "den_bounds[0]", db[0], "an interval not containing 0 (leading coefficient)"
+        )
     npn, dpn = P.tf_coeffs(Pn, "Pn")
     lo_t, hi_t = float(tau_search[0]), float(tau_search[1])
     check_positive("tau_search[0]", lo_t, "s")
@@ -182,7 +193,7 @@ def max_tau_for_interval_plant(q_family: Union[str, Callable[[float], Any]], Pn:
     # (num, den) of the outer controller, None without one
     k_coeffs = None if controller is None else P.tf_coeffs(controller, "controller")
     pts = _box_points(nb + db, edge_points)
-    plants = [(p[: len(nb)], p[len(nb):]) for p in pts]
+    plants = [(p[: len(nb)], p[len(nb) :]) for p in pts]
 
     def stable_all(tau: float):
         Q = family(tau)
@@ -208,9 +219,12 @@ def max_tau_for_interval_plant(q_family: Union[str, Callable[[float], Any]], Pn:
 
     ok, bad = stable_all(lo_t)
     if not ok:
-        raise ParameterError("tau_search[0]", lo_t,
-                             "a time constant at which every plant of the box is stable "
-                             "(is Pn unstable without an outer controller, or the box too wide?)")
+        raise ParameterError(
+            "tau_search[0]",
+            lo_t,
+            "a time constant at which every plant of the box is stable "
+            "(is Pn unstable without an outer controller, or the box too wide?)",
+        )
     grid = np.logspace(math.log10(lo_t), math.log10(hi_t), 41)
     last_ok = lo_t
     first_bad = None

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -52,9 +52,17 @@ class L2Gain:
     R: float = 0.0
 
 
-def l2_gain(order: str, tau: float, Bn: float, Dn: float, gamma: float,
-            B: Optional[float] = None, D: Optional[float] = None,
-            S: Any = None, R: Optional[float] = None) -> L2Gain:
+def l2_gain(
+    order: str,
+    tau: float,
+    Bn: float,
+    Dn: float,
+    gamma: float,
+    B: float | None = None,
+    D: float | None = None,
+    S: Any = None,
+    R: float | None = None,
+) -> L2Gain:
     r"""L2-gain (H∞) figure of Kim & Chung's PD/PID inner controller for a ``γ``.
 
     Difference dynamics (Kim & Chung eq. 19) with ``e = θ_n - θ``, real
@@ -125,14 +133,18 @@ def l2_gain(order: str, tau: float, Bn: float, Dn: float, gamma: float,
     k = g.k
     K = k - 1.0 / gamma**2
     if K < -1e-12 * k:
-        raise ParameterError("gamma", gamma, f"gamma >= 1/sqrt(k) = {1.0 / math.sqrt(k):.6g} (K = k - 1/gamma^2 >= 0)")
+        raise ParameterError(
+            "gamma",
+            gamma,
+            f"gamma >= 1/sqrt(k) = {1.0 / math.sqrt(k):.6g} (K = k - 1/gamma^2 >= 0)",
+        )
     K = max(K, 0.0)
     if order == "3-2":
         v = np.array([g.KI, g.KP, 1.0])
         # states [ie, e, de]
-        A = np.array([[0.0, 1.0, 0.0],
-                      [0.0, 0.0, 1.0],
-                      [-k * g.KI / B, -k * g.KP / B, -(D + k) / B]])
+        A = np.array(
+            [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-k * g.KI / B, -k * g.KP / B, -(D + k) / B]]
+        )
         Bw = np.array([[0.0], [0.0], [1.0 / B]])
     else:
         v = np.array([g.KP, 1.0])
@@ -144,7 +156,11 @@ def l2_gain(order: str, tau: float, Bn: float, Dn: float, gamma: float,
         Sw = gamma**2 * K * k * np.outer(v, v)
     else:
         Sw = np.asarray(S, dtype=float)
-        if Sw.shape != (n, n) or not np.allclose(Sw, Sw.T) or np.min(np.linalg.eigvalsh(Sw)) < -1e-12:
+        if (
+            Sw.shape != (n, n)
+            or not np.allclose(Sw, Sw.T)
+            or np.min(np.linalg.eigvalsh(Sw)) < -1e-12
+        ):
             raise ParameterError("S", S, f"a symmetric positive semidefinite {n}x{n} matrix")
     evals, evecs = np.linalg.eigh(0.5 * (Sw + Sw.T))
     Sh = (evecs * np.sqrt(np.clip(evals, 0.0, None))) @ evecs.T
@@ -176,7 +192,8 @@ def _hinf_ss(A: np.ndarray, Bw: np.ndarray, Cz: np.ndarray) -> float:
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
     best = vals[i]
     if b > a:
-        res = minimize_scalar(lambda w: -g(w), bounds=(a, b), method="bounded",
-                              options={"xatol": 1e-12 * max(b, 1.0)})
+        res = minimize_scalar(
+            lambda w: -g(w), bounds=(a, b), method="bounded", options={"xatol": 1e-12 * max(b, 1.0)}
+        )
         best = max(best, -res.fun)
     return float(best)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -39,8 +39,8 @@ class NoiseGain:
     torque_peak: float
     torque_hf: float
     output_peak: float
-    torque_rms: Optional[float]
-    output_rms: Optional[float]
+    torque_rms: float | None
+    output_rms: float | None
 
 
 def _h2_discrete(num: np.ndarray, den: np.ndarray, n: int = 20000) -> float:
@@ -53,7 +53,7 @@ def _h2_discrete(num: np.ndarray, den: np.ndarray, n: int = 20000) -> float:
     return float(math.sqrt(np.sum(h * h)))
 
 
-def noise_gain(Pn: Any, Q: Any, Ts: Optional[float] = None, method: str = "zoh") -> NoiseGain:
+def noise_gain(Pn: Any, Q: Any, Ts: float | None = None, method: str = "zoh") -> NoiseGain:
     r"""Sensor-noise amplification of a DOB.
 
     Position noise ``ε`` enters the torque through ``P_n^{-1} Q`` and the

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -39,8 +39,8 @@ class OuterLoop:
 
     poles: np.ndarray
     stable: bool
-    kp_min: Optional[float]
-    kd_min: Optional[float]
+    kp_min: float | None
+    kd_min: float | None
     message: str
 
 
@@ -93,8 +93,9 @@ def pd_outer_loop(Pn: Any, Kp: float, Kd: float) -> OuterLoop:
         kp_min = float(-a0 * sign) + 0.0 if sign > 0 else None
         kd_min = float(-a1 * sign) + 0.0 if sign > 0 else None
     verdict = "stable" if stable else "UNSTABLE"
-    msg = (f"PD Kp={Kp:g}, Kd={Kd:g}: closed loop {verdict}, poles "
-           + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in poles))
+    msg = f"PD Kp={Kp:g}, Kd={Kd:g}: closed loop {verdict}, poles " + ", ".join(
+        f"{p.real:.4g}{p.imag:+.4g}j" for p in poles
+    )
     if kp_min is not None:
         msg += f"; stability needs Kp > {kp_min:.6g} and Kd > {kd_min:.6g}"
     return OuterLoop(poles, stable, kp_min, kd_min, msg)

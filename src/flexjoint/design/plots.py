@@ -8,7 +8,8 @@ machines; save with ``fig.savefig("file.png")``.
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Mapping, Optional, Sequence, Union
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -36,9 +37,16 @@ def _default_omega(systems: Sequence[Any]) -> np.ndarray:
     return np.logspace(math.log10(min(mags)) - 2.5, math.log10(max(mags)) + 2.5, 800)
 
 
-def plot_bode(Q: Union[Any, Mapping[str, Any]], Pn: Any = None, *, Ts: Optional[float] = None,
-              method: str = "zoh", omega: Any = None, hz: bool = False,
-              title: Optional[str] = None):
+def plot_bode(
+    Q: Any | Mapping[str, Any],
+    Pn: Any = None,
+    *,
+    Ts: float | None = None,
+    method: str = "zoh",
+    omega: Any = None,
+    hz: bool = False,
+    title: str | None = None,
+):
     r"""Bode plot of ``Q``, ``1 - Q`` and (with ``Pn``) ``P_n^{-1} Q``.
 
     Top axis: ``|Q|`` and ``|1 - Q|`` [dB]; middle: phase of ``Q`` [deg];
@@ -111,8 +119,14 @@ def plot_bode(Q: Union[Any, Mapping[str, Any]], Pn: Any = None, *, Ts: Optional[
             axes[0].semilogx(xd, _db(qzv), color=color, ls="--", lw=1, label=f"{label}(z) {method}")
             if filters is not None:
                 pz = discretize(filters.pn_inv_q, Ts, method)
-                axes[2].semilogx(xd, _db(P.evaluate(*P.tf_coeffs(pz), z)), color=color,
-                                 ls="--", lw=1, label=f"Pn^-1 {label}(z)")
+                axes[2].semilogx(
+                    xd,
+                    _db(P.evaluate(*P.tf_coeffs(pz), z)),
+                    color=color,
+                    ls="--",
+                    lw=1,
+                    label=f"Pn^-1 {label}(z)",
+                )
     axes[0].set_ylabel("magnitude [dB]")
     axes[0].set_ylim(bottom=max(axes[0].get_ylim()[0], -100))
     axes[1].set_ylabel("phase of Q [deg]")
@@ -130,10 +144,16 @@ def plot_bode(Q: Union[Any, Mapping[str, Any]], Pn: Any = None, *, Ts: Optional[
     return fig
 
 
-def plot_tau_sweep(family: Union[str, Callable[[float], Any]] = "binomial:2,0",
-                   taus: Sequence[float] = (0.01, 0.05, 0.1, 0.2, 0.5, 1.13), *,
-                   omega: Any = None, hz: bool = False, Bn: Optional[float] = None,
-                   Dn: Optional[float] = None, title: Optional[str] = None):
+def plot_tau_sweep(
+    family: str | Callable[[float], Any] = "binomial:2,0",
+    taus: Sequence[float] = (0.01, 0.05, 0.1, 0.2, 0.5, 1.13),
+    *,
+    omega: Any = None,
+    hz: bool = False,
+    Bn: float | None = None,
+    Dn: float | None = None,
+    title: str | None = None,
+):
     r"""Q-filter characteristics against the time constant (Lee & Jung Fig. 8).
 
     Plots ``|Q(jω)|`` (top) and ``|1 - Q(jω)|`` (bottom) in dB for each ``τ``:
@@ -176,6 +196,7 @@ def plot_tau_sweep(family: Union[str, Callable[[float], Any]] = "binomial:2,0",
 
         def from_spec(tau: float) -> Any:
             return q_from_spec(spec, tau, Bn, Dn)
+
         make = from_spec
         label = family
     elif callable(family):

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import control
 import numpy as np
@@ -157,7 +157,7 @@ def butterworth_q(order: int, tau: float) -> control.TransferFunction:
     """
     order = check_order(order, "order", 1)
     tau = check_tau(tau)
-    b = _butterworth_poly(order)                       # in p = tau s, monic
+    b = _butterworth_poly(order)  # in p = tau s, monic
     den = b * np.array([tau ** (order - i) for i in range(order + 1)])
     return P.make_tf([1.0], den)
 
@@ -330,20 +330,33 @@ def kim_gains(order: str, tau: float, Bn: float, Dn: float) -> KimGains:
         T = 3.0 * tau
         KL = Bn / (3.0 * tau**2)
         TI = Bn / Dn if Dn > 0 else math.inf
-        return KimGains(order, KL, nan, 0.0, KL, T, TI, alpha,
-                        lead_max_phase(alpha), 1.0 / (T * math.sqrt(alpha)))
+        return KimGains(
+            order,
+            KL,
+            nan,
+            0.0,
+            KL,
+            T,
+            TI,
+            alpha,
+            lead_max_phase(alpha),
+            1.0 / (T * math.sqrt(alpha)),
+        )
     if order == "1":
         return KimGains(order, Bn / tau, Dn / Bn, 0.0, nan, nan, nan, nan, nan, nan)
     if order == "2-1":
         k = 2.0 * Bn / tau - Dn
         if not k > 0:
-            raise ParameterError("tau", tau, f"tau < 2 Bn/Dn = {2 * Bn / Dn:.6g} s for a 2-1 order Q")
+            raise ParameterError(
+                "tau", tau, f"tau < 2 Bn/Dn = {2 * Bn / Dn:.6g} s for a 2-1 order Q"
+            )
         return KimGains(order, k, Bn / (tau**2 * k), 0.0, nan, nan, nan, nan, nan, nan)
     k = 3.0 * Bn / tau - Dn
     if not k > 0:
         raise ParameterError("tau", tau, f"tau < 3 Bn/Dn = {3 * Bn / Dn:.6g} s for a 3-2 order Q")
-    return KimGains(order, k, 3.0 * Bn / (tau**2 * k), Bn / (tau**3 * k),
-                    nan, nan, nan, nan, nan, nan)
+    return KimGains(
+        order, k, 3.0 * Bn / (tau**2 * k), Bn / (tau**3 * k), nan, nan, nan, nan, nan, nan
+    )
 
 
 def kim_inner_controller(order: str, tau: float, Bn: float, Dn: float) -> control.TransferFunction:
@@ -527,7 +540,9 @@ def c_from_q(Q: Any, Pn: Any) -> control.TransferFunction:
         raise ParameterError("Pn", Pn, "a non-zero nominal plant")
     one_minus = P.polysub_clean(dq, nq)
     if not np.any(one_minus):
-        raise ParameterError("Q", Q, "a filter different from 1 (C = Q/(Pn(1-Q)) would be infinite)")
+        raise ParameterError(
+            "Q", Q, "a filter different from 1 (C = Q/(Pn(1-Q)) would be infinite)"
+        )
     num = P.polymul(nq, dpn)
     den = P.polymul(npn, one_minus)
     num, den = P.cancel(num, den)
@@ -584,16 +599,20 @@ def check_q(Q: Any, name: str = "Q", tol: float = 1e-9) -> control.TransferFunct
         raise ParameterError(name, Q, "a proper Q(s) (numerator degree <= denominator degree)")
     q0 = P.dc_value(num, den)
     if not (math.isfinite(q0) and abs(q0 - 1.0) <= tol):
-        raise ParameterError(f"{name}(0)", round(q0, 12) if math.isfinite(q0) else q0,
-                             "1 (a Q-filter must pass DC: Q(0) = 1)")
+        raise ParameterError(
+            f"{name}(0)",
+            round(q0, 12) if math.isfinite(q0) else q0,
+            "1 (a Q-filter must pass DC: Q(0) = 1)",
+        )
     poles = np.roots(den)
     if poles.size and np.max(poles.real) >= 0:
         raise ParameterError(name, Q, "a stable Q(s) (all poles in the open left half-plane)")
     return Q
 
 
-def q_from_spec(spec: str, tau: float, Bn: Optional[float] = None,
-                Dn: Optional[float] = None) -> control.TransferFunction:
+def q_from_spec(
+    spec: str, tau: float, Bn: float | None = None, Dn: float | None = None
+) -> control.TransferFunction:
     """Build a Q-filter from a short text specification.
 
     Accepted forms: ``"binomial:M,N"`` (``Q_MN``), ``"butterworth:N"``,
@@ -636,6 +655,8 @@ def q_from_spec(spec: str, tau: float, Bn: Optional[float] = None,
         (order,) = params
         return butterworth_q(order, tau)
     if Bn is None or Dn is None:
-        raise ParameterError("Bn/Dn", (Bn, Dn), "the nominal inertia and damping for a Kim & Chung Q")
+        raise ParameterError(
+            "Bn/Dn", (Bn, Dn), "the nominal inertia and damping for a Kim & Chung Q"
+        )
     (kim_order,) = params
     return kim_q(kim_order, tau, Bn, Dn)

@@ -7,7 +7,7 @@ the unit circle ``z = e^{jω T_s}``.
 from __future__ import annotations
 
 import math
-from typing import Any, Optional
+from typing import Any
 
 import control
 import numpy as np
@@ -117,7 +117,7 @@ def complementary_sensitivity(Q: Any) -> control.TransferFunction:
     return P.make_tf(num, den, P.timebase(Q))
 
 
-def rejection_bandwidth(Q: Any, level_db: Optional[float] = None) -> float:
+def rejection_bandwidth(Q: Any, level_db: float | None = None) -> float:
     r"""Disturbance-rejection bandwidth of a Q-filter [rad/s].
 
     The lowest frequency at which ``|1 - Q(jω)|`` rises to ``level_db``

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import control
 import numpy as np
@@ -47,7 +47,7 @@ class RobustMargin:
     margin: float
 
 
-def robust_stability_margin(Q: Any, W: Union[float, Any]) -> RobustMargin:
+def robust_stability_margin(Q: Any, W: float | Any) -> RobustMargin:
     r"""Robust stability of the DOB loop against multiplicative uncertainty.
 
     For a real plant ``P = P_n (1 + Δ W)`` with any stable ``‖Δ‖∞ <= 1``, the

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import re
 import typing
-from typing import Any, Iterable, Literal, Tuple
+from collections.abc import Iterable
+from typing import Any, Literal
 
 from flexjoint.errors import ParameterError, check_choice
 
@@ -35,11 +36,11 @@ __all__ = [
 #: Q-filter orders of Kim & Chung (Remarks 1-3), as "relative degree" labels (the type
 #: of a field taking one; the tuple below is derived from it).
 KimOrder = Literal["1", "2-1", "3-1", "3-2"]
-KIM_ORDERS: Tuple[str, ...] = typing.get_args(KimOrder)
+KIM_ORDERS: tuple[str, ...] = typing.get_args(KimOrder)
 
 #: Methods of :func:`flexjoint.design.dob.discretize`.
 Method = Literal["zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler"]
-METHODS: Tuple[str, ...] = typing.get_args(Method)
+METHODS: tuple[str, ...] = typing.get_args(Method)
 
 #: Methods for the proper part ``C_0(s)`` of Kim & Chung's inner controller
 #: (:func:`flexjoint.design.dob.discretize_motor_dob`).
@@ -47,21 +48,23 @@ CMethod = Method
 C_METHODS = METHODS
 
 #: Methods of :func:`flexjoint.design.dob.discretize_dob` (the classic DOB filters).
-DobMethod = Literal["zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler",
-                    "exact"]
-DOB_METHODS: Tuple[str, ...] = typing.get_args(DobMethod)
+DobMethod = Literal["zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler", "exact"]
+DOB_METHODS: tuple[str, ...] = typing.get_args(DobMethod)
 
 #: Families of :func:`parse_q_spec`, as returned in its first element.
 Q_FAMILIES = ("binomial", "butterworth", "kim")
 
-_FORMS = {"binomial": "'binomial:M,N'", "butterworth": "'butterworth:N'",
-          "kim": "'kim:" + "|".join(KIM_ORDERS) + "'"}
+_FORMS = {
+    "binomial": "'binomial:M,N'",
+    "butterworth": "'butterworth:N'",
+    "kim": "'kim:" + "|".join(KIM_ORDERS) + "'",
+}
 _SHORT = re.compile(r"q([0-9])([0-9])")
 _INT = re.compile(r"-?[0-9]+")
 _DIGITS = re.compile(r"[0-9]+")
 
 
-def check_binomial_orders(m: Any, n: Any) -> Tuple[int, int]:
+def check_binomial_orders(m: Any, n: Any) -> tuple[int, int]:
     """Return the orders ``(m, n)`` of a binomial ``Q_mn`` as ints, or raise.
 
     ``m >= 1``, ``n >= 0`` and ``m > n`` (Lee & Jung eq. 13-14).
@@ -78,7 +81,9 @@ def check_binomial_orders(m: Any, n: Any) -> Tuple[int, int]:
     m = check_order(m, "m", 1)
     n = check_order(n, "n", 0)
     if m <= n:
-        raise ParameterError("m", m, f"an integer > n = {n} (Q_mn needs m > n to be strictly proper)")
+        raise ParameterError(
+            "m", m, f"an integer > n = {n} (Q_mn needs m > n to be strictly proper)"
+        )
     return m, n
 
 
@@ -102,8 +107,9 @@ def check_kim_order(order: Any) -> str:
     return order
 
 
-def parse_q_spec(spec: str, families: Iterable[str] = Q_FAMILIES,
-                 name: str = "q") -> Tuple[str, tuple]:
+def parse_q_spec(
+    spec: str, families: Iterable[str] = Q_FAMILIES, name: str = "q"
+) -> tuple[str, tuple]:
     """Parse and check a Q-filter text specification (the syntax of ``q_from_spec``).
 
     ====================== =================================

@@ -95,28 +95,29 @@ class Friction:
 
     # -- constructors -------------------------------------------------------------
     @classmethod
-    def none(cls) -> "Friction":
+    def none(cls) -> Friction:
         return cls("none")
 
     @classmethod
-    def viscous(cls, f_v: float) -> "Friction":
+    def viscous(cls, f_v: float) -> Friction:
         return cls("viscous", f_v=f_v)
 
     @classmethod
-    def coulomb(cls, f_c: float, f_v: float = 0.0, v_eps: float = 1e-3) -> "Friction":
+    def coulomb(cls, f_c: float, f_v: float = 0.0, v_eps: float = 1e-3) -> Friction:
         return cls("coulomb", f_v=f_v, f_c=f_c, v_eps=v_eps)
 
     @classmethod
-    def stribeck(cls, f_c, f_s, v_s, f_v=0.0, f_l=0.0, v_eps=1e-3) -> "Friction":
+    def stribeck(cls, f_c, f_s, v_s, f_v=0.0, f_l=0.0, v_eps=1e-3) -> Friction:
         return cls("stribeck", f_v=f_v, f_c=f_c, f_s=f_s, v_s=v_s, f_l=f_l, v_eps=v_eps)
 
     @classmethod
-    def lugre(cls, f_c, sigma0, sigma1=0.0, f_v=0.0, f_s=None, v_s=0.01, f_l=0.0) -> "Friction":
-        return cls("lugre", f_v=f_v, f_c=f_c, f_s=f_s, v_s=v_s, f_l=f_l, sigma0=sigma0,
-                   sigma1=sigma1)
+    def lugre(cls, f_c, sigma0, sigma1=0.0, f_v=0.0, f_s=None, v_s=0.01, f_l=0.0) -> Friction:
+        return cls(
+            "lugre", f_v=f_v, f_c=f_c, f_s=f_s, v_s=v_s, f_l=f_l, sigma0=sigma0, sigma1=sigma1
+        )
 
     @classmethod
-    def letien(cls, joint: int, v_s: float = 0.01, f_s_over_f_c: float = 1.0) -> "Friction":
+    def letien(cls, joint: int, v_s: float = 0.01, f_s_over_f_c: float = 1.0) -> Friction:
         """LuGre parameters of joint ``joint`` (1..7) of Le-Tien & Albu-Schaeffer, Table II.
 
         The table gives no static level or Stribeck velocity: ``f_s = f_s_over_f_c * f_c``.
@@ -124,8 +125,9 @@ class Friction:
         if not isinstance(joint, int) or not 1 <= joint <= 7:
             raise ParameterError("joint", joint, "an integer 1..7 (Le-Tien Table II)")
         f_c, f_l, f_v, s0, s1 = LETIEN_TABLE_II[joint - 1]
-        return cls.lugre(f_c=f_c, f_l=f_l, f_v=f_v, sigma0=s0, sigma1=s1, v_s=v_s,
-                         f_s=f_c * f_s_over_f_c)
+        return cls.lugre(
+            f_c=f_c, f_l=f_l, f_v=f_v, sigma0=s0, sigma1=s1, v_s=v_s, f_s=f_c * f_s_over_f_c
+        )
 
     # -- evaluation ----------------------------------------------------------------
     # Both evaluate the native core's implementation (cpp/include/flexjoint/friction.hpp),
@@ -143,15 +145,20 @@ class Friction:
 
         return _elementwise(_core.steady_friction, self.to_core(), v, tau_s)
 
-    def scaled(self, factor: float) -> "Friction":
+    def scaled(self, factor: float) -> Friction:
         """The same model with every level and coefficient scaled by ``factor`` (for
         robustness sweeps); bristle stiffness and velocities unchanged."""
         from dataclasses import replace
 
         k = check_nonnegative("factor", factor)
-        return replace(self, f_v=self.f_v * k, f_c=self.f_c * k,
-                       f_s=typing.cast(float, self.f_s) * k,
-                       f_l=self.f_l * k, sigma1=self.sigma1 * k)
+        return replace(
+            self,
+            f_v=self.f_v * k,
+            f_c=self.f_c * k,
+            f_s=typing.cast(float, self.f_s) * k,
+            f_l=self.f_l * k,
+            sigma1=self.sigma1 * k,
+        )
 
     def to_core(self):
         from flexjoint import _core

@@ -11,15 +11,22 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from flexjoint.errors import ParameterError, check_nonnegative
 from flexjoint.models.drive import Drive
 from flexjoint.models.friction import Friction
 from flexjoint.models.robots import FlexibleJointRobot, InertiaLinks, UrdfRobot
 
-__all__ = ["letien_joint1", "panda_fjr", "PANDA_B", "PANDA_K", "PANDA_TAU_MAX",
-           "PANDA_MODE_HZ", "PANDA_WORST_M", "PANDA_FRICTION_SCALE", "PANDA_READY"]
+__all__ = [
+    "letien_joint1",
+    "panda_fjr",
+    "PANDA_B",
+    "PANDA_K",
+    "PANDA_TAU_MAX",
+    "PANDA_MODE_HZ",
+    "PANDA_WORST_M",
+    "PANDA_FRICTION_SCALE",
+    "PANDA_READY",
+]
 
 #: Worst-case diagonal link inertia max_q M_ii(q) of the Panda URDF [kg m^2]
 #: (2000 configurations uniformly in the joint limits; joint 7 includes the hand).
@@ -54,8 +61,11 @@ def letien_joint1(friction: str | Friction | None = "letien") -> FlexibleJointRo
     return FlexibleJointRobot(InertiaLinks((0.3405,)), Drive(0.6322, 7743.0), f)
 
 
-def panda_fjr(friction: str | Friction | None = "letien", damping_ratio: float = 0.0,
-              torque_limits: bool = True) -> FlexibleJointRobot:
+def panda_fjr(
+    friction: str | Friction | None = "letien",
+    damping_ratio: float = 0.0,
+    torque_limits: bool = True,
+) -> FlexibleJointRobot:
     """Franka Panda URDF (7 arm joints) with LWR-class elastic drives.
 
     Derivation (per joint ``i``, ``M_wc`` = :data:`PANDA_WORST_M`):
@@ -87,8 +97,10 @@ def panda_fjr(friction: str | Friction | None = "letien", damping_ratio: float =
     """
     z = check_nonnegative("damping_ratio", damping_ratio)
     tm = PANDA_TAU_MAX if torque_limits else (math.inf,) * 7
-    drives = [Drive(b, k, Drive.damping_for_ratio(z, b, k, m) if z > 0 else 0.0, t)
-              for b, k, m, t in zip(PANDA_B, PANDA_K, PANDA_WORST_M, tm)]
+    drives = [
+        Drive(b, k, Drive.damping_for_ratio(z, b, k, m) if z > 0 else 0.0, t)
+        for b, k, m, t in zip(PANDA_B, PANDA_K, PANDA_WORST_M, tm)
+    ]
     f = _friction_arg(friction, 7, PANDA_FRICTION_SCALE)
     return FlexibleJointRobot(UrdfRobot.panda(), tuple(drives), f)
 

@@ -12,9 +12,10 @@ from __future__ import annotations
 import os
 import re
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 
@@ -83,7 +84,7 @@ class InvertedStick(LinkModel):
         object.__setattr__(self, "mgl", check_nonnegative("robot.mgl", self.mgl, "Nm"))
 
     @classmethod
-    def one_wheel(cls) -> "InvertedStick":
+    def one_wheel(cls) -> InvertedStick:
         return cls(10.5, 58.5)
 
     n = 1
@@ -115,17 +116,28 @@ class PlanarArm2(LinkModel):
 
     def __post_init__(self):
         for name, unit in (("m1", "kg"), ("m2", "kg"), ("l1", "m"), ("l2", "m")):
-            object.__setattr__(self, name, check_positive(f"robot.{name}", getattr(self, name), unit))
-        for name, unit in (("lc1", "m"), ("lc2", "m"), ("I1", "kg m^2"), ("I2", "kg m^2"), ("g", "m/s^2")):
-            object.__setattr__(self, name, check_nonnegative(f"robot.{name}", getattr(self, name), unit))
+            object.__setattr__(
+                self, name, check_positive(f"robot.{name}", getattr(self, name), unit)
+            )
+        for name, unit in (
+            ("lc1", "m"),
+            ("lc2", "m"),
+            ("I1", "kg m^2"),
+            ("I2", "kg m^2"),
+            ("g", "m/s^2"),
+        ):
+            object.__setattr__(
+                self, name, check_nonnegative(f"robot.{name}", getattr(self, name), unit)
+            )
 
     n = 2
 
     def build(self):
         from flexjoint import _core
 
-        return _core.make_planar2(self.m1, self.m2, self.l1, self.l2, self.lc1, self.lc2,
-                                  self.I1, self.I2, self.g)
+        return _core.make_planar2(
+            self.m1, self.m2, self.l1, self.l2, self.lc1, self.lc2, self.I1, self.I2, self.g
+        )
 
 
 def panda_urdf_path() -> Path:
@@ -184,16 +196,21 @@ class UrdfRobot(LinkModel):
         available = self.available_joints(path)
         for j in joints:
             if j not in available:
-                raise ParameterError("robot.joints", j,
-                                     f"a 1-DOF joint of {Path(path).name}: {', '.join(available)}")
+                raise ParameterError(
+                    "robot.joints", j, f"a 1-DOF joint of {Path(path).name}: {', '.join(available)}"
+                )
         object.__setattr__(self, "joints", joints)
-        g = tuple(check_finite(f"robot.gravity[{i}]", v, "m/s^2") for i, v in enumerate(self.gravity_vector))
+        g = tuple(
+            check_finite(f"robot.gravity[{i}]", v, "m/s^2")
+            for i, v in enumerate(self.gravity_vector)
+        )
         if len(g) != 3:
             raise ParameterError("robot.gravity", self.gravity_vector, "3 numbers [m/s^2]")
         object.__setattr__(self, "gravity_vector", g)
         if self.dynamics not in DYNAMICS_BACKENDS:
-            raise ParameterError("robot.dynamics", self.dynamics,
-                                 " or ".join(repr(d) for d in DYNAMICS_BACKENDS))
+            raise ParameterError(
+                "robot.dynamics", self.dynamics, " or ".join(repr(d) for d in DYNAMICS_BACKENDS)
+            )
 
     @staticmethod
     def available_joints(path: str) -> list[str]:
@@ -205,7 +222,7 @@ class UrdfRobot(LinkModel):
             raise ParameterError("robot.urdf", path, f"a URDF Pinocchio can parse ({e})") from None
 
     @classmethod
-    def panda(cls) -> "UrdfRobot":
+    def panda(cls) -> UrdfRobot:
         """The Franka Panda's 7 arm joints (fingers locked), from example-robot-data."""
         return cls(str(panda_urdf_path()), PANDA_JOINTS)
 
@@ -217,17 +234,23 @@ class UrdfRobot(LinkModel):
         from flexjoint import _core
 
         try:
-            return _core.make_urdf_link(self.path, list(self.joints),
-                                        np.asarray(self.gravity_vector), self.dynamics)
+            return _core.make_urdf_link(
+                self.path, list(self.joints), np.asarray(self.gravity_vector), self.dynamics
+            )
         except ValueError as e:
             if str(e).startswith("robot.dynamics"):
-                raise ParameterError("robot.dynamics", self.dynamics,
-                                     "'auto' or 'pinocchio': a kept joint is not revolute") from None
+                raise ParameterError(
+                    "robot.dynamics",
+                    self.dynamics,
+                    "'auto' or 'pinocchio': a kept joint is not revolute",
+                ) from None
             # "robot.joints: joint 'NAME' DETAIL; expected WHAT" names one joint
             m = re.match(r"robot\.joints: joint '([^']+)' (.*); expected (.*)$", str(e))
             if m:
                 name, detail, expected = m.groups()
-                raise ParameterError("robot.joints", name, f"{expected}; '{name}' {detail}") from None
+                raise ParameterError(
+                    "robot.joints", name, f"{expected}; '{name}' {detail}"
+                ) from None
             raise ParameterError("robot.joints", list(self.joints), str(e)) from None
 
 

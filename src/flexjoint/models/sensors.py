@@ -34,15 +34,22 @@ class Sensors:
     exact_velocity: bool = True
 
     def __post_init__(self) -> None:
-        for name, unit in (("theta_resolution", "rad"), ("q_resolution", "rad"),
-                           ("theta_noise", "rad"), ("q_noise", "rad"), ("tau_noise", "Nm")):
-            object.__setattr__(self, name, check_nonnegative(f"sensors.{name}", getattr(self, name), unit))
+        for name, unit in (
+            ("theta_resolution", "rad"),
+            ("q_resolution", "rad"),
+            ("theta_noise", "rad"),
+            ("q_noise", "rad"),
+            ("tau_noise", "Nm"),
+        ):
+            object.__setattr__(
+                self, name, check_nonnegative(f"sensors.{name}", getattr(self, name), unit)
+            )
         object.__setattr__(self, "tau_bias", check_finite("sensors.tau_bias", self.tau_bias, "Nm"))
         if not isinstance(self.exact_velocity, bool):
             raise ParameterError("sensors.exact_velocity", self.exact_velocity, "true or false")
 
     @classmethod
-    def encoder_counts(cls, counts_per_rev: int, gear_ratio: float = 1.0, **kw) -> "Sensors":
+    def encoder_counts(cls, counts_per_rev: int, gear_ratio: float = 1.0, **kw) -> Sensors:
         """Sensors with a motor encoder of ``counts_per_rev`` counts per motor revolution
         behind a gear of ``gear_ratio`` (resolution on the link side 2 pi / (counts N))."""
         import math
@@ -55,7 +62,14 @@ class Sensors:
         from flexjoint import _core
 
         s = _core.SensorParams()
-        for name in ("theta_resolution", "q_resolution", "theta_noise", "q_noise",
-                     "tau_noise", "tau_bias", "exact_velocity"):
+        for name in (
+            "theta_resolution",
+            "q_resolution",
+            "theta_noise",
+            "q_noise",
+            "tau_noise",
+            "tau_bias",
+            "exact_velocity",
+        ):
             setattr(s, name, getattr(self, name))
         return s

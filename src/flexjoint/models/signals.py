@@ -13,8 +13,8 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from flexjoint.errors import ParameterError, check_finite, check_nonnegative, ch
 class Signal:
     """Sum of elementary terms; evaluated in the native core at every tick."""
 
-    def __init__(self, terms: Sequence["Signal"] = ()):
+    def __init__(self, terms: Sequence[Signal] = ()):
         flat: list = []
         for t in terms:
             for term in t.terms:
@@ -35,7 +35,7 @@ class Signal:
     def terms(self) -> tuple:
         return self._terms
 
-    def __add__(self, other: "Signal") -> "Signal":
+    def __add__(self, other: Signal) -> Signal:
         other = as_signal(other, "signal")
         return Signal([self, other])
 
@@ -43,7 +43,6 @@ class Signal:
 
     def __repr__(self) -> str:
         return " + ".join(repr(t) for t in self.terms) or "Signal()"
-
 
     def to_core(self):
         from flexjoint import _core
@@ -124,12 +123,14 @@ class Pulse(_Term):
         object.__setattr__(self, "t_on", check_nonnegative("pulse.t_on", self.t_on, "s"))
         object.__setattr__(self, "ramp", check_nonnegative("pulse.ramp", self.ramp, "s"))
         if not check_finite("pulse.t_off", self.t_off, "s") > self.t_on + self.ramp:
-            raise ParameterError("pulse.t_off", self.t_off,
-                                 f"a time after t_on + ramp = {self.t_on + self.ramp} [s]")
+            raise ParameterError(
+                "pulse.t_off", self.t_off, f"a time after t_on + ramp = {self.t_on + self.ramp} [s]"
+            )
 
     def _term(self):
-        return self._core_term("pulse", a=self.amplitude, t0=self.t_on, t1=self.t_off,
-                               ramp=self.ramp)
+        return self._core_term(
+            "pulse", a=self.amplitude, t0=self.t_on, t1=self.t_off, ramp=self.ramp
+        )
 
 
 @dataclass(frozen=True)
@@ -150,8 +151,9 @@ class Sine(_Term):
         object.__setattr__(self, "t0", check_nonnegative("sine.t0", self.t0, "s"))
 
     def _term(self):
-        return self._core_term("sine", a=self.amplitude, f=self.freq_hz, phase=self.phase,
-                               b=self.offset, t0=self.t0)
+        return self._core_term(
+            "sine", a=self.amplitude, f=self.freq_hz, phase=self.phase, b=self.offset, t0=self.t0
+        )
 
 
 @dataclass(frozen=True)

@@ -44,8 +44,11 @@ def _time_plot(p, run, variants, labels):
             except ParameterError:
                 continue  # this variant does not log that block signal
             for j in _joints(x.shape[1], p.joint):
-                lab = labels[v] + (f" {expr}" if len(p.series) > 1 else "") + (
-                    f" [{j + 1}]" if x.shape[1] > 1 else "")
+                lab = (
+                    labels[v]
+                    + (f" {expr}" if len(p.series) > 1 else "")
+                    + (f" [{j + 1}]" if x.shape[1] > 1 else "")
+                )
                 ax.plot(t[m], x[m, j], styles[si % len(styles)], color=f"C{vi}", lw=1.1, label=lab)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(p.ylabel or ", ".join(p.series))

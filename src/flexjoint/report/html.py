@@ -48,25 +48,36 @@ def fmt_value(x) -> str:
 def _claims_table(claims: list[dict]) -> str:
     rows = []
     for c in claims:
-        verdict = '<span class="ok">holds</span>' if c["holds"] else '<span class="no">does not hold</span>'
+        verdict = (
+            '<span class="ok">holds</span>'
+            if c["holds"]
+            else '<span class="no">does not hold</span>'
+        )
         note = f'<div class="note">{html.escape(c.get("note", ""))}</div>' if c.get("note") else ""
         rows.append(
             f"<tr><td>{html.escape(c['scenario'])}</td><td><b>{html.escape(c['claim'])}</b><br>"
             f"{html.escape(c.get('text', ''))}</td><td>{html.escape(c.get('published', ''))}</td>"
             f"<td class=num>{fmt_value(c['value'])}<br><span class=note>{html.escape(c['criterion'])}"
-            f"</span></td><td>{verdict}{note}</td></tr>")
-    return ("<table><tr><th>scenario</th><th>claim</th><th>published</th><th>ours</th>"
-            "<th>verdict</th></tr>" + "".join(rows) + "</table>")
+            f"</span></td><td>{verdict}{note}</td></tr>"
+        )
+    return (
+        "<table><tr><th>scenario</th><th>claim</th><th>published</th><th>ours</th>"
+        "<th>verdict</th></tr>" + "".join(rows) + "</table>"
+    )
 
 
 def _metrics_table(metrics: dict, units: dict) -> str:
-    rows = "".join(f"<tr><td><code>{html.escape(k)}</code></td><td class=num>{fmt_value(v)}</td>"
-                   f"<td>{html.escape(units.get(k, ''))}</td></tr>" for k, v in metrics.items())
+    rows = "".join(
+        f"<tr><td><code>{html.escape(k)}</code></td><td class=num>{fmt_value(v)}</td>"
+        f"<td>{html.escape(units.get(k, ''))}</td></tr>"
+        for k, v in metrics.items()
+    )
     return f"<table><tr><th>metric</th><th>value</th><th>unit</th></tr>{rows}</table>"
 
 
-def render_report(sections: list[dict], title: str = "flexjoint reproduction report",
-                  command: str = "") -> str:
+def render_report(
+    sections: list[dict], title: str = "flexjoint reproduction report", command: str = ""
+) -> str:
     """HTML text of a report.
 
     ``sections``: one dict a scenario with ``name``, ``title``, ``paper``, ``description``,
@@ -82,26 +93,37 @@ def render_report(sections: list[dict], title: str = "flexjoint reproduction rep
         f"<script>{_SCRIPT}</script></head><body>",
         f"<h1>{html.escape(title)}</h1>",
         f"<p>{n_hold} of {len(all_claims)} published claims hold in simulation. Generated {now}"
-        + (f" by <code>{html.escape(command)}</code>" if command else "") + ".</p>",
-        "<h2>Claims</h2>", _claims_table(all_claims),
+        + (f" by <code>{html.escape(command)}</code>" if command else "")
+        + ".</p>",
+        "<h2>Claims</h2>",
+        _claims_table(all_claims),
     ]
     for s in sections:
-        parts.append(f'<h2 id="{html.escape(s["name"])}">{html.escape(s["name"])}: '
-                     f'{html.escape(s["title"])}</h2>')
+        parts.append(
+            f'<h2 id="{html.escape(s["name"])}">{html.escape(s["name"])}: '
+            f"{html.escape(s['title'])}</h2>"
+        )
         if s.get("paper"):
             parts.append(f"<p class=note>{html.escape(s['paper'])}</p>")
         if s.get("description"):
             parts.append(f"<p>{html.escape(s['description'])}</p>")
         if s.get("diverged"):
-            items = ", ".join(f"{html.escape(v)} at t = {d['t']:.3g} s ({html.escape(d['state'])})"
-                              for v, d in s["diverged"].items())
+            items = ", ".join(
+                f"{html.escape(v)} at t = {d['t']:.3g} s ({html.escape(d['state'])})"
+                for v, d in s["diverged"].items()
+            )
             parts.append(f"<p class=no>Diverged: {items}</p>")
         for cap, png in s.get("figures", []):
             b64 = base64.b64encode(png).decode("ascii")
-            parts.append(f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,{b64}">'
-                         f"<figcaption>{html.escape(cap)}</figcaption></figure>")
-        parts.append("<details><summary>metrics</summary>"
-                     + _metrics_table(s["metrics"], s.get("units", {})) + "</details>")
+            parts.append(
+                f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,{b64}">'
+                f"<figcaption>{html.escape(cap)}</figcaption></figure>"
+            )
+        parts.append(
+            "<details><summary>metrics</summary>"
+            + _metrics_table(s["metrics"], s.get("units", {}))
+            + "</details>"
+        )
         if s.get("wall_s"):
             wall = ", ".join(f"{html.escape(k)} {v:.2f} s" for k, v in s["wall_s"].items())
             parts.append(f"<p class=note>simulation wall time: {wall}</p>")

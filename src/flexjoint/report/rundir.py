@@ -90,16 +90,23 @@ def atomic_dir(out: str | os.PathLike):
 
 
 def _units(sc) -> dict:
-    return {f"{v}.{m.name}": m.unit for m in sc.model.metrics
-            for v in (m.variants or sc.variants)}
+    return {f"{v}.{m.name}": m.unit for m in sc.model.metrics for v in (m.variants or sc.variants)}
 
 
 def section(run, figures) -> dict:
     sc = run.scenario
-    return {"name": sc.name, "title": sc.title, "paper": sc.model.paper,
-            "description": sc.model.description, "claims": run.claims,
-            "metrics": run.metrics, "units": _units(sc), "diverged": run.diverged,
-            "wall_s": run.wall_s, "figures": figures}
+    return {
+        "name": sc.name,
+        "title": sc.title,
+        "paper": sc.model.paper,
+        "description": sc.model.description,
+        "claims": run.claims,
+        "metrics": run.metrics,
+        "units": _units(sc),
+        "diverged": run.diverged,
+        "wall_s": run.wall_s,
+        "figures": figures,
+    }
 
 
 def write_scenario_dir(run, d: str | os.PathLike, figures=None, command: str = "") -> dict:
@@ -118,14 +125,22 @@ def write_scenario_dir(run, d: str | os.PathLike, figures=None, command: str = "
     for i, (cap, png) in enumerate(figures):
         slug = re.sub(r"[^a-z0-9]+", "-", cap.lower()).strip("-")[:40] or "figure"
         (d / "figures" / f"{i + 1:02d}-{slug}.png").write_bytes(png)
-    _write_json(d / "metrics.json", {"scenario": sc.name, "metrics": run.metrics,
-                                     "units": _units(sc), "diverged": run.diverged,
-                                     "wall_s": run.wall_s})
+    _write_json(
+        d / "metrics.json",
+        {
+            "scenario": sc.name,
+            "metrics": run.metrics,
+            "units": _units(sc),
+            "diverged": run.diverged,
+            "wall_s": run.wall_s,
+        },
+    )
     _write_json(d / "claims.json", run.claims)
     (d / "scenario.toml.json").write_text(json.dumps(sc.raw, indent=2, default=str) + "\n")
     sec = section(run, figures)
-    (d / "report.html").write_text(render_report([sec], title=f"flexjoint: {sc.name}",
-                                                 command=command))
+    (d / "report.html").write_text(
+        render_report([sec], title=f"flexjoint: {sc.name}", command=command)
+    )
     return sec
 
 
@@ -136,6 +151,11 @@ def write_report_dir(sections: list[dict], d: str | os.PathLike, command: str = 
     d = Path(d)
     claims = [c for s in sections for c in s["claims"]]
     _write_json(d / "claims.json", claims)
-    _write_json(d / "metrics.json", {s["name"]: {"metrics": s["metrics"], "diverged": s["diverged"],
-                                                 "wall_s": s["wall_s"]} for s in sections})
+    _write_json(
+        d / "metrics.json",
+        {
+            s["name"]: {"metrics": s["metrics"], "diverged": s["diverged"], "wall_s": s["wall_s"]}
+            for s in sections
+        },
+    )
     (d / "report.html").write_text(render_report(sections, command=command))

@@ -13,9 +13,24 @@ import os
 import numpy as np
 
 from flexjoint.errors import ParameterError
-from flexjoint.models import (Constant, Drive, FlexibleJointRobot, Friction, InertiaLinks,
-                              InvertedStick, PlanarArm2, Pulse, Quintic, Ramp, Sensors, Signal,
-                              Sine, Step, Table, UrdfRobot)
+from flexjoint.models import (
+    Constant,
+    Drive,
+    FlexibleJointRobot,
+    Friction,
+    InertiaLinks,
+    InvertedStick,
+    PlanarArm2,
+    Pulse,
+    Quintic,
+    Ramp,
+    Sensors,
+    Signal,
+    Sine,
+    Step,
+    Table,
+    UrdfRobot,
+)
 from flexjoint.models.presets import panda_fjr
 from flexjoint.models.robots import PANDA_JOINTS, panda_urdf_path
 from flexjoint.scenarios import schema as S
@@ -24,8 +39,17 @@ from flexjoint.scenarios.kinematics import urdf_path
 from flexjoint.sim.blocks import from_table
 from flexjoint.sim.simulate import expand_controllers
 
-__all__ = ["robot", "link_model", "initial_state", "signals", "sensors", "controllers",
-           "controller_specs", "robot_dof", "per_joint"]
+__all__ = [
+    "robot",
+    "link_model",
+    "initial_state",
+    "signals",
+    "sensors",
+    "controllers",
+    "controller_specs",
+    "robot_dof",
+    "per_joint",
+]
 
 _err = ScenarioError
 _perr = from_parameter_error
@@ -47,8 +71,11 @@ def robot_dof(model: S.ScenarioModel, file: str, base_dir: str) -> int:
         return 7
     path = urdf_path(r, base_dir)
     if not os.path.isfile(path):
-        raise _err(file, "robot.urdf", f"got {r.urdf!r}, expected an existing URDF file "
-                                       f"(relative to {base_dir})")
+        raise _err(
+            file,
+            "robot.urdf",
+            f"got {r.urdf!r}, expected an existing URDF file (relative to {base_dir})",
+        )
     return len(r.joints)
 
 
@@ -60,8 +87,9 @@ def per_joint(name: str, v, n: int, file: str) -> np.ndarray:
 def _vec(name: str, v, n: int, file: str) -> np.ndarray:
     if isinstance(v, list):
         if len(v) != n:
-            raise _err(file, name, f"got {len(v)} values, expected {n} (one per joint) or a "
-                                   "single number")
+            raise _err(
+                file, name, f"got {len(v)} values, expected {n} (one per joint) or a single number"
+            )
         return np.asarray(v, dtype=float)
     return np.full(n, float(v))
 
@@ -89,8 +117,9 @@ def _preset(sc):
     if getattr(r, "preset", None) is None:
         return None
     try:
-        return panda_fjr(friction="letien", damping_ratio=r.damping_ratio,
-                         torque_limits=r.torque_limits)
+        return panda_fjr(
+            friction="letien", damping_ratio=r.damping_ratio, torque_limits=r.torque_limits
+        )
     except ParameterError as e:
         raise _perr(sc.source, "robot", e) from None
 
@@ -125,8 +154,9 @@ def robot(sc):
         drives = list(preset.drives)
     else:
         d = m.drive
-        B, K, D, tm = (_vec(f"drive.{k}", getattr(d, k), n, file)
-                       for k in ("B", "K", "D", "tau_max"))
+        B, K, D, tm = (
+            _vec(f"drive.{k}", getattr(d, k), n, file) for k in ("B", "K", "D", "tau_max")
+        )
         drives = []
         for j in range(n):
             try:
@@ -140,7 +170,9 @@ def robot(sc):
     elif f.kind == "letien":
         rows = f.joints if f.joints is not None else list(range(1, n + 1))
         if len(rows) != n:
-            raise _err(file, "friction.joints", f"got {len(rows)} rows, expected {n} (one per joint)")
+            raise _err(
+                file, "friction.joints", f"got {len(rows)} rows, expected {n} (one per joint)"
+            )
         vs = _vec("friction.v_s", f.v_s, n, file)
         for j, row in enumerate(rows):
             try:
@@ -176,16 +208,28 @@ def sensors(sc, variant=None):
     s = variant.sensors if variant is not None and variant.sensors is not None else sc.model.sensors
     prefix = "sensors"
     try:
-        obj = Sensors(s.theta_resolution, s.q_resolution, s.theta_noise, s.q_noise,
-                      s.tau_noise, s.tau_bias, s.exact_velocity)
+        obj = Sensors(
+            s.theta_resolution,
+            s.q_resolution,
+            s.theta_noise,
+            s.q_noise,
+            s.tau_noise,
+            s.tau_bias,
+            s.exact_velocity,
+        )
     except ParameterError as e:
         raise _perr(sc.source, prefix, e) from None
     return obj, s.delay
 
 
 _TERM_FIELDS = {
-    "constant": ("value",), "step": ("amplitude",), "pulse": ("amplitude",),
-    "sine": ("amplitude", "offset"), "quintic": ("y0", "y1"), "ramp": ("slope",), "table": (),
+    "constant": ("value",),
+    "step": ("amplitude",),
+    "pulse": ("amplitude",),
+    "sine": ("amplitude", "offset"),
+    "quintic": ("y0", "y1"),
+    "ramp": ("slope",),
+    "table": (),
 }
 
 
@@ -195,8 +239,11 @@ def _term_signal(t, j_pos: int, nj: int, file: str, where: str):
         v = getattr(t, k)
         if isinstance(v, list):
             if len(v) != nj:
-                raise _err(file, f"{where}.{k}", f"got {len(v)} values, expected {nj} "
-                                                 "(one per joint listed in 'joint')")
+                raise _err(
+                    file,
+                    f"{where}.{k}",
+                    f"got {len(v)} values, expected {nj} (one per joint listed in 'joint')",
+                )
             vals[k] = float(v[j_pos])
         else:
             vals[k] = float(v)
@@ -227,16 +274,24 @@ def signals(sc, variant=None) -> dict[str, list]:
     for ch in S.SignalsModel.model_fields:
         use_over = over is not None and ch in over.model_fields_set
         terms = getattr(over, ch) if use_over else getattr(base, ch)
-        prefix = (f"variants.{sc.variants.index(variant.name)}.signals.{ch}" if use_over
-                  else f"signals.{ch}")
+        prefix = (
+            f"variants.{sc.variants.index(variant.name)}.signals.{ch}"
+            if use_over
+            else f"signals.{ch}"
+        )
         per = [Signal() for _ in range(n)]
         for i, t in enumerate(terms):
             where = f"{prefix}.{i}"
-            joints = list(range(n)) if t.joint == "all" else (
-                [t.joint] if isinstance(t.joint, int) else list(t.joint))
+            joints = (
+                list(range(n))
+                if t.joint == "all"
+                else ([t.joint] if isinstance(t.joint, int) else list(t.joint))
+            )
             for j in joints:
                 if j >= n:
-                    raise _err(file, f"{where}.joint", f"got {j}, expected a joint index 0..{n - 1}")
+                    raise _err(
+                        file, f"{where}.joint", f"got {j}, expected a joint index 0..{n - 1}"
+                    )
             nj = len(joints)
             for pos, j in enumerate(joints):
                 per[j] = per[j] + _term_signal(t, pos, nj, file, where)
@@ -277,9 +332,6 @@ def controllers(sc, variant) -> list:
         try:
             specs.extend(expand_controllers(c, rb))
         except ParameterError as e:
-            raise from_parameter_error(sc.source, f"variants.{vi}.controllers.{i}",
-                                       e) from None
+            raise from_parameter_error(sc.source, f"variants.{vi}.controllers.{i}", e) from None
     cache[variant.name] = specs
     return specs
-
-

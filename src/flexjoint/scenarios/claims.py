@@ -30,7 +30,9 @@ def evaluate(scenario: str, c, metrics: dict[str, float]) -> dict:
     if c.ref is not None:
         rv = metrics.get(c.ref, math.nan)
         target = c.factor * rv
-        rhs = (f"{c.ref}" if c.factor == 1.0 else f"{c.factor:g} * {c.ref}") + f" (= {_fmt(target)})"
+        rhs = (
+            f"{c.ref}" if c.factor == 1.0 else f"{c.factor:g} * {c.ref}"
+        ) + f" (= {_fmt(target)})"
     elif c.value is not None:
         target = c.value
         rhs = _fmt(target)
@@ -42,13 +44,21 @@ def evaluate(scenario: str, c, metrics: dict[str, float]) -> dict:
         if target is None or not (math.isfinite(value) and math.isfinite(target)):
             holds = False  # a diverged run (inf) or a missing metric (nan) supports nothing
         else:
-            holds = {"<": value < target, "<=": value <= target,
-                     ">": value > target, ">=": value >= target}[op]
+            holds = {
+                "<": value < target,
+                "<=": value <= target,
+                ">": value > target,
+                ">=": value >= target,
+            }[op]
     elif op == "within":
-        tol_txt = (f"{c.rel_tol * 100:g}% of |target|" if c.rel_tol is not None
-                   else f"{c.abs_tol:g}")
+        tol_txt = f"{c.rel_tol * 100:g}% of |target|" if c.rel_tol is not None else f"{c.abs_tol:g}"
         crit = f"|{c.metric} - {rhs}| <= {tol_txt}"
-        if math.isnan(value) or target is None or not math.isfinite(target) or not math.isfinite(value):
+        if (
+            math.isnan(value)
+            or target is None
+            or not math.isfinite(target)
+            or not math.isfinite(value)
+        ):
             holds = False
         else:
             tol = c.rel_tol * abs(target) if c.rel_tol is not None else c.abs_tol
@@ -56,9 +66,18 @@ def evaluate(scenario: str, c, metrics: dict[str, float]) -> dict:
     else:  # between
         crit = f"{c.lo:g} <= {c.metric} <= {c.hi:g}"
         holds = math.isfinite(value) and c.lo <= value <= c.hi
-    return {"scenario": scenario, "claim": c.id, "text": c.text, "published": c.published,
-            "metric": c.metric, "value": value, "criterion": crit, "target": target,
-            "holds": bool(holds), "note": c.note}
+    return {
+        "scenario": scenario,
+        "claim": c.id,
+        "text": c.text,
+        "published": c.published,
+        "metric": c.metric,
+        "value": value,
+        "criterion": crit,
+        "target": target,
+        "holds": bool(holds),
+        "note": c.note,
+    }
 
 
 def evaluate_all(sc, metrics: dict[str, float], variants=None) -> list[dict]:

@@ -20,18 +20,25 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("run", help="run one scenario (a shipped name or a TOML file)")
     p.add_argument("scenario", metavar="FILE|NAME")
     p.add_argument("--out", default=None, help="run directory (default results/<name>)")
-    p.add_argument("--variant", action="append", default=None,
-                   help="run only this variant (repeatable)")
-    p.add_argument("--strict", action="store_true",
-                   help="exit with status 1 when a claim does not hold or a variant diverged")
+    p.add_argument(
+        "--variant", action="append", default=None, help="run only this variant (repeatable)"
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit with status 1 when a claim does not hold or a variant diverged",
+    )
     p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser("reproduce", help="run the papers' experiments and write the report")
     p.add_argument("ids", nargs="*", metavar="ID", help="scenario names (default: all shipped)")
     p.add_argument("--out", default="results", help="output directory (default results)")
-    p.add_argument("--json", action="store_true", help="print the claims as one JSON array on stdout")
-    p.add_argument("--jobs", metavar="N", type=positive_int, default=None,
-                   help="worker processes (default 2)")
+    p.add_argument(
+        "--json", action="store_true", help="print the claims as one JSON array on stdout"
+    )
+    p.add_argument(
+        "--jobs", metavar="N", type=positive_int, default=None, help="worker processes (default 2)"
+    )
     p.set_defaults(func=cmd_reproduce)
 
 
@@ -68,8 +75,9 @@ def _refuse_sweep(name: str) -> None:
         return
     sweeps = [item[0] if isinstance(item, (tuple, list)) else item for item in list_sweeps()]
     if name in sweeps:
-        raise ScenarioError(name, "file", f"is a sweep, expected a scenario: run it with "
-                                          f"`flexjoint sweep {name}`")
+        raise ScenarioError(
+            name, "file", f"is a sweep, expected a scenario: run it with `flexjoint sweep {name}`"
+        )
 
 
 def cmd_run(args) -> int:
@@ -84,15 +92,18 @@ def cmd_run(args) -> int:
         write_scenario_dir(res, tmp, command=_command_line())
     _print_claims(res.claims)
     for v, d in res.diverged.items():
-        print(f"{sc.name}.{v}: diverged at t = {d['t']:.4g} s ({d['state']}); if the "
-              f"controller is meant to be stable, try a smaller physics step "
-              f"(h = {sc.model.h:g} s now, e.g. h = {sc.model.h / 2:g})")
+        print(
+            f"{sc.name}.{v}: diverged at t = {d['t']:.4g} s ({d['state']}); if the "
+            f"controller is meant to be stable, try a smaller physics step "
+            f"(h = {sc.model.h:g} s now, e.g. h = {sc.model.h / 2:g})"
+        )
     print(f"run directory: {out}")
     if args.strict:
         failed = [c["claim"] for c in res.claims if not c["holds"]]
         if failed or res.diverged:
             what = ([f"claims that do not hold: {', '.join(failed)}"] if failed else []) + (
-                [f"diverged: {', '.join(res.diverged)}"] if res.diverged else [])
+                [f"diverged: {', '.join(res.diverged)}"] if res.diverged else []
+            )
             sys.stderr.write(f"flexjoint run: --strict: {'; '.join(what)}\n")
             return 1
     return 0
@@ -103,8 +114,10 @@ def _print_claims(claims) -> None:
 
     for c in claims:
         mark = "holds" if c["holds"] else "DOES NOT HOLD"
-        print(f"{c['scenario']}.{c['claim']}: {mark}  ({c['metric']} = {fmt_value(c['value'])}; "
-              f"{c['criterion']})")
+        print(
+            f"{c['scenario']}.{c['claim']}: {mark}  ({c['metric']} = {fmt_value(c['value'])}; "
+            f"{c['criterion']})"
+        )
 
 
 def _work(name: str, sub: str, command: str) -> dict:
@@ -124,8 +137,8 @@ def _work(name: str, sub: str, command: str) -> dict:
 
 
 def cmd_reproduce(args) -> int:
-    from concurrent.futures import ProcessPoolExecutor, as_completed
     import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     from tqdm import tqdm
 
@@ -144,8 +157,7 @@ def cmd_reproduce(args) -> int:
     sections: dict[str, dict] = {}
     with atomic_dir(args.out) as tmp:
         paths = [sc.source for sc in scs]
-        bar = tqdm(total=len(scs), desc="reproduce", unit="scenario", file=sys.stderr,
-                   disable=None)
+        bar = tqdm(total=len(scs), desc="reproduce", unit="scenario", file=sys.stderr, disable=None)
         try:
             if jobs == 1 or len(scs) == 1:
                 for sc, p in zip(scs, paths):
@@ -156,8 +168,9 @@ def cmd_reproduce(args) -> int:
                 order = sorted(zip(scs, paths), key=lambda sp: -_cost(sp[0]))
                 ex = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork"))
                 try:
-                    futs = {ex.submit(_work, p, str(tmp / sc.name), command): sc.name
-                            for sc, p in order}
+                    futs = {
+                        ex.submit(_work, p, str(tmp / sc.name), command): sc.name for sc, p in order
+                    }
                     for f in as_completed(futs):
                         sections[futs[f]] = f.result()
                         bar.set_postfix_str(futs[f])
@@ -177,19 +190,33 @@ def cmd_reproduce(args) -> int:
     claims = [c for s in ordered for c in s["claims"]]
     elapsed = time.perf_counter() - t0
     if args.json:
-        keys = ("scenario", "claim", "metric", "value", "criterion", "holds", "text",
-                "published", "target", "note")
-        sys.stdout.write(json.dumps(jsonable([{k: c.get(k) for k in keys} for c in claims]),
-                                    allow_nan=False) + "\n")
+        keys = (
+            "scenario",
+            "claim",
+            "metric",
+            "value",
+            "criterion",
+            "holds",
+            "text",
+            "published",
+            "target",
+            "note",
+        )
+        sys.stdout.write(
+            json.dumps(jsonable([{k: c.get(k) for k in keys} for c in claims]), allow_nan=False)
+            + "\n"
+        )
     else:
         _print_claims(claims)
         held = sum(c["holds"] for c in claims)
-        print(f"{held}/{len(claims)} claims hold; report: {Path(args.out) / 'report.html'} "
-              f"({elapsed:.1f} s)")
+        print(
+            f"{held}/{len(claims)} claims hold; report: {Path(args.out) / 'report.html'} "
+            f"({elapsed:.1f} s)"
+        )
     return 0
 
 
 def _cost(sc) -> float:
     """Rough simulation cost (steps x joints^2 x variants) for scheduling."""
     m = sc.model
-    return m.duration / m.h * (sc.n ** 2) * len(m.variants)
+    return m.duration / m.h * (sc.n**2) * len(m.variants)

@@ -32,8 +32,9 @@ class ScenarioError(FlexjointError, ValueError):
         return (type(self), (self.file, self.field, self.detail))
 
 
-def from_parameter_error(file: str, prefix: str, err: ParameterError,
-                         keep_path: bool = False) -> ScenarioError:
+def from_parameter_error(
+    file: str, prefix: str, err: ParameterError, keep_path: bool = False
+) -> ScenarioError:
     """Re-home a constructor's :class:`ParameterError` under the TOML path ``prefix``:
     ``<prefix>.<leaf of err.name>``, or ``err.name`` itself with ``keep_path`` (an error
     already named by its TOML path)."""

@@ -56,7 +56,7 @@ class _FK:
         self.perm = [order.index(j) for j in joints]
 
     @classmethod
-    def get(cls, urdf: str, joints: tuple[str, ...], frame: str | None) -> "_FK":
+    def get(cls, urdf: str, joints: tuple[str, ...], frame: str | None) -> _FK:
         key = (urdf, joints, frame)
         if key not in cls._cache:
             cls._cache[key] = cls(urdf, joints, frame)
@@ -80,8 +80,9 @@ def end_effector(sc) -> _FK:
     r = sc.model.robot
     urdf = urdf_file(sc)
     if urdf is None:
-        raise ParameterError("robot.kind", r.kind, "a robot with a URDF (urdf or panda) for "
-                                                   "end-effector kinematics")
+        raise ParameterError(
+            "robot.kind", r.kind, "a robot with a URDF (urdf or panda) for end-effector kinematics"
+        )
     joints = PANDA_JOINTS if r.kind == "panda" else tuple(r.joints)
     return _FK.get(urdf, tuple(joints), ee_frame(sc))
 

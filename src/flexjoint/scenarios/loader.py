@@ -8,15 +8,15 @@ TOML structure (list items by index, e.g. ``variants.1.controllers.0.tau``).
 from __future__ import annotations
 
 import copy
-import math
 import os
-import tomllib
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
+import tomllib
 from pydantic import BaseModel, ValidationError
 
 from flexjoint.errors import did_you_mean
@@ -24,8 +24,14 @@ from flexjoint.scenarios import build, validate
 from flexjoint.scenarios import schema as S
 from flexjoint.scenarios.errors import ScenarioError, from_parameter_error, short
 
-__all__ = ["Scenario", "ScenarioError", "from_parameter_error", "load", "list_scenarios",
-           "data_dir"]
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "from_parameter_error",
+    "load",
+    "list_scenarios",
+    "data_dir",
+]
 
 
 def data_dir() -> Path:
@@ -84,8 +90,11 @@ def _pick(cands: list, node: Any):
     if len(cands) == 1:
         return cands[0]
     kind = node.get("kind") if isinstance(node, dict) else None
-    match = [c for c in cands if "kind" in c.model_fields
-             and kind in typing.get_args(c.model_fields["kind"].annotation)]
+    match = [
+        c
+        for c in cands
+        if "kind" in c.model_fields and kind in typing.get_args(c.model_fields["kind"].annotation)
+    ]
     return match[0] if match else None
 
 
@@ -115,9 +124,15 @@ def _dotted(path: list) -> str:
 
 
 _TYPE_WORDS = {
-    "string_type": "a string", "list_type": "a list", "dict_type": "a table",
-    "model_type": "a table", "model_attributes_type": "a table", "bool_type": "true or false",
-    "int_type": "an integer", "float_type": "a number", "tuple_type": "a list",
+    "string_type": "a string",
+    "list_type": "a list",
+    "dict_type": "a table",
+    "model_type": "a table",
+    "model_attributes_type": "a table",
+    "bool_type": "true or false",
+    "int_type": "an integer",
+    "float_type": "a number",
+    "tuple_type": "a list",
 }
 
 
@@ -137,8 +152,9 @@ def _format_validation(file: str, err: ValidationError, raw: dict) -> ScenarioEr
     if typ in ("union_tag_invalid", "union_tag_not_found"):
         field_k = _dotted(path + ["kind"]) if path[-1:] != ["kind"] else field
         got = ctx.get("tag", "nothing")
-        return ScenarioError(file, field_k,
-                             f"got {short(got)}, expected one of {ctx.get('expected_tags', '')}")
+        return ScenarioError(
+            file, field_k, f"got {short(got)}, expected one of {ctx.get('expected_tags', '')}"
+        )
     if typ == "literal_error":
         return ScenarioError(file, field, f"got {short(inp)}, expected {ctx.get('expected')}")
     if typ == "value_error":
@@ -184,7 +200,7 @@ class Scenario:
     def label(self) -> str:
         return os.path.basename(self.source)
 
-    def with_overrides(self, overrides: Mapping[str, Any]) -> "Scenario":
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
         """A copy with values replaced at dotted paths, re-validated.
 
         Paths follow the TOML structure; list items by index or, for lists of named
@@ -203,9 +219,12 @@ class Scenario:
                 if isinstance(node, list):
                     idx = _list_index(node, k)
                     if idx is None:
-                        raise ScenarioError(self.label, where,
-                                            f"unknown path, expected an index 0..{len(node) - 1}"
-                                            " or the name of an item")
+                        raise ScenarioError(
+                            self.label,
+                            where,
+                            f"unknown path, expected an index 0..{len(node) - 1}"
+                            " or the name of an item",
+                        )
                     if last:
                         node[idx] = value
                     else:
@@ -217,13 +236,17 @@ class Scenario:
                         if k not in node:
                             model = _model_at([_as_key(x) for x in keys[:i]], raw)
                             if model is None or k not in model.model_fields:
-                                raise ScenarioError(self.label, where,
-                                                    "unknown path, expected a field of the format")
+                                raise ScenarioError(
+                                    self.label,
+                                    where,
+                                    "unknown path, expected a field of the format",
+                                )
                             node[k] = {}
                         node = node[k]
                 else:
-                    raise ScenarioError(self.label, where,
-                                        f"unknown path ({'.'.join(keys[:i])} is a value)")
+                    raise ScenarioError(
+                        self.label, where, f"unknown path ({'.'.join(keys[:i])} is a value)"
+                    )
         return _validate(raw, self.source, self.base_dir)
 
 
@@ -258,8 +281,11 @@ def load(name_or_path: str | os.PathLike) -> Scenario:
         path = Path(text)
         if not path.is_file():
             names = ", ".join(shipped)
-            raise ScenarioError(text, "file", f"not found, expected a TOML file or one of: {names}"
-                                + did_you_mean(text, shipped))
+            raise ScenarioError(
+                text,
+                "file",
+                f"not found, expected a TOML file or one of: {names}" + did_you_mean(text, shipped),
+            )
     label = str(path)
     try:
         with open(path, "rb") as f:

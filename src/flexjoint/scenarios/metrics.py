@@ -24,6 +24,7 @@ from flexjoint.sim.result import SERIES
 
 __all__ = ["check_series", "series", "compute", "compute_all", "default_series", "KINDS"]
 
+
 def _window_mask(t: np.ndarray, window) -> np.ndarray:
     if window is None:
         return np.ones_like(t, dtype=bool)
@@ -62,9 +63,21 @@ def default_series(spec) -> str:
 
 
 #: the metric kinds (the scenario schema's ``metrics.kind`` takes these)
-MetricKind = Literal["stiffness", "residual", "mean", "rms", "peak", "final", "osc_amplitude",
-                     "osc_rms", "effort_noise", "cartesian_rms", "cartesian_peak",
-                     "cartesian_final", "diverged"]
+MetricKind = Literal[
+    "stiffness",
+    "residual",
+    "mean",
+    "rms",
+    "peak",
+    "final",
+    "osc_amplitude",
+    "osc_rms",
+    "effort_noise",
+    "cartesian_rms",
+    "cartesian_peak",
+    "cartesian_final",
+    "diverged",
+]
 KINDS: tuple[str, ...] = typing.get_args(MetricKind)
 
 
@@ -110,7 +123,7 @@ def compute(spec, res, sc, cache: dict | None = None) -> float:
                 cache[key] = e
         e = e[mask]
         if kind == "cartesian_rms":
-            return float(np.sqrt(np.mean(e ** 2)))
+            return float(np.sqrt(np.mean(e**2)))
         if kind == "cartesian_peak":
             return float(np.max(e))
         return float(np.mean(e))
@@ -119,9 +132,9 @@ def compute(spec, res, sc, cache: dict | None = None) -> float:
     if kind in ("osc_amplitude", "osc_rms", "effort_noise"):
         xd = _detrended(res, x, spec.detrend_s)[mask]
         if kind == "effort_noise":
-            return float(np.sqrt(np.mean(xd ** 2)))
+            return float(np.sqrt(np.mean(xd**2)))
         if kind == "osc_rms":
-            return float(np.max(np.sqrt(np.mean(xd ** 2, axis=0))))
+            return float(np.max(np.sqrt(np.mean(xd**2, axis=0))))
         return float(np.max(np.max(xd, axis=0) - np.min(xd, axis=0)) / 2.0)
     x = x[mask]
     if kind == "stiffness":
@@ -135,7 +148,7 @@ def compute(spec, res, sc, cache: dict | None = None) -> float:
     if kind == "final":
         return float(np.mean(np.abs(x)))
     if kind == "rms":
-        return float(np.sqrt(np.mean(x ** 2)))
+        return float(np.sqrt(np.mean(x**2)))
     if kind == "peak":
         return float(np.max(np.abs(x)))
     raise ValueError(f"metric kind {kind!r}")  # unreachable: the schema restricts kinds
@@ -158,13 +171,17 @@ def compute_all(sc, variant: str, res) -> dict[str, float]:
             pool = [k for v in (spec.variants or sc.variants) for k in logged.get(v, ())]
             pool += list(res.signals)
             keys = [("series", default_series(spec))] + (
-                [("load", spec.load)] if spec.kind == "stiffness" else [])
+                [("load", spec.load)] if spec.kind == "stiffness" else []
+            )
             for key, expr in keys:
                 for nm in series_names(expr):
                     if not known_series(nm, pool):
-                        raise ScenarioError(sc.source, f"metrics.{i}.{key}",
-                                            f"got {expr!r}: unknown name {nm!r}, expected a "
-                                            f"series from {list(SERIES)} or a logged block "
-                                            f"signal {sorted(res.signals)}") from None
+                        raise ScenarioError(
+                            sc.source,
+                            f"metrics.{i}.{key}",
+                            f"got {expr!r}: unknown name {nm!r}, expected a "
+                            f"series from {list(SERIES)} or a logged block "
+                            f"signal {sorted(res.signals)}",
+                        ) from None
             out[f"{variant}.{spec.name}"] = math.nan
     return out

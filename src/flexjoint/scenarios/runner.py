@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable, Optional
 
 from flexjoint.scenarios import build
 from flexjoint.scenarios.claims import evaluate_all
@@ -57,19 +57,30 @@ def run_variant(sc: Scenario, name: str):
     q0, theta0 = build.initial_state(sc)
     t0 = time.perf_counter()
     res = simulate(
-        build.robot(sc), build.controllers(sc, var), m.duration,
-        h=m.h, integrator=m.integrator,
-        reference=sig["reference"], external_torque_link=sig["external_torque_link"],
-        external_torque_motor=sig["external_torque_motor"], feedforward=sig["feedforward"],
-        sensors=sens, sensor_delay=delay,
-        q0=q0, theta0=theta0, log_every=m.log_every,
+        build.robot(sc),
+        build.controllers(sc, var),
+        m.duration,
+        h=m.h,
+        integrator=m.integrator,
+        reference=sig["reference"],
+        external_torque_link=sig["external_torque_link"],
+        external_torque_motor=sig["external_torque_motor"],
+        feedforward=sig["feedforward"],
+        sensors=sens,
+        sensor_delay=delay,
+        q0=q0,
+        theta0=theta0,
+        log_every=m.log_every,
         seed=var.seed if var.seed is not None else m.seed,
-        state_bound=m.state_bound, raise_on_divergence=False)
+        state_bound=m.state_bound,
+        raise_on_divergence=False,
+    )
     return res, time.perf_counter() - t0
 
 
-def run(scenario: Scenario | str, variants: Optional[Iterable[str]] = None,
-        keep_results: bool = True) -> ScenarioRun:
+def run(
+    scenario: Scenario | str, variants: Iterable[str] | None = None, keep_results: bool = True
+) -> ScenarioRun:
     """Run a scenario: every variant (or the subset ``variants``), its metrics and claims.
 
     Parameters

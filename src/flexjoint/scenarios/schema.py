@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
@@ -48,8 +48,11 @@ def _number(v: Any) -> float:
 
 
 def _checker(kind: str, unit: str, allow_inf: bool = False):
-    what = {"pos": "a positive number", "nonneg": "a non-negative number",
-            "finite": "a finite number"}[kind]
+    what = {
+        "pos": "a positive number",
+        "nonneg": "a non-negative number",
+        "finite": "a finite number",
+    }[kind]
     if allow_inf:
         what += " or inf"
     what += _u(unit)
@@ -71,7 +74,7 @@ def _checker(kind: str, unit: str, allow_inf: bool = False):
 
 
 #: a per-joint value of a table: one number for every joint, or one per joint
-PerJoint = Union[float, list[float]]
+PerJoint = Union[float, list[float]]  # noqa: UP007  (pydantic evaluates it at run time)
 
 
 def Num(kind: str, unit: str = "", allow_inf: bool = False) -> BeforeValidator:
@@ -95,8 +98,9 @@ def Vec(kind: str, unit: str = "", allow_inf: bool = False) -> BeforeValidator:
                 try:
                     out.append(check(x))
                 except ValueError:
-                    raise ValueError(f"a list of {what.replace('a ', '', 1)}s "
-                                     f"(one per joint)") from None
+                    raise ValueError(
+                        f"a list of {what.replace('a ', '', 1)}s (one per joint)"
+                    ) from None
             return out
         try:
             return check(v)
@@ -116,7 +120,7 @@ def _or_word(word: str, kind: str, unit: str):
         try:
             return vcheck(v)
         except ValueError as e:
-            raise ValueError(f"{e}, or \"{word}\"") from None
+            raise ValueError(f'{e}, or "{word}"') from None
 
     return check
 
@@ -131,9 +135,13 @@ def _int_checker(minimum: int, what: str) -> BeforeValidator:
 
 
 def _window(v: Any):
-    if (not isinstance(v, (list, tuple)) or len(v) != 2
-            or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
-            or not all(math.isfinite(x) for x in v) or not 0 <= v[0] < v[1]):
+    if (
+        not isinstance(v, (list, tuple))
+        or len(v) != 2
+        or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
+        or not all(math.isfinite(x) for x in v)
+        or not 0 <= v[0] < v[1]
+    ):
         raise ValueError("a time window [t0, t1] with 0 <= t0 < t1 [s]")
     return (float(v[0]), float(v[1]))
 
@@ -143,10 +151,13 @@ def _joint_sel(v: Any):
         return "all"
     if isinstance(v, int) and not isinstance(v, bool) and v >= 0:
         return v
-    if isinstance(v, list) and v and all(isinstance(j, int) and not isinstance(j, bool)
-                                         and j >= 0 for j in v):
+    if (
+        isinstance(v, list)
+        and v
+        and all(isinstance(j, int) and not isinstance(j, bool) and j >= 0 for j in v)
+    ):
         return list(v)
-    raise ValueError("a joint index >= 0, a list of indices, or \"all\"")
+    raise ValueError('a joint index >= 0, a list of indices, or "all"')
 
 
 def Pred(pred, what: str):
@@ -177,7 +188,7 @@ def _slug(v: Any) -> str:
 Pos = Annotated[float, Num("pos")]
 Slug = Annotated[str, BeforeValidator(_slug)]
 Window = Annotated[tuple, BeforeValidator(_window)]
-JointSel = Annotated[Union[int, str, list], BeforeValidator(_joint_sel)]
+JointSel = Annotated[int | str | list, BeforeValidator(_joint_sel)]
 PosInt = Annotated[int, _int_checker(1, "an integer >= 1")]
 NonnegInt = Annotated[int, _int_checker(0, "an integer >= 0")]
 
@@ -220,9 +231,14 @@ class Planar2Robot(_M):
 
 
 def _gravity(v: Any):
-    if (not isinstance(v, list) or len(v) != 3
-            or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)
-                   for x in v)):
+    if (
+        not isinstance(v, list)
+        or len(v) != 3
+        or any(
+            isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)
+            for x in v
+        )
+    ):
         raise ValueError("3 finite numbers [m/s^2]")
     return tuple(float(x) for x in v)
 
@@ -237,7 +253,7 @@ class UrdfRobotModel(_M):
     urdf: StrictStr
     joints: list[StrictStr] = Field(min_length=1)
     gravity: Gravity = (0.0, 0.0, -9.81)
-    ee_frame: Optional[StrictStr] = None
+    ee_frame: StrictStr | None = None
     dynamics: Dynamics = "auto"
 
 
@@ -253,14 +269,16 @@ class PandaRobot(_M):
     kind: Literal["panda"]
     gravity: Gravity = (0.0, 0.0, -9.81)
     ee_frame: StrictStr = "panda_hand"
-    preset: Optional[Literal["panda_fjr"]] = None
+    preset: Literal["panda_fjr"] | None = None
     damping_ratio: Annotated[float, Num("nonneg", "-")] = 0.0
     torque_limits: StrictBool = True
     dynamics: Dynamics = "auto"
 
 
-RobotModel = Annotated[Union[InertiaRobot, StickRobot, Planar2Robot, UrdfRobotModel, PandaRobot],
-                       Field(discriminator="kind")]
+RobotModel = Annotated[
+    InertiaRobot | StickRobot | Planar2Robot | UrdfRobotModel | PandaRobot,
+    Field(discriminator="kind"),
+]
 
 
 # ---------------------------------------------------------------------------------------
@@ -278,17 +296,29 @@ class FrictionModel(_M):
 
     kind: Literal["none", "viscous", "coulomb", "stribeck", "lugre", "letien"] = "none"
     f_c: Annotated[PerJoint, Vec("nonneg", "Nm")] = 0.0
-    f_s: Optional[Annotated[PerJoint, Vec("nonneg", "Nm")]] = None
+    f_s: Annotated[PerJoint, Vec("nonneg", "Nm")] | None = None
     v_s: Annotated[PerJoint, Vec("pos", "rad/s")] = 0.01
     f_v: Annotated[PerJoint, Vec("nonneg", "Nm s/rad")] = 0.0
     f_l: Annotated[PerJoint, Vec("nonneg", "-")] = 0.0
     sigma0: Annotated[PerJoint, Vec("nonneg", "Nm/rad")] = 0.0
     sigma1: Annotated[PerJoint, Vec("nonneg", "Nm s/rad")] = 0.0
     v_eps: Annotated[PerJoint, Vec("pos", "rad/s")] = 1e-3
-    joints: Optional[Annotated[list, Pred(
-        lambda v: isinstance(v, list) and v and all(
-            isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 7 for j in v),
-        "a list of Le-Tien Table II rows 1..7 (one per joint)")]] = None
+    joints: (
+        Annotated[
+            list,
+            Pred(
+                lambda v: (
+                    isinstance(v, list)
+                    and v
+                    and all(
+                        isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 7 for j in v
+                    )
+                ),
+                "a list of Le-Tien Table II rows 1..7 (one per joint)",
+            ),
+        ]
+        | None
+    ) = None
     f_s_over_f_c: Annotated[float, Num("pos", "-")] = 1.0
     scale: Annotated[float, Num("nonneg", "-")] = 1.0
 
@@ -307,9 +337,13 @@ class SensorsModel(_M):
 # ---------------------------------------------------------------------------------------
 # Signals: lists of terms, summed per joint
 # ---------------------------------------------------------------------------------------
-NumOrList = Annotated[Union[float, list], Pred(
-    lambda v: _is_num(v) or (isinstance(v, list) and v and all(_is_num(x) for x in v)),
-    "a finite number or a list of them (one per joint listed)")]
+NumOrList = Annotated[
+    float | list,
+    Pred(
+        lambda v: _is_num(v) or (isinstance(v, list) and v and all(_is_num(x) for x in v)),
+        "a finite number or a list of them (one per joint listed)",
+    ),
+]
 
 
 class _Term(_M):
@@ -364,8 +398,10 @@ class TableTerm(_Term):
     y: list[Annotated[float, Num("finite")]] = Field(min_length=2)
 
 
-SignalTerm = Annotated[Union[ConstantTerm, StepTerm, PulseTerm, SineTerm, QuinticTerm, RampTerm,
-                             TableTerm], Field(discriminator="kind")]
+SignalTerm = Annotated[
+    ConstantTerm | StepTerm | PulseTerm | SineTerm | QuinticTerm | RampTerm | TableTerm,
+    Field(discriminator="kind"),
+]
 
 
 class SignalsModel(_M):
@@ -379,9 +415,10 @@ class SignalsModel(_M):
 # Controllers: the block descriptions of flexjoint.sim own their tables' keys and rules
 # (flexjoint.sim.blocks.from_table); the schema only checks that each is a table.
 # ---------------------------------------------------------------------------------------
-ControllerTable = Annotated[dict, Pred(
-    lambda v: isinstance(v, dict),
-    "a controller table (kind = \"motor_pd\", \"motor_dob\", ...)")]
+ControllerTable = Annotated[
+    dict,
+    Pred(lambda v: isinstance(v, dict), 'a controller table (kind = "motor_pd", "motor_dob", ...)'),
+]
 
 
 # ---------------------------------------------------------------------------------------
@@ -391,9 +428,9 @@ class VariantModel(_M):
     name: Slug
     label: StrictStr = ""
     controllers: list[ControllerTable] = Field(min_length=1)
-    signals: Optional[SignalsModel] = None
-    sensors: Optional[SensorsModel] = None
-    seed: Optional[NonnegInt] = None
+    signals: SignalsModel | None = None
+    sensors: SensorsModel | None = None
+    seed: NonnegInt | None = None
 
 
 class MetricModel(_M):
@@ -402,10 +439,10 @@ class MetricModel(_M):
     name: Slug
     kind: MetricKind
     #: None: ``u`` for ``effort_noise``, ``q`` for the other kinds
-    series: Optional[StrictStr] = None
-    window: Optional[Window] = None
+    series: StrictStr | None = None
+    window: Window | None = None
     joint: JointSel = 0
-    variants: Optional[list[Slug]] = None
+    variants: list[Slug] | None = None
     load: StrictStr = "tau_ext_link"
     detrend_s: Annotated[float, Num("pos", "s")] = 0.5
     unit: StrictStr = ""
@@ -420,13 +457,13 @@ class ClaimModel(_M):
     published: StrictStr = ""
     metric: StrictStr
     op: Literal["<", "<=", ">", ">=", "within", "between"]
-    value: Optional[Annotated[float, Num("finite")]] = None
-    ref: Optional[StrictStr] = None
+    value: Annotated[float, Num("finite")] | None = None
+    ref: StrictStr | None = None
     factor: Annotated[float, Num("finite")] = 1.0
-    rel_tol: Optional[Annotated[float, Num("pos")]] = None
-    abs_tol: Optional[Annotated[float, Num("pos")]] = None
-    lo: Optional[Annotated[float, Num("finite")]] = None
-    hi: Optional[Annotated[float, Num("finite")]] = None
+    rel_tol: Annotated[float, Num("pos")] | None = None
+    abs_tol: Annotated[float, Num("pos")] | None = None
+    lo: Annotated[float, Num("finite")] | None = None
+    hi: Annotated[float, Num("finite")] | None = None
     note: StrictStr = ""
 
 
@@ -434,15 +471,15 @@ class PlotModel(_M):
     kind: Literal["time", "bode", "cartesian_error"] = "time"
     title: StrictStr = ""
     series: list[StrictStr] = []
-    variants: Optional[list[Slug]] = None
-    window: Optional[Window] = None
+    variants: list[Slug] | None = None
+    window: Window | None = None
     joint: JointSel = 0
     ylabel: StrictStr = ""
 
 
 #: ``theta0``: motor angles [rad] per joint, or "static": theta0 = q0 + K^-1 g(q0), the
 #: motors at the static deflection that holds the links at q0 against gravity.
-ThetaInit = Annotated[Union[str, float, list], BeforeValidator(_or_word("static", "finite", "rad"))]
+ThetaInit = Annotated[str | float | list, BeforeValidator(_or_word("static", "finite", "rad"))]
 
 
 class ScenarioModel(_M):
@@ -456,10 +493,10 @@ class ScenarioModel(_M):
     seed: NonnegInt = 0
     log_every: PosInt = 1
     state_bound: Annotated[float, Num("pos")] = 1e6
-    q0: Optional[Annotated[PerJoint, Vec("finite", "rad")]] = None
-    theta0: Optional[ThetaInit] = None
+    q0: Annotated[PerJoint, Vec("finite", "rad")] | None = None
+    theta0: ThetaInit | None = None
     robot: RobotModel
-    drive: Optional[DriveModel] = None
+    drive: DriveModel | None = None
     friction: FrictionModel = FrictionModel()
     sensors: SensorsModel = SensorsModel()
     signals: SignalsModel = SignalsModel()

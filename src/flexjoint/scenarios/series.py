@@ -18,8 +18,9 @@ _EXPR = re.compile(rf"^\s*({_NAME})\s*(?:([-+])\s*({_NAME})\s*)?$")
 def _parse(expr: str) -> re.Match:
     m = _EXPR.match(expr) if isinstance(expr, str) else None
     if m is None:
-        raise ValueError(f"got {expr!r}, expected a series like \"q\", \"q_d - q\" or "
-                         "\"theta_n - theta\"")
+        raise ValueError(
+            f'got {expr!r}, expected a series like "q", "q_d - q" or "theta_n - theta"'
+        )
     return m
 
 

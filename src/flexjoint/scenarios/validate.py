@@ -24,19 +24,32 @@ def check(sc) -> None:
     duration, names referenced by metrics, claims and plots; then build everything once."""
     m, file, n = sc.model, sc.source, sc.n
     if m.h >= m.duration:
-        raise ScenarioError(file, "h", f"got {m.h}, expected a physics step below the duration {m.duration} s")
+        raise ScenarioError(
+            file, "h", f"got {m.h}, expected a physics step below the duration {m.duration} s"
+        )
     r = m.robot
     if getattr(r, "preset", None) is None:
         if m.drive is None:
-            raise ScenarioError(file, "drive", "missing, expected a [drive] table (required unless "
-                                      "robot.preset supplies the drives)")
+            raise ScenarioError(
+                file,
+                "drive",
+                "missing, expected a [drive] table (required unless "
+                "robot.preset supplies the drives)",
+            )
         for key in ("damping_ratio", "torque_limits"):
             if key in r.model_fields_set:
-                raise ScenarioError(file, f"robot.{key}", f"got {getattr(r, key)!r}, expected it only "
-                                                 "with robot.preset")
+                raise ScenarioError(
+                    file,
+                    f"robot.{key}",
+                    f"got {getattr(r, key)!r}, expected it only with robot.preset",
+                )
     elif m.drive is not None:
-        raise ScenarioError(file, "drive", f"got a [drive] table, expected none with robot.preset = "
-                                  f"{r.preset!r} (the preset supplies the drives)")
+        raise ScenarioError(
+            file,
+            "drive",
+            f"got a [drive] table, expected none with robot.preset = "
+            f"{r.preset!r} (the preset supplies the drives)",
+        )
     for key in ("q0", "theta0"):
         v = getattr(m, key)
         if v is not None and not (key == "theta0" and v == "static"):
@@ -44,7 +57,11 @@ def check(sc) -> None:
     names = [v.name for v in m.variants]
     for i, v in enumerate(names):
         if names.index(v) != i:
-            raise ScenarioError(file, f"variants.{i}.name", f"got {v!r}, expected a name not used by another variant")
+            raise ScenarioError(
+                file,
+                f"variants.{i}.name",
+                f"got {v!r}, expected a name not used by another variant",
+            )
     rb = build.robot(sc)
     build.initial_state(sc)
     logged = {}
@@ -57,17 +74,28 @@ def check(sc) -> None:
     for i, mt in enumerate(m.metrics):
         for vn in mt.variants or []:
             if vn not in names:
-                raise ScenarioError(file, f"metrics.{i}.variants", f"got {vn!r}, expected one of {names}")
+                raise ScenarioError(
+                    file, f"metrics.{i}.variants", f"got {vn!r}, expected one of {names}"
+                )
         if mt.window is not None and mt.window[1] > m.duration + 1e-12:
-            raise ScenarioError(file, f"metrics.{i}.window", f"got {list(mt.window)}, expected a window "
-                                                     f"inside the duration {m.duration} s")
+            raise ScenarioError(
+                file,
+                f"metrics.{i}.window",
+                f"got {list(mt.window)}, expected a window inside the duration {m.duration} s",
+            )
         if mt.joint != "all":
-            for j in ([mt.joint] if isinstance(mt.joint, int) else mt.joint):
+            for j in [mt.joint] if isinstance(mt.joint, int) else mt.joint:
                 if j >= n:
-                    raise ScenarioError(file, f"metrics.{i}.joint", f"got {j}, expected a joint index 0..{n - 1}")
+                    raise ScenarioError(
+                        file, f"metrics.{i}.joint", f"got {j}, expected a joint index 0..{n - 1}"
+                    )
         if mt.kind.startswith("cartesian") and urdf_file(sc) is None:
-            raise ScenarioError(file, f"metrics.{i}.kind", f"got {mt.kind!r}, expected a robot with a URDF "
-                                                   "(forward kinematics) for Cartesian metrics")
+            raise ScenarioError(
+                file,
+                f"metrics.{i}.kind",
+                f"got {mt.kind!r}, expected a robot with a URDF "
+                "(forward kinematics) for Cartesian metrics",
+            )
         if mt.kind.startswith("cartesian"):
             try:
                 end_effector(sc)
@@ -75,34 +103,50 @@ def check(sc) -> None:
                 raise from_parameter_error(file, "", e) from None
         elif mt.kind != "diverged":
             keys = [("series", default_series(mt))] + (
-                [("load", mt.load)] if mt.kind == "stiffness" else [])
+                [("load", mt.load)] if mt.kind == "stiffness" else []
+            )
             for key, expr in keys:
-                _check_metric_series(sc, f"metrics.{i}.{key}", expr,
-                                     mt.variants or names, logged)
+                _check_metric_series(sc, f"metrics.{i}.{key}", expr, mt.variants or names, logged)
         for vn in mt.variants or names:
             full = f"{vn}.{mt.name}"
             if full in metric_names:
-                raise ScenarioError(file, f"metrics.{i}.name", f"got {mt.name!r}, expected a metric name "
-                                                       "not used twice")
+                raise ScenarioError(
+                    file,
+                    f"metrics.{i}.name",
+                    f"got {mt.name!r}, expected a metric name not used twice",
+                )
             metric_names.add(full)
     for i, c in enumerate(m.claims):
         if c.metric not in metric_names:
-            raise ScenarioError(file, f"claims.{i}.metric", f"got {c.metric!r}, expected a metric "
-                                                    f"'<variant>.<name>' defined in [[metrics]]")
+            raise ScenarioError(
+                file,
+                f"claims.{i}.metric",
+                f"got {c.metric!r}, expected a metric '<variant>.<name>' defined in [[metrics]]",
+            )
         if c.ref is not None and c.ref not in metric_names:
-            raise ScenarioError(file, f"claims.{i}.ref", f"got {c.ref!r}, expected a metric defined in [[metrics]]")
+            raise ScenarioError(
+                file, f"claims.{i}.ref", f"got {c.ref!r}, expected a metric defined in [[metrics]]"
+            )
         if c.op in ("<", "<=", ">", ">=") and (c.value is None) == (c.ref is None):
-            raise ScenarioError(file, f"claims.{i}.value", "expected exactly one of 'value' or 'ref'")
-        if c.op == "within" and (c.value is None and c.ref is None
-                                 or (c.rel_tol is None and c.abs_tol is None)):
-            raise ScenarioError(file, f"claims.{i}.rel_tol", "expected 'value' (or 'ref') and 'rel_tol' or "
-                                                    "'abs_tol' for op = \"within\"")
+            raise ScenarioError(
+                file, f"claims.{i}.value", "expected exactly one of 'value' or 'ref'"
+            )
+        if c.op == "within" and (
+            c.value is None and c.ref is None or (c.rel_tol is None and c.abs_tol is None)
+        ):
+            raise ScenarioError(
+                file,
+                f"claims.{i}.rel_tol",
+                "expected 'value' (or 'ref') and 'rel_tol' or 'abs_tol' for op = \"within\"",
+            )
         if c.op == "between" and (c.lo is None or c.hi is None or not c.lo < c.hi):
             raise ScenarioError(file, f"claims.{i}.lo", "expected 'lo' < 'hi' for op = \"between\"")
     for i, p in enumerate(m.plots):
         for vn in p.variants or []:
             if vn not in names:
-                raise ScenarioError(file, f"plots.{i}.variants", f"got {vn!r}, expected one of {names}")
+                raise ScenarioError(
+                    file, f"plots.{i}.variants", f"got {vn!r}, expected one of {names}"
+                )
         for s in p.series:
             try:
                 check_series(s)
@@ -129,8 +173,9 @@ def _check_blocks(sc, vi: int, var, rb) -> tuple[str, ...]:
                 period_steps(float(blk.rate_hz), h, "block")
             except ParameterError as e:
                 key = _rate_key(spec, var.controllers[i], blk.rate_hz)
-                raise ScenarioError(file, f"{where}.{key}",
-                                    f"got {blk.rate_hz:g}, expected {e.expected}") from None
+                raise ScenarioError(
+                    file, f"{where}.{key}", f"got {blk.rate_hz:g}, expected {e.expected}"
+                ) from None
             try:
                 native = blk.build(rb)
             except ParameterError as e:
@@ -163,8 +208,10 @@ def _check_metric_series(sc, where: str, expr, variants, logged: dict) -> None:
     for nm in parts:
         if not known_series(nm, pool):
             sig = sorted({k.split(".")[-1] for k in pool})
-            raise ScenarioError(file, where, f"got {expr!r}: unknown name {nm!r}, expected a series "
-                                    f"from {list(SERIES)} or a logged block signal "
-                                    f"{sig} (or 'a - b')")
-
-
+            raise ScenarioError(
+                file,
+                where,
+                f"got {expr!r}: unknown name {nm!r}, expected a series "
+                f"from {list(SERIES)} or a logged block signal "
+                f"{sig} (or 'a - b')",
+            )

@@ -21,17 +21,34 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
-from flexjoint.errors import (ParameterError, check_choice, check_positive, check_vector,
-                              did_you_mean)
+from flexjoint.errors import (
+    ParameterError,
+    check_choice,
+    check_positive,
+    check_vector,
+    did_you_mean,
+)
 
-__all__ = ["ControllerSpec", "BlockSpec", "OpenLoop", "MotorPD", "PythonController",
-           "BLOCK_KINDS", "from_table", "table_keys", "gains", "check_gain_signs",
-           "period_steps", "OBJECT"]
+__all__ = [
+    "ControllerSpec",
+    "BlockSpec",
+    "OpenLoop",
+    "MotorPD",
+    "PythonController",
+    "BLOCK_KINDS",
+    "from_table",
+    "table_keys",
+    "gains",
+    "check_gain_signs",
+    "period_steps",
+    "OBJECT",
+]
 
 #: TOML ``kind`` -> description class (filled as the classes are defined)
 BLOCK_KINDS: dict[str, type] = {}
@@ -49,9 +66,11 @@ def period_steps(rate_hz: float, h: float, name: str) -> int:
     k = int(round(steps))
     if k < 1 or abs(steps - k) > 1e-6 * max(1.0, steps):
         raise ParameterError(
-            f"{name}.rate_hz", rate_hz,
+            f"{name}.rate_hz",
+            rate_hz,
             f"a rate whose period is an integer multiple of the physics step h = {h:g} s "
-            f"(e.g. {1.0 / (h * max(1, k)):g} Hz)")
+            f"(e.g. {1.0 / (h * max(1, k)):g} Hz)",
+        )
     return k
 
 
@@ -116,8 +135,11 @@ def _literal_choices(tp):
 
 def table_keys(cls: Any) -> tuple[str, ...]:
     """The keys a scenario table of this description may have (besides ``kind``)."""
-    return tuple(f.name for f in dataclasses.fields(cls)
-                 if f.init and f.metadata.get("table", True) and f.name != "name")
+    return tuple(
+        f.name
+        for f in dataclasses.fields(cls)
+        if f.init and f.metadata.get("table", True) and f.name != "name"
+    )
 
 
 def _nested(cls, key: str) -> bool:
@@ -145,16 +167,21 @@ def from_table(table: Any, where: str = "controller") -> ControllerSpec:
     kind = table["kind"]
     cls = BLOCK_KINDS.get(kind) if isinstance(kind, str) else None
     if cls is None:
-        raise ParameterError(f"{where}.kind", kind, f"one of {kinds}" + did_you_mean(kind, BLOCK_KINDS))
+        raise ParameterError(
+            f"{where}.kind", kind, f"one of {kinds}" + did_you_mean(kind, BLOCK_KINDS)
+        )
     allowed = table_keys(cls)
     kw = {}
     for key, value in table.items():
         if key == "kind":
             continue
         if key not in allowed:
-            raise ParameterError(f"{where}.{key}", value,
-                                 f"no such key in a {kind} table: one of {', '.join(allowed)}"
-                                 + did_you_mean(key, allowed))
+            raise ParameterError(
+                f"{where}.{key}",
+                value,
+                f"no such key in a {kind} table: one of {', '.join(allowed)}"
+                + did_you_mean(key, allowed),
+            )
         if _nested(cls, key) and isinstance(value, Mapping):
             value = from_table(value, f"{where}.{key}")
         kw[key] = _frozen(value)
@@ -193,7 +220,8 @@ def gains(name: str, value: Any, n: int, unit: str, allow_zero: bool = True) -> 
 def check_gain_signs(name: str, value: Any, unit: str, positive: bool = False) -> None:
     """Check at construction that a gain (scalar or per joint) is finite and >= 0 (> 0)."""
     if isinstance(value, (bool, np.bool_)) or (
-            isinstance(value, (list, tuple)) and any(isinstance(x, bool) for x in value)):
+        isinstance(value, (list, tuple)) and any(isinstance(x, bool) for x in value)
+    ):
         raise ParameterError(name, value, f"a number or one per joint [{unit}]")
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
@@ -203,8 +231,9 @@ def check_gain_signs(name: str, value: Any, unit: str, positive: bool = False) -
         raise ParameterError(name, value, f"a finite number or one per joint [{unit}]")
     bad = arr <= 0 if positive else arr < 0
     if np.any(bad):
-        raise ParameterError(name, value, f"{'positive' if positive else 'non-negative'} "
-                                          f"values [{unit}]")
+        raise ParameterError(
+            name, value, f"{'positive' if positive else 'non-negative'} values [{unit}]"
+        )
 
 
 class BlockSpec(ControllerSpec):
@@ -217,7 +246,9 @@ class BlockSpec(ControllerSpec):
         raise NotImplementedError
 
     def _check_rate(self) -> None:
-        object.__setattr__(self, "rate_hz", check_positive(f"{self.name}.rate_hz", self.rate_hz, "Hz"))
+        object.__setattr__(
+            self, "rate_hz", check_positive(f"{self.name}.rate_hz", self.rate_hz, "Hz")
+        )
         self._check_fields()
 
 
@@ -262,9 +293,11 @@ class MotorPD(BlockSpec):
         from flexjoint import _core
 
         n = robot.n
-        return _core.MotorPD(gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
-                             gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
-                             bool(self.track_velocity))
+        return _core.MotorPD(
+            gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
+            gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
+            bool(self.track_velocity),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -64,13 +64,16 @@ class SimulationResult:
     units = UNITS
 
     @classmethod
-    def from_core(cls, d: dict, meta: dict[str, Any]) -> "SimulationResult":
+    def from_core(cls, d: dict, meta: dict[str, Any]) -> SimulationResult:
         kw = {k: np.asarray(d[k]) for k in ("t",) + SERIES}
-        return cls(**kw, signals={k: np.asarray(v) for k, v in d["blocks"].items()},
-                   diverged=bool(d["diverged"]),
-                   t_diverged=float(d["t_diverged"]) if d["diverged"] else None,
-                   diverged_state=str(d["diverged_state"]) if d["diverged"] else None,
-                   meta=meta)
+        return cls(
+            **kw,
+            signals={k: np.asarray(v) for k, v in d["blocks"].items()},
+            diverged=bool(d["diverged"]),
+            t_diverged=float(d["t_diverged"]) if d["diverged"] else None,
+            diverged_state=str(d["diverged_state"]) if d["diverged"] else None,
+            meta=meta,
+        )
 
     @property
     def n(self) -> int:
@@ -89,8 +92,13 @@ class SimulationResult:
             return self.signals[hits[0]]
         from flexjoint.errors import ParameterError
 
-        raise ParameterError("signal", name, "one of " + ", ".join(self.signals) if not hits
-                             else "a unique name; candidates: " + ", ".join(hits))
+        raise ParameterError(
+            "signal",
+            name,
+            "one of " + ", ".join(self.signals)
+            if not hits
+            else "a unique name; candidates: " + ", ".join(hits),
+        )
 
     def to_dataframe(self) -> Any:
         """A wide pandas DataFrame indexed by ``t``: columns ``q[0]``, ``theta[0]``, ...

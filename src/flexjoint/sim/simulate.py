@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import typing
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -26,8 +26,9 @@ def expand_controllers(controllers, robot) -> list[BlockSpec]:
     if isinstance(controllers, ControllerSpec):
         controllers = [controllers]
     if isinstance(controllers, (str, bytes)) or not hasattr(controllers, "__iter__"):
-        raise ParameterError("controllers", controllers,
-                             "a flexjoint controller (e.g. MotorPD) or a list of them")
+        raise ParameterError(
+            "controllers", controllers, "a flexjoint controller (e.g. MotorPD) or a list of them"
+        )
     out: list[BlockSpec] = []
     for i, c in enumerate(controllers):
         if not isinstance(c, ControllerSpec):
@@ -181,12 +182,19 @@ def simulate(
     x0 = np.zeros(5 * n)
     if q0 is not None:
         x0[:n] = check_vector("q0", q0, n, "rad")
-    x0[2 * n:3 * n] = check_vector("theta0", theta0, n, "rad") if theta0 is not None else x0[:n]
+    x0[2 * n : 3 * n] = check_vector("theta0", theta0, n, "rad") if theta0 is not None else x0[:n]
     sim.set_initial_state(x0)
 
     d = sim.run(duration)
-    meta = {"h": h, "integrator": integrator, "duration": duration, "seed": int(seed),
-            "rates_hz": rates, "blocks": [c.name for c in controllers], "n": n}
+    meta = {
+        "h": h,
+        "integrator": integrator,
+        "duration": duration,
+        "seed": int(seed),
+        "rates_hz": rates,
+        "blocks": [c.name for c in controllers],
+        "n": n,
+    }
     result = SimulationResult.from_core(d, meta)
     if result.diverged and raise_on_divergence:
         t_div = float(result.t_diverged if result.t_diverged is not None else math.nan)
@@ -194,5 +202,8 @@ def simulate(
         raise SimulationDiverged(
             f"simulation diverged at t = {t_div:.6g} s: {state} "
             f"(bound {state_bound:g}); {len(result)} samples kept in .result",
-            t_div, state, result)
+            t_div,
+            state,
+            result,
+        )
     return result

@@ -12,10 +12,29 @@ and summary figures.
 True
 """
 
-from flexjoint.sweep.schema import (MapSpec, SweepError, SweepSpec, Vary, list_sweeps,
-                                    load_sweep, sweep_path)
 from flexjoint.sweep.sampler import RunDraw, draw
+from flexjoint.sweep.schema import (
+    MapSpec,
+    SweepError,
+    SweepSpec,
+    Vary,
+    list_sweeps,
+    load_sweep,
+    sweep_path,
+)
 from flexjoint.sweep.study import SweepResult, reproduce_run, run_sweep
 
-__all__ = ["SweepSpec", "Vary", "MapSpec", "SweepError", "SweepResult", "RunDraw",
-           "load_sweep", "list_sweeps", "sweep_path", "draw", "run_sweep", "reproduce_run"]
+__all__ = [
+    "SweepSpec",
+    "Vary",
+    "MapSpec",
+    "SweepError",
+    "SweepResult",
+    "RunDraw",
+    "load_sweep",
+    "list_sweeps",
+    "sweep_path",
+    "draw",
+    "run_sweep",
+    "reproduce_run",
+]

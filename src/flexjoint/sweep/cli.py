@@ -14,60 +14,107 @@ __all__ = ["register", "main"]
 def register(subparsers) -> None:
     """Add the ``sweep`` sub-command to the ``flexjoint`` parser."""
     p = subparsers.add_parser(
-        "sweep", help="run a Monte Carlo / design sweep over a scenario (resumable)",
+        "sweep",
+        help="run a Monte Carlo / design sweep over a scenario (resumable)",
         description="Run a sweep file or a shipped sweep (see `flexjoint list`). Finished runs "
-                    "are persisted one by one in OUT/runs/; running the same command again "
-                    "resumes. Writes OUT/results.parquet and OUT/figures/*.png.")
+        "are persisted one by one in OUT/runs/; running the same command again "
+        "resumes. Writes OUT/results.parquet and OUT/figures/*.png.",
+    )
     p.add_argument("sweep", metavar="FILE|NAME", help="a sweep TOML file or a shipped sweep name")
-    p.add_argument("--engine", choices=("local", "dask"), default="local",
-                   help="local process pool (default) or a Dask distributed cluster")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="Dask scheduler address (tcp://host:port); default: start a LocalCluster")
-    p.add_argument("--workers", metavar="N", type=positive_int, default=None,
-                   help="worker processes (default: every core)")
-    p.add_argument("--out", metavar="DIR", default=None,
-                   help="results folder (default: ./flexjoint-sweeps/NAME)")
-    p.add_argument("--runs", metavar="N", type=positive_int, default=None,
-                   help="run count (overrides the sweep file's)")
+    p.add_argument(
+        "--engine",
+        choices=("local", "dask"),
+        default="local",
+        help="local process pool (default) or a Dask distributed cluster",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="Dask scheduler address (tcp://host:port); default: start a LocalCluster",
+    )
+    p.add_argument(
+        "--workers",
+        metavar="N",
+        type=positive_int,
+        default=None,
+        help="worker processes (default: every core)",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="results folder (default: ./flexjoint-sweeps/NAME)",
+    )
+    p.add_argument(
+        "--runs",
+        metavar="N",
+        type=positive_int,
+        default=None,
+        help="run count (overrides the sweep file's)",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the summary figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="run again the runs recorded as failed (e.g. after fixing their cause)")
-    p.add_argument("--durable", action="store_true",
-                   help="fsync every run record (survives an OS crash, not only a kill)")
-    p.add_argument("--json", action="store_true",
-                   help="end with one JSON object: runs, ok, diverged, failed, table, ...")
+    p.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="run again the runs recorded as failed (e.g. after fixing their cause)",
+    )
+    p.add_argument(
+        "--durable",
+        action="store_true",
+        help="fsync every run record (survives an OS crash, not only a kill)",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="end with one JSON object: runs, ok, diverged, failed, table, ...",
+    )
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
     """Run the sweep described by parsed ``args``; return the exit status."""
-    from flexjoint.sweep.study import run_sweep
     from flexjoint.sweep.schema import load_sweep
+    from flexjoint.sweep.study import run_sweep
 
     if args.scheduler is not None and args.engine != "dask":
-        sys.stderr.write("flexjoint sweep: error: --scheduler: given, expected only with --engine dask\n")
+        sys.stderr.write(
+            "flexjoint sweep: error: --scheduler: given, expected only with --engine dask\n"
+        )
         return 2
     try:
         spec = load_sweep(args.sweep)
-        res = run_sweep(spec, args.out, engine=args.engine, workers=args.workers,
-                        scheduler=args.scheduler, runs=args.runs, progress=not args.quiet,
-                        figures=not args.no_figures, durable=args.durable,
-                        retry_failed=args.retry_failed)
+        res = run_sweep(
+            spec,
+            args.out,
+            engine=args.engine,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            runs=args.runs,
+            progress=not args.quiet,
+            figures=not args.no_figures,
+            durable=args.durable,
+            retry_failed=args.retry_failed,
+        )
     except USER_ERRORS as e:
         sys.stderr.write(error_line("flexjoint sweep", e))
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("flexjoint sweep: interrupted; finished runs are saved, run the same "
-                         "command again to resume\n")
+        sys.stderr.write(
+            "flexjoint sweep: interrupted; finished runs are saved, run the same "
+            "command again to resume\n"
+        )
         return 130
     if args.json:
         d = res.to_dict()
         print(json.dumps(d))
     else:
-        print(f"{res.name}: {res.runs} runs ({res.ok} ok, {res.diverged} diverged, "
-              f"{res.failed} failed; {res.computed} run now, {res.resumed} resumed) "
-              f"in {res.elapsed_s:.1f} s -> {res.table}")
+        print(
+            f"{res.name}: {res.runs} runs ({res.ok} ok, {res.diverged} diverged, "
+            f"{res.failed} failed; {res.computed} run now, {res.resumed} resumed) "
+            f"in {res.elapsed_s:.1f} s -> {res.table}"
+        )
         for f in res.figures:
             print(f"  figure: {f}")
     return 0

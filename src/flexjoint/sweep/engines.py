@@ -24,8 +24,8 @@ import signal
 import threading
 import time
 from collections import deque
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
-from typing import Iterator, Sequence
 
 from flexjoint.sweep.execute import RunTask, execute
 from flexjoint.sweep.schema import SweepError
@@ -75,10 +75,22 @@ def default_workers() -> int:
 
 
 def _failed(task: RunTask, error: str) -> dict:
-    return {"index": task.index, "cell": task.cell, "params": task.params,
-            "variates": task.variates, "attempts": task.attempt, "worker": None,
-            "status": "failed", "error": error, "diverged_t": None, "diverged_state": None,
-            "metrics": {}, "claims": {}, "diverged": {}, "elapsed_s": None}
+    return {
+        "index": task.index,
+        "cell": task.cell,
+        "params": task.params,
+        "variates": task.variates,
+        "attempts": task.attempt,
+        "worker": None,
+        "status": "failed",
+        "error": error,
+        "diverged_t": None,
+        "diverged_state": None,
+        "metrics": {},
+        "claims": {},
+        "diverged": {},
+        "elapsed_s": None,
+    }
 
 
 # ----------------------------------------------------------------------------- local ---
@@ -119,8 +131,9 @@ def _new_pool(workers: int):
     """A fresh process pool of ``workers`` processes (replaced in tests)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    return ProcessPoolExecutor(max_workers=workers, mp_context=_mp_context(),
-                               initializer=_worker_init)
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=_mp_context(), initializer=_worker_init
+    )
 
 
 def _submit_broken(ex, e: BaseException) -> bool:
@@ -136,11 +149,13 @@ def _submit_broken(ex, e: BaseException) -> bool:
     from concurrent.futures.process import BrokenProcessPool
 
     return isinstance(e, BrokenProcessPool) or (
-        isinstance(e, RuntimeError) and bool(getattr(ex, "_broken", False)))
+        isinstance(e, RuntimeError) and bool(getattr(ex, "_broken", False))
+    )
 
 
-def local_records(tasks: Sequence[RunTask], workers: int | None = None, *,
-                  max_attempts: int = 3) -> Iterator[dict]:
+def local_records(
+    tasks: Sequence[RunTask], workers: int | None = None, *, max_attempts: int = 3
+) -> Iterator[dict]:
     """Run ``tasks`` on a local process pool of ``workers`` processes; yield records.
 
     A broken pool, whether a future reports it or ``submit`` raises it, is handled the
@@ -204,8 +219,11 @@ def local_records(tasks: Sequence[RunTask], workers: int | None = None, *,
                         lost.append(t)
                         continue
                     del inflight[f]
-                    yield f.result() if exc is None else _failed(
-                        t, f"{type(exc).__name__}: {exc}".splitlines()[0])
+                    yield (
+                        f.result()
+                        if exc is None
+                        else _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0])
+                    )
                 for t in sorted(lost, key=lambda t: t.index, reverse=True):
                     if t.attempt >= max_attempts:
                         yield _failed(t, f"worker process died ({t.attempt} attempts)")
@@ -229,27 +247,39 @@ def _connect(scheduler: str | None, workers: int | None):
     try:
         from distributed import Client, LocalCluster
     except ImportError:
-        raise SweepError("--engine", "dask", "an installed dask[distributed] "
-                         "(pip install 'flexjoint[dask]')") from None
+        raise SweepError(
+            "--engine", "dask", "an installed dask[distributed] (pip install 'flexjoint[dask]')"
+        ) from None
     if scheduler:
         try:
             return Client(scheduler, timeout="5s", set_as_default=False), None
         except (OSError, TimeoutError, ValueError, TypeError) as e:
             reason = str(e).splitlines()[0] if str(e) else type(e).__name__
-            raise SweepError("--scheduler", scheduler,
-                             f"a reachable Dask scheduler address ({reason})") from None
+            raise SweepError(
+                "--scheduler", scheduler, f"a reachable Dask scheduler address ({reason})"
+            ) from None
     import dask
 
     with dask.config.set({"distributed.worker.profile.enabled": False}):  # see _no_profiler
-        cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
-                               processes=True, host="127.0.0.1", dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers or default_workers(),
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
     return Client(cluster, set_as_default=False), cluster
 
 
-def dask_records(tasks: Sequence[RunTask], workers: int | None = None, *,
-                 scheduler: str | None = None, key_prefix: str = "flexjoint-run",
-                 max_attempts: int = 3) -> Iterator[dict]:
+def dask_records(
+    tasks: Sequence[RunTask],
+    workers: int | None = None,
+    *,
+    scheduler: str | None = None,
+    key_prefix: str = "flexjoint-run",
+    max_attempts: int = 3,
+) -> Iterator[dict]:
     """Run ``tasks`` on a Dask cluster; yield records as runs finish."""
     from concurrent.futures import CancelledError
 
@@ -266,8 +296,9 @@ def dask_records(tasks: Sequence[RunTask], workers: int | None = None, *,
             pass
 
         def submit(t: RunTask):
-            return client.submit(execute, t, pure=False,
-                                 key=f"{key_prefix}-{nonce}-{t.index}-{t.attempt}")
+            return client.submit(
+                execute, t, pure=False, key=f"{key_prefix}-{nonce}-{t.index}-{t.attempt}"
+            )
 
         by_key = {}
         futures = []
@@ -285,9 +316,12 @@ def dask_records(tasks: Sequence[RunTask], workers: int | None = None, *,
             try:
                 rec = f.result()
             except CancelledError:
-                raise SweepError("--scheduler", scheduler or "LocalCluster",
-                                 "a cluster that stays up (run cancelled: lost the scheduler; "
-                                 "run the same command again to resume)") from None
+                raise SweepError(
+                    "--scheduler",
+                    scheduler or "LocalCluster",
+                    "a cluster that stays up (run cancelled: lost the scheduler; "
+                    "run the same command again to resume)",
+                ) from None
             except KilledWorker:
                 if t.attempt < max_attempts:
                     nt = replace(t, attempt=t.attempt + 1)

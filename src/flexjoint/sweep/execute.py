@@ -19,8 +19,9 @@ import os
 import socket
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 __all__ = ["RunTask", "execute", "scenario_runner", "outcome_fields", "claim_key"]
 
@@ -96,7 +97,10 @@ def outcome_fields(outcome: Any) -> tuple[dict[str, float], dict[str, bool | Non
             claims[claim_key(c, seen)] = None if h is None else bool(h)
     diverged = {}
     for variant, d in dict(_get(outcome, "diverged", {}) or {}).items():
-        diverged[str(variant)] = {"t": float(_get(d, "t", math.nan)), "state": str(_get(d, "state", ""))}
+        diverged[str(variant)] = {
+            "t": float(_get(d, "t", math.nan)),
+            "state": str(_get(d, "state", "")),
+        }
     return metrics, claims, diverged
 
 
@@ -104,10 +108,19 @@ def execute(task: RunTask) -> dict:
     """Run one task and return its record; never raises for a failing or diverging run."""
     t0 = time.perf_counter()
     record: dict[str, Any] = {
-        "index": task.index, "cell": task.cell, "params": task.params, "variates": task.variates,
-        "attempts": task.attempt, "worker": f"{socket.gethostname()}:{os.getpid()}",
-        "status": "ok", "error": None, "diverged_t": None, "diverged_state": None,
-        "metrics": {}, "claims": {}, "diverged": {},
+        "index": task.index,
+        "cell": task.cell,
+        "params": task.params,
+        "variates": task.variates,
+        "attempts": task.attempt,
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+        "status": "ok",
+        "error": None,
+        "diverged_t": None,
+        "diverged_state": None,
+        "metrics": {},
+        "claims": {},
+        "diverged": {},
     }
     runner = task.runner or scenario_runner
     try:
@@ -115,10 +128,19 @@ def execute(task: RunTask) -> dict:
         metrics, claims, diverged = outcome_fields(outcome)
         record.update(metrics=metrics, claims=claims, diverged=diverged)
         if diverged:
-            first = min(diverged.items(), key=lambda kv: kv[1]["t"] if math.isfinite(kv[1]["t"]) else math.inf)
-            record.update(status="diverged", diverged_t=first[1]["t"],
-                          diverged_state=f"{first[0]}: {first[1]['state']}" if len(diverged) == 1 else
-                          "; ".join(f"{k}: {v['state']} at t = {v['t']:g} s" for k, v in diverged.items()))
+            first = min(
+                diverged.items(),
+                key=lambda kv: kv[1]["t"] if math.isfinite(kv[1]["t"]) else math.inf,
+            )
+            record.update(
+                status="diverged",
+                diverged_t=first[1]["t"],
+                diverged_state=f"{first[0]}: {first[1]['state']}"
+                if len(diverged) == 1
+                else "; ".join(
+                    f"{k}: {v['state']} at t = {v['t']:g} s" for k, v in diverged.items()
+                ),
+            )
     except Exception as e:  # recorded, never dropped
         msg = str(e).strip().splitlines()[0] if str(e).strip() else ""
         tb = traceback.extract_tb(e.__traceback__)

@@ -20,8 +20,14 @@ import numpy as np
 
 from flexjoint.sweep.schema import MapSpec, SweepError, SweepSpec
 
-__all__ = ["summary_figures", "metric_histograms", "claim_probabilities", "robustness_map",
-           "wilson_interval", "resolve_column"]
+__all__ = [
+    "summary_figures",
+    "metric_histograms",
+    "claim_probabilities",
+    "robustness_map",
+    "wilson_interval",
+    "resolve_column",
+]
 
 _PER_FIGURE = 16
 
@@ -71,7 +77,7 @@ def metric_histograms(df, folder: str) -> list[str]:
     cols = [c for c in df.columns if c.startswith("metric:")]
     paths = []
     for page in range(0, len(cols), _PER_FIGURE):
-        chunk = cols[page: page + _PER_FIGURE]
+        chunk = cols[page : page + _PER_FIGURE]
         nc = min(4, len(chunk))
         nr = math.ceil(len(chunk) / nc)
         fig, axes = plt.subplots(nr, nc, figsize=(3.4 * nc, 2.6 * nr), squeeze=False)
@@ -79,16 +85,22 @@ def metric_histograms(df, folder: str) -> list[str]:
             x = df[c].to_numpy(dtype=float)
             x = x[np.isfinite(x)]
             if x.size:
-                ax.hist(x, bins=min(30, max(5, int(math.sqrt(x.size)))), color="tab:blue", alpha=0.8)
+                ax.hist(
+                    x, bins=min(30, max(5, int(math.sqrt(x.size)))), color="tab:blue", alpha=0.8
+                )
             else:
-                ax.text(0.5, 0.5, "no finite value", ha="center", va="center", transform=ax.transAxes)
-            ax.set_title(_short(c[len("metric:"):]), fontsize=8)
+                ax.text(
+                    0.5, 0.5, "no finite value", ha="center", va="center", transform=ax.transAxes
+                )
+            ax.set_title(_short(c[len("metric:") :]), fontsize=8)
             ax.tick_params(labelsize=7)
             ax.set_ylabel("runs", fontsize=7)
-        for ax in list(axes.flat)[len(chunk):]:
+        for ax in list(axes.flat)[len(chunk) :]:
             ax.axis("off")
         fig.tight_layout()
-        p = os.path.join(folder, "metrics.png" if page == 0 else f"metrics-{page // _PER_FIGURE + 1}.png")
+        p = os.path.join(
+            folder, "metrics.png" if page == 0 else f"metrics-{page // _PER_FIGURE + 1}.png"
+        )
         fig.savefig(p, dpi=90)
         plt.close(fig)
         paths.append(p)
@@ -112,7 +124,7 @@ def claim_probabilities(df, folder: str, by: str | None = None) -> list[str]:
         ps.append(p)
         lo.append(max(0.0, p - a) if n else 0.0)  # rounding can put a bound past p
         hi.append(max(0.0, b - p) if n else 0.0)
-        labels.append(f"{_short(c[len('claim:'):], 60)}  ({k}/{n})")
+        labels.append(f"{_short(c[len('claim:') :], 60)}  ({k}/{n})")
     y = np.arange(len(cols))
     ax.barh(y, ps, xerr=[lo, hi], color="tab:green", alpha=0.8, capsize=3)
     ax.set_yticks(y, labels, fontsize=7)
@@ -133,7 +145,7 @@ def claim_probabilities(df, folder: str, by: str | None = None) -> list[str]:
             for val in values:
                 v = df.loc[df[by] == val, c].dropna()
                 pr.append(v.mean() if v.size else math.nan)
-            ax.plot(xs, pr, marker="o", label=_short(c[len("claim:"):], 50))
+            ax.plot(xs, pr, marker="o", label=_short(c[len("claim:") :], 50))
         ax.set_xticks(xs, [f"{v:g}" if isinstance(v, float) else str(v) for v in values])
         ax.set_xlabel(by.split(":", 1)[-1])
         ax.set_ylabel("P(claim holds)")
@@ -192,17 +204,23 @@ def robustness_map(df, spec: SweepSpec, m: MapSpec, path: str) -> str:
     kw = {"vmin": 0.0, "vmax": 1.0, "cmap": "RdYlGn"} if is_claim else {"cmap": "viridis"}
     mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(mean), shading="flat", **kw)
     cb = fig.colorbar(mesh, ax=ax)
-    cb.set_label(("P(holds): " if is_claim else "mean ") + _short(cc.split(":", 1)[1], 40), fontsize=8)
+    cb.set_label(
+        ("P(holds): " if is_claim else "mean ") + _short(cc.split(":", 1)[1], 40), fontsize=8
+    )
     # mark the runs in which the variant behind the colour diverged (a claim: any variant)
     variant = cc.split(":", 1)[1].split(".", 1)[0] if not is_claim else None
     dcol = f"diverged:{variant}" if variant else None
     if dcol in df.columns:
-        status = np.where(np.isfinite(df[dcol].to_numpy(dtype=float)), "diverged",
-                          np.where(status == "failed", "failed", "ok"))
+        status = np.where(
+            np.isfinite(df[dcol].to_numpy(dtype=float)),
+            "diverged",
+            np.where(status == "failed", "failed", "ok"),
+        )
     elif variant is not None:
         status = np.where(status == "failed", "failed", "ok")
     bad = status != "ok"
     if bad.any():
+
         def pos(idx, edges, cat, col):
             if cat:
                 return idx + 0.0
@@ -214,7 +232,14 @@ def robustness_map(df, spec: SweepSpec, m: MapSpec, path: str) -> str:
             if sel.any():
                 jitter = 0.0
                 what = f"{variant} diverged" if st == "diverged" and variant else st
-                ax.scatter(px[sel] + jitter, py[sel], marker=mk, c=colr, s=18, label=f"{what} ({int(sel.sum())})")
+                ax.scatter(
+                    px[sel] + jitter,
+                    py[sel],
+                    marker=mk,
+                    c=colr,
+                    s=18,
+                    label=f"{what} ({int(sel.sum())})",
+                )
         ax.legend(fontsize=7, loc="upper right")
     if xcat:
         ax.set_xticks(xt, xl)

@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -90,8 +91,9 @@ def _needed(v: Vary, name: str, value: float | None) -> float:
     return value
 
 
-def apply_mode(v: Vary, x: Any, nominal: Callable[[str], Any] | None,
-               field: str | None = None) -> Any:
+def apply_mode(
+    v: Vary, x: Any, nominal: Callable[[str], Any] | None, field: str | None = None
+) -> Any:
     """The value a field takes for variate ``x`` under ``v.mode``.
 
     ``nominal`` may be None only in mode ``absolute`` (the nominal value is not used).
@@ -99,8 +101,11 @@ def apply_mode(v: Vary, x: Any, nominal: Callable[[str], Any] | None,
     if v.mode == "absolute":
         return x
     if nominal is None:
-        raise SweepError(f"vary {v.field!r}: nominal", None,
-                         f"the scenario's nominal value (mode {v.mode!r} needs it)")
+        raise SweepError(
+            f"vary {v.field!r}: nominal",
+            None,
+            f"the scenario's nominal value (mode {v.mode!r} needs it)",
+        )
     base = nominal(field or v.field)
     if v.mode == "relative":
         return base * (1.0 + x)
@@ -130,7 +135,9 @@ def draw(spec: SweepSpec, index: int, nominal: Callable[[str], Any] | None = Non
     for v in spec.vary:
         x = grid_values[v.field] if v.is_grid else draw_value(v, run_rng(spec.seed, index, v.field))
         if v.mode != "absolute" and nominal is None:
-            raise ValueError(f"vary {v.field!r}: mode {v.mode!r} needs the scenario's nominal value")
+            raise ValueError(
+                f"vary {v.field!r}: mode {v.mode!r} needs the scenario's nominal value"
+            )
         variates[v.field] = x
         for f in (v.field, *v.also):
             values[f] = apply_mode(v, x, nominal, f)

@@ -35,12 +35,11 @@ import hashlib
 import json
 import math
 import os
-import tomllib
 from importlib import resources
 from typing import Any, Literal
 
+import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
-
 from pydantic_core import PydanticCustomError
 
 from flexjoint.errors import ParameterError
@@ -86,8 +85,11 @@ class Vary(BaseModel):
     def _check(self):
         f = self.field
         if (self.grid is None) == (self.dist is None):
-            _bad("grid/dist", "both" if self.grid is not None else "neither",
-                 "exactly one of grid = [...] or dist = " + " | ".join(repr(d) for d in DISTS))
+            _bad(
+                "grid/dist",
+                "both" if self.grid is not None else "neither",
+                "exactly one of grid = [...] or dist = " + " | ".join(repr(d) for d in DISTS),
+            )
         if self.grid is not None:
             if len(self.grid) == 0:
                 _bad("grid", [], "at least one value")
@@ -96,16 +98,31 @@ class Vary(BaseModel):
                     _bad(k, getattr(self, k), "nothing (a grid takes no distribution parameters)")
             if self.mode != "absolute":
                 for v in self.grid:
-                    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                        _bad("grid", v, f"finite numbers (mode {self.mode!r} scales the nominal value)")
+                    if (
+                        isinstance(v, bool)
+                        or not isinstance(v, (int, float))
+                        or not math.isfinite(v)
+                    ):
+                        _bad(
+                            "grid",
+                            v,
+                            f"finite numbers (mode {self.mode!r} scales the nominal value)",
+                        )
             return self
         d = self.dist
         if d in ("uniform", "loguniform"):
             if self.low is None or self.high is None:
-                _bad("low" if self.low is None else "high", None, f"a number (dist {d!r} needs low and high)")
+                _bad(
+                    "low" if self.low is None else "high",
+                    None,
+                    f"a number (dist {d!r} needs low and high)",
+                )
             if self.mean is not None or self.std is not None:
-                _bad("mean" if self.mean is not None else "std", self.mean if self.mean is not None else self.std,
-                     f"nothing (dist {d!r} takes low and high)")
+                _bad(
+                    "mean" if self.mean is not None else "std",
+                    self.mean if self.mean is not None else self.std,
+                    f"nothing (dist {d!r} takes low and high)",
+                )
             _finite(f, "low", self.low)
             _finite(f, "high", self.high)
             if not self.low < self.high:
@@ -114,7 +131,11 @@ class Vary(BaseModel):
                 _bad("low", self.low, "a positive number (loguniform)")
         else:  # normal
             if self.mean is None or self.std is None:
-                _bad("mean" if self.mean is None else "std", None, "a number (dist 'normal' needs mean and std)")
+                _bad(
+                    "mean" if self.mean is None else "std",
+                    None,
+                    "a number (dist 'normal' needs mean and std)",
+                )
             _finite(f, "mean", self.mean)
             _finite(f, "std", self.std)
             if not self.std > 0:
@@ -128,8 +149,12 @@ class Vary(BaseModel):
 
             mass = norm.cdf((hi - self.mean) / self.std) - norm.cdf((lo - self.mean) / self.std)
             if mass < 1e-3:
-                _bad("low/high", [lo, hi], f"a truncation window holding some of the normal's mass "
-                     f"(this one keeps {mass:.2g})")
+                _bad(
+                    "low/high",
+                    [lo, hi],
+                    f"a truncation window holding some of the normal's mass "
+                    f"(this one keeps {mass:.2g})",
+                )
         return self
 
     @property
@@ -139,15 +164,19 @@ class Vary(BaseModel):
     def grid_points(self) -> list[Any]:
         """The grid of a grid entry (:class:`SweepError` for a random one)."""
         if self.grid is None:
-            raise SweepError(f"vary {self.field!r}: grid", None, "a grid (this entry is a random draw)")
+            raise SweepError(
+                f"vary {self.field!r}: grid", None, "a grid (this entry is a random draw)"
+            )
         return self.grid
 
 
 def _bad(name: str, value: Any, expected: str):
     """Raise a validation error that keeps name, value and expectation apart."""
-    raise PydanticCustomError("sweep", "{name}: got {value}, expected {expected}",
-                              {"name": name, "value": repr(value), "expected": expected,
-                               "raw": value})
+    raise PydanticCustomError(
+        "sweep",
+        "{name}: got {value}, expected {expected}",
+        {"name": name, "value": repr(value), "expected": expected, "raw": value},
+    )
 
 
 def _finite(field: str, name: str, v: float) -> None:
@@ -205,7 +234,9 @@ class SweepSpec(BaseModel):
                 name = getattr(m, ax)
                 if name.removeprefix("draw:").removeprefix("param:") not in seen:
                     _bad(f"maps.{k}.{ax}", name, "a varied field (vary.field)")
-        if self.seed_field is not None and (self.seed_field in seen or self.seed_field in self.overrides):
+        if self.seed_field is not None and (
+            self.seed_field in seen or self.seed_field in self.overrides
+        ):
             _bad("seed_field", self.seed_field, "a field that is neither varied nor fixed")
         if self.runs is None:
             has_random = any(not v.is_grid for v in self.vary) or self.seed_field is not None
@@ -335,17 +366,29 @@ def _one_line(e: ValidationError, where: str) -> SweepError:
     loc = ".".join(str(x) for x in err["loc"]) or "sweep"
     msg = err["msg"]
     if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
+        msg = msg[len("Value error, ") :]
     if err["type"] == "extra_forbidden":
-        return SweepError(loc, err.get("input"), "no such key (unknown field in the sweep file)", where)
+        return SweepError(
+            loc, err.get("input"), "no such key (unknown field in the sweep file)", where
+        )
     if err["type"] == "missing":
         return SweepError(loc, "nothing", "a value (required)", where)
     if err["type"] == "sweep":
         ctx = err["ctx"]
         name = ctx["name"]
-        if loc.startswith("vary.") and isinstance(err.get("input"), dict) and "field" in err["input"]:
+        if (
+            loc.startswith("vary.")
+            and isinstance(err.get("input"), dict)
+            and "field" in err["input"]
+        ):
             loc = f"{loc} ({err['input']['field']})"
-        full = name if loc in ("sweep", "") else f"{loc}.{name}" if name not in ("vary", "runs", "overrides", "seed_field") else name
+        full = (
+            name
+            if loc in ("sweep", "")
+            else f"{loc}.{name}"
+            if name not in ("vary", "runs", "overrides", "seed_field")
+            else name
+        )
         return SweepError(full, ctx["raw"], ctx["expected"], where)
     if err["type"] == "value_error":
         return SweepError(loc, _input(err), msg, where)

@@ -21,7 +21,8 @@ import json
 import math
 import os
 import re
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -35,8 +36,11 @@ _NAME = re.compile(r"^r(\d{8,})\.json$")
 TABLE = "results.parquet"
 META = "sweep.json"
 # temporary files in OUT/ of atomic_write, and of the versions before it (NAME.<pid>.tmp)
-_OUT_TEMPS = (temp_name_pattern(TABLE), temp_name_pattern(META),
-              re.compile(rf"^(?:{re.escape(TABLE)}|{re.escape(META)})\.\d+\.tmp$"))
+_OUT_TEMPS = (
+    temp_name_pattern(TABLE),
+    temp_name_pattern(META),
+    re.compile(rf"^(?:{re.escape(TABLE)}|{re.escape(META)})\.\d+\.tmp$"),
+)
 
 
 class RunStore:
@@ -58,20 +62,29 @@ class RunStore:
                 with open(meta_path) as fh:
                     meta = json.load(fh)
             except (OSError, ValueError) as e:
-                raise SweepError("--out", self.out, f"a sweep results folder ({meta_path}: {e})") from None
+                raise SweepError(
+                    "--out", self.out, f"a sweep results folder ({meta_path}: {e})"
+                ) from None
             if meta.get("fingerprint") != fp:
                 raise SweepError(
-                    "--out", self.out,
+                    "--out",
+                    self.out,
                     f"a folder of this sweep or a new one (it holds results of sweep "
                     f"{meta.get('name')!r}, fingerprint {meta.get('fingerprint')}, not {fp}: "
-                    f"use another --out or delete it)")
+                    f"use another --out or delete it)",
+                )
         elif os.path.exists(self.out) and not os.path.isdir(self.out):
             raise SweepError("--out", self.out, "a folder (it is a file)")
         elif os.path.isdir(self.out) and os.listdir(self.out):
             raise SweepError("--out", self.out, "an empty folder or a results folder of this sweep")
         os.makedirs(self.runs_dir, exist_ok=True)
-        meta = {"name": self.spec.name, "title": self.spec.title, "fingerprint": fp,
-                "runs": self.spec.runs, "spec": self.spec.model_dump(mode="json")}
+        meta = {
+            "name": self.spec.name,
+            "title": self.spec.title,
+            "fingerprint": fp,
+            "runs": self.spec.runs,
+            "spec": self.spec.model_dump(mode="json"),
+        }
         _write_atomic(meta_path, json.dumps(meta, indent=2, default=repr), durable=True)
 
     def path(self, index: int) -> str:
@@ -110,8 +123,10 @@ class RunStore:
         """Remove temporary files left by a sweep that was killed while writing: every
         ``*.tmp`` in ``OUT/runs/`` and the temporaries of ``results.parquet`` and
         ``sweep.json`` in ``OUT/`` (nothing else in ``OUT/`` is touched)."""
-        for d, keep in ((self.runs_dir, lambda n: n.endswith(".tmp")),
-                        (self.out, lambda n: any(p.match(n) for p in _OUT_TEMPS))):
+        for d, keep in (
+            (self.runs_dir, lambda n: n.endswith(".tmp")),
+            (self.out, lambda n: any(p.match(n) for p in _OUT_TEMPS)),
+        ):
             if not os.path.isdir(d):
                 continue
             for name in os.listdir(d):
@@ -180,9 +195,20 @@ def records_to_frame(records: Iterable[dict], spec: SweepSpec):
             metric_names.setdefault(k)
         for k in r.get("claims") or {}:
             claim_names.setdefault(k)
-    cols: dict[str, list] = {k: [] for k in (
-        "index", "cell", "status", "error", "diverged_t", "diverged_state", "attempts",
-        "elapsed_s", "worker")}
+    cols: dict[str, list] = {
+        k: []
+        for k in (
+            "index",
+            "cell",
+            "status",
+            "error",
+            "diverged_t",
+            "diverged_state",
+            "attempts",
+            "elapsed_s",
+            "worker",
+        )
+    }
     for f in fields:
         cols[f"param:{f}"] = []
     for f in draws:

@@ -8,8 +8,9 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
 from flexjoint.sweep.execute import RunTask
@@ -17,8 +18,14 @@ from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
 from flexjoint.sweep.schema import SweepError, SweepSpec, load_sweep
 from flexjoint.sweep.store import RunStore
 
-__all__ = ["SweepResult", "run_sweep", "plan", "scenario_nominal", "check_scenario_fields",
-           "reproduce_run"]
+__all__ = [
+    "SweepResult",
+    "run_sweep",
+    "plan",
+    "scenario_nominal",
+    "check_scenario_fields",
+    "reproduce_run",
+]
 
 
 @dataclass
@@ -92,16 +99,22 @@ def scenario_nominal(sc) -> Callable[[str], Any]:
                 continue
             if v is not None:
                 return v
-        raise SweepError("vary", path, "a scenario field with a nominal value (needed by a "
-                         "relative/scale variation)")
+        raise SweepError(
+            "vary",
+            path,
+            "a scenario field with a nominal value (needed by a relative/scale variation)",
+        )
 
     return nominal
 
 
 def _scale_base(v: Any, path: str):
     if isinstance(v, bool) or not isinstance(v, (int, float, list)):
-        raise SweepError("vary", path, f"a numeric scenario field for a relative/scale "
-                         f"variation (its nominal value is {v!r})")
+        raise SweepError(
+            "vary",
+            path,
+            f"a numeric scenario field for a relative/scale variation (its nominal value is {v!r})",
+        )
     if isinstance(v, list):
         import numpy as np
 
@@ -150,8 +163,9 @@ def check_scenario_fields(spec: SweepSpec, sc, nominal, runs: int) -> None:
             sc.with_overrides(overrides)
         except ScenarioError as e:
             field_name = getattr(e, "field", "")
-            raise SweepError("scenario field", field_name or "?",
-                             f"a valid override ({e})") from None
+            raise SweepError(
+                "scenario field", field_name or "?", f"a valid override ({e})"
+            ) from None
 
 
 # --------------------------------------------------------------------------------------
@@ -164,8 +178,15 @@ def plan(spec: SweepSpec, indices, nominal=None, runner=None) -> Iterator[RunTas
         if spec.seed_field is not None:
             params[spec.seed_field] = d.seed_value
         overrides = {k: _plain(v) for k, v in d.overrides(spec).items()}
-        yield RunTask(index=i, cell=d.cell, scenario=ref, overrides=overrides, params=params,
-                      variates={k: _plain(v) for k, v in d.variates.items()}, runner=runner)
+        yield RunTask(
+            index=i,
+            cell=d.cell,
+            scenario=ref,
+            overrides=overrides,
+            params=params,
+            variates={k: _plain(v) for k, v in d.variates.items()},
+            runner=runner,
+        )
 
 
 def _prepare(spec: SweepSpec, runner, nominal, runs: int):
@@ -174,7 +195,9 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int):
     try:
         from flexjoint.scenarios import ScenarioError, load
     except ImportError as e:
-        raise SweepError("scenario", spec.scenario, f"an importable flexjoint.scenarios ({e})") from None
+        raise SweepError(
+            "scenario", spec.scenario, f"an importable flexjoint.scenarios ({e})"
+        ) from None
     try:
         sc = load(spec.scenario_ref())
     except ScenarioError as e:
@@ -250,7 +273,9 @@ def run_sweep(
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     if engine not in ENGINES:
         raise SweepError("--engine", engine, "one of " + ", ".join(ENGINES))
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
         raise SweepError("--workers", workers, "an integer >= 1")
     if runs is not None and (isinstance(runs, bool) or not isinstance(runs, int) or runs < 1):
         raise SweepError("--runs", runs, "an integer >= 1")
@@ -261,7 +286,9 @@ def run_sweep(
     elif spec.runs is not None:  # the sweep's validation fills it in when the file has none
         total = int(spec.runs)
     else:
-        raise SweepError("runs", None, "a run count (given, or filled in by the sweep's validation)")
+        raise SweepError(
+            "runs", None, "a run count (given, or filled in by the sweep's validation)"
+        )
     nominal = _prepare(spec, runner, nominal, total)
     out = os.fspath(out) if out is not None else os.path.join("flexjoint-sweeps", spec.name)
     store = RunStore(out, spec, durable=durable)
@@ -286,19 +313,32 @@ def run_sweep(
         class _Bar(tqdm):
             monitor_interval = 0  # no monitor thread: keeps the process single-threaded
 
-        bar = _Bar(total=total, initial=len(done), desc=spec.name, unit="run", file=sys.stderr,
-                   dynamic_ncols=True, smoothing=0.1)
+        bar = _Bar(
+            total=total,
+            initial=len(done),
+            desc=spec.name,
+            unit="run",
+            file=sys.stderr,
+            dynamic_ncols=True,
+            smoothing=0.1,
+        )
         bar.set_postfix(counts, refresh=False)
     n_workers = workers if engine == "local" or scheduler is None else None
     computed = 0
     try:
         if tasks:
             if engine == "local":
-                records = local_records(tasks, workers or default_workers(), max_attempts=max_attempts)
+                records = local_records(
+                    tasks, workers or default_workers(), max_attempts=max_attempts
+                )
             else:
-                records = dask_records(tasks, workers or default_workers(), scheduler=scheduler,
-                                       key_prefix=f"flexjoint-{spec.name}-{spec.fingerprint()}",
-                                       max_attempts=max_attempts)
+                records = dask_records(
+                    tasks,
+                    workers or default_workers(),
+                    scheduler=scheduler,
+                    key_prefix=f"flexjoint-{spec.name}-{spec.fingerprint()}",
+                    max_attempts=max_attempts,
+                )
             try:
                 for rec in records:
                     table_rows[int(rec["index"])] = store.write(rec)
@@ -320,17 +360,29 @@ def run_sweep(
         table = store.write_table(limit=total, records=[table_rows[i] for i in sorted(table_rows)])
     figs: list[str] = []
     if figures:
-        from flexjoint.sweep.figures import summary_figures
-
         import pandas as pd
+
+        from flexjoint.sweep.figures import summary_figures
 
         try:
             figs = summary_figures(pd.read_parquet(table), spec, os.path.join(store.out, "figures"))
         except Exception as e:  # the table is written; a figure problem must not hide it
-            sys.stderr.write(f"flexjoint sweep: figures not written: {type(e).__name__}: "
-                             f"{str(e).splitlines()[0] if str(e) else ''}\n")
+            sys.stderr.write(
+                f"flexjoint sweep: figures not written: {type(e).__name__}: "
+                f"{str(e).splitlines()[0] if str(e) else ''}\n"
+            )
     return SweepResult(
-        name=spec.name, out=store.out, table=table, runs=sum(counts.values()), ok=counts["ok"],
-        diverged=counts["diverged"], failed=counts["failed"], computed=computed,
-        resumed=len(done), elapsed_s=time.perf_counter() - t0, engine=engine,
-        workers=n_workers or (default_workers() if engine == "local" else None), figures=figs)
+        name=spec.name,
+        out=store.out,
+        table=table,
+        runs=sum(counts.values()),
+        ok=counts["ok"],
+        diverged=counts["diverged"],
+        failed=counts["failed"],
+        computed=computed,
+        resumed=len(done),
+        elapsed_s=time.perf_counter() - t0,
+        engine=engine,
+        workers=n_workers or (default_workers() if engine == "local" else None),
+        figures=figs,
+    )

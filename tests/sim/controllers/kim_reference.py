@@ -12,23 +12,44 @@ from flexjoint.design.dob import to_discrete_ss
 def plant_1dof(B, K, D, J, fv, Ts):
     """Discrete FJR: states [q, dq, theta, dtheta], inputs [u, d_motor],
     outputs [theta, dtheta, tau_s]."""
-    A = np.array([[0, 1, 0, 0],
-                  [-K / J, -D / J, K / J, D / J],
-                  [0, 0, 0, 1],
-                  [K / B, D / B, -K / B, -(D + fv) / B]], float)
+    A = np.array(
+        [
+            [0, 1, 0, 0],
+            [-K / J, -D / J, K / J, D / J],
+            [0, 0, 0, 1],
+            [K / B, D / B, -K / B, -(D + fv) / B],
+        ],
+        float,
+    )
     Bm = np.array([[0, 0], [0, 0], [0, 0], [1 / B, 1 / B]], float)
     C = np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-K, -D, K, D]], float)
     P = control.ss(A, Bm, C, np.zeros((3, 2)))
     Pd = control.c2d(P, Ts, "zoh")
-    return control.ss(Pd.A, Pd.B, Pd.C, Pd.D, Ts, inputs=["u", "d"],
-                      outputs=["theta", "dtheta", "tau_s"], name="plant")
+    return control.ss(
+        Pd.A,
+        Pd.B,
+        Pd.C,
+        Pd.D,
+        Ts,
+        inputs=["u", "d"],
+        outputs=["theta", "dtheta", "tau_s"],
+        name="plant",
+    )
 
 
 def pd_controller(Kc, Kd, Ts, r_factor=1.0):
     """u = r (-Kc (theta - r_ref) - Kd dtheta) + (1 - r) tau_s (r = 1: the motor PD)."""
     Dk = np.array([[-r_factor * Kc, -r_factor * Kd, 1.0 - r_factor, r_factor * Kc]])
-    return control.ss(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), Dk, Ts,
-                      inputs=["theta", "dtheta", "tau_s", "r"], outputs=["u"], name="pd")
+    return control.ss(
+        np.zeros((0, 0)),
+        np.zeros((0, 4)),
+        np.zeros((1, 0)),
+        Dk,
+        Ts,
+        inputs=["theta", "dtheta", "tau_s", "r"],
+        outputs=["u"],
+        name="pd",
+    )
 
 
 def motor_dob_controller(Kc, Kd, Bn, Dn, c1, C0z, Ts, estimated=True):
@@ -38,8 +59,9 @@ def motor_dob_controller(Kc, Kd, Bn, Dn, c1, C0z, Ts, estimated=True):
     The nominal model is discretised by python-control (ZOH), C0 realised by the design
     layer's to_discrete_ss.
     """
-    Nm = control.c2d(control.ss([[0, 1], [0, -Dn / Bn]], [[0], [1 / Bn]], np.eye(2),
-                                np.zeros((2, 1))), Ts, "zoh")
+    Nm = control.c2d(
+        control.ss([[0, 1], [0, -Dn / Bn]], [[0], [1 / Bn]], np.eye(2), np.zeros((2, 1))), Ts, "zoh"
+    )
     An, bn = Nm.A, Nm.B[:, 0]
     Ac, Bc, Cc, Dc = (np.atleast_2d(m) for m in to_discrete_ss(C0z))
     nc = Ac.shape[0]
@@ -76,8 +98,9 @@ def motor_dob_controller(Kc, Kd, Bn, Dn, c1, C0z, Ts, estimated=True):
         Bw[2:, :] = np.outer(Bc.ravel(), Ew)
     C = np.vstack([ux, Ex])
     D = np.vstack([uw, Ew])
-    return control.ss(A, Bw, C, D, Ts, inputs=["theta", "dtheta", "tau_s", "r"],
-                      outputs=["u", "e_n"], name="dob")
+    return control.ss(
+        A, Bw, C, D, Ts, inputs=["theta", "dtheta", "tau_s", "r"], outputs=["u", "e_n"], name="dob"
+    )
 
 
 def closed_loop_response(plant, ctrl, r, d, outputs=("theta", "u")):

@@ -43,6 +43,7 @@ def _testbed():
 
 # ---- python-control reference of the linear joint ------------------------------------
 
+
 def reference_system(blocks):
     """Continuous closed loop in X = (xi, theta, dtheta, q, dq) for q_d = 0, written from
     the control laws with ideal derivatives (no sampling, no filters)."""
@@ -50,12 +51,12 @@ def reference_system(blocks):
     Kq, Lam = float(np.ravel(outer.Kq)[0]), float(np.ravel(outer.Lambda)[0])
     I = np.eye(5)
     xi, th, dth, q, dq = I
-    ddq = K * (th - q) / M               # link: M q'' = tau_s
+    ddq = K * (th - q) / M  # link: M q'' = tau_s
     dddq = K * (dth - dq) / M
     tau_s, dtau_s = K * (th - q), K * (dth - dq)
     if outer.setpoint:
         tau_d = dtau_d = ddtau_d = np.zeros(5)
-    else:                                 # tau_d = M ddq_r + Kq s, e_q = -q
+    else:  # tau_d = M ddq_r + Kq s, e_q = -q
         tau_d = -M * Lam * dq - Kq * (dq + Lam * q)
         dtau_d = -M * Lam * ddq - Kq * (ddq + Lam * dq)
         ddtau_d = -M * Lam * dddq - Kq * (dddq + Lam * ddq)
@@ -67,8 +68,15 @@ def reference_system(blocks):
     elif isinstance(inner, StateFeedback):
         u = tau_d + g("KP") * e - g("KD") * dth + g("KT") * (tau_d - tau_s) - g("KS") * dtau_s
     else:
-        u = (J * ddth_d + tau_d + g("KP") * e + g("KD") * de + g("KT") * (tau_d - tau_s)
-             + g("KS") * (dtau_d - dtau_s) + (g("KI") * xi if inner.integrators else 0))
+        u = (
+            J * ddth_d
+            + tau_d
+            + g("KP") * e
+            + g("KD") * de
+            + g("KT") * (tau_d - tau_s)
+            + g("KS") * (dtau_d - dtau_s)
+            + (g("KI") * xi if inner.integrators else 0)
+        )
     A = np.vstack([e, dth, (u - tau_s) / J, dq, ddq])
     return control.ss(A, np.zeros((5, 1)), np.eye(5), np.zeros((5, 1)))
 
@@ -76,8 +84,9 @@ def reference_system(blocks):
 @pytest.mark.parametrize("number", [1, 2, 3, 4])
 def test_linear_joint_matches_python_control(number):
     robot = linear_joint()
-    blocks = letien_controller(number, robot, poles=PAPER_POLES, Lambda=2.0,
-                               friction_compensation=False)
+    blocks = letien_controller(
+        number, robot, poles=PAPER_POLES, Lambda=2.0, friction_compensation=False
+    )
     x0 = 0.02
     r = simulate(robot, blocks, 1.0, h=H12, q0=[x0], log_every=12)
     sys = reference_system(blocks)
@@ -93,14 +102,21 @@ def test_integrators_remove_steady_error_under_constant_load():
     load = {0: Constant(4.0)}  # motor-side constant torque (friction-like)
     errs = {}
     for number in (3, 4):
-        r = simulate(robot, letien_controller(number, robot, friction_compensation=False), 2.0,
-                     h=H12, external_torque_motor=load, log_every=12)
+        r = simulate(
+            robot,
+            letien_controller(number, robot, friction_compensation=False),
+            2.0,
+            h=H12,
+            external_torque_motor=load,
+            log_every=12,
+        )
         errs[number] = abs(r.q[-1, 0])
-    assert errs[3] > 1e-4          # ~ load / K_P
+    assert errs[3] > 1e-4  # ~ load / K_P
     assert errs[4] < 1e-3 * errs[3]
 
 
 # ---- the paper's claims on the joint-1 testbed ------------------------------------------
+
 
 def coarse_lugre():
     """'Coarse' friction model of the compensation: Coulomb, static and viscous levels
@@ -113,8 +129,9 @@ def test_letien_ptp_controller5_best_controller4_steady_error():
     robot = _testbed()
     stats = {}
     for number in (3, 4, 5):
-        blocks = letien_controller(number, robot, friction_model=coarse_lugre(),
-                                   poles=PAPER_POLES, Lambda=2.0)
+        blocks = letien_controller(
+            number, robot, friction_model=coarse_lugre(), poles=PAPER_POLES, Lambda=2.0
+        )
         r = simulate(robot, blocks, 1.5, h=H12, reference=Quintic(0.0, 1.0, 0.0, 0.5), log_every=12)
         e = np.abs(r.q_d[:, 0] - r.theta[:, 0])
         after = r.t >= 1.0
@@ -141,8 +158,9 @@ def test_letien_step_pid_oscillates_more_than_cascade():
     robot = _testbed()
     osc = {}
     for number in (1, 2, 4):
-        blocks = letien_controller(number, robot, poles=PAPER_POLES, Lambda=2.0,
-                                   friction_compensation=False)
+        blocks = letien_controller(
+            number, robot, poles=PAPER_POLES, Lambda=2.0, friction_compensation=False
+        )
         r = simulate(robot, blocks, 0.6, h=H12, reference=Step(np.deg2rad(2.0)), log_every=3)
         # after the first 50 ms (the step's own transient): measured 0.30 / 0.043 / 0.015 Nm
         osc[number] = torque_oscillation(r, t0=0.05)
@@ -151,6 +169,7 @@ def test_letien_step_pid_oscillates_more_than_cascade():
 
 
 # ---- 7-DOF Panda -----------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def panda():
@@ -175,8 +194,16 @@ def panda_run(robot, number, duration=1.0, amp=0.3, q0=None, **kw):
     K = np.array([d.K for d in robot.drives])
     ref = [Quintic(0.0, 0.8, q0[i], q0[i] + amp * s) for i, s in enumerate(PANDA_SIGNS)]
     blocks = letien_controller(number, robot, friction_model=panda_coarse(robot), Kq="auto", **kw)
-    return simulate(robot, blocks, duration, h=H12, reference=ref, q0=q0,
-                    theta0=q0 + robot.links.gravity(q0) / K, log_every=12)
+    return simulate(
+        robot,
+        blocks,
+        duration,
+        h=H12,
+        reference=ref,
+        q0=q0,
+        theta0=q0 + robot.links.gravity(q0) / K,
+        log_every=12,
+    )
 
 
 @pytest.mark.parametrize("number", [1, 2, 3, 4, 5])
@@ -223,8 +250,12 @@ def panda_oscillation(r, window_s=0.01):
     dt = r.t[1] - r.t[0]
     w = max(1, int(round(window_s / dt)))
     kern = np.ones(w) / w
-    osc = np.array([r.tau_s[:, j] - np.convolve(r.tau_s[:, j], kern, mode="same")
-                    for j in range(r.tau_s.shape[1])]).T
+    osc = np.array(
+        [
+            r.tau_s[:, j] - np.convolve(r.tau_s[:, j], kern, mode="same")
+            for j in range(r.tau_s.shape[1])
+        ]
+    ).T
     sel = (r.t >= window_s) & (r.t <= r.t[-1] - window_s)
     return np.sqrt(np.mean(osc[sel] ** 2, axis=0))
 
@@ -238,18 +269,27 @@ def test_panda_letien_7dof_claims(panda):
     rms = {n: float(np.sqrt(np.mean((r.q_d - r.q) ** 2))) for n, r in res.items()}
     osc = {n: panda_oscillation(r) for n, r in res.items()}
     assert rms[4] < 5e-3
-    assert rms[4] <= 1.5 * rms[1]           # (4) matches (here: beats) the PID's accuracy
-    assert rms[5] < 0.5 * rms[4]            # (5) the friction observer strongly reduces errors
+    assert rms[4] <= 1.5 * rms[1]  # (4) matches (here: beats) the PID's accuracy
+    assert rms[5] < 0.5 * rms[4]  # (5) the friction observer strongly reduces errors
     assert np.max(osc[4]) <= np.max(osc[1])  # (4) no more link oscillation than the PID
 
 
 # ---- logging and bad input -----------------------------------------------------------------
 
+
 def test_logged_signals():
     robot = _testbed()
-    r = simulate(robot, letien_controller(5, robot), 0.2, h=H12, reference=Quintic(0.0, 0.2, 0.0, 0.1))
-    for name in ("0.cascade_outer.tau_d", "0.cascade_outer.theta_d", "1.cascade_inner.xi",
-                 "1.cascade_inner.tau_f_hat", "1.cascade_inner.e_theta", "1.cascade_inner.e_tau"):
+    r = simulate(
+        robot, letien_controller(5, robot), 0.2, h=H12, reference=Quintic(0.0, 0.2, 0.0, 0.1)
+    )
+    for name in (
+        "0.cascade_outer.tau_d",
+        "0.cascade_outer.theta_d",
+        "1.cascade_inner.xi",
+        "1.cascade_inner.tau_f_hat",
+        "1.cascade_inner.e_theta",
+        "1.cascade_inner.e_tau",
+    ):
         assert name in r.signals and r.signals[name].shape == r.q.shape
     # the observer's estimate follows the plant friction
     fhat, tf = r.signal("tau_f_hat")[:, 0], r.tau_f[:, 0]

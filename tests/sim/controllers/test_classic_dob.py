@@ -27,8 +27,11 @@ def stiff_drive(J):
 def reference_loop(Jt, Kp, Kd, pq, qz, r, d):
     """python-control: rigid plant 1/(Jt s^2) (ZOH) with u + d, outer PD on y, DOB with
     the algebraic loop through D_q solved exactly (as documented for the block)."""
-    P = control.c2d(control.ss([[0, 1], [0, 0]], [[0, 0], [1 / Jt, 1 / Jt]], np.eye(2),
-                               np.zeros((2, 2))), TS, "zoh")
+    P = control.c2d(
+        control.ss([[0, 1], [0, 0]], [[0, 0], [1 / Jt, 1 / Jt]], np.eye(2), np.zeros((2, 2))),
+        TS,
+        "zoh",
+    )
     P = control.ss(P.A, P.B, P.C, P.D, TS, inputs=["u", "d"], outputs=["y", "dy"])
     Ap, Bp, Cp, Dp = (np.atleast_2d(m) for m in to_discrete_ss(pq))
     Aq, Bq, Cq, Dq = (np.atleast_2d(m) for m in to_discrete_ss(qz))
@@ -45,8 +48,9 @@ def reference_loop(Jt, Kp, Kd, pq, qz, r, d):
     A[n_p:, n_p:] = Aq
     A[n_p:, :] += np.outer(Bq.ravel(), ux)
     Bw[n_p:, :] = np.outer(Bq.ravel(), uw)
-    Kc = control.ss(A, Bw, ux.reshape(1, -1), uw.reshape(1, -1), TS,
-                    inputs=["y", "dy", "r"], outputs=["u"])
+    Kc = control.ss(
+        A, Bw, ux.reshape(1, -1), uw.reshape(1, -1), TS, inputs=["y", "dy", "r"], outputs=["u"]
+    )
     cl = control.interconnect([P, Kc], inplist=["r", "d"], outlist=["y", "u"])
     resp = control.forced_response(cl, np.arange(len(r)) * TS, np.vstack([r, d]))
     return resp.outputs
@@ -67,8 +71,7 @@ def test_matches_python_control_closed_loop(method, mn):
     d = np.where(np.arange(N) * TS >= 1.0 - 1e-12, 5.0, 0.0)
     ref = reference_loop(Jt, Kp, Kd, pq, qz, r, d)
     robot = FlexibleJointRobot(InertiaLinks((J,)), stiff_drive(J))
-    res = simulate(robot, spec, T, reference=Step(0.1),
-                   external_torque_link=Step(5.0, t0=1.0))
+    res = simulate(robot, spec, T, reference=Step(0.1), external_torque_link=Step(5.0, t0=1.0))
     k = slice(0, N * 100, 100)
     # tolerance: the stiff joint against the rigid model; the PD reads the motor angle,
     # theta = q + tau_s / K, off by |u| / K ~ 1e-5 rad here
@@ -119,22 +122,40 @@ PN = control.tf([1.0], [10.5, 0.0, 0.0])
 Q20 = binomial_q(2, 0, 0.2)
 
 
-@pytest.mark.parametrize("kw,field", [
-    (dict(Pn=PN, Q=control.tf([1.0], [0.2, 1.0])), "classic_dob."),  # improper Pn^-1 Q
-    (dict(Pn=PN, Q=control.tf([1.0], [0.04, -0.4, 1.0])), "classic_dob."),  # unstable Q
-    (dict(Pn=PN, Q=Q20, method="spline"), "classic_dob.method"),
-    (dict(Pn=PN, Q=Q20, output="z"), "classic_dob.output"),
-    (dict(Pn=PN, Q=Q20, rate_hz=200.0), "classic_dob.rate_hz"),
-    (dict(Pn=None, Q=Q20), "classic_dob.Pn"),
-    (dict(Pn=control.tf([1.0], [1.0, 0.0, 0.0], 0.01), Q=Q20), "classic_dob.Pn"),
-    (dict(pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.02),
-          q_z=control.tf([0.5], [1.0, -0.5], 0.01)), "classic_dob.pn_inv_q_z"),
-    (dict(pn_inv_q_z=control.tf([1.0], [1.0, -1.5], 0.01),
-          q_z=control.tf([0.5], [1.0, -0.5], 0.01)), "classic_dob.pn_inv_q_z"),
-    (dict(pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.01)), "classic_dob.q_z"),
-    (dict(pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.01),
-          q_z=control.tf([1.0, 0.0], [1.0, -0.5], 0.01)), "classic_dob.q_z"),  # D = 1
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(Pn=PN, Q=control.tf([1.0], [0.2, 1.0])), "classic_dob."),  # improper Pn^-1 Q
+        (dict(Pn=PN, Q=control.tf([1.0], [0.04, -0.4, 1.0])), "classic_dob."),  # unstable Q
+        (dict(Pn=PN, Q=Q20, method="spline"), "classic_dob.method"),
+        (dict(Pn=PN, Q=Q20, output="z"), "classic_dob.output"),
+        (dict(Pn=PN, Q=Q20, rate_hz=200.0), "classic_dob.rate_hz"),
+        (dict(Pn=None, Q=Q20), "classic_dob.Pn"),
+        (dict(Pn=control.tf([1.0], [1.0, 0.0, 0.0], 0.01), Q=Q20), "classic_dob.Pn"),
+        (
+            dict(
+                pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.02),
+                q_z=control.tf([0.5], [1.0, -0.5], 0.01),
+            ),
+            "classic_dob.pn_inv_q_z",
+        ),
+        (
+            dict(
+                pn_inv_q_z=control.tf([1.0], [1.0, -1.5], 0.01),
+                q_z=control.tf([0.5], [1.0, -0.5], 0.01),
+            ),
+            "classic_dob.pn_inv_q_z",
+        ),
+        (dict(pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.01)), "classic_dob.q_z"),
+        (
+            dict(
+                pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.01),
+                q_z=control.tf([1.0, 0.0], [1.0, -0.5], 0.01),
+            ),
+            "classic_dob.q_z",
+        ),  # D = 1
+    ],
+)
 def test_bad_input_names_the_field(kw, field):
     with pytest.raises(ParameterError) as e:
         ClassicDOB(outer=PD100, **kw)
@@ -152,8 +173,9 @@ def test_continuous_input_with_unspecified_period_is_rejected():
 
 @pytest.mark.parametrize("bad", ["pn_inv_q_z", "q_z"])
 def test_direct_filter_with_unspecified_period_is_rejected(bad):
-    kw = dict(pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.01),
-              q_z=control.tf([0.5], [1.0, -0.5], 0.01))
+    kw = dict(
+        pn_inv_q_z=control.tf([1.0], [1.0, -0.5], 0.01), q_z=control.tf([0.5], [1.0, -0.5], 0.01)
+    )
     kw[bad] = control.tf(kw[bad].num[0][0], kw[bad].den[0][0], True)
     with pytest.raises(ParameterError) as e:
         ClassicDOB(outer=PD100, **kw)

@@ -40,11 +40,11 @@ def test_matches_python_control_closed_loop(order, feedback):
     spec = MotorDOB(inner=PD, Bn=B, Dn=FV, order=order, feedback=feedback)
     c1, C0z = spec.inner_controllers()[0]
     ctrl = motor_dob_controller(50.0, 5.0, B, FV, c1, C0z, TS, feedback == "estimated")
-    ref = closed_loop_response(plant_1dof(B, K, D, J, FV, TS), ctrl, r, d,
-                               ("theta", "u", "e_n"))
+    ref = closed_loop_response(plant_1dof(B, K, D, J, FV, TS), ctrl, r, d, ("theta", "u", "e_n"))
     # the motor step switches on the first physics step at t = 1.0 s, like d[500]
-    res = simulate(linear_robot(), spec, T, reference=Step(0.1),
-                   external_torque_motor=Step(1.0, t0=1.0))
+    res = simulate(
+        linear_robot(), spec, T, reference=Step(0.1), external_torque_motor=Step(1.0, t0=1.0)
+    )
     k = slice(0, N * 20, 20)
     # tolerance: RK4 at h = 1e-4 against the exact ZOH discretisation
     assert np.max(np.abs(res.theta[k, 0] - ref[0])) < 1e-9
@@ -66,8 +66,13 @@ def test_perfect_nominal_model_leaves_response_unchanged():
         pd = MotorPD(Kc=50.0, Kd=5.0, rate_hz=rate)
         r0 = simulate(linear_robot(), pd, 3.0, reference=ref, log_every=10)
         for order in ("1", "3-2"):
-            r1 = simulate(linear_robot(), MotorDOB(inner=pd, Bn=B, Dn=FV, order=order), 3.0,
-                          reference=ref, log_every=10)
+            r1 = simulate(
+                linear_robot(),
+                MotorDOB(inner=pd, Bn=B, Dn=FV, order=order),
+                3.0,
+                reference=ref,
+                log_every=10,
+            )
             errs[rate, order] = np.max(np.abs(r1.theta - r0.theta))
             assert np.max(np.abs(r1.q - r0.q)) < 1e-3 * 0.2
             assert np.max(np.abs(r1.signal("e_n"))) < (1e-5 if order == "1" else 1e-7)
@@ -93,8 +98,7 @@ def test_constant_disturbance_rejected_by_3_2_offset_with_1st():
 
 # ---------------------------------------------------------------- heavy-friction testbed
 def make_testbed():
-    fr = Friction.lugre(f_c=12.0, f_s=14.0, v_s=0.05, sigma0=5e3,
-                        sigma1=np.sqrt(5e3 * B), f_v=FV)
+    fr = Friction.lugre(f_c=12.0, f_s=14.0, v_s=0.05, sigma0=5e3, sigma1=np.sqrt(5e3 * B), f_v=FV)
     return FlexibleJointRobot(InertiaLinks((J,)), Drive(B=B, K=K, D=D), fr)
 
 
@@ -143,20 +147,23 @@ def test_passivity_term_satisfies_eq6_when_active():
 
 
 # ------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize("kw,field", [
-    (dict(order="4-2"), "motor_dob.order"),
-    (dict(feedback="both"), "motor_dob.feedback"),
-    (dict(method="spline"), "motor_dob.method"),
-    (dict(Bn=-1.0), "motor_dob.Bn"),
-    (dict(Dn=-0.1), "motor_dob.Dn"),
-    (dict(tau=0.0), "motor_dob.tau"),
-    (dict(rate_hz=1000.0), "motor_dob.rate_hz"),
-    (dict(passivity_epsilon=-1.0), "motor_dob.passivity_epsilon"),
-    (dict(c=control.tf([1.0, 0.0, 0.0, 0.0], [1.0])), "motor_dob.c"),
-    (dict(c=control.tf([-100.0], [1.0])), "motor_dob.c"),
-    (dict(q=control.tf([1.0], [-0.1, 1.0])), "motor_dob.q"),
-    (dict(c=control.tf([1.0], [1.0]), q=control.tf([1.0], [0.1, 1.0])), "motor_dob.q"),
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(order="4-2"), "motor_dob.order"),
+        (dict(feedback="both"), "motor_dob.feedback"),
+        (dict(method="spline"), "motor_dob.method"),
+        (dict(Bn=-1.0), "motor_dob.Bn"),
+        (dict(Dn=-0.1), "motor_dob.Dn"),
+        (dict(tau=0.0), "motor_dob.tau"),
+        (dict(rate_hz=1000.0), "motor_dob.rate_hz"),
+        (dict(passivity_epsilon=-1.0), "motor_dob.passivity_epsilon"),
+        (dict(c=control.tf([1.0, 0.0, 0.0, 0.0], [1.0])), "motor_dob.c"),
+        (dict(c=control.tf([-100.0], [1.0])), "motor_dob.c"),
+        (dict(q=control.tf([1.0], [-0.1, 1.0])), "motor_dob.q"),
+        (dict(c=control.tf([1.0], [1.0]), q=control.tf([1.0], [0.1, 1.0])), "motor_dob.q"),
+    ],
+)
 def test_bad_input_names_the_field(kw, field):
     args = dict(Bn=B, Dn=FV)
     args.update(kw)
@@ -180,16 +187,20 @@ def test_designed_q_and_given_c_equal_the_order_design():
     a = MotorDOB(inner=PD, Bn=B, Dn=FV, order="3-1", tau=0.02)
     b = MotorDOB(inner=PD, Bn=B, Dn=FV, q=kim_q("3-1", 0.02, B, FV))
     c = MotorDOB(inner=PD, Bn=B, Dn=FV, c=kim_inner_controller("3-1", 0.02, B, FV))
-    ra, rb, rc = (simulate(linear_robot(), s, 1.0, reference=Step(0.1), log_every=20)
-                  for s in (a, b, c))
+    ra, rb, rc = (
+        simulate(linear_robot(), s, 1.0, reference=Step(0.1), log_every=20) for s in (a, b, c)
+    )
     assert np.max(np.abs(ra.theta - rc.theta)) == 0.0
     assert np.max(np.abs(ra.theta - rb.theta)) < 1e-9
 
 
-@pytest.mark.parametrize("field,sys", [
-    ("c", control.tf([5.0, 50.0], [1.0], True)),
-    ("q", control.tf([1.0], [0.02, 1.0], True)),
-])
+@pytest.mark.parametrize(
+    "field,sys",
+    [
+        ("c", control.tf([5.0, 50.0], [1.0], True)),
+        ("q", control.tf([1.0], [0.02, 1.0], True)),
+    ],
+)
 def test_discrete_system_without_period_is_rejected(field, sys):
     # python-control's dt=True means "discrete, period unspecified": not continuous, so it
     # must not be discretised a second time

@@ -24,21 +24,33 @@ from __future__ import annotations
 
 import math
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar, Literal, Mapping, Sequence
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from flexjoint.errors import ParameterError, check_nonnegative, check_positive, check_vector
+from flexjoint.errors import ParameterError, check_nonnegative, check_positive
 from flexjoint.models.friction import Friction
 from flexjoint.sim.blocks import OBJECT, BlockSpec, ControllerSpec, check_gain_signs, gains
 
-__all__ = ["LuGreCompensation", "FrictionObserver", "CascadeOuter", "CascadeInner",
-           "MotorPID", "StateFeedback", "LetienController", "letien_controller", "pid_gains",
-           "DERIVATIVES", "LUGRE_LEVELS"]
+__all__ = [
+    "LuGreCompensation",
+    "FrictionObserver",
+    "CascadeOuter",
+    "CascadeInner",
+    "MotorPID",
+    "StateFeedback",
+    "LetienController",
+    "letien_controller",
+    "pid_gains",
+    "DERIVATIVES",
+    "LUGRE_LEVELS",
+]
 
 
 # ---- friction compensation ----------------------------------------------------------
+
 
 @dataclass(frozen=True, kw_only=True)
 class LuGreCompensation:
@@ -61,7 +73,9 @@ class LuGreCompensation:
         f = self.friction
         if f is None:
             return
-        items = (f,) if isinstance(f, Friction) else tuple(f) if isinstance(f, (list, tuple)) else None
+        items = (
+            (f,) if isinstance(f, Friction) else tuple(f) if isinstance(f, (list, tuple)) else None
+        )
         if not items or not all(isinstance(x, Friction) for x in items):
             raise ParameterError("lugre_compensation.friction", f, "a Friction or a list of them")
         object.__setattr__(self, "friction", items)
@@ -95,19 +109,28 @@ class FrictionObserver:
     bandwidth_hz: float = 20.0
 
     def __post_init__(self):
-        object.__setattr__(self, "bandwidth_hz",
-                           check_positive("friction_observer.bandwidth_hz", self.bandwidth_hz, "Hz"))
+        object.__setattr__(
+            self,
+            "bandwidth_hz",
+            check_positive("friction_observer.bandwidth_hz", self.bandwidth_hz, "Hz"),
+        )
 
     def build(self, robot, rate_hz: float):
         from flexjoint import _core
 
         n = robot.n
-        Bn = (np.array([d.B for d in robot.drives]) if self.Bn is None
-              else gains("friction_observer.Bn", self.Bn, n, "kg m^2", allow_zero=False))
+        Bn = (
+            np.array([d.B for d in robot.drives])
+            if self.Bn is None
+            else gains("friction_observer.Bn", self.Bn, n, "kg m^2", allow_zero=False)
+        )
         L = 2 * math.pi * self.bandwidth_hz
         if L / rate_hz > 1.0:
-            raise ParameterError("friction_observer.bandwidth_hz", self.bandwidth_hz,
-                                 f"a bandwidth below rate/(2 pi) = {rate_hz / (2 * math.pi):.4g} Hz")
+            raise ParameterError(
+                "friction_observer.bandwidth_hz",
+                self.bandwidth_hz,
+                f"a bandwidth below rate/(2 pi) = {rate_hz / (2 * math.pi):.4g} Hz",
+            )
         return _core.FrictionObserver(Bn, np.full(n, L))
 
 
@@ -118,12 +141,16 @@ def _build_friction(spec, robot, rate_hz, owner):
         return spec.build(robot)
     if isinstance(spec, FrictionObserver):
         return spec.build(robot, rate_hz)
-    raise ParameterError(f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)")
+    raise ParameterError(
+        f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)"
+    )
 
 
 def _check_friction_field(spec, owner):
     if spec is not None and not isinstance(spec, (LuGreCompensation, FrictionObserver)):
-        raise ParameterError(f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)")
+        raise ParameterError(
+            f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)"
+        )
 
 
 def _hold_ticks(rate_hz, outer_rate_hz, owner):
@@ -133,8 +160,9 @@ def _hold_ticks(rate_hz, outer_rate_hz, owner):
     ratio = rate_hz / outer
     k = int(round(ratio))
     if k < 1 or abs(ratio - k) > 1e-9 * ratio:
-        raise ParameterError(f"{owner}.rate_hz", rate_hz,
-                             f"an integer multiple of the outer rate {outer:g} Hz")
+        raise ParameterError(
+            f"{owner}.rate_hz", rate_hz, f"an integer multiple of the outer rate {outer:g} Hz"
+        )
     return k
 
 
@@ -191,11 +219,17 @@ class CascadeOuter(BlockSpec):
         self._check_rate()
         check_gain_signs(f"{self.name}.Kq", self.Kq, "Nm s/rad", positive=True)
         check_gain_signs(f"{self.name}.Lambda", self.Lambda, "1/s", positive=True)
-        object.__setattr__(self, "diff_cutoff_hz",
-                           check_nonnegative("cascade_outer.diff_cutoff_hz", self.diff_cutoff_hz, "Hz"))
+        object.__setattr__(
+            self,
+            "diff_cutoff_hz",
+            check_nonnegative("cascade_outer.diff_cutoff_hz", self.diff_cutoff_hz, "Hz"),
+        )
         if self.diff_cutoff_hz >= self.rate_hz / 2:
-            raise ParameterError("cascade_outer.diff_cutoff_hz", self.diff_cutoff_hz,
-                                 f"a cutoff below the Nyquist frequency {self.rate_hz / 2:g} Hz")
+            raise ParameterError(
+                "cascade_outer.diff_cutoff_hz",
+                self.diff_cutoff_hz,
+                f"a cutoff below the Nyquist frequency {self.rate_hz / 2:g} Hz",
+            )
         from flexjoint.models.robots import LinkModel
 
         if self.model is not None and not isinstance(self.model, LinkModel):
@@ -209,14 +243,20 @@ class CascadeOuter(BlockSpec):
         if model.n != n:
             raise ParameterError("cascade_outer.model", f"{model.n} joints", f"{n} joints")
         _, K = _robot_B_K(robot)
-        return _core.CascadeOuter(model.build(), K,
-                                  gains("cascade_outer.Kq", self.Kq, n, "Nm s/rad", allow_zero=False),
-                                  gains("cascade_outer.Lambda", self.Lambda, n, "1/s", allow_zero=False),
-                                  float(self.diff_cutoff_hz), self.link_from_torque, self.setpoint,
-                                  self.derivatives)
+        return _core.CascadeOuter(
+            model.build(),
+            K,
+            gains("cascade_outer.Kq", self.Kq, n, "Nm s/rad", allow_zero=False),
+            gains("cascade_outer.Lambda", self.Lambda, n, "1/s", allow_zero=False),
+            float(self.diff_cutoff_hz),
+            self.link_from_torque,
+            self.setpoint,
+            self.derivatives,
+        )
 
 
 # ---- motor-level blocks -------------------------------------------------------------------
+
 
 @dataclass(frozen=True, kw_only=True)
 class CascadeInner(BlockSpec):
@@ -257,8 +297,13 @@ class CascadeInner(BlockSpec):
         _check_friction_field(self.friction, self.name)
         _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name)
         nm = self.name
-        for key, unit in (("KP", "Nm/rad"), ("KI", "Nm/(rad s)"), ("KD", "Nm s/rad"),
-                          ("KT", "-"), ("KS", "s")):
+        for key, unit in (
+            ("KP", "Nm/rad"),
+            ("KI", "Nm/(rad s)"),
+            ("KD", "Nm s/rad"),
+            ("KT", "-"),
+            ("KS", "s"),
+        ):
             check_gain_signs(f"{nm}.{key}", getattr(self, key), unit)
         if self.J is not None:
             check_gain_signs(f"{nm}.J", self.J, "kg m^2", positive=True)
@@ -274,12 +319,25 @@ class CascadeInner(BlockSpec):
         KT = gains(f"{nm}.KT", self.KT, n, "-")
         KS = gains(f"{nm}.KS", self.KS, n, "s")
         use_int = self.integrators
-        KI = gains(f"{nm}.KI", self.KI, n, "Nm/(rad s)", allow_zero=not use_int) if use_int \
+        KI = (
+            gains(f"{nm}.KI", self.KI, n, "Nm/(rad s)", allow_zero=not use_int)
+            if use_int
             else np.zeros(n)
+        )
         fr = _build_friction(self.friction, robot, self.rate_hz, nm)
-        return _core.CascadeInner(J, KP, KI, KD, KT, KS, self._tracking, use_int,
-                                  _hold_ticks(self.rate_hz, self.outer_rate_hz, nm),
-                                  bool(self.extrapolate), fr)
+        return _core.CascadeInner(
+            J,
+            KP,
+            KI,
+            KD,
+            KT,
+            KS,
+            self._tracking,
+            use_int,
+            _hold_ticks(self.rate_hz, self.outer_rate_hz, nm),
+            bool(self.extrapolate),
+            fr,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -335,15 +393,18 @@ class MotorPID(BlockSpec):
         from flexjoint import _core
 
         n = robot.n
-        return _core.MotorPID(gains("motor_pid.KP", self.KP, n, "Nm/rad", allow_zero=False),
-                              gains("motor_pid.KI", self.KI, n, "Nm/(rad s)"),
-                              gains("motor_pid.KD", self.KD, n, "Nm s/rad"),
-                              bool(self.torque_feedforward),
-                              _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name),
-                              _build_friction(self.friction, robot, self.rate_hz, self.name))
+        return _core.MotorPID(
+            gains("motor_pid.KP", self.KP, n, "Nm/rad", allow_zero=False),
+            gains("motor_pid.KI", self.KI, n, "Nm/(rad s)"),
+            gains("motor_pid.KD", self.KD, n, "Nm s/rad"),
+            bool(self.torque_feedforward),
+            _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name),
+            _build_friction(self.friction, robot, self.rate_hz, self.name),
+        )
 
 
 # ---- the paper's comparison controllers -----------------------------------------------------
+
 
 def pid_gains(J, M, K, w: float | None = None, xi: float = 0.7, p: float | None = None):
     """Motor PID gains by pole placement on the rigid approximation ``(J + M) s^2``:
@@ -353,14 +414,27 @@ def pid_gains(J, M, K, w: float | None = None, xi: float = 0.7, p: float | None 
     wn = 0.35 * np.sqrt(K * (1 / J + 1 / M)) if w is None else np.asarray(w, float)
     pr = wn / 10.0 if p is None else np.asarray(p, float)
     I = J + M
-    return I * (wn ** 2 + 2 * xi * wn * pr), I * wn ** 2 * pr, I * (2 * xi * wn + pr)
+    return I * (wn**2 + 2 * xi * wn * pr), I * wn**2 * pr, I * (2 * xi * wn + pr)
 
 
-def letien_controller(number: int, robot, *, friction_model=None, observer_bandwidth_hz: float = 20.0,
-                      Kq: Any = 5.0, Lambda: Any = 5.0, poles=None, outer_rate_hz: float = 1000.0,
-                      inner_rate_hz: float = 3000.0, model=None, diff_cutoff_hz: float = 200.0,
-                      friction_compensation: bool = True, checked: bool = True,
-                      Kq_margin: float = 1.5, derivatives: Derivatives = "model") -> list:
+def letien_controller(
+    number: int,
+    robot,
+    *,
+    friction_model=None,
+    observer_bandwidth_hz: float = 20.0,
+    Kq: Any = 5.0,
+    Lambda: Any = 5.0,
+    poles=None,
+    outer_rate_hz: float = 1000.0,
+    inner_rate_hz: float = 3000.0,
+    model=None,
+    diff_cutoff_hz: float = 200.0,
+    friction_compensation: bool = True,
+    checked: bool = True,
+    Kq_margin: float = 1.5,
+    derivatives: Derivatives = "model",
+) -> list:
     """Block list of Le-Tien & Albu-Schaeffer's comparison controller ``number`` (1..5).
 
     1. PID on the motor position + LuGre compensation (reference from the outer loop)
@@ -395,30 +469,44 @@ def letien_controller(number: int, robot, *, friction_model=None, observer_bandw
     """
     from flexjoint.design.cascade_gains import design_cascade
 
-    if isinstance(number, bool) or not isinstance(number, (int, np.integer)) or not 1 <= number <= 5:
+    if (
+        isinstance(number, bool)
+        or not isinstance(number, (int, np.integer))
+        or not 1 <= number <= 5
+    ):
         raise ParameterError("number", number, "a controller number 1..5 (Le-Tien Sec. V)")
     outer_rate_hz = check_positive("outer_rate_hz", outer_rate_hz, "Hz")
     inner_rate_hz = check_positive("inner_rate_hz", inner_rate_hz, "Hz")
     if inner_rate_hz < outer_rate_hz:
-        raise ParameterError("inner_rate_hz", inner_rate_hz,
-                             f"a rate >= the outer rate {outer_rate_hz:g} Hz")
+        raise ParameterError(
+            "inner_rate_hz", inner_rate_hz, f"a rate >= the outer rate {outer_rate_hz:g} Hz"
+        )
     _hold_ticks(inner_rate_hz, outer_rate_hz, "inner")
-    design = design_cascade(robot, Kq=Kq, Lambda=Lambda, poles=poles, checked=checked,
-                            Kq_margin=Kq_margin)
+    design = design_cascade(
+        robot, Kq=Kq, Lambda=Lambda, poles=poles, checked=checked, Kq_margin=Kq_margin
+    )
     lugre = LuGreCompensation(friction=friction_model) if friction_compensation else None
-    outer = CascadeOuter(Kq=design.Kq, Lambda=design.Lambda, rate_hz=outer_rate_hz, model=model,
-                         diff_cutoff_hz=diff_cutoff_hz, derivatives=derivatives)
+    outer = CascadeOuter(
+        Kq=design.Kq,
+        Lambda=design.Lambda,
+        rate_hz=outer_rate_hz,
+        model=model,
+        diff_cutoff_hz=diff_cutoff_hz,
+        derivatives=derivatives,
+    )
     common: dict[str, Any] = dict(rate_hz=inner_rate_hz, outer_rate_hz=outer_rate_hz)
     if number == 1:
         B, K = _robot_B_K(robot)
         KP, KI, KD = pid_gains(B, design.M, K)
         return [outer, MotorPID(KP=KP, KI=KI, KD=KD, friction=lugre, **common)]
     if number == 2:
-        return [replace(outer, setpoint=True),
-                StateFeedback(KP=design.KP, KD=design.KD, KT=design.KT, KS=design.KS,
-                              friction=lugre, **common)]
-    g: dict[str, Any] = dict(KP=design.KP, KI=design.KI, KD=design.KD, KT=design.KT,
-                             KS=design.KS)
+        return [
+            replace(outer, setpoint=True),
+            StateFeedback(
+                KP=design.KP, KD=design.KD, KT=design.KT, KS=design.KS, friction=lugre, **common
+            ),
+        ]
+    g: dict[str, Any] = dict(KP=design.KP, KI=design.KI, KD=design.KD, KT=design.KT, KS=design.KS)
     if number == 3:
         return [outer, CascadeInner(**g, integrators=False, friction=lugre, **common)]
     if number == 4:
@@ -476,40 +564,59 @@ class LetienController(ControllerSpec):
         outer = check_positive(f"{nm}.outer_rate_hz", self.outer_rate_hz, "Hz")
         inner = check_positive(f"{nm}.inner_rate_hz", self.inner_rate_hz, "Hz")
         if inner < outer:
-            raise ParameterError(f"{nm}.inner_rate_hz", self.inner_rate_hz,
-                                 f"an inner-loop rate >= the outer-loop rate {outer:g} Hz")
+            raise ParameterError(
+                f"{nm}.inner_rate_hz",
+                self.inner_rate_hz,
+                f"an inner-loop rate >= the outer-loop rate {outer:g} Hz",
+            )
         ratio = inner / outer
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise ParameterError(f"{nm}.outer_rate_hz", self.outer_rate_hz,
-                                 f"a rate dividing the inner-loop rate {inner:g} Hz")
+            raise ParameterError(
+                f"{nm}.outer_rate_hz",
+                self.outer_rate_hz,
+                f"a rate dividing the inner-loop rate {inner:g} Hz",
+            )
         check_positive(f"{nm}.observer_bandwidth_hz", self.observer_bandwidth_hz, "Hz")
         check_positive(f"{nm}.Kq_margin", self.Kq_margin, "-")
         check_positive(f"{nm}.diff_cutoff_hz", self.diff_cutoff_hz, "Hz")
         if not (isinstance(self.Kq, str) and self.Kq == "auto"):
             if isinstance(self.Kq, str):
-                raise ParameterError(f"{nm}.Kq", self.Kq, "\"auto\", or a number or one per "
-                                                          "joint [Nm s/rad]")
+                raise ParameterError(
+                    f"{nm}.Kq", self.Kq, '"auto", or a number or one per joint [Nm s/rad]'
+                )
             check_gain_signs(f"{nm}.Kq", self.Kq, "Nm s/rad")
         check_gain_signs(f"{nm}.Lambda", self.Lambda, "1/s")
         if self.lugre_scale is not None:
             check_nonnegative(f"{nm}.lugre_scale", self.lugre_scale, "-")
             if self.friction_model is not None:
-                raise ParameterError(f"{nm}.lugre_scale", self.lugre_scale,
-                                     "None when friction_model is given")
+                raise ParameterError(
+                    f"{nm}.lugre_scale", self.lugre_scale, "None when friction_model is given"
+                )
         p = self.lugre_scale_params
         if p is not None:
-            if (not isinstance(p, (list, tuple)) or not p or len(set(p)) != len(p)
-                    or not all(isinstance(x, str) and x in LUGRE_LEVELS for x in p)):
-                raise ParameterError(f"{nm}.lugre_scale_params", p, "a list of distinct "
-                                     f"friction parameters from {list(LUGRE_LEVELS)}")
+            if (
+                not isinstance(p, (list, tuple))
+                or not p
+                or len(set(p)) != len(p)
+                or not all(isinstance(x, str) and x in LUGRE_LEVELS for x in p)
+            ):
+                raise ParameterError(
+                    f"{nm}.lugre_scale_params",
+                    p,
+                    f"a list of distinct friction parameters from {list(LUGRE_LEVELS)}",
+                )
             if self.lugre_scale is None:
-                raise ParameterError(f"{nm}.lugre_scale_params", p, "'lugre_scale' as well "
-                                     "(the factor applied to these parameters)")
+                raise ParameterError(
+                    f"{nm}.lugre_scale_params",
+                    p,
+                    "'lugre_scale' as well (the factor applied to these parameters)",
+                )
         if self.poles is not None:
             poles = self.poles
             if not isinstance(poles, Mapping) or set(poles) != set(_POLE_KEYS):
-                raise ParameterError(f"{nm}.poles", poles,
-                                     f"a table with the keys {', '.join(_POLE_KEYS)}")
+                raise ParameterError(
+                    f"{nm}.poles", poles, f"a table with the keys {', '.join(_POLE_KEYS)}"
+                )
             for k in _POLE_KEYS:
                 check_positive(f"{nm}.poles.{k}", poles[k], "rad/s" if k[0] != "x" else "-")
 
@@ -523,21 +630,34 @@ class LetienController(ControllerSpec):
         params = self.lugre_scale_params
         if params is None:
             return tuple(f.scaled(self.lugre_scale) for f in robot.friction)
-        return tuple(replace(f, **{k: getattr(f, k) * self.lugre_scale for k in params})
-                     for f in robot.friction)
+        return tuple(
+            replace(f, **{k: getattr(f, k) * self.lugre_scale for k in params})
+            for f in robot.friction
+        )
 
     def blocks(self, robot) -> list:
         Kq = self.Kq if isinstance(self.Kq, str) else np.asarray(self.Kq, float)
         poles = None if self.poles is None else {k: float(v) for k, v in self.poles.items()}
         try:
-            return list(letien_controller(
-                int(typing.cast(int, self.number)), robot, friction_model=self.friction_for(robot),
-                observer_bandwidth_hz=float(self.observer_bandwidth_hz), Kq=Kq,
-                Lambda=np.asarray(self.Lambda, float), poles=poles,
-                outer_rate_hz=float(self.outer_rate_hz), inner_rate_hz=float(self.inner_rate_hz),
-                model=self.model, diff_cutoff_hz=float(self.diff_cutoff_hz),
-                friction_compensation=self.friction_compensation, checked=self.checked,
-                Kq_margin=float(self.Kq_margin), derivatives=self.derivatives))
+            return list(
+                letien_controller(
+                    int(typing.cast(int, self.number)),
+                    robot,
+                    friction_model=self.friction_for(robot),
+                    observer_bandwidth_hz=float(self.observer_bandwidth_hz),
+                    Kq=Kq,
+                    Lambda=np.asarray(self.Lambda, float),
+                    poles=poles,
+                    outer_rate_hz=float(self.outer_rate_hz),
+                    inner_rate_hz=float(self.inner_rate_hz),
+                    model=self.model,
+                    diff_cutoff_hz=float(self.diff_cutoff_hz),
+                    friction_compensation=self.friction_compensation,
+                    checked=self.checked,
+                    Kq_margin=float(self.Kq_margin),
+                    derivatives=self.derivatives,
+                )
+            )
         except ParameterError as e:
             if e.name.startswith(self.name + "."):
                 raise

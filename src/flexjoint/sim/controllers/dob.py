@@ -9,19 +9,27 @@ and executed by the native core as discrete state-space recursions
 
 from __future__ import annotations
 
+import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal, Mapping
+from typing import Any, ClassVar, Literal
 
 import numpy as np
-
-import typing
 
 from flexjoint.design.specs import C_METHODS, DOB_METHODS, KIM_ORDERS, CMethod, DobMethod, KimOrder
 from flexjoint.errors import ParameterError, check_nonnegative
 from flexjoint.sim.blocks import OBJECT, BlockSpec, gains
 from flexjoint.sim.controllers.motor import check_gain_signs, inherit_rate
 
-__all__ = ["MotorDOB", "ClassicDOB", "ORDERS", "FEEDBACK", "split_derivative"]
+__all__ = [
+    "MotorDOB",
+    "ClassicDOB",
+    "ORDERS",
+    "FEEDBACK",
+    "C_METHODS",
+    "DOB_METHODS",
+    "split_derivative",
+]
 
 #: Q-filter orders of Kim & Chung (Remarks 1-3); "1st" is accepted for "1".  The orders and
 #: the discretisation methods (C_METHODS: the proper part of C(s); DOB_METHODS: the classic
@@ -78,19 +86,26 @@ def _ss_filter(sysd: Any, name: str, allow_integrators: bool):
         r = abs(p)
         at_one = allow_integrators and abs(p - 1.0) < 1e-6
         if not (r < 1.0 - 1e-12 or at_one):
-            what = ("poles inside the unit circle (integrators z = 1 allowed)"
-                    if allow_integrators else "poles strictly inside the unit circle")
-            raise ParameterError(name, f"unstable discrete filter (pole {complex(p):.6g}, "
-                                       f"|z| = {r:.6g})", what)
+            what = (
+                "poles inside the unit circle (integrators z = 1 allowed)"
+                if allow_integrators
+                else "poles strictly inside the unit circle"
+            )
+            raise ParameterError(
+                name, f"unstable discrete filter (pole {complex(p):.6g}, |z| = {r:.6g})", what
+            )
     if len(den) == 1:
-        return _core.DiscreteSS(np.zeros((0, 0)), np.zeros(0), np.zeros(0),
-                                float(num[0] / den[0]))
+        return _core.DiscreteSS(np.zeros((0, 0)), np.zeros(0), np.zeros(0), float(num[0] / den[0]))
     try:
         A, B, Cm, D = to_discrete_ss(sysd)
     except ParameterError as e:
         raise _reraise(name, e) from None
-    return _core.DiscreteSS(np.asarray(A, float), np.asarray(B, float).ravel(),
-                            np.asarray(Cm, float).ravel(), float(np.asarray(D).ravel()[0]))
+    return _core.DiscreteSS(
+        np.asarray(A, float),
+        np.asarray(B, float).ravel(),
+        np.asarray(Cm, float).ravel(),
+        float(np.asarray(D).ravel()[0]),
+    )
 
 
 # ----------------------------------------------------------------------------- MotorDOB
@@ -178,10 +193,13 @@ class MotorDOB(BlockSpec):
         check_gain_signs(f"{nm}.Dn", self.Dn, "Nm s/rad")
         check_nonnegative(f"{nm}.passivity_epsilon", self.passivity_epsilon, "rad/s")
         if self.c is not None and self.q is not None:
-            raise ParameterError(f"{nm}.q", _tfstr(self.q), "None when c is given (give one of c, q)")
+            raise ParameterError(
+                f"{nm}.q", _tfstr(self.q), "None when c is given (give one of c, q)"
+            )
         if self.c is None and self.q is None:
-            object.__setattr__(self, "tau", check_tau_above_period(
-                f"{nm}.tau", self.tau, 1.0 / self.rate_hz))
+            object.__setattr__(
+                self, "tau", check_tau_above_period(f"{nm}.tau", self.tau, 1.0 / self.rate_hz)
+            )
         Bn = np.atleast_1d(np.asarray(self.Bn, float))
         Dn = np.atleast_1d(np.asarray(self.Dn, float))
         m = max(Bn.size, Dn.size)
@@ -193,8 +211,12 @@ class MotorDOB(BlockSpec):
     # one joint: (c1, C0(z) filter arguments)
     def _design_joint(self, Bn: float, Dn: float):
         from flexjoint.design.dob import discretize_motor_dob
-        from flexjoint.design.qfilter import (c_from_q, kim_inner_controller,
-                                              kim_nominal_plant, q_from_c)
+        from flexjoint.design.qfilter import (
+            c_from_q,
+            kim_inner_controller,
+            kim_nominal_plant,
+            q_from_c,
+        )
 
         nm = self.name
         Ts = 1.0 / self.rate_hz
@@ -225,9 +247,11 @@ class MotorDOB(BlockSpec):
         _, dQ, _ = _coeffs(Qe, f"{nm}.{src}")
         poles = np.roots(dQ) if len(dQ) > 1 else np.zeros(0)
         if np.any(poles.real >= -1e-12):
-            raise ParameterError(f"{nm}.{src}", f"Q = Pn C/(1 + Pn C) with poles "
-                                                f"{np.round(poles, 6).tolist()}",
-                                 "a C(s) whose equivalent Q-filter is stable")
+            raise ParameterError(
+                f"{nm}.{src}",
+                f"Q = Pn C/(1 + Pn C) with poles {np.round(poles, 6).tolist()}",
+                "a C(s) whose equivalent Q-filter is stable",
+            )
         _ss_filter(C0z, f"{nm}.C(z)", allow_integrators=True)  # check now
         return float(c1), C0z
 
@@ -248,8 +272,9 @@ class MotorDOB(BlockSpec):
         C0 = [_ss_filter(cz, f"{nm}.C(z)", True) for _, cz in design]
         c1 = np.array([c for c, _ in design], float)
         eps = np.full(n, float(self.passivity_epsilon))
-        return _core.MotorDOB(self.inner.build(robot), Bn, Dn, C0, c1,
-                              self.feedback == "estimated", eps)
+        return _core.MotorDOB(
+            self.inner.build(robot), Bn, Dn, C0, c1, self.feedback == "estimated", eps
+        )
 
 
 # ---------------------------------------------------------------------------- ClassicDOB
@@ -314,29 +339,36 @@ class ClassicDOB(BlockSpec):
         direct = self.pn_inv_q_z is not None or self.q_z is not None
         if direct:
             if self.Pn is not None or self.Q is not None:
-                raise ParameterError(f"{nm}.Pn", self.Pn,
-                                     "None when pn_inv_q_z and q_z are given")
+                raise ParameterError(f"{nm}.Pn", self.Pn, "None when pn_inv_q_z and q_z are given")
             if self.tau is not None:
-                raise ParameterError(f"{nm}.tau", self.tau,
-                                     "None when pn_inv_q_z and q_z are given")
+                raise ParameterError(
+                    f"{nm}.tau", self.tau, "None when pn_inv_q_z and q_z are given"
+                )
             if self.pn_inv_q_z is None or self.q_z is None:
                 missing = "pn_inv_q_z" if self.pn_inv_q_z is None else "q_z"
                 raise ParameterError(f"{nm}.{missing}", None, "a discrete TF (give both)")
             for fname in ("pn_inv_q_z", "q_z"):
                 _, _, dt = _coeffs(getattr(self, fname), f"{nm}.{fname}")
                 if dt is True:
-                    raise ParameterError(f"{nm}.{fname}", "dt = True (sample period unspecified)",
-                                         f"a discrete filter whose sample period is given "
-                                         f"and equals the block period {Ts:g} s")
+                    raise ParameterError(
+                        f"{nm}.{fname}",
+                        "dt = True (sample period unspecified)",
+                        f"a discrete filter whose sample period is given "
+                        f"and equals the block period {Ts:g} s",
+                    )
                 if not dt or abs(dt - Ts) > 1e-9 * Ts:
-                    raise ParameterError(f"{nm}.{fname}", f"dt = {dt}",
-                                         f"a discrete filter with dt = the block period "
-                                         f"{Ts:g} s")
+                    raise ParameterError(
+                        f"{nm}.{fname}",
+                        f"dt = {dt}",
+                        f"a discrete filter with dt = the block period {Ts:g} s",
+                    )
             pq, qz = self.pn_inv_q_z, self.q_z
         else:
             for fname, sys in (("Pn", Pn), ("Q", Q)):
                 if sys is None:
-                    raise ParameterError(f"{nm}.{fname}", None, "a continuous control.TransferFunction")
+                    raise ParameterError(
+                        f"{nm}.{fname}", None, "a continuous control.TransferFunction"
+                    )
                 _, _, dt = _coeffs(sys, f"{nm}.{fname}")
                 if dt:
                     raise ParameterError(f"{nm}.{fname}", _tfstr(sys), "a continuous-time system")
@@ -372,8 +404,9 @@ class ClassicDOB(BlockSpec):
             except ParameterError as e:
                 raise ParameterError(f"{nm}.Q", self.Q, e.expected) from None
         elif self.tau is not None:
-            raise ParameterError(f"{nm}.tau", self.tau,
-                                 "None unless Q is a Q-filter name such as \"Q31\"")
+            raise ParameterError(
+                f"{nm}.tau", self.tau, 'None unless Q is a Q-filter name such as "Q31"'
+            )
         return Pn, Q
 
     @property
@@ -392,10 +425,12 @@ class ClassicDOB(BlockSpec):
         n = robot.n
         pq, qz = self._filters
         nm = self.name
-        return _core.ClassicDOB(self.outer.build(robot),
-                                [_ss_filter(pq, f"{nm}.pn_inv_q_z", False) for _ in range(n)],
-                                [_ss_filter(qz, f"{nm}.q_z", False) for _ in range(n)],
-                                self.output == "q")
+        return _core.ClassicDOB(
+            self.outer.build(robot),
+            [_ss_filter(pq, f"{nm}.pn_inv_q_z", False) for _ in range(n)],
+            [_ss_filter(qz, f"{nm}.q_z", False) for _ in range(n)],
+            self.output == "q",
+        )
 
 
 def check_tau_above_period(name: str, tau: Any, Ts: float) -> float:
@@ -407,8 +442,11 @@ def check_tau_above_period(name: str, tau: Any, Ts: float) -> float:
         raise ParameterError(name, None, "a Q-filter time constant [s]")
     tau = check_positive(name, tau, "s")
     if tau <= Ts:
-        raise ParameterError(name, tau, f"a time constant above the sampling period {Ts:g} s "
-                                        "(Lee & Jung's lower bound)")
+        raise ParameterError(
+            name,
+            tau,
+            f"a time constant above the sampling period {Ts:g} s (Lee & Jung's lower bound)",
+        )
     return tau
 
 
@@ -418,14 +456,20 @@ def _tf_from_table(name: str, table: Mapping):
 
     keys = set(table)
     if keys != {"num", "den"}:
-        raise ParameterError(name, dict(table), "a table {num = [...], den = [...]} of "
-                                                "coefficients, highest power first")
+        raise ParameterError(
+            name,
+            dict(table),
+            "a table {num = [...], den = [...]} of coefficients, highest power first",
+        )
     out = []
     for k in ("num", "den"):
         v = table[k]
-        if (not isinstance(v, (list, tuple)) or not v
-                or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
-                or not np.all(np.isfinite(np.asarray(v, float)))):
+        if (
+            not isinstance(v, (list, tuple))
+            or not v
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
+            or not np.all(np.isfinite(np.asarray(v, float)))
+        ):
             raise ParameterError(f"{name}.{k}", v, "a non-empty list of finite coefficients")
         out.append([float(x) for x in v])
     if not any(out[1]):

@@ -26,16 +26,20 @@ def inherit_rate(spec: BlockSpec, inner: Any, inner_field: str = "inner") -> Non
     """
     name = spec.name
     if not isinstance(inner, BlockSpec):
-        raise ParameterError(f"{name}.{inner_field}", inner,
-                             "a flexjoint block description (e.g. MotorPD)")
+        raise ParameterError(
+            f"{name}.{inner_field}", inner, "a flexjoint block description (e.g. MotorPD)"
+        )
     inner_rate = float(inner.rate_hz)
     if spec.rate_hz is None:
         object.__setattr__(spec, "rate_hz", inner_rate)
     else:
         rate = check_positive(f"{name}.rate_hz", spec.rate_hz, "Hz")
         if abs(rate - inner_rate) > 1e-9 * max(rate, inner_rate):
-            raise ParameterError(f"{name}.rate_hz", spec.rate_hz,
-                                 f"None or the rate of the wrapped block ({inner_rate:g} Hz)")
+            raise ParameterError(
+                f"{name}.rate_hz",
+                spec.rate_hz,
+                f"None or the rate of the wrapped block ({inner_rate:g} Hz)",
+            )
         object.__setattr__(spec, "rate_hz", rate)
 
 
@@ -82,8 +86,11 @@ class GravityCompPD(BlockSpec):
             from flexjoint.models.robots import LinkModel
 
             if not isinstance(self.model, LinkModel):
-                raise ParameterError(f"{self.name}.model", self.model,
-                                     "None or a flexjoint LinkModel (e.g. PlanarArm2())")
+                raise ParameterError(
+                    f"{self.name}.model",
+                    self.model,
+                    "None or a flexjoint LinkModel (e.g. PlanarArm2())",
+                )
 
     def build(self, robot):
         from flexjoint import _core
@@ -91,12 +98,18 @@ class GravityCompPD(BlockSpec):
         n = robot.n
         model = robot.links if self.model is None else self.model
         if model.n != n:
-            raise ParameterError(f"{self.name}.model", f"{model.n} joints",
-                                 f"a link model with {n} joints (the robot's)")
+            raise ParameterError(
+                f"{self.name}.model",
+                f"{model.n} joints",
+                f"a link model with {n} joints (the robot's)",
+            )
         K = np.array([d.K for d in robot.drives], dtype=float)
-        return _core.GravityCompPD(gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
-                                   gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
-                                   K, model.build())
+        return _core.GravityCompPD(
+            gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
+            gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
+            K,
+            model.build(),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -146,8 +159,11 @@ class InertiaReshaping(BlockSpec):
         """``r = B / B_theta`` per joint."""
         n = robot.n
         Bt = gains(f"{self.name}.B_theta", self.B_theta, n, "kg m^2", allow_zero=False)
-        B = (np.array([d.B for d in robot.drives], dtype=float) if self.B is None
-             else gains(f"{self.name}.B", self.B, n, "kg m^2", allow_zero=False))
+        B = (
+            np.array([d.B for d in robot.drives], dtype=float)
+            if self.B is None
+            else gains(f"{self.name}.B", self.B, n, "kg m^2", allow_zero=False)
+        )
         return B / Bt
 
     def build(self, robot):
