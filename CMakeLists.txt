@@ -18,13 +18,23 @@ endif()
 
 # Pinocchio, Eigen and Boost come from the PyPI wheels (pin, cmeel-eigen, ...), which
 # install a CMake prefix at <site-packages>/cmeel.prefix.
+# The prefix is looked up on the building interpreter's sys.path, not in its site-packages
+# folder: under pip's build isolation the build requirements (pin, cmeel-eigen, ...) live
+# in a temporary overlay on sys.path, and the target environment may have none of them.
+# Every cmeel.prefix found is searched, the first one first.
 if(NOT FLEXJOINT_CMEEL_PREFIX)
   find_package(Python 3.10 REQUIRED COMPONENTS Interpreter)
   execute_process(
-    COMMAND "${Python_EXECUTABLE}" -c "import sysconfig, sys; sys.stdout.write(sysconfig.get_paths()['purelib'] + '/cmeel.prefix')"
+    COMMAND "${Python_EXECUTABLE}" -c "import os, sys; sys.stdout.write(';'.join(dict.fromkeys(os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isfile(os.path.join(p, 'cmeel.prefix', 'lib', 'cmake', 'pinocchio', 'pinocchioConfig.cmake')))))"
     OUTPUT_VARIABLE FLEXJOINT_CMEEL_PREFIX)
+  if(NOT FLEXJOINT_CMEEL_PREFIX)
+    message(FATAL_ERROR "flexjoint: no cmeel.prefix with Pinocchio on ${Python_EXECUTABLE}'s "
+                        "sys.path: install the build requirements (pip install pin==4.1.0 "
+                        "cmeel-eigen cmeel-urdfdom-headers) or set FLEXJOINT_CMEEL_PREFIX")
+  endif()
 endif()
-list(APPEND CMAKE_PREFIX_PATH "${FLEXJOINT_CMEEL_PREFIX}")
+list(APPEND CMAKE_PREFIX_PATH ${FLEXJOINT_CMEEL_PREFIX})
+list(GET FLEXJOINT_CMEEL_PREFIX 0 FLEXJOINT_CMEEL_PREFIX_0)
 message(STATUS "flexjoint: cmeel prefix ${FLEXJOINT_CMEEL_PREFIX}")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
@@ -36,8 +46,9 @@ find_package(pinocchio REQUIRED)
 file(GLOB FLEXJOINT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 list(FILTER FLEXJOINT_CORE_SOURCES EXCLUDE REGEX "pinocchio_.*\\.cpp$")
 add_library(flexjoint_core STATIC ${FLEXJOINT_CORE_SOURCES})
-target_include_directories(flexjoint_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
-target_link_libraries(flexjoint_core PUBLIC Eigen3::Eigen)
+target_include_directories(flexjoint_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+                                                $<INSTALL_INTERFACE:include>)
+target_link_libraries(flexjoint_core PUBLIC Eigen3::Eigen ${CMAKE_DL_LIBS})  # dlopen: CompiledBlock
 target_compile_options(flexjoint_core PRIVATE -O3 -Wall -Wextra)
 
 # --- the single translation unit that includes Pinocchio ------------------------------
@@ -62,7 +73,8 @@ if(FLEXJOINT_BUILD_PYTHON)
   set_target_properties(_core PROPERTIES
     INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib"
     BUILD_WITH_INSTALL_RPATH OFF)
-  install(TARGETS _core LIBRARY DESTINATION flexjoint)
+  # component "python": the only one a wheel installs (pyproject.toml install.components)
+  install(TARGETS _core LIBRARY DESTINATION flexjoint COMPONENT python)
 endif()
 
 # --- C++ tests and example -----------------------------------------------------------
@@ -76,21 +88,45 @@ if(FLEXJOINT_BUILD_TESTS)
   add_executable(flexjoint_cpp_tests ${FLEXJOINT_TEST_SOURCES})
   target_include_directories(flexjoint_cpp_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
   target_link_libraries(flexjoint_cpp_tests PRIVATE flexjoint_pinocchio flexjoint_core)
-  set_target_properties(flexjoint_cpp_tests PROPERTIES BUILD_RPATH "${FLEXJOINT_CMEEL_PREFIX}/lib")
+  set_target_properties(flexjoint_cpp_tests PROPERTIES BUILD_RPATH "${FLEXJOINT_CMEEL_PREFIX_0}/lib")
   add_test(NAME cpp_unit_tests COMMAND flexjoint_cpp_tests)
   set(FLEXJOINT_PANDA_URDF
-    "${FLEXJOINT_CMEEL_PREFIX}/share/example-robot-data/robots/panda_description/urdf/panda.urdf")
+    "${FLEXJOINT_CMEEL_PREFIX_0}/share/example-robot-data/robots/panda_description/urdf/panda.urdf")
   target_compile_definitions(flexjoint_cpp_tests PRIVATE
     FLEXJOINT_PANDA_URDF_DEFAULT="${FLEXJOINT_PANDA_URDF}")
   set_tests_properties(cpp_unit_tests PROPERTIES ENVIRONMENT
     "FLEXJOINT_PANDA_URDF=${FLEXJOINT_PANDA_URDF}")
 
-  file(GLOB FLEXJOINT_EXAMPLES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/examples/*.cpp)
-  foreach(src ${FLEXJOINT_EXAMPLES})
-    get_filename_component(ex ${src} NAME_WE)
-    add_executable(example_${ex} ${src})
-    target_link_libraries(example_${ex} PRIVATE flexjoint_pinocchio flexjoint_core)
-    set_target_properties(example_${ex} PROPERTIES BUILD_RPATH "${FLEXJOINT_CMEEL_PREFIX}/lib")
-    add_test(NAME example_${ex} COMMAND example_${ex})
-  endforeach()
+  # the C++ examples: the same CMakeLists that builds them out of tree against the
+  # installed package (tests/core/test_cpp_package.py) links flexjoint::core here
+  add_subdirectory(cpp/examples)
 endif()
+
+# --- C++ package: cmake --install <build> --prefix P --component dev -------------------
+# Headers, both static libraries and a relocatable CMake package config in
+# P/lib/cmake/flexjoint (docs/cpp-package.md):
+#   find_package(flexjoint CONFIG REQUIRED)
+#   target_link_libraries(app PRIVATE flexjoint::core)
+# flexjoint::core is the core with its Pinocchio unit (flexjoint::flexjoint_pinocchio,
+# flexjoint::flexjoint_core) and their dependencies (Eigen3, pinocchio: found again by the
+# package config, with this build's cmeel prefix as a hint).
+include(CMakePackageConfigHelpers)
+target_compile_features(flexjoint_core PUBLIC cxx_std_17)
+add_library(flexjoint_package INTERFACE)
+target_link_libraries(flexjoint_package INTERFACE flexjoint_pinocchio flexjoint_core)
+set_target_properties(flexjoint_package PROPERTIES EXPORT_NAME core)
+add_library(flexjoint::core ALIAS flexjoint_package)
+install(TARGETS flexjoint_core flexjoint_pinocchio flexjoint_package EXPORT flexjointTargets
+        ARCHIVE DESTINATION lib COMPONENT dev)
+install(DIRECTORY cpp/include/flexjoint DESTINATION include COMPONENT dev
+        FILES_MATCHING PATTERN "*.hpp")
+set(FLEXJOINT_CMAKE_DIR lib/cmake/flexjoint)
+install(EXPORT flexjointTargets NAMESPACE flexjoint:: DESTINATION ${FLEXJOINT_CMAKE_DIR}
+        COMPONENT dev)
+configure_package_config_file(cmake/flexjointConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfig.cmake INSTALL_DESTINATION ${FLEXJOINT_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/flexjointConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfigVersion.cmake
+        DESTINATION ${FLEXJOINT_CMAKE_DIR} COMPONENT dev)

@@ -15,6 +15,7 @@ void bind_signal(nb::module_& m);                 // signal.hpp
 void bind_dfilter(nb::module_& m);                // dfilter.hpp
 void bind_friction(nb::module_& m);               // friction.hpp
 void bind_engine(nb::module_& m);                 // block.hpp, basic_blocks.hpp, simulator.hpp
+void bind_compiled_block(nb::module_& m);         // compiled_block.hpp
 void bind_friction_compensation(nb::module_& m);  // friction_compensation.hpp
 void bind_motor_controllers(nb::module_& m);      // motor_controllers.hpp
 void bind_dob(nb::module_& m);                    // dob.hpp

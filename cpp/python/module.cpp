@@ -11,6 +11,7 @@ NB_MODULE(_core, m) {
   bind_dfilter(m);
   bind_friction(m);
   bind_engine(m);  // Bus, Block (the base of every block below), Simulator
+  bind_compiled_block(m);
   bind_friction_compensation(m);
   bind_motor_controllers(m);
   bind_dob(m);

@@ -23,6 +23,41 @@ from flexjoint.sim.blocks import BLOCK_KINDS, OBJECT, MotorPD, from_table, perio
 from flexjoint.sim.controllers import ClassicDOB, MotorDOB
 
 PD = {"kind": "motor_pd", "Kc": 50.0, "Kd": 5.0, "rate_hz": 500.0}
+
+
+_PD1_C = r"""
+#include <stddef.h>
+typedef struct { double e; } pd1_state_t;
+size_t pd1_sim_state_size(void) { return sizeof(pd1_state_t); }
+int pd1_sim_n(void) { return 1; }
+double pd1_sim_period(void) { return 0.002; }
+void pd1_sim_init(void *s) { ((pd1_state_t *)s)->e = 0.0; }
+void pd1_sim_reset(void *s, const double *bus) { (void)bus; ((pd1_state_t *)s)->e = 0.0; }
+void pd1_sim_step(void *s, const double *bus, double *u) {
+    ((pd1_state_t *)s)->e = bus[1] - bus[7];
+    u[0] = -50.0 * ((pd1_state_t *)s)->e - 5.0 * bus[2];
+}
+"""
+
+
+def _compiled_pd() -> str:
+    """A one-joint motor PD behind the P_sim_* interface (CompiledController's), built
+    once for these tests."""
+    import atexit
+    import shutil
+    import subprocess
+    import tempfile
+
+    d = tempfile.mkdtemp(prefix="fj-compiled-")
+    atexit.register(shutil.rmtree, d, ignore_errors=True)
+    Path(d, "pd1.c").write_text(_PD1_C)
+    so = str(Path(d, "libpd1.so"))
+    subprocess.run(
+        ["gcc", "-std=c99", "-fPIC", "-shared", str(Path(d, "pd1.c")), "-o", so], check=True
+    )
+    return so
+
+
 #: a valid table of every kind (1-joint inertia robot, h = 1e-4 s)
 VALID = {
     "motor_pd": dict(PD),
@@ -42,6 +77,7 @@ VALID = {
     "state_feedback": {"kind": "state_feedback", "rate_hz": 2000.0},
     "motor_pid": {"kind": "motor_pid", "rate_hz": 2000.0},
     "letien": {"kind": "letien", "number": 4, "inner_rate_hz": 2000.0, "checked": False},
+    "compiled": {"kind": "compiled", "library": _compiled_pd(), "prefix": "pd1"},
 }
 
 
@@ -65,6 +101,10 @@ def _bad_values(cls, key):
         return [["mu"], "f_c"]
     if key == "poles":
         return [{"p": 1.0}, 3.0]
+    if key in ("library", "prefix"):
+        return ["/no/such/library.so" if key == "library" else "not an id", 3.0]
+    if key == "reads":
+        return [["torque"], "tau_d"]
     return [-1.0, "abc", True, math.nan]
 
 

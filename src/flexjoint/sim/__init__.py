@@ -2,8 +2,16 @@
 
 # the papers' controllers register their scenario kinds (BLOCK_KINDS) on import
 from flexjoint.sim import controllers  # noqa: F401
-from flexjoint.sim.blocks import BlockSpec, MotorPD, OpenLoop, PythonController
+from flexjoint.sim.blocks import BlockSpec, CompiledController, MotorPD, OpenLoop, PythonController
 from flexjoint.sim.result import SimulationResult
 from flexjoint.sim.simulate import simulate
 
-__all__ = ["simulate", "SimulationResult", "BlockSpec", "MotorPD", "OpenLoop", "PythonController"]
+__all__ = [
+    "simulate",
+    "SimulationResult",
+    "BlockSpec",
+    "MotorPD",
+    "OpenLoop",
+    "PythonController",
+    "CompiledController",
+]

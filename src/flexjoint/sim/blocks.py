@@ -20,6 +20,7 @@ Rules read from the field types, for every description:
 from __future__ import annotations
 
 import dataclasses
+import os
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ from flexjoint.errors import (
 )
 
 __all__ = [
+    "CompiledController",
     "ControllerSpec",
     "BlockSpec",
     "OpenLoop",
@@ -330,3 +332,74 @@ class PythonController(BlockSpec):
             fn(bus)
 
         return _core.CallbackBlock(robot.n, call)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CompiledController(BlockSpec):
+    """A compiled C controller run by the engine through function pointers: the code of
+    :func:`flexjoint.export.export_c`, built as a shared object (``library``), whose
+    ``<prefix>_sim_*`` functions the engine calls at every tick, with no Python in the
+    loop (see docs/export.md for the interface).
+
+    ``rate_hz`` defaults to the controller's own sampling period (``<prefix>_sim_period``);
+    another rate is refused.  ``reads`` names set-point channels the controller cannot do
+    without (e.g. ``("tau_d",)`` for an inner loop run at a multiple of its outer loop's
+    rate); present set-points are read in any case.  Logs no signals.
+    """
+
+    kind: ClassVar[str] = "compiled"
+    library: str | None = None
+    prefix: str | None = None
+    rate_hz: float = None  # type: ignore[assignment]  # None: the library's own rate
+    reads: tuple = ()
+    name: str = field(default="compiled", metadata=OBJECT)
+
+    def __post_init__(self):
+        import ctypes
+
+        nm = self.name
+        lib = self.library
+        if not isinstance(lib, (str, os.PathLike)) or not os.path.isfile(lib):
+            raise ParameterError(f"{nm}.library", lib, "the path of an existing shared object")
+        if not isinstance(self.prefix, str) or not self.prefix.isidentifier():
+            raise ParameterError(
+                f"{nm}.prefix",
+                self.prefix,
+                "the C symbol prefix of the generated controller (an identifier)",
+            )
+        try:
+            so = ctypes.CDLL(os.path.abspath(lib))
+            period_fn = getattr(so, f"{self.prefix}_sim_period")
+        except (OSError, AttributeError) as e:
+            raise ParameterError(
+                f"{nm}.library",
+                str(lib),
+                f"a shared object with the {self.prefix}_sim_* functions ({e})",
+            ) from None
+        period_fn.restype = ctypes.c_double
+        own = float(period_fn())
+        if self.rate_hz is None:
+            object.__setattr__(self, "rate_hz", 1.0 / own)
+        self._check_rate()
+        if abs(1.0 / self.rate_hz - own) > 1e-9 * own:
+            raise ParameterError(
+                f"{nm}.rate_hz", self.rate_hz, f"None or the controller's own rate {1.0 / own:g} Hz"
+            )
+        reads = tuple(self.reads) if isinstance(self.reads, (list, tuple)) else None
+        known = ("theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d", "motor_setpoint")
+        if reads is None or not all(r in known for r in reads):
+            raise ParameterError(
+                f"{nm}.reads", self.reads, f"a list of set-point channels from {list(known)}"
+            )
+        object.__setattr__(self, "reads", reads)
+        object.__setattr__(self, "library", os.fspath(lib))
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        try:
+            return _core.CompiledBlock(
+                os.path.abspath(self.library), self.prefix, robot.n, list(self.reads)
+            )
+        except ValueError as e:
+            raise ParameterError(f"{self.name}.library", self.library, str(e)) from None
