@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
-# Sets everything up (scripts/setup.sh) and runs the whole test suite: the C++ unit
-# tests and examples (ctest, doctest framework), then the Python tests (pytest),
-# including the doctests of every module.  Extra arguments go to pytest.
+# Sets everything up (scripts/setup.sh) and runs the whole test suite: the linters and the
+# type check (ruff lint + format, clang-format, mypy; configured in pyproject.toml and
+# .clang-format), the C++ unit tests and examples (ctest, doctest framework), then the
+# Python tests (pytest), including the doctests of every module.  Extra arguments go to
+# pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BUILD=$(ls -d build/cp3*/ | head -1)
+echo "== lint and types (ruff, clang-format, mypy) =="
+.venv/bin/ruff check src tests benchmarks scripts
+.venv/bin/ruff format --check src tests benchmarks scripts
+bash scripts/lint-cpp.sh
+.venv/bin/mypy
 echo "== C++ tests (ctest) =="
 ctest --test-dir "$BUILD" --output-on-failure
 echo "== Python tests (pytest) =="
