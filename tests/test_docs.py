@@ -57,3 +57,15 @@ def test_cited_modules_and_names_exist(doc):
 def test_the_path_pattern_sees_citations():
     doc = ROOT / "docs" / "architecture.md"
     assert len(list(_cited_paths(doc))) >= 3
+
+
+def test_source_names_papers_not_internal_ids():
+    """Docstrings cite papers by their authors, not by an id of the project's tracker."""
+    pattern = re.compile(r"\bpaper 00\d\b|\(issue \d+\)|\bissue \d+\b", re.IGNORECASE)
+    hits = [
+        f"{p.relative_to(ROOT)}:{i}"
+        for p in sorted((ROOT / "src" / "flexjoint").rglob("*.py"))
+        for i, line in enumerate(p.read_text().splitlines(), 1)
+        if pattern.search(line)
+    ]
+    assert not hits, hits

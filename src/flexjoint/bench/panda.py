@@ -76,7 +76,7 @@ def _cascade_specs(rb):
 def controllers(rb, h: float, cascade: bool = False):
     """(block specs, label) for the benchmark at physics step ``h``.
 
-    The engine figures (issue 2) use the engine's basic blocks at the issue's rates: motor
+    The engine figures use the engine's basic blocks at the DLR cascade's rates: motor
     PDs at 1 kHz and 3 kHz (h = 1/12000 s), or one at 1 kHz (h = 1e-4 s).  With
     ``cascade`` (h = 1/12000 s), Le-Tien & Albu-Schaeffer's controller 5 (cascade with
     integrators and friction observer), whose outer loop adds the rigid-body computations.

@@ -1,4 +1,4 @@
-"""Benchmark 4 (issue 4): wall time of single controller ticks on the 7-DOF Panda.
+"""Controller-tick benchmark: wall time of single controller ticks on the 7-DOF Panda.
 
 Each block of the Panda benchmark's controller (see :mod:`flexjoint.bench.panda`) is
 timed tick by tick inside a real closed-loop run (``Simulator.time_block_ticks``: the

@@ -123,7 +123,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
     References
     ----------
-    Issue 3 of flexjoint (CLI contract); Python :mod:`argparse`.
+    docs/design.md (the command line); Python :mod:`argparse`.
 
     Examples
     --------
@@ -527,7 +527,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     References
     ----------
-    Issue 3 of flexjoint (CLI contract).
+    docs/design.md (the command line).
 
     Examples
     --------
@@ -559,7 +559,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     References
     ----------
-    Issue 3 of flexjoint (CLI contract).
+    docs/design.md (the command line).
 
     Examples
     --------

@@ -657,7 +657,7 @@ def coeffs_dict(sys: Any) -> dict[str, list]:
 
     References
     ----------
-    The ``{"num", "den"}`` layout of ``flexjoint design dob --json`` (issue 3);
+    The ``{"num", "den"}`` layout of ``flexjoint design dob --json``;
     Lee & Jung eq. (22)-(23) print their filters in this normalisation.
 
     Examples
