@@ -17,14 +17,24 @@ def _positive(v):
 
 
 @pytest.fixture(scope="module")
-def report():
+def bench_cwd(tmp_path_factory):
+    """An empty working directory for the bench run (it must stay empty)."""
+    return tmp_path_factory.mktemp("bench-cwd")
+
+
+@pytest.fixture(scope="module")
+def report(bench_cwd):
     out = subprocess.run(
         [sys.executable, "-m", "flexjoint.cli", "bench", "--quick", "--json"],
         capture_output=True,
         text=True,
         timeout=120,
+        cwd=bench_cwd,
     )
     assert out.returncode == 0, out.stderr[-2000:]
+    # stderr carries the progress lines only (MuJoCo's warnings are counted in the report)
+    stray = [ln for ln in out.stderr.splitlines() if ln.strip() and not ln.startswith("[bench]")]
+    assert not stray, stray[:5]
     lines = [ln for ln in out.stdout.splitlines() if ln.strip()]
     assert len(lines) == 1, out.stdout[-2000:]  # one JSON object, nothing else on stdout
     return json.loads(lines[0])
@@ -123,3 +133,24 @@ def test_scipy_baseline_reaches_the_engine_accuracy(report):
     assert report["fjr1_speedup_vs_python"] == pytest.approx(
         report["scipy_equal_accuracy_wall_30s_scaled"] / report["fjr1_wall_s"]
     )
+
+
+def test_quick_run_keeps_the_working_directory_clean(report, bench_cwd):
+    assert list(bench_cwd.iterdir()) == []  # no MUJOCO_LOG.TXT or other droppings
+    assert isinstance(report["log"], list)
+    assert all("[quick run: rough]" in v for v in report["verdicts"].values() if v != "n/a")
+
+
+def test_verdicts_and_failed_targets():
+    from flexjoint.bench import TARGETS, failed_targets, verdicts
+
+    assert ("fjr1_speedup_vs_python", ">=", 40.0) in TARGETS
+    good = {"fjr1_speedup_vs_python": 48.0, "fjr1_wall_s": 0.041, "quick": False}
+    v = verdicts(good)
+    assert v["fjr1_speedup_vs_python"].startswith("PASS (48 >= 40)")
+    assert v["panda_step_over_aba"] == "n/a"
+    assert failed_targets({**good, "verdicts": v}) == []
+    bad = {**good, "fjr1_speedup_vs_python": 30.0}
+    bad["verdicts"] = verdicts(bad)
+    assert failed_targets(bad) == ["fjr1_speedup_vs_python"]
+    assert failed_targets({**bad, "quick": True}) == []

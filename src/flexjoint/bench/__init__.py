@@ -31,7 +31,7 @@ import time
 
 from flexjoint.bench._common import finite_or_none, progress
 
-__all__ = ["run_all", "register", "HEADLINE_KEYS"]
+__all__ = ["run_all", "register", "verdicts", "failed_targets", "HEADLINE_KEYS", "TARGETS"]
 
 #: keys that every report has (a value may be null when a part could not run)
 HEADLINE_KEYS = (
@@ -50,9 +50,11 @@ HEADLINE_KEYS = (
     "tick_p999_us",
 )
 
-#: target of each headline figure: (key, comparison, bound)
+#: target of each headline figure: (key, comparison, bound).  The 1-DOF target is 40x a
+#: SciPy prototype at equal accuracy (the old 500x would need 5-13 ns a step: see
+#: docs/performance.md).
 TARGETS = (
-    ("fjr1_speedup_vs_python", ">=", 500.0),
+    ("fjr1_speedup_vs_python", ">=", 40.0),
     ("fjr1_wall_s", "<", 0.050),
     ("panda_step_over_aba", "<=", 1.5),
     ("panda_rk4_step_over_aba", "<=", 5.0),
@@ -76,8 +78,10 @@ def _clean(obj):
 
 
 def verdicts(report: dict) -> dict:
-    """PASS / FAIL (or n/a) of each target."""
+    """PASS / FAIL (or n/a) of each target; with ``report["quick"]`` the figures are rough
+    and each verdict says so."""
     out = {}
+    rough = " [quick run: rough]" if report.get("quick") else ""
     for key, op, bound in TARGETS:
         v = report.get(key)
         if v is None:
@@ -85,11 +89,18 @@ def verdicts(report: dict) -> dict:
             continue
         ok = {"<": v < bound, "<=": v <= bound, ">=": v >= bound}[op]
         out[key] = (
-            f"{'PASS' if ok else 'FAIL'} ({v:.4g} {op} {bound:g})"
+            f"PASS ({v:.4g} {op} {bound:g}){rough}"
             if ok
-            else f"FAIL ({v:.4g}, target {op} {bound:g})"
+            else f"FAIL ({v:.4g}, target {op} {bound:g}){rough}"
         )
     return out
+
+
+def failed_targets(report: dict) -> list[str]:
+    """The targets a full (not ``--quick``) run missed."""
+    if report.get("quick"):
+        return []
+    return [k for k, v in report.get("verdicts", {}).items() if str(v).startswith("FAIL")]
 
 
 def run_all(quick: bool = False) -> dict:
@@ -167,20 +178,43 @@ def _summary(report: dict) -> str:
 
 
 def _cmd(args) -> int:
-    # MuJoCo and other C code may print warnings on stdout: keep stdout for the report.
+    """Run the benchmarks in a scratch folder (MuJoCo writes MUJOCO_LOG.TXT into the
+    working directory), with what C code prints and Python's warnings collected into the
+    report's ``"log"`` instead of on stdout/stderr; stderr carries the progress lines."""
+    import tempfile
+    import warnings
+
+    cwd = os.getcwd()
     sys.stdout.flush()
     saved = os.dup(1)
-    os.dup2(2, 1)
-    try:
-        report = run_all(quick=args.quick)
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
+    with tempfile.TemporaryDirectory(prefix="flexjoint-bench-") as scratch:
+        log_path = os.path.join(scratch, "native-output.txt")
+        log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT, 0o600)
+        os.dup2(log_fd, 1)
+        os.close(log_fd)
+        os.chdir(scratch)
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                report = run_all(quick=args.quick)
+        finally:
+            sys.stdout.flush()
+            os.dup2(saved, 1)
+            os.close(saved)
+            os.chdir(cwd)
+        log = [f"{w.category.__name__}: {w.message}" for w in caught]
+        for name in sorted(os.listdir(scratch)):  # native output, MUJOCO_LOG.TXT, ...
+            with open(os.path.join(scratch, name), errors="replace") as f:
+                log += [f"{name}: {ln.rstrip()}" for ln in f if ln.strip()]
+    report["log"] = log
     if args.json:
         sys.stdout.write(json.dumps(report) + "\n")
     else:
         sys.stdout.write(_summary(report) + "\n")
+    failed = failed_targets(report)
+    if failed:
+        sys.stderr.write(f"flexjoint bench: targets missed: {', '.join(failed)}\n")
+        return 1
     return 0
 
 
@@ -191,8 +225,13 @@ def register(subparsers) -> None:
         help="run the performance benchmarks",
         description="Time the native engine: the 1-DOF testbed against plain Python, the "
         "7-DOF Panda against native ABA, flexjoint against MuJoCo at equal "
-        "accuracy, and single controller ticks.",
+        "accuracy, and single controller ticks.  Exit status 1 when a full run misses a "
+        "target.",
     )
-    p.add_argument("--quick", action="store_true", help="short runs (a few seconds, rough figures)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="short runs (a few seconds, rough figures; targets reported, not enforced)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd)

@@ -334,6 +334,20 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
     mujoco, why = import_mujoco()
     if mujoco is None:
         return {"mujoco_speedup": None, "mujoco_speedup_same_step": None, "mujoco_reason": why}
+    # the step search drives MuJoCo into instabilities on purpose: count its warnings
+    # instead of letting its default handler print them
+    warned: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: warned.append(str(msg)))
+    try:
+        out = _bench(mujoco, quick, repeats)
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    out["mujoco_warnings"] = len(warned)
+    return out
+
+
+def _bench(mujoco, quick: bool, repeats: int) -> dict:
     T = 0.2 if quick else 1.0
     T_time = 0.2 if quick else 2.0
     reps = 2 if quick else repeats
