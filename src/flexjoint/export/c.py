@@ -1,0 +1,1531 @@
+"""C99 code generation for the controller blocks and the discrete filters of flexjoint.
+
+:func:`export_c` writes, for one controller (a wrapper and what it wraps count as one),
+
+* ``P.h``: the sampling period and every parameter as ``#define`` constants, the input
+  and state structs, ``P_init``, ``P_reset``, ``P_step`` (and ``P_motor_setpoint`` when
+  the controller takes an outer set-point), the simulator adapter ``P_sim_*``;
+* ``P.c``: the arithmetic of the native block, operation for operation (the same
+  expressions in the same order, the same filter realisations, the same constants), so
+  that in double precision it reproduces the native block's command tick by tick;
+* ``P_test.c``: a test-vector program (inputs recorded from the native block in a
+  closed-loop run -> the native block's commands); exit status 0 when they agree.
+
+:func:`export_filter` writes a discrete filter of :mod:`flexjoint.design` as a cascade of
+biquads (second-order sections).  The generated code uses no heap and no globals (the
+parameters are constants; tables are ``static const`` inside functions) and includes
+only ``<math.h>`` and ``<stddef.h>``.  See ``docs/export.md``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+from flexjoint.export.ir import SS, Node, lower, split_outer
+from flexjoint.export.vectors import BUS_FIELDS, Recording, bus_index, record
+
+__all__ = [
+    "export_c",
+    "export_filter",
+    "PRECISIONS",
+    "generate_c",
+    "generate_filter",
+    "TEST_RTOL",
+    "check_prefix",
+]
+
+PRECISIONS = ("double", "float")
+#: tolerance of the test-vector programs: |u - u_ref| <= rtol * max(1, max_k |u_ref|) per
+#: joint (double: the native arithmetic reproduced; float: single-precision rounding
+#: accumulated over the recorded ticks)
+TEST_RTOL = {"double": 1e-12, "float": 5e-3}
+#: ticks of recorded test vectors (fewer for many joints, to keep P_test.c small)
+_TEST_VALUES = 14000
+
+_C_KEYWORDS = {
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "main",
+}
+
+
+def check_prefix(prefix: Any, name: str = "prefix") -> str:
+    """A C identifier for the generated names (``P_step``, ``P_STATE``...)."""
+    if (
+        not isinstance(prefix, str)
+        or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,39}", prefix)
+        or prefix.lower() in _C_KEYWORDS
+        or "__" in prefix
+    ):
+        raise ParameterError(
+            name,
+            prefix,
+            "a C identifier: a letter, then up to 39 letters, "
+            "digits or single underscores (not a C keyword)",
+        )
+    return prefix
+
+
+def _check_precision(precision: Any) -> str:
+    if precision not in PRECISIONS:
+        raise ParameterError("precision", precision, "'double' or 'float'")
+    return precision
+
+
+# ---------------------------------------------------------------------------------------
+# Literals, names
+# ---------------------------------------------------------------------------------------
+class _Lang:
+    """Type, literals and math functions of one precision."""
+
+    def __init__(self, p: str, precision: str):
+        self.p, self.P = p.lower(), p.upper()
+        self.single = precision == "float"
+        self.real = f"{self.p}_real"
+
+    def lit(self, x: float) -> str:
+        """A literal that parses to exactly ``x`` (double) or ``float(x)`` (float)."""
+        x = float(x)
+        if not np.isfinite(x):
+            raise ParameterError("parameter", x, "a finite number")
+        text = str(np.float32(x)) if self.single else repr(x)
+        if "e" not in text and "." not in text:
+            text += ".0"
+        if self.single:
+            text += "f"
+        return f"({text})" if text.startswith("-") else text
+
+    def fn(self, name: str) -> str:
+        return name + "f" if self.single else name
+
+
+def _mname(*parts: str) -> str:
+    return "_".join(p.upper() for p in parts if p)
+
+
+_TAG = {
+    "motor_pd": "pd",
+    "gravity_comp_pd": "gpd",
+    "inertia_reshaping": "ir",
+    "motor_dob": "dob",
+    "classic_dob": "cdob",
+    "motor_pid": "pid",
+    "cascade_inner": "inner",
+    "state_feedback": "sf",
+    "lugre": "lugre",
+    "friction_observer": "fo",
+}
+
+#: per kind: (parameter, unit, meaning) for the comment header
+_DOCS = {
+    "motor_pd": [("Kc", "Nm/rad", "motor stiffness K_C"), ("Kd", "Nm s/rad", "motor damping K_D")],
+    "gravity_comp_pd": [
+        ("Kc", "Nm/rad", "motor stiffness K_C"),
+        ("Kd", "Nm s/rad", "motor damping K_D"),
+        ("K", "Nm/rad", "joint stiffness (theta_d = q_d + g(q_d)/K)"),
+    ],
+    "inertia_reshaping": [("r", "-", "r = B / B_theta")],
+    "motor_dob": [
+        ("Bn", "kg m^2", "nominal motor inertia"),
+        ("Dn", "Nm s/rad", "nominal motor damping"),
+        ("c1", "Nm s/rad", "derivative gain of C(s) = c1 s + C0(s)"),
+        ("eps", "rad/s", "passivity term threshold (0: off)"),
+        ("phi", "-", "nominal ZOH: e^{-a Ts}, a = Dn/Bn"),
+        ("psi", "s", "nominal ZOH: (1 - phi)/a"),
+        ("gw", "1/(kg m^2) s", "nominal ZOH: psi/Bn"),
+        ("gth", "s^2/(kg m^2)", "nominal ZOH: (Ts - psi)/(a Bn)"),
+    ],
+    "classic_dob": [("Dq", "-", "direct feedthrough of Q(z)")],
+    "motor_pid": [("KP", "Nm/rad", ""), ("KI", "Nm/(rad s)", ""), ("KD", "Nm s/rad", "")],
+    "cascade_inner": [
+        ("J", "kg m^2", "motor inertia of J ddtheta_d"),
+        ("KP", "Nm/rad", ""),
+        ("KI", "Nm/(rad s)", ""),
+        ("KD", "Nm s/rad", ""),
+        ("KT", "-", ""),
+        ("KS", "s", ""),
+    ],
+    "lugre": [
+        ("f_v", "Nm s/rad", "viscous"),
+        ("f_c", "Nm", "Coulomb level"),
+        ("f_s", "Nm", "static level"),
+        ("v_s", "rad/s", "Stribeck velocity"),
+        ("f_l", "-", "load dependence"),
+        ("sigma0", "Nm/rad", "bristle stiffness"),
+        ("sigma1", "Nm s/rad", "bristle damping"),
+        ("v_eps", "rad/s", "sgn smoothing (static models)"),
+    ],
+    "friction_observer": [
+        ("Bn", "kg m^2", "nominal motor inertia"),
+        ("L", "rad/s", "observer bandwidth"),
+    ],
+}
+_DOCS["state_feedback"] = _DOCS["cascade_inner"]
+
+_LAWS = {
+    "motor_pd": "u = -K_C (theta - theta_d) - K_D (dtheta [- dtheta_d])   (MotorPD::step)",
+    "gravity_comp_pd": "u = -K_C (theta - theta_d) - K_D dtheta + g(q_d), theta_d = q_d + "
+    "g(q_d)/K   (Kim & Chung eq. 43, GravityCompPD::step)",
+    "inertia_reshaping": "u = r tau_c + (1 - r) tau_s   (Kim & Chung eq. 42)",
+    "motor_dob": "u = tau_c + tau_k + C0(z) e_n + c1 (dtheta_n - dtheta), e_n = theta_n - "
+    "theta; nominal motor Bn ddtheta_n + Dn dtheta_n = tau_c + tau_k - tau_s "
+    "(exact ZOH)   (Kim & Chung Fig. 3, MotorDOB::step)",
+    "classic_dob": "u = (v - (Pn^-1 Q)(z) y + C_q x_q) / (1 - D_q), d_hat = (Pn^-1 Q)(z) y "
+    "- Q(z) u   (Lee & Jung Fig. 7, ClassicDOB::step)",
+    "motor_pid": "u = tau_d + K_P e + K_D de + K_I int(e) - tau_f_hat, e = theta_d - theta "
+    "(Le-Tien controller 1, MotorPID::step)",
+    "cascade_inner": "u = J ddtheta_d + tau_d + K_P e + K_D de + K_I int(e) + K_T e_tau + "
+    "K_S de_tau - tau_f_hat   (Le-Tien eq. 10, CascadeInner::step)",
+    "state_feedback": "u = tau_d + K_P e - K_D dtheta + K_T e_tau - K_S dtau_s - tau_f_hat "
+    "(Le-Tien controller 2, CascadeInner::step with tracking = false)",
+    "lugre": "dz/dt = v - sigma0 |v| z / g(v, tau_s), tau_f_hat = -(sigma0 z + sigma1 dz/dt + "
+    "f_v v), z advanced exactly over Ts   (LuGreCompensator::estimate)",
+    "friction_observer": "r = L (Bn dtheta - I), dI/dt = u - tau_s + r, tau_f_hat = r "
+    "(FrictionObserver)",
+}
+
+
+# ---------------------------------------------------------------------------------------
+# The emitter
+# ---------------------------------------------------------------------------------------
+class _Emitter:
+    def __init__(self, lang: _Lang, n: int, Ts: float):
+        self.L, self.n, self.Ts = lang, n, Ts
+        self.p, self.P, self.real = lang.p, lang.P, lang.real
+        self.macros: list = []  # (name, value text, comment)
+        self.state: list = []  # (ctype, name, dims, comment)
+        self.reset: list = []  # statements
+        self.funcs: list = []  # static function texts, in dependency order
+        self.fields: set = {"theta", "dtheta"}
+        self.doc: list = []  # comment lines of the parameter listing
+
+    # -- helpers ------------------------------------------------------------------------
+    def lit(self, x) -> str:
+        return self.L.lit(x)
+
+    def f(self, name: str) -> str:
+        return self.L.fn(name)
+
+    def macro(self, name: str, value: float, comment: str = "") -> str:
+        full = f"{self.P}_{name.upper()}"
+        self.macros.append((full, self.lit(value), comment))
+        return full
+
+    def joint_macros(
+        self, tag: str, key: str, values: Sequence[float], unit: str, meaning: str
+    ) -> list:
+        names = []
+        for j, v in enumerate(values):
+            names.append(
+                self.macro(
+                    f"{tag}_{_safe(key)}_{j}",
+                    v,
+                    f"{key}[{j}] [{unit}]" + (f" {meaning}" if meaning else ""),
+                )
+            )
+        return names
+
+    def add_state(self, ctype: str, name: str, dims: tuple, comment: str, zero: str) -> str:
+        self.state.append((ctype, name, dims, comment))
+        if not dims:
+            self.reset.append(f"s->{name} = {zero};")
+        elif len(dims) == 1:
+            self.reset.append(f"for (i = 0; i < {dims[0]}; ++i) s->{name}[i] = {zero};")
+        else:
+            raise ValueError(dims)
+        return f"s->{name}"
+
+    def head(self, fname: str) -> str:
+        r, p = self.real, self.p
+        return (
+            f"static void {fname}({p}_state *s, const {p}_input *in, const {r} *theta,\n"
+            f"    const {r} *dtheta, {r} *u)\n{{\n"
+            f"    (void)s;\n    (void)in;\n    (void)theta;\n    (void)dtheta;\n"
+        )
+
+    # -- filters --------------------------------------------------------------------------
+    def ss_macros(self, tag: str, ss: SS, what: str) -> dict:
+        m = ss.order
+        names = {
+            "A": [
+                [self.macro(f"{tag}_A{i}{j}", ss.A[i][j], f"{what}: A[{i}][{j}]") for j in range(m)]
+                for i in range(m)
+            ],
+            "B": [self.macro(f"{tag}_B{i}", ss.B[i], f"{what}: B[{i}]") for i in range(m)],
+            "C": [self.macro(f"{tag}_C{i}", ss.C[i], f"{what}: C[{i}]") for i in range(m)],
+            "D": self.macro(f"{tag}_D", ss.D, f"{what}: D"),
+        }
+        return names
+
+    def ss_output(self, names: dict, m: int, x: str, u: str) -> str:
+        """``C x + D u`` in the summation order of the core (Eigen's dot product)."""
+        dot = _eigen_sum([f"{names['C'][k]} * {x}[{k}]" for k in range(m)]) if m else self.lit(0.0)
+        return f"{dot} + {names['D']} * {u}"
+
+    def ss_update(self, names: dict, m: int, x: str, u: str, indent: str) -> list:
+        """``x = A x + B u`` as ``DiscreteSS::step`` (gemv: row sums in column order)."""
+        lines = []
+        for i in range(m):
+            row = " + ".join(f"{names['A'][i][j]} * {x}[{j}]" for j in range(m))
+            lines.append(f"{indent}const {self.real} t{i} = {row};")
+        for i in range(m):
+            lines.append(f"{indent}{x}[{i}] = t{i} + {names['B'][i]} * {u};")
+        return lines
+
+    def ss_step_fn(self, fname: str, names: dict, m: int) -> str:
+        r = self.real
+        body = [
+            f"static {r} {fname}({r} *x, {r} in)",
+            "{",
+            f"    const {r} y = {self.ss_output(names, m, 'x', 'in')};",
+        ]
+        body += self.ss_update(names, m, "x", "in", "    ")
+        body += ["    return y;", "}"]
+        self.funcs.append("\n".join(body))
+        return fname
+
+    # -- parameters -------------------------------------------------------------------------
+    def params(self, node: Node, tag: str) -> dict:
+        out = {}
+        docs = {k: (u, m) for k, u, m in _DOCS.get(node.kind, [])}
+        for key, values in node.params.items():
+            unit, meaning = docs.get(key, ("", ""))
+            out[key] = self.joint_macros(tag, key, values, unit, meaning)
+        return out
+
+    # -- nodes ------------------------------------------------------------------------------
+    def emit(self, node: Node, path: str) -> str:
+        tag = f"{path}_{_TAG[node.kind]}" if path else _TAG[node.kind]
+        self.doc.append((tag, node))
+        return getattr(self, "_" + node.kind)(node, tag)
+
+    def _motor_pd(self, node: Node, tag: str) -> str:
+        mp = self.params(node, tag)
+        track = node.opts["track_velocity"]
+        self.fields |= {"q_d", "theta_d"} | ({"dq_d", "dtheta_d"} if track else set())
+        r = self.real
+        fname = f"{self.p}_{tag}_step"
+        b = [self.head(fname)]
+        for j in range(self.n):
+            b.append(f"    {{ /* joint {j} */")
+            b.append(
+                f"        const {r} th_d = in->has_setpoint ? in->theta_d[{j}] : in->q_d[{j}];"
+            )
+            b.append(f"        const {r} e = theta[{j}] - th_d;")
+            if track:
+                b.append(
+                    f"        const {r} dth_d = in->has_setpoint ? in->dtheta_d[{j}] : "
+                    f"in->dq_d[{j}];"
+                )
+                b.append(f"        const {r} de = dtheta[{j}] - dth_d;")
+            else:
+                b.append(f"        const {r} de = dtheta[{j}] - {self.lit(0.0)};")
+            b.append(f"        u[{j}] = -{mp['Kc'][j]} * e - {mp['Kd'][j]} * de;")
+            b.append("    }")
+        b.append("}")
+        self.funcs.append("\n".join(b))
+        return fname
+
+    def _gravity_comp_pd(self, node: Node, tag: str) -> str:
+        mp = self.params(node, tag)
+        self.fields |= {"q_d"}
+        r, f = self.real, self.f
+        grav = node.opts["gravity"]
+        fname = f"{self.p}_{tag}_step"
+        b = [self.head(fname), "    /* g(q_d) of the link model (cpp/src/link_model.cpp) */"]
+        if grav["kind"] == "none":
+            for j in range(self.n):
+                b.append(f"    const {r} g{j} = {self.lit(0.0)};")
+        elif grav["kind"] == "inverted_stick":
+            mgl = self.macro(f"{tag}_MGL", grav["mgl"], "M g L [Nm] of the inverted stick")
+            b.append(f"    const {r} g0 = -{mgl} * {f('sin')}(in->q_d[0]);")
+        else:
+            m = {
+                k: self.macro(f"{tag}_{k}", grav[k], f"planar arm {k}")
+                for k in ("m1", "m2", "l1", "lc1", "lc2", "g")
+            }
+            b.append(
+                f"    const {r} c1 = {f('cos')}(in->q_d[0]), "
+                f"c12 = {f('cos')}(in->q_d[0] + in->q_d[1]);"
+            )
+            b.append(
+                f"    const {r} g0 = ({m['m1']} * {m['lc1']} + {m['m2']} * {m['l1']}) * "
+                f"{m['g']} * c1 + {m['m2']} * {m['lc2']} * {m['g']} * c12;"
+            )
+            b.append(f"    const {r} g1 = {m['m2']} * {m['lc2']} * {m['g']} * c12;")
+        for j in range(self.n):
+            b.append(f"    {{ /* joint {j}: theta_d = q_d + g / K (write_motor_setpoint) */")
+            b.append(f"        const {r} th_d = in->q_d[{j}] + g{j} / {mp['K'][j]};")
+            b.append(f"        const {r} e = theta[{j}] - th_d;")
+            b.append(f"        u[{j}] = -{mp['Kc'][j]} * e - {mp['Kd'][j]} * dtheta[{j}] + g{j};")
+            b.append("    }")
+        b.append("}")
+        self.funcs.append("\n".join(b))
+        return fname
+
+    def _inertia_reshaping(self, node: Node, tag: str) -> str:
+        inner = self.emit(_wrapped(node), tag)
+        mp = self.params(node, tag)
+        self.fields |= {"tau_s"}
+        r = self.real
+        fname = f"{self.p}_{tag}_step"
+        b = [
+            self.head(fname),
+            f"    {r} tau_c[{self.P}_N];",
+            f"    {inner}(s, in, theta, dtheta, tau_c);",
+        ]
+        for j in range(self.n):
+            b.append(
+                f"    u[{j}] = {mp['r'][j]} * tau_c[{j}] + ({self.lit(1.0)} - {mp['r'][j]}) "
+                f"* in->tau_s[{j}];"
+            )
+        b.append("}")
+        self.funcs.append("\n".join(b))
+        return fname
+
+    def _motor_dob(self, node: Node, tag: str) -> str:
+        inner = self.emit(_wrapped(node), tag)
+        mp = self.params(node, tag)
+        self.fields |= {"tau_s"}
+        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
+        th_n = self.add_state(r, f"{tag}_th_n", (N,), "nominal motor angle theta_n [rad]", z)
+        dth_n = self.add_state(r, f"{tag}_dth_n", (N,), "nominal motor velocity [rad/s]", z)
+        started = self.add_state("int", f"{tag}_started", (), "nominal model started", "0")
+        c0: list[_Call] = []
+        for j, ss in enumerate(node.filters["C0"]):
+            names = self.ss_macros(f"{tag}_C0_{j}", ss, f"C0(z) of joint {j}")
+            if ss.order:
+                x = self.add_state(
+                    r, f"{tag}_c0_x{j}", (str(ss.order),), f"state of C0(z), joint {j}", z
+                )
+                fn = self.ss_step_fn(f"{self.p}_{tag}_c0_{j}", names, ss.order)
+                c0.append(_Call(fn, x))
+            else:
+                c0.append(_Call(None, self.ss_output(names, 0, "", "%s")))
+        est = node.opts["estimated"]
+        eps = node.params["eps"]
+        fname = f"{self.p}_{tag}_step"
+        b = [
+            self.head(fname),
+            f"    {r} tau_c[{N}];",
+            "    int i;",
+            f"    if (!{started}) {{ /* the nominal motor starts where the real one is */",
+            f"        for (i = 0; i < {N}; ++i) {{",
+            f"            {th_n}[i] = theta[i];",
+            f"            {dth_n}[i] = dtheta[i];",
+            "        }",
+            f"        {started} = 1;",
+            "    }",
+        ]
+        if est:
+            b.append(f"    {inner}(s, in, {th_n}, {dth_n}, tau_c); /* estimated feedback */")
+        else:
+            b.append(f"    {inner}(s, in, theta, dtheta, tau_c); /* measured feedback */")
+        for j in range(self.n):
+            b += [
+                f"    {{ /* joint {j} */",
+                f"        const {r} th = theta[{j}], dth = dtheta[{j}], ts = in->tau_s[{j}];",
+                f"        const {r} e_n = {th_n}[{j}] - th;",
+                f"        const {r} de = {dth_n}[{j}] - dth;",
+                f"        const {r} tau_a = {c0[j]('e_n')} + {mp['c1'][j]} * de;",
+            ]
+            if eps[j] > 0.0:
+                b += [
+                    f"        {r} tk = {z};",
+                    "        { /* passivity term (eqs. 6-8) */",
+                    f"            const {r} p = de * ts;",
+                    f"            if (p < {z} && {self.f('fabs')}({dth_n}[{j}]) >= {mp['eps'][j]})",
+                    f"                tk = p / {dth_n}[{j}];",
+                    "        }",
+                ]
+            else:
+                b.append(f"        const {r} tk = {z};")
+            b += [
+                f"        const {r} w = tau_c[{j}] + tk - ts;",
+                f"        const {r} v = {dth_n}[{j}];",
+                f"        u[{j}] = tau_c[{j}] + tk + tau_a;",
+                "        /* nominal motor over the tick, input held (exact ZOH) */",
+                f"        {th_n}[{j}] += {mp['psi'][j]} * v + {mp['gth'][j]} * w;",
+                f"        {dth_n}[{j}] = {mp['phi'][j]} * v + {mp['gw'][j]} * w;",
+                "    }",
+            ]
+        b.append("}")
+        self.funcs.append("\n".join(b))
+        return fname
+
+    def _classic_dob(self, node: Node, tag: str) -> str:
+        outer = self.emit(_wrapped(node), tag)
+        mp = self.params(node, tag)
+        link = node.opts["link"]
+        if link:
+            self.fields |= {"q"}
+        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
+        pnq: list[_Call] = []
+        qo: list[str] = []
+        qu: list[list[str]] = []
+        for j in range(self.n):
+            f1, f2 = node.filters["pnq"][j], node.filters["q"][j]
+            n1 = self.ss_macros(f"{tag}_PNQ_{j}", f1, f"(Pn^-1 Q)(z) of joint {j}")
+            n2 = self.ss_macros(f"{tag}_Q_{j}", f2, f"Q(z) of joint {j}")
+            if f1.order:
+                x1 = self.add_state(
+                    r, f"{tag}_pnq_x{j}", (str(f1.order),), f"state of (Pn^-1 Q)(z), joint {j}", z
+                )
+                fn = self.ss_step_fn(f"{self.p}_{tag}_pnq_{j}", n1, f1.order)
+                pnq.append(_Call(fn, x1))
+            else:
+                pnq.append(_Call(None, self.ss_output(n1, 0, "", "%s")))
+            if f2.order:
+                x2 = self.add_state(
+                    r, f"{tag}_q_x{j}", (str(f2.order),), f"state of Q(z), joint {j}", z
+                )
+                qo.append(self.ss_output(n2, f2.order, x2, z))
+                qu.append(self.ss_update(n2, f2.order, x2, "uj", "            "))
+            else:
+                qo.append(self.ss_output(n2, 0, "", z))
+                qu.append([])
+        fname = f"{self.p}_{tag}_step"
+        b = [self.head(fname), f"    {r} v[{N}];", f"    {outer}(s, in, theta, dtheta, v);"]
+        for j in range(self.n):
+            y = f"in->q[{j}]" if link else f"theta[{j}]"
+            b += [
+                f"    {{ /* joint {j} */",
+                f"        const {r} py = {pnq[j](y)};",
+                f"        const {r} qx = {qo[j]}; /* C_q x_q[k] */",
+                f"        const {r} uj = (v[{j}] - py + qx) / ({self.lit(1.0)} - {mp['Dq'][j]});",
+            ]
+            if qu[j]:
+                b += ["        {"] + qu[j] + ["        }"]
+            b += [f"        u[{j}] = uj;", "    }"]
+        b.append("}")
+        self.funcs.append("\n".join(b))
+        return fname
+
+    # -- Le-Tien motor-level blocks ---------------------------------------------------------
+    def _setpoint_fields(self) -> None:
+        self.fields |= {
+            "q_d",
+            "dq_d",
+            "ddq_d",
+            "theta_d",
+            "dtheta_d",
+            "ddtheta_d",
+            "tau_d",
+            "dtau_d",
+        }
+
+    def _phase(self, node: Node, tag: str) -> str | None:
+        hold = node.opts["hold"]
+        if hold > 1 and node.opts["extrapolate"]:
+            return self.add_state(
+                "int", f"{tag}_phase", (), f"inner ticks since the outer tick (0..{hold - 1})", "0"
+            )
+        return None
+
+    def _friction_estimate(self, fr: Node | None, tag: str) -> tuple:
+        """Lines computing fhat[] (all joints, before the law) and lines after it."""
+        if fr is None:
+            return [], []
+        r, N, z, f = self.real, f"{self.P}_N", self.lit(0.0), self.f
+        ftag = f"{tag}_{_TAG[fr.kind]}"
+        self.doc.append((ftag, fr))
+        mp = self.params(fr, ftag)
+        self.fields |= {"tau_s"}
+        pre = [f"    {r} fhat[{N}];"]
+        post: list = []
+        if fr.kind == "lugre":
+            kinds = fr.opts["kinds"]
+            zs = None
+            if "lugre" in kinds:
+                zs = self.add_state(r, f"{ftag}_z", (N,), "bristle deflection z [rad]", z)
+            for j, kind in enumerate(kinds):
+                pre += [
+                    f"    {{ /* joint {j}: {kind} (friction.hpp) */",
+                    f"        const {r} v = dtheta[{j}], ts = in->tau_s[{j}];",
+                ]
+                lev = [f"        {r} g = {mp['f_c'][j]} + {mp['f_l'][j]} * {f('fabs')}(ts);"]
+                if fr.params["f_s"][j] != fr.params["f_c"][j]:
+                    lev += [
+                        "        {",
+                        f"            const {r} rr = v / {mp['v_s'][j]};",
+                        f"            const {r} r2 = rr * rr;",
+                        f"            g += ({mp['f_s'][j]} - {mp['f_c'][j]}) * {f('exp')}(-r2);",
+                        "        }",
+                    ]
+                if kind == "lugre":
+                    pre += lev
+                    tiny = self.lit(1e-12)
+                    pre += [
+                        "        {",
+                        f"            const {r} a = {mp['sigma0'][j]} * {f('fabs')}(v) / "
+                        f"(g > {tiny} ? g : {tiny});",
+                        f"            const {r} zdot = v - a * {zs}[{j}];",
+                        f"            fhat[{j}] = -({mp['sigma0'][j]} * {zs}[{j}] + "
+                        f"{mp['sigma1'][j]} * zdot + {mp['f_v'][j]} * v);",
+                        f"            if (a * {self.P}_TS > {tiny}) {{",
+                        f"                const {r} zss = v / a;",
+                        f"                {zs}[{j}] = zss + ({zs}[{j}] - zss) * "
+                        f"{f('exp')}(-a * {self.P}_TS);",
+                        "            } else {",
+                        f"                {zs}[{j}] += v * {self.P}_TS;",
+                        "            }",
+                        "        }",
+                    ]
+                elif kind == "viscous":
+                    pre += ["        (void)ts;", f"        fhat[{j}] = -{mp['f_v'][j]} * v;"]
+                elif kind in ("coulomb", "stribeck"):
+                    pre += lev + [
+                        f"        fhat[{j}] = -({mp['f_v'][j]} * v + g * "
+                        f"{f('tanh')}(v / {mp['v_eps'][j]}));"
+                    ]
+                else:
+                    pre += ["        (void)v;", "        (void)ts;", f"        fhat[{j}] = {z};"]
+                pre.append("    }")
+        else:  # friction observer
+            I_ = self.add_state(r, f"{ftag}_I", (N,), "observer momentum integral I [Nm s]", z)
+            st = self.add_state("int", f"{ftag}_started", (), "observer started", "0")
+            pre += [f"    {r} fo_r[{N}];", f"    if (!{st}) {{"]
+            pre += [f"        {I_}[{j}] = {mp['Bn'][j]} * dtheta[{j}];" for j in range(self.n)]
+            pre += [f"        {st} = 1;", "    }"]
+            for j in range(self.n):
+                pre += [
+                    f"    fo_r[{j}] = {mp['L'][j]} * ({mp['Bn'][j]} * dtheta[{j}] - {I_}[{j}]);",
+                    f"    fhat[{j}] = fo_r[{j}];",
+                ]
+            post = [
+                f"    {I_}[{j}] += {self.P}_TS * (u[{j}] - in->tau_s[{j}] + fo_r[{j}]);"
+                for j in range(self.n)
+            ]
+        return pre, post
+
+    def _sp(self, j: int, what: str, dt: str) -> str:
+        """SetpointSource::get: the outer set-point (extrapolated by dt) or the reference."""
+        z = self.lit(0.0)
+        if what == "th":
+            return f"in->has_setpoint ? in->theta_d[{j}] + in->dtheta_d[{j}] * {dt} : in->q_d[{j}]"
+        if what == "dth":
+            return (
+                f"in->has_setpoint ? in->dtheta_d[{j}] + in->ddtheta_d[{j}] * {dt} : in->dq_d[{j}]"
+            )
+        if what == "ddth":
+            return f"in->has_setpoint ? in->ddtheta_d[{j}] : in->ddq_d[{j}]"
+        if what == "td":
+            return f"in->has_setpoint ? in->tau_d[{j}] + in->dtau_d[{j}] * {dt} : {z}"
+        return f"in->has_setpoint ? in->dtau_d[{j}] : {z}"
+
+    def _dt(self, phase: str | None) -> str:
+        if phase is None:
+            return f"    const {self.real} dt = {self.lit(0.0)};"
+        return f"    const {self.real} dt = ({self.real}){phase} * {self.P}_TS;"
+
+    def _tick(self, node: Node, phase: str | None) -> list:
+        if phase is None:
+            return []
+        return [f"    if (++{phase} == {node.opts['hold']}) {phase} = 0;"]
+
+    def _motor_pid(self, node: Node, tag: str) -> str:
+        mp = self.params(node, tag)
+        self._setpoint_fields()
+        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
+        xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z)
+        phase = self._phase(node, tag)
+        pre, post = self._friction_estimate(node.friction, tag)
+        fname = f"{self.p}_{tag}_step"
+        b = [self.head(fname)] + pre + [self._dt(phase), "    (void)dt;"]
+        ff = node.opts["ff"]
+        for j in range(self.n):
+            b += [
+                f"    {{ /* joint {j} */",
+                f"        const {r} th = {self._sp(j, 'th', 'dt')};",
+                f"        const {r} dth = {self._sp(j, 'dth', 'dt')};",
+            ]
+            if ff:
+                b.append(f"        const {r} td = {self._sp(j, 'td', 'dt')};")
+            b += [
+                f"        const {r} e = th - theta[{j}];",
+                f"        const {r} de = dth - dtheta[{j}];",
+                f"        {r} uj = {'td' if ff else z} + {mp['KP'][j]} * e + {mp['KD'][j]} * de "
+                f"+ {mp['KI'][j]} * {xi}[{j}];",
+                f"        {xi}[{j}] += {self.P}_TS * e;",
+            ]
+            if node.friction is not None:
+                b.append(f"        uj -= fhat[{j}];")
+            b += [f"        u[{j}] = uj;", "    }"]
+        b += post + self._tick(node, phase) + ["}"]
+        self.funcs.append("\n".join(b))
+        return fname
+
+    def _cascade_inner(self, node: Node, tag: str) -> str:
+        mp = self.params(node, tag)
+        self._setpoint_fields()
+        self.fields |= {"tau_s", "dtau_s"}
+        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
+        tracking, integ = node.opts["tracking"], node.opts["integrators"]
+        xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z) if integ else None
+        phase = self._phase(node, tag)
+        pre, post = self._friction_estimate(node.friction, tag)
+        fname = f"{self.p}_{tag}_step"
+        b = [self.head(fname)] + pre + [self._dt(phase), "    (void)dt;"]
+        for j in range(self.n):
+            b += [
+                f"    {{ /* joint {j} */",
+                f"        const {r} th = {self._sp(j, 'th', 'dt')};",
+                f"        const {r} td = {self._sp(j, 'td', 'dt')};",
+                f"        const {r} e = th - theta[{j}];",
+                f"        const {r} et = td - in->tau_s[{j}];",
+            ]
+            if tracking:
+                b += [
+                    f"        const {r} dth = {self._sp(j, 'dth', 'dt')};",
+                    f"        const {r} ddth = {self._sp(j, 'ddth', 'dt')};",
+                    f"        const {r} dtd = {self._sp(j, 'dtd', 'dt')};",
+                    f"        const {r} de = dth - dtheta[{j}];",
+                    f"        const {r} det = dtd - in->dtau_s[{j}];",
+                    f"        {r} uj = {mp['J'][j]} * ddth + td;",
+                ]
+            else:
+                b += [
+                    f"        const {r} de = -dtheta[{j}];",
+                    f"        const {r} det = -in->dtau_s[{j}];",
+                    f"        {r} uj = td;",
+                ]
+            b.append(
+                f"        uj += {mp['KP'][j]} * e + {mp['KD'][j]} * de + {mp['KT'][j]} * et + "
+                f"{mp['KS'][j]} * det;"
+            )
+            if integ:
+                b += [
+                    f"        uj += {mp['KI'][j]} * {xi}[{j}];",
+                    f"        {xi}[{j}] += {self.P}_TS * e; /* forward Euler */",
+                ]
+            if node.friction is not None:
+                b.append(f"        uj -= fhat[{j}];")
+            b += [f"        u[{j}] = uj;", "    }"]
+        b += post + self._tick(node, phase) + ["}"]
+        self.funcs.append("\n".join(b))
+        return fname
+
+    _state_feedback = _cascade_inner
+
+
+class _Call:
+    """A filter step as an expression: ``fn(x, u)`` (a state-space filter with state
+    ``x``) or, for a static gain, the expression ``template % u``."""
+
+    def __init__(self, fn: str | None, arg: str):
+        self.fn, self.arg = fn, arg
+
+    def __call__(self, u: str) -> str:
+        return f"{self.fn}({self.arg}, {u})" if self.fn else self.arg % u
+
+
+def _wrapped(node: Node) -> Node:
+    if node.inner is None:
+        raise ValueError(f"{node.kind}: no wrapped block")
+    return node.inner
+
+
+def _safe(key: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]", "", key)
+
+
+def _eigen_sum(terms: list) -> str:
+    """The sum of ``terms`` in the order of Eigen's vectorised reduction with 2-double
+    packets (SSE2), as ``DiscreteSS`` computes ``C.dot(x)`` in the core: sequential for up
+    to 3 terms, pairwise partial sums beyond."""
+    t = list(terms)
+    n = len(t)
+    if n < 2:
+        return t[0]
+    add = lambda a, b: f"({a} + {b})"  # noqa: E731
+    size = (n // 2) * 2
+    size2 = (n // 4) * 4
+    r0 = [t[0], t[1]]
+    if size > 2:
+        r1 = [t[2], t[3]]
+        for k in range(4, size2, 4):
+            r0 = [add(r0[0], t[k]), add(r0[1], t[k + 1])]
+            r1 = [add(r1[0], t[k + 2]), add(r1[1], t[k + 3])]
+        r0 = [add(r0[0], r1[0]), add(r0[1], r1[1])]
+        if size > size2:
+            r0 = [add(r0[0], t[size2]), add(r0[1], t[size2 + 1])]
+    res = add(r0[0], r0[1])
+    for k in range(size, n):
+        res = add(res, t[k])
+    return res
+
+
+# ---------------------------------------------------------------------------------------
+# Rendering
+# ---------------------------------------------------------------------------------------
+@dataclass
+class Generated:
+    """The text of the generated files and what describes them."""
+
+    files: dict  # file name -> text
+    prefix: str
+    n: int
+    period: float
+    precision: str
+    fields: tuple  # the input struct's fields, in bus order
+    state_bytes: int  # sizeof(state) on an LP64 / AAPCS target (checked by the tests)
+    description: str
+
+
+def _state_bytes(state: list, precision: str) -> int:
+    """sizeof the state struct (real = 8 or 4 bytes, int = 4; natural alignment)."""
+    rs = 4 if precision == "float" else 8
+    if not state:  # struct { int unused; }
+        return 4
+    off, align = 0, 4
+    for ctype, _, dims, _ in state:
+        size = 4 if ctype == "int" else rs
+        count = 1
+        for d in dims:
+            count *= int(d) if d.isdigit() else 0
+        align = max(align, size)
+        off = (off + size - 1) // size * size + size * count
+    return (off + align - 1) // align * align
+
+
+def _dims(e: _Emitter, dims: tuple) -> tuple:
+    return tuple(str(e.n) if d == f"{e.P}_N" else d for d in dims)
+
+
+def _describe(node: Node) -> str:
+    if node.inner is None:
+        return node.name
+    return f"{node.name}({_describe(node.inner)})"
+
+
+def generate_c(
+    controller: Any,
+    robot,
+    *,
+    precision: str = "double",
+    prefix: str | None = None,
+    h: float | None = None,
+    recording: Recording | None = None,
+    source: str = "",
+    ticks: int | None = None,
+) -> Generated:
+    """The generated files of :func:`export_c` as text (nothing written)."""
+    from flexjoint import __version__
+    from flexjoint.sim.simulate import expand_controllers
+
+    precision = _check_precision(precision)
+    if prefix is not None:
+        check_prefix(prefix)
+    blocks = expand_controllers(controller, robot)
+    outer, block = split_outer(blocks, robot)
+    if prefix is None:
+        prefix = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", block.name)).strip("_")
+        prefix = prefix if re.match(r"[A-Za-z]", prefix or "") else "controller"
+    prefix = check_prefix(prefix)
+    n = robot.n
+    lower(block, robot, 1.0 / float(block.rate_hz), outer)  # refuse early, before running
+    if recording is None:
+        recording = record(
+            blocks, len(blocks) - 1, robot, ticks=_default_ticks(n) if ticks is None else ticks, h=h
+        )
+    Ts = recording.period
+    node = lower(block, robot, Ts, outer)
+    lang = _Lang(prefix, precision)
+    e = _Emitter(lang, n, Ts)
+    top = e.emit(node, "")
+    has_sp = "theta_d" in e.fields
+    fields = tuple(f for f in BUS_FIELDS if f in e.fields)
+    K = [float(d.K) for d in robot.drives]
+    files = {}
+    desc = _describe(node)
+    files[f"{lang.p}.h"] = _header(
+        e, lang, node, fields, has_sp, K, precision, Ts, desc, source, __version__, outer
+    )
+    files[f"{lang.p}.c"] = _source(e, lang, top, fields, has_sp, K, Ts)
+    files[f"{lang.p}_test.c"] = _test_program(lang, n, fields, recording, precision, desc)
+    return Generated(
+        files=files,
+        prefix=lang.p,
+        n=n,
+        period=Ts,
+        precision=precision,
+        fields=fields,
+        state_bytes=_state_bytes([(c, nm, _dims(e, d), cm) for c, nm, d, cm in e.state], precision),
+        description=desc,
+    )
+
+
+def _default_ticks(n: int) -> int:
+    fields = 2 + 9 * n
+    return int(max(64, min(400, _TEST_VALUES // fields)))
+
+
+def _header(
+    e: _Emitter,
+    lang: _Lang,
+    node: Node,
+    fields: tuple,
+    has_sp: bool,
+    K: list,
+    precision: str,
+    Ts: float,
+    desc: str,
+    source: str,
+    version: str,
+    outer,
+) -> str:
+    p, P, r = lang.p, lang.P, lang.real
+    lines = [
+        f"/* {p}.h: generated by flexjoint {version} (flexjoint export c); do not edit.",
+        " *",
+        f" * Controller: {desc}" + (f", from {source}" if source else ""),
+        f" * Sampling period Ts = {Ts!r} s ({1.0 / Ts:.6g} Hz), {e.n} joint(s), "
+        f"{precision} precision.",
+        " *",
+    ]
+    for tag, nd in e.doc:
+        lines.append(f" * {nd.name} [{tag}]: {_LAWS.get(nd.kind, nd.kind)}")
+        for k, v in nd.opts.items():
+            if k == "estimated":
+                continue  # shown as feedback
+            if k != "gravity":
+                lines.append(f" *     {k} = {v}")
+            else:
+                lines.append(f" *     gravity model: {v}")
+        for k, v in nd.doc.items():
+            if v is not None:
+                lines.append(f" *     {k}: {v}")
+        for k, unit, meaning in _DOCS.get(nd.kind, []):
+            if k in nd.params:
+                vals = ", ".join(f"{x:.10g}" for x in nd.params[k])
+                lines.append(
+                    f" *     {k} [{unit}] = {vals}" + (f"  ({meaning})" if meaning else "")
+                )
+    if outer is not None:
+        lines += [
+            " *",
+            f" * Outer loop ({outer.name}, {outer.rate_hz:g} Hz): not generated "
+            "(it needs the robot's M, C, g).  Your dynamics code computes tau_d,",
+            f" * dtau_d, ddtau_d at the outer rate and calls {p}_motor_setpoint() "
+            "for each joint (Bus::write_motor_setpoint).",
+            " * The set-point is held between outer ticks"
+            + (
+                " and extrapolated to first order over them."
+                if "phase" in "".join(s[1] for s in e.state)
+                else "."
+            ),
+        ]
+    lines += [
+        " *",
+        " * u is the command before the actuator's saturation (the engine clips it to",
+        " * the drive's tau_max); like the native blocks, the integrators have no",
+        " * anti-windup.  Bit-equality with the native block in double precision needs",
+        " * IEEE arithmetic without contraction: no -ffast-math, -ffp-contract=off",
+        " * (the default of gcc and clang with -std=c99).",
+        " *",
+        " * Usage (every Ts):",
+        f" *     {p}_state s;  {p}_input in;  {r} u[{P}_N];",
+        f" *     {p}_init(&s);",
+        " *     loop: fill in (measurements, reference"
+        + (", set-point" if has_sp else "")
+        + f"); {p}_step(&s, &in, u); apply u;",
+        " */",
+        f"#ifndef {P}_H",
+        f"#define {P}_H",
+        "",
+        "#include <stddef.h>",
+        "",
+        f"#define {P}_N {e.n} /* joints */",
+        f"#define {P}_TS {lang.lit(Ts)} /* sampling period [s] */",
+        f"#define {P}_TS_SECONDS {Ts!r} /* the same, as a double literal */",
+    ]
+    if has_sp:
+        for j, k in enumerate(K):
+            lines.append(
+                f"#define {P}_K_{j} {lang.lit(k)} /* joint stiffness [Nm/rad], joint {j} */"
+            )
+    lines.append("")
+    for name, val, comment in e.macros:
+        lines.append(f"#define {name} {val}" + (f" /* {comment} */" if comment else ""))
+    lines += [
+        "",
+        f"typedef {'float' if lang.single else 'double'} {r};",
+        "",
+        "/* What the controller reads at a tick (SI units, motor angles on the link side). */",
+        "typedef struct {",
+    ]
+    field_doc = {
+        "theta": "motor angle [rad]",
+        "dtheta": "motor velocity [rad/s]",
+        "q": "link angle [rad]",
+        "dq": "link velocity [rad/s]",
+        "tau_s": "joint torque [Nm]",
+        "dtau_s": "joint torque rate [Nm/s]",
+        "q_d": "link reference [rad]",
+        "dq_d": "its velocity [rad/s]",
+        "ddq_d": "its acceleration [rad/s^2]",
+        "theta_d": "motor set-point [rad]",
+        "dtheta_d": "its velocity [rad/s]",
+        "ddtheta_d": "its acceleration [rad/s^2]",
+        "tau_d": "joint-torque set-point [Nm]",
+        "dtau_d": "its rate [Nm/s]",
+    }
+    for f in fields:
+        lines.append(f"    {r} {f}[{P}_N]; /* {field_doc[f]} */")
+    if has_sp:
+        lines.append(
+            "    int has_setpoint; /* 1: theta_d ... hold an outer loop's set-point; "
+            "0: use q_d (no outer loop) */"
+        )
+    lines += [
+        f"}} {p}_input;",
+        "",
+        "/* The controller's state: owned by the caller. */",
+        "typedef struct {",
+    ]
+    if not e.state:
+        lines.append("    int unused; /* this controller has no state */")
+    for ctype, name, dims, comment in e.state:
+        ct = r if ctype == r else ctype
+        d = "".join(f"[{x}]" for x in dims)
+        lines.append(f"    {ct} {name}{d}; /* {comment} */")
+    lines += [
+        f"}} {p}_state;",
+        "",
+        f"void {p}_init({p}_state *s);   /* the state of the native block's reset() */",
+        f"void {p}_reset({p}_state *s);  /* the same */",
+        f"void {p}_step({p}_state *s, const {p}_input *in, {r} u[{P}_N]);",
+    ]
+    if has_sp:
+        lines += [
+            "",
+            "/* The motor-level set-point of joint i from a joint-torque set-point "
+            "(Le-Tien eq. 15,",
+            " * Bus::write_motor_setpoint): theta_d = q_d + tau_d/K, dtheta_d = dq_d + dtau_d/K,",
+            " * ddtheta_d = ddq_d + ddtau_d/K; also stores tau_d, dtau_d, q_d ... and "
+            "sets has_setpoint. */",
+            f"void {p}_motor_setpoint({p}_input *in, int i, {r} q_d, {r} dq_d, {r} ddq_d,",
+            f"    {r} tau_d, {r} dtau_d, {r} ddtau_d);",
+        ]
+    lines += [
+        "",
+        "#ifndef FLEXJOINT_NO_SIM_ADAPTER",
+        "/* Simulator adapter (flexjoint's shared-object loader): bus = t, then 14 blocks of N",
+        " * values (theta, dtheta, q, dq, tau_s, dtau_s, q_d, dq_d, ddq_d, theta_d, dtheta_d,",
+        " * ddtheta_d, tau_d, dtau_d), then has_setpoint: 2 + 14 N doubles. */",
+        f"size_t {p}_sim_state_size(void);",
+        f"int {p}_sim_n(void);",
+        f"double {p}_sim_period(void);",
+        f"void {p}_sim_init(void *state);",
+        f"void {p}_sim_reset(void *state, const double *bus);",
+        f"void {p}_sim_step(void *state, const double *bus, double *u);",
+        "#endif",
+        "",
+        f"#endif /* {P}_H */",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _source(
+    e: _Emitter, lang: _Lang, top: str, fields: tuple, has_sp: bool, K: list, Ts: float
+) -> str:
+    p, P, r = lang.p, lang.P, lang.real
+    out = [
+        f"/* {p}.c: generated by flexjoint (flexjoint export c); do not edit.  See {p}.h. */",
+        f'#include "{p}.h"',
+        "",
+        "#include <math.h>",
+        "",
+    ]
+    out += [fn + "\n" for fn in e.funcs]
+    out += [f"void {p}_reset({p}_state *s)", "{"]
+    if any(x.startswith("for ") for x in e.reset):
+        out.append("    int i;")
+    if not e.state:
+        out.append("    s->unused = 0;")
+    out += [f"    {x}" for x in e.reset]
+    out += [
+        "}",
+        "",
+        f"void {p}_init({p}_state *s)",
+        "{",
+        f"    {p}_reset(s);",
+        "}",
+        "",
+        f"void {p}_step({p}_state *s, const {p}_input *in, {r} u[{P}_N])",
+        "{",
+        f"    {top}(s, in, in->theta, in->dtheta, u);",
+        "}",
+        "",
+    ]
+    if has_sp:
+        out += [
+            f"void {p}_motor_setpoint({p}_input *in, int i, {r} q_d, {r} dq_d, {r} ddq_d,",
+            f"    {r} tau_d, {r} dtau_d, {r} ddtau_d)",
+            "{",
+            f"    static const {r} K[{P}_N] = {{"
+            + ", ".join(f"{P}_K_{j}" for j in range(e.n))
+            + "};",
+            f"    if (i < 0 || i >= {P}_N) return;",
+        ]
+        used = set()
+        for f, expr in (
+            ("tau_d", "tau_d"),
+            ("dtau_d", "dtau_d"),
+            ("theta_d", "q_d + tau_d / K[i]"),
+            ("dtheta_d", "dq_d + dtau_d / K[i]"),
+            ("ddtheta_d", "ddq_d + ddtau_d / K[i]"),
+            ("q_d", "q_d"),
+            ("dq_d", "dq_d"),
+            ("ddq_d", "ddq_d"),
+        ):
+            if f in fields:
+                out.append(f"    in->{f}[i] = {expr};")
+                used |= set(re.findall(r"[a-z_]+", expr))
+        for a in ("q_d", "dq_d", "ddq_d", "tau_d", "dtau_d", "ddtau_d"):
+            if a not in used:
+                out.append(f"    (void){a};")
+        out += ["    in->has_setpoint = 1;", "}", ""]
+    out += [
+        "#ifndef FLEXJOINT_NO_SIM_ADAPTER",
+        f"size_t {p}_sim_state_size(void) {{ return sizeof({p}_state); }}",
+        f"int {p}_sim_n(void) {{ return {P}_N; }}",
+        f"double {p}_sim_period(void) {{ return {P}_TS_SECONDS; }}",
+        f"void {p}_sim_init(void *state) {{ {p}_init(({p}_state *)state); }}",
+        f"void {p}_sim_reset(void *state, const double *bus)",
+        "{",
+        "    (void)bus;",
+        f"    {p}_reset(({p}_state *)state);",
+        "}",
+        f"void {p}_sim_step(void *state, const double *bus, double *u)",
+        "{",
+        f"    {p}_input in;",
+        f"    {r} out[{P}_N];",
+        "    int i;",
+        f"    for (i = 0; i < {P}_N; ++i) {{",
+    ]
+    for f in fields:
+        k = BUS_FIELDS.index(f)
+        out.append(f"        in.{f}[i] = ({r})bus[1 + {k} * {P}_N + i];")
+    out.append("    }")
+    if has_sp:
+        out.append(f"    in.has_setpoint = bus[1 + 14 * {P}_N] != 0.0;")
+    out += [
+        f"    {p}_step(({p}_state *)state, &in, out);",
+        f"    for (i = 0; i < {P}_N; ++i) u[i] = (double)out[i];",
+        "}",
+        "#endif",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _c_double(x: float) -> str:
+    t = repr(float(x))
+    return t if ("e" in t or "." in t or "n" in t) else t + ".0"
+
+
+def _test_program(
+    lang: _Lang, n: int, fields: tuple, rec: Recording, precision: str, desc: str
+) -> str:
+    p, P, r = lang.p, lang.P, lang.real
+    has_sp = "theta_d" in fields
+    cols = [(f, j) for f in fields for j in range(n)]
+    T = rec.ticks
+    rtol = TEST_RTOL[precision]
+    peak = np.maximum(1.0, np.max(np.abs(rec.u), axis=0))
+    lines = [
+        f"/* {p}_test.c: test vectors of {p} ({desc}), generated by flexjoint.",
+        " *",
+        f" * {T} consecutive ticks from reset: the inputs a native flexjoint block saw in",
+        " * a closed-loop run (ideal sensors, exact velocities) and the commands it",
+        " * computed.  Pass: for every tick and joint i, |u - u_ref| <= RTOL * "
+        "max(1, max_k |u_ref_i|),",
+        f" * RTOL = {rtol:g} ({precision}).  Exit status 0 on pass, 1 on failure.",
+        " * Build: cc -std=c99 -O2 " + f"{p}.c {p}_test.c -lm -o {p}_test",
+        " */",
+        "#include <math.h>",
+        "#include <stdio.h>",
+        f'#include "{p}.h"',
+        "",
+        f"#define NT {T}",
+        f"#define NC {len(cols) + (1 if has_sp else 0)}",
+        f"#define RTOL {rtol!r}",
+        "",
+        "/* per tick: "
+        + ", ".join(f"{f}[{j}]" for f, j in cols)
+        + (", has_setpoint" if has_sp else "")
+        + " */",
+        "static const double IN[NT][NC] = {",
+    ]
+    for k in range(T):
+        vals = [rec.bus[k, bus_index(f, j, n)] for f, j in cols]
+        if has_sp:
+            vals.append(rec.bus[k, bus_index("has_setpoint", 0, n)])
+        lines.append("    {" + ", ".join(_c_double(v) for v in vals) + "},")
+    lines += ["};", "", f"static const double UREF[NT][{P}_N] = {{"]
+    for k in range(T):
+        lines.append("    {" + ", ".join(_c_double(v) for v in rec.u[k]) + "},")
+    lines += [
+        "};",
+        "",
+        f"static const double PEAK[{P}_N] = {{" + ", ".join(_c_double(v) for v in peak) + "};",
+        "",
+        "int main(void)",
+        "{",
+        f"    {p}_state s;",
+        f"    {p}_input in;",
+        f"    {r} u[{P}_N];",
+        "    double worst = 0.0; /* max |u - u_ref| / max(1, peak) */",
+        "    int k, i, bad = 0;",
+        f"    {p}_init(&s);",
+        "    for (k = 0; k < NT; ++k) {",
+        f"        for (i = 0; i < {P}_N; ++i) {{",
+    ]
+    for c, f in enumerate(fields):
+        lines.append(f"            in.{f}[i] = ({r})IN[k][{c} * {P}_N + i];")
+    lines.append("        }")
+    if has_sp:
+        lines.append(f"        in.has_setpoint = IN[k][{len(cols)}] != 0.0;")
+    lines += [
+        f"        {p}_step(&s, &in, u);",
+        f"        for (i = 0; i < {P}_N; ++i) {{",
+        "            const double d = fabs((double)u[i] - UREF[k][i]) / PEAK[i];",
+        "            if (!(d <= RTOL)) {",
+        "                if (bad < 5)",
+        '                    printf("tick %d joint %d: u = %.17g, expected %.17g\\n", k, i,',
+        "                           (double)u[i], UREF[k][i]);",
+        "                ++bad;",
+        "            }",
+        "            if (d > worst) worst = d;",
+        "        }",
+        "    }",
+        f'    printf("{p}: %d ticks, %d joint(s), {precision}, state %u bytes: '
+        f'max |u - u_ref| / max(1, peak) = %.3g (tolerance %.3g): %s\\n",',
+        f'           NT, {P}_N, (unsigned)sizeof({p}_state), worst, RTOL, bad ? "FAIL" : "PASS");',
+        "    return bad ? 1 : 0;",
+        "}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------
+# Filters as biquad cascades
+# ---------------------------------------------------------------------------------------
+def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generated:
+    """The files of :func:`export_filter` as text."""
+    import control
+
+    from flexjoint import __version__, _core
+    from flexjoint.design._poly import tf_parts, tf_repr
+    from flexjoint.design.dob import to_discrete_ss, to_sos
+
+    precision = _check_precision(precision)
+    prefix = check_prefix(name, "name")
+    if not isinstance(tf, (control.TransferFunction, control.StateSpace)):
+        raise ParameterError(prefix, tf, "a discrete control.TransferFunction")
+    num, den, dt = tf_parts(tf, prefix)
+    if dt is True:
+        raise ParameterError(
+            prefix,
+            tf_repr(tf),
+            "a discrete filter with a given sample period (dt = True is unspecified)",
+        )
+    if not dt:
+        raise ParameterError(
+            prefix,
+            tf_repr(tf),
+            "a discrete filter (dt > 0): a continuous "
+            "one is discretised first, e.g. "
+            "flexjoint.design.dob.discretize",
+        )
+    if len(num) > len(den):
+        raise ParameterError(
+            prefix, tf_repr(tf), "a proper (causal) discrete filter: deg num <= deg den"
+        )
+    sysd = control.tf(num, den, dt)
+    sos = np.atleast_2d(to_sos(sysd))
+    lang = _Lang(prefix, precision)
+    p, P, r = lang.p, lang.P, lang.real
+    S = sos.shape[0]
+    # expected outputs: the core's own recursion (DiscreteSS of to_discrete_ss)
+    k = np.arange(400)
+    x = np.sin(0.05 * k) + 0.5 * np.sign(np.sin(0.013 * k + 0.3)) + 0.2 * np.cos(0.7 * k + 1.0)
+    if len(den) == 1:
+        y = float(num[0] / den[0]) * x
+    else:
+        A, B, C, D = to_discrete_ss(sysd)
+        f = _core.DiscreteSS(
+            np.asarray(A, float),
+            np.asarray(B, float).ravel(),
+            np.asarray(C, float).ravel(),
+            float(np.asarray(D).ravel()[0]),
+        )
+        y = np.asarray(f.filter(x))
+    macros = []
+    for s in range(S):
+        for col, key in ((0, "B0"), (1, "B1"), (2, "B2"), (4, "A1"), (5, "A2")):
+            macros.append((f"{P}_S{s}_{key}", lang.lit(sos[s, col])))
+    zero = lang.lit(0.0)
+    h = [
+        f"/* {p}.h: generated by flexjoint {__version__} (flexjoint export filter); do not edit.",
+        " *",
+        f" * Discrete filter {tf_repr(sysd)}",
+        f" * dt = {dt!r} s, {S} second-order section(s), {precision} precision.",
+        " * Section s (direct form II transposed):",
+        " *     y = b0 x + s0;  s0 = b1 x - a1 y + s1;  s1 = b2 x - a2 y",
+        " *",
+        f" * Usage: {p}_state f; {p}_init(&f); every dt: y = {p}_step(&f, x);",
+        " */",
+        f"#ifndef {P}_H",
+        f"#define {P}_H",
+        "",
+        f"#define {P}_DT {lang.lit(dt)} /* sample period [s] */",
+        f"#define {P}_SECTIONS {S}",
+    ]
+    h += [f"#define {m} {v}" for m, v in macros]
+    h += [
+        "",
+        f"typedef {'float' if lang.single else 'double'} {r};",
+        "",
+        f"typedef struct {{ {r} s[{P}_SECTIONS][2]; }} {p}_state;",
+        "",
+        f"void {p}_init({p}_state *f);",
+        f"void {p}_reset({p}_state *f);",
+        f"{r} {p}_step({p}_state *f, {r} x);",
+        "",
+        f"#endif /* {P}_H */",
+        "",
+    ]
+    c = [
+        f"/* {p}.c: generated by flexjoint (flexjoint export filter); do not edit. */",
+        f'#include "{p}.h"',
+        "",
+        f"void {p}_reset({p}_state *f)",
+        "{",
+        "    int i;",
+        f"    for (i = 0; i < {P}_SECTIONS; ++i) {{",
+        f"        f->s[i][0] = {zero};",
+        f"        f->s[i][1] = {zero};",
+        "    }",
+        "}",
+        "",
+        f"void {p}_init({p}_state *f) {{ {p}_reset(f); }}",
+        "",
+        f"{r} {p}_step({p}_state *f, {r} x)",
+        "{",
+        f"    {r} y;",
+    ]
+    for s in range(S):
+        b0, b1, b2, a1, a2 = (f"{P}_S{s}_{k}" for k in ("B0", "B1", "B2", "A1", "A2"))
+        c += [
+            f"    y = {b0} * x + f->s[{s}][0];",
+            f"    f->s[{s}][0] = {b1} * x - {a1} * y + f->s[{s}][1];",
+            f"    f->s[{s}][1] = {b2} * x - {a2} * y;",
+            "    x = y;",
+        ]
+    c += ["    return y;", "}", ""]
+    rtol = TEST_RTOL[precision]
+    peak = max(1.0, float(np.max(np.abs(y))))
+    t = [
+        f"/* {p}_test.c: test vectors of the filter {p}, generated by flexjoint: the outputs",
+        " * of the core's state-space recursion (DiscreteSS) for the same filter.  Pass:",
+        f" * |y - y_ref| <= RTOL * max(1, max |y_ref|), RTOL = {rtol:g} ({precision}). */",
+        "#include <math.h>",
+        "#include <stdio.h>",
+        f'#include "{p}.h"',
+        "",
+        f"#define NT {len(x)}",
+        f"#define RTOL {rtol!r}",
+        f"#define PEAK {_c_double(peak)}",
+        "",
+        "static const double X[NT] = {",
+    ]
+    t += ["    " + ", ".join(_c_double(v) for v in x[i : i + 6]) + "," for i in range(0, len(x), 6)]
+    t += ["};", "static const double YREF[NT] = {"]
+    t += ["    " + ", ".join(_c_double(v) for v in y[i : i + 6]) + "," for i in range(0, len(y), 6)]
+    t += [
+        "};",
+        "",
+        "int main(void)",
+        "{",
+        f"    {p}_state f;",
+        "    double worst = 0.0;",
+        "    int k;",
+        f"    {p}_init(&f);",
+        "    for (k = 0; k < NT; ++k) {",
+        f"        const double d = fabs((double){p}_step(&f, ({r})X[k]) - YREF[k]) / PEAK;",
+        "        if (!(d <= worst)) worst = d;",
+        "    }",
+        f'    printf("{p}: %d samples, {precision}: max |y - y_ref| / max(1, peak) = %.3g '
+        f'(tolerance %.3g): %s\\n", NT, worst, RTOL, worst <= RTOL ? "PASS" : "FAIL");',
+        "    return worst <= RTOL ? 0 : 1;",
+        "}",
+        "",
+    ]
+    files = {f"{p}.h": "\n".join(h), f"{p}.c": "\n".join(c), f"{p}_test.c": "\n".join(t)}
+    return Generated(
+        files=files,
+        prefix=p,
+        n=1,
+        period=float(dt),
+        precision=precision,
+        fields=(),
+        state_bytes=S * 2 * (4 if precision == "float" else 8),
+        description=f"filter {tf_repr(sysd)}",
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Writing
+# ---------------------------------------------------------------------------------------
+def write_files(files: dict, out_dir: str | os.PathLike) -> list:
+    """Write ``files`` (name -> text) into ``out_dir`` without leaving anything half
+    written: all files go to a temporary sibling folder first; a new ``out_dir`` is that
+    folder renamed, an existing one receives each file by an atomic rename.  Returns the
+    paths written.  Raises :class:`OSError` naming the folder when it cannot be written."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ParameterError("out_dir", str(out), "a folder (this is a file)")
+    parent = out.parent
+    if not parent.exists():
+        raise FileNotFoundError(2, "No such folder", str(parent))
+    if not parent.is_dir():
+        raise NotADirectoryError(20, "Not a directory", str(parent))
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=str(parent)))
+    except OSError as err:  # name the folder asked for, not the temporary one
+        raise type(err)(err.errno, err.strerror, str(out)) from None
+    try:
+        for name, text in files.items():
+            with open(tmp / name, "w", encoding="utf-8", newline="\n") as fh:
+                fh.write(text)
+        if out.exists():
+            if not os.access(out, os.W_OK):
+                raise PermissionError(13, "Permission denied", str(out))
+            for name in files:
+                os.replace(tmp / name, out / name)
+            tmp.rmdir()
+        else:
+            os.rename(tmp, out)
+            os.chmod(out, 0o777 & ~_umask())
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [out / name for name in files]
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+def export_c(
+    controller: Any,
+    robot,
+    out_dir: str | os.PathLike,
+    *,
+    precision: str = "double",
+    prefix: str | None = None,
+    h: float | None = None,
+    recording: Recording | None = None,
+    source: str = "",
+) -> list:
+    """Generate C99 code for ``controller`` on ``robot`` into ``out_dir``.
+
+    Parameters
+    ----------
+    controller : a block description (``MotorDOB(...)``, ...), a factory such as
+        ``LetienController``, or a list of them (a cascade: outer loop first; the outer
+        computed-torque loop is not generated, the inner loop reads its set-point)
+    robot : the FlexibleJointRobot it runs on (gains per joint, the drives' K, friction)
+    out_dir : folder for ``P.h``, ``P.c``, ``P_test.c`` (created if missing)
+    precision : ``"double"`` or ``"float"`` (type, literals, math functions)
+    prefix : ``P`` of the generated names (a C identifier; default from the block name)
+    h : physics step [s] of the simulation the code is to match: the sampling period is
+        ``period_steps(rate_hz, h) * h``, as :func:`flexjoint.sim.simulate` configures the
+        block (default: the block period in steps of at most 1e-4 s)
+    recording : the test vectors (:func:`flexjoint.export.vectors.record`, whose period
+        is then the generated period); default: a closed-loop run of the native blocks on
+        ``robot`` at ``h`` with :func:`flexjoint.export.vectors.excitation`
+    source : a note for the comment header (e.g. the scenario and variant)
+
+    Returns
+    -------
+    list of pathlib.Path : the files written
+
+    Raises
+    ------
+    ParameterError
+        A block that cannot be generated (named, with the reason), a bad ``precision``
+        or ``prefix``; :class:`OSError` when ``out_dir`` cannot be written.  Nothing is
+        written then.
+    """
+    gen = generate_c(
+        controller,
+        robot,
+        precision=precision,
+        prefix=prefix,
+        h=h,
+        recording=recording,
+        source=source,
+    )
+    return write_files(gen.files, out_dir)
+
+
+def export_filter(
+    tf: Any, name: str, out_dir: str | os.PathLike, *, precision: str = "double"
+) -> list:
+    """Generate C99 code for the discrete filter ``tf`` (``Q(z)``, ``(Pn^-1 Q)(z)``,
+    ``C0(z)``, ... from :mod:`flexjoint.design`) as a cascade of biquads.
+
+    ``name`` is the C prefix of the generated names; ``out_dir`` receives ``name.h``,
+    ``name.c`` and ``name_test.c``.  A continuous or improper filter raises
+    :class:`ParameterError` naming ``name``; nothing is written then."""
+    gen = generate_filter(tf, name, precision=precision)
+    return write_files(gen.files, out_dir)

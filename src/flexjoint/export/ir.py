@@ -1,0 +1,403 @@
+"""What a controller block computes, as numbers: the lowering of block descriptions to
+the data the C generator needs (:mod:`flexjoint.export.c`).
+
+Each node mirrors one native block of the core (``cpp/src/motor_controllers.cpp``,
+``dob.cpp``, ``cascade.cpp``, ``friction_compensation.cpp``) and holds exactly the values
+that block receives from its description's ``build(robot)``: the same gain vectors, the
+same state-space matrices of the discrete filters (``to_discrete_ss`` of the same
+transfer functions), the same nominal-model coefficients (computed here with the
+operations of ``MotorDOB::configure``).  Nothing here is a second design path: the
+descriptions' own design functions are called.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+from flexjoint.sim.blocks import BlockSpec, MotorPD, OpenLoop, PythonController, gains
+from flexjoint.sim.controllers import (
+    CascadeInner,
+    CascadeOuter,
+    ClassicDOB,
+    FrictionObserver,
+    GravityCompPD,
+    InertiaReshaping,
+    LuGreCompensation,
+    MotorDOB,
+    MotorPID,
+    StateFeedback,
+)
+
+__all__ = ["SS", "Node", "lower", "split_outer", "EXPORTABLE_KINDS"]
+
+#: the block kinds the generator covers
+EXPORTABLE_KINDS = (
+    "motor_pd",
+    "gravity_comp_pd",
+    "inertia_reshaping",
+    "motor_dob",
+    "classic_dob",
+    "motor_pid",
+    "cascade_inner",
+    "state_feedback",
+)
+
+
+@dataclass(frozen=True)
+class SS:
+    """A discrete SISO filter as the core runs it (``DiscreteSS``):
+    ``y = C x + D u``, ``x+ = A x + B u``; ``A`` is m x m (m = 0: a static gain)."""
+
+    A: tuple
+    B: tuple
+    C: tuple
+    D: float
+
+    @property
+    def order(self) -> int:
+        return len(self.B)
+
+    @classmethod
+    def of(cls, sysd: Any, name: str) -> SS:
+        """The realisation :func:`flexjoint.sim.controllers.dob` hands to the core for the
+        discrete transfer function ``sysd`` (a static gain ``num/den`` when the
+        denominator is a constant, else :func:`flexjoint.design.dob.to_discrete_ss`)."""
+        from flexjoint.design._poly import tf_parts
+        from flexjoint.design.dob import to_discrete_ss
+
+        num, den, _ = tf_parts(sysd, name)
+        if len(den) == 1:
+            return cls((), (), (), float(num[0] / den[0]))
+        A, B, C, D = to_discrete_ss(sysd)
+        A = np.asarray(A, float)
+        return cls(
+            tuple(tuple(float(v) for v in row) for row in A),
+            tuple(float(v) for v in np.asarray(B, float).ravel()),
+            tuple(float(v) for v in np.asarray(C, float).ravel()),
+            float(np.asarray(D).ravel()[0]),
+        )
+
+
+@dataclass
+class Node:
+    """One block: its ``kind``, its description's ``name``, per-joint parameter vectors
+    (``params``, in the block's units), scalar options (``opts``), filters per joint,
+    the wrapped block (``inner``) and the friction compensation (``friction``)."""
+
+    kind: str
+    name: str
+    params: dict = field(default_factory=dict)
+    opts: dict = field(default_factory=dict)
+    filters: dict = field(default_factory=dict)  # name -> [SS per joint]
+    inner: Node | None = None
+    friction: Node | None = None
+    doc: dict = field(default_factory=dict)  # design facts for the comment header
+
+
+def _floats(v) -> tuple:
+    return tuple(float(x) for x in np.asarray(v, float).ravel())
+
+
+def _refuse(spec: Any, why: str) -> ParameterError:
+    name = getattr(spec, "name", type(spec).__name__)
+    return ParameterError(name, f"a {getattr(spec, 'kind', '') or type(spec).__name__} block", why)
+
+
+def split_outer(blocks: Sequence[BlockSpec], robot) -> tuple:
+    """``(outer, block)``: the one block to generate and the cascade outer loop before it
+    (or None).  The outer computed-torque loop needs the robot's M, C, g, so it is never
+    generated; its set-point reaches the generated inner loop through the input struct."""
+    blocks = list(blocks)
+    outer = None
+    if blocks and isinstance(blocks[0], CascadeOuter):
+        outer = blocks[0]
+        blocks = blocks[1:]
+        if not blocks:
+            raise ParameterError(
+                outer.name,
+                "the outer computed-torque loop alone",
+                "an inner loop to generate: the outer loop needs the robot's M, C and g "
+                "and is not generated (export its inner block; the header's "
+                "<prefix>_motor_setpoint() takes tau_d from your dynamics code)",
+            )
+    if len(blocks) != 1:
+        kinds = ", ".join(getattr(b, "kind", type(b).__name__) for b in blocks) or "none"
+        raise ParameterError(
+            "controllers",
+            f"{len(blocks)} blocks ({kinds})",
+            "one controller block (wrappers count as one), optionally after a cascade_outer",
+        )
+    return outer, blocks[0]
+
+
+def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> Node:
+    """The :class:`Node` tree of the block description ``spec`` built for ``robot`` at the
+    period ``Ts`` [s]; ``outer``: the cascade outer loop before it (set-point source).
+    Raises :class:`ParameterError` naming the block for what cannot be generated."""
+    n = robot.n
+    if isinstance(spec, PythonController):
+        raise _refuse(
+            spec,
+            "a block with native arithmetic: a Python callback "
+            "(PythonController) cannot be generated as C",
+        )
+    if isinstance(spec, CascadeOuter):
+        raise _refuse(
+            spec,
+            "an inner loop: the outer computed-torque loop needs the "
+            "robot's M, C and g and is not generated",
+        )
+    if isinstance(spec, OpenLoop):
+        raise _refuse(
+            spec,
+            "a feedback controller: open_loop has no arithmetic (the "
+            "motor torque is the feed-forward signal)",
+        )
+    nm = spec.name
+    if isinstance(spec, MotorDOB):
+        return _motor_dob(spec, robot, Ts, outer)
+    if isinstance(spec, ClassicDOB):
+        node = Node("classic_dob", nm, opts={"link": spec.output == "q"})
+        pq, qz = spec.filters
+        node.filters["pnq"] = [SS.of(pq, f"{nm}.pn_inv_q_z")] * n
+        node.filters["q"] = [SS.of(qz, f"{nm}.q_z")] * n
+        node.params["Dq"] = tuple(f.D for f in node.filters["q"])
+        node.doc = {
+            "method": spec.method,
+            "output": spec.output,
+            "Q": _tf_text(spec.q_filter) if spec.q_filter is not None else None,
+            "pn_inv_q_z": _tf_text(pq),
+            "q_z": _tf_text(qz),
+        }
+        node.inner = lower(_given(spec.outer, spec, "outer"), robot, Ts, outer)
+        return node
+    if isinstance(spec, InertiaReshaping):
+        node = Node("inertia_reshaping", nm, params={"r": _floats(spec.ratio(robot))})
+        node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
+        return node
+    if isinstance(spec, GravityCompPD):
+        return _gravity_pd(spec, robot)
+    if isinstance(spec, MotorPD):
+        return Node(
+            "motor_pd",
+            nm,
+            params={
+                "Kc": _floats(gains(f"{nm}.Kc", spec.Kc, n, "Nm/rad")),
+                "Kd": _floats(gains(f"{nm}.Kd", spec.Kd, n, "Nm s/rad")),
+            },
+            opts={"track_velocity": bool(spec.track_velocity)},
+        )
+    if isinstance(spec, MotorPID):
+        node = Node(
+            "motor_pid",
+            nm,
+            params={
+                "KP": _floats(gains("motor_pid.KP", spec.KP, n, "Nm/rad", allow_zero=False)),
+                "KI": _floats(gains("motor_pid.KI", spec.KI, n, "Nm/(rad s)")),
+                "KD": _floats(gains("motor_pid.KD", spec.KD, n, "Nm s/rad")),
+            },
+            opts={
+                "ff": bool(spec.torque_feedforward),
+                "hold": _hold(spec.rate_hz, spec.outer_rate_hz),
+                "extrapolate": True,
+            },
+        )
+        node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
+        return node
+    if isinstance(spec, CascadeInner):  # also StateFeedback
+        B = np.array([d.B for d in robot.drives], float)
+        J = B if spec.J is None else gains(f"{nm}.J", spec.J, n, "kg m^2", allow_zero=False)
+        use_int = bool(spec.integrators)
+        KI = (
+            gains(f"{nm}.KI", spec.KI, n, "Nm/(rad s)", allow_zero=not use_int)
+            if use_int
+            else np.zeros(n)
+        )
+        tracking = not isinstance(spec, StateFeedback)
+        node = Node(
+            "cascade_inner" if tracking else "state_feedback",
+            nm,
+            params={
+                "J": _floats(J),
+                "KP": _floats(gains(f"{nm}.KP", spec.KP, n, "Nm/rad", allow_zero=False)),
+                "KI": _floats(KI),
+                "KD": _floats(gains(f"{nm}.KD", spec.KD, n, "Nm s/rad", allow_zero=False)),
+                "KT": _floats(gains(f"{nm}.KT", spec.KT, n, "-")),
+                "KS": _floats(gains(f"{nm}.KS", spec.KS, n, "s")),
+            },
+            opts={
+                "tracking": tracking,
+                "integrators": use_int,
+                "hold": _hold(spec.rate_hz, spec.outer_rate_hz),
+                "extrapolate": bool(spec.extrapolate),
+            },
+        )
+        node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
+        return node
+    raise _refuse(
+        spec, "one of the block kinds flexjoint generates C for: " + ", ".join(EXPORTABLE_KINDS)
+    )
+
+
+def _given(inner: BlockSpec | None, spec: Any, field_name: str) -> BlockSpec:
+    """The wrapped block of a wrapper (its constructor already refused None)."""
+    if inner is None:
+        raise ParameterError(f"{spec.name}.{field_name}", None, "a wrapped block")
+    return inner
+
+
+def _hold(rate_hz: float, outer_rate_hz: float | None) -> int:
+    """Inner ticks per outer tick (``_hold_ticks`` of the descriptions, validated there)."""
+    if outer_rate_hz is None:
+        return 1
+    return int(round(rate_hz / outer_rate_hz))
+
+
+def _tf_text(sys: Any) -> str:
+    from flexjoint.design._poly import tf_repr
+
+    return str(tf_repr(sys))
+
+
+def _gravity_pd(spec: GravityCompPD, robot) -> Node:
+    from flexjoint.models import InertiaLinks, InvertedStick, PlanarArm2
+
+    n, nm = robot.n, spec.name
+    model = robot.links if spec.model is None else spec.model
+    if model.n != n:
+        raise ParameterError(
+            f"{nm}.model", f"{model.n} joints", f"a link model with {n} joints (the robot's)"
+        )
+    if isinstance(model, InertiaLinks):
+        grav: dict = {"kind": "none"}
+    elif isinstance(model, InvertedStick):
+        grav = {"kind": "inverted_stick", "mgl": float(model.mgl)}
+    elif isinstance(model, PlanarArm2):
+        grav = {
+            "kind": "planar2",
+            **{k: float(getattr(model, k)) for k in ("m1", "m2", "l1", "lc1", "lc2", "g")},
+        }
+    else:
+        raise ParameterError(
+            f"{nm}.model",
+            type(model).__name__,
+            "closed-form links (InertiaLinks, InvertedStick, PlanarArm2): "
+            "the gravity g(q) of a URDF robot is not generated",
+        )
+    return Node(
+        "gravity_comp_pd",
+        nm,
+        params={
+            "Kc": _floats(gains(f"{nm}.Kc", spec.Kc, n, "Nm/rad")),
+            "Kd": _floats(gains(f"{nm}.Kd", spec.Kd, n, "Nm s/rad")),
+            "K": _floats([d.K for d in robot.drives]),
+        },
+        opts={"gravity": grav},
+    )
+
+
+def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:
+    n, nm = robot.n, spec.name
+    Bn = gains(f"{nm}.Bn", spec.Bn, n, "kg m^2", allow_zero=False)
+    Dn = gains(f"{nm}.Dn", spec.Dn, n, "Nm s/rad")
+    design = list(spec.inner_controllers())
+    if len(design) != n:
+        design = design * n
+    if len(design) != n:
+        raise ParameterError(f"{nm}.Bn", spec.Bn, f"a scalar or {n} values (one per joint)")
+    node = Node("motor_dob", nm, opts={"estimated": spec.feedback == "estimated"})
+    node.filters["C0"] = [SS.of(cz, f"{nm}.C(z)") for _, cz in design]
+    coef = [_nominal_zoh(float(b), float(d), Ts) for b, d in zip(Bn, Dn)]
+    node.params = {
+        "Bn": _floats(Bn),
+        "Dn": _floats(Dn),
+        "c1": tuple(float(c) for c, _ in design),
+        "eps": (float(spec.passivity_epsilon),) * n,
+        "phi": tuple(c[0] for c in coef),
+        "psi": tuple(c[1] for c in coef),
+        "gw": tuple(c[2] for c in coef),
+        "gth": tuple(c[3] for c in coef),
+    }
+    custom = "c" if spec.c is not None else ("q" if spec.q is not None else None)
+    node.doc = {
+        "order": None if custom else spec.order,
+        "tau": None if custom else spec.tau,
+        "design": custom or "order",
+        "method": spec.method,
+        "feedback": spec.feedback,
+        "C0_z": [_tf_text(cz) for _, cz in design],
+    }
+    node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
+    return node
+
+
+def _nominal_zoh(B: float, D: float, Ts: float) -> tuple:
+    """``(phi, psi, gw, gth)`` of the exact ZOH discretisation of ``B s^2 + D s`` with
+    the operations of ``MotorDOB::configure`` (series for ``a Ts < 1e-6``)."""
+    a = D / B
+    x = a * Ts
+    if x < 1e-6:
+        psi = Ts * (1.0 - x / 2.0 + x * x / 6.0)
+        gth = Ts * Ts * (0.5 - x / 6.0 + x * x / 24.0) / B
+        phi = 1.0 - x + x * x / 2.0
+    else:
+        one_minus_phi = -math.expm1(-x)
+        phi = 1.0 - one_minus_phi
+        psi = one_minus_phi / a
+        gth = (Ts - psi) / (a * B)
+    return phi, psi, psi / B, gth
+
+
+_KINDS = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}
+
+
+def _friction(spec: Any, robot, rate_hz: float, owner: str) -> Node | None:
+    """The friction compensation of a motor-level block, as its ``build`` makes it."""
+    if spec is None:
+        return None
+    n = robot.n
+    if isinstance(spec, LuGreCompensation):
+        f = robot.friction if spec.friction is None else spec.friction
+        f = tuple(f)
+        if len(f) == 1 and n > 1:
+            f = f * n
+        if len(f) != n:
+            raise ParameterError("lugre_compensation.friction", f"{len(f)} models", f"1 or {n}")
+        keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
+        params = {k: tuple(float(getattr(x, k)) for x in f) for k in keys}
+        return Node(
+            "lugre", "lugre_compensation", params=params, opts={"kinds": tuple(x.kind for x in f)}
+        )
+    if isinstance(spec, FrictionObserver):
+        Bn = (
+            np.array([d.B for d in robot.drives])
+            if spec.Bn is None
+            else gains("friction_observer.Bn", spec.Bn, n, "kg m^2", allow_zero=False)
+        )
+        L = 2 * math.pi * spec.bandwidth_hz
+        if L / rate_hz > 1.0:
+            raise ParameterError(
+                "friction_observer.bandwidth_hz",
+                spec.bandwidth_hz,
+                f"a bandwidth below rate/(2 pi) = {rate_hz / (2 * math.pi):.4g} Hz",
+            )
+        return Node(
+            "friction_observer",
+            "friction_observer",
+            params={"Bn": _floats(Bn), "L": (float(L),) * n},
+            opts={"bandwidth_hz": float(spec.bandwidth_hz)},
+        )
+    raise ParameterError(
+        f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)"
+    )
+
+
+def friction_kind_code(kind: str) -> int:
+    """``FrictionKind`` of the core for a :class:`flexjoint.models.Friction` kind."""
+    return _KINDS[kind]

@@ -1,0 +1,314 @@
+"""The flat bus of the generated code's simulator adapter, and recordings of the bus a
+native block sees in a closed-loop run together with the command it computes.
+
+Bus layout (``BUS_FIELDS``), ``2 + 14 n`` doubles::
+
+    bus[0]                     t [s]
+    bus[1 + f n + i]           field f of joint i, f = 0..13 in the order of BUS_FIELDS
+    bus[1 + 14 n]              has_setpoint: 1.0 when a block before this one writes the
+                               motor set-point (theta_d, dtheta_d, ddtheta_d, tau_d, dtau_d)
+
+``has_setpoint`` is what the native blocks learn from ``Block::connect`` (the channels
+written by the blocks before them): with 1.0 they use the set-point fields (held between
+the outer block's ticks), with 0.0 the link reference (``theta_d = q_d`` ...).
+
+:func:`record` runs the native blocks with :func:`flexjoint.sim.simulate` and records,
+tick by tick, the bus the chosen block sees and the command ``u`` it writes (before the
+engine's feed-forward and saturation): a recording ``PythonController`` runs just before
+the block and one just after it, at its rate.  The set-point derivatives ``dtheta_d``,
+``ddtheta_d`` and ``dtau_d`` are not on the Python view of the bus; they are rebuilt from
+the outer block's logged ``dtau_d``/``ddtau_d`` with the operations of
+``Bus::write_motor_setpoint`` and checked against the recorded ``theta_d`` bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+from flexjoint.sim.blocks import PythonController, period_steps
+
+__all__ = ["BUS_FIELDS", "bus_size", "bus_index", "Recording", "record", "excitation"]
+
+#: the 14 per-joint blocks of the flat bus, in order
+BUS_FIELDS = (
+    "theta",
+    "dtheta",
+    "q",
+    "dq",
+    "tau_s",
+    "dtau_s",
+    "q_d",
+    "dq_d",
+    "ddq_d",
+    "theta_d",
+    "dtheta_d",
+    "ddtheta_d",
+    "tau_d",
+    "dtau_d",
+)
+_SETPOINT = ("theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d")
+_DIRECT = (
+    "theta",
+    "dtheta",
+    "q",
+    "dq",
+    "tau_s",
+    "dtau_s",
+    "q_d",
+    "dq_d",
+    "ddq_d",
+    "theta_d",
+    "tau_d",
+)
+
+
+def bus_size(n: int) -> int:
+    """Number of doubles of the flat bus for ``n`` joints: ``2 + 14 n``."""
+    return 2 + len(BUS_FIELDS) * n
+
+
+def bus_index(field: str, joint: int, n: int) -> int:
+    """Index of ``field`` of ``joint`` in the flat bus (``"t"``, ``"has_setpoint"`` too)."""
+    if field == "t":
+        return 0
+    if field == "has_setpoint":
+        return 1 + len(BUS_FIELDS) * n
+    return 1 + BUS_FIELDS.index(field) * n + joint
+
+
+@dataclass
+class Recording:
+    """Buses seen by a native block and its commands, one row per tick.
+
+    ``bus``: (ticks, 2 + 14 n) in the layout above; ``u``: (ticks, n), the block's output;
+    ``period``: its sampling period [s] as the engine configured it (``period_steps * h``);
+    ``h``: the physics step of the run [s]."""
+
+    bus: np.ndarray
+    u: np.ndarray
+    period: float
+    h: float
+
+    @property
+    def ticks(self) -> int:
+        return self.u.shape[0]
+
+
+def excitation(robot, duration: float, q0=None) -> list:
+    """A reference that moves every joint (for test vectors): around ``q0``, a 2 Hz sine
+    of 0.05 rad (each joint at its own frequency and phase) plus a 0.01 rad step at half
+    of ``duration``."""
+    from flexjoint.models import Constant, Sine, Step
+
+    n = robot.n
+    base = np.zeros(n) if q0 is None else np.asarray(q0, float)
+    f0 = 2.0
+    out = []
+    for j in range(n):
+        s = Sine(0.05, f0 * (1.0 + 0.17 * j), phase=0.4 * j) + Step(
+            0.01 * (-1) ** j, 0.5 * duration
+        )
+        out.append(s + Constant(float(base[j])) if base[j] else s)
+    return out
+
+
+def _rebuild_setpoint(
+    res, writer: Any, w_index: int, robot, bus: np.ndarray, n: int, per: int, per_w: int
+) -> None:
+    """Fill dtheta_d, ddtheta_d, dtau_d of ``bus`` from the writer block's log."""
+    K = np.array([d.K for d in robot.drives], float)
+    kind = writer.kind
+    ticks = bus.shape[0]
+    steps = np.arange(ticks) * per
+    s_w = (steps // per_w) * per_w  # the writer's last tick
+    j_w = s_w // per  # ... as a row of this block's ticks
+    col = lambda f: slice(bus_index(f, 0, n), bus_index(f, 0, n) + n)  # noqa: E731
+    dq_d, ddq_d, q_d = bus[j_w, col("dq_d")], bus[j_w, col("ddq_d")], bus[j_w, col("q_d")]
+    pre = f"{w_index}.{kind}."
+    if kind == "cascade_outer" and not writer.setpoint:
+        tau = res.signals[pre + "tau_d"][s_w]
+        dtau = res.signals[pre + "dtau_d"][s_w]
+        ddtau = res.signals[pre + "ddtau_d"][s_w]
+        bus[:, col("dtau_d")] = dtau
+        bus[:, col("dtheta_d")] = dq_d + dtau / K
+        bus[:, col("ddtheta_d")] = ddq_d + ddtau / K
+    elif kind == "cascade_outer":  # set-point mode: derivatives written as 0
+        tau = res.signals[pre + "tau_d"][s_w]
+        bus[:, col("dtau_d")] = 0.0
+        bus[:, col("dtheta_d")] = 0.0
+        bus[:, col("ddtheta_d")] = 0.0
+    elif kind == "gravity_comp_pd":  # write_motor_setpoint(i, K, g, 0, 0)
+        tau = res.signals[pre + "g_d"][s_w]
+        bus[:, col("dtau_d")] = 0.0
+        bus[:, col("dtheta_d")] = dq_d + 0.0 / K
+        bus[:, col("ddtheta_d")] = ddq_d + 0.0 / K
+    else:
+        raise ParameterError(
+            "controllers",
+            f"set-point written by {kind}",
+            "a cascade_outer or gravity_comp_pd as the outer block",
+        )
+    rebuilt = q_d + tau / K
+    if not np.array_equal(rebuilt, bus[:, col("theta_d")]):
+        raise RuntimeError(
+            "recording: the outer block's log does not rebuild theta_d (bus contract changed?)"
+        )
+
+
+def record(
+    blocks: Sequence,
+    index: int,
+    robot,
+    *,
+    ticks: int,
+    h: float | None = None,
+    reference=None,
+    external_torque_link=None,
+    external_torque_motor=None,
+    feedforward=None,
+    sensors=None,
+    sensor_delay: int = 0,
+    q0=None,
+    theta0=None,
+    seed: int = 0,
+    integrator: str = "rk4",
+) -> Recording:
+    """Record ``ticks`` ticks of block ``blocks[index]`` in a closed-loop run of ``blocks``
+    (descriptions, outer loop first) on ``robot`` from rest.
+
+    ``h``: physics step [s] (default: the block period divided into steps of at most
+    1e-4 s); ``reference`` etc. as for :func:`flexjoint.sim.simulate` (default reference:
+    :func:`excitation`).  Raises :class:`ParameterError` for blocks that cannot run, and
+    if the run diverges."""
+    from flexjoint.sim import simulate
+
+    blocks = list(blocks)
+    target = blocks[index]
+    n = robot.n
+    if h is None:
+        fastest = max(float(b.rate_hz) for b in blocks)
+        h = (1.0 / fastest) / max(1, math.ceil((1.0 / fastest) / 1e-4 - 1e-9))
+    per = period_steps(target.rate_hz, h, target.name)
+    period = per * h
+    duration = ticks * period
+    if reference is None:
+        reference = excitation(robot, duration, q0)
+    rows: list = []
+    outs: list = []
+
+    def after(bus):
+        # blocks write only set-points and u: the measurements and the reference are what
+        # the block saw, the set-point is the outer block's (when there is one)
+        rows.append((bus.t, *(getattr(bus, f) for f in _DIRECT)))
+        outs.append(bus.u)
+
+    post = PythonController(fn=after, rate_hz=float(target.rate_hz), name="record")
+    run = blocks[: index + 1] + [post] + blocks[index + 1 :]
+    writers = [(i, b) for i, b in enumerate(blocks[:index]) if "theta_d" in b.build(robot).writes]
+    steps = int(round(duration / h))
+    res = simulate(
+        robot,
+        run,
+        duration,
+        h=h,
+        integrator=integrator,
+        reference=reference,
+        external_torque_link=external_torque_link,
+        external_torque_motor=external_torque_motor,
+        feedforward=feedforward,
+        sensors=sensors,
+        sensor_delay=sensor_delay,
+        q0=q0,
+        theta0=theta0,
+        seed=seed,
+        log_every=1 if writers else max(1, steps),
+    )
+    # the run's last sample ticks the blocks once more (Simulator::run): keep `ticks`
+    if len(outs) < ticks or len(rows) < ticks:
+        raise RuntimeError(f"recording: {len(outs)} ticks recorded, expected {ticks}")
+    rows, outs = rows[:ticks], outs[:ticks]
+    bus = np.zeros((ticks, bus_size(n)))
+    for k, row in enumerate(rows):
+        bus[k, 0] = row[0]
+        for f, v in zip(_DIRECT, row[1:]):
+            i0 = bus_index(f, 0, n)
+            bus[k, i0 : i0 + n] = np.asarray(v, float)
+    if writers:
+        w_index, writer = writers[-1]
+        per_w = period_steps(writer.rate_hz, h, writer.name)
+        if per_w % per:
+            raise ParameterError(
+                f"{target.name}.rate_hz",
+                target.rate_hz,
+                f"a multiple of the outer block's rate {writer.rate_hz:g} Hz",
+            )
+        _rebuild_setpoint(res, writer, w_index, robot, bus, n, per, per_w)
+        bus[:, bus_index("has_setpoint", 0, n)] = 1.0
+    else:  # what the block itself wrote (gravity compensation) is not an input
+        for f in _SETPOINT:
+            bus[:, bus_index(f, 0, n) : bus_index(f, 0, n) + n] = 0.0
+    return Recording(bus=bus, u=np.asarray(outs, float).reshape(ticks, n), period=period, h=h)
+
+
+def scenario_recording(
+    sc, variant: str, *, ticks: int | None = None, excite: bool = False
+) -> tuple:
+    """``(blocks, robot, Recording)`` of the last block of a scenario variant (the one
+    :func:`flexjoint.export.export_c` generates), at the scenario's physics step, from its
+    initial state.
+
+    ``excite=False``: the scenario's own signals and sensors, over its whole duration (or
+    ``ticks`` ticks); ``excite=True``: ideal sensors and :func:`excitation` around ``q0``
+    (the test vectors of ``flexjoint export c``; ``ticks`` required)."""
+    from flexjoint.scenarios import build
+
+    var = sc.model.variants[sc.variants.index(variant)]
+    m = sc.model
+    blocks = build.controllers(sc, var)
+    robot = build.robot(sc)
+    q0, theta0 = build.initial_state(sc)
+    target = blocks[-1]
+    period = period_steps(target.rate_hz, m.h, target.name) * m.h
+    if excite:
+        if ticks is None:
+            raise ParameterError("ticks", None, "a number of ticks with excite=True")
+        rec = record(
+            blocks,
+            len(blocks) - 1,
+            robot,
+            ticks=ticks,
+            h=m.h,
+            reference=excitation(robot, ticks * period, q0),
+            q0=q0,
+            theta0=theta0,
+            integrator=m.integrator,
+        )
+        return blocks, robot, rec
+    sig = build.signals(sc, var)
+    sens, delay = build.sensors(sc, var)
+    if ticks is None:
+        ticks = int(round(m.duration / period))
+    rec = record(
+        blocks,
+        len(blocks) - 1,
+        robot,
+        ticks=ticks,
+        h=m.h,
+        reference=sig["reference"],
+        external_torque_link=sig["external_torque_link"],
+        external_torque_motor=sig["external_torque_motor"],
+        feedforward=sig["feedforward"],
+        sensors=sens,
+        sensor_delay=delay,
+        q0=q0,
+        theta0=theta0,
+        seed=var.seed if var.seed is not None else m.seed,
+        integrator=m.integrator,
+    )
+    return blocks, robot, rec
