@@ -77,31 +77,6 @@ if(FLEXJOINT_BUILD_PYTHON)
   install(TARGETS _core LIBRARY DESTINATION flexjoint COMPONENT python)
 endif()
 
-# --- C++ tests and example -----------------------------------------------------------
-if(FLEXJOINT_BUILD_TESTS)
-  enable_testing()
-  find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h)
-  if(NOT DOCTEST_INCLUDE_DIR)
-    message(FATAL_ERROR "doctest not found: install Debian's doctest-dev (scripts/setup.sh does)")
-  endif()
-  file(GLOB FLEXJOINT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/tests/*.cpp)
-  add_executable(flexjoint_cpp_tests ${FLEXJOINT_TEST_SOURCES})
-  target_include_directories(flexjoint_cpp_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
-  target_link_libraries(flexjoint_cpp_tests PRIVATE flexjoint_pinocchio flexjoint_core)
-  set_target_properties(flexjoint_cpp_tests PROPERTIES BUILD_RPATH "${FLEXJOINT_CMEEL_PREFIX_0}/lib")
-  add_test(NAME cpp_unit_tests COMMAND flexjoint_cpp_tests)
-  set(FLEXJOINT_PANDA_URDF
-    "${FLEXJOINT_CMEEL_PREFIX_0}/share/example-robot-data/robots/panda_description/urdf/panda.urdf")
-  target_compile_definitions(flexjoint_cpp_tests PRIVATE
-    FLEXJOINT_PANDA_URDF_DEFAULT="${FLEXJOINT_PANDA_URDF}")
-  set_tests_properties(cpp_unit_tests PROPERTIES ENVIRONMENT
-    "FLEXJOINT_PANDA_URDF=${FLEXJOINT_PANDA_URDF}")
-
-  # the C++ examples: the same CMakeLists that builds them out of tree against the
-  # installed package (tests/core/test_cpp_package.py) links flexjoint::core here
-  add_subdirectory(cpp/examples)
-endif()
-
 # --- C++ package: cmake --install <build> --prefix P --component dev -------------------
 # Headers, both static libraries and a relocatable CMake package config in
 # P/lib/cmake/flexjoint (docs/cpp-package.md):
@@ -130,3 +105,28 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/flexjointConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfigVersion.cmake
         DESTINATION ${FLEXJOINT_CMAKE_DIR} COMPONENT dev)
+
+# --- C++ tests and example -----------------------------------------------------------
+if(FLEXJOINT_BUILD_TESTS)
+  enable_testing()
+  find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h)
+  if(NOT DOCTEST_INCLUDE_DIR)
+    message(FATAL_ERROR "doctest not found: install Debian's doctest-dev (scripts/setup.sh does)")
+  endif()
+  file(GLOB FLEXJOINT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/tests/*.cpp)
+  add_executable(flexjoint_cpp_tests ${FLEXJOINT_TEST_SOURCES})
+  target_include_directories(flexjoint_cpp_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
+  target_link_libraries(flexjoint_cpp_tests PRIVATE flexjoint_pinocchio flexjoint_core)
+  set_target_properties(flexjoint_cpp_tests PROPERTIES BUILD_RPATH "${FLEXJOINT_CMEEL_PREFIX_0}/lib")
+  add_test(NAME cpp_unit_tests COMMAND flexjoint_cpp_tests)
+  set(FLEXJOINT_PANDA_URDF
+    "${FLEXJOINT_CMEEL_PREFIX_0}/share/example-robot-data/robots/panda_description/urdf/panda.urdf")
+  target_compile_definitions(flexjoint_cpp_tests PRIVATE
+    FLEXJOINT_PANDA_URDF_DEFAULT="${FLEXJOINT_PANDA_URDF}")
+  set_tests_properties(cpp_unit_tests PROPERTIES ENVIRONMENT
+    "FLEXJOINT_PANDA_URDF=${FLEXJOINT_PANDA_URDF}")
+
+  # the C++ examples: the same CMakeLists that builds them out of tree against the
+  # installed package (tests/core/test_cpp_package.py) links flexjoint::core here
+  add_subdirectory(cpp/examples)
+endif()

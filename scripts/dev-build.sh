@@ -9,4 +9,6 @@ SITE=$(.venv/bin/python -c "import sysconfig; print(sysconfig.get_paths()['purel
 exec 9>/tmp/flexjoint-build.lock
 flock 9
 cmake --build "$B" -j2 "$@"
-cmake --install "$B" --prefix "$SITE" >/dev/null
+# only the extension (component "python"), as a wheel has it: the C++ package (component
+# "dev": headers, static libraries, CMake config) is for cmake --install --prefix P
+cmake --install "$B" --prefix "$SITE" --component python >/dev/null
