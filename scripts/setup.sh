@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up everything flexjoint needs on a fresh machine (Debian + CPython 3.10+):
-# system packages (doctest for the C++ tests, Chromium for the report test, ccache),
+# system packages (doctest for the C++ tests, Chromium for the report test, ccache, the
+# C and ARM cross compilers and qemu-arm for the generated code's tests),
 # a virtual environment in .venv, the build dependencies and flexjoint itself.
 # Idempotent: a second run only rebuilds what changed.
 set -euo pipefail
@@ -10,6 +11,14 @@ need_apt=()
 [ -f /usr/include/doctest/doctest.h ] || need_apt+=(doctest-dev)
 command -v ccache >/dev/null || need_apt+=(ccache)
 command -v clang-format >/dev/null || need_apt+=(clang-format)
+# the generated C code's tests (docs/export.md): clang, the Cortex-M4F cross compiler with
+# newlib's headers, 32-bit ARM Linux cross compiler with its static libc, qemu-arm
+command -v clang >/dev/null || need_apt+=(clang)
+command -v arm-none-eabi-gcc >/dev/null || need_apt+=(gcc-arm-none-eabi)
+[ -f /usr/lib/arm-none-eabi/include/math.h ] || need_apt+=(libnewlib-arm-none-eabi)
+command -v arm-linux-gnueabihf-gcc >/dev/null || need_apt+=(gcc-arm-linux-gnueabihf)
+[ -f /usr/arm-linux-gnueabihf/lib/libc.a ] || need_apt+=(libc6-dev-armhf-cross)
+command -v qemu-arm >/dev/null || need_apt+=(qemu-user)
 if [ "${FLEXJOINT_NO_BROWSER:-0}" != 1 ]; then
   command -v chromium >/dev/null || need_apt+=(chromium)
 fi
