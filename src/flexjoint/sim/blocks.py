@@ -145,7 +145,7 @@ def table_keys(cls: Any) -> tuple[str, ...]:
 
 
 def _nested(cls, key: str) -> bool:
-    """Does field ``key`` hold a nested controller description (``inner``, ``friction`` ...)?"""
+    """Does field ``key`` hold a nested controller description (``inner``, ``outer``)?"""
     return key in getattr(cls, "nested_fields", ())
 
 
@@ -153,7 +153,8 @@ def from_table(table: Any, where: str = "controller") -> ControllerSpec:
     """The controller description of a scenario table ``{kind = ..., <field> = ...}``.
 
     Every key is a keyword of the description's constructor (see :func:`table_keys`);
-    nested tables (``inner``, ``outer``, ``friction``) become nested descriptions.
+    nested tables (``inner``, ``outer``: the class's ``nested_fields``) become nested
+    descriptions.
     Errors are :class:`ParameterError` named by the dotted path from ``where``, with the
     constructor's own expectation, e.g.
     ``controllers.0.tau: got 0.001, expected a time constant above ...``.
