@@ -11,7 +11,18 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "src" / "flexjoint"
 
 #: top to bottom, as drawn in docs/architecture.md; a layer may import those below it
-LAYERS = ["cli", "bench", "sweep", "report", "scenarios", "sim", "design", "models", "_core"]
+LAYERS = [
+    "cli",
+    "bench",
+    "sweep",
+    "report",
+    "scenarios",
+    "sim",
+    "plot",
+    "design",
+    "models",
+    "_core",
+]
 #: shared helpers every layer may use
 COMMON = {"errors", "_io", "__init__"}
 

@@ -1,0 +1,223 @@
+"""Bode and Nyquist plots of continuous and discrete systems and of DOB filter sets.
+
+Responses come from :func:`flexjoint.design.responses.frequency_response` (``s = jω``
+for a continuous system, ``z = e^{jωTs}`` for a discrete one, drawn dashed up to its
+Nyquist frequency ``1/(2 Ts)``).  Frequency axes are in Hz unless ``hz=False``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from flexjoint.design.dob import DiscreteDOB, DOBFilters
+from flexjoint.design.responses import frequency_response, sensitivity
+from flexjoint.errors import ParameterError
+
+__all__ = ["bode", "nyquist", "systems_of", "default_omega"]
+
+
+def systems_of(systems: Any) -> dict[str, Any]:
+    """``{label: system}`` of what the plot functions accept: one system, a mapping of
+    them, or a DOB filter set (:class:`flexjoint.design.dob.DOBFilters`: ``Q``, ``1 - Q``;
+    :class:`flexjoint.design.dob.DiscreteDOB`: ``Q(z)``, ``1 - Q(z)``)."""
+    if isinstance(systems, DOBFilters):
+        return {"Q": systems.q, "1 - Q": systems.sensitivity}
+    if isinstance(systems, DiscreteDOB):
+        return {f"Q(z) {systems.method}": systems.q, "1 - Q(z)": sensitivity(systems.q)}
+    if isinstance(systems, Mapping):
+        out: dict[str, Any] = {}
+        for k, v in systems.items():
+            if isinstance(v, (DOBFilters, DiscreteDOB)):
+                out.update({f"{k}: {kk}": vv for kk, vv in systems_of(v).items()})
+            else:
+                out[str(k)] = v
+        if not out:
+            raise ParameterError("systems", systems, "at least one system")
+        return out
+    return {"G": systems}
+
+
+def _dt(sys: Any) -> float:
+    dt = getattr(sys, "dt", 0)
+    return 0.0 if dt in (None, True, False, 0) else float(dt)
+
+
+def default_omega(systems: Mapping[str, Any], points: int = 600) -> np.ndarray:
+    """Frequencies [rad/s] spanning the systems' poles and zeros +- 2 decades (capped at
+    the Nyquist frequency of a discrete system)."""
+    mags: list[float] = []
+    nyq = []
+    for s in systems.values():
+        dt = _dt(s)
+        if dt:
+            nyq.append(math.pi / dt)
+            roots = np.concatenate([np.atleast_1d(s.poles()), np.atleast_1d(s.zeros())])
+            roots = roots[np.abs(roots) > 1e-12]
+            cont = np.log(roots.astype(complex)) / dt
+        else:
+            cont = np.concatenate([np.atleast_1d(s.poles()), np.atleast_1d(s.zeros())])
+        a = np.abs(cont)
+        mags.extend(float(x) for x in a[(a > 1e-9) & np.isfinite(a)])
+    lo = min(mags) / 100 if mags else 1e-2
+    hi = max(mags) * 100 if mags else 1e3
+    if nyq:
+        hi = max(hi, max(nyq))
+    return np.logspace(math.log10(lo), math.log10(hi), points)
+
+
+def _db(x: np.ndarray) -> np.ndarray:
+    return 20.0 * np.log10(np.maximum(np.abs(x), 1e-300))
+
+
+def bode(
+    systems: Any,
+    *,
+    omega: Any = None,
+    hz: bool = True,
+    phase: bool = True,
+    title: str | None = None,
+    axes: Any = None,
+):
+    """Bode plot: magnitude [dB] and (with ``phase``) phase [deg] of each system.
+
+    Parameters
+    ----------
+    systems : a control system, ``{label: system}``, or a DOB filter set; continuous
+        systems are drawn solid, discrete ones dashed up to their Nyquist frequency
+        (marked by a vertical line)
+    omega : frequencies [rad/s] (default :func:`default_omega`)
+    hz : frequency axis in Hz (default) or rad/s
+    phase : draw the phase axis
+    title : figure title
+    axes : existing Axes to draw on (one, or two with ``phase``)
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from flexjoint.design import binomial_q, discretize
+    >>> q = binomial_q(3, 1, 0.2)
+    >>> fig = bode({"Q31": q, "Q31 zoh": discretize(q, 0.01, "zoh")})
+    >>> [a.get_ylabel() for a in fig.axes]
+    ['magnitude [dB]', 'phase [deg]']
+    """
+    items = systems_of(systems)
+    w = default_omega(items) if omega is None else np.asarray(omega, dtype=float)
+    if w.ndim != 1 or w.size < 2 or np.any(w <= 0):
+        raise ParameterError("omega", omega, "at least two positive frequencies [rad/s]")
+    scale = 1 / (2 * math.pi) if hz else 1.0
+    if axes is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(7.5, 5.2 if phase else 3.0), layout="constrained")
+        axs = list(fig.subplots(2 if phase else 1, 1, sharex=True, squeeze=False)[:, 0])
+    else:
+        axs = list(np.atleast_1d(axes))
+        if len(axs) != (2 if phase else 1):
+            raise ParameterError("axes", axes, f"{2 if phase else 1} Axes")
+        fig = axs[0].figure
+    nyquists = set()
+    for k, (label, sys) in enumerate(items.items()):
+        dt = _dt(sys)
+        ww = w[w < math.pi / dt] if dt else w
+        g = frequency_response(sys, ww)
+        style = "--" if dt else "-"
+        color = f"C{k % 10}"
+        axs[0].semilogx(ww * scale, _db(g), style, color=color, lw=1.3, label=label)
+        if phase:
+            axs[1].semilogx(
+                ww * scale,
+                np.degrees(np.unwrap(np.angle(g))),
+                style,
+                color=color,
+                lw=1.3,
+                label=label,
+            )
+        if dt:
+            nyquists.add(math.pi / dt)
+    for wn in sorted(nyquists):
+        for a in axs:
+            a.axvline(wn * scale, color="k", lw=0.8, alpha=0.5)
+    axs[0].set_ylabel("magnitude [dB]")
+    if phase:
+        axs[1].set_ylabel("phase [deg]")
+    axs[-1].set_xlabel("frequency [Hz]" if hz else "frequency [rad/s]")
+    for a in axs:
+        a.grid(True, which="both", alpha=0.3)
+    axs[0].legend(fontsize="small", loc="best")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def nyquist(
+    systems: Any,
+    *,
+    omega: Any = None,
+    title: str | None = None,
+    ax: Any = None,
+):
+    """Nyquist plot: ``G(jω)`` in the complex plane for ω > 0 (solid) and ω < 0
+    (dotted, the mirror image), the critical point −1 marked.
+
+    Parameters
+    ----------
+    systems : a control system (an open loop ``L``), ``{label: system}`` or a DOB
+        filter set; a discrete system is evaluated on ``z = e^{jωTs}`` up to Nyquist
+    omega : frequencies [rad/s] (default :func:`default_omega`)
+    title : figure title
+    ax : an existing Axes
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import control
+    >>> fig = nyquist({"L": control.tf([2.0], [1.0, 1.0])})
+    >>> fig.axes[0].get_xlabel()
+    'Re'
+    """
+    items = systems_of(systems)
+    w = default_omega(items, 2000) if omega is None else np.asarray(omega, dtype=float)
+    if w.ndim != 1 or w.size < 2 or np.any(w < 0):
+        raise ParameterError("omega", omega, "at least two non-negative frequencies [rad/s]")
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(5.5, 5.0), layout="constrained")
+        ax = fig.subplots(1, 1)
+    else:
+        fig = ax.figure
+    for k, (label, sys) in enumerate(items.items()):
+        dt = _dt(sys)
+        ww = w[w <= math.pi / dt] if dt else w
+        g = frequency_response(sys, ww)
+        color = f"C{k % 10}"
+        ax.plot(g.real, g.imag, color=color, lw=1.3, label=label)
+        ax.plot(g.real, -g.imag, ":", color=color, lw=1.0)
+        mid = len(g) // 2
+        if len(g) > 2:  # direction of increasing frequency
+            ax.annotate(
+                "",
+                xy=(g.real[mid + 1], g.imag[mid + 1]),
+                xytext=(g.real[mid], g.imag[mid]),
+                arrowprops={"arrowstyle": "->", "color": color},
+            )
+    ax.plot([-1.0], [0.0], "r+", ms=12, mew=2, label="-1")
+    ax.axhline(0.0, color="k", lw=0.6, alpha=0.5)
+    ax.axvline(0.0, color="k", lw=0.6, alpha=0.5)
+    ax.set_xlabel("Re")
+    ax.set_ylabel("Im")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small", loc="best")
+    if title:
+        ax.set_title(title)
+    return fig

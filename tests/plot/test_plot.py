@@ -1,0 +1,107 @@
+"""flexjoint.plot: compare, Bode/Nyquist (continuous and discrete, phase), step and
+disturbance responses; numbers checked against the systems they draw."""
+
+import math
+
+import control
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+
+from flexjoint.design import binomial_q, discretize, discretize_dob, dob_filters, kim_q  # noqa: E402
+from flexjoint.errors import ParameterError  # noqa: E402
+from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks, Step  # noqa: E402
+from flexjoint.plot import bode, compare, disturbance_response, nyquist, step  # noqa: E402
+from flexjoint.plot.response import disturbance_transfer, pd  # noqa: E402
+from flexjoint.sim import MotorPD, simulate  # noqa: E402
+
+PN_STICK = control.tf([0.095], [1.0, 0.0, -5.57])
+PN_MOTOR = control.tf([1.0], [2.3, 0.01, 0.0])
+
+
+def test_compare_one_axis_per_signal_one_colour_per_run():
+    robot = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4, D=17.0))
+    runs = [simulate(robot, MotorPD(Kc=k, Kd=5.0), 1.0, reference=Step(0.1)) for k in (20.0, 80.0)]
+    fig = compare(runs, ["q", "u"], ["soft", "stiff"], window=(0.0, 0.5))
+    assert [a.get_ylabel() for a in fig.axes] == ["angle [rad]", "torque [Nm]"]
+    for a in fig.axes:
+        assert [ln.get_label() for ln in a.lines] == ["soft", "stiff"]
+        assert a.lines[0].get_color() != a.lines[1].get_color()
+    np.testing.assert_array_equal(fig.axes[1].lines[1].get_ydata(), runs[1].u[runs[1].t <= 0.5, 0])
+    with pytest.raises(ParameterError, match="labels"):
+        compare(runs, "q", ["one"])
+    with pytest.raises(ParameterError, match="results"):
+        compare([], "q")
+
+
+def test_bode_magnitude_and_phase_of_continuous_and_discrete():
+    q = binomial_q(3, 1, 0.2)
+    qz = discretize(q, 0.01, "zoh")
+    fig = bode({"Q31": q, "Q31(z)": qz}, hz=True)
+    mag, ph = fig.axes
+    assert mag.get_ylabel() == "magnitude [dB]" and ph.get_ylabel() == "phase [deg]"
+    assert ph.get_xlabel() == "frequency [Hz]"
+    line = mag.lines[0]
+    f = line.get_xdata()
+    k = np.argmin(abs(f - 1.0))
+    expect = 20 * math.log10(abs(control.evalfr(q, 2j * math.pi * f[k])))
+    assert line.get_ydata()[k] == pytest.approx(expect, abs=1e-9)
+    phase = np.degrees(np.angle(control.evalfr(q, 2j * math.pi * f[k])))
+    assert ph.lines[0].get_ydata()[k] == pytest.approx(phase, abs=1e-6)
+    # the discrete response stops below Nyquist (50 Hz), dashed; a line marks Nyquist
+    assert max(mag.lines[1].get_xdata()) < 50.0 and mag.lines[1].get_linestyle() == "--"
+    assert any(ln.get_xdata()[0] == pytest.approx(50.0) for ln in mag.lines[2:])
+    fig_rad = bode(q, hz=False, phase=False)
+    assert len(fig_rad.axes) == 1 and fig_rad.axes[0].get_xlabel() == "frequency [rad/s]"
+
+
+def test_bode_of_dob_filter_sets():
+    f = dob_filters(PN_STICK, binomial_q(2, 0, 0.2))
+    d = discretize_dob(PN_STICK, binomial_q(2, 0, 0.2), 0.01)
+    fig = bode({"cont": f, "disc": d})
+    labels = [ln.get_label() for ln in fig.axes[0].lines if not ln.get_label().startswith("_")]
+    assert labels == ["cont: Q", "cont: 1 - Q", "disc: Q(z) zoh", "disc: 1 - Q(z)"]
+    # |1 - Q| -> 0 dB at high frequency, |Q| -> very small
+    s = fig.axes[0].lines[1].get_ydata()
+    assert abs(s[-1]) < 0.1 and fig.axes[0].lines[0].get_ydata()[-1] < -40
+
+
+def test_nyquist_draws_the_loop_and_the_critical_point():
+    L = control.tf([2.0], [1.0, 1.0])
+    fig = nyquist({"L": L}, omega=np.logspace(-3, 3, 500))
+    ax = fig.axes[0]
+    re, im = ax.lines[0].get_xdata(), ax.lines[0].get_ydata()
+    assert re[0] == pytest.approx(2.0, rel=1e-5) and abs(im[0]) < 1e-2
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), -im)
+    assert any(ln.get_label() == "-1" for ln in ax.lines)
+    # discrete: evaluated on the unit circle up to Nyquist
+    Lz = discretize(L, 0.1, "zoh")
+    fig2 = nyquist(Lz)
+    re2 = fig2.axes[0].lines[0].get_xdata()
+    assert re2[0] == pytest.approx(2.0, rel=1e-3)
+
+
+def test_step_continuous_and_discrete_reach_one():
+    q = binomial_q(2, 0, 0.2)
+    fig = step({"Q20": q, "Q20(z)": discretize(q, 0.05, "zoh")})
+    ax = fig.axes[0]
+    assert ax.lines[0].get_ydata()[-1] == pytest.approx(1.0, abs=2e-3)
+    assert ax.lines[1].get_ydata()[-1] == pytest.approx(1.0, abs=2e-3)
+    assert ax.get_xlabel() == "t [s]"
+
+
+def test_disturbance_response_dob_rejects_a_constant_load():
+    q = kim_q("3-2", 0.01, 2.3, 0.01)
+    K = pd(50.0, 5.0)
+    fig = disturbance_response(PN_MOTOR, K, {"3-2": q}, amplitude=15.0, T=12.0)
+    no_dob, dob = fig.axes[0].lines
+    # without the DOB the PD gives d / Kc = 0.3 rad; the DOB returns to 0
+    assert no_dob.get_ydata()[-1] == pytest.approx(15.0 / 50.0, rel=1e-2)
+    assert abs(dob.get_ydata()[-1]) < 1e-3
+    assert "15 Nm" in fig.axes[0].get_ylabel()
+    G = disturbance_transfer(PN_STICK, pd(70.0, 10.0), binomial_q(2, 0, 0.2))
+    assert np.all(np.real(G.poles()) < 0)
+    with pytest.raises(ParameterError, match="continuous"):
+        disturbance_transfer(discretize(PN_STICK, 0.01, "zoh"), K)
