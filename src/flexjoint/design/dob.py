@@ -19,6 +19,7 @@ runs.  The block specs of :mod:`flexjoint.sim.controllers.dob` and the
 
 from __future__ import annotations
 
+import html
 import math
 import warnings
 from dataclasses import dataclass
@@ -82,6 +83,24 @@ class DOBFilters:
         num, den = P.tf_coeffs(self.q)
         return P.make_tf(P.polysub_clean(den, num), den)
 
+    def _repr_html_(self) -> str:
+        """Notebook summary: the filters, relative degrees, the rejection bandwidth."""
+        from .responses import rejection_bandwidth
+
+        wb = rejection_bandwidth(self.q)
+        return _html_table(
+            "DOBFilters (continuous)",
+            [
+                ("P<sub>n</sub>(s)", _tf_text(self.pn, "s")),
+                ("Q(s)", _tf_text(self.q, "s")),
+                ("1 - Q(s)", _tf_text(self.sensitivity, "s")),
+                ("P<sub>n</sub><sup>-1</sup>Q(s)", _tf_text(self.pn_inv_q, "s")),
+                ("relative degree", f"Pn {self.rel_degree_pn}, Q {self.rel_degree_q}"),
+                ("poles of Q", _roots_text(self.q)),
+                ("rejection bandwidth", f"{wb / (2 * math.pi):.4g} Hz (|1 - Q| = -3 dB)"),
+            ],
+        )
+
 
 @dataclass(frozen=True)
 class DiscreteDOB:
@@ -106,6 +125,49 @@ class DiscreteDOB:
     Ts: float
     method: str
     pn: control.TransferFunction | None = None
+
+    def _repr_html_(self) -> str:
+        """Notebook summary: period, method, the filters and their largest pole radius."""
+        rows = [
+            ("Ts", f"{self.Ts:g} s ({1.0 / self.Ts:g} Hz), method {html.escape(self.method)}"),
+            ("Q(z)", _tf_text(self.q, "z")),
+            ("P<sub>n</sub><sup>-1</sup>Q(z)", _tf_text(self.pn_inv_q, "z")),
+        ]
+        if self.pn is not None:
+            rows.append(("P<sub>n</sub>(z)", _tf_text(self.pn, "z")))
+        for label, sys in (("Q(z)", self.q), ("Pn^-1 Q(z)", self.pn_inv_q)):
+            den = P.tf_coeffs(sys)[1]
+            r = float(np.max(np.abs(np.roots(den)))) if len(den) > 1 else 0.0
+            rows.append((f"largest |pole| of {html.escape(label)}", f"{r:.6g}"))
+        return _html_table("DiscreteDOB", rows)
+
+
+def _tf_text(sys: Any, var: str) -> str:
+    num, den = P.tf_coeffs(sys)
+    num, den = num / den[0], den / den[0]
+    return html.escape(f"({P.fmt_poly(num, var)}) / ({P.fmt_poly(den, var)})")
+
+
+def _roots_text(sys: Any) -> str:
+    den = P.tf_coeffs(sys)[1]
+    out = []
+    for r in np.roots(den) if len(den) > 1 else []:
+        r = complex(r)
+        small = abs(r.imag) <= 1e-6 * max(abs(r), 1e-300)
+        out.append(
+            f"{r.real:.4g}" if small else f"{r.real:.4g} {'+-'[r.imag < 0]} {abs(r.imag):.4g}j"
+        )
+    return ", ".join(out) or "none"
+
+
+def _html_table(title: str, rows: list[tuple[str, str]]) -> str:
+    """A two-column HTML table (cells already escaped) for ``_repr_html_``."""
+    body = "".join(
+        f'<tr><th style="text-align:left;padding-right:1em">{k}</th>'
+        f'<td style="text-align:left;font-family:monospace">{v}</td></tr>'
+        for k, v in rows
+    )
+    return f"<table><caption><b>{html.escape(title)}</b></caption>{body}</table>"
 
 
 def _zlist(z: np.ndarray) -> list:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import html
+import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -43,6 +45,47 @@ class ScenarioRun:
     @property
     def all_hold(self) -> bool:
         return all(c["holds"] for c in self.claims)
+
+    def __repr__(self) -> str:
+        held = sum(c["holds"] for c in self.claims)
+        div = f", diverged: {', '.join(self.diverged)}" if self.diverged else ""
+        return (
+            f"<ScenarioRun {self.name}: {len(self.wall_s)} variants, {len(self.metrics)} "
+            f"metrics, {held}/{len(self.claims)} claims hold{div}>"
+        )
+
+    def _repr_html_(self) -> str:
+        """The claims table for notebooks: claim, published statement (published claims
+        only), value, criterion, verdict; then the divergences."""
+        e = html.escape
+
+        def num(x) -> str:
+            if x is None:
+                return "–"
+            if isinstance(x, float) and not math.isfinite(x):
+                return "diverged" if x > 0 else str(x)
+            return f"{x:.4g}" if isinstance(x, (int, float)) else e(str(x))
+
+        rows = "".join(
+            f"<tr><td><b>{e(c['claim'])}</b><br>{e(c.get('text', ''))}</td>"
+            f"<td>{e(c.get('published') or '–')}</td>"
+            f"<td style='font-family:monospace'>{num(c['value'])}</td>"
+            f"<td style='font-family:monospace'>{e(c['criterion'])}</td>"
+            f"<td style='color:{'#146c2e' if c['holds'] else '#a4161a'};font-weight:600'>"
+            f"{'holds' if c['holds'] else 'does not hold'}</td></tr>"
+            for c in self.claims
+        )
+        held = sum(c["holds"] for c in self.claims)
+        cap = f"<b>{e(self.name)}</b>: {held} of {len(self.claims)} claims hold"
+        div = "".join(
+            f"<p style='color:#a4161a'>{e(v)} diverged at t = {d['t']:.4g} s ({e(d['state'])})</p>"
+            for v, d in self.diverged.items()
+        )
+        return (
+            f"<table><caption style='text-align:left'>{cap}</caption><tr><th>claim</th>"
+            "<th>published</th><th>value</th><th>criterion</th><th>verdict</th></tr>"
+            f"{rows}</table>{div}"
+        )
 
 
 def run_variant(sc: Scenario, name: str):
