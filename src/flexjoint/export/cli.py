@@ -117,6 +117,7 @@ def cmd_c(args) -> int:
     from flexjoint.export.c import (
         _check_precision,
         _default_ticks,
+        check_out_dir,
         check_prefix,
         generate_c,
         write_files,
@@ -128,6 +129,7 @@ def cmd_c(args) -> int:
     _check_precision(args.precision)
     if args.prefix is not None:
         check_prefix(args.prefix, "--prefix")
+    check_out_dir(args.out)
     sc = load(args.scenario)
     if args.variant is not None and args.variant not in sc.variants:
         raise ScenarioError(
@@ -261,10 +263,17 @@ def _filters_from_json(path: str, which, name: str) -> list:
 def cmd_filter(args) -> int:
     import control
 
-    from flexjoint.export.c import _check_precision, check_prefix, generate_filter, write_files
+    from flexjoint.export.c import (
+        _check_precision,
+        check_out_dir,
+        check_prefix,
+        generate_filter,
+        write_files,
+    )
 
     _check_precision(args.precision)
     check_prefix(args.name, "--name")
+    check_out_dir(args.out)
     direct = args.num is not None or args.den is not None or args.dt is not None
     if args.from_json is not None and direct:
         raise ParameterError("--from-json", args.from_json, "no --num/--den/--dt with it")
