@@ -15,7 +15,9 @@ noisy machine in absolute terms says little):
    flexjoint's revolute-tree dynamics, timed alongside), and the real-time factor;
 3. :mod:`~flexjoint.bench.mujoco_fjr`: flexjoint against MuJoCo on the same
    flexible-joint Panda, at equal accuracy and at the same step;
-4. :mod:`~flexjoint.bench.ticks`: wall time of single controller ticks.
+4. :mod:`~flexjoint.bench.ticks`: wall time of single controller ticks;
+5. :mod:`~flexjoint.bench.export_bench`: the generated C code's tick against the native
+   block's, and its Cortex-M4F code and state sizes.
 
 ``flexjoint bench [--quick] [--json]`` runs them all; ``--json`` prints one JSON object
 on stdout (progress goes to stderr).  :func:`run_all` returns the same dictionary.
@@ -60,6 +62,10 @@ TARGETS = (
     ("panda_rk4_step_over_aba", "<=", 5.0),
     ("panda_realtime_factor", ">=", 20.0),
     ("mujoco_speedup", ">=", 2.0),
+    ("export_kim32_tick_ratio", "<=", 1.0),
+    ("export_letien5_7dof_tick_ratio", "<=", 1.0),
+    ("export_kim32_m4_text_bytes", "<=", 1024),
+    ("export_kim32_m4_state_bytes", "<=", 64),
 )
 
 
@@ -156,6 +162,10 @@ def run_all(quick: bool = False) -> dict:
     report.update(mujoco_fjr.bench(quick=quick))
     progress("ticks: controller tick timing")
     report.update(ticks.bench(quick=quick))
+    from flexjoint.bench import export_bench
+
+    progress("export: generated C against the native blocks")
+    report.update(export_bench.bench(quick=quick))
     report["verdicts"] = verdicts(report)
     report["bench_wall_s"] = time.perf_counter() - t_start
     for k in HEADLINE_KEYS:

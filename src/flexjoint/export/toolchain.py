@@ -77,7 +77,7 @@ def compile_c(
     return Path(out)
 
 
-def run(cmd: Sequence[str], timeout: float = 120.0, env: dict | None = None):
+def run(cmd: Sequence[object], timeout: float = 120.0, env: dict | None = None):
     """Run a program; returns the CompletedProcess (text output)."""
     return subprocess.run(
         list(map(str, cmd)), capture_output=True, text=True, timeout=timeout, env=env
