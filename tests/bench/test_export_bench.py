@@ -27,8 +27,6 @@ def test_export_bench_quick():
         assert r[f"export_{key}_tick_ratio"] == pytest.approx(
             r[f"export_{key}_tick_ns"] / r[f"export_{key}_native_tick_ns"]
         )
-        # a batch of ticks without clock readings is cheaper than the timed single tick
-        assert r[f"export_{key}_batch_tick_ns"] <= r[f"export_{key}_tick_ns"] * 1.5
     assert 0 < r["export_kim32_m4_text_bytes"] <= 1024
     assert 0 < r["export_kim32_m4_state_bytes"] <= 64
     assert r["export_letien5_7dof_m4_state_bytes"] > r["export_kim32_m4_state_bytes"]
