@@ -9,6 +9,8 @@
 #include "flexjoint/design_json.hpp"
 #include "flexjoint/motor_controllers.hpp"
 
+long flexjoint_test_alloc_count();  // defined in test_alloc.cpp
+
 using namespace flexjoint;
 
 namespace {
@@ -335,4 +337,34 @@ TEST_CASE("classic DOB from a design of flexjoint design dob") {
         "JSON text: field \"pn_inv_q_improper\": expected false: the classic DOB runs a "
         "proper Pn^-1 Q(z) (a Kim & Chung design runs C(z) in the motor-side DOB: "
         "motor_dob_from_json), got true");
+}
+
+TEST_CASE("a motor DOB from JSON steps a bare bus without allocation (real-time use)") {
+  // as in cpp/examples/realtime_loop.cpp: no simulator, the caller owns the bus
+  auto pd = std::make_shared<MotorPD>(Vec::Constant(2, 50.0), Vec::Constant(2, 5.0));
+  std::shared_ptr<Block> dob = motor_dob_from_json(pd, kKim32);
+  Bus bus;
+  bus.resize(2);
+  dob->configure(0.002);
+  dob->connect(channel::always_provided);
+  dob->reset(bus);
+  const auto sample = [&](int k) {
+    bus.t = 0.002 * k;
+    for (int i = 0; i < 2; ++i) {
+      bus.y.theta[i] = 0.01 * std::sin(0.01 * k + i);
+      bus.y.dtheta[i] = 0.01 * std::cos(0.01 * k + i);
+      bus.y.tau_s[i] = 0.5 * std::sin(0.02 * k);
+      bus.q_d[i] = 0.1;
+    }
+  };
+  for (int k = 0; k < 10; ++k) sample(k), dob->step(bus);  // warm-up
+  const long before = flexjoint_test_alloc_count();
+  double sum = 0.0;
+  for (int k = 10; k < 1010; ++k) {
+    sample(k);
+    dob->step(bus);
+    sum += bus.u[0] + bus.u[1];
+  }
+  CHECK(flexjoint_test_alloc_count() == before);
+  CHECK(std::isfinite(sum));
 }

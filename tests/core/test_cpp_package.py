@@ -110,7 +110,9 @@ def test_examples_build_against_the_package_and_pass(examples, prefix):
     cache = (examples / "CMakeCache.txt").read_text()
     assert f"flexjoint_DIR:PATH={prefix}/lib/cmake/flexjoint" in cache
     names = sorted(p.stem for p in EXAMPLES.glob("*.cpp"))
-    assert {"motor_dob", "classic_dob", "run_testbed", "cascade_joint"} <= set(names)
+    assert {"motor_dob", "classic_dob", "realtime_loop", "run_testbed", "cascade_joint"} <= set(
+        names
+    )
     out = _run(["ctest", "--test-dir", examples, "--output-on-failure"]).stdout
     assert f"100% tests passed out of {len(names)}" in out, out
 
