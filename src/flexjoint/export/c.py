@@ -838,9 +838,11 @@ def _dims(e: _Emitter, dims: tuple) -> tuple:
 
 
 def _describe(node: Node) -> str:
+    """``motor_dob(motor_pd)``, ``cascade_inner+friction_observer``."""
+    name = node.name + (f"+{node.friction.kind}" if node.friction is not None else "")
     if node.inner is None:
-        return node.name
-    return f"{node.name}({_describe(node.inner)})"
+        return name
+    return f"{name}({_describe(node.inner)})"
 
 
 def generate_c(
