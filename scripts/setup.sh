@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up everything flexjoint needs on a fresh machine (Debian + CPython 3.10+):
-# system packages (doctest for the C++ tests, Chromium for the report test, ccache, the
+# system packages (doctest for the C++ tests, Chromium and chromium-driver for the browser
+# tests of the report and the app, ccache, the
 # C and ARM cross compilers and qemu-arm for the generated code's tests),
 # a virtual environment in .venv, the build dependencies and flexjoint itself.
 # Idempotent: a second run only rebuilds what changed.
@@ -21,6 +22,7 @@ command -v arm-linux-gnueabihf-gcc >/dev/null || need_apt+=(gcc-arm-linux-gnueab
 command -v qemu-arm >/dev/null || need_apt+=(qemu-user)
 if [ "${FLEXJOINT_NO_BROWSER:-0}" != 1 ]; then
   command -v chromium >/dev/null || need_apt+=(chromium)
+  command -v chromedriver >/dev/null || need_apt+=(chromium-driver)
 fi
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then

@@ -13,6 +13,7 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "flexjoint"
 #: top to bottom, as drawn in docs/architecture.md; a layer may import those below it
 LAYERS = [
     "cli",
+    "app",
     "bench",
     "sweep",
     "report",

@@ -24,6 +24,7 @@ _COMMANDS = (
     ("flexjoint.scenarios.cli", "register"),
     ("flexjoint.sweep.cli", "register"),
     ("flexjoint.bench", "register"),
+    ("flexjoint.app.cli", "register"),
     ("flexjoint.export.cli", "register"),
 )
 

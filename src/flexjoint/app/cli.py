@@ -1,0 +1,44 @@
+"""``flexjoint app [--port P] [--no-browser] [--out DIR]``: the DOB designer in the browser."""
+
+from __future__ import annotations
+
+__all__ = ["register", "cmd_app"]
+
+
+def _port(text: str) -> int:
+    import argparse
+
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a port 0..65535") from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a port 0..65535")
+    return v
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "app",
+        help="interactive DOB designer in the browser (local, 127.0.0.1)",
+        description="Serve the DOB designer on http://127.0.0.1:PORT/ and open it in the "
+        "browser: plant, Q family, tau, Ts and the uncertainty interval; live Bode plots "
+        "and closed-loop runs; save the design as JSON, scenario TOML or C.",
+    )
+    p.add_argument(
+        "--port", type=_port, default=5006, help="TCP port (default 5006; 0: a free one)"
+    )
+    p.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default="flexjoint-app",
+        help="folder of the saved files (default ./flexjoint-app)",
+    )
+    p.set_defaults(func=cmd_app)
+
+
+def cmd_app(args) -> int:
+    from flexjoint.app.server import serve
+
+    return serve(args.port, open_browser=not args.no_browser, out_dir=args.out)
