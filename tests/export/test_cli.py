@@ -13,6 +13,7 @@ import pytest
 from fj_export_helpers import need
 
 from flexjoint.export import toolchain
+from flexjoint.scenarios.loader import data_dir
 
 
 def _cli(*args, cwd=None, stdin=None):
@@ -222,6 +223,43 @@ def test_one_line_errors_and_nothing_written(tmp_path, args, message):
     assert len(err) == 1 and err[0].startswith("flexjoint export: error: "), r.stderr
     assert message in err[0], err[0]
     assert sorted(os.listdir(tmp_path)) == ["in.json"]
+
+
+PANDA_GRAVITY = """
+name = "panda-gravity"
+title = "Panda with gravity compensation"
+duration = 0.1
+h = 1e-4
+
+[robot]
+kind = "panda"
+preset = "panda_fjr"
+
+[[variants]]
+name = "gpd"
+[[variants.controllers]]
+kind = "gravity_comp_pd"
+Kc = 100.0
+Kd = 10.0
+rate_hz = 1000.0
+"""
+
+
+def test_a_scenario_file_and_a_block_that_cannot_be_generated(tmp_path):
+    shipped = tmp_path / "testbed.toml"
+    shipped.write_text((data_dir() / "kim2014-testbed.toml").read_text())
+    r = _cli("export", "c", shipped, "--variant", "reshaping", "--out", tmp_path / "ok", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["controller"] == "inertia_reshaping(motor_pd)"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(PANDA_GRAVITY)
+    r = _cli("export", "c", bad, "--out", tmp_path / "out")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith(
+        "flexjoint export: error: panda-gravity variant gpd: "
+        "gravity_comp_pd.model: got 'UrdfRobot', expected closed-form"
+    )
+    assert not (tmp_path / "out").exists()
 
 
 def test_output_folder_that_cannot_be_written(tmp_path):
