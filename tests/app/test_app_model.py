@@ -111,11 +111,12 @@ def test_identified_model_files(tmp_path):
         M.read_identified(tmp_path / "missing.json")
 
 
-def test_toml_writer_round_trips():
-    import tomllib
+def test_toml_writer_round_trips(tmp_path):
+    from flexjoint.scenarios import load
 
     raw = M.scenario_raw(M.defaults("stick"))
-    assert tomllib.loads(M.toml_text(raw)) == raw
+    (tmp_path / "s.toml").write_text(M.toml_text(raw))
+    assert load(str(tmp_path / "s.toml")).raw == raw
 
 
 def test_export_button_follows_the_export_package(tmp_path):
