@@ -935,7 +935,9 @@ def _header(
         for k, v in nd.opts.items():
             if k == "estimated":
                 continue  # shown as feedback
-            if k != "gravity":
+            if isinstance(v, tuple):
+                lines.append(f" *     {k} = {', '.join(map(str, v))}")
+            elif k != "gravity":
                 lines.append(f" *     {k} = {v}")
             else:
                 lines.append(f" *     gravity model: {v}")
@@ -952,10 +954,9 @@ def _header(
         lines += [
             " *",
             f" * Outer loop ({outer.name}, {outer.rate_hz:g} Hz): not generated "
-            "(it needs the robot's M, C, g).  Your dynamics code computes tau_d,",
-            f" * dtau_d, ddtau_d at the outer rate and calls {p}_motor_setpoint() "
-            "for each joint (Bus::write_motor_setpoint).",
-            " * The set-point is held between outer ticks"
+            "(it needs the robot's M, C, g).  Your dynamics code computes tau_d, dtau_d, "
+            f"ddtau_d at the outer rate and calls {p}_motor_setpoint() for each joint "
+            "(Bus::write_motor_setpoint).  The set-point is held between outer ticks"
             + (
                 " and extrapolated to first order over them."
                 if "phase" in "".join(s[1] for s in e.state)
@@ -1071,7 +1072,30 @@ def _header(
         f"#endif /* {P}_H */",
         "",
     ]
-    return "\n".join(lines)
+    return "\n".join(_wrap_comment(lines))
+
+
+def _wrap_comment(lines: list, width: int = 96) -> list:
+    """The leading comment block with its long lines wrapped (continuations indented)."""
+    import textwrap
+
+    out: list = []
+    in_comment = True
+    for ln in lines:
+        if in_comment and ln == " */":
+            in_comment = False
+        if not in_comment or len(ln) <= width or not ln.startswith(" * "):
+            out.append(ln)
+            continue
+        body = ln[3:]
+        indent = " " * (len(body) - len(body.lstrip()) + 4)
+        out += [
+            " * " + t
+            for t in textwrap.wrap(
+                body, width - 3, subsequent_indent=indent, break_on_hyphens=False
+            )
+        ]
+    return out
 
 
 def _source(
