@@ -1,0 +1,81 @@
+"""Identification: from measured joint data to the nominal model, the friction and a
+robust DOB design.
+
+Modules
+-------
+signals
+    Excitation signals (chirp, Schroeder multisine, PRBS, velocity plateaus, torque
+    ramps, pre-sliding oscillation) as flexjoint signals and CSV.
+plan
+    ``flexjoint identify plan``: the signal plus a scenario that tries it in simulation.
+rig
+    A simulated rig: run an excitation and log what a real rig logs (with the truth).
+data
+    Reading and validating a log (CSV or Parquet, named columns, units).
+frequency
+    Frequency response with coherence (H1, closed-loop, periodic).
+forms, fitting, linear
+    Nominal plant models (Kim & Chung's motor, Lee & Jung's stick, a general
+    transfer function): filtered least squares, output error, frequency-domain fit,
+    confidence intervals.
+joint
+    Joint stiffness and damping.
+friction
+    Static friction map from plateaus, LuGre pre-sliding parameters.
+result
+    The result object (estimates, intervals, warnings, toolkit objects, TOML).
+report
+    The HTML fit report.
+robust
+    ``flexjoint design auto``: Q family and time constant from the identified
+    intervals, verified by a Monte Carlo of native simulations.
+cli
+    ``flexjoint identify ...`` and ``flexjoint design auto``.
+
+See docs/identify.md.  The functions are imported on first use (SciPy and
+python-control take a while to import).
+"""
+
+from __future__ import annotations
+
+_LAZY = {
+    "data": ("MeasuredData", "DataError", "load_data"),
+    "signals": (
+        "Excitation",
+        "chirp",
+        "multisine",
+        "prbs",
+        "plateaus",
+        "torque_ramps",
+        "presliding",
+    ),
+    "rig": ("run_rig", "encoder_sensors"),
+    "frequency": ("FrequencyResponse", "frequency_response"),
+    "linear": ("identify_plant",),
+    "joint": ("identify_joint",),
+    "friction": ("identify_friction",),
+    "result": ("Identification",),
+    "estimate": ("identify", "MODELS"),
+    "plan": ("write_plan", "PLAN_KINDS"),
+    "report": ("write_fit_report",),
+    "robust": ("design_auto", "verify_design", "AutoDesign"),
+}
+_WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
+
+
+def __getattr__(name):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'flexjoint.identify' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_WHERE))
+
+
+__all__ = sorted(_WHERE)

@@ -1,0 +1,60 @@
+"""``identify(data, model)``: one entry point for every model of the toolkit.
+
+=============  ===============================================  =========================
+model          what                                             parameters
+=============  ===============================================  =========================
+``motor``      Kim & Chung's nominal motor ``1/(Bn s^2 + Dn s)``  ``Bn``, ``Dn``
+               from ``u - tau_s`` to ``theta``
+``stick``      Lee & Jung's ``b/(s^2 - a)`` (closed-loop data)  ``b``, ``a``
+``tf``         a general ``num/den`` of given orders             ``a<k>``, ``b<k>``
+``joint``      joint stiffness and damping                      ``K``, ``D``
+``friction``   static map from plateaus, LuGre pre-sliding      ``f_c``, ``f_s``, ``v_s``,
+                                                                ``f_v``, ``f_l``,
+                                                                ``sigma0``, ``sigma1``
+=============  ===============================================  =========================
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from flexjoint.errors import check_choice
+
+from .data import MeasuredData, load_data
+from .result import Identification
+
+__all__ = ["identify", "MODELS"]
+
+#: the ``--model`` choices
+MODELS = ("motor", "stick", "tf", "joint", "friction")
+
+
+def identify(
+    data: MeasuredData | str | os.PathLike,
+    model: str = "motor",
+    units: Any = None,
+    **options: Any,
+) -> Identification:
+    """Identify ``model`` from ``data`` (a :class:`MeasuredData` or a CSV/Parquet path).
+
+    ``options`` go to :func:`~flexjoint.identify.linear.identify_plant` (``motor``,
+    ``stick``, ``tf``: ``num_order``, ``den_order``, ``output``, ``delay``, ``lam_hz``,
+    ``validate``), :func:`~flexjoint.identify.joint.identify_joint` (``lam_hz``,
+    ``link_inertia``, ``B``) or :func:`~flexjoint.identify.friction.identify_friction`
+    (``B``, ``segments``).
+    """
+    check_choice("model", model, MODELS)
+    if not isinstance(data, MeasuredData):
+        data = load_data(data, units=units)
+    if model == "joint":
+        from .joint import identify_joint
+
+        return identify_joint(data, **options)
+    if model == "friction":
+        from .friction import identify_friction
+
+        return identify_friction(data, **options)
+    from .linear import identify_plant
+
+    return identify_plant(data, model, **options)

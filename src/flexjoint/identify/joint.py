@@ -1,0 +1,153 @@
+"""Joint stiffness ``K`` and damping ``D`` (Spong's ``tau_s = K (theta - q) + D (dtheta -
+dq)``) from motor angle, link angle and joint torque.
+
+With ``tau_s`` logged, filtered least squares on the joint-torque equation itself:
+``F tau_s = K F (theta - q) + D s F (theta - q) + c`` (``c`` a JTS offset).  The
+stiffness is determined by any deflection; the damping only where the deflection
+*rate* is large, i.e. at the joint resonance: excite around it (a chirp or a multisine
+through the resonance), or ``D`` is reported as not determined.
+
+Without ``tau_s`` the joint torque is read from the link's acceleration,
+``J s^2 q = K (theta - q) + D s (theta - q)``, with the link inertia ``J`` given (a free
+link: no gravity, no link friction).
+
+The joint resonance (the peak of the link/motor response ``q/theta``, at
+``sqrt(K/J)``) is reported when ``q`` is logged.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+
+from . import _lin as L
+from .data import MeasuredData
+from .fitting import Fit, _cond, _svf_filtered, hac_covariance, smooth_correction
+from .frequency import frequency_response
+from .linear import determinedness
+from .result import Identification
+
+__all__ = ["identify_joint"]
+
+
+def _fls(target: np.ndarray, regs: list[np.ndarray], names: tuple, drop: int, notes) -> Fit:
+    X = np.column_stack(regs)[drop:]
+    Y = target[drop:]
+    p, H = L.lstsq(X, Y)
+    e = Y - np.einsum("ij,j->i", X, p)
+    cov = hac_covariance(X, e, H)
+    rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
+    return Fit("fls", names, p, cov, rms, int(e.size), _cond(H), tuple(notes))
+
+
+def identify_joint(
+    data: MeasuredData,
+    lam_hz: float | None = None,
+    link_inertia: float | None = None,
+    B: float | None = None,
+) -> Identification:
+    """Estimate ``K`` [Nm/rad] and ``D`` [Nm s/rad] (see the module docstring).
+
+    Parameters
+    ----------
+    data : a log with ``theta`` and ``q``, and preferably ``tau_s``
+    lam_hz : state-variable filter bandwidth [Hz] (default: 1.5 x the joint resonance,
+        at most a fifth of the sampling rate)
+    link_inertia : the link inertia J [kg m^2], needed without ``tau_s``
+    B : the motor inertia [kg m^2] (e.g. from the motor model), for the Drive object
+    """
+    from flexjoint.models.drive import Drive
+
+    if data.q is None:
+        raise ParameterError(
+            f"{data.source}: column 'q'",
+            "no link angle",
+            "a link encoder column q for the joint model (and tau_s if there is a JTS)",
+        )
+    Ts = data.Ts
+    defl = data.theta - data.q
+    warnings: list[str] = []
+    fr = frequency_response(data.theta, data.q, Ts)
+    ok = fr.coherence > 0.5
+    f_res = math.nan
+    if ok.any():
+        mag = np.where(ok, np.abs(fr.G), 0.0)
+        i = int(np.argmax(mag))
+        if mag[i] > 1.5 and 0 < i < mag.size - 1:
+            f_res = float(fr.f[i])
+    if lam_hz is None:
+        base = f_res if math.isfinite(f_res) else 0.05 / Ts
+        lam_hz = float(min(1.5 * base, 0.2 / Ts))
+    lam = 2 * math.pi * lam_hz
+    order = 3
+    drop = int(math.ceil((order + 8.0) / (lam * Ts)))
+    dfl = _svf_filtered(smooth_correction(defl), {0, 1}, order, lam, Ts, "foh")
+    one = _svf_filtered(np.ones_like(defl), {0}, order, lam, Ts, "zoh")[0]
+    notes = [f"state-variable filter {lam_hz:.3g} Hz, order {order}"]
+    info: dict[str, Any] = {"Ts": Ts, "samples": len(data), "svf_hz": lam_hz}
+    if math.isfinite(f_res):
+        info["resonance_hz"] = f_res
+    if data.tau_s is not None:
+        ft = _svf_filtered(smooth_correction(data.tau_s), {0}, order, lam, Ts, "foh")[0]
+        fit = _fls(ft, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
+        info["method"] = "joint-torque equation (tau_s logged)"
+        K, D = float(fit.p[0]), float(fit.p[1])
+        cov = fit.cov[:2, :2]
+    else:
+        if link_inertia is None:
+            raise ParameterError(
+                f"{data.source}: column 'tau_s'",
+                "no joint torque",
+                "a tau_s column, or the link inertia (link_inertia=, --link-inertia) to "
+                "read the joint torque from the link's acceleration",
+            )
+        J = float(link_inertia)
+        warnings.append(
+            f"no tau_s column: the joint torque is read as J q'' with J = {J:.4g} kg m^2 "
+            "(a free link; gravity or link friction bias K and D)"
+        )
+        q2 = _svf_filtered(smooth_correction(data.q), {2}, order, lam, Ts, "foh")[2]
+        fit = _fls(J * q2, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
+        info["method"] = "link equation J q'' = K (theta - q) + D (dtheta - dq) (no tau_s)"
+        info["J"] = J
+        K, D = float(fit.p[0]), float(fit.p[1])
+        cov = fit.cov[:2, :2]
+    std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
+    bad = determinedness(fit, ("K", "D"))
+    if not math.isfinite(f_res) and "D" not in bad:
+        warnings.append("no joint resonance in the data: D rests on off-resonance deflection rates")
+    if "D" in bad and D < 0:
+        bad["D"] = bad["D"] + "; negative"
+    for k, why in bad.items():
+        warnings.append(f"{k}: not determined by the data ({why})")
+        if k == "D":
+            warnings.append(
+                "D needs the joint resonance excited (a chirp or multisine through "
+                + (f"{f_res:.3g} Hz" if math.isfinite(f_res) else "the joint mode")
+                + ")"
+            )
+    est = {"K": math.nan if "K" in bad else K, "D": math.nan if "D" in bad else D}
+    ci = {
+        "K": (K - 1.96 * std[0], K + 1.96 * std[0]),
+        "D": (D - 1.96 * std[1], D + 1.96 * std[1]),
+    }
+    objects: dict[str, Any] = {}
+    if "K" not in bad:
+        if B is not None and B > 0:
+            objects["drive"] = Drive(B=B, K=K, D=max(D, 0.0) if "D" not in bad else 0.0)
+    plots = {"joint_response": fr}
+    return Identification(
+        "joint",
+        est,
+        ci,
+        warnings,
+        objects,
+        {"fls": fit},
+        info,
+        plots,
+        toml_table="drive",
+    )

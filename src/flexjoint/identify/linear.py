@@ -1,0 +1,338 @@
+"""Identify a nominal plant (``motor``, ``stick`` or a general ``tf``) from a log.
+
+:func:`identify_plant` runs, on the same aligned data:
+
+1. the measurement delay: the integer delay (0..``max_delay`` samples) whose filtered
+   least-squares residual is smallest (or the given ``delay``);
+2. the frequency response with coherence (H1, or the closed-loop estimator
+   ``S_ry / S_rw`` when the log has the excitation ``r``);
+3. filtered least squares (the reported estimate: its equation error carries the JTS
+   noise of ``w = u - tau_s`` as a white error, and it needs no stable simulation);
+4. output error (stable and integrating plants) and the frequency-domain fit, as
+   cross-checks, with their own intervals;
+5. a validation: the model fitted on the first 70 % of the record, simulated on the
+   held-out 30 % (initial conditions fitted), as a fit %.  An unstable plant cannot be
+   simulated open loop for long: it is compared over windows of two of its time
+   constants instead.
+
+A parameter the data cannot determine (a relative 95 % half-width above 50 %, or a
+singular information matrix) is reported as ``nan`` with a warning.
+
+**Data for an unstable plant** (Lee & Jung's stick): a real rig cannot run it open
+loop; it runs a stabilising controller and adds the excitation ``r`` to the command.
+Log ``u`` (the whole command), the measured angle and ``r``: the fits use ``u`` as the
+input (the direct method) and the frequency response uses ``r`` as the instrument.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+
+from .data import MeasuredData
+from .fitting import (
+    Channels,
+    Fit,
+    align,
+    fit_fls,
+    fit_frequency,
+    fit_oe,
+    fit_percent,
+    is_stable_form,
+    simulate_output,
+)
+from .forms import Form, form
+from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
+from .result import Identification
+
+__all__ = ["identify_plant", "channels_for", "determinedness", "REL_CI_LIMIT", "COHERENCE_MIN"]
+
+#: a parameter whose relative 95 % half-width exceeds this is "not determined"
+REL_CI_LIMIT = 0.5
+#: coherence below which a frequency counts as not excited
+COHERENCE_MIN = 0.6
+
+
+def channels_for(
+    data: MeasuredData, f: Form, delay: int, output: str | None = None
+) -> tuple[Channels, str]:
+    """Aligned channels of ``data`` for form ``f`` (output ``theta`` for ``motor``, ``q``
+    if logged else ``theta`` for ``stick``)."""
+    out = output or ("q" if f.name == "stick" and data.q is not None else "theta")
+    if out not in ("theta", "q"):
+        raise ParameterError("output", out, "'theta' or 'q'")
+    y = getattr(data, out)
+    if y is None:
+        raise ParameterError("output", out, f"a column the data has (no {out!r} column)")
+    tau = data.tau_s if f.name == "motor" else None
+    return align(data.u, y, data.Ts, delay, tau_s=tau, r=data.r), out
+
+
+def determinedness(
+    fit: Fit, names: tuple[str, ...], scales: dict[str, float] | None = None
+) -> dict[str, str]:
+    """name -> reason, for each parameter the fit does not determine: a 95 % half-width
+    above :data:`REL_CI_LIMIT` of the estimate (or of ``scales[name]`` when larger: a
+    coefficient that is truly near zero is still determined), or a singular information
+    matrix."""
+    bad = {}
+    std = fit.std
+    scales = scales or {}
+    for i, k in enumerate(names):
+        p, s = float(fit.p[i]), float(std[i])
+        ref = max(abs(p), scales.get(k, 0.0))
+        if not (math.isfinite(p) and math.isfinite(s)):
+            bad[k] = "no finite estimate"
+        elif fit.cond > 1e12:
+            bad[k] = f"singular information matrix (condition {fit.cond:.2g})"
+        elif 1.96 * s > REL_CI_LIMIT * ref:
+            rel = 1.96 * s / ref if ref != 0 else math.inf
+            bad[k] = f"95 % interval +-{rel:.0%} of the estimate {p:.4g}"
+    return bad
+
+
+def _coef_scales(f: Form, p) -> dict[str, float]:
+    """For a general tf: the size of each coefficient in a polynomial whose roots have
+    the magnitude of the identified ones (``rho^(n-k)`` for ``a_k``)."""
+    if f.name != "tf":
+        return {}
+    n, m = f.den_order, f.num_order
+    a = np.abs(np.asarray(p[:n], float))
+    b = np.abs(np.asarray(p[n : n + m + 1], float))
+    rho = max(float(a[-1]) ** (1.0 / n), 1e-12) if a.size else 1.0
+    out = {f.params[i]: rho ** (i + 1) for i in range(n)}
+    bmax = [float(np.max(b * rho ** (np.arange(m, -1, -1) - k))) for k in range(m, -1, -1)]
+    out.update({f.params[n + i]: v for i, v in enumerate(bmax)})
+    return out
+
+
+def _svf_bandwidth(fr: FrequencyResponse, Ts: float, lam_hz: float | None) -> tuple[float, str]:
+    if lam_hz is not None:
+        return 2 * math.pi * float(lam_hz), "given"
+    ok = fr.coherence >= 0.8
+    f_hi = float(fr.f[ok].max()) if ok.any() else 0.01 / Ts
+    f_lo = float(fr.f[ok].min()) if ok.any() else fr.f[0]
+    f = float(np.clip(min(f_hi, 0.01 / Ts), 5.0 * f_lo, 0.05 / Ts))
+    return 2 * math.pi * f, "from the coherent band"
+
+
+def _response(ch: Channels, Ts: float) -> FrequencyResponse:
+    """The periodic (leakage-free) response when the excitation ``r`` is periodic, else
+    Welch's (closed-loop estimator with ``r``, else H1)."""
+    if ch.r is not None:
+        P = find_period(ch.r)
+        if P is not None:
+            fr = periodic_response(ch.w, ch.y, ch.r, Ts, P)
+            if fr is not None:
+                return fr
+    return frequency_response(ch.w, ch.y, Ts, r=ch.r)
+
+
+def _choose_delay(data, f, output, lam, max_delay):
+    best = None
+    for d in range(max_delay + 1):
+        ch, _ = channels_for(data, f, d, output)
+        fit = fit_fls(ch, f, lam)
+        if best is None or fit.rms < best[1].rms:
+            best = (d, fit, ch)
+    assert best is not None
+    return best
+
+
+def identify_plant(
+    data: MeasuredData,
+    model: str = "motor",
+    num_order: int | None = None,
+    den_order: int | None = None,
+    output: str | None = None,
+    delay: int | None = None,
+    max_delay: int = 3,
+    lam_hz: float | None = None,
+    validate: float = 0.3,
+    oe: bool = True,
+) -> Identification:
+    """Identify ``P(s)`` of ``model`` (see :mod:`flexjoint.identify.forms`) from ``data``.
+
+    Parameters
+    ----------
+    data : a validated log
+    model : ``"motor"`` (Kim & Chung ``1/(Bn s^2 + Dn s)``, input ``u - tau_s``),
+        ``"stick"`` (Lee & Jung ``b/(s^2 - a)``), ``"tf"`` (orders ``num_order``,
+        ``den_order``)
+    output : ``"theta"`` or ``"q"`` (default: see :func:`channels_for`)
+    delay : measurement delay [samples] (default: estimated, 0..``max_delay``)
+    lam_hz : state-variable filter bandwidth [Hz] (default: from the coherent band)
+    validate : fraction of the record held out for the validation (0: none)
+    oe : also run the output-error fit (stable and integrating plants)
+
+    Returns
+    -------
+    Identification with the estimates of the filtered least-squares fit, ``objects["tf"]``
+    the nominal ``control.TransferFunction``, ``fits`` (``fls``, ``oe``, ``frequency``).
+    """
+    import control
+
+    f = form(model, num_order, den_order)
+    warnings: list[str] = []
+    if f.name == "motor" and data.tau_s is None:
+        warnings.append(
+            "no tau_s column: the motor model sees u alone, so the link's reaction is "
+            "part of the plant (Bn includes the link inertia at low frequency)"
+        )
+    # 1. frequency response on the undelayed alignment, for the filter bandwidth
+    ch0, out = channels_for(data, f, 0, output)
+    fr0 = _response(ch0, data.Ts)
+    lam, lam_src = _svf_bandwidth(fr0, data.Ts, lam_hz)
+    if delay is None:
+        d, fls, ch = _choose_delay(data, f, output, lam, max_delay)
+        delay_note = f"delay {d} samples (estimated: smallest equation error in 0..{max_delay})"
+    else:
+        d = int(delay)
+        ch, _ = channels_for(data, f, d, output)
+        fls = fit_fls(ch, f, lam)
+        delay_note = f"delay {d} samples (given)"
+    fr = _response(ch, data.Ts)
+    fits: dict[str, Fit] = {"fls": fls}
+    band = fr.excited(COHERENCE_MIN) & (fr.f < 0.4 / data.Ts)
+    med = float(np.median(fr.coherence[fr.f < 0.4 / data.Ts]))
+    if band.sum() < max(8, 2 * len(f.params)):
+        warnings.append(
+            f"low coherence: {int(band.sum())} frequencies reach gamma^2 >= {COHERENCE_MIN} "
+            f"(median {med:.2f}); the data do not excite the plant, no frequency-domain fit"
+        )
+    else:
+        try:
+            fits["frequency"] = fit_frequency(fr, f, fls.p, band)
+        except (ValueError, np.linalg.LinAlgError) as e:
+            warnings.append(f"frequency-domain fit failed: {e}")
+        f_lo, f_hi = float(fr.f[band].min()), float(fr.f[band].max())
+        if f_hi < 3.0 * f_lo:
+            warnings.append(
+                f"narrow excitation: coherence >= {COHERENCE_MIN} only in {f_lo:.3g}-{f_hi:.3g} Hz"
+            )
+    p = fls.p[: len(f.params)]
+    stable = is_stable_form(f, p)
+    if oe and stable:
+        try:
+            fits["oe"] = fit_oe(ch, f, p)
+        except (ValueError, np.linalg.LinAlgError) as e:
+            warnings.append(f"output-error fit failed: {e}")
+    elif oe:
+        fits_note = "output error skipped: the identified plant is unstable (closed-loop data)"
+        fls = Fit(
+            fls.method,
+            fls.names,
+            fls.p,
+            fls.cov,
+            fls.rms,
+            fls.n,
+            fls.cond,
+            fls.notes + (fits_note,),
+        )
+        fits["fls"] = fls
+    bad = determinedness(fls, f.params, _coef_scales(f, fls.p))
+    for k, why in bad.items():
+        warnings.append(f"{k}: not determined by the data ({why})")
+    ci = fls.ci()
+    estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
+    cis = {k: (float(ci[i, 0]), float(ci[i, 1])) for i, k in enumerate(f.params)}
+    for name, other in fits.items():
+        if name == "fls":
+            continue
+        for i, k in enumerate(f.params):
+            if k in bad:
+                continue
+            diff = abs(float(other.p[i] - fls.p[i]))
+            sd = math.hypot(float(other.std[i]), float(fls.std[i]))
+            if diff > 3.0 * sd and diff > 0.02 * abs(float(fls.p[i])):
+                warnings.append(
+                    f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with filtered least "
+                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations "
+                    "(model structure, or leakage in the frequency response?)"
+                )
+    info: dict[str, Any] = {
+        "Ts": data.Ts,
+        "samples": len(data),
+        "delay_samples": d,
+        "delay": delay_note,
+        "input": f.input_name,
+        "output": out,
+        "svf_hz": lam / (2 * math.pi),
+        "svf_source": lam_src,
+        "frequency_estimator": fr.estimator,
+        "stable": stable,
+    }
+    if f.name == "tf":
+        num, den = f.tf(fls.p)
+        info["num"], info["den"] = num, den
+    plots: dict[str, Any] = {"frequency_response": fr, "form": f, "p": p, "band": band}
+    if validate > 0:
+        v = _validate(data, f, d, output, lam, validate, stable)
+        if v is not None:
+            info["validation_fit_percent"] = v["fit_percent"]
+            info["validation"] = v["how"]
+            plots["validation"] = v
+            if v["fit_percent"] < 50.0:
+                warnings.append(
+                    f"held-out validation fit {v['fit_percent']:.1f} % (below 50 %): the "
+                    "model does not explain the data well"
+                )
+    num, den = f.tf([0.0 if math.isnan(x) else x for x in p])
+    objects: dict[str, Any] = {"tf": control.tf(num, den)}
+    if f.name == "stick":
+        extra = {"Pn": {"num": num, "den": den}}
+    else:
+        extra = {}
+    info["toml_extra"] = extra
+    return Identification(
+        f.name,
+        estimates,
+        cis,
+        warnings,
+        objects,
+        fits,
+        info,
+        plots,
+        toml_table="",
+    )
+
+
+def _validate(data, f, d, output, lam, fraction, stable) -> dict | None:
+    est, held = data.split(1.0 - fraction)
+    if len(held) < 256 or len(est) < 512:
+        return None
+    che, _ = channels_for(est, f, d, output)
+    chv, _ = channels_for(held, f, d, output)
+    try:
+        fit = fit_fls(che, f, lam)
+    except ParameterError:
+        return None
+    p = fit.p[: len(f.params)]
+    t = held.t[: len(chv)]
+    if stable:
+        yh = simulate_output(f, p, chv.w, chv.y, data.Ts)
+        how = "simulation on the held-out 30 % (initial conditions fitted)"
+    else:
+        _, den = f.tf(p)
+        r = np.roots(den)
+        tc = 1.0 / float(np.max(r.real))
+        n_w = max(int(round(2 * tc / data.Ts)), 32)
+        yh = np.empty_like(chv.y)
+        for k0 in range(0, len(chv), n_w):
+            k1 = min(k0 + n_w, len(chv))
+            if k1 - k0 < 8:
+                yh[k0:k1] = chv.y[k0:k1]
+                continue
+            yh[k0:k1] = simulate_output(f, p, chv.w[k0:k1], chv.y[k0:k1], data.Ts)
+        how = f"windows of {n_w * data.Ts:.3g} s (two time constants of the unstable pole)"
+    return {
+        "t": t,
+        "y": chv.y,
+        "yhat": yh,
+        "fit_percent": fit_percent(chv.y, yh),
+        "how": how,
+    }

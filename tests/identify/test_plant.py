@@ -1,0 +1,87 @@
+"""Nominal plants from simulated rigs with known truth: Kim & Chung's motor, Lee & Jung's
+stick, a general transfer function, and the joint stiffness."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flexjoint.identify import identify
+from flexjoint.identify.data import MeasuredData
+
+
+def _rel(x, truth):
+    return abs(x - truth) / abs(truth)
+
+
+def test_kim_motor_bn_dn_within_3_percent(kim_data):
+    r = identify(kim_data, "motor")
+    assert _rel(r.estimates["Bn"], 2.3) < 0.03
+    assert _rel(r.estimates["Dn"], 0.01) < 0.03
+    assert r.info["delay_samples"] == 1  # one sample of sensor delay, found
+    lo, hi = r.ci["Bn"]
+    assert lo < r.estimates["Bn"] < hi
+    assert not r.warnings, r.warnings
+    assert r.info["validation_fit_percent"] > 95.0
+    tf = r.objects["tf"]
+    assert np.allclose(tf.den[0][0], [r.estimates["Bn"], r.estimates["Dn"], 0.0])
+
+
+def test_kim_motor_cross_checks_agree(kim_data):
+    r = identify(kim_data, "motor")
+    assert set(r.fits) == {"fls", "oe", "frequency"}
+    assert _rel(r.fits["oe"].p[0], 2.3) < 0.01
+    assert _rel(r.fits["frequency"].p[0], 2.3) < 0.02
+    assert r.fits["frequency"].notes[0].split(",")[1].strip() == "periodic estimate"
+
+
+def test_stick_b_a_within_3_percent_of_lee_jung(stick_data):
+    r = identify(stick_data, "stick")
+    assert _rel(r.estimates["b"], 0.095) < 0.03
+    assert _rel(r.estimates["a"], 5.57) < 0.03
+    assert "oe" not in r.fits  # unstable plant: no open-loop simulation
+    assert "windows" in r.info["validation"]
+    assert r.info["validation_fit_percent"] > 90.0
+    assert r.info["toml_extra"]["Pn"]["den"][0] == 1.0
+
+
+def test_general_tf_recovers_the_stick_as_second_order(stick_data):
+    r = identify(stick_data, "tf", num_order=0, den_order=2)
+    a1, a0, b0 = (r.estimates[k] for k in ("a1", "a0", "b0"))
+    assert abs(a1) < 0.05 and _rel(-a0, 5.57) < 0.03 and _rel(b0, 0.095) < 0.03
+    assert r.info["den"][0] == 1.0
+
+
+def test_joint_stiffness_within_3_percent(joint_data):
+    r = identify(joint_data, "joint")
+    assert _rel(r.estimates["K"], 2.0e4) < 0.03
+    assert _rel(r.estimates["D"], 18.9) < 0.05
+    assert 15.0 < r.info["resonance_hz"] < 30.0
+    assert r.to_toml().splitlines()[1] == "[drive]"
+
+
+def test_joint_without_tau_s_needs_the_link_inertia(joint_data):
+    d = MeasuredData(joint_data.t, joint_data.u, joint_data.theta, q=joint_data.q)
+    with pytest.raises(ValueError, match="link_inertia"):
+        identify(d, "joint")
+    r = identify(d, "joint", link_inertia=1.0)
+    assert _rel(r.estimates["K"], 2.0e4) < 0.05
+
+
+def test_pure_noise_is_not_a_confident_estimate():
+    rng = np.random.default_rng(3)
+    n = 20000
+    d = MeasuredData(
+        np.arange(n) * 1e-3,
+        rng.standard_normal(n),
+        1e-4 * rng.standard_normal(n),
+        tau_s=0.01 * rng.standard_normal(n),
+    )
+    r = identify(d, "motor", validate=0.0)
+    text = " ".join(r.warnings)
+    assert "low coherence" in text
+    assert any(math.isnan(r.estimates[k]) for k in ("Bn", "Dn"))
+    assert "not determined" in text
+    assert r.as_dict()["estimates"]["Dn"] is None or r.as_dict()["estimates"]["Bn"] is None
