@@ -16,6 +16,7 @@ LAYERS = [
     "app",
     "bench",
     "sweep",
+    "identify",
     "report",
     "scenarios",
     "sim",
