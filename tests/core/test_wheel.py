@@ -43,6 +43,13 @@ def test_wheel_builds_isolated_and_runs_anywhere(tmp_path):
     _run([*pip, "wheel", str(src), "-w", str(tmp_path / "wheels"), "--no-deps"], env=env)
     wheels = list((tmp_path / "wheels").glob("flexjoint-*.whl"))
     assert len(wheels) == 1, wheels
+    import zipfile
+
+    names = zipfile.ZipFile(wheels[0]).namelist()
+    assert any(n.startswith("flexjoint/_core") and n.endswith(".so") for n in names), names
+    # the C++ package (headers, static libraries, CMake config) is not part of the wheel
+    dev = [n for n in names if n.endswith((".hpp", ".a", ".cmake")) or "/include/" in n]
+    assert not dev, dev[:5]
     _run([*pip, "install", str(wheels[0])], env=env)
     # run it from an unrelated directory: nothing of the source tree on the path
     elsewhere = tmp_path / "elsewhere"
