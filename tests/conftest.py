@@ -40,8 +40,9 @@ def pixel_stats(png: bytes, box=None) -> dict:
     from PIL import Image
 
     img = Image.open(io.BytesIO(png)).convert("RGB")
-    if box is not None:
-        img = img.crop(tuple(int(round(v)) for v in box))
+    if box is not None:  # clipped to the image
+        left, top, right, bottom = (int(round(v)) for v in box)
+        img = img.crop((max(left, 0), max(top, 0), min(right, img.width), min(bottom, img.height)))
     a = np.asarray(img).reshape(-1, 3).astype(int)
     q = a >> 3
     keys = (q[:, 0] << 10) | (q[:, 1] << 5) | q[:, 2]

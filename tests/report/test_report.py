@@ -1,9 +1,10 @@
-"""The reproduce report: self-contained HTML that renders in a real headless browser
-(Chromium), and atomic output (an interrupted reproduce leaves no corrupt directory)."""
+"""The reproduce report: self-contained HTML whose interactive figures render offline in
+a real headless browser (Chromium), its tables, and atomic output (an interrupted
+reproduce leaves no corrupt directory)."""
 
 import json
 import os
-import shutil
+import re
 import signal
 import subprocess
 import sys
@@ -12,7 +13,6 @@ import time
 import pytest
 
 FLEXJOINT = os.path.join(os.path.dirname(sys.executable), "flexjoint")
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 IDS = ["kim2014-testbed", "leejung-onewheel"]
 
 
@@ -55,40 +55,122 @@ def test_run_directory_layout(reproduced):
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".results.")]
 
 
+def _markup(html: str) -> str:
+    """The page without the content of its <script> elements (the inlined library)."""
+    return re.sub(r"<script[^>]*>.*?</script>", "<script></script>", html, flags=re.S)
+
+
 def test_report_is_self_contained(reproduced):
     html = (reproduced[0] / "report.html").read_text()
-    assert "<img" in html and "data:image/png;base64," in html
-    for bad in ("http://", "https://", "<link ", 'src="//'):
-        assert bad not in html, bad
+    assert "Bokeh" in html  # the library is inlined ...
+    markup = _markup(html)
+    for bad in ("<script src", "<link ", 'src="http', "src='http", 'href="http', 'src="//'):
+        assert bad not in markup, bad  # ... and nothing is fetched
     assert "does not hold" in html or "holds" in html
 
 
-@pytest.mark.skipif(not os.path.exists(CHROMIUM), reason="chromium not installed")
-def test_report_renders_in_headless_chromium(reproduced, tmp_path):
-    page = reproduced[0] / "report.html"
-    r = subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-logging=stderr",
-            "--v=0",
-            f"--user-data-dir={tmp_path / 'prof'}",
-            "--virtual-time-budget=5000",
-            "--dump-dom",
-            page.as_uri(),
+def test_report_tables(reproduced):
+    html = (reproduced[0] / "report.html").read_text()
+    # a variant x metric table with units per scenario
+    assert html.count("<table class=vm>") == len(IDS)
+    assert "<code>realised_stiffness</code> [Nm/rad]" in html
+    assert "<td>PD + 3-2 order DOB</td>" in html
+    assert "published claims hold in simulation" in html
+
+
+def test_published_column_only_for_published_claims():
+    from flexjoint.report.html import render_report
+
+    claim = {
+        "scenario": "s",
+        "claim": "c",
+        "text": "t",
+        "value": 1.0,
+        "criterion": "x < 2",
+        "holds": True,
+        "note": "",
+    }
+    sec = {
+        "name": "s",
+        "title": "T",
+        "claims": [
+            dict(claim, published="the paper says so"),
+            dict(claim, claim="own", published=""),
         ],
-        capture_output=True,
-        text=True,
-        timeout=120,
+        "metrics": {"a.m": 1.0},
+        "units": {"a.m": "rad"},
+        "variants": [("a", "A")],
+        "diverged": {},
+        "wall_s": {},
+        "figures": [("png figure", b"\x89PNG fake")],
+        "interactive": "",
+    }
+    page = render_report([sec])
+    assert "<td>the paper says so</td>" in page
+    assert page.count("own check, not a published claim") == 1
+    assert "1 of 1 published claims hold" in page and "(2 of 2 claims" in page
+    assert "<img" in page and "Bokeh" not in page  # no interactive figures: the PNGs
+    assert "<code>m</code> [rad]" in page
+
+
+#: the views of the report's Bokeh figures (the roots also hold a notification view each)
+FIGS = "[...Bokeh.index.roots].filter(v => v.model.type === 'Figure')"
+
+
+def test_report_renders_offline_in_headless_chromium(reproduced, browser, tmp_path):
+    from conftest import pixel_stats, wait_for
+
+    page = reproduced[0] / "report.html"
+    browser.execute_cdp_cmd("Network.enable", {})
+    browser.execute_cdp_cmd(
+        "Network.emulateNetworkConditions",
+        {
+            "offline": True,
+            "latency": 0,
+            "downloadThroughput": 0,
+            "uploadThroughput": 0,
+        },
     )
-    dom = r.stdout
-    assert 'data-images-ok="true"' in dom, dom[:500]
-    n = int(dom.split('data-images="')[1].split('"')[0])
-    assert n >= 5
-    console = [ln for ln in r.stderr.splitlines() if "CONSOLE" in ln or "Uncaught" in ln]
-    assert not console, console
+    browser.get(page.as_uri())
+    n_figs = page.read_text().count('<div class="bkfig">')
+    assert n_figs >= 6
+    wait_for(
+        lambda: browser.execute_script(
+            "return !!window.Bokeh && Bokeh.documents.length === arguments[0] && "
+            + FIGS
+            + ".length === arguments[1]",
+            len(IDS),
+            n_figs,
+        ),
+        30,
+        "every interactive figure to render",
+    )
+    assert browser.execute_script("return document.body.dataset.imagesOk") == "true"
+    # the figures can be zoomed and panned: each has its tools
+    tools = browser.execute_script(
+        "return " + FIGS + ".map(v => v.model.toolbar.tools.map(t => t.type))"
+    )
+    assert all({"PanTool", "WheelZoomTool"} <= set(t) for t in tools), tools
+    # every figure is drawn: a screenshot of each shows coloured lines
+    for k in range(n_figs):
+
+        def rect(k=k):
+            browser.execute_script(FIGS + "[arguments[0]].el.scrollIntoView()", k)
+            r = browser.execute_script(
+                "const b = " + FIGS + "[arguments[0]].el.getBoundingClientRect();"
+                "return [b.left, b.top, b.right, b.bottom, window.devicePixelRatio,"
+                " window.innerHeight]",
+                k,
+            )
+            return r if r[3] - r[1] > 100 and -2 <= r[1] and r[3] <= r[5] + 2 else None
+
+        r = wait_for(rect, 10, f"figure {k} laid out in the viewport")
+        png = browser.get_screenshot_as_png()
+        stats = pixel_stats(png, [x * r[4] for x in r[:4]])
+        assert stats["coloured"] > 0.003 and stats["colours"] > 10, (k, stats)
+    (tmp_path / "report.png").write_bytes(browser.get_screenshot_as_png())
+    errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert not errors, errors
 
 
 def test_interrupted_reproduce_leaves_no_corrupt_directory(tmp_path):

@@ -93,9 +93,14 @@ def _units(sc) -> dict:
     return {f"{v}.{m.name}": m.unit for m in sc.model.metrics for v in (m.variants or sc.variants)}
 
 
-def section(run, figures) -> dict:
+def section(run, figures, interactive: str | None = None) -> dict:
+    """The report section of a run (plain data: it crosses process boundaries)."""
+    from flexjoint.report.interactive import scenario_bokeh
+
     sc = run.scenario
     return {
+        "variants": [(v.name, v.label or v.name) for v in sc.model.variants],
+        "interactive": scenario_bokeh(run) if interactive is None else interactive,
         "name": sc.name,
         "title": sc.title,
         "paper": sc.model.paper,
