@@ -1,23 +1,22 @@
-"""Closed loop: the shipped scenario variants whose controller takes no outer set-point
-(Kim & Chung, Lee & Jung) run with the generated code in the loop (the shared object
-called through a PythonController, the bus flattened as the simulator adapter expects):
-in double precision every logged series equals the native run bit for bit; the
-single-precision run's deviation is measured (docs/export.md)."""
+"""Closed loop: every shipped scenario variant runs with its generated controller in the
+loop, the shared object called by the engine through function pointers
+(flexjoint.sim.CompiledController, no Python in the loop; a cascade's outer loop stays
+native before it).  In double precision every logged series equals the native run bit
+for bit over the whole scenario; the single-precision run's deviation is measured
+(docs/export.md)."""
 
 from __future__ import annotations
 
-import ctypes
-
 import numpy as np
 import pytest
-from fj_export_helpers import SCENARIO_VARIANTS, Adapter, prefix_of, shared_object
+from fj_export_helpers import SCENARIO_VARIANTS, prefix_of, shared_object
 
 from flexjoint.export.c import _default_ticks, generate_c, write_files
-from flexjoint.export.vectors import BUS_FIELDS, bus_size, scenario_recording
+from flexjoint.export.vectors import scenario_recording
 from flexjoint.scenarios import build, load
-from flexjoint.sim import PythonController, simulate
+from flexjoint.sim import CompiledController, simulate
 
-CASES = [(s, v) for s, v in SCENARIO_VARIANTS if s.startswith(("kim", "leejung"))]
+SERIES = ("theta", "dtheta", "q", "dq", "tau_s", "u")
 #: max |x_float - x_native| / max(1, max |x_native|) over theta, q and u (measured: at
 #: most 7.3e-3, the stick-slip limit cycle of kim2014-feedback measured-31)
 FLOAT_CLOSED_LOOP_BOUND = 0.02
@@ -48,42 +47,26 @@ def _run(sc, variant, controllers):
     )
 
 
-def _generated(lib: Adapter, n: int, rate_hz: float):
-    bus = np.zeros(bus_size(n))
-    u = np.zeros(n)
-    dp = ctypes.POINTER(ctypes.c_double)
-    bus_p, u_p = bus.ctypes.data_as(dp), u.ctypes.data_as(dp)
-    lib._init(lib.state)
-    names = BUS_FIELDS[:9]  # measurements and reference; no outer set-point
-
-    def fn(b):
-        bus[0] = b.t
-        for k, f in enumerate(names):
-            bus[1 + k * n : 1 + (k + 1) * n] = getattr(b, f)
-        lib._step(lib.state, bus_p, u_p)
-        b.u = u
-
-    return PythonController(fn=fn, rate_hz=rate_hz, name="generated")
-
-
-@pytest.mark.parametrize(("scenario", "variant"), CASES, ids=[f"{s}:{v}" for s, v in CASES])
+@pytest.mark.parametrize(
+    ("scenario", "variant"), SCENARIO_VARIANTS, ids=[f"{s}:{v}" for s, v in SCENARIO_VARIANTS]
+)
 def test_closed_loop_with_the_generated_code(tmp_path, scenario, variant):
     sc = load(scenario)
     blocks, robot, rec = scenario_recording(sc, variant, ticks=_default_ticks(sc.n), excite=True)
-    assert len(blocks) == 1
     native = _run(sc, variant, blocks)
     worst = {}
     for precision in ("double", "float"):
         prefix = prefix_of(scenario, variant)
         gen = generate_c(blocks, robot, precision=precision, prefix=prefix, recording=rec)
-        write_files(gen.files, tmp_path / precision)
-        lib = Adapter(
-            shared_object(tmp_path / precision / f"{prefix}.c", tmp_path / precision), prefix
+        d = tmp_path / precision
+        write_files(gen.files, d)
+        compiled = CompiledController(
+            library=str(shared_object(d / f"{prefix}.c", d)), prefix=prefix
         )
-        res = _run(sc, variant, [_generated(lib, robot.n, float(blocks[0].rate_hz))])
+        res = _run(sc, variant, [*blocks[:-1], compiled])
         assert len(res) == len(native) and not res.diverged
         if precision == "double":
-            for k in ("theta", "dtheta", "q", "dq", "tau_s", "u"):
+            for k in SERIES:
                 assert np.array_equal(getattr(res, k), getattr(native, k)), k
         worst[precision] = max(
             float(
