@@ -48,6 +48,7 @@ __all__ = [
     "MIN_SAMPLES",
     "load_data",
     "parse_units",
+    "concat",
 ]
 
 #: the columns flexjoint reads (``tau_m`` is accepted for ``u``)
@@ -382,3 +383,39 @@ def load_data(
         raise DataError(name, repr(ext), "a .csv or .parquet file")
     cols = {str(c): df[c].to_numpy() for c in df.columns}
     return MeasuredData.from_columns(cols, units=units, source=name, min_samples=min_samples)
+
+
+def concat(records: list[MeasuredData], gap: float | None = None) -> MeasuredData:
+    """One record from several of the same sample period, one after the other (times
+    shifted so that they stay evenly spaced); the columns every record has, and the
+    simulated rigs' segments shifted with them."""
+    if not records:
+        raise DataError("records", "none", "at least one record")
+    Ts = records[0].Ts
+    for r in records[1:]:
+        if abs(r.Ts - Ts) > 1e-9 * Ts:
+            raise DataError(r.source, f"a sample period of {r.Ts:g} s", f"{Ts:g} s like the first")
+    cols = [c for c in COLUMNS if all(getattr(r, c) is not None for r in records)]
+    out: dict[str, Any] = {c: [] for c in cols}
+    segs: list = []
+    offset = 0.0
+    for r in records:
+        for c in cols:
+            v = getattr(r, c)
+            out[c].append(v + offset if c == "t" else v)
+        segs += [(n, a + offset, b + offset) for n, a, b in r.meta.get("segments", [])]
+        offset += r.t[-1] - r.t[0] + Ts
+    arrays = {c: np.concatenate(v) for c, v in out.items()}
+    meta = dict(records[0].meta)
+    meta["segments"] = segs
+    return MeasuredData(
+        t=arrays["t"],
+        u=arrays["u"],
+        theta=arrays["theta"],
+        q=arrays.get("q"),
+        tau_s=arrays.get("tau_s"),
+        r=arrays.get("r"),
+        source=" + ".join(r.source for r in records),
+        units=records[0].units,
+        meta=meta,
+    )

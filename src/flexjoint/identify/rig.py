@@ -43,14 +43,19 @@ __all__ = ["run_rig", "truth_of", "encoder_sensors"]
 
 
 def encoder_sensors(
-    counts_per_rev: int = 2**17, tau_noise: float = 0.01, link_encoder: bool = True
+    counts_per_rev: int = 2**17,
+    tau_noise: float = 0.01,
+    gear_ratio: float = 1.0,
+    link_encoder: bool = True,
 ) -> Sensors:
-    """The sensors of a typical rig: motor (and link) encoders of ``counts_per_rev``
-    counts a revolution of the measured axis, a JTS with ``tau_noise`` Nm of white
-    noise, velocities as backward differences."""
+    """The sensors of a typical rig: a motor encoder of ``counts_per_rev`` counts a motor
+    revolution behind a gear of ``gear_ratio`` (a link-side quantum of
+    ``2 pi / (counts N)``), a link encoder of ``counts_per_rev`` counts a link
+    revolution, a JTS with ``tau_noise`` Nm of white noise, velocities as backward
+    differences."""
     res = 2.0 * math.pi / counts_per_rev
     return Sensors(
-        theta_resolution=res,
+        theta_resolution=res / gear_ratio,
         q_resolution=res if link_encoder else 0.0,
         tau_noise=tau_noise,
         exact_velocity=False,

@@ -257,10 +257,11 @@ def prbs(
 
 
 def _trapezoid_profile(
-    levels: list[float], hold: float, accel: float, Ts: float, rest: float
+    levels: list[float], hold: float, accel: float, Ts: float, rest: float, travel: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, list]:
     """Position samples of a velocity profile: rest, then for each level a ramp to it at
-    ``accel`` [rad/s^2], ``hold`` seconds at it, a ramp back to 0 and ``rest`` seconds."""
+    ``accel`` [rad/s^2], ``max(hold, travel/|v|)`` seconds at it, a ramp back to 0 and
+    ``rest`` seconds."""
     pieces = []  # (duration, v_start, v_end)
     segs = []
     t = 0.0
@@ -268,11 +269,12 @@ def _trapezoid_profile(
     t += rest
     for v in levels:
         tr = abs(v) / accel
+        hold_v = max(hold, travel / abs(v)) if travel > 0 else hold
         pieces.append((tr, 0.0, v))
         t += tr
-        segs.append((f"plateau {v:+.4g} rad/s", t, t + hold))
-        pieces.append((hold, v, v))
-        t += hold
+        segs.append((f"plateau {v:+.4g} rad/s", t, t + hold_v))
+        pieces.append((hold_v, v, v))
+        t += hold_v
         pieces.append((tr, v, 0.0))
         pieces.append((rest, 0.0, 0.0))
         t += tr + rest
@@ -303,10 +305,13 @@ def plateaus(
     Ts: float,
     accel: float = 2.0,
     rest: float = 0.3,
+    travel: float = 0.0,
 ) -> Excitation:
     """Motor position set-point with velocity plateaus at ``levels`` log-spaced speeds in
     ``[v_min, v_max]`` [rad/s], each run forwards then backwards (``+v``, ``-v``), held
-    ``hold`` seconds, reached with acceleration ``accel`` [rad/s^2], separated by
+    ``hold`` seconds or long enough to travel ``travel`` [rad] (the LuGre friction
+    settles over a few bristle deflections ``f_s / sigma0``: give the slow plateaus a
+    distance of ten or more), reached with acceleration ``accel`` [rad/s^2], separated by
     ``rest`` seconds at standstill.  Run under a stiff motor position controller (the
     plan uses a motor PD): at constant speed the motor torque minus the joint torque is
     the friction.
@@ -323,10 +328,13 @@ def plateaus(
         raise ParameterError("levels", levels, "an integer >= 1")
     hold = check_positive("hold", hold, "s")
     accel = check_positive("accel", accel, "rad/s^2")
+    travel = check_nonnegative("travel", travel, "rad")
     speeds = np.geomspace(v_min, v_max, levels) if levels > 1 else np.array([v_min])
     seq = [s * sign for s in speeds for sign in (1.0, -1.0)]
-    t, pos, segs = _trapezoid_profile(seq, hold, accel, check_positive("Ts", Ts, "s"), rest)
-    params = dict(v_min=v_min, v_max=v_max, levels=levels, hold=hold, accel=accel, rest=rest)
+    t, pos, segs = _trapezoid_profile(seq, hold, accel, check_positive("Ts", Ts, "s"), rest, travel)
+    params = dict(
+        v_min=v_min, v_max=v_max, levels=levels, hold=hold, accel=accel, rest=rest, travel=travel
+    )
     return Excitation("plateaus", t, pos, "reference", params, tuple(segs))
 
 

@@ -1,0 +1,552 @@
+"""Friction from a rig's log: the static map from velocity plateaus, LuGre's bristle
+parameters from pre-sliding.
+
+**Static map.**  At a constant motor speed ``v`` the motor torque minus the joint
+torque is the friction (``B theta'' = 0``), the Stribeck curve with load term of
+:class:`~flexjoint.models.Friction`:
+
+    F(v) = sgn(v) (f_c + f_l |tau_s| + (f_s - f_c) exp(-(v/v_s)^2)) + f_v v.
+
+Each plateau gives one point (mean of ``u - tau_s`` and the plateau's speed, from the
+angle travelled); ``f_c``, ``f_s - f_c``, ``f_v`` (and ``f_l`` when the plateaus carry
+different loads ``|tau_s|``) enter linearly, ``v_s`` by a one-dimensional search
+(variable projection); intervals from the Jacobian of all five.  Without plateaus
+below and around ``v_s`` the Stribeck part is not determined and the map falls back to
+Coulomb + viscous.
+
+**Pre-sliding.**  Under a small torque oscillation the motor does not slide: the
+bristles deflect, ``z`` follows the LuGre law ``dz/dt = v - sigma0 |v| z / g(v)`` (with
+the identified level ``g``) and the friction is ``sigma0 z + sigma1 dz/dt + f_v v``.
+With the measured motion, ``z`` is integrated for a trial ``sigma0`` and
+``u - tau_s = B theta'' + sigma0 z + sigma1 dz/dt + f_v v + c`` is solved for
+``sigma1``, ``B`` and ``c``; ``sigma0`` minimises the residual.  LuGre is reported only
+when the data support it (a pre-sliding window, a displacement of many encoder counts,
+determined intervals); otherwise the result is a Stribeck (or Coulomb) model and a
+warning says why.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+
+from . import _lin as L
+from .data import MeasuredData
+from .fitting import Z95, hac_covariance
+from .result import Identification
+
+__all__ = ["identify_friction", "find_plateaus", "find_presliding", "Plateau", "stribeck"]
+
+#: shortest usable plateau [s]
+MIN_PLATEAU = 0.4
+
+
+class Plateau(tuple):
+    """``(t0, t1, v, F, load, sigma_F)``: window [s], speed [rad/s], friction [Nm],
+    mean ``|tau_s|`` [Nm], standard error of ``F`` [Nm]."""
+
+    __slots__ = ()
+
+    @property
+    def v(self) -> float:
+        return self[2]
+
+    @property
+    def F(self) -> float:
+        return self[3]
+
+
+def stribeck(v, f_c, f_s, v_s, f_v, f_l=0.0, load=0.0) -> np.ndarray:
+    """Steady friction magnitude with the sign of ``v`` (the motor torque needed to hold
+    speed ``v``): ``sgn(v) (f_c + f_l load + (f_s - f_c) e^{-(v/v_s)^2}) + f_v v``."""
+    v = np.asarray(v, float)
+    return (
+        np.sign(v) * (f_c + f_l * np.asarray(load, float) + (f_s - f_c) * np.exp(-((v / v_s) ** 2)))
+        + f_v * v
+    )
+
+
+def _quantum(x: np.ndarray) -> float:
+    d = np.abs(np.diff(x))
+    d = d[d > 0]
+    return float(np.min(d)) if d.size else 0.0
+
+
+def _friction_signal(data: MeasuredData, delay: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(theta, F, tau_s)`` aligned: the measured angle and joint torque shifted back by
+    ``delay`` samples against the command, ``F = u - tau_s``."""
+    n = len(data) - delay
+    th = data.theta[delay : delay + n]
+    ts = data.tau_s[delay : delay + n] if data.tau_s is not None else np.zeros(n)
+    return th, data.u[:n] - ts, ts
+
+
+def find_plateaus(
+    t: np.ndarray, theta: np.ndarray, F: np.ndarray, tau_s: np.ndarray, windows=None
+) -> list[Plateau]:
+    """Plateaus of constant speed: the given ``windows`` (``(t0, t1)`` pairs), or runs of
+    at least :data:`MIN_PLATEAU` seconds where the speed over 0.1 s windows stays within
+    3 % (plus two encoder counts) of its median.  The first half and the last 5 % of each
+    run are dropped (the friction settles over a few bristle deflections after the speed
+    is reached), and so is a plateau whose friction still drifts between its
+    two halves (the bristles have not reached steady sliding)."""
+    Ts = float(t[1] - t[0])
+    q = _quantum(theta)
+    out: list[Plateau] = []
+    if windows is None:
+        W = max(int(round(0.1 / Ts)), 2)
+        if theta.size < 4 * W:
+            return []
+        v = (theta[W:] - theta[:-W]) / (W * Ts)
+        tv = t[: v.size] + 0.5 * W * Ts
+        steady = np.zeros(v.size, bool)
+        dv = np.abs(v[W:] - v[:-W])
+        tol = 0.03 * np.abs(v[W:]) + 2.0 * q / (W * Ts) + 1e-12
+        steady[W:] = (dv < tol) & (np.abs(v[W:]) > 10.0 * q / (W * Ts) + 1e-12)
+        runs = []
+        k = 0
+        while k < steady.size:
+            if steady[k]:
+                j = k
+                while j < steady.size and steady[j] and np.sign(v[j]) == np.sign(v[k]):
+                    j += 1
+                runs.append((float(tv[k]), float(tv[j - 1])))
+                k = j
+            else:
+                k += 1
+        windows = [(a, b) for a, b in runs if b - a >= MIN_PLATEAU]
+    for a, b in windows:
+        span = b - a
+        a2, b2 = a + 0.5 * span, b - 0.05 * span
+        k = (t >= a2) & (t <= b2)
+        if k.sum() < 20:
+            continue
+        idx = np.flatnonzero(k)
+        dt = t[idx[-1]] - t[idx[0]]
+        vv = (theta[idx[-1]] - theta[idx[0]]) / dt
+        if abs(vv) * dt < 20 * q:  # fewer than 20 counts travelled: no plateau
+            continue
+        Fk = F[k]
+        n_eff = max(k.sum() / 50.0, 2.0)
+        half = Fk.size // 2
+        se = float(Fk.std() / math.sqrt(n_eff)) + 1e-9
+        drift = abs(float(Fk[half:].mean() - Fk[:half].mean()))
+        if drift > 4.0 * se * math.sqrt(2.0) and drift > 0.01 * abs(float(Fk.mean())):
+            continue  # the friction is still settling (bristles not in steady sliding)
+        out.append(
+            Plateau(
+                (
+                    float(a2),
+                    float(b2),
+                    float(vv),
+                    float(Fk.mean()),
+                    float(np.mean(np.abs(tau_s[k]))),
+                    se,
+                )
+            )
+        )
+    return out
+
+
+def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
+    from scipy.optimize import minimize_scalar
+
+    v = np.array([p[2] for p in pl])
+    F = np.array([p[3] for p in pl])
+    ld = np.array([p[4] for p in pl])
+    sg = np.array([p[5] for p in pl])
+    sgn = np.sign(v)
+
+    def design(vs: float) -> np.ndarray:
+        cols = [sgn, sgn * np.exp(-((v / vs) ** 2)), v]
+        if with_load:
+            cols.append(sgn * ld)
+        return np.column_stack(cols) / sg[:, None]
+
+    def cost(logvs: float) -> float:
+        X = design(math.exp(logvs))
+        p, _ = L.lstsq(X, F / sg)
+        e = F / sg - np.einsum("ij,j->i", X, p)
+        return float(np.einsum("i,i", e, e))
+
+    av = np.abs(v)
+    lo, hi = math.log(av.min() * 0.3), math.log(av.max() * 0.5)
+    grid = np.linspace(lo, hi, 40)
+    costs = [cost(g) for g in grid]
+    i = int(np.argmin(costs))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    res = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-6})
+    vs = math.exp(float(res.x))
+    X = design(vs)
+    lin, _ = L.lstsq(X, F / sg)
+    f_c, dfs, f_v = (float(x) for x in lin[:3])
+    f_l = float(lin[3]) if with_load else 0.0
+    theta = np.array([f_c, f_c + dfs, vs, f_v, f_l])
+
+    def model(th: np.ndarray) -> np.ndarray:
+        return stribeck(v, th[0], th[1], th[2], th[3], th[4], ld) / sg
+
+    r0 = F / sg - model(theta)
+    J = np.zeros((v.size, 5))
+    for j in range(5):
+        hj = 1e-6 * max(abs(theta[j]), 1e-6)
+        tp = theta.copy()
+        tp[j] += hj
+        J[:, j] = -(model(tp) - model(theta)) / hj
+    if not with_load:
+        J = J[:, :4]
+    dof = max(v.size - J.shape[1], 1)
+    s2 = max(float(np.einsum("i,i", r0, r0)) / dof, 1.0)
+    cov = L.pinv_sym(L.gram(J)) * s2
+    std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
+    if not with_load:
+        std = np.r_[std, math.nan]
+    return {"theta": theta, "std": std, "chi2_dof": s2, "grid_cost": (grid, costs)}
+
+
+def find_presliding(
+    t: np.ndarray, theta: np.ndarray, F: np.ndarray, f_level: float, windows=None
+) -> list[tuple[float, float]]:
+    """Pre-sliding windows: the given ones, or runs of at least 2 s in which the torque
+    oscillates (standard deviation above 5 % of the friction level) while the motor's
+    position stays within a tenth of a degree of its start."""
+    if windows is not None:
+        return list(windows)
+    Ts = float(t[1] - t[0])
+    W = max(int(round(1.0 / Ts)), 16)
+    out = []
+    k = 0
+    while k + 2 * W <= theta.size:
+        j = k + 2 * W
+        if np.ptp(theta[k:j]) < 1.7e-3 and np.std(F[k:j]) > 0.05 * f_level:
+            while j + W <= theta.size and np.ptp(theta[k : j + W]) < 1.7e-3:
+                j += W
+            out.append((float(t[k]), float(t[j - 1])))
+            k = j
+        else:
+            k += W
+    return out
+
+
+def _lugre_z(v: np.ndarray, g: np.ndarray, sigma0: float, Ts: float, z0: float) -> np.ndarray:
+    """Bristle deflection for the speed ``v`` and level ``g``: the exact update of
+    ``dz/dt = v - a z``, ``a = sigma0 |v| / g``, for ``v`` held over each sample."""
+    a = sigma0 * np.abs(v) / g
+    e = np.exp(-a * Ts)
+    small = a * Ts < 1e-9
+    gain = np.where(small, Ts, (1.0 - e) / np.where(small, 1.0, a))
+    z = np.empty(v.size)
+    zk = z0
+    vz = v * gain
+    for k in range(v.size):
+        z[k] = zk
+        zk = e[k] * zk + vz[k]
+    return z
+
+
+def _smooth(x: np.ndarray, Ts: float, f_c: float) -> np.ndarray:
+    from scipy.signal import butter, filtfilt
+
+    b, a = butter(2, min(f_c * 2 * Ts, 0.5))
+    return filtfilt(b, a, x)
+
+
+def _fit_presliding(
+    t, theta, F, tau_s, windows, static: dict, Ts: float, B: float | None
+) -> dict[str, Any] | None:
+    from scipy.optimize import minimize_scalar
+
+    f_c, f_s, v_s, f_v, f_l = static["values"]
+    rows = []
+    for a, b in windows:
+        k = (t >= a) & (t <= b)
+        if k.sum() < 200:
+            continue
+        th = _smooth(theta[k], Ts, 40.0)
+        v = np.gradient(th, Ts)
+        acc = np.gradient(v, Ts)
+        g = f_c + f_l * np.abs(tau_s[k]) + (f_s - f_c) * np.exp(-((v / v_s) ** 2))
+        rows.append((th, v, acc, np.maximum(g, 1e-9), F[k] - f_v * v))
+    if not rows:
+        return None
+    rng = max(float(np.ptp(r[0])) for r in rows)
+
+    def regress(sigma0: float):
+        Xs, Ys = [], []
+        for _th, v, acc, g, Fr in rows:
+            z0 = float(
+                np.clip(np.mean(Fr[:20]) / sigma0, -0.9 * g[0] / sigma0, 0.9 * g[0] / sigma0)
+            )
+            z = _lugre_z(v, g, sigma0, Ts, z0)
+            zd = v - sigma0 * np.abs(v) * z / g
+            cols = [sigma0 * z, zd, np.ones_like(z)]
+            if B is None:
+                cols.insert(2, acc)
+            else:
+                Fr = Fr - B * acc
+            Xs.append(np.column_stack(cols))
+            Ys.append(Fr)
+        X = np.vstack(Xs)
+        Y = np.concatenate(Ys)
+        p, H = L.lstsq(X, Y)
+        e = Y - np.einsum("ij,j->i", X, p)
+        return p, e, X, H
+
+    def cost(logs0: float) -> float:
+        p, e, _, _ = regress(math.exp(logs0))
+        # p[0] multiplies sigma0 z: at the optimum it is 1 (the bristle force itself)
+        return float(np.einsum("i,i", e, e))
+
+    # the scale of sigma0: the force amplitude over the displacement amplitude
+    F_amp = max(float(np.ptp(r[4])) for r in rows)
+    s_guess = F_amp / max(rng, 1e-12)
+    grid = np.linspace(math.log(s_guess / 30), math.log(s_guess * 30), 31)
+    costs = [cost(gv) for gv in grid]
+    i = int(np.argmin(costs))
+    res = minimize_scalar(
+        cost,
+        bounds=(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]),
+        method="bounded",
+        options={"xatol": 1e-5},
+    )
+    s0 = math.exp(float(res.x))
+    p, e, X, H = regress(s0)
+    # the bristle force enters as c * sigma0 z: the effective stiffness is c * sigma0 at
+    # small deflection; report sigma0 c and its interval from the sandwich covariance
+    cov = hac_covariance(X, e, H)
+    std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
+    sigma0 = s0 * float(p[0])
+    # the width of the cost valley in sigma0 (profile) adds to the interval
+    c0 = float(res.fun)
+    dof = max(e.size - X.shape[1] - 1, 1)
+    s2 = c0 / dof
+    h = 0.02
+    cp = cost(float(res.x) + h)
+    cm = cost(float(res.x) - h)
+    curv = (cp + cm - 2 * c0) / (h * h)
+    var_log = 2.0 * s2 / curv if curv > 0 else math.inf
+    rel = math.sqrt(var_log + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
+    # the residual is strongly coloured (the deflection is a slow signal): widen the
+    # profile interval by the residual's correlation length
+    n_corr = _corr_len(e)
+    rel *= math.sqrt(n_corr)
+    sigma1 = float(p[1])
+    s1_std = float(std[1])
+    out = {
+        "sigma0": sigma0,
+        "sigma0_std": abs(sigma0) * rel,
+        "sigma1": sigma1,
+        "sigma1_std": s1_std,
+        "range": rng,
+        "B": float(p[2]) if B is None else B,
+        "windows": windows,
+        "rows": rows,
+        "rms": math.sqrt(float(np.einsum("i,i", e, e)) / e.size),
+    }
+    return out
+
+
+def _corr_len(e: np.ndarray) -> float:
+    x = e - e.mean()
+    n = x.size
+    f = np.fft.rfft(x, n=2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[: min(n, 5000)]
+    if acf[0] <= 0:
+        return 1.0
+    acf = acf / acf[0]
+    below = np.flatnonzero(acf < 0.05)
+    l0 = int(below[0]) if below.size else acf.size
+    return float(1.0 + 2.0 * np.sum(acf[1:l0]))
+
+
+def identify_friction(
+    data: MeasuredData,
+    B: float | None = None,
+    delay: int = 1,
+    plateaus: list[tuple[float, float]] | None = None,
+    presliding: list[tuple[float, float]] | None = None,
+) -> Identification:
+    """Identify the motor friction from ``data`` (see the module docstring).
+
+    Parameters
+    ----------
+    data : a log with plateaus (and optionally a pre-sliding part) and ``tau_s``
+    B : motor inertia [kg m^2] (default: estimated in the pre-sliding fit)
+    delay : measurement delay [samples]
+    plateaus, presliding : time windows ``(t0, t1)`` [s] (default: found in the data,
+        or the segments a simulated rig recorded)
+
+    Returns
+    -------
+    Identification with ``f_c, f_s, v_s, f_v, f_l, sigma0, sigma1`` (``nan`` where not
+    determined) and ``objects["friction"]``, a :class:`~flexjoint.models.Friction`
+    (LuGre, Stribeck or Coulomb, whichever the data support).
+    """
+    from flexjoint.models.friction import Friction
+
+    warnings: list[str] = []
+    if data.tau_s is None:
+        warnings.append(
+            "no tau_s column: the friction is read as u alone (a motor without a load "
+            "on the bench; with a link attached its reaction is counted as friction)"
+        )
+    th, F, ts = _friction_signal(data, delay)
+    t = data.t[: th.size]
+    segs = data.meta.get("segments") or []
+    if plateaus is None and segs:
+        plateaus = [(a, b) for name, a, b in segs if str(name).startswith("plateau")]
+    if presliding is None and segs:
+        presliding = [(a, b) for name, a, b in segs if str(name).startswith("presliding")]
+        presliding = presliding or None
+    pl = find_plateaus(t, th, F, ts, plateaus or None)
+    est = dict.fromkeys(("f_c", "f_s", "v_s", "f_v", "f_l", "sigma0", "sigma1"), math.nan)
+    ci: dict[str, tuple[float, float]] = {}
+    info: dict[str, Any] = {"delay_samples": delay, "plateaus": len(pl)}
+    plots: dict[str, Any] = {"plateaus": pl}
+    if len(pl) < 3:
+        warnings.append(
+            f"{len(pl)} velocity plateaus found (need 3 or more, both signs): f_c, f_s, v_s, "
+            "f_v and f_l are not determined (run `flexjoint identify plan plateaus`)"
+        )
+        return Identification("friction", est, ci, warnings, {}, {}, info, plots, "friction")
+    loads = np.array([p[4] for p in pl])
+    with_load = float(np.ptp(loads)) > max(0.5, 0.1 * float(np.mean(np.abs([p[3] for p in pl]))))
+    st = _fit_static(pl, with_load)
+    vals = st["theta"]
+    std = st["std"]
+    names = ("f_c", "f_s", "v_s", "f_v", "f_l")
+    for i, k in enumerate(names):
+        est[k] = float(vals[i])
+        ci[k] = (float(vals[i] - Z95 * std[i]), float(vals[i] + Z95 * std[i]))
+    speeds = np.abs([p[2] for p in pl])
+    info["speeds"] = [float(x) for x in sorted(set(np.round(speeds, 6)))]
+    info["static_chi2_dof"] = st["chi2_dof"]
+    stribeck_ok = True
+    dfs, dfs_std = vals[1] - vals[0], math.hypot(std[0], std[1])
+    if not (dfs > 2.0 * dfs_std and dfs > 0.02 * vals[0]):
+        stribeck_ok = False
+        warnings.append(
+            f"no Stribeck effect resolved (f_s - f_c = {dfs:.3g} +- {Z95 * dfs_std:.2g} Nm): "
+            "v_s not determined, f_s = f_c (Coulomb + viscous)"
+        )
+    elif speeds.min() > 0.7 * vals[2] or Z95 * std[2] > 0.5 * vals[2]:
+        stribeck_ok = False
+        warnings.append(
+            f"v_s = {vals[2]:.3g} rad/s not determined: the slowest plateau "
+            f"({speeds.min():.3g} rad/s) must be well below it (add slower plateaus)"
+        )
+    if not stribeck_ok:
+        st2 = _fit_static_coulomb(pl, with_load)
+        est.update(st2["est"])
+        ci.update(st2["ci"])
+        est["v_s"] = math.nan
+    if not with_load:
+        est["f_l"] = math.nan
+        warnings.append(
+            "f_l not determined: the plateaus carry no different loads |tau_s| (repeat them "
+            "with the link loaded, e.g. `--loads` of the plateau plan)"
+        )
+    # pre-sliding
+    level = est["f_s"] if math.isfinite(est["f_s"]) else est["f_c"]
+    ps_windows = find_presliding(t, th, F, max(level, 1e-9), presliding)
+    lugre = None
+    if ps_windows:
+        q = _quantum(data.theta)
+        static = {
+            "values": (
+                est["f_c"],
+                est["f_s"] if math.isfinite(est["f_s"]) else est["f_c"],
+                est["v_s"] if math.isfinite(est["v_s"]) else 1.0,
+                est["f_v"],
+                est["f_l"] if math.isfinite(est["f_l"]) else 0.0,
+            )
+        }
+        lugre = _fit_presliding(t, th, F, ts, ps_windows, static, data.Ts, B)
+        if lugre is not None:
+            counts = lugre["range"] / q if q > 0 else math.inf
+            info["presliding_range_rad"] = lugre["range"]
+            info["presliding_counts"] = counts
+            s0, s0s = lugre["sigma0"], lugre["sigma0_std"]
+            s1, s1s = lugre["sigma1"], lugre["sigma1_std"]
+            ci["sigma0"] = (s0 - Z95 * s0s, s0 + Z95 * s0s)
+            ci["sigma1"] = (s1 - Z95 * s1s, s1 + Z95 * s1s)
+            plots["presliding"] = lugre
+            if counts < 10:
+                warnings.append(
+                    f"the pre-sliding displacement spans {counts:.1f} encoder counts: the "
+                    "encoder does not resolve the bristles; LuGre not supported"
+                )
+            elif not (s0 > 0 and Z95 * s0s < 0.5 * s0):
+                warnings.append(
+                    f"sigma0 not determined (95 % interval +-{Z95 * s0s / max(abs(s0), 1e-12):.0%})"
+                    "; LuGre not supported"
+                )
+            else:
+                est["sigma0"] = s0
+                if s1 > 0 and Z95 * s1s < 0.5 * s1:
+                    est["sigma1"] = s1
+                else:
+                    warnings.append(
+                        f"sigma1 not determined by the pre-sliding damping ({s1:.3g} +- "
+                        f"{Z95 * s1s:.2g} Nm s/rad)"
+                    )
+    else:
+        warnings.append(
+            "no pre-sliding window (a small torque oscillation with the motor at rest): "
+            "sigma0, sigma1 not determined (run `flexjoint identify plan presliding`)"
+        )
+    objects: dict[str, Any] = {}
+    kw = {
+        "f_c": max(est["f_c"], 0.0),
+        "f_v": max(est["f_v"], 0.0),
+        "f_l": max(est["f_l"], 0.0) if math.isfinite(est["f_l"]) else 0.0,
+    }
+    try:
+        if math.isfinite(est["sigma0"]):
+            objects["friction"] = Friction.lugre(
+                sigma0=est["sigma0"],
+                sigma1=max(est["sigma1"], 0.0) if math.isfinite(est["sigma1"]) else 0.0,
+                f_s=max(est["f_s"], kw["f_c"]) if math.isfinite(est["v_s"]) else None,
+                v_s=est["v_s"] if math.isfinite(est["v_s"]) else 0.01,
+                **kw,
+            )
+            info["kind"] = "lugre"
+        elif math.isfinite(est["v_s"]):
+            objects["friction"] = Friction.stribeck(
+                f_s=max(est["f_s"], kw["f_c"]), v_s=est["v_s"], **kw
+            )
+            info["kind"] = "stribeck"
+        else:
+            objects["friction"] = Friction.coulomb(f_c=kw["f_c"], f_v=kw["f_v"])
+            info["kind"] = "coulomb"
+    except ParameterError as e:
+        warnings.append(f"no friction model built: {e}")
+    info["toml_extra"] = {"kind": info.get("kind", "none")}
+    return Identification("friction", est, ci, warnings, objects, {}, info, plots, "friction")
+
+
+def _fit_static_coulomb(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
+    v = np.array([p[2] for p in pl])
+    F = np.array([p[3] for p in pl])
+    ld = np.array([p[4] for p in pl])
+    sg = np.array([p[5] for p in pl])
+    cols = [np.sign(v), v] + ([np.sign(v) * ld] if with_load else [])
+    X = np.column_stack(cols) / sg[:, None]
+    p, H = L.lstsq(X, F / sg)
+    e = F / sg - np.einsum("ij,j->i", X, p)
+    s2 = max(float(np.einsum("i,i", e, e)) / max(v.size - X.shape[1], 1), 1.0)
+    std = np.sqrt(np.clip(np.diag(L.pinv_sym(H)) * s2, 0, np.inf))
+    est = {"f_c": float(p[0]), "f_s": float(p[0]), "f_v": float(p[1])}
+    ci = {
+        "f_c": (p[0] - Z95 * std[0], p[0] + Z95 * std[0]),
+        "f_s": (p[0] - Z95 * std[0], p[0] + Z95 * std[0]),
+        "f_v": (p[1] - Z95 * std[1], p[1] + Z95 * std[1]),
+    }
+    if with_load:
+        est["f_l"] = float(p[2])
+        ci["f_l"] = (p[2] - Z95 * std[2], p[2] + Z95 * std[2])
+    return {"est": est, "ci": {k: (float(a), float(b)) for k, (a, b) in ci.items()}}

@@ -1,0 +1,100 @@
+"""Reading logs: units, round trips, and one-line errors naming the column or the row."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexjoint.identify.data import DataError, MeasuredData, concat, load_data, parse_units
+
+
+def _csv(path, header, rows):
+    path.write_text(header + "\n" + "\n".join(",".join(str(x) for x in r) for r in rows) + "\n")
+    return path
+
+
+def _good_rows(n=300):
+    return [(k * 1e-3, 0.1 * k, 0.001 * k) for k in range(n)]
+
+
+def test_units_in_the_header_and_by_option(tmp_path):
+    p = _csv(
+        tmp_path / "a.csv",
+        "t [ms],tau_m [mNm],theta [deg]",
+        [(k, 1000.0, 180.0) for k in range(300)],
+    )
+    d = load_data(p)
+    assert d.Ts == pytest.approx(1e-3) and d.u[0] == pytest.approx(1.0)
+    assert d.theta[0] == pytest.approx(np.pi)
+    p2 = _csv(tmp_path / "b.csv", "t,u,theta", [(k * 1e-3, 1.0, 90.0) for k in range(300)])
+    assert load_data(p2, units="theta=deg").theta[0] == pytest.approx(np.pi / 2)
+
+
+def test_csv_and_parquet_round_trip(tmp_path, stick_data):
+    stick_data.to_csv(tmp_path / "s.csv")
+    stick_data.to_parquet(tmp_path / "s.parquet")
+    for name in ("s.csv", "s.parquet"):
+        d = load_data(tmp_path / name)
+        assert sorted(d.columns()) == sorted(stick_data.columns())
+        assert np.allclose(d.q, stick_data.q, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "header, rows, match",
+    [
+        ("t,torque,theta", _good_rows(), r"column 'u' \(or 'tau_m'\).*columns: t, torque, theta"),
+        ("t,u,thet", _good_rows(), r"column 'theta'.*did you mean 'thet'"),
+        ("t,u,theta", _good_rows()[:10], r"column 't': got 10 samples, expected at least 256"),
+        ("t,u,theta [furlong]", _good_rows(), r"column 'theta \[furlong\]' unit: got 'furlong'"),
+        ("t,u [deg],theta", _good_rows(), r"unit: got 'deg', expected a torque unit"),
+    ],
+)
+def test_bad_columns_are_one_line(tmp_path, header, rows, match):
+    p = _csv(tmp_path / "x.csv", header, rows)
+    with pytest.raises(DataError, match=match) as e:
+        load_data(p)
+    assert "\n" not in str(e.value) and str(e.value).startswith("x.csv: ")
+
+
+def test_bad_rows_are_named(tmp_path):
+    rows = _good_rows()
+    rows[40] = (rows[38][0], 1.0, 0.0)
+    with pytest.raises(DataError, match=r"column 't', row 41: got t = 0.038 s after 0.039 s"):
+        load_data(_csv(tmp_path / "a.csv", "t,u,theta", rows))
+    rows = _good_rows()
+    rows = [(r[0] + (0.0005 if i > 100 else 0.0), r[1], r[2]) for i, r in enumerate(rows)]
+    with pytest.raises(DataError, match=r"row 102: got a step of 0.0015 s, expected evenly"):
+        load_data(_csv(tmp_path / "b.csv", "t,u,theta", rows))
+    rows = _good_rows()
+    rows[7] = (rows[7][0], "nan", rows[7][2])
+    with pytest.raises(DataError, match=r"column 'u', row 8: got nan, expected a finite number"):
+        load_data(_csv(tmp_path / "c.csv", "t,u,theta", rows))
+    rows = _good_rows()
+    rows[9] = (rows[9][0], rows[9][1], "inf")
+    with pytest.raises(DataError, match=r"column 'theta', row 10: got inf"):
+        load_data(_csv(tmp_path / "d.csv", "t,u,theta", rows))
+    rows = _good_rows()
+    rows[3] = (rows[3][0], "abc", rows[3][2])
+    with pytest.raises(DataError, match=r"column 'u', row 4: got 'abc', expected a number"):
+        load_data(_csv(tmp_path / "e.csv", "t,u,theta", rows))
+
+
+def test_other_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        load_data(tmp_path / "missing.csv")
+    with pytest.raises(DataError, match="a .csv or .parquet file"):
+        load_data(_csv(tmp_path / "x.json", "t,u,theta", _good_rows()))
+    with pytest.raises(DataError, match=r"units: column 'omega'"):
+        parse_units("omega=rad")
+    with pytest.raises(DataError, match="COLUMN=UNIT"):
+        parse_units("theta")
+
+
+def test_concat_shifts_time_and_segments():
+    a = MeasuredData.from_columns(
+        {"t": np.arange(300) * 1e-3, "u": np.ones(300), "theta": np.zeros(300)},
+        meta={"segments": [("x", 0.0, 0.1)]},
+    )
+    c = concat([a, a])
+    assert len(c) == 600 and np.allclose(np.diff(c.t), 1e-3)
+    assert c.meta["segments"][1] == ("x", pytest.approx(0.3), pytest.approx(0.4))
