@@ -105,3 +105,15 @@ def test_disturbance_response_dob_rejects_a_constant_load():
     assert np.all(np.real(G.poles()) < 0)
     with pytest.raises(ParameterError, match="continuous"):
         disturbance_transfer(discretize(PN_STICK, 0.01, "zoh"), K)
+
+
+def test_one_frequency_unit_hz_by_default():
+    """Plots, the design command's --plot (design.plots) and the report use Hz."""
+    from flexjoint.design.plots import plot_bode, plot_tau_sweep
+
+    q = binomial_q(2, 0, 0.2)
+    for fig in (plot_bode(q, Ts=0.01), plot_tau_sweep("binomial:2,0", [0.1]), bode(q)):
+        assert fig.axes[-1].get_xlabel() == "frequency [Hz]"
+    # the discrete overlay and the Nyquist line of plot_bode in Hz: 50 Hz at Ts = 0.01 s
+    fig = plot_bode(q, Ts=0.01)
+    assert any(ln.get_xdata()[0] == pytest.approx(50.0) for ln in fig.axes[0].lines)

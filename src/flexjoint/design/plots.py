@@ -44,7 +44,7 @@ def plot_bode(
     Ts: float | None = None,
     method: str = "zoh",
     omega: Any = None,
-    hz: bool = False,
+    hz: bool = True,
     title: str | None = None,
 ):
     r"""Bode plot of ``Q``, ``1 - Q`` and (with ``Pn``) ``P_n^{-1} Q``.
@@ -66,7 +66,7 @@ def plot_bode(
     omega : array_like, optional
         Frequencies [rad/s]; default spans the filter poles +- 2.5 decades.
     hz : bool
-        Frequency axis in Hz instead of rad/s.
+        Frequency axis in Hz (default, the unit of docs/conventions.md) or rad/s.
     title : str, optional
 
     Returns
@@ -149,7 +149,7 @@ def plot_tau_sweep(
     taus: Sequence[float] = (0.01, 0.05, 0.1, 0.2, 0.5, 1.13),
     *,
     omega: Any = None,
-    hz: bool = False,
+    hz: bool = True,
     Bn: float | None = None,
     Dn: float | None = None,
     title: str | None = None,
@@ -169,7 +169,7 @@ def plot_tau_sweep(
     omega : array_like, optional
         Frequencies [rad/s] (default ``1e-2 .. 1e4``).
     hz : bool
-        Frequency axis in Hz.
+        Frequency axis in Hz (default) or rad/s.
     Bn, Dn : float, optional
         Nominal parameters for a Kim & Chung family.
     title : str, optional

@@ -147,11 +147,13 @@ def check(sc) -> None:
                 raise ScenarioError(
                     file, f"plots.{i}.variants", f"got {vn!r}, expected one of {names}"
                 )
-        for s in p.series:
+        for k, s in enumerate(p.series):
             try:
                 check_series(s)
             except ValueError as e:
                 raise ScenarioError(file, f"plots.{i}.series", str(e)) from None
+            # like a metric's: a logged quantity or a signal one of the plot's variants logs
+            _check_metric_series(sc, f"plots.{i}.series.{k}", s, p.variants or names, logged)
 
 
 def _check_blocks(sc, vi: int, var, rb) -> tuple[str, ...]:
@@ -197,8 +199,8 @@ def _rate_key(spec, table: dict, rate: float) -> str:
 
 
 def _check_metric_series(sc, where: str, expr, variants, logged: dict) -> None:
-    """A metric's series must parse and name a result series or a signal logged by at
-    least one of its variants (variants without it get NaN)."""
+    """A metric's (or a plot's) series must parse and name a result series or a signal
+    logged by at least one of its variants (variants without it get NaN, or no line)."""
     file = sc.source
     try:
         parts = series_names(expr)
