@@ -1,5 +1,6 @@
 """``flexjoint sweep FILE|NAME [--engine local|dask] [--scheduler ADDRESS] [--workers N]
-[--out DIR] [--runs N] [--no-figures] [--quiet] [--durable] [--retry-failed] [--json]``."""
+[--out DIR] [--runs N] [--force] [--no-figures] [--quiet] [--durable] [--retry-failed]
+[--json]``."""
 
 from __future__ import annotations
 
@@ -61,6 +62,11 @@ def register(subparsers) -> None:
         help="run again the runs recorded as failed (e.g. after fixing their cause)",
     )
     p.add_argument(
+        "--force",
+        action="store_true",
+        help="with a --runs below the runs OUT holds: write the table of the first N only",
+    )
+    p.add_argument(
         "--durable",
         action="store_true",
         help="fsync every run record (survives an OS crash, not only a kill)",
@@ -96,6 +102,7 @@ def main(args) -> int:
             figures=not args.no_figures,
             durable=args.durable,
             retry_failed=args.retry_failed,
+            force=args.force,
         )
     except USER_ERRORS as e:
         sys.stderr.write(error_line("flexjoint sweep", e))

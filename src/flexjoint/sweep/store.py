@@ -136,18 +136,32 @@ class RunStore:
                     except FileNotFoundError:
                         pass
 
-    def write_table(self, limit: int | None = None, records: Iterable[dict] | None = None) -> str:
+    def write_table(
+        self,
+        limit: int | None = None,
+        records: Iterable[dict] | None = None,
+        units: dict[str, str] | None = None,
+    ) -> str:
         """Assemble ``results.parquet`` (atomically) and return its path.
 
         ``records`` are the rows; by default every persisted record (index < ``limit``
         if given) is read from ``OUT/runs/``.  A caller that already holds them (as
         stored, see :meth:`write`) passes them to avoid reading every file again.
+        ``units`` (``{"metric:<variant>.<name>": "Nm/rad", ...}``) are stored with the
+        columns' own (``diverged_t``, ``elapsed_s``, ``diverged:<variant>``: s) in the
+        file: ``pandas.read_parquet(path).attrs["units"]``.
         """
         if records is None:
             records = self.records(limit)
         elif limit is not None:
             records = [r for r in records if int(r["index"]) < limit]
         df = records_to_frame(records, self.spec)
+        known = {"diverged_t": "s", "elapsed_s": "s", **(units or {})}
+        df.attrs["units"] = {
+            c: known.get(c, "s" if c.startswith("diverged:") else "")
+            for c in df.columns
+            if c in known or c.startswith("diverged:")
+        }
         path = os.path.join(self.out, TABLE)
         atomic_write(path, lambda tmp: df.to_parquet(tmp, index=False), durable=self.durable)
         return path

@@ -210,6 +210,21 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int):
     return nominal
 
 
+def _metric_units(spec: SweepSpec) -> dict[str, str]:
+    """``{"metric:<variant>.<name>": unit}`` of the scenario's metrics (loaded by
+    :func:`_prepare`)."""
+    from flexjoint.sweep import execute as _execute
+
+    sc = _execute._SCENARIOS.get(spec.scenario_ref())
+    if sc is None:
+        return {}
+    return {
+        f"metric:{v}.{m.name}": m.unit
+        for m in sc.model.metrics
+        for v in (m.variants or sc.variants)
+    }
+
+
 def reproduce_run(spec: SweepSpec | str, index: int, *, runner=None, nominal=None) -> dict:
     """Re-run run ``index`` of a sweep alone (same draws, same overrides); return its record."""
     from flexjoint.sweep.execute import execute
@@ -236,6 +251,7 @@ def run_sweep(
     max_attempts: int = 3,
     durable: bool = False,
     retry_failed: bool = False,
+    force: bool = False,
 ) -> SweepResult:
     """Run a sweep, resuming whatever ``out`` already holds.
 
@@ -264,6 +280,10 @@ def run_sweep(
         crash, not just a killed process).
     retry_failed : bool
         Run the runs recorded as failed again (their records are replaced).
+    force : bool
+        Write the table of runs ``0 .. runs-1`` even when ``out`` holds more runs of
+        this sweep (they stay in ``OUT/runs/``); without it that is refused, so that a
+        smaller ``runs`` does not silently shrink ``results.parquet``.
 
     Returns
     -------
@@ -294,6 +314,16 @@ def run_sweep(
     store = RunStore(out, spec, durable=durable)
     store.open()
     store.clean_temporaries()
+    beyond = sorted(i for i in store.done() if i >= total)
+    if beyond and not force:
+        held = len(store.done())
+        raise SweepError(
+            "--runs",
+            total,
+            f"at least {beyond[-1] + 1}: {store.out} holds {held} runs of this sweep, and "
+            f"writing results.parquet for {total} would drop {len(beyond)} of them (pass "
+            "--force to write the table of the first runs only, or use another --out)",
+        )
     # every record file is read once; the table is assembled from these plus the new ones
     table_rows = {int(r["index"]): r for r in store.records(limit=total)}
     done = set(table_rows)
@@ -357,7 +387,11 @@ def run_sweep(
         if bar is not None:
             bar.close()
         # also on Ctrl-C: nothing finished is lost
-        table = store.write_table(limit=total, records=[table_rows[i] for i in sorted(table_rows)])
+        table = store.write_table(
+            limit=total,
+            records=[table_rows[i] for i in sorted(table_rows)],
+            units=_metric_units(spec) if runner is None else None,
+        )
     figs: list[str] = []
     if figures:
         import pandas as pd
