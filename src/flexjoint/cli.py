@@ -26,6 +26,7 @@ _COMMANDS = (
     ("flexjoint.bench", "register"),
     ("flexjoint.app.cli", "register"),
     ("flexjoint.export.cli", "register"),
+    ("flexjoint.identify.cli", "register"),
 )
 
 

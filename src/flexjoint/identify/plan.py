@@ -1,0 +1,170 @@
+"""``flexjoint identify plan KIND --out DIR``: an experiment for the rig, tried in
+simulation first.
+
+Writes ``DIR/signal.csv`` (``t [s]`` and ``u [Nm]`` or ``theta_d [rad]``, one row per
+controller tick: what the drive plays), ``DIR/scenario.toml`` (docs/scenarios.md
+format: a model of the rig running the same signal, ``flexjoint run
+DIR/scenario.toml``) and ``DIR/plan.json`` (the parameters and the segments).  Torque
+signals run open loop (``open_loop``, the signal as feed-forward), or added to a
+stabilising motor PD (``kc``, ``kd``; needed for an unstable plant); plateaus run under
+a stiff motor PD tracking the position profile.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any
+
+from flexjoint.errors import ParameterError, check_choice
+
+from . import signals as S
+
+__all__ = ["write_plan", "make_excitation", "PLAN_KINDS", "RIGS"]
+
+PLAN_KINDS = S.KINDS
+#: simulated rigs a plan's scenario can use
+RIGS: dict[str, dict[str, dict[str, Any]]] = {
+    "kim": {
+        "robot": {"kind": "inertia", "J": [1.0]},
+        "drive": {"B": 2.3, "K": 2.0e4, "D": 18.9},
+        "friction": {"kind": "viscous", "f_v": 0.01},
+    },
+    "stick": {
+        "robot": {"kind": "inverted_stick", "inertia": 10.5, "mgl": 58.5},
+        "drive": {"B": 0.01, "K": 1.0e5, "D": 44.0},
+        "friction": {"kind": "none"},
+    },
+    "letien": {
+        "robot": {"kind": "inertia", "J": [0.3405]},
+        "drive": {"B": 0.6322, "K": 7743.0, "D": 20.0},
+        "friction": {"kind": "letien", "joints": [1], "v_s": 0.02, "f_s_over_f_c": 1.4},
+    },
+}
+
+
+def make_excitation(kind: str, Ts: float = 1e-3, **p: Any) -> S.Excitation:
+    """The excitation of ``kind`` with the generator's parameters (defaults for a
+    Kim & Chung-sized joint)."""
+    check_choice("kind", kind, PLAN_KINDS)
+    if kind == "chirp":
+        return S.chirp(
+            p.get("f_min", 0.1), p.get("f_max", 20.0), p.get("amplitude", 10.0),
+            p.get("duration", 60.0), Ts,
+        )  # fmt: skip
+    if kind == "multisine":
+        return S.multisine(
+            p.get("f_min", 0.1), p.get("f_max", 10.0), p.get("amplitude", 10.0),
+            p.get("period", 20.0), int(p.get("periods", 3)), Ts,
+        )  # fmt: skip
+    if kind == "prbs":
+        return S.prbs(p.get("amplitude", 10.0), p.get("duration", 60.0), Ts)
+    if kind == "plateaus":
+        return S.plateaus(
+            p.get("v_min", 0.006), p.get("v_max", 1.0), int(p.get("levels", 9)),
+            p.get("hold", 1.5), Ts, travel=p.get("travel", 0.15),
+        )  # fmt: skip
+    if kind == "ramps":
+        return S.torque_ramps(p.get("peak", 20.0), p.get("ramp_time", 10.0), Ts)
+    return S.presliding(p.get("amplitude", 1.0), p.get("duration", 8.0), Ts)
+
+
+def _toml(v: Any) -> str:
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
+def scenario_text(
+    exc: S.Excitation, rig: str = "kim", kc: float | None = None, kd: float | None = None
+) -> str:
+    """The scenario TOML running ``exc`` on the simulated ``rig``."""
+    check_choice("rig", rig, tuple(RIGS))
+    Ts = exc.Ts
+    rate = 1.0 / Ts
+    h = 1e-4 if round(Ts / 1e-4) * 1e-4 == Ts or abs(Ts / 1e-4 - round(Ts / 1e-4)) < 1e-9 else Ts
+    model = RIGS[rig]
+    lines = [
+        f"# flexjoint identify plan {exc.kind}: the rig's signal on a simulated {rig} rig",
+        f'name = "identify-{exc.kind}"',
+        f'title = "Identification experiment: {exc.kind} on the {rig} rig"',
+        f"duration = {(len(exc) - 1) * Ts!r}",
+        f"h = {h!r}",
+        f"log_every = {max(int(round(Ts / h)), 1)}",
+        "",
+        "[robot]",
+    ]
+    lines += [f"{k} = {_toml(v)}" for k, v in model["robot"].items()]
+    lines += ["", "[drive]"] + [f"{k} = {_toml(v)}" for k, v in model["drive"].items()]
+    lines += ["", "[friction]"] + [f"{k} = {_toml(v)}" for k, v in model["friction"].items()]
+    lines += [
+        "",
+        "[sensors]",
+        "# 2^17-count encoders, JTS noise 0.01 Nm, velocities by backward differences",
+        f"theta_resolution = {2 * 3.141592653589793 / 2**17!r}",
+        f"q_resolution = {2 * 3.141592653589793 / 2**17!r}",
+        "tau_noise = 0.01",
+        "exact_velocity = false",
+        "delay = 1",
+        "",
+    ]
+    channel = "feedforward" if exc.channel == "feedforward" else "reference"
+    lines += [
+        f"[[signals.{channel}]]",
+        'kind = "table"',
+        "t = " + _toml([float(x) for x in exc.t]),
+        "y = " + _toml([float(x) for x in exc.y]),
+        "",
+        "[[variants]]",
+        'name = "rig"',
+        "[[variants.controllers]]",
+    ]
+    if exc.channel == "reference":
+        lines += ['kind = "motor_pd"', f"Kc = {kc or 3000.0!r}", f"Kd = {kd or 60.0!r}"]
+    elif kc is not None:
+        lines += ['kind = "motor_pd"', f"Kc = {kc!r}", f"Kd = {kd or 0.0!r}"]
+    else:
+        lines += ['kind = "open_loop"']
+    lines += [f"rate_hz = {rate!r}", ""]
+    lines += [
+        "[[metrics]]",
+        'name = "theta_rms"',
+        'kind = "rms"',
+        'series = "theta"',
+        'unit = "rad"',
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_plan(
+    kind: str,
+    out: str | os.PathLike,
+    Ts: float = 1e-3,
+    rig: str = "kim",
+    kc: float | None = None,
+    kd: float | None = None,
+    **params: Any,
+) -> dict[str, str]:
+    """Write the plan's files into ``out`` (atomically: all or nothing); returns their
+    paths."""
+    from flexjoint.report.rundir import atomic_dir
+
+    exc = make_excitation(kind, Ts, **params)
+    if rig not in RIGS:
+        raise ParameterError("rig", rig, "one of " + ", ".join(RIGS))
+    text = scenario_text(exc, rig, kc, kd)
+    with atomic_dir(out) as tmp:
+        exc.to_csv(os.path.join(tmp, "signal.csv"))
+        with open(os.path.join(tmp, "scenario.toml"), "w") as f:
+            f.write(text)
+        with open(os.path.join(tmp, "plan.json"), "w") as f:
+            meta = {"kind": kind, "Ts": Ts, "rig": rig, "params": exc.params}
+            meta["segments"] = [list(s) for s in exc.segments]
+            json.dump(meta, f, indent=2, default=float)
+    o = os.fspath(out)
+    return {k: os.path.join(o, k) for k in ("signal.csv", "scenario.toml", "plan.json")}

@@ -1,0 +1,216 @@
+"""The HTML fit report: one self-contained page (inline PNG figures) per identification.
+
+Figures (matplotlib ``Figure`` objects, no pyplot state, Agg-safe):
+:func:`bode_figure` -- the measured frequency response and the model, with the
+coherence; :func:`stribeck_figure` -- the Stribeck curve with the plateau points;
+:func:`validation_figure` -- the model against held-out data, with the fit %.  The page
+reuses the project report's style and PNG encoding (:mod:`flexjoint.report`).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from flexjoint.report.figures import png_bytes
+from flexjoint.report.html import _CSS, fmt_value
+
+from .result import Identification
+
+__all__ = ["bode_figure", "stribeck_figure", "validation_figure", "figures", "write_fit_report"]
+
+
+def bode_figure(result: Identification) -> Any:
+    """Measured response (dots, coloured by coherence) and the model's ZOH response."""
+    from matplotlib.figure import Figure
+
+    from .fitting import _model_response
+
+    fr = result.plots["frequency_response"]
+    f = result.plots["form"]
+    p = result.plots["p"]
+    fig = Figure(figsize=(7.5, 6.5))
+    ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2, 1.3]})
+    ok = result.plots["band"]
+    Gm = _model_response(f, p, fr.omega, fr.Ts)
+    ax1.loglog(
+        fr.f[~ok], np.abs(fr.G[~ok]), ".", color="0.75", ms=3, label="measured (low coherence)"
+    )
+    ax1.loglog(fr.f[ok], np.abs(fr.G[ok]), ".", color="C0", ms=4, label="measured")
+    ax1.loglog(fr.f, np.abs(Gm), "-", color="C3", lw=1.5, label="model")
+    ax1.set_ylabel(f"|{result.info.get('output', 'y')} / ({result.info.get('input', 'u')})|")
+    ax1.legend(fontsize=8)
+    ax1.set_title(f"{f.name} model: measured ({fr.estimator}) and identified")
+    ph = np.degrees(np.unwrap(np.angle(fr.G)))
+    ax2.semilogx(fr.f[ok], ph[ok], ".", color="C0", ms=4)
+    ax2.semilogx(fr.f, np.degrees(np.unwrap(np.angle(Gm))), "-", color="C3", lw=1.5)
+    ax2.set_ylabel("phase [deg]")
+    ax3.semilogx(fr.f, fr.coherence, "-", color="C2")
+    ax3.axhline(0.6, color="0.5", lw=0.8, ls="--")
+    ax3.set_ylim(0, 1.05)
+    ax3.set_ylabel("coherence")
+    ax3.set_xlabel("frequency [Hz]")
+    for a in (ax1, ax2, ax3):
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def stribeck_figure(result: Identification) -> Any:
+    """The identified Stribeck curve with the plateau points (both signs)."""
+    from matplotlib.figure import Figure
+
+    from .friction import stribeck
+
+    pl = result.plots["plateaus"]
+    e = result.estimates
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.subplots()
+    v = np.array([p[2] for p in pl])
+    F = np.array([p[3] for p in pl])
+    ax.semilogx(np.abs(v[v > 0]), F[v > 0], "o", color="C0", label="plateaus, v > 0")
+    ax.semilogx(
+        np.abs(v[v < 0]), -F[v < 0], "s", mfc="none", color="C1", label="plateaus, v < 0 (-F)"
+    )
+    if math.isfinite(e.get("f_c", math.nan)) and v.size:
+        vs = e["v_s"] if math.isfinite(e["v_s"]) else 1.0
+        fs = e["f_s"] if math.isfinite(e["f_s"]) else e["f_c"]
+        grid = np.geomspace(np.abs(v).min() / 3, np.abs(v).max() * 1.5, 300)
+        ax.semilogx(
+            grid, stribeck(grid, e["f_c"], fs, vs, e["f_v"]), "-", color="C3", label="identified"
+        )
+    ax.set_xlabel("motor speed |v| [rad/s]")
+    ax.set_ylabel("friction |F| [Nm]")
+    ax.set_title(f"Stribeck curve ({result.info.get('kind', '?')} model)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def validation_figure(result: Identification) -> Any:
+    """Model output against the held-out measurement."""
+    from matplotlib.figure import Figure
+
+    v = result.plots["validation"]
+    fig = Figure(figsize=(7.5, 3.8))
+    ax = fig.subplots()
+    ax.plot(v["t"], v["y"], "-", color="C0", lw=1.2, label="measured (held out)")
+    ax.plot(v["t"], v["yhat"], "--", color="C3", lw=1.0, label="model")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"{result.info.get('output', 'y')} [rad]")
+    ax.set_title(f"held-out validation: fit {v['fit_percent']:.1f} %")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def presliding_figure(result: Identification) -> Any:
+    """Friction against bristle deflection in the pre-sliding window (hysteresis)."""
+    from matplotlib.figure import Figure
+
+    ps = result.plots["presliding"]
+    fig = Figure(figsize=(7.5, 3.8))
+    ax = fig.subplots()
+    for th, _v, _a, _g, Fr in ps["rows"]:
+        ax.plot((th - th[0]) * 1e3, Fr, "-", lw=0.8, color="C0")
+    ax.set_xlabel("motor displacement [mrad]")
+    ax.set_ylabel("u - tau_s - f_v v [Nm]")
+    ax.set_title(f"pre-sliding: sigma0 = {ps['sigma0']:.4g} Nm/rad")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def figures(result: Identification) -> list[tuple[str, Any]]:
+    """``(caption, Figure)`` for every plot the result has data for."""
+    out = []
+    if "frequency_response" in result.plots and "form" in result.plots:
+        out.append(("Measured and model frequency response, with coherence", bode_figure(result)))
+    if result.plots.get("plateaus"):
+        out.append(("Stribeck curve with the plateau points", stribeck_figure(result)))
+    if "presliding" in result.plots:
+        out.append(("Pre-sliding: friction against displacement", presliding_figure(result)))
+    if "validation" in result.plots:
+        out.append(("Time-domain validation on held-out data", validation_figure(result)))
+    return out
+
+
+def _table(result: Identification) -> str:
+    rows = []
+    for k, v in result.estimates.items():
+        lo, hi = result.ci.get(k, (math.nan, math.nan))
+        ci = f"[{fmt_value(lo)}, {fmt_value(hi)}]" if result.determined(k) else "not determined"
+        rows.append(
+            f"<tr><td><code>{html.escape(k)}</code></td><td class=num>{fmt_value(v)}</td><td class=num>{ci}</td></tr>"
+        )
+    return (
+        "<table><tr><th>parameter</th><th>estimate</th><th>95 % interval</th></tr>"
+        + "".join(rows)
+        + "</table>"
+    )
+
+
+def render_fit_report(results: list[Identification], title: str, source: str) -> str:
+    """The HTML page of one or more results."""
+    parts = [
+        "<!DOCTYPE html><html lang=en><head><meta charset=utf-8>",
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1><p class=note>data: {html.escape(source)}</p>",
+    ]
+    for r in results:
+        parts.append(f"<h2>{html.escape(r.model)} model</h2>")
+        parts.append(_table(r))
+        if r.warnings:
+            parts.append(
+                "<ul>"
+                + "".join(f"<li class=no>{html.escape(w)}</li>" for w in r.warnings)
+                + "</ul>"
+            )
+        info = {
+            k: v
+            for k, v in r.info.items()
+            if isinstance(v, (int, float, str)) and k != "toml_extra"
+        }
+        parts.append(
+            "<details><summary>details</summary><table>"
+            + "".join(
+                f"<tr><td><code>{html.escape(k)}</code></td><td>{fmt_value(v)}</td></tr>"
+                for k, v in info.items()
+            )
+            + "</table></details>"
+        )
+        for cap, fig in figures(r):
+            b64 = base64.b64encode(png_bytes(fig)).decode("ascii")
+            parts.append(
+                f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,{b64}">'
+                f"<figcaption>{html.escape(cap)}</figcaption></figure>"
+            )
+        parts.append(f"<pre>{html.escape(r.to_toml())}</pre>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def write_fit_report(
+    results: Identification | list[Identification], path: str | os.PathLike, title: str = ""
+) -> str:
+    """Write the report to ``path`` (atomically); returns the path."""
+    from flexjoint._io import atomic_write
+
+    rs = [results] if isinstance(results, Identification) else list(results)
+    text = render_fit_report(
+        rs, title or "flexjoint identification report", rs[0].info.get("source", "")
+    )
+
+    def write(tmp: str) -> None:
+        with open(tmp, "w") as f:
+            f.write(text)
+
+    atomic_write(path, write)
+    return os.fspath(path)
