@@ -15,6 +15,7 @@ LAYERS = [
     "cli",
     "app",
     "bench",
+    "export",
     "sweep",
     "identify",
     "report",

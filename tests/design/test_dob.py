@@ -383,3 +383,25 @@ def test_discretize_motor_dob_prewarp_and_errors():
         discretize_motor_dob(C, 0.002, "exact")
     with pytest.raises(ParameterError, match="Ts"):
         discretize_motor_dob(C, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("num", "den"),
+    [
+        ([0.1], [1.0, -0.9]),  # strictly proper: one sample of delay
+        ([0.2, 0.1], [1.0, -1.2, 0.5]),  # relative degree 1, second order
+        ([0.05], [1.0, -1.5, 0.7, -0.1]),  # relative degree 3: a delay section added
+        ([1.0, 0.5], [1.0, -1.5, 0.56]),  # proper, no delay
+    ],
+)
+def test_to_sos_keeps_the_delay(num, den):
+    import control
+    import scipy.signal as sig
+
+    from flexjoint.design.dob import to_sos
+
+    sos = to_sos(control.tf(num, den, 0.01))
+    impulse = np.zeros(40)
+    impulse[0] = 1.0
+    want = sig.lfilter(np.r_[np.zeros(len(den) - len(num)), num], den, impulse)
+    np.testing.assert_allclose(sig.sosfilt(sos, impulse), want, rtol=1e-10, atol=1e-12)

@@ -861,4 +861,19 @@ def to_sos(sysd: Any) -> np.ndarray:
     num, den = P.cancel(num, den)
     z = np.roots(num) if len(num) > 1 else np.array([])
     p = np.roots(den) if len(den) > 1 else np.array([])
-    return ss.zpk2sos(z, p, float(num[0] / den[0]))
+    sos = ss.zpk2sos(z, p, float(num[0] / den[0]))
+    # zpk2sos evens out the zero and pole counts with zeros at z = 0, which would drop the
+    # delay of a strictly proper filter (0.1/(z - 0.9) would become 0.1 z/(z - 0.9)): put
+    # the relative degree back as z^-1 factors, into sections with room, else new ones.
+    delay = len(den) - len(num)
+    for row in sos:
+        while delay > 0 and row[2] == 0.0:
+            row[:3] = (0.0, row[0], row[1])
+            delay -= 1
+    while delay > 0:
+        step = min(delay, 2)
+        sos = np.vstack(
+            [sos, [0.0, 1.0, 0.0, 1.0, 0.0, 0.0] if step == 1 else [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]]
+        )
+        delay -= step
+    return sos
