@@ -185,3 +185,15 @@ def test_tests_mirror_the_package_layout():
     folders |= {f.rpartition("/")[0] for f in folders if "/" in f}
     assert packages <= folders, f"packages without tests: {sorted(packages - folders)}"
     assert folders - packages <= {"core"}, f"test folders of no package: {folders - packages}"
+
+
+def test_test_module_names_are_unique():
+    """pytest imports test modules by their base name (rootdir-relative, no packages):
+    two test_cli.py in different folders stop the collection."""
+    tests = PKG.parents[1] / "tests"
+    seen: dict[str, list[str]] = {}
+    for p in tests.rglob("*.py"):
+        if p.name != "conftest.py":
+            seen.setdefault(p.name, []).append(str(p.relative_to(tests)))
+    dupes = {k: v for k, v in seen.items() if len(v) > 1}
+    assert not dupes, dupes
