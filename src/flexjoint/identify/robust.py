@@ -129,8 +129,8 @@ def _discrete_stable(order, tau, Bn, Dn, Ts, delay, plants) -> bool:
     for B, D in plants:
         b, a = _zoh_motor(B, D, Ts)  # powers of z^-1, same length: also powers of z
         dz = np.r_[1.0, np.zeros(delay)]
-        chi = np.polyadd(np.polymul(np.polymul(dc, a), dz), np.polymul(nc, b))
-        chi = np.trim_zeros(np.asarray(chi, dtype=float), "f")
+        chi_raw = np.polyadd(np.polymul(np.polymul(dc, a), dz), np.polymul(nc, b))
+        chi = np.trim_zeros(np.asarray(chi_raw, dtype=float), "f")
         if chi.size > 1 and np.max(np.abs(np.roots(chi))) >= 1.0 - 1e-9:
             return False
     return True
