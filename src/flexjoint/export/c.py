@@ -1287,29 +1287,17 @@ def _test_program(
 # ---------------------------------------------------------------------------------------
 def _sos(num: np.ndarray, den: np.ndarray) -> np.ndarray:
     """Second-order sections ``[b0, b1, b2, 1, a1, a2]`` (powers of z^-1) of ``num(z) /
-    den(z)``, with the delay of a strictly proper filter kept: scipy's pairing
-    (``zpk2sos``, poles closest to the unit circle last) pads the zeros with zeros at
-    z = 0, i.e. it drops ``deg den - deg num`` samples of delay; each padded zero is turned
-    back into a delay by shifting its section's numerator.  Checked against the impulse
-    response of ``num / den``."""
+    den(z)`` by the design layer's :func:`flexjoint.design.dob.to_sos` (which keeps the
+    delay of a strictly proper filter), checked here against the impulse response of
+    ``num / den`` before any code is written from them."""
+    import control
     import scipy.signal as ss
+
+    from flexjoint.design.dob import to_sos
 
     num = np.asarray(num, float) / den[0]
     den = np.asarray(den, float) / den[0]
-    delay = (len(den) - 1) - (len(num) - 1)
-    z = np.roots(num) if len(num) > 1 else np.zeros(0)
-    p = np.roots(den) if len(den) > 1 else np.zeros(0)
-    sos = np.atleast_2d(ss.zpk2sos(z, p, float(num[0])))
-    for row in sos:
-        while delay > 0 and row[2] == 0.0:
-            row[0:3] = [0.0, row[0], row[1]]
-            delay -= 1
-    while delay > 0:
-        step = min(delay, 2)
-        sos = np.vstack(
-            [sos, [0.0, 1.0 if step == 1 else 0.0, 1.0 if step == 2 else 0.0, 1.0, 0.0, 0.0]]
-        )
-        delay -= step
+    sos = np.atleast_2d(to_sos(control.tf(num, den, 1.0)))
     impulse = np.zeros(64)
     impulse[0] = 1.0
     want = ss.lfilter(np.concatenate([np.zeros(len(den) - len(num)), num]), den, impulse)
