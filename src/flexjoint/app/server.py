@@ -111,7 +111,7 @@ class Designer:
             name="method",
         )
         self.interval = RangeSlider(
-            title="uncertainty: real / nominal denominator coefficients",
+            title="uncertainty: den(Pn) × [lo, hi]",
             start=0.5,
             end=1.5,
             step=0.05,
@@ -137,6 +137,7 @@ class Designer:
             {k: [] for k in ("t", "theta", "theta_n", "q", "u", "load", "d_hat")}, name="dob_src"
         )
         self.pd_src = ColumnDataSource({k: [] for k in ("t", "q", "u")}, name="pd_src")
+        self.w_src = ColumnDataSource({"f": [], "db": []}, name="w_src")
 
         tools = "pan,wheel_zoom,box_zoom,reset,save"
         mag = figure(
@@ -145,7 +146,7 @@ class Designer:
             x_axis_label="frequency [Hz]",
             y_axis_label="magnitude [dB]",
             y_range=DataRange1d(start=-80),
-            width=640,
+            width=760,
             height=260,
             tools=tools,
             name="bode_mag",
@@ -170,21 +171,27 @@ class Designer:
             line_dash="dashed",
             legend_label="1 − Q(z)",
         )
-        self.w_span = Span(
-            dimension="width", location=0.0, line_color="#d62728", line_dash="dotted"
-        )
         self.nyq_span = Span(dimension="height", location=1.0, line_color="black", line_alpha=0.5)
-        mag.add_layout(self.w_span)
         mag.add_layout(self.nyq_span)
-        mag.legend.location = "bottom_left"
-        mag.legend.click_policy = "hide"
+        mag.line(
+            "f",
+            "db",
+            source=self.w_src,
+            color="#d62728",
+            line_dash="dotted",
+            line_width=2,
+            legend_label="1/|W| (robust: |Q| below)",
+        )
+        for fig in (mag,):
+            fig.legend.click_policy = "hide"
+            fig.add_layout(fig.legend[0], "right")
         phase = figure(
             title="phase of Q",
             x_axis_type="log",
             x_range=mag.x_range,
             x_axis_label="frequency [Hz]",
             y_axis_label="phase [deg]",
-            width=640,
+            width=760,
             height=200,
             tools=tools,
             name="bode_phase",
@@ -196,7 +203,7 @@ class Designer:
             title=self.angles_title,
             x_axis_label="t [s]",
             y_axis_label="angle [rad]",
-            width=640,
+            width=760,
             height=240,
             tools=tools,
             name="angles",
@@ -216,12 +223,13 @@ class Designer:
         )
         self.angles.line("t", "q", source=self.dob_src, color="#2ca02c", legend_label="q")
         self.angles.legend.click_policy = "hide"
+        self.angles.add_layout(self.angles.legend[0], "right")
         torques = figure(
             title="closed loop: torques",
             x_range=self.angles.x_range,
             x_axis_label="t [s]",
             y_axis_label="torque [Nm]",
-            width=640,
+            width=760,
             height=220,
             tools=tools,
             name="torques",
@@ -245,6 +253,7 @@ class Designer:
             legend_label="d̂ (classic DOB)",
         )
         torques.legend.click_policy = "hide"
+        torques.add_layout(torques.legend[0], "right")
 
         choosers: tuple[Any, ...] = (self.plant, self.q, self.ts, self.method)
         for wdg in choosers + (self.num, self.den, self.path):
@@ -380,7 +389,8 @@ class Designer:
             "s_db": fv["sz_db"],
             "q_deg": fv["qz_deg"],
         }
-        self.w_span.location = fv["w_inv_db"] if math.isfinite(fv["w_inv_db"]) else 200.0
+        w_db = fv["w_inv_db"] if math.isfinite(fv["w_inv_db"]) else float("nan")
+        self.w_src.data = {"f": [fv["f"][0], fv["f"][-1]], "db": [w_db, w_db]}
         self.nyq_span.location = fv["nyquist_hz"]
         dob, pd = cl["results"]["dob"], cl["results"]["pd"]
         sl = _decimate(len(dob))
@@ -454,7 +464,11 @@ def _info_html(inp: M.Inputs, fv: dict, cl: dict) -> str:
     lo, hi = fv["tau_bounds"]
     ok = lo < inp.tau < hi
     rows = [
-        ("τ bounds (Lee & Jung)", f"{lo:g} < τ < {_fmt(hi, 's')}" + ("" if ok else " ✗")),
+        (
+            "τ bounds (Lee & Jung)",
+            (f"{lo:g} s < τ < {hi:.4g} s" if math.isfinite(hi) else f"{lo:g} s < τ (no upper)")
+            + ("" if ok else " ✗ violated"),
+        ),
         (
             f"τ max for den(Pn) ×[{inp.interval[0]:g}, {inp.interval[1]:g}]",
             _fmt(fv["tau_max"], "s"),

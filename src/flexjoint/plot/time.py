@@ -137,8 +137,14 @@ def plot_signals(
             x = result.series(name)
             for j in js:
                 text = " ".join(p for p in (label, name) if p) + (f" [{j}]" if result.n > 1 else "")
+                # a dash per signal and a wider line under it: a signal drawn over an
+                # equal one (theta_n over theta) stays visible
                 a.plot(
-                    t, x[m, j], styles[si % len(styles)] if len(js) > 1 else "-", lw=1.2, label=text
+                    t,
+                    x[m, j],
+                    styles[si % len(styles)],
+                    lw=2.2 if si == 0 else 1.4,
+                    label=text,
                 )
     if ax is None:
         for unit, a in targets.items():
