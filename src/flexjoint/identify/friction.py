@@ -448,7 +448,8 @@ def identify_friction(
         est["f_l"] = math.nan
         warnings.append(
             "f_l not determined: the plateaus carry no different loads |tau_s| (repeat them "
-            "with the link loaded, e.g. `--loads` of the plateau plan)"
+            "with the link loaded, e.g. a constant term on signals.external_torque_link of "
+            "the plan's scenario)"
         )
     # pre-sliding
     level = est["f_s"] if math.isfinite(est["f_s"]) else est["f_c"]
