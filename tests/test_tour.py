@@ -11,7 +11,7 @@ sys.path.insert(0, str(ROOT / "scripts"))
 
 from tour_figures import run_blocks  # noqa: E402
 
-from conftest import pixel_stats  # noqa: E402
+from fj_browser import pixel_stats  # noqa: E402
 
 
 def test_tour_blocks_run_and_save_the_pictures_it_shows(tmp_path):

@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from conftest import pixel_stats, wait_for
+from fj_browser import pixel_stats, wait_for
 
 FLEXJOINT = os.path.join(os.path.dirname(sys.executable), "flexjoint")
 

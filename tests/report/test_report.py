@@ -118,7 +118,7 @@ FIGS = "[...Bokeh.index.roots].filter(v => v.model.type === 'Figure')"
 
 
 def test_report_renders_offline_in_headless_chromium(reproduced, browser, tmp_path):
-    from conftest import pixel_stats, wait_for
+    from fj_browser import pixel_stats, wait_for
 
     page = reproduced[0] / "report.html"
     browser.execute_cdp_cmd("Network.enable", {})
