@@ -323,7 +323,7 @@ class Designer:
         )
         if new.dob != inp.dob or new.q not in M.Q_CHOICES[new.dob]:
             ref = M.defaults("kim" if new.dob == "motor" else "stick")
-            new = replace(new, q=ref.q, tau=ref.tau, method=ref.method)
+            new = replace(new, q=ref.q, tau=ref.tau, method=ref.method, Ts=ref.Ts)
             self._show(new)
         return new
 
