@@ -63,3 +63,23 @@ def test_save_buttons(designer):
     out = designer.out_dir
     assert (out / "scenario.toml").is_file() and (out / "design.json").is_file()
     assert "design (JSON) saved" in designer.status.text
+
+
+def test_export_button_hidden_without_the_export_package(tmp_path, monkeypatch):
+    from flexjoint.app import model
+
+    monkeypatch.setattr(model, "export_available", lambda: False)
+    assert not Designer(Document(), tmp_path).save_c.visible
+    monkeypatch.setattr(model, "export_available", lambda: True)
+    assert Designer(Document(), tmp_path).save_c.visible
+
+
+@pytest.mark.parametrize("port", ["70000", "-1", "http"])
+def test_bad_port_is_one_line_and_status_2(port, capsys):
+    from flexjoint.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["app", "--port", port, "--no-browser"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--port" in err and "expected a port 0..65535" in err
