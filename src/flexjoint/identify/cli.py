@@ -61,6 +61,9 @@ def _fit_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", metavar="FILE", help="CSV or Parquet logs (joined)")
     p.add_argument("--model", required=True, choices=MODELS)
     p.add_argument("--units", default=None, help="COLUMN=UNIT pairs, e.g. theta=deg,u=mNm")
+    p.add_argument(
+        "--joint", type=int, default=0, help="joint of a flexjoint time series (theta[J] ...)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--report", metavar="FILE.html", default=None, help="write the fit report")
     p.add_argument("--delay", type=int, default=None, help="measurement delay [samples]")
@@ -83,6 +86,7 @@ def register(subparsers: Any) -> None:
         "write an experiment plan (`flexjoint identify plan KIND --out DIR`). See docs/identify.md.",
         add_help=False,
     )
+    p.add_argument("-h", "--help", action="store_true", dest="show_help")
     p.add_argument("args", nargs=argparse.REMAINDER)
     p.set_defaults(func=cmd_identify)
     design = subparsers.choices.get("design")
@@ -124,9 +128,12 @@ def _add_auto(sub: Any) -> None:
 def cmd_identify(args: argparse.Namespace) -> int:
     """Dispatch ``flexjoint identify plan ...`` and ``flexjoint identify FILE ...``."""
     rest = list(args.args)
-    if not rest or rest[0] in ("-h", "--help"):
-        sys.stdout.write("usage: " + _USAGE + "\n\n" + (__doc__ or "") + "\n")
-        return 0 if rest else 2
+    asked = getattr(args, "show_help", False) or (rest[:1] in (["-h"], ["--help"]))
+    if not rest or asked:
+        (sys.stdout if asked else sys.stderr).write(
+            "usage: " + _USAGE + "\n\n" + (__doc__ or "") + "\n"
+        )
+        return 0 if asked else 2
     if rest[0] == "plan":
         return _plan(_plan_parser().parse_args(rest[1:]))
     return _fit(_fit_parser().parse_args(rest))
@@ -145,17 +152,17 @@ def _plan(a: argparse.Namespace) -> int:
     return 0
 
 
-def _load(files: list[str], units: Any):
+def _load(files: list[str], units: Any, joint: int = 0):
     from .data import concat, load_data
 
-    recs = [load_data(f, units=units) for f in files]
+    recs = [load_data(f, units=units, joint=joint) for f in files]
     return recs[0] if len(recs) == 1 else concat(recs)
 
 
 def _fit(a: argparse.Namespace) -> int:
     from .estimate import identify
 
-    data = _load(a.files, a.units)
+    data = _load(a.files, a.units, a.joint)
     opts: dict[str, Any] = {}
     if a.model in ("motor", "stick", "tf"):
         opts = {

@@ -353,8 +353,13 @@ def load_data(
     path: str | os.PathLike,
     units: str | Mapping[str, str] | None = None,
     min_samples: int = MIN_SAMPLES,
+    joint: int = 0,
 ) -> MeasuredData:
     """Read a CSV (``.csv``, ``.txt``) or Parquet (``.parquet``, ``.pq``) log.
+
+    flexjoint's own time series (``SimulationResult.to_parquet``, a run directory's
+    ``timeseries/*.parquet``: per-joint columns ``theta[0]``, ``u[0]`` ... with their units
+    in the file's metadata) are read too: ``joint`` picks the joint.
 
     Raises :class:`DataError` (one line, naming the column or row) for bad content and
     :class:`OSError` for a missing file.
@@ -382,7 +387,34 @@ def load_data(
     else:
         raise DataError(name, repr(ext), "a .csv or .parquet file")
     cols = {str(c): df[c].to_numpy() for c in df.columns}
+    cols, units = _per_joint_columns(cols, dict(df.attrs.get("units") or {}), units, joint, name)
     return MeasuredData.from_columns(cols, units=units, source=name, min_samples=min_samples)
+
+
+_JOINT_COLUMN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\[(\d+)\]$")
+
+
+def _per_joint_columns(cols: dict, file_units: dict, units, joint: int, source: str):
+    """The columns of one joint of a flexjoint time series (``theta[0]`` -> ``theta``),
+    with the units the file records for them (explicit ``units`` win); other logs pass
+    through unchanged."""
+    per = {h: m for h in cols if (m := _JOINT_COLUMN.match(h))}
+    if not per:
+        return cols, units
+    joints = sorted({int(m.group(2)) for m in per.values()})
+    if isinstance(joint, bool) or not isinstance(joint, int) or joint not in joints:
+        raise DataError(f"{source}: joint", joint, f"one of the file's joints {joints}")
+    out = {h: v for h, v in cols.items() if h not in per}
+    found = {}
+    for h, m in per.items():
+        if int(m.group(2)) == joint:
+            out[m.group(1)] = cols[h]
+            if h in file_units and _ALIASES.get(m.group(1), m.group(1)) in _KIND:
+                found[m.group(1)] = file_units[h]
+    if "t" in file_units:
+        found["t"] = file_units["t"]
+    found.update(parse_units(units, f"{source}: units"))
+    return out, found
 
 
 def concat(records: list[MeasuredData], gap: float | None = None) -> MeasuredData:
