@@ -293,6 +293,7 @@ def _qfilter(args: argparse.Namespace):
         "dc_gain": P.dc_value(num, den),
         "relative_degree": P.rel_degree(num, den),
         "rejection_bandwidth_rad_s": _finite(wb),
+        "rejection_bandwidth_hz": _finite(wb / (2 * math.pi)),
         "poles": [[float(p.real), float(p.imag)] for p in np.roots(den)],
     }
     lines = [
@@ -387,6 +388,7 @@ def _dob(args: argparse.Namespace):
         "ss": {"q": _ss_dict(d.q), "pn_inv_q": _ss_dict(d.pn_inv_q)},
         "tau_bounds": tb,
         "rejection_bandwidth_rad_s": _finite(wb),
+        "rejection_bandwidth_hz": _finite(wb / (2 * math.pi)),
         "pn_inv_q_improper": improper,
     }
     if not improper:
@@ -419,7 +421,7 @@ def _dob(args: argparse.Namespace):
         _tf_line("Pn^-1 Q(z)", d.pn_inv_q, "z"),
         f"{'tau bounds':<14} {bounds.lower:.4g} < tau < {upper} s "
         f"(omega = {bounds.omega_n:.4g} rad/s, {args.omega_convention}, rule {args.rule})",
-        f"{'rejection bw':<14} {wb:.6g} rad/s",
+        f"{'rejection bw':<14} {wb:.6g} rad/s ({wb / (2 * math.pi):.6g} Hz, |1-Q| = -3 dB)",
     ]
     if improper:
         lines.insert(
