@@ -119,8 +119,9 @@ def test_toml_writer_round_trips(tmp_path):
     assert load(str(tmp_path / "s.toml")).raw == raw
 
 
-def test_export_button_follows_the_export_package(tmp_path):
-    if not M.export_available():
-        pytest.skip("flexjoint.export is not part of this installation")
+def test_export_button_writes_the_generated_c(tmp_path):
+    assert M.export_available()  # flexjoint.export ships with the package
     files = M.export_c_code(M.defaults("kim"), tmp_path)
     assert files and any(str(f).endswith(".c") for f in files)
+    header = next(f for f in files if str(f).endswith(".h"))
+    assert "fj_app_dob_step" in header.read_text()
