@@ -51,9 +51,6 @@ __all__ = [
     "per_joint",
 ]
 
-_err = ScenarioError
-_perr = from_parameter_error
-
 
 # ---------------------------------------------------------------------------------------
 # Robot
@@ -71,7 +68,7 @@ def robot_dof(model: S.ScenarioModel, file: str, base_dir: str) -> int:
         return 7
     path = urdf_path(r, base_dir)
     if not os.path.isfile(path):
-        raise _err(
+        raise ScenarioError(
             file,
             "robot.urdf",
             f"got {r.urdf!r}, expected an existing URDF file (relative to {base_dir})",
@@ -81,13 +78,9 @@ def robot_dof(model: S.ScenarioModel, file: str, base_dir: str) -> int:
 
 def per_joint(name: str, v, n: int, file: str) -> np.ndarray:
     """A scenario value given as one number or one per joint, as n floats."""
-    return _vec(name, v, n, file)
-
-
-def _vec(name: str, v, n: int, file: str) -> np.ndarray:
     if isinstance(v, list):
         if len(v) != n:
-            raise _err(
+            raise ScenarioError(
                 file, name, f"got {len(v)} values, expected {n} (one per joint) or a single number"
             )
         return np.asarray(v, dtype=float)
@@ -99,7 +92,7 @@ def link_model(sc):
     r, file = sc.model.robot, sc.source
     try:
         if r.kind == "inertia":
-            return InertiaLinks(tuple(_vec("robot.J", r.J, sc.n, file)))
+            return InertiaLinks(tuple(per_joint("robot.J", r.J, sc.n, file)))
         if r.kind == "inverted_stick":
             return InvertedStick(r.inertia, r.mgl)
         if r.kind == "planar2":
@@ -108,7 +101,7 @@ def link_model(sc):
             return UrdfRobot(str(panda_urdf_path()), PANDA_JOINTS, r.gravity, r.dynamics)
         return UrdfRobot(urdf_path(r, sc.base_dir), tuple(r.joints), r.gravity, r.dynamics)
     except ParameterError as e:
-        raise _perr(file, "robot", e) from None
+        raise from_parameter_error(file, "robot", e) from None
 
 
 def _preset(sc):
@@ -121,7 +114,7 @@ def _preset(sc):
             friction="letien", damping_ratio=r.damping_ratio, torque_limits=r.torque_limits
         )
     except ParameterError as e:
-        raise _perr(sc.source, "robot", e) from None
+        raise from_parameter_error(sc.source, "robot", e) from None
 
 
 def initial_state(sc) -> tuple:
@@ -132,7 +125,7 @@ def initial_state(sc) -> tuple:
     ``K (theta - q) = g(q)`` at rest), so the run starts without a gravity transient.
     """
     m = sc.model
-    q0 = None if m.q0 is None else _vec("q0", m.q0, sc.n, sc.source)
+    q0 = None if m.q0 is None else per_joint("q0", m.q0, sc.n, sc.source)
     if m.theta0 is None:
         return q0, None
     if m.theta0 == "static":
@@ -140,7 +133,7 @@ def initial_state(sc) -> tuple:
         q = np.zeros(sc.n) if q0 is None else q0
         K = np.array([dr.K for dr in rb.drives], dtype=float)
         return q0, q + np.asarray(rb.links.gravity(q), dtype=float) / K
-    return q0, _vec("theta0", m.theta0, sc.n, sc.source)
+    return q0, per_joint("theta0", m.theta0, sc.n, sc.source)
 
 
 def robot(sc):
@@ -155,14 +148,14 @@ def robot(sc):
     else:
         d = m.drive
         B, K, D, tm = (
-            _vec(f"drive.{k}", getattr(d, k), n, file) for k in ("B", "K", "D", "tau_max")
+            per_joint(f"drive.{k}", getattr(d, k), n, file) for k in ("B", "K", "D", "tau_max")
         )
         drives = []
         for j in range(n):
             try:
                 drives.append(Drive(B[j], K[j], D[j], float(tm[j])))
             except ParameterError as e:
-                raise _perr(file, "drive", e) from None
+                raise from_parameter_error(file, "drive", e) from None
     f = m.friction
     fr = []
     if preset is not None and "friction" not in m.model_fields_set:
@@ -170,20 +163,20 @@ def robot(sc):
     elif f.kind == "letien":
         rows = f.joints if f.joints is not None else list(range(1, n + 1))
         if len(rows) != n:
-            raise _err(
+            raise ScenarioError(
                 file, "friction.joints", f"got {len(rows)} rows, expected {n} (one per joint)"
             )
-        vs = _vec("friction.v_s", f.v_s, n, file)
+        vs = per_joint("friction.v_s", f.v_s, n, file)
         for j, row in enumerate(rows):
             try:
                 fj = Friction.letien(int(row), v_s=float(vs[j]), f_s_over_f_c=f.f_s_over_f_c)
                 fr.append(fj.scaled(f.scale) if f.scale != 1.0 else fj)
             except ParameterError as e:
-                raise _perr(file, "friction", e) from None
+                raise from_parameter_error(file, "friction", e) from None
     else:
         keys = ("f_c", "v_s", "f_v", "f_l", "sigma0", "sigma1", "v_eps")
-        vals = {k: _vec(f"friction.{k}", getattr(f, k), n, file) for k in keys}
-        fs = _vec("friction.f_s", f.f_s, n, file) if f.f_s is not None else None
+        vals = {k: per_joint(f"friction.{k}", getattr(f, k), n, file) for k in keys}
+        fs = per_joint("friction.f_s", f.f_s, n, file) if f.f_s is not None else None
         for j in range(n):
             kw = {k: float(vals[k][j]) for k in keys}
             kw["f_s"] = None if fs is None else float(fs[j])
@@ -191,11 +184,11 @@ def robot(sc):
                 fj = Friction(f.kind, **kw)
                 fr.append(fj.scaled(f.scale) if f.scale != 1.0 else fj)
             except ParameterError as e:
-                raise _perr(file, "friction", e) from None
+                raise from_parameter_error(file, "friction", e) from None
     try:
         rb = FlexibleJointRobot(links, tuple(drives), tuple(fr))
     except ParameterError as e:
-        raise _perr(file, "robot", e) from None
+        raise from_parameter_error(file, "robot", e) from None
     sc.derived["robot"] = rb
     return rb
 
@@ -218,7 +211,7 @@ def sensors(sc, variant=None):
             s.exact_velocity,
         )
     except ParameterError as e:
-        raise _perr(sc.source, prefix, e) from None
+        raise from_parameter_error(sc.source, prefix, e) from None
     return obj, s.delay
 
 
@@ -239,7 +232,7 @@ def _term_signal(t, j_pos: int, nj: int, file: str, where: str):
         v = getattr(t, k)
         if isinstance(v, list):
             if len(v) != nj:
-                raise _err(
+                raise ScenarioError(
                     file,
                     f"{where}.{k}",
                     f"got {len(v)} values, expected {nj} (one per joint listed in 'joint')",
@@ -262,7 +255,7 @@ def _term_signal(t, j_pos: int, nj: int, file: str, where: str):
             return Ramp(vals["slope"], t.t0)
         return Table(t.t, t.y)
     except ParameterError as e:
-        raise _perr(file, where, e) from None
+        raise from_parameter_error(file, where, e) from None
 
 
 def signals(sc, variant=None) -> dict[str, list]:
@@ -289,7 +282,7 @@ def signals(sc, variant=None) -> dict[str, list]:
             )
             for j in joints:
                 if j >= n:
-                    raise _err(
+                    raise ScenarioError(
                         file, f"{where}.joint", f"got {j}, expected a joint index 0..{n - 1}"
                     )
             nj = len(joints)

@@ -16,8 +16,6 @@ from flexjoint.sim.simulate import expand_controllers
 
 __all__ = ["check"]
 
-per_joint = build.per_joint
-
 
 def check(sc) -> None:
     """Cross-field checks: lengths per joint, rates vs the physics step, windows vs the
@@ -53,7 +51,7 @@ def check(sc) -> None:
     for key in ("q0", "theta0"):
         v = getattr(m, key)
         if v is not None and not (key == "theta0" and v == "static"):
-            per_joint(key, v, n, file)
+            build.per_joint(key, v, n, file)
     names = [v.name for v in m.variants]
     for i, v in enumerate(names):
         if names.index(v) != i:
