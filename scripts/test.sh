@@ -9,8 +9,8 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BUILD=$(ls -d build/cp3*/ | head -1)
 echo "== lint and types (ruff, clang-format, mypy) =="
-.venv/bin/ruff check src tests benchmarks scripts
-.venv/bin/ruff format --check src tests benchmarks scripts
+.venv/bin/ruff check --no-cache src tests benchmarks scripts
+.venv/bin/ruff format --check --no-cache src tests benchmarks scripts
 bash scripts/lint-cpp.sh
 .venv/bin/mypy
 echo "== C++ tests (ctest) =="

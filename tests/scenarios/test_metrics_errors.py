@@ -2,15 +2,20 @@
 frame, an explicit ``series = "q"`` on ``effort_noise``, a typo in a series name."""
 
 import math
+import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
-from conftest import FLEXJOINT
 
 from flexjoint.scenarios import load, run
 from flexjoint.scenarios.loader import ScenarioError, data_dir
 from flexjoint.scenarios.metrics import _detrended, compute_all, series
+
+# the console script next to this interpreter (not `from conftest import ...`: with
+# several test folders collected together, `conftest` may be another folder's)
+FLEXJOINT = os.path.join(os.path.dirname(sys.executable), "flexjoint")
 
 BASE = """name = "metric-test"
 title = "metric definitions"
