@@ -4,6 +4,7 @@
 # Serialised with a lock so that parallel callers never build the same tree at once.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"  # as scripts/setup.sh
 B=$(ls -d build/cp3*/ | head -1)
 SITE=$(.venv/bin/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
 exec 9>/tmp/flexjoint-build.lock

@@ -35,6 +35,10 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   fi
 fi
 
+# ccache keys on the compiler's command line: with the repository as base directory its
+# absolute paths become relative, so a fresh clone in another folder reuses the cache.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
+
 PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 PIP=".venv/bin/python -m pip --disable-pip-version-check -q"
