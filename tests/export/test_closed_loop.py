@@ -13,8 +13,9 @@ from fj_export_helpers import SCENARIO_VARIANTS, prefix_of, shared_object
 
 from flexjoint.export.c import _default_ticks, generate_c, write_files
 from flexjoint.export.vectors import scenario_recording
-from flexjoint.scenarios import build, load
-from flexjoint.sim import CompiledController, simulate
+from flexjoint.scenarios import load
+from flexjoint.scenarios.runner import run_variant
+from flexjoint.sim import CompiledController
 
 SERIES = ("theta", "dtheta", "q", "dq", "tau_s", "u")
 #: max |x_float - x_native| / max(1, max |x_native|) over theta, q and u (measured: at
@@ -23,28 +24,7 @@ FLOAT_CLOSED_LOOP_BOUND = 0.02
 
 
 def _run(sc, variant, controllers):
-    var = sc.model.variants[sc.variants.index(variant)]
-    m = sc.model
-    sig = build.signals(sc, var)
-    sens, delay = build.sensors(sc, var)
-    q0, theta0 = build.initial_state(sc)
-    return simulate(
-        build.robot(sc),
-        controllers,
-        m.duration,
-        h=m.h,
-        integrator=m.integrator,
-        reference=sig["reference"],
-        external_torque_link=sig["external_torque_link"],
-        external_torque_motor=sig["external_torque_motor"],
-        feedforward=sig["feedforward"],
-        sensors=sens,
-        sensor_delay=delay,
-        q0=q0,
-        theta0=theta0,
-        log_every=m.log_every,
-        seed=var.seed if var.seed is not None else m.seed,
-    )
+    return run_variant(sc, variant, controllers)[0]
 
 
 @pytest.mark.parametrize(

@@ -88,9 +88,11 @@ class ScenarioRun:
         )
 
 
-def run_variant(sc: Scenario, name: str):
+def run_variant(sc: Scenario, name: str, controllers: list | None = None):
     """Simulate one variant; returns (SimulationResult, wall seconds).  Never raises on
-    divergence: the partial result has ``diverged = True``."""
+    divergence: the partial result has ``diverged = True``.  ``controllers`` replaces the
+    variant's block descriptions (e.g. a generated controller in place of the native
+    one), everything else of the scenario kept."""
     from flexjoint.sim import simulate
 
     var = sc.model.variants[sc.variants.index(name)]
@@ -101,7 +103,7 @@ def run_variant(sc: Scenario, name: str):
     t0 = time.perf_counter()
     res = simulate(
         build.robot(sc),
-        build.controllers(sc, var),
+        build.controllers(sc, var) if controllers is None else controllers,
         m.duration,
         h=m.h,
         integrator=m.integrator,
