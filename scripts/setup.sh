@@ -11,15 +11,19 @@ cd "$(dirname "$0")/.."
 need_apt=()
 [ -f /usr/include/doctest/doctest.h ] || need_apt+=(doctest-dev)
 command -v ccache >/dev/null || need_apt+=(ccache)
-command -v clang-format >/dev/null || need_apt+=(clang-format)
-# the generated C code's tests (docs/export.md): clang, the Cortex-M4F cross compiler with
-# newlib's headers, 32-bit ARM Linux cross compiler with its static libc, qemu-arm
-command -v clang >/dev/null || need_apt+=(clang)
-command -v arm-none-eabi-gcc >/dev/null || need_apt+=(gcc-arm-none-eabi)
-[ -f /usr/lib/arm-none-eabi/include/math.h ] || need_apt+=(libnewlib-arm-none-eabi)
-command -v arm-linux-gnueabihf-gcc >/dev/null || need_apt+=(gcc-arm-linux-gnueabihf)
-[ -f /usr/arm-linux-gnueabihf/lib/libc.a ] || need_apt+=(libc6-dev-armhf-cross)
-command -v qemu-arm >/dev/null || need_apt+=(qemu-user)
+# the test suite's tools (FLEXJOINT_TEST_TOOLS=0, as scripts/reproduce.sh sets it, skips
+# them): clang-format for the C++ lint; for the generated C code (docs/export.md) clang,
+# the Cortex-M4F cross compiler with newlib's headers, the 32-bit ARM Linux cross
+# compiler with its static libc, qemu-arm
+if [ "${FLEXJOINT_TEST_TOOLS:-1}" != 0 ]; then
+  command -v clang-format >/dev/null || need_apt+=(clang-format)
+  command -v clang >/dev/null || need_apt+=(clang)
+  command -v arm-none-eabi-gcc >/dev/null || need_apt+=(gcc-arm-none-eabi)
+  [ -f /usr/lib/arm-none-eabi/include/math.h ] || need_apt+=(libnewlib-arm-none-eabi)
+  command -v arm-linux-gnueabihf-gcc >/dev/null || need_apt+=(gcc-arm-linux-gnueabihf)
+  [ -f /usr/arm-linux-gnueabihf/lib/libc.a ] || need_apt+=(libc6-dev-armhf-cross)
+  command -v qemu-arm >/dev/null || need_apt+=(qemu-user)
+fi
 if [ "${FLEXJOINT_NO_BROWSER:-0}" != 1 ]; then
   command -v chromium >/dev/null || need_apt+=(chromium)
   command -v chromedriver >/dev/null || need_apt+=(chromium-driver)
