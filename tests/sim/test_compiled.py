@@ -118,3 +118,21 @@ def test_compiled_needs_its_declared_setpoint(pd_library):
     c = CompiledController(library=str(pd_library), prefix="pd", reads=("tau_d",))
     with pytest.raises(ValueError, match="tau_d"):
         simulate(_robot(), c, 0.1)
+
+
+def test_scenario_library_path_is_relative_to_the_scenario_file(pd_library, tmp_path, monkeypatch):
+    from flexjoint.scenarios import load, run
+
+    folder = tmp_path / "study"
+    folder.mkdir()
+    shutil.copy(pd_library, folder / "libpd.so")
+    (folder / "s.toml").write_text(
+        'name = "compiled-pd"\ntitle = "t"\nduration = 1.0\n'
+        '[robot]\nkind = "inertia"\nJ = [1.0, 0.5]\n[drive]\nB = 2.3\nK = 2e4\n'
+        '[[signals.reference]]\nkind = "step"\namplitude = 0.1\n'
+        '[[variants]]\nname = "c"\n[[variants.controllers]]\nkind = "compiled"\n'
+        'library = "libpd.so"\nprefix = "pd"\n'
+    )
+    monkeypatch.chdir(tmp_path)  # not the scenario's folder
+    res = run(load(str(folder / "s.toml"))).results["c"]
+    assert res.meta["blocks"] == ["compiled"] and abs(res.theta[-1, 0]) > 0.05

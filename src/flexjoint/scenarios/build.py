@@ -306,10 +306,22 @@ def controller_specs(sc, variant) -> list:
     for i, table in enumerate(variant.controllers):
         where = f"variants.{vi}.controllers.{i}"
         try:
-            out.append(from_table(table, where))
+            out.append(from_table(_file_paths(table, sc.base_dir), where))
         except ParameterError as e:
             raise from_parameter_error(sc.source, where, e, keep_path=True) from None
     cache[variant.name] = out
+    return out
+
+
+def _file_paths(table, base_dir: str):
+    """A controller table with the file paths it names (a ``compiled`` controller's
+    ``library``) taken relative to the scenario file, as ``robot.urdf`` is."""
+    if not isinstance(table, dict):
+        return table
+    out = {k: _file_paths(v, base_dir) if isinstance(v, dict) else v for k, v in table.items()}
+    lib = out.get("library")
+    if out.get("kind") == "compiled" and isinstance(lib, str) and not os.path.isabs(lib):
+        out["library"] = os.path.join(base_dir, lib)
     return out
 
 
