@@ -14,7 +14,7 @@ namespace flexjoint {
 MotorDOB::MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn,
                    std::vector<DiscreteSS> C0, const Vec& c1, bool estimated_feedback,
                    const Vec& passivity_eps)
-    : inner_(check_wrapped(std::move(inner), static_cast<int>(Bn.size()), "motor_dob")),
+    : WrapperBlock(check_wrapped(std::move(inner), static_cast<int>(Bn.size()), "motor_dob")),
       Bn_(Bn),
       Dn_(Dn),
       c1_(c1),
@@ -37,8 +37,7 @@ MotorDOB::MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn,
 }
 
 void MotorDOB::configure(double Ts) {
-  Block::configure(Ts);
-  inner_->configure(Ts);
+  WrapperBlock::configure(Ts);
   // Exact ZOH discretisation of  B dw/dt = -D w + u,  dth/dt = w  over Ts:
   //   w+  = phi w + gw u,   th+ = th + psi w + gth u,   a = D/B,
   //   phi = e^{-a Ts}, psi = (1 - phi)/a, gw = psi/B, gth = (Ts - psi)/(a B).
@@ -58,20 +57,8 @@ void MotorDOB::configure(double Ts) {
   }
 }
 
-BusContract MotorDOB::contract() const {
-  BusContract c = inner_->contract();
-  c.reads |= channel::measurement;
-  c.writes |= channel::u;
-  return c;
-}
-
-void MotorDOB::connect(Channels available) {
-  Block::connect(available);
-  inner_->connect(available);
-}
-
 void MotorDOB::reset(const Bus& bus) {
-  inner_->reset(bus);
+  wrapped_->reset(bus);
   for (auto& f : C0_) f.reset();
   for (Vec* v : {&th_n_, &dth_n_, &e_n_, &tau_a_, &tau_c_, &tau_k_, &th_nk_, &dth_nk_})
     v->setZero();
@@ -90,11 +77,11 @@ void MotorDOB::step(Bus& bus) {
     dth_meas_ = bus.y.dtheta;
     bus.y.theta = th_n_;
     bus.y.dtheta = dth_n_;
-    inner_->step(bus);
+    wrapped_->step(bus);
     bus.y.theta = th_meas_;
     bus.y.dtheta = dth_meas_;
   } else {
-    inner_->step(bus);
+    wrapped_->step(bus);
   }
   for (int i = 0; i < n; ++i) {
     const double th = bus.y.theta[i], dth = bus.y.dtheta[i], ts = bus.y.tau_s[i];
@@ -123,7 +110,8 @@ void MotorDOB::step(Bus& bus) {
 
 ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
                        std::vector<DiscreteSS> q, bool measure_link)
-    : outer_(check_wrapped(std::move(outer), static_cast<int>(pn_inv_q.size()), "classic_dob")),
+    : WrapperBlock(
+          check_wrapped(std::move(outer), static_cast<int>(pn_inv_q.size()), "classic_dob")),
       pnq_(std::move(pn_inv_q)),
       q_(std::move(q)),
       link_(measure_link) {
@@ -142,25 +130,8 @@ ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_
   y_.setZero(n);
 }
 
-void ClassicDOB::configure(double Ts) {
-  Block::configure(Ts);
-  outer_->configure(Ts);
-}
-
-BusContract ClassicDOB::contract() const {
-  BusContract c = outer_->contract();
-  c.reads |= channel::measurement;
-  c.writes |= channel::u;
-  return c;
-}
-
-void ClassicDOB::connect(Channels available) {
-  Block::connect(available);
-  outer_->connect(available);
-}
-
 void ClassicDOB::reset(const Bus& bus) {
-  outer_->reset(bus);
+  wrapped_->reset(bus);
   for (auto& f : pnq_) f.reset();
   for (auto& f : q_) f.reset();
   d_hat_.setZero();
@@ -169,7 +140,7 @@ void ClassicDOB::reset(const Bus& bus) {
 }
 
 void ClassicDOB::step(Bus& bus) {
-  outer_->step(bus);
+  wrapped_->step(bus);
   for (int i = 0; i < n(); ++i) {
     v_[i] = bus.u[i];
     y_[i] = link_ ? bus.y.q[i] : bus.y.theta[i];

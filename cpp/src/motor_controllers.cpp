@@ -62,37 +62,21 @@ void GravityCompPD::step(Bus& bus) {
 // ---- inertia reshaping ----------------------------------------------------------------
 
 InertiaReshaping::InertiaReshaping(std::shared_ptr<Block> inner, const Vec& r)
-    : inner_(check_wrapped(std::move(inner), static_cast<int>(r.size()), "inertia_reshaping")),
+    : WrapperBlock(
+          check_wrapped(std::move(inner), static_cast<int>(r.size()), "inertia_reshaping")),
       r_(r) {
   for (int i = 0; i < r.size(); ++i)
     if (!(r[i] > 0)) throw std::invalid_argument("inertia_reshaping.r: must be positive");
   tau_c_.setZero(r.size());
 }
 
-void InertiaReshaping::configure(double Ts) {
-  Block::configure(Ts);
-  inner_->configure(Ts);
-}
-
-BusContract InertiaReshaping::contract() const {
-  BusContract c = inner_->contract();
-  c.reads |= channel::measurement;
-  c.writes |= channel::u;
-  return c;
-}
-
-void InertiaReshaping::connect(Channels available) {
-  Block::connect(available);
-  inner_->connect(available);
-}
-
 void InertiaReshaping::reset(const Bus& bus) {
-  inner_->reset(bus);
+  wrapped_->reset(bus);
   tau_c_.setZero();
 }
 
 void InertiaReshaping::step(Bus& bus) {
-  inner_->step(bus);
+  wrapped_->step(bus);
   for (int i = 0; i < r_.size(); ++i) {
     tau_c_[i] = bus.u[i];
     bus.u[i] = r_[i] * tau_c_[i] + (1.0 - r_[i]) * bus.y.tau_s[i];

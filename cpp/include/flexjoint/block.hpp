@@ -12,6 +12,7 @@
 // otherwise.
 #pragma once
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -147,6 +148,32 @@ class Block {
  protected:
   double Ts_ = 0.0;
   Channels available_ = channel::always_provided;  // until connect()
+};
+
+// A block around another one that runs it at its own tick (a DOB around a motor PD,
+// inertia reshaping around any motor-level controller): the wrapped block is configured
+// and connected with the wrapper, and the wrapper's contract is the wrapped block's plus
+// the measurements it reads and the command u it writes.
+class WrapperBlock : public Block {
+ public:
+  explicit WrapperBlock(std::shared_ptr<Block> wrapped) : wrapped_(std::move(wrapped)) {}
+  void configure(double Ts) override {
+    Block::configure(Ts);
+    wrapped_->configure(Ts);
+  }
+  BusContract contract() const override {
+    BusContract c = wrapped_->contract();
+    c.reads |= channel::measurement;
+    c.writes |= channel::u;
+    return c;
+  }
+  void connect(Channels available) override {
+    Block::connect(available);
+    wrapped_->connect(available);
+  }
+
+ protected:
+  std::shared_ptr<Block> wrapped_;
 };
 
 }  // namespace flexjoint

@@ -33,7 +33,7 @@ namespace flexjoint {
 //   5. the nominal model B_n ddtheta_n + D_n dtheta_n = tau_c + tau_k - tau_s[k] is
 //      advanced to t_{k+1} by its exact zero-order-hold discretisation.
 // The nominal state starts at the measured (theta, dtheta) of the first tick.
-class MotorDOB : public Block {
+class MotorDOB : public WrapperBlock {
  public:
   MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn, std::vector<DiscreteSS> C0,
            const Vec& c1, bool estimated_feedback, const Vec& passivity_eps);
@@ -42,8 +42,6 @@ class MotorDOB : public Block {
   void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  BusContract contract() const override;
-  void connect(Channels available) override;
   // Values of the last tick (theta_n at that tick, so that e_n = theta_n - theta).
   void visit_log(LogVisitor& v) const override {
     v.signal("theta_n", th_nk_);
@@ -52,16 +50,15 @@ class MotorDOB : public Block {
     v.signal("tau_a", tau_a_);
     v.signal("tau_c", tau_c_);
     v.signal("tau_k", tau_k_);
-    v.wrapped(*inner_);
+    v.wrapped(*wrapped_);
   }
   bool estimated_feedback() const { return estimated_; }
-  const std::shared_ptr<Block>& inner() const { return inner_; }
+  const std::shared_ptr<Block>& inner() const { return wrapped_; }
   // Nominal-model state (for tests and real-time use).
   const Vec& theta_n() const { return th_n_; }
   const Vec& dtheta_n() const { return dth_n_; }
 
  private:
-  std::shared_ptr<Block> inner_;
   Vec Bn_, Dn_, c1_, eps_;
   std::vector<DiscreteSS> C0_;
   bool estimated_;
@@ -82,27 +79,23 @@ class MotorDOB : public Block {
 //   u[k] = (v[k] - (P_n^-1 Q)(z) y[k] + C_q x_q[k]) / (1 - D_q)
 // so no artificial delay is added; with a strictly proper Q(z) (e.g. ZOH) Q acts on
 // u[k-1], u[k-2], ... only.
-class ClassicDOB : public Block {
+class ClassicDOB : public WrapperBlock {
  public:
   ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
              std::vector<DiscreteSS> q, bool measure_link);
   std::string kind() const override { return "classic_dob"; }
   int n() const override { return static_cast<int>(pnq_.size()); }
-  void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  BusContract contract() const override;
-  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("d_hat", d_hat_);
     v.signal("v", v_);
     v.signal("y", y_);
-    v.wrapped(*outer_);
+    v.wrapped(*wrapped_);
   }
-  const std::shared_ptr<Block>& outer() const { return outer_; }
+  const std::shared_ptr<Block>& outer() const { return wrapped_; }
 
  private:
-  std::shared_ptr<Block> outer_;
   std::vector<DiscreteSS> pnq_, q_;
   Vec dq_;  // direct feedthrough of each Q(z)
   bool link_;

@@ -74,25 +74,21 @@ class GravityCompPD : public Block {
 };
 
 // Inertia reshaping around any motor-level controller producing tau_c on bus.u.
-class InertiaReshaping : public Block {
+class InertiaReshaping : public WrapperBlock {
  public:
   InertiaReshaping(std::shared_ptr<Block> inner, const Vec& r);
   std::string kind() const override { return "inertia_reshaping"; }
   int n() const override { return static_cast<int>(r_.size()); }
-  void configure(double Ts) override;
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  BusContract contract() const override;
-  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("tau_c", tau_c_);
     v.signal("r", r_);
-    v.wrapped(*inner_);
+    v.wrapped(*wrapped_);
   }
-  const std::shared_ptr<Block>& inner() const { return inner_; }
+  const std::shared_ptr<Block>& inner() const { return wrapped_; }
 
  private:
-  std::shared_ptr<Block> inner_;
   Vec r_, tau_c_;
 };
 
