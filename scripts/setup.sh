@@ -46,6 +46,12 @@ export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
 PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 PIP=".venv/bin/python -m pip --disable-pip-version-check -q"
+# The set-up is locked: requirements-lock.txt (made by scripts/update-lock.sh) pins every
+# package to the versions the test suite last passed with, so a fresh clone does not
+# resolve whatever is newest that day.  pyproject.toml keeps its ranges for users.
+if [ "${FLEXJOINT_NO_LOCK:-0}" != 1 ] && [ -f requirements-lock.txt ]; then
+  export PIP_CONSTRAINT="$PWD/requirements-lock.txt"
+fi
 # Build dependencies first (same versions at build and run time: the extension links
 # the libpinocchio of this environment's cmeel prefix).
 $PIP install "scikit-build-core>=0.10" "nanobind>=2.4,<3" "pin==4.1.0" cmeel-eigen \
