@@ -28,8 +28,11 @@ one gets ``dV/dt = -z^T H z / (1 + K_T)`` with ``z = (e', e, s, e_tau)`` per joi
 
 from __future__ import annotations
 
+import hashlib
 import math
-from collections.abc import Sequence
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,7 +57,78 @@ __all__ = [
     "minimal_Kq",
     "TABLE_III_PATTERN",
     "table_iii_poles",
+    "design_cache_info",
 ]
+
+
+class _ContentCache:
+    """A bounded, thread-safe memo of a pure function, keyed by the *content* of its
+    inputs (numbers, not object identity): the gain design of one robot and gain set is
+    computed once, however many scenario objects, validations, builds and sweep runs ask
+    for it (issue: design once).  Only successful results are kept."""
+
+    def __init__(self, maxsize: int = 512):
+        self.maxsize = maxsize
+        self._data: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key, compute: Callable[[], Any]):
+        with self._lock:
+            if key in self._data:
+                self._data.move_to_end(key)
+                self.hits += 1
+                return self._data[key]
+            self.misses += 1
+        value = compute()  # outside the lock: a slow design does not block other threads
+        with self._lock:
+            self._data[key] = value
+            while len(self._data) > self.maxsize:
+                self._data.popitem(last=False)
+        return value
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+            self.hits = self.misses = 0
+
+
+_MINIMAL_KQ = _ContentCache()
+_LINK_INERTIA = _ContentCache(64)
+
+
+def design_cache_info() -> dict:
+    """Hits and misses of the content-keyed gain-design caches (``minimal_Kq``,
+    ``worst_case_link_inertia``)."""
+    return {
+        "minimal_Kq": {"hits": _MINIMAL_KQ.hits, "misses": _MINIMAL_KQ.misses},
+        "worst_case_link_inertia": {"hits": _LINK_INERTIA.hits, "misses": _LINK_INERTIA.misses},
+    }
+
+
+def _links_key(links, samples: int, seed: int):
+    """The content of a link model: its fields, and for a URDF robot the file's bytes
+    (a changed file is a new robot).  None when the model cannot be keyed."""
+    import dataclasses
+
+    if not dataclasses.is_dataclass(links):
+        return None
+    fields = tuple(
+        (f.name, repr(getattr(links, f.name)))
+        for f in dataclasses.fields(links)
+        if f.name != "path"
+    )
+    path = getattr(links, "path", None)
+    digest = None
+    if path is not None:
+        try:
+            with open(path, "rb") as fh:
+                digest = hashlib.sha256(fh.read()).hexdigest()
+        except OSError:
+            return None
+    return (type(links).__qualname__, fields, digest, samples, seed)
+
 
 #: Table I (joint-1 testbed): motor inertia J [kg m^2], stiffness K [Nm/rad], link inertia [kg m^2].
 LETIEN_TABLE_I = {"J": 0.6322, "K": 7743.0, "M": 0.3405}
@@ -316,6 +390,13 @@ def worst_case_link_inertia(links, samples: int = 256, seed: int = 0) -> np.ndar
 
     if isinstance(links, InertiaLinks):
         return np.asarray(links.J, float)
+    key = _links_key(links, samples, seed)
+    if key is None:
+        return _worst_case_link_inertia(links, samples, seed)
+    return _LINK_INERTIA.get(key, lambda: _worst_case_link_inertia(links, samples, seed)).copy()
+
+
+def _worst_case_link_inertia(links, samples: int, seed: int) -> np.ndarray:
     model = links.build()
     rng = np.random.default_rng(seed)
     n = links.n
@@ -397,6 +478,17 @@ def minimal_Kq(J, K, M, Lambda: float, poles: dict | None = None, margin: float 
     Lambda = check_positive("Lambda", Lambda, "1/s")
     margin = check_positive("margin", margin)
     P = default_poles(J, K, M, Lambda) if poles is None else poles
+    try:
+        pkey = tuple(sorted((str(k), float(v)) for k, v in dict(P).items()))
+    except (TypeError, ValueError):
+        pkey = None
+    if pkey is None:
+        return _minimal_Kq(J, K, M, Lambda, P, margin)
+    key = (J, K, M, Lambda, pkey, margin)
+    return _MINIMAL_KQ.get(key, lambda: _minimal_Kq(J, K, M, Lambda, P, margin))
+
+
+def _minimal_Kq(J, K, M, Lambda, P, margin) -> float:
     grid = M * np.logspace(-3, 3, 61)
     ok = [i for i, kq in enumerate(grid) if _lyap_ok(J, K, M, kq, Lambda, P)]
     if not ok:
