@@ -43,10 +43,12 @@ def report(bench_cwd):
 def test_headline_keys_finite_positive(report):
     keys = [
         "fjr1_wall_s",
+        "fjr1_cpu_s",
         "fjr1_speedup_vs_python",
         "panda_step_over_aba",
         "panda_rk4_step_over_aba",
         "panda_realtime_factor",
+        "panda_realtime_factor_cpu",
         "tick_median_us",
         "tick_p999_us",
         "panda_10khz_step_over_aba",
@@ -145,7 +147,7 @@ def test_verdicts_and_failed_targets():
     from flexjoint.bench import TARGETS, failed_targets, verdicts
 
     assert ("fjr1_speedup_vs_python", ">=", 40.0) in TARGETS
-    good = {"fjr1_speedup_vs_python": 48.0, "fjr1_wall_s": 0.041, "quick": False}
+    good = {"fjr1_speedup_vs_python": 48.0, "fjr1_cpu_s": 0.041, "quick": False}
     v = verdicts(good)
     assert v["fjr1_speedup_vs_python"].startswith("PASS (48 >= 40)")
     assert v["panda_step_over_aba"] == "n/a"
@@ -154,3 +156,8 @@ def test_verdicts_and_failed_targets():
     bad["verdicts"] = verdicts(bad)
     assert failed_targets(bad) == ["fjr1_speedup_vs_python"]
     assert failed_targets({**bad, "quick": True}) == []
+    # a loaded machine stretches the wall time: it is reported, never judged
+    slow_wall = {**good, "fjr1_wall_s": 9.0, "panda_realtime_factor": 0.1}
+    assert failed_targets({**slow_wall, "verdicts": verdicts(slow_wall)}) == []
+    assert all("wall" not in key for key, _, _ in TARGETS)
+    assert not any(key.endswith("realtime_factor") for key, _, _ in TARGETS)

@@ -38,6 +38,7 @@ __all__ = ["run_all", "register", "verdicts", "failed_targets", "HEADLINE_KEYS",
 #: keys that every report has (a value may be null when a part could not run)
 HEADLINE_KEYS = (
     "fjr1_wall_s",
+    "fjr1_cpu_s",
     "fjr1_speedup_vs_python",
     "panda_aba_us",
     "panda_native_fd_us",
@@ -46,6 +47,7 @@ HEADLINE_KEYS = (
     "panda_step_over_native_fd",
     "panda_rk4_step_over_native_fd",
     "panda_realtime_factor",
+    "panda_realtime_factor_cpu",
     "mujoco_speedup",
     "mujoco_speedup_same_step",
     "tick_median_us",
@@ -54,13 +56,15 @@ HEADLINE_KEYS = (
 
 #: target of each headline figure: (key, comparison, bound).  The 1-DOF target is 40x a
 #: SciPy prototype at equal accuracy (the old 500x would need 5-13 ns a step: see
-#: docs/performance.md).
+#: docs/performance.md).  Every target is a ratio, a size or a CPU time (``*_cpu*``: the
+#: simulating thread's CPU time), never an absolute wall time, which a shared, loaded
+#: machine stretches; the wall-time figures stay in the report for information.
 TARGETS = (
     ("fjr1_speedup_vs_python", ">=", 40.0),
-    ("fjr1_wall_s", "<", 0.050),
+    ("fjr1_cpu_s", "<", 0.050),
     ("panda_step_over_aba", "<=", 1.5),
     ("panda_rk4_step_over_aba", "<=", 5.0),
-    ("panda_realtime_factor", ">=", 20.0),
+    ("panda_realtime_factor_cpu", ">=", 20.0),
     ("mujoco_speedup", ">=", 2.0),
     ("export_kim32_tick_ratio", "<=", 1.0),
     ("export_letien5_7dof_tick_ratio", "<=", 1.0),

@@ -15,14 +15,18 @@ def progress(message: str) -> None:
     sys.stderr.flush()
 
 
-def median_time(fn: Callable[[], object], repeats: int) -> float:
-    """Median wall time [s] of ``repeats`` calls of ``fn`` (after one warm-up call)."""
+def median_time(
+    fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter
+) -> float:
+    """Median time [s] of ``repeats`` calls of ``fn`` (after one warm-up call), on
+    ``clock``: wall time by default, :func:`time.thread_time` for the CPU time of the
+    calling thread (what a shared, loaded machine does not inflate)."""
     fn()
     samples = []
     for _ in range(max(1, repeats)):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        samples.append(time.perf_counter() - t0)
+        samples.append(clock() - t0)
     return statistics.median(samples)
 
 

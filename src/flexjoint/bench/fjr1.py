@@ -84,11 +84,17 @@ def run(duration: float = DURATION, tb: Testbed = TESTBED, log_every: int = LOG_
 
 
 def bench(repeats: int = 7) -> dict:
-    """Median wall time [s] of the full 30 s run (Python set-up included)."""
+    """Median wall time and CPU time [s] of the full 30 s run (Python set-up included).
+    The target is judged on the CPU time of the calling thread (the engine runs in it):
+    a loaded, shared machine stretches the wall time, not the work."""
+    import time
+
     wall = median_time(lambda: run(DURATION), repeats)
+    cpu = median_time(lambda: run(DURATION), repeats, clock=time.thread_time)
     r = run(DURATION)
     return {
         "fjr1_wall_s": wall,
+        "fjr1_cpu_s": cpu,
         "fjr1_steps": int(round(DURATION / H)),
         "fjr1_ns_per_step": wall / (DURATION / H) * 1e9,
         "fjr1_final_theta": float(r.theta[-1, 0]),

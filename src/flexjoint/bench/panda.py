@@ -229,9 +229,10 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
         for integ in ("semi_implicit", "rk4"):
             import time
 
-            walls = []
+            walls, cpus = [], []
             for _ in range(1 if quick else 3):
                 t0 = time.perf_counter()
+                c0 = time.thread_time()
                 r = simulate(
                     rb,
                     specs,
@@ -245,12 +246,15 @@ def bench(quick: bool = False, repeats: int = 5) -> dict:
                     log_every=int(round(1e-3 / h)),
                 )
                 walls.append(time.perf_counter() - t0)
+                cpus.append(time.thread_time() - c0)
             rtf_key = (
                 "panda"
                 + tag
                 + ("_realtime_factor" if integ == "semi_implicit" else "_rk4_realtime_factor")
             )
             out[rtf_key] = duration / median(walls)
+            # simulated seconds per CPU second of the simulating thread: the target
+            out[rtf_key + "_cpu"] = duration / median(cpus)
             if integ == "rk4" and tag == "_cascade":
                 out["panda_tracking_error_max_rad"] = float(np.max(np.abs(r.q - r.q_d)))
     out["panda_h_s"] = H12
