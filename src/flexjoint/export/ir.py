@@ -20,7 +20,14 @@ from typing import Any
 import numpy as np
 
 from flexjoint.errors import ParameterError
-from flexjoint.sim.blocks import BlockSpec, MotorPD, OpenLoop, PythonController, gains
+from flexjoint.sim.blocks import (
+    BlockSpec,
+    MotorPD,
+    OpenLoop,
+    PythonController,
+    compiled_in,
+    gains,
+)
 from flexjoint.sim.controllers import (
     CascadeInner,
     CascadeOuter,
@@ -132,6 +139,12 @@ def split_outer(blocks: Sequence[BlockSpec], robot) -> tuple:
             "controllers",
             f"{len(blocks)} blocks ({kinds})",
             "one controller block (wrappers count as one), optionally after a cascade_outer",
+        )
+    for _, c in compiled_in(blocks[0]):  # before its rate is read: unknown until loaded
+        raise _refuse(
+            c,
+            "one of the block kinds flexjoint generates C for: a compiled controller is C "
+            "already (and its library is not loaded to export another)",
         )
     return outer, blocks[0]
 

@@ -36,7 +36,7 @@ from flexjoint.models.robots import PANDA_JOINTS, panda_urdf_path
 from flexjoint.scenarios import schema as S
 from flexjoint.scenarios.errors import ScenarioError, from_parameter_error
 from flexjoint.scenarios.kinematics import urdf_path
-from flexjoint.sim.blocks import from_table
+from flexjoint.sim.blocks import NATIVE_OPT_IN, compiled_in, from_table, with_native
 from flexjoint.sim.simulate import expand_controllers
 
 __all__ = [
@@ -47,6 +47,7 @@ __all__ = [
     "sensors",
     "controllers",
     "controller_specs",
+    "run_controllers",
     "robot_dof",
     "per_joint",
 ]
@@ -340,3 +341,40 @@ def controllers(sc, variant) -> list:
             raise from_parameter_error(sc.source, f"variants.{vi}.controllers.{i}", e) from None
     cache[variant.name] = specs
     return specs
+
+
+def run_controllers(sc, variant, allow_native: bool = False) -> list:
+    """The block descriptions to run a variant with: :func:`controllers`, its compiled
+    controllers opted in and their libraries loaded (``allow_native``; each library runs
+    native code), or refused by the first one without it (cached per scenario)."""
+    specs = controller_specs(sc, variant)
+    vi = sc.variants.index(variant.name)
+    found = [(i, p, c) for i, s in enumerate(specs) for p, c in compiled_in(s)]
+    if not found:
+        return controllers(sc, variant)
+    if not allow_native:
+        i, p, c = found[0]
+        raise ScenarioError(
+            sc.source,
+            f"variants.{vi}.controllers.{i}{p}.library",
+            f"got {c.library!r}, expected {NATIVE_OPT_IN}",
+        )
+    cache = sc.derived.setdefault("run_controllers", {})
+    if variant.name in cache:
+        return cache[variant.name]
+    rb = robot(sc)
+    out = []
+    for i, s in enumerate(specs):
+        where = f"variants.{vi}.controllers.{i}"
+        try:
+            s = with_native(s)
+        except ParameterError as e:
+            # a compiled controller's error (its library's functions, its own rate)
+            paths = [p for j, p, _ in found if j == i]
+            raise from_parameter_error(sc.source, where + paths[0], e) from None
+        try:
+            out.extend(expand_controllers(s, rb))
+        except ParameterError as e:
+            raise from_parameter_error(sc.source, where, e) from None
+    cache[variant.name] = out
+    return out

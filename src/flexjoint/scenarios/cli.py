@@ -28,6 +28,7 @@ def register(subparsers) -> None:
         action="store_true",
         help="exit with status 1 when a claim does not hold or a variant diverged",
     )
+    _native_flag(p)
     p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser("reproduce", help="run the papers' experiments and write the report")
@@ -39,7 +40,17 @@ def register(subparsers) -> None:
     p.add_argument(
         "--jobs", metavar="N", type=positive_int, default=None, help="worker processes (default 2)"
     )
+    _native_flag(p)
     p.set_defaults(func=cmd_reproduce)
+
+
+def _native_flag(p) -> None:
+    p.add_argument(
+        "--allow-native",
+        action="store_true",
+        help="load and run the shared objects of compiled controllers (kind = "
+        '"compiled": native code run in this process); refused without it',
+    )
 
 
 def cmd_list(args) -> int:
@@ -87,7 +98,7 @@ def cmd_run(args) -> int:
     _refuse_sweep(args.scenario)
     sc = load(args.scenario)
     out = Path(args.out) if args.out else Path("results") / sc.name
-    res = run(sc, variants=args.variant)
+    res = run(sc, variants=args.variant, allow_native=args.allow_native)
     with atomic_dir(out) as tmp:
         write_scenario_dir(res, tmp, command=_command_line())
     _print_claims(res.claims)
@@ -120,7 +131,7 @@ def _print_claims(claims) -> None:
         )
 
 
-def _work(name: str, sub: str, command: str) -> dict:
+def _work(name: str, sub: str, command: str, allow_native: bool = False) -> dict:
     """Worker: run one scenario, write its directory, return its report section."""
     import matplotlib
 
@@ -129,7 +140,7 @@ def _work(name: str, sub: str, command: str) -> dict:
     from flexjoint.scenarios import load, run
 
     t0 = time.perf_counter()
-    res = run(load(name))
+    res = run(load(name), allow_native=allow_native)
     os.mkdir(sub)
     sec = write_scenario_dir(res, sub, command=command)
     sec["elapsed_s"] = time.perf_counter() - t0
@@ -144,10 +155,13 @@ def cmd_reproduce(args) -> int:
 
     from flexjoint.errors import ParameterError
     from flexjoint.report.rundir import atomic_dir, jsonable, write_report_dir
-    from flexjoint.scenarios import list_scenarios, load
+    from flexjoint.scenarios import build, list_scenarios, load
 
     names = args.ids or [n for n, _ in list_scenarios()]
     scs = [load(n) for n in names]  # validate everything before any work
+    for sc in scs:  # and refuse (or load) every compiled controller
+        for var in sc.model.variants:
+            build.run_controllers(sc, var, args.allow_native)
     labels = [sc.name for sc in scs]
     if len(set(labels)) != len(labels):
         raise ParameterError("ids", names, "each scenario once")
@@ -161,7 +175,7 @@ def cmd_reproduce(args) -> int:
         try:
             if jobs == 1 or len(scs) == 1:
                 for sc, p in zip(scs, paths):
-                    sections[sc.name] = _work(p, str(tmp / sc.name), command)
+                    sections[sc.name] = _work(p, str(tmp / sc.name), command, args.allow_native)
                     bar.update(1)
             else:
                 # longest first, so the two workers finish together
@@ -169,7 +183,8 @@ def cmd_reproduce(args) -> int:
                 ex = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork"))
                 try:
                     futs = {
-                        ex.submit(_work, p, str(tmp / sc.name), command): sc.name for sc, p in order
+                        ex.submit(_work, p, str(tmp / sc.name), command, args.allow_native): sc.name
+                        for sc, p in order
                     }
                     for f in as_completed(futs):
                         sections[futs[f]] = f.result()

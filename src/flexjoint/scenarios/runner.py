@@ -88,22 +88,26 @@ class ScenarioRun:
         )
 
 
-def run_variant(sc: Scenario, name: str, controllers: list | None = None):
+def run_variant(
+    sc: Scenario, name: str, controllers: list | None = None, *, allow_native: bool = False
+):
     """Simulate one variant; returns (SimulationResult, wall seconds).  Never raises on
     divergence: the partial result has ``diverged = True``.  ``controllers`` replaces the
     variant's block descriptions (e.g. a generated controller in place of the native
-    one), everything else of the scenario kept."""
+    one), everything else of the scenario kept.  ``allow_native`` loads and runs the
+    shared object of a compiled controller (without it such a variant is refused)."""
     from flexjoint.sim import simulate
 
     var = sc.model.variants[sc.variants.index(name)]
     m = sc.model
+    blocks = build.run_controllers(sc, var, allow_native) if controllers is None else controllers
     sig = build.signals(sc, var)
     sens, delay = build.sensors(sc, var)
     q0, theta0 = build.initial_state(sc)
     t0 = time.perf_counter()
     res = simulate(
         build.robot(sc),
-        build.controllers(sc, var) if controllers is None else controllers,
+        blocks,
         m.duration,
         h=m.h,
         integrator=m.integrator,
@@ -119,12 +123,17 @@ def run_variant(sc: Scenario, name: str, controllers: list | None = None):
         seed=var.seed if var.seed is not None else m.seed,
         state_bound=m.state_bound,
         raise_on_divergence=False,
+        allow_native=allow_native,
     )
     return res, time.perf_counter() - t0
 
 
 def run(
-    scenario: Scenario | str, variants: Iterable[str] | None = None, keep_results: bool = True
+    scenario: Scenario | str,
+    variants: Iterable[str] | None = None,
+    keep_results: bool = True,
+    *,
+    allow_native: bool = False,
 ) -> ScenarioRun:
     """Run a scenario: every variant (or the subset ``variants``), its metrics and claims.
 
@@ -134,6 +143,9 @@ def run(
     variants : names of the variants to run (default all); claims whose metrics were
         not computed are skipped
     keep_results : keep the time series in ``.results`` (drop them for large sweeps)
+    allow_native : load and run the shared objects of the variants' compiled controllers
+        (native code); without it a run of such a variant is refused before any variant
+        runs (the variants not run are not looked at)
 
     Returns
     -------
@@ -144,9 +156,11 @@ def run(
     for v in names:
         if v not in sc.variants:
             raise ScenarioError(sc.source, "variants", f"got {v!r}, expected one of {sc.variants}")
+    for v in names:  # refuse (or load) every compiled controller before any run
+        build.run_controllers(sc, sc.model.variants[sc.variants.index(v)], allow_native)
     out = ScenarioRun(sc)
     for v in names:
-        res, wall = run_variant(sc, v)
+        res, wall = run_variant(sc, v, allow_native=allow_native)
         out.wall_s[v] = wall
         if res.diverged:
             out.diverged[v] = {"t": float(res.t_diverged), "state": str(res.diverged_state)}

@@ -1,6 +1,8 @@
 """Whole-scenario consistency checks, after the schema: lengths per joint, rates
 against the physics step, windows against the duration, the names that metrics, claims
-and plots refer to; then every block is built once, so a scenario that loads runs."""
+and plots refer to; then every block is built once, so a scenario that loads runs
+(a compiled controller excepted: its library is not loaded before a run asks for it, so
+its own rate and functions are checked then)."""
 
 from __future__ import annotations
 
@@ -10,7 +12,13 @@ from flexjoint.scenarios.errors import ScenarioError, from_parameter_error
 from flexjoint.scenarios.kinematics import end_effector, urdf_file
 from flexjoint.scenarios.metrics import default_series
 from flexjoint.scenarios.series import check_series, known_series, series_names
-from flexjoint.sim.blocks import BlockSpec, period_steps
+from flexjoint.sim.blocks import (
+    BlockSpec,
+    OpenLoop,
+    compiled_in,
+    period_steps,
+    replace_compiled,
+)
 from flexjoint.sim.result import SERIES
 from flexjoint.sim.simulate import expand_controllers
 
@@ -169,20 +177,33 @@ def _check_blocks(sc, vi: int, var, rb) -> tuple[str, ...]:
         except ParameterError as e:
             raise from_parameter_error(file, where, e) from None
         for blk in blocks:
+            # a compiled controller's own rate is in its library, read only for a run
+            if blk.rate_hz is not None:
+                try:
+                    period_steps(float(blk.rate_hz), h, "block")
+                except ParameterError as e:
+                    key = _rate_key(spec, var.controllers[i], blk.rate_hz)
+                    raise ScenarioError(
+                        file, f"{where}.{key}", f"got {blk.rate_hz:g}, expected {e.expected}"
+                    ) from None
             try:
-                period_steps(float(blk.rate_hz), h, "block")
-            except ParameterError as e:
-                key = _rate_key(spec, var.controllers[i], blk.rate_hz)
-                raise ScenarioError(
-                    file, f"{where}.{key}", f"got {blk.rate_hz:g}, expected {e.expected}"
-                ) from None
-            try:
-                native = blk.build(rb)
+                native = _stand_in(blk).build(rb)
             except ParameterError as e:
                 raise from_parameter_error(file, where, e) from None
             names.extend(f"{b}.{native.kind}.{x}" for x in native.log_names())
             b += 1
     return tuple(names)
+
+
+def _stand_in(blk):
+    """``blk`` for the names of its logged signals, never run: each compiled controller in
+    it (whose library is loaded only for a run, with the opt-in) replaced by an open loop
+    of its rate, which like it logs nothing."""
+    if not compiled_in(blk):
+        return blk
+    return replace_compiled(
+        blk, lambda c: OpenLoop(rate_hz=c.rate_hz if c.rate_hz is not None else 1.0, name=c.name)
+    )
 
 
 def _rate_key(spec, table: dict, rate: float) -> str:

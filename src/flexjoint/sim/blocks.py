@@ -38,6 +38,11 @@ from flexjoint.errors import (
 
 __all__ = [
     "CompiledController",
+    "NATIVE_OPT_IN",
+    "compiled_in",
+    "native_refusal",
+    "replace_compiled",
+    "with_native",
     "ControllerSpec",
     "BlockSpec",
     "OpenLoop",
@@ -335,6 +340,15 @@ class PythonController(BlockSpec):
         return _core.CallbackBlock(robot.n, call)
 
 
+#: what a compiled controller without the opt-in is refused with (the rest of the line
+#: names the library): its shared object runs native code in this process when loaded
+NATIVE_OPT_IN = (
+    "an explicit opt-in to load it: a compiled controller runs the native code of its "
+    "shared object in this process (pass --allow-native on the command line, "
+    "allow_native=True in Python)"
+)
+
+
 @dataclass(frozen=True, kw_only=True)
 class CompiledController(BlockSpec):
     """A compiled C controller run by the engine through function pointers: the code of
@@ -342,10 +356,17 @@ class CompiledController(BlockSpec):
     ``<prefix>_sim_*`` functions the engine calls at every tick, with no Python in the
     loop (see docs/export.md for the interface).
 
-    ``rate_hz`` defaults to the controller's own sampling period (``<prefix>_sim_period``);
-    another rate is refused.  ``reads`` names set-point channels the controller cannot do
-    without (e.g. ``("tau_d",)`` for an inner loop run at a multiple of its outer loop's
-    rate); present set-points are read in any case.  Logs no signals.
+    Loading a shared object runs its code (its constructors, then the controller), so the
+    library is loaded only with ``allow_native=True``: here, or ``simulate(...,
+    allow_native=True)`` (``--allow-native`` on the command line).  Without it the
+    description is only checked (the file exists, the prefix is a C identifier) and a run
+    is refused with one line naming the library and the opt-in.
+
+    ``rate_hz`` defaults to the controller's own sampling period (``<prefix>_sim_period``),
+    read when the library is loaded; another rate is refused then.  ``reads`` names
+    set-point channels the controller cannot do without (e.g. ``("tau_d",)`` for an inner
+    loop run at a multiple of its outer loop's rate); present set-points are read in any
+    case.  Logs no signals.
     """
 
     kind: ClassVar[str] = "compiled"
@@ -353,11 +374,10 @@ class CompiledController(BlockSpec):
     prefix: str | None = None
     rate_hz: float = None  # type: ignore[assignment]  # None: the library's own rate
     reads: tuple = ()
+    allow_native: bool = field(default=False, metadata=OBJECT)
     name: str = field(default="compiled", metadata=OBJECT)
 
     def __post_init__(self):
-        import ctypes
-
         nm = self.name
         lib = self.library
         if not isinstance(lib, (str, os.PathLike)) or not os.path.isfile(lib):
@@ -368,6 +388,27 @@ class CompiledController(BlockSpec):
                 self.prefix,
                 "the C symbol prefix of the generated controller (an identifier)",
             )
+        reads = tuple(self.reads) if isinstance(self.reads, (list, tuple)) else None
+        known = ("theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d", "motor_setpoint")
+        if reads is None or not all(r in known for r in reads):
+            raise ParameterError(
+                f"{nm}.reads", self.reads, f"a list of set-point channels from {list(known)}"
+            )
+        object.__setattr__(self, "reads", reads)
+        object.__setattr__(self, "library", os.fspath(lib))
+        if self.rate_hz is not None:
+            self._check_rate()
+        else:
+            self._check_fields()
+        if self.allow_native:
+            self._check_library()
+
+    def _check_library(self) -> None:
+        """Load the library (runs its code: only with the opt-in), check its functions
+        and take or check the rate against its own period."""
+        import ctypes
+
+        nm, lib = self.name, str(self.library)
         try:
             so = ctypes.CDLL(os.path.abspath(lib))
             period_fn = getattr(so, f"{self.prefix}_sim_period")
@@ -379,28 +420,69 @@ class CompiledController(BlockSpec):
             ) from None
         period_fn.restype = ctypes.c_double
         own = float(period_fn())
+        if not (own > 0.0 and np.isfinite(own)):
+            raise ParameterError(
+                f"{nm}.library", str(lib), f"a positive {self.prefix}_sim_period() (got {own!r})"
+            )
         if self.rate_hz is None:
             object.__setattr__(self, "rate_hz", 1.0 / own)
-        self._check_rate()
+            self._check_rate()
         if abs(1.0 / self.rate_hz - own) > 1e-9 * own:
             raise ParameterError(
                 f"{nm}.rate_hz", self.rate_hz, f"None or the controller's own rate {1.0 / own:g} Hz"
             )
-        reads = tuple(self.reads) if isinstance(self.reads, (list, tuple)) else None
-        known = ("theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d", "motor_setpoint")
-        if reads is None or not all(r in known for r in reads):
-            raise ParameterError(
-                f"{nm}.reads", self.reads, f"a list of set-point channels from {list(known)}"
-            )
-        object.__setattr__(self, "reads", reads)
-        object.__setattr__(self, "library", os.fspath(lib))
 
     def build(self, robot):
         from flexjoint import _core
 
+        if not self.allow_native:
+            raise native_refusal(self)
         try:
             return _core.CompiledBlock(
-                os.path.abspath(self.library), self.prefix, robot.n, list(self.reads)
+                os.path.abspath(str(self.library)), self.prefix, robot.n, list(self.reads)
             )
         except ValueError as e:
             raise ParameterError(f"{self.name}.library", self.library, str(e)) from None
+
+
+def native_refusal(spec: CompiledController, name: str | None = None) -> ParameterError:
+    """The one-line error of a compiled controller run without the opt-in (named
+    ``<name>.library``, default the controller's own name)."""
+    return ParameterError(f"{name or spec.name}.library", spec.library, NATIVE_OPT_IN)
+
+
+def compiled_in(spec: Any) -> list[tuple[str, CompiledController]]:
+    """The compiled controllers in a description, with the dotted path to each from it
+    (``""`` for the description itself, ``".inner"`` for a wrapper's wrapped block ...)."""
+    if isinstance(spec, CompiledController):
+        return [("", spec)]
+    out: list[tuple[str, CompiledController]] = []
+    for key in getattr(type(spec), "nested_fields", ()):
+        out.extend((f".{key}{p}", c) for p, c in compiled_in(getattr(spec, key, None)))
+    return out
+
+
+def replace_compiled(spec: Any, fn: Callable[[CompiledController], Any]) -> Any:
+    """A copy of ``spec`` with each compiled controller ``c`` in it replaced by ``fn(c)``
+    (the wrappers on the way rebuilt, so their checks run again); ``spec`` itself when
+    it holds none."""
+    if isinstance(spec, CompiledController):
+        return fn(spec)
+    changes = {}
+    for key in getattr(type(spec), "nested_fields", ()):
+        inner = getattr(spec, key, None)
+        if compiled_in(inner):
+            changes[key] = replace_compiled(inner, fn)
+    return dataclasses.replace(spec, **changes) if changes else spec
+
+
+def with_native(spec: Any) -> Any:
+    """``spec`` with every compiled controller in it opted in (``allow_native=True``):
+    each library is loaded now and its rate taken or checked."""
+
+    def opt_in(c: CompiledController) -> CompiledController:
+        return c if c.allow_native else dataclasses.replace(c, allow_native=True)
+
+    if all(c.allow_native for _, c in compiled_in(spec)):
+        return spec
+    return replace_compiled(spec, opt_in)

@@ -14,7 +14,14 @@ from flexjoint.models.friction import Friction
 from flexjoint.models.robots import FlexibleJointRobot
 from flexjoint.models.sensors import Sensors
 from flexjoint.models.signals import Signal, as_signal
-from flexjoint.sim.blocks import BlockSpec, ControllerSpec, period_steps
+from flexjoint.sim.blocks import (
+    BlockSpec,
+    ControllerSpec,
+    compiled_in,
+    native_refusal,
+    period_steps,
+    with_native,
+)
 from flexjoint.sim.result import SimulationResult
 
 INTEGRATORS = ("rk4", "semi_implicit")
@@ -38,6 +45,15 @@ def expand_controllers(controllers, robot) -> list[BlockSpec]:
                 raise ParameterError(f"controllers[{i}]", b, "a flexjoint block")
             out.append(b)
     return out
+
+
+def _native(spec: BlockSpec, i: int, allow: bool) -> BlockSpec:
+    """``spec`` with its compiled controllers opted in (``allow``), or the refusal of the
+    first one that is not."""
+    for path, c in compiled_in(spec):
+        if not c.allow_native and not allow:
+            raise native_refusal(c, f"controllers[{i}]{path} ({c.name})")
+    return with_native(spec) if allow else spec
 
 
 def _per_joint_signals(name: str, value, n: int) -> list[Signal]:
@@ -78,6 +94,7 @@ def simulate(
     seed: int = 0,
     state_bound: float = 1e6,
     raise_on_divergence: bool = True,
+    allow_native: bool = False,
 ) -> SimulationResult:
     """Simulate a flexible-joint robot under multi-rate digital control.
 
@@ -107,6 +124,10 @@ def simulate(
     state_bound : |state| above this is divergence
     raise_on_divergence : raise :class:`SimulationDiverged` (with ``.result`` holding the
         samples computed so far); otherwise return the partial result with ``diverged``
+    allow_native : load and run the shared object of every
+        :class:`~flexjoint.sim.CompiledController` among ``controllers`` (native code run
+        in this process); without it a compiled controller not opted in itself
+        (``CompiledController(..., allow_native=True)``) is refused before anything runs
 
     Returns
     -------
@@ -130,7 +151,12 @@ def simulate(
     duration = check_positive("duration", duration, "s")
     if integrator not in INTEGRATORS:
         raise ParameterError("integrator", integrator, "one of " + ", ".join(INTEGRATORS))
-    controllers = expand_controllers(controllers, robot)
+    if not isinstance(allow_native, (bool, np.bool_)):
+        raise ParameterError("allow_native", allow_native, "true or false")
+    blocks = [
+        _native(c, i, bool(allow_native))
+        for i, c in enumerate(expand_controllers(controllers, robot))
+    ]
     if not isinstance(log_every, (int, np.integer)) or log_every < 1:
         raise ParameterError("log_every", log_every, "an integer >= 1")
     if not isinstance(sensor_delay, (int, np.integer)) or sensor_delay < 0:
@@ -161,7 +187,7 @@ def simulate(
         int(sensor_delay),
     )
     rates = []
-    for i, c in enumerate(controllers):
+    for i, c in enumerate(blocks):
         k = period_steps(c.rate_hz, h, f"controllers[{i}] ({c.name})")
         block = c.build(robot)
         sim.add_block(block, k)
@@ -192,7 +218,7 @@ def simulate(
         "duration": duration,
         "seed": int(seed),
         "rates_hz": rates,
-        "blocks": [c.name for c in controllers],
+        "blocks": [c.name for c in blocks],
         "n": n,
     }
     result = SimulationResult.from_core(d, meta)

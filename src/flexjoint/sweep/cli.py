@@ -1,6 +1,6 @@
 """``flexjoint sweep FILE|NAME [--engine local|dask] [--scheduler ADDRESS] [--workers N]
 [--out DIR] [--runs N] [--force] [--no-figures] [--quiet] [--durable] [--retry-failed]
-[--json]``."""
+[--json] [--allow-native]``."""
 
 from __future__ import annotations
 
@@ -76,6 +76,12 @@ def register(subparsers) -> None:
         action="store_true",
         help="end with one JSON object: runs, ok, diverged, failed, table, ...",
     )
+    p.add_argument(
+        "--allow-native",
+        action="store_true",
+        help='load and run the shared objects of compiled controllers (kind = "compiled", '
+        "in the scenario or an override: native code); refused without it",
+    )
     p.set_defaults(func=main)
 
 
@@ -103,6 +109,7 @@ def main(args) -> int:
             durable=args.durable,
             retry_failed=args.retry_failed,
             force=args.force,
+            allow_native=args.allow_native,
         )
     except USER_ERRORS as e:
         sys.stderr.write(error_line("flexjoint sweep", e))

@@ -40,6 +40,7 @@ class RunTask:
     variates: dict[str, Any] = field(default_factory=dict)
     runner: Callable | None = None
     attempt: int = 1
+    allow_native: bool = False  # the default runner may load compiled controllers
 
 
 def _load(ref: str):
@@ -51,14 +52,15 @@ def _load(ref: str):
     return sc
 
 
-def scenario_runner(scenario: str, overrides: dict[str, Any]):
-    """Default runner: ``run(load(scenario).with_overrides(overrides), keep_results=False)``."""
+def scenario_runner(scenario: str, overrides: dict[str, Any], *, allow_native: bool = False):
+    """Default runner: ``run(load(scenario).with_overrides(overrides), keep_results=False)``
+    (``allow_native``: its compiled controllers may load their shared objects)."""
     from flexjoint.scenarios import run
 
     sc = _load(scenario)
     if overrides:
         sc = sc.with_overrides(overrides)
-    return run(sc, keep_results=False)
+    return run(sc, keep_results=False, allow_native=allow_native)
 
 
 def _get(o: Any, name: str, default=None):
@@ -122,9 +124,13 @@ def execute(task: RunTask) -> dict:
         "claims": {},
         "diverged": {},
     }
-    runner = task.runner or scenario_runner
     try:
-        outcome = runner(task.scenario, dict(task.overrides))
+        if task.runner is None:
+            outcome = scenario_runner(
+                task.scenario, dict(task.overrides), allow_native=task.allow_native
+            )
+        else:
+            outcome = task.runner(task.scenario, dict(task.overrides))
         metrics, claims, diverged = outcome_fields(outcome)
         record.update(metrics=metrics, claims=claims, diverged=diverged)
         if diverged:

@@ -139,13 +139,18 @@ def _plain(v: Any):
     return v
 
 
-def check_scenario_fields(spec: SweepSpec, sc, nominal, runs: int) -> None:
+def check_scenario_fields(
+    spec: SweepSpec, sc, nominal, runs: int, *, allow_native: bool = True
+) -> None:
     """Fail fast on unknown fields or invalid values, before any run starts.
 
     Applies the overrides of run 0, and each grid value (with run 0's other values),
-    through ``sc.with_overrides``; raises :class:`SweepError` naming the field.
+    through ``sc.with_overrides``; raises :class:`SweepError` naming the field.  Without
+    ``allow_native`` a scenario so obtained with a compiled controller (in the file or
+    added by an override) raises the :class:`ScenarioError` naming its library and the
+    opt-in; nothing is loaded here either way.
     """
-    from flexjoint.scenarios import ScenarioError
+    from flexjoint.scenarios import ScenarioError, build
 
     d0 = draw(spec, 0, nominal)
     base = {k: _plain(v) for k, v in d0.overrides(spec).items()}
@@ -160,16 +165,21 @@ def check_scenario_fields(spec: SweepSpec, sc, nominal, runs: int) -> None:
             trials.append(vals)
     for overrides in trials:
         try:
-            sc.with_overrides(overrides)
+            trial = sc.with_overrides(overrides)
         except ScenarioError as e:
             field_name = getattr(e, "field", "")
             raise SweepError(
                 "scenario field", field_name or "?", f"a valid override ({e})"
             ) from None
+        if not allow_native:
+            for var in trial.model.variants:
+                build.run_controllers(trial, var, False)
 
 
 # --------------------------------------------------------------------------------------
-def plan(spec: SweepSpec, indices, nominal=None, runner=None) -> Iterator[RunTask]:
+def plan(
+    spec: SweepSpec, indices, nominal=None, runner=None, allow_native: bool = False
+) -> Iterator[RunTask]:
     """The tasks of runs ``indices`` (draws are made here, in the calling process)."""
     ref = spec.scenario_ref()
     for i in indices:
@@ -186,10 +196,11 @@ def plan(spec: SweepSpec, indices, nominal=None, runner=None) -> Iterator[RunTas
             params=params,
             variates={k: _plain(v) for k, v in d.variates.items()},
             runner=runner,
+            allow_native=allow_native,
         )
 
 
-def _prepare(spec: SweepSpec, runner, nominal, runs: int):
+def _prepare(spec: SweepSpec, runner, nominal, runs: int, allow_native: bool = False):
     if runner is not None:
         return nominal
     try:
@@ -206,7 +217,7 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int):
 
     _execute._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
     nominal = nominal or _Nominal(sc)
-    check_scenario_fields(spec, sc, nominal, runs)
+    check_scenario_fields(spec, sc, nominal, runs, allow_native=allow_native)
     return nominal
 
 
@@ -225,13 +236,16 @@ def _metric_units(spec: SweepSpec) -> dict[str, str]:
     }
 
 
-def reproduce_run(spec: SweepSpec | str, index: int, *, runner=None, nominal=None) -> dict:
-    """Re-run run ``index`` of a sweep alone (same draws, same overrides); return its record."""
+def reproduce_run(
+    spec: SweepSpec | str, index: int, *, runner=None, nominal=None, allow_native: bool = False
+) -> dict:
+    """Re-run run ``index`` of a sweep alone (same draws, same overrides); return its record
+    (``allow_native`` as for :func:`run_sweep`)."""
     from flexjoint.sweep.execute import execute
 
     spec = spec if isinstance(spec, SweepSpec) else load_sweep(spec)
-    nominal = _prepare(spec, runner, nominal, index + 1)
-    (task,) = plan(spec, [index], nominal, runner)
+    nominal = _prepare(spec, runner, nominal, index + 1, allow_native)
+    (task,) = plan(spec, [index], nominal, runner, allow_native)
     return execute(task)
 
 
@@ -252,6 +266,7 @@ def run_sweep(
     durable: bool = False,
     retry_failed: bool = False,
     force: bool = False,
+    allow_native: bool = False,
 ) -> SweepResult:
     """Run a sweep, resuming whatever ``out`` already holds.
 
@@ -284,6 +299,10 @@ def run_sweep(
         Write the table of runs ``0 .. runs-1`` even when ``out`` holds more runs of
         this sweep (they stay in ``OUT/runs/``); without it that is refused, so that a
         smaller ``runs`` does not silently shrink ``results.parquet``.
+    allow_native : bool
+        Let the scenario runner load and run the shared objects of compiled controllers
+        (``kind = "compiled"``, in the scenario or added by an override: native code).
+        Without it such a sweep is refused before any run starts.
 
     Returns
     -------
@@ -309,7 +328,9 @@ def run_sweep(
         raise SweepError(
             "runs", None, "a run count (given, or filled in by the sweep's validation)"
         )
-    nominal = _prepare(spec, runner, nominal, total)
+    if not isinstance(allow_native, bool):
+        raise SweepError("allow_native", allow_native, "true or false")
+    nominal = _prepare(spec, runner, nominal, total, allow_native)
     out = os.fspath(out) if out is not None else os.path.join("flexjoint-sweeps", spec.name)
     store = RunStore(out, spec, durable=durable)
     store.open()
@@ -330,7 +351,7 @@ def run_sweep(
     if retry_failed:
         done -= {i for i, r in table_rows.items() if r["status"] == "failed"}
     todo = [i for i in range(total) if i not in done]
-    tasks = list(plan(spec, todo, nominal, runner))
+    tasks = list(plan(spec, todo, nominal, runner, allow_native))
     counts = {"ok": 0, "diverged": 0, "failed": 0}
     for i in done:
         st = table_rows[i]["status"]

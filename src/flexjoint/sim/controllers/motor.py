@@ -29,6 +29,13 @@ def inherit_rate(spec: BlockSpec, inner: Any, inner_field: str = "inner") -> Non
         raise ParameterError(
             f"{name}.{inner_field}", inner, "a flexjoint block description (e.g. MotorPD)"
         )
+    if inner.rate_hz is None:  # a compiled controller whose library is not loaded
+        raise ParameterError(
+            f"{name}.{inner_field}.rate_hz",
+            None,
+            "the wrapped compiled controller's rate [Hz] written out (its library, which "
+            "holds it, is loaded only to run it), or its allow_native=True",
+        )
     inner_rate = float(inner.rate_hz)
     if spec.rate_hz is None:
         object.__setattr__(spec, "rate_hz", inner_rate)
