@@ -41,7 +41,7 @@ def test_closed_loop_with_the_generated_code(tmp_path, scenario, variant):
         d = tmp_path / precision
         write_files(gen.files, d)
         compiled = CompiledController(
-            library=str(shared_object(d / f"{prefix}.c", d)), prefix=prefix
+            library=str(shared_object(d / f"{prefix}.c", d)), prefix=prefix, allow_native=True
         )
         res = _run(sc, variant, [*blocks[:-1], compiled])
         assert len(res) == len(native) and not res.diverged
