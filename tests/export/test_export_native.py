@@ -4,6 +4,8 @@ other variant is exported, the compiled one refused in one line, and no marker a
 
 from __future__ import annotations
 
+import pytest
+
 from fj_native import PREFIX, marker, marker_library
 from flexjoint.cli import main as cli_main
 
@@ -57,3 +59,21 @@ def test_export_c_never_loads_a_compiled_controller(tmp_path, capsys):
     ), err
     assert not (tmp_path / "c").exists()
     assert not marker(so).exists()
+
+
+def test_recording_refuses_a_compiled_controller_not_opted_in(tmp_path):
+    from flexjoint.errors import ParameterError
+    from flexjoint.export.vectors import record
+    from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
+    from flexjoint.sim import CompiledController, MotorPD
+
+    so = marker_library(tmp_path)
+    robot = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4))
+    lazy = CompiledController(library=str(so), prefix=PREFIX)
+    with pytest.raises(ParameterError, match=r"compiled\.library: .*allow_native=True"):
+        record([lazy, MotorPD()], 1, robot, ticks=10)
+    assert not marker(so).exists()
+    rec = record(
+        [CompiledController(library=str(so), prefix=PREFIX, allow_native=True)], 0, robot, ticks=10
+    )
+    assert rec.ticks == 10 and marker(so).exists()

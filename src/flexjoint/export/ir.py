@@ -143,8 +143,8 @@ def split_outer(blocks: Sequence[BlockSpec], robot) -> tuple:
     for _, c in compiled_in(blocks[0]):  # before its rate is read: unknown until loaded
         raise _refuse(
             c,
-            "one of the block kinds flexjoint generates C for: a compiled controller is C "
-            "already (and its library is not loaded to export another)",
+            "one of the block kinds flexjoint generates C for (a compiled controller is C "
+            "already; its library is not loaded)",
         )
     return outer, blocks[0]
 

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from flexjoint.errors import ParameterError
-from flexjoint.sim.blocks import PythonController, period_steps
+from flexjoint.sim.blocks import PythonController, compiled_in, native_refusal, period_steps
 
 __all__ = ["BUS_FIELDS", "bus_size", "bus_index", "Recording", "record", "excitation"]
 
@@ -189,6 +189,10 @@ def record(
     from flexjoint.sim import simulate
 
     blocks = list(blocks)
+    for b in blocks:  # refused as simulate() does, before its rate (unknown) is read
+        for _, c in compiled_in(b):
+            if not c.allow_native:
+                raise native_refusal(c)
     target = blocks[index]
     n = robot.n
     if h is None:
