@@ -56,7 +56,7 @@ def test_sweep_out_is_a_file(tmp_path):
 FAIL, SLOW = "leejung-onewheel", "kim2014-testbed"
 
 
-def fake_work(name, sub, command):  # module level: picklable for the forked pool
+def fake_work(name, sub, command, allow_native=False):  # module level: picklable (forked pool)
     if os.path.basename(sub) == FAIL:
         time.sleep(0.5)  # let the other worker start its (long) run
         raise ValueError("fake: a worker error")  # (ParameterError does not unpickle)
