@@ -68,3 +68,15 @@ def test_with_the_flag_the_sweep_runs_the_compiled_controller(tmp_path, capsys):
     assert code == 0, captured.err
     assert '"ok": 1' in captured.out and '"failed": 0' in captured.out, captured.out
     assert marker(so).exists()  # loaded by the worker that ran it
+
+
+def test_reproduce_run_needs_the_flag_too(tmp_path):
+    from flexjoint.sweep import reproduce_run
+
+    so = marker_library(tmp_path / "lib")
+    spec = load_sweep(_sweep_file(tmp_path, so))
+    with pytest.raises(ScenarioError, match=r"controllers\.0\.library: .*--allow-native"):
+        reproduce_run(spec, 0)
+    assert not marker(so).exists()
+    rec = reproduce_run(spec, 0, allow_native=True)  # in this process
+    assert rec["status"] == "ok" and marker(so).exists()
