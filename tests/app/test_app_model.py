@@ -4,6 +4,8 @@ showed; the JSON is `flexjoint design dob --json`)."""
 
 import json
 import math
+import os
+import re
 from dataclasses import replace
 
 import pytest
@@ -95,20 +97,191 @@ def test_design_json_is_the_design_command_output():
     assert k["c_z_method"] == "tustin" and k["c1"] > 0
 
 
-def test_identified_model_files(tmp_path):
-    cases = {
-        "motor.json": ({"estimates": {"Bn": 2.1, "Dn": 0.02}}, ((1.0,), (2.1, 0.02, 0.0))),
-        "stick.json": ({"b": 0.1, "a": 5.0, "ci": {}}, ((0.1,), (1.0, 0.0, -5.0))),
-        "tf.json": ({"pn": {"num": [1.0], "den": [1.0, 2.0, 1.0]}}, ((1.0,), (1.0, 2.0, 1.0))),
-    }
-    for name, (data, expect) in cases.items():
-        (tmp_path / name).write_text(json.dumps(data))
-        assert M.read_identified(tmp_path / name) == expect
-    (tmp_path / "bad.json").write_text('{"K": 1}')
-    with pytest.raises(ParameterError, match="Bn and Dn"):
-        M.read_identified(tmp_path / "bad.json")
-    with pytest.raises(ParameterError, match="readable JSON"):
-        M.read_identified(tmp_path / "missing.json")
+def test_identified_model_contents():
+    cases = [
+        ({"estimates": {"Bn": 2.1, "Dn": 0.02}}, ((1.0,), (2.1, 0.02, 0.0))),
+        ({"b": 0.1, "a": 5.0, "ci": {}}, ((0.1,), (1.0, 0.0, -5.0))),
+        ({"pn": {"num": [1.0], "den": [1.0, 2.0, 1.0]}}, ((1.0,), (1.0, 2.0, 1.0))),
+    ]
+    for data, expect in cases:
+        assert M.identified_from_json(json.dumps(data).encode(), "m.json") == expect
+    with pytest.raises(ParameterError, match="'bad.json', expected a JSON object with Bn"):
+        M.identified_from_json(b'{"K": 1}', "bad.json")
+    with pytest.raises(ParameterError, match="'x.json', expected a JSON file"):
+        M.identified_from_json(b"\xff\xfe not json", "x.json")
+    with pytest.raises(ParameterError, match="expected a JSON file"):
+        M.identified_from_json(b"[" * 100000, "deep.json")  # nesting: no RecursionError
+    with pytest.raises(ParameterError, match="at most 1 MiB"):
+        M.identified_from_json(b" " * (M.MAX_MODEL_BYTES + 1), "big.json")
+
+
+def test_uploaded_model_is_bounded_before_decoding():
+    import base64
+
+    text = base64.b64encode(json.dumps({"b": 0.1, "a": 5.0}).encode()).decode()
+    assert M.identified_from_upload(text, "m.json") == ((0.1,), (1.0, 0.0, -5.0))
+    # far too long: refused by its length (invalid base64, which is never decoded)
+    with pytest.raises(ParameterError, match="'big.json', expected a file of at most 1 MiB"):
+        M.identified_from_upload("!" * (2 * M.MAX_MODEL_BYTES), "big.json")
+    with pytest.raises(ParameterError, match="base64"):
+        M.identified_from_upload("not base64!", "m.json")
+    with pytest.raises(ParameterError, match="one uploaded JSON file"):
+        M.identified_from_upload(["a", "b"], ["a.json", "b.json"])
+    # the browser sends a file name, never a path; a path would show as its last part
+    with pytest.raises(ParameterError) as e:
+        M.identified_from_upload(base64.b64encode(b"{}").decode(), "/srv/secret/m.json")
+    assert "srv" not in str(e.value) and "'m.json'" in str(e.value)
+
+
+@pytest.fixture
+def data_dir(tmp_path):
+    """A data folder: a model, a link to it, a link out, a FIFO, a sub-folder, a big
+    file and a hidden one; ``outside.json`` lies outside it."""
+    d = tmp_path / "data"
+    d.mkdir()
+    (d / "model.json").write_text(json.dumps({"estimates": {"Bn": 2.1, "Dn": 0.02}}))
+    (d / "inside-link.json").symlink_to("model.json")
+    (tmp_path / "outside.json").write_text(json.dumps({"b": 0.1, "a": 5.0}))
+    (d / "out-link.json").symlink_to(tmp_path / "outside.json")
+    (d / "etc-link").symlink_to("/etc/passwd")
+    os.mkfifo(d / "fifo.json")
+    (d / "sub").mkdir()
+    (d / "big.json").write_bytes(b" " * (M.MAX_MODEL_BYTES + 1))
+    (d / ".hidden.json").write_text("{}")
+    return d
+
+
+def test_data_folder_offers_its_regular_files_only(data_dir):
+    folder = M.DataFolder(data_dir)
+    assert folder.names() == ["big.json", "inside-link.json", "model.json"]
+    assert folder.model("model.json") == ((1.0,), (2.1, 0.02, 0.0))
+    assert folder.model("inside-link.json") == ((1.0,), (2.1, 0.02, 0.0))
+    with pytest.raises(ParameterError, match="'big.json', expected a file of at most 1 MiB"):
+        folder.read("big.json")
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "out-link.json",  # a link out of the folder
+        "etc-link",
+        "../outside.json",  # a path, not a name of the folder
+        "/etc/shadow",
+        "/etc/no-such-file",
+        "sub",
+        "missing.json",
+        "",
+        "model.json\0",
+        None,
+        ["model.json"],
+    ],
+)
+def test_data_folder_refuses_all_else_alike(data_dir, name):
+    with pytest.raises(ParameterError) as e:
+        M.DataFolder(data_dir).read(name)
+    # the same words whether or not something of that name exists somewhere
+    assert str(e.value).startswith("identified model: got ")
+    assert str(e.value).endswith("expected one of the data folder's regular files")
+    assert str(data_dir) not in str(e.value)
+
+
+def test_a_fifo_in_the_data_folder_does_not_block(data_dir):
+    import threading
+
+    outcome: list = []
+
+    def read():
+        try:
+            M.DataFolder(data_dir).read("fifo.json")
+        except ParameterError as e:
+            outcome.append(str(e))
+
+    t = threading.Thread(target=read, daemon=True)
+    t.start()
+    t.join(10)
+    assert not t.is_alive(), "reading a FIFO blocked"
+    assert outcome == [
+        "identified model: got 'fifo.json', expected one of the data folder's regular files"
+    ]
+
+
+def test_a_device_in_the_data_folder_is_refused(data_dir):
+    import stat
+
+    try:
+        os.mknod(data_dir / "null", stat.S_IFCHR | 0o600, os.makedev(1, 3))
+    except (PermissionError, OSError):
+        pytest.skip("cannot make a device node here")
+    folder = M.DataFolder(data_dir)
+    assert "null" not in folder.names()
+    with pytest.raises(ParameterError, match="data folder's regular files"):
+        folder.read("null")
+
+
+def test_data_folder_must_be_a_folder(tmp_path):
+    with pytest.raises(ParameterError, match="--data: got .*, expected an existing folder"):
+        M.DataFolder(tmp_path / "missing")
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ParameterError, match="--data"):
+        M.DataFolder(tmp_path / "file")
+
+
+FIELDS = {"plant": "kim", "q": "kim:3-2", "tau": 0.01, "ts": "2 ms", "method": "tustin"}
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"ts": ""}, "Ts: got '', expected one of 0.5 ms, 1 ms, 2 ms"),
+        ({"ts": "2"}, "Ts: got '2', expected one of"),
+        ({"ts": None}, "Ts: got None"),
+        ({"tau": "abc"}, "tau: got 'abc', expected a number [s]"),
+        ({"tau": float("nan")}, "tau: got nan, expected a finite number [s]"),
+        ({"tau": None}, "tau: got None"),
+        ({"interval": ()}, "interval: got (), expected two factors"),
+        ({"interval": (float("nan"), 1.2)}, "interval: got nan, expected a finite number"),
+        ({"interval": "0.8 1.2"}, "interval: got '0.8 1.2'"),
+        ({"q": ""}, "Q: got '', expected one of kim:1"),
+        ({"q": "Q20"}, "Q: got 'Q20', expected one of kim:1"),
+        ({"method": ""}, "method: got '', expected one of"),
+        ({"plant": ""}, "plant: got '', expected one of kim, stick"),
+        ({"plant": "custom", "num": "1 x"}, None),  # a new plant starts with its defaults
+    ],
+)
+def test_fields_of_the_page_are_checked(change, message):
+    fields = {"interval": (0.8, 1.2), **FIELDS, **change}
+    base = M.defaults("kim")
+    if message is None:
+        assert M.inputs_from_fields(base, **fields).num == (0.095,)
+        return
+    with pytest.raises(ParameterError) as e:
+        M.inputs_from_fields(base, **fields)
+    assert str(e.value).startswith(message), str(e.value)
+
+
+@pytest.mark.parametrize(
+    "num, den, message",
+    [
+        ("", "1 0", "Pn numerator: got '', expected at least one coefficient"),
+        ("1", "1 zero", "Pn denominator: got '1 zero', expected numbers"),
+        ("1", "1 inf", "Pn denominator: got '1 inf', expected finite numbers"),
+        ("1", "1" * 2000, "Pn denominator: got '111"),
+    ],
+)
+def test_custom_coefficients_are_checked(num, den, message):
+    base = M.defaults("custom")
+    fields = {**FIELDS, "plant": "custom", "q": "Q20", "ts": "10 ms", "method": "zoh"}
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        M.inputs_from_fields(base, **fields, interval=(0.8, 1.2), num=num, den=den)
+
+
+def test_identified_plant_needs_a_file():
+    base = M.defaults("kim")
+    fields = {**FIELDS, "plant": "identified", "interval": (0.8, 1.2)}
+    with pytest.raises(ParameterError, match="identified model: got 'no file'"):
+        M.inputs_from_fields(base, **fields)
+    inp = M.inputs_from_fields(base, **fields, identified=((1.0,), (2.1, 0.02, 0.0), "m.json"))
+    assert inp.dob == "motor" and inp.identified == "m.json" and inp.q == "kim:3-2"
 
 
 def test_toml_writer_round_trips(tmp_path):

@@ -1,11 +1,17 @@
 """The app's document without a browser: every input updates the views, a bad input
-shows one error line and keeps the last good plots, the plant decides the DOB."""
+shows one error line beside its field and keeps the last good plots, the plant decides
+the DOB; the identified model comes from an upload or the data folder only; the work runs
+off the event loop; the command's start-up errors are one line."""
 
+import base64
 import json
+import os
+import time
 
 import pytest
 from bokeh.document import Document
 
+from flexjoint.app import model as M
 from flexjoint.app.server import Designer
 
 
@@ -35,14 +41,107 @@ def test_custom_plant_in_motor_form_runs_the_motor_dob(designer):
     assert "realised stiffness, DOB" in designer.info.text
 
 
-def test_identified_model_from_a_file(designer, tmp_path):
-    path = tmp_path / "model.json"
-    path.write_text(json.dumps({"estimates": {"b": 0.1, "a": 5.0}}))
+def _upload(designer, data: bytes, filename: str) -> None:
+    """What the browser does when a file is chosen (FileInput's value is read-only in
+    Python: the page sets it)."""
+    designer.upload.set_from_json("filename", filename)
+    designer.upload.set_from_json("value", base64.b64encode(data).decode())
+
+
+def _error_lines(designer) -> dict:
+    return {k: d.text for k, d in designer.errors.items() if d.visible}
+
+
+def test_identified_model_uploaded_through_the_page(designer):
     designer.plant.value = "identified"
-    assert designer.path.visible
-    designer.path.value = str(path)
+    assert designer.upload.visible and not designer.data_file.visible  # no --data
+    assert _error_lines(designer) == {
+        "identified": "identified model: got &#x27;no file&#x27;, expected a JSON file "
+        "uploaded or from the data folder"
+    }
+    _upload(designer, json.dumps({"estimates": {"b": 0.1, "a": 5.0}}).encode(), "model.json")
     assert designer.inputs.num == (0.1,) and designer.inputs.den == (1.0, 0.0, -5.0)
-    assert "error" not in designer.status.text
+    assert designer.inputs.identified == "model.json" and not _error_lines(designer)
+    n = designer.updates
+    _upload(designer, b"not json", "other.json")  # refused beside the field; plots kept
+    assert _error_lines(designer) == {
+        "identified": "identified model: got &#x27;other.json&#x27;, expected a JSON file (UTF-8)"
+    }
+    assert designer.updates == n and designer.inputs.identified == "model.json"
+
+
+@pytest.fixture
+def data_designer(tmp_path):
+    d = tmp_path / "data"
+    d.mkdir()
+    (d / "motor.json").write_text(json.dumps({"Bn": 2.0, "Dn": 0.02}))
+    (tmp_path / "secret.json").write_text(json.dumps({"b": 0.1, "a": 5.0}))
+    (d / "link-out.json").symlink_to(tmp_path / "secret.json")
+    os.mkfifo(d / "fifo.json")
+    return Designer(Document(), tmp_path / "saved", data=M.DataFolder(d))
+
+
+def test_identified_model_from_the_data_folder(data_designer):
+    designer = data_designer
+    assert designer.data_file.options == [("", "(choose a file)"), ("motor.json", "motor.json")]
+    designer.plant.value = "identified"
+    assert designer.upload.visible and designer.data_file.visible
+    designer.data_file.value = "motor.json"
+    assert designer.inputs.den == (2.0, 0.02, 0.0) and designer.inputs.dob == "motor"
+    assert designer.q.value.startswith("kim:") and not _error_lines(designer)
+
+
+@pytest.mark.parametrize(
+    "name", ["fifo.json", "link-out.json", "../secret.json", "/etc/shadow", "/etc/nothing"]
+)
+def test_a_value_not_offered_is_refused_beside_the_field(data_designer, name):
+    # a page can send any value: each gets the same line, without a path of the server
+    designer = data_designer
+    designer.plant.value = "identified"
+    n = designer.updates
+    designer.data_file.value = name
+    shown = name.rsplit("/", 1)[-1] if name.startswith("/") else name  # no absolute path
+    assert _error_lines(designer) == {
+        "identified": f"identified model: got &#x27;{shown}&#x27;, expected one of the data "
+        "folder&#x27;s regular files"
+    }
+    assert designer.updates == n and "not updated" in designer.status.text
+
+
+@pytest.mark.parametrize(
+    "widget, value, field, message",
+    [
+        ("ts", "", "ts", "Ts: got &#x27;&#x27;, expected one of 0.5 ms"),
+        ("ts", "garbage", "ts", "Ts: got &#x27;garbage&#x27;"),
+        ("q", "", "q", "Q: got &#x27;&#x27;, expected one of kim:1"),
+        ("method", "", "method", "method: got &#x27;&#x27;"),
+        ("plant", "", "plant", "plant: got &#x27;&#x27;"),
+        ("tau", float("nan"), "tau", "tau: got nan, expected a finite number [s]"),
+        ("tau", 0.0001, "tau", "tau: got 0.0001, expected a time constant above Ts"),
+        ("interval", (float("nan"), 1.2), "interval", "interval: got nan"),
+        ("interval", (1.3, 1.4), "interval", "interval: got (1.3, 1.4)"),
+    ],
+)
+def test_every_field_error_is_one_line_beside_it(designer, widget, value, field, message):
+    def put(v) -> None:  # as the browser sends it (a slider: value, then value_throttled)
+        w = getattr(designer, widget)
+        w.set_from_json("value", v)
+        if widget in ("tau", "interval"):
+            w.set_from_json("value_throttled", v)
+
+    before = designer.bode_src.data["f"]
+    n = designer.updates
+    put(value)  # no exception reaches Bokeh
+    lines = _error_lines(designer)
+    assert list(lines) == [field] and lines[field].startswith(message), lines
+    assert "\n" not in lines[field] and "not updated" in designer.status.text
+    assert designer.updates == n and designer.bode_src.data["f"] is before
+    put(GOOD[widget])  # the next good value clears it
+    assert not _error_lines(designer) and designer.updates == n + 1
+
+
+GOOD = {"ts": "2 ms", "q": "kim:3-2", "method": "tustin", "plant": "kim", "tau": 0.01}
+GOOD["interval"] = (0.8, 1.2)
 
 
 def test_bad_input_is_one_error_line_and_keeps_the_plots(designer):
@@ -50,11 +149,52 @@ def test_bad_input_is_one_error_line_and_keeps_the_plots(designer):
     before = dict(designer.bode_src.data)
     n = designer.updates
     designer.den.value = "1 zero 2"
-    assert designer.status.text.count("error:") == 1 and "Pn denominator" in designer.status.text
+    assert list(_error_lines(designer)) == ["den"]
+    assert "Pn denominator" in designer.errors["den"].text
     assert designer.updates == n and designer.bode_src.data["f"] is before["f"]
     designer.tau.value = 0.001  # below Ts = 10 ms: refused with the bound
     designer.den.value = "1 0 -5.57"
-    assert "tau: got 0.001, expected a time constant above Ts = 0.01 s" in designer.status.text
+    assert _error_lines(designer) == {
+        "tau": "tau: got 0.001, expected a time constant above Ts = 0.01 s"
+    }
+
+
+def test_an_unexpected_error_is_one_line_without_paths(designer, monkeypatch, caplog):
+    def broken(inp):
+        raise KeyError("/home/someone/flexjoint/src/x.py")
+
+    monkeypatch.setattr(M, "run_closed_loop", broken)
+    designer.method.value = "zoh"  # KeyError in the computation: not raised to Bokeh
+    assert "internal error (KeyError)" in designer.status.text
+    assert "/home" not in designer.status.text and "x.py" in designer.status.text
+    assert any(r.exc_info for r in caplog.records)  # the server's log has the traceback
+
+
+def test_work_runs_off_the_event_loop_and_the_newest_change_wins(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    doc = Document()
+    ticks: list = []
+    doc.add_next_tick_callback = ticks.append  # type: ignore[method-assign]
+    with ThreadPoolExecutor(2) as pool:
+        designer = Designer(doc, tmp_path, executor=pool)
+        assert designer.updates == 0 and "computing" in designer.status.text
+
+        def settle(count: int) -> None:
+            deadline = time.monotonic() + 120
+            while len(ticks) < count and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert len(ticks) >= count
+            while ticks:
+                ticks.pop(0)()
+
+        settle(1)
+        assert designer.updates == 1 and "update 1" in designer.status.text
+        designer.method.value = "zoh"
+        designer.method.value = "backward_euler"  # before the first one arrived
+        assert "computing" in designer.status.text and designer.updates == 1
+        settle(2)
+        assert designer.updates == 2 and designer.inputs.method == "backward_euler"
 
 
 def test_save_buttons(designer):
@@ -83,3 +223,32 @@ def test_bad_port_is_one_line_and_status_2(port, capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--port" in err and "expected a port 0..65535" in err
+
+
+def test_port_in_use_is_one_line_naming_it_and_status_2(capsys):
+    import socket
+
+    from flexjoint.cli import main
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert main(["app", "--port", str(port), "--no-browser"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"flexjoint app: error: --port: got {port}, expected a free port "
+        f"(127.0.0.1:{port} is already in use)\n"
+    )
+
+
+@pytest.mark.parametrize("kind", ["missing", "file"])
+def test_data_must_be_a_folder(tmp_path, capsys, kind):
+    from flexjoint.cli import main
+
+    path = tmp_path / "x"
+    if kind == "file":
+        path.write_text("{}")
+    assert main(["app", "--port", "0", "--no-browser", "--data", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--data: got" in err and "expected an existing folder" in err

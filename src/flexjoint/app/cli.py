@@ -1,4 +1,5 @@
-"""``flexjoint app [--port P] [--no-browser] [--out DIR]``: the DOB designer in the browser."""
+"""``flexjoint app [--port P] [--no-browser] [--out DIR] [--data DIR]``: the DOB designer in
+the browser."""
 
 from __future__ import annotations
 
@@ -35,10 +36,17 @@ def register(subparsers) -> None:
         default="flexjoint-app",
         help="folder of the saved files (default ./flexjoint-app)",
     )
+    p.add_argument(
+        "--data",
+        metavar="DIR",
+        default=None,
+        help="folder of identified models (JSON) the page offers; only its regular files "
+        "of at most 1 MiB are read (without it: upload through the page only)",
+    )
     p.set_defaults(func=cmd_app)
 
 
 def cmd_app(args) -> int:
     from flexjoint.app.server import serve
 
-    return serve(args.port, open_browser=not args.no_browser, out_dir=args.out)
+    return serve(args.port, open_browser=not args.no_browser, out_dir=args.out, data_dir=args.data)

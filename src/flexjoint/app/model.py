@@ -12,16 +12,19 @@ showed.
 
 from __future__ import annotations
 
+import base64
+import binascii
 import functools
 import json
 import math
 import os
+import stat
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from flexjoint.design.specs import KIM_ORDERS
+from flexjoint.design.specs import KIM_ORDERS, METHODS
 from flexjoint.errors import ParameterError
 
 __all__ = [
@@ -31,7 +34,12 @@ __all__ = [
     "TS_CHOICES",
     "defaults",
     "plant_tf",
-    "read_identified",
+    "MAX_MODEL_BYTES",
+    "identified_from_json",
+    "identified_from_upload",
+    "DataFolder",
+    "TS_LABELS",
+    "inputs_from_fields",
     "frequency_view",
     "scenario_raw",
     "run_closed_loop",
@@ -59,6 +67,15 @@ Q_CHOICES = {
 TS_CHOICES = (0.0005, 0.001, 0.002, 0.005, 0.01, 0.02)
 
 
+def ts_label(ts: float) -> str:
+    """The label of a sampling period in the page (``"2 ms"``)."""
+    return f"{ts * 1e3:g} ms"
+
+
+#: the page's labels of :data:`TS_CHOICES` -> the period [s]
+TS_LABELS = {ts_label(t): t for t in TS_CHOICES}
+
+
 @dataclass(frozen=True)
 class Inputs:
     """The designer's inputs.
@@ -74,7 +91,8 @@ class Inputs:
     interval : the uncertainty interval: each coefficient of the real plant's denominator
         (inertia, damping, the stick's gravity term) lies in ``(lo, hi)`` times the
         nominal one
-    identified_path : the JSON file of an identified model
+    identified : the name of the identified model's file (uploaded or from the data
+        folder; a name, not a path)
     """
 
     plant: str = "kim"
@@ -85,7 +103,7 @@ class Inputs:
     Ts: float = 0.002
     method: str = "tustin"
     interval: tuple = (0.8, 1.2)
-    identified_path: str = ""
+    identified: str = ""
 
     @property
     def dob(self) -> str:
@@ -146,21 +164,33 @@ def plant_tf(inp: Inputs):
     return control.tf(num, den)
 
 
-def read_identified(path: str | os.PathLike) -> tuple[tuple, tuple]:
-    """``(num, den)`` of the nominal plant in an identified model's JSON file.
+#: the largest identified-model file the app reads, uploaded or from the data folder
+MAX_MODEL_BYTES = 1 << 20
+#: at most this many files of the data folder are offered
+MAX_LISTED = 500
+_LIMIT_TEXT = "1 MiB"
+
+
+def identified_from_json(data: bytes, name: str) -> tuple[tuple, tuple]:
+    """``(num, den)`` of the nominal plant in an identified model's JSON text.
 
     Accepted (at the top level or under ``"estimates"``): ``Bn`` and ``Dn`` (Kim's motor
     ``1/(Bn s^2 + Dn s)``); ``b`` and ``a`` (Lee & Jung's ``b/(s^2 - a)``); ``num`` and
-    ``den``, or ``pn = {num, den}`` (the ``flexjoint design dob --json`` layout).
+    ``den``, or ``pn = {num, den}`` (the ``flexjoint design dob --json`` layout).  ``name``
+    is what the error messages call the file (its name, never a server path).
+
+    >>> identified_from_json(b'{"estimates": {"Bn": 2.1, "Dn": 0.02}}', "m.json")
+    ((1.0,), (2.1, 0.02, 0.0))
     """
-    try:
-        with open(path) as fh:
-            data = json.load(fh)
-    except (OSError, ValueError) as e:
+    if len(data) > MAX_MODEL_BYTES:
         raise ParameterError(
-            "identified model", os.fspath(path), f"a readable JSON file ({e})"
-        ) from None
-    for d in (data, data.get("estimates") if isinstance(data, dict) else None):
+            "identified model", name, f"a file of at most {_LIMIT_TEXT} ({len(data)} bytes)"
+        )
+    try:
+        obj = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        raise ParameterError("identified model", name, "a JSON file (UTF-8)") from None
+    for d in (obj, obj.get("estimates") if isinstance(obj, dict) else None):
         if not isinstance(d, dict):
             continue
         try:
@@ -170,14 +200,119 @@ def read_identified(path: str | os.PathLike) -> tuple[tuple, tuple]:
                 return (float(d["b"]),), (1.0, 0.0, -float(d["a"]))
             pn = d.get("pn", d)
             if isinstance(pn, dict) and "num" in pn and "den" in pn:
-                return tuple(map(float, pn["num"])), tuple(map(float, pn["den"]))
-        except (TypeError, ValueError):
+                num, den = pn["num"], pn["den"]
+                if not (isinstance(num, list) and isinstance(den, list)):
+                    break
+                if len(num) > 64 or len(den) > 64:
+                    break
+                return tuple(map(float, num)), tuple(map(float, den))
+        except (TypeError, ValueError, OverflowError):
             break
     raise ParameterError(
         "identified model",
-        os.fspath(path),
+        name,
         "a JSON object with Bn and Dn, b and a, num and den, or pn = {num, den}",
     )
+
+
+def identified_from_upload(value: Any, filename: Any) -> tuple[tuple, tuple]:
+    """``(num, den)`` of a file uploaded through the page (a Bokeh ``FileInput``: the
+    base64 text of its contents and its name).  The size is checked before decoding."""
+    name = filename if isinstance(filename, str) and filename else "the uploaded file"
+    name = os.path.basename(name.replace("\\", "/"))[:80] or "the uploaded file"
+    if not isinstance(value, str) or not value:
+        raise ParameterError("identified model", name, "one uploaded JSON file")
+    if len(value) > 4 * ((MAX_MODEL_BYTES + 2) // 3):
+        raise ParameterError("identified model", name, f"a file of at most {_LIMIT_TEXT}")
+    try:
+        data = base64.b64decode(value, validate=True)
+    except (ValueError, binascii.Error):
+        raise ParameterError("identified model", name, "an uploaded file (base64)") from None
+    return identified_from_json(data, name)
+
+
+class DataFolder:
+    """The folder named by ``flexjoint app --data DIR``: the identified models the page
+    offers.  Only its regular files are read (a symbolic link only when it resolves to a
+    regular file inside the folder; no FIFO, device, socket or sub-folder), each of at
+    most :data:`MAX_MODEL_BYTES`, opened without blocking; a name from the page must be
+    one of the folder's own (no path), and every refusal reads the same whether or not
+    something of that name exists elsewhere."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.root = os.path.realpath(os.fspath(path))
+        if not os.path.isdir(self.root):
+            raise ParameterError("--data", os.fspath(path), "an existing folder")
+
+    def _resolve(self, name: Any) -> str | None:
+        """The real path of a usable file ``name`` of the folder, or None."""
+        if (
+            not isinstance(name, str)
+            or not name
+            or name in (".", "..")
+            or "/" in name
+            or "\0" in name
+            or name != os.path.basename(name)
+        ):
+            return None
+        real = os.path.realpath(os.path.join(self.root, name))
+        if real == self.root or os.path.commonpath([real, self.root]) != self.root:
+            return None  # a link out of the folder
+        try:
+            st = os.stat(real)
+        except (OSError, ValueError):
+            return None
+        return real if stat.S_ISREG(st.st_mode) else None
+
+    def names(self) -> list[str]:
+        """The usable file names, sorted (hidden files left out; at most
+        :data:`MAX_LISTED`)."""
+        try:
+            with os.scandir(self.root) as it:
+                entries = sorted(
+                    e.name for e, _ in zip(it, range(20 * MAX_LISTED)) if e.name[0] != "."
+                )
+        except OSError:
+            return []
+        return [n for n in entries if self._resolve(n) is not None][:MAX_LISTED]
+
+    def read(self, name: Any) -> bytes:
+        """The contents of the folder's file ``name`` (bounded, non-blocking)."""
+        shown = name if isinstance(name, str) else repr(name)
+        expected = "one of the data folder's regular files"
+        real = self._resolve(name)
+        if real is None:
+            raise ParameterError("identified model", shown, expected)
+        flags = os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY
+        flags |= getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+        try:
+            fd = os.open(real, flags)
+        except OSError:
+            raise ParameterError("identified model", shown, expected) from None
+        try:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode):  # replaced after the check above
+                raise ParameterError("identified model", shown, expected)
+            if st.st_size > MAX_MODEL_BYTES:
+                raise ParameterError("identified model", shown, f"a file of at most {_LIMIT_TEXT}")
+            chunks, size = [], 0
+            while size <= MAX_MODEL_BYTES:
+                b = os.read(fd, MAX_MODEL_BYTES + 1 - size)
+                if not b:
+                    break
+                chunks.append(b)
+                size += len(b)
+        except OSError:
+            raise ParameterError("identified model", shown, expected) from None
+        finally:
+            os.close(fd)
+        if size > MAX_MODEL_BYTES:
+            raise ParameterError("identified model", shown, f"a file of at most {_LIMIT_TEXT}")
+        return b"".join(chunks)
+
+    def model(self, name: Any) -> tuple[tuple, tuple]:
+        """``(num, den)`` of the folder's file ``name`` (:func:`identified_from_json`)."""
+        return identified_from_json(self.read(name), str(name))
 
 
 def check(inp: Inputs) -> Inputs:
@@ -195,6 +330,99 @@ def check(inp: Inputs) -> Inputs:
     if not 0.0 < lo <= 1.0 <= hi:
         raise ParameterError("interval", inp.interval, "factors lo <= 1 <= hi, lo > 0")
     return inp
+
+
+def _number(name: str, value: Any, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, value, f"a number{unit}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ParameterError(name, value, f"a finite number{unit}")
+    return x
+
+
+def coefficients(text: Any, name: str) -> tuple:
+    """The coefficients typed in a text field (``"1 0 -5.57"`` or with commas).
+
+    >>> coefficients("2.3, 0.01 0", "Pn denominator")
+    (2.3, 0.01, 0.0)
+    """
+    if not isinstance(text, str) or len(text) > 1000:
+        raise ParameterError(name, text, "numbers separated by spaces")
+    try:
+        vals = tuple(float(x) for x in text.replace(",", " ").split())
+    except ValueError:
+        raise ParameterError(name, text, "numbers separated by spaces") from None
+    if not vals:
+        raise ParameterError(name, text, "at least one coefficient")
+    if not all(map(math.isfinite, vals)):
+        raise ParameterError(name, text, "finite numbers")
+    return vals
+
+
+def inputs_from_fields(
+    base: Inputs,
+    *,
+    plant: Any,
+    q: Any,
+    tau: Any,
+    ts: Any,
+    method: Any,
+    interval: Any,
+    num: Any = "",
+    den: Any = "",
+    identified: tuple | None = None,
+) -> Inputs:
+    """The inputs of the page's fields (the values as the browser sent them), from
+    ``base`` (the last inputs); ``identified`` is ``(num, den, name)`` of the chosen
+    identified model.  A new plant starts with its defaults (its Q family, tau, Ts and
+    method; the custom ``Pn`` of the stick), and a plant whose form changes the DOB takes
+    that DOB's (:func:`adapt`).  Raises :class:`ParameterError` naming the field."""
+    if not isinstance(plant, str) or plant not in PLANTS:
+        raise ParameterError("plant", plant, "one of " + ", ".join(PLANTS))
+    if not isinstance(interval, (tuple, list)) or len(interval) != 2:
+        raise ParameterError("interval", interval, "two factors (lo, hi)")
+    lo, hi = (_number("interval", x, "") for x in interval)
+    if plant != base.plant:
+        new = replace(defaults(plant), interval=(lo, hi))
+    else:
+        if not isinstance(q, str) or q not in Q_CHOICES[base.dob]:
+            raise ParameterError("Q", q, f"one of {', '.join(Q_CHOICES[base.dob])}")
+        if not isinstance(ts, str) or ts not in TS_LABELS:
+            raise ParameterError("Ts", ts, "one of " + ", ".join(TS_LABELS))
+        if not isinstance(method, str) or method not in METHODS:
+            raise ParameterError("method", method, "one of " + ", ".join(METHODS))
+        new = replace(
+            base,
+            q=q,
+            tau=_number("tau", tau, " [s]"),
+            Ts=TS_LABELS[ts],
+            method=method,
+            interval=(lo, hi),
+        )
+        if plant == "custom":
+            new = replace(
+                new,
+                num=coefficients(num, "Pn numerator"),
+                den=coefficients(den, "Pn denominator"),
+            )
+    if plant == "identified":
+        if identified is None:
+            raise ParameterError(
+                "identified model", "no file", "a JSON file uploaded or from the data folder"
+            )
+        new = replace(new, num=tuple(identified[0]), den=tuple(identified[1]))
+        new = replace(new, identified=str(identified[2]))
+    return adapt(base if plant == base.plant else defaults(plant), new)
+
+
+def adapt(old: Inputs, new: Inputs) -> Inputs:
+    """``new``, with the Q family, tau, Ts and method of its DOB's paper when its plant
+    runs another DOB than ``old`` or its Q family is not one of its DOB's."""
+    if new.dob != old.dob or new.q not in Q_CHOICES[new.dob]:
+        ref = defaults("kim" if new.dob == "motor" else "stick")
+        return replace(new, q=ref.q, tau=ref.tau, method=ref.method, Ts=ref.Ts)
+    return new
 
 
 def q_filter(inp: Inputs):

@@ -6,17 +6,28 @@ frequency), the closed-loop run (angles with ``theta_n``, torques with the load)
 right.  Every change recomputes in the server process (:mod:`flexjoint.app.model`) and
 pushes the new data; the document title counts the updates (``flexjoint app · update
 N``), which the browser test watches.
+
+Under the server the computations and the saves run on worker threads, never on the
+event loop that serves every session: a change shows "computing…" and the results
+arrive on the loop when they are ready (a newer change supersedes an older one).  A bad
+value is shown in one line beside its field, without a server path; no callback raises.
+The identified model is a file uploaded through the page or one of the regular files of
+the folder named by ``flexjoint app --data DIR`` (:class:`flexjoint.app.model.DataFolder`).
 """
 
 from __future__ import annotations
 
+import errno
 import html
+import logging
 import math
 import os
+import re
 import socket
 import sys
 import time
-from dataclasses import replace
+from collections.abc import Callable
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +37,8 @@ from flexjoint.app import model as M
 from flexjoint.design.specs import METHODS
 from flexjoint.errors import FlexjointError, ParameterError
 
+log = logging.getLogger("flexjoint.app")
+
 __all__ = ["make_document", "serve", "free_port", "TITLE"]
 
 TITLE = "flexjoint app"
@@ -33,10 +46,59 @@ TITLE = "flexjoint app"
 MAX_POINTS = 3000
 #: tau slider range [s] and step by DOB
 TAU_RANGE = {"motor": (0.001, 0.1, 0.0005), "classic": (0.01, 1.0, 0.005)}
+#: the largest message a browser may send (an uploaded file travels base64-encoded in
+#: one): 4 MiB; a file above :data:`flexjoint.app.model.MAX_MODEL_BYTES` but below this
+#: gets its one-line refusal beside the field, a larger message closes that tab's session
+WEBSOCKET_MAX_BYTES = 4 << 20
+#: worker threads of the computations and saves, shared by the sessions
+WORKERS = 2
+#: the fields with an error line beside them
+FIELDS = ("plant", "num", "den", "identified", "q", "tau", "ts", "method", "interval")
+_LABELS = {
+    "plant": "plant",
+    "num": "Pn numerator",
+    "den": "Pn denominator",
+    "identified": "identified model",
+    "q": "Q family",
+    "tau": "τ",
+    "ts": "Ts",
+    "method": "discretisation",
+    "interval": "uncertainty",
+}
+#: the fields of the ParameterError names (the last part of a dotted name counts too)
+_FIELD_OF = {
+    "plant": "plant",
+    "Pn numerator": "num",
+    "Pn denominator": "den",
+    "identified model": "identified",
+    "Q": "q",
+    "order": "q",
+    "tau": "tau",
+    "Ts": "ts",
+    "rate_hz": "ts",
+    "method": "method",
+    "interval": "interval",
+}
+#: an absolute path of two parts or more (not the "/" of a unit or a fraction)
+_PATH = re.compile(r"(?<![\w.)\]|])/[^\s/'\"<>]+(?:/[^\s/'\"<>]+)+/?")
 
 
 def _ms(ts: float) -> str:
-    return f"{ts * 1e3:g} ms"
+    return M.ts_label(ts)
+
+
+def public_text(text: str, limit: int = 300) -> str:
+    """``text`` in one line, without server paths (each absolute path shows as its last
+    part), at most ``limit`` characters.
+
+    >>> public_text("identified model: [Errno 2] No such file: '/srv/x/model.json'")
+    "identified model: [Errno 2] No such file: 'model.json'"
+    >>> public_text("Pn: got [1.0] / [2.0, 0.0], expected 1/(Bn s^2) in Nm/rad")
+    'Pn: got [1.0] / [2.0, 0.0], expected 1/(Bn s^2) in Nm/rad'
+    """
+    one = " ".join(str(text).split())
+    one = _PATH.sub(lambda m: os.path.basename(m.group(0).rstrip("/")), one)
+    return one if len(one) <= limit else one[: limit - 1] + "…"
 
 
 def _options(items) -> list[Any]:
@@ -49,25 +111,41 @@ def _decimate(n: int) -> slice:
 
 
 class Designer:
-    """The widgets, figures and data sources of one document, and their updates."""
+    """The widgets, figures and data sources of one document, and their updates.
 
-    def __init__(self, doc, out_dir: Path):
+    ``data``: the folder of identified models offered by the page (or None: upload
+    only).  ``executor``: where the computations and saves run (the server's worker
+    threads; None: in the caller, as the tests and the benchmark do).
+    """
+
+    def __init__(
+        self,
+        doc,
+        out_dir: Path,
+        data: M.DataFolder | None = None,
+        executor: Executor | None = None,
+    ):
         from bokeh.layouts import column, row
         from bokeh.models.annotations.geometry import Span
         from bokeh.models.annotations.labels import Title
         from bokeh.models.ranges import DataRange1d
         from bokeh.models.sources import ColumnDataSource
         from bokeh.models.widgets.buttons import Button
-        from bokeh.models.widgets.inputs import Select, TextInput
+        from bokeh.models.widgets.inputs import FileInput, Select, TextInput
         from bokeh.models.widgets.markups import Div
         from bokeh.models.widgets.sliders import RangeSlider, Slider
         from bokeh.plotting import figure
 
         self.doc = doc
         self.out_dir = out_dir
+        self.data = data
+        self.executor = executor
         self.updates = 0
         self._quiet = False
-        self.inputs = M.defaults("kim")
+        self._generation = 0  # of the latest computation asked for
+        self._identified: tuple | None = None  # (num, den, name) of the chosen file
+        self.inputs = M.defaults("kim")  # of the plots shown
+        self._shown = self.inputs  # of the widgets
         inp = self.inputs
         w = 300
         self.plant = Select(
@@ -79,8 +157,19 @@ class Designer:
         )
         self.num = TextInput(title="Pn numerator", value="0.095", width=w, name="num")
         self.den = TextInput(title="Pn denominator", value="1 0 -5.57", width=w, name="den")
-        self.path = TextInput(
-            title="identified model (JSON file)", value="", width=w, name="identified"
+        self.upload = FileInput(
+            title=f"identified model: upload a JSON file (at most {M.MAX_MODEL_BYTES >> 20} MiB)",
+            accept=".json,application/json",
+            width=w,
+            name="upload",
+        )
+        names = data.names() if data is not None else []
+        self.data_file = Select(
+            title="identified model: a file of the data folder",
+            value="",
+            options=_options([("", "(choose a file)"), *((n, n) for n in names)]),
+            width=w,
+            name="data_file",
         )
         self.q = Select(
             title="Q family", value=inp.q, options=_options(M.Q_CHOICES[inp.dob]), width=w, name="q"
@@ -124,7 +213,17 @@ class Designer:
         self.save_c = Button(label="export C", width=w, name="save_c", visible=M.export_available())
         self.info = Div(text="", width=w, name="info")
         self.status = Div(text="", width=w, name="status")
-        for wdg in (self.num, self.den, self.path):
+        self.errors = {
+            k: Div(
+                text="",
+                width=w,
+                name=f"{k}_error",
+                visible=False,
+                styles={"color": "#a4161a", "font-size": "0.9em", "margin-top": "0"},
+            )
+            for k in FIELDS
+        }
+        for wdg in (self.num, self.den, self.upload, self.data_file):
             wdg.visible = False
 
         self.bode_src = ColumnDataSource(
@@ -256,25 +355,38 @@ class Designer:
         torques.add_layout(torques.legend[0], "right")
 
         choosers: tuple[Any, ...] = (self.plant, self.q, self.ts, self.method)
-        for wdg in choosers + (self.num, self.den, self.path):
+        for wdg in choosers + (self.num, self.den):
             wdg.on_change("value", self._changed)
+        self.upload.on_change("value", self._upload_changed)
+        self.data_file.on_change("value", self._data_chosen)
         self.tau.on_change("value_throttled", self._changed)
         self.interval.on_change("value_throttled", self._changed)
         self.save_json.on_click(self._save_json)
         self.save_toml.on_click(self._save_toml)
         self.save_c.on_click(self._save_c)
 
+        e = self.errors
         controls = column(
             Div(text="<h2 style='margin:0'>flexjoint DOB designer</h2>"),
             self.plant,
+            e["plant"],
             self.num,
+            e["num"],
             self.den,
-            self.path,
+            e["den"],
+            self.upload,
+            self.data_file,
+            e["identified"],
             self.q,
+            e["q"],
             self.tau,
+            e["tau"],
             self.ts,
+            e["ts"],
             self.method,
+            e["method"],
             self.interval,
+            e["interval"],
             self.info,
             self.save_json,
             self.save_toml,
@@ -286,53 +398,45 @@ class Designer:
         self.refresh()
 
     # --- inputs -----------------------------------------------------------------------
-    def _floats(self, text: str, name: str) -> tuple:
-        try:
-            vals = tuple(float(x) for x in text.replace(",", " ").split())
-        except ValueError:
-            raise ParameterError(name, text, "numbers separated by spaces") from None
-        if not vals:
-            raise ParameterError(name, text, "at least one coefficient")
-        return vals
-
     def _read(self) -> M.Inputs:
+        """The inputs of the widgets (:func:`flexjoint.app.model.inputs_from_fields`);
+        a new plant or DOB puts its defaults into the widgets."""
         plant = self.plant.value
-        inp = self.inputs
-        if plant != inp.plant:  # new plant: its defaults
-            inp = M.defaults(plant)
-            self._show(inp)
-        num, den = inp.num, inp.den
-        if plant == "custom":
-            num, den = (
-                self._floats(self.num.value, "Pn numerator"),
-                self._floats(self.den.value, "Pn denominator"),
-            )
-        elif plant == "identified" and self.path.value.strip():
-            num, den = M.read_identified(self.path.value.strip())
-        new = replace(
-            inp,
+        self._visibility(plant)
+        new = M.inputs_from_fields(
+            self._shown,
             plant=plant,
-            num=num,
-            den=den,
             q=self.q.value,
-            tau=float(self.tau.value),
-            Ts=float(self.ts.value.split()[0]) * 1e-3,
+            tau=self.tau.value,
+            ts=self.ts.value,
             method=self.method.value,
-            interval=(float(self.interval.value[0]), float(self.interval.value[1])),
-            identified_path=self.path.value.strip(),
+            interval=self.interval.value,
+            num=self.num.value,
+            den=self.den.value,
+            identified=self._identified,
         )
-        if new.dob != inp.dob or new.q not in M.Q_CHOICES[new.dob]:
-            ref = M.defaults("kim" if new.dob == "motor" else "stick")
-            new = replace(new, q=ref.q, tau=ref.tau, method=ref.method, Ts=ref.Ts)
+        M.check(new)
+        if (new.plant, new.q, new.tau, new.Ts, new.method) != (
+            self._shown.plant,
+            self.q.value,
+            self.tau.value,
+            M.TS_LABELS.get(self.ts.value),
+            self.method.value,
+        ):
             self._show(new)
+        self._shown = new
         return new
+
+    def _visibility(self, plant: Any) -> None:
+        self.num.visible = self.den.visible = plant == "custom"
+        self.upload.visible = plant == "identified"
+        self.data_file.visible = plant == "identified" and self.data is not None
 
     def _show(self, inp: M.Inputs) -> None:
         """Put ``inp`` into the widgets without triggering updates."""
         self._quiet = True
         try:
-            self.num.visible = self.den.visible = inp.plant == "custom"
-            self.path.visible = inp.plant == "identified"
+            self._visibility(inp.plant)
             if inp.plant == "custom":
                 self.num.value = " ".join(f"{x:g}" for x in inp.num)
                 self.den.value = " ".join(f"{x:g}" for x in inp.den)
@@ -349,32 +453,141 @@ class Designer:
         if not self._quiet:
             self.refresh()
 
+    def _upload_changed(self, attr, old, new) -> None:
+        # the browser sends the contents before the file's name: read both on the next
+        # tick, when the whole message is applied
+        if self.doc.session_context is not None:
+            self.doc.add_next_tick_callback(self._take_upload)
+        else:
+            self._take_upload()
+
+    def _take_upload(self) -> None:
+        try:
+            num, den = M.identified_from_upload(self.upload.value, self.upload.filename)
+        except Exception as e:
+            return self._error(e)
+        self._choose_identified(num, den, str(self.upload.filename))
+
+    def _data_chosen(self, attr, old, new) -> None:
+        if self._quiet or not new:
+            return
+        try:
+            if self.data is None:
+                raise ParameterError("identified model", new, "an uploaded file (no --data)")
+            num, den = self.data.model(new)
+        except Exception as e:
+            return self._error(e)
+        self._choose_identified(num, den, new)
+
+    def _choose_identified(self, num: tuple, den: tuple, name: str) -> None:
+        self._identified = (num, den, os.path.basename(name))
+        if self.plant.value != "identified":
+            self._quiet = True
+            try:
+                self.plant.value = "identified"
+            finally:
+                self._quiet = False
+        self.refresh()
+
     # --- updates ----------------------------------------------------------------------
-    def refresh(self) -> float:
-        """Recompute everything from the widgets; returns the time taken [s]."""
-        t0 = time.perf_counter()
+    def refresh(self) -> None:
+        """Recompute everything from the widgets (on a worker thread under the server;
+        the plots change when the results arrive)."""
         try:
             inp = self._read()
+        except Exception as e:
+            return self._error(e)
+        self._generation += 1
+        gen = self._generation
+
+        def work():
+            if gen != self._generation:
+                return None  # superseded before it started
+            t0 = time.perf_counter()
             fv = M.frequency_view(inp)
             t1 = time.perf_counter()
             cl = M.run_closed_loop(inp)
-        except (FlexjointError, ValueError, OSError) as e:
-            self._error(e)
-            return time.perf_counter() - t0
+            return fv, cl, t1 - t0, time.perf_counter() - t1
+
+        self._run(work, lambda r, e: self._computed(gen, inp, r, e))
+
+    def _run(self, work: Callable[[], Any], done: Callable[[Any, Any], None]) -> None:
+        """``done(result, error)`` of ``work()``: both in the caller without an executor,
+        else ``work`` on a worker thread and ``done`` on the document's event loop."""
+        if self.executor is None:
+            try:
+                r = work()
+            except Exception as e:
+                return done(None, e)
+            return done(r, None)
+        self.status.text = "<span style='color:#8a6d00'>computing…</span>"
+        doc = self.doc
+
+        def back(fut: Future) -> None:
+            e = fut.exception()
+            r = None if e is not None else fut.result()
+            try:
+                doc.add_next_tick_callback(lambda: done(r, e))
+            except Exception:  # the session is gone (the tab was closed)
+                log.debug("flexjoint app: result of a closed session dropped", exc_info=True)
+
+        self.executor.submit(work).add_done_callback(back)
+
+    def _computed(self, gen: int, inp: M.Inputs, r: Any, e: Any) -> None:
+        if gen != self._generation:
+            return  # a newer change is on its way
+        if e is not None:
+            return self._error(e)
+        fv, cl, t_design, t_sim = r
+        try:
+            self._push(inp, fv, cl)
+        except Exception as ex:
+            return self._error(ex)
         self.inputs = inp
-        self._push(inp, fv, cl)
-        dt = time.perf_counter() - t0
+        self._clear_errors()
         self.updates += 1
+        dt = t_design + t_sim
         self.status.text = (
             f"<span style='color:#146c2e'>update {self.updates}: {dt * 1e3:.0f} ms</span> "
-            f"(design {1e3 * (t1 - t0):.0f} ms, simulation {1e3 * (time.perf_counter() - t1):.0f} ms)"
+            f"(design {1e3 * t_design:.0f} ms, simulation {1e3 * t_sim:.0f} ms)"
         )
         self.doc.title = f"{TITLE} · update {self.updates}"
-        return dt
+
+    def _clear_errors(self) -> None:
+        for d in self.errors.values():
+            d.text, d.visible = "", False
+
+    def _field(self, e: BaseException) -> str | None:
+        """The field an error is about (None: the status line)."""
+        name = getattr(e, "name", None)
+        if not isinstance(e, ParameterError) or not isinstance(name, str):
+            return None
+        last = re.split(r"[.\[\]]+", name.strip("]"))[-1]
+        for key in (name, last):
+            if key in _FIELD_OF:
+                return _FIELD_OF[key]
+            if key in ("Pn", "Bn", "Dn", "num", "den"):
+                plant = self.plant.value
+                return {"custom": "den", "identified": "identified"}.get(plant, "plant")
+        return None
 
     def _error(self, e: BaseException) -> None:
-        text = " ".join(str(e).split()) or type(e).__name__
-        self.status.text = f"<span style='color:#a4161a'>error: {html.escape(text)}</span>"
+        """Show ``e`` in one line beside its field (or in the status line)."""
+        if isinstance(e, (FlexjointError, ValueError, OSError, ArithmeticError)):
+            text = public_text(str(e) or type(e).__name__)
+        else:  # a bug: the page gets one line, the server's log the traceback
+            log.error("flexjoint app: unexpected error", exc_info=e)
+            text = public_text(f"internal error ({type(e).__name__}): {e}")
+        field = self._field(e)
+        self._clear_errors()
+        if field is not None:
+            self.errors[field].update(text=html.escape(text), visible=True)
+            self.status.text = (
+                f"<span style='color:#a4161a'>not updated: see the message under "
+                f"{html.escape(_LABELS[field])}</span>"
+            )
+        else:
+            self.status.text = f"<span style='color:#a4161a'>error: {html.escape(text)}</span>"
 
     def _push(self, inp: M.Inputs, fv: dict, cl: dict) -> None:
         self.bode_src.data = {
@@ -499,12 +712,17 @@ def _info_html(inp: M.Inputs, fv: dict, cl: dict) -> str:
     return f"<table style='font-size:0.9em'>{body}</table>{warn}"
 
 
-def make_document(out_dir: str | os.PathLike = "flexjoint-app"):
-    """The Bokeh ``modify_doc`` function of the app (files are saved in ``out_dir``)."""
+def make_document(
+    out_dir: str | os.PathLike = "flexjoint-app",
+    data: M.DataFolder | None = None,
+    executor: Executor | None = None,
+):
+    """The Bokeh ``modify_doc`` function of the app (files are saved in ``out_dir``; the
+    identified models of ``data`` are offered; the work runs on ``executor``)."""
     folder = Path(out_dir)
 
     def modify(doc) -> None:
-        Designer(doc, folder)
+        Designer(doc, folder, data, executor)
 
     return modify
 
@@ -517,33 +735,56 @@ def free_port() -> int:
 
 
 def serve(
-    port: int = 5006, *, open_browser: bool = True, out_dir: str | os.PathLike = "flexjoint-app"
+    port: int = 5006,
+    *,
+    open_browser: bool = True,
+    out_dir: str | os.PathLike = "flexjoint-app",
+    data_dir: str | os.PathLike | None = None,
 ) -> int:
     """Serve the app on ``http://127.0.0.1:<port>/`` until interrupted (port 0: a free
-    one); prints the address on stdout.  Returns 0."""
+    one); prints the address on stdout.  ``data_dir``: the folder whose files the page
+    offers as identified models.  Returns 0; a port in use or not allowed, or a
+    ``data_dir`` that is not a folder, raise :class:`ParameterError`."""
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
     from bokeh.server.server import Server
 
+    data = M.DataFolder(data_dir) if data_dir is not None else None
     port = free_port() if port == 0 else int(port)
-    M.frequency_view(M.defaults("kim"))  # import python-control and warm the caches once
-    server = Server(
-        {"/": Application(FunctionHandler(make_document(out_dir)))},
-        address="127.0.0.1",
-        port=port,
-        allow_websocket_origin=[f"127.0.0.1:{port}", f"localhost:{port}"],
-        num_procs=1,
-    )
-    server.start()
-    url = f"http://127.0.0.1:{port}/"
-    sys.stdout.write(f"flexjoint app: serving {url} (Ctrl-C stops)\n")
-    sys.stdout.flush()
-    if open_browser:
-        server.io_loop.add_callback(lambda: __import__("webbrowser").open(url))
+    executor = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="flexjoint-app")
     try:
-        server.io_loop.start()
-    except KeyboardInterrupt:
-        pass
+        server = Server(
+            {"/": Application(FunctionHandler(make_document(out_dir, data, executor)))},
+            address="127.0.0.1",
+            port=port,
+            allow_websocket_origin=[f"127.0.0.1:{port}", f"localhost:{port}"],
+            num_procs=1,
+            websocket_max_message_size=WEBSOCKET_MAX_BYTES,
+        )
+    except OSError as e:
+        executor.shutdown(wait=False)
+        if e.errno == errno.EADDRINUSE:
+            raise ParameterError(
+                "--port", port, f"a free port (127.0.0.1:{port} is already in use)"
+            ) from None
+        if e.errno in (errno.EACCES, errno.EPERM):
+            raise ParameterError(
+                "--port", port, f"a port this user may open (127.0.0.1:{port}: permission denied)"
+            ) from None
+        raise ParameterError("--port", port, f"a port to listen on ({e.strerror})") from None
+    try:
+        M.frequency_view(M.defaults("kim"))  # import python-control and warm the caches once
+        server.start()
+        url = f"http://127.0.0.1:{port}/"
+        sys.stdout.write(f"flexjoint app: serving {url} (Ctrl-C stops)\n")
+        sys.stdout.flush()
+        if open_browser:
+            server.io_loop.add_callback(lambda: __import__("webbrowser").open(url))
+        try:
+            server.io_loop.start()
+        except KeyboardInterrupt:
+            pass
     finally:
         server.stop()
+        executor.shutdown(wait=False, cancel_futures=True)
     return 0
