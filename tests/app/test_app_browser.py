@@ -167,3 +167,35 @@ def test_tau_slider_updates_bode_and_response(app, browser, tmp_path):
         assert stats["coloured"] > 0.003 and stats["colours"] > 10, (fig, stats)
     errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
     assert not errors, errors
+
+
+def test_upload_of_an_identified_model_and_its_error_beside_the_field(app, browser, tmp_path):
+    import json
+
+    from selenium.webdriver.support.ui import Select
+
+    url, _ = app
+    browser.get(url)
+    wait_for(lambda: browser.execute_script(READY), 30, "the first design and run")
+    wait_for(lambda: "update 1" in browser.title, 10, "the first update")
+
+    def line(name: str) -> str:  # the text the page shows under a field
+        return _view(browser, f"{name}_error", "v.shadow_el.textContent") or ""
+
+    from flexjoint.app.model import PLANTS
+
+    Select(_view(browser, "plant", "v.input_el")).select_by_visible_text(PLANTS["identified"])
+    wait_for(lambda: "no file" in line("identified"), 20, "the line asking for a file")
+    upload = _view(browser, "upload", "v.input_el")
+    (tmp_path / "bad.json").write_text('{"K": 1}')
+    upload.send_keys(str(tmp_path / "bad.json"))
+    wait_for(lambda: "'bad.json', expected a JSON object" in line("identified"), 20, "refusal")
+    assert str(tmp_path) not in line("identified") and "update 1" in browser.title
+    (tmp_path / "stick.json").write_text(json.dumps({"estimates": {"b": 0.1, "a": 5.0}}))
+    upload.send_keys(str(tmp_path / "stick.json"))
+    wait_for(lambda: "update 2" in browser.title, 30, "the update of the uploaded model")
+    assert _model(browser, "q", "value") == "Q20"  # not motor form: the classic DOB
+    assert not _model(browser, "identified_error", "visible")
+    assert "peak tilt, DOB" in _model(browser, "info", "text")
+    errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert not errors, errors
