@@ -298,3 +298,23 @@ def test_export_button_writes_the_generated_c(tmp_path):
     assert files and any(str(f).endswith(".c") for f in files)
     header = next(f for f in files if str(f).endswith(".h"))
     assert "fj_app_dob_step" in header.read_text()
+
+
+def test_saves_take_a_new_numbered_name(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    out = tmp_path / "out"
+    first = M.save_new(out, "design.json", "one\n")
+    assert first == str(out / "design.json") and os.path.isabs(first)
+    (out / "design-2.json").write_text("not ours\n")
+    assert M.save_new(out, "design.json", "two\n") == str(out / "design-3.json")
+    assert (out / "design.json").read_text() == "one\n"
+    assert (out / "design-2.json").read_text() == "not ours\n"
+    # sessions saving at once each get their own file
+    with ThreadPoolExecutor(8) as pool:
+        paths = list(pool.map(lambda k: M.save_new(out, "s.toml", f"{k}\n"), range(40)))
+    assert len(set(paths)) == 40
+    assert sorted(open(p).read() for p in paths) == sorted(f"{k}\n" for k in range(40))
+    assert sorted(os.listdir(out))[:3] == ["design-2.json", "design-3.json", "design.json"]
+    assert not [n for n in os.listdir(out) if n.startswith(".")]
+    assert M.new_folder(out, "c") == str(out / "c") and M.new_folder(out, "c").endswith("c-2")

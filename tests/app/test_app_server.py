@@ -197,12 +197,24 @@ def test_work_runs_off_the_event_loop_and_the_newest_change_wins(tmp_path):
         assert designer.updates == 2 and designer.inputs.method == "backward_euler"
 
 
-def test_save_buttons(designer):
-    designer._save_toml()
-    designer._save_json()
+def test_save_buttons_never_replace_a_file_and_name_the_absolute_path(designer):
     out = designer.out_dir
-    assert (out / "scenario.toml").is_file() and (out / "design.json").is_file()
-    assert "design (JSON) saved" in designer.status.text
+    out.mkdir(parents=True)
+    (out / "scenario.toml").write_text("someone's file\n")
+    designer._save_toml()
+    assert (out / "scenario.toml").read_text() == "someone's file\n"
+    assert (out / "scenario-2.toml").is_file()
+    assert designer.status.text.endswith(f"scenario (TOML) saved: {out / 'scenario-2.toml'}</span>")
+    designer._save_json()
+    designer._save_json()
+    assert json.loads((out / "design.json").read_text())["q_spec"] == "kim:3-2"
+    assert (out / "design-2.json").is_file()
+    assert f"design (JSON) saved: {(out / 'design-2.json').resolve()}" in designer.status.text
+    designer._save_c()
+    designer._save_c()
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["c", "c-2"]
+    assert any(p.suffix == ".c" for p in (out / "c-2").iterdir())
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary left
 
 
 def test_export_button_hidden_without_the_export_package(tmp_path, monkeypatch):

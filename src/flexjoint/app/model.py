@@ -48,6 +48,8 @@ __all__ = [
     "toml_text",
     "export_available",
     "export_c_code",
+    "save_new",
+    "new_folder",
 ]
 
 #: plant choices: key -> label
@@ -663,6 +665,73 @@ def run_closed_loop(inp: Inputs) -> dict[str, Any]:
 # --------------------------------------------------------------------------------------
 # saving
 # --------------------------------------------------------------------------------------
+#: numbered names tried for a save before giving up (``design.json``, ``design-2.json``, …)
+MAX_NUMBERED = 10000
+
+
+def _numbered(name: str, k: int) -> str:
+    """``name`` for k = 1, then ``stem-k.suffix``.
+
+    >>> [_numbered("design.json", k) for k in (1, 2, 10)]
+    ['design.json', 'design-2.json', 'design-10.json']
+    >>> _numbered("c", 3)
+    'c-3'
+    """
+    if k == 1:
+        return name
+    stem, dot, suffix = name.partition(".")
+    return f"{stem}-{k}{dot}{suffix}"
+
+
+def save_new(folder: str | os.PathLike, name: str, text: str) -> str:
+    """Write ``text`` to a new file of ``folder`` (made if missing) and return its
+    absolute path: ``name``, or the first free numbered name (``design-2.json``, …).
+    An existing file is never replaced: the text is written and flushed to a temporary
+    file of the folder first, then linked to a name that is free (the link fails when the
+    name exists; no window where a half-written file carries the name)."""
+    import tempfile
+
+    root = os.path.abspath(os.fspath(folder))
+    os.makedirs(root, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".flexjoint-app-", suffix=".tmp", dir=root)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        for k in range(1, MAX_NUMBERED + 1):
+            target = os.path.join(root, _numbered(name, k))
+            try:
+                os.link(tmp, target)
+            except FileExistsError:
+                continue
+            except OSError:  # no hard links here (FAT, some network shares)
+                try:
+                    out = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+                except FileExistsError:
+                    continue
+                with os.fdopen(out, "w", encoding="utf-8") as fh:
+                    fh.write(text)
+            return target
+    finally:
+        os.unlink(tmp)
+    raise ParameterError("save", name, f"a free name among {MAX_NUMBERED} numbered ones")
+
+
+def new_folder(folder: str | os.PathLike, name: str) -> str:
+    """A new, empty folder ``name`` (or ``name-2``, …) in ``folder``; its absolute path."""
+    root = os.path.abspath(os.fspath(folder))
+    os.makedirs(root, exist_ok=True)
+    for k in range(1, MAX_NUMBERED + 1):
+        target = os.path.join(root, _numbered(name, k))
+        try:
+            os.mkdir(target)
+        except FileExistsError:
+            continue
+        return target
+    raise ParameterError("save", name, f"a free name among {MAX_NUMBERED} numbered ones")
+
+
 def design_json(inp: Inputs) -> dict:
     """The design as ``flexjoint design dob ... --json`` prints it: that command, run on
     the inputs (``--omega-convention physical``; its warnings are in ``"warnings"``)."""

@@ -511,7 +511,9 @@ class Designer:
 
         self._run(work, lambda r, e: self._computed(gen, inp, r, e))
 
-    def _run(self, work: Callable[[], Any], done: Callable[[Any, Any], None]) -> None:
+    def _run(
+        self, work: Callable[[], Any], done: Callable[[Any, Any], None], busy: str = "computing…"
+    ) -> None:
         """``done(result, error)`` of ``work()``: both in the caller without an executor,
         else ``work`` on a worker thread and ``done`` on the document's event loop."""
         if self.executor is None:
@@ -520,7 +522,7 @@ class Designer:
             except Exception as e:
                 return done(None, e)
             return done(r, None)
-        self.status.text = "<span style='color:#8a6d00'>computing…</span>"
+        self.status.text = f"<span style='color:#8a6d00'>{busy}</span>"
         doc = self.doc
 
         def back(fut: Future) -> None:
@@ -628,41 +630,49 @@ class Designer:
         self.info.text = _info_html(inp, fv, cl)
 
     # --- saving -----------------------------------------------------------------------
-    def _target(self, name: str) -> Path:
-        self.out_dir.mkdir(parents=True, exist_ok=True)
-        return self.out_dir / name
+    # Each save writes a new file (numbered when the name is taken: design-2.json, ...),
+    # never replacing one, off the event loop under the server, and names its absolute path.
+    def _save(self, what: str, work: Callable[[], str]) -> None:
+        def done(path: Any, e: Any) -> None:
+            if e is not None:
+                return self._error(e)
+            self.status.text = (
+                f"<span style='color:#146c2e'>{what} saved: {html.escape(str(path))}</span>"
+            )
 
-    def _saved(self, what: str, path: Path) -> None:
-        self.status.text = (
-            f"<span style='color:#146c2e'>{what} saved: {html.escape(str(path))}</span>"
-        )
+        self._run(work, done, busy="saving…")
 
     def _save_json(self) -> None:
         import json
 
-        try:
-            data = M.design_json(self.inputs)
-            path = self._target("design.json")
-            path.write_text(json.dumps(data, indent=2) + "\n")
-        except (FlexjointError, ValueError, OSError) as e:
-            return self._error(e)
-        self._saved("design (JSON)", path)
+        inp, out = self.inputs, self.out_dir
+
+        def work() -> str:
+            text = json.dumps(M.design_json(inp), indent=2) + "\n"
+            return M.save_new(out, "design.json", text)
+
+        self._save("design (JSON)", work)
 
     def _save_toml(self) -> None:
-        try:
-            path = self._target("scenario.toml")
-            path.write_text(M.scenario_toml(self.inputs))
-        except (FlexjointError, ValueError, OSError) as e:
-            return self._error(e)
-        self._saved("scenario (TOML)", path)
+        inp, out = self.inputs, self.out_dir
+        self._save(
+            "scenario (TOML)", lambda: M.save_new(out, "scenario.toml", M.scenario_toml(inp))
+        )
 
     def _save_c(self) -> None:
-        try:
-            path = self._target("c")
-            M.export_c_code(self.inputs, path)
-        except (FlexjointError, ValueError, OSError) as e:
-            return self._error(e)
-        self._saved("C code", path)
+        inp, out = self.inputs, self.out_dir
+
+        def work() -> str:
+            path = M.new_folder(out, "c")
+            try:
+                M.export_c_code(inp, path)
+            except BaseException:
+                if not os.listdir(path):
+                    os.rmdir(path)  # the empty folder made above
+                raise
+            return path
+
+        self._save("C code", work)
 
 
 def _fmt(x: float, unit: str = "") -> str:
