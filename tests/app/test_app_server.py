@@ -180,20 +180,26 @@ def test_work_runs_off_the_event_loop_and_the_newest_change_wins(tmp_path):
         designer = Designer(doc, tmp_path, executor=pool)
         assert designer.updates == 0 and "computing" in designer.status.text
 
-        def settle(count: int) -> None:
+        def settle(updates: int) -> None:
+            """Run the event loop's ticks until ``updates`` updates are shown."""
             deadline = time.monotonic() + 120
-            while len(ticks) < count and time.monotonic() < deadline:
-                time.sleep(0.05)
-            assert len(ticks) >= count
-            while ticks:
-                ticks.pop(0)()
+            while designer.updates < updates and time.monotonic() < deadline:
+                if ticks:
+                    ticks.pop(0)()
+                else:
+                    time.sleep(0.02)
+            assert designer.updates == updates
 
         settle(1)
-        assert designer.updates == 1 and "update 1" in designer.status.text
+        assert "update 1" in designer.status.text
         designer.method.value = "zoh"
         designer.method.value = "backward_euler"  # before the first one arrived
         assert "computing" in designer.status.text and designer.updates == 1
         settle(2)
+        assert designer.inputs.method == "backward_euler"  # the zoh result was dropped
+        pool.shutdown(wait=True)  # every job done: its result, if any, is in ticks
+        while ticks:
+            ticks.pop(0)()
         assert designer.updates == 2 and designer.inputs.method == "backward_euler"
 
 

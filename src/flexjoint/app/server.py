@@ -395,7 +395,11 @@ class Designer:
         )
         doc.add_root(row(controls, column(mag, phase, self.angles, torques)))
         doc.title = TITLE
-        self.refresh()
+        if executor is None:
+            self.refresh()
+        else:  # the first computation once the session runs (its results come back to it)
+            self.status.text = "<span style='color:#8a6d00'>computing…</span>"
+            doc.add_next_tick_callback(self.refresh)
 
     # --- inputs -----------------------------------------------------------------------
     def _read(self) -> M.Inputs:
