@@ -2,7 +2,8 @@
 127.0.0.1 only).
 
 Choose the nominal plant (Kim & Chung's motor, Lee & Jung's stick, a custom ``Pn`` or an
-identified model from a JSON file), the Q family, ``tau``, ``Ts`` and the uncertainty
+identified model: a JSON file uploaded through the page or one of the regular files of
+the folder named by ``--data``), the Q family, ``tau``, ``Ts`` and the uncertainty
 interval; the Bode plots of ``Q``, ``1 - Q`` and the discrete filters, the ``tau`` bounds
 and the robust margin, and a closed-loop run of the 1-DOF testbed or the stick under its
 load follow every change.  The design saves as the ``flexjoint design dob --json``
