@@ -530,6 +530,8 @@ class Designer:
         doc = self.doc
 
         def back(fut: Future) -> None:
+            if fut.cancelled():  # the server is stopping
+                return
             e = fut.exception()
             r = None if e is not None else fut.result()
             try:
@@ -537,7 +539,11 @@ class Designer:
             except Exception:  # the session is gone (the tab was closed)
                 log.debug("flexjoint app: result of a closed session dropped", exc_info=True)
 
-        self.executor.submit(work).add_done_callback(back)
+        try:
+            fut = self.executor.submit(work)
+        except RuntimeError as e:  # the executor is shut down: the server is stopping
+            return done(None, e)
+        fut.add_done_callback(back)
 
     def _computed(self, gen: int, inp: M.Inputs, r: Any, e: Any) -> None:
         if gen != self._generation:
