@@ -89,6 +89,9 @@ def test_identified_model_from_the_data_folder(data_designer):
     designer.data_file.value = "motor.json"
     assert designer.inputs.den == (2.0, 0.02, 0.0) and designer.inputs.dob == "motor"
     assert designer.q.value.startswith("kim:") and not _error_lines(designer)
+    _upload(designer, json.dumps({"b": 0.1, "a": 5.0}).encode(), "stick.json")
+    assert designer.inputs.identified == "stick.json" and designer.data_file.value == ""
+    assert designer.inputs.dob == "classic"
 
 
 @pytest.mark.parametrize(

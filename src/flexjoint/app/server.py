@@ -485,12 +485,13 @@ class Designer:
 
     def _choose_identified(self, num: tuple, den: tuple, name: str) -> None:
         self._identified = (num, den, os.path.basename(name))
-        if self.plant.value != "identified":
-            self._quiet = True
-            try:
-                self.plant.value = "identified"
-            finally:
-                self._quiet = False
+        self._quiet = True
+        try:
+            self.plant.value = "identified"
+            if name != self.data_file.value:  # an upload: the list shows no file
+                self.data_file.value = ""
+        finally:
+            self._quiet = False
         self.refresh()
 
     # --- updates ----------------------------------------------------------------------
