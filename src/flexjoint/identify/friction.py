@@ -28,6 +28,7 @@ warning says why.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,14 @@ from .data import MeasuredData
 from .fitting import Z95, hac_covariance
 from .result import Identification
 
-__all__ = ["identify_friction", "find_plateaus", "find_presliding", "Plateau", "stribeck"]
+__all__ = [
+    "identify_friction",
+    "identify_friction_motion",
+    "find_plateaus",
+    "find_presliding",
+    "Plateau",
+    "stribeck",
+]
 
 #: shortest usable plateau [s]
 MIN_PLATEAU = 0.4
@@ -369,8 +377,14 @@ def identify_friction(
     delay: int = 1,
     plateaus: list[tuple[float, float]] | None = None,
     presliding: list[tuple[float, float]] | None = None,
+    motion: bool = True,
+    held_out: Sequence[MeasuredData] = (),
 ) -> Identification:
     """Identify the motor friction from ``data`` (see the module docstring).
+
+    A log without a plateau experiment (fewer than 3 plateaus, or plateaus of one sign
+    only) is fitted over its own motion instead (:func:`identify_friction_motion`,
+    unless ``motion=False``); ``held_out`` logs then choose the model.
 
     Parameters
     ----------
@@ -407,11 +421,29 @@ def identify_friction(
     ci: dict[str, tuple[float, float]] = {}
     info: dict[str, Any] = {"delay_samples": delay, "plateaus": len(pl)}
     plots: dict[str, Any] = {"plateaus": pl}
+    both_signs = any(p[2] > 0 for p in pl) and any(p[2] < 0 for p in pl)
+    motion_failed = ""
+    if (len(pl) < 3 or not both_signs) and plateaus is None and motion:
+        # no plateau experiment in this log: fit over its own motion
+        why = (
+            f"{len(pl)} velocity plateaus found"
+            if len(pl) < 3
+            else f"{len(pl)} velocity plateaus of one sign only (f_c is not separable from a "
+            "torque offset)"
+        )
+        try:
+            return identify_friction_motion(data, B=B, delay=delay, held_out=held_out, reason=why)
+        except ParameterError as e:
+            if e.name not in ("theta", "t"):
+                raise
+            motion_failed = f"no friction from the motion either: {e}"
     if len(pl) < 3:
         warnings.append(
             f"{len(pl)} velocity plateaus found (need 3 or more, both signs): f_c, f_s, v_s, "
             "f_v and f_l are not determined (run `flexjoint identify plan plateaus`)"
         )
+        if motion_failed:
+            warnings.append(motion_failed)
         return Identification("friction", est, ci, warnings, {}, {}, info, plots, "friction")
     loads = np.array([p[4] for p in pl])
     with_load = float(np.ptp(loads)) > max(0.5, 0.1 * float(np.mean(np.abs([p[3] for p in pl]))))
@@ -551,3 +583,93 @@ def _fit_static_coulomb(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
         est["f_l"] = float(p[2])
         ci["f_l"] = (p[2] - Z95 * std[2], p[2] + Z95 * std[2])
     return {"est": est, "ci": {k: (float(a), float(b)) for k, (a, b) in ci.items()}}
+
+
+def _motion_signals(data: MeasuredData, delay: int):
+    from .motion import prepare_motion
+
+    return prepare_motion(
+        data.t, data.u, data.theta, data.tau_s, getattr(data, "dtheta", None), delay=delay
+    )
+
+
+def identify_friction_motion(
+    data: MeasuredData,
+    B: float | None = None,
+    delay: int = 1,
+    held_out: Sequence[MeasuredData] = (),
+    reason: str = "",
+) -> Identification:
+    """Friction from the log's own motion (:mod:`flexjoint.identify.motion`): Coulomb +
+    viscous and Stribeck fitted at the actual stamps with a torque ``bias``, physical
+    bounds, the model chosen by the held-out logs' error or by BIC.
+
+    Returns an Identification with ``f_c, f_s, v_s, f_v, f_l, bias`` (and ``B`` when it
+    was estimated) and ``objects["friction"]``, a Coulomb or Stribeck
+    :class:`~flexjoint.models.Friction` that always loads; ``info["models"]`` holds one
+    row a model (parameters, in-sample RMS, held-out RMS per file).
+    """
+    from flexjoint.models.friction import Friction
+
+    from .motion import choose_model, fit_motion_friction, summary
+
+    sig = _motion_signals(data, delay)
+    fits = fit_motion_friction(None, None, None, B=B, signals=sig)
+    held = {h.source: _motion_signals(h, delay) for h in held_out}
+    best, why = choose_model(fits, list(held.values()))
+    warnings = []
+    if reason:
+        warnings.append(
+            f"{reason}: friction fitted over the log's own motion (no plateau experiment; "
+            "`flexjoint identify plan plateaus` measures f_s and v_s best)"
+        )
+    if data.tau_s is None:
+        warnings.append(
+            "no tau_s column: the friction is read as u alone (a motor without a load "
+            "on the bench; with a link attached its reaction is counted as friction)"
+        )
+    warnings += best.warnings
+    est = {k: best.estimates[k] for k in ("f_c", "f_s", "v_s", "f_v", "f_l", "bias")}
+    est["sigma0"] = est["sigma1"] = math.nan
+    if B is None:
+        est["B"] = best.estimates["B"]
+    ci = {k: v for k, v in best.ci.items() if k in est}
+    warnings.append(
+        "sigma0, sigma1 not determined from sliding motion (run `flexjoint identify plan "
+        "presliding`)"
+    )
+    objects: dict[str, Any] = {}
+    kw = best.friction_params()
+    kind = str(kw.get("kind", best.kind))
+    if kind == "viscous":
+        objects["friction"] = Friction(kind="viscous", f_v=float(kw["f_v"]))
+    elif best.kind == "stribeck":
+        objects["friction"] = Friction.stribeck(**kw)
+    else:
+        objects["friction"] = Friction.coulomb(**kw)
+    rows = summary(fits, held)
+    info: dict[str, Any] = {
+        "delay_samples": delay,
+        "method": "motion",
+        "kind": kind,
+        "choice": why,
+        "stamps": sig.stamps,
+        "rms_in_sample": best.rms,
+        "models": rows,
+        "at_bound": best.at_bound,
+        "toml_extra": {"kind": kind},
+        # not keys of a [friction] table: reported as comments of the fragment
+        "toml_comment_only": ["bias", "B"],
+    }
+    for name, s in held.items():
+        info[f"rms_held_out[{name}]"] = best.rms_on(s)
+    plots = {
+        "motion": {
+            "t": sig.t,
+            "v": sig.v,
+            "measured": sig.y - best.estimates["B"] * sig.a - best.estimates["bias"],
+            "predicted": sig.smooth(best.friction(sig.v_all, sig.load_all)),
+            "kind": best.kind,
+        }
+    }
+    return Identification("friction", est, ci, warnings, objects, {}, info, plots, "friction")

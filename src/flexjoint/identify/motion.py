@@ -345,12 +345,15 @@ class MotionFit:
     n_params: int
     warnings: list[str] = field(default_factory=list)
     determined: bool = True
+    combined_level: float = math.nan
 
     def friction(self, v, load=0.0) -> np.ndarray:
         """The fitted friction torque at velocity ``v`` [Nm] (without the bias)."""
         e = self.estimates
         v = np.asarray(v, float)
         f_l = e["f_l"] if math.isfinite(e["f_l"]) else 0.0
+        if not math.isfinite(e["f_c"]):  # one direction: the fitted level with the bias
+            return self.combined_level * np.sign(v) + f_l * np.sign(v) * load + e["f_v"] * v
         level = e["f_c"] + f_l * np.asarray(load, float)
         if self.kind == "stribeck":
             level = level + (e["f_s"] - e["f_c"]) * np.exp(-((v / e["v_s"]) ** 2))
@@ -360,7 +363,8 @@ class MotionFit:
         """Predicted ``u - tau_s`` of a prepared log (smoothed like ``sig.y``) [Nm]."""
         B = self.estimates["B"]
         F = sig.smooth(self.friction(sig.v_all, sig.load_all))
-        return F + B * sig.a + self.estimates["bias"]
+        bias = self.estimates["bias"]
+        return F + B * sig.a + (bias if math.isfinite(bias) else 0.0)
 
     def rms_on(self, sig: MotionSignals) -> float:
         """RMS prediction error on a prepared log (e.g. a held-out one) [Nm]."""
@@ -368,9 +372,13 @@ class MotionFit:
         return float(np.sqrt(np.mean(e * e)))
 
     def friction_params(self) -> dict[str, float]:
-        """Keyword arguments of :class:`flexjoint.models.Friction` (``coulomb`` or
-        ``stribeck``); always physical, so the model loads."""
+        """Keyword arguments of the :class:`flexjoint.models.Friction` constructors
+        (``coulomb`` or ``stribeck``; ``{"kind": "viscous", "f_v": ...}`` for
+        ``Friction(**kw)`` when ``f_c`` is not determined); always physical, so the
+        model loads."""
         e = self.estimates
+        if not math.isfinite(e["f_c"]):  # not determined: the viscous part alone
+            return {"kind": "viscous", "f_v": max(e["f_v"], 0.0)}  # type: ignore[dict-item]
         kw = {"f_c": max(e["f_c"], 0.0), "f_v": max(e["f_v"], 0.0)}
         if math.isfinite(e["f_l"]):
             kw["f_l"] = max(e["f_l"], 0.0)
@@ -380,11 +388,13 @@ class MotionFit:
         return kw
 
 
-def _columns(sig: MotionSignals, kind: str, v_s: float, with_load: bool, B_known: bool):
+def _columns(
+    sig: MotionSignals, kind: str, v_s: float, with_load: bool, B_known: bool, bias: bool = True
+):
     """Regressor columns (smoothed) and their names; the columns that do not depend on
     ``v_s`` are smoothed once per log (the ``v_s`` search changes only one)."""
     v = sig.v_all
-    key = ("fixed", with_load, B_known)
+    key = ("fixed", with_load, B_known, bias)
     if key not in sig.cache:
         sgn = np.sign(v)
         fixed = {"f_c": sig.smooth(sgn), "f_v": sig.smooth(v)}
@@ -392,7 +402,8 @@ def _columns(sig: MotionSignals, kind: str, v_s: float, with_load: bool, B_known
             fixed["f_l"] = sig.smooth(sgn * sig.load_all)
         if not B_known:
             fixed["B"] = sig.a
-        fixed["bias"] = np.ones_like(sig.v)
+        if bias:
+            fixed["bias"] = np.ones_like(sig.v)
         sig.cache[key] = fixed
     fixed = sig.cache[key]
     cols = dict(fixed)
@@ -401,6 +412,11 @@ def _columns(sig: MotionSignals, kind: str, v_s: float, with_load: bool, B_known
         cols.update({k: c for k, c in fixed.items() if k != "f_c"})
     names = list(cols)
     return names, np.column_stack([cols[k] for k in names])
+
+
+class _Singular(Exception):
+    """The motion does not separate the model's terms (e.g. three speeds for the four
+    terms of a Stribeck model)."""
 
 
 def _bounded_lstsq(X: np.ndarray, y: np.ndarray, names: list[str]):
@@ -417,17 +433,18 @@ def _bounded_lstsq(X: np.ndarray, y: np.ndarray, names: list[str]):
     try:
         R = np.linalg.cholesky(G).T
     except np.linalg.LinAlgError:
-        raise ParameterError(
-            "theta", "a motion that does not separate the friction terms", "a richer motion"
-        ) from None
+        raise _Singular() from None
     rhs = np.linalg.solve(R.T, b)
-    lo = np.array([-np.inf if _LOWER[k] is None else _LOWER[k] for k in names])
+    # without a bias column (a motion in one direction) the f_c column carries
+    # f_c + bias, which has no sign
+    free = {"f_c", "df"} if "bias" not in names else set()
+    lo = np.array([-np.inf if _LOWER[k] is None or k in free else _LOWER[k] for k in names])
     res = lsq_linear(R, rhs, bounds=(lo * scale, np.full(len(names), np.inf)), method="bvls")
     return res.x / scale
 
 
-def _fit_one(sig, kind, v_s, with_load, B):
-    names, X = _columns(sig, kind, v_s, with_load, B is not None)
+def _fit_one(sig, kind, v_s, with_load, B, bias=True):
+    names, X = _columns(sig, kind, v_s, with_load, B is not None, bias)
     y = sig.y if B is None else sig.y - B * sig.a
     X, y = X[sig.sliding], y[sig.sliding]
     p = _bounded_lstsq(X, y, names)
@@ -465,17 +482,32 @@ def fit_motion_friction(
     vmax = float(np.max(np.abs(sig.v)))
     if vmax <= 0:
         raise ParameterError("theta", "no motion", "a log in which the motor moves")
-    both = np.count_nonzero(sig.v > 0.05 * vmax) > 10 and np.count_nonzero(sig.v < -0.05 * vmax)
+    both = bool(
+        np.count_nonzero(sig.v > 0.05 * vmax) > 10 and np.count_nonzero(sig.v < -0.05 * vmax) > 10
+    )
     with_load = sig.has_load and float(np.ptp(sig.load)) > 1e-6
     out = []
     for kind in models:
         warnings: list[str] = []
         determined = True
         v_s = math.nan
-        if kind == "stribeck":
-            v_s = _search_vs(sig, with_load, B, vmax)
-        names, X, y, p, e = _fit_one(sig, kind, v_s, with_load, B)
-        at_bound = [k for k, val in zip(names, p) if _at_bound(k, float(val))]
+        try:
+            if kind == "stribeck":
+                v_s = _search_vs(sig, with_load, B, vmax, both)
+            names, X, y, p, e = _fit_one(sig, kind, v_s, with_load, B, bias=both)
+        except _Singular:
+            if kind == "stribeck" and len(models) > 1:
+                continue  # reported by choose_model's callers as not fitted
+            raise ParameterError(
+                "theta",
+                "a motion that does not separate the friction terms",
+                "a motion with many different speeds in both directions",
+            ) from None
+        at_bound = [
+            k
+            for k, val in zip(names, p)
+            if _at_bound(k, float(val)) and (both or k not in ("f_c", "df"))
+        ]
         free = [i for i, k in enumerate(names) if k not in at_bound]
         std = np.full(len(names), math.nan)
         if free:
@@ -488,7 +520,7 @@ def fit_motion_friction(
             std = np.fmax(std, _jackknife_std(X, y, names))
         if kind == "stribeck":
             # the width of the v_s valley adds to the other intervals
-            std = _widen_for_vs(sig, with_load, B, v_s, names, p, std)
+            std = _widen_for_vs(sig, with_load, B, v_s, names, p, std, both)
         est = dict.fromkeys(("f_c", "f_s", "v_s", "f_v", "f_l", "bias", "B"), math.nan)
         ci: dict[str, tuple[float, float]] = {}
         val = dict(zip(names, p))
@@ -529,10 +561,19 @@ def fit_motion_friction(
                     f"{shown} = {_LOWER[k]:g} at its physical bound: the data push it lower "
                     "(an unmodelled effect, or a motion that does not excite it)"
                 )
+        combined = math.nan
         if not both:
+            combined = est["f_c"]
             warnings.append(
-                "the motion runs in one direction only: f_c and the bias are not separable"
+                "the motion runs in one direction only: f_c and the bias are not separable "
+                f"(their sum in this direction is {combined:.4g} Nm); f_c, f_s and the bias "
+                "are not determined (record both directions)"
             )
+            for k in ("f_c", "f_s", "bias"):
+                est[k] = math.nan
+                ci.pop(k, None)
+            at_bound = [k for k in at_bound if k not in ("f_c", "df")]
+            determined = kind == "coulomb"
         n = y.size
         rss = float(np.einsum("i,i", e, e))
         k_par = len(names) + (1 if kind == "stribeck" else 0)
@@ -548,6 +589,7 @@ def fit_motion_friction(
                 n_params=k_par,
                 warnings=warnings,
                 determined=determined,
+                combined_level=combined,
             )
         )
     return out
@@ -589,8 +631,11 @@ def _interval(name: str, value: float, std: float) -> tuple[float, float]:
     return (float(lo), float(value + Z95 * std))
 
 
-def _rss_vs(sig, with_load, B, log_vs: float) -> float:
-    *_, e = _fit_one(sig, "stribeck", math.exp(log_vs), with_load, B)
+def _rss_vs(sig, with_load, B, log_vs: float, bias: bool = True) -> float:
+    try:
+        *_, e = _fit_one(sig, "stribeck", math.exp(log_vs), with_load, B, bias)
+    except _Singular:
+        return math.inf
     return float(np.einsum("i,i", e, e))
 
 
@@ -601,15 +646,17 @@ def _vs_range(vmax: float) -> tuple[float, float]:
     return math.log(max(vmax * 1e-3, 1e-9)), math.log(0.25 * vmax)
 
 
-def _search_vs(sig, with_load, B, vmax: float) -> float:
+def _search_vs(sig, with_load, B, vmax: float, bias: bool = True) -> float:
     from scipy.optimize import minimize_scalar
 
     lo, hi = _vs_range(vmax)
     grid = np.linspace(lo, hi, 25)
-    costs = [_rss_vs(sig, with_load, B, g) for g in grid]
+    costs = [_rss_vs(sig, with_load, B, g, bias) for g in grid]
+    if not np.isfinite(min(costs)):
+        raise _Singular()
     i = int(np.argmin(costs))
     res = minimize_scalar(
-        lambda g: _rss_vs(sig, with_load, B, g),
+        lambda g: _rss_vs(sig, with_load, B, g, bias),
         bounds=(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]),
         method="bounded",
         options={"xatol": 1e-4},
@@ -617,22 +664,22 @@ def _search_vs(sig, with_load, B, vmax: float) -> float:
     return math.exp(float(res.x))
 
 
-def _widen_for_vs(sig, with_load, B, v_s, names, p, std):
+def _widen_for_vs(sig, with_load, B, v_s, names, p, std, bias=True):
     """Add the uncertainty of ``v_s`` (profile curvature) to the linear parameters: the
     sensitivity of each to ``log v_s`` times the interval of ``log v_s``."""
     h = 0.02
     lv = math.log(v_s)
-    c0 = _rss_vs(sig, with_load, B, lv)
-    cp = _rss_vs(sig, with_load, B, lv + h)
-    cm = _rss_vs(sig, with_load, B, lv - h)
+    c0 = _rss_vs(sig, with_load, B, lv, bias)
+    cp = _rss_vs(sig, with_load, B, lv + h, bias)
+    cm = _rss_vs(sig, with_load, B, lv - h, bias)
     curv = (cp + cm - 2 * c0) / (h * h)
     n = sig.y.size
     s2 = c0 / max(n - len(names) - 1, 1)
-    if curv <= 0:
+    if not math.isfinite(curv) or curv <= 0:
         return std
     var_log = 2.0 * s2 / curv
-    pp = _fit_one(sig, "stribeck", math.exp(lv + h), with_load, B)[3]
-    pm = _fit_one(sig, "stribeck", math.exp(lv - h), with_load, B)[3]
+    pp = _fit_one(sig, "stribeck", math.exp(lv + h), with_load, B, bias)[3]
+    pm = _fit_one(sig, "stribeck", math.exp(lv - h), with_load, B, bias)[3]
     sens = (pp - pm) / (2 * h)
     return np.sqrt(np.where(np.isfinite(std), std**2, 0.0) + sens**2 * var_log)
 

@@ -128,11 +128,46 @@ def presliding_figure(result: Identification) -> Any:
     return fig
 
 
+def motion_figures(result: Identification) -> list[tuple[str, Any]]:
+    """Friction fitted from motion: predicted against measured, over time and over
+    velocity."""
+    from matplotlib.figure import Figure
+
+    m = result.plots["motion"]
+    f1 = Figure(figsize=(7.5, 3.8))
+    ax = f1.subplots()
+    ax.plot(m["t"], m["measured"], "-", color="C0", lw=1.0, label="measured")
+    ax.plot(m["t"], m["predicted"], "--", color="C3", lw=1.0, label=f"{m['kind']} model")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("friction [Nm]")
+    ax.set_title("friction over time (u - tau_s - B theta'' - bias, smoothed)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    f1.tight_layout()
+    f2 = Figure(figsize=(7.5, 3.8))
+    ax = f2.subplots()
+    ax.plot(m["v"], m["measured"], ".", ms=2, color="C0", alpha=0.4, label="measured")
+    order = np.argsort(m["v"])
+    ax.plot(m["v"][order], m["predicted"][order], "-", color="C3", lw=1.2, label="model")
+    ax.set_xlabel("motor velocity [rad/s]")
+    ax.set_ylabel("friction [Nm]")
+    ax.set_title("friction over velocity")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    f2.tight_layout()
+    return [
+        ("Friction from motion: predicted and measured over time", f1),
+        ("Friction from motion: predicted and measured over velocity", f2),
+    ]
+
+
 def figures(result: Identification) -> list[tuple[str, Any]]:
     """``(caption, Figure)`` for every plot the result has data for."""
     out = []
     if "frequency_response" in result.plots and "form" in result.plots:
         out.append(("Measured and model frequency response, with coherence", bode_figure(result)))
+    if "motion" in result.plots:
+        out += motion_figures(result)
     if result.plots.get("plateaus"):
         out.append(("Stribeck curve with the plateau points", stribeck_figure(result)))
     if "presliding" in result.plots:

@@ -106,10 +106,14 @@ class Identification:
         extra = self.info.get("toml_extra", {})
         for k, v in extra.items():
             lines.append(f"{k} = {_toml_value(v)}")
+        comment_only = set(self.info.get("toml_comment_only", ()))
         for k, v in self.estimates.items():
             if self.determined(k):
                 a, b = self.ci.get(k, (math.nan, math.nan))
                 note = f"  # [{fmt_number(a)}, {fmt_number(b)}]" if k in self.ci else ""
+                if k in comment_only:  # an estimate that is not a key of this table
+                    lines.append(f"# {k} = {fmt_number(v)}{note.replace('  #', ',')}")
+                    continue
                 lines.append(f"{k} = {fmt_number(v)}{note}")
             else:
                 lines.append(f"# {k}: not determined by the data")

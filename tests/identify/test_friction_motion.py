@@ -1,0 +1,82 @@
+"""identify_friction on a log without plateaus (a real robot's trajectory): the motion
+fit takes over, reports the bias, keeps physics and writes a fragment that loads."""
+
+import math
+
+import numpy as np
+import pytest
+import tomllib
+from fj_motion_rig import Truth, generate
+
+from flexjoint.identify.data import MeasuredData
+from flexjoint.identify.friction import identify_friction
+from flexjoint.identify.report import figures
+from flexjoint.models import Friction
+
+TRUTH = Truth()
+
+
+@pytest.fixture(scope="module")
+def two_logs():
+    return [
+        MeasuredData(t=g["t"], u=g["u"], theta=g["theta"], source=f"log{i}.csv")
+        for i, g in enumerate(generate([101, 102], duration=20.0))
+    ]
+
+
+def test_trajectory_log_is_fitted_from_motion(two_logs):
+    r = identify_friction(two_logs[0], delay=1)
+    assert r.info["method"] == "motion"
+    assert r.estimates["f_c"] == pytest.approx(TRUTH.f_c, rel=0.05)
+    assert r.estimates["f_v"] == pytest.approx(TRUTH.f_v, rel=0.05)
+    assert abs(r.estimates["bias"] - TRUTH.bias) < 0.01
+    assert any("friction fitted over the log's own motion" in w for w in r.warnings)
+    assert r.info["stamps"]["uneven"]
+    assert r.info["choice"].startswith("smallest BIC")
+    assert math.isnan(r.estimates["sigma0"])
+
+
+def test_fragment_loads_as_friction_and_keeps_the_bias_as_a_comment(two_logs):
+    r = identify_friction(two_logs[0], delay=1)
+    text = r.to_toml()
+    table = tomllib.loads(text)["friction"]
+    assert "bias" not in table and "B" not in table
+    assert f"# bias = {r.estimates['bias']:.6g}" in text
+    f = Friction(**table)
+    assert f.f_c >= 0 and f.f_v >= 0
+    assert r.as_dict()["estimates"]["bias"] == pytest.approx(r.estimates["bias"])
+
+
+def test_held_out_logs_choose_the_model_and_are_reported(two_logs):
+    r = identify_friction(two_logs[0], delay=1, held_out=[two_logs[1]])
+    assert r.info["choice"].startswith("smallest held-out RMS")
+    rows = r.info["models"]
+    assert {row["model"] for row in rows} == {"coulomb", "stribeck"}
+    assert all("rms_log1.csv" in row and "rms_in_sample" in row for row in rows)
+    assert r.info["rms_held_out[log1.csv]"] < 0.1
+
+
+def test_report_shows_prediction_over_time_and_velocity(two_logs):
+    r = identify_friction(two_logs[0], delay=1)
+    caps = [c for c, _f in figures(r)]
+    assert "Friction from motion: predicted and measured over time" in caps
+    assert "Friction from motion: predicted and measured over velocity" in caps
+
+
+def test_one_sided_plateaus_do_not_give_a_negative_coulomb_level():
+    """The field report: a log whose 'plateaus' all have one sign gave f_c = -1.83 Nm.
+    Here a motion that runs one way at three speeds, with a torque offset."""
+    t = np.arange(0, 24.0, 0.004)
+    v = np.select([t < 8, t < 16], [0.5, 1.0], 1.5)
+    theta = np.cumsum(v) * 0.004
+    u = -0.8 + 0.5 + 0.3 * v  # an offset of -0.8 Nm larger than the Coulomb level
+    r = identify_friction(MeasuredData(t=t, u=u, theta=theta), delay=0)
+    assert r.info["method"] == "motion"
+    # not a confident negative number: not determined, and said why
+    assert math.isnan(r.estimates["f_c"]) and math.isnan(r.estimates["bias"])
+    assert "f_c" not in r.ci
+    assert any("one sign only" in w for w in r.warnings)
+    assert any("one direction only" in w for w in r.warnings)
+    assert r.estimates["f_v"] == pytest.approx(0.3, rel=1e-3)
+    f = Friction(**tomllib.loads(r.to_toml())["friction"])
+    assert f.kind == "viscous" and f.f_v == pytest.approx(0.3, rel=1e-3)
