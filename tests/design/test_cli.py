@@ -173,7 +173,7 @@ def test_qfilter_json(capsys):
         (["dob", *ONEWHEEL, "--q", "binomial:2,0", "--tau", "0", "--ts", "0.01"], "tau: got 0.0"),
         (
             ["dob", *ONEWHEEL, "--q", "binomial:2,0", "--tau", "0.2", "--ts", "-0.01"],
-            "Ts: got -0.01",
+            "--ts: got -0.01",
         ),
         (
             [

@@ -75,8 +75,8 @@ def test_parse_q_spec(text, expected):
             "binomial:2,2",
             "m: got 2, expected an integer > n = 2",
         ),  # range: named as binomial_q names it
-        ("binomial:-1,0", "m: got -1, expected an integer >= 1"),
-        ("butterworth:0", "order: got 0, expected an integer >= 1"),
+        ("binomial:-1,0", "m: got -1, expected an integer in 1..10"),
+        ("butterworth:0", "order: got 0, expected an integer in 1..10"),
         ("kim:4-1", "order: got '4-1', expected one of '1', '2-1', '3-1', '3-2'"),
     ],
 )

@@ -156,7 +156,7 @@ def read_identified(path: str | os.PathLike) -> tuple[tuple, tuple]:
     try:
         with open(path) as fh:
             data = json.load(fh)
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, RecursionError) as e:  # RecursionError: a 10^5-deep file
         raise ParameterError(
             "identified model", os.fspath(path), f"a readable JSON file ({e})"
         ) from None

@@ -34,8 +34,16 @@ Bound violations are reported as :class:`DesignWarning`; invalid input raises
 :class:`flexjoint.errors.ParameterError` (a ``ValueError``).
 """
 
-from ._common import DesignWarning
-from .specs import C_METHODS, DOB_METHODS, KIM_ORDERS, METHODS, Q_FAMILIES, parse_q_spec
+from ._common import TAU_RANGE, DesignWarning
+from .specs import (
+    C_METHODS,
+    DOB_METHODS,
+    KIM_ORDERS,
+    MAX_Q_ORDER,
+    METHODS,
+    Q_FAMILIES,
+    parse_q_spec,
+)
 
 # The functions are imported on first use: python-control and SciPy's signal module take
 # about a second to import, which every ``flexjoint`` command would otherwise pay.
@@ -99,6 +107,8 @@ __all__ = [
     "C_METHODS",
     "DOB_METHODS",
     "Q_FAMILIES",
+    "MAX_Q_ORDER",
+    "TAU_RANGE",
     "parse_q_spec",
     "binomial_q",
     "butterworth_q",

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import types
 import warnings
@@ -46,7 +47,7 @@ P = _Lazy("flexjoint.design._poly")
 from ._common import DesignWarning  # noqa: E402  (after the lazy proxy P above)
 from .specs import DOB_METHODS, KIM_ORDERS, METHODS, parse_q_spec  # noqa: E402
 
-__all__ = ["register", "main", "build_parser"]
+__all__ = ["register", "main", "build_parser", "check_output_file"]
 
 PROG = "flexjoint design"
 
@@ -75,6 +76,45 @@ def _floats(values: Sequence[str], name: str) -> list[float]:
     if not out:
         raise ParameterError(name, values, "at least one coefficient")
     return out
+
+
+def check_output_file(option: str, path: str, suffixes: Sequence[str] | None = None) -> str:
+    """Check, before any work, that the output file ``path`` of ``option`` can be
+    written: a file name (not a folder) in an existing, writable folder, ending in one
+    of ``suffixes`` (without the dot) when given.  Returns ``path``.
+
+    Examples
+    --------
+    >>> try:
+    ...     check_output_file("--plot", "/no/such/folder/q.png")
+    ... except ValueError as e:
+    ...     print(e)
+    --plot: got '/no/such/folder/q.png', expected a file in an existing folder (/no/such/folder is not one)
+    """
+    if not isinstance(path, str) or not path or "\0" in path:
+        raise ParameterError(option, path, "a file name")
+    if os.path.isdir(path):
+        raise ParameterError(option, path, "a file name, not a folder")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ParameterError(option, path, f"a file in an existing folder ({folder} is not one)")
+    if not os.access(folder, os.W_OK | os.X_OK) or (
+        os.path.exists(path) and not os.access(path, os.W_OK)
+    ):
+        raise ParameterError(option, path, f"a file flexjoint may write ({folder} is read-only)")
+    if suffixes is not None:
+        ext = os.path.splitext(path)[1].lower().lstrip(".")
+        if ext not in suffixes:
+            raise ParameterError(
+                option, path, "a file name ending in " + ", ".join("." + x for x in suffixes)
+            )
+    return path
+
+
+def _plot_formats() -> list[str]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return sorted(FigureCanvasBase.get_supported_filetypes())
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -225,6 +265,7 @@ def _ss_dict(sysd: Any) -> dict:
 
 def _run(func, args: argparse.Namespace) -> int:
     try:
+        _check_args(args)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", DesignWarning)
             payload, lines = func(args)
@@ -234,6 +275,30 @@ def _run(func, args: argparse.Namespace) -> int:
         text = " ".join(str(exc).split()) or type(exc).__name__
         sys.stderr.write(f"{PROG}: error: {text}\n")
         return 2
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    """The options checked before any design work: ``--tau`` (in
+    :data:`flexjoint.design.TAU_RANGE`), ``--ts``, ``--prewarp-hz``, ``--bn``, ``--dn``,
+    ``--q`` and ``--method``, and the ``--plot`` file's folder and format."""
+    from flexjoint.errors import check_choice, check_nonnegative, check_positive
+
+    from ._common import check_tau
+
+    parse_q_spec(args.q, name="--q")
+    check_tau(args.tau, "--tau")
+    if args.ts is not None:
+        check_positive("--ts", args.ts, "s")
+    methods = DOB_METHODS if hasattr(args, "num") else METHODS
+    check_choice("--method", args.method, methods)
+    if args.prewarp_hz is not None:
+        check_positive("--prewarp-hz", args.prewarp_hz, "Hz")
+    if args.bn is not None:
+        check_positive("--bn", args.bn, "kg m^2")
+    if args.dn is not None:
+        check_nonnegative("--dn", args.dn, "N m s/rad")
+    if args.plot:
+        check_output_file("--plot", args.plot, _plot_formats())
 
 
 def _kim_params(args: argparse.Namespace, num=None, den=None):

@@ -30,7 +30,14 @@ from flexjoint.errors import ParameterError, check_nonnegative, check_positive
 
 from . import _poly as P
 from ._common import check_order, check_tau
-from .specs import KIM_ORDERS, Q_FAMILIES, check_binomial_orders, check_kim_order, parse_q_spec
+from .specs import (
+    KIM_ORDERS,
+    MAX_Q_ORDER,
+    Q_FAMILIES,
+    check_binomial_orders,
+    check_kim_order,
+    parse_q_spec,
+)
 
 __all__ = [
     "binomial_q",
@@ -155,7 +162,7 @@ def butterworth_q(order: int, tau: float) -> control.TransferFunction:
     >>> round(float(abs(Q(10j))), 6)
     0.707107
     """
-    order = check_order(order, "order", 1)
+    order = check_order(order, "order", 1, MAX_Q_ORDER)
     tau = check_tau(tau)
     b = _butterworth_poly(order)  # in p = tau s, monic
     den = b * np.array([tau ** (order - i) for i in range(order + 1)])

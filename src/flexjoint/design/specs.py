@@ -28,6 +28,7 @@ __all__ = [
     "C_METHODS",
     "DOB_METHODS",
     "Q_FAMILIES",
+    "MAX_Q_ORDER",
     "parse_q_spec",
     "check_binomial_orders",
     "check_kim_order",
@@ -54,6 +55,12 @@ DOB_METHODS: tuple[str, ...] = typing.get_args(DobMethod)
 #: Families of :func:`parse_q_spec`, as returned in its first element.
 Q_FAMILIES = ("binomial", "butterworth", "kim")
 
+#: Largest order of a binomial (``m``) or Butterworth (``N``) Q-filter.  The papers use 2
+#: and 3; above about 10 the repeated poles of ``(tau s + 1)^m`` cannot be computed
+#: from the coefficients (a root of multiplicity m moves by about eps^(1/m)), so a
+#: higher order would be a silently wrong filter.
+MAX_Q_ORDER = 10
+
 _FORMS = {
     "binomial": "'binomial:M,N'",
     "butterworth": "'butterworth:N'",
@@ -67,7 +74,7 @@ _DIGITS = re.compile(r"[0-9]+")
 def check_binomial_orders(m: Any, n: Any) -> tuple[int, int]:
     """Return the orders ``(m, n)`` of a binomial ``Q_mn`` as ints, or raise.
 
-    ``m >= 1``, ``n >= 0`` and ``m > n`` (Lee & Jung eq. 13-14).
+    ``1 <= m <=`` :data:`MAX_Q_ORDER`, ``n >= 0`` and ``m > n`` (Lee & Jung eq. 13-14).
 
     References
     ----------
@@ -78,7 +85,7 @@ def check_binomial_orders(m: Any, n: Any) -> tuple[int, int]:
     >>> check_binomial_orders(3.0, 1)
     (3, 1)
     """
-    m = check_order(m, "m", 1)
+    m = check_order(m, "m", 1, MAX_Q_ORDER)
     n = check_order(n, "n", 0)
     if m <= n:
         raise ParameterError(
@@ -123,7 +130,8 @@ def parse_q_spec(
 
     Letter case is ignored, as are spaces around the arguments; ``"butter:N"`` is
     accepted for ``"butterworth:N"``.  The numbers are checked as the filter functions
-    check them (``M > N >= 0``, ``N >= 1``, ``ORDER`` in :data:`KIM_ORDERS`), so a
+    check them (``M > N >= 0``, ``1 <= M, N <=`` :data:`MAX_Q_ORDER`, ``ORDER`` in
+    :data:`KIM_ORDERS`), so a
     spec that parses always builds a filter (given ``tau`` > 0, and ``Bn``, ``Dn``
     for the Kim family).
 
@@ -186,5 +194,5 @@ def parse_q_spec(
     if family == "butterworth":
         if not _DIGITS.fullmatch(args.strip()):
             raise ParameterError(name, spec, "'butterworth:N' with an integer N >= 1")
-        return "butterworth", (check_order(int(args), "order", 1),)
+        return "butterworth", (check_order(int(args), "order", 1, MAX_Q_ORDER),)
     return "kim", (check_kim_order(args.strip()),)

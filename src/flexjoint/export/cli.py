@@ -212,18 +212,9 @@ def _filters_from_json(path: str, which, name: str) -> list:
     """``[(prefix, tf)]`` of the discrete filters in a ``flexjoint design --json`` file."""
     import control
 
-    try:
-        text = sys.stdin.read() if path == "-" else open(path, encoding="utf-8").read()
-    except OSError as e:
-        raise OSError(e.errno, e.strerror, path) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ParameterError(
-            "--from-json",
-            path,
-            f"the JSON of 'flexjoint design ... --json' ({e.msg} at line {e.lineno})",
-        ) from None
+    from flexjoint.design.jsonio import load_design_json
+
+    data = load_design_json(path, "--from-json")  # size and depth limits, one-line errors
     if not isinstance(data, dict):
         raise ParameterError("--from-json", path, "one JSON object (flexjoint design --json)")
     fields = which or [k for k in JSON_FILTERS if k in data]
