@@ -129,23 +129,80 @@ def cmd_identify(args: argparse.Namespace) -> int:
     """Dispatch ``flexjoint identify plan ...`` and ``flexjoint identify FILE ...``."""
     rest = list(args.args)
     asked = getattr(args, "show_help", False) or (rest[:1] in (["-h"], ["--help"]))
-    if not rest or asked:
-        (sys.stdout if asked else sys.stderr).write(
-            "usage: " + _USAGE + "\n\n" + (__doc__ or "") + "\n"
+    if asked and rest[:1] == ["plan"]:
+        rest = ["plan", "-h"]
+    elif not rest or asked:
+        if not asked:
+            sys.stderr.write(
+                "flexjoint identify: error: got no FILE, expected FILE [FILE ...] --model "
+                "MODEL or plan KIND --out DIR (flexjoint identify -h lists the options)\n"
+            )
+            return 2
+        sys.stdout.write(help_text())
+        return 0
+    try:  # -h of a form, or a usage error (one line, status 2), ends here
+        if rest[0] == "plan":
+            plan = _plan_parser().parse_args(rest[1:])
+        else:
+            fit = _fit_parser().parse_args(rest)
+    except SystemExit as e:
+        return int(e.code or 0)
+    return _plan(plan) if rest[0] == "plan" else _fit(fit)
+
+
+def help_text() -> str:
+    """``flexjoint identify -h``: the options of both forms (fit a log, plan an
+    experiment)."""
+    fit = _fit_parser().format_help().rstrip()
+    plan = _plan_parser().format_help().rstrip()
+    return (
+        "usage: " + _USAGE + "\n\n"
+        "Identify a model from a log, or write an experiment plan. See docs/identify.md.\n\n"
+        "== fit a log ==\n" + fit + "\n\n== plan an experiment ==\n" + plan + "\n"
+    )
+
+
+#: largest measurement delay ``--delay`` [samples]
+MAX_DELAY = 100
+
+
+def _int_in(option: str, value: int | None, lo: int, hi: int, what: str = "") -> None:
+    from flexjoint.errors import ParameterError
+
+    if value is not None and not lo <= value <= hi:
+        raise ParameterError(option, value, f"an integer in {lo}..{hi}{what}")
+
+
+def _ts_in_range(option: str, value: float | None) -> None:
+    from flexjoint.errors import ParameterError, check_positive
+
+    from .signals import TS_RANGE
+
+    if value is None:
+        return
+    check_positive(option, value, "s")
+    if not TS_RANGE[0] <= value <= TS_RANGE[1]:
+        raise ParameterError(
+            option, value, f"a sample period in [{TS_RANGE[0]:g}, {TS_RANGE[1]:g}] [s]"
         )
-        return 0 if asked else 2
-    if rest[0] == "plan":
-        return _plan(_plan_parser().parse_args(rest[1:]))
-    return _fit(_fit_parser().parse_args(rest))
 
 
 def _plan(a: argparse.Namespace) -> int:
+    from flexjoint.errors import ParameterError
+
     from .plan import write_plan
 
     keys = ("amplitude", "f_min", "f_max", "duration", "period", "v_min", "v_max", "hold",
             "travel", "peak", "ramp_time", "periods", "levels")  # fmt: skip
     params = {k: getattr(a, k) for k in keys if getattr(a, k) is not None}
-    paths = write_plan(a.kind, a.out, Ts=a.ts, rig=a.rig, kc=a.kc, kd=a.kd, **params)
+    _ts_in_range("--ts", a.ts)
+    try:
+        paths = write_plan(a.kind, a.out, Ts=a.ts, rig=a.rig, kc=a.kc, kd=a.kd, **params)
+    except ParameterError as e:  # the generators name their arguments: name the options
+        options = {k: "--" + k.replace("_", "-") for k in keys + ("kc", "kd")} | {"Ts": "--ts"}
+        if e.name in options:
+            raise ParameterError(options[e.name], e.value, e.expected) from None
+        raise
     for p in paths.values():
         print(p)
     print(f"try it: flexjoint run {paths['scenario.toml']}")
@@ -159,9 +216,32 @@ def _load(files: list[str], units: Any, joint: int = 0):
     return recs[0] if len(recs) == 1 else concat(recs)
 
 
+def _check_fit_args(a: argparse.Namespace) -> None:
+    """Every option of ``identify FILE`` checked, and the report's path, before any file
+    is read."""
+    from flexjoint.design.cli import check_output_file
+    from flexjoint.errors import check_positive
+
+    _int_in("--delay", a.delay, 0, MAX_DELAY, " [samples]")
+    if a.link_inertia is not None:
+        check_positive("--link-inertia", a.link_inertia, "kg m^2")
+    if a.bn_range is not None:
+        _relative_range("--bn-range", a.bn_range)
+    if a.report:
+        check_output_file("--report", a.report)
+
+
+def _relative_range(option: str, value: float) -> None:
+    from flexjoint.errors import ParameterError, check_nonnegative
+
+    if not check_nonnegative(option, value) < 1.0:
+        raise ParameterError(option, value, "a relative half-width in [0, 1) (0.2: +-20 %)")
+
+
 def _fit(a: argparse.Namespace) -> int:
     from .estimate import identify
 
+    _check_fit_args(a)
     data = _load(a.files, a.units, a.joint)
     opts: dict[str, Any] = {}
     if a.model in ("motor", "stick", "tf"):
@@ -267,11 +347,36 @@ def _design_text(d: dict) -> str:
     return "\n".join(lines)
 
 
+def _check_auto_args(a: argparse.Namespace) -> None:
+    """Every option of ``design auto`` checked before any work (one line naming it)."""
+    from flexjoint.errors import check_nonnegative, check_positive
+
+    from .robust import MAX_RUNS
+
+    _int_in("--runs", a.runs, 0, MAX_RUNS, " (0: no verification)")
+    _int_in("--delay", a.delay, 0, MAX_DELAY, " [samples]")
+    if a.noise is not None:
+        check_nonnegative("--noise", a.noise, "rad")
+    check_positive("--noise-limit", a.noise_limit, "Nm")
+    check_positive("--kc", a.kc, "Nm/rad")
+    check_nonnegative("--kd", a.kd, "Nm s/rad")
+    check_positive("--tau-limit", a.tau_limit, "s")
+    if a.bn is not None:
+        check_positive("--bn", a.bn, "kg m^2")
+    check_nonnegative("--dn", a.dn, "Nm s/rad")
+    _ts_in_range("--ts", a.ts)
+    if a.bn_range is not None:
+        _relative_range("--bn-range", a.bn_range)
+    if a.dn_range is not None:
+        check_nonnegative("--dn-range", a.dn_range, "Nm s/rad")
+
+
 def cmd_design_auto(args: argparse.Namespace) -> int:
     """Run ``flexjoint design auto``; exit status 0 (design found and verified), 1 (no
     design, or a Monte Carlo run failed), 2 (bad input)."""
     from .robust import design_auto, verify_design
 
+    _check_auto_args(args)
     if args.data:
         from .estimate import identify
 

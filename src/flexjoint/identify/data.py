@@ -46,7 +46,9 @@ __all__ = [
     "COLUMNS",
     "UNITS",
     "MIN_SAMPLES",
+    "MAX_COLUMNS",
     "load_data",
+    "sample_period",
     "parse_units",
     "concat",
 ]
@@ -79,6 +81,35 @@ _SI = {"time": "s", "angle": "rad", "torque": "Nm"}
 MIN_SAMPLES = 256
 #: largest relative deviation of a time step from the median step
 JITTER = 0.01
+#: most columns a log may have (a flexjoint time series has about 15 a joint); a wider
+#: file is refused from its header, before any row is read
+MAX_COLUMNS = 10_000
+#: longest header line read [bytes]
+MAX_HEADER_BYTES = 1 << 20
+
+
+def sample_period(t: np.ndarray) -> float:
+    """The sample period [s] of the times ``t``, as reported and used by the fits.
+
+    The median step, snapped to the value with the fewest significant digits (one to
+    six) that lies within the stamps' jitter of it: the median absolute deviation of the
+    steps from the median, or 1e-9 of it when the steps are all but equal.  Stamps
+    written with ten digits give steps like 0.000500000000102 s, reported as 0.0005 s;
+    a period with no short form within the jitter (1/3 ms) keeps nine digits.
+
+    >>> sample_period(np.round(np.arange(1000) * 5e-4 + 123.4, 10))
+    0.0005
+    >>> sample_period(np.arange(1000) / 3000.0)
+    0.000333333333
+    """
+    dt = np.diff(np.asarray(t, dtype=float))
+    med = float(np.median(dt))
+    tol = max(float(np.median(np.abs(dt - med))), 1e-9 * abs(med))
+    for digits in range(1, 7):
+        short = float(f"{med:.{digits}g}")
+        if abs(short - med) <= tol:
+            return short
+    return float(f"{med:.9g}")
 
 
 class DataError(ParameterError):
@@ -172,8 +203,9 @@ class MeasuredData:
 
     @property
     def Ts(self) -> float:
-        """Sample period [s] (the median step, rounded to 12 significant digits)."""
-        return float(f"{float(np.median(np.diff(self.t))):.12g}")
+        """Sample period [s]: the median step snapped within the jitter
+        (:func:`sample_period`)."""
+        return sample_period(self.t)
 
     def __len__(self) -> int:
         return int(self.t.size)
@@ -251,16 +283,7 @@ class MeasuredData:
                     "one column per quantity",
                 )
             found[name] = (str(header), values, unit.strip() if unit else None)
-        missing = [c for c in ("t", "u", "theta") if c not in found]
-        if missing:
-            c = missing[0]
-            names = [str(h) for h in columns]
-            label = "'u' (or 'tau_m')" if c == "u" else repr(c)
-            raise DataError(
-                f"{source}: column {label}",
-                "no such column (columns: " + ", ".join(names) + ")",
-                f"a column named {label}" + did_you_mean(c, names),
-            )
+        _check_required(found, [str(h) for h in columns], source)
         arrays: dict[str, np.ndarray] = {}
         unit_of: dict[str, str] = {}
         n = None
@@ -295,6 +318,22 @@ class MeasuredData:
             units=unit_of,
             meta=dict(meta or {}),
         )
+
+
+def _check_required(found: Any, names: list[str], source: str) -> None:
+    """Raise naming the first of ``t``, ``u``, ``theta`` not in ``found`` (the header's
+    names listed, the first 20 of a wide one)."""
+    missing = [c for c in ("t", "u", "theta") if c not in found]
+    if not missing:
+        return
+    c = missing[0]
+    label = "'u' (or 'tau_m')" if c == "u" else repr(c)
+    shown = ", ".join(names[:20]) + (f", ... ({len(names)} in all)" if len(names) > 20 else "")
+    raise DataError(
+        f"{source}: column {label}",
+        "no such column (columns: " + shown + ")",
+        f"a column named {label}" + did_you_mean(c, names),
+    )
 
 
 def _raw(header: str) -> str:
@@ -369,19 +408,30 @@ def load_data(
     ext = os.path.splitext(p)[1].lower()
     if not os.path.exists(p):
         raise FileNotFoundError(2, "No such file or directory", p)
+    if os.path.isdir(p):
+        raise DataError(name, "a folder", "a .csv or .parquet file")
     import pandas as pd
 
     if ext in (".parquet", ".pq"):
+        names = _parquet_names(p, name)
+        keep = _wanted(names, joint, name)
         try:
-            df = pd.read_parquet(p)
+            df = pd.read_parquet(p, columns=[names[i] for i in keep])
         except Exception as e:  # pyarrow's errors have no common base class
             raise DataError(
                 name, f"an unreadable Parquet file ({type(e).__name__})", "Parquet"
             ) from None
     elif ext in (".csv", ".txt", ""):
+        names = _csv_header(p, name)
+        keep = _wanted(names, joint, name)
         try:
-            df = pd.read_csv(p, comment="#", skipinitialspace=True)
-        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+            df = pd.read_csv(p, comment="#", skipinitialspace=True, usecols=keep)
+        except (
+            pd.errors.ParserError,
+            pd.errors.EmptyDataError,
+            UnicodeDecodeError,
+            ValueError,
+        ) as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise DataError(name, f"unreadable CSV ({first})", "comma-separated columns") from None
     else:
@@ -389,6 +439,104 @@ def load_data(
     cols = {str(c): df[c].to_numpy() for c in df.columns}
     cols, units = _per_joint_columns(cols, dict(df.attrs.get("units") or {}), units, joint, name)
     return MeasuredData.from_columns(cols, units=units, source=name, min_samples=min_samples)
+
+
+def _csv_header(path: str, source: str) -> list[str]:
+    """The column names of a CSV log: its first line that is not blank or a ``#``
+    comment, split as pandas splits it (at most :data:`MAX_HEADER_BYTES` are read)."""
+    import csv
+
+    with open(path, "rb") as f:
+        while True:
+            raw = f.readline(MAX_HEADER_BYTES + 1)
+            if not raw:
+                raise DataError(source, "no header line", "a CSV header of column names")
+            if len(raw) > MAX_HEADER_BYTES:
+                raise DataError(
+                    source,
+                    f"a header line longer than {MAX_HEADER_BYTES} bytes",
+                    f"at most {MAX_COLUMNS} named columns",
+                )
+            try:
+                line = raw.decode("utf-8-sig")
+            except UnicodeDecodeError:
+                raise DataError(source, "a header that is not UTF-8 text", "a CSV file") from None
+            line = line.split("#", 1)[0]
+            if line.strip():
+                break
+    names = next(csv.reader([line.rstrip("\r\n")], skipinitialspace=True))
+    _check_width(len(names), source)
+    return [str(n) for n in names]
+
+
+def _parquet_names(path: str, source: str) -> list[str]:
+    """The column names in a Parquet file's schema (nothing else is read)."""
+    try:
+        import pyarrow.parquet as pq
+
+        schema = pq.read_schema(path)
+    except Exception as e:  # pyarrow's errors have no common base class
+        raise DataError(
+            source, f"an unreadable Parquet file ({type(e).__name__})", "Parquet"
+        ) from None
+    names = [str(n) for n in schema.names if n != "__index_level_0__"]
+    _check_width(len(names), source)
+    return names
+
+
+def _check_width(n: int, source: str) -> None:
+    if n > MAX_COLUMNS:
+        raise DataError(source, f"{n} columns", f"at most {MAX_COLUMNS} columns")
+
+
+def _quantity(header: str) -> str | None:
+    """The column flexjoint reads under ``header`` (``theta [deg]`` -> ``theta``,
+    ``tau_m`` -> ``u``), or None."""
+    m = _HEADER.match(header)
+    if not m:
+        return None
+    name = _ALIASES.get(m.group(1), m.group(1))
+    return name if name in _KIND else None
+
+
+def _wanted(names: list[str], joint: Any, source: str) -> list[int]:
+    """Positions of the columns to read: those flexjoint uses, of the chosen joint of a
+    per-joint time series.  A second column for a quantity, or a joint the file does not
+    have, is refused here, from the header alone."""
+    per = {i: m for i, h in enumerate(names) if (m := _JOINT_COLUMN.match(h))}
+    if per:
+        joints = sorted({int(m.group(2)) for m in per.values()})
+    else:
+        joints = [0]
+    if isinstance(joint, bool) or not isinstance(joint, int) or joint not in joints:
+        what = (
+            f"one of the file's joints {joints}"
+            if per
+            else "0 (the log has one joint: no per-joint columns such as theta[0])"
+        )
+        raise DataError(f"{source}: joint", joint, what)
+    keep: list[int] = []
+    seen: dict[str, str] = {}
+    for i, h in enumerate(names):
+        if i in per:
+            m = per[i]
+            if int(m.group(2)) != joint:
+                continue
+            q = _quantity(m.group(1))
+        else:
+            q = _quantity(h)
+        if q is None:
+            continue
+        if q in seen:
+            raise DataError(
+                f"{source}: column {h!r}",
+                f"a second column for {q!r} (after {seen[q]!r})",
+                "one column per quantity",
+            )
+        seen[q] = h
+        keep.append(i)
+    _check_required(seen, names, source)
+    return keep
 
 
 _JOINT_COLUMN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\[(\d+)\]$")

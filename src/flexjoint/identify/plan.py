@@ -16,7 +16,7 @@ import json
 import os
 from typing import Any
 
-from flexjoint.errors import ParameterError, check_choice
+from flexjoint.errors import ParameterError, check_choice, check_nonnegative, check_positive
 
 from . import signals as S
 
@@ -154,9 +154,14 @@ def write_plan(
     paths."""
     from flexjoint.report.rundir import atomic_dir
 
-    exc = make_excitation(kind, Ts, **params)
+    check_choice("kind", kind, PLAN_KINDS)
     if rig not in RIGS:
         raise ParameterError("rig", rig, "one of " + ", ".join(RIGS))
+    if kc is not None:
+        kc = check_positive("kc", kc, "Nm/rad")
+    if kd is not None:
+        kd = check_nonnegative("kd", kd, "Nm s/rad")
+    exc = make_excitation(kind, Ts, **params)
     text = scenario_text(exc, rig, kc, kd)
     with atomic_dir(out) as tmp:
         exc.to_csv(os.path.join(tmp, "signal.csv"))

@@ -285,6 +285,10 @@ def design_auto(
     return AutoDesign(True, order, tau, bw, cands, "", outer, box, Ts)
 
 
+#: most Monte Carlo runs of :func:`verify_design` (each a 4 s native simulation)
+MAX_RUNS = 1000
+
+
 def verify_design(
     design: AutoDesign,
     runs: int = 20,
@@ -309,6 +313,8 @@ def verify_design(
 
     from .rig import encoder_sensors
 
+    if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_RUNS:
+        raise ParameterError("runs", runs, f"an integer in 1..{MAX_RUNS}")
     if not design.feasible:
         raise ParameterError("design", design.reason, "a feasible design to verify")
     b = design.box

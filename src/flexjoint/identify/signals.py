@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +34,8 @@ from flexjoint.models.signals import Table
 __all__ = [
     "Excitation",
     "KINDS",
+    "MAX_SAMPLES",
+    "TS_RANGE",
     "chirp",
     "multisine",
     "prbs",
@@ -44,6 +47,13 @@ __all__ = [
 
 #: the plan kinds (``flexjoint identify plan KIND``)
 KINDS = ("chirp", "multisine", "prbs", "plateaus", "ramps", "presliding")
+#: most samples an excitation may have (the plan's scenario holds every sample in its
+#: TOML table: 10^6 samples are about 40 MB of text; 1000 s at 1 kHz)
+MAX_SAMPLES = 1_000_000
+#: the controller periods an experiment may be sampled at [s] (1 MHz to 1 Hz)
+TS_RANGE = (1e-6, 1.0)
+#: most repetitions (multisine periods, plateau levels, ramp repeats) of a plan
+MAX_REPEATS = 1000
 
 
 @dataclass(frozen=True)
@@ -105,10 +115,39 @@ class Excitation:
         atomic_write(path, write)
 
 
-def _time(duration: float, Ts: float) -> np.ndarray:
+def _ts(Ts: float) -> float:
+    """``Ts`` checked against :data:`TS_RANGE`."""
     Ts = check_positive("Ts", Ts, "s")
+    lo, hi = TS_RANGE
+    if not lo <= Ts <= hi:
+        raise ParameterError("Ts", Ts, f"a sample period in [{lo:g}, {hi:g}] [s]")
+    return Ts
+
+
+def _samples(name: str, value: float, seconds: float, Ts: float) -> int:
+    """The number of samples of ``seconds`` at ``Ts``, or raise naming ``name`` if it
+    passes :data:`MAX_SAMPLES` (checked before anything is allocated)."""
+    n = round(seconds / Ts)
+    if n > MAX_SAMPLES:
+        raise ParameterError(
+            name,
+            value,
+            f"at most {MAX_SAMPLES} samples of Ts = {Ts:g} s in all "
+            f"(an experiment of at most {MAX_SAMPLES * Ts:g} s; this is {seconds:.6g} s)",
+        )
+    return int(n)
+
+
+def _repeats(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_REPEATS:
+        raise ParameterError(name, value, f"an integer in 1..{MAX_REPEATS}")
+    return value
+
+
+def _time(duration: float, Ts: float) -> np.ndarray:
+    Ts = _ts(Ts)
     duration = check_positive("duration", duration, "s")
-    n = int(round(duration / Ts))
+    n = _samples("duration", duration, duration, Ts)
     if n < 2:
         raise ParameterError("duration", duration, f"at least two samples of Ts = {Ts} s")
     return np.arange(n) * Ts
@@ -185,9 +224,11 @@ def multisine(
     proportional to frequency: equal velocity amplitude on an inertia, which keeps the
     low-frequency lines from dominating the motion).
     """
-    if not isinstance(periods, int) or periods < 1:
-        raise ParameterError("periods", periods, "an integer >= 1")
+    periods = _repeats("periods", periods)
+    Ts = _ts(Ts)
     period = check_positive("period", period, "s")
+    _samples("period", period, period, Ts)
+    _samples("periods", periods, periods * round(period / Ts) * Ts, Ts)
     f_min, f_max = _band(f_min, f_max, Ts)
     amplitude = check_positive("amplitude", amplitude)
     if spectrum not in ("flat", "velocity"):
@@ -324,14 +365,21 @@ def plateaus(
     v_max = check_positive("v_max", v_max, "rad/s")
     if not v_max >= v_min:
         raise ParameterError("v_max", v_max, f"a speed >= v_min = {v_min} [rad/s]")
-    if not isinstance(levels, int) or levels < 1:
-        raise ParameterError("levels", levels, "an integer >= 1")
+    levels = _repeats("levels", levels)
     hold = check_positive("hold", hold, "s")
     accel = check_positive("accel", accel, "rad/s^2")
     travel = check_nonnegative("travel", travel, "rad")
+    rest = check_nonnegative("rest", rest, "s")
+    Ts = _ts(Ts)
     speeds = np.geomspace(v_min, v_max, levels) if levels > 1 else np.array([v_min])
     seq = [s * sign for s in speeds for sign in (1.0, -1.0)]
-    t, pos, segs = _trapezoid_profile(seq, hold, accel, check_positive("Ts", Ts, "s"), rest, travel)
+    total = sum(
+        2 * abs(v) / accel + rest + (max(hold, travel / abs(v)) if travel > 0 else hold)
+        for v in seq
+    )
+    slow = travel > 0 and travel / v_min > hold  # the slowest plateau's travel sets its time
+    _samples("travel" if slow else "hold", travel if slow else hold, rest + total, Ts)
+    t, pos, segs = _trapezoid_profile(seq, hold, accel, Ts, rest, travel)
     params = dict(
         v_min=v_min, v_max=v_max, levels=levels, hold=hold, accel=accel, rest=rest, travel=travel
     )
@@ -347,8 +395,8 @@ def torque_ramps(
     peak = check_positive("peak", peak, "Nm")
     ramp_time = check_positive("ramp_time", ramp_time, "s")
     rest = check_nonnegative("rest", rest, "s")
-    if not isinstance(repeats, int) or repeats < 1:
-        raise ParameterError("repeats", repeats, "an integer >= 1")
+    repeats = _repeats("repeats", repeats)
+    _samples("ramp_time", ramp_time, repeats * 2 * (2 * ramp_time + rest) + rest, _ts(Ts))
     knots_t, knots_y = [0.0], [0.0]
     segs = []
     t = 0.0
