@@ -246,6 +246,17 @@ def test_bad_report_path_is_found_before_the_fit(tmp_path, capsys, monkeypatch, 
     assert rc == 2 and "--report: got" in err, err
 
 
+def test_identify_refuses_a_bad_delay():
+    from flexjoint.identify.data import MeasuredData
+    from flexjoint.identify.estimate import identify
+
+    t, u, th = (np.array(c) for c in zip(*_rows()))
+    d = MeasuredData.from_columns({"t": t, "u": u, "theta": th})
+    for delay in (-1, 101, 1.5, True):
+        with pytest.raises(ParameterError, match=r"^delay: got .*expected an integer in 0\.\.100"):
+            identify(d, "motor", delay=delay)
+
+
 def test_bad_delay_is_refused_before_reading(tmp_path, capsys):
     rc = main(["identify", str(tmp_path / "missing.csv"), "--model", "motor", "--delay", "-1"])
     assert rc == 2 and "--delay: got -1" in _one_line(capsys)

@@ -162,10 +162,6 @@ def help_text() -> str:
     )
 
 
-#: largest measurement delay ``--delay`` [samples]
-MAX_DELAY = 100
-
-
 def _int_in(option: str, value: int | None, lo: int, hi: int, what: str = "") -> None:
     from flexjoint.errors import ParameterError
 
@@ -221,6 +217,8 @@ def _check_fit_args(a: argparse.Namespace) -> None:
     is read."""
     from flexjoint.design.cli import check_output_file
     from flexjoint.errors import check_positive
+
+    from .estimate import MAX_DELAY
 
     _int_in("--delay", a.delay, 0, MAX_DELAY, " [samples]")
     if a.link_inertia is not None:
@@ -351,6 +349,7 @@ def _check_auto_args(a: argparse.Namespace) -> None:
     """Every option of ``design auto`` checked before any work (one line naming it)."""
     from flexjoint.errors import check_nonnegative, check_positive
 
+    from .estimate import MAX_DELAY
     from .robust import MAX_RUNS
 
     _int_in("--runs", a.runs, 0, MAX_RUNS, " (0: no verification)")

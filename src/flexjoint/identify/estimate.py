@@ -19,15 +19,17 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from flexjoint.errors import check_choice
+from flexjoint.errors import ParameterError, check_choice
 
 from .data import MeasuredData, load_data
 from .result import Identification
 
-__all__ = ["identify", "MODELS"]
+__all__ = ["identify", "MODELS", "MAX_DELAY"]
 
 #: the ``--model`` choices
 MODELS = ("motor", "stick", "tf", "joint", "friction")
+#: largest measurement delay ``delay`` (``--delay``) [samples]
+MAX_DELAY = 100
 
 
 def identify(
@@ -45,6 +47,11 @@ def identify(
     (``B``, ``segments``).
     """
     check_choice("model", model, MODELS)
+    delay = options.get("delay")
+    if delay is not None and (
+        isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay <= MAX_DELAY
+    ):
+        raise ParameterError("delay", delay, f"an integer in 0..{MAX_DELAY} [samples]")
     if not isinstance(data, MeasuredData):
         data = load_data(data, units=units)
     if model == "joint":
