@@ -62,10 +62,6 @@ def test_bad_rows_are_named(tmp_path):
     with pytest.raises(DataError, match=r"column 't', row 41: got t = 0.038 s after 0.039 s"):
         load_data(_csv(tmp_path / "a.csv", "t,u,theta", rows))
     rows = _good_rows()
-    rows = [(r[0] + (0.0005 if i > 100 else 0.0), r[1], r[2]) for i, r in enumerate(rows)]
-    with pytest.raises(DataError, match=r"row 102: got a step of 0.0015 s, expected evenly"):
-        load_data(_csv(tmp_path / "b.csv", "t,u,theta", rows))
-    rows = _good_rows()
     rows[7] = (rows[7][0], "nan", rows[7][2])
     with pytest.raises(DataError, match=r"column 'u', row 8: got nan, expected a finite number"):
         load_data(_csv(tmp_path / "c.csv", "t,u,theta", rows))
@@ -98,3 +94,31 @@ def test_concat_shifts_time_and_segments():
     c = concat([a, a])
     assert len(c) == 600 and np.allclose(np.diff(c.t), 1e-3)
     assert c.meta["segments"][1] == ("x", pytest.approx(0.3), pytest.approx(0.4))
+
+
+def test_uneven_stamps_are_kept_and_reported(tmp_path):
+    rows = _good_rows()
+    rows = [(r[0] + (0.0005 if i > 100 else 0.0), r[1], r[2]) for i, r in enumerate(rows)]
+    d = load_data(_csv(tmp_path / "b.csv", "t,u,theta", rows))
+    assert d.uneven
+    st = d.stamp_stats()
+    assert st["max_step_s"] == pytest.approx(0.0015) and st["gaps"] == 0
+    e = d.resampled()
+    assert not e.uneven and e.t[1] - e.t[0] == pytest.approx(d.Ts)
+    assert e.meta["resampled"]["max_step_s"] == pytest.approx(0.0015)
+
+
+def test_resampling_holds_the_command_and_interpolates_the_angle():
+    t = np.array([0.0, 0.001, 0.0025, 0.003, 0.004, 0.005])
+    d = MeasuredData(t=t, u=np.arange(6.0), theta=10 * t)
+    e = d.resampled()
+    assert np.allclose(e.t, [0.0, 0.001, 0.002, 0.003, 0.004, 0.005])
+    assert list(e.u) == [0.0, 1.0, 1.0, 3.0, 4.0, 5.0]  # in force at each stamp
+    assert np.allclose(e.theta, 10 * e.t)
+
+
+def test_velocity_columns_with_units(tmp_path):
+    rows = [(k * 1e-3, 0.0, 0.0, 60.0) for k in range(300)]
+    d = load_data(_csv(tmp_path / "v.csv", "t,u,theta,dtheta [rpm]", rows))
+    assert d.dtheta is not None and d.dtheta[0] == pytest.approx(2 * np.pi)
+    assert d.units["dtheta"] == "rpm"

@@ -4,6 +4,7 @@ stick, a general transfer function, and the joint stiffness."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -85,3 +86,16 @@ def test_pure_noise_is_not_a_confident_estimate():
     assert any(math.isnan(r.estimates[k]) for k in ("Bn", "Dn"))
     assert "not determined" in text
     assert r.as_dict()["estimates"]["Dn"] is None or r.as_dict()["estimates"]["Bn"] is None
+
+
+def test_uneven_stamps_are_resampled_with_a_warning(stick_data):
+    """A real log's jittered stamps (here every 7th stamp 0.4 ms late): the frequency
+    estimators take the log resampled to an even step and say so; the estimates hold."""
+    t = stick_data.t.copy()
+    t[::7] += 0.0004
+    jittered = replace(stick_data, t=t)
+    assert jittered.uneven
+    r = identify(jittered, "stick")
+    assert r.warnings[0].startswith("uneven time stamps (steps 0.0096..0.0104 s")
+    assert "resampled to an even step of 0.01 s" in r.warnings[0]
+    assert _rel(r.estimates["b"], 0.095) < 0.05 and _rel(-r.estimates["a"], -5.57) < 0.05

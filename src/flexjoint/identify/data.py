@@ -54,10 +54,10 @@ __all__ = [
 ]
 
 #: the columns flexjoint reads (``tau_m`` is accepted for ``u``)
-COLUMNS = ("t", "u", "theta", "q", "tau_s", "r")
+COLUMNS = ("t", "u", "theta", "q", "tau_s", "r", "dtheta", "dq")
 _ALIASES = {"tau_m": "u"}
 _KIND = {"t": "time", "u": "torque", "theta": "angle", "q": "angle", "tau_s": "torque"}
-_KIND["r"] = "torque"
+_KIND.update({"r": "torque", "dtheta": "velocity", "dq": "velocity"})
 #: unit name -> (quantity, factor to SI)
 UNITS: dict[str, tuple[str, float]] = {
     "s": ("time", 1.0),
@@ -75,8 +75,11 @@ UNITS: dict[str, tuple[str, float]] = {
     "mnm": ("torque", 1e-3),
     "ncm": ("torque", 1e-2),
     "knm": ("torque", 1e3),
+    "rad/s": ("velocity", 1.0),
+    "deg/s": ("velocity", math.pi / 180.0),
+    "rpm": ("velocity", 2.0 * math.pi / 60.0),
 }
-_SI = {"time": "s", "angle": "rad", "torque": "Nm"}
+_SI = {"time": "s", "angle": "rad", "torque": "Nm", "velocity": "rad/s"}
 #: fewest samples any estimator accepts
 MIN_SAMPLES = 256
 #: largest relative deviation of a time step from the median step
@@ -182,10 +185,13 @@ class MeasuredData:
 
     Attributes
     ----------
-    t : times [s], evenly spaced, increasing
+    t : times [s], increasing; a real robot's stamps may jitter (:attr:`uneven`):
+        the time-domain friction fit uses them as they are, the frequency-domain
+        estimators take :meth:`resampled`
     u : motor torque command [Nm] (held until the next tick)
     theta : motor angle [rad]
     q, tau_s, r : link angle [rad], joint torque [Nm], excitation [Nm], or None
+    dtheta, dq : measured motor and link velocity [rad/s], or None
     source : where the data came from (file name, or a description)
     units : the unit each column had in the source
     meta : free-form information (a rig simulation stores its truth here)
@@ -200,6 +206,47 @@ class MeasuredData:
     source: str = "data"
     units: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    dtheta: np.ndarray | None = None
+    dq: np.ndarray | None = None
+
+    @property
+    def uneven(self) -> bool:
+        """Whether a step differs from the median step by more than 1 %."""
+        dt = np.diff(self.t)
+        med = float(np.median(dt))
+        return bool(np.any(np.abs(dt - med) > JITTER * med))
+
+    def stamp_stats(self) -> dict[str, Any]:
+        """Median, smallest and largest step [s], RMS jitter [s], the number of gaps
+        (steps over 3 median steps)."""
+        dt = np.diff(self.t)
+        med = float(np.median(dt))
+        return {
+            "median_step_s": med,
+            "min_step_s": float(dt.min()),
+            "max_step_s": float(dt.max()),
+            "jitter_rms_s": float(np.sqrt(np.mean((dt - med) ** 2))),
+            "gaps": int(np.count_nonzero(dt > 3.0 * med)),
+            "uneven": self.uneven,
+        }
+
+    def resampled(self) -> MeasuredData:
+        """The log on an even grid of step :attr:`Ts` over the same span: measurements
+        (angles, torques, velocities) interpolated linearly, the commands ``u`` and
+        ``r`` held (the value in force at each new stamp).  ``meta["resampled"]``
+        holds the stamps' statistics before."""
+        Ts = self.Ts
+        n = int(math.floor((self.t[-1] - self.t[0]) / Ts + 1e-9)) + 1
+        t = self.t[0] + Ts * np.arange(n)
+        held = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 1)
+        cols: dict[str, Any] = {"t": t}
+        for c, v in self.columns().items():
+            if c == "t":
+                continue
+            cols[c] = v[held] if c in ("u", "r") else np.interp(t, self.t, v)
+        meta = dict(self.meta)
+        meta["resampled"] = self.stamp_stats()
+        return replace(self, **cols, meta=meta)
 
     @property
     def Ts(self) -> float:
@@ -317,6 +364,8 @@ class MeasuredData:
             source=source,
             units=unit_of,
             meta=dict(meta or {}),
+            dtheta=arrays.get("dtheta"),
+            dq=arrays.get("dq"),
         )
 
 
@@ -377,15 +426,8 @@ def _check_time(t: np.ndarray, source: str, min_samples: int) -> None:
             f"t = {t[i]:.9g} s after {t[i - 1]:.9g} s",
             "strictly increasing times",
         )
-    med = float(np.median(dt))
-    off = np.flatnonzero(np.abs(dt - med) > JITTER * med)
-    if off.size:
-        i = int(off[0]) + 1
-        raise DataError(
-            f"{source}: column 't', row {i + 1}",
-            f"a step of {dt[i - 1]:.6g} s",
-            f"evenly spaced times (step {med:.6g} s within {JITTER:.0%}; resample the log)",
-        )
+    # uneven (jittered) stamps are a real robot's: kept, reported by
+    # MeasuredData.stamp_stats, resampled only by the estimators that need an even step
 
 
 def load_data(

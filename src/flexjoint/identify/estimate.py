@@ -8,10 +8,15 @@ model          what                                             parameters
 ``stick``      Lee & Jung's ``b/(s^2 - a)`` (closed-loop data)  ``b``, ``a``
 ``tf``         a general ``num/den`` of given orders             ``a<k>``, ``b<k>``
 ``joint``      joint stiffness and damping                      ``K``, ``D``
-``friction``   static map from plateaus, LuGre pre-sliding      ``f_c``, ``f_s``, ``v_s``,
-                                                                ``f_v``, ``f_l``,
-                                                                ``sigma0``, ``sigma1``
+``friction``   static map from plateaus, LuGre pre-sliding;     ``f_c``, ``f_s``, ``v_s``,
+               without plateaus a fit over the log's own        ``f_v``, ``f_l``,
+               motion (with a torque ``bias``)                  ``sigma0``, ``sigma1``,
+                                                                ``bias``
 =============  ===============================================  =========================
+
+Uneven (jittered) time stamps are kept for the friction fit from motion, which works
+at the actual stamps; the other estimators take the log resampled to an even step
+(:meth:`MeasuredData.resampled`) and say so in a warning.
 """
 
 from __future__ import annotations
@@ -57,11 +62,35 @@ def identify(
     if model == "joint":
         from .joint import identify_joint
 
-        return identify_joint(data, **options)
+        even, note = _even(data)
+        return _noted(identify_joint(even, **options), note)
     if model == "friction":
         from .friction import identify_friction
 
         return identify_friction(data, **options)
     from .linear import identify_plant
 
-    return identify_plant(data, model, **options)
+    data, note = _even(data)
+    r = identify_plant(data, model, **options)
+    return _noted(r, note)
+
+
+def _even(data: MeasuredData) -> tuple[MeasuredData, str]:
+    """An evenly spaced log for the frequency-domain and filtered estimators, and the
+    warning that says how it was made (empty when the stamps were even already)."""
+    if not data.uneven:
+        return data, ""
+    st = data.stamp_stats()
+    note = (
+        f"uneven time stamps (steps {st['min_step_s']:.4g}..{st['max_step_s']:.4g} s, "
+        f"RMS jitter {st['jitter_rms_s']:.3g} s, {st['gaps']} gaps): resampled to an even "
+        f"step of {data.Ts:g} s (measurements interpolated linearly, the command held)"
+    )
+    return data.resampled(), note
+
+
+def _noted(r: Identification, note: str) -> Identification:
+    if note:
+        r.warnings.insert(0, note)
+        r.info["stamps"] = note
+    return r

@@ -588,9 +588,7 @@ def _fit_static_coulomb(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
 def _motion_signals(data: MeasuredData, delay: int):
     from .motion import prepare_motion
 
-    return prepare_motion(
-        data.t, data.u, data.theta, data.tau_s, getattr(data, "dtheta", None), delay=delay
-    )
+    return prepare_motion(data.t, data.u, data.theta, data.tau_s, data.dtheta, delay=delay)
 
 
 def identify_friction_motion(
