@@ -267,8 +267,23 @@ def _same(a, b, path="") -> list[str]:
     return [] if a == b else [f"{path}: {a!r} != {b!r}"]
 
 
+#: the design outputs that are realisations of the discrete filters beside them
+_REALISATIONS = {"q": "q_z", "pn_inv_q": "pn_inv_q_z", "c": "c_z"}
+
+
 def test_shipped_designs_are_what_flexjoint_design_prints():
+    """Every number of a shipped design file but the realisations is what the command
+    prints, to 1e-12 relative (``_same``): a ZOH design's coefficients go through scipy's matrix
+    exponential and LAPACK's eigenvalues, whose last digits depend on the BLAS kernels
+    OpenBLAS picks for the CPU, and so do the figures computed from them.  The
+    realisations (``ss``) are compared exactly: ``to_discrete_ss`` uses no BLAS or
+    LAPACK, so the shipped file's matrices are the realisation of its own coefficients
+    bit for bit on any machine, and a design printed with the same coefficients (a
+    Tustin one, tests/design/test_dob_machine_independent.py) prints the same matrices."""
+    import control
+
     from flexjoint.design.cli import main
+    from flexjoint.design.dob import to_discrete_ss
 
     commands = _design_commands()
     assert set(commands) == {p.name for p in DATA.glob("*.json")}, commands
@@ -276,11 +291,26 @@ def test_shipped_designs_are_what_flexjoint_design_prints():
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
             assert main(argv) == 0, name
-        diff = _same(json.loads((DATA / name).read_text()), json.loads(buf.getvalue()))
+        shipped, printed = json.loads((DATA / name).read_text()), json.loads(buf.getvalue())
+        regenerate = f"regenerate: flexjoint {' '.join(argv)} > cpp/examples/data/{name}"
+        diff = _same(
+            {k: v for k, v in shipped.items() if k != "ss"},
+            {k: v for k, v in printed.items() if k != "ss"},
+        )
         assert not diff, (
             f"cpp/examples/data/{name} is not what the design command prints now "
-            f"({diff[:3]}); regenerate: flexjoint {' '.join(argv)} > cpp/examples/data/{name}"
+            f"({diff[:3]}); {regenerate}"
         )
+        assert set(shipped["ss"]) <= set(_REALISATIONS), shipped["ss"].keys()
+        for key, field in _REALISATIONS.items():
+            if key not in shipped["ss"]:
+                continue
+            tf = control.tf(shipped[field]["num"], shipped[field]["den"], shipped["ts"])
+            A, B, C, D = to_discrete_ss(tf)
+            mats = {"A": A.tolist(), "B": B.tolist(), "C": C.tolist(), "D": D.tolist()}
+            assert shipped["ss"][key] == mats, f"{name}: ss.{key}; {regenerate}"
+            if printed[field] == shipped[field]:
+                assert printed["ss"][key] == shipped["ss"][key], f"{name}: ss.{key}"
 
 
 def test_minimal_consumer_from_a_moved_prefix(prefix, tmp_path):

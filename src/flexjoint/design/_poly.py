@@ -130,6 +130,11 @@ def dc_value(num: np.ndarray, den: np.ndarray, dt: float = 0.0) -> float:
 def cancel(num: np.ndarray, den: np.ndarray, rtol: float = 1e-6) -> Coeffs:
     """Cancel common roots of ``num`` and ``den`` (pole-zero cancellation).
 
+    Common roots at 0 (trailing zero coefficients of both) are removed exactly;
+    the others are found with :func:`numpy.roots` (LAPACK) and the reduced
+    polynomials rebuilt from the roots left, so a cancellation other than at 0
+    is exact only to rounding (and its last digits depend on the machine).
+
     Two roots are considered equal when ``|z - p| <= rtol * max(1, |p|)``.  The
     gain is preserved through the leading coefficients, and the result is
     checked against the input at a few complex points: if the two disagree
@@ -137,6 +142,8 @@ def cancel(num: np.ndarray, den: np.ndarray, rtol: float = 1e-6) -> Coeffs:
     """
     num = trim(num)
     den = trim(den)
+    while len(num) > 1 and len(den) > 1 and num[-1] == 0.0 and den[-1] == 0.0:
+        num, den = num[:-1], den[:-1]  # a common factor z (or s): exact
     if len(num) == 1 or len(den) == 1 or not np.any(num):
         return num, den
     zeros = list(np.roots(num))
@@ -154,8 +161,8 @@ def cancel(num: np.ndarray, den: np.ndarray, rtol: float = 1e-6) -> Coeffs:
             poles.pop(best)
     if len(keep_z) == len(zeros):
         return num, den
-    new_num = num[0] * np.real(np.poly(keep_z)) if keep_z else np.array([num[0]])
-    new_den = den[0] * np.real(np.poly(poles)) if poles else np.array([den[0]])
+    new_num = num[0] * poly_of_roots(keep_z) if keep_z else np.array([num[0]])
+    new_den = den[0] * poly_of_roots(poles) if poles else np.array([den[0]])
     new_num, new_den = trim(new_num), trim(new_den)
     scale = max([1.0] + [abs(r) for r in zeros + list(np.roots(den))])
     pts = scale * np.array([0.37 + 1.3j, -0.71 + 2.9j, 1.9 - 0.45j])
@@ -185,8 +192,43 @@ def polysub_clean(a: np.ndarray, b: np.ndarray, rtol: float = 1e-9) -> np.ndarra
     return trim(d)
 
 
+def conv(a: Any, b: Any) -> np.ndarray:
+    """The product of two polynomials (highest power first), as :func:`numpy.polymul`
+    (exact leading zeros dropped) but summed in Python floats, term by term in a fixed
+    order: numpy's convolution goes through the BLAS dot product, whose kernel (and its
+    fused multiply-adds) OpenBLAS picks by CPU, so its last digits vary between machines.
+    Complex coefficients are kept complex."""
+    x = _strip(list(np.atleast_1d(np.asarray(a)).ravel()))
+    y = _strip(list(np.atleast_1d(np.asarray(b)).ravel()))
+    kind = complex if any(isinstance(v, complex) for v in x + y) else float
+    x, y = [kind(v) for v in x], [kind(v) for v in y]
+    out = []
+    for k in range(len(x) + len(y) - 1):
+        s = kind(0.0)
+        for i in range(max(0, k - len(y) + 1), min(k, len(x) - 1) + 1):
+            s += x[i] * y[k - i]
+        out.append(s)
+    return np.array(out)
+
+
+def _strip(v: list) -> list:
+    for i, c in enumerate(v):
+        if c != 0:
+            return [complex(x) if isinstance(x, complex) else float(x) for x in v[i:]]
+    return [0.0]
+
+
+def poly_of_roots(roots: Any) -> np.ndarray:
+    """``prod (x - r)`` for the given roots (:func:`numpy.poly`, by :func:`conv`); real
+    coefficients when the roots come in conjugate pairs (the imaginary parts dropped)."""
+    p = np.array([1.0])
+    for r in np.atleast_1d(np.asarray(roots)):
+        p = conv(p, [1.0, -complex(r) if np.iscomplexobj(r) else -float(r)])
+    return np.real(p) if np.iscomplexobj(p) else p
+
+
 def polymul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return trim(np.polymul(a, b))
+    return trim(conv(a, b))
 
 
 def peak_gain(

@@ -27,12 +27,12 @@ from typing import Any
 
 import control
 import numpy as np
-import scipy.linalg as sla
 import scipy.signal as ss
 
 from flexjoint.errors import ParameterError, check_choice, check_positive
 
 from . import _poly as P
+from . import _smallmat as M
 from ._common import DesignWarning, check_ts
 from .qfilter import check_q
 from .specs import C_METHODS, DOB_METHODS, METHODS
@@ -267,9 +267,9 @@ def _substitute(num: np.ndarray, den: np.ndarray, a: np.ndarray, b: np.ndarray) 
             k = deg - i
             term = np.array([1.0])
             for _ in range(k):
-                term = np.polymul(term, a)
+                term = P.conv(term, a)
             for _ in range(M - k):
-                term = np.polymul(term, b)
+                term = P.conv(term, b)
             out = np.polyadd(out, c * term)
         return out
 
@@ -574,8 +574,8 @@ def discretize_inner_controller(
         tf_ = check_positive("derivative_tau", derivative_tau, "s")
         filt = np.array([1.0])
         for _ in range(excess):
-            filt = np.polymul(filt, [tf_, 1.0])
-        den = np.polymul(den, filt)
+            filt = P.conv(filt, [tf_, 1.0])
+        den = P.conv(den, filt)
         C = P.make_tf(num, den)
     return discretize(C, Ts, method, prewarp_hz)
 
@@ -744,8 +744,15 @@ def to_discrete_ss(sysd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     canonical form is then transformed: for a stable filter (all poles with
     ``|z| < 1``) into a balanced realisation (equal, diagonal controllability
     and observability Gramians), otherwise by a diagonal similarity that
-    balances the norms of the rows and columns of ``A``.  A static gain gives
-    0-by-0 ``A``.  This is the format the C++ core runs.
+    balances the norms of the rows and columns of ``A`` (powers of 2, exact).
+    A static gain gives 0-by-0 ``A``.  This is the format the C++ core runs.
+
+    The transformation is computed in Python floats in a fixed order
+    (:mod:`flexjoint.design._smallmat`: Gaussian elimination for the Gramians,
+    Cholesky, a one-sided Jacobi SVD, the Schur-Cohn test for ``|z| < 1``), not
+    with numpy's BLAS or LAPACK, whose kernels OpenBLAS chooses by CPU: the same
+    coefficients give the same matrices, bit for bit, on every machine.  Each
+    balanced state's sign makes its ``B`` entry non-negative.
 
     Parameters
     ----------
@@ -766,7 +773,9 @@ def to_discrete_ss(sysd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     ----------
     B. C. Moore, "Principal component analysis in linear systems", IEEE TAC
     26(1), 1981 (balanced realisation); E. E. Osborne / LAPACK ``gebal``
-    (diagonal balancing of ``A``).
+    (diagonal balancing of ``A``); M. R. Hestenes, J. SIAM 6, 1958 (one-sided
+    Jacobi SVD); E. I. Jury, *Theory and Application of the z-Transform
+    Method*, 1964 (Schur-Cohn stability test).
 
     Examples
     --------
@@ -798,30 +807,45 @@ def to_discrete_ss(sysd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     B[0, 0] = 1.0
     C = c.reshape(1, n)
     D = np.array([[d0]])
-    poles = np.roots(den)
-    if np.max(np.abs(poles)) < 1.0 - 1e-9:
+    if M.schur_stable([float(x) for x in den], 1.0 - 1e-9):
         try:
             return _balanced(A, B, C, D)
-        except (np.linalg.LinAlgError, ValueError):
+        except (ValueError, ZeroDivisionError):
             pass
-    _, (sc, perm) = sla.matrix_balance(A, permute=False, separate=True)
-    T = np.diag(sc)
-    Ti = np.diag(1.0 / sc)
-    return Ti @ A @ T, Ti @ B, C @ T, D
+    sc = M.balance_diag(M.matrix(A.tolist()))
+    Ab = [[float(A[i, j]) * sc[j] / sc[i] for j in range(n)] for i in range(n)]
+    return (
+        np.array(Ab),
+        np.array([[float(B[i, 0]) / sc[i]] for i in range(n)]),
+        np.array([[float(C[0, j]) * sc[j] for j in range(n)]]),
+        D,
+    )
 
 
 def _balanced(A, B, C, D):
-    Wc = sla.solve_discrete_lyapunov(A, B @ B.T)
-    Wo = sla.solve_discrete_lyapunov(A.T, C.T @ C)
-    Lc = np.linalg.cholesky(0.5 * (Wc + Wc.T))
-    Lo = np.linalg.cholesky(0.5 * (Wo + Wo.T))
-    U, sv, Vt = np.linalg.svd(Lo.T @ Lc)
-    if np.min(sv) <= 1e-14 * np.max(sv):
-        raise np.linalg.LinAlgError("near non-minimal")
-    s_inv_half = np.diag(sv**-0.5)
-    T = Lc @ Vt.T @ s_inv_half
-    Ti = s_inv_half @ U.T @ Lo.T
-    return Ti @ A @ T, Ti @ B, C @ T, D
+    """Moore's balanced realisation of the stable (A, B, C), computed in Python floats
+    (:mod:`flexjoint.design._smallmat`: no BLAS or LAPACK, the same bits on every
+    machine); the sign of each state is chosen so that its B entry is >= 0."""
+    a, b, c = M.matrix(A), M.matrix(B), M.matrix(C)
+    Wc = M.dlyap(a, M.matmul(b, M.transpose(b)))
+    Wo = M.dlyap(M.transpose(a), M.matmul(M.transpose(c), c))
+    n = len(a)
+    Lc = M.cholesky([[0.5 * (Wc[i][j] + Wc[j][i]) for j in range(n)] for i in range(n)])
+    Lo = M.cholesky([[0.5 * (Wo[i][j] + Wo[j][i]) for j in range(n)] for i in range(n)])
+    U, sv, V = M.svd(M.matmul(M.transpose(Lo), Lc))
+    if sv[-1] <= 1e-14 * sv[0]:
+        raise ValueError("near non-minimal")
+    h = [1.0 / math.sqrt(x) for x in sv]
+    T = M.matmul(Lc, [[V[i][j] * h[j] for j in range(n)] for i in range(n)])
+    Ti = M.matmul([[U[j][i] * h[i] for j in range(n)] for i in range(n)], M.transpose(Lo))
+    Bb = M.matmul(Ti, b)
+    for i in range(n):  # a deterministic sign of each state: B_i >= 0
+        if Bb[i][0] < 0.0:
+            Ti[i] = [-x for x in Ti[i]]
+            for row in T:
+                row[i] = -row[i]
+    Ab = M.matmul(M.matmul(Ti, a), T)
+    return np.array(Ab), np.array(M.matmul(Ti, b)), np.array(M.matmul(c, T)), D
 
 
 def to_sos(sysd: Any) -> np.ndarray:

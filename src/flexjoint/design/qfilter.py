@@ -110,7 +110,7 @@ def binomial_q(m: int, n: int, tau: float) -> control.TransferFunction:
 def _butterworth_poly(order: int) -> np.ndarray:
     k = np.arange(1, order + 1)
     poles = np.exp(1j * np.pi * (2 * k + order - 1) / (2 * order))
-    return np.real(np.poly(poles))
+    return P.poly_of_roots(poles)
 
 
 def butterworth_q(order: int, tau: float) -> control.TransferFunction:
@@ -400,8 +400,8 @@ def kim_inner_controller(order: str, tau: float, Bn: float, Dn: float) -> contro
     """
     g = kim_gains(order, tau, Bn, Dn)
     if g.order == "3-1":
-        num = g.KL * np.polymul([g.T, 1.0], [Bn, Dn])
-        den = np.polymul([g.alpha * g.T, 1.0], [Bn, 0.0])
+        num = g.KL * P.conv([g.T, 1.0], [Bn, Dn])
+        den = P.conv([g.alpha * g.T, 1.0], [Bn, 0.0])
         num, den = P.cancel(num, den)
     elif g.order in ("1", "2-1"):
         num, den = g.k * np.array([1.0, g.KP]), np.array([1.0])
