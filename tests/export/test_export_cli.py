@@ -63,7 +63,8 @@ def test_export_c_json_lists_the_files_written(tmp_path):
     assert sorted(os.listdir(out)) == ["kim_dob.c", "kim_dob.h", "kim_dob_test.c"]
     assert info["variant"] == "dob" and info["controller"] == "motor_dob(motor_pd)"
     assert info["precision"] == "float" and info["n"] == 1 and info["period_s"] == 0.002
-    assert info["state_bytes"] == 16 and not info["has_setpoint"] or "theta_d" in info["inputs"]
+    assert info["state_bytes"] == 16 and "theta_d" in info["inputs"]
+    assert info["reads_setpoint"] and not info["has_setpoint"]  # no outer loop writes it
     header = (out / "kim_dob.h").read_text()
     for text in (
         "#define KIM_DOB_TS 0.002f",
@@ -85,7 +86,8 @@ def test_export_c_default_variant_and_cascade_inner_loop(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     info = json.loads(r.stdout)
-    assert info["n"] == 7 and info["has_setpoint"] and info["prefix"] == "letien_7dof_c5_observer"
+    assert info["n"] == 7 and info["prefix"] == "letien_7dof_c5_observer"
+    assert info["has_setpoint"] and info["reads_setpoint"]  # the outer loop writes it
     assert {"theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d"} <= set(info["inputs"])
     header = (tmp_path / "b" / "letien_7dof_c5_observer.h").read_text()
     assert "void letien_7dof_c5_observer_motor_setpoint(" in header and "not generated" in header

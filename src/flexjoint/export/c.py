@@ -42,6 +42,7 @@ __all__ = [
     "generate_filter",
     "TEST_RTOL",
     "check_prefix",
+    "comment_safe",
 ]
 
 PRECISIONS = ("double", "float")
@@ -94,21 +95,91 @@ _C_KEYWORDS = {
 }
 
 
+#: the headers of the C standard library (C89 to C23): a prefix with one of these names
+#: (any case: a case-insensitive file system finds ``Math.h`` for ``<math.h>``) would
+#: write a ``P.h`` that ``#include <math.h>`` can pick up instead of the library's
+_C_HEADERS = {
+    "assert",
+    "complex",
+    "ctype",
+    "errno",
+    "fenv",
+    "float",
+    "inttypes",
+    "iso646",
+    "limits",
+    "locale",
+    "math",
+    "setjmp",
+    "signal",
+    "stdalign",
+    "stdarg",
+    "stdatomic",
+    "stdbit",
+    "stdbool",
+    "stdckdint",
+    "stddef",
+    "stdint",
+    "stdio",
+    "stdlib",
+    "stdnoreturn",
+    "string",
+    "tgmath",
+    "threads",
+    "time",
+    "uchar",
+    "wchar",
+    "wctype",
+}
+#: prefixes whose generated names fall into a name space the C standard reserves: C11's
+#: ``atomic_``, ``memory_order_`` (<stdatomic.h>), ``cnd_``, ``mtx_``, ``thrd_``, ``tss_``
+#: (<threads.h>) followed by a lower-case letter (``mtx_init`` is one of them), and the
+#: macros ``FE_``, ``LC_``, ``SIG_`` followed by an upper-case letter (<fenv.h>,
+#: <locale.h>, <signal.h>: ``FE_N`` of a prefix ``fe``)
+_C_RESERVED = {"atomic", "memory_order", "cnd", "mtx", "thrd", "tss", "fe", "lc", "sig"}
+
+
 def check_prefix(prefix: Any, name: str = "prefix") -> str:
-    """A C identifier for the generated names (``P_step``, ``P_STATE``...)."""
-    if (
-        not isinstance(prefix, str)
-        or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,39}", prefix)
-        or prefix.lower() in _C_KEYWORDS
-        or "__" in prefix
-    ):
+    """A C identifier for the generated names (``P_step``, ``P_STATE``...) and files
+    (``P.h``, ``P.c``): not a C keyword, not the name of a standard C header, not a name
+    space the standard reserves, no double or trailing underscore (``P__x`` is reserved
+    in C++, where ``P.h`` is included too)."""
+    ok = isinstance(prefix, str) and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,39}", prefix)
+    if not ok or prefix.lower() in _C_KEYWORDS or "__" in prefix or prefix.endswith("_"):
         raise ParameterError(
             name,
             prefix,
             "a C identifier: a letter, then up to 39 letters, "
-            "digits or single underscores (not a C keyword)",
+            "digits or single underscores, not ending in one (not a C keyword)",
+        )
+    low = prefix.lower()
+    if low in _C_HEADERS:
+        raise ParameterError(
+            name,
+            prefix,
+            f"a name that is not a standard C header's (<{low}.h> would find "
+            f"the generated {low}.h)",
+        )
+    if low in _C_RESERVED:
+        raise ParameterError(
+            name,
+            prefix,
+            f"a name outside the name spaces the C standard reserves ({low}_... is one)",
         )
     return prefix
+
+
+def comment_safe(text: Any) -> str:
+    """``text`` made safe inside a C block comment, on one line: line breaks and other
+    unprintable characters become spaces, ``*/`` and ``/*`` are split (``* /``), a
+    backslash becomes ``/`` (a backslash before a line break joins two lines) and ``??``
+    is split (``??/`` is a backslash under -std=c99's trigraphs).  Every string the
+    generators put in a comment goes through here, the user's ``source`` and block
+    names included."""
+    s = "".join(c if c.isprintable() else " " for c in str(text)).replace("\\", "/")
+    while "*/" in s or "/*" in s or "??" in s:
+        s = s.replace("*/", "* /").replace("/*", "/ *").replace("??", "? ?")
+    return s
 
 
 def _check_precision(precision: Any) -> str:
@@ -815,6 +886,12 @@ class Generated:
     fields: tuple  # the input struct's fields, in bus order
     state_bytes: int  # sizeof(state) on an LP64 / AAPCS target (checked by the tests)
     description: str
+    #: the controller reads a motor-level set-point: its input has ``has_setpoint`` and
+    #: the header declares ``P_motor_setpoint``
+    reads_setpoint: bool = False
+    #: an outer loop before the generated block writes that set-point (what the native
+    #: block learns from ``Block::connect``; the simulated bus's has_setpoint is 1)
+    has_setpoint: bool = False
 
 
 def _state_bytes(state: list, precision: str) -> int:
@@ -868,6 +945,14 @@ def generate_c(
     if prefix is None:
         prefix = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", block.name)).strip("_")
         prefix = prefix if re.match(r"[A-Za-z]", prefix or "") else "controller"
+        try:
+            check_prefix(prefix)
+        except ParameterError as err:
+            raise ParameterError(
+                "prefix",
+                prefix,
+                f"{err.expected}; it comes from the block name {block.name!r}: pass prefix=",
+            ) from None
     prefix = check_prefix(prefix)
     n = robot.n
     lower(block, robot, 1.0 / float(block.rate_hz), outer)  # refuse early, before running
@@ -885,10 +970,13 @@ def generate_c(
     K = [float(d.K) for d in robot.drives]
     files = {}
     desc = _describe(node)
+    c_text = _source(e, lang, top, fields, has_sp, K, Ts)
+    code = re.sub(r"/\*.*?\*/", " ", c_text, flags=re.S)  # the macros the code reads
+    used = set(re.findall(r"\b[A-Z][A-Z0-9_]*\b", code))
     files[f"{lang.p}.h"] = _header(
-        e, lang, node, fields, has_sp, K, precision, Ts, desc, source, __version__, outer
+        e, lang, node, fields, has_sp, K, precision, Ts, desc, source, __version__, outer, used
     )
-    files[f"{lang.p}.c"] = _source(e, lang, top, fields, has_sp, K, Ts)
+    files[f"{lang.p}.c"] = c_text
     files[f"{lang.p}_test.c"] = _test_program(lang, n, fields, recording, precision, desc)
     return Generated(
         files=files,
@@ -899,6 +987,8 @@ def generate_c(
         fields=fields,
         state_bytes=_state_bytes([(c, nm, _dims(e, d), cm) for c, nm, d, cm in e.state], precision),
         description=desc,
+        reads_setpoint=has_sp,
+        has_setpoint=outer is not None,
     )
 
 
@@ -920,6 +1010,7 @@ def _header(
     source: str,
     version: str,
     outer,
+    used: set,
 ) -> str:
     p, P, r = lang.p, lang.P, lang.real
     lines = [
@@ -983,6 +1074,7 @@ def _header(
         "",
         "#include <stddef.h>",
         "",
+        *_EXTERN_C_OPEN,
         f"#define {P}_N {e.n} /* joints */",
         f"#define {P}_TS {lang.lit(Ts)} /* sampling period [s] */",
         f"#define {P}_TS_SECONDS {Ts!r} /* the same, as a double literal */",
@@ -993,8 +1085,20 @@ def _header(
                 f"#define {P}_K_{j} {lang.lit(k)} /* joint stiffness [Nm/rad], joint {j} */"
             )
     lines.append("")
+    lines.append(f"/* The constants {p}.c computes with. */")
     for name, val, comment in e.macros:
-        lines.append(f"#define {name} {val}" + (f" /* {comment} */" if comment else ""))
+        if name in used:
+            lines.append(f"#define {name} {val}" + (_inline(comment) if comment else ""))
+    doc_only = [m for m in e.macros if m[0] not in used]
+    if doc_only:
+        lines += [
+            "",
+            f"/* Documentation only: parameters {p}.c does not read (the code computes",
+            " * with the constants above, e.g. the nominal model's exact-ZOH coefficients",
+            " * instead of Bn and Dn, or a term this configuration leaves out). */",
+        ]
+        for name, val, comment in doc_only:
+            lines.append(f"#define {name} {val}" + (_inline(comment) if comment else ""))
     lines += [
         "",
         f"typedef {'float' if lang.single else 'double'} {r};",
@@ -1036,7 +1140,7 @@ def _header(
     for ctype, name, dims, comment in e.state:
         ct = r if ctype == r else ctype
         d = "".join(f"[{x}]" for x in dims)
-        lines.append(f"    {ct} {name}{d}; /* {comment} */")
+        lines.append(f"    {ct} {name}{d};{_inline(comment)}")
     lines += [
         f"}} {p}_state;",
         "",
@@ -1069,21 +1173,43 @@ def _header(
         f"void {p}_sim_step(void *state, const double *bus, double *u);",
         "#endif",
         "",
+        *_EXTERN_C_CLOSE,
         f"#endif /* {P}_H */",
         "",
     ]
     return "\n".join(_wrap_comment(lines))
 
 
+#: the declarations of a generated header have C linkage when it is included from C++
+_EXTERN_C_OPEN = ("#ifdef __cplusplus", 'extern "C" {', "#endif", "")
+_EXTERN_C_CLOSE = ("#ifdef __cplusplus", "}", "#endif", "")
+
+
+def _inline(comment: str) -> str:
+    """`` /* comment */`` after a line of code, the text made safe (:func:`comment_safe`)."""
+    return f" /* {comment_safe(comment)} */"
+
+
 def _wrap_comment(lines: list, width: int = 96) -> list:
-    """The leading comment block with its long lines wrapped (continuations indented)."""
+    """The leading comment block (``/* first``, `` * text`` lines, `` */``) made safe
+    (:func:`comment_safe` on every line's text) and its long lines wrapped (continuations
+    indented); the lines after it unchanged."""
     import textwrap
 
     out: list = []
     in_comment = True
-    for ln in lines:
+    for k, ln in enumerate(lines):
         if in_comment and ln == " */":
             in_comment = False
+        elif in_comment:
+            if k == 0:
+                if not ln.startswith("/* "):
+                    raise ValueError(ln)
+                ln = "/* " + comment_safe(ln[3:])
+            elif ln == " *" or ln.startswith(" * "):
+                ln = (" * " + comment_safe(ln[3:])).rstrip()
+            else:
+                raise ValueError(ln)
         if not in_comment or len(ln) <= width or not ln.startswith(" * "):
             out.append(ln)
             continue
@@ -1279,7 +1405,7 @@ def _test_program(
         "}",
         "",
     ]
-    return "\n".join(lines)
+    return "\n".join(_wrap_comment(lines))
 
 
 # ---------------------------------------------------------------------------------------
@@ -1375,6 +1501,7 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
         f"#ifndef {P}_H",
         f"#define {P}_H",
         "",
+        *_EXTERN_C_OPEN,
         f"#define {P}_DT {lang.lit(dt)} /* sample period [s] */",
         f"#define {P}_SECTIONS {S}",
     ]
@@ -1389,6 +1516,7 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
         f"void {p}_reset({p}_state *f);",
         f"{r} {p}_step({p}_state *f, {r} x);",
         "",
+        *_EXTERN_C_CLOSE,
         f"#endif /* {P}_H */",
         "",
     ]
@@ -1425,7 +1553,8 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
     t = [
         f"/* {p}_test.c: test vectors of the filter {p}, generated by flexjoint: the outputs",
         " * of the core's state-space recursion (DiscreteSS) for the same filter.  Pass:",
-        f" * |y - y_ref| <= RTOL * max(1, max |y_ref|), RTOL = {rtol:g} ({precision}). */",
+        f" * |y - y_ref| <= RTOL * max(1, max |y_ref|), RTOL = {rtol:g} ({precision}).",
+        " */",
         "#include <math.h>",
         "#include <stdio.h>",
         f'#include "{p}.h"',
@@ -1458,7 +1587,11 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
         "}",
         "",
     ]
-    files = {f"{p}.h": "\n".join(h), f"{p}.c": "\n".join(c), f"{p}_test.c": "\n".join(t)}
+    files = {
+        f"{p}.h": "\n".join(_wrap_comment(h)),
+        f"{p}.c": "\n".join(c),
+        f"{p}_test.c": "\n".join(_wrap_comment(t)),
+    }
     return Generated(
         files=files,
         prefix=p,

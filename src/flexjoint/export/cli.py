@@ -180,7 +180,8 @@ def cmd_c(args) -> int:
                     "n": gen.n,
                     "period_s": gen.period,
                     "inputs": list(gen.fields),
-                    "has_setpoint": "theta_d" in gen.fields,
+                    "reads_setpoint": gen.reads_setpoint,
+                    "has_setpoint": gen.has_setpoint,
                     "state_bytes": gen.state_bytes,
                     "test_ticks": rec.ticks,
                 }

@@ -27,6 +27,7 @@ __all__ = [
 #: tool -> the Debian package that provides it
 PACKAGES = {
     "gcc": "gcc",
+    "g++": "g++",
     "clang": "clang",
     "arm-none-eabi-gcc": "gcc-arm-none-eabi",
     "arm-none-eabi-size": "binutils-arm-none-eabi",
