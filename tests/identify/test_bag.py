@@ -7,40 +7,10 @@ import pytest
 from flexjoint.identify.bag import bag_joint_names, read_bag
 from flexjoint.identify.data import DataError
 
-rosbags = pytest.importorskip("rosbags")
-from rosbags.rosbag2 import StoragePlugin, Writer  # noqa: E402
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
-
-TS = get_typestore(Stores.ROS2_HUMBLE)
-JS = TS.types["sensor_msgs/msg/JointState"]
-HEADER = TS.types["std_msgs/msg/Header"]
-TIME = TS.types["builtin_interfaces/msg/Time"]
-NAMES = ["j1", "j2", "j3"]
-
-
-def _js(t, pos, vel=None, eff=None, names=NAMES):
-    sec = int(t)
-    return JS(
-        header=HEADER(stamp=TIME(sec=sec, nanosec=int(round((t - sec) * 1e9))), frame_id=""),
-        name=list(names),
-        position=np.asarray(pos, float),
-        velocity=np.asarray([] if vel is None else vel, float),
-        effort=np.asarray([] if eff is None else eff, float),
-    )
-
-
-def write_bag(path, topics, plugin=StoragePlugin.SQLITE3):
-    """topics: {name: [(t, msg), ...]} (or a msgtype override as (msgtype, [...]))."""
-    with Writer(path, version=9, storage_plugin=plugin) as w:
-        for topic, msgs in topics.items():
-            mtype = JS.__msgtype__
-            if isinstance(msgs, tuple):
-                mtype, msgs = msgs
-            c = w.add_connection(topic, mtype, typestore=TS)
-            for k, (t, m) in enumerate(msgs):
-                # the receive time is not the stamp: flexjoint must use the header
-                w.write(c, int(t * 1e9) + 777_000 + k, TS.serialize_cdr(m, mtype))
-    return path
+pytest.importorskip("rosbags")
+from fj_bags import NAMES, TS, write_bag  # noqa: E402
+from fj_bags import js as _js  # noqa: E402
+from rosbags.rosbag2 import StoragePlugin  # noqa: E402
 
 
 def _stamps(n=400, seed=0):

@@ -58,11 +58,30 @@ def _fit_parser() -> argparse.ArgumentParser:
     from .estimate import MODELS
 
     p = _Parser(prog="flexjoint identify", description="Identify a model from measured data.")
-    p.add_argument("files", nargs="+", metavar="FILE", help="CSV or Parquet logs (joined)")
+    p.add_argument(
+        "files", nargs="+", metavar="FILE", help="CSV or Parquet logs (joined), or a ROS 2 bag"
+    )
     p.add_argument("--model", required=True, choices=MODELS)
     p.add_argument("--units", default=None, help="COLUMN=UNIT pairs, e.g. theta=deg,u=mNm")
     p.add_argument(
-        "--joint", type=int, default=0, help="joint of a flexjoint time series (theta[J] ...)"
+        "--joint",
+        default=None,
+        help="joint: an index of a flexjoint time series (theta[J] ...), or a bag's joint name",
+    )
+    p.add_argument("--topic", default=None, help="bag: the sensor_msgs/JointState topic")
+    p.add_argument(
+        "--column",
+        action="append",
+        default=[],
+        metavar="tau_s=/TOPIC",
+        help="bag: the joint torque from another JointState topic's effort",
+    )
+    p.add_argument(
+        "--validate",
+        nargs="+",
+        default=[],
+        metavar="FILE",
+        help="friction: held-out logs (or bags); the model is chosen by their error",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--report", metavar="FILE.html", default=None, help="write the fit report")
@@ -205,10 +224,59 @@ def _plan(a: argparse.Namespace) -> int:
     return 0
 
 
-def _load(files: list[str], units: Any, joint: int = 0):
-    from .data import concat, load_data
+def is_bag(path: str) -> bool:
+    """A ROS 2 bag: a folder with a ``metadata.yaml``, or a ``.mcap`` / ``.db3`` file."""
+    import os
 
-    recs = [load_data(f, units=units, joint=joint) for f in files]
+    if os.path.isdir(path):
+        return os.path.isfile(os.path.join(path, "metadata.yaml"))
+    return os.path.splitext(path)[1].lower() in (".mcap", ".db3")
+
+
+def _columns_option(items: list[str]) -> dict[str, str]:
+    from flexjoint.errors import ParameterError
+
+    out: dict[str, str] = {}
+    for it in items:
+        name, sep, topic = it.partition("=")
+        if not sep or name.strip() != "tau_s" or not topic.strip():
+            raise ParameterError("--column", it, "tau_s=/TOPIC (a JointState topic)")
+        out["tau_s"] = topic.strip()
+    return out
+
+
+def _load_one(path: str, a: argparse.Namespace):
+    from flexjoint.errors import ParameterError
+
+    from .data import MeasuredData, load_data
+
+    joint = a.joint
+    if is_bag(path):
+        from .bag import read_bag
+
+        if not a.topic:
+            raise ParameterError("--topic", None, f"the JointState topic of the bag {path}")
+        key = int(joint) if isinstance(joint, str) and joint.isdigit() else joint
+        log = read_bag(path, a.topic, joint=key, columns=_columns_option(a.column))
+        return MeasuredData.from_columns(log.columns, source=log.source)
+    for opt in ("topic", "column"):
+        if getattr(a, opt):
+            raise ParameterError(
+                f"--{opt}", getattr(a, opt), f"a ROS 2 bag as FILE ({path} is not)"
+            )
+    if joint is None:
+        index = 0
+    elif isinstance(joint, str) and joint.isdigit():
+        index = int(joint)
+    else:
+        raise ParameterError("--joint", joint, "a joint index of the log (0, 1, ...)")
+    return load_data(path, units=a.units, joint=index)
+
+
+def _load(files: list[str], a: argparse.Namespace):
+    from .data import concat
+
+    recs = [_load_one(f, a) for f in files]
     return recs[0] if len(recs) == 1 else concat(recs)
 
 
@@ -240,7 +308,10 @@ def _fit(a: argparse.Namespace) -> int:
     from .estimate import identify
 
     _check_fit_args(a)
-    data = _load(a.files, a.units, a.joint)
+    if a.validate and a.model != "friction":
+        raise ValueError(f"--validate: got --model {a.model}, expected --model friction")
+    data = _load(a.files, a)
+    held = [_load_one(f, a) for f in a.validate]
     opts: dict[str, Any] = {}
     if a.model in ("motor", "stick", "tf"):
         opts = {
@@ -253,6 +324,8 @@ def _fit(a: argparse.Namespace) -> int:
         opts = {"link_inertia": a.link_inertia}
     elif a.delay is not None:
         opts = {"delay": a.delay}
+    if held:
+        opts["held_out"] = held
     r = identify(data, a.model, **opts)
     r.info["source"] = data.source
     out = r.as_dict()
@@ -280,11 +353,30 @@ def _fit(a: argparse.Namespace) -> int:
             print(f"  {k:<8} {txt}")
         for w in r.warnings:
             print(f"  warning: {w}")
+        if "models" in r.info:
+            print(_models_table(r.info["models"], r.info.get("choice", "")))
         if "design" in out:
             print(_design_text(out["design"]))
         if a.report:
             print(f"report written to {a.report}")
     return 0
+
+
+def _models_table(rows: list[dict], choice: str) -> str:
+    """The friction models fitted from motion, one line each: parameters, in-sample and
+    held-out RMS [Nm], and why the reported one was chosen."""
+    params = ("f_c", "f_s", "v_s", "f_v", "f_l", "bias", "B")
+    rms = [k for k in rows[0] if k.startswith("rms_")] if rows else []
+    head = ["model"] + [p for p in params if any(p in r for r in rows)] + rms
+    lines = ["  " + "  ".join(f"{h:>12}" for h in head)]
+    for r in rows:
+        cells = [f"{r['model']:>12}"]
+        for h in head[1:]:
+            v = r.get(h)
+            cells.append(f"{v:>12.5g}" if isinstance(v, float) else f"{'-':>12}")
+        lines.append("  " + "  ".join(cells))
+    lines.append(f"  chosen by {choice}")
+    return "\n".join(lines)
 
 
 def _noise_from(data) -> float:
@@ -377,9 +469,10 @@ def cmd_design_auto(args: argparse.Namespace) -> int:
 
     _check_auto_args(args)
     if args.data:
+        from .data import load_data
         from .estimate import identify
 
-        data = _load([args.data], args.units)
+        data = load_data(args.data, units=args.units)
         r = identify(data, "motor")
         d = _design_from(r, data, args.bn_range, args.dn_range, args.noise, args.noise_limit,
                          args.kc, args.kd, args.tau_limit)  # fmt: skip
