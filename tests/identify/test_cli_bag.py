@@ -76,3 +76,23 @@ def test_topic_on_a_csv_and_validate_on_motor_are_refused(tmp_path, capsys):
     assert "--topic: got '/js', expected a ROS 2 bag as FILE" in capsys.readouterr().err
     assert main(["identify", str(p), "--model", "motor", "--validate", str(p)]) == 2
     assert "--validate: got --model motor" in capsys.readouterr().err
+
+
+def test_all_joints_of_a_bag_in_one_table(bags, capsys):
+    args = ["identify", bags[0], "--topic", "/joint_states", "--joint", "all"]
+    assert main(args + ["--model", "friction", "--delay", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"base", "shoulder"}
+    assert out["shoulder"]["estimates"]["f_c"] == pytest.approx(TRUTH.f_c, rel=0.05)
+    assert out["base"]["estimates"]["f_c"] is None  # a joint that never moves: not determined
+    assert main(args + ["--model", "friction", "--delay", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "shoulder" in text.splitlines()[-1] and "f_c" in text.splitlines()[1]
+
+
+def test_read_all_joints_in_one_pass(bags):
+    from flexjoint.identify.bag import read_bag_joints
+
+    logs = read_bag_joints(bags[0], "/joint_states")
+    assert [g.joint for g in logs] == ["base", "shoulder"]
+    assert np.all(logs[0].columns["theta"] == 0.0) and np.ptp(logs[1].columns["theta"]) > 1.0

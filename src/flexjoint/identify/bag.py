@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,7 +39,7 @@ from flexjoint.errors import did_you_mean
 
 from .data import DataError
 
-__all__ = ["BagLog", "read_bag", "bag_joint_names", "JOINT_STATE"]
+__all__ = ["BagLog", "read_bag", "read_bag_joints", "bag_joint_names", "JOINT_STATE"]
 
 #: the message type read from a bag
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -211,6 +211,17 @@ def read_bag(
     columns : extra columns from other JointState topics' ``effort`` of the same
         joint, e.g. ``{"tau_s": "/joint_torque_sensors"}``
     """
+    return read_bag_joints(path, topic, [joint], columns)[0]
+
+
+def read_bag_joints(
+    path: str | os.PathLike,
+    topic: str,
+    joints: Sequence[str | int | None] | None = None,
+    columns: Mapping[str, str] | None = None,
+) -> list[BagLog]:
+    """Several joints of a JointState topic in one pass over the bag (``None``: every
+    joint of the topic), one :class:`BagLog` each; see :func:`read_bag`."""
     p = os.fspath(path)
     extra = dict(columns or {})
     for name in extra:
@@ -219,11 +230,26 @@ def read_bag(
     reader, ts = _open(p)
     try:
         t, names, f = _read_topic(reader, ts, p, topic)
-        j = _joint_index(names, joint, f"{p}: topic {topic}")
         where = f"{p}:{topic}"
         if t.size < 2:
             raise DataError(where, f"{t.size} messages", "at least 2")
-        out: dict[str, np.ndarray] = {"t": t - t[0]}
+        wanted = list(range(len(names))) if joints is None else list(joints)
+        idx = [_joint_index(names, j, f"{p}: topic {topic}") for j in wanted]
+        others = {col: _read_topic(reader, ts, p, other) for col, other in extra.items()}
+    finally:
+        reader.close()
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    stamps: dict[str, Any] = {
+        "median_step_s": med,
+        "min_step_s": float(dt.min()),
+        "max_step_s": float(dt.max()),
+        "gaps": int(np.count_nonzero(dt > 3.0 * med)),
+        "uneven": bool(np.any(np.abs(dt - med) > 0.01 * med)),
+    }
+    out = []
+    for j in idx:
+        cols: dict[str, np.ndarray] = {"t": t - t[0]}
         for col, fld in _FIELDS.items():
             v = f[fld][:, j]
             if np.all(np.isnan(v)):
@@ -235,11 +261,11 @@ def read_bag(
                     repr(float(v[bad[0]])),
                     "a finite number",
                 )
-            out[col] = v.copy()
-        if "theta" not in out:
+            cols[col] = v.copy()
+        if "theta" not in cols:
             raise DataError(f"{where}, position of {names[j]}", "no values", "positions")
-        for col, other in extra.items():
-            t2, names2, f2 = _read_topic(reader, ts, p, other)
+        for col, (t2, names2, f2) in others.items():
+            other = extra[col]
             j2 = _joint_index(names2, names[j], f"{p}: topic {other}")
             eff = f2["effort"][:, j2]
             if not np.all(np.isfinite(eff)):
@@ -252,16 +278,6 @@ def read_bag(
                     f"stamps {t2[0]:.6f}..{t2[-1]:.6f} s",
                     f"stamps spanning {topic}'s {t[0]:.6f}..{t[-1]:.6f} s",
                 )
-            out[col] = np.interp(t, t2, eff)
-    finally:
-        reader.close()
-    dt = np.diff(t)
-    med = float(np.median(dt))
-    stamps: dict[str, Any] = {
-        "median_step_s": med,
-        "min_step_s": float(dt.min()),
-        "max_step_s": float(dt.max()),
-        "gaps": int(np.count_nonzero(dt > 3.0 * med)),
-        "uneven": bool(np.any(np.abs(dt - med) > 0.01 * med)),
-    }
-    return BagLog(out, names[j], names, where, stamps)
+            cols[col] = np.interp(t, t2, eff)
+        out.append(BagLog(cols, names[j], names, where, dict(stamps)))
+    return out

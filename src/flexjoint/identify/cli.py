@@ -66,7 +66,8 @@ def _fit_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--joint",
         default=None,
-        help="joint: an index of a flexjoint time series (theta[J] ...), or a bag's joint name",
+        help="joint: an index of a flexjoint time series (theta[J] ...), a bag's joint name, "
+        "or 'all' (every joint of a bag, one table)",
     )
     p.add_argument("--topic", default=None, help="bag: the sensor_msgs/JointState topic")
     p.add_argument(
@@ -310,6 +311,8 @@ def _fit(a: argparse.Namespace) -> int:
     _check_fit_args(a)
     if a.validate and a.model != "friction":
         raise ValueError(f"--validate: got --model {a.model}, expected --model friction")
+    if a.joint == "all":
+        return _fit_all_joints(a)
     data = _load(a.files, a)
     held = [_load_one(f, a) for f in a.validate]
     opts: dict[str, Any] = {}
@@ -359,6 +362,38 @@ def _fit(a: argparse.Namespace) -> int:
             print(_design_text(out["design"]))
         if a.report:
             print(f"report written to {a.report}")
+    return 0
+
+
+def _fit_all_joints(a: argparse.Namespace) -> int:
+    """``--joint all`` on a bag: every joint of the topic in one pass, one row a joint."""
+    from flexjoint.errors import ParameterError
+
+    from .bag import read_bag_joints
+    from .data import MeasuredData
+    from .estimate import identify
+
+    if len(a.files) != 1 or not is_bag(a.files[0]) or not a.topic:
+        raise ParameterError("--joint", "all", "one ROS 2 bag as FILE and its --topic")
+    if a.validate or a.design or a.report:
+        raise ParameterError("--joint", "all", "no --validate, --design or --report with it")
+    logs = read_bag_joints(a.files[0], a.topic, None, _columns_option(a.column))
+    opts = {"delay": a.delay} if a.delay is not None else {}
+    results = {}
+    for log in logs:
+        data = MeasuredData.from_columns(log.columns, source=f"{log.source}:{log.joint}")
+        results[log.joint] = identify(data, a.model, **opts)
+    if a.json:
+        print(json.dumps({j: r.as_dict() for j, r in results.items()}, allow_nan=False))
+        return 0
+    keys = list(next(iter(results.values())).estimates)
+    print(f"{a.model} model of every joint of {a.files[0]}:{a.topic}")
+    print("  " + f"{'joint':>12}" + "".join(f"{k:>12}" for k in keys))
+    for j, r in results.items():
+        cells = "".join(
+            f"{r.estimates[k]:>12.5g}" if r.determined(k) else f"{'-':>12}" for k in keys
+        )
+        print(f"  {j:>12}{cells}")
     return 0
 
 

@@ -122,18 +122,19 @@ def _K(s: np.ndarray) -> np.ndarray:
     """Antiderivative of the kernel ``k(s) = 35/32 (1 - s^2)^3`` on [-1, 1] (clipped),
     with ``K(1) - K(-1) = 1``."""
     s = np.clip(s, -1.0, 1.0)
-    return (35.0 / 32.0) * (s - s**3 + 0.6 * s**5 - s**7 / 7.0)
+    s2 = s * s
+    return (35.0 / 32.0) * s * (1.0 + s2 * (-1.0 + s2 * (0.6 - s2 / 7.0)))
 
 
 def _k(s: np.ndarray, deriv: int = 0) -> np.ndarray:
     """The kernel and its second derivative (in ``s``), zero outside [-1, 1]."""
-    inside = np.abs(s) < 1.0
-    q = 1.0 - s * s
+    s2 = s * s
+    q = np.maximum(1.0 - s2, 0.0)  # zero outside [-1, 1]
     if deriv == 0:
-        val = q**3
+        val = q * q * q
     else:  # d2/ds2 (1 - s^2)^3 = -6 (1 - s^2)^2 + 24 s^2 (1 - s^2)
-        val = -6.0 * q * q + 24.0 * s * s * q
-    return np.where(inside, (35.0 / 32.0) * val, 0.0)
+        val = q * (24.0 * s2 - 6.0 * q)
+    return (35.0 / 32.0) * val
 
 
 def _lp_derivative(t: np.ndarray, x: np.ndarray, w: int) -> np.ndarray:
@@ -155,11 +156,15 @@ def _lp_derivative(t: np.ndarray, x: np.ndarray, w: int) -> np.ndarray:
 def _exact_moments(w: np.ndarray, s: np.ndarray, shape: np.ndarray, target) -> np.ndarray:
     """``w`` changed by ``shape * (l0 + l1 s + l2 s^2)`` per row so that its moments
     ``sum w s^i`` (i = 0, 1, 2) equal ``target``."""
-    P = np.stack([np.ones_like(s), s, s * s], axis=2)  # (n, m, 3)
-    M = np.einsum("nmi,nm,nmj->nij", P, shape, P)
-    r = np.asarray(target, float)[None, :] - np.einsum("nmi,nm->ni", P, w)
+    pw = [np.ones_like(s), s, s * s]
+    pw += [pw[2] * s, pw[2] * pw[2]]
+    mom = np.stack([np.sum(shape * x, axis=1) for x in pw], axis=1)  # sum shape s^k, k 0..4
+    M = np.stack([mom[:, i : i + 3] for i in range(3)], axis=1)  # Hankel: M_ij = mom_{i+j}
+    r = np.asarray(target, float)[None, :] - np.stack(
+        [np.sum(w * pw[i], axis=1) for i in range(3)], axis=1
+    )
     lam = np.linalg.solve(M, r[..., None])[..., 0]
-    return w + shape * np.einsum("nmi,ni->nm", P, lam)
+    return w + shape * (lam[:, :1] + lam[:, 1:2] * s + lam[:, 2:3] * pw[2])
 
 
 class _Kernel:
@@ -202,15 +207,26 @@ class _Kernel:
         lo = (t[idx] - t[centres][:, None]) / T
         hi = (t_next[idx] - t[centres][:, None]) / T
         self.wh = np.where(valid, _K(hi) - _K(lo), 0.0)
+        # the three operators as sparse matrices (a row a centre; a plain loop in row
+        # order, the same sums on every machine)
+        from scipy.sparse import csr_matrix
+
+        rows, width = idx.shape
+        ptr = np.arange(0, rows * width + 1, width)
+
+        def sparse(w: np.ndarray):
+            return csr_matrix((w.ravel(), idx.ravel(), ptr), shape=(rows, n))
+
+        self._W0, self._Wh, self._W2 = sparse(self.w0), sparse(self.wh), sparse(self.w2)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        return np.einsum("nm,nm->n", self.w0, x[self.idx])
+        return self._W0 @ x
 
     def held(self, x: np.ndarray) -> np.ndarray:
-        return np.einsum("nm,nm->n", self.wh, x[self.idx])
+        return self._Wh @ x
 
     def second_derivative(self, x: np.ndarray) -> np.ndarray:
-        return np.einsum("nm,nm->n", self.w2, x[self.idx])
+        return self._W2 @ x
 
 
 def _sliding(L: _Kernel, v: np.ndarray) -> np.ndarray:
@@ -255,8 +271,8 @@ def prepare_motion(
     delay : measurement delay [samples]: row ``i`` of ``theta``, ``tau_s``, ``dtheta``
         was measured at the stamp of row ``i - delay``
     smooth_s : half-width ``T`` of the smoothing kernel [s] (default: 10 median steps,
-        at least 40 ms): longer averages the encoder's quantisation better, shorter
-        keeps more of the log's ends
+        within 10..100 ms): longer averages the encoder's quantisation better, shorter
+        keeps more of the log's ends and costs less
     """
     t = np.asarray(t, float)
     u = np.asarray(u, float)
@@ -274,7 +290,7 @@ def prepare_motion(
         raise ParameterError("t", "non-increasing or non-finite stamps", "increasing times")
     med = float(np.median(dt))
     if smooth_s is None:
-        T = max(10.0 * med, 0.04)
+        T = min(max(10.0 * med, 0.01), 0.1)
     else:
         if isinstance(smooth_s, bool) or not (
             isinstance(smooth_s, (int, float)) and math.isfinite(smooth_s) and smooth_s > 0
@@ -388,30 +404,34 @@ class MotionFit:
         return kw
 
 
-def _columns(
-    sig: MotionSignals, kind: str, v_s: float, with_load: bool, B_known: bool, bias: bool = True
-):
-    """Regressor columns (smoothed) and their names; the columns that do not depend on
-    ``v_s`` are smoothed once per log (the ``v_s`` search changes only one)."""
-    v = sig.v_all
-    key = ("fixed", with_load, B_known, bias)
+def _fixed(sig: MotionSignals, with_load: bool, B, bias: bool):
+    """The regressors that do not depend on ``v_s`` on the sliding rows, the target,
+    and their cross products: computed once per log and model set (the ``v_s`` search
+    changes one column only)."""
+    key = ("fixed", with_load, B, bias)
     if key not in sig.cache:
+        v = sig.v_all
         sgn = np.sign(v)
-        fixed = {"f_c": sig.smooth(sgn), "f_v": sig.smooth(v)}
+        cols = {"f_c": sig.smooth(sgn), "f_v": sig.smooth(v)}
         if with_load:
-            fixed["f_l"] = sig.smooth(sgn * sig.load_all)
-        if not B_known:
-            fixed["B"] = sig.a
+            cols["f_l"] = sig.smooth(sgn * sig.load_all)
+        if B is None:
+            cols["B"] = sig.a
         if bias:
-            fixed["bias"] = np.ones_like(sig.v)
-        sig.cache[key] = fixed
-    fixed = sig.cache[key]
-    cols = dict(fixed)
-    if kind == "stribeck":
-        cols = {"f_c": fixed["f_c"], "df": sig.smooth(np.sign(v) * np.exp(-((v / v_s) ** 2)))}
-        cols.update({k: c for k, c in fixed.items() if k != "f_c"})
-    names = list(cols)
-    return names, np.column_stack([cols[k] for k in names])
+            cols["bias"] = np.ones_like(sig.v)
+        m = sig.sliding
+        names = list(cols)
+        X = np.column_stack([cols[k][m] for k in names])
+        y = (sig.y if B is None else sig.y - B * sig.a)[m]
+        G = np.einsum("ni,nj->ij", X, X)
+        b = np.einsum("ni,n->i", X, y)
+        sig.cache[key] = (names, X, y, G, b, float(np.einsum("i,i", y, y)))
+    return sig.cache[key]
+
+
+def _stribeck_column(sig: MotionSignals, v_s: float) -> np.ndarray:
+    v = sig.v_all
+    return sig.smooth(np.sign(v) * np.exp(-((v / v_s) ** 2)))[sig.sliding]
 
 
 class _Singular(Exception):
@@ -419,22 +439,20 @@ class _Singular(Exception):
     terms of a Stribeck model)."""
 
 
-def _bounded_lstsq(X: np.ndarray, y: np.ndarray, names: list[str]):
-    """Least squares with the physical lower bounds, solved on the normal equations:
-    with ``X' X = R' R`` the problem is ``min |R p - R^-T X' y|`` (p x p), the same
-    minimiser at a fraction of the cost on long logs."""
+def _bounded_solve(G: np.ndarray, b: np.ndarray, names: list[str]) -> np.ndarray:
+    """Least squares with the physical lower bounds from the normal equations
+    ``G = X' X``, ``b = X' y``: with ``G = R' R`` the problem is
+    ``min |R p - R^-T b|`` (p x p), the same minimiser as on the long ``X``."""
     from scipy.optimize import lsq_linear
 
-    scale = np.sqrt(np.einsum("ij,ij->j", X, X))
+    scale = np.sqrt(np.clip(np.diag(G), 0.0, np.inf))
     scale[scale == 0] = 1.0
-    Xs = X / scale
-    G = np.einsum("ni,nj->ij", Xs, Xs)
-    b = np.einsum("ni,n->i", Xs, y)
+    Gs = G / np.outer(scale, scale)
     try:
-        R = np.linalg.cholesky(G).T
+        R = np.linalg.cholesky(Gs).T
     except np.linalg.LinAlgError:
         raise _Singular() from None
-    rhs = np.linalg.solve(R.T, b)
+    rhs = np.linalg.solve(R.T, b / scale)
     # without a bias column (a motion in one direction) the f_c column carries
     # f_c + bias, which has no sign
     free = {"f_c", "df"} if "bias" not in names else set()
@@ -443,11 +461,32 @@ def _bounded_lstsq(X: np.ndarray, y: np.ndarray, names: list[str]):
     return res.x / scale
 
 
+def _system(sig, kind, v_s, with_load, B, bias):
+    """(names, G, b, y'y, column) of a model: the fixed part and, for Stribeck, the
+    ``v_s`` column appended last."""
+    names, _X, y, G, b, yy = _fixed(sig, with_load, B, bias)
+    if kind != "stribeck":
+        return list(names), G, b, yy, None
+    c = _stribeck_column(sig, v_s)
+    Xc = np.einsum("ni,n->i", _X, c)
+    Gx = np.empty((G.shape[0] + 1,) * 2)
+    Gx[:-1, :-1] = G
+    Gx[-1, :-1] = Gx[:-1, -1] = Xc
+    Gx[-1, -1] = float(np.einsum("i,i", c, c))
+    bx = np.append(b, float(np.einsum("i,i", c, y)))
+    return list(names) + ["df"], Gx, bx, yy, c
+
+
+def _rss(G, b, yy, p) -> float:
+    return max(yy - 2.0 * float(b @ p) + float(p @ G @ p), 0.0)
+
+
 def _fit_one(sig, kind, v_s, with_load, B, bias=True):
-    names, X = _columns(sig, kind, v_s, with_load, B is not None, bias)
-    y = sig.y if B is None else sig.y - B * sig.a
-    X, y = X[sig.sliding], y[sig.sliding]
-    p = _bounded_lstsq(X, y, names)
+    names, G, b, _yy, c = _system(sig, kind, v_s, with_load, B, bias)
+    p = _bounded_solve(G, b, names)
+    _n, X, y, *_ = _fixed(sig, with_load, B, bias)
+    if c is not None:
+        X = np.column_stack([X, c])
     e = y - np.einsum("ni,i->n", X, p)
     return names, X, y, p, e
 
@@ -611,7 +650,9 @@ def _jackknife_std(X: np.ndarray, y: np.ndarray, names: list[str]) -> np.ndarray
     for b in np.array_split(np.arange(y.size), nb):
         keep = np.ones(y.size, dtype=bool)
         keep[b] = False
-        ps.append(_bounded_lstsq(X[keep], y[keep], names))
+        Xk, yk = X[keep], y[keep]
+        G = np.einsum("ni,nj->ij", Xk, Xk)
+        ps.append(_bounded_solve(G, np.einsum("ni,n->i", Xk, yk), names))
     P = np.array(ps)
     var = (nb - 1) / nb * np.sum((P - P.mean(axis=0)) ** 2, axis=0)
     return np.sqrt(var) * _T19_OVER_Z
@@ -632,11 +673,12 @@ def _interval(name: str, value: float, std: float) -> tuple[float, float]:
 
 
 def _rss_vs(sig, with_load, B, log_vs: float, bias: bool = True) -> float:
+    names, G, b, yy, _c = _system(sig, "stribeck", math.exp(log_vs), with_load, B, bias)
     try:
-        *_, e = _fit_one(sig, "stribeck", math.exp(log_vs), with_load, B, bias)
+        p = _bounded_solve(G, b, names)
     except _Singular:
         return math.inf
-    return float(np.einsum("i,i", e, e))
+    return _rss(G, b, yy, p)
 
 
 def _vs_range(vmax: float) -> tuple[float, float]:
@@ -650,7 +692,7 @@ def _search_vs(sig, with_load, B, vmax: float, bias: bool = True) -> float:
     from scipy.optimize import minimize_scalar
 
     lo, hi = _vs_range(vmax)
-    grid = np.linspace(lo, hi, 25)
+    grid = np.linspace(lo, hi, 15)
     costs = [_rss_vs(sig, with_load, B, g, bias) for g in grid]
     if not np.isfinite(min(costs)):
         raise _Singular()
