@@ -7,12 +7,29 @@ table, ``sweep.json`` and simulation time series.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
+import json
 import os
 import re
 import secrets
-from collections.abc import Callable
+import shutil
+import stat
+import sys
+from collections.abc import Callable, Iterator
+from typing import Any
 
-__all__ = ["atomic_write", "temp_name_pattern"]
+__all__ = [
+    "atomic_write",
+    "temp_name_pattern",
+    "output_dir",
+    "check_output_dir",
+    "read_marker",
+    "recover",
+    "MARKER",
+    "FORCE_HELP",
+]
 
 
 def _temp_path(path: str) -> str:
@@ -84,3 +101,390 @@ def atomic_write(
         raise
     if durable:
         _fsync_dir(os.path.dirname(path))
+
+
+# ---------------------------------------------------------------------------------------
+# Output folders: the rule of every command that writes a folder the user names (--out)
+# ---------------------------------------------------------------------------------------
+#: the file that marks a folder as flexjoint's own (JSON: command, version, entries)
+MARKER = ".flexjoint"
+#: the help of every command's --force
+FORCE_HELP = "write into a --out folder flexjoint did not make (only its own entries change)"
+_JOURNAL = ".flexjoint-journal"
+_INNER = re.compile(r"^\.flexjoint-(new|old)-(\d+)-[0-9a-f]+$")
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+_renameat2: Any = None  # None: not looked up yet; False: not available
+
+
+def _sibling_pattern(name: str) -> re.Pattern:
+    return re.compile(rf"^\.{re.escape(name)}\.flexjoint-(new|old)-(\d+)-[0-9a-f]+$")
+
+
+def _legacy_pattern(name: str) -> re.Pattern:
+    # what flexjoint 0.1's atomic_dir left beside an interrupted run (tmp: its partial
+    # output; old: the previous content of the folder, possibly the user's)
+    return re.compile(rf"^\.{re.escape(name)}\.(tmp|old)-(\d+)-[0-9a-f]+$")
+
+
+def _exchange(a: str, b: str) -> bool:
+    """Swap the names ``a`` and ``b`` atomically (Linux renameat2 RENAME_EXCHANGE);
+    False when this system or file system cannot (the caller falls back to renames)."""
+    global _renameat2
+    if _renameat2 is None:
+        _renameat2 = False
+        if sys.platform.startswith("linux"):
+            try:
+                libc = ctypes.CDLL(None, use_errno=True)
+                fn = libc.renameat2
+                fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p]
+                fn.argtypes += [ctypes.c_uint]
+                fn.restype = ctypes.c_int
+                _renameat2 = fn
+            except (OSError, AttributeError):
+                pass
+    if not _renameat2:
+        return False
+    if _renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), b)
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
+def _plain_name(x: object) -> bool:
+    return isinstance(x, str) and x not in ("", ".", "..") and "/" not in x and "\0" not in x
+
+
+def read_marker(folder: str | os.PathLike) -> dict | None:
+    """The marker of a folder flexjoint wrote (``{"command", "version", "entries"}``), or
+    None when ``folder`` has no valid one (a file from outside is never trusted)."""
+    path = os.path.join(os.fspath(folder), MARKER)
+    try:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > 1 << 20:
+            return None
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("command"), str):
+        return None
+    entries = data.get("entries")
+    if not isinstance(entries, list) or not all(_plain_name(e) for e in entries):
+        return None
+    return data
+
+
+def _own_names(folder: str) -> set[str]:
+    """Names inside ``folder`` that flexjoint's swap machinery uses."""
+    return {n for n in os.listdir(folder) if n == _JOURNAL or _INNER.match(n)}
+
+
+def _state(out: str) -> tuple[str, dict | None]:
+    """``("absent" | "empty" | "own" | "mixed" | "foreign", marker)``: ``own`` holds only
+    the entries its marker lists, ``mixed`` those and other (the user's) files."""
+    if not os.path.lexists(out):
+        return "absent", None
+    names = set(os.listdir(out)) - _own_names(out)
+    if not names:
+        return "empty", None
+    marker = read_marker(out)
+    if marker is None:
+        return "foreign", None
+    if names - {MARKER} <= set(marker["entries"]):
+        return "own", marker
+    return "mixed", marker
+
+
+def _target(out: str | os.PathLike, option: str) -> str:
+    """The absolute folder ``out`` names (a symbolic link: the folder it points to)."""
+    from flexjoint.errors import ParameterError
+
+    text = os.fspath(out)
+    if text == "":
+        raise ParameterError(option, text, "a folder name")
+    path = os.path.abspath(text)
+    if os.path.islink(path):
+        path = os.path.realpath(path)
+    if os.path.lexists(path) and not os.path.isdir(path):
+        raise ParameterError(option, text, "a folder (it is a file: name another --out)")
+    if os.path.dirname(path) == path:
+        raise ParameterError(option, text, "a folder that is not the root of the file system")
+    return path
+
+
+def check_output_dir(out: str | os.PathLike, *, force: bool = False, option: str = "--out") -> str:
+    """Refuse, before any work, an ``out`` that :func:`output_dir` would refuse: a file,
+    or a non-empty folder flexjoint did not write (unless ``force``).  Returns the
+    absolute folder.  Raises :class:`~flexjoint.errors.ParameterError`."""
+    from flexjoint.errors import ParameterError
+
+    path = _target(out, option)
+    if os.path.isdir(path):
+        state, _ = _state(path)
+        if state == "foreign" and not force:
+            raise ParameterError(
+                option,
+                os.fspath(out),
+                "an empty folder or one flexjoint wrote (this one holds other files: name "
+                "another folder, or add --force to replace only flexjoint's entries in it)",
+            )
+    return path
+
+
+@contextlib.contextmanager
+def _locked(directory: str):
+    """Hold an exclusive lock on ``directory`` (flock; no lock file is left behind)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: no flock; the swap itself stays crash-safe
+        yield
+        return
+    fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _rmtree(path: str) -> None:
+    if os.path.isdir(path) and not os.path.islink(path):
+        shutil.rmtree(path, ignore_errors=True)
+    elif os.path.lexists(path):
+        os.unlink(path)
+
+
+def _same(path: str, ident: list) -> bool:
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    return [st.st_dev, st.st_ino] == list(ident)
+
+
+def _read_journal(out: str) -> dict | None:
+    try:
+        with open(os.path.join(out, _JOURNAL), encoding="utf-8") as fh:
+            j = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    sib = _sibling_pattern(os.path.basename(out))
+    ok = (
+        isinstance(j, dict)
+        and isinstance(j.get("stage"), str)
+        and (
+            bool(_INNER.match(j["stage"]))
+            or (j["stage"].startswith("../") and bool(sib.match(j["stage"][3:])))
+        )
+        and isinstance(j.get("hold"), str)
+        and bool(_INNER.match(j["hold"]))
+        and isinstance(j.get("entries"), dict)
+        and all(_plain_name(e) for e in j["entries"])
+        and all(isinstance(v, list) and len(v) == 2 for v in j["entries"].values())
+        and isinstance(j.get("remove"), list)
+        and all(_plain_name(e) for e in j["remove"])
+    )
+    return j if ok else None
+
+
+def _roll_forward(out: str, j: dict) -> None:
+    """Complete the swap the journal ``j`` of ``out`` describes (idempotent: a run killed
+    at any point of it is completed by the next one)."""
+    stage = os.path.normpath(os.path.join(out, j["stage"]))
+    hold = os.path.join(out, j["hold"])
+    os.makedirs(hold, exist_ok=True)
+    for name, ident in j["entries"].items():
+        src, dst, old = os.path.join(stage, name), os.path.join(out, name), os.path.join(hold, name)
+        if _same(dst, ident):  # in place already; src, if any, is the old entry
+            if os.path.lexists(src):
+                os.rename(src, old)
+            continue
+        if not _same(src, ident):
+            continue  # neither copy is ours any more: leave both alone
+        if os.path.lexists(dst):
+            if _exchange(src, dst):
+                os.rename(src, old)
+                continue
+            os.rename(dst, old)
+        os.rename(src, dst)
+    for name in j["remove"]:
+        if os.path.lexists(os.path.join(out, name)):
+            os.rename(os.path.join(out, name), os.path.join(hold, name))
+    os.unlink(os.path.join(out, _JOURNAL))
+    _rmtree(hold)
+    _rmtree(stage)
+
+
+def recover(out: str | os.PathLike) -> None:
+    """Complete or roll back what an interrupted flexjoint left at ``out``: a swap half
+    done is completed (or the previous result put back), temporary copies of dead
+    processes are removed.  A copy is removed only once ``out`` holds a complete result,
+    and nothing flexjoint did not write is touched.  Call with ``out``'s parent locked."""
+    out = os.path.abspath(os.fspath(out))
+    parent, name = os.path.split(out)
+    sib, legacy = _sibling_pattern(name), _legacy_pattern(name)
+    stale: dict[str, list[str]] = {"new": [], "old": [], "tmp": [], "legacy-old": []}
+    for n in sorted(os.listdir(parent)):
+        m = sib.match(n) or legacy.match(n)
+        if m and not _pid_alive(int(m.group(2))):
+            kind = m.group(1) if m.re is sib else {"tmp": "tmp", "old": "legacy-old"}[m.group(1)]
+            stale[kind].append(os.path.join(parent, n))
+    if not os.path.lexists(out):
+        # killed between "out -> old" and "new -> out": the new result if it is complete
+        # (its marker is written last), else the previous one goes back under the name
+        done = [p for p in stale["new"] if read_marker(p) is not None]
+        back = done or stale["old"] or stale["legacy-old"]
+        if back:
+            newest = max(back, key=lambda p: os.lstat(p).st_mtime)
+            os.rename(newest, out)
+            for v in stale.values():
+                if newest in v:
+                    v.remove(newest)
+    if os.path.isdir(out):
+        j = _read_journal(out)
+        if j is not None:  # killed while moving entries into place: complete it
+            _roll_forward(out, j)
+    for p in stale["new"]:
+        _rmtree(p)  # a staging folder: never the only copy of a result
+    if os.path.isdir(out):
+        for p in stale["old"] + stale["tmp"]:
+            _rmtree(p)  # out holds a complete result: these are flexjoint's old copies
+        # stale["legacy-old"] is left alone: flexjoint 0.1 moved user files there
+        if not os.path.lexists(os.path.join(out, _JOURNAL)):
+            for n in os.listdir(out):
+                m = _INNER.match(n)
+                if m and not _pid_alive(int(m.group(2))):
+                    _rmtree(os.path.join(out, n))
+
+
+def _holds_cwd(path: str) -> bool:
+    try:
+        cwd = os.getcwd()
+    except OSError:
+        return False
+    return cwd == path or cwd.startswith(path.rstrip(os.sep) + os.sep)
+
+
+def _write_marker(stage: str, command: str) -> None:
+    from flexjoint import __version__
+
+    entries = sorted(n for n in os.listdir(stage) if n != MARKER)
+    data = {"command": command, "version": __version__, "entries": entries}
+    with open(os.path.join(stage, MARKER), "w", encoding="utf-8") as fh:
+        fh.write(json.dumps(data, indent=1) + "\n")
+
+
+def _commit_entries(out: str, stage: str, marker: dict | None) -> None:
+    """Move every entry of ``stage`` into the existing folder ``out`` as one set: a
+    journal names them first, so a kill at any point is completed by :func:`recover`."""
+    tag = f"{os.getpid()}-{secrets.token_hex(4)}"
+    names = os.listdir(stage)
+    names.sort(key=lambda n: n == MARKER)  # the marker last
+    entries = {}
+    for n in names:
+        st = os.lstat(os.path.join(stage, n))
+        entries[n] = [st.st_dev, st.st_ino]
+    previous = set(marker["entries"]) if marker else set()
+    remove = sorted(n for n in previous - set(entries) if os.path.lexists(os.path.join(out, n)))
+    hold = f".flexjoint-old-{tag}"
+    os.mkdir(os.path.join(out, hold))
+    j = {
+        "pid": os.getpid(),
+        "stage": os.path.relpath(stage, out),
+        "hold": hold,
+        "entries": entries,
+        "remove": remove,
+    }
+    text = json.dumps(j) + "\n"
+    atomic_write(os.path.join(out, _JOURNAL), lambda tmp: open(tmp, "w").write(text))
+    _roll_forward(out, j)
+
+
+def _commit(out: str, stage: str) -> None:
+    state, marker = _state(out)
+    if state == "absent":
+        try:
+            os.rename(stage, out)
+            return
+        except OSError as e:  # the folder was created meanwhile
+            if e.errno not in (errno.EEXIST, errno.ENOTEMPTY):
+                raise
+        state, marker = _state(out)
+    if state == "own" and os.path.dirname(stage) == os.path.dirname(out) and not _holds_cwd(out):
+        if _exchange(stage, out):  # the whole folder at once; stage now holds the old one
+            _rmtree(stage)
+            return
+        old = stage.replace(".flexjoint-new-", ".flexjoint-old-")
+        os.rename(out, old)  # killed here: recover() puts the complete new one in place
+        os.rename(stage, out)
+        _rmtree(old)
+        return
+    _commit_entries(out, stage, marker)
+
+
+@contextlib.contextmanager
+def output_dir(
+    out: str | os.PathLike, *, command: str, force: bool = False, option: str = "--out"
+) -> Iterator[str]:
+    """The one way flexjoint writes a folder the user names.
+
+    Yields a new, empty staging folder; once the body has written the result into it
+    (and not raised), the result takes the place of ``out`` and ``out`` carries the
+    marker :data:`MARKER` naming ``command``, the version and the entries written.
+
+    - ``out`` missing, or a folder flexjoint wrote holding nothing else: the whole
+      folder is swapped (``renameat2(RENAME_EXCHANGE)`` on Linux; elsewhere two
+      renames that :func:`recover` completes when killed between them).
+    - an empty folder, one flexjoint wrote into which the user put other files, or with
+      ``force`` a folder flexjoint did not write: only the entries written (and those an
+      earlier flexjoint result listed) are replaced, as one set through a journal; every
+      other file stays.
+    - a file, or a non-empty folder without the marker and without ``force``: refused
+      (:class:`~flexjoint.errors.ParameterError` naming ``option``) before anything is
+      written.
+
+    The next call on the same ``out`` completes or rolls back an interrupted one
+    (:func:`recover`); on an error in the body the staging folder is removed and ``out``
+    is left as it was.
+    """
+    path = check_output_dir(out, force=force, option=option)
+    parent = os.path.dirname(path)
+    os.makedirs(parent, exist_ok=True)
+    tag = f"{os.getpid()}-{secrets.token_hex(4)}"
+    with _locked(parent):
+        recover(path)
+        check_output_dir(out, force=force, option=option)
+        state, _ = _state(path)
+        if state in ("absent", "own") and not _holds_cwd(path):
+            stage = os.path.join(parent, f".{os.path.basename(path)}.flexjoint-new-{tag}")
+        else:
+            stage = os.path.join(path, f".flexjoint-new-{tag}")
+        os.mkdir(stage)
+    try:
+        yield stage
+        _write_marker(stage, command)
+    except BaseException:
+        _rmtree(stage)
+        raise
+    with _locked(parent):
+        try:
+            _commit(path, stage)
+        except BaseException:
+            if os.path.isdir(stage) and not os.path.lexists(os.path.join(path, _JOURNAL)):
+                _rmtree(stage)
+            raise

@@ -5,9 +5,9 @@ A scenario directory holds ``metrics.json``, ``claims.json``, the time series
 directory holds one scenario directory each plus the combined ``report.html``,
 ``claims.json`` and ``metrics.json``.
 
-Everything is written into a hidden temporary sibling (``.<name>.tmp-<pid>-<random>``)
-and moved into place only when complete; an interrupted run leaves at most such a
-temporary folder, which the next run removes.
+Everything is written into a hidden staging folder and moved into place only when
+complete, by the rule of :func:`flexjoint._io.output_dir` (the folder's marker
+``.flexjoint``, ``--force``, crash-safe swap; see docs/scenarios.md).
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import json
 import math
 import os
 import re
-import secrets
-import shutil
 from pathlib import Path
+
+from flexjoint._io import output_dir
 
 __all__ = ["atomic_dir", "write_scenario_dir", "write_report_dir", "jsonable"]
 
@@ -43,50 +43,14 @@ def _write_json(path: Path, data) -> None:
     path.write_text(json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def clean_stale(out: Path) -> None:
-    """Remove temporary / old siblings of ``out`` left by runs that no longer exist."""
-    pat = re.compile(rf"^\.{re.escape(out.name)}\.(tmp|old)-(\d+)-[0-9a-f]+$")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        return
-    for p in parent.iterdir():
-        m = pat.match(p.name)
-        if m and not _pid_alive(int(m.group(2))):
-            shutil.rmtree(p, ignore_errors=True)
-
-
 @contextlib.contextmanager
-def atomic_dir(out: str | os.PathLike):
-    """Yield a temporary directory; on success it replaces ``out`` (an existing ``out``
-    is moved aside first, then removed); on error it is removed."""
-    out = Path(out).absolute()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    clean_stale(out)
-    tag = f"{os.getpid()}-{secrets.token_hex(4)}"
-    tmp = out.parent / f".{out.name}.tmp-{tag}"
-    tmp.mkdir()
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if out.exists():
-        old = out.parent / f".{out.name}.old-{tag}"
-        os.replace(out, old)
-    os.replace(tmp, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+def atomic_dir(out: str | os.PathLike, *, command: str = "run", force: bool = False):
+    """Yield a temporary directory whose content takes the place of ``out`` once the body
+    succeeds, by the rule of every output folder (:func:`flexjoint._io.output_dir`:
+    a file or a non-empty folder flexjoint did not write is refused unless ``force``,
+    and then only flexjoint's entries are replaced); on error nothing changes."""
+    with output_dir(out, command=command, force=force) as tmp:
+        yield Path(tmp)
 
 
 def _units(sc) -> dict:

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from flexjoint._io import FORCE_HELP
 from flexjoint.cli import positive_int
 
 __all__ = ["register"]
@@ -28,11 +29,13 @@ def register(subparsers) -> None:
         action="store_true",
         help="exit with status 1 when a claim does not hold or a variant diverged",
     )
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser("reproduce", help="run the papers' experiments and write the report")
     p.add_argument("ids", nargs="*", metavar="ID", help="scenario names (default: all shipped)")
     p.add_argument("--out", default="results", help="output directory (default results)")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument(
         "--json", action="store_true", help="print the claims as one JSON array on stdout"
     )
@@ -81,14 +84,16 @@ def _refuse_sweep(name: str) -> None:
 
 
 def cmd_run(args) -> int:
+    from flexjoint._io import check_output_dir
     from flexjoint.report.rundir import atomic_dir, write_scenario_dir
     from flexjoint.scenarios import load, run
 
     _refuse_sweep(args.scenario)
     sc = load(args.scenario)
     out = Path(args.out) if args.out else Path("results") / sc.name
+    check_output_dir(out, force=args.force)
     res = run(sc, variants=args.variant)
-    with atomic_dir(out) as tmp:
+    with atomic_dir(out, command="run", force=args.force) as tmp:
         write_scenario_dir(res, tmp, command=_command_line())
     _print_claims(res.claims)
     for v, d in res.diverged.items():
@@ -142,6 +147,7 @@ def cmd_reproduce(args) -> int:
 
     from tqdm import tqdm
 
+    from flexjoint._io import check_output_dir
     from flexjoint.errors import ParameterError
     from flexjoint.report.rundir import atomic_dir, jsonable, write_report_dir
     from flexjoint.scenarios import list_scenarios, load
@@ -151,11 +157,12 @@ def cmd_reproduce(args) -> int:
     labels = [sc.name for sc in scs]
     if len(set(labels)) != len(labels):
         raise ParameterError("ids", names, "each scenario once")
+    check_output_dir(args.out, force=args.force)
     jobs = args.jobs if args.jobs is not None else min(2, os.cpu_count() or 1)
     command = _command_line()
     t0 = time.perf_counter()
     sections: dict[str, dict] = {}
-    with atomic_dir(args.out) as tmp:
+    with atomic_dir(args.out, command="reproduce", force=args.force) as tmp:
         paths = [sc.source for sc in scs]
         bar = tqdm(total=len(scs), desc="reproduce", unit="scenario", file=sys.stderr, disable=None)
         try:
