@@ -99,11 +99,13 @@ def test_nothing_half_written_when_writing_fails(tmp_path):
         write_files({"a.h": "/* a */\n", "missing/b.c": "/* b */\n"}, out)
     assert os.listdir(tmp_path) == []  # no output folder, no temporary folder
     out.mkdir()
-    (out / "a.h").write_text("old")
+    (out / "a.h").write_text("old")  # not flexjoint's: replaced only with force=True
+    with pytest.raises(ParameterError, match="^out_dir: .*--force"):
+        write_files({"a.h": "/* new */\n", "b.c": "/* b */\n"}, out)
     with pytest.raises(FileNotFoundError):
-        write_files({"a.h": "/* new */\n", "missing/b.c": "/* b */\n"}, out)
+        write_files({"a.h": "/* new */\n", "missing/b.c": "/* b */\n"}, out, force=True)
     assert os.listdir(tmp_path) == ["out"] and os.listdir(out) == ["a.h"]
     assert (out / "a.h").read_text() == "old"
-    paths = write_files({"a.h": "/* new */\n", "b.c": "/* b */\n"}, out)
+    paths = write_files({"a.h": "/* new */\n", "b.c": "/* b */\n"}, out, force=True)
     assert sorted(p.name for p in paths) == ["a.h", "b.c"]
     assert (out / "a.h").read_text() == "/* new */\n" and os.listdir(tmp_path) == ["out"]

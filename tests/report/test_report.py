@@ -184,7 +184,7 @@ def test_interrupted_reproduce_leaves_no_corrupt_directory(tmp_path):
     # wait until the run has started writing into its temporary directory
     deadline = time.time() + 60
     while time.time() < deadline and not any(
-        p.name.startswith(".results.tmp-") for p in tmp_path.iterdir()
+        p.name.startswith(".results.flexjoint-new-") for p in tmp_path.iterdir()
     ):
         time.sleep(0.05)
     time.sleep(0.5)

@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from flexjoint._io import check_output_dir, output_dir
 from flexjoint.errors import ParameterError
 from flexjoint.export.ir import SS, Node, lower, split_outer
 from flexjoint.export.vectors import BUS_FIELDS, Recording, bus_index, record
@@ -1474,12 +1473,16 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
 # ---------------------------------------------------------------------------------------
 # Writing
 # ---------------------------------------------------------------------------------------
-def check_out_dir(out_dir: str | os.PathLike) -> Path:
+def check_out_dir(
+    out_dir: str | os.PathLike, *, force: bool = False, option: str = "out_dir"
+) -> Path:
     """``out_dir`` as a Path if it can be created or written into, else the error that
-    writing it would raise (:class:`OSError` naming it; a file: :class:`ParameterError`)."""
+    writing it would raise (:class:`OSError` naming it; a file, or a non-empty folder
+    flexjoint did not write without ``force``: :class:`ParameterError` naming ``option``,
+    see :func:`flexjoint._io.output_dir`)."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise ParameterError("out_dir", str(out), "a folder (this is a file)")
+        raise ParameterError(option, str(out), "a folder (this is a file)")
     parent = out.parent
     if not parent.exists():
         raise FileNotFoundError(2, "No such folder", str(parent))
@@ -1488,43 +1491,28 @@ def check_out_dir(out_dir: str | os.PathLike) -> Path:
     target = out if out.exists() else parent
     if not os.access(target, os.W_OK | os.X_OK):
         raise PermissionError(13, "Permission denied", str(out))
+    check_output_dir(out, force=force, option=option)
     return out
 
 
-def write_files(files: dict, out_dir: str | os.PathLike) -> list:
-    """Write ``files`` (name -> text) into ``out_dir`` without leaving anything half
-    written: all files go to a temporary sibling folder first; a new ``out_dir`` is that
-    folder renamed, an existing one receives each file by an atomic rename.  Returns the
+def write_files(
+    files: dict, out_dir: str | os.PathLike, *, force: bool = False, option: str = "out_dir"
+) -> list:
+    """Write ``files`` (name -> text) into ``out_dir`` as one set: all files go to a
+    staging folder first and replace the previous ones together
+    (:func:`flexjoint._io.output_dir`: a kill at any moment leaves the old set or the new
+    one, never a new ``.h`` beside an old ``.c``).  A non-empty folder flexjoint did not
+    write is refused unless ``force`` (then only these files change in it).  Returns the
     paths written.  Raises :class:`OSError` naming the folder when it cannot be written."""
-    out = check_out_dir(out_dir)
-    parent = out.parent
+    out = check_out_dir(out_dir, force=force, option=option)
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=str(parent)))
-    except OSError as err:  # name the folder asked for, not the temporary one
-        raise type(err)(err.errno, err.strerror, str(out)) from None
-    try:
-        for name, text in files.items():
-            with open(tmp / name, "w", encoding="utf-8", newline="\n") as fh:
-                fh.write(text)
-        if out.exists():
-            if not os.access(out, os.W_OK):
-                raise PermissionError(13, "Permission denied", str(out))
-            for name in files:
-                os.replace(tmp / name, out / name)
-            tmp.rmdir()
-        else:
-            os.rename(tmp, out)
-            os.chmod(out, 0o777 & ~_umask())
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        with output_dir(out, command="export", force=force, option=option) as tmp:
+            for name, text in files.items():
+                with open(os.path.join(tmp, name), "w", encoding="utf-8", newline="\n") as fh:
+                    fh.write(text)
+    except PermissionError as err:  # name the folder asked for, not the staging one
+        raise PermissionError(err.errno, err.strerror, str(out)) from None
     return [out / name for name in files]
-
-
-def _umask() -> int:
-    m = os.umask(0)
-    os.umask(m)
-    return m
 
 
 def export_c(
@@ -1537,6 +1525,7 @@ def export_c(
     h: float | None = None,
     recording: Recording | None = None,
     source: str = "",
+    force: bool = False,
 ) -> list:
     """Generate C99 code for ``controller`` on ``robot`` into ``out_dir``.
 
@@ -1556,6 +1545,8 @@ def export_c(
         is then the generated period); default: a closed-loop run of the native blocks on
         ``robot`` at ``h`` with :func:`flexjoint.export.vectors.excitation`
     source : a note for the comment header (e.g. the scenario and variant)
+    force : write into a non-empty ``out_dir`` flexjoint did not write (only the three
+        files change in it; see :func:`write_files`)
 
     Returns
     -------
@@ -1568,6 +1559,7 @@ def export_c(
         or ``prefix``; :class:`OSError` when ``out_dir`` cannot be written.  Nothing is
         written then.
     """
+    check_out_dir(out_dir, force=force)
     gen = generate_c(
         controller,
         robot,
@@ -1577,11 +1569,16 @@ def export_c(
         recording=recording,
         source=source,
     )
-    return write_files(gen.files, out_dir)
+    return write_files(gen.files, out_dir, force=force)
 
 
 def export_filter(
-    tf: Any, name: str, out_dir: str | os.PathLike, *, precision: str = "double"
+    tf: Any,
+    name: str,
+    out_dir: str | os.PathLike,
+    *,
+    precision: str = "double",
+    force: bool = False,
 ) -> list:
     """Generate C99 code for the discrete filter ``tf`` (``Q(z)``, ``(Pn^-1 Q)(z)``,
     ``C0(z)``, ... from :mod:`flexjoint.design`) as a cascade of biquads.
@@ -1589,6 +1586,6 @@ def export_filter(
     ``name`` is the C prefix of the generated names; ``out_dir`` receives ``name.h``,
     ``name.c`` and ``name_test.c``.  A continuous or improper filter raises
     :class:`ParameterError` naming ``name``; nothing is written then."""
-    check_out_dir(out_dir)
+    check_out_dir(out_dir, force=force)
     gen = generate_filter(tf, name, precision=precision)
-    return write_files(gen.files, out_dir)
+    return write_files(gen.files, out_dir, force=force)

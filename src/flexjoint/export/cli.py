@@ -19,6 +19,7 @@ import math
 import re
 import sys
 
+from flexjoint._io import FORCE_HELP
 from flexjoint.errors import ParameterError
 
 __all__ = ["register", "main"]
@@ -50,6 +51,7 @@ def register(subparsers) -> None:
         help="the variant (default: the first whose controllers can be generated)",
     )
     c.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    c.add_argument("--force", action="store_true", help=FORCE_HELP)
     c.add_argument("--precision", default="double", help="double (default) or float")
     c.add_argument(
         "--prefix",
@@ -100,6 +102,7 @@ def register(subparsers) -> None:
         "--from-json the field is appended: filter_q, filter_pn_inv_q, filter_c0)",
     )
     f.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    f.add_argument("--force", action="store_true", help=FORCE_HELP)
     f.add_argument("--precision", default="double", help="double (default) or float")
     f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     f.set_defaults(func=cmd_filter)
@@ -129,7 +132,7 @@ def cmd_c(args) -> int:
     _check_precision(args.precision)
     if args.prefix is not None:
         check_prefix(args.prefix, "--prefix")
-    check_out_dir(args.out)
+    check_out_dir(args.out, force=args.force, option="--out")
     sc = load(args.scenario)
     if args.variant is not None and args.variant not in sc.variants:
         raise ScenarioError(
@@ -166,7 +169,7 @@ def cmd_c(args) -> int:
         recording=rec,
         source=f"scenario {sc.name}, variant {name}",
     )
-    paths = write_files(gen.files, args.out)
+    paths = write_files(gen.files, args.out, force=args.force, option="--out")
     if args.json:
         sys.stdout.write(
             json.dumps(
@@ -273,7 +276,7 @@ def cmd_filter(args) -> int:
 
     _check_precision(args.precision)
     check_prefix(args.name, "--name")
-    check_out_dir(args.out)
+    check_out_dir(args.out, force=args.force, option="--out")
     direct = args.num is not None or args.den is not None or args.dt is not None
     if args.from_json is not None and direct:
         raise ParameterError("--from-json", args.from_json, "no --num/--den/--dt with it")
@@ -308,7 +311,7 @@ def cmd_filter(args) -> int:
                 "state_bytes": gen.state_bytes,
             }
         )
-    paths = write_files(files, args.out)
+    paths = write_files(files, args.out, force=args.force, option="--out")
     if args.json:
         sys.stdout.write(
             json.dumps(

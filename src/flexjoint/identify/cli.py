@@ -28,6 +28,7 @@ _USAGE = (
 
 
 def _plan_parser() -> argparse.ArgumentParser:
+    from flexjoint._io import FORCE_HELP
     from flexjoint.cli import _Parser
 
     from .plan import PLAN_KINDS, RIGS
@@ -36,6 +37,7 @@ def _plan_parser() -> argparse.ArgumentParser:
                 "(CSV for the drive) and a scenario that runs it in simulation first.")  # fmt: skip
     p.add_argument("kind", choices=PLAN_KINDS)
     p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--ts", type=float, default=1e-3, help="controller period [s]")
     p.add_argument("--rig", choices=tuple(RIGS), default="kim", help="simulated rig")
     p.add_argument("--kc", type=float, default=None, help="motor PD stiffness (closed loop)")
@@ -145,7 +147,7 @@ def _plan(a: argparse.Namespace) -> int:
     keys = ("amplitude", "f_min", "f_max", "duration", "period", "v_min", "v_max", "hold",
             "travel", "peak", "ramp_time", "periods", "levels")  # fmt: skip
     params = {k: getattr(a, k) for k in keys if getattr(a, k) is not None}
-    paths = write_plan(a.kind, a.out, Ts=a.ts, rig=a.rig, kc=a.kc, kd=a.kd, **params)
+    paths = write_plan(a.kind, a.out, Ts=a.ts, rig=a.rig, kc=a.kc, kd=a.kd, force=a.force, **params)
     for p in paths.values():
         print(p)
     print(f"try it: flexjoint run {paths['scenario.toml']}")

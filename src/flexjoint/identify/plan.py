@@ -148,17 +148,21 @@ def write_plan(
     rig: str = "kim",
     kc: float | None = None,
     kd: float | None = None,
+    force: bool = False,
     **params: Any,
 ) -> dict[str, str]:
-    """Write the plan's files into ``out`` (atomically: all or nothing); returns their
-    paths."""
-    from flexjoint.report.rundir import atomic_dir
+    """Write the plan's files into ``out`` (atomically: all or nothing, by the rule of
+    :func:`flexjoint._io.output_dir`: a non-empty folder flexjoint did not write is
+    refused unless ``force``, and then only the plan's three files change in it); returns
+    their paths."""
+    from flexjoint._io import check_output_dir, output_dir
 
     exc = make_excitation(kind, Ts, **params)
     if rig not in RIGS:
         raise ParameterError("rig", rig, "one of " + ", ".join(RIGS))
     text = scenario_text(exc, rig, kc, kd)
-    with atomic_dir(out) as tmp:
+    check_output_dir(out, force=force)
+    with output_dir(out, command="identify plan", force=force) as tmp:
         exc.to_csv(os.path.join(tmp, "signal.csv"))
         with open(os.path.join(tmp, "scenario.toml"), "w") as f:
             f.write(text)
