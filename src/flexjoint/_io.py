@@ -191,7 +191,8 @@ def read_marker(folder: str | os.PathLike) -> dict | None:
 
 def _own_names(folder: str) -> set[str]:
     """Names inside ``folder`` that flexjoint's swap machinery uses."""
-    return {n for n in os.listdir(folder) if n == _JOURNAL or _INNER.match(n)}
+    tmp = temp_name_pattern(_JOURNAL)
+    return {n for n in os.listdir(folder) if n == _JOURNAL or _INNER.match(n) or tmp.match(n)}
 
 
 def _state(out: str) -> tuple[str, dict | None]:
@@ -366,9 +367,13 @@ def recover(out: str | os.PathLike) -> None:
             _rmtree(p)  # out holds a complete result: these are flexjoint's old copies
         # stale["legacy-old"] is left alone: flexjoint 0.1 moved user files there
         if not os.path.lexists(os.path.join(out, _JOURNAL)):
+            journal_tmp = temp_name_pattern(_JOURNAL)  # killed while writing the journal
             for n in os.listdir(out):
                 m = _INNER.match(n)
-                if m and not _pid_alive(int(m.group(2))):
+                pid = int(m.group(2)) if m else None
+                if m is None and (m := journal_tmp.match(n)):
+                    pid = int(m.group(1))
+                if pid is not None and not _pid_alive(pid):
                     _rmtree(os.path.join(out, n))
 
 
@@ -389,10 +394,19 @@ def _write_marker(stage: str, command: str) -> None:
         fh.write(json.dumps(data, indent=1) + "\n")
 
 
-def _commit_entries(out: str, stage: str, marker: dict | None) -> None:
+def _commit_entries(out: str, stage: str, marker: dict | None, add: bool = False) -> None:
     """Move every entry of ``stage`` into the existing folder ``out`` as one set: a
-    journal names them first, so a kill at any point is completed by :func:`recover`."""
+    journal names them first, so a kill at any point is completed by :func:`recover`.
+    ``add``: the entries an earlier result listed stay (and stay listed)."""
     tag = f"{os.getpid()}-{secrets.token_hex(4)}"
+    if add and marker:
+        kept = [e for e in marker["entries"] if os.path.lexists(os.path.join(out, e))]
+        with open(os.path.join(stage, MARKER), encoding="utf-8") as fh:
+            data = json.load(fh)
+        data["entries"] = sorted(set(data["entries"]) | set(kept))
+        with open(os.path.join(stage, MARKER), "w", encoding="utf-8") as fh:
+            fh.write(json.dumps(data, indent=1) + "\n")
+        marker = None  # nothing to remove
     names = os.listdir(stage)
     names.sort(key=lambda n: n == MARKER)  # the marker last
     entries = {}
@@ -415,7 +429,7 @@ def _commit_entries(out: str, stage: str, marker: dict | None) -> None:
     _roll_forward(out, j)
 
 
-def _commit(out: str, stage: str) -> None:
+def _commit(out: str, stage: str, add: bool = False) -> None:
     state, marker = _state(out)
     if state == "absent":
         try:
@@ -425,7 +439,8 @@ def _commit(out: str, stage: str) -> None:
             if e.errno not in (errno.EEXIST, errno.ENOTEMPTY):
                 raise
         state, marker = _state(out)
-    if state == "own" and os.path.dirname(stage) == os.path.dirname(out) and not _holds_cwd(out):
+    whole = state == "own" and not add and not _holds_cwd(out)
+    if whole and os.path.dirname(stage) == os.path.dirname(out):
         if _exchange(stage, out):  # the whole folder at once; stage now holds the old one
             _rmtree(stage)
             return
@@ -434,12 +449,17 @@ def _commit(out: str, stage: str) -> None:
         os.rename(stage, out)
         _rmtree(old)
         return
-    _commit_entries(out, stage, marker)
+    _commit_entries(out, stage, marker, add)
 
 
 @contextlib.contextmanager
 def output_dir(
-    out: str | os.PathLike, *, command: str, force: bool = False, option: str = "--out"
+    out: str | os.PathLike,
+    *,
+    command: str,
+    force: bool = False,
+    option: str = "--out",
+    add: bool = False,
 ) -> Iterator[str]:
     """The one way flexjoint writes a folder the user names.
 
@@ -454,6 +474,9 @@ def output_dir(
       ``force`` a folder flexjoint did not write: only the entries written (and those an
       earlier flexjoint result listed) are replaced, as one set through a journal; every
       other file stays.
+    - ``add`` (a command whose results sit side by side, as exports of several
+      prefixes): the entries written replace only their namesakes, as one set; the
+      other entries of earlier results stay, and the marker lists them all.
     - a file, or a non-empty folder without the marker and without ``force``: refused
       (:class:`~flexjoint.errors.ParameterError` naming ``option``) before anything is
       written.
@@ -470,7 +493,7 @@ def output_dir(
         recover(path)
         check_output_dir(out, force=force, option=option)
         state, _ = _state(path)
-        if state in ("absent", "own") and not _holds_cwd(path):
+        if (state == "absent" or (state == "own" and not add)) and not _holds_cwd(path):
             stage = os.path.join(parent, f".{os.path.basename(path)}.flexjoint-new-{tag}")
         else:
             stage = os.path.join(path, f".flexjoint-new-{tag}")
@@ -483,7 +506,7 @@ def output_dir(
         raise
     with _locked(parent):
         try:
-            _commit(path, stage)
+            _commit(path, stage, add)
         except BaseException:
             if os.path.isdir(stage) and not os.path.lexists(os.path.join(path, _JOURNAL)):
                 _rmtree(stage)

@@ -1499,14 +1499,15 @@ def write_files(
     files: dict, out_dir: str | os.PathLike, *, force: bool = False, option: str = "out_dir"
 ) -> list:
     """Write ``files`` (name -> text) into ``out_dir`` as one set: all files go to a
-    staging folder first and replace the previous ones together
+    staging folder first and replace their namesakes together (the files of other
+    exports into the same folder stay)
     (:func:`flexjoint._io.output_dir`: a kill at any moment leaves the old set or the new
     one, never a new ``.h`` beside an old ``.c``).  A non-empty folder flexjoint did not
     write is refused unless ``force`` (then only these files change in it).  Returns the
     paths written.  Raises :class:`OSError` naming the folder when it cannot be written."""
     out = check_out_dir(out_dir, force=force, option=option)
     try:
-        with output_dir(out, command="export", force=force, option=option) as tmp:
+        with output_dir(out, command="export", force=force, option=option, add=True) as tmp:
             for name, text in files.items():
                 with open(os.path.join(tmp, name), "w", encoding="utf-8", newline="\n") as fh:
                     fh.write(text)
