@@ -26,6 +26,7 @@ __all__ = [
     "output_dir",
     "check_output_dir",
     "read_marker",
+    "write_marker",
     "recover",
     "MARKER",
     "FORCE_HELP",
@@ -197,7 +198,8 @@ def _own_names(folder: str) -> set[str]:
 
 def _state(out: str) -> tuple[str, dict | None]:
     """``("absent" | "empty" | "own" | "mixed" | "foreign", marker)``: ``own`` holds only
-    the entries its marker lists, ``mixed`` those and other (the user's) files."""
+    the entries its marker lists, ``mixed`` those and other (the user's) files, or (no
+    marker) only folders flexjoint wrote; ``foreign`` anything else."""
     if not os.path.lexists(out):
         return "absent", None
     names = set(os.listdir(out)) - _own_names(out)
@@ -205,6 +207,9 @@ def _state(out: str) -> tuple[str, dict | None]:
         return "empty", None
     marker = read_marker(out)
     if marker is None:
+        # only folders flexjoint wrote (results/<name> of several `flexjoint run`s)
+        if all(read_marker(os.path.join(out, n)) is not None for n in names):
+            return "mixed", None
         return "foreign", None
     if names - {MARKER} <= set(marker["entries"]):
         return "own", marker
@@ -385,9 +390,14 @@ def _holds_cwd(path: str) -> bool:
     return cwd == path or cwd.startswith(path.rstrip(os.sep) + os.sep)
 
 
-def _write_marker(stage: str, command: str) -> None:
+def write_marker(folder: str | os.PathLike, command: str) -> None:
+    """Mark ``folder`` (being written, not yet in place) as ``command``'s: its
+    :data:`MARKER` lists every entry in it.  :func:`output_dir` marks the folder it
+    yields; a command marks a sub-folder that is a result of its own (the scenario
+    folders of ``reproduce``) so that a later command may replace it."""
     from flexjoint import __version__
 
+    stage = os.fspath(folder)
     entries = sorted(n for n in os.listdir(stage) if n != MARKER)
     data = {"command": command, "version": __version__, "entries": entries}
     with open(os.path.join(stage, MARKER), "w", encoding="utf-8") as fh:
@@ -500,7 +510,7 @@ def output_dir(
         os.mkdir(stage)
     try:
         yield stage
-        _write_marker(stage, command)
+        write_marker(stage, command)
     except BaseException:
         _rmtree(stage)
         raise

@@ -117,3 +117,25 @@ def test_a_previous_result_is_replaced_and_user_files_in_it_kept(tmp_path, tiny,
     assert main(["run", tiny, "--out", str(out)]) == 0
     assert (out / "my-notes.md").read_text() == "what I saw"
     assert sorted(os.listdir(tmp_path)) == ["res", "tiny.toml"]
+
+
+def test_the_default_folders_work_together(tmp_path, tiny, capsys, monkeypatch):
+    """`run` into results/<name>, `reproduce` into results, `run` again: no --force
+    needed, because every folder involved is flexjoint's (a reproduce marks its scenario
+    folders too); a file of the user's in results/ stays."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", tiny]) == 0
+    assert (tmp_path / "results" / "tiny" / ".flexjoint").is_file()
+    assert main(["reproduce", tiny, "--jobs", "1"]) == 0
+    (tmp_path / "results" / "README.txt").write_text("my notes on these results")
+    assert main(["run", tiny]) == 0
+    assert main(["reproduce", tiny, "--jobs", "1"]) == 0
+    assert (tmp_path / "results" / "README.txt").read_text() == "my notes on these results"
+    assert sorted(os.listdir(tmp_path / "results")) == [
+        ".flexjoint",
+        "README.txt",
+        "claims.json",
+        "metrics.json",
+        "report.html",
+        "tiny",
+    ]

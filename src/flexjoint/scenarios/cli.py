@@ -130,6 +130,7 @@ def _work(name: str, sub: str, command: str) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
+    from flexjoint._io import write_marker
     from flexjoint.report.rundir import write_scenario_dir
     from flexjoint.scenarios import load, run
 
@@ -137,6 +138,7 @@ def _work(name: str, sub: str, command: str) -> dict:
     res = run(load(name))
     os.mkdir(sub)
     sec = write_scenario_dir(res, sub, command=command)
+    write_marker(sub, "reproduce")  # `flexjoint run --out` may replace it later
     sec["elapsed_s"] = time.perf_counter() - t0
     return sec
 
