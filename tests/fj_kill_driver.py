@@ -116,7 +116,8 @@ def _run_case(case, cli, shim, _io) -> list:
             os.path.isfile(os.path.join(P, r)) and open(os.path.join(P, r)).read() == t
             for r, t in case.get("user", {}).items()
         )
-        return {"kind": kind, "user_intact": intact, "leftovers": leftovers}
+        top = sorted({r.split(os.sep)[0] for r in mine})
+        return {"kind": kind, "user_intact": intact, "leftovers": leftovers, "top": top}
 
     def old_files():
         out = os.path.join(P, out_rel)
@@ -164,6 +165,7 @@ def _run_case(case, cli, shim, _io) -> list:
                 return cli(argv(case["argv"], P))
 
             step = {"case": case["name"], "rename": k, "of": n, "after": bool(after)}
+            step["old_top"] = sorted({r.split(os.sep)[0] for r in old or {}})
             st = _fork(killed)
             step["killed"] = os.WIFSIGNALED(st) and os.WTERMSIG(st) == signal.SIGKILL
             step["at_kill"] = state(old)

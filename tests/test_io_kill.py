@@ -4,10 +4,11 @@ output folder by an LD_PRELOAD shim (tests/fj_rename_shim.c, compiled here with 
 
 After every kill: the user's files are intact, and the output folder holds the previous
 result or the new one (a whole-folder swap: exactly one of them at every instant; a
-swap of entries into a folder with other files: every entry present, the set completed
-by the journal).  Recovery (:func:`flexjoint._io.recover`, what the next run does
+swap of entries into a folder with other files, or an export: every entry present, old
+or new, the set completed by the journal).  Recovery (:func:`flexjoint._io.recover`, what the next run does
 first) leaves exactly the old or the new result and no temporary copy; the next run
-then succeeds and leaves the new result.  Also without renameat2 (the two-rename
+(run at the first and the last kill point of each case) then succeeds and leaves the new
+result.  Also without renameat2 (the two-rename
 fallback).  The driver (tests/fj_kill_driver.py) forks from one warm interpreter, so the
 whole file takes seconds.
 """
@@ -71,9 +72,9 @@ def _cases(tiny: str) -> list[dict]:
         # no previous result: one rename of the staging folder
         {"name": "run-new", "argv": run, "user": beside},
         # a previous result alone in its folder: the whole folder is exchanged
-        {"name": "run-own", "setup": run, "argv": run, "user": beside},
-        {"name": "reproduce-own", "setup": rep, "argv": rep, "user": beside},
-        {"name": "plan-own", "setup": plan, "argv": plan, "user": beside},
+        {"name": "run-own", "whole": True, "setup": run, "argv": run, "user": beside},
+        {"name": "reproduce-own", "whole": True, "setup": rep, "argv": rep, "user": beside},
+        {"name": "plan-own", "whole": True, "setup": plan, "argv": plan, "user": beside},
         {"name": "export-own", "setup": exp, "argv": exp + ["--precision", "float"]},
         {"name": "export-own-norenameat2", "setup": exp, "argv": exp, "no_renameat2": True},
         # the user's files beside flexjoint's in the folder: the entries, journalled
@@ -150,8 +151,9 @@ def test_a_kill_at_any_rename_loses_nothing_and_the_next_run_recovers(report, na
     case = next(c for c in cases if c["name"] == name)
     got = steps[name]
     assert got, f"{name}: no rename under the output folder was seen"
-    whole = "setup" in case and "out/" not in "".join(case.get("user", {}))
+    whole = case.get("whole", False)
     fallback = case.get("no_renameat2", False)
+    entries = "setup" in case and not whole  # entry by entry into an existing result
     for s in got:
         where = f"{name}: kill {'after' if s['after'] else 'before'} rename {s['rename']}/{s['of']}"
         assert s["killed"], where
@@ -161,6 +163,8 @@ def test_a_kill_at_any_rename_loses_nothing_and_the_next_run_recovers(report, na
         k = s["at_kill"]["kind"]
         if whole and not fallback:
             assert k in ("old", "new"), f"{where}: {k} at the kill"
+        if entries and not fallback:  # each entry exchanged in place: none ever missing
+            assert set(s["old_top"]) <= set(s["at_kill"]["top"]), f"{where}: {s['at_kill']}"
         elif "setup" not in case and "user" in case and "out/" not in "".join(case["user"]):
             assert k in ("absent", "new"), f"{where}: {k} at the kill"
         assert s["recover_error"] is None, f"{where}: {s['recover_error']}"

@@ -25,6 +25,7 @@ __all__ = [
     "temp_name_pattern",
     "output_dir",
     "check_output_dir",
+    "check_output_file",
     "read_marker",
     "write_marker",
     "recover",
@@ -250,6 +251,33 @@ def check_output_dir(out: str | os.PathLike, *, force: bool = False, option: str
                 "another folder, or add --force to replace only flexjoint's entries in it)",
             )
     return path
+
+
+def check_output_file(
+    path: str | os.PathLike, *, mark: str, force: bool = False, option: str = "--report"
+) -> str:
+    """Refuse a single output file that would replace what flexjoint did not write: a
+    folder, or an existing file whose first 64 KiB do not hold ``mark`` (the signature
+    flexjoint writes into that kind of file) unless ``force``.  Returns the path."""
+    from flexjoint.errors import ParameterError
+
+    text = os.fspath(path)
+    if os.path.isdir(text):
+        raise ParameterError(option, text, "a file name (it is a folder)")
+    if os.path.lexists(text) and not force:
+        try:
+            with open(text, "rb") as fh:
+                head = fh.read(1 << 16)
+        except OSError:
+            head = b""
+        if mark.encode() not in head:
+            raise ParameterError(
+                option,
+                text,
+                "a new file or one flexjoint wrote (this file is not: name another, or add "
+                "--force to replace it)",
+            )
+    return text
 
 
 @contextlib.contextmanager

@@ -4,7 +4,7 @@
 
     flexjoint identify plan KIND --out DIR [--ts 0.001] [--rig kim|stick|letien] [...]
     flexjoint identify FILE [FILE ...] --model motor|stick|tf|joint|friction [--json]
-                       [--units theta=deg,...] [--report fit.html] [--design]
+                       [--units theta=deg,...] [--report fit.html [--force]] [--design]
     flexjoint design auto --bn 2.3 --dn 0.01 --ts 0.001 [--bn-range 0.2] [--json]
     flexjoint design auto --data log.csv [--bn-range 0.2]   (identify, design, verify)
 
@@ -68,6 +68,7 @@ def _fit_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--report", metavar="FILE.html", default=None, help="write the fit report")
+    p.add_argument("--force", action="store_true", help="--report may replace any file")
     p.add_argument("--delay", type=int, default=None, help="measurement delay [samples]")
     p.add_argument("--num-order", type=int, default=None, help="tf: numerator order")
     p.add_argument("--den-order", type=int, default=None, help="tf: denominator order")
@@ -164,6 +165,12 @@ def _load(files: list[str], units: Any, joint: int = 0):
 def _fit(a: argparse.Namespace) -> int:
     from .estimate import identify
 
+    if a.report:  # refuse to replace a file of the user's before any work
+        from flexjoint._io import check_output_file
+
+        from .report import GENERATOR
+
+        check_output_file(a.report, mark=GENERATOR, force=a.force)
     data = _load(a.files, a.units, a.joint)
     opts: dict[str, Any] = {}
     if a.model in ("motor", "stick", "tf"):
@@ -192,7 +199,7 @@ def _fit(a: argparse.Namespace) -> int:
     if a.report:
         from .report import write_fit_report
 
-        write_fit_report(r, a.report)
+        write_fit_report(r, a.report, force=a.force)
         out["report"] = a.report
     if a.json:
         print(json.dumps(out, allow_nan=False))

@@ -157,10 +157,14 @@ def _table(result: Identification) -> str:
     )
 
 
+#: the signature of a fit report: an existing file is replaced only if it holds it
+GENERATOR = '<meta name=generator content="flexjoint identify">'
+
+
 def render_fit_report(results: list[Identification], title: str, source: str) -> str:
     """The HTML page of one or more results."""
     parts = [
-        "<!DOCTYPE html><html lang=en><head><meta charset=utf-8>",
+        f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8>{GENERATOR}",
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
         f"<h1>{html.escape(title)}</h1><p class=note>data: {html.escape(source)}</p>",
     ]
@@ -198,10 +202,16 @@ def render_fit_report(results: list[Identification], title: str, source: str) ->
 
 
 def write_fit_report(
-    results: Identification | list[Identification], path: str | os.PathLike, title: str = ""
+    results: Identification | list[Identification],
+    path: str | os.PathLike,
+    title: str = "",
+    force: bool = False,
 ) -> str:
-    """Write the report to ``path`` (atomically); returns the path."""
-    from flexjoint._io import atomic_write
+    """Write the report to ``path`` (atomically); returns the path.  An existing file
+    is replaced only if it is such a report (:data:`GENERATOR`) or with ``force``."""
+    from flexjoint._io import atomic_write, check_output_file
+
+    check_output_file(path, mark=GENERATOR, force=force)
 
     rs = [results] if isinstance(results, Identification) else list(results)
     text = render_fit_report(
