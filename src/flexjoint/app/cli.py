@@ -1,6 +1,8 @@
-"""``flexjoint app [--port P] [--no-browser] [--out DIR]``: the DOB designer in the browser."""
+"""``flexjoint app [--port P] [--no-browser] [--out DIR [--force]]``: the DOB designer in the browser."""
 
 from __future__ import annotations
+
+from flexjoint._io import FORCE_HELP
 
 __all__ = ["register", "cmd_app"]
 
@@ -35,10 +37,13 @@ def register(subparsers) -> None:
         default="flexjoint-app",
         help="folder of the saved files (default ./flexjoint-app)",
     )
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.set_defaults(func=cmd_app)
 
 
 def cmd_app(args) -> int:
+    from flexjoint._io import check_output_dir
     from flexjoint.app.server import serve
 
-    return serve(args.port, open_browser=not args.no_browser, out_dir=args.out)
+    check_output_dir(args.out, force=args.force)  # a folder of the user's: refused now
+    return serve(args.port, open_browser=not args.no_browser, out_dir=args.out, force=args.force)

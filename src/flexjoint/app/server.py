@@ -51,7 +51,7 @@ def _decimate(n: int) -> slice:
 class Designer:
     """The widgets, figures and data sources of one document, and their updates."""
 
-    def __init__(self, doc, out_dir: Path):
+    def __init__(self, doc, out_dir: Path, force: bool = False):
         from bokeh.layouts import column, row
         from bokeh.models.annotations.geometry import Span
         from bokeh.models.annotations.labels import Title
@@ -65,6 +65,7 @@ class Designer:
 
         self.doc = doc
         self.out_dir = out_dir
+        self.force = force  # --force: the folder may hold files flexjoint did not write
         self.updates = 0
         self._quiet = False
         self.inputs = M.defaults("kim")
@@ -415,8 +416,14 @@ class Designer:
         self.info.text = _info_html(inp, fv, cl)
 
     # --- saving -----------------------------------------------------------------------
-    def _target(self, name: str) -> Path:
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+    def _save_entry(self, name: str, write) -> Path:
+        """``write(path)`` the entry ``name`` of the folder, by the output-folder rule
+        (:func:`flexjoint._io.output_dir`: a folder of the user's is refused unless
+        ``--force``; the entry replaces its namesake whole, nothing else changes)."""
+        from flexjoint._io import output_dir
+
+        with output_dir(self.out_dir, command="app", force=self.force, add=True) as stage:
+            write(Path(stage) / name)
         return self.out_dir / name
 
     def _saved(self, what: str, path: Path) -> None:
@@ -428,25 +435,23 @@ class Designer:
         import json
 
         try:
-            data = M.design_json(self.inputs)
-            path = self._target("design.json")
-            path.write_text(json.dumps(data, indent=2) + "\n")
+            text = json.dumps(M.design_json(self.inputs), indent=2) + "\n"
+            path = self._save_entry("design.json", lambda p: p.write_text(text))
         except (FlexjointError, ValueError, OSError) as e:
             return self._error(e)
         self._saved("design (JSON)", path)
 
     def _save_toml(self) -> None:
         try:
-            path = self._target("scenario.toml")
-            path.write_text(M.scenario_toml(self.inputs))
+            text = M.scenario_toml(self.inputs)
+            path = self._save_entry("scenario.toml", lambda p: p.write_text(text))
         except (FlexjointError, ValueError, OSError) as e:
             return self._error(e)
         self._saved("scenario (TOML)", path)
 
     def _save_c(self) -> None:
         try:
-            path = self._target("c")
-            M.export_c_code(self.inputs, path)
+            path = self._save_entry("c", lambda p: M.export_c_code(self.inputs, p))
         except (FlexjointError, ValueError, OSError) as e:
             return self._error(e)
         self._saved("C code", path)
@@ -499,12 +504,12 @@ def _info_html(inp: M.Inputs, fv: dict, cl: dict) -> str:
     return f"<table style='font-size:0.9em'>{body}</table>{warn}"
 
 
-def make_document(out_dir: str | os.PathLike = "flexjoint-app"):
+def make_document(out_dir: str | os.PathLike = "flexjoint-app", force: bool = False):
     """The Bokeh ``modify_doc`` function of the app (files are saved in ``out_dir``)."""
     folder = Path(out_dir)
 
     def modify(doc) -> None:
-        Designer(doc, folder)
+        Designer(doc, folder, force)
 
     return modify
 
@@ -517,7 +522,11 @@ def free_port() -> int:
 
 
 def serve(
-    port: int = 5006, *, open_browser: bool = True, out_dir: str | os.PathLike = "flexjoint-app"
+    port: int = 5006,
+    *,
+    open_browser: bool = True,
+    out_dir: str | os.PathLike = "flexjoint-app",
+    force: bool = False,
 ) -> int:
     """Serve the app on ``http://127.0.0.1:<port>/`` until interrupted (port 0: a free
     one); prints the address on stdout.  Returns 0."""
@@ -528,7 +537,7 @@ def serve(
     port = free_port() if port == 0 else int(port)
     M.frequency_view(M.defaults("kim"))  # import python-control and warm the caches once
     server = Server(
-        {"/": Application(FunctionHandler(make_document(out_dir)))},
+        {"/": Application(FunctionHandler(make_document(out_dir, force)))},
         address="127.0.0.1",
         port=port,
         allow_websocket_origin=[f"127.0.0.1:{port}", f"localhost:{port}"],
