@@ -234,3 +234,22 @@ def _dead_pid() -> int:
     p = subprocess.Popen([sys.executable, "-c", "pass"])
     p.wait()
     return p.pid
+
+
+def test_a_parent_we_may_not_write_still_takes_a_result_into_its_own_folder(
+    tmp_path, swap, monkeypatch
+):
+    out = tmp_path / "res"
+    with output_dir(out, command="run") as stage:
+        _write(stage, {"a": "1"})
+    mkdir = os.mkdir
+
+    def no_sibling(path, *a, **k):  # what a read-only parent does (also as root)
+        if os.path.basename(path).startswith(".res.flexjoint-"):
+            raise PermissionError(13, "Permission denied", path)
+        return mkdir(path, *a, **k)
+
+    monkeypatch.setattr(os, "mkdir", no_sibling)
+    with output_dir(out, command="run") as stage:
+        _write(stage, {"a": "2"})
+    assert _tree(out) == {"a": "2", MARKER: "<marker>"} and _leftovers(tmp_path) == []

@@ -531,11 +531,19 @@ def output_dir(
         recover(path)
         check_output_dir(out, force=force, option=option)
         state, _ = _state(path)
+        inside = os.path.join(path, f".flexjoint-new-{tag}")
         if (state == "absent" or (state == "own" and not add)) and not _holds_cwd(path):
             stage = os.path.join(parent, f".{os.path.basename(path)}.flexjoint-new-{tag}")
+            try:
+                os.mkdir(stage)
+            except PermissionError:  # a parent we may not write: entry by entry inside
+                if state == "absent":
+                    raise
+                stage = inside
+                os.mkdir(stage)
         else:
-            stage = os.path.join(path, f".flexjoint-new-{tag}")
-        os.mkdir(stage)
+            stage = inside
+            os.mkdir(stage)
     try:
         yield stage
         write_marker(stage, command)
