@@ -24,6 +24,7 @@ leftovers of flexjoint exist.  The report is a JSON list of steps.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import io
 import json
@@ -206,6 +207,13 @@ def main(cases_path: str, report_path: str) -> int:
     shim.fj_shim_count.restype = ctypes.c_long
     shim.fj_shim_arm.argtypes = [ctypes.c_long, ctypes.c_int]
     cases = json.load(open(cases_path))
+    # one run here first (never armed, never killed): fonts, figure and report machinery
+    # are loaded once, not in every child
+    warm = next((c for c in cases if c["argv"][0] == "run"), None)
+    if warm is not None:
+        where = os.path.join(os.path.dirname(warm["work"]), "warm")
+        with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
+            cli([a.replace("{P}", where) for a in warm["argv"]])
     report = []
     for case in cases:
         report += _run_case(case, cli, shim, _io)

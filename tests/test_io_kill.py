@@ -67,6 +67,9 @@ def _cases(tiny: str) -> list[dict]:
     rep = ["reproduce", tiny, "--out", "{P}/out", "--jobs", "1"]
     plan = ["identify", "plan", "prbs", "--out", "{P}/out", "--duration", "1"]
     exp = ["export", "c", tiny, "--out", "{P}/out"]
+    # the same three-file set without the closed-loop test vectors of `export c` (fast)
+    filt = ["export", "filter", "--num", "1", "--den", "1", "-0.5", "--dt", "0.1"]
+    filt += ["--out", "{P}/out"]
     beside = {"beside.txt": "next to the output folder\n"}
     return [
         # no previous result: one rename of the staging folder
@@ -76,7 +79,7 @@ def _cases(tiny: str) -> list[dict]:
         {"name": "reproduce-own", "whole": True, "setup": rep, "argv": rep, "user": beside},
         {"name": "plan-own", "whole": True, "setup": plan, "argv": plan, "user": beside},
         {"name": "export-own", "setup": exp, "argv": exp + ["--precision", "float"]},
-        {"name": "export-own-norenameat2", "setup": exp, "argv": exp, "no_renameat2": True},
+        {"name": "export-own-norenameat2", "setup": filt, "argv": filt, "no_renameat2": True},
         # the user's files beside flexjoint's in the folder: the entries, journalled
         # (run: a sample of its 15 renames; export and plan: every one)
         {
@@ -87,10 +90,10 @@ def _cases(tiny: str) -> list[dict]:
             "points": [1, 2, 3, 8, -2, -1],
         },
         {"name": "plan-mixed", "setup": plan, "argv": plan, "user": _user_in("out/")},
-        {"name": "export-force", "argv": exp + ["--force"], "user": _user_in("out/")},
+        {"name": "export-force", "argv": filt + ["--force"], "user": _user_in("out/")},
         {
             "name": "export-force-norenameat2",
-            "argv": exp + ["--force"],
+            "argv": filt + ["--force"],
             "user": _user_in("out/"),
             "no_renameat2": True,
         },
