@@ -257,7 +257,7 @@ def check_output_file(
     path: str | os.PathLike, *, mark: str, force: bool = False, option: str = "--report"
 ) -> str:
     """Refuse a single output file that would replace what flexjoint did not write: a
-    folder, or an existing file whose first 64 KiB do not hold ``mark`` (the signature
+    folder, or an existing file whose first and last 64 KiB do not hold ``mark`` (the signature
     flexjoint writes into that kind of file) unless ``force``.  Returns the path."""
     from flexjoint.errors import ParameterError
 
@@ -265,9 +265,11 @@ def check_output_file(
     if os.path.isdir(text):
         raise ParameterError(option, text, "a file name (it is a folder)")
     if os.path.lexists(text) and not force:
-        try:
+        try:  # the first and the last 64 KiB (a PDF's metadata is at its end)
             with open(text, "rb") as fh:
                 head = fh.read(1 << 16)
+                fh.seek(max(0, os.fstat(fh.fileno()).st_size - (1 << 16)))
+                head += fh.read(1 << 16)
         except OSError:
             head = b""
         if mark.encode() not in head:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import types
 import warnings
@@ -104,6 +105,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="save a Bode plot")
+    p.add_argument("--force", action="store_true", help="--plot may replace any file")
     p.add_argument("--strict", action="store_true", help="treat design warnings as errors (exit 2)")
 
 
@@ -332,6 +334,10 @@ def _qfilter(args: argparse.Namespace):
     return payload, lines
 
 
+#: the signature in the metadata of a ``--plot`` figure (PNG Software, else Creator)
+PLOT_MARK = "flexjoint design --plot"
+
+
 def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines: list) -> None:
     """Write the ``--plot`` Bode figure of Q (and Pn^-1 Q when Pn is given)."""
     from .plots import plot_bode
@@ -343,7 +349,13 @@ def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines
         method=args.method if args.method != "exact" else "zoh",
         title=title,
     )
-    fig.savefig(args.plot, dpi=110)
+    from flexjoint._io import atomic_write, check_output_file
+
+    # an existing file is replaced only if it is such a plot (its metadata) or --force
+    check_output_file(args.plot, mark=PLOT_MARK, force=args.force, option="--plot")
+    fmt = os.path.splitext(args.plot)[1][1:].lower() or "png"
+    meta = {"Software" if fmt == "png" else "Creator": PLOT_MARK}
+    atomic_write(args.plot, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt, metadata=meta))
     payload["plot"] = args.plot
     lines.append(f"plot written to {args.plot}")
 
