@@ -253,3 +253,31 @@ def test_a_parent_we_may_not_write_still_takes_a_result_into_its_own_folder(
     with output_dir(out, command="run") as stage:
         _write(stage, {"a": "2"})
     assert _tree(out) == {"a": "2", MARKER: "<marker>"} and _leftovers(tmp_path) == []
+
+
+def test_a_journal_from_outside_deletes_nothing(tmp_path):
+    out = tmp_path / "mine"
+    _write(out, {"thesis.tex": "x", "a.txt": "y"})
+    dead = _dead_pid()
+    st = os.lstat(out / "a.txt")
+    crafted = [
+        {"stage": "../etc", "hold": ".flexjoint-old-1-ab", "entries": {}, "remove": {}},
+        # no staging or holding folder: not a swap flexjoint was doing
+        {
+            "stage": f".flexjoint-new-{dead}-ab",
+            "hold": f".flexjoint-old-{dead}-ab",
+            "entries": {},
+            "remove": {"thesis.tex": [st.st_dev, st.st_ino]},
+        },
+    ]
+    for j in crafted:
+        (out / ".flexjoint-journal").write_text(json.dumps(j))
+        recover(out)
+        assert (out / "thesis.tex").read_text() == "x" and (out / "a.txt").read_text() == "y"
+    # with the folders, a removal still needs the very inode the journal recorded
+    (out / f".flexjoint-new-{dead}-ab").mkdir()
+    (out / f".flexjoint-old-{dead}-ab").mkdir()
+    (out / ".flexjoint-journal").write_text(json.dumps(crafted[1]))
+    recover(out)
+    assert (out / "thesis.tex").read_text() == "x" and (out / "a.txt").read_text() == "y"
+    assert sorted(os.listdir(out)) == ["a.txt", "thesis.tex"]

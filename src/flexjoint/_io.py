@@ -332,10 +332,17 @@ def _read_journal(out: str) -> dict | None:
         and isinstance(j.get("entries"), dict)
         and all(_plain_name(e) for e in j["entries"])
         and all(isinstance(v, list) and len(v) == 2 for v in j["entries"].values())
-        and isinstance(j.get("remove"), list)
+        and isinstance(j.get("remove"), dict)
         and all(_plain_name(e) for e in j["remove"])
+        and all(isinstance(v, list) and len(v) == 2 for v in j["remove"].values())
     )
-    return j if ok else None
+    if not ok:
+        return None
+    # a real interrupted swap still has its staging and holding folders
+    for key in ("stage", "hold"):
+        if not os.path.isdir(os.path.normpath(os.path.join(out, j[key]))):
+            return None
+    return j
 
 
 def _roll_forward(out: str, j: dict) -> None:
@@ -358,8 +365,8 @@ def _roll_forward(out: str, j: dict) -> None:
                 continue
             os.rename(dst, old)
         os.rename(src, dst)
-    for name in j["remove"]:
-        if os.path.lexists(os.path.join(out, name)):
+    for name, ident in j["remove"].items():  # only the very entry the journal names
+        if _same(os.path.join(out, name), ident):
             os.rename(os.path.join(out, name), os.path.join(hold, name))
     os.unlink(os.path.join(out, _JOURNAL))
     _rmtree(hold)
@@ -454,7 +461,11 @@ def _commit_entries(out: str, stage: str, marker: dict | None, add: bool = False
         st = os.lstat(os.path.join(stage, n))
         entries[n] = [st.st_dev, st.st_ino]
     previous = set(marker["entries"]) if marker else set()
-    remove = sorted(n for n in previous - set(entries) if os.path.lexists(os.path.join(out, n)))
+    remove = {}
+    for n in sorted(previous - set(entries)):
+        if os.path.lexists(os.path.join(out, n)):
+            st = os.lstat(os.path.join(out, n))
+            remove[n] = [st.st_dev, st.st_ino]
     hold = f".flexjoint-old-{tag}"
     os.mkdir(os.path.join(out, hold))
     j = {
