@@ -194,7 +194,10 @@ def main(cases_path: str, report_path: str) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import flexjoint.export.cli  # noqa: F401  (warm imports before forking)
+    import control  # noqa: F401  (warm imports before forking: export filter's)
+
+    import flexjoint.export.c  # noqa: F401
+    import flexjoint.export.cli  # noqa: F401
     import flexjoint.identify.plan  # noqa: F401
     import flexjoint.report.figures  # noqa: F401
     import flexjoint.report.html  # noqa: F401

@@ -78,6 +78,14 @@ def _cases(tiny: str) -> list[dict]:
         {"name": "run-own", "whole": True, "setup": run, "argv": run, "user": beside},
         {"name": "reproduce-own", "whole": True, "setup": rep, "argv": rep, "user": beside},
         {"name": "plan-own", "whole": True, "setup": plan, "argv": plan, "user": beside},
+        {
+            "name": "plan-own-norenameat2",  # out -> old, new -> out: recover() puts back
+            "whole": True,
+            "setup": plan,
+            "argv": plan,
+            "user": beside,
+            "no_renameat2": True,
+        },
         {"name": "export-own", "setup": exp, "argv": exp + ["--precision", "float"]},
         {"name": "export-own-norenameat2", "setup": filt, "argv": filt, "no_renameat2": True},
         # the user's files beside flexjoint's in the folder: the entries, journalled
@@ -196,6 +204,11 @@ def test_the_shim_sees_every_swap(report):
     the journal), so it is killed at many more points than the whole-folder exchange."""
     steps, _ = report
     assert steps["plan-own"][0]["of"] - 1 == 1  # signal.csv, then one RENAME_EXCHANGE
+    assert steps["plan-own-norenameat2"][0]["of"] - 1 == 2  # out -> old, new -> out
+    # killed between the two: nothing under the name, the next command puts one back
+    between = [s for s in steps["plan-own-norenameat2"] if s["rename"] == 2 and s["after"]]
+    assert between[0]["at_kill"]["kind"] == "absent"
+    assert between[0]["recovered"]["kind"] in ("old", "new")
     # exports add to a folder: the journal, then the 3 files and the marker, each
     # exchanged (or, without renameat2, moved aside) and its old copy moved
     assert steps["export-own"][0]["of"] == 1 + 2 * 4
