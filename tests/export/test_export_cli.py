@@ -60,7 +60,7 @@ def test_export_c_json_lists_the_files_written(tmp_path):
         "kim_dob.h",
         "kim_dob_test.c",
     ]
-    assert sorted(os.listdir(out)) == ["kim_dob.c", "kim_dob.h", "kim_dob_test.c"]
+    assert sorted(os.listdir(out)) == [".flexjoint", "kim_dob.c", "kim_dob.h", "kim_dob_test.c"]
     assert info["variant"] == "dob" and info["controller"] == "motor_dob(motor_pd)"
     assert info["precision"] == "float" and info["n"] == 1 and info["period_s"] == 0.002
     assert info["state_bytes"] == 16 and not info["has_setpoint"] or "theta_d" in info["inputs"]
@@ -164,7 +164,12 @@ def test_export_filter_from_the_design_json(tmp_path):
         stdin=r.stdout,
     )
     assert r.returncode == 0, r.stderr
-    assert sorted(os.listdir(tmp_path / "k")) == ["kim_c0.c", "kim_c0.h", "kim_c0_test.c"]
+    assert sorted(os.listdir(tmp_path / "k")) == [
+        ".flexjoint",
+        "kim_c0.c",
+        "kim_c0.h",
+        "kim_c0_test.c",
+    ]
     _runs_and_passes(
         [str(tmp_path / "k" / f) for f in ("kim_c0.c", "kim_c0_test.c")], tmp_path / "k"
     )
