@@ -210,6 +210,9 @@ def test_save_buttons_never_replace_a_file_and_name_the_absolute_path(designer):
     out = designer.out_dir
     out.mkdir(parents=True)
     (out / "scenario.toml").write_text("someone's file\n")
+    designer._save_toml()  # a folder of someone's: refused without --force
+    assert "--force" in designer.status.text and not (out / "scenario-2.toml").exists()
+    designer.force = True  # with it, still nothing is replaced
     designer._save_toml()
     assert (out / "scenario.toml").read_text() == "someone's file\n"
     assert (out / "scenario-2.toml").is_file()
@@ -223,7 +226,8 @@ def test_save_buttons_never_replace_a_file_and_name_the_absolute_path(designer):
     designer._save_c()
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["c", "c-2"]
     assert any(p.suffix == ".c" for p in (out / "c-2").iterdir())
-    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary left
+    # no temporary left; the one hidden file is the folder's output marker
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [".flexjoint"]
 
 
 def test_export_button_hidden_without_the_export_package(tmp_path, monkeypatch):

@@ -97,7 +97,7 @@ def test_cli_plot_path_is_checked_before_the_design(tmp_path, capsys, monkeypatc
     base = ["qfilter", "--q", "Q20", "--tau", "0.2", "--plot"]
     for plot, needle in (
         (str(tmp_path / "nope" / "q.png"), "a file in an existing folder"),
-        (str(tmp_path), "not a folder"),
+        (str(tmp_path), "(it is a folder)"),
         (str(tmp_path / "q.nosuchformat"), "a file name ending in"),
         (str(tmp_path / "q"), "a file name ending in"),
     ):

@@ -3,6 +3,8 @@ the browser."""
 
 from __future__ import annotations
 
+from flexjoint._io import FORCE_HELP
+
 __all__ = ["register", "cmd_app"]
 
 
@@ -36,6 +38,7 @@ def register(subparsers) -> None:
         default="flexjoint-app",
         help="folder of the saved files (default ./flexjoint-app)",
     )
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument(
         "--data",
         metavar="DIR",
@@ -47,6 +50,14 @@ def register(subparsers) -> None:
 
 
 def cmd_app(args) -> int:
+    from flexjoint._io import check_output_dir
     from flexjoint.app.server import serve
 
-    return serve(args.port, open_browser=not args.no_browser, out_dir=args.out, data_dir=args.data)
+    check_output_dir(args.out, force=args.force)  # a folder of the user's: refused now
+    return serve(
+        args.port,
+        open_browser=not args.no_browser,
+        out_dir=args.out,
+        data_dir=args.data,
+        force=args.force,
+    )

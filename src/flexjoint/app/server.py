@@ -114,7 +114,8 @@ class Designer:
     """The widgets, figures and data sources of one document, and their updates.
 
     ``data``: the folder of identified models offered by the page (or None: upload
-    only).  ``executor``: where the computations and saves run (the server's worker
+    only).  ``force``: save into ``out_dir`` although it holds files flexjoint did not
+    write (never replacing one: saves take free numbered names).  ``executor``: where the computations and saves run (the server's worker
     threads; None: in the caller, as the tests and the benchmark do).
     """
 
@@ -124,6 +125,7 @@ class Designer:
         out_dir: Path,
         data: M.DataFolder | None = None,
         executor: Executor | None = None,
+        force: bool = False,
     ):
         from bokeh.layouts import column, row
         from bokeh.models.annotations.geometry import Span
@@ -140,6 +142,7 @@ class Designer:
         self.out_dir = out_dir
         self.data = data
         self.executor = executor
+        self.force = force  # --force: the folder may hold files flexjoint did not write
         self.updates = 0
         self._quiet = False
         self._generation = 0  # of the latest computation asked for
@@ -644,6 +647,18 @@ class Designer:
     # Each save writes a new file (numbered when the name is taken: design-2.json, ...),
     # never replacing one, off the event loop under the server, and names its absolute path.
     def _save(self, what: str, work: Callable[[], str]) -> None:
+        from flexjoint._io import add_marker_entry, check_output_dir
+
+        out, force = self.out_dir, self.force
+
+        def save() -> str:
+            # the output-folder rule: a folder of the user's only with --force; the
+            # saved entry joins the folder's marker, so a later run may reuse it
+            check_output_dir(out, force=force, option="the save folder (--out)")
+            path = work()
+            add_marker_entry(out, os.path.basename(path), "app")
+            return path
+
         def done(path: Any, e: Any) -> None:
             if e is not None:
                 return self._error(e)
@@ -651,7 +666,7 @@ class Designer:
                 f"<span style='color:#146c2e'>{what} saved: {html.escape(str(path))}</span>"
             )
 
-        self._run(work, done, busy="saving…")
+        self._run(save, done, busy="saving…")
 
     def _save_json(self) -> None:
         import json
@@ -737,13 +752,14 @@ def make_document(
     out_dir: str | os.PathLike = "flexjoint-app",
     data: M.DataFolder | None = None,
     executor: Executor | None = None,
+    force: bool = False,
 ):
     """The Bokeh ``modify_doc`` function of the app (files are saved in ``out_dir``; the
     identified models of ``data`` are offered; the work runs on ``executor``)."""
     folder = Path(out_dir)
 
     def modify(doc) -> None:
-        Designer(doc, folder, data, executor)
+        Designer(doc, folder, data, executor, force)
 
     return modify
 
@@ -761,6 +777,7 @@ def serve(
     open_browser: bool = True,
     out_dir: str | os.PathLike = "flexjoint-app",
     data_dir: str | os.PathLike | None = None,
+    force: bool = False,
 ) -> int:
     """Serve the app on ``http://127.0.0.1:<port>/`` until interrupted (port 0: a free
     one); prints the address on stdout.  ``data_dir``: the folder whose files the page
@@ -775,7 +792,7 @@ def serve(
     executor = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="flexjoint-app")
     try:
         server = Server(
-            {"/": Application(FunctionHandler(make_document(out_dir, data, executor)))},
+            {"/": Application(FunctionHandler(make_document(out_dir, data, executor, force)))},
             address="127.0.0.1",
             port=port,
             allow_websocket_origin=[f"127.0.0.1:{port}", f"localhost:{port}"],

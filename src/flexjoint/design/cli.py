@@ -47,7 +47,7 @@ P = _Lazy("flexjoint.design._poly")
 from ._common import DesignWarning  # noqa: E402  (after the lazy proxy P above)
 from .specs import DOB_METHODS, KIM_ORDERS, METHODS, parse_q_spec  # noqa: E402
 
-__all__ = ["register", "main", "build_parser", "check_output_file"]
+__all__ = ["register", "main", "build_parser"]
 
 PROG = "flexjoint design"
 
@@ -76,39 +76,6 @@ def _floats(values: Sequence[str], name: str) -> list[float]:
     if not out:
         raise ParameterError(name, values, "at least one coefficient")
     return out
-
-
-def check_output_file(option: str, path: str, suffixes: Sequence[str] | None = None) -> str:
-    """Check, before any work, that the output file ``path`` of ``option`` can be
-    written: a file name (not a folder) in an existing, writable folder, ending in one
-    of ``suffixes`` (without the dot) when given.  Returns ``path``.
-
-    Examples
-    --------
-    >>> try:
-    ...     check_output_file("--plot", "/no/such/folder/q.png")
-    ... except ValueError as e:
-    ...     print(e)
-    --plot: got '/no/such/folder/q.png', expected a file in an existing folder (/no/such/folder is not one)
-    """
-    if not isinstance(path, str) or not path or "\0" in path:
-        raise ParameterError(option, path, "a file name")
-    if os.path.isdir(path):
-        raise ParameterError(option, path, "a file name, not a folder")
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise ParameterError(option, path, f"a file in an existing folder ({folder} is not one)")
-    if not os.access(folder, os.W_OK | os.X_OK) or (
-        os.path.exists(path) and not os.access(path, os.W_OK)
-    ):
-        raise ParameterError(option, path, f"a file flexjoint may write ({folder} is read-only)")
-    if suffixes is not None:
-        ext = os.path.splitext(path)[1].lower().lstrip(".")
-        if ext not in suffixes:
-            raise ParameterError(
-                option, path, "a file name ending in " + ", ".join("." + x for x in suffixes)
-            )
-    return path
 
 
 def _plot_formats() -> list[str]:
@@ -144,6 +111,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="save a Bode plot")
+    p.add_argument("--force", action="store_true", help="--plot may replace any file")
     p.add_argument("--strict", action="store_true", help="treat design warnings as errors (exit 2)")
 
 
@@ -298,7 +266,11 @@ def _check_args(args: argparse.Namespace) -> None:
     if args.dn is not None:
         check_nonnegative("--dn", args.dn, "N m s/rad")
     if args.plot:
-        check_output_file("--plot", args.plot, _plot_formats())
+        from flexjoint._io import check_output_file
+
+        check_output_file(
+            args.plot, mark=PLOT_MARK, force=args.force, option="--plot", suffixes=_plot_formats()
+        )
 
 
 def _kim_params(args: argparse.Namespace, num=None, den=None):
@@ -397,6 +369,10 @@ def _qfilter(args: argparse.Namespace):
     return payload, lines
 
 
+#: the signature in the metadata of a ``--plot`` figure (PNG Software, else Creator)
+PLOT_MARK = "flexjoint design --plot"
+
+
 def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines: list) -> None:
     """Write the ``--plot`` Bode figure of Q (and Pn^-1 Q when Pn is given)."""
     from .plots import plot_bode
@@ -408,7 +384,13 @@ def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines
         method=args.method if args.method != "exact" else "zoh",
         title=title,
     )
-    fig.savefig(args.plot, dpi=110)
+    from flexjoint._io import atomic_write, check_output_file
+
+    # an existing file is replaced only if it is such a plot (its metadata) or --force
+    check_output_file(args.plot, mark=PLOT_MARK, force=args.force, option="--plot")
+    fmt = os.path.splitext(args.plot)[1][1:].lower() or "png"
+    meta = {"Software" if fmt == "png" else "Creator": PLOT_MARK}
+    atomic_write(args.plot, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt, metadata=meta))
     payload["plot"] = args.plot
     lines.append(f"plot written to {args.plot}")
 

@@ -4,7 +4,7 @@
 
     flexjoint identify plan KIND --out DIR [--ts 0.001] [--rig kim|stick|letien] [...]
     flexjoint identify FILE [FILE ...] --model motor|stick|tf|joint|friction [--json]
-                       [--units theta=deg,...] [--report fit.html] [--design]
+                       [--units theta=deg,...] [--report fit.html [--force]] [--design]
     flexjoint design auto --bn 2.3 --dn 0.01 --ts 0.001 [--bn-range 0.2] [--json]
     flexjoint design auto --data log.csv [--bn-range 0.2]   (identify, design, verify)
 
@@ -28,6 +28,7 @@ _USAGE = (
 
 
 def _plan_parser() -> argparse.ArgumentParser:
+    from flexjoint._io import FORCE_HELP
     from flexjoint.cli import _Parser
 
     from .plan import PLAN_KINDS, RIGS
@@ -36,6 +37,7 @@ def _plan_parser() -> argparse.ArgumentParser:
                 "(CSV for the drive) and a scenario that runs it in simulation first.")  # fmt: skip
     p.add_argument("kind", choices=PLAN_KINDS)
     p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--ts", type=float, default=1e-3, help="controller period [s]")
     p.add_argument("--rig", choices=tuple(RIGS), default="kim", help="simulated rig")
     p.add_argument("--kc", type=float, default=None, help="motor PD stiffness (closed loop)")
@@ -86,6 +88,7 @@ def _fit_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--report", metavar="FILE.html", default=None, help="write the fit report")
+    p.add_argument("--force", action="store_true", help="--report may replace any file")
     p.add_argument("--delay", type=int, default=None, help="measurement delay [samples]")
     p.add_argument("--num-order", type=int, default=None, help="tf: numerator order")
     p.add_argument("--den-order", type=int, default=None, help="tf: denominator order")
@@ -213,7 +216,9 @@ def _plan(a: argparse.Namespace) -> int:
     params = {k: getattr(a, k) for k in keys if getattr(a, k) is not None}
     _ts_in_range("--ts", a.ts)
     try:
-        paths = write_plan(a.kind, a.out, Ts=a.ts, rig=a.rig, kc=a.kc, kd=a.kd, **params)
+        paths = write_plan(
+            a.kind, a.out, Ts=a.ts, rig=a.rig, kc=a.kc, kd=a.kd, force=a.force, **params
+        )
     except ParameterError as e:  # the generators name their arguments: name the options
         options = {k: "--" + k.replace("_", "-") for k in keys + ("kc", "kd")} | {"Ts": "--ts"}
         if e.name in options:
@@ -284,10 +289,11 @@ def _load(files: list[str], a: argparse.Namespace):
 def _check_fit_args(a: argparse.Namespace) -> None:
     """Every option of ``identify FILE`` checked, and the report's path, before any file
     is read."""
-    from flexjoint.design.cli import check_output_file
+    from flexjoint._io import check_output_file
     from flexjoint.errors import check_positive
 
     from .estimate import MAX_DELAY
+    from .report import GENERATOR
 
     _int_in("--delay", a.delay, 0, MAX_DELAY, " [samples]")
     if a.link_inertia is not None:
@@ -295,7 +301,7 @@ def _check_fit_args(a: argparse.Namespace) -> None:
     if a.bn_range is not None:
         _relative_range("--bn-range", a.bn_range)
     if a.report:
-        check_output_file("--report", a.report)
+        check_output_file(a.report, mark=GENERATOR, force=a.force, option="--report")
 
 
 def _relative_range(option: str, value: float) -> None:
@@ -344,7 +350,7 @@ def _fit(a: argparse.Namespace) -> int:
     if a.report:
         from .report import write_fit_report
 
-        write_fit_report(r, a.report)
+        write_fit_report(r, a.report, force=a.force)
         out["report"] = a.report
     if a.json:
         print(json.dumps(out, allow_nan=False))

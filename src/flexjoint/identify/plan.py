@@ -148,11 +148,14 @@ def write_plan(
     rig: str = "kim",
     kc: float | None = None,
     kd: float | None = None,
+    force: bool = False,
     **params: Any,
 ) -> dict[str, str]:
-    """Write the plan's files into ``out`` (atomically: all or nothing); returns their
-    paths."""
-    from flexjoint.report.rundir import atomic_dir
+    """Write the plan's files into ``out`` (atomically: all or nothing, by the rule of
+    :func:`flexjoint._io.output_dir`: a non-empty folder flexjoint did not write is
+    refused unless ``force``, and then only the plan's three files change in it); returns
+    their paths."""
+    from flexjoint._io import check_output_dir, output_dir
 
     check_choice("kind", kind, PLAN_KINDS)
     if rig not in RIGS:
@@ -163,7 +166,8 @@ def write_plan(
         kd = check_nonnegative("kd", kd, "Nm s/rad")
     exc = make_excitation(kind, Ts, **params)
     text = scenario_text(exc, rig, kc, kd)
-    with atomic_dir(out) as tmp:
+    check_output_dir(out, force=force)
+    with output_dir(out, command="identify plan", force=force) as tmp:
         exc.to_csv(os.path.join(tmp, "signal.csv"))
         with open(os.path.join(tmp, "scenario.toml"), "w") as f:
             f.write(text)
