@@ -1,8 +1,10 @@
 """The ``flexjoint`` command line.
 
 Sub-commands register themselves from their layers (``design``, ``run``, ``reproduce``,
-``list``, ``sweep``, ``bench``).  Every user error ends with one line on stderr and exit
-status 2, never a traceback.
+``list``, ``sweep``, ``bench``).  Nothing ends in a traceback: bad input is one line on
+stderr and exit status 2 (:data:`USER_ERRORS`), a run that fails for another reason (out
+of memory, a crashed worker process, a flexjoint bug) one line and status 1
+(:data:`RUN_FAILURES`); ``docs/conventions.md`` has the rule.
 """
 
 from __future__ import annotations
@@ -13,10 +15,23 @@ import sys
 
 from flexjoint.errors import FlexjointError
 
-__all__ = ["main", "build_parser", "error_line", "positive_int", "USER_ERRORS"]
+__all__ = [
+    "main",
+    "build_parser",
+    "error_line",
+    "failure_line",
+    "positive_int",
+    "USER_ERRORS",
+    "RUN_FAILURES",
+]
 
-# What ends in one line and status 2 instead of a traceback.
-USER_ERRORS = (FlexjointError, ValueError, OSError)
+#: What ends in one line and status 2: bad input.  Besides flexjoint's own errors, a
+#: ValueError or TypeError is a value of the wrong kind, an OverflowError a number too
+#: large, a RecursionError data nested too deep, an OSError a path that cannot be used.
+USER_ERRORS = (FlexjointError, ValueError, OSError, TypeError, OverflowError, RecursionError)
+#: What ends in one line and status 1: a run that failed although its input was
+#: accepted (MemoryError, a worker process that died: BrokenProcessPool, any other error).
+RUN_FAILURES = (Exception,)
 
 # (module, function) pairs; each function(subparsers) adds its sub-commands.
 _COMMANDS = (
@@ -39,9 +54,26 @@ def error_line(prog: str, exc: BaseException) -> str:
     if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
         msg = f"{exc.filename}: {exc.strerror}"
     else:
-        text = str(exc).strip()
+        try:
+            text = str(exc).strip()
+        except Exception:  # an exception whose message itself fails
+            text = ""
         msg = text.splitlines()[0] if text else type(exc).__name__
     return f"{prog}: error: {msg}\n"
+
+
+def failure_line(prog: str, exc: BaseException) -> str:
+    """One line for a run that failed although its input was accepted (status 1)."""
+    if isinstance(exc, MemoryError):
+        what = "out of memory"
+    elif type(exc).__name__ == "BrokenProcessPool":
+        what = "a worker process died (killed, out of memory, or crashed)"
+    else:
+        what = "internal error, please report it"
+    detail = error_line(prog, exc)[len(f"{prog}: error: ") : -1]
+    name = type(exc).__name__
+    detail = name if detail == name else f"{name}: {detail}"
+    return f"{prog}: error: {what} ({detail})\n"
 
 
 def positive_int(text: str) -> int:
@@ -91,6 +123,9 @@ def main(argv=None) -> int:
     except USER_ERRORS as e:
         sys.stderr.write(error_line(f"flexjoint {args.command}", e))
         return 2
+    except RUN_FAILURES as e:
+        sys.stderr.write(failure_line(f"flexjoint {args.command}", e))
+        return 1
     except KeyboardInterrupt:
         sys.stderr.write(f"flexjoint {args.command}: interrupted\n")
         return 130

@@ -20,7 +20,11 @@ __all__ = [
     "check_positive",
     "check_nonnegative",
     "check_finite",
+    "check_int",
     "check_vector",
+    "as_numbers",
+    "is_number",
+    "is_finite_number",
     "check_choice",
     "did_you_mean",
 ]
@@ -60,22 +64,52 @@ class SimulationDiverged(FlexjointError, RuntimeError):
 
 
 def _short(value: Any) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):  # nested thousands deep; an int of 5000 digits
+        text = f"<{type(value).__name__} too large to print>"
     if isinstance(value, np.ndarray):
         text = np.array2string(value, precision=6, threshold=8)
         text = f"array{text} (shape {value.shape})"
     return text if len(text) <= 120 else text[:117] + "..."
 
 
+def is_number(value: Any) -> bool:
+    """Is ``value`` a real number: a Python or numpy integer or float, never a bool
+    (``True`` is not 1 here) nor a string (``"5"`` is not 5)?"""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def is_finite_number(value: Any) -> bool:
+    """Is ``value`` a number (:func:`is_number`) whose float is finite?  An integer beyond
+    the float range (``10**400``) is not."""
+    if not is_number(value):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def check_finite(name: str, value: Any, unit: str = "") -> float:
     """Return ``value`` as a float, or raise if it is not a finite number."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, f"a finite number{_u(unit)}") from None
-    if not math.isfinite(x):
-        raise ParameterError(name, value, f"a finite number{_u(unit)}")
-    return x
+    return _number(name, value, "a finite number", unit)
+
+
+def check_int(
+    name: str, value: Any, lo: int = 0, hi: int | None = None, what: str = "", unit: str = ""
+) -> int:
+    """Return ``value`` as an int, or raise unless it is an integer (Python or numpy, not
+    a bool, not a float) with ``lo <= value <= hi``.  ``what`` replaces the default
+    expectation (``"an integer >= lo"`` or ``"an integer in [lo, hi]"``) in the message."""
+    if not what:
+        what = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok or value < lo or (hi is not None and value > hi):
+        raise ParameterError(name, value, f"{what}{_u(unit)}")
+    return int(value)
 
 
 def check_positive(name: str, value: Any, unit: str = "") -> float:
@@ -96,10 +130,7 @@ def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
 
 def check_vector(name: str, value: Any, n: int, unit: str = "") -> np.ndarray:
     """Return ``value`` as a float vector of length ``n`` (scalars broadcast)."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, f"{n} numbers{_u(unit)}") from None
+    arr = as_numbers(name, value, f"{n} numbers{_u(unit)}")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
@@ -107,6 +138,35 @@ def check_vector(name: str, value: Any, n: int, unit: str = "") -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ParameterError(name, value, f"{n} finite numbers{_u(unit)}")
     return arr
+
+
+def as_numbers(name: str, value: Any, expected: str) -> np.ndarray:
+    """``value`` (a number, or a list/tuple/array of numbers, nested) as a float array;
+    raise ``ParameterError(name, value, expected)`` if any entry is not a number (a
+    string, a bool, None, an object).  Finiteness and shape are the caller's."""
+    if is_number(value):
+        return np.asarray(float(value))
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in "iuf":
+            raise ParameterError(name, value, expected)
+        return value.astype(float)
+    if not isinstance(value, (list, tuple)):
+        raise ParameterError(name, value, expected)
+    stack: list = [value]
+    while stack:  # iterative: a deeply nested list is refused, not a RecursionError
+        item = stack.pop()
+        for x in item:
+            if isinstance(x, (list, tuple)):
+                stack.append(x)
+            elif isinstance(x, np.ndarray):
+                if x.dtype.kind not in "iuf":
+                    raise ParameterError(name, value, expected)
+            elif not is_number(x):
+                raise ParameterError(name, value, expected)
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):  # ragged nesting, an int beyond float
+        raise ParameterError(name, value, expected) from None
 
 
 def did_you_mean(value: Any, choices: Iterable[str]) -> str:
@@ -133,11 +193,11 @@ def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
 
 
 def _number(name: str, value: Any, what: str, unit: str) -> float:
-    if isinstance(value, bool):
+    if not is_number(value):
         raise ParameterError(name, value, f"{what}{_u(unit)}")
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except OverflowError:  # an int beyond the float range
         raise ParameterError(name, value, f"{what}{_u(unit)}") from None
     if not math.isfinite(x):
         raise ParameterError(name, value, f"{what}{_u(unit)}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from flexjoint.errors import ParameterError, check_nonnegative, check_positive
+from flexjoint.errors import ParameterError, check_nonnegative, check_positive, is_number
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ class Drive:
         object.__setattr__(self, "K", check_positive("drive.K", self.K, "Nm/rad"))
         object.__setattr__(self, "D", check_nonnegative("drive.D", self.D, "Nm s/rad"))
         tm = self.tau_max
-        if isinstance(tm, bool) or not isinstance(tm, (int, float)) or not tm > 0:
+        if not is_number(tm) or not float(tm) > 0:
             raise ParameterError("drive.tau_max", tm, "a positive number or inf [Nm]")
         object.__setattr__(self, "tau_max", float(tm))
 

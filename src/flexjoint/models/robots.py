@@ -19,7 +19,13 @@ from typing import Literal
 
 import numpy as np
 
-from flexjoint.errors import ParameterError, check_finite, check_nonnegative, check_positive
+from flexjoint.errors import (
+    ParameterError,
+    as_numbers,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+)
 from flexjoint.models.drive import Drive
 from flexjoint.models.friction import Friction
 
@@ -52,7 +58,7 @@ class InertiaLinks(LinkModel):
     J: tuple = (1.0,)
 
     def __post_init__(self):
-        J = np.atleast_1d(np.asarray(self.J, dtype=float))
+        J = np.atleast_1d(as_numbers("robot.J", self.J, "one or more link inertias [kg m^2]"))
         if J.ndim != 1 or J.size == 0:
             raise ParameterError("robot.J", self.J, "one or more link inertias [kg m^2]")
         vals = tuple(check_positive(f"robot.J[{i}]", v, "kg m^2") for i, v in enumerate(J))

@@ -12,13 +12,19 @@ Examples
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from flexjoint.errors import ParameterError, check_finite, check_nonnegative, check_positive
+from flexjoint.errors import (
+    ParameterError,
+    as_numbers,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    is_finite_number,
+)
 
 
 class Signal:
@@ -204,8 +210,8 @@ class Table(_Term):
     """Piecewise-linear through the points ``(t[i], y[i])``; constant outside."""
 
     def __init__(self, t: Sequence[float], y: Sequence[float]):
-        tt = np.asarray(t, dtype=float)
-        yy = np.asarray(y, dtype=float)
+        tt = as_numbers("table.t", t, "at least two times [s]")
+        yy = as_numbers("table.y", y, "numbers (as many as table.t)")
         if tt.ndim != 1 or tt.size < 2:
             raise ParameterError("table.t", t, "at least two times [s]")
         if yy.shape != tt.shape:
@@ -230,6 +236,6 @@ def as_signal(value, name: str) -> Signal:
         return Signal()
     if isinstance(value, Signal):
         return value
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+    if is_finite_number(value):
         return Constant(float(value))
     raise ParameterError(name, value, "a flexjoint Signal or a number")

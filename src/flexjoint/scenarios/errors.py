@@ -11,7 +11,10 @@ __all__ = ["ScenarioError", "from_parameter_error", "short"]
 
 def short(v: Any) -> str:
     """``repr(v)``, cut to 80 characters for a one-line message."""
-    t = repr(v)
+    try:
+        t = repr(v)
+    except (RecursionError, ValueError):  # nested thousands deep; an int of 5000 digits
+        t = f"<{type(v).__name__} too large to print>"
     return t if len(t) <= 80 else t[:77] + "..."
 
 

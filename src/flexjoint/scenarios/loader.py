@@ -19,6 +19,7 @@ from typing import Any
 import tomllib
 from pydantic import BaseModel, ValidationError
 
+from flexjoint._io import TomlInputError, read_toml
 from flexjoint.errors import did_you_mean
 from flexjoint.scenarios import build, validate
 from flexjoint.scenarios import schema as S
@@ -288,10 +289,9 @@ def load(name_or_path: str | os.PathLike) -> Scenario:
             )
     label = str(path)
     try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(label, "(syntax)", f"invalid TOML, expected valid TOML ({e})") from None
+        raw = read_toml(path)
+    except TomlInputError as e:
+        raise ScenarioError(label, e.where, e.detail) from None
     except OSError as e:
         raise ScenarioError(label, "file", f"cannot be read ({e.strerror})") from None
     return _validate(raw, label, str(path.resolve().parent))

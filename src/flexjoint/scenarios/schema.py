@@ -28,8 +28,10 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
+from flexjoint.errors import is_finite_number, is_number
 from flexjoint.models.robots import Dynamics
 from flexjoint.scenarios.metrics import MetricKind
+from flexjoint.sim.simulate import MAX_SEED, MAX_STEPS
 
 __all__ = ["ScenarioModel"]
 
@@ -42,9 +44,12 @@ def _u(unit: str) -> str:
 
 
 def _number(v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
+    if not is_number(v):
         raise ValueError
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError:  # an integer beyond the float range
+        raise ValueError from None
 
 
 def _checker(kind: str, unit: str, allow_inf: bool = False):
@@ -125,9 +130,11 @@ def _or_word(word: str, kind: str, unit: str):
     return check
 
 
-def _int_checker(minimum: int, what: str) -> BeforeValidator:
+def _int_checker(minimum: int, what: str, maximum: int | None = None) -> BeforeValidator:
     def check(v: Any) -> int:
         if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+            raise ValueError(what)
+        if maximum is not None and v > maximum:
             raise ValueError(what)
         return int(v)
 
@@ -138,8 +145,7 @@ def _window(v: Any):
     if (
         not isinstance(v, (list, tuple))
         or len(v) != 2
-        or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
-        or not all(math.isfinite(x) for x in v)
+        or not all(is_finite_number(x) for x in v)
         or not 0 <= v[0] < v[1]
     ):
         raise ValueError("a time window [t0, t1] with 0 <= t0 < t1 [s]")
@@ -173,7 +179,7 @@ def Pred(pred, what: str):
 
 
 def _is_num(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    return is_finite_number(x)
 
 
 _SLUG = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
@@ -189,8 +195,11 @@ Pos = Annotated[float, Num("pos")]
 Slug = Annotated[str, BeforeValidator(_slug)]
 Window = Annotated[tuple, BeforeValidator(_window)]
 JointSel = Annotated[int | str | list, BeforeValidator(_joint_sel)]
-PosInt = Annotated[int, _int_checker(1, "an integer >= 1")]
-NonnegInt = Annotated[int, _int_checker(0, "an integer >= 0")]
+#: a count the engine keeps in a C int (log_every, sensors.delay)
+Count = Annotated[int, _int_checker(1, f"an integer in [1, {MAX_STEPS}]", MAX_STEPS)]
+Delay = Annotated[int, _int_checker(0, f"an integer in [0, {MAX_STEPS}] [samples]", MAX_STEPS)]
+#: the seed of the sensor-noise generator (64 bits)
+Seed = Annotated[int, _int_checker(0, "an integer in [0, 2^64)", MAX_SEED)]
 
 
 class _M(BaseModel):
@@ -231,14 +240,7 @@ class Planar2Robot(_M):
 
 
 def _gravity(v: Any):
-    if (
-        not isinstance(v, list)
-        or len(v) != 3
-        or any(
-            isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)
-            for x in v
-        )
-    ):
+    if not isinstance(v, list) or len(v) != 3 or not all(is_finite_number(x) for x in v):
         raise ValueError("3 finite numbers [m/s^2]")
     return tuple(float(x) for x in v)
 
@@ -331,7 +333,7 @@ class SensorsModel(_M):
     tau_noise: Annotated[float, Num("nonneg", "Nm")] = 0.0
     tau_bias: Annotated[float, Num("finite", "Nm")] = 0.0
     exact_velocity: StrictBool = True
-    delay: NonnegInt = 0
+    delay: Delay = 0
 
 
 # ---------------------------------------------------------------------------------------
@@ -430,7 +432,7 @@ class VariantModel(_M):
     controllers: list[ControllerTable] = Field(min_length=1)
     signals: SignalsModel | None = None
     sensors: SensorsModel | None = None
-    seed: NonnegInt | None = None
+    seed: Seed | None = None
 
 
 class MetricModel(_M):
@@ -490,8 +492,8 @@ class ScenarioModel(_M):
     duration: Annotated[float, Num("pos", "s")]
     h: Annotated[float, Num("pos", "s")] = 1e-4
     integrator: Literal["rk4", "semi_implicit"] = "rk4"
-    seed: NonnegInt = 0
-    log_every: PosInt = 1
+    seed: Seed = 0
+    log_every: Count = 1
     state_bound: Annotated[float, Num("pos")] = 1e6
     q0: Annotated[PerJoint, Vec("finite", "rad")] | None = None
     theta0: ThetaInit | None = None

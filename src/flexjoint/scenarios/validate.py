@@ -12,7 +12,7 @@ from flexjoint.scenarios.metrics import default_series
 from flexjoint.scenarios.series import check_series, known_series, series_names
 from flexjoint.sim.blocks import BlockSpec, period_steps
 from flexjoint.sim.result import SERIES
-from flexjoint.sim.simulate import expand_controllers
+from flexjoint.sim.simulate import check_run_size, expand_controllers
 
 __all__ = ["check"]
 
@@ -60,13 +60,25 @@ def check(sc) -> None:
                 f"variants.{i}.name",
                 f"got {v!r}, expected a name not used by another variant",
             )
+    try:  # the run and its log fit the engine (the rule of simulate())
+        steps = check_run_size(m.duration, m.h, m.log_every, n)
+    except ParameterError as e:
+        raise from_parameter_error(file, "", e, keep_path=True) from None
     rb = build.robot(sc)
     build.initial_state(sc)
     logged = {}
     for vi, var in enumerate(m.variants):
         build.signals(sc, var)
-        build.sensors(sc, var)
-        logged[var.name] = _check_blocks(sc, vi, var, rb)
+        _, delay = build.sensors(sc, var)
+        logged[var.name], sensor_period = _check_blocks(sc, vi, var, rb)
+        if delay > steps // sensor_period:
+            where = f"variants.{vi}.sensors" if var.sensors is not None else "sensors"
+            raise ScenarioError(
+                file,
+                f"{where}.delay",
+                f"got {delay}, expected a delay of at most the run's "
+                f"{steps // sensor_period} sensor samples (variant {var.name!r})",
+            )
     sc.derived["logged"] = logged
     metric_names = set()
     for i, mt in enumerate(m.metrics):
@@ -154,12 +166,14 @@ def check(sc) -> None:
             _check_metric_series(sc, f"plots.{i}.series.{k}", s, p.variants or names, logged)
 
 
-def _check_blocks(sc, vi: int, var, rb) -> tuple[str, ...]:
+def _check_blocks(sc, vi: int, var, rb) -> tuple[tuple[str, ...], int]:
     """Expand and build every controller of a variant; check each block's rate against
     the physics step (:func:`flexjoint.sim.blocks.period_steps`, the engine's rule).
-    Returns the full names ``<block>.<kind>.<signal>`` of the block signals it logs."""
+    Returns the full names ``<block>.<kind>.<signal>`` of the block signals it logs and
+    the sensor period (the fastest block's, in physics steps)."""
     h, file = sc.model.h, sc.source
     names: list[str] = []
+    periods: list[int] = []
     specs = build.controller_specs(sc, var)
     b = 0
     for i, spec in enumerate(specs):
@@ -170,7 +184,7 @@ def _check_blocks(sc, vi: int, var, rb) -> tuple[str, ...]:
             raise from_parameter_error(file, where, e) from None
         for blk in blocks:
             try:
-                period_steps(float(blk.rate_hz), h, "block")
+                periods.append(period_steps(float(blk.rate_hz), h, "block"))
             except ParameterError as e:
                 key = _rate_key(spec, var.controllers[i], blk.rate_hz)
                 raise ScenarioError(
@@ -182,7 +196,7 @@ def _check_blocks(sc, vi: int, var, rb) -> tuple[str, ...]:
                 raise from_parameter_error(file, where, e) from None
             names.extend(f"{b}.{native.kind}.{x}" for x in native.log_names())
             b += 1
-    return tuple(names)
+    return tuple(names), min(periods, default=1)
 
 
 def _rate_key(spec, table: dict, rate: float) -> str:

@@ -13,6 +13,8 @@ Rules read from the field types, for every description:
 * a field typed ``Literal[...]`` takes one of its values (from the shared constants of
   the design layer, e.g. :data:`flexjoint.design.qfilter.KIM_ORDERS`);
 * a field typed ``bool`` takes ``True`` or ``False`` (not 0/1);
+* a field typed ``float`` (or ``float | None``) takes a number, ``int`` an integer: never
+  a string (``"5"``) nor a bool (numpy scalars are numbers);
 * a field whose ``metadata`` says ``table=False`` holds a Python object (a model, a
   transfer function, a callback) and has no key in a scenario table.
 """
@@ -20,6 +22,7 @@ Rules read from the field types, for every description:
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import typing
 from collections.abc import Callable, Mapping
@@ -30,10 +33,12 @@ import numpy as np
 
 from flexjoint.errors import (
     ParameterError,
+    as_numbers,
     check_choice,
     check_positive,
     check_vector,
     did_you_mean,
+    is_number,
 )
 
 __all__ = [
@@ -64,7 +69,14 @@ def period_steps(rate_hz: float, h: float, name: str) -> int:
     """Number of physics steps per tick of a block at ``rate_hz`` [Hz] with the physics
     step ``h`` [s]; raises :class:`ParameterError` ``<name>.rate_hz`` unless it is a
     whole number (the one rate rule of the engine, used by ``simulate`` and scenarios)."""
-    steps = 1.0 / (rate_hz * h)
+    tick = rate_hz * h
+    steps = 1.0 / tick if tick > 0 else math.inf
+    if not steps <= 2**31 - 1:  # the engine counts steps in a C int
+        raise ParameterError(
+            f"{name}.rate_hz",
+            rate_hz,
+            f"a rate whose period is at most 2^31-1 physics steps h = {h:g} s",
+        )
     k = int(round(steps))
     if k < 1 or abs(steps - k) > 1e-6 * max(1.0, steps):
         raise ParameterError(
@@ -120,6 +132,26 @@ class ControllerSpec:
                 check_choice(f"{self.name}.{f.name}", value, choices)
             if tp is bool and not isinstance(value, (bool, np.bool_)):
                 raise ParameterError(f"{self.name}.{f.name}", value, "true or false")
+            number = _number_type(tp)
+            if number is not None and value is not None:
+                if number is int and not (
+                    isinstance(value, (int, np.integer)) and is_number(value)
+                ):
+                    raise ParameterError(f"{self.name}.{f.name}", value, "an integer")
+                if number is float and not is_number(value):
+                    raise ParameterError(f"{self.name}.{f.name}", value, "a number")
+
+
+def _number_type(tp):
+    """``float`` or ``int`` when ``tp`` is that type (or it or None), else None."""
+    if tp in (float, int):
+        return tp
+    origin = typing.get_origin(tp)
+    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1 and args[0] in (float, int):
+            return args[0]
+    return None
 
 
 def _literal_choices(tp):
@@ -222,14 +254,7 @@ def gains(name: str, value: Any, n: int, unit: str, allow_zero: bool = True) -> 
 
 def check_gain_signs(name: str, value: Any, unit: str, positive: bool = False) -> None:
     """Check at construction that a gain (scalar or per joint) is finite and >= 0 (> 0)."""
-    if isinstance(value, (bool, np.bool_)) or (
-        isinstance(value, (list, tuple)) and any(isinstance(x, bool) for x in value)
-    ):
-        raise ParameterError(name, value, f"a number or one per joint [{unit}]")
-    try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float))
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, f"a number or one per joint [{unit}]") from None
+    arr = np.atleast_1d(as_numbers(name, value, f"a number or one per joint [{unit}]"))
     if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
         raise ParameterError(name, value, f"a finite number or one per joint [{unit}]")
     bad = arr <= 0 if positive else arr < 0

@@ -8,7 +8,13 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from flexjoint.errors import ParameterError, SimulationDiverged, check_positive, check_vector
+from flexjoint.errors import (
+    ParameterError,
+    SimulationDiverged,
+    check_int,
+    check_positive,
+    check_vector,
+)
 from flexjoint.models.drive import Drive
 from flexjoint.models.friction import Friction
 from flexjoint.models.robots import FlexibleJointRobot
@@ -18,6 +24,39 @@ from flexjoint.sim.blocks import BlockSpec, ControllerSpec, period_steps
 from flexjoint.sim.result import SimulationResult
 
 INTEGRATORS = ("rk4", "semi_implicit")
+
+#: the largest step count, ``log_every`` and ``sensor_delay`` the engine counts (a C int)
+MAX_STEPS = 2**31 - 1
+#: the most values a run may log per series: logged samples x joints (the engine keeps
+#: about a dozen series of doubles, so 2^26 values are some 6 GB); raise ``log_every``
+MAX_LOG_VALUES = 2**26
+#: seeds of the sensor-noise generator: 64-bit unsigned integers
+MAX_SEED = 2**64 - 1
+
+
+def check_run_size(duration: float, h: float, log_every: int, n: int) -> int:
+    """The number of physics steps of a run of ``duration`` [s] at step ``h`` [s], or
+    :class:`ParameterError` when the run is more than the engine can count
+    (:data:`MAX_STEPS` steps) or its log more than :data:`MAX_LOG_VALUES` values
+    (``duration / (h log_every)`` samples times ``n`` joints).  ``simulate()`` and scenario
+    files (at load time) apply this rule."""
+    steps = duration / h
+    if not steps <= MAX_STEPS:
+        raise ParameterError(
+            "h",
+            h,
+            f"a physics step giving at most {MAX_STEPS} steps over the duration "
+            f"{duration:g} s (this one gives {steps:.3g}) [s]",
+        )
+    values = (steps / log_every + 1) * n
+    if values > MAX_LOG_VALUES:
+        raise ParameterError(
+            "log_every",
+            log_every,
+            f"a logging interval keeping at most {MAX_LOG_VALUES} values per series "
+            f"(samples x joints; this one keeps {values:.3g}: raise log_every or h)",
+        )
+    return int(round(steps))
 
 
 def expand_controllers(controllers, robot) -> list[BlockSpec]:
@@ -131,18 +170,28 @@ def simulate(
     if integrator not in INTEGRATORS:
         raise ParameterError("integrator", integrator, "one of " + ", ".join(INTEGRATORS))
     controllers = expand_controllers(controllers, robot)
-    if not isinstance(log_every, (int, np.integer)) or log_every < 1:
-        raise ParameterError("log_every", log_every, "an integer >= 1")
-    if not isinstance(sensor_delay, (int, np.integer)) or sensor_delay < 0:
-        raise ParameterError("sensor_delay", sensor_delay, "an integer >= 0 [samples]")
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ParameterError("seed", seed, "a non-negative integer")
+    log_every = check_int("log_every", log_every, 1, MAX_STEPS)
+    sensor_delay = check_int("sensor_delay", sensor_delay, 0, MAX_STEPS, unit="samples")
+    seed = check_int("seed", seed, 0, MAX_SEED, "an integer in [0, 2^64)")
+    steps = check_run_size(duration, h, log_every, n)
     state_bound = check_positive("state_bound", state_bound)
     if sensors is None:
         sensors = Sensors()
     sens = [sensors] * n if isinstance(sensors, Sensors) else list(sensors)
     if len(sens) != n or not all(isinstance(s, Sensors) for s in sens):
         raise ParameterError("sensors", sensors, f"a Sensors or {n} of them")
+
+    periods = [
+        period_steps(c.rate_hz, h, f"controllers[{i}] ({c.name})")
+        for i, c in enumerate(controllers)
+    ]
+    sensor_samples = steps // min(periods, default=1)
+    if sensor_delay > sensor_samples:
+        raise ParameterError(
+            "sensor_delay",
+            sensor_delay,
+            f"a delay of at most the run's {sensor_samples} sensor samples [samples]",
+        )
 
     link = robot.links.build()
     # one drive and one friction model per joint after FlexibleJointRobot's checks
@@ -161,8 +210,7 @@ def simulate(
         int(sensor_delay),
     )
     rates = []
-    for i, c in enumerate(controllers):
-        k = period_steps(c.rate_hz, h, f"controllers[{i}] ({c.name})")
+    for c, k in zip(controllers, periods):
         block = c.build(robot)
         sim.add_block(block, k)
         rates.append(c.rate_hz)

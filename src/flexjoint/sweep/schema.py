@@ -42,6 +42,7 @@ import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
+from flexjoint._io import TomlInputError, read_toml
 from flexjoint.errors import ParameterError
 
 __all__ = [
@@ -69,7 +70,7 @@ class SweepError(ParameterError):
 class Vary(BaseModel):
     """One varied scenario field: a grid of values, or a random distribution."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     field: str = Field(min_length=1)
     also: list[str] = Field(default_factory=list)  # more fields moved by the same variate
@@ -187,7 +188,7 @@ def _finite(field: str, name: str, v: float) -> None:
 class MapSpec(BaseModel):
     """A robustness map: ``color`` (a metric or claim name) over parameters ``x`` × ``y``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     x: str
     y: str
@@ -198,7 +199,7 @@ class MapSpec(BaseModel):
 class SweepSpec(BaseModel):
     """A validated sweep: scenario reference, fixed overrides, variations, run count, seed."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     name: str = Field(default="sweep", min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     title: str = ""
@@ -346,10 +347,9 @@ def load_sweep(name_or_path: str | os.PathLike | dict, *, base_dir: str | None =
         path = sweep_path(name_or_path)
         where = os.path.basename(path)
         try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as e:
-            raise SweepError("toml", str(e).splitlines()[0], "valid TOML", where) from None
+            data = read_toml(path)
+        except TomlInputError as e:
+            raise SweepError(e.where, e.got, e.expected, where) from None
         base_dir = os.path.dirname(os.path.abspath(path))
         data.setdefault("name", os.path.basename(path)[:-5] if path.endswith(".toml") else "sweep")
     if "vary" in data and isinstance(data["vary"], dict):

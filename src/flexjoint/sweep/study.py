@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from flexjoint.errors import did_you_mean
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
 from flexjoint.sweep.execute import RunTask
 from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
@@ -205,9 +206,40 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int):
     from flexjoint.sweep import execute as _execute
 
     _execute._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
+    check_maps(spec, sc)
     nominal = nominal or _Nominal(sc)
     check_scenario_fields(spec, sc, nominal, runs)
     return nominal
+
+
+def map_colors(spec: SweepSpec, sc) -> list[str]:
+    """What a ``[[maps]]`` ``color`` of this sweep may name: the scenario's metrics
+    (``<variant>.<name>``) and claims (``<id>``), bare or as their table columns
+    (``metric:...``, ``claim:...``), and the varied fields' columns (``param:``/``draw:``)."""
+    names = [f"{v}.{m.name}" for m in sc.model.metrics for v in (m.variants or sc.variants)]
+    names = [*names, *(f"metric:{x}" for x in names)]
+    claims = [c.id for c in sc.model.claims]
+    names += [*claims, *(f"claim:{x}" for x in claims)]
+    names += [f"{k}:{f}" for f in spec.fields for k in ("param", "draw")]
+    return names
+
+
+def check_maps(spec: SweepSpec, sc) -> None:
+    """Refuse, before any run, a map whose ``color`` is no metric nor claim of the
+    scenario (with the default runner: another runner's outputs are known only after)."""
+    allowed = map_colors(spec, sc)
+    for k, m in enumerate(spec.maps):
+        if m.color not in allowed:
+            shown = [x for x in allowed if ":" not in x]
+            raise SweepError(
+                f"maps.{k}.color",
+                m.color,
+                "a metric or claim of the scenario ("
+                + ", ".join(shown[:12])
+                + (", ..." if len(shown) > 12 else "")
+                + ")"
+                + did_you_mean(m.color, allowed),
+            )
 
 
 def _metric_units(spec: SweepSpec) -> dict[str, str]:
