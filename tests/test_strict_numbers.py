@@ -80,3 +80,14 @@ def test_a_deeply_nested_list_is_one_line():
     with pytest.raises(ParameterError) as e:
         as_numbers("Kc", deep, "numbers")
     assert str(e.value).startswith("Kc: got ") and "\n" not in str(e.value)
+
+
+def test_an_integer_beyond_the_float_range_is_not_a_gain():
+    from flexjoint.sim import MotorPD
+
+    with pytest.raises(ParameterError, match=r"^Kc: got 1000"):
+        as_numbers("Kc", 10**400, "numbers")
+    with pytest.raises(ParameterError, match=r"^motor_pd.Kc: got 1000"):
+        MotorPD(Kc=10**400)
+    with pytest.raises(ParameterError, match=r"^motor_pd.Kd: got \[1000"):
+        MotorPD(Kd=[10**400])

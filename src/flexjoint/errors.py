@@ -145,7 +145,10 @@ def as_numbers(name: str, value: Any, expected: str) -> np.ndarray:
     raise ``ParameterError(name, value, expected)`` if any entry is not a number (a
     string, a bool, None, an object).  Finiteness and shape are the caller's."""
     if is_number(value):
-        return np.asarray(float(value))
+        try:
+            return np.asarray(float(value))
+        except OverflowError:  # an int beyond the float range
+            raise ParameterError(name, value, expected) from None
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "iuf":
             raise ParameterError(name, value, expected)
