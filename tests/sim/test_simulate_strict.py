@@ -89,3 +89,37 @@ def test_block_gains_and_rates_refuse_strings(kw, field):
 def test_block_gains_take_numpy_numbers():
     pd = MotorPD(Kc=np.float32(50.0), Kd=np.array([5, 6]), rate_hz=np.int64(500))
     assert pd.rate_hz == 500.0
+
+
+def _numeric_fields():
+    """``(kind, field)`` of every float or int field of every block description."""
+    import dataclasses
+    import typing
+
+    import flexjoint.sim.controllers  # noqa: F401  (registers the papers' blocks)
+    from flexjoint.sim.blocks import BLOCK_KINDS, _number_type
+
+    out = []
+    for kind, cls in sorted(BLOCK_KINDS.items()):
+        if kind == "compiled":  # needs a shared object first (tests/sim/test_compiled.py)
+            continue
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if f.init and _number_type(hints.get(f.name)) is not None:
+                out.append((kind, f.name))
+    return out
+
+
+@pytest.mark.parametrize("kind, field", _numeric_fields())
+@pytest.mark.parametrize("bad", ["1", True])
+def test_every_numeric_field_of_every_block_refuses_strings_and_bools(kind, field, bad):
+    from flexjoint.sim.blocks import BLOCK_KINDS
+
+    cls = BLOCK_KINDS[kind]
+    base = {k: MotorPD(rate_hz=1000.0) for k in getattr(cls, "nested_fields", ())}
+    if kind == "motor_dob":
+        base["Bn"] = 2.3
+    with pytest.raises(ParameterError) as e:
+        cls(**base, **{field: bad})
+    assert e.value.name.endswith(f".{field}") or e.value.name == field, str(e.value)
+    assert e.value.value == bad, str(e.value)
