@@ -88,3 +88,12 @@ def test_a_sweep_file_not_utf8_or_too_deep_is_one_line(tmp_path):
     p.write_text("scenario = = 1\n")
     with pytest.raises(SweepError, match=r"^bad.toml: \(syntax\): got 'invalid TOML"):
         load_sweep(str(p))
+
+
+def test_numpy_scalars_are_numbers_in_a_sweep_table():
+    import numpy as np
+
+    vary = {"field": "drive.B", "dist": "uniform", "low": np.float64(0.1), "high": np.int64(1)}
+    spec = load_sweep({**SPEC, "runs": np.int64(3), "seed": np.int32(5), "vary": [vary]})
+    assert (spec.runs, spec.seed, spec.vary[0].high) == (3, 5, 1.0)
+    assert type(spec.runs) is int

@@ -38,6 +38,7 @@ import os
 from importlib import resources
 from typing import Any, Literal
 
+import numpy as np
 import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
@@ -342,7 +343,7 @@ def load_sweep(name_or_path: str | os.PathLike | dict, *, base_dir: str | None =
         One line ``file: field: got X, expected Y``.
     """
     if isinstance(name_or_path, dict):
-        data, where = dict(name_or_path), "sweep"
+        data, where = _python_numbers(name_or_path), "sweep"
     else:
         path = sweep_path(name_or_path)
         where = os.path.basename(path)
@@ -359,6 +360,18 @@ def load_sweep(name_or_path: str | os.PathLike | dict, *, base_dir: str | None =
     except ValidationError as e:
         raise _one_line(e, where) from None
     return spec
+
+
+def _python_numbers(v: Any) -> Any:
+    """A sweep table given from Python with its numpy scalars as Python numbers (the
+    schema is strict: numbers are numbers, and numpy scalars are numbers too)."""
+    if isinstance(v, dict):
+        return {k: _python_numbers(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return type(v)(_python_numbers(x) for x in v)
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
 
 
 def _one_line(e: ValidationError, where: str) -> SweepError:

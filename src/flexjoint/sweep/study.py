@@ -12,7 +12,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from flexjoint.errors import did_you_mean
+from flexjoint.errors import ParameterError, check_int, did_you_mean
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
 from flexjoint.sweep.execute import RunTask
 from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
@@ -325,12 +325,11 @@ def run_sweep(
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     if engine not in ENGINES:
         raise SweepError("--engine", engine, "one of " + ", ".join(ENGINES))
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise SweepError("--workers", workers, "an integer >= 1")
-    if runs is not None and (isinstance(runs, bool) or not isinstance(runs, int) or runs < 1):
-        raise SweepError("--runs", runs, "an integer >= 1")
+    try:
+        workers = None if workers is None else check_int("--workers", workers, 1)
+        runs = None if runs is None else check_int("--runs", runs, 1)
+    except ParameterError as e:
+        raise SweepError(e.name, e.value, e.expected) from None
     if scheduler is not None and engine != "dask":
         raise SweepError("--scheduler", scheduler, "no scheduler unless --engine dask")
     if runs is not None:
