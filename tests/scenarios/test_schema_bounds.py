@@ -112,3 +112,17 @@ def test_bytes_that_are_not_utf8_name_the_file_and_the_offset(tmp_path):
 
 def test_an_integer_of_5000_digits_is_a_syntax_line(tmp_path):
     _refused(tmp_path, sub("duration = 0.1", "duration = 1" + "0" * 5000), "(syntax)", "valid TOML")
+
+
+def test_overrides_take_numpy_numbers(tmp_path):
+    import numpy as np
+
+    sc, _ = _load(tmp_path, BASE)
+    sc2 = sc.with_overrides(
+        {"seed": np.uint64(2**64 - 1), "log_every": np.int32(2), "h": np.float32(1e-4)}
+    )
+    assert sc2.model.seed == 2**64 - 1 and sc2.model.log_every == 2
+    with pytest.raises(
+        ScenarioError, match=r": seed: got True, expected an integer in \[0, 2\^64\)$"
+    ):
+        sc.with_overrides({"seed": True})

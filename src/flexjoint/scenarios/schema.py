@@ -28,7 +28,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
-from flexjoint.errors import is_finite_number, is_number
+from flexjoint.errors import ParameterError, check_int, is_finite_number, is_number
 from flexjoint.models.robots import Dynamics
 from flexjoint.scenarios.metrics import MetricKind
 from flexjoint.sim.simulate import MAX_SEED, MAX_STEPS
@@ -132,11 +132,10 @@ def _or_word(word: str, kind: str, unit: str):
 
 def _int_checker(minimum: int, what: str, maximum: int | None = None) -> BeforeValidator:
     def check(v: Any) -> int:
-        if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
-            raise ValueError(what)
-        if maximum is not None and v > maximum:
-            raise ValueError(what)
-        return int(v)
+        try:  # the one integer rule (numpy integers too, never a bool or a float)
+            return check_int("", v, minimum, maximum)
+        except ParameterError:
+            raise ValueError(what) from None
 
     return BeforeValidator(check)
 
