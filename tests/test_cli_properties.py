@@ -240,6 +240,7 @@ def fresh_dir(tmp_path, monkeypatch):
 @settings(
     max_examples=80,
     derandomize=True,
+    database=None,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
@@ -290,6 +291,7 @@ SWEEP_RAW = tomllib.loads(SWEEP)
 @settings(
     max_examples=60,
     derandomize=True,
+    database=None,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )

@@ -68,6 +68,7 @@ RAW = tomllib.loads(BASE)
 SETTINGS = settings(
     max_examples=200,
     derandomize=True,
+    database=None,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )

@@ -48,6 +48,7 @@ RAW = tomllib.loads(SWEEP)
 SETTINGS = settings(
     max_examples=150,
     derandomize=True,
+    database=None,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
