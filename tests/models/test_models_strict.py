@@ -50,3 +50,17 @@ def test_friction_sensors_links_signals_refuse_strings():
     with pytest.raises(ParameterError, match=r"^table.t: got \['0', '1'\]"):
         Table(["0", "1"], [0.0, 1.0])
     assert Friction("coulomb", f_c=np.float32(1.5)).f_c == 1.5
+
+
+def test_integer_arguments_of_the_model_constructors():
+    with pytest.raises(ParameterError, match=r"^joint: got True, expected an integer 1..7"):
+        Friction.letien(True)
+    with pytest.raises(ParameterError, match=r"^joint: got 2.0, expected an integer 1..7"):
+        Friction.letien(2.0)
+    assert Friction.letien(np.int64(2)) == Friction.letien(2)
+    with pytest.raises(ParameterError, match=r"^counts_per_rev: got '1024', expected a positive"):
+        Sensors.encoder_counts("1024")
+    with pytest.raises(ParameterError, match=r"^gear_ratio: got '100'"):
+        Sensors.encoder_counts(1024, "100")
+    s = Sensors.encoder_counts(np.int32(1000), gear_ratio=np.float64(100.0))
+    assert s.theta_resolution == pytest.approx(2 * math.pi / 1e5)

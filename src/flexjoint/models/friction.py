@@ -19,7 +19,13 @@ from __future__ import annotations
 import typing
 from dataclasses import dataclass
 
-from flexjoint.errors import ParameterError, check_choice, check_nonnegative, check_positive
+from flexjoint.errors import (
+    ParameterError,
+    check_choice,
+    check_int,
+    check_nonnegative,
+    check_positive,
+)
 
 KINDS = ("none", "viscous", "coulomb", "stribeck", "lugre")
 
@@ -122,8 +128,7 @@ class Friction:
 
         The table gives no static level or Stribeck velocity: ``f_s = f_s_over_f_c * f_c``.
         """
-        if not isinstance(joint, int) or not 1 <= joint <= 7:
-            raise ParameterError("joint", joint, "an integer 1..7 (Le-Tien Table II)")
+        joint = check_int("joint", joint, 1, 7, "an integer 1..7 (Le-Tien Table II)")
         f_c, f_l, f_v, s0, s1 = LETIEN_TABLE_II[joint - 1]
         return cls.lugre(
             f_c=f_c, f_l=f_l, f_v=f_v, sigma0=s0, sigma1=s1, v_s=v_s, f_s=f_c * f_s_over_f_c

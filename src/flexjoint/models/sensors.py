@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from flexjoint.errors import ParameterError, check_finite, check_nonnegative
+from flexjoint.errors import (
+    ParameterError,
+    check_finite,
+    check_int,
+    check_nonnegative,
+    check_positive,
+)
 
 
 @dataclass(frozen=True)
@@ -54,9 +60,9 @@ class Sensors:
         behind a gear of ``gear_ratio`` (resolution on the link side 2 pi / (counts N))."""
         import math
 
-        if counts_per_rev <= 0:
-            raise ParameterError("counts_per_rev", counts_per_rev, "a positive integer")
-        return cls(theta_resolution=2 * math.pi / (counts_per_rev * gear_ratio), **kw)
+        counts = check_int("counts_per_rev", counts_per_rev, 1, what="a positive integer")
+        ratio = check_positive("gear_ratio", gear_ratio)
+        return cls(theta_resolution=2 * math.pi / (counts * ratio), **kw)
 
     def to_core(self):
         from flexjoint import _core
