@@ -123,3 +123,14 @@ def test_every_numeric_field_of_every_block_refuses_strings_and_bools(kind, fiel
         cls(**base, **{field: bad})
     assert e.value.name.endswith(f".{field}") or e.value.name == field, str(e.value)
     assert e.value.value == bad, str(e.value)
+
+
+def test_flags_and_joint_keys_are_not_numbers_or_strings():
+    from flexjoint.models import Step
+
+    with pytest.raises(ParameterError, match=r"^raise_on_divergence: got 'no', expected True or"):
+        simulate(ROBOT, PD, 0.01, raise_on_divergence="no")
+    with pytest.raises(ParameterError, match=r"^reference joint: got True, expected a joint index"):
+        simulate(ROBOT, PD, 0.01, reference={True: Step(0.1)})
+    r = simulate(ROBOT, PD, 0.01, reference={np.int64(0): Step(0.1)}, raise_on_divergence=False)
+    assert r.q_d[-1, 0] == 0.1

@@ -87,7 +87,7 @@ def _per_joint_signals(name: str, value, n: int) -> list[Signal]:
     if isinstance(value, Mapping):
         out = [Signal() for _ in range(n)]
         for j, s in value.items():
-            if not isinstance(j, (int, np.integer)) or not 0 <= j < n:
+            if not isinstance(j, (int, np.integer)) or isinstance(j, bool) or not 0 <= j < n:
                 raise ParameterError(f"{name} joint", j, f"a joint index 0..{n - 1}")
             out[int(j)] = as_signal(s, f"{name}[{j}]")
         return out
@@ -175,6 +175,8 @@ def simulate(
     seed = check_int("seed", seed, 0, MAX_SEED, "an integer in [0, 2^64)")
     steps = check_run_size(duration, h, log_every, n)
     state_bound = check_positive("state_bound", state_bound)
+    if not isinstance(raise_on_divergence, (bool, np.bool_)):
+        raise ParameterError("raise_on_divergence", raise_on_divergence, "True or False")
     if sensors is None:
         sensors = Sensors()
     sens = [sensors] * n if isinstance(sensors, Sensors) else list(sensors)
