@@ -145,3 +145,14 @@ def test_reproduce_with_a_crashing_worker_is_one_line(tmp_path, capsys, monkeypa
     last = err.strip().splitlines()[-1]
     assert status == 1 and last.startswith("flexjoint reproduce: error: "), err
     assert os.listdir(tmp_path) == []  # neither the output nor its temporary folder
+
+
+def test_an_os_error_names_the_final_path_not_a_temporary_one():
+    from flexjoint.cli import error_line, user_path
+
+    e = OSError(28, "No space left on device", "/r/.out.tmp-1234-0a1b2c/leejung/series.parquet")
+    assert error_line("flexjoint run", e) == (
+        "flexjoint run: error: /r/out/leejung/series.parquet: No space left on device\n"
+    )
+    assert user_path("/r/.results.parquet.77.abcdef012345.tmp") == "/r/results.parquet"
+    assert user_path("/r/.hidden/plain.tmp") == "/r/.hidden/plain.tmp"  # not one of ours

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
 
 from flexjoint.errors import FlexjointError
@@ -20,6 +22,7 @@ __all__ = [
     "build_parser",
     "error_line",
     "failure_line",
+    "user_path",
     "positive_int",
     "USER_ERRORS",
     "RUN_FAILURES",
@@ -52,7 +55,7 @@ def error_line(prog: str, exc: BaseException) -> str:
     the first line of ``str(exc)`` (or the exception's type name if that is empty).
     """
     if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
-        msg = f"{exc.filename}: {exc.strerror}"
+        msg = f"{user_path(exc.filename)}: {exc.strerror}"
     else:
         try:
             text = str(exc).strip()
@@ -60,6 +63,28 @@ def error_line(prog: str, exc: BaseException) -> str:
             text = ""
         msg = text.splitlines()[0] if text else type(exc).__name__
     return f"{prog}: error: {msg}\n"
+
+
+# the temporary names flexjoint writes under before a rename (flexjoint._io.atomic_write:
+# ".NAME.PID.HEX.tmp"; flexjoint.report.rundir.atomic_dir: ".NAME.tmp-PID-HEX")
+_TEMP_NAMES = (
+    re.compile(r"^\.(.+)\.\d+\.[0-9a-f]+\.tmp$"),
+    re.compile(r"^\.(.+)\.tmp-\d+-[0-9a-f]+$"),
+)
+
+
+def user_path(path) -> str:
+    """``path`` as the user named it: a temporary name flexjoint writes under before the
+    final rename replaced by the final name (``out/.run.tmp-12-ab/x`` -> ``out/run/x``)."""
+    text = os.fsdecode(path) if isinstance(path, (bytes, os.PathLike)) else str(path)
+    parts = text.split(os.sep)
+    for i, part in enumerate(parts):
+        for pat in _TEMP_NAMES:
+            m = pat.match(part)
+            if m:
+                parts[i] = m.group(1)
+                break
+    return os.sep.join(parts)
 
 
 def failure_line(prog: str, exc: BaseException) -> str:
