@@ -38,10 +38,12 @@ import os
 from importlib import resources
 from typing import Any, Literal
 
+import numpy as np
 import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
+from flexjoint._io import TomlInputError, read_toml
 from flexjoint.errors import ParameterError
 
 __all__ = [
@@ -69,7 +71,7 @@ class SweepError(ParameterError):
 class Vary(BaseModel):
     """One varied scenario field: a grid of values, or a random distribution."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     field: str = Field(min_length=1)
     also: list[str] = Field(default_factory=list)  # more fields moved by the same variate
@@ -187,7 +189,7 @@ def _finite(field: str, name: str, v: float) -> None:
 class MapSpec(BaseModel):
     """A robustness map: ``color`` (a metric or claim name) over parameters ``x`` × ``y``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     x: str
     y: str
@@ -198,7 +200,7 @@ class MapSpec(BaseModel):
 class SweepSpec(BaseModel):
     """A validated sweep: scenario reference, fixed overrides, variations, run count, seed."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     name: str = Field(default="sweep", min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
     title: str = ""
@@ -341,15 +343,14 @@ def load_sweep(name_or_path: str | os.PathLike | dict, *, base_dir: str | None =
         One line ``file: field: got X, expected Y``.
     """
     if isinstance(name_or_path, dict):
-        data, where = dict(name_or_path), "sweep"
+        data, where = _python_numbers(name_or_path), "sweep"
     else:
         path = sweep_path(name_or_path)
         where = os.path.basename(path)
         try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as e:
-            raise SweepError("toml", str(e).splitlines()[0], "valid TOML", where) from None
+            data = read_toml(path)
+        except TomlInputError as e:
+            raise SweepError(e.where, e.got, e.expected, where) from None
         base_dir = os.path.dirname(os.path.abspath(path))
         data.setdefault("name", os.path.basename(path)[:-5] if path.endswith(".toml") else "sweep")
     if "vary" in data and isinstance(data["vary"], dict):
@@ -359,6 +360,18 @@ def load_sweep(name_or_path: str | os.PathLike | dict, *, base_dir: str | None =
     except ValidationError as e:
         raise _one_line(e, where) from None
     return spec
+
+
+def _python_numbers(v: Any) -> Any:
+    """A sweep table given from Python with its numpy scalars as Python numbers (the
+    schema is strict: numbers are numbers, and numpy scalars are numbers too)."""
+    if isinstance(v, dict):
+        return {k: _python_numbers(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return type(v)(_python_numbers(x) for x in v)
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
 
 
 def _one_line(e: ValidationError, where: str) -> SweepError:

@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from flexjoint.errors import ParameterError, check_int, did_you_mean
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
 from flexjoint.sweep.execute import RunTask
 from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
@@ -216,9 +217,40 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int, allow_native: bool = F
     from flexjoint.sweep import execute as _execute
 
     _execute._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
+    check_maps(spec, sc)
     nominal = nominal or _Nominal(sc)
     check_scenario_fields(spec, sc, nominal, runs, allow_native=allow_native)
     return nominal
+
+
+def map_colors(spec: SweepSpec, sc) -> list[str]:
+    """What a ``[[maps]]`` ``color`` of this sweep may name: the scenario's metrics
+    (``<variant>.<name>``) and claims (``<id>``), bare or as their table columns
+    (``metric:...``, ``claim:...``), and the varied fields' columns (``param:``/``draw:``)."""
+    names = [f"{v}.{m.name}" for m in sc.model.metrics for v in (m.variants or sc.variants)]
+    names = [*names, *(f"metric:{x}" for x in names)]
+    claims = [c.id for c in sc.model.claims]
+    names += [*claims, *(f"claim:{x}" for x in claims)]
+    names += [f"{k}:{f}" for f in spec.fields for k in ("param", "draw")]
+    return names
+
+
+def check_maps(spec: SweepSpec, sc) -> None:
+    """Refuse, before any run, a map whose ``color`` is no metric nor claim of the
+    scenario (with the default runner: another runner's outputs are known only after)."""
+    allowed = map_colors(spec, sc)
+    for k, m in enumerate(spec.maps):
+        if m.color not in allowed:
+            shown = [x for x in allowed if ":" not in x]
+            raise SweepError(
+                f"maps.{k}.color",
+                m.color,
+                "a metric or claim of the scenario ("
+                + ", ".join(shown[:12])
+                + (", ..." if len(shown) > 12 else "")
+                + ")"
+                + did_you_mean(m.color, allowed),
+            )
 
 
 def _metric_units(spec: SweepSpec) -> dict[str, str]:
@@ -312,12 +344,11 @@ def run_sweep(
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     if engine not in ENGINES:
         raise SweepError("--engine", engine, "one of " + ", ".join(ENGINES))
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise SweepError("--workers", workers, "an integer >= 1")
-    if runs is not None and (isinstance(runs, bool) or not isinstance(runs, int) or runs < 1):
-        raise SweepError("--runs", runs, "an integer >= 1")
+    try:
+        workers = None if workers is None else check_int("--workers", workers, 1)
+        runs = None if runs is None else check_int("--runs", runs, 1)
+    except ParameterError as e:
+        raise SweepError(e.name, e.value, e.expected) from None
     if scheduler is not None and engine != "dask":
         raise SweepError("--scheduler", scheduler, "no scheduler unless --engine dask")
     if runs is not None:
