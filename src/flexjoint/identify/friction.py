@@ -668,6 +668,9 @@ def identify_friction_motion(
             "measured": sig.y - best.estimates["B"] * sig.a - best.estimates["bias"],
             "predicted": sig.smooth(best.friction(sig.v_all, sig.load_all)),
             "kind": best.kind,
+            "sliding": sig.sliding,
+            "curve_v": (grid := np.linspace(float(sig.v.min()), float(sig.v.max()), 801)),
+            "curve_F": best.friction(grid),
         }
     }
     return Identification("friction", est, ci, warnings, objects, {}, info, plots, "friction")
