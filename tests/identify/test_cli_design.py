@@ -84,3 +84,65 @@ def test_plan_writes_a_scenario_that_runs(tmp_path, capsys):
     assert not run(load(str(tmp_path / "p2" / "scenario.toml"))).diverged
     rc = main(["identify", "plan", "chirp", "--out", str(tmp_path / "p3"), "--f-max", "900"])
     assert rc == 2 and not (tmp_path / "p3").exists()
+
+
+def test_viscous_motor_keeps_the_2_1_and_3_2_families():
+    """Bn = 0.85, Dn = 0.35: the tau search stays below each family's own validity
+    (2 Bn/Dn = 4.9 s, 3 Bn/Dn = 7.3 s) instead of reporting 'unstable for every tau'."""
+    from flexjoint.design.qfilter import kim_tau_validity
+    from flexjoint.identify.robust import design_auto
+
+    assert kim_tau_validity("2-1", 0.85, 0.35) == pytest.approx(2 * 0.85 / 0.35)
+    assert kim_tau_validity("3-2", 0.85, 0.35) == pytest.approx(3 * 0.85 / 0.35)
+    assert kim_tau_validity("3-1", 0.85, 0.35) == float("inf")
+    d = design_auto(0.85, 0.35, 0.001, B_interval=(0.8, 0.9), D_interval=(0.3, 0.4))
+    for order in ("2-1", "3-2"):
+        c = d.candidates[order]
+        assert c["outcome"] == "feasible", c
+        assert c["tau"] < c["tau_validity"]
+
+
+def test_the_chosen_design_is_the_best_one_that_passes_its_verification(capsys):
+    """At 250 Hz the widest band (order 1) fails its Monte Carlo: the next candidate
+    that passes is returned, and the failure is reported."""
+    from flexjoint.cli import main
+
+    argv = ["design", "auto", "--bn", "2.3", "--dn", "0.01", "--ts", "0.004", "--runs", "6"]
+    assert main(argv + ["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["order"] != "1" and out["verification"]["passed"]
+    assert out["candidates"]["1"]["verification"].startswith("verification failed:")
+    assert out["candidates"][out["order"]]["verification"] == "passed"
+
+
+def test_verification_runs_on_the_users_joint(capsys, monkeypatch):
+    import flexjoint.identify.robust as robust
+    from flexjoint.cli import main
+
+    seen = []
+    real = robust.verify_design
+
+    def spy(design, runs=20, **kw):
+        seen.append(kw)
+        return real(design, runs=runs, **kw)
+
+    monkeypatch.setattr(robust, "verify_design", spy)
+    argv = ["design", "auto", "--bn", "2.3", "--dn", "0.01", "--ts", "0.001", "--runs", "4"]
+    argv += ["--joint-k", "5000", "--link-inertia", "0.4", "--joint-d", "3"]
+    assert main(argv) == 0
+    assert seen and seen[0] == {"K": 5000.0, "J": 0.4, "D_joint": 3.0}
+    assert main(argv[:-2] + ["--joint-d", "-1"]) == 2
+    assert "--joint-d: got -1" in capsys.readouterr().err
+
+
+def test_default_box_is_at_least_ten_percent_and_says_why(kim_data, tmp_path, capsys):
+    from flexjoint.cli import main
+
+    p = tmp_path / "kim.parquet"
+    kim_data.to_parquet(p)
+    assert main(["design", "auto", "--data", str(p), "--runs", "0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    lo, hi = out["box"]["B"]
+    Bn = out["box"]["Bn"]
+    assert lo <= 0.9 * Bn * (1 + 1e-12) and hi >= 1.1 * Bn * (1 - 1e-12)
+    assert "+-10%" in out["box"]["why"] and "95 % interval" in out["box"]["why"]

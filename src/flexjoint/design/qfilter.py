@@ -40,6 +40,7 @@ from .specs import (
 )
 
 __all__ = [
+    "kim_tau_validity",
     "binomial_q",
     "butterworth_q",
     "kim_q",
@@ -364,6 +365,15 @@ def kim_gains(order: str, tau: float, Bn: float, Dn: float) -> KimGains:
     return KimGains(
         order, k, 3.0 * Bn / (tau**2 * k), Bn / (tau**3 * k), nan, nan, nan, nan, nan, nan
     )
+
+
+def kim_tau_validity(order: str, Bn: float, Dn: float) -> float:
+    """The largest ``tau`` [s] for which Kim & Chung's filter of ``order`` exists with a
+    viscous nominal ``Dn``: ``2 Bn/Dn`` for 2-1, ``3 Bn/Dn`` for 3-2 (their loop gain
+    ``k`` must stay positive), unbounded otherwise (or with ``Dn = 0``)."""
+    if Dn <= 0 or order in ("1", "3-1"):
+        return math.inf
+    return (2.0 if order == "2-1" else 3.0) * Bn / Dn
 
 
 def kim_inner_controller(order: str, tau: float, Bn: float, Dn: float) -> control.TransferFunction:

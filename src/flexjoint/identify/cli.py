@@ -144,6 +144,15 @@ def _add_auto(sub: Any) -> None:
     a.add_argument("--kd", type=float, default=5.0)
     a.add_argument("--tau-limit", type=float, default=0.05, help="slowest acceptable Q [s]")
     a.add_argument("--runs", type=int, default=20, help="Monte Carlo runs (0: none)")
+    a.add_argument(
+        "--joint-k", type=float, default=2.0e4, help="verification: joint stiffness [Nm/rad]"
+    )
+    a.add_argument(
+        "--joint-d", type=float, default=18.9, help="verification: joint damping [Nm s/rad]"
+    )
+    a.add_argument(
+        "--link-inertia", type=float, default=1.0, help="verification: link inertia [kg m^2]"
+    )
     a.add_argument("--json", action="store_true")
     a.set_defaults(func=cmd_design_auto)
 
@@ -441,18 +450,30 @@ def _design_from(r, data, bn_range, dn_range, noise, noise_limit, kc, kd, tau_li
     if not r.determined("Bn"):
         raise ValueError("design auto: Bn is not determined by the data (see the warnings)")
     Dn = Dn if r.determined("Dn") else 0.0
+    from .robust import DEFAULT_BOX
+
     lo, hi = r.ci["Bn"]
-    Bi = (Bn * (1 - bn_range), Bn * (1 + bn_range)) if bn_range is not None else (lo, hi)
+    if bn_range is not None:
+        Bi = (Bn * (1 - bn_range), Bn * (1 + bn_range))
+        box_why = f"Bn +- {bn_range:.0%} (--bn-range)"
+    else:  # the 95 % interval says how well the log fixed Bn, not how far the motor moves
+        Bi = (min(lo, Bn * (1 - DEFAULT_BOX)), max(hi, Bn * (1 + DEFAULT_BOX)))
+        box_why = (
+            f"Bn: the wider of the identified 95 % interval [{lo:.4g}, {hi:.4g}] and "
+            f"+-{DEFAULT_BOX:.0%} (--bn-range sets another)"
+        )
     if dn_range is not None:
         Di = (Dn - dn_range, Dn + dn_range)
     else:
         Di = r.ci.get("Dn", (Dn, Dn)) if r.determined("Dn") else (0.0, max(Dn, 0.0))
-    return design_auto(
+    d = design_auto(
         Bn, Dn, data.Ts, B_interval=Bi, D_interval=Di,
         noise_theta=_noise_from(data) if noise is None else noise, noise_limit=noise_limit,
         delay=r.info.get("delay_samples", 1) if delay is None else delay, Kc=kc, Kd=kd,
         tau_limit=tau_limit,
     )  # fmt: skip
+    d.box["why"] = box_why
+    return d
 
 
 def _design_text(d: dict) -> str:
@@ -462,12 +483,15 @@ def _design_text(d: dict) -> str:
         f"design auto: order {d['order']}, tau = {d['tau']:.4g} s, rejection bandwidth "
         f"{d['rejection_bandwidth_rad_s']:.4g} rad/s (Ts = {d['Ts']:g} s)",
         f"  box: B in [{d['box']['B'][0]:.4g}, {d['box']['B'][1]:.4g}], D in "
-        f"[{d['box']['D'][0]:.4g}, {d['box']['D'][1]:.4g}]",
+        f"[{d['box']['D'][0]:.4g}, {d['box']['D'][1]:.4g}]"
+        + (f" ({d['box']['why']})" if d["box"].get("why") else ""),
         f"  outer PD: {d['outer_pd']}",
     ]
     for o, c in d["candidates"].items():
         lines.append(
-            f"  {o:<4} {c['outcome']}" + (f" (tau {c['tau']:.4g} s)" if "tau" in c else "")
+            f"  {o:<4} {c['outcome']}"
+            + (f" (tau {c['tau']:.4g} s)" if "tau" in c else "")
+            + (f"; {c['verification']}" if "verification" in c else "")
         )
     v = d.get("verification") or {}
     if v:
@@ -493,6 +517,9 @@ def _check_auto_args(a: argparse.Namespace) -> None:
     check_positive("--kc", a.kc, "Nm/rad")
     check_nonnegative("--kd", a.kd, "Nm s/rad")
     check_positive("--tau-limit", a.tau_limit, "s")
+    check_positive("--joint-k", a.joint_k, "Nm/rad")
+    check_nonnegative("--joint-d", a.joint_d, "Nm s/rad")
+    check_positive("--link-inertia", a.link_inertia, "kg m^2")
     if a.bn is not None:
         check_positive("--bn", a.bn, "kg m^2")
     check_nonnegative("--dn", a.dn, "Nm s/rad")
@@ -506,7 +533,7 @@ def _check_auto_args(a: argparse.Namespace) -> None:
 def cmd_design_auto(args: argparse.Namespace) -> int:
     """Run ``flexjoint design auto``; exit status 0 (design found and verified), 1 (no
     design, or a Monte Carlo run failed), 2 (bad input)."""
-    from .robust import design_auto, verify_design
+    from .robust import design_auto, design_verified
 
     _check_auto_args(args)
     if args.data:
@@ -529,7 +556,8 @@ def cmd_design_auto(args: argparse.Namespace) -> int:
             tau_limit=args.tau_limit,
         )  # fmt: skip
     if d.feasible and args.runs > 0:
-        verify_design(d, runs=args.runs)
+        joint = {"K": args.joint_k, "J": args.link_inertia, "D_joint": args.joint_d}
+        d = design_verified(d, runs=args.runs, **joint)
     out = d.as_dict()
     out["toml"] = d.to_toml()
     if args.json:

@@ -29,14 +29,26 @@ from __future__ import annotations
 
 import math
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from flexjoint.errors import ParameterError, check_positive
 
-__all__ = ["AutoDesign", "design_auto", "verify_design", "FAMILIES"]
+__all__ = [
+    "AutoDesign",
+    "design_auto",
+    "design_verified",
+    "verify_design",
+    "FAMILIES",
+    "DEFAULT_BOX",
+]
+
+#: the smallest relative half-width of the default uncertainty box: an identified 95 %
+#: interval of 0.04 % says how well the log determined Bn, not how much the real motor
+#: may differ from it (temperature, load, the gear's reflected inertia)
+DEFAULT_BOX = 0.10
 
 #: the Q families tried (Kim & Chung's orders)
 FAMILIES = ("1", "2-1", "3-1", "3-2")
@@ -192,7 +204,7 @@ def design_auto(
     """
     from flexjoint.design.intervals import max_tau_for_interval_plant
     from flexjoint.design.outer_loop import pd_outer_loop
-    from flexjoint.design.qfilter import kim_nominal_plant, kim_q
+    from flexjoint.design.qfilter import kim_nominal_plant, kim_q, kim_tau_validity
     from flexjoint.design.responses import rejection_bandwidth
 
     Bn = check_positive("Bn", Bn, "kg m^2")
@@ -217,9 +229,13 @@ def design_auto(
     best: tuple[float, str, float] | None = None
     for order in families:
         c: dict[str, Any] = {"sampling_bound": Ts}
+        # the search stays where the family exists (2-1: tau < 2 Bn/Dn, 3-2: < 3 Bn/Dn)
+        valid = kim_tau_validity(order, Bn, Dn)
+        c["tau_validity"] = valid
+        top = min(100.0, 0.999 * valid)
         try:
             r = max_tau_for_interval_plant(
-                f"kim:{order}", Pn, [1.0], [Bi, Di, 0.0], Bn=Bn, Dn=Dn, tau_search=(Ts, 100.0)
+                f"kim:{order}", Pn, [1.0], [Bi, Di, 0.0], Bn=Bn, Dn=Dn, tau_search=(Ts, top)
             )
             tau_max = r.tau_max
         except ParameterError:
@@ -256,7 +272,7 @@ def design_auto(
                 (
                     float(t)
                     for t in taus
-                    if _noise_rms(order, t, Bn, Dn, Ts) * noise_theta <= noise_limit
+                    if t < valid and _noise_rms(order, t, Bn, Dn, Ts) * noise_theta <= noise_limit
                 ),
                 math.inf,
             )
@@ -283,6 +299,44 @@ def design_auto(
         )
     bw, order, tau = best
     return AutoDesign(True, order, tau, bw, cands, "", outer, box, Ts)
+
+
+def design_verified(design: AutoDesign, runs: int = 20, **verify: Any) -> AutoDesign:
+    """The widest-band feasible candidate of ``design`` that passes
+    :func:`verify_design` (``runs`` Monte Carlo runs, ``verify`` its other options, e.g.
+    the user's joint ``K``, ``J``, ``D_joint``).  Candidates are tried by decreasing
+    rejection bandwidth; each one verified gets ``candidates[order]["verification"]``
+    ("passed", or what failed).  When none passes the result is infeasible and its
+    reason names each candidate's failure."""
+    if not design.feasible:
+        return design
+    feasible = sorted(
+        (o for o, c in design.candidates.items() if c.get("outcome") == "feasible"),
+        key=lambda o: -design.candidates[o]["bandwidth"],
+    )
+    failed = []
+    for o in feasible:
+        c = design.candidates[o]
+        trial = replace(design, order=o, tau=c["tau"], bandwidth=c["bandwidth"], verification={})
+        summary = verify_design(trial, runs=runs, **verify)
+        if summary["passed"]:
+            c["verification"] = "passed"
+            return trial
+        why = (
+            f"verification failed: {summary['unstable']} of {summary['runs']} runs unstable, "
+            f"{summary['not_rejected']} not rejecting (worst {summary['worst_rejection']:.3g} "
+            f"of the PD's deflection, limit {summary['rejection_limit']:g})"
+        )
+        c["verification"] = why
+        failed.append(f"{o} (tau = {c['tau']:.4g} s): {why}")
+    return replace(
+        design,
+        feasible=False,
+        order=None,
+        tau=None,
+        bandwidth=0.0,
+        reason="no candidate passes its verification: " + "; ".join(failed),
+    )
 
 
 #: most Monte Carlo runs of :func:`verify_design` (each a 4 s native simulation)
