@@ -37,6 +37,8 @@ __all__ = [
     "TomlInputError",
     "MAX_TOML_DEPTH",
     "add_marker_entry",
+    "toml_value",
+    "toml_key",
 ]
 
 #: the deepest nesting of tables and arrays a scenario or sweep file may have
@@ -689,3 +691,33 @@ def output_dir(
             if os.path.isdir(stage) and not os.path.lexists(os.path.join(path, _JOURNAL)):
                 _rmtree(stage)
             raise
+
+
+# --------------------------------------------------------------------------- TOML out
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def toml_key(key: str) -> str:
+    """A TOML key: bare when it may be, else a quoted string (tomli-w's escaping)."""
+    return key if _BARE_KEY.match(key) else toml_value(str(key))
+
+
+def toml_value(value: Any, number: Callable[[float], str] | None = None) -> str:
+    """One TOML value, written by tomli-w for strings, booleans and numbers (so every
+    writer of flexjoint escapes alike: quotes, backslashes, control characters), arrays
+    and inline tables composed on one line.  ``number`` formats floats instead (e.g.
+    six significant digits in an identification fragment)."""
+    import tomli_w
+
+    if isinstance(value, dict):
+        inner = ", ".join(f"{toml_key(str(k))} = {toml_value(v, number)}" for k, v in value.items())
+        return "{ " + inner + " }" if inner else "{}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v, number) for v in value) + "]"
+    if number is not None and isinstance(value, float) and not isinstance(value, bool):
+        return number(value)
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # numpy scalars
+        value = value.item()
+    if not isinstance(value, (str, bool, int, float)):
+        raise ValueError(f"TOML value: got {value!r}, expected a string, number or boolean")
+    return tomli_w.dumps({"v": value}).split("=", 1)[1].strip()

@@ -773,26 +773,20 @@ def toml_text(raw: dict) -> str:
 
 
 def _value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
-    raise ParameterError("scenario value", v, "a TOML value")
+    from flexjoint._io import toml_value
+
+    if isinstance(v, float) and math.isnan(v):
+        raise ParameterError("scenario value", v, "a number (not NaN)")
+    try:
+        return toml_value(v)
+    except ValueError:
+        raise ParameterError("scenario value", v, "a TOML value") from None
 
 
 def _key(k: str) -> str:
-    ok = k and all(c.isalnum() or c in "_-" for c in k)
-    return k if ok else json.dumps(k)
+    from flexjoint._io import toml_key
+
+    return toml_key(k)
 
 
 def _is_table_list(v: Any) -> bool:

@@ -70,13 +70,9 @@ def make_excitation(kind: str, Ts: float = 1e-3, **p: Any) -> S.Excitation:
 
 
 def _toml(v: Any) -> str:
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml(x) for x in v) + "]"
-    return repr(float(v)) if isinstance(v, float) else str(v)
+    from flexjoint._io import toml_value
+
+    return toml_value(v)
 
 
 def scenario_text(

@@ -121,15 +121,9 @@ class Identification:
 
 
 def _toml_value(v: Any) -> str:
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    return fmt_number(float(v))
+    from flexjoint._io import toml_value
+
+    return toml_value(v, fmt_number)
 
 
 def _clean(x: Any) -> Any:
