@@ -128,7 +128,7 @@ def test_run_of_a_deep_file_is_one_line(tmp_path, capsys):
     assert _one_line(capsys).startswith(f"flexjoint run: error: {p}: (nesting): ")
 
 
-def crash_work(name, sub, command):  # module level: run by the forked pool
+def crash_work(*args):  # module level: run by the forked pool (the worker's arguments)
     os._exit(3)  # the worker dies (as if killed or out of memory)
 
 

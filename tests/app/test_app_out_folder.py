@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 
-import pytest
 from bokeh.document import Document
 
 from flexjoint.app import server
@@ -61,15 +60,14 @@ def test_the_apps_own_folder_takes_every_save(tmp_path):
 def test_app_refuses_a_users_folder_at_start(tmp_path, capsys, monkeypatch):
     from flexjoint.cli import main
 
-    def never(*a, **k):
-        raise AssertionError("served although --out was refused")
-
-    monkeypatch.setattr(server, "serve", never)
+    served = []
+    monkeypatch.setattr(server, "serve", lambda *a, **k: served.append(k) or 0)
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "x.txt").write_text("x")
     assert main(["app", "--no-browser", "--port", "0", "--out", str(mine)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--force" in err
-    with pytest.raises(AssertionError, match="served"):
-        main(["app", "--no-browser", "--port", "0", "--out", str(mine), "--force"])
+    assert served == []  # refused before serving
+    assert main(["app", "--no-browser", "--port", "0", "--out", str(mine), "--force"]) == 0
+    assert served and served[0]["force"] is True

@@ -104,6 +104,7 @@ def test_a_default_prefix_from_a_block_name_says_where_it_comes_from(tmp_path):
         export_c(MotorPD(name="stdio"), ROBOT, tmp_path / "out")
     export_c(MotorPD(name="stdio"), ROBOT, tmp_path / "ok", prefix="my_pd")
     assert sorted(p.name for p in (tmp_path / "ok").iterdir()) == [
+        ".flexjoint",  # the output folder's marker (docs/reliability.md)
         "my_pd.c",
         "my_pd.h",
         "my_pd_test.c",
