@@ -62,7 +62,7 @@ def test_bode_of_dob_filter_sets():
     d = discretize_dob(PN_STICK, binomial_q(2, 0, 0.2), 0.01)
     fig = bode({"cont": f, "disc": d})
     labels = [ln.get_label() for ln in fig.axes[0].lines if not ln.get_label().startswith("_")]
-    assert labels == ["cont: Q", "cont: 1 - Q", "disc: Q(z) zoh", "disc: 1 - Q(z)"]
+    assert labels == ["cont: Q", "cont: 1 - Q", "disc: Q(z) zoh", "disc: 1 - Q(z)", "Nyquist 50 Hz"]
     # |1 - Q| -> 0 dB at high frequency, |Q| -> very small
     s = fig.axes[0].lines[1].get_ydata()
     assert abs(s[-1]) < 0.1 and fig.axes[0].lines[0].get_ydata()[-1] < -40
@@ -117,3 +117,48 @@ def test_one_frequency_unit_hz_by_default():
     # the discrete overlay and the Nyquist line of plot_bode in Hz: 50 Hz at Ts = 0.01 s
     fig = plot_bode(q, Ts=0.01)
     assert any(ln.get_xdata()[0] == pytest.approx(50.0) for ln in fig.axes[0].lines)
+
+
+# --- issue 20: the plot API's misuse is one ParameterError, never a raw error ---------
+def _run(duration=0.2, h=1e-4):
+    robot = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4, D=17.0))
+    return simulate(robot, MotorPD(Kc=50.0, Kd=5.0), duration, h=h, reference=Step(0.1))
+
+
+def test_an_unknown_signal_lists_series_and_block_signals():
+    r = _run()
+    with pytest.raises(ParameterError) as e:
+        r.plot("thta")
+    msg = str(e.value)
+    assert msg.startswith("signal: got 'thta', expected a series (") and "block signal" in msg
+    assert "'theta'" in msg  # did you mean
+
+
+@pytest.mark.parametrize("bad", ["abc", 3.0, None])
+def test_bode_nyquist_step_refuse_what_is_not_a_system(bad):
+    for fn in (bode, nyquist, step):
+        with pytest.raises(ParameterError, match="^systems: got"):
+            fn(bad)
+    with pytest.raises(ParameterError, match=r"^systems\['x'\]: got"):
+        bode({"x": bad})
+
+
+def test_step_of_an_improper_system_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="a proper system"):
+        step(control.tf([1.0, 0.0, 0.0], [1.0, 1.0]))
+
+
+def test_compare_refuses_a_non_result_and_warns_on_other_time_bases():
+    a = _run()
+    with pytest.raises(ParameterError, match=r"^results\[1\]: got 'x'"):
+        compare([a, "x"])
+    b = _run(duration=0.3)
+    with pytest.warns(UserWarning, match="other sample times"):
+        compare([a, b])
+
+
+def test_the_nyquist_frequency_line_is_labelled():
+    qz = discretize(binomial_q(2, 0, 0.01), 0.001, "zoh")
+    fig = bode({"Q(z)": qz})
+    labels = [ln.get_label() for ln in fig.axes[0].lines]
+    assert any(lab.startswith("Nyquist 500 Hz") for lab in labels)

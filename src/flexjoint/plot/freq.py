@@ -34,11 +34,22 @@ def systems_of(systems: Any) -> dict[str, Any]:
             if isinstance(v, (DOBFilters, DiscreteDOB)):
                 out.update({f"{k}: {kk}": vv for kk, vv in systems_of(v).items()})
             else:
-                out[str(k)] = v
+                out[str(k)] = _lti(f"systems[{k!r}]", v)
         if not out:
             raise ParameterError("systems", systems, "at least one system")
         return out
-    return {"G": systems}
+    return {"G": _lti("systems", systems)}
+
+
+def _lti(name: str, sys: Any) -> Any:
+    """``sys`` if it is a python-control system, else a one-line ParameterError."""
+    import control
+
+    if not isinstance(sys, (control.TransferFunction, control.StateSpace)):
+        raise ParameterError(
+            name, sys, "a control.TransferFunction or StateSpace, a mapping of them, or a DOB"
+        )
+    return sys
 
 
 def _dt(sys: Any) -> float:
@@ -143,7 +154,16 @@ def bode(
             nyquists.add(math.pi / dt)
     for wn in sorted(nyquists):
         for a in axs:
-            a.axvline(wn * scale, color="k", lw=0.8, alpha=0.5)
+            a.axvline(
+                wn * scale,
+                color="k",
+                lw=0.8,
+                alpha=0.5,
+                ls=":",
+                label=(
+                    f"Nyquist {wn * scale:.4g} {'Hz' if hz else 'rad/s'}" if a is axs[0] else None
+                ),
+            )
     axs[0].set_ylabel("magnitude [dB]")
     if phase:
         axs[1].set_ylabel("phase [deg]")

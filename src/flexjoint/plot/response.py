@@ -45,6 +45,13 @@ def _coeffs(sys: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
     return np.atleast_1d(sys.num[0][0]).astype(float), np.atleast_1d(sys.den[0][0]).astype(float)
 
 
+def _num_den(sys: Any) -> tuple[np.ndarray, np.ndarray]:
+    import control
+
+    tf = control.ss2tf(sys) if isinstance(sys, control.StateSpace) else sys
+    return np.asarray(tf.num[0][0], float), np.asarray(tf.den[0][0], float)
+
+
 def disturbance_transfer(Pn: Any, K: Any, Q: Any = None):
     """``y/d`` of the loop above: ``P_n (1 - Q) / (1 + P_n K)``, or without ``Q``
     ``P_n / (1 + P_n K)`` (continuous transfer functions).
@@ -115,6 +122,12 @@ def step(
     import control
 
     items = systems_of(systems)
+    for label, sys in items.items():
+        num, den = (np.atleast_1d(x) for x in _num_den(sys))
+        if np.trim_zeros(num, "f").size > np.trim_zeros(den, "f").size:
+            raise ParameterError(
+                f"systems[{label!r}]", sys, "a proper system (numerator degree <= denominator's)"
+            )
     tend = _span(items) if T is None or np.ndim(T) else float(T)
     if not (math.isfinite(tend) and tend > 0):
         raise ParameterError("T", T, "a positive end time [s] or an array of times")

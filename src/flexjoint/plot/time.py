@@ -201,7 +201,22 @@ def compare(
         raise ParameterError("results", results, "at least one result")
     if len(labs) != len(runs):
         raise ParameterError("labels", labels, f"{len(runs)} labels (one per result)")
+    for i, res in enumerate(runs):
+        if not (hasattr(res, "t") and hasattr(res, "series")):
+            raise ParameterError(f"results[{i}]", res, "a SimulationResult")
     names = [signals] if isinstance(signals, str) else _signals(signals)
+    t0 = runs[0].t
+    for lab, res in zip(labs, runs):
+        if res.t.shape != t0.shape or not np.allclose(res.t, t0, rtol=0, atol=1e-12):
+            import warnings
+
+            warnings.warn(
+                f"compare: {lab!r} has other sample times than {labs[0]!r} "
+                f"({res.t.size} samples over {res.duration:g} s against {t0.size}); each "
+                "curve is drawn on its own times",
+                stacklevel=2,
+            )
+            break
     fig, axes = _new_figure(len(names))
     for k, (res, lab) in enumerate(zip(runs, labs)):
         js = _joints(res.n, joints)

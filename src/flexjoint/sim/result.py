@@ -137,7 +137,23 @@ class SimulationResult:
         (samples, n) array."""
         if name in SERIES:
             return getattr(self, name)
-        return self.signal(name)
+        if isinstance(name, str) and (
+            name in self.signals or any(k.endswith("." + name) for k in self.signals)
+        ):
+            return self.signal(name)
+        from flexjoint.errors import ParameterError, did_you_mean
+
+        known = list(SERIES) + list(self.signals)
+        raise ParameterError(
+            "signal",
+            name,
+            "a series ("
+            + ", ".join(SERIES)
+            + ") or a block signal ("
+            + (", ".join(self.signals) or "none logged")
+            + ")"
+            + (did_you_mean(name, known) if isinstance(name, str) else ""),
+        )
 
     @property
     def duration(self) -> float:
