@@ -156,7 +156,9 @@ def test_tau_slider_updates_bode_and_response(app, browser, tmp_path):
             os.path.join(os.environ["FLEXJOINT_KEEP_SCREENSHOTS"], "app.png")
         )
     page = pixel_stats(png)
-    assert page["non_background"] > 0.05 and page["colours"] > 30, page
+    # a painted page, not a blank one (about 5 % ink: the clean PD baseline of the
+    # testbed draws thinner than the noisy one it had on the wrong base)
+    assert page["non_background"] > 0.03 and page["colours"] > 30, page
     for fig in ("bode_mag", "angles", "torques"):
         r = _view(
             browser, fig, "(b => [b.left, b.top, b.right, b.bottom])(v.el.getBoundingClientRect())"

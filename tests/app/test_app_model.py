@@ -318,3 +318,27 @@ def test_saves_take_a_new_numbered_name(tmp_path):
     assert sorted(os.listdir(out))[:3] == ["design-2.json", "design-3.json", "design.json"]
     assert not [n for n in os.listdir(out) if n.startswith(".")]
     assert M.new_folder(out, "c") == str(out / "c") and M.new_folder(out, "c").endswith("c-2")
+
+
+@pytest.mark.parametrize("plant", ["kim", "custom-motor"])
+def test_the_pd_baseline_is_the_saved_scenarios_pd_variant(tmp_path, plant):
+    """Issue 20: the grey 'PD alone' curve is simulated from the very scenario the app
+    saves (its robot, sensors and signals), to 1e-9 of `flexjoint run` of that file."""
+    from flexjoint.scenarios import load
+    from flexjoint.scenarios.runner import run_variant
+
+    import numpy as np
+
+    inp = M.defaults("kim")
+    if plant == "custom-motor":  # a motor-form custom plant: the testbed's base too
+        inp = replace(inp, plant="custom")
+    cl = M.run_closed_loop(inp)
+    p = tmp_path / "app-design.toml"
+    p.write_text(M.scenario_toml(inp))
+    sc = load(p)
+    for v in ("pd", "dob"):
+        ref, _ = run_variant(sc, v)
+        got = cl["results"][v]
+        assert got.t.shape == ref.t.shape
+        assert np.max(np.abs(got.q - ref.q)) <= 1e-9
+        assert np.max(np.abs(got.u - ref.u)) <= 1e-9

@@ -566,7 +566,7 @@ def scenario_raw(inp: Inputs) -> dict:
     stick with two variants, the outer PD alone (``pd``) and with the DOB (``dob``)."""
     check(inp)
     motor = inp.dob == "motor"
-    base = _base("kim2014-testbed" if motor else "leejung-onewheel").raw
+    base = _base(_base_name(inp)).raw
     # the base's robot, drive, friction, sensors, signals, step and seed; every other key
     # is the app's own (so that the TOML file is the whole scenario)
     raw = json.loads(json.dumps(base))
@@ -618,44 +618,53 @@ def scenario_raw(inp: Inputs) -> dict:
     return raw
 
 
-def _scenario(raw: dict):
-    """The validated scenario of a dictionary made by :func:`scenario_raw` (every key of
-    its shipped base is given, so the base contributes nothing but the file's folder)."""
-    motor = raw["variants"][-1]["controllers"][0]["kind"] == "motor_dob"
-    base = _base("kim2014-testbed" if motor else "leejung-onewheel")
-    return base.with_overrides(raw)
+def _base_name(inp: Inputs) -> str:
+    """The shipped scenario the app's closed loop is built on, from the DOB kind of the
+    inputs (never from the variants, so the PD baseline gets the same base)."""
+    return "kim2014-testbed" if inp.dob == "motor" else "leejung-onewheel"
+
+
+def _scenario(raw: dict, base_name: str):
+    """The validated scenario of a dictionary made by :func:`scenario_raw` on the shipped
+    ``base_name`` (every key of the base is given, so it contributes nothing but the
+    file's folder)."""
+    return _base(base_name).with_overrides(raw)
 
 
 @functools.lru_cache(maxsize=16)
-def _run_cached(text: str, variant: str):
+def _run_cached(text: str, variant: str, base_name: str):
     from flexjoint.scenarios.metrics import compute_all
     from flexjoint.scenarios.runner import run_variant
 
-    sc = _scenario(json.loads(text))
+    sc = _scenario(json.loads(text), base_name)
     res, wall = run_variant(sc, variant)
     return res, compute_all(sc, variant, res), wall
 
 
-def _pd_only(raw: dict) -> dict:
-    """The scenario with the PD variant alone: the same for every Q design of a plant and
-    period, so its run is cached."""
+def _variant_only(raw: dict, name: str) -> dict:
+    """The scenario of :func:`scenario_raw` with one variant kept (robot, sensors,
+    signals, seed and step unchanged): the PD baseline is the same for every Q design of
+    a plant and period, so its run is cached apart."""
     r = json.loads(json.dumps(raw))
-    r["title"] = "PD alone"
-    r["variants"] = [r["variants"][0]]
-    r["metrics"] = [m for m in r["metrics"] if "variants" not in m]
-    r["plots"] = []
+    r["variants"] = [v for v in r["variants"] if v["name"] == name]
+    r["metrics"] = [m for m in r["metrics"] if name in m.get("variants", [name])]
+    r["plots"] = []  # not needed for the run (and may name the other variant's signals)
+    r["title"] = f"{name} variant"  # the title names the design: not part of the PD run
     return r
 
 
 def run_closed_loop(inp: Inputs) -> dict[str, Any]:
-    """Simulate the DOB variant and the PD alone (cached).  Returns ``results``
+    """Simulate the DOB variant and the PD alone (cached), both variants of the one
+    scenario :func:`scenario_raw` builds (the file the app saves).  Returns ``results``
     ``{"pd": SimulationResult, "dob": ...}``, ``metrics`` (``"<variant>.<name>"``) and
     ``wall_s`` (simulation time of each, 0 for a cached run)."""
     raw = scenario_raw(inp)
+    base = _base_name(inp)
     out: dict[str, Any] = {"results": {}, "metrics": {}, "wall_s": {}}
-    for v, r in (("pd", _pd_only(raw)), ("dob", raw)):
+    for v in ("pd", "dob"):
         hits = _run_cached.cache_info().hits
-        res, metrics, wall = _run_cached(json.dumps(r, sort_keys=True), v)
+        text = json.dumps(_variant_only(raw, v), sort_keys=True)
+        res, metrics, wall = _run_cached(text, v, base)
         out["results"][v] = res
         out["metrics"].update(metrics)
         out["wall_s"][v] = 0.0 if _run_cached.cache_info().hits > hits else wall
@@ -831,7 +840,7 @@ def export_c_code(inp: Inputs, out_dir: str | os.PathLike) -> list:
     from flexjoint.export import export_c
     from flexjoint.scenarios import build
 
-    sc = _scenario(scenario_raw(inp))
+    sc = _scenario(scenario_raw(inp), _base_name(inp))
     var = sc.model.variants[sc.variants.index("dob")]
     (ctrl,) = build.controllers(sc, var)
     return export_c(ctrl, build.robot(sc), out_dir, precision="double", prefix="fj_app_dob")
