@@ -18,3 +18,29 @@ def analytic_runner(scenario, overrides):
         "claims": [{"scenario": scenario, "claim": "positive", "holds": a * b > 0}],
         "diverged": diverged,
     }
+
+
+def crashing_runner(scenario, overrides):
+    """``analytic_runner``, except that the worker process dies in the run whose ``a``
+    equals ``crash_at``, while the file ``crash_file`` exists (``crash_once``: the file
+    is removed first, so only the first attempt dies).  ``how``: ``exit`` (os._exit),
+    ``segv`` (SIGSEGV, as a crash in native code) or ``kill`` (SIGKILL, as the OOM killer)."""
+    import os
+    import signal
+
+    path = overrides.get("crash_file")
+    if float(overrides.get("a", 1.0)) == float(overrides.get("crash_at", -1)) and path:
+        if os.path.exists(path):
+            if overrides.get("crash_once"):
+                os.unlink(path)
+            how = overrides.get("how", "exit")
+            if how == "exit":
+                os._exit(7)
+            import faulthandler
+
+            faulthandler.disable()  # (pytest's, inherited: no stack dump of this crash)
+            os.kill(os.getpid(), signal.SIGSEGV if how == "segv" else signal.SIGKILL)
+            time.sleep(10)  # (the signal is delivered before this ends)
+    return analytic_runner(
+        scenario, {k: overrides[k] for k in ("a", "b", "delay") if k in overrides}
+    )

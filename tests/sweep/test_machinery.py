@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pandas as pd
 import pytest
-from sweep_fakes import analytic_runner
+from sweep_fakes import analytic_runner, crashing_runner
 
 from flexjoint.sweep import SweepError, draw, list_sweeps, load_sweep, run_sweep
 from flexjoint.sweep.sampler import grid_cell
@@ -209,7 +209,9 @@ def test_local_sweep_records_every_status_and_resumes(tmp_path):
         run_sweep(spec(seed=99), out, runner=analytic_runner, progress=False)
 
 
-def test_local_pool_retries_runs_of_a_dead_worker(tmp_path):
+def test_local_pool_retries_the_run_of_a_worker_killed_from_outside(tmp_path):
+    """SIGKILL of a worker from outside (as the OOM killer): the sweep loses no run; at
+    most the run that worker had started is run again, every other run is untouched."""
     import signal
 
     import psutil
@@ -218,7 +220,7 @@ def test_local_pool_retries_runs_of_a_dead_worker(tmp_path):
     killed = []
 
     def kill_one(rec):
-        if not killed:  # the pool process that just finished a run: it has another in flight
+        if not killed:  # the worker that just finished a run: its next one is queued
             pid = int(rec["worker"].rsplit(":", 1)[1])
             assert pid in {p.pid for p in psutil.Process().children(recursive=True)}
             killed.append(pid)
@@ -234,54 +236,13 @@ def test_local_pool_retries_runs_of_a_dead_worker(tmp_path):
         on_record=kill_one,
     )
     df = r.frame()
-    assert killed and list(df["index"]) == list(range(12))
-    assert (df["attempts"] > 1).any()  # the runs in flight were retried
+    assert killed and list(df["index"]) == list(range(12)) and r.computed == 12
+    assert killed[0] not in set(df["worker"].iloc[1:].str.rsplit(":", n=1).str[1].astype(int))
+    assert (df["attempts"] > 1).sum() <= 1 and df["attempts"].max() <= 2
     assert (df.loc[df.status == "failed", "error"].str.startswith("ValueError")).all()
 
 
-class _SyncPool:
-    """A stand-in for ProcessPoolExecutor that runs each task at submit, in this process.
-
-    Pools number ``breaks`` (0 = the first pool made) break on run ``victim``: its future
-    reports the broken pool (it was on the worker that died) and the next submit raises
-    BrokenProcessPool, as a pool whose manager thread has seen a worker die does.  Every
-    other run's future already holds its record when submit returns.
-    """
-
-    breaks: set = set()
-    victim = -1
-    orphan = False  # the victim's future is never resolved (the pool is only marked broken)
-    made: list = []
-
-    def __init__(self, max_workers=None, mp_context=None, initializer=None):
-        self.will_break = len(self.made) in self.breaks
-        self.broken = self._broken = False
-        self.made.append(self)
-
-    def submit(self, fn, task):
-        from concurrent.futures import Future
-        from concurrent.futures.process import BrokenProcessPool
-
-        if self.broken:
-            raise BrokenProcessPool(
-                "A child process terminated abruptly, the process pool is not usable anymore"
-            )
-        f = Future()
-        if self.will_break and task.index == self.victim:
-            self.broken = self._broken = True
-            if not self.orphan:
-                f.set_exception(
-                    BrokenProcessPool("terminated abruptly while the future was running")
-                )
-        else:
-            f.set_result(fn(task))
-        return f
-
-    def shutdown(self, wait=True, cancel_futures=False):
-        pass
-
-
-def _tasks(n, attempt=1):
+def _tasks(n, attempt=1, runner=analytic_runner, **over):
     from flexjoint.sweep.execute import RunTask
 
     return [
@@ -289,97 +250,57 @@ def _tasks(n, attempt=1):
             index=i,
             cell=0,
             scenario="unused",
-            overrides={"a": 1.0, "b": 0.5},
-            runner=analytic_runner,
+            overrides={"a": 1.0, "b": 0.5, **{k: v[i] for k, v in over.items()}},
+            runner=runner,
             attempt=attempt,
         )
         for i in range(n)
     ]
 
 
-def test_local_pool_broken_at_submit_is_retried_on_a_fresh_pool(monkeypatch):
-    """submit() raising BrokenProcessPool (the pool broke after the last wait) is a broken
-    pool like any other: records already computed are kept, the run on the dead worker is
-    charged one attempt, the run whose submit was refused none."""
-    import concurrent.futures
+def test_local_pool_worker_killed_between_runs_costs_no_attempt():
+    """A worker killed while it runs nothing (here: it has finished its only run) is not
+    a failure of any run: the other worker's run goes on, nobody is charged."""
+    import signal
 
     from flexjoint.sweep.engines import local_records
 
-    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", _SyncPool)
-    # 2 workers: 4 runs in flight; first pool: runs 0-3 finish, 4 and 5 finish unseen,
-    # 6 is on the dead worker, the submit of run 7 raises
-    monkeypatch.setattr(_SyncPool, "breaks", {0})
-    monkeypatch.setattr(_SyncPool, "victim", 6)
-    monkeypatch.setattr(_SyncPool, "made", [])
-    recs = list(local_records(_tasks(12), 2))
-    assert sorted(r["index"] for r in recs) == list(range(12))
-    assert len(_SyncPool.made) == 2
-    assert {r["index"]: r["attempts"] for r in recs if r["attempts"] != 1} == {6: 2}
-    assert all(r["status"] == "ok" for r in recs)
-
-    # the attempt limit still holds: a run whose pools keep breaking ends as failed
-    monkeypatch.setattr(_SyncPool, "breaks", {0, 1, 2})
-    monkeypatch.setattr(_SyncPool, "victim", 1)
-    monkeypatch.setattr(_SyncPool, "made", [])
-    recs = {r["index"]: r for r in local_records(_tasks(4), 2)}
-    assert sorted(recs) == [0, 1, 2, 3] and len(_SyncPool.made) == 4
-    assert recs[1]["status"] == "failed" and recs[1]["attempts"] == 3
-    assert recs[1]["error"] == "worker process died (3 attempts)"
-    assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 2, 3))
+    gen = local_records(_tasks(2, delay=[0.0, 2.0]), 2)
+    first = next(gen)
+    os.kill(int(first["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
+    recs = {r["index"]: r for r in [first, *gen]}
+    assert sorted(recs) == [0, 1]
+    assert all(r["status"] == "ok" and r["attempts"] == 1 for r in recs.values()), recs
 
 
-def test_local_pool_marked_broken_with_an_unresolved_future_does_not_hang(monkeypatch):
-    """The last run's future is never resolved by a pool marked broken: the wait notices."""
-    import concurrent.futures
+def test_local_pool_runner_that_cannot_be_pickled_is_a_failed_record():
+    from flexjoint.sweep.engines import local_records
 
+    recs = list(local_records(_tasks(3, runner=lambda sc, ov: {}), 2))
+    assert sorted(r["index"] for r in recs) == [0, 1, 2]
+    assert all(r["status"] == "failed" and "pickle" in r["error"] for r in recs), recs
+
+
+def _die_at_start(conn):  # a worker process that cannot even start (forked: no pickling)
+    os._exit(5)
+
+
+def test_local_pool_workers_that_die_before_any_run_end_the_sweep(monkeypatch):
+    """Workers that die before their first run (a broken environment) are not started
+    again forever: after max_attempts x workers such deaths, the runs left are failed
+    records that say so."""
     from flexjoint.sweep import engines
 
-    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", _SyncPool)
-    monkeypatch.setattr(engines, "_POLL_S", 0.05)
-    monkeypatch.setattr(_SyncPool, "breaks", {0})
-    monkeypatch.setattr(_SyncPool, "victim", 5)
-    monkeypatch.setattr(_SyncPool, "orphan", True)
-    monkeypatch.setattr(_SyncPool, "made", [])
-    recs = {r["index"]: r for r in engines.local_records(_tasks(6), 2)}
-    assert sorted(recs) == list(range(6)) and len(_SyncPool.made) == 2
-    assert recs[5]["status"] == "ok" and recs[5]["attempts"] == 2
-
-
-def test_local_pool_worker_dies_just_before_a_submit(tmp_path, monkeypatch):
-    """A real pool whose worker is killed, and seen dead, right before the 5th submit: that
-    submit raises BrokenProcessPool; the sweep goes on on a fresh pool and loses no run."""
-    import concurrent.futures
-    import signal
-    import time
-
-    real = concurrent.futures.ProcessPoolExecutor
-    killed = []
-
-    class KillBeforeSubmit(real):
-        calls = 0
-
-        def submit(self, fn, *args, **kwargs):
-            type(self).calls += 1
-            if type(self).calls == 5:  # runs 0-3 in flight on 2 workers
-                p = next(p for p in self._processes.values() if p.is_alive())
-                os.kill(p.pid, signal.SIGKILL)
-                killed.append(p.pid)
-                deadline = time.monotonic() + 30
-                while not self._broken and time.monotonic() < deadline:
-                    time.sleep(0.005)
-                assert self._broken, "the pool did not notice its dead worker"
-            return super().submit(fn, *args, **kwargs)
-
-    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", KillBeforeSubmit)
-    s = spec(runs=12, overrides={"delay": 0.2})
-    r = run_sweep(
-        s, tmp_path / "o", runner=analytic_runner, workers=2, progress=False, figures=False
+    monkeypatch.setattr(engines, "_worker_main", _die_at_start)
+    monkeypatch.setattr(
+        engines, "_mp_context", lambda: __import__("multiprocessing").get_context("fork")
     )
-    df = r.frame().set_index("index")
-    assert killed and list(df.index) == list(range(12)) and r.computed == 12
-    assert (df.loc[[0, 1, 2, 3], "attempts"] > 1).any()  # the runs in flight were retried
-    assert df.loc[4, "attempts"] == 1  # its submit was refused: it never ran on that pool
-    assert (df.loc[df.status == "failed", "error"].str.startswith("ValueError")).all()
+    recs = list(engines.local_records(_tasks(5), 2))
+    assert sorted(r["index"] for r in recs) == list(range(5))
+    assert all(r["status"] == "failed" for r in recs)
+    assert (
+        recs[0]["error"] == "worker process died before its first run (exit status 5; 6 processes)"
+    )
 
 
 def test_dask_engine_asks_the_future_not_its_status(monkeypatch):
@@ -449,3 +370,76 @@ def test_record_files_are_whole_json(tmp_path):
     assert st.done() == {4}
     assert np.isnan(st.records()[0]["metrics"]["x"])
     assert os.listdir(tmp_path / "o" / "runs") == ["r00000004.json"]
+
+
+# --- a worker that dies is charged to its own run only ------------------------------------
+A12 = [round(0.1 * k, 1) for k in range(1, 13)]  # run i has a = A12[i]
+
+
+def crash_spec(crash_file, how="exit", once=False, runs=12):
+    over = {"b": 0.5, "delay": 0.1, "crash_file": str(crash_file), "crash_at": 0.6, "how": how}
+    if once:
+        over["crash_once"] = True
+    return spec(runs=runs, vary=[{"field": "a", "grid": A12}], overrides=over)
+
+
+@pytest.mark.parametrize("how", ["exit", "segv", "kill"])
+def test_a_crashing_run_is_charged_alone(tmp_path, how):
+    """Run 5 kills its worker on every attempt (os._exit, SIGSEGV, SIGKILL) while the
+    other worker and the queued runs are busy: run 5 alone is failed, after 3 attempts;
+    every other run is ok at its first attempt."""
+    flag = tmp_path / "crash"
+    flag.write_text("")
+    r = run_sweep(
+        crash_spec(flag, how),
+        tmp_path / "o",
+        runner=crashing_runner,
+        workers=2,
+        progress=False,
+        figures=False,
+    )
+    df = r.frame().set_index("index")
+    assert list(df.index) == list(range(12)) and r.failed == 1
+    assert df.loc[5, "status"] == "failed" and df.loc[5, "attempts"] == 3
+    assert df.loc[5, "error"].startswith("worker process died"), df.loc[5, "error"]
+    assert df.loc[5, "error"].endswith("3 attempts)"), df.loc[5, "error"]
+    others = df.drop(index=5)
+    assert (others["status"] == "ok").all(), others[["status", "error"]]
+    assert (others["attempts"] == 1).all(), others["attempts"]
+
+
+def test_a_run_that_dies_once_is_a_success_on_its_second_attempt(tmp_path):
+    flag = tmp_path / "crash"
+    flag.write_text("")
+    r = run_sweep(
+        crash_spec(flag, "segv", once=True),
+        tmp_path / "o",
+        runner=crashing_runner,
+        workers=2,
+        progress=False,
+        figures=False,
+    )
+    df = r.frame().set_index("index")
+    assert r.failed == 0 and (df["status"] == "ok").all()
+    assert df["attempts"].to_dict() == {i: 2 if i == 5 else 1 for i in range(12)}
+    rec = json.loads((tmp_path / "o" / "runs" / "r00000005.json").read_text())
+    assert rec["status"] == "ok" and rec["error"] is None and rec["attempts"] == 2
+
+
+def test_retry_failed_with_a_crashing_run(tmp_path):
+    """--retry-failed re-runs the crashing run alone (its neighbours were never failed);
+    once its cause is gone, it is recorded as a success and no failure stays."""
+    flag = tmp_path / "crash"
+    flag.write_text("")
+    s, out = crash_spec(flag), tmp_path / "o"
+    kw = dict(runner=crashing_runner, workers=2, progress=False, figures=False)
+    r1 = run_sweep(s, out, **kw)
+    assert r1.failed == 1 and r1.frame().set_index("index").loc[5, "status"] == "failed"
+    r2 = run_sweep(s, out, retry_failed=True, **kw)  # still crashing: the same single failure
+    assert (r2.computed, r2.failed, r2.ok) == (1, 1, 11)
+    flag.unlink()  # the cause is fixed
+    r3 = run_sweep(s, out, retry_failed=True, **kw)
+    df = r3.frame().set_index("index")
+    assert (r3.computed, r3.failed, r3.ok) == (1, 0, 12)
+    assert (df["status"] == "ok").all() and df["error"].isna().all()
+    assert {json.loads(p.read_text())["status"] for p in (out / "runs").iterdir()} == {"ok"}

@@ -1,18 +1,19 @@
 """Engines: run a list of tasks and yield one record per run, as runs finish.
 
-``local``  a process pool over the cores of this machine (``concurrent.futures``;
-           ``fork`` from a single-threaded process, else ``forkserver``).  A worker process that dies (killed, out of
-           memory, crashed in native code) breaks the pool, whether a run's future or
-           the next ``submit`` reports it: the records already computed are kept, the
-           in-flight runs are retried on a fresh pool, up to ``max_attempts``; a run that
-           still cannot finish is recorded as failed ("worker process died").
+``local``  worker processes on this machine (``fork`` from a single-threaded process,
+           else ``forkserver``), each with a pipe of its own, that announce each run they
+           start.  A worker that dies (killed, out of memory, crashed in native code)
+           is charged exactly the run it was executing: that run is retried, up to
+           ``max_attempts``, then recorded as failed ("worker process died (SIGSEGV; 3
+           attempts)"); the runs queued behind it are re-queued as they were, the other
+           workers go on, and a fresh process replaces the dead one.
 ``dask``   a Dask distributed cluster: an existing scheduler (``scheduler="tcp://..."``)
            or a ``LocalCluster`` started here.  Dask itself reschedules the runs of a
            worker that dies; a run whose workers die too often (``KilledWorker``) is
            resubmitted, then recorded as failed after ``max_attempts``.
 
 The sweep switches off the Dask workers' statistical profiler (see ``_no_profiler``).
-The local engine keeps two runs in flight per worker; Dask's scheduler queues the rest.
+The local engine sends two runs ahead to each worker; Dask's scheduler queues the rest.
 Neither raises for a failing run: that is a record with status ``failed``.
 """
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import os
+import pickle
 import signal
 import threading
 import time
@@ -95,8 +97,10 @@ def _failed(task: RunTask, error: str) -> dict:
 
 # ----------------------------------------------------------------------------- local ---
 def _worker_init() -> None:
-    """In each pool process: leave Ctrl-C to the parent, and exit if the parent dies."""
+    """In each worker process: leave Ctrl-C and SIGTERM handling to the parent (which
+    stops the workers itself), and exit if the parent dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     ppid = os.getppid()
 
     def watch():
@@ -106,6 +110,33 @@ def _worker_init() -> None:
                 os._exit(3)
 
     threading.Thread(target=watch, daemon=True, name="flexjoint-parent-watch").start()
+
+
+def _worker_main(conn) -> None:
+    """A worker process: runs the tasks it receives on ``conn``, one at a time, in order.
+
+    Before each run it sends ``("start", index)``, after it ``("done", record)``; so the
+    driver knows, at any moment, the run this process is executing.  ``None`` (or the
+    driver's end closing) ends the process."""
+    _worker_init()
+    while True:
+        try:
+            data = conn.recv_bytes()
+        except (EOFError, OSError):
+            return
+        try:
+            task = pickle.loads(data)
+        except Exception as e:  # e.g. a runner's module that this process cannot import
+            conn.send(("error", f"{type(e).__name__}: {e}".splitlines()[0]))
+            continue
+        if task is None:
+            return
+        conn.send(("start", task.index))
+        rec = execute(task)
+        try:
+            conn.send(("done", rec))
+        except Exception as e:  # a record that cannot be pickled (a runner's odd values)
+            conn.send(("done", {**_failed(task, f"{type(e).__name__}: {e}".splitlines()[0])}))
 
 
 def _mp_context():
@@ -124,122 +155,154 @@ def _mp_context():
         return mp.get_context("spawn")
 
 
-_POLL_S = 1.0  # how often a wait for runs also checks that the pool is not broken
+_DEPTH = 2  # runs sent ahead to each worker: the next one starts as soon as one ends
+_JOIN_S = 5.0  # how long a worker may take to leave once told to
 
 
-def _new_pool(workers: int):
-    """A fresh process pool of ``workers`` processes (replaced in tests)."""
-    from concurrent.futures import ProcessPoolExecutor
+def _death(exitcode: int | None) -> str:
+    """How a worker process ended, in words: ``SIGSEGV``, ``exit status 7``."""
+    if exitcode is None:
+        return "no exit status"
+    if exitcode < 0:
+        try:
+            return signal.Signals(-exitcode).name
+        except ValueError:
+            return f"signal {-exitcode}"
+    return f"exit status {exitcode}"
 
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=_mp_context(), initializer=_worker_init
-    )
 
+class _Worker:
+    """One worker process, its end of the pipe, and the runs sent to it (in order)."""
 
-def _submit_broken(ex, e: BaseException) -> bool:
-    """Whether ``ex.submit`` raising ``e`` means that the pool broke.
+    def __init__(self, ctx) -> None:
+        parent, child = ctx.Pipe(duplex=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child,), name="flexjoint-sweep-worker")
+        self.proc.start()
+        child.close()  # only the worker holds its end: its death closes the pipe
+        self.conn = parent
+        self.sent: deque[RunTask] = deque()  # runs sent and not returned, oldest first
+        self.running = False  # whether sent[0] has announced its start
+        self.ever_started = False
 
-    ``submit`` raises :class:`BrokenProcessPool` once the pool's manager thread has seen a
-    worker die, which can happen between a run finishing and the next submit.  In a
-    narrow window of that thread (it marks the pool broken, then shut down, without the
-    lock ``submit`` takes) ``submit`` can instead raise ``RuntimeError("cannot schedule new
-    futures after shutdown")``; this engine never shuts a pool down before it is done with
-    it, so that error also means a broken pool.
-    """
-    from concurrent.futures.process import BrokenProcessPool
+    def send(self, task: RunTask) -> None:
+        data = pickle.dumps(task)  # raises here, before anything is written
+        self.conn.send_bytes(data)
+        self.sent.append(task)
 
-    return isinstance(e, BrokenProcessPool) or (
-        isinstance(e, RuntimeError) and bool(getattr(ex, "_broken", False))
-    )
+    def messages(self) -> Iterator[tuple]:
+        """Every whole message the worker has written so far (without blocking)."""
+        while True:
+            try:
+                if not self.conn.poll(0):
+                    return
+                yield self.conn.recv()
+            except (EOFError, OSError):  # dead: its last message may be cut short
+                return
+
+    def stop(self, *, now: bool) -> None:
+        if not now:
+            try:
+                self.conn.send_bytes(pickle.dumps(None))
+            except OSError:
+                now = True
+        if not now:
+            self.proc.join(_JOIN_S)
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join(_JOIN_S)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join()
+        self.conn.close()
 
 
 def local_records(
     tasks: Sequence[RunTask], workers: int | None = None, *, max_attempts: int = 3
 ) -> Iterator[dict]:
-    """Run ``tasks`` on a local process pool of ``workers`` processes; yield records.
+    """Run ``tasks`` on ``workers`` local worker processes; yield records as runs finish.
 
-    A broken pool, whether a future reports it or ``submit`` raises it, is handled the
-    same way: every record already computed is yielded, the runs that were in flight on
-    the broken pool are charged one attempt and run again on a fresh pool (or recorded as
-    failed after ``max_attempts``), and the runs not yet submitted keep their attempt.
+    Each worker is a process of its own with its own pipe, and announces each run it
+    starts; so when a worker dies (killed, out of memory, a crash in native code), the
+    run it was executing is known exactly.  That run alone is charged one attempt and run
+    again (or recorded as failed after ``max_attempts``); the runs queued behind it go
+    back to the queue as they were, the other workers are not disturbed, and a fresh
+    process takes the dead one's place.  Closing the generator (the consumer stopped,
+    Ctrl-C) stops every worker before it returns.
     """
-    from concurrent.futures import FIRST_COMPLETED, wait
-    from concurrent.futures.process import BrokenProcessPool
+    from multiprocessing.connection import wait
 
-    workers = workers or default_workers()
+    n = max(1, min(workers or default_workers(), len(tasks)))
     pending = deque(tasks)
-    window = 2 * workers
-    while pending:
-        ex = _new_pool(workers)
-        inflight: dict = {}
-        clean = False
-        try:
-            broken = False
-            while (pending or inflight) and not broken:
-                while pending and len(inflight) < window:
-                    try:
-                        f = ex.submit(execute, pending[0])
-                    except (BrokenProcessPool, RuntimeError) as e:
-                        if not _submit_broken(ex, e):
-                            raise
-                        broken = True  # pending[0] was never submitted: not charged
-                        break
-                    inflight[f] = pending.popleft()
-                if broken:
-                    break
-                done, _ = wait(list(inflight), timeout=_POLL_S, return_when=FIRST_COMPLETED)
-                if not done:
-                    # a pool marked broken that left a future unresolved (CPython marks it
-                    # broken, then fails its futures, without the lock submit() holds: a
-                    # submit in between leaves one that nothing will resolve)
-                    broken = bool(getattr(ex, "_broken", False))
-                    continue
-                for f in done:
-                    t = inflight.pop(f)
-                    try:
-                        rec = f.result()
-                    except BrokenProcessPool:
-                        broken = True
-                        inflight[f] = t  # retried below with the others in flight
+    ctx = _mp_context()
+    pool: list[_Worker] = []
+    idle_deaths = 0  # workers in a row that died before starting any run
+    clean = False
+    try:
+        pool = [_Worker(ctx) for _ in range(n)]
+        while pending or any(w.sent for w in pool):
+            for depth in range(1, _DEPTH + 1):  # one run to each idle worker first
+                for w in pool:
+                    if not pending or len(w.sent) >= depth:
                         continue
+                    t = pending.popleft()
+                    try:
+                        w.send(t)
                     except Exception as e:  # e.g. a runner that cannot be pickled
-                        rec = _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
-                    yield rec
-            if broken:
-                # Once the pool is marked broken no future gets a result any more, and
-                # those that got one before keep it: yield them (runs that finished
-                # after the wait above), then retry the runs that lost their pool.
-                lost = []
-                for f, t in list(inflight.items()):
-                    if not f.done() or f.cancelled():
-                        lost.append(t)  # unresolved: lost with the pool
-                        continue
-                    exc = f.exception()
-                    if isinstance(exc, BrokenProcessPool):
-                        lost.append(t)
-                        continue
-                    del inflight[f]
-                    yield (
-                        f.result()
-                        if exc is None
-                        else _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0])
-                    )
-                for t in sorted(lost, key=lambda t: t.index, reverse=True):
+                        if isinstance(e, OSError) and not w.proc.is_alive():
+                            pending.appendleft(t)  # its worker is gone: seen below
+                        else:
+                            yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
+            if not pending and not any(w.sent for w in pool):
+                break  # (the last runs could not be sent)
+            by_fd = {}
+            for w in pool:
+                by_fd[w.conn] = w
+                by_fd[w.proc.sentinel] = w
+            ready = {by_fd[x] for x in wait(list(by_fd))}
+            for w in [w for w in pool if w in ready]:
+                for msg in w.messages():
+                    if msg[0] == "start":
+                        w.running = w.ever_started = True
+                    elif msg[0] == "done":
+                        w.sent.popleft()
+                        w.running = False
+                        yield msg[1]
+                    else:  # "error": a task the worker could not read
+                        w.running = False
+                        yield _failed(w.sent.popleft(), msg[1])
+                if w.proc.is_alive():
+                    continue
+                w.proc.join()
+                how = _death(w.proc.exitcode)
+                lost = list(w.sent)
+                if w.running:
+                    t = lost.pop(0)
                     if t.attempt >= max_attempts:
-                        yield _failed(t, f"worker process died ({t.attempt} attempts)")
+                        yield _failed(t, f"worker process died ({how}; {t.attempt} attempts)")
                     else:
                         pending.appendleft(replace(t, attempt=t.attempt + 1))
-                inflight.clear()
-            clean = not broken
-        finally:
-            if clean:
-                ex.shutdown(wait=True)
-            else:  # broken pool, Ctrl-C or the consumer stopped: do not wait for runs
-                procs = list((getattr(ex, "_processes", None) or {}).values())
-                ex.shutdown(wait=False, cancel_futures=True)
-                for p in procs:
-                    if p.is_alive():
-                        p.terminate()
+                    idle_deaths = 0
+                elif not w.ever_started:
+                    idle_deaths += 1
+                pending.extendleft(reversed(lost))  # not started: as they were
+                w.sent.clear()
+                w.conn.close()
+                pool.remove(w)
+                if idle_deaths >= max_attempts * n:
+                    # workers die before they run anything (a broken environment): say
+                    # so in every remaining record rather than start processes forever
+                    while pending:
+                        yield _failed(
+                            pending.popleft(),
+                            f"worker process died before its first run ({how}; "
+                            f"{idle_deaths} processes)",
+                        )
+                elif pending:
+                    pool.append(_Worker(ctx))
+        clean = True
+    finally:
+        for w in pool:
+            w.stop(now=not clean)
 
 
 # ------------------------------------------------------------------------------ dask ---
