@@ -443,3 +443,46 @@ def test_retry_failed_with_a_crashing_run(tmp_path):
     assert (r3.computed, r3.failed, r3.ok) == (1, 0, 12)
     assert (df["status"] == "ok").all() and df["error"].isna().all()
     assert {json.loads(p.read_text())["status"] for p in (out / "runs").iterdir()} == {"ok"}
+
+
+# --- a signal never separates the table from the records on disk --------------------------
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_signal_right_after_a_record_is_written_still_tables_it(tmp_path, monkeypatch, signame):
+    """The signal arrives the moment the 3rd record file is in place (the window where an
+    exception would keep it out of the table): the sweep stops, the pool is stopped, and
+    the table holds exactly the records on disk, that one included."""
+    import signal
+
+    import psutil
+
+    sig = getattr(signal, signame)
+    real_write = RunStore.write
+    written = []
+
+    def write_then_signal(self, record):
+        stored = real_write(self, record)
+        written.append(record["index"])
+        if len(written) == 3:
+            os.kill(os.getpid(), sig)  # handled at the next bytecode: still inside write
+        return stored
+
+    monkeypatch.setattr(RunStore, "write", write_then_signal)
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+    out = tmp_path / "o"
+    with pytest.raises(KeyboardInterrupt) as e:
+        run_sweep(
+            spec(runs=40, overrides={"delay": 0.05}),
+            out,
+            runner=analytic_runner,
+            workers=2,
+            progress=False,
+            figures=False,
+        )
+    assert getattr(e.value, "signum", signal.SIGINT) == sig
+    on_disk = sorted(int(p.name[1:9]) for p in (out / "runs").glob("r*.json"))
+    assert len(on_disk) >= 3 and not list((out / "runs").glob("*.tmp"))
+    assert list(pd.read_parquet(out / "results.parquet")["index"]) == on_disk
+    # the workers are gone before run_sweep returns, and the handlers are restored
+    assert {p.pid for p in psutil.Process().children(recursive=True)} <= before
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL

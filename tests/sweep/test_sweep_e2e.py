@@ -279,6 +279,32 @@ def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path
     pd.testing.assert_frame_equal(stable(df.iloc[:RUNS]), stable(ref))
 
 
+def test_cli_sigterm_stops_like_ctrl_c(sweep_file, tmp_path):
+    """SIGTERM (a batch system's stop, `kill`): status 143 after writing the table of
+    exactly the records on disk, no pool process left; the same command resumes."""
+    out = tmp_path / "term"
+    runs_dir = out / "runs"
+    args = (sweep_file, "--out", str(out), "--workers", "2", "--no-figures")
+    args += ("--runs", str(RUNS_CLI), "--quiet")
+    p = subprocess.Popen(
+        _cli(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO
+    )
+    _wait_records(runs_dir, 3, p)
+    kids = [c.pid for c in psutil.Process(p.pid).children(recursive=True)]
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143, (p.returncode, err)
+    assert err.strip().splitlines()[-1] == (
+        "flexjoint sweep: interrupted (SIGTERM); finished runs are saved, run the same "
+        "command again to resume"
+    ), err
+    assert "Traceback" not in err
+    assert not _gone(kids)
+    on_disk = sorted(int(f[1:9]) for f in os.listdir(runs_dir))
+    assert len(on_disk) >= 3 and all(f.endswith(".json") for f in os.listdir(runs_dir))
+    assert list(pd.read_parquet(out / "results.parquet")["index"]) == on_disk
+
+
 def _one_line_error(capsys, argv):
     status = cli_main(argv)
     err = capsys.readouterr().err.strip()

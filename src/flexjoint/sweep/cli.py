@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import sys
 
 from flexjoint.cli import USER_ERRORS, error_line, positive_int
@@ -107,12 +108,14 @@ def main(args) -> int:
     except USER_ERRORS as e:
         sys.stderr.write(error_line("flexjoint sweep", e))
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM (Interrupted): the table is written
+        signum = int(getattr(e, "signum", signal.SIGINT))
+        how = "" if signum == signal.SIGINT else f" ({signal.Signals(signum).name})"
         sys.stderr.write(
-            "flexjoint sweep: interrupted; finished runs are saved, run the same "
+            f"flexjoint sweep: interrupted{how}; finished runs are saved, run the same "
             "command again to resume\n"
         )
-        return 130
+        return 128 + signum
     if args.json:
         d = res.to_dict()
         print(json.dumps(d))

@@ -30,6 +30,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
 from flexjoint.sweep.execute import RunTask, execute
+from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
 
 __all__ = ["ENGINES", "local_records", "dask_records", "default_workers"]
@@ -238,7 +239,9 @@ def local_records(
     idle_deaths = 0  # workers in a row that died before starting any run
     clean = False
     try:
-        pool = [_Worker(ctx) for _ in range(n)]
+        for _ in range(n):
+            with critical():  # (a process started is a process in ``pool``)
+                pool.append(_Worker(ctx))
         while pending or any(w.sent for w in pool):
             for depth in range(1, _DEPTH + 1):  # one run to each idle worker first
                 for w in pool:
@@ -298,11 +301,13 @@ def local_records(
                             f"{idle_deaths} processes)",
                         )
                 elif pending:
-                    pool.append(_Worker(ctx))
+                    with critical():
+                        pool.append(_Worker(ctx))
         clean = True
     finally:
-        for w in pool:
-            w.stop(now=not clean)
+        with critical():  # Ctrl-C: every worker is stopped before the table is written
+            for w in pool:
+                w.stop(now=not clean)
 
 
 # ------------------------------------------------------------------------------ dask ---

@@ -14,6 +14,7 @@ from typing import Any
 
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
 from flexjoint.sweep.execute import RunTask
+from flexjoint.sweep.interrupt import critical, signals
 from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
 from flexjoint.sweep.schema import SweepError, SweepSpec, load_sweep
 from flexjoint.sweep.store import RunStore
@@ -355,43 +356,50 @@ def run_sweep(
         bar.set_postfix(counts, refresh=False)
     n_workers = workers if engine == "local" or scheduler is None else None
     computed = 0
-    try:
-        if tasks:
-            if engine == "local":
-                records = local_records(
-                    tasks, workers or default_workers(), max_attempts=max_attempts
+    # Ctrl-C / SIGTERM (see flexjoint.sweep.interrupt): never between a record file and
+    # its table row; the engine stops its workers, then the table of every record on
+    # disk is written, then the signal goes on (Interrupted, a KeyboardInterrupt)
+    with signals():
+        try:
+            if tasks:
+                if engine == "local":
+                    records = local_records(
+                        tasks, workers or default_workers(), max_attempts=max_attempts
+                    )
+                else:
+                    records = dask_records(
+                        tasks,
+                        workers or default_workers(),
+                        scheduler=scheduler,
+                        key_prefix=f"flexjoint-{spec.name}-{spec.fingerprint()}",
+                        max_attempts=max_attempts,
+                    )
+                try:
+                    for rec in records:
+                        with critical():
+                            table_rows[int(rec["index"])] = store.write(rec)
+                            computed += 1
+                            counts[rec["status"]] = counts.get(rec["status"], 0) + 1
+                        if bar is not None:
+                            bar.set_postfix(counts, refresh=False)
+                            bar.update(1)
+                        if on_record is not None:
+                            on_record(rec)
+                finally:
+                    close = getattr(records, "close", None)
+                    if close is not None:
+                        with critical():
+                            close()
+        finally:
+            with critical():
+                if bar is not None:
+                    bar.close()
+                # also on Ctrl-C: nothing finished is lost
+                table = store.write_table(
+                    limit=total,
+                    records=[table_rows[i] for i in sorted(table_rows)],
+                    units=_metric_units(spec) if runner is None else None,
                 )
-            else:
-                records = dask_records(
-                    tasks,
-                    workers or default_workers(),
-                    scheduler=scheduler,
-                    key_prefix=f"flexjoint-{spec.name}-{spec.fingerprint()}",
-                    max_attempts=max_attempts,
-                )
-            try:
-                for rec in records:
-                    table_rows[int(rec["index"])] = store.write(rec)
-                    computed += 1
-                    counts[rec["status"]] = counts.get(rec["status"], 0) + 1
-                    if bar is not None:
-                        bar.set_postfix(counts, refresh=False)
-                        bar.update(1)
-                    if on_record is not None:
-                        on_record(rec)
-            finally:
-                close = getattr(records, "close", None)
-                if close is not None:
-                    close()
-    finally:
-        if bar is not None:
-            bar.close()
-        # also on Ctrl-C: nothing finished is lost
-        table = store.write_table(
-            limit=total,
-            records=[table_rows[i] for i in sorted(table_rows)],
-            units=_metric_units(spec) if runner is None else None,
-        )
     figs: list[str] = []
     if figures:
         import pandas as pd
