@@ -23,6 +23,7 @@ __all__ = [
     "check_vector",
     "check_choice",
     "did_you_mean",
+    "exit_text",
 ]
 
 
@@ -146,3 +147,18 @@ def _number(name: str, value: Any, what: str, unit: str) -> float:
 
 def _u(unit: str) -> str:
     return f" [{unit}]" if unit else ""
+
+
+def exit_text(exitcode: int | None) -> str:
+    """How a child process ended, in words: ``SIGSEGV``, ``exit status 7``
+    (``multiprocessing``'s ``exitcode``: negative for a signal)."""
+    import signal
+
+    if exitcode is None:
+        return "no exit status"
+    if exitcode < 0:
+        try:
+            return signal.Signals(-exitcode).name
+        except ValueError:
+            return f"signal {-exitcode}"
+    return f"exit status {exitcode}"

@@ -129,3 +129,47 @@ value = -1.0
         timeout=300,
     )
     assert lax.returncode == 0, lax.stderr
+
+
+CRASH = "letien-step"
+
+
+def crash_work(name, sub, command):  # module level: inherited by the forked workers
+    import signal
+
+    import flexjoint.scenarios.cli as scli
+
+    if os.path.basename(sub) == CRASH:
+        import faulthandler
+
+        faulthandler.disable()  # (pytest's, inherited: no stack dump of this crash)
+        os.kill(os.getpid(), signal.SIGSEGV)  # as a crash in native code
+        time.sleep(10)
+    return scli._real_work(name, sub, command)
+
+
+def test_reproduce_worker_crash_names_the_scenario_and_keeps_the_others(
+    tmp_path, capsys, monkeypatch
+):
+    """A worker process that dies (here SIGSEGV) is not a traceback: one line names the
+    scenario it ran, status 1, and the other scenario's results are written."""
+    import json
+
+    import flexjoint.scenarios.cli as scli
+
+    monkeypatch.setattr(scli, "_real_work", scli._work, raising=False)
+    monkeypatch.setattr(scli, "_work", crash_work)
+    out = tmp_path / "r"
+    status = cli_main(["reproduce", "--out", str(out), "--jobs", "2", CRASH, FAIL])
+    cap = capsys.readouterr()
+    err = cap.err.strip().splitlines()
+    assert status == 1, cap.err
+    assert "Traceback" not in cap.err
+    assert err[-1] == (
+        f"flexjoint reproduce: error: {CRASH}: its worker process died (SIGSEGV); "
+        f"the other scenarios' results are in {out}"
+    ), err
+    assert (out / FAIL).is_dir() and not (out / CRASH).exists()
+    assert set(json.loads((out / "metrics.json").read_text())) == {FAIL}
+    assert (out / "report.html").is_file()
+    assert f"{FAIL}." in cap.out  # its claims are printed as usual

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -136,10 +137,75 @@ def _work(name: str, sub: str, command: str) -> dict:
     return sec
 
 
-def cmd_reproduce(args) -> int:
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+def _child(conn, name: str, sub: str, command: str) -> None:
+    """A reproduce worker process (forked): run one scenario, send its section or error."""
+    import signal
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    try:
+        msg: tuple = ("ok", _work(name, sub, command))
+    except BaseException as e:  # sent to the parent, which raises it
+        msg = ("error", e)
+    try:
+        conn.send(msg)
+    except Exception:  # an exception that cannot be pickled: its type and message
+        err = msg[1]
+        conn.send(("error", RuntimeError(f"{type(err).__name__}: {err}".splitlines()[0])))
+    conn.close()
+
+
+def _pool(jobs: int, order, tmp: Path, command: str):
+    """Run each scenario of ``order`` in a forked process of its own, ``jobs`` at a time;
+    yield ``(name, section, None)`` as they finish, or ``(name, None, how)`` for one whose
+    process died without a result (``how``: ``SIGSEGV``, ``exit status 1``).  An exception
+    raised by a scenario is raised here; the processes still running are then stopped."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+
+    from flexjoint.errors import exit_text
+
+    ctx = mp.get_context("fork")
+    queue = list(order)
+    running: dict = {}  # process -> (scenario name, parent end of its pipe)
+    try:
+        while queue or running:
+            while queue and len(running) < jobs:
+                sc, p = queue.pop(0)
+                parent, child = ctx.Pipe(duplex=False)
+                proc = ctx.Process(target=_child, args=(child, p, str(tmp / sc.name), command))
+                proc.start()
+                child.close()
+                running[proc] = (sc.name, parent)
+            ends = {c: proc for proc, (_, c) in running.items()}
+            ends.update({proc.sentinel: proc for proc in running})
+            for proc in {ends[x] for x in wait(list(ends))}:
+                name, conn = running[proc]
+                msg = None
+                try:
+                    if conn.poll(0):
+                        msg = conn.recv()  # (a large section: read while it is written)
+                except (EOFError, OSError):  # died, perhaps in the middle of sending
+                    pass
+                if msg is None and proc.is_alive():
+                    continue  # (woken by data not yet complete: wait again)
+                del running[proc]
+                conn.close()
+                proc.join()
+                if msg is None:
+                    yield name, None, exit_text(proc.exitcode)
+                elif msg[0] == "error":
+                    raise msg[1]
+                else:
+                    yield name, msg[1], None
+    finally:  # a scenario's error or Ctrl-C: do not wait for the others
+        for proc in running:
+            if proc.is_alive():
+                proc.terminate()
+        for proc in running:
+            proc.join()
+
+
+def cmd_reproduce(args) -> int:
     from tqdm import tqdm
 
     from flexjoint.errors import ParameterError
@@ -155,6 +221,7 @@ def cmd_reproduce(args) -> int:
     command = _command_line()
     t0 = time.perf_counter()
     sections: dict[str, dict] = {}
+    crashed: dict[str, str] = {}  # scenario -> how its worker process died
     with atomic_dir(args.out) as tmp:
         paths = [sc.source for sc in scs]
         bar = tqdm(total=len(scs), desc="reproduce", unit="scenario", file=sys.stderr, disable=None)
@@ -164,28 +231,27 @@ def cmd_reproduce(args) -> int:
                     sections[sc.name] = _work(p, str(tmp / sc.name), command)
                     bar.update(1)
             else:
-                # longest first, so the two workers finish together
+                # longest first, so the two workers finish together; each scenario in a
+                # process of its own, so a process that dies names its scenario
                 order = sorted(zip(scs, paths), key=lambda sp: -_cost(sp[0]))
-                ex = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork"))
-                try:
-                    futs = {
-                        ex.submit(_work, p, str(tmp / sc.name), command): sc.name for sc, p in order
-                    }
-                    for f in as_completed(futs):
-                        sections[futs[f]] = f.result()
-                        bar.set_postfix_str(futs[f])
-                        bar.update(1)
-                except BaseException:  # a worker error or Ctrl-C: do not wait for the rest
-                    procs = list((getattr(ex, "_processes", None) or {}).values())
-                    ex.shutdown(wait=False, cancel_futures=True)
-                    for proc in procs:
-                        if proc.is_alive():
-                            proc.terminate()
-                    raise
-                ex.shutdown(wait=True)
+                for name, sec, died in _pool(jobs, order, tmp, command):
+                    if sec is None:
+                        crashed[name] = died
+                    else:
+                        sections[name] = sec
+                    bar.set_postfix_str(name)
+                    bar.update(1)
         finally:
             bar.close()
-        ordered = [sections[n] for n in labels]
+        for name in crashed:  # whatever it had begun to write
+            shutil.rmtree(tmp / name, ignore_errors=True)
+        ordered = [sections[n] for n in labels if n in sections]  # (not the crashed)
+        if not ordered:  # nothing to report: OUT stays as it was
+            for name, how in crashed.items():
+                sys.stderr.write(
+                    f"flexjoint reproduce: error: {name}: its worker process died ({how})\n"
+                )
+            raise SystemExit(1)
         write_report_dir(ordered, tmp, command=command)
     claims = [c for s in ordered for c in s["claims"]]
     elapsed = time.perf_counter() - t0
@@ -213,7 +279,12 @@ def cmd_reproduce(args) -> int:
             f"{held}/{len(claims)} claims hold; report: {Path(args.out) / 'report.html'} "
             f"({elapsed:.1f} s)"
         )
-    return 0
+    for name, how in crashed.items():
+        sys.stderr.write(
+            f"flexjoint reproduce: error: {name}: its worker process died ({how}); the "
+            f"other scenarios' results are in {args.out}\n"
+        )
+    return 1 if crashed else 0
 
 
 def _cost(sc) -> float:

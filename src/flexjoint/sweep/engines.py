@@ -29,6 +29,7 @@ from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
+from flexjoint.errors import exit_text
 from flexjoint.sweep.execute import RunTask, execute
 from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
@@ -160,18 +161,6 @@ _DEPTH = 2  # runs sent ahead to each worker: the next one starts as soon as one
 _JOIN_S = 5.0  # how long a worker may take to leave once told to
 
 
-def _death(exitcode: int | None) -> str:
-    """How a worker process ended, in words: ``SIGSEGV``, ``exit status 7``."""
-    if exitcode is None:
-        return "no exit status"
-    if exitcode < 0:
-        try:
-            return signal.Signals(-exitcode).name
-        except ValueError:
-            return f"signal {-exitcode}"
-    return f"exit status {exitcode}"
-
-
 class _Worker:
     """One worker process, its end of the pipe, and the runs sent to it (in order)."""
 
@@ -276,7 +265,7 @@ def local_records(
                 if w.proc.is_alive():
                     continue
                 w.proc.join()
-                how = _death(w.proc.exitcode)
+                how = exit_text(w.proc.exitcode)
                 lost = list(w.sent)
                 if w.running:
                     t = lost.pop(0)
