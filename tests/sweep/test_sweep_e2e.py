@@ -209,6 +209,44 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def _stop_after(args, runs_dir, n, sig, env=None):
+    """Start ``flexjoint sweep ARGS``, send ``sig`` once ``n`` records are on disk; return
+    (status, stderr, indices on disk), having checked that the table holds exactly those."""
+    p = subprocess.Popen(
+        _cli(*args),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=REPO,
+        preexec_fn=_default_sigint,
+    )
+    _wait_records(runs_dir, n, p)
+    kids = [c.pid for c in psutil.Process(p.pid).children(recursive=True)]
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert "Traceback" not in err, err
+    assert not _gone(kids), "pool processes outlived the interrupted sweep"
+    names = os.listdir(runs_dir)
+    assert all(f.endswith(".json") for f in names), names  # whole records only
+    on_disk = sorted(int(f[1:9]) for f in names)
+    table = pd.read_parquet(runs_dir.parent / "results.parquet")
+    assert list(table["index"]) == on_disk  # every finished run, and only those
+    return p.returncode, err, on_disk
+
+
+def test_cli_ctrl_c_tables_every_finished_run(sweep_file, tmp_path):
+    """Ctrl-C: status 130 and the resume line; the table holds exactly the records on
+    disk (a record written as the signal arrives included), no pool process is left."""
+    out = tmp_path / "int"
+    args = (sweep_file, "--out", str(out), "--workers", "2", "--no-figures", "--quiet")
+    status, err, on_disk = _stop_after(
+        args + ("--runs", str(RUNS_CLI)), out / "runs", 3, signal.SIGINT
+    )
+    assert status == 130 and "resume" in err.splitlines()[-1], (status, err)
+    assert 3 <= len(on_disk) < RUNS_CLI
+
+
 def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path):
     _, ref = reference
     out = tmp_path / "cli"
@@ -226,22 +264,10 @@ def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path
     )
 
     # Ctrl-C: status 130, the finished runs are kept and already tabled
-    p = subprocess.Popen(
-        _cli(*args),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        cwd=REPO,
-        preexec_fn=_default_sigint,
-    )
-    _wait_records(runs_dir, 3, p)
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
-    assert p.returncode == 130 and "resume" in err.splitlines()[-1]
-    n_int = len(os.listdir(runs_dir))
+    status, err, on_disk = _stop_after(args, runs_dir, 3, signal.SIGINT, env)
+    assert status == 130 and "resume" in err.splitlines()[-1], (status, err)
+    n_int = len(on_disk)
     assert n_int < RUNS_CLI
-    assert len(pd.read_parquet(out / "results.parquet")) == n_int
 
     # SIGKILL of the sweep process while runs are in flight
     p = subprocess.Popen(
@@ -281,28 +307,18 @@ def test_cli_interrupted_and_killed_then_resumed(reference, sweep_file, tmp_path
 
 def test_cli_sigterm_stops_like_ctrl_c(sweep_file, tmp_path):
     """SIGTERM (a batch system's stop, `kill`): status 143 after writing the table of
-    exactly the records on disk, no pool process left; the same command resumes."""
+    exactly the records on disk, no pool process left."""
     out = tmp_path / "term"
-    runs_dir = out / "runs"
-    args = (sweep_file, "--out", str(out), "--workers", "2", "--no-figures")
-    args += ("--runs", str(RUNS_CLI), "--quiet")
-    p = subprocess.Popen(
-        _cli(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO
+    args = (sweep_file, "--out", str(out), "--workers", "2", "--no-figures", "--quiet")
+    status, err, on_disk = _stop_after(
+        args + ("--runs", str(RUNS_CLI)), out / "runs", 3, signal.SIGTERM
     )
-    _wait_records(runs_dir, 3, p)
-    kids = [c.pid for c in psutil.Process(p.pid).children(recursive=True)]
-    p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=60)
-    assert p.returncode == 143, (p.returncode, err)
+    assert status == 143, (status, err)
     assert err.strip().splitlines()[-1] == (
         "flexjoint sweep: interrupted (SIGTERM); finished runs are saved, run the same "
         "command again to resume"
     ), err
-    assert "Traceback" not in err
-    assert not _gone(kids)
-    on_disk = sorted(int(f[1:9]) for f in os.listdir(runs_dir))
-    assert len(on_disk) >= 3 and all(f.endswith(".json") for f in os.listdir(runs_dir))
-    assert list(pd.read_parquet(out / "results.parquet")["index"]) == on_disk
+    assert 3 <= len(on_disk) < RUNS_CLI
 
 
 def _one_line_error(capsys, argv):
