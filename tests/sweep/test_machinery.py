@@ -5,6 +5,7 @@ End-to-end behaviour with the real scenario runner is in test_sweep_e2e.py.
 
 import json
 import os
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -486,3 +487,33 @@ def test_signal_right_after_a_record_is_written_still_tables_it(tmp_path, monkey
     assert {p.pid for p in psutil.Process().children(recursive=True)} <= before
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_local_pool_from_a_threaded_process_uses_forkserver_workers(tmp_path):
+    """With other threads running (a notebook, a Dask client), workers come from the
+    forkserver, not fork; the pipes and the attribution of a death are the same."""
+    import threading
+
+    from flexjoint.sweep import engines
+
+    flag = tmp_path / "crash"
+    flag.write_text("")
+    tasks = [
+        replace(
+            t,
+            overrides={**t.overrides, "a": A12[t.index], "crash_at": 0.3, "crash_file": str(flag)},
+        )
+        for t in _tasks(6, runner=crashing_runner)
+    ]
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait, daemon=True)
+    t.start()
+    try:
+        assert engines._mp_context().get_start_method() == "forkserver"
+        recs = {r["index"]: r for r in engines.local_records(tasks, 2)}
+    finally:
+        stop.set()
+    assert sorted(recs) == list(range(6))
+    assert recs[2]["status"] == "failed" and recs[2]["attempts"] == 3
+    assert recs[2]["error"] == "worker process died (exit status 7; 3 attempts)"
+    assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 1, 3, 4, 5))

@@ -221,6 +221,8 @@ def local_records(
     """
     from multiprocessing.connection import wait
 
+    if not tasks:
+        return
     n = max(1, min(workers or default_workers(), len(tasks)))
     pending = deque(tasks)
     ctx = _mp_context()
