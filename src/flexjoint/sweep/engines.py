@@ -138,7 +138,7 @@ def _worker_main(conn) -> None:
         try:
             conn.send(("done", rec))
         except Exception as e:  # a record that cannot be pickled (a runner's odd values)
-            conn.send(("done", {**_failed(task, f"{type(e).__name__}: {e}".splitlines()[0])}))
+            conn.send(("done", _failed(task, f"{type(e).__name__}: {e}".splitlines()[0])))
 
 
 def _mp_context():
@@ -254,6 +254,8 @@ def local_records(
                 by_fd[w.proc.sentinel] = w
             ready = {by_fd[x] for x in wait(list(by_fd))}
             for w in [w for w in pool if w in ready]:
+                # alive or not before reading: a dead worker's pipe holds all it wrote
+                alive = w.proc.is_alive()
                 for msg in w.messages():
                     if msg[0] == "start":
                         w.running = w.ever_started = True
@@ -264,13 +266,15 @@ def local_records(
                     else:  # "error": a task the worker could not read
                         w.running = False
                         yield _failed(w.sent.popleft(), msg[1])
-                if w.proc.is_alive():
+                if alive:
                     continue
                 w.proc.join()
                 how = exit_text(w.proc.exitcode)
                 lost = list(w.sent)
-                if w.running:
-                    t = lost.pop(0)
+                culprit = lost.pop(0) if w.running else None
+                pending.extendleft(reversed(lost))  # not started: as they were
+                if culprit is not None:
+                    t = culprit
                     if t.attempt >= max_attempts:
                         yield _failed(t, f"worker process died ({how}; {t.attempt} attempts)")
                     else:
@@ -278,7 +282,6 @@ def local_records(
                     idle_deaths = 0
                 elif not w.ever_started:
                     idle_deaths += 1
-                pending.extendleft(reversed(lost))  # not started: as they were
                 w.sent.clear()
                 w.conn.close()
                 pool.remove(w)
