@@ -23,7 +23,8 @@ def analytic_runner(scenario, overrides):
 def crashing_runner(scenario, overrides):
     """``analytic_runner``, except that the worker process dies in the run whose ``a``
     equals ``crash_at``, while the file ``crash_file`` exists (``crash_once``: the file
-    is removed first, so only the first attempt dies).  ``how``: ``exit`` (os._exit),
+    is removed first, so only the first attempt dies); each death adds a line to
+    ``crash_file + ".deaths"``.  ``how``: ``exit`` (os._exit),
     ``segv`` (SIGSEGV, as a crash in native code) or ``kill`` (SIGKILL, as the OOM killer)."""
     import os
     import signal
@@ -33,6 +34,8 @@ def crashing_runner(scenario, overrides):
         if os.path.exists(path):
             if overrides.get("crash_once"):
                 os.unlink(path)
+            with open(path + ".deaths", "a") as fh:  # one line per death
+                fh.write(f"{os.getpid()}\n")
             how = overrides.get("how", "exit")
             if how == "exit":
                 os._exit(7)

@@ -338,8 +338,8 @@ def test_dask_engine_asks_the_future_not_its_status(monkeypatch):
         def run(self, fn):
             pass
 
-        def submit(self, fn, task, pure, key):
-            return Future(fn, task, key)
+        def submit(self, fn, task, *args, pure, key):
+            return Future(lambda t: fn(t, *args), task, key)
 
         def close(self):
             pass
@@ -517,3 +517,35 @@ def test_local_pool_from_a_threaded_process_uses_forkserver_workers(tmp_path):
     assert recs[2]["status"] == "failed" and recs[2]["attempts"] == 3
     assert recs[2]["error"] == "worker process died (exit status 7; 3 attempts)"
     assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 1, 3, 4, 5))
+
+
+def test_dask_charges_a_worker_death_to_the_run_it_was_executing(tmp_path):
+    """On a LocalCluster started by the engine, run 5 kills its worker (SIGSEGV) at every
+    attempt; the runs queued on that worker come back with KilledWorker too, but they
+    had not started (their start is announced on the scheduler): they are resubmitted
+    without an attempt charged.  Run 5 alone fails, after exactly 3 worker deaths."""
+    pytest.importorskip("distributed")
+    from flexjoint.sweep import engines
+
+    flag = tmp_path / "crash"
+    flag.write_text("")
+    tasks = [
+        replace(
+            t,
+            overrides={
+                **t.overrides,
+                "a": A12[t.index],
+                "delay": 0.1,
+                "crash_at": 0.6,
+                "crash_file": str(flag),
+                "how": "segv",
+            },
+        )
+        for t in _tasks(12, runner=crashing_runner)
+    ]
+    recs = {r["index"]: r for r in engines.dask_records(tasks, 2)}
+    assert sorted(recs) == list(range(12))
+    assert recs[5]["status"] == "failed" and recs[5]["attempts"] == 3
+    assert recs[5]["error"] == "worker process died (3 attempts)"
+    assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in recs if i != 5)
+    assert len((tmp_path / "crash.deaths").read_text().split()) == 3  # (Dask alone: 12)

@@ -8,9 +8,12 @@
            attempts)"); the runs queued behind it are re-queued as they were, the other
            workers go on, and a fresh process replaces the dead one.
 ``dask``   a Dask distributed cluster: an existing scheduler (``scheduler="tcp://..."``)
-           or a ``LocalCluster`` started here.  Dask itself reschedules the runs of a
-           worker that dies; a run whose workers die too often (``KilledWorker``) is
-           resubmitted, then recorded as failed after ``max_attempts``.
+           or a ``LocalCluster`` started here.  Each run announces its start on the
+           scheduler's event log; a run that comes back with ``KilledWorker`` is charged
+           an attempt only if it was executing on a worker that died, else resubmitted
+           as it was (it was only queued there).  On the LocalCluster started here
+           ``allowed-failures`` is 0, so each death is decided that way at once; an
+           existing scheduler first reschedules per its own setting (default 3).
 
 The sweep switches off the Dask workers' statistical profiler (see ``_no_profiler``).
 The local engine sends two runs ahead to each worker; Dask's scheduler queues the rest.
@@ -19,6 +22,7 @@ Neither raises for a failing run: that is a record with status ``failed``.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import os
 import pickle
@@ -322,7 +326,13 @@ def _connect(scheduler: str | None, workers: int | None):
             ) from None
     import dask
 
-    with dask.config.set({"distributed.worker.profile.enabled": False}):  # see _no_profiler
+    # allowed-failures 0: the first death of a worker fails the runs it held at once
+    # (KilledWorker), and dask_records, which knows the run it was executing, decides
+    config = {
+        "distributed.worker.profile.enabled": False,
+        "distributed.scheduler.allowed-failures": 0,
+    }
+    with dask.config.set(config):  # (profiler: see _no_profiler)
         cluster = LocalCluster(
             n_workers=workers or default_workers(),
             threads_per_worker=1,
@@ -334,6 +344,31 @@ def _connect(scheduler: str | None, workers: int | None):
     return Client(cluster, set_as_default=False), cluster
 
 
+def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
+    """:func:`execute` on a Dask worker, after announcing ``key`` on the scheduler's event
+    log ``topic`` (a synchronous call: the announcement is stored before the run starts)."""
+    try:
+        from distributed import get_client, get_worker
+
+        get_client().log_event(topic, {"key": key, "worker": get_worker().id})
+    except Exception:  # without it, a death is attributed as Dask does (see dask_records)
+        pass
+    return execute(task)
+
+
+def _died_running(client, topic: str, key: str) -> bool:
+    """Whether ``key`` was announced on a worker that has left the cluster since (it was
+    executing there when that worker died: a run that finishes never gets KilledWorker)."""
+    try:
+        alive = {w.get("id") for w in client.scheduler_info(n_workers=-1)["workers"].values()}
+        return any(
+            msg.get("key") == key and msg.get("worker") not in alive
+            for _, msg in client.get_events(topic)
+        )
+    except Exception:  # no answer: charge it, as Dask would
+        return True
+
+
 def dask_records(
     tasks: Sequence[RunTask],
     workers: int | None = None,
@@ -342,7 +377,13 @@ def dask_records(
     key_prefix: str = "flexjoint-run",
     max_attempts: int = 3,
 ) -> Iterator[dict]:
-    """Run ``tasks`` on a Dask cluster; yield records as runs finish."""
+    """Run ``tasks`` on a Dask cluster; yield records as runs finish.
+
+    Each run announces its start on the scheduler's event log.  A run that comes back
+    with ``KilledWorker`` is charged one attempt only if it was executing on a worker that
+    died (the culprit); a run that was merely assigned to that worker (queued behind the
+    culprit) is resubmitted as it was (at most ``3 * max_attempts`` times, then charged).
+    """
     from concurrent.futures import CancelledError
 
     from distributed import as_completed
@@ -351,16 +392,18 @@ def dask_records(
     client, cluster = _connect(scheduler, workers)
     try:
         nonce = f"{os.getpid()}-{time.time_ns()}"
+        topic = f"flexjoint-start-{nonce}"
         try:
             client.run(_warm)
             client.run(_no_profiler)
         except Exception:  # both are optimisations only
             pass
+        seq = itertools.count()
+        spared: dict[int, int] = {}  # index -> resubmissions without an attempt charged
 
         def submit(t: RunTask):
-            return client.submit(
-                execute, t, pure=False, key=f"{key_prefix}-{nonce}-{t.index}-{t.attempt}"
-            )
+            key = f"{key_prefix}-{nonce}-{t.index}-{t.attempt}-{next(seq)}"
+            return client.submit(_dask_execute, t, key, topic, pure=False, key=key)
 
         by_key = {}
         futures = []
@@ -385,8 +428,15 @@ def dask_records(
                     "run the same command again to resume)",
                 ) from None
             except KilledWorker:
-                if t.attempt < max_attempts:
+                charged = _died_running(client, topic, f.key)
+                if not charged and spared.get(t.index, 0) < 3 * max_attempts:
+                    spared[t.index] = spared.get(t.index, 0) + 1
+                    nt = t  # queued behind the culprit: not its failure
+                elif t.attempt < max_attempts:
                     nt = replace(t, attempt=t.attempt + 1)
+                else:
+                    nt = None
+                if nt is not None:
                     nf = submit(nt)
                     by_key[nf.key] = nt
                     ac.add(nf)
