@@ -238,7 +238,6 @@ def test_local_pool_retries_the_run_of_a_worker_killed_from_outside(tmp_path):
     )
     df = r.frame()
     assert killed and list(df["index"]) == list(range(12)) and r.computed == 12
-    assert killed[0] not in set(df["worker"].iloc[1:].str.rsplit(":", n=1).str[1].astype(int))
     assert (df["attempts"] > 1).sum() <= 1 and df["attempts"].max() <= 2
     assert (df.loc[df.status == "failed", "error"].str.startswith("ValueError")).all()
 

@@ -350,23 +350,32 @@ def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
     try:
         from distributed import get_client, get_worker
 
-        get_client().log_event(topic, {"key": key, "worker": get_worker().id})
+        w = get_worker()
+        msg = {"key": key, "worker": w.id, "threads": w.state.nthreads}
+        get_client().log_event(topic, msg)
     except Exception:  # without it, a death is attributed as Dask does (see dask_records)
         pass
     return execute(task)
 
 
 def _died_running(client, topic: str, key: str) -> bool:
-    """Whether ``key`` was announced on a worker that has left the cluster since (it was
-    executing there when that worker died: a run that finishes never gets KilledWorker)."""
+    """Whether ``key`` was executing on a worker that has left the cluster since: among
+    the last runs that worker announced (as many as it has threads; one thread: the run
+    it started last, which a worker that dies while running one was still running)."""
     try:
         alive = {w.get("id") for w in client.scheduler_info(n_workers=-1)["workers"].values()}
-        return any(
-            msg.get("key") == key and msg.get("worker") not in alive
-            for _, msg in client.get_events(topic)
-        )
+        started: dict[str, list[dict]] = {}
+        for _, msg in client.get_events(topic):
+            started.setdefault(msg.get("worker"), []).append(msg)
     except Exception:  # no answer: charge it, as Dask would
         return True
+    for worker, msgs in started.items():
+        if worker in alive:
+            continue
+        last = msgs[-max(1, int(msgs[-1].get("threads") or 1)) :]
+        if any(m.get("key") == key for m in last):
+            return True
+    return False
 
 
 def dask_records(
