@@ -515,7 +515,9 @@ def test_local_pool_from_a_threaded_process_uses_forkserver_workers(tmp_path):
     assert sorted(recs) == list(range(6))
     assert recs[2]["status"] == "failed" and recs[2]["attempts"] == 3
     assert recs[2]["error"] == "worker process died (exit status 7; 3 attempts)"
-    assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 1, 3, 4, 5))
+    assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in (0, 1, 3, 4, 5)), [
+        (r["index"], r["status"], r["attempts"], r["error"]) for r in recs.values()
+    ]
 
 
 def test_dask_charges_a_worker_death_to_the_run_it_was_executing(tmp_path):
@@ -548,3 +550,25 @@ def test_dask_charges_a_worker_death_to_the_run_it_was_executing(tmp_path):
     assert recs[5]["error"] == "worker process died (3 attempts)"
     assert all(recs[i]["status"] == "ok" and recs[i]["attempts"] == 1 for i in recs if i != 5)
     assert len((tmp_path / "crash.deaths").read_text().split()) == 3  # (Dask alone: 12)
+
+
+def test_local_pool_send_to_a_dying_worker_requeues_the_run(monkeypatch):
+    """A worker can be dead (its end of the pipe closed) before is_alive() says so (the
+    forkserver reports exits late): the send of a run to it fails. That run is not a
+    failure: it goes back to the queue and runs on another worker."""
+    from flexjoint.sweep import engines
+
+    real_send = engines._Worker.send
+    refused = []
+
+    def send(self, task):
+        if task.index == 3 and not refused:
+            refused.append(self.proc.pid)
+            raise BrokenPipeError(32, "Broken pipe")
+        real_send(self, task)
+
+    monkeypatch.setattr(engines._Worker, "send", send)
+    recs = {r["index"]: r for r in engines.local_records(_tasks(8, delay=[0.05] * 8), 2)}
+    assert refused and sorted(recs) == list(range(8))
+    assert all(r["status"] == "ok" for r in recs.values()), recs
+    assert recs[3]["attempts"] == 1 and recs[3]["worker"].rsplit(":", 1)[1] != str(refused[0])

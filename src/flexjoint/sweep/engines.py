@@ -177,6 +177,7 @@ class _Worker:
         self.sent: deque[RunTask] = deque()  # runs sent and not returned, oldest first
         self.running = False  # whether sent[0] has announced its start
         self.ever_started = False
+        self.gone = False  # a send failed: nothing more is sent to it
 
     def send(self, task: RunTask) -> None:
         data = pickle.dumps(task)  # raises here, before anything is written
@@ -240,16 +241,20 @@ def local_records(
         while pending or any(w.sent for w in pool):
             for depth in range(1, _DEPTH + 1):  # one run to each idle worker first
                 for w in pool:
-                    if not pending or len(w.sent) >= depth:
+                    if not pending or len(w.sent) >= depth or w.gone:
                         continue
                     t = pending.popleft()
                     try:
                         w.send(t)
+                    except OSError:
+                        # the worker's end is closed: it is dying, though is_alive() may
+                        # not say so yet (forkserver reports exits late); its sentinel
+                        # will, and its death is handled below like any other
+                        pending.appendleft(t)
+                        w.gone = True
+                        w.proc.terminate()
                     except Exception as e:  # e.g. a runner that cannot be pickled
-                        if isinstance(e, OSError) and not w.proc.is_alive():
-                            pending.appendleft(t)  # its worker is gone: seen below
-                        else:
-                            yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
+                        yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
             if not pending and not any(w.sent for w in pool):
                 break  # (the last runs could not be sent)
             by_fd = {}
