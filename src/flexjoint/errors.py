@@ -27,6 +27,7 @@ __all__ = [
     "is_finite_number",
     "check_choice",
     "did_you_mean",
+    "exit_text",
 ]
 
 
@@ -209,3 +210,18 @@ def _number(name: str, value: Any, what: str, unit: str) -> float:
 
 def _u(unit: str) -> str:
     return f" [{unit}]" if unit else ""
+
+
+def exit_text(exitcode: int | None) -> str:
+    """How a child process ended, in words: ``SIGSEGV``, ``exit status 7``
+    (``multiprocessing``'s ``exitcode``: negative for a signal)."""
+    import signal
+
+    if exitcode is None:
+        return "no exit status"
+    if exitcode < 0:
+        try:
+            return signal.Signals(-exitcode).name
+        except ValueError:
+            return f"signal {-exitcode}"
+    return f"exit status {exitcode}"

@@ -324,10 +324,10 @@ def test_saves_take_a_new_numbered_name(tmp_path):
 def test_the_pd_baseline_is_the_saved_scenarios_pd_variant(tmp_path, plant):
     """Issue 20: the grey 'PD alone' curve is simulated from the very scenario the app
     saves (its robot, sensors and signals), to 1e-9 of `flexjoint run` of that file."""
+    import numpy as np
+
     from flexjoint.scenarios import load
     from flexjoint.scenarios.runner import run_variant
-
-    import numpy as np
 
     inp = M.defaults("kim")
     if plant == "custom-motor":  # a motor-form custom plant: the testbed's base too

@@ -1,25 +1,31 @@
 """Engines: run a list of tasks and yield one record per run, as runs finish.
 
-``local``  a process pool over the cores of this machine (``concurrent.futures``;
-           ``fork`` from a single-threaded process, else ``forkserver``).  A worker process that dies (killed, out of
-           memory, crashed in native code) breaks the pool, whether a run's future or
-           the next ``submit`` reports it: the records already computed are kept, the
-           in-flight runs are retried on a fresh pool, up to ``max_attempts``; a run that
-           still cannot finish is recorded as failed ("worker process died").
+``local``  worker processes on this machine (``fork`` from a single-threaded process,
+           else ``forkserver``), each with a pipe of its own, that announce each run they
+           start.  A worker that dies (killed, out of memory, crashed in native code)
+           is charged exactly the run it was executing: that run is retried, up to
+           ``max_attempts``, then recorded as failed ("worker process died (SIGSEGV; 3
+           attempts)"); the runs queued behind it are re-queued as they were, the other
+           workers go on, and a fresh process replaces the dead one.
 ``dask``   a Dask distributed cluster: an existing scheduler (``scheduler="tcp://..."``)
-           or a ``LocalCluster`` started here.  Dask itself reschedules the runs of a
-           worker that dies; a run whose workers die too often (``KilledWorker``) is
-           resubmitted, then recorded as failed after ``max_attempts``.
+           or a ``LocalCluster`` started here.  Each run announces its start on the
+           scheduler's event log; a run that comes back with ``KilledWorker`` is charged
+           an attempt only if it was executing on a worker that died, else resubmitted
+           as it was (it was only queued there).  On the LocalCluster started here
+           ``allowed-failures`` is 0, so each death is decided that way at once; an
+           existing scheduler first reschedules per its own setting (default 3).
 
 The sweep switches off the Dask workers' statistical profiler (see ``_no_profiler``).
-The local engine keeps two runs in flight per worker; Dask's scheduler queues the rest.
+The local engine sends two runs ahead to each worker; Dask's scheduler queues the rest.
 Neither raises for a failing run: that is a record with status ``failed``.
 """
 
 from __future__ import annotations
 
+import itertools
 import logging
 import os
+import pickle
 import signal
 import threading
 import time
@@ -27,7 +33,9 @@ from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
+from flexjoint.errors import exit_text
 from flexjoint.sweep.execute import RunTask, execute
+from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
 
 __all__ = ["ENGINES", "local_records", "dask_records", "default_workers"]
@@ -95,8 +103,10 @@ def _failed(task: RunTask, error: str) -> dict:
 
 # ----------------------------------------------------------------------------- local ---
 def _worker_init() -> None:
-    """In each pool process: leave Ctrl-C to the parent, and exit if the parent dies."""
+    """In each worker process: leave Ctrl-C and SIGTERM handling to the parent (which
+    stops the workers itself), and exit if the parent dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     ppid = os.getppid()
 
     def watch():
@@ -106,6 +116,33 @@ def _worker_init() -> None:
                 os._exit(3)
 
     threading.Thread(target=watch, daemon=True, name="flexjoint-parent-watch").start()
+
+
+def _worker_main(conn) -> None:
+    """A worker process: runs the tasks it receives on ``conn``, one at a time, in order.
+
+    Before each run it sends ``("start", index)``, after it ``("done", record)``; so the
+    driver knows, at any moment, the run this process is executing.  ``None`` (or the
+    driver's end closing) ends the process."""
+    _worker_init()
+    while True:
+        try:
+            data = conn.recv_bytes()
+        except (EOFError, OSError):
+            return
+        try:
+            task = pickle.loads(data)
+        except Exception as e:  # e.g. a runner's module that this process cannot import
+            conn.send(("error", f"{type(e).__name__}: {e}".splitlines()[0]))
+            continue
+        if task is None:
+            return
+        conn.send(("start", task.index))
+        rec = execute(task)
+        try:
+            conn.send(("done", rec))
+        except Exception as e:  # a record that cannot be pickled (a runner's odd values)
+            conn.send(("done", _failed(task, f"{type(e).__name__}: {e}".splitlines()[0])))
 
 
 def _mp_context():
@@ -124,122 +161,156 @@ def _mp_context():
         return mp.get_context("spawn")
 
 
-_POLL_S = 1.0  # how often a wait for runs also checks that the pool is not broken
+_DEPTH = 2  # runs sent ahead to each worker: the next one starts as soon as one ends
+_JOIN_S = 5.0  # how long a worker may take to leave once told to
 
 
-def _new_pool(workers: int):
-    """A fresh process pool of ``workers`` processes (replaced in tests)."""
-    from concurrent.futures import ProcessPoolExecutor
+class _Worker:
+    """One worker process, its end of the pipe, and the runs sent to it (in order)."""
 
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=_mp_context(), initializer=_worker_init
-    )
+    def __init__(self, ctx) -> None:
+        parent, child = ctx.Pipe(duplex=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child,), name="flexjoint-sweep-worker")
+        self.proc.start()
+        child.close()  # only the worker holds its end: its death closes the pipe
+        self.conn = parent
+        self.sent: deque[RunTask] = deque()  # runs sent and not returned, oldest first
+        self.running = False  # whether sent[0] has announced its start
+        self.ever_started = False
+        self.gone = False  # a send failed: nothing more is sent to it
 
+    def send(self, task: RunTask) -> None:
+        data = pickle.dumps(task)  # raises here, before anything is written
+        self.conn.send_bytes(data)
+        self.sent.append(task)
 
-def _submit_broken(ex, e: BaseException) -> bool:
-    """Whether ``ex.submit`` raising ``e`` means that the pool broke.
+    def messages(self) -> Iterator[tuple]:
+        """Every whole message the worker has written so far (without blocking)."""
+        while True:
+            try:
+                if not self.conn.poll(0):
+                    return
+                yield self.conn.recv()
+            except (EOFError, OSError):  # dead: its last message may be cut short
+                return
 
-    ``submit`` raises :class:`BrokenProcessPool` once the pool's manager thread has seen a
-    worker die, which can happen between a run finishing and the next submit.  In a
-    narrow window of that thread (it marks the pool broken, then shut down, without the
-    lock ``submit`` takes) ``submit`` can instead raise ``RuntimeError("cannot schedule new
-    futures after shutdown")``; this engine never shuts a pool down before it is done with
-    it, so that error also means a broken pool.
-    """
-    from concurrent.futures.process import BrokenProcessPool
-
-    return isinstance(e, BrokenProcessPool) or (
-        isinstance(e, RuntimeError) and bool(getattr(ex, "_broken", False))
-    )
+    def stop(self, *, now: bool) -> None:
+        if not now:
+            try:
+                self.conn.send_bytes(pickle.dumps(None))
+            except OSError:
+                now = True
+        if not now:
+            self.proc.join(_JOIN_S)
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join(_JOIN_S)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join()
+        self.conn.close()
 
 
 def local_records(
     tasks: Sequence[RunTask], workers: int | None = None, *, max_attempts: int = 3
 ) -> Iterator[dict]:
-    """Run ``tasks`` on a local process pool of ``workers`` processes; yield records.
+    """Run ``tasks`` on ``workers`` local worker processes; yield records as runs finish.
 
-    A broken pool, whether a future reports it or ``submit`` raises it, is handled the
-    same way: every record already computed is yielded, the runs that were in flight on
-    the broken pool are charged one attempt and run again on a fresh pool (or recorded as
-    failed after ``max_attempts``), and the runs not yet submitted keep their attempt.
+    Each worker is a process of its own with its own pipe, and announces each run it
+    starts; so when a worker dies (killed, out of memory, a crash in native code), the
+    run it was executing is known exactly.  That run alone is charged one attempt and run
+    again (or recorded as failed after ``max_attempts``); the runs queued behind it go
+    back to the queue as they were, the other workers are not disturbed, and a fresh
+    process takes the dead one's place.  Closing the generator (the consumer stopped,
+    Ctrl-C) stops every worker before it returns.
     """
-    from concurrent.futures import FIRST_COMPLETED, wait
-    from concurrent.futures.process import BrokenProcessPool
+    from multiprocessing.connection import wait
 
-    workers = workers or default_workers()
+    if not tasks:
+        return
+    n = max(1, min(workers or default_workers(), len(tasks)))
     pending = deque(tasks)
-    window = 2 * workers
-    while pending:
-        ex = _new_pool(workers)
-        inflight: dict = {}
-        clean = False
-        try:
-            broken = False
-            while (pending or inflight) and not broken:
-                while pending and len(inflight) < window:
-                    try:
-                        f = ex.submit(execute, pending[0])
-                    except (BrokenProcessPool, RuntimeError) as e:
-                        if not _submit_broken(ex, e):
-                            raise
-                        broken = True  # pending[0] was never submitted: not charged
-                        break
-                    inflight[f] = pending.popleft()
-                if broken:
-                    break
-                done, _ = wait(list(inflight), timeout=_POLL_S, return_when=FIRST_COMPLETED)
-                if not done:
-                    # a pool marked broken that left a future unresolved (CPython marks it
-                    # broken, then fails its futures, without the lock submit() holds: a
-                    # submit in between leaves one that nothing will resolve)
-                    broken = bool(getattr(ex, "_broken", False))
-                    continue
-                for f in done:
-                    t = inflight.pop(f)
-                    try:
-                        rec = f.result()
-                    except BrokenProcessPool:
-                        broken = True
-                        inflight[f] = t  # retried below with the others in flight
+    ctx = _mp_context()
+    pool: list[_Worker] = []
+    idle_deaths = 0  # workers in a row that died before starting any run
+    clean = False
+    try:
+        for _ in range(n):
+            with critical():  # (a process started is a process in ``pool``)
+                pool.append(_Worker(ctx))
+        while pending or any(w.sent for w in pool):
+            for depth in range(1, _DEPTH + 1):  # one run to each idle worker first
+                for w in pool:
+                    if not pending or len(w.sent) >= depth or w.gone:
                         continue
+                    t = pending.popleft()
+                    try:
+                        w.send(t)
+                    except OSError:
+                        # the worker's end is closed: it is dying, though is_alive() may
+                        # not say so yet (forkserver reports exits late); its sentinel
+                        # will, and its death is handled below like any other
+                        pending.appendleft(t)
+                        w.gone = True
+                        w.proc.terminate()
                     except Exception as e:  # e.g. a runner that cannot be pickled
-                        rec = _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
-                    yield rec
-            if broken:
-                # Once the pool is marked broken no future gets a result any more, and
-                # those that got one before keep it: yield them (runs that finished
-                # after the wait above), then retry the runs that lost their pool.
-                lost = []
-                for f, t in list(inflight.items()):
-                    if not f.done() or f.cancelled():
-                        lost.append(t)  # unresolved: lost with the pool
-                        continue
-                    exc = f.exception()
-                    if isinstance(exc, BrokenProcessPool):
-                        lost.append(t)
-                        continue
-                    del inflight[f]
-                    yield (
-                        f.result()
-                        if exc is None
-                        else _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0])
-                    )
-                for t in sorted(lost, key=lambda t: t.index, reverse=True):
+                        yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
+            if not pending and not any(w.sent for w in pool):
+                break  # (the last runs could not be sent)
+            by_fd = {}
+            for w in pool:
+                by_fd[w.conn] = w
+                by_fd[w.proc.sentinel] = w
+            ready = {by_fd[x] for x in wait(list(by_fd))}
+            for w in [w for w in pool if w in ready]:
+                # alive or not before reading: a dead worker's pipe holds all it wrote
+                alive = w.proc.is_alive()
+                for msg in w.messages():
+                    if msg[0] == "start":
+                        w.running = w.ever_started = True
+                    elif msg[0] == "done":
+                        w.sent.popleft()
+                        w.running = False
+                        yield msg[1]
+                    else:  # "error": a task the worker could not read
+                        w.running = False
+                        yield _failed(w.sent.popleft(), msg[1])
+                if alive:
+                    continue
+                w.proc.join()
+                how = exit_text(w.proc.exitcode)
+                lost = list(w.sent)
+                culprit = lost.pop(0) if w.running else None
+                pending.extendleft(reversed(lost))  # not started: as they were
+                if culprit is not None:
+                    t = culprit
                     if t.attempt >= max_attempts:
-                        yield _failed(t, f"worker process died ({t.attempt} attempts)")
+                        yield _failed(t, f"worker process died ({how}; {t.attempt} attempts)")
                     else:
                         pending.appendleft(replace(t, attempt=t.attempt + 1))
-                inflight.clear()
-            clean = not broken
-        finally:
-            if clean:
-                ex.shutdown(wait=True)
-            else:  # broken pool, Ctrl-C or the consumer stopped: do not wait for runs
-                procs = list((getattr(ex, "_processes", None) or {}).values())
-                ex.shutdown(wait=False, cancel_futures=True)
-                for p in procs:
-                    if p.is_alive():
-                        p.terminate()
+                    idle_deaths = 0
+                elif not w.ever_started:
+                    idle_deaths += 1
+                w.sent.clear()
+                w.conn.close()
+                pool.remove(w)
+                if idle_deaths >= max_attempts * n:
+                    # workers die before they run anything (a broken environment): say
+                    # so in every remaining record rather than start processes forever
+                    while pending:
+                        yield _failed(
+                            pending.popleft(),
+                            f"worker process died before its first run ({how}; "
+                            f"{idle_deaths} processes)",
+                        )
+                elif pending:
+                    with critical():
+                        pool.append(_Worker(ctx))
+        clean = True
+    finally:
+        with critical():  # Ctrl-C: every worker is stopped before the table is written
+            for w in pool:
+                w.stop(now=not clean)
 
 
 # ------------------------------------------------------------------------------ dask ---
@@ -260,7 +331,13 @@ def _connect(scheduler: str | None, workers: int | None):
             ) from None
     import dask
 
-    with dask.config.set({"distributed.worker.profile.enabled": False}):  # see _no_profiler
+    # allowed-failures 0: the first death of a worker fails the runs it held at once
+    # (KilledWorker), and dask_records, which knows the run it was executing, decides
+    config = {
+        "distributed.worker.profile.enabled": False,
+        "distributed.scheduler.allowed-failures": 0,
+    }
+    with dask.config.set(config):  # (profiler: see _no_profiler)
         cluster = LocalCluster(
             n_workers=workers or default_workers(),
             threads_per_worker=1,
@@ -272,6 +349,40 @@ def _connect(scheduler: str | None, workers: int | None):
     return Client(cluster, set_as_default=False), cluster
 
 
+def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
+    """:func:`execute` on a Dask worker, after announcing ``key`` on the scheduler's event
+    log ``topic`` (a synchronous call: the announcement is stored before the run starts)."""
+    try:
+        from distributed import get_client, get_worker
+
+        w = get_worker()
+        msg = {"key": key, "worker": w.id, "threads": w.state.nthreads}
+        get_client().log_event(topic, msg)
+    except Exception:  # without it, a death is attributed as Dask does (see dask_records)
+        pass
+    return execute(task)
+
+
+def _died_running(client, topic: str, key: str) -> bool:
+    """Whether ``key`` was executing on a worker that has left the cluster since: among
+    the last runs that worker announced (as many as it has threads; one thread: the run
+    it started last, which a worker that dies while running one was still running)."""
+    try:
+        alive = {w.get("id") for w in client.scheduler_info(n_workers=-1)["workers"].values()}
+        started: dict[str, list[dict]] = {}
+        for _, msg in client.get_events(topic):
+            started.setdefault(msg.get("worker"), []).append(msg)
+    except Exception:  # no answer: charge it, as Dask would
+        return True
+    for worker, msgs in started.items():
+        if worker in alive:
+            continue
+        last = msgs[-max(1, int(msgs[-1].get("threads") or 1)) :]
+        if any(m.get("key") == key for m in last):
+            return True
+    return False
+
+
 def dask_records(
     tasks: Sequence[RunTask],
     workers: int | None = None,
@@ -280,7 +391,13 @@ def dask_records(
     key_prefix: str = "flexjoint-run",
     max_attempts: int = 3,
 ) -> Iterator[dict]:
-    """Run ``tasks`` on a Dask cluster; yield records as runs finish."""
+    """Run ``tasks`` on a Dask cluster; yield records as runs finish.
+
+    Each run announces its start on the scheduler's event log.  A run that comes back
+    with ``KilledWorker`` is charged one attempt only if it was executing on a worker that
+    died (the culprit); a run that was merely assigned to that worker (queued behind the
+    culprit) is resubmitted as it was (at most ``3 * max_attempts`` times, then charged).
+    """
     from concurrent.futures import CancelledError
 
     from distributed import as_completed
@@ -289,16 +406,18 @@ def dask_records(
     client, cluster = _connect(scheduler, workers)
     try:
         nonce = f"{os.getpid()}-{time.time_ns()}"
+        topic = f"flexjoint-start-{nonce}"
         try:
             client.run(_warm)
             client.run(_no_profiler)
         except Exception:  # both are optimisations only
             pass
+        seq = itertools.count()
+        spared: dict[int, int] = {}  # index -> resubmissions without an attempt charged
 
         def submit(t: RunTask):
-            return client.submit(
-                execute, t, pure=False, key=f"{key_prefix}-{nonce}-{t.index}-{t.attempt}"
-            )
+            key = f"{key_prefix}-{nonce}-{t.index}-{t.attempt}-{next(seq)}"
+            return client.submit(_dask_execute, t, key, topic, pure=False, key=key)
 
         by_key = {}
         futures = []
@@ -323,8 +442,15 @@ def dask_records(
                     "run the same command again to resume)",
                 ) from None
             except KilledWorker:
-                if t.attempt < max_attempts:
+                charged = _died_running(client, topic, f.key)
+                if not charged and spared.get(t.index, 0) < 3 * max_attempts:
+                    spared[t.index] = spared.get(t.index, 0) + 1
+                    nt = t  # queued behind the culprit: not its failure
+                elif t.attempt < max_attempts:
                     nt = replace(t, attempt=t.attempt + 1)
+                else:
+                    nt = None
+                if nt is not None:
                     nf = submit(nt)
                     by_key[nf.key] = nt
                     ac.add(nf)
