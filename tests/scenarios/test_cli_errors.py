@@ -134,7 +134,7 @@ value = -1.0
 CRASH = "letien-step"
 
 
-def crash_work(name, sub, command):  # module level: inherited by the forked workers
+def crash_work(name, sub, command, allow_native=False):  # module level: forked workers
     import signal
 
     import flexjoint.scenarios.cli as scli
@@ -145,7 +145,7 @@ def crash_work(name, sub, command):  # module level: inherited by the forked wor
         faulthandler.disable()  # (pytest's, inherited: no stack dump of this crash)
         os.kill(os.getpid(), signal.SIGSEGV)  # as a crash in native code
         time.sleep(10)
-    return scli._real_work(name, sub, command)
+    return scli._real_work(name, sub, command, allow_native)
 
 
 def test_reproduce_worker_crash_names_the_scenario_and_keeps_the_others(

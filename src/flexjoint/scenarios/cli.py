@@ -225,7 +225,29 @@ def _pool(jobs: int, order, tmp: Path, command: str, allow_native: bool = False)
             proc.join()
 
 
+class _NothingToReport(Exception):
+    """Every scenario's worker process died: no report (the output folder stays as it
+    was); ``crashed`` names each scenario and how its process died."""
+
+    def __init__(self, crashed: dict[str, str]):
+        super().__init__("every scenario's worker process died")
+        self.crashed = crashed
+
+
 def cmd_reproduce(args) -> int:
+    """``flexjoint reproduce``: exit status 0, 1 when a scenario's worker process died
+    (one line each; the other scenarios' results are kept), 2 for bad input."""
+    try:
+        return _reproduce(args)
+    except _NothingToReport as e:
+        for name, how in e.crashed.items():
+            sys.stderr.write(
+                f"flexjoint reproduce: error: {name}: its worker process died ({how})\n"
+            )
+        return 1
+
+
+def _reproduce(args) -> int:
     from tqdm import tqdm
 
     from flexjoint._io import check_output_dir
@@ -271,12 +293,8 @@ def cmd_reproduce(args) -> int:
         for name in crashed:  # whatever it had begun to write
             shutil.rmtree(tmp / name, ignore_errors=True)
         ordered = [sections[n] for n in labels if n in sections]  # (not the crashed)
-        if not ordered:  # nothing to report: OUT stays as it was
-            for name, how in crashed.items():
-                sys.stderr.write(
-                    f"flexjoint reproduce: error: {name}: its worker process died ({how})\n"
-                )
-            raise SystemExit(1)
+        if not ordered:  # nothing to report: OUT stays as it was (the staging is dropped)
+            raise _NothingToReport(crashed)
         write_report_dir(ordered, tmp, command=command)
     claims = [c for s in ordered for c in s["claims"]]
     elapsed = time.perf_counter() - t0
