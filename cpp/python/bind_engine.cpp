@@ -99,6 +99,8 @@ constexpr const char* kStateMeaning = "5 per joint: q, dq, theta, dtheta, z";
 }  // namespace
 
 void bind_engine(nb::module_& m) {
+  nb::exception<LogBudgetError>(m, "LogBudgetError", PyExc_ValueError);
+  m.attr("DEFAULT_MAX_LOG_BYTES") = kDefaultMaxLogBytes;
   nb::class_<Bus>(m, "Bus")
       .def_ro("n", &Bus::n)
       .def_ro("t", &Bus::t)
@@ -179,9 +181,10 @@ void bind_engine(nb::module_& m) {
           "__init__",
           [](Simulator* self, const LinkModel& link, const std::vector<DriveParams>& drives,
              const std::vector<FrictionParams>& friction, const std::vector<SensorParams>& sensors,
-             double h, Integrator integrator, int log_every, double state_bound, std::uint64_t seed,
-             int sensor_delay) {
+             double h, Integrator integrator, std::int64_t log_every, double state_bound,
+             std::uint64_t seed, int sensor_delay, std::uint64_t max_log_bytes) {
             SimOptions o;
+            o.max_log_bytes = max_log_bytes;
             o.h = h;
             o.integrator = integrator;
             o.log_every = log_every;
@@ -192,7 +195,7 @@ void bind_engine(nb::module_& m) {
             new (self) Simulator(std::move(plant), sensors, o);
           },
           "link"_a, "drives"_a, "friction"_a, "sensors"_a, "h"_a, "integrator"_a, "log_every"_a,
-          "state_bound"_a, "seed"_a, "sensor_delay"_a)
+          "state_bound"_a, "seed"_a, "sensor_delay"_a, "max_log_bytes"_a = kDefaultMaxLogBytes)
       .def_prop_ro("n", &Simulator::n)
       .def("add_block", &Simulator::add_block, "block"_a, "period_steps"_a)
       .def("set_reference", &Simulator::set_reference, "joint"_a, "signal"_a)
@@ -210,7 +213,12 @@ void bind_engine(nb::module_& m) {
             }
             return log_to_dict(log);
           },
-          "duration"_a)
+          "duration"_a,
+          "Runs from t = 0; LogBudgetError (a ValueError) before anything is allocated when "
+          "the log would pass max_log_bytes.")
+      .def("log_bytes", &Simulator::log_bytes, "duration"_a,
+           "Bytes of the log of a run of `duration` seconds.")
+      .def_prop_ro("max_log_bytes", [](const Simulator& s) { return s.options().max_log_bytes; })
       .def("reset", &Simulator::reset)
       .def("step", &Simulator::step)
       .def_prop_ro("time", &Simulator::time)

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <sstream>
 #include <stdexcept>
 
@@ -117,25 +118,33 @@ const Json* Json::find_path(std::string_view path) const {
 
 namespace {
 
-constexpr int kMaxDepth = 256;
+constexpr int kMaxDepth = kMaxJsonDepth;
 
 class Parser {
  public:
   Parser(std::string_view text, const std::string& source) : t_(text), src_(source) {}
 
   Json document() {
-    skip_ws();
-    if (at_end()) fail("expected a JSON value, got end of input");
-    Json v = value(0);
-    skip_ws();
-    if (!at_end()) fail("expected end of input after the JSON value, got " + got());
-    return v;
+    if (t_.size() > kMaxJsonBytes)
+      fail_at(kMaxJsonBytes, "the document is longer than " + std::to_string(kMaxJsonBytes) +
+                                 " bytes (the design reader's limit)");
+    try {
+      skip_ws();
+      if (at_end()) fail("expected a JSON value, got end of input");
+      Json v = value(0);
+      skip_ws();
+      if (!at_end()) fail("expected end of input after the JSON value, got " + got());
+      return v;
+    } catch (const std::bad_alloc&) {
+      fail("out of memory reading the document");
+    }
   }
 
  private:
   std::string_view t_;
   const std::string& src_;
   std::size_t i_ = 0;
+  std::size_t values_ = 0;  // values read so far (kMaxJsonValues)
 
   bool at_end() const { return i_ >= t_.size(); }
   char peek() const { return t_[i_]; }
@@ -187,8 +196,12 @@ class Parser {
   }
 
   Json value(int depth) {
-    if (depth > kMaxDepth)
-      fail("arrays and objects nested deeper than " + std::to_string(kMaxDepth));
+    if (depth >= kMaxDepth)
+      fail("arrays and objects nested deeper than " + std::to_string(kMaxDepth) +
+           " levels (the design reader's limit)");
+    if (++values_ > kMaxJsonValues)
+      fail("more than " + std::to_string(kMaxJsonValues) +
+           " values in the document (the design reader's limit)");
     switch (peek()) {
       case '{':
         return object(depth);
@@ -480,10 +493,12 @@ Json load_json(const std::string& text_or_path) {
     throw std::invalid_argument("cannot read design file '" + text_or_path +
                                 "': " + (e ? std::strerror(e) : "cannot open"));
   }
-  std::ostringstream buf;
-  buf << in.rdbuf();
+  // at most one byte past the limit is read: parse_json names a longer file's size limit
+  std::string text(kMaxJsonBytes + 1, '\0');
+  in.read(&text[0], static_cast<std::streamsize>(text.size()));
   if (in.bad()) throw std::invalid_argument("cannot read design file '" + text_or_path + "'");
-  return parse_json(buf.str(), text_or_path);
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  return parse_json(text, text_or_path);
 }
 
 // ---- fields of a design -------------------------------------------------------------------
@@ -647,6 +662,9 @@ DiscreteSS ss_from_fields(const Fields& f, const Json& v, const std::string& fie
     const Eigen::MatrixXd Am = f.matrix(*Aj, fa, ea);
     if (Am.rows() != Am.cols()) f.bad(fa, ea, "a " + dims(Am) + " matrix");
     const Eigen::Index n = Am.rows();
+    if (n > kMaxFilterOrder)
+      f.bad(fa, "at most " + std::to_string(kMaxFilterOrder) + " states (the reader's limit)",
+            "a " + dims(Am) + " matrix");
     for (const char* k : {"B", "C", "D"})
       if (!v.find(k))
         f.missing(field + "." + k, std::string("the ") + k + " of the state-space filter");
@@ -684,6 +702,11 @@ DiscreteSS ss_from_fields(const Fields& f, const Json& v, const std::string& fie
     f.bad(field + ".num",
           "a proper filter (no more coefficients than den's " + std::to_string(den.size()) + ")",
           std::to_string(num.size()) + " coefficients");
+  if (static_cast<Eigen::Index>(den.size()) > kMaxFilterOrder + 1)
+    f.bad(field + ".den",
+          "at most " + std::to_string(kMaxFilterOrder + 1) + " coefficients (order " +
+              std::to_string(kMaxFilterOrder) + ", the reader's limit)",
+          std::to_string(den.size()) + " coefficients");
   // controllable canonical form of (b0 z^n + ... + bn) / (z^n + a1 z^(n-1) + ... + an)
   const Eigen::Index n = static_cast<Eigen::Index>(den.size()) - 1;
   const double a0 = den[0];

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "flexjoint/checks.hpp"
+
 // The hot loops below run over n joints, n small (1..7): GCC's loop versioning for
 // vectorisation and its memcpy pattern replacement cost more than they save there.
 #if defined(__GNUC__) && !defined(__clang__)
@@ -58,6 +60,24 @@ inline void phi123_series(double c, int m, double& p1, double& p2, double& p3) {
 }
 }  // namespace
 
+void check_friction(const FrictionParams& p, const std::string& where) {
+  const int kind = static_cast<int>(p.kind);
+  if (kind < 0 || kind > static_cast<int>(FrictionKind::LuGre))
+    throw std::invalid_argument(where + ".kind: got " + std::to_string(kind) +
+                                ", expected a FrictionKind (0..4)");
+  check_nonnegative(where + ".f_v", p.f_v, "Nm s/rad");
+  check_nonnegative(where + ".f_c", p.f_c, "Nm");
+  check_nonnegative(where + ".f_s", p.f_s, "Nm");
+  check_positive(where + ".v_s", p.v_s, "rad/s");
+  check_nonnegative(where + ".f_l", p.f_l, "-");
+  check_nonnegative(where + ".sigma1", p.sigma1, "Nm s/rad");
+  check_positive(where + ".v_eps", p.v_eps, "rad/s");
+  if (p.kind == FrictionKind::LuGre)
+    check_positive(where + ".sigma0", p.sigma0, "Nm/rad");
+  else
+    check_nonnegative(where + ".sigma0", p.sigma0, "Nm/rad");
+}
+
 void PlantInputs::resize(int n) {
   tau_m.setZero(n);
   tau_ext_l.setZero(n);
@@ -83,8 +103,14 @@ Plant::Plant(std::unique_ptr<LinkModel> link, std::vector<DriveParams> drives,
     throw std::invalid_argument("friction: expected " + std::to_string(n_) + " joints, got " +
                                 std::to_string(friction_.size()));
   for (int i = 0; i < n_; ++i) {
-    if (!(drives_[i].B > 0.0)) throw std::invalid_argument("drive.B must be positive");
-    if (!(drives_[i].K > 0.0)) throw std::invalid_argument("drive.K must be positive");
+    const std::string d = "drives[" + std::to_string(i) + "]";
+    check_positive(d + ".B", drives_[i].B, "kg m^2");
+    check_positive(d + ".K", drives_[i].K, "Nm/rad");
+    check_nonnegative(d + ".D", drives_[i].D, "Nm s/rad");
+    if (!(drives_[i].tau_max >= 0.0) || !std::isfinite(drives_[i].tau_max))
+      bad_parameter(d + ".tau_max", drives_[i].tau_max, "a finite number >= 0 (0: unlimited)",
+                    "Nm");
+    check_friction(friction_[i], "friction[" + std::to_string(i) + "]");
     if (friction_[i].kind == FrictionKind::LuGre) any_lugre_ = true;
     inv_B_.push_back(1.0 / drives_[i].B);
     level_cache_.push_back(friction_level_cache(friction_[i]));

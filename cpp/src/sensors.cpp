@@ -3,7 +3,18 @@
 #include <algorithm>
 #include <cmath>
 
+#include "flexjoint/checks.hpp"
+
 namespace flexjoint {
+
+void check_sensor(const SensorParams& p, const std::string& where) {
+  check_nonnegative(where + ".theta_resolution", p.theta_resolution, "rad");
+  check_nonnegative(where + ".q_resolution", p.q_resolution, "rad");
+  check_nonnegative(where + ".theta_noise", p.theta_noise, "rad");
+  check_nonnegative(where + ".q_noise", p.q_noise, "rad");
+  check_nonnegative(where + ".tau_noise", p.tau_noise, "Nm");
+  check_finite(where + ".tau_bias", p.tau_bias, "Nm");
+}
 
 // xoshiro256** seeded with splitmix64 (public-domain algorithms by Blackman & Vigna).
 void Rng::seed_(std::uint64_t seed) {
@@ -56,7 +67,7 @@ void SensorBank::configure(const std::vector<SensorParams>& params, double Ts, i
   Ts_ = Ts;
   delay_ = std::max(0, delay);
   seed_ = seed;
-  line_.assign(delay_ + 1, Measurement{});
+  line_.assign(static_cast<std::size_t>(delay_) + 1, Measurement{});
   for (auto& m : line_) m.resize(n_);
   prev_theta_.setZero(n_);
   prev_q_.setZero(n_);

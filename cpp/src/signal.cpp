@@ -48,7 +48,8 @@ void table(const SignalTerm& s, double t, SignalValue& v) {
   const auto& ts = s.ts;
   const auto& ys = s.ys;
   if (ts.empty()) return;
-  if (t <= ts.front()) {
+  // (eval() has handled a NaN t; a one-point table is a constant)
+  if (t <= ts.front() || ts.size() == 1) {
     v.y += ys.front();
     return;
   }
@@ -56,6 +57,7 @@ void table(const SignalTerm& s, double t, SignalValue& v) {
     v.y += ys.back();
     return;
   }
+  // ts.front() < t < ts.back(): upper_bound returns an index in [1, size - 1]
   const auto it = std::upper_bound(ts.begin(), ts.end(), t);
   const std::size_t i = static_cast<std::size_t>(it - ts.begin()) - 1;
   const double slope = (ys[i + 1] - ys[i]) / (ts[i + 1] - ts[i]);
@@ -67,6 +69,14 @@ void check_term(const SignalTerm& s) {
   if (s.kind != TermKind::Table) return;
   check_length("signal table: ys", static_cast<Eigen::Index>(s.ys.size()),
                static_cast<Eigen::Index>(s.ts.size()), "one per time in ts");
+  for (std::size_t i = 0; i < s.ts.size(); ++i) {
+    if (!std::isfinite(s.ts[i]))
+      throw std::invalid_argument("signal table: ts[" + std::to_string(i) + "]: got " +
+                                  fmt_number(s.ts[i]) + ", expected a finite time [s]");
+    if (!std::isfinite(s.ys[i]))
+      throw std::invalid_argument("signal table: ys[" + std::to_string(i) + "]: got " +
+                                  fmt_number(s.ys[i]) + ", expected a finite value");
+  }
   for (std::size_t i = 1; i < s.ts.size(); ++i)
     if (!(s.ts[i] > s.ts[i - 1]))
       throw std::invalid_argument("signal table: ts must increase, got ts[" +
@@ -87,6 +97,11 @@ void Signal::add(const SignalTerm& term) {
 
 SignalValue Signal::eval(double t) const {
   SignalValue v;
+  if (std::isnan(t)) {
+    // no term is defined at an unknown time (and a table must not search with it)
+    const double nan = std::nan("");
+    return {nan, nan, nan};
+  }
   for (const auto& s : terms_) {
     switch (s.kind) {
       case TermKind::Constant:

@@ -12,9 +12,24 @@ namespace flexjoint {
 Simulator::Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sensors,
                      SimOptions opt)
     : plant_(std::move(plant)), sensor_params_(std::move(sensors)), opt_(opt) {
+  if (!plant_) throw std::invalid_argument("plant: null");
   const int n = plant_->n();
-  if (!(opt_.h > 0.0)) throw std::invalid_argument("h: physics step must be positive");
-  if (opt_.log_every < 1) throw std::invalid_argument("log_every must be >= 1");
+  check_positive("h", opt_.h, "s");
+  if (opt_.log_every < 1)
+    throw std::invalid_argument("log_every: got " + std::to_string(opt_.log_every) +
+                                ", expected an integer >= 1");
+  if (!(opt_.state_bound > 0.0))
+    bad_parameter("state_bound", opt_.state_bound, "a positive number (inf: no bound)");
+  if (opt_.sensor_delay < 0)
+    throw std::invalid_argument("sensor_delay: got " + std::to_string(opt_.sensor_delay) +
+                                ", expected an integer >= 0 [samples]");
+  // the delay line holds sensor_delay + 1 measurements of 6 signals per joint
+  const double line_bytes = (static_cast<double>(opt_.sensor_delay) + 1.0) * 6.0 * n * 8.0;
+  if (line_bytes > static_cast<double>(opt_.max_log_bytes))
+    throw std::invalid_argument("sensor_delay: got " + std::to_string(opt_.sensor_delay) +
+                                ", expected a delay line within the memory budget of " +
+                                std::to_string(opt_.max_log_bytes) + " bytes (it would need " +
+                                fmt_number(line_bytes) + " bytes)");
   if (static_cast<int>(sensor_params_.size()) != n)
     throw std::invalid_argument("sensors: expected " + std::to_string(n) +
                                 " entries (one per joint), got " +
@@ -30,6 +45,8 @@ Simulator::Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sen
   out_.resize(n);
   u_held_.setZero(n);
   for (Vec* v : {&sq_, &sdq_, &sth_, &sdth_}) v->setZero(n);
+  for (std::size_t i = 0; i < sensor_params_.size(); ++i)
+    check_sensor(sensor_params_[i], "sensors[" + std::to_string(i) + "]");
 }
 
 void Simulator::add_block(std::shared_ptr<Block> block, int period_steps) {
@@ -188,7 +205,7 @@ void Simulator::step() {
   integrate();
 }
 
-void Simulator::record(SimLog& log, int row) {
+void Simulator::record(SimLog& log, std::int64_t row) {
   const int n = this->n();
   plant_->outputs(x_, out_);
   log.t[row] = t_;
@@ -234,18 +251,48 @@ bool Simulator::check_state(SimLog& log) {
   return true;
 }
 
+std::int64_t Simulator::run_steps(double duration) const {
+  check_positive("duration", duration, "s");
+  const double steps = std::nearbyint(duration / opt_.h);
+  if (!(steps <= 0x1p62))
+    throw std::invalid_argument("duration: got " + fmt_number(duration) + " s, expected at most " +
+                                "2^62 physics steps of h = " + fmt_number(opt_.h) + " s");
+  return static_cast<std::int64_t>(steps);
+}
+
+double Simulator::log_bytes(double duration) const {
+  const std::int64_t steps = run_steps(duration);
+  const double samples = static_cast<double>(steps / opt_.log_every + 1);
+  std::size_t names = 0;
+  for (const auto& b : blocks_) names += b->log_names().size();
+  // t, then 11 plant signals and every block signal per joint
+  const double per_sample = 1.0 + (11.0 + static_cast<double>(names)) * n();
+  return samples * per_sample * sizeof(double);
+}
+
 SimLog Simulator::run(double duration) {
-  if (!(duration > 0.0)) throw std::invalid_argument("duration must be positive");
+  const std::int64_t steps = run_steps(duration);
+  const double bytes = log_bytes(duration);
+  if (bytes > static_cast<double>(opt_.max_log_bytes)) {
+    const std::int64_t rows = steps / opt_.log_every + 1;
+    throw LogBudgetError(
+        "duration: got " + fmt_number(duration) + " s with h = " + fmt_number(opt_.h) +
+            " s and log_every = " + std::to_string(opt_.log_every) + " (" + std::to_string(rows) +
+            " samples, a log of " + fmt_number(bytes) +
+            " bytes), expected a log within the memory budget of " +
+            std::to_string(opt_.max_log_bytes) + " bytes (shorten the run or raise log_every)",
+        bytes);
+  }
   const int n = this->n();
   reset();
-  const long steps = static_cast<long>(std::llround(duration / opt_.h));
-  const int samples = static_cast<int>(steps / opt_.log_every) + 1;
+  const std::int64_t samples = steps / opt_.log_every + 1;
+  const std::size_t cells = static_cast<std::size_t>(samples) * static_cast<std::size_t>(n);
   SimLog log;
   log.n = n;
-  log.t.assign(samples, 0.0);
+  log.t.assign(static_cast<std::size_t>(samples), 0.0);
   for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f, &log.u,
                   &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
-    v->assign(static_cast<std::size_t>(samples) * n, 0.0);
+    v->assign(cells, 0.0);
   log_counts_.clear();
   for (std::size_t b = 0; b < blocks_.size(); ++b) {
     const auto names = blocks_[b]->log_names();
@@ -253,12 +300,12 @@ SimLog Simulator::run(double duration) {
     for (const auto& s : names)
       log.block_names.push_back(std::to_string(b) + "." + blocks_[b]->kind() + "." + s);
   }
-  log.block_values.assign(log.block_names.size(), std::vector<double>(samples * n, 0.0));
+  log.block_values.assign(log.block_names.size(), std::vector<double>(cells, 0.0));
   // Row k holds the state at t_k and the inputs applied on [t_k, t_k + h).
-  int row = 0;
+  std::int64_t row = 0;
   bool ok = true;
-  long next_log = 0;  // k % log_every == 0 without a division per step
-  for (long k = 0; k < steps; ++k) {
+  std::int64_t next_log = 0;  // k % log_every == 0 without a division per step
+  for (std::int64_t k = 0; k < steps; ++k) {
     prepare_inputs();
     if (k == next_log) {
       next_log += opt_.log_every;

@@ -135,7 +135,7 @@ TEST_CASE("JSON: malformed documents name the place and what was expected") {
         "Infinity are not JSON)");
   CHECK(err("[tru]") == "d.json:1:2: expected a JSON value, got 'tru'");
   CHECK(err("// comment\n{}") == "d.json:1:1: expected a JSON value, got '/'");
-  CHECK(contains(err(std::string(300, '[').c_str()), "nested deeper than 256"));
+  CHECK(contains(err(std::string(300, '[').c_str()), "nested deeper than 64"));
   // parse errors are std::invalid_argument
   CHECK_THROWS_AS(parse_json("{"), std::invalid_argument);
 }
@@ -367,4 +367,47 @@ TEST_CASE("a motor DOB from JSON steps a bare bus without allocation (real-time 
   }
   CHECK(flexjoint_test_alloc_count() == before);
   CHECK(std::isfinite(sum));
+}
+
+TEST_CASE("design reader limits: size, values, depth and filter order, each with a place") {
+  const auto err = [](const std::string& text) {
+    return error_of([&] { parse_json(text, "d.json"); });
+  };
+  // 10^5 nested arrays: refused at the 65th level, not a stack overflow
+  CHECK(err(std::string(100000, '[')) ==
+        "d.json:1:65: arrays and objects nested deeper than 64 levels (the design reader's "
+        "limit)");
+  std::string deep_ok = std::string(64, '[') + std::string(64, ']');
+  CHECK_NOTHROW(parse_json(deep_ok));
+  // a document over 1 MiB (padding with blanks is valid JSON)
+  std::string big = "[1]" + std::string(kMaxJsonBytes, ' ');
+  CHECK(err(big) ==
+        "d.json:1:1048577: the document is longer than 1048576 bytes (the design reader's limit)");
+  // more than 2^18 values in fewer than 1 MiB
+  std::string many = "[";
+  for (int k = 0; k < 300000; ++k) many += "0,";
+  many += "0]";
+  REQUIRE(many.size() < kMaxJsonBytes);
+  CHECK(contains(err(many), "more than 262144 values in the document"));
+  CHECK(contains(err(many), "d.json:1:524288:"));
+  // an order-20000 transfer function (it built a 20000 x 20000 A: 3.2 GB)
+  std::string den = "[1";
+  for (int k = 0; k < 20000; ++k) den += ",0.5";
+  den += "]";
+  const std::string tf = "{\"q\": {\"num\": [1], \"den\": " + den + "}}";
+  CHECK(error_of([&] { discrete_ss_from_json(tf, "q"); }) ==
+        "JSON text: field \"q.den\": expected at most 257 coefficients (order 256, the reader's "
+        "limit), got 20001 coefficients");
+  const std::string tf_ok = "{\"q\": {\"num\": [1], \"den\": [1, 0.5]}}";
+  CHECK(discrete_ss_from_json(tf_ok, "q").order() == 1);
+  // a design file over the limit is read no further than the limit
+  const std::string path = "flexjoint_test_design_big.json";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  REQUIRE(f);
+  std::fputs(big.c_str(), f);
+  std::fputs("        ", f);
+  std::fclose(f);
+  CHECK(error_of([&] { load_json(path); }) ==
+        path + ":1:1048577: the document is longer than 1048576 bytes (the design reader's limit)");
+  std::remove(path.c_str());
 }

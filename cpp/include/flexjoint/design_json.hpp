@@ -13,6 +13,12 @@
 //   kim.json:3:17: expected ',' or '}' after an object member, got ']'
 //   kim.json: field "ss.c.A": expected a square matrix (a list of rows of numbers), got 2 x 3
 // Reading happens at configuration time; nothing here is meant for the real-time path.
+//
+// Limits (a design file is untrusted input): a document has at most kMaxJsonBytes bytes,
+// kMaxJsonValues values and kMaxJsonDepth levels of nested arrays/objects; a filter has at
+// most kMaxFilterOrder states.  Passing one is a std::invalid_argument naming the place
+// ("x.json:1:65: arrays and objects nested deeper than 64 levels ..."), as is running out
+// of memory while parsing: no std::bad_alloc leaves the reader.
 #pragma once
 #include <memory>
 #include <optional>
@@ -26,6 +32,11 @@
 #include "flexjoint/dob.hpp"
 
 namespace flexjoint {
+
+constexpr std::size_t kMaxJsonBytes = std::size_t(1) << 20;   // 1 MiB
+constexpr std::size_t kMaxJsonValues = std::size_t(1) << 18;  // 262144
+constexpr int kMaxJsonDepth = 64;
+constexpr long kMaxFilterOrder = 256;
 
 // ---- JSON values ------------------------------------------------------------------------
 

@@ -8,6 +8,7 @@
 // State x = [q, dq, theta, dtheta, z] (5 n values).
 #pragma once
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "flexjoint/friction.hpp"
@@ -21,6 +22,12 @@ struct DriveParams {
   double D = 0.0;        // joint damping [Nm s/rad]
   double tau_max = 0.0;  // actuator torque limit [Nm], 0 = unlimited
 };
+
+// Throws std::invalid_argument naming the field ("<where>.sigma0: got -1, expected ...")
+// unless every level and coefficient is finite and >= 0, v_s and v_eps are > 0 and a LuGre
+// model has a positive bristle stiffness sigma0.  The Plant checks its drives (B, K > 0,
+// D >= 0, 0 <= tau_max < inf, all finite) and friction models with it.
+void check_friction(const FrictionParams& p, const std::string& where);
 
 enum class Integrator : int { RK4 = 0, SemiImplicit = 1 };
 

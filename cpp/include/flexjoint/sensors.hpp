@@ -5,6 +5,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "flexjoint/block.hpp"
@@ -20,6 +21,11 @@ struct SensorParams {
   double tau_bias = 0.0;          // JTS bias [Nm]
   bool exact_velocity = true;     // else backward differences of the sampled angles
 };
+
+// Throws std::invalid_argument naming the field ("<where>.q_noise: got -1, expected a finite
+// non-negative number [rad]") unless resolutions and noises are finite and >= 0 and the bias
+// is finite.
+void check_sensor(const SensorParams& p, const std::string& where);
 
 class Rng {
  public:

@@ -29,12 +29,12 @@ struct SignalValue {
 class Signal {
  public:
   Signal() = default;
-  // Both check each term (a table needs as many ys as ts, ts increasing) and throw
-  // std::invalid_argument naming the problem.
+  // Both check each term (a table needs as many finite ys as finite ts, ts increasing; a
+  // one-point table is a constant) and throw std::invalid_argument naming the problem.
   explicit Signal(std::vector<SignalTerm> terms);
   void add(const SignalTerm& term);
   bool empty() const { return terms_.empty(); }
-  // Value and derivatives at time t [s]; allocation free.
+  // Value and derivatives at time t [s] (all NaN for a NaN t); allocation free.
   SignalValue eval(double t) const;
   double value(double t) const { return eval(t).y; }
   const std::vector<SignalTerm>& terms() const { return terms_; }

@@ -4,6 +4,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -14,19 +15,36 @@
 
 namespace flexjoint {
 
+// The default memory budget of a run's log (and of the sensor delay line): 2 GiB.
+constexpr std::uint64_t kDefaultMaxLogBytes = std::uint64_t(1) << 31;
+
 struct SimOptions {
-  double h = 1e-4;  // physics step [s]
+  double h = 1e-4;  // physics step [s], finite and > 0
   Integrator integrator = Integrator::RK4;
-  int log_every = 1;         // log one sample every log_every physics steps
-  double state_bound = 1e6;  // |x_i| above this counts as divergence
+  std::int64_t log_every = 1;  // log one sample every log_every physics steps (>= 1)
+  double state_bound = 1e6;    // |x_i| above this counts as divergence (> 0, inf allowed)
   std::uint64_t seed = 0;
-  int sensor_delay = 0;  // [sensor samples]
+  int sensor_delay = 0;  // [sensor samples], >= 0
+  // run() refuses, before allocating anything, a run whose log would need more bytes
+  // (LogBudgetError); the constructor refuses a sensor delay line that would.
+  std::uint64_t max_log_bytes = kDefaultMaxLogBytes;
+};
+
+// Thrown by Simulator::run() when the log of the run would pass SimOptions::max_log_bytes.
+class LogBudgetError : public std::invalid_argument {
+ public:
+  LogBudgetError(const std::string& what, double bytes)
+      : std::invalid_argument(what), bytes_(bytes) {}
+  double bytes() const { return bytes_; }  // what the log would need
+
+ private:
+  double bytes_;
 };
 
 // Everything recorded by a run, row-major (sample, joint).
 struct SimLog {
   int n = 0;
-  int samples = 0;
+  std::int64_t samples = 0;
   std::vector<double> t;
   std::vector<double> q, dq, theta, dtheta, z, tau_s, tau_f, u, tau_ext_l, tau_ext_m, q_d;
   std::vector<std::string> block_names;           // "<block index>.<kind>.<signal>"
@@ -35,7 +53,7 @@ struct SimLog {
   bool diverged = false;
   double t_diverged = 0.0;
   std::string diverged_state;  // e.g. "dtheta[2] = nan"
-  long steps_done = 0;
+  std::int64_t steps_done = 0;
 };
 
 class Simulator {
@@ -52,8 +70,16 @@ class Simulator {
   void set_external_torque(int joint, bool motor_side, Signal s);
   void set_feedforward(int joint, Signal s);
   void set_initial_state(const Vec& x0);
-  // Runs for `duration` seconds from t = 0 (resets everything first).
+  // Runs for `duration` seconds (finite, > 0) from t = 0 (resets everything first).
+  // Throws LogBudgetError before allocating anything when the log would need more than
+  // SimOptions::max_log_bytes (log_bytes()).
   SimLog run(double duration);
+  // Physics steps of a run of `duration` seconds, and the bytes of its log (all the
+  // samples, the plant's signals and the blocks' ones); both throw std::invalid_argument
+  // for a duration that is not finite and > 0 or whose step count passes 2^62.
+  std::int64_t run_steps(double duration) const;
+  double log_bytes(double duration) const;
+  const SimOptions& options() const { return opt_; }
   // Lower-level API for benchmarks and real-time style use.
   void reset();
   void step();  // one physics step
@@ -69,7 +95,7 @@ class Simulator {
   void tick_controllers();
   void prepare_inputs();
   void integrate();
-  void record(SimLog& log, int row);
+  void record(SimLog& log, std::int64_t row);
   bool check_state(SimLog& log);
   std::unique_ptr<Plant> plant_;
   std::vector<SensorParams> sensor_params_;

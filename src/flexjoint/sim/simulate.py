@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import typing
 from collections.abc import Mapping, Sequence
 
@@ -59,6 +60,25 @@ def _per_joint_signals(name: str, value, n: int) -> list[Signal]:
     raise ParameterError(name, value, f"a Signal (1 joint), a list of {n}, or {{joint: Signal}}")
 
 
+_MAX_LOG_BYTES_ENV = "FLEXJOINT_MAX_LOG_BYTES"
+
+
+def _max_log_bytes() -> int:
+    """The memory budget of a run's log [bytes]: $FLEXJOINT_MAX_LOG_BYTES, else 2 GiB."""
+    from flexjoint import _core
+
+    text = os.environ.get(_MAX_LOG_BYTES_ENV, "").strip()
+    if not text:
+        return int(_core.DEFAULT_MAX_LOG_BYTES)
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 0 < value < 2**64:
+        raise ParameterError(_MAX_LOG_BYTES_ENV, text, "a positive integer number of bytes")
+    return value
+
+
 def simulate(
     robot: FlexibleJointRobot,
     controllers: Sequence[ControllerSpec] | ControllerSpec = (),
@@ -102,7 +122,9 @@ def simulate(
     sensors : one Sensors for all joints or one per joint (default ideal)
     sensor_delay : measurement delay [sensor samples]
     q0, theta0 : initial link and motor angles [rad] (default 0; theta0 defaults to q0)
-    log_every : keep one sample every ``log_every`` physics steps
+    log_every : keep one sample every ``log_every`` physics steps; a run whose log would
+        pass the memory budget ($FLEXJOINT_MAX_LOG_BYTES, default 2 GiB) is refused
+        with a ParameterError before anything is allocated
     seed : seed of the sensor-noise generator (same seed, bit-identical results)
     state_bound : |state| above this is divergence
     raise_on_divergence : raise :class:`SimulationDiverged` (with ``.result`` holding the
@@ -159,6 +181,7 @@ def simulate(
         float(state_bound),
         int(seed),
         int(sensor_delay),
+        _max_log_bytes(),
     )
     rates = []
     for i, c in enumerate(controllers):
@@ -185,7 +208,16 @@ def simulate(
     x0[2 * n : 3 * n] = check_vector("theta0", theta0, n, "rad") if theta0 is not None else x0[:n]
     sim.set_initial_state(x0)
 
-    d = sim.run(duration)
+    try:
+        d = sim.run(duration)
+    except _core.LogBudgetError as e:  # refused by the core before anything was allocated
+        raise ParameterError(
+            "duration",
+            duration,
+            f"a run whose log fits the memory budget of {sim.max_log_bytes} bytes: with "
+            f"h = {h:g} s and log_every = {int(log_every)} it needs {sim.log_bytes(duration):.4g} "
+            f"bytes (shorten the run, raise log_every or set {_MAX_LOG_BYTES_ENV})",
+        ) from e
     meta = {
         "h": h,
         "integrator": integrator,
