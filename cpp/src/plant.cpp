@@ -96,10 +96,10 @@ Plant::Plant(std::unique_ptr<LinkModel> link, std::vector<DriveParams> drives,
              std::vector<FrictionParams> friction)
     : link_(std::move(link)), drives_(std::move(drives)), friction_(std::move(friction)) {
   n_ = link_->nq();
-  if (static_cast<int>(drives_.size()) != n_)
+  if (drives_.size() != static_cast<std::size_t>(n_))
     throw std::invalid_argument("drives: expected " + std::to_string(n_) + " joints, got " +
                                 std::to_string(drives_.size()));
-  if (static_cast<int>(friction_.size()) != n_)
+  if (friction_.size() != static_cast<std::size_t>(n_))
     throw std::invalid_argument("friction: expected " + std::to_string(n_) + " joints, got " +
                                 std::to_string(friction_.size()));
   for (int i = 0; i < n_; ++i) {

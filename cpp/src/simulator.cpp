@@ -30,7 +30,7 @@ Simulator::Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sen
                                 ", expected a delay line within the memory budget of " +
                                 std::to_string(opt_.max_log_bytes) + " bytes (it would need " +
                                 fmt_number(line_bytes) + " bytes)");
-  if (static_cast<int>(sensor_params_.size()) != n)
+  if (sensor_params_.size() != static_cast<std::size_t>(n))
     throw std::invalid_argument("sensors: expected " + std::to_string(n) +
                                 " entries (one per joint), got " +
                                 std::to_string(sensor_params_.size()));
