@@ -1,7 +1,9 @@
 // Closed-form link models: independent inertias, the inverted stick, the planar 2-link arm.
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
+#include "flexjoint/checks.hpp"
 #include "flexjoint/link_model.hpp"
 
 namespace flexjoint {
@@ -30,7 +32,7 @@ class InertiaLink final : public LinkModel {
  public:
   explicit InertiaLink(const Vec& J) : J_(J) {
     for (int i = 0; i < J.size(); ++i)
-      if (!(J[i] > 0.0)) throw std::invalid_argument("link inertia J must be positive");
+      check_positive("link inertia J[" + std::to_string(i) + "]", J[i], "kg m^2");
     inv_J_ = J_.cwiseInverse();  // multiplication instead of division per call
   }
   int nq() const override { return static_cast<int>(J_.size()); }
@@ -59,7 +61,8 @@ class InertiaLink final : public LinkModel {
 class InvertedStick final : public LinkModel {
  public:
   InvertedStick(double I, double mgl) : I_(I), mgl_(mgl) {
-    if (!(I > 0.0)) throw std::invalid_argument("stick inertia must be positive");
+    check_positive("stick inertia", I, "kg m^2");
+    check_finite("stick m g l", mgl, "Nm");
   }
   int nq() const override { return 1; }
   std::string name() const override { return "inverted_stick"; }
@@ -88,7 +91,16 @@ class Planar2 final : public LinkModel {
  public:
   Planar2(double m1, double m2, double l1, double l2, double lc1, double lc2, double I1, double I2,
           double g)
-      : m1_(m1), m2_(m2), l1_(l1), l2_(l2), lc1_(lc1), lc2_(lc2), I1_(I1), I2_(I2), g_(g) {}
+      : m1_(m1), m2_(m2), l1_(l1), l2_(l2), lc1_(lc1), lc2_(lc2), I1_(I1), I2_(I2), g_(g) {
+    const char* names[] = {"m1", "m2", "l1", "l2", "lc1", "lc2", "I1", "I2"};
+    const double values[] = {m1, m2, l1, l2, lc1, lc2, I1, I2};
+    for (int k = 0; k < 8; ++k)
+      check_nonnegative(std::string("planar2 ") + names[k], values[k],
+                        k < 2   ? "kg"
+                        : k < 6 ? "m"
+                                : "kg m^2");
+    check_finite("planar2 g", g, "m/s^2");
+  }
   int nq() const override { return 2; }
   std::string name() const override { return "planar2"; }
   void mass(double q2, double& M11, double& M12, double& M22) const {

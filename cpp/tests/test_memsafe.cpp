@@ -192,3 +192,14 @@ TEST_CASE("signal tables: NaN times, one-point tables and non-finite points") {
         "signal table: ys[1]: got inf, expected a finite value");
   CHECK(added.empty());
 }
+
+TEST_CASE("closed-form link models: infinite, NaN or negative parameters named") {
+  CHECK(error_of([] { make_inertia_link(Vec::Constant(2, kInf)); }) ==
+        "link inertia J[0]: got inf, expected a finite positive number [kg m^2]");
+  CHECK(error_of([] { make_inverted_stick(1.0, kNaN); }) ==
+        "stick m g l: got nan, expected a finite number [Nm]");
+  CHECK(error_of([] { make_planar2(1, -1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81); }) ==
+        "planar2 m2: got -1, expected a finite non-negative number [kg]");
+  CHECK(error_of([] { make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, kInf, 9.81); }) ==
+        "planar2 I2: got inf, expected a finite non-negative number [kg m^2]");
+}

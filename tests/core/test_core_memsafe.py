@@ -190,3 +190,10 @@ def test_signal_tables_refuse_non_finite_points(ts, ys, message):
         s.add(table(ts, ys))
     assert str(info.value) == message
     assert s.empty
+
+
+def test_link_models_refuse_infinite_and_negative_parameters():
+    with pytest.raises(ValueError, match=r"^link inertia J\[0\]: got inf, expected a finite"):
+        _core.make_inertia_link(np.array([math.inf]))
+    with pytest.raises(ValueError, match="^planar2 m1: got -1, expected a finite non-negative"):
+        _core.make_planar2(-1.0, 1.0, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81)
