@@ -10,6 +10,24 @@ endif()
 
 option(FLEXJOINT_BUILD_TESTS "Build the C++ unit tests and the C++ example" ON)
 option(FLEXJOINT_BUILD_PYTHON "Build the Python extension" ON)
+# Memory-safety builds (scripts/test-sanitizers.sh, docs/reliability.md): everything in
+# this build (core, Pinocchio unit, extension, tests) with AddressSanitizer and UBSan, and
+# the libFuzzer targets of cpp/fuzz (clang only; the fuzzed sources get
+# -fsanitize=fuzzer-no-link,address,undefined).
+option(FLEXJOINT_SANITIZE "Build with -fsanitize=address,undefined (a separate build dir)" OFF)
+option(FLEXJOINT_FUZZ "Build the libFuzzer targets of cpp/fuzz (clang)" OFF)
+set(FLEXJOINT_OPT -O3)
+if(FLEXJOINT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=address,undefined)
+  # Eigen stops trusting glibc's 16-byte aligned malloc under ASan and switches to its own
+  # aligned allocation (a different layout): objects that the wheel's uninstrumented
+  # libpinocchio allocates and this build frees (pinocchio::Model) then corrupt the heap.
+  # ASan's malloc is 16-byte aligned like glibc's: keep the ABI of the libraries.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  set(FLEXJOINT_OPT -O1)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -38,6 +56,11 @@ list(GET FLEXJOINT_CMEEL_PREFIX 0 FLEXJOINT_CMEEL_PREFIX_0)
 message(STATUS "flexjoint: cmeel prefix ${FLEXJOINT_CMEEL_PREFIX}")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
+if(FLEXJOINT_FUZZ)
+  # a fuzzing build holds the fuzz targets only (no Pinocchio, extension or tests)
+  add_subdirectory(cpp/fuzz)
+  return()
+endif()
 find_package(pinocchio REQUIRED)
 
 # --- core library (everything but Pinocchio compiles in seconds) ----------------------
@@ -49,13 +72,23 @@ add_library(flexjoint_core STATIC ${FLEXJOINT_CORE_SOURCES})
 target_include_directories(flexjoint_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
                                                 $<INSTALL_INTERFACE:include>)
 target_link_libraries(flexjoint_core PUBLIC Eigen3::Eigen ${CMAKE_DL_LIBS})  # dlopen: CompiledBlock
-target_compile_options(flexjoint_core PRIVATE -O3 -Wall -Wextra)
+target_compile_options(flexjoint_core PRIVATE ${FLEXJOINT_OPT} -Wall -Wextra)
 
 # --- the single translation unit that includes Pinocchio ------------------------------
+# FLEXJOINT_PINOCCHIO_LIBRARY: the libflexjoint_pinocchio.a of another build of the same
+# sources, linked instead of compiling the unit again (the sanitizer build reuses the main
+# build's: that unit alone takes minutes to compile with ASan; it is then not instrumented).
 file(GLOB FLEXJOINT_PIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/pinocchio_*.cpp)
-add_library(flexjoint_pinocchio STATIC ${FLEXJOINT_PIN_SOURCES})
-target_link_libraries(flexjoint_pinocchio PUBLIC flexjoint_core PRIVATE pinocchio::pinocchio)
-target_compile_options(flexjoint_pinocchio PRIVATE -O3)
+set(FLEXJOINT_PINOCCHIO_LIBRARY "" CACHE FILEPATH "prebuilt libflexjoint_pinocchio.a (optional)")
+if(FLEXJOINT_PINOCCHIO_LIBRARY)
+  add_library(flexjoint_pinocchio STATIC IMPORTED GLOBAL)
+  set_target_properties(flexjoint_pinocchio PROPERTIES IMPORTED_LOCATION "${FLEXJOINT_PINOCCHIO_LIBRARY}")
+  target_link_libraries(flexjoint_pinocchio INTERFACE flexjoint_core pinocchio::pinocchio)
+else()
+  add_library(flexjoint_pinocchio STATIC ${FLEXJOINT_PIN_SOURCES})
+  target_link_libraries(flexjoint_pinocchio PUBLIC flexjoint_core PRIVATE pinocchio::pinocchio)
+  target_compile_options(flexjoint_pinocchio PRIVATE ${FLEXJOINT_OPT})
+endif()
 
 # --- Python extension ----------------------------------------------------------------
 if(FLEXJOINT_BUILD_PYTHON)
@@ -68,6 +101,11 @@ if(FLEXJOINT_BUILD_PYTHON)
   file(GLOB FLEXJOINT_BIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/python/*.cpp)
   nanobind_add_module(_core NOMINSIZE ${FLEXJOINT_BIND_SOURCES})
   target_link_libraries(_core PRIVATE flexjoint_pinocchio flexjoint_core)
+  if(FLEXJOINT_SANITIZE)
+    # nanobind's Eigen caster memcpy()s from the null data pointer of an empty array (0
+    # bytes, nanobind/eigen/dense.h): UBSan's nonnull check is off for the bindings only
+    target_compile_options(_core PRIVATE -fno-sanitize=nonnull-attribute)
+  endif()
   # libpinocchio and Boost live in <site-packages>/cmeel.prefix/lib; the module is
   # installed at <site-packages>/flexjoint/_core*.so.
   set_target_properties(_core PROPERTIES
@@ -91,6 +129,7 @@ add_library(flexjoint_package INTERFACE)
 target_link_libraries(flexjoint_package INTERFACE flexjoint_pinocchio flexjoint_core)
 set_target_properties(flexjoint_package PROPERTIES EXPORT_NAME core)
 add_library(flexjoint::core ALIAS flexjoint_package)
+if(NOT FLEXJOINT_PINOCCHIO_LIBRARY)  # a build that borrows the Pinocchio unit installs nothing
 install(TARGETS flexjoint_core flexjoint_pinocchio flexjoint_package EXPORT flexjointTargets
         ARCHIVE DESTINATION lib COMPONENT dev)
 install(DIRECTORY cpp/include/flexjoint DESTINATION include COMPONENT dev
@@ -105,6 +144,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/flexjointConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/flexjointConfigVersion.cmake
         DESTINATION ${FLEXJOINT_CMAKE_DIR} COMPONENT dev)
+endif()
 
 # --- C++ tests and example -----------------------------------------------------------
 if(FLEXJOINT_BUILD_TESTS)

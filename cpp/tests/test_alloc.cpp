@@ -14,6 +14,22 @@
 
 static std::atomic<long> g_allocs{0};
 
+#if defined(__SANITIZE_ADDRESS__)
+// Under AddressSanitizer (scripts/test-sanitizers.sh) the sanitizer owns malloc and
+// operator new: its allocator hooks count instead (every malloc, new and realloc).
+// (declared here: GCC ships no sanitizer/allocator_interface.h)
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
+                                                                             std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+
+namespace {
+void count_malloc(const volatile void*, std::size_t) {
+  g_allocs.fetch_add(1, std::memory_order_relaxed);
+}
+void count_free(const volatile void*) {}
+const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(count_malloc, count_free);
+}  // namespace
+#else
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -51,6 +67,7 @@ void* operator new(std::size_t size) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 long flexjoint_test_alloc_count() { return g_allocs.load(); }
 
