@@ -3,8 +3,10 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "flexjoint/checks.hpp"
+#include "flexjoint/plant.hpp"
 
 namespace flexjoint {
 
@@ -12,6 +14,8 @@ namespace flexjoint {
 
 LuGreCompensator::LuGreCompensator(std::vector<FrictionParams> params) : p_(std::move(params)) {
   if (p_.empty()) throw std::invalid_argument("lugre compensation: no friction parameters");
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    check_friction(p_[i], "lugre compensation: friction[" + std::to_string(i) + "]");
   z_.setZero(static_cast<int>(p_.size()));
 }
 

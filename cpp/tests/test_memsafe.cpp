@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "flexjoint/basic_blocks.hpp"
+#include "flexjoint/friction_compensation.hpp"
 #include "flexjoint/simulator.hpp"
 
 long flexjoint_test_alloc_count();  // defined in test_alloc.cpp
@@ -202,4 +203,16 @@ TEST_CASE("closed-form link models: infinite, NaN or negative parameters named")
         "planar2 m2: got -1, expected a finite non-negative number [kg]");
   CHECK(error_of([] { make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, kInf, 9.81); }) ==
         "planar2 I2: got inf, expected a finite non-negative number [kg m^2]");
+}
+
+TEST_CASE("the LuGre compensation checks its friction parameters like the plant") {
+  FrictionParams f;
+  f.kind = FrictionKind::LuGre;
+  f.f_c = 1.0;
+  f.sigma0 = 1e4;
+  CHECK_NOTHROW(LuGreCompensator({f}));
+  f.sigma1 = -1.0;
+  CHECK(error_of([&] { LuGreCompensator({f}); }) ==
+        "lugre compensation: friction[0].sigma1: got -1, expected a finite non-negative number "
+        "[Nm s/rad]");
 }
