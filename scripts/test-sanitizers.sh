@@ -20,6 +20,10 @@ if ! [[ "$FUZZ_SECONDS" =~ ^[1-9][0-9]*$ ]]; then
   echo "test-sanitizers: FLEXJOINT_FUZZ_SECONDS: got '$FUZZ_SECONDS', expected a positive integer [s]" >&2
   exit 2
 fi
+command -v clang++ >/dev/null || {
+  echo "test-sanitizers: clang++ not found (libFuzzer); scripts/setup.sh installs Debian's clang" >&2
+  exit 1
+}
 GEN=()
 command -v ninja >/dev/null && GEN=(-G Ninja)
 stamp() { date +%s; }
