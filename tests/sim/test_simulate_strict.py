@@ -9,7 +9,7 @@ from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.blocks import period_steps
-from flexjoint.sim.simulate import MAX_LOG_VALUES, MAX_STEPS, check_run_size
+from flexjoint.sim.simulate import MAX_RUN_STEPS, check_run_size
 
 ROBOT = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4, D=17.0))
 PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0)
@@ -31,7 +31,7 @@ PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0)
         ({"sensor_delay": 2**31}, r"^sensor_delay: got 2147483648, expected an integer in "),
         ({"state_bound": "1e6"}, r"^state_bound: got '1e6', expected a positive number$"),
         ({"q0": "0.1"}, r"^q0: got '0.1', expected 1 numbers \[rad\]$"),
-        ({"h": 1e-300}, r"^h: got 1e-300, expected a physics step giving at most 2147483647 "),
+        ({"h": 1e-300}, r"^h: got 1e-300, expected a physics step giving at most 4611686018427387904 "),
     ],
 )
 def test_simulate_refuses_with_one_line(kw, expected):
@@ -53,15 +53,14 @@ def test_a_delay_longer_than_the_run_is_refused():
 
 
 def test_a_log_too_large_is_refused_before_anything_is_allocated():
-    # 1e8 samples of one joint: refused at once (no 9 GB allocation)
-    with pytest.raises(ParameterError, match=r"^log_every: got 1, expected a logging interval"):
+    # 1e8 samples of one joint: refused at once by the core's log budget (no 9 GB
+    # allocation), one line naming duration, h and log_every
+    with pytest.raises(ParameterError, match=r"^duration: got 10000.0, expected a run whose"):
         simulate(ROBOT, PD, 1e4, h=1e-4)
     assert check_run_size(1e4, 1e-4, 100, 1) == 10**8
     assert check_run_size(1.0, 1e-4, 1, 7) == 10**4
     with pytest.raises(ParameterError, match=r"^h: got"):
-        check_run_size(1.0, 1.0 / (MAX_STEPS + 10), 10**6, 1)
-    with pytest.raises(ParameterError, match=r"^log_every"):
-        check_run_size(MAX_LOG_VALUES * 1e-4, 1e-4, 1, 1)
+        check_run_size(1.0, 1.0 / (MAX_RUN_STEPS * 4), 10**6, 1)
 
 
 def test_period_steps_of_extreme_rates_is_one_line():

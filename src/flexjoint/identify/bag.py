@@ -31,13 +31,12 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from flexjoint.errors import did_you_mean
 
-from .data import DataError
+from .data import DataError, stamp_stats
 
 __all__ = ["BagLog", "read_bag", "read_bag_joints", "bag_joint_names", "JOINT_STATE"]
 
@@ -238,15 +237,7 @@ def read_bag_joints(
         others = {col: _read_topic(reader, ts, p, other) for col, other in extra.items()}
     finally:
         reader.close()
-    dt = np.diff(t)
-    med = float(np.median(dt))
-    stamps: dict[str, Any] = {
-        "median_step_s": med,
-        "min_step_s": float(dt.min()),
-        "max_step_s": float(dt.max()),
-        "gaps": int(np.count_nonzero(dt > 3.0 * med)),
-        "uneven": bool(np.any(np.abs(dt - med) > 0.01 * med)),
-    }
+    stamps = stamp_stats(t)
     out = []
     for j in idx:
         cols: dict[str, np.ndarray] = {"t": t - t[0]}

@@ -51,6 +51,7 @@ __all__ = [
     "sample_period",
     "parse_units",
     "concat",
+    "stamp_stats",
 ]
 
 #: the columns flexjoint reads (``tau_m`` is accepted for ``u``)
@@ -212,23 +213,11 @@ class MeasuredData:
     @property
     def uneven(self) -> bool:
         """Whether a step differs from the median step by more than 1 %."""
-        dt = np.diff(self.t)
-        med = float(np.median(dt))
-        return bool(np.any(np.abs(dt - med) > JITTER * med))
+        return bool(stamp_stats(self.t)["uneven"])
 
     def stamp_stats(self) -> dict[str, Any]:
-        """Median, smallest and largest step [s], RMS jitter [s], the number of gaps
-        (steps over 3 median steps)."""
-        dt = np.diff(self.t)
-        med = float(np.median(dt))
-        return {
-            "median_step_s": med,
-            "min_step_s": float(dt.min()),
-            "max_step_s": float(dt.max()),
-            "jitter_rms_s": float(np.sqrt(np.mean((dt - med) ** 2))),
-            "gaps": int(np.count_nonzero(dt > 3.0 * med)),
-            "uneven": self.uneven,
-        }
+        """The statistics of the time stamps (:func:`stamp_stats`)."""
+        return stamp_stats(self.t)
 
     def resampled(self) -> MeasuredData:
         """The log on an even grid of step :attr:`Ts` over the same span: measurements
@@ -383,6 +372,22 @@ def _check_required(found: Any, names: list[str], source: str) -> None:
         "no such column (columns: " + shown + ")",
         f"a column named {label}" + did_you_mean(c, names),
     )
+
+
+def stamp_stats(t: np.ndarray) -> dict[str, Any]:
+    """Statistics of a log's time stamps: median, smallest and largest step [s], RMS
+    jitter about the median [s], the number of gaps (steps over 3 median steps) and
+    whether any step is off the median by more than :data:`JITTER`."""
+    dt = np.diff(np.asarray(t, float))
+    med = float(np.median(dt))
+    return {
+        "median_step_s": med,
+        "min_step_s": float(dt.min()),
+        "max_step_s": float(dt.max()),
+        "jitter_rms_s": float(np.sqrt(np.mean((dt - med) ** 2))),
+        "gaps": int(np.count_nonzero(dt > 3.0 * med)),
+        "uneven": bool(np.any(np.abs(dt - med) > JITTER * med)),
+    }
 
 
 def _raw(header: str) -> str:

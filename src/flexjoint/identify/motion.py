@@ -60,6 +60,7 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
+from .data import stamp_stats
 from .fitting import Z95, hac_covariance
 
 __all__ = [
@@ -237,19 +238,6 @@ def _sliding(L: _Kernel, v: np.ndarray) -> np.ndarray:
     return (hi == lo) & (hi != 0.0)
 
 
-def _stamp_stats(t: np.ndarray) -> dict:
-    dt = np.diff(t)
-    med = float(np.median(dt))
-    return {
-        "median_step_s": med,
-        "min_step_s": float(dt.min()),
-        "max_step_s": float(dt.max()),
-        "jitter_rms_s": float(np.sqrt(np.mean((dt - med) ** 2))),
-        "uneven": bool(np.any(np.abs(dt - med) > 0.01 * med)),
-        "gaps": int(np.count_nonzero(dt > 3.0 * med)),
-    }
-
-
 def prepare_motion(
     t,
     u,
@@ -329,7 +317,7 @@ def prepare_motion(
         kernel=L,
         sliding=_sliding(L, v_all),
         has_load=tau_s is not None,
-        stamps=_stamp_stats(t),
+        stamps=stamp_stats(t),
     )
 
 

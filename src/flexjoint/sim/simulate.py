@@ -33,11 +33,12 @@ from flexjoint.sim.result import SimulationResult
 
 INTEGRATORS = ("rk4", "semi_implicit")
 
-#: the largest step count, ``log_every`` and ``sensor_delay`` the engine counts (a C int)
+#: the largest ``log_every``, ``sensor_delay`` and block period (in physics steps)
 MAX_STEPS = 2**31 - 1
-#: the most values a run may log per series: logged samples x joints (the engine keeps
-#: about a dozen series of doubles, so 2^26 values are some 6 GB); raise ``log_every``
-MAX_LOG_VALUES = 2**26
+#: the most physics steps of one run (the core's 64-bit step counter; its own check).
+#: What the run's log may take in memory is the core's rule too: the log budget
+#: (``FLEXJOINT_MAX_LOG_BYTES``, default 2 GiB), checked before anything is allocated
+MAX_RUN_STEPS = 2**62
 #: seeds of the sensor-noise generator: 64-bit unsigned integers
 MAX_SEED = 2**64 - 1
 
@@ -45,25 +46,18 @@ MAX_SEED = 2**64 - 1
 def check_run_size(duration: float, h: float, log_every: int, n: int) -> int:
     """The number of physics steps of a run of ``duration`` [s] at step ``h`` [s], or
     :class:`ParameterError` when the run is more than the engine can count
-    (:data:`MAX_STEPS` steps) or its log more than :data:`MAX_LOG_VALUES` values
-    (``duration / (h log_every)`` samples times ``n`` joints).  ``simulate()`` and scenario
-    files (at load time) apply this rule."""
+    (:data:`MAX_RUN_STEPS`).  ``simulate()`` and scenario files (at load time) apply
+    this rule; the memory of the log is the core's budget, checked when the run is
+    built (before anything is allocated)."""
     steps = duration / h
-    if not steps <= MAX_STEPS:
+    if not steps <= MAX_RUN_STEPS:
         raise ParameterError(
             "h",
             h,
-            f"a physics step giving at most {MAX_STEPS} steps over the duration "
+            f"a physics step giving at most {MAX_RUN_STEPS} steps over the duration "
             f"{duration:g} s (this one gives {steps:.3g}) [s]",
         )
-    values = (steps / log_every + 1) * n
-    if values > MAX_LOG_VALUES:
-        raise ParameterError(
-            "log_every",
-            log_every,
-            f"a logging interval keeping at most {MAX_LOG_VALUES} values per series "
-            f"(samples x joints; this one keeps {values:.3g}: raise log_every or h)",
-        )
+    del log_every, n  # (the log's size is the core's rule: the log budget)
     return int(round(steps))
 
 
