@@ -31,7 +31,10 @@ PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0)
         ({"sensor_delay": 2**31}, r"^sensor_delay: got 2147483648, expected an integer in "),
         ({"state_bound": "1e6"}, r"^state_bound: got '1e6', expected a positive number$"),
         ({"q0": "0.1"}, r"^q0: got '0.1', expected 1 numbers \[rad\]$"),
-        ({"h": 1e-300}, r"^h: got 1e-300, expected a physics step giving at most 4611686018427387904 "),
+        (
+            {"h": 1e-300},
+            r"^h: got 1e-300, expected a physics step giving at most 4611686018427387904 ",
+        ),
     ],
 )
 def test_simulate_refuses_with_one_line(kw, expected):
