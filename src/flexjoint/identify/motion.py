@@ -238,6 +238,22 @@ def _sliding(L: _Kernel, v: np.ndarray) -> np.ndarray:
     return (hi == lo) & (hi != 0.0)
 
 
+_KERNELS: dict = {}
+
+
+def _kernel(t: np.ndarray, T: float) -> _Kernel:
+    """The smoothing operator of the stamps ``t`` (cached by their content: the joints
+    of one log, or of one bag, share their stamps and so their operator)."""
+    import hashlib
+
+    key = (hashlib.sha1(np.ascontiguousarray(t).tobytes()).hexdigest(), t.size, float(T))
+    if key not in _KERNELS:
+        if len(_KERNELS) >= 8:
+            _KERNELS.pop(next(iter(_KERNELS)))
+        _KERNELS[key] = _Kernel(t, T)
+    return _KERNELS[key]
+
+
 def prepare_motion(
     t,
     u,
@@ -289,7 +305,7 @@ def prepare_motion(
     m = n - delay
     tk = t[:m]
     th = theta[delay:]
-    L = _Kernel(tk, T)
+    L = _kernel(tk, T)
     c = L.centres
     if dtheta is not None:
         v_all = np.asarray(dtheta, float)[delay:]
