@@ -14,13 +14,15 @@ logged).  ``B`` is the motor inertia (given, or estimated with the rest).
 
 How (all on the actual, uneven stamps):
 
-- **One smoothing operator for every term.**  A local quadratic fit over a window of
-  ``2 w + 1`` samples around each stamp (a Savitzky-Golay filter for uneven stamps)
-  gives the velocity and acceleration of the angle; the same operator, evaluated on
-  the interval midpoints of the held command, smooths ``u``, and on the stamps smooths
-  ``tau_s`` and every regressor (``sgn v``, ``v``, ...).  Both sides of the equation
-  see the same filter, so the friction step at a reversal does not leak into the
-  residual, and the half-sample of the held command is accounted for.
+- **One smoothing operator for every term.**  Every term of the equation is smoothed by
+  one kernel, ``k(s) = 35/32 (1 - s^2)^3`` over a half-width ``T``, at the actual
+  stamps: the held command is integrated exactly over each tick (so its half-sample is
+  accounted for), ``theta''`` comes from the kernel's second derivative by parts (the
+  kernel and its slope vanish at the window's ends), ``tau_s`` and every regressor
+  (``sgn v``, ``v``, ...) by the trapezoidal rule, the weights corrected to be exact on
+  quadratics.  Both sides of the equation see the same filter, so the friction step at
+  a reversal does not leak into the residual.  The velocity in the regressors is the
+  measured one, or a local quadratic fit of the angle.
 - **Physics as constraints.**  ``f_c >= 0``, ``f_s >= f_c``, ``f_v >= 0``, ``f_l >= 0``,
   ``B > 0`` by bounded linear least squares; ``v_s`` by a one-dimensional search on a
   log scale (variable projection).  An estimate that ends at its bound is reported as
