@@ -80,3 +80,12 @@ def test_one_sided_plateaus_do_not_give_a_negative_coulomb_level():
     assert r.estimates["f_v"] == pytest.approx(0.3, rel=1e-3)
     f = Friction(**tomllib.loads(r.to_toml())["friction"])
     assert f.kind == "viscous" and f.f_v == pytest.approx(0.3, rel=1e-3)
+
+
+def test_one_direction_report_figures_have_no_nan():
+    t = np.arange(0, 24.0, 0.004)
+    v = np.select([t < 8, t < 16], [0.5, 1.0], 1.5)
+    d = MeasuredData(t=t, u=-0.3 + 0.3 * v, theta=np.cumsum(v) * 0.004)
+    r = identify_friction(d, delay=0)
+    assert np.all(np.isfinite(r.plots["motion"]["measured"]))
+    assert len(figures(r)) == 2

@@ -665,7 +665,9 @@ def identify_friction_motion(
         "motion": {
             "t": sig.t,
             "v": sig.v,
-            "measured": sig.y - best.estimates["B"] * sig.a - best.estimates["bias"],
+            "measured": sig.y
+            - best.estimates["B"] * sig.a
+            - (best.estimates["bias"] if math.isfinite(best.estimates["bias"]) else 0.0),
             "predicted": sig.smooth(best.friction(sig.v_all, sig.load_all)),
             "kind": best.kind,
             "sliding": sig.sliding,
