@@ -153,3 +153,30 @@ def _apply(doc, edit):
         return _replace(doc, (*edit[1], edit[2]), edit[3]) if isinstance(target, dict) else doc
     except (KeyError, IndexError, TypeError):
         return doc
+
+
+def tiny_scenario(
+    *,
+    name: str = "tiny",
+    title: str = "a tiny scenario",
+    duration: str = "0.02",
+    top: str = "",
+    sections: str = "",
+    metric: bool = True,
+    claim: bool = False,
+) -> str:
+    """The text of a small valid scenario for the command-line tests: a 1-DOF inertia
+    under a motor PD, 0.02 s at h = 1e-4.  ``top`` adds top-level keys, ``sections``
+    tables after the drive; ``metric`` and ``claim`` add an RMS metric of the tracking
+    error and a claim on it."""
+    text = f'name = "{name}"\ntitle = "{title}"\nduration = {duration}\nh = 1e-4\n'
+    text += top
+    text += '[robot]\nkind = "inertia"\nJ = [1.0]\n[drive]\nB = 2.3\nK = 2e4\n'
+    text += sections
+    text += '[[variants]]\nname = "pd"\n[[variants.controllers]]\nkind = "motor_pd"\n'
+    text += "Kc = 50.0\nKd = 5.0\nrate_hz = 500.0\n"
+    if metric:
+        text += '[[metrics]]\nname = "err"\nkind = "rms"\nseries = "q - q_d"\n'
+    if claim:
+        text += '[[claims]]\nid = "c"\ntext = "t"\nmetric = "pd.err"\nop = "<"\nvalue = 1.0\n'
+    return text

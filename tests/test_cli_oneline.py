@@ -11,26 +11,10 @@ import numpy as np
 import pytest
 
 import flexjoint.cli as fcli
+from fj_toml import tiny_scenario
 from flexjoint.cli import main
 
-TINY = """name = "tiny"
-title = "a tiny scenario"
-duration = 0.02
-h = 1e-4
-[robot]
-kind = "inertia"
-J = [1.0]
-[drive]
-B = 2.3
-K = 2e4
-[[variants]]
-name = "pd"
-[[variants.controllers]]
-kind = "motor_pd"
-Kc = 50.0
-Kd = 5.0
-rate_hz = 500.0
-"""
+TINY = tiny_scenario(metric=False)
 
 
 def _raiser(exc):

@@ -17,36 +17,11 @@ import tomllib
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
-from fj_toml import dumps, edited, edits
+from fj_toml import dumps, edited, edits, tiny_scenario
 from flexjoint.cli import build_parser, main
 
 COMMANDS = ("run", "sweep", "design", "identify", "export")
-TINY = """name = "tiny"
-title = "a tiny scenario"
-duration = 0.02
-h = 1e-4
-seed = 0
-log_every = 1
-[robot]
-kind = "inertia"
-J = [1.0]
-[drive]
-B = 2.3
-K = 2e4
-[sensors]
-delay = 0
-[[variants]]
-name = "pd"
-[[variants.controllers]]
-kind = "motor_pd"
-Kc = 50.0
-Kd = 5.0
-rate_hz = 500.0
-[[metrics]]
-name = "err"
-kind = "rms"
-series = "q - q_d"
-"""
+TINY = tiny_scenario(top="seed = 0\nlog_every = 1\n", sections="[sensors]\ndelay = 0\n")
 SWEEP = """name = "tiny-sweep"
 scenario = "tiny.toml"
 [[vary]]

@@ -24,36 +24,11 @@ from pathlib import Path
 
 import pytest
 
+from fj_toml import tiny_scenario
+
 HERE = Path(__file__).resolve().parent
 
-TINY = """name = "tiny"
-title = "a tiny scenario for the crash tests"
-duration = 0.02
-h = 1e-4
-[robot]
-kind = "inertia"
-J = [1.0]
-[drive]
-B = 2.3
-K = 2e4
-[[variants]]
-name = "pd"
-[[variants.controllers]]
-kind = "motor_pd"
-Kc = 50.0
-Kd = 5.0
-rate_hz = 500.0
-[[metrics]]
-name = "err"
-kind = "rms"
-series = "q - q_d"
-[[claims]]
-id = "c"
-text = "t"
-metric = "pd.err"
-op = "<"
-value = 1.0
-"""
+TINY = tiny_scenario(title="a tiny scenario for the crash tests", claim=True)
 
 USER = {"notes.txt": "the user's notes\n", "data/raw.csv": "t,x\n0,1\n"}
 

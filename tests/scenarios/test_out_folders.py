@@ -9,30 +9,10 @@ import os
 
 import pytest
 
+from fj_toml import tiny_scenario
 from flexjoint.cli import main
 
-TINY = """name = "tiny"
-title = "a tiny scenario"
-duration = 0.02
-h = 1e-4
-[robot]
-kind = "inertia"
-J = [1.0]
-[drive]
-B = 2.3
-K = 2e4
-[[variants]]
-name = "pd"
-[[variants.controllers]]
-kind = "motor_pd"
-Kc = 50.0
-Kd = 5.0
-rate_hz = 500.0
-[[metrics]]
-name = "err"
-kind = "rms"
-series = "q - q_d"
-"""
+TINY = tiny_scenario()
 
 COMMANDS = {
     "run": lambda sc, out: ["run", sc, "--out", out],

@@ -4,26 +4,10 @@ file that is not UTF-8 or nests 10^5 deep is one line naming the file, at load t
 
 import pytest
 
+from fj_toml import tiny_scenario
 from flexjoint.scenarios import ScenarioError, load
 
-BASE = """name = "bounds"
-title = "bounds of a scenario"
-duration = 0.1
-h = 1e-4
-[robot]
-kind = "inertia"
-J = [1.0]
-[drive]
-B = 2.3
-K = 2e4
-[[variants]]
-name = "pd"
-[[variants.controllers]]
-kind = "motor_pd"
-Kc = 50.0
-Kd = 5.0
-rate_hz = 500.0
-"""
+BASE = tiny_scenario(name="bounds", title="bounds of a scenario", duration="0.1", metric=False)
 
 
 def _load(tmp_path, text, name="s.toml"):
