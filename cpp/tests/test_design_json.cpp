@@ -8,6 +8,7 @@
 
 #include "flexjoint/design_json.hpp"
 #include "flexjoint/motor_controllers.hpp"
+#include "test_util.hpp"
 
 long flexjoint_test_alloc_count();  // defined in test_alloc.cpp
 
@@ -15,20 +16,8 @@ using namespace flexjoint;
 
 namespace {
 
-// The message of the std::invalid_argument that f() throws ("" when none).
-template <class F>
-std::string error_of(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using flexjoint_test::contains;
+using flexjoint_test::error_of;
 
 // `flexjoint design dob --num 1 --den 2.3 0.01 0 --q kim:3-2 --tau 0.01 --ts 0.002
 //  --method tustin --json`, shortened to the fields the motor DOB reads.

@@ -11,6 +11,7 @@
 #include "flexjoint/basic_blocks.hpp"
 #include "flexjoint/friction_compensation.hpp"
 #include "flexjoint/simulator.hpp"
+#include "test_util.hpp"
 
 long flexjoint_test_alloc_count();  // defined in test_alloc.cpp
 
@@ -18,19 +19,8 @@ using namespace flexjoint;
 
 namespace {
 
-template <class F>
-std::string error_of(F f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
+using flexjoint_test::contains;
+using flexjoint_test::error_of;
 
 std::unique_ptr<Plant> one_joint(DriveParams d = {}, FrictionParams f = {}) {
   return std::make_unique<Plant>(make_inertia_link(Vec::Ones(1)), std::vector<DriveParams>{d},
