@@ -559,7 +559,12 @@ def add_marker_entry(folder: str | os.PathLike, name: str, command: str) -> None
         entries.add(name)
         data = {"command": command, "version": __version__, "entries": sorted(entries)}
         text = json.dumps(data, indent=1) + "\n"
-        atomic_write(os.path.join(root, MARKER), lambda tmp: open(tmp, "w").write(text))
+
+        def write(tmp: str) -> None:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(text)
+
+        atomic_write(os.path.join(root, MARKER), write)
 
 
 def _commit_entries(out: str, stage: str, marker: dict | None, add: bool = False) -> None:

@@ -78,9 +78,9 @@ def identify(
 def _even(data: MeasuredData) -> tuple[MeasuredData, str]:
     """An evenly spaced log for the frequency-domain and filtered estimators, and the
     warning that says how it was made (empty when the stamps were even already)."""
-    if not data.uneven:
-        return data, ""
     st = data.stamp_stats()
+    if not st["uneven"]:
+        return data, ""
     note = (
         f"uneven time stamps (steps {st['min_step_s']:.4g}..{st['max_step_s']:.4g} s, "
         f"RMS jitter {st['jitter_rms_s']:.3g} s, {st['gaps']} gaps): resampled to an even "
