@@ -11,9 +11,9 @@ workers, engines) take small values so the whole file runs in well under a minut
 
 import argparse
 import os
+import tomllib
 
 import pytest
-import tomllib
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 

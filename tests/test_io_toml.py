@@ -2,9 +2,9 @@
 tomli-w): hostile strings stay strings, the files parse back to what was written."""
 
 import math
+import tomllib
 
 import pytest
-import tomllib
 
 from flexjoint._io import toml_key, toml_value
 

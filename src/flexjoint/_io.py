@@ -92,7 +92,7 @@ def read_toml(path: str | os.PathLike) -> dict:
     except ValueError as e:  # TOMLDecodeError, or an integer of more than 4300 digits
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise TomlInputError("(syntax)", f"invalid TOML ({first})", "valid TOML") from None
-    stack = [(table, 1)]
+    stack: list[tuple[Any, int]] = [(table, 1)]
     while stack:  # iterative: the check itself never recurses
         node, depth = stack.pop()
         if depth > MAX_TOML_DEPTH:

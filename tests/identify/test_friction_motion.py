@@ -2,10 +2,10 @@
 fit takes over, reports the bias, keeps physics and writes a fragment that loads."""
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
-import tomllib
 from fj_motion_rig import Truth, generate
 
 from flexjoint.identify.data import MeasuredData

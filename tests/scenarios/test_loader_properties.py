@@ -7,6 +7,7 @@ lists, tables, deep nesting), unknown keys, and raw text edits (bytes that are n
 truncation, deleted characters)."""
 
 import tomllib
+
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

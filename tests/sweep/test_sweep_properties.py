@@ -6,8 +6,8 @@ Generated inputs (Hypothesis, derandomized, bounded): edits of a valid sweep fil
 values, any scalar or TOML value, keys added or removed) and raw byte edits."""
 
 import os
-
 import tomllib
+
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import base64
 import html
 import math
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 __all__ = ["render_report", "fmt_value", "is_published"]
 
@@ -142,7 +142,7 @@ def render_report(
     all_claims = [c for s in sections for c in s["claims"]]
     n_hold = sum(c["holds"] for c in all_claims)
     pub = [c for c in all_claims if is_published(c)]
-    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     interactive = any(s.get("interactive") for s in sections)
     parts = [
         "<!DOCTYPE html><html lang=en><head><meta charset=utf-8>",

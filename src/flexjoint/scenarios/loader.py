@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import os
+import tomllib
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -16,7 +17,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import tomllib
 from pydantic import BaseModel, ValidationError
 
 from flexjoint._io import TomlInputError, read_toml

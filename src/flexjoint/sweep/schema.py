@@ -35,11 +35,11 @@ import hashlib
 import json
 import math
 import os
+import tomllib
 from importlib import resources
 from typing import Any, Literal
 
 import numpy as np
-import tomllib
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
