@@ -180,9 +180,9 @@ def robot(sc):
         fs = per_joint("friction.f_s", f.f_s, n, file) if f.f_s is not None else None
         for j in range(n):
             kw = {k: float(vals[k][j]) for k in keys}
-            kw["f_s"] = None if fs is None else float(fs[j])
+            f_s = None if fs is None else float(fs[j])
             try:
-                fj = Friction(f.kind, **kw)
+                fj = Friction(f.kind, **kw, f_s=f_s)
                 fr.append(fj.scaled(f.scale) if f.scale != 1.0 else fj)
             except ParameterError as e:
                 raise from_parameter_error(file, "friction", e) from None

@@ -37,7 +37,7 @@ import math
 import os
 import tomllib
 from importlib import resources
-from typing import Any, Literal
+from typing import Any, Literal, NoReturn
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -172,7 +172,7 @@ class Vary(BaseModel):
         return self.grid
 
 
-def _bad(name: str, value: Any, expected: str):
+def _bad(name: str, value: Any, expected: str) -> NoReturn:
     """Raise a validation error that keeps name, value and expectation apart."""
     raise PydanticCustomError(
         "sweep",
