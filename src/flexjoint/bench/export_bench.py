@@ -32,6 +32,7 @@ from flexjoint.bench._common import progress
 from flexjoint.export import toolchain
 from flexjoint.export.c import generate_c, write_files
 from flexjoint.export.vectors import bus_index, excitation, record
+from flexjoint.sim.experiment import Experiment
 
 __all__ = ["bench", "CASES", "harness_source"]
 
@@ -140,16 +141,13 @@ def _one(key: str, quick: bool, work: Path) -> dict:
     ticks = 3000 if quick else 30000
     reps = 1 if quick else 3
     progress(f"export: {scenario}:{variant}, {ticks} ticks, native and generated")
-    rec = record(
-        blocks,
-        len(blocks) - 1,
-        robot,
-        ticks=ticks,
+    setup = Experiment(
         h=sc.model.h,
         reference=excitation(robot, ticks / float(blocks[-1].rate_hz), q0),
         q0=q0,
         theta0=theta0,
     )
+    rec = record(blocks, len(blocks) - 1, robot, ticks=ticks, experiment=setup)
     x0 = np.zeros(5 * n)
     if q0 is not None:
         x0[:n] = q0

@@ -32,6 +32,7 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 from flexjoint.sim.blocks import PythonController, compiled_in, native_refusal, period_steps
+from flexjoint.sim.experiment import Experiment
 
 __all__ = ["BUS_FIELDS", "bus_size", "bus_index", "Recording", "record", "excitation"]
 
@@ -167,26 +168,20 @@ def record(
     robot,
     *,
     ticks: int,
+    experiment: Experiment | None = None,
     h: float | None = None,
-    reference=None,
-    external_torque_link=None,
-    external_torque_motor=None,
-    feedforward=None,
-    sensors=None,
-    sensor_delay: int = 0,
-    q0=None,
-    theta0=None,
-    seed: int = 0,
-    integrator: str = "rk4",
 ) -> Recording:
     """Record ``ticks`` ticks of block ``blocks[index]`` in a closed-loop run of ``blocks``
-    (descriptions, outer loop first) on ``robot`` from rest.
+    (descriptions, outer loop first) on ``robot``.
 
-    ``h``: physics step [s] (default: the block period divided into steps of at most
-    1e-4 s); ``reference`` etc. as for :func:`flexjoint.sim.simulate` (default reference:
-    :func:`excitation`).  Raises :class:`ParameterError` for blocks that cannot run, and
-    if the run diverges."""
-    from flexjoint.sim import simulate
+    ``experiment``: the run's set-up (:class:`~flexjoint.sim.experiment.Experiment`:
+    signals, sensors and delay, initial state, seed, integrator; its duration and logging
+    are the recorder's).  Default: from rest, ideal sensors, the reference
+    :func:`excitation`; an experiment without a reference gets that excitation too.
+    ``h``: physics step [s] (default: the experiment's, or without one the block period
+    divided into steps of at most 1e-4 s).  Raises :class:`ParameterError` for blocks
+    that cannot run, and if the run diverges."""
+    from flexjoint.sim.simulate import run_experiment
 
     blocks = list(blocks)
     for b in blocks:  # refused as simulate() does, before its rate (unknown) is read
@@ -195,14 +190,17 @@ def record(
                 raise native_refusal(c)
     target = blocks[index]
     n = robot.n
+    if h is None and experiment is not None:
+        h = experiment.h
     if h is None:
         fastest = max(float(b.rate_hz) for b in blocks)
         h = (1.0 / fastest) / max(1, math.ceil((1.0 / fastest) / 1e-4 - 1e-9))
     per = period_steps(target.rate_hz, h, target.name)
     period = per * h
     duration = ticks * period
-    if reference is None:
-        reference = excitation(robot, duration, q0)
+    exp = experiment if experiment is not None else Experiment(duration=duration, h=h)
+    if exp.reference is None:
+        exp = exp.replace(reference=excitation(robot, duration, exp.q0))
     rows: list = []
     outs: list = []
 
@@ -216,23 +214,13 @@ def record(
     run = blocks[: index + 1] + [post] + blocks[index + 1 :]
     writers = [(i, b) for i, b in enumerate(blocks[:index]) if "theta_d" in b.build(robot).writes]
     steps = int(round(duration / h))
-    res = simulate(
-        robot,
-        run,
-        duration,
+    exp = exp.replace(
+        duration=duration,
         h=h,
-        integrator=integrator,
-        reference=reference,
-        external_torque_link=external_torque_link,
-        external_torque_motor=external_torque_motor,
-        feedforward=feedforward,
-        sensors=sensors,
-        sensor_delay=sensor_delay,
-        q0=q0,
-        theta0=theta0,
-        seed=seed,
         log_every=1 if writers else max(1, steps),
+        raise_on_divergence=True,
     )
+    res = run_experiment(robot, run, exp)
     # the run's last sample ticks the blocks once more (Simulator::run): keep `ticks`
     if len(outs) < ticks or len(rows) < ticks:
         raise RuntimeError(f"recording: {len(outs)} ticks recorded, expected {ticks}")
@@ -282,37 +270,15 @@ def scenario_recording(
     if excite:
         if ticks is None:
             raise ParameterError("ticks", None, "a number of ticks with excite=True")
-        rec = record(
-            blocks,
-            len(blocks) - 1,
-            robot,
-            ticks=ticks,
+        ideal = Experiment(
             h=m.h,
+            integrator=m.integrator,
             reference=excitation(robot, ticks * period, q0),
             q0=q0,
             theta0=theta0,
-            integrator=m.integrator,
         )
-        return blocks, robot, rec
-    sig = build.signals(sc, var)
-    sens, delay = build.sensors(sc, var)
+        return blocks, robot, record(blocks, len(blocks) - 1, robot, ticks=ticks, experiment=ideal)
     if ticks is None:
         ticks = int(round(m.duration / period))
-    rec = record(
-        blocks,
-        len(blocks) - 1,
-        robot,
-        ticks=ticks,
-        h=m.h,
-        reference=sig["reference"],
-        external_torque_link=sig["external_torque_link"],
-        external_torque_motor=sig["external_torque_motor"],
-        feedforward=sig["feedforward"],
-        sensors=sens,
-        sensor_delay=delay,
-        q0=q0,
-        theta0=theta0,
-        seed=var.seed if var.seed is not None else m.seed,
-        integrator=m.integrator,
-    )
-    return blocks, robot, rec
+    exp = build.experiment(sc, var)
+    return blocks, robot, record(blocks, len(blocks) - 1, robot, ticks=ticks, experiment=exp)

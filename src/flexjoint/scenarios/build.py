@@ -37,6 +37,7 @@ from flexjoint.scenarios import schema as S
 from flexjoint.scenarios.errors import ScenarioError, from_parameter_error
 from flexjoint.scenarios.kinematics import urdf_path
 from flexjoint.sim.blocks import NATIVE_OPT_IN, compiled_in, from_table, with_native
+from flexjoint.sim.experiment import Experiment
 from flexjoint.sim.simulate import expand_controllers
 
 __all__ = [
@@ -291,6 +292,39 @@ def signals(sc, variant=None) -> dict[str, list]:
                 per[j] = per[j] + _term_signal(t, pos, nj, file, where)
         out[ch] = per
     return out
+
+
+def experiment(sc, variant) -> Experiment:
+    """The set-up of one variant's run, everything but the robot and its controllers:
+    duration, step, integrator, signals, sensors and delay, initial state, seed, logging
+    and the divergence bound (a divergence is reported in the result, not raised).
+    Cached per scenario."""
+    cache = sc.derived.setdefault("experiment", {})
+    if variant.name in cache:
+        return cache[variant.name]
+    m = sc.model
+    sig = signals(sc, variant)
+    sens, delay = sensors(sc, variant)
+    q0, theta0 = initial_state(sc)
+    exp = Experiment(
+        duration=m.duration,
+        h=m.h,
+        integrator=m.integrator,
+        reference=sig["reference"],
+        external_torque_link=sig["external_torque_link"],
+        external_torque_motor=sig["external_torque_motor"],
+        feedforward=sig["feedforward"],
+        sensors=sens,
+        sensor_delay=delay,
+        q0=q0,
+        theta0=theta0,
+        log_every=m.log_every,
+        seed=variant.seed if variant.seed is not None else m.seed,
+        state_bound=m.state_bound,
+        raise_on_divergence=False,
+    )
+    cache[variant.name] = exp
+    return exp
 
 
 # ---------------------------------------------------------------------------------------

@@ -96,35 +96,13 @@ def run_variant(
     variant's block descriptions (e.g. a generated controller in place of the native
     one), everything else of the scenario kept.  ``allow_native`` loads and runs the
     shared object of a compiled controller (without it such a variant is refused)."""
-    from flexjoint.sim import simulate
+    from flexjoint.sim.simulate import run_experiment
 
     var = sc.model.variants[sc.variants.index(name)]
-    m = sc.model
     blocks = build.run_controllers(sc, var, allow_native) if controllers is None else controllers
-    sig = build.signals(sc, var)
-    sens, delay = build.sensors(sc, var)
-    q0, theta0 = build.initial_state(sc)
+    exp = build.experiment(sc, var)
     t0 = time.perf_counter()
-    res = simulate(
-        build.robot(sc),
-        blocks,
-        m.duration,
-        h=m.h,
-        integrator=m.integrator,
-        reference=sig["reference"],
-        external_torque_link=sig["external_torque_link"],
-        external_torque_motor=sig["external_torque_motor"],
-        feedforward=sig["feedforward"],
-        sensors=sens,
-        sensor_delay=delay,
-        q0=q0,
-        theta0=theta0,
-        log_every=m.log_every,
-        seed=var.seed if var.seed is not None else m.seed,
-        state_bound=m.state_bound,
-        raise_on_divergence=False,
-        allow_native=allow_native,
-    )
+    res = run_experiment(build.robot(sc), blocks, exp, allow_native=allow_native)
     return res, time.perf_counter() - t0
 
 

@@ -31,7 +31,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, 
 from flexjoint.errors import ParameterError, check_int, is_finite_number, is_number
 from flexjoint.models.robots import Dynamics
 from flexjoint.scenarios.metrics import MetricKind
-from flexjoint.sim.simulate import MAX_SEED, MAX_STEPS
+from flexjoint.sim.experiment import MAX_SEED, MAX_STEPS
 
 __all__ = ["ScenarioModel"]
 

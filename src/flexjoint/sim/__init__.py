@@ -3,11 +3,13 @@
 # the papers' controllers register their scenario kinds (BLOCK_KINDS) on import
 from flexjoint.sim import controllers  # noqa: F401
 from flexjoint.sim.blocks import BlockSpec, CompiledController, MotorPD, OpenLoop, PythonController
+from flexjoint.sim.experiment import Experiment
 from flexjoint.sim.result import SimulationResult
 from flexjoint.sim.simulate import simulate
 
 __all__ = [
     "simulate",
+    "Experiment",
     "SimulationResult",
     "BlockSpec",
     "MotorPD",

@@ -6,14 +6,13 @@ import math
 import os
 import typing
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from flexjoint.errors import (
     ParameterError,
     SimulationDiverged,
-    check_int,
-    check_positive,
     check_vector,
 )
 from flexjoint.models.drive import Drive
@@ -29,18 +28,13 @@ from flexjoint.sim.blocks import (
     period_steps,
     with_native,
 )
+from flexjoint.sim.experiment import Experiment
 from flexjoint.sim.result import SimulationResult
 
-INTEGRATORS = ("rk4", "semi_implicit")
-
-#: the largest ``log_every``, ``sensor_delay`` and block period (in physics steps)
-MAX_STEPS = 2**31 - 1
 #: the most physics steps of one run (the core's 64-bit step counter; its own check).
 #: What the run's log may take in memory is the core's rule too: the log budget
 #: (``FLEXJOINT_MAX_LOG_BYTES``, default 2 GiB), checked before anything is allocated
 MAX_RUN_STEPS = 2**62
-#: seeds of the sensor-noise generator: 64-bit unsigned integers
-MAX_SEED = 2**64 - 1
 
 
 def check_run_size(duration: float, h: float, log_every: int, n: int) -> int:
@@ -131,22 +125,22 @@ def _max_log_bytes() -> int:
 def simulate(
     robot: FlexibleJointRobot,
     controllers: Sequence[ControllerSpec] | ControllerSpec = (),
-    duration: float = 1.0,
+    duration: float | Experiment = 1.0,
     *,
-    h: float = 1e-4,
-    integrator: str = "rk4",
+    h: float | None = None,
+    integrator: str | None = None,
     reference=None,
     external_torque_link=None,
     external_torque_motor=None,
     feedforward=None,
     sensors: Sensors | Sequence[Sensors] | None = None,
-    sensor_delay: int = 0,
+    sensor_delay: int | None = None,
     q0=None,
     theta0=None,
-    log_every: int = 1,
-    seed: int = 0,
-    state_bound: float = 1e6,
-    raise_on_divergence: bool = True,
+    log_every: int | None = None,
+    seed: int | None = None,
+    state_bound: float | None = None,
+    raise_on_divergence: bool | None = None,
     allow_native: bool = False,
 ) -> SimulationResult:
     """Simulate a flexible-joint robot under multi-rate digital control.
@@ -161,23 +155,25 @@ def simulate(
     robot : FlexibleJointRobot
     controllers : block descriptions, outer loops first (e.g. a cascade's outer loop,
         then its inner loop)
-    duration : simulated time [s]
-    h : physics step [s]
-    integrator : "rk4" (exponential RK4, ETDRK4: exact bristle decay, fourth order) or "semi_implicit"
+    duration : simulated time [s], or an :class:`~flexjoint.sim.experiment.Experiment`
+        holding the whole set-up (the keywords below then change single fields of it;
+        a keyword left at None keeps the experiment's value)
+    h : physics step [s] (default 1e-4)
+    integrator : default "rk4"; "rk4" (exponential RK4, ETDRK4: exact bristle decay, fourth order) or "semi_implicit"
         (symplectic Euler with exponential bristle update; one forward dynamics a step)
     reference : link reference q_d per joint (Signal, list, or {joint: Signal})
     external_torque_link, external_torque_motor : external torques [Nm] per joint
     feedforward : open-loop motor torque [Nm] added to the controllers' command (sampled at
         their ticks; without controllers, at every physics step)
     sensors : one Sensors for all joints or one per joint (default ideal)
-    sensor_delay : measurement delay [sensor samples]
+    sensor_delay : measurement delay [sensor samples] (default 0)
     q0, theta0 : initial link and motor angles [rad] (default 0; theta0 defaults to q0)
-    log_every : keep one sample every ``log_every`` physics steps; a run whose log would
+    log_every : keep one sample every ``log_every`` physics steps (default 1); a run whose log would
         pass the memory budget ($FLEXJOINT_MAX_LOG_BYTES, default 2 GiB) is refused
         with a ParameterError before anything is allocated
-    seed : seed of the sensor-noise generator (same seed, bit-identical results)
-    state_bound : |state| above this is divergence
-    raise_on_divergence : raise :class:`SimulationDiverged` (with ``.result`` holding the
+    seed : seed of the sensor-noise generator (same seed, bit-identical results; default 0)
+    state_bound : |state| above this is divergence (default 1e6)
+    raise_on_divergence : (default True) raise :class:`SimulationDiverged` (with ``.result`` holding the
         samples computed so far); otherwise return the partial result with ``diverged``
     allow_native : load and run the shared object of every
         :class:`~flexjoint.sim.CompiledController` among ``controllers`` (native code run
@@ -197,42 +193,70 @@ def simulate(
     >>> round(float(r.theta[-1, 0]), 3)
     0.1
     """
+    changes: dict[str, Any] = {
+        k: v
+        for k, v in (
+            ("h", h),
+            ("integrator", integrator),
+            ("reference", reference),
+            ("external_torque_link", external_torque_link),
+            ("external_torque_motor", external_torque_motor),
+            ("feedforward", feedforward),
+            ("sensors", sensors),
+            ("sensor_delay", sensor_delay),
+            ("q0", q0),
+            ("theta0", theta0),
+            ("log_every", log_every),
+            ("seed", seed),
+            ("state_bound", state_bound),
+            ("raise_on_divergence", raise_on_divergence),
+        )
+        if v is not None
+    }
+    if not isinstance(robot, FlexibleJointRobot):
+        raise ParameterError("robot", robot, "a FlexibleJointRobot")
+    if isinstance(duration, Experiment):
+        experiment = duration.replace(**changes) if changes else duration
+    else:
+        experiment = Experiment(duration=duration, **changes)
+    return run_experiment(robot, controllers, experiment, allow_native=allow_native)
+
+
+def run_experiment(
+    robot: FlexibleJointRobot,
+    controllers: Sequence[ControllerSpec] | ControllerSpec,
+    experiment: Experiment,
+    *,
+    allow_native: bool = False,
+) -> SimulationResult:
+    """Run ``experiment`` on ``robot`` under ``controllers``: :func:`simulate` with the
+    set-up as one value (see :class:`~flexjoint.sim.experiment.Experiment`)."""
     from flexjoint import _core
 
     if not isinstance(robot, FlexibleJointRobot):
         raise ParameterError("robot", robot, "a FlexibleJointRobot")
-    n = robot.n
-    h = check_positive("h", h, "s")
-    duration = check_positive("duration", duration, "s")
-    if integrator not in INTEGRATORS:
-        raise ParameterError("integrator", integrator, "one of " + ", ".join(INTEGRATORS))
+    if not isinstance(experiment, Experiment):
+        raise ParameterError("experiment", experiment, "a flexjoint Experiment")
     if not isinstance(allow_native, (bool, np.bool_)):
         raise ParameterError("allow_native", allow_native, "true or false")
+    ex = experiment
+    n = robot.n
+    h, duration, log_every = ex.h, ex.duration, ex.log_every
     blocks = [
         _native(c, i, bool(allow_native))
         for i, c in enumerate(expand_controllers(controllers, robot))
     ]
-    log_every = check_int("log_every", log_every, 1, MAX_STEPS)
-    sensor_delay = check_int("sensor_delay", sensor_delay, 0, MAX_STEPS, unit="samples")
-    seed = check_int("seed", seed, 0, MAX_SEED, "an integer in [0, 2^64)")
     steps = check_run_size(duration, h, log_every, n)
-    state_bound = check_positive("state_bound", state_bound)
-    if not isinstance(raise_on_divergence, (bool, np.bool_)):
-        raise ParameterError("raise_on_divergence", raise_on_divergence, "True or False")
-    if sensors is None:
-        sensors = Sensors()
-    sens = [sensors] * n if isinstance(sensors, Sensors) else list(sensors)
-    if len(sens) != n or not all(isinstance(s, Sensors) for s in sens):
-        raise ParameterError("sensors", sensors, f"a Sensors or {n} of them")
+    sens = ex.sensors_per_joint(n)
 
     periods = [
         period_steps(c.rate_hz, h, f"controllers[{i}] ({c.name})") for i, c in enumerate(blocks)
     ]
     sensor_samples = steps // min(periods, default=1)
-    if sensor_delay > sensor_samples:
+    if ex.sensor_delay > sensor_samples:
         raise ParameterError(
             "sensor_delay",
-            sensor_delay,
+            ex.sensor_delay,
             f"a delay of at most the run's {sensor_samples} sensor samples [samples]",
         )
 
@@ -246,11 +270,11 @@ def simulate(
         [f.to_core() for f in friction],
         [s.to_core() for s in sens],
         h,
-        getattr(_core.Integrator, integrator),
+        getattr(_core.Integrator, ex.integrator),
         int(log_every),
-        float(state_bound),
-        int(seed),
-        int(sensor_delay),
+        float(ex.state_bound),
+        int(ex.seed),
+        int(ex.sensor_delay),
         _max_log_bytes(),
     )
     rates = []
@@ -258,23 +282,26 @@ def simulate(
         block = c.build(robot)
         sim.add_block(block, k)
         rates.append(c.rate_hz)
-    for j, s in enumerate(_per_joint_signals("reference", reference, n)):
+    for j, s in enumerate(_per_joint_signals("reference", ex.reference, n)):
         if s.terms:
             sim.set_reference(j, s.to_core())
-    for j, s in enumerate(_per_joint_signals("external_torque_link", external_torque_link, n)):
+    for j, s in enumerate(_per_joint_signals("external_torque_link", ex.external_torque_link, n)):
         if s.terms:
             sim.set_external_torque(j, False, s.to_core())
-    for j, s in enumerate(_per_joint_signals("external_torque_motor", external_torque_motor, n)):
+    for j, s in enumerate(_per_joint_signals("external_torque_motor", ex.external_torque_motor, n)):
         if s.terms:
             sim.set_external_torque(j, True, s.to_core())
-    for j, s in enumerate(_per_joint_signals("feedforward", feedforward, n)):
+    for j, s in enumerate(_per_joint_signals("feedforward", ex.feedforward, n)):
         if s.terms:
             sim.set_feedforward(j, s.to_core())
 
     x0 = np.zeros(5 * n)
-    if q0 is not None:
-        x0[:n] = check_vector("q0", q0, n, "rad")
-    x0[2 * n : 3 * n] = check_vector("theta0", theta0, n, "rad") if theta0 is not None else x0[:n]
+    if ex.q0 is not None:
+        x0[:n] = check_vector("q0", ex.q0, n, "rad")
+    if ex.theta0 is not None:
+        x0[2 * n : 3 * n] = check_vector("theta0", ex.theta0, n, "rad")
+    else:
+        x0[2 * n : 3 * n] = x0[:n]
     sim.set_initial_state(x0)
 
     try:
@@ -289,20 +316,20 @@ def simulate(
         ) from e
     meta = {
         "h": h,
-        "integrator": integrator,
+        "integrator": ex.integrator,
         "duration": duration,
-        "seed": int(seed),
+        "seed": int(ex.seed),
         "rates_hz": rates,
         "blocks": [c.name for c in blocks],
         "n": n,
     }
     result = SimulationResult.from_core(d, meta)
-    if result.diverged and raise_on_divergence:
+    if result.diverged and ex.raise_on_divergence:
         t_div = float(result.t_diverged if result.t_diverged is not None else math.nan)
         state = result.diverged_state or "?"
         raise SimulationDiverged(
             f"simulation diverged at t = {t_div:.6g} s: {state} "
-            f"(bound {state_bound:g}); {len(result)} samples kept in .result",
+            f"(bound {ex.state_bound:g}); {len(result)} samples kept in .result",
             t_div,
             state,
             result,
