@@ -114,6 +114,56 @@ class ControllerSpec:
         """The block descriptions this controller stands for, outer loop first."""
         return [self]
 
+    # -- the scenario-table form ------------------------------------------------------
+    def to_table(self) -> dict[str, Any]:
+        """The scenario-table form of this description: ``{"kind": ..., <field>: ...}``,
+        plain data (numbers, strings, booleans, lists, tables) that TOML holds and
+        :func:`from_table` turns back into an equal description.
+
+        Every table key (:func:`table_keys`) is written, except a field that is None by
+        default and is None (the table then leaves it out).  A nested description
+        (``inner``, ``outer``) becomes a nested table, numpy arrays and tuples lists,
+        numpy scalars Python numbers.  ``name`` is not part of a table, nor is a
+        compiled controller's run-time opt-in ``allow_native`` (a scenario run gets it
+        from ``--allow-native``); any other Python object (a model, a transfer function,
+        a friction compensation, a callback) has no table form and raises
+        :class:`ParameterError` naming the field.
+
+        >>> MotorPD(Kc=30.0, rate_hz=1000.0).to_table()
+        {'kind': 'motor_pd', 'Kc': 30.0, 'Kd': 5.0, 'rate_hz': 1000.0, 'track_velocity': False}
+        """
+        me: Any = self  # a dataclass instance (every concrete description is one)
+        if not self.kind or BLOCK_KINDS.get(self.kind) is not type(self):
+            raise ParameterError(
+                self.name, type(self).__name__, "a description with a scenario-table kind"
+            )
+        table: dict[str, Any] = {"kind": self.kind}
+        for f in dataclasses.fields(me):
+            if not f.init or f.name in _NOT_DATA:
+                continue
+            value = getattr(self, f.name)
+            if not f.metadata.get("table", True):
+                if value is not None:
+                    raise ParameterError(
+                        f"{self.name}.{f.name}",
+                        _shown(value),
+                        "None for a scenario table (a Python object has no table form)",
+                    )
+                continue
+            if value is None:
+                if f.default is None:
+                    continue
+                raise ParameterError(
+                    f"{self.name}.{f.name}", None, "a value (a scenario table has no None)"
+                )
+            table[f.name] = self._table_value(f.name, value)
+        return table
+
+    def _table_value(self, key: str, value: Any) -> Any:
+        """Field ``key``'s ``value`` as plain table data (kinds whose fields hold other
+        objects extend this)."""
+        return _plain(value, f"{self.name}.{key}")
+
     # -- field rules from the types ----------------------------------------------------
     @classmethod
     def _hints(cls) -> dict:
@@ -145,6 +195,41 @@ class ControllerSpec:
                     raise ParameterError(f"{self.name}.{f.name}", value, "an integer")
                 if number is float and not is_number(value):
                     raise ParameterError(f"{self.name}.{f.name}", value, "a number")
+
+
+#: fields of a description that are not part of its table (see ControllerSpec.to_table)
+_NOT_DATA = ("name", "allow_native")
+
+
+def _shown(value: Any) -> str:
+    """A short description of a value for an error message."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{type(value).__name__}(...)"
+
+
+def _plain(value: Any, name: str) -> Any:
+    """``value`` as TOML-ready plain data: a nested description as its table, arrays and
+    tuples as lists, numpy scalars as Python ones; anything else raises
+    :class:`ParameterError` ``name``."""
+    if isinstance(value, ControllerSpec):
+        return value.to_table()
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, str):
+        return value
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist(), name)
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, f"{name}.{i}") for i, v in enumerate(value)]
+    if isinstance(value, Mapping) and all(isinstance(k, str) for k in value):
+        return {k: _plain(v, f"{name}.{k}") for k, v in value.items()}
+    raise ParameterError(
+        name, _shown(value), "plain data for a scenario table (numbers, strings, lists, tables)"
+    )
 
 
 def _number_type(tp):

@@ -298,7 +298,9 @@ class ClassicDOB(BlockSpec):
     ----------
     outer : the outer controller (e.g. ``MotorPD`` as a position PD)
     Pn : continuous nominal plant ``P_n(s)`` (torque to ``y``), e.g. ``0.095/(s^2 - 5.57)``
-    Q : continuous Q-filter, ``Q(0) = 1``, ``rel.deg(Q) >= rel.deg(P_n)``
+    Q : continuous Q-filter, ``Q(0) = 1``, ``rel.deg(Q) >= rel.deg(P_n)``: a
+        ``control.TransferFunction``, a ``{num, den}`` table or a Q-filter name
+        (``"Q31"``, with ``tau``)
     rate_hz : None (the outer block's rate) or that same rate [Hz]
     method : discretisation (``"zoh"``, ``"tustin"``, ``"matched"``, ``"exact"``, ...),
         see :func:`flexjoint.design.dob.discretize_dob`
@@ -389,12 +391,14 @@ class ClassicDOB(BlockSpec):
         object.__setattr__(self, "_q_continuous", Q)
 
     def _continuous(self, Ts: float):
-        """``(Pn, Q)`` as continuous systems: ``Pn`` from a ``{num, den}`` table, ``Q``
-        from a Q-filter name (``"Q31"``, ``"binomial:3,1"`` ...) and ``tau``."""
+        """``(Pn, Q)`` as continuous systems: each from a ``{num, den}`` table, ``Q``
+        also from a Q-filter name (``"Q31"``, ``"binomial:3,1"`` ...) and ``tau``."""
         nm = self.name
         Pn, Q = self.Pn, self.Q
         if isinstance(Pn, Mapping):
             Pn = _tf_from_table(f"{nm}.Pn", Pn)
+        if isinstance(Q, Mapping):
+            Q = _tf_from_table(f"{nm}.Q", Q)
         if isinstance(Q, str):
             from flexjoint.design import q_from_spec
 
@@ -408,6 +412,16 @@ class ClassicDOB(BlockSpec):
                 f"{nm}.tau", self.tau, 'None unless Q is a Q-filter name such as "Q31"'
             )
         return Pn, Q
+
+    def _table_value(self, key: str, value: Any) -> Any:
+        """``Pn`` and ``Q`` given as continuous transfer functions become their
+        ``{num, den}`` tables (coefficients, highest power first)."""
+        if key in ("Pn", "Q") and not isinstance(value, (str, Mapping)):
+            num, den, dt = _coeffs(value, f"{self.name}.{key}")
+            if dt:
+                raise ParameterError(f"{self.name}.{key}", _tfstr(value), "a continuous system")
+            return {"num": [float(x) for x in num], "den": [float(x) for x in den]}
+        return super()._table_value(key, value)
 
     @property
     def q_filter(self):
