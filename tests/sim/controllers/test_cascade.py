@@ -306,13 +306,13 @@ def test_bad_input():
         simulate(robot, [CascadeOuter(Kq=0.0), CascadeInner()], 0.01, h=H12)
     with pytest.raises(ParameterError, match="cascade_inner.rate_hz"):
         CascadeInner(rate_hz=2500.0, outer_rate_hz=1000.0)
-    with pytest.raises(ParameterError, match="inner_rate_hz"):
+    with pytest.raises(ParameterError, match=r"^letien\.inner_rate_hz: got 1000\.0, expected an"):
         letien_controller(4, robot, outer_rate_hz=3000.0, inner_rate_hz=1000.0)
-    with pytest.raises(ParameterError, match="inner.rate_hz"):
+    with pytest.raises(ParameterError, match=r"^letien\.outer_rate_hz: .* dividing the inner"):
         letien_controller(4, robot, outer_rate_hz=1000.0, inner_rate_hz=2500.0)
-    with pytest.raises(ParameterError, match="number"):
+    with pytest.raises(ParameterError, match=r"^letien\.number: got 6, expected"):
         letien_controller(6, robot)
-    with pytest.raises(ParameterError, match=r"\(18\)"):
+    with pytest.raises(ParameterError, match=r"^letien\.gains: .*\(18\)"):
         letien_controller(4, robot, Lambda=2.0, poles=dict(PAPER_POLES, p=40.0))
     with pytest.raises(ParameterError, match="cascade_inner.friction"):
         CascadeInner(friction="lugre")
@@ -326,3 +326,57 @@ def test_bad_input():
         CascadeOuter(derivatives="analytic")
     with pytest.raises(ParameterError, match="motor_pid.KP"):
         simulate(robot, [MotorPID(KP=-5.0)], 0.01, h=H12)
+
+
+# ---- one API: LetienController (letien_controller is its shorthand) -----------------------
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"number": 0},
+        {"number": 4, "inner_rate_hz": 500.0},
+        {"number": 4, "outer_rate_hz": 700.0},
+        {"number": 4, "Kq": "minimal"},
+        {"number": 4, "Lambda": -1.0},
+        {"number": 4, "diff_cutoff_hz": -1.0},
+        {"number": 4, "observer_bandwidth_hz": 0.0},
+        {"number": 4, "poles": {"p": 1.0}},
+        {"number": 4, "poles": [dict(PAPER_POLES, xi1=-0.5)]},
+        {"number": 4, "lugre_scale_params": ("f_c",)},
+    ],
+)
+def test_one_set_of_checks(kw):
+    """The shorthand, the class and a scenario table refuse alike, in the same words."""
+    from flexjoint.sim.blocks import from_table
+    from flexjoint.sim.controllers import LetienController
+
+    with pytest.raises(ParameterError) as by_class:
+        LetienController(**kw)
+    kw = dict(kw)
+    number = kw.pop("number")
+    with pytest.raises(ParameterError) as by_function:
+        letien_controller(number, _testbed(), **kw)
+    assert str(by_function.value) == str(by_class.value)
+    assert str(by_class.value).startswith("letien.")
+    with pytest.raises(ParameterError) as by_table:
+        from_table({"kind": "letien", "number": number, **kw}, "letien")
+    assert str(by_table.value) == str(by_class.value)
+
+
+def test_shorthand_is_the_class():
+    from flexjoint.sim.controllers import LetienController
+
+    robot = _testbed()
+    kw = dict(poles=PAPER_POLES, Lambda=2.0, diff_cutoff_hz=0.0, derivatives="difference")
+    mine = letien_controller(4, robot, **kw)
+    theirs = LetienController(number=4, **kw).blocks(robot)
+    assert [type(b) for b in mine] == [CascadeOuter, CascadeInner]
+    for a, b in zip(mine, theirs):
+        for f in ("KP", "KI", "KD", "KT", "KS", "Kq", "Lambda"):
+            if hasattr(a, f):
+                np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    assert mine[0].diff_cutoff_hz == 0.0  # plain backward differences, as CascadeOuter allows
+    # one table of poles per joint is the same design as one for all
+    per_joint = LetienController(number=4, poles=[PAPER_POLES], Lambda=2.0).blocks(robot)
+    np.testing.assert_array_equal(per_joint[1].KP, mine[1].KP)

@@ -7,7 +7,7 @@ Le-Tien & Albu-Schaeffer:
     :class:`CascadeOuter`, :class:`CascadeInner`, :class:`StateFeedback`,
     :class:`MotorPID`, friction compensation :class:`LuGreCompensation` and
     :class:`FrictionObserver`, and the comparison controllers 1-5 as one description,
-    :class:`LetienController` (or the block list of :func:`letien_controller`) (``cascade``).
+    :class:`LetienController` (:func:`letien_controller` is its shorthand) (``cascade``).
 The engine's basic blocks (:class:`~flexjoint.sim.blocks.MotorPD`, ``OpenLoop``,
 ``PythonController``) live in :mod:`flexjoint.sim.blocks`.
 """

@@ -15,8 +15,9 @@ Blocks (run by the native engine; outer loop first)::
 the motor-level blocks: :class:`LuGreCompensation` (model based, the controller's own
 parameters and bristle state) or :class:`FrictionObserver` (motor-side observer with a
 nominal inertia).  ``tau_f_hat`` estimates the plant's friction torque (which opposes
-``dtheta``), so ``-tau_f_hat`` is added to the command.  :func:`letien_controller`
-returns the block lists of the paper's comparison controllers 1..5 with designed gains.
+``dtheta``), so ``-tau_f_hat`` is added to the command.  :class:`LetienController` is
+the paper's comparison controllers 1..5 as one description whose blocks get designed
+gains (:func:`letien_controller` is its shorthand).
 See docs/controllers-letien.md for the reconstruction of the equations.
 """
 
@@ -417,102 +418,18 @@ def pid_gains(J, M, K, w: float | None = None, xi: float = 0.7, p: float | None 
     return I * (wn**2 + 2 * xi * wn * pr), I * wn**2 * pr, I * (2 * xi * wn + pr)
 
 
-def letien_controller(
-    number: int,
-    robot,
-    *,
-    friction_model=None,
-    observer_bandwidth_hz: float = 20.0,
-    Kq: Any = 5.0,
-    Lambda: Any = 5.0,
-    poles=None,
-    outer_rate_hz: float = 1000.0,
-    inner_rate_hz: float = 3000.0,
-    model=None,
-    diff_cutoff_hz: float = 200.0,
-    friction_compensation: bool = True,
-    checked: bool = True,
-    Kq_margin: float = 1.5,
-    derivatives: Derivatives = "model",
-) -> list:
-    """Block list of Le-Tien & Albu-Schaeffer's comparison controller ``number`` (1..5).
-
-    1. PID on the motor position + LuGre compensation (reference from the outer loop)
-    2. set-point state feedback (motor position, joint torque, derivatives) + LuGre
-    3. cascade without integrators + LuGre
-    4. cascade with integrators (the paper's controller) + LuGre
-    5. cascade with integrators + friction observer
-
-    Parameters
-    ----------
-    number : 1..5
-    robot : FlexibleJointRobot
-    friction_model : Friction (or n) used by the LuGre compensation; None = the robot's
-        (exact); pass a mismatched model for a "coarse" compensation
-    observer_bandwidth_hz : friction-observer bandwidth [Hz] (controller 5)
-    Kq, Lambda, poles : outer-loop gains and inner-loop design poles
-        (:func:`flexjoint.design.cascade_gains.design_cascade`); ``Kq = "auto"`` takes
-        per joint ``Kq_margin`` times the smallest ``K_q`` passing the Lyapunov conditions
-        (recommended on multi-DOF arms, e.g. the Panda of
-        :func:`flexjoint.models.presets.panda_fjr`)
-    outer_rate_hz, inner_rate_hz : rates [Hz]; the inner rate must be an integer multiple
-        of the outer rate
-    model : rigid-body model of the outer loop (None = exact)
-    derivatives, diff_cutoff_hz : how the outer loop obtains ``dtau_d``, ``ddtau_d``
-        (:class:`CascadeOuter`; default ``"model"``, the cutoff applies to ``"difference"``)
-    friction_compensation : False drops the compensation (the paper's step experiment)
-    checked : raise if the designed gains violate the Lyapunov conditions
+def letien_controller(number: int, robot, **kw: Any) -> list:
+    """Block list of Le-Tien & Albu-Schaeffer's comparison controller ``number`` (1..5)
+    for ``robot``, outer block first: ``LetienController(number=number, **kw)
+    .blocks(robot)``.  A shorthand with no parameters or checks of its own: the keywords
+    and their rules are those of :class:`LetienController`, the one description of these
+    controllers (errors are named ``letien.<field>``).
 
     Returns
     -------
     list of BlockSpec, outer block first
     """
-    from flexjoint.design.cascade_gains import design_cascade
-
-    if (
-        isinstance(number, bool)
-        or not isinstance(number, (int, np.integer))
-        or not 1 <= number <= 5
-    ):
-        raise ParameterError("number", number, "a controller number 1..5 (Le-Tien Sec. V)")
-    outer_rate_hz = check_positive("outer_rate_hz", outer_rate_hz, "Hz")
-    inner_rate_hz = check_positive("inner_rate_hz", inner_rate_hz, "Hz")
-    if inner_rate_hz < outer_rate_hz:
-        raise ParameterError(
-            "inner_rate_hz", inner_rate_hz, f"a rate >= the outer rate {outer_rate_hz:g} Hz"
-        )
-    _hold_ticks(inner_rate_hz, outer_rate_hz, "inner")
-    design = design_cascade(
-        robot, Kq=Kq, Lambda=Lambda, poles=poles, checked=checked, Kq_margin=Kq_margin
-    )
-    lugre = LuGreCompensation(friction=friction_model) if friction_compensation else None
-    outer = CascadeOuter(
-        Kq=design.Kq,
-        Lambda=design.Lambda,
-        rate_hz=outer_rate_hz,
-        model=model,
-        diff_cutoff_hz=diff_cutoff_hz,
-        derivatives=derivatives,
-    )
-    common: dict[str, Any] = dict(rate_hz=inner_rate_hz, outer_rate_hz=outer_rate_hz)
-    if number == 1:
-        B, K = _robot_B_K(robot)
-        KP, KI, KD = pid_gains(B, design.M, K)
-        return [outer, MotorPID(KP=KP, KI=KI, KD=KD, friction=lugre, **common)]
-    if number == 2:
-        return [
-            replace(outer, setpoint=True),
-            StateFeedback(
-                KP=design.KP, KD=design.KD, KT=design.KT, KS=design.KS, friction=lugre, **common
-            ),
-        ]
-    g: dict[str, Any] = dict(KP=design.KP, KI=design.KI, KD=design.KD, KT=design.KT, KS=design.KS)
-    if number == 3:
-        return [outer, CascadeInner(**g, integrators=False, friction=lugre, **common)]
-    if number == 4:
-        return [outer, CascadeInner(**g, integrators=True, friction=lugre, **common)]
-    obs = FrictionObserver(bandwidth_hz=observer_bandwidth_hz) if friction_compensation else None
-    return [outer, CascadeInner(**g, integrators=True, friction=obs, **common)]
+    return LetienController(number=number, **kw).blocks(robot)
 
 
 #: the friction levels a coarse LuGre model of LetienController may scale
@@ -523,14 +440,42 @@ _POLE_KEYS = ("p", "w1", "xi1", "w2", "xi2")
 @dataclass(frozen=True, kw_only=True)
 class LetienController(ControllerSpec):
     """Le-Tien & Albu-Schaeffer's comparison controller ``number`` (1..5) as one
-    description: :func:`letien_controller` designs its blocks for the robot it runs on.
+    description; :meth:`blocks` designs its blocks for the robot it runs on.
 
-    Scenario tables use the same keys (``kind = "letien"``).  Beyond
-    :func:`letien_controller`'s parameters: ``lugre_scale`` scales the friction model of
-    the LuGre compensation against the robot's (a coarse model), the levels listed in
-    ``lugre_scale_params`` (default every level: f_c, f_s, f_v, f_l, sigma1, as
-    :meth:`Friction.scaled`); ``poles`` is a mapping ``{p, w1, xi1, w2, xi2}`` of the
-    closed-loop poles ``(s + p)(s^2 + 2 xi1 w1 s + w1^2)(s^2 + 2 xi2 w2 s + w2^2)``.
+    1. PID on the motor position + LuGre compensation (reference from the outer loop)
+    2. set-point state feedback (motor position, joint torque, derivatives) + LuGre
+    3. cascade without integrators + LuGre
+    4. cascade with integrators (the paper's controller) + LuGre
+    5. cascade with integrators + friction observer
+
+    Scenario tables use the same keys (``kind = "letien"``); :func:`letien_controller`
+    is a shorthand for ``LetienController(number=..., ...).blocks(robot)``.
+
+    Parameters
+    ----------
+    number : 1..5
+    inner_rate_hz, outer_rate_hz : rates [Hz]; the inner rate is an integer multiple of
+        the outer rate
+    friction_compensation : False drops the compensation (the paper's step experiment)
+    lugre_scale, lugre_scale_params : a coarse LuGre model: the robot's friction with the
+        levels ``lugre_scale_params`` (default every level: f_c, f_s, f_v, f_l, sigma1,
+        as :meth:`Friction.scaled`) scaled by ``lugre_scale``
+    friction_model : the Friction (or n of them) of the LuGre compensation instead
+        (a Python object: not in scenario tables); None with no ``lugre_scale`` = the
+        robot's own (exact)
+    observer_bandwidth_hz : friction-observer bandwidth [Hz] (controller 5)
+    Kq, Lambda, poles : outer-loop gains and inner-loop design poles
+        (:func:`flexjoint.design.cascade_gains.design_cascade`); ``Kq = "auto"`` takes
+        per joint ``Kq_margin`` times the smallest ``K_q`` passing the Lyapunov conditions
+        (recommended on multi-DOF arms, e.g. the Panda of
+        :func:`flexjoint.models.presets.panda_fjr`); ``poles`` is a table
+        ``{p, w1, xi1, w2, xi2}`` of the closed-loop poles
+        ``(s + p)(s^2 + 2 xi1 w1 s + w1^2)(s^2 + 2 xi2 w2 s + w2^2)`` for every joint, or
+        a list of one per joint; None = the default pattern of each joint
+    derivatives, diff_cutoff_hz : how the outer loop obtains ``dtau_d``, ``ddtau_d``
+        (:class:`CascadeOuter`; default ``"model"``, the cutoff applies to ``"difference"``)
+    checked : raise if the designed gains violate the Lyapunov conditions
+    model : rigid-body model of the outer loop (a Python object; None = exact)
 
     >>> LetienController(number=4).kind
     'letien'
@@ -578,7 +523,7 @@ class LetienController(ControllerSpec):
             )
         check_positive(f"{nm}.observer_bandwidth_hz", self.observer_bandwidth_hz, "Hz")
         check_positive(f"{nm}.Kq_margin", self.Kq_margin, "-")
-        check_positive(f"{nm}.diff_cutoff_hz", self.diff_cutoff_hz, "Hz")
+        check_nonnegative(f"{nm}.diff_cutoff_hz", self.diff_cutoff_hz, "Hz")
         if not (isinstance(self.Kq, str) and self.Kq == "auto"):
             if isinstance(self.Kq, str):
                 raise ParameterError(
@@ -612,13 +557,17 @@ class LetienController(ControllerSpec):
                     "'lugre_scale' as well (the factor applied to these parameters)",
                 )
         if self.poles is not None:
-            poles = self.poles
-            if not isinstance(poles, Mapping) or set(poles) != set(_POLE_KEYS):
-                raise ParameterError(
-                    f"{nm}.poles", poles, f"a table with the keys {', '.join(_POLE_KEYS)}"
-                )
-            for k in _POLE_KEYS:
-                check_positive(f"{nm}.poles.{k}", poles[k], "rad/s" if k[0] != "x" else "-")
+            each = isinstance(self.poles, (list, tuple))
+            rows = list(self.poles) if each else [self.poles]
+            what = f"a table with the keys {', '.join(_POLE_KEYS)}, or a list of one per joint"
+            if not rows:
+                raise ParameterError(f"{nm}.poles", self.poles, what)
+            for i, row in enumerate(rows):
+                at = f"{nm}.poles.{i}" if each else f"{nm}.poles"
+                if not isinstance(row, Mapping) or set(row) != set(_POLE_KEYS):
+                    raise ParameterError(at, row, what)
+                for k in _POLE_KEYS:
+                    check_positive(f"{at}.{k}", row[k], "rad/s" if k[0] != "x" else "-")
 
     def friction_for(self, robot):
         """The friction model of the LuGre compensation for ``robot``: ``friction_model``,
@@ -636,29 +585,66 @@ class LetienController(ControllerSpec):
         )
 
     def blocks(self, robot) -> list:
-        Kq = self.Kq if isinstance(self.Kq, str) else np.asarray(self.Kq, float)
-        poles = None if self.poles is None else {k: float(v) for k, v in self.poles.items()}
+        """The blocks for ``robot``, outer block first, with the gains designed for it
+        (:func:`flexjoint.design.cascade_gains.design_cascade`)."""
         try:
-            return list(
-                letien_controller(
-                    int(typing.cast(int, self.number)),
-                    robot,
-                    friction_model=self.friction_for(robot),
-                    observer_bandwidth_hz=float(self.observer_bandwidth_hz),
-                    Kq=Kq,
-                    Lambda=np.asarray(self.Lambda, float),
-                    poles=poles,
-                    outer_rate_hz=float(self.outer_rate_hz),
-                    inner_rate_hz=float(self.inner_rate_hz),
-                    model=self.model,
-                    diff_cutoff_hz=float(self.diff_cutoff_hz),
-                    friction_compensation=self.friction_compensation,
-                    checked=self.checked,
-                    Kq_margin=float(self.Kq_margin),
-                    derivatives=self.derivatives,
-                )
-            )
+            return self._design_blocks(robot)
         except ParameterError as e:
             if e.name.startswith(self.name + "."):
                 raise
             raise ParameterError(f"{self.name}.{e.name}", e.value, e.expected) from None
+
+    def _design_blocks(self, robot) -> list:
+        from flexjoint.design.cascade_gains import design_cascade
+
+        def floats(row):
+            return {k: float(v) for k, v in row.items()}
+
+        p = self.poles
+        poles = (
+            None
+            if p is None
+            else [floats(r) for r in p]
+            if isinstance(p, (list, tuple))
+            else floats(p)
+        )
+        design = design_cascade(
+            robot,
+            Kq=self.Kq if isinstance(self.Kq, str) else np.asarray(self.Kq, float),
+            Lambda=np.asarray(self.Lambda, float),
+            poles=poles,
+            checked=self.checked,
+            Kq_margin=float(self.Kq_margin),
+        )
+        outer_rate, inner_rate = float(self.outer_rate_hz), float(self.inner_rate_hz)
+        compensate = self.friction_compensation
+        lugre = LuGreCompensation(friction=self.friction_for(robot)) if compensate else None
+        outer = CascadeOuter(
+            Kq=design.Kq,
+            Lambda=design.Lambda,
+            rate_hz=outer_rate,
+            model=self.model,
+            diff_cutoff_hz=float(self.diff_cutoff_hz),
+            derivatives=self.derivatives,
+        )
+        common: dict[str, Any] = dict(rate_hz=inner_rate, outer_rate_hz=outer_rate)
+        number = self.number
+        if number == 1:
+            B, K = _robot_B_K(robot)
+            KP, KI, KD = pid_gains(B, design.M, K)
+            return [outer, MotorPID(KP=KP, KI=KI, KD=KD, friction=lugre, **common)]
+        if number == 2:
+            sf = StateFeedback(
+                KP=design.KP, KD=design.KD, KT=design.KT, KS=design.KS, friction=lugre, **common
+            )
+            return [replace(outer, setpoint=True), sf]
+        g: dict[str, Any] = dict(
+            KP=design.KP, KI=design.KI, KD=design.KD, KT=design.KT, KS=design.KS
+        )
+        if number == 3:
+            return [outer, CascadeInner(**g, integrators=False, friction=lugre, **common)]
+        if number == 4:
+            return [outer, CascadeInner(**g, integrators=True, friction=lugre, **common)]
+        bandwidth = float(self.observer_bandwidth_hz)
+        obs = FrictionObserver(bandwidth_hz=bandwidth) if compensate else None
+        return [outer, CascadeInner(**g, integrators=True, friction=obs, **common)]
