@@ -81,12 +81,50 @@ def test_saved_scenario_runs_and_gives_what_the_app_showed(tmp_path):
     table = load(str(tmp_path / "stick.toml")).raw["variants"][1]["controllers"][0]
     assert table == {
         "kind": "classic_dob",
+        "outer": {
+            "kind": "motor_pd",
+            "Kc": 70.0,
+            "Kd": 10.0,
+            "rate_hz": 100.0,
+            "track_velocity": False,
+        },
+        "Pn": {"num": [0.095], "den": [1.0, 0.0, -5.57]},
         "Q": "Q31",
         "tau": 0.1,
-        "Pn": {"num": [0.095], "den": [1.0, 0.0, -5.57]},
+        "rate_hz": 100.0,
         "method": "zoh",
-        "outer": {"kind": "motor_pd", "Kc": 70.0, "Kd": 10.0, "rate_hz": 100.0},
+        "output": "q",
     }
+
+
+def test_tables_are_the_descriptions_and_the_pd_is_the_shipped_one(monkeypatch):
+    """The app's controller tables are the descriptions' to_table(); the PD gains are
+    those of the shipped scenario's pd variant, not a copy in the app."""
+    from flexjoint.scenarios.build import controller_specs
+    from flexjoint.sim.blocks import from_table
+
+    for plant, base in (("kim", "kim2014-testbed"), ("stick", "leejung-onewheel")):
+        inp = M.defaults(plant)
+        raw = M.scenario_raw(inp)
+        pd_table = raw["variants"][0]["controllers"][0]
+        dob_table = raw["variants"][1]["controllers"][0]
+        sc = M._base(base)
+        (shipped,) = controller_specs(sc, sc.model.variants[sc.variants.index("pd")])
+        pd = from_table(pd_table)
+        assert (pd.Kc, pd.Kd) == (shipped.Kc, shipped.Kd)
+        assert pd.rate_hz == 1.0 / inp.Ts
+        assert from_table(dob_table).to_table() == dob_table
+    # a shipped file with other gains gives other tables: nothing is copied by hand
+    real = M._base
+
+    def other_gains(name):
+        gains = {"variants.pd.controllers.0.Kc": 33.0, "variants.pd.controllers.0.Kd": 3.0}
+        return real(name).with_overrides(gains)
+
+    monkeypatch.setattr(M, "_base", other_gains)
+    raw = M.scenario_raw(M.defaults("kim"))
+    assert raw["variants"][0]["controllers"][0]["Kc"] == 33.0
+    assert raw["variants"][1]["controllers"][0]["inner"]["Kd"] == 3.0
 
 
 def test_design_json_is_the_design_command_output():

@@ -533,32 +533,53 @@ def _base(name: str):
     return load(name)
 
 
+def _base_name_of(dob: str) -> str:
+    return "kim2014-testbed" if dob == "motor" else "leejung-onewheel"
+
+
+def _pd_spec(dob: str, Ts: float):
+    """The PD of the shipped scenario's ``pd`` variant (Kim & Chung's 50/5, Lee & Jung's
+    70/10: its gains as that file has them), at the app's rate ``1/Ts``."""
+    from flexjoint.scenarios.build import controller_specs
+    from flexjoint.sim.blocks import MotorPD
+
+    sc = _base(_base_name_of(dob))
+    variant = sc.model.variants[sc.variants.index("pd")]
+    (pd,) = controller_specs(sc, variant)
+    if not isinstance(pd, MotorPD):  # the shipped file changed its baseline
+        raise ParameterError(f"{sc.name} variant pd", pd.kind, "one motor_pd controller")
+    return replace(pd, rate_hz=1.0 / Ts)
+
+
 def _pd(dob: str, Ts: float) -> dict:
-    gains = (50.0, 5.0) if dob == "motor" else (70.0, 10.0)
-    return {"kind": "motor_pd", "Kc": gains[0], "Kd": gains[1], "rate_hz": 1.0 / Ts}
+    return _pd_spec(dob, Ts).to_table()
 
 
 def _dob_table(inp: Inputs) -> dict:
+    """The DOB variant's controller table: the description's own ``to_table()``."""
+    from flexjoint.sim.controllers import ClassicDOB, MotorDOB
+
+    inner = _pd_spec(inp.dob, inp.Ts)
     if inp.dob == "motor":
         Bn, Dn = motor_form(inp.num, inp.den)  # type: ignore[misc]
-        return {
-            "kind": "motor_dob",
-            "order": inp.q.split(":", 1)[1],
-            "tau": float(inp.tau),
-            "Bn": Bn,
-            "Dn": Dn,
-            "feedback": "estimated",
-            "method": inp.method if inp.method != "exact" else "tustin",
-            "inner": _pd("motor", inp.Ts),
-        }
-    return {
-        "kind": "classic_dob",
-        "Q": inp.q,
-        "tau": float(inp.tau),
-        "Pn": {"num": _trim(inp.num), "den": _trim(inp.den)},
-        "method": inp.method,
-        "outer": _pd("classic", inp.Ts),
-    }
+        dob: Any = MotorDOB(
+            inner=inner,
+            order=inp.q.split(":", 1)[1],  # type: ignore[arg-type]
+            tau=float(inp.tau),
+            Bn=Bn,
+            Dn=Dn,
+            feedback="estimated",
+            method=inp.method if inp.method != "exact" else "tustin",  # type: ignore[arg-type]
+        )
+    else:
+        dob = ClassicDOB(
+            outer=inner,
+            Q=inp.q,
+            tau=float(inp.tau),
+            Pn={"num": _trim(inp.num), "den": _trim(inp.den)},
+            method=inp.method,  # type: ignore[arg-type]
+        )
+    return dob.to_table()
 
 
 def scenario_raw(inp: Inputs) -> dict:
@@ -621,7 +642,7 @@ def scenario_raw(inp: Inputs) -> dict:
 def _base_name(inp: Inputs) -> str:
     """The shipped scenario the app's closed loop is built on, from the DOB kind of the
     inputs (never from the variants, so the PD baseline gets the same base)."""
-    return "kim2014-testbed" if inp.dob == "motor" else "leejung-onewheel"
+    return _base_name_of(inp.dob)
 
 
 def _scenario(raw: dict, base_name: str):
