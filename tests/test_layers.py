@@ -27,7 +27,7 @@ LAYERS = [
     "_core",
 ]
 #: shared helpers every layer may use
-COMMON = {"errors", "_io", "__init__"}
+COMMON = {"errors", "_io", "_util", "__init__"}
 
 
 def _module(path: Path) -> str:

@@ -8,19 +8,13 @@ Design a disturbance observer (:mod:`flexjoint.design`), describe the robot
 
 __version__ = "0.1.0"
 
+from flexjoint._util import lazy_attributes  # noqa: E402
 from flexjoint.errors import FlexjointError, ParameterError, SimulationDiverged  # noqa: E402
 
-
-def __getattr__(name):  # lazy: importing flexjoint must not build or load the core
-    if name in {"simulate", "SimulationResult"}:
-        from flexjoint import sim
-
-        return getattr(sim, name)
-    raise AttributeError(f"module 'flexjoint' has no attribute {name!r}")
-
-
-def __dir__():  # tab completion sees the lazy names too
-    return sorted(set(globals()) | set(__all__))
+# lazy: importing flexjoint must not build or load the core
+__getattr__, __dir__ = lazy_attributes(
+    __name__, {"simulate": "sim", "SimulationResult": "sim"}, globals()
+)
 
 
 __all__ = ["FlexjointError", "ParameterError", "SimulationDiverged", "simulate", "SimulationResult"]

@@ -15,6 +15,7 @@ import os
 import re
 import sys
 
+from flexjoint._util import OneLineParser
 from flexjoint.errors import FlexjointError
 
 __all__ = [
@@ -112,18 +113,12 @@ def positive_int(text: str) -> int:
     return v
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, status 2
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
-        raise SystemExit(2)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="flexjoint", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="flexjoint", description=__doc__.splitlines()[0])
     from flexjoint import __version__
 
     parser.add_argument("--version", action="version", version=f"flexjoint {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     for mod_name, fn in _COMMANDS:
         try:
             mod = importlib.import_module(mod_name)

@@ -31,6 +31,7 @@ import platform
 import sys
 import time
 
+from flexjoint._util import jsonable
 from flexjoint.bench._common import finite_or_none, progress
 
 __all__ = ["run_all", "register", "verdicts", "failed_targets", "HEADLINE_KEYS", "TARGETS"]
@@ -74,17 +75,8 @@ TARGETS = (
 
 
 def _clean(obj):
-    """JSON-safe copy: non-finite floats become null."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, bool) or obj is None or isinstance(obj, (str, int)):
-        return obj
-    try:
-        return finite_or_none(obj)
-    except Exception:
-        return str(obj)
+    """JSON-safe copy: non-finite floats become null, other objects a number or null."""
+    return jsonable(obj, other=finite_or_none)
 
 
 def verdicts(report: dict) -> dict:

@@ -34,6 +34,8 @@ Bound violations are reported as :class:`DesignWarning`; invalid input raises
 :class:`flexjoint.errors.ParameterError` (a ``ValueError``).
 """
 
+from flexjoint._util import lazy_attributes
+
 from ._common import TAU_RANGE, DesignWarning
 from .specs import (
     C_METHODS,
@@ -85,19 +87,7 @@ _LAZY = {
 _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
 
 
-def __getattr__(name):
-    mod = _WHERE.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'flexjoint.design' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(list(globals()) + list(_WHERE))
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())
 
 
 __all__ = [

@@ -27,6 +27,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from flexjoint._util import jsonable, one_line_error
 from flexjoint.errors import FlexjointError, ParameterError
 
 
@@ -53,8 +54,7 @@ PROG = "flexjoint design"
 
 
 def _one_line_error(self: argparse.ArgumentParser, message: str) -> NoReturn:
-    sys.stderr.write(f"{PROG}: error: {message}\n")
-    raise SystemExit(2)
+    one_line_error(PROG, message)
 
 
 def _floats(values: Sequence[str], name: str) -> list[float]:
@@ -200,18 +200,10 @@ def _emit(args: argparse.Namespace, payload: dict, lines: list[str], caught: lis
         return 2
     payload["warnings"] = messages
     if args.json:
-        sys.stdout.write(json.dumps(payload, allow_nan=False, default=_json_default) + "\n")
+        sys.stdout.write(json.dumps(jsonable(payload, finite=False), allow_nan=False) + "\n")
     else:
         sys.stdout.write("\n".join(lines) + "\n")
     return 0
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(type(obj).__name__)
 
 
 def _finite(x: float) -> float | None:

@@ -14,8 +14,7 @@ See ``docs/export.md``.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from flexjoint._util import lazy_attributes
 
 __all__ = [
     "export_c",
@@ -46,11 +45,4 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())

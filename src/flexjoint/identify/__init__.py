@@ -38,6 +38,8 @@ python-control take a while to import).
 
 from __future__ import annotations
 
+from flexjoint._util import lazy_attributes
+
 _LAZY = {
     "data": ("MeasuredData", "DataError", "load_data"),
     "signals": (
@@ -63,19 +65,7 @@ _LAZY = {
 _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
 
 
-def __getattr__(name):
-    mod = _WHERE.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'flexjoint.identify' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(list(globals()) + list(_WHERE))
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())
 
 
 __all__ = sorted(_WHERE)

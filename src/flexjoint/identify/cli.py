@@ -29,11 +29,11 @@ _USAGE = (
 
 def _plan_parser() -> argparse.ArgumentParser:
     from flexjoint._io import FORCE_HELP
-    from flexjoint.cli import _Parser
+    from flexjoint._util import OneLineParser
 
     from .plan import PLAN_KINDS, RIGS
 
-    p = _Parser(prog="flexjoint identify plan", description="Write an experiment: the signal "
+    p = OneLineParser(prog="flexjoint identify plan", description="Write an experiment: the signal "
                 "(CSV for the drive) and a scenario that runs it in simulation first.")  # fmt: skip
     p.add_argument("kind", choices=PLAN_KINDS)
     p.add_argument("--out", required=True, metavar="DIR")
@@ -55,11 +55,11 @@ def _plan_parser() -> argparse.ArgumentParser:
 
 
 def _fit_parser() -> argparse.ArgumentParser:
-    from flexjoint.cli import _Parser
+    from flexjoint._util import OneLineParser
 
     from .estimate import MODELS
 
-    p = _Parser(prog="flexjoint identify", description="Identify a model from measured data.")
+    p = OneLineParser(prog="flexjoint identify", description="Identify a model from measured data.")
     p.add_argument(
         "files", nargs="+", metavar="FILE", help="CSV or Parquet logs (joined), or a ROS 2 bag"
     )

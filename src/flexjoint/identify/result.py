@@ -25,6 +25,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from flexjoint._util import jsonable
+
 __all__ = ["Identification", "fmt_number"]
 
 
@@ -89,9 +91,9 @@ class Identification:
             "warnings": list(self.warnings),
         }
         if self.info:
-            out["info"] = _clean(self.info)
+            out["info"] = jsonable(self.info)
         if self.fits:
-            out["fits"] = {k: _clean(f.as_dict()) for k, f in self.fits.items()}
+            out["fits"] = {k: jsonable(f.as_dict()) for k, f in self.fits.items()}
         out["toml"] = self.to_toml()
         return out
 
@@ -124,23 +126,3 @@ def _toml_value(v: Any) -> str:
     from flexjoint._io import toml_value
 
     return toml_value(v, fmt_number)
-
-
-def _clean(x: Any) -> Any:
-    """JSON-ready: numpy scalars to Python, non-finite floats to None, recursively."""
-    import numpy as np
-
-    if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _clean(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        f = float(x)
-        return f if math.isfinite(f) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    return x

@@ -82,9 +82,9 @@ class AutoDesign:
     verification: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        from .result import _clean
+        from flexjoint._util import jsonable
 
-        return _clean(
+        return jsonable(
             {
                 "feasible": self.feasible,
                 "order": self.order,

@@ -12,45 +12,22 @@ complete, by the rule of :func:`flexjoint._io.output_dir` (the folder's marker
 
 from __future__ import annotations
 
-import contextlib
 import json
-import math
 import os
 import re
 from pathlib import Path
 
-from flexjoint._io import output_dir
+from flexjoint._util import jsonable
 
-__all__ = ["atomic_dir", "write_scenario_dir", "write_report_dir", "jsonable"]
-
-
-def jsonable(x):
-    """Replace non-finite floats by None (strict JSON), recursively."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    return x
+__all__ = ["write_scenario_dir", "write_report_dir"]
 
 
 def _write_json(path: Path, data) -> None:
     # A plain (non-atomic) write is enough: it is only called by write_scenario_dir and
-    # write_report_dir, whose directory is always the temporary one of atomic_dir (see
-    # flexjoint.scenarios.cli), which is moved into place only once complete.  Outside
+    # write_report_dir, whose directory is always the staging one of
+    # flexjoint._io.output_dir (see flexjoint.scenarios.cli), which is moved into place only once complete.  Outside
     # such a directory use flexjoint._io.atomic_write instead.
     path.write_text(json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
-
-
-@contextlib.contextmanager
-def atomic_dir(out: str | os.PathLike, *, command: str = "run", force: bool = False):
-    """Yield a temporary directory whose content takes the place of ``out`` once the body
-    succeeds, by the rule of every output folder (:func:`flexjoint._io.output_dir`:
-    a file or a non-empty folder flexjoint did not write is refused unless ``force``,
-    and then only flexjoint's entries are replaced); on error nothing changes."""
-    with output_dir(out, command=command, force=force) as tmp:
-        yield Path(tmp)
 
 
 def _units(sc) -> dict:

@@ -96,8 +96,8 @@ def _refuse_sweep(name: str) -> None:
 
 
 def cmd_run(args) -> int:
-    from flexjoint._io import check_output_dir
-    from flexjoint.report.rundir import atomic_dir, write_scenario_dir
+    from flexjoint._io import check_output_dir, output_dir
+    from flexjoint.report.rundir import write_scenario_dir
     from flexjoint.scenarios import load, run
 
     _refuse_sweep(args.scenario)
@@ -105,7 +105,7 @@ def cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("results") / sc.name
     check_output_dir(out, force=args.force)
     res = run(sc, variants=args.variant, allow_native=args.allow_native)
-    with atomic_dir(out, command="run", force=args.force) as tmp:
+    with output_dir(out, command="run", force=args.force) as tmp:
         write_scenario_dir(res, tmp, command=_command_line())
     _print_claims(res.claims)
     for v, d in res.diverged.items():
@@ -250,9 +250,10 @@ def cmd_reproduce(args) -> int:
 def _reproduce(args) -> int:
     from tqdm import tqdm
 
-    from flexjoint._io import check_output_dir
+    from flexjoint._io import check_output_dir, output_dir
+    from flexjoint._util import jsonable
     from flexjoint.errors import ParameterError
-    from flexjoint.report.rundir import atomic_dir, jsonable, write_report_dir
+    from flexjoint.report.rundir import write_report_dir
     from flexjoint.scenarios import build, list_scenarios, load
 
     names = args.ids or [n for n, _ in list_scenarios()]
@@ -269,7 +270,8 @@ def _reproduce(args) -> int:
     t0 = time.perf_counter()
     sections: dict[str, dict] = {}
     crashed: dict[str, str] = {}  # scenario -> how its worker process died
-    with atomic_dir(args.out, command="reproduce", force=args.force) as tmp:
+    with output_dir(args.out, command="reproduce", force=args.force) as stage:
+        tmp = Path(stage)
         paths = [sc.source for sc in scs]
         bar = tqdm(total=len(scs), desc="reproduce", unit="scenario", file=sys.stderr, disable=None)
         try:

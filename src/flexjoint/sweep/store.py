@@ -24,9 +24,8 @@ import re
 from collections.abc import Iterable
 from typing import Any
 
-import numpy as np
-
 from flexjoint._io import atomic_write, temp_name_pattern
+from flexjoint._util import jsonable
 from flexjoint.sweep.schema import SweepError, SweepSpec
 
 __all__ = ["RunStore", "STATUSES", "records_to_frame"]
@@ -94,7 +93,9 @@ class RunStore:
     def write(self, record: dict) -> dict:
         """Persist one finished run (atomically); return the record as stored (what
         :meth:`records` will read back: numpy values converted, tuples as lists, ...)."""
-        text = json.dumps(record, allow_nan=True, default=_json_default, separators=(",", ":"))
+        text = json.dumps(
+            jsonable(record, other=repr, finite=False), allow_nan=True, separators=(",", ":")
+        )
         _write_atomic(self.path(int(record["index"])), text, durable=self.durable)
         return json.loads(text)
 
@@ -173,14 +174,6 @@ def _write_atomic(path: str, text: str, *, durable: bool) -> None:
             fh.write(text)
 
     atomic_write(path, write, durable=durable)
-
-
-def _json_default(o: Any):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return repr(o)
 
 
 def records_to_frame(records: Iterable[dict], spec: SweepSpec):

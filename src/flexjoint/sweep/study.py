@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from flexjoint._util import jsonable
 from flexjoint.errors import ParameterError, check_int, did_you_mean
 from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
 from flexjoint.sweep.execute import RunTask
@@ -136,9 +137,8 @@ class _Nominal:
 
 
 def _plain(v: Any):
-    if hasattr(v, "tolist"):
-        return v.tolist()
-    return v
+    """A drawn value as plain Python data (numpy to Python; NaN kept)."""
+    return jsonable(v, finite=False)
 
 
 def check_scenario_fields(
