@@ -5,6 +5,8 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <stdexcept>
+
 #include "bind.hpp"
 #include "flexjoint/compiled_block.hpp"
 
@@ -30,4 +32,21 @@ void bind_compiled_block(nb::module_& m) {
       .def_prop_ro("prefix", &CompiledBlock::prefix)
       .def_static("bus_size", &CompiledBlock::bus_size, "n"_a,
                   "Length of the flat bus the P_sim_* functions read: 2 + 14 n.");
+  m.def(
+      "bus_layout",
+      [](int n) {
+        if (n < 1) throw std::invalid_argument("bus_layout: n must be >= 1");
+        nb::dict out;
+        out["t"] = 0;
+        for (int k = 0; k < kBusFieldCount; ++k) {
+          out[kBusFields[static_cast<std::size_t>(k)]] = CompiledBlock::field_offset(k, n);
+        }
+        out["has_setpoint"] = CompiledBlock::setpoint_flag_index(n);
+        out["size"] = CompiledBlock::bus_size(n);
+        return out;
+      },
+      "n"_a,
+      "The flat bus of the P_sim_* functions for n joints, as the core packs it: the index "
+      "of 't', of joint 0 of each per-joint field (in bus order; joint i at +i), of "
+      "'has_setpoint', and the 'size'.");
 }

@@ -75,10 +75,7 @@ void CompiledBlock::configure(double Ts) {
 void CompiledBlock::pack(const Bus& bus) {
   double* p = bus_.data();
   *p++ = bus.t;
-  const Vec* blocks[] = {&bus.y.theta,  &bus.y.dtheta,  &bus.y.q,   &bus.y.dq,  &bus.y.tau_s,
-                         &bus.y.dtau_s, &bus.q_d,       &bus.dq_d,  &bus.ddq_d, &bus.theta_d,
-                         &bus.dtheta_d, &bus.ddtheta_d, &bus.tau_d, &bus.dtau_d};
-  for (const Vec* v : blocks) {
+  for (const Vec* v : bus_fields(bus)) {
     for (int i = 0; i < n_; ++i) *p++ = (*v)[i];
   }
   *p = available(channel::motor_setpoint) ? 1.0 : 0.0;

@@ -7,9 +7,12 @@
 //   size_t P_sim_state_size(void);   int P_sim_n(void);   double P_sim_period(void);
 //   void P_sim_init(void* state);    void P_sim_reset(void* state, const double* bus);
 //   void P_sim_step(void* state, const double* bus, double* u);
-// `bus` is flat: t, then theta, dtheta, q, dq, tau_s, dtau_s, q_d, dq_d, ddq_d, theta_d,
-// dtheta_d, ddtheta_d, tau_d, dtau_d (n values each), then has_setpoint (1 or 0): 2 + 14 n.
+// `bus` is flat: t, then the n values of each field of kBusFields in that order, then
+// has_setpoint (1 or 0): 2 + 14 n doubles.  kBusFields and bus_fields() below are the one
+// definition of this layout; Python reads it from the binding (`_core.bus_layout`), and the
+// exporter's simulator adapter is generated from that.
 #pragma once
+#include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -17,6 +20,19 @@
 #include "flexjoint/block.hpp"
 
 namespace flexjoint {
+
+// The per-joint fields of the flat bus, in order (each n values).
+inline constexpr int kBusFieldCount = 14;
+inline constexpr std::array<const char*, kBusFieldCount> kBusFields = {
+    "theta", "dtheta", "q",       "dq",       "tau_s",     "dtau_s", "q_d",
+    "dq_d",  "ddq_d",  "theta_d", "dtheta_d", "ddtheta_d", "tau_d",  "dtau_d"};
+
+// The vectors of `bus` named by kBusFields, in the same order.
+inline std::array<const Vec*, kBusFieldCount> bus_fields(const Bus& bus) {
+  return {&bus.y.theta,  &bus.y.dtheta,  &bus.y.q,   &bus.y.dq,  &bus.y.tau_s,
+          &bus.y.dtau_s, &bus.q_d,       &bus.dq_d,  &bus.ddq_d, &bus.theta_d,
+          &bus.dtheta_d, &bus.ddtheta_d, &bus.tau_d, &bus.dtau_d};
+}
 
 class CompiledBlock : public Block {
  public:
@@ -40,8 +56,11 @@ class CompiledBlock : public Block {
   double period() const { return period_fn_(); }
   std::size_t state_size() const { return state_.size() * sizeof(std::max_align_t); }
   const std::string& prefix() const { return prefix_; }
-  // Layout of the flat bus for n joints: 2 + 14 n values.
-  static int bus_size(int n) { return 2 + 14 * n; }
+  // Layout of the flat bus for n joints: t at 0, field k of kBusFields for joint i at
+  // 1 + k n + i, has_setpoint at 1 + 14 n; 2 + 14 n values.
+  static int bus_size(int n) { return 2 + kBusFieldCount * n; }
+  static int field_offset(int k, int n) { return 1 + k * n; }
+  static int setpoint_flag_index(int n) { return 1 + kBusFieldCount * n; }
 
  private:
   using SizeFn = std::size_t (*)();

@@ -31,7 +31,7 @@ import numpy as np
 from flexjoint._io import check_output_dir, output_dir
 from flexjoint.errors import ParameterError
 from flexjoint.export.ir import SS, Node, lower, split_outer
-from flexjoint.export.vectors import BUS_FIELDS, Recording, bus_index, record
+from flexjoint.export.vectors import BUS_FIELDS, Recording, bus_index, bus_offset, record
 
 __all__ = [
     "export_c",
@@ -1302,11 +1302,12 @@ def _source(
         f"    for (i = 0; i < {P}_N; ++i) {{",
     ]
     for f in fields:
-        k = BUS_FIELDS.index(f)
-        out.append(f"        in.{f}[i] = ({r})bus[1 + {k} * {P}_N + i];")
+        at, per = bus_offset(f)  # the core's bus layout
+        out.append(f"        in.{f}[i] = ({r})bus[{at} + {per} * {P}_N + i];")
     out.append("    }")
     if has_sp:
-        out.append(f"    in.has_setpoint = bus[1 + 14 * {P}_N] != 0.0;")
+        at, per = bus_offset("has_setpoint")
+        out.append(f"    in.has_setpoint = bus[{at} + {per} * {P}_N] != 0.0;")
     out += [
         f"    {p}_step(({p}_state *)state, &in, out);",
         f"    for (i = 0; i < {P}_N; ++i) u[i] = (double)out[i];",

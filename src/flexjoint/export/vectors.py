@@ -1,7 +1,9 @@
 """The flat bus of the generated code's simulator adapter, and recordings of the bus a
 native block sees in a closed-loop run together with the command it computes.
 
-Bus layout (``BUS_FIELDS``), ``2 + 14 n`` doubles::
+Bus layout (``BUS_FIELDS``), ``2 + 14 n`` doubles, as the native core publishes it
+(``_core.bus_layout``, defined once in ``cpp/include/flexjoint/compiled_block.hpp``;
+:func:`bus_layout`, :func:`bus_index`, :func:`bus_offset` read it from there)::
 
     bus[0]                     t [s]
     bus[1 + f n + i]           field f of joint i, f = 0..13 in the order of BUS_FIELDS
@@ -23,6 +25,7 @@ the outer block's logged ``dtau_d``/``ddtau_d`` with the operations of
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -33,24 +36,42 @@ import numpy as np
 from flexjoint.errors import ParameterError
 from flexjoint.sim.blocks import PythonController, compiled_in, native_refusal, period_steps
 
-__all__ = ["BUS_FIELDS", "bus_size", "bus_index", "Recording", "record", "excitation"]
+__all__ = [
+    "BUS_FIELDS",
+    "bus_layout",
+    "bus_offset",
+    "bus_size",
+    "bus_index",
+    "Recording",
+    "record",
+    "excitation",
+]
 
-#: the 14 per-joint blocks of the flat bus, in order
-BUS_FIELDS = (
-    "theta",
-    "dtheta",
-    "q",
-    "dq",
-    "tau_s",
-    "dtau_s",
-    "q_d",
-    "dq_d",
-    "ddq_d",
-    "theta_d",
-    "dtheta_d",
-    "ddtheta_d",
-    "tau_d",
-    "dtau_d",
+
+def bus_layout(n: int) -> dict[str, int]:
+    """The flat bus for ``n`` joints as the native core packs it (``_core.bus_layout``,
+    the one definition of the layout, in ``compiled_block.hpp``): the index of ``t``, of
+    joint 0 of each per-joint field (in bus order), of ``has_setpoint``, and ``size``."""
+    return dict(_layout(int(n)))
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(n: int) -> dict[str, int]:
+    from flexjoint import _core
+
+    return dict(_core.bus_layout(n))
+
+
+def bus_offset(field: str) -> tuple[int, int]:
+    """``(a, b)``: joint 0 of ``field`` (or ``t``, ``has_setpoint``) sits at ``a + b n``
+    in the bus of ``n`` joints (the generated adapter indexes the bus with this)."""
+    one, two = _layout(1)[field], _layout(2)[field]
+    return one - (two - one), two - one
+
+
+#: the 14 per-joint blocks of the flat bus, in order (read from the core)
+BUS_FIELDS: tuple[str, ...] = tuple(
+    k for k in bus_layout(1) if k not in ("t", "has_setpoint", "size")
 )
 _SETPOINT = ("theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d")
 _DIRECT = (
@@ -70,16 +91,16 @@ _DIRECT = (
 
 def bus_size(n: int) -> int:
     """Number of doubles of the flat bus for ``n`` joints: ``2 + 14 n``."""
-    return 2 + len(BUS_FIELDS) * n
+    return _layout(int(n))["size"]
 
 
 def bus_index(field: str, joint: int, n: int) -> int:
     """Index of ``field`` of ``joint`` in the flat bus (``"t"``, ``"has_setpoint"`` too)."""
-    if field == "t":
-        return 0
-    if field == "has_setpoint":
-        return 1 + len(BUS_FIELDS) * n
-    return 1 + BUS_FIELDS.index(field) * n + joint
+    if field in ("t", "has_setpoint"):
+        return _layout(n)[field]
+    if field not in BUS_FIELDS:
+        raise ParameterError("bus field", field, f"one of t, {', '.join(BUS_FIELDS)}, has_setpoint")
+    return _layout(n)[field] + joint
 
 
 @dataclass
