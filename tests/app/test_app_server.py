@@ -277,3 +277,38 @@ def test_data_must_be_a_folder(tmp_path, capsys, kind):
     assert main(["app", "--port", "0", "--no-browser", "--data", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--data: got" in err and "expected an existing folder" in err
+
+
+def test_tau_typed_or_slid_within_the_sampling_rule(designer):
+    n = designer.updates
+    assert (designer.tau.start, designer.tau.end) == (0.0025, 0.1)  # tau > Ts = 2 ms
+    designer.tau_text.value = "0.02"
+    assert designer.updates == n + 1 and designer.tau.value == 0.02
+    assert designer.inputs.tau == 0.02
+    designer.tau_text.value = "0.001"  # below Ts: refused beside the field, in its terms
+    assert _error_lines(designer) == {
+        "tau": "tau: got 0.001, expected a time constant above Ts = 2 ms (the sampling rule "
+        "tau &gt; Ts): from 0.0025 to 0.1 s"
+    }
+    assert designer.updates == n + 1 and designer.tau.value == 0.02
+    designer.tau.set_from_json("value", 0.03)  # the slider: the typed field follows
+    designer.tau.set_from_json("value_throttled", 0.03)
+    assert designer.updates == n + 2 and designer.tau_text.value == "0.03"
+    assert not _error_lines(designer)
+    designer.ts.value = "5 ms"  # a longer period raises the slider's start
+    assert designer.tau.start == pytest.approx(0.0055) and designer.updates == n + 3
+
+
+def test_verdict_and_loop_view_follow_the_sampled_loop(designer):
+    assert "robust: sampled loop stable" in designer.verdict.text
+    assert len(designer.nyq_src.data["re"]) > 100 and len(designer.poles_src.data["x"]) > 3
+    assert "GM" in designer.loop_title.text and "PM" in designer.loop_title.text
+    assert "N = 0 clockwise encirclements" in designer.nyquist_title.text
+    designer.tau_text.value = "0.0025"  # the testbed's DOB diverges at tau = 2.5 ms
+    assert (
+        "#a4161a" in designer.verdict.text
+        and "the DOB run diverged at t =" in designer.verdict.text
+    )
+    assert "(test passes)" in designer.info.text and "(robust)" not in designer.info.text
+    assert "UNSTABLE" in designer.zplane_title.text
+    assert max(abs(complex(x, y)) for x, y in zip(*designer.poles_src.data.values())) > 1.0

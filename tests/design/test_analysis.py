@@ -9,7 +9,17 @@ import pytest
 import flexjoint.design as design
 from flexjoint.design import analysis
 
-TOPICS = ("responses", "noise", "robustness", "intervals", "bounds", "l2gain", "outer_loop")
+TOPICS = (
+    "responses",
+    "noise",
+    "robustness",
+    "intervals",
+    "bounds",
+    "l2gain",
+    "outer_loop",
+    "sampled",
+    "nyquist",
+)
 
 
 def test_analysis_reexports_every_topic_name_once():

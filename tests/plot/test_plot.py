@@ -83,6 +83,32 @@ def test_nyquist_draws_the_loop_and_the_critical_point():
     assert re2[0] == pytest.approx(2.0, rel=1e-3)
 
 
+def test_nyquist_of_a_loop_with_integrators_is_readable_and_counts():
+    import warnings
+
+    L = control.tf([1.0, 0.5], [1.0, 1.0, 0.0, 0.0])  # a double integrator: |L| to 1e8
+    fig = nyquist({"L": L}, max_magnitude=20.0)
+    ax = fig.axes[0]
+    xlim, ylim = ax.get_xlim(), ax.get_ylim()
+    assert max(map(abs, xlim + ylim)) < 40.0  # not axes to 1e8
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        count = control.nyquist_response(L).count
+    d = fig.nyquist_data["L"]
+    assert d.count == count == 0 and d.closed_loop_unstable == 0
+    assert ax.lines[0].get_label() == "L: N = 0, P = 0, Z = 0"
+    # the far-out image of the indentation is drawn dashed, on the compressed ring
+    dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    assert dashed and all(
+        np.nanmax(np.hypot(ln.get_xdata(), ln.get_ydata())) <= 25.0 + 1e-9 for ln in dashed
+    )
+    assert any(p.get_label() == "|1 + L| < 0.5" for p in ax.patches)
+    # an unstable closed loop: encirclements counted and shown
+    fig2 = nyquist({"K": control.tf([40.0], [1.0, 3.0, 2.0, 0.0])})
+    assert fig2.nyquist_data["K"].count == 2
+    assert fig2.axes[0].lines[0].get_label() == "K: N = 2, P = 0, Z = 2"
+
+
 def test_step_continuous_and_discrete_reach_one():
     q = binomial_q(2, 0, 0.2)
     fig = step({"Q20": q, "Q20(z)": discretize(q, 0.05, "zoh")})

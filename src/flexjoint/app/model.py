@@ -41,6 +41,11 @@ __all__ = [
     "TS_LABELS",
     "inputs_from_fields",
     "frequency_view",
+    "tau_range",
+    "parse_tau",
+    "loop_view",
+    "verdict",
+    "RUN_ANGLE_BOUND",
     "scenario_raw",
     "run_closed_loop",
     "design_json",
@@ -334,6 +339,59 @@ def check(inp: Inputs) -> Inputs:
     return inp
 
 
+#: the tau slider's range [s] and step by DOB (its start is raised above Ts: the
+#: sampling rule tau > Ts, :func:`flexjoint.sim.controllers.dob.check_tau_above_period`)
+TAU_RANGE = {"motor": (0.001, 0.1, 0.0005), "classic": (0.01, 1.0, 0.005)}
+
+
+def tau_range(dob: str, Ts: float) -> tuple[float, float, float]:
+    """``(start, end, step)`` [s] of the tau slider for a DOB kind at the period ``Ts``:
+    the first step above ``Ts`` (the sampling rule ``tau > Ts``) up to the family's end.
+
+    >>> tau_range("motor", 0.002)
+    (0.0025, 0.1, 0.0005)
+    >>> tau_range("classic", 0.01)
+    (0.015, 1.0, 0.005)
+    """
+    lo, hi, step = TAU_RANGE[dob]
+    k = math.floor(Ts / step + 1e-9) + 1
+    start = max(lo, round(k * step, 12))
+    return start, max(hi, start), step
+
+
+def parse_tau(text: Any, dob: str, Ts: float) -> float:
+    """The time constant typed in the tau field [s], inside :func:`tau_range` (the
+    message says what to type).
+
+    >>> parse_tau(" 0.02 ", "motor", 0.002)
+    0.02
+    >>> parse_tau("0.001", "motor", 0.002)
+    Traceback (most recent call last):
+    ...
+    flexjoint.errors.ParameterError: tau: got 0.001, expected a time constant above Ts = 2 ms (the sampling rule tau > Ts): from 0.0025 to 0.1 s
+    """
+    start, end, _ = tau_range(dob, Ts)
+    where = f"from {start:g} to {end:g} s"
+    shown = text.strip() if isinstance(text, str) else text
+    try:
+        if not isinstance(text, str) or len(text) > 40:
+            raise ValueError
+        x = float(text.strip().removesuffix("s").strip())
+    except ValueError:
+        raise ParameterError("tau", shown, f"a number of seconds {where}") from None
+    if not math.isfinite(x):
+        raise ParameterError("tau", shown, f"a number of seconds {where}")
+    if x <= Ts:
+        raise ParameterError(
+            "tau",
+            x,
+            f"a time constant above Ts = {ts_label(Ts)} (the sampling rule tau > Ts): {where}",
+        )
+    if x > end:
+        raise ParameterError("tau", x, f"a time constant {where}")
+    return x
+
+
 def _number(name: str, value: Any, unit: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(name, value, f"a number{unit}")
@@ -520,6 +578,180 @@ def frequency_view(inp: Inputs, points: int = 400) -> dict[str, Any]:
         "margin": rm.margin if rm is not None else math.inf,
         "robust": rm.robust if rm is not None else True,
         "bandwidth_hz": rejection_bandwidth(Q) / (2 * math.pi),
+    }
+
+
+# --------------------------------------------------------------------------------------
+# the sampled loop: the verdict and the loop view
+# --------------------------------------------------------------------------------------
+#: a closed-loop run whose link or motor angle leaves +-RUN_ANGLE_BOUND [rad] did not hold
+#: the joint (the stick has fallen; the testbed's motor turned half a revolution away)
+RUN_ANGLE_BOUND = math.pi
+
+
+def _dob_block(inp: Inputs):
+    """The DOB variant's block as the simulation builds it, and how its sensors give the
+    velocity (``"exact"`` or ``"difference"``)."""
+    from flexjoint.scenarios import build
+
+    sc = _scenario(scenario_raw(inp), _base_name(inp))
+    var = sc.model.variants[sc.variants.index("dob")]
+    (ctrl,) = build.controllers(sc, var)
+    sensors = var.sensors if var.sensors is not None else sc.model.sensors
+    if sensors.delay:
+        raise ParameterError("sensors.delay", sensors.delay, "0 for the sampled-loop analysis")
+    return ctrl, "exact" if sensors.exact_velocity else "difference"
+
+
+def _loops(inp: Inputs):
+    """``(loop(plant, at), pd(plant))``: the sampled DOB loop and the PD alone of the
+    inputs on any plant, with the filters of the simulated blocks."""
+    from flexjoint.design.sampled import classic_dob_loop, motor_dob_loop, pd_loop
+
+    ctrl, velocity = _dob_block(inp)
+    pdb = ctrl.inner if inp.dob == "motor" else ctrl.outer
+    Kc, Kd = float(np.ravel(pdb.Kc)[0]), float(np.ravel(pdb.Kd)[0])
+    Ts = inp.Ts
+
+    def loop(plant, at="plant"):
+        if inp.dob == "motor":
+            c1, C0z = ctrl.inner_controllers()[0]
+            Bn, Dn = motor_form(inp.num, inp.den)
+            return motor_dob_loop(
+                plant, Bn, Dn, c1, C0z, Kc, Kd, Ts,
+                feedback=ctrl.feedback, velocity=velocity, at=at,
+            )  # fmt: skip
+        pq, qz = ctrl.filters
+        return classic_dob_loop(plant, pq, qz, Kc, Kd, Ts, velocity=velocity, at=at)
+
+    def pd(plant):
+        return pd_loop(plant, Kc, Kd, Ts, velocity=velocity)
+
+    return loop, pd
+
+
+def _margins(w: np.ndarray, g: np.ndarray) -> dict[str, float]:
+    """Gain margin [dB], phase margin [deg], their frequencies [Hz] and the smallest
+    ``|1 + L|`` of a loop's response (:func:`flexjoint.design.sampled.margins`; NaN:
+    none)."""
+    from flexjoint.design.sampled import margins
+
+    m = margins(w, g)
+
+    def hz(x):
+        return x / (2 * math.pi) if math.isfinite(x) else math.nan
+
+    return {
+        "gm_db": 20.0 * math.log10(m["gm"]) if 0 < m["gm"] < math.inf else math.nan,
+        "pm_deg": m["pm"] if math.isfinite(m["pm"]) else math.nan,
+        "f_pc_hz": hz(m["w_pc"]),
+        "f_gc_hz": hz(m["w_gc"]),
+        "sm": m["sm"],
+    }
+
+
+def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
+    """The sampled loop of the inputs (the blocks the simulation runs, the ZOH plant at
+    their rate; :mod:`flexjoint.design.sampled`) at the nominal plant and at every vertex
+    of the uncertainty box.
+
+    Returns ``points`` (``(label, stable, |z|max)`` for the nominal plant, then each
+    vertex), ``stable`` (all of them), ``poles`` / ``vertex_poles`` (closed loop, ``z``
+    plane), the open loop at the plant input ``L = C P`` at the nominal plant (``f``
+    [Hz], ``l_db``, ``l_deg``), the outer loop (``lo_db``, ``lo_deg``: broken at the PD's
+    output, the DOB's loop closed), the PD alone (``pd_db``, ``pd_deg``), their
+    ``margins`` / ``outer_margins`` / ``pd_margins``, and ``nyquist``
+    (:class:`flexjoint.design.nyquist.NyquistData` of ``L``).  ``error``: the reason when
+    the loop cannot be analysed (then nothing else).
+    """
+    from flexjoint.design.nyquist import nyquist_data
+    from flexjoint.design.responses import frequency_response
+    from flexjoint.design.sampled import interval_vertices
+
+    check(inp)
+    Pn = plant_tf(inp)
+    try:
+        loop, pd = _loops(inp)
+        plants = [("the nominal plant", Pn)]
+        plants += interval_vertices(_trim(inp.num), _trim(inp.den), inp.interval)
+        loops = [(label, loop(p)) for label, p in plants]
+    except ParameterError as e:
+        return {"error": str(e)}
+    nominal = loops[0][1]
+    outer = loop(Pn, "outer")
+    alone = pd(Pn)
+    nyq = math.pi / inp.Ts
+    w = np.logspace(math.log10(nyq / 1e4), math.log10(nyq), points)
+
+    def db(x):
+        return 20.0 * np.log10(np.maximum(np.abs(x), 1e-12))
+
+    def deg(x):
+        return np.degrees(np.unwrap(np.angle(x)))
+
+    out: dict[str, Any] = {
+        "points": [(label, lp.stable, lp.radius) for label, lp in loops],
+        "stable": all(lp.stable for _, lp in loops),
+        "poles": nominal.poles,
+        "vertex_poles": (
+            np.concatenate([lp.poles for _, lp in loops[1:]])
+            if len(loops) > 1
+            else np.zeros(0, complex)
+        ),
+        "f": w / (2 * math.pi),
+        "nyquist_hz": 0.5 / inp.Ts,
+    }
+    names = {"l": "margins", "lo": "outer_margins", "pd": "pd_margins"}
+    for key, lp in (("l", nominal), ("lo", outer), ("pd", alone)):
+        g = frequency_response(lp.open_loop, w)
+        out[f"{key}_db"], out[f"{key}_deg"] = db(g), deg(g)
+        out[names[key]] = _margins(w, g)
+    out["nyquist"] = nyquist_data(nominal.open_loop, points=points, max_magnitude=10.0)
+    return out
+
+
+def verdict(inp: Inputs, fv: dict, lv: dict, cl: dict) -> dict[str, Any]:
+    """The design's verdict: ``level`` ``"red"`` (unstable: a sampled closed loop with a
+    pole on or outside the unit circle at the nominal plant or a vertex, or a DOB run
+    that diverged or left +-:data:`RUN_ANGLE_BOUND`), ``"amber"`` (stable, but the
+    small-gain test fails or the loop could not be analysed) or ``"green"``
+    (``robust``); ``text`` is one line with the reasons.  A run that failed always
+    overrides the analysis."""
+    reasons: list[str] = []
+    run = cl["results"]["dob"]
+    if run.diverged:
+        where = f" ({run.diverged_state})" if run.diverged_state else ""
+        reasons.append(f"the DOB run diverged at t = {run.t_diverged:.4g} s{where}")
+    else:
+        peak = max(float(np.max(np.abs(run.q))), float(np.max(np.abs(run.theta))))
+        if not math.isfinite(peak) or peak > RUN_ANGLE_BOUND:
+            reasons.append(f"the DOB run left ±π rad (the angle reached {peak:.4g} rad): not held")
+    if "error" in lv:
+        analysed = f"sampled loop not analysed ({lv['error']})"
+    else:
+        bad = [(k, r) for k, ok, r in lv["points"] if not ok]
+        if bad:
+            k, r = bad[0]  # the nominal plant first, then the vertices in order
+            more = f" and {len(bad) - 1} more of the uncertainty box" if len(bad) > 1 else ""
+            reasons.append(
+                f"the sampled closed loop is unstable at {k} (pole at |z| = {r:.4g}){more}"
+            )
+        n = len(lv["points"]) - 1
+        analysed = f"sampled loop stable at the nominal plant and {n} vertices"
+    if reasons:
+        return {"level": "red", "robust": False, "text": "unstable: " + "; ".join(reasons)}
+    if "error" in lv:
+        return {"level": "amber", "robust": False, "text": analysed}
+    if not fv["robust"]:
+        return {
+            "level": "amber",
+            "robust": False,
+            "text": f"{analysed}; the small-gain test fails (margin {fv['margin']:.4g})",
+        }
+    return {
+        "level": "green",
+        "robust": True,
+        "text": f"robust: {analysed}; small-gain margin {fv['margin']:.4g}",
     }
 
 

@@ -44,8 +44,8 @@ __all__ = ["make_document", "serve", "free_port", "TITLE"]
 TITLE = "flexjoint app"
 #: at most this many samples of a time series are sent to the browser
 MAX_POINTS = 3000
-#: tau slider range [s] and step by DOB
-TAU_RANGE = {"motor": (0.001, 0.1, 0.0005), "classic": (0.01, 1.0, 0.005)}
+#: tau slider range [s] and step by DOB (its start is raised above Ts: :func:`flexjoint.app.model.tau_range`)
+TAU_RANGE = M.TAU_RANGE
 #: the largest message a browser may send (an uploaded file travels base64-encoded in
 #: one): 4 MiB; a file above :data:`flexjoint.app.model.MAX_MODEL_BYTES` but below this
 #: gets its one-line refusal beside the field, a larger message closes that tab's session
@@ -177,7 +177,7 @@ class Designer:
         self.q = Select(
             title="Q family", value=inp.q, options=_options(M.Q_CHOICES[inp.dob]), width=w, name="q"
         )
-        lo, hi, step = TAU_RANGE[inp.dob]
+        lo, hi, step = M.tau_range(inp.dob, inp.Ts)
         self.tau = Slider(
             title="τ [s]",
             start=lo,
@@ -187,6 +187,12 @@ class Designer:
             format="0[.]0000",
             width=w,
             name="tau",
+        )
+        self.tau_text = TextInput(
+            title="τ [s] typed (Enter): above Ts, the sampling rule",
+            value=f"{inp.tau:g}",
+            width=w,
+            name="tau_text",
         )
         self.ts = Select(
             title="Ts (controller period)",
@@ -216,6 +222,7 @@ class Designer:
         self.save_c = Button(label="export C", width=w, name="save_c", visible=M.export_available())
         self.info = Div(text="", width=w, name="info")
         self.status = Div(text="", width=w, name="status")
+        self.verdict = Div(text="", width=w, name="verdict")
         self.errors = {
             k: Div(
                 text="",
@@ -240,6 +247,7 @@ class Designer:
         )
         self.pd_src = ColumnDataSource({k: [] for k in ("t", "q", "u")}, name="pd_src")
         self.w_src = ColumnDataSource({"f": [], "db": []}, name="w_src")
+        self._loop_view(figure, ColumnDataSource, Title, Span)
 
         tools = "pan,wheel_zoom,box_zoom,reset,save"
         mag = figure(
@@ -363,6 +371,7 @@ class Designer:
         self.upload.on_change("value", self._upload_changed)
         self.data_file.on_change("value", self._data_chosen)
         self.tau.on_change("value_throttled", self._changed)
+        self.tau_text.on_change("value", self._tau_typed)
         self.interval.on_change("value_throttled", self._changed)
         self.save_json.on_click(self._save_json)
         self.save_toml.on_click(self._save_toml)
@@ -383,6 +392,7 @@ class Designer:
             self.q,
             e["q"],
             self.tau,
+            self.tau_text,
             e["tau"],
             self.ts,
             e["ts"],
@@ -390,19 +400,222 @@ class Designer:
             e["method"],
             self.interval,
             e["interval"],
+            self.verdict,
             self.info,
             self.save_json,
             self.save_toml,
             self.save_c,
             self.status,
         )
-        doc.add_root(row(controls, column(mag, phase, self.angles, torques)))
+        doc.add_root(
+            row(controls, column(mag, phase, self.angles, torques), column(*self.loop_figures))
+        )
         doc.title = TITLE
         if executor is None:
             self.refresh()
         else:  # the first computation once the session runs (its results come back to it)
             self.status.text = "<span style='color:#8a6d00'>computing…</span>"
             doc.add_next_tick_callback(self.refresh)
+
+    # --- the loop view ------------------------------------------------------------------
+    def _loop_view(self, figure, ColumnDataSource, Title, Span) -> None:
+        """The figures of the sampled loop (like a control-system designer's): the open
+        loop's Bode plot with its margins, the closed-loop poles in the z plane with the
+        unit circle, and the Nyquist plot on the indented contour with the -1 region."""
+        tools = "pan,wheel_zoom,box_zoom,reset,save"
+        cols = ("f", "l_db", "l_deg", "lo_db", "lo_deg", "pd_db", "pd_deg")
+        self.loop_src = ColumnDataSource({k: [] for k in cols}, name="loop_src")
+        self.gm_src = ColumnDataSource({k: [] for k in ("x0", "y0", "x1", "y1")}, name="gm_src")
+        self.pm_src = ColumnDataSource({k: [] for k in ("x0", "y0", "x1", "y1")}, name="pm_src")
+        self.poles_src = ColumnDataSource({"x": [], "y": []}, name="poles_src")
+        self.vpoles_src = ColumnDataSource({"x": [], "y": []}, name="vpoles_src")
+        nq = ("re", "im", "re_neg", "im_neg", "re_far", "im_far")
+        self.nyq_src = ColumnDataSource({k: [] for k in nq}, name="nyq_src")
+        self.loop_title = Title(text="open loop L = C·P at the plant input (sampled)")
+        mag = figure(
+            title=self.loop_title,
+            x_axis_type="log",
+            x_axis_label="frequency [Hz]",
+            y_axis_label="|L| [dB]",
+            width=560,
+            height=250,
+            tools=tools,
+            name="loop_mag",
+        )
+        for key, color, dash, label in (
+            ("l", "#1f77b4", "solid", "L = C·P (PD + DOB)"),
+            ("lo", "#2ca02c", "dashed", "outer loop (PD; DOB closed)"),
+            ("pd", "#999999", "dotted", "PD alone"),
+        ):
+            mag.line(
+                "f", f"{key}_db", source=self.loop_src, color=color, line_dash=dash,
+                line_width=2, legend_label=label,
+            )  # fmt: skip
+        mag.add_layout(Span(dimension="width", location=0.0, line_color="black", line_alpha=0.4))
+        mag.segment(
+            "x0", "y0", "x1", "y1", source=self.gm_src, color="#d62728", line_width=3,
+            legend_label="gain margin",
+        )  # fmt: skip
+        self.loop_nyq_span = Span(
+            dimension="height", location=1.0, line_color="black", line_alpha=0.5
+        )
+        mag.add_layout(self.loop_nyq_span)
+        mag.legend.click_policy = "hide"
+        mag.legend.location = "bottom_left"
+        mag.legend.label_text_font_size = "8pt"
+        self.loop_phase_title = Title(text="phase of L")
+        phase = figure(
+            title=self.loop_phase_title,
+            x_axis_type="log",
+            x_range=mag.x_range,
+            x_axis_label="frequency [Hz]",
+            y_axis_label="phase [deg]",
+            width=560,
+            height=200,
+            tools=tools,
+            name="loop_phase",
+        )
+        phase.line("f", "l_deg", source=self.loop_src, color="#1f77b4", line_width=2)
+        phase.line(
+            "f", "lo_deg", source=self.loop_src, color="#2ca02c", line_dash="dashed", line_width=2
+        )
+        phase.line(
+            "f", "pd_deg", source=self.loop_src, color="#999999", line_dash="dotted", line_width=2
+        )
+        phase.segment(
+            "x0", "y0", "x1", "y1", source=self.pm_src, color="#d62728", line_width=3,
+            legend_label="phase margin",
+        )  # fmt: skip
+        phase.legend.location = "bottom_left"
+        phase.legend.label_text_font_size = "8pt"
+        self.zplane_title = Title(text="closed-loop poles (z plane)")
+        zp = figure(
+            title=self.zplane_title,
+            x_axis_label="Re z",
+            y_axis_label="Im z",
+            width=560,
+            height=330,
+            match_aspect=True,
+            tools=tools,
+            name="zplane",
+        )
+        t = np.linspace(0.0, 2 * math.pi, 241)
+        zp.line(np.cos(t), np.sin(t), color="black", line_alpha=0.6, legend_label="|z| = 1")
+        zp.scatter(
+            "x", "y", source=self.vpoles_src, marker="circle", size=4, color="#999999",
+            legend_label="vertices of the uncertainty box",
+        )  # fmt: skip
+        zp.scatter(
+            "x", "y", source=self.poles_src, marker="x", size=11, line_width=2,
+            color="#1f77b4", legend_label="nominal plant",
+        )  # fmt: skip
+        zp.legend.location = "top_left"
+        zp.legend.label_text_font_size = "8pt"
+        self.nyquist_title = Title(text="Nyquist of L (indented contour)")
+        ny = figure(
+            title=self.nyquist_title,
+            x_axis_label="Re L",
+            y_axis_label="Im L",
+            width=560,
+            height=380,
+            match_aspect=True,
+            tools=tools,
+            name="nyquist",
+        )
+        ny.ellipse(
+            x=-1.0, y=0.0, width=1.0, height=1.0, fill_color="#d62728", fill_alpha=0.12,
+            line_color="#d62728", line_alpha=0.5, legend_label="|1 + L| < 0.5 (|S| > 6 dB)",
+        )  # fmt: skip
+        ny.line(
+            "re", "im", source=self.nyq_src, color="#1f77b4", line_width=2, legend_label="ω > 0"
+        )
+        ny.line(
+            "re_neg", "im_neg", source=self.nyq_src, color="#1f77b4", line_dash="dotted",
+            legend_label="ω < 0",
+        )  # fmt: skip
+        ny.line(
+            "re_far", "im_far", source=self.nyq_src, color="#ff7f0e", line_dash="dashed",
+            legend_label="|L| > 10, drawn compressed",
+        )  # fmt: skip
+        ny.scatter(
+            [-1.0], [0.0], marker="cross", size=14, line_width=2, color="#d62728",
+            legend_label="−1",
+        )  # fmt: skip
+        ny.legend.location = "top_left"
+        ny.legend.label_text_font_size = "8pt"
+        ny.legend.click_policy = "hide"
+        self.loop_figures = (mag, phase, zp, ny)
+
+    def _push_loop(self, lv: dict, verdict: dict) -> None:
+        colour = {"red": "#a4161a", "amber": "#8a6d00", "green": "#146c2e"}[verdict["level"]]
+        back = {"red": "#fde2e1", "amber": "#fff3cd", "green": "#e3f4e6"}[verdict["level"]]
+        self.verdict.text = (
+            f"<div style='color:{colour};background:{back};border:1px solid {colour};"
+            f"padding:4px 6px;border-radius:4px'><b>{html.escape(verdict['text'])}</b></div>"
+        )
+        empty4: dict[str, list] = {k: [] for k in ("x0", "y0", "x1", "y1")}
+        if "error" in lv:
+            self.loop_src.data = {k: [] for k in self.loop_src.data}
+            self.gm_src.data, self.pm_src.data = empty4, dict(empty4)
+            self.poles_src.data = {"x": [], "y": []}
+            self.vpoles_src.data = {"x": [], "y": []}
+            self.nyq_src.data = {k: [] for k in self.nyq_src.data}
+            self.loop_title.text = "open loop: not analysed"
+            return
+        self.loop_src.data = {k: lv[k] for k in self.loop_src.data}
+        self.loop_nyq_span.location = lv["nyquist_hz"]
+        m = lv["margins"]
+        gm_ok = math.isfinite(m["gm_db"])
+        pm_ok = math.isfinite(m["pm_deg"])
+        self.gm_src.data = (
+            {"x0": [m["f_pc_hz"]], "y0": [-m["gm_db"]], "x1": [m["f_pc_hz"]], "y1": [0.0]}
+            if gm_ok
+            else empty4
+        )
+        if pm_ok:
+            lf = np.log(lv["f"])
+            p = float(np.interp(math.log(m["f_gc_hz"]), lf, lv["l_deg"]))
+            self.pm_src.data = {
+                "x0": [m["f_gc_hz"]],
+                "y0": [p],
+                "x1": [m["f_gc_hz"]],
+                "y1": [p - m["pm_deg"]],
+            }
+        else:
+            self.pm_src.data = dict(empty4)
+        gm = f"GM {m['gm_db']:.3g} dB at {m['f_pc_hz']:.3g} Hz" if gm_ok else "GM ∞"
+        pm = f"PM {m['pm_deg']:.3g}° at {m['f_gc_hz']:.3g} Hz" if pm_ok else "PM ∞"
+        self.loop_title.text = f"open loop L = C·P at the plant input (sampled): {gm}, {pm}"
+        o = lv["outer_margins"]
+        opm = f"{o['pm_deg']:.3g}°" if math.isfinite(o["pm_deg"]) else "∞"
+        ogm = f"{o['gm_db']:.3g} dB" if math.isfinite(o["gm_db"]) else "∞"
+        self.loop_phase_title.text = (
+            f"phase of L; outer loop: GM {ogm}, PM {opm}; min |1 + L| = {m['sm']:.3g}"
+        )
+        poles, vp = lv["poles"], lv["vertex_poles"]
+        self.poles_src.data = {"x": poles.real, "y": poles.imag}
+        self.vpoles_src.data = {"x": vp.real, "y": vp.imag}
+        r = max(abs(p) for p in poles) if len(poles) else 0.0
+        self.zplane_title.text = (
+            f"closed-loop poles (z plane): max |z| = {r:.6g} at the nominal plant "
+            + ("(stable)" if lv["stable"] else "(UNSTABLE at the nominal plant or a vertex)")
+        )
+        d = lv["nyquist"]
+        nan = np.nan
+        pos = (d.omega >= 0) & ~d.far
+        neg = (d.omega <= 0) & ~d.far
+        self.nyq_src.data = {
+            "re": np.where(pos, d.scaled.real, nan),
+            "im": np.where(pos, d.scaled.imag, nan),
+            "re_neg": np.where(neg, d.scaled.real, nan),
+            "im_neg": np.where(neg, d.scaled.imag, nan),
+            "re_far": np.where(d.far, d.scaled.real, nan),
+            "im_far": np.where(d.far, d.scaled.imag, nan),
+        }
+        self.nyquist_title.text = (
+            f"Nyquist of L (indented contour): N = {d.count} clockwise encirclements of −1, "
+            f"P = {d.open_loop_unstable}, Z = N + P = {d.closed_loop_unstable}"
+        )
 
     # --- inputs -----------------------------------------------------------------------
     def _read(self) -> M.Inputs:
@@ -432,7 +645,37 @@ class Designer:
         ):
             self._show(new)
         self._shown = new
+        self._sync_tau(new)
         return new
+
+    def _sync_tau(self, inp: M.Inputs) -> None:
+        """The slider's range for the inputs' DOB and period, the typed field's value."""
+        lo, hi, step = M.tau_range(inp.dob, inp.Ts)
+        self._quiet = True
+        try:
+            if (self.tau.start, self.tau.end, self.tau.step) != (lo, hi, step):
+                self.tau.update(start=lo, end=hi, step=step)
+            if self.tau_text.value != f"{inp.tau:g}":
+                self.tau_text.value = f"{inp.tau:g}"
+        finally:
+            self._quiet = False
+
+    def _tau_typed(self, attr, old, new) -> None:
+        """A typed tau: checked against the slider's range (the sampling rule), then put
+        into the slider and computed."""
+        if self._quiet:
+            return
+        try:
+            Ts = M.TS_LABELS.get(self.ts.value, self._shown.Ts)
+            x = M.parse_tau(new, self._shown.dob, Ts)
+        except Exception as e:
+            return self._error(e)
+        self._quiet = True
+        try:
+            self.tau.value = x
+        finally:
+            self._quiet = False
+        self.refresh()
 
     def _visibility(self, plant: Any) -> None:
         self.num.visible = self.den.visible = plant == "custom"
@@ -449,7 +692,7 @@ class Designer:
                 self.den.value = " ".join(f"{x:g}" for x in inp.den)
             self.q.options = _options(M.Q_CHOICES[inp.dob])
             self.q.value = inp.q
-            lo, hi, step = TAU_RANGE[inp.dob]
+            lo, hi, step = M.tau_range(inp.dob, inp.Ts)
             self.tau.update(start=lo, end=hi, step=step, value=inp.tau)
             self.ts.value = _ms(inp.Ts)
             self.method.value = inp.method
@@ -513,8 +756,10 @@ class Designer:
                 return None  # superseded before it started
             t0 = time.perf_counter()
             fv = M.frequency_view(inp)
+            lv = M.loop_view(inp)
             t1 = time.perf_counter()
             cl = M.run_closed_loop(inp)
+            fv = dict(fv, loop=lv, verdict=M.verdict(inp, fv, lv, cl))
             return fv, cl, t1 - t0, time.perf_counter() - t1
 
         self._run(work, lambda r, e: self._computed(gen, inp, r, e))
@@ -642,6 +887,7 @@ class Designer:
             else "closed loop: Lee & Jung's stick, 5 Nm 0.5 Hz disturbance"
         )
         self.info.text = _info_html(inp, fv, cl)
+        self._push_loop(fv["loop"], fv["verdict"])
 
     # --- saving -----------------------------------------------------------------------
     # Each save writes a new file (numbered when the name is taken: design-2.json, ...),
@@ -723,8 +969,8 @@ def _info_html(inp: M.Inputs, fv: dict, cl: dict) -> str:
             _fmt(fv["tau_max"], "s"),
         ),
         (
-            "robust margin 1/‖WQ‖∞",
-            _fmt(fv["margin"]) + (" (robust)" if fv["robust"] else " (not robust)"),
+            "small-gain margin 1/‖WQ‖∞",
+            _fmt(fv["margin"]) + (" (test passes)" if fv["robust"] else " (test fails)"),
         ),
         ("rejection bandwidth", _fmt(fv["bandwidth_hz"], "Hz")),
     ]

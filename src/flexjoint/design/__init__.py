@@ -23,6 +23,11 @@ l2gain
     L2 gain of Kim & Chung's PD/PID inner controller.
 outer_loop
     Stability of a PD outer loop on ``P_n``.
+sampled
+    The sampled loop the simulation runs (ZOH plant, PD / motor DOB / classic DOB at
+    the block rate): closed-loop poles, the open loop, margins, uncertainty vertices.
+nyquist
+    The Nyquist curve on the indented contour and its encirclements of -1.
 analysis
     All of the above in one namespace.
 plots
@@ -81,6 +86,14 @@ _LAZY = {
     "bounds": ("tau_bounds", "plant_natural_frequency", "check_tau_bounds"),
     "l2gain": ("l2_gain",),
     "outer_loop": ("pd_outer_loop",),
+    "sampled": (
+        "pd_loop",
+        "motor_dob_loop",
+        "classic_dob_loop",
+        "interval_vertices",
+        "margins",
+    ),
+    "nyquist": ("nyquist_data",),
 }
 _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
 
@@ -140,4 +153,10 @@ __all__ = [
     "delay_effect",
     "l2_gain",
     "pd_outer_loop",
+    "pd_loop",
+    "motor_dob_loop",
+    "classic_dob_loop",
+    "interval_vertices",
+    "margins",
+    "nyquist_data",
 ]

@@ -16,6 +16,9 @@ module          contents
                 ``check_tau_bounds``
 ``l2gain``      ``L2Gain``, ``l2_gain``
 ``outer_loop``  ``OuterLoop``, ``pd_outer_loop``
+``sampled``     ``SampledLoop``, ``pd_loop``, ``motor_dob_loop``,
+                ``classic_dob_loop``, ``interval_vertices``, ``margins``
+``nyquist``     ``NyquistData``, ``nyquist_data``
 =============== ==========================================================
 """
 
@@ -25,6 +28,7 @@ from .bounds import TauBounds, check_tau_bounds, plant_natural_frequency, tau_bo
 from .intervals import IntervalResult, max_tau_for_interval_plant
 from .l2gain import L2Gain, l2_gain
 from .noise import NoiseGain, noise_gain
+from .nyquist import NyquistData, nyquist_data
 from .outer_loop import OuterLoop, pd_outer_loop
 from .responses import (
     complementary_sensitivity,
@@ -33,6 +37,14 @@ from .responses import (
     sensitivity,
 )
 from .robustness import DelayEffect, RobustMargin, delay_effect, robust_stability_margin
+from .sampled import (
+    SampledLoop,
+    classic_dob_loop,
+    interval_vertices,
+    margins,
+    motor_dob_loop,
+    pd_loop,
+)
 
 __all__ = [
     "frequency_response",
@@ -55,4 +67,12 @@ __all__ = [
     "l2_gain",
     "OuterLoop",
     "pd_outer_loop",
+    "SampledLoop",
+    "pd_loop",
+    "motor_dob_loop",
+    "classic_dob_loop",
+    "interval_vertices",
+    "margins",
+    "NyquistData",
+    "nyquist_data",
 ]

@@ -182,17 +182,33 @@ def nyquist(
     omega: Any = None,
     title: str | None = None,
     ax: Any = None,
+    max_magnitude: float = 20.0,
+    indent_radius: float = 1e-4,
 ):
-    """Nyquist plot: ``G(jω)`` in the complex plane for ω > 0 (solid) and ω < 0
-    (dotted, the mirror image), the critical point −1 marked.
+    """Nyquist plot of open loops on the indented Nyquist contour, as python-control
+    draws it, from :func:`flexjoint.design.analysis.nyquist_data` (one computation for
+    this plot and the app's loop view).
+
+    The contour is ``s = jω`` (``z = e^{jωTs}`` for a discrete loop) bent around the
+    poles on it (integrators, undamped modes) by small half circles; their far-out image
+    (``|L| > max_magnitude``) is drawn dashed, compressed onto a ring just outside
+    ``max_magnitude``, so the axes keep a readable scale.  ω > 0 is solid, ω < 0 (the
+    mirror image) dotted, arrows show increasing ω; the critical point −1 and the region
+    ``|1 + L| < 0.5`` (sensitivity above 6 dB) are marked.  The legend gives each loop's
+    clockwise encirclements of −1, ``N``, its open-loop poles outside the stable region,
+    ``P``, and the closed loop's, ``Z = N + P``; the numbers are also in the figure's
+    attribute ``nyquist_data`` (``{label: NyquistData}``).
 
     Parameters
     ----------
     systems : a control system (an open loop ``L``), ``{label: system}`` or a DOB
-        filter set; a discrete system is evaluated on ``z = e^{jωTs}`` up to Nyquist
-    omega : frequencies [rad/s] (default :func:`default_omega`)
+        filter set; a discrete system is evaluated on the unit circle up to Nyquist
+    omega : frequencies [rad/s] whose range (smallest positive to largest) and count
+        set the contour's grid (default: the loop's poles and zeros +- 2 decades)
     title : figure title
     ax : an existing Axes
+    max_magnitude : ``|L|`` beyond which the curve is drawn compressed
+    indent_radius : radius [rad/s] of the contour's half circles
 
     Returns
     -------
@@ -201,14 +217,22 @@ def nyquist(
     Examples
     --------
     >>> import control
-    >>> fig = nyquist({"L": control.tf([2.0], [1.0, 1.0])})
-    >>> fig.axes[0].get_xlabel()
-    'Re'
+    >>> fig = nyquist({"L": control.tf([2.0], [1.0, 1.0, 0.0])})   # an integrator
+    >>> fig.axes[0].get_xlabel(), fig.nyquist_data["L"].count
+    ('Re', 0)
     """
+    from flexjoint.design.nyquist import nyquist_data
+
     items = systems_of(systems)
-    w = default_omega(items, 2000) if omega is None else np.asarray(omega, dtype=float)
-    if w.ndim != 1 or w.size < 2 or np.any(w < 0):
-        raise ParameterError("omega", omega, "at least two non-negative frequencies [rad/s]")
+    limits, points = None, 1500
+    if omega is not None:
+        w = np.asarray(omega, dtype=float)
+        if w.ndim != 1 or w.size < 2 or np.any(w < 0) or not np.all(np.isfinite(w)):
+            raise ParameterError("omega", omega, "at least two non-negative frequencies [rad/s]")
+        wp = w[w > 0]
+        if wp.size < 2 or wp.min() >= wp.max():
+            raise ParameterError("omega", omega, "at least two positive frequencies [rad/s]")
+        limits, points = (float(wp.min()), float(wp.max())), max(int(w.size), 10)
     if ax is None:
         from matplotlib.figure import Figure
 
@@ -216,28 +240,51 @@ def nyquist(
         ax = fig.subplots(1, 1)
     else:
         fig = ax.figure
+    from matplotlib.patches import Circle
+
+    ax.add_patch(Circle((-1.0, 0.0), 0.5, color="C3", alpha=0.12, lw=0, label="|1 + L| < 0.5"))
+    data = {}
     for k, (label, sys) in enumerate(items.items()):
-        dt = _dt(sys)
-        ww = w[w <= math.pi / dt] if dt else w
-        g = frequency_response(sys, ww)
+        d = nyquist_data(
+            sys,
+            omega_limits=limits,
+            points=points,
+            max_magnitude=max_magnitude,
+            indent_radius=indent_radius,
+        )
+        data[label] = d
+        pos = d.omega >= 0
+        g = d.scaled[pos]
+        near = np.where(d.far[pos], np.nan, g)
+        farc = np.where(d.far[pos], g, np.nan)
         color = f"C{k % 10}"
-        ax.plot(g.real, g.imag, color=color, lw=1.3, label=label)
-        ax.plot(g.real, -g.imag, ":", color=color, lw=1.0)
-        mid = len(g) // 2
-        if len(g) > 2:  # direction of increasing frequency
-            ax.annotate(
-                "",
-                xy=(g.real[mid + 1], g.imag[mid + 1]),
-                xytext=(g.real[mid], g.imag[mid]),
-                arrowprops={"arrowstyle": "->", "color": color},
-            )
+        text = f"{label}: N = {d.count}, P = {d.open_loop_unstable}, Z = {d.closed_loop_unstable}"
+        ax.plot(near.real, near.imag, color=color, lw=1.3, label=text)
+        ax.plot(near.real, -near.imag, ":", color=color, lw=1.0)
+        if np.any(d.far[pos]):
+            ax.plot(farc.real, farc.imag, "--", color=color, lw=1.0, alpha=0.7)
+            ax.plot(farc.real, -farc.imag, "--", color=color, lw=0.8, alpha=0.5)
+        ok = np.nonzero(~d.far[pos])[0]
+        for frac in (0.3, 0.7):  # direction of increasing frequency
+            if ok.size > 4:
+                i = ok[int(frac * (ok.size - 2))]
+                for sgn in (1.0, -1.0):
+                    a, b = (g[i], g[i + 1]) if sgn > 0 else (g[i + 1], g[i])
+                    ax.annotate(
+                        "",
+                        xy=(b.real, sgn * b.imag),
+                        xytext=(a.real, sgn * a.imag),
+                        arrowprops={"arrowstyle": "->", "color": color},
+                    )
     ax.plot([-1.0], [0.0], "r+", ms=12, mew=2, label="-1")
     ax.axhline(0.0, color="k", lw=0.6, alpha=0.5)
     ax.axvline(0.0, color="k", lw=0.6, alpha=0.5)
     ax.set_xlabel("Re")
     ax.set_ylabel("Im")
+    ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="best")
     if title:
         ax.set_title(title)
+    setattr(fig, "nyquist_data", data)  # noqa: B010  (a Figure has no such field)
     return fig
