@@ -44,8 +44,9 @@ def run_blocks(folder: Path) -> list[Path]:
     return sorted(folder.glob("*.png"))
 
 
-def app_screenshot(path: Path) -> None:
-    """Start `flexjoint app` on a free loopback port and save a screenshot of it."""
+def app_screenshot(path: Path, loop_path: Path | None = None) -> None:
+    """Start `flexjoint app` on a free loopback port and save a screenshot of it (and,
+    with ``loop_path``, one of its loop-view tab)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
@@ -89,6 +90,12 @@ def app_screenshot(path: Path) -> None:
                 while not driver.execute_script(ready) and time.monotonic() < deadline:
                     time.sleep(0.1)
                 driver.save_screenshot(str(path))
+                if loop_path is not None:
+                    driver.execute_script(
+                        "Bokeh.documents[0].get_model_by_name('views').active = 1"
+                    )
+                    time.sleep(2.0)  # the tab's figures paint
+                    driver.save_screenshot(str(loop_path))
             finally:
                 driver.quit()
         finally:
@@ -102,8 +109,8 @@ def main() -> int:
         for png in run_blocks(Path(tmp)):
             shutil.copy(png, OUT / png.name)
             print(f"wrote {OUT / png.name}")
-    app_screenshot(OUT / "app.png")
-    print(f"wrote {OUT / 'app.png'}")
+    app_screenshot(OUT / "app.png", OUT / "app-loop.png")
+    print(f"wrote {OUT / 'app.png'}, {OUT / 'app-loop.png'}")
     return 0
 
 

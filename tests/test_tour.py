@@ -17,7 +17,8 @@ from fj_browser import pixel_stats  # noqa: E402
 def test_tour_blocks_run_and_save_the_pictures_it_shows(tmp_path):
     saved = {p.name for p in run_blocks(tmp_path)}
     shown = re.findall(r"!\[[^\]]*\]\(img/tour/([a-z0-9_-]+\.png)\)", TOUR.read_text())
-    assert set(shown) == saved | {"app.png"}  # app.png: a screenshot of flexjoint app
+    # app.png, app-loop.png: screenshots of flexjoint app (its two tabs)
+    assert set(shown) == saved | {"app.png", "app-loop.png"}
     for name in shown:
         png = (ROOT / "docs" / "img" / "tour" / name).read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) < 400_000, name

@@ -201,3 +201,63 @@ def test_upload_of_an_identified_model_and_its_error_beside_the_field(app, brows
     assert "peak tilt, DOB" in _model(browser, "info", "text")
     errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
     assert not errors, errors
+
+
+def test_unstable_designs_show_red_with_the_reason_and_the_loop_view(app, browser):
+    from selenium.webdriver.common.keys import Keys
+    from selenium.webdriver.support.ui import Select
+
+    url, _ = app
+    browser.get(url)
+    wait_for(lambda: browser.execute_script(READY), 30, "the first design and run")
+    wait_for(lambda: "update 1" in browser.title, 10, "the first update")
+
+    def verdict() -> str:  # what the page shows in the verdict box
+        text = "(b => b ? b.innerText : '')(v.shadow_el.querySelector('div b'))"
+        return _view(browser, "verdict", text) or ""
+
+    def red() -> bool:
+        colour = _view(
+            browser, "verdict", "getComputedStyle(v.shadow_el.querySelector('div b')).color"
+        )
+        return colour == "rgb(164, 22, 26)"
+
+    assert verdict().startswith("robust: sampled loop stable") and not red()
+    # the loop view: open-loop Bode with margins, z-plane poles, the Nyquist curve
+    assert len(_data(browser, "loop_src", "l_db")) > 100
+    assert len(_data(browser, "poles_src", "x")) > 3
+    assert len(_data(browser, "nyq_src", "re")) > 100
+    assert "N = 0 (clockwise around −1)" in _model(browser, "nyquist_title", "text")
+    assert "GM" in _model(browser, "loop_title", "text")
+
+    # tau = 2.5 ms typed: the testbed's DOB diverges
+    field = _view(browser, "tau_text", "v.input_el")
+    field.clear()
+    field.send_keys("0.0025", Keys.ENTER)
+    wait_for(lambda: "update 2" in browser.title, 60, "the update after typing tau")
+    assert _model(browser, "tau", "value") == 0.0025
+    text = verdict()
+    assert text.startswith("unstable: the DOB run diverged at t = "), text
+    assert "unstable at the nominal plant (pole at |z| = 1.64" in text and red()
+
+    # below Ts: refused under the field, in its words
+    field.clear()
+    field.send_keys("0.001", Keys.ENTER)
+    line = lambda: _view(browser, "tau_error", "v.shadow_el.textContent") or ""  # noqa: E731
+    wait_for(lambda: "above Ts = 2 ms" in line(), 20, "the refusal under tau")
+    assert "update 2" in browser.title
+
+    # an unstable custom plant 0.095/(s^2 - 50)
+    from flexjoint.app.model import PLANTS
+
+    Select(_view(browser, "plant", "v.input_el")).select_by_visible_text(PLANTS["custom"])
+    wait_for(lambda: "update 3" in browser.title, 60, "the custom plant")
+    den = _view(browser, "den", "v.input_el")
+    den.clear()
+    den.send_keys("1 0 -50", Keys.ENTER)
+    wait_for(lambda: "update 4" in browser.title, 60, "the unstable plant")
+    text = verdict()
+    assert "the DOB run left ±π rad" in text and "unstable at the nominal plant" in text, text
+    assert red()
+    errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert not errors, errors

@@ -303,7 +303,7 @@ def test_verdict_and_loop_view_follow_the_sampled_loop(designer):
     assert "robust: sampled loop stable" in designer.verdict.text
     assert len(designer.nyq_src.data["re"]) > 100 and len(designer.poles_src.data["x"]) > 3
     assert "GM" in designer.loop_title.text and "PM" in designer.loop_title.text
-    assert "N = 0 clockwise encirclements" in designer.nyquist_title.text
+    assert "N = 0 (clockwise around −1), P = 0, Z = N + P = 0" in designer.nyquist_title.text
     designer.tau_text.value = "0.0025"  # the testbed's DOB diverges at tau = 2.5 ms
     assert (
         "#a4161a" in designer.verdict.text

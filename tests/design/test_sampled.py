@@ -90,6 +90,14 @@ def test_motor_dob_loop_runs_the_blocks_equations(tau):
     np.testing.assert_allclose(got, expected, rtol=1e-7, atol=1e-9 * np.max(np.abs(expected)))
 
 
+def test_the_open_loop_response_is_the_state_space_l():
+    loop = motor_dob_loop(MOTOR, 2.3, 0.01, *_motor_filters(0.01), 50.0, 5.0, 0.002)
+    w = np.logspace(0, 3, 50)
+    z = np.exp(1j * w * 0.002)
+    expected = [complex(loop.open_loop(zz)) for zz in z]
+    np.testing.assert_allclose(loop.response(w), expected, rtol=1e-6)
+
+
 def test_motor_dob_poles_say_what_the_simulation_does():
     # the shipped testbed's DOB diverges in the simulation at tau = 2.5 ms (Ts = 2 ms)
     assert motor_dob_loop(MOTOR, 2.3, 0.01, *_motor_filters(0.01), 50.0, 5.0, 0.002).stable

@@ -665,7 +665,6 @@ def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
     the loop cannot be analysed (then nothing else).
     """
     from flexjoint.design.nyquist import nyquist_data
-    from flexjoint.design.responses import frequency_response
     from flexjoint.design.sampled import interval_vertices
 
     check(inp)
@@ -687,7 +686,8 @@ def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
         return 20.0 * np.log10(np.maximum(np.abs(x), 1e-12))
 
     def deg(x):
-        return np.degrees(np.unwrap(np.angle(x)))
+        p = np.degrees(np.unwrap(np.angle(x)))
+        return p - 360.0 * math.ceil(p[0] / 360.0)  # from (-360, 0] at the lowest frequency
 
     out: dict[str, Any] = {
         "points": [(label, lp.stable, lp.radius) for label, lp in loops],
@@ -703,7 +703,7 @@ def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
     }
     names = {"l": "margins", "lo": "outer_margins", "pd": "pd_margins"}
     for key, lp in (("l", nominal), ("lo", outer), ("pd", alone)):
-        g = frequency_response(lp.open_loop, w)
+        g = lp.response(w)
         out[f"{key}_db"], out[f"{key}_deg"] = db(g), deg(g)
         out[names[key]] = _margins(w, g)
     out["nyquist"] = nyquist_data(nominal.open_loop, points=points, max_magnitude=10.0)

@@ -407,9 +407,19 @@ class Designer:
             self.save_c,
             self.status,
         )
-        doc.add_root(
-            row(controls, column(mag, phase, self.angles, torques), column(*self.loop_figures))
+        from bokeh.models.layouts import TabPanel, Tabs
+
+        lmag, lphase, zp, ny = self.loop_figures
+        self.views = Tabs(
+            tabs=[
+                TabPanel(
+                    child=column(mag, phase, self.angles, torques), title="DOB and closed loop"
+                ),
+                TabPanel(child=column(lmag, lphase, row(zp, ny)), title="loop view (sampled)"),
+            ],
+            name="views",
         )
+        doc.add_root(row(controls, self.views))
         doc.title = TITLE
         if executor is None:
             self.refresh()
@@ -431,14 +441,16 @@ class Designer:
         self.vpoles_src = ColumnDataSource({"x": [], "y": []}, name="vpoles_src")
         nq = ("re", "im", "re_neg", "im_neg", "re_far", "im_far")
         self.nyq_src = ColumnDataSource({k: [] for k in nq}, name="nyq_src")
-        self.loop_title = Title(text="open loop L = C·P at the plant input (sampled)")
+        self.loop_title = Title(
+            text="open loop L = C·P at the plant input (sampled)", name="loop_title"
+        )
         mag = figure(
             title=self.loop_title,
             x_axis_type="log",
             x_axis_label="frequency [Hz]",
             y_axis_label="|L| [dB]",
-            width=560,
-            height=250,
+            width=880,
+            height=260,
             tools=tools,
             name="loop_mag",
         )
@@ -461,17 +473,17 @@ class Designer:
         )
         mag.add_layout(self.loop_nyq_span)
         mag.legend.click_policy = "hide"
-        mag.legend.location = "bottom_left"
         mag.legend.label_text_font_size = "8pt"
-        self.loop_phase_title = Title(text="phase of L")
+        mag.add_layout(mag.legend[0], "right")
+        self.loop_phase_title = Title(text="phase of L", name="loop_phase_title")
         phase = figure(
             title=self.loop_phase_title,
             x_axis_type="log",
             x_range=mag.x_range,
             x_axis_label="frequency [Hz]",
             y_axis_label="phase [deg]",
-            width=560,
-            height=200,
+            width=880,
+            height=220,
             tools=tools,
             name="loop_phase",
         )
@@ -488,13 +500,13 @@ class Designer:
         )  # fmt: skip
         phase.legend.location = "bottom_left"
         phase.legend.label_text_font_size = "8pt"
-        self.zplane_title = Title(text="closed-loop poles (z plane)")
+        self.zplane_title = Title(text="closed-loop poles (z plane)", name="zplane_title")
         zp = figure(
             title=self.zplane_title,
             x_axis_label="Re z",
             y_axis_label="Im z",
-            width=560,
-            height=330,
+            width=430,
+            height=420,
             match_aspect=True,
             tools=tools,
             name="zplane",
@@ -511,13 +523,14 @@ class Designer:
         )  # fmt: skip
         zp.legend.location = "top_left"
         zp.legend.label_text_font_size = "8pt"
-        self.nyquist_title = Title(text="Nyquist of L (indented contour)")
+        zp.legend.background_fill_alpha = 0.6
+        self.nyquist_title = Title(text="Nyquist of L (indented contour)", name="nyquist_title")
         ny = figure(
             title=self.nyquist_title,
             x_axis_label="Re L",
             y_axis_label="Im L",
-            width=560,
-            height=380,
+            width=450,
+            height=420,
             match_aspect=True,
             tools=tools,
             name="nyquist",
@@ -544,6 +557,7 @@ class Designer:
         ny.legend.location = "top_left"
         ny.legend.label_text_font_size = "8pt"
         ny.legend.click_policy = "hide"
+        ny.legend.background_fill_alpha = 0.6
         self.loop_figures = (mag, phase, zp, ny)
 
     def _push_loop(self, lv: dict, verdict: dict) -> None:
@@ -596,9 +610,8 @@ class Designer:
         self.poles_src.data = {"x": poles.real, "y": poles.imag}
         self.vpoles_src.data = {"x": vp.real, "y": vp.imag}
         r = max(abs(p) for p in poles) if len(poles) else 0.0
-        self.zplane_title.text = (
-            f"closed-loop poles (z plane): max |z| = {r:.6g} at the nominal plant "
-            + ("(stable)" if lv["stable"] else "(UNSTABLE at the nominal plant or a vertex)")
+        self.zplane_title.text = f"closed-loop poles: max |z| = {r:.5g} " + (
+            "(stable)" if lv["stable"] else "(UNSTABLE here or at a vertex)"
         )
         d = lv["nyquist"]
         nan = np.nan
@@ -613,7 +626,7 @@ class Designer:
             "im_far": np.where(d.far, d.scaled.imag, nan),
         }
         self.nyquist_title.text = (
-            f"Nyquist of L (indented contour): N = {d.count} clockwise encirclements of −1, "
+            f"Nyquist of L: N = {d.count} (clockwise around −1), "
             f"P = {d.open_loop_unstable}, Z = N + P = {d.closed_loop_unstable}"
         )
 

@@ -85,6 +85,16 @@ class SampledLoop:
         """Every closed-loop pole strictly inside the unit circle."""
         return self.radius < 1.0 - STABLE_TOL
 
+    def response(self, omega: Any) -> np.ndarray:
+        """``L(e^{jωTs})`` at the frequencies ``omega`` [rad/s], from the state-space
+        form (accurate next to the poles at ``z = 1``, where the polynomial form is not)."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        z = np.exp(1j * w * self.Ts)
+        n = self.F.shape[0]
+        M = z[:, None, None] * np.eye(n)[None, :, :] - self.F[None, :, :]
+        x = np.linalg.solve(M, np.broadcast_to(self.G.astype(complex), (len(w), n))[..., None])
+        return -(x[..., 0] @ self.H)
+
     @property
     def open_loop(self) -> Any:
         """``L(z) = -H (zI - F)^{-1} G`` as a discrete ``control.StateSpace``."""
