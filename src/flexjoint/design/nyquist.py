@@ -88,6 +88,21 @@ def _splane(roots: Any, dt: float) -> np.ndarray:
     return np.log(p) / dt
 
 
+def _evaluate(L: Any, x: np.ndarray) -> np.ndarray:
+    """``L(x)`` at every point (a state-space loop by one batched solve)."""
+    import control
+
+    if isinstance(L, control.StateSpace):
+        A, B, C, D = (np.asarray(m, dtype=float) for m in control.ssdata(L))
+        n = A.shape[0]
+        if n == 0:
+            return np.full(x.shape, complex(D.reshape(-1)[0]))
+        M = x[:, None, None] * np.eye(n)[None, :, :] - A[None, :, :]
+        v = np.linalg.solve(M, np.broadcast_to(B[:, 0].astype(complex), (len(x), n))[..., None])
+        return v[..., 0] @ C[0] + D.reshape(-1)[0]
+    return np.asarray(L(x), dtype=complex).reshape(-1)
+
+
 def nyquist_data(
     L: Any,
     *,
@@ -193,7 +208,7 @@ def nyquist_data(
             d = s[near] - p
             s[near] = s[near] + (np.sqrt(np.maximum(r * r - d.imag**2, 0.0)) - d.real)
     contour = np.exp(s * dt) if dt else s
-    resp = np.asarray(L(contour), dtype=complex).reshape(-1)
+    resp = _evaluate(L, contour)
     if not np.all(np.isfinite(resp)):
         raise ParameterError(
             "indent_radius", r, "a radius that keeps the contour off the poles of L"
