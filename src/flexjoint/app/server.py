@@ -1,9 +1,12 @@
 """The DOB designer as a Bokeh server application on 127.0.0.1.
 
-One document per browser tab: the inputs on the left, the Bode plots of ``Q``, ``1 - Q``
-and the discrete ``Q(z)`` (with ``1/|W|`` of the uncertainty interval and the Nyquist
-frequency), the closed-loop run (angles with ``theta_n``, torques with the load) on the
-right.  Every change recomputes in the server process (:mod:`flexjoint.app.model`) and
+One document per browser tab: the inputs on the left (``tau`` slid or typed, within the
+sampling rule ``tau > Ts``) with the verdict of the sampled loop; on the right, a first
+tab with the Bode plots of ``Q``, ``1 - Q`` and the discrete ``Q(z)`` (with ``1/|W|`` of
+the uncertainty interval and the Nyquist frequency) and the closed-loop run (angles with
+``theta_n``, torques with the load), and a second tab with the loop view
+(:func:`flexjoint.app.model.loop_view`: the open loop's Bode plot with its margins, the
+closed-loop poles in the z plane, the Nyquist plot on the indented contour).  Every change recomputes in the server process (:mod:`flexjoint.app.model`) and
 pushes the new data; the document title counts the updates (``flexjoint app · update
 N``), which the browser test watches.
 
