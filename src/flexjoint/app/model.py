@@ -734,7 +734,7 @@ def verdict(inp: Inputs, fv: dict, lv: dict, cl: dict) -> dict[str, Any]:
             k, r = bad[0]  # the nominal plant first, then the vertices in order
             more = f" and {len(bad) - 1} more of the uncertainty box" if len(bad) > 1 else ""
             reasons.append(
-                f"the sampled closed loop is unstable at {k} (pole at |z| = {r:.4g}){more}"
+                f"the sampled closed loop is unstable at {k} (pole at |z| = {r:.4f}){more}"
             )
         n = len(lv["points"]) - 1
         analysed = f"sampled loop stable at the nominal plant and {n} vertices"
