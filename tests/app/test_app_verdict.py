@@ -62,16 +62,30 @@ def test_a_failed_run_overrides_a_stable_analysis():
     assert v["level"] == "red" and v["text"].startswith("unstable: the DOB run diverged")
 
 
+def _simulated_block(inp):
+    """The DOB block of the scenario the app saves, as ``flexjoint run`` builds it."""
+    from flexjoint.scenarios import build
+
+    sc = M._scenario(M.scenario_raw(inp), M._base_name(inp))
+    (ctrl,) = build.controllers(sc, sc.model.variants[sc.variants.index("dob")])
+    return ctrl
+
+
 def test_the_loop_view_is_the_simulated_blocks_loop():
-    from flexjoint.design.dob import discretize_motor_dob
-    from flexjoint.design.qfilter import kim_inner_controller
-    from flexjoint.design.sampled import motor_dob_loop
+    from flexjoint.design.sampled import classic_dob_loop, motor_dob_loop
 
     inp = M.defaults("kim")
     lv = M.loop_view(inp)
-    c1, C0z = discretize_motor_dob(kim_inner_controller("3-2", 0.01, 2.3, 0.01), 0.002)
+    ctrl = _simulated_block(inp)
+    c1, C0z = ctrl.inner_controllers()[0]
     loop = motor_dob_loop(M.plant_tf(inp), 2.3, 0.01, c1, C0z, 50.0, 5.0, 0.002)
     np.testing.assert_allclose(np.sort_complex(lv["poles"]), np.sort_complex(loop.poles))
+    stick = M.defaults("stick")
+    pq, qz = _simulated_block(stick).filters
+    loop = classic_dob_loop(M.plant_tf(stick), pq, qz, 70.0, 10.0, 0.01, velocity="difference")
+    np.testing.assert_allclose(
+        np.sort_complex(M.loop_view(stick)["poles"]), np.sort_complex(loop.poles)
+    )
     assert [k for k, _, _ in lv["points"]][:2] == ["the nominal plant", "den × (0.8, 0.8)"]
     assert len(lv["vertex_poles"]) == 4 * len(lv["poles"])
     assert max(lv["f"]) == pytest.approx(250.0)  # up to Nyquist, 1/(2 Ts)

@@ -590,14 +590,13 @@ RUN_ANGLE_BOUND = math.pi
 
 
 def _dob_block(inp: Inputs):
-    """The DOB variant's block as the simulation builds it, and how its sensors give the
-    velocity (``"exact"`` or ``"difference"``)."""
-    from flexjoint.scenarios import build
+    """The DOB variant's block, built from its scenario table by the block description
+    itself (what the scenario's build does, without validating the whole scenario), and
+    how the base scenario's sensors give the velocity (``"exact"`` or ``"difference"``)."""
+    from flexjoint.sim.blocks import from_table
 
-    sc = _scenario(scenario_raw(inp), _base_name(inp))
-    var = sc.model.variants[sc.variants.index("dob")]
-    (ctrl,) = build.controllers(sc, var)
-    sensors = var.sensors if var.sensors is not None else sc.model.sensors
+    ctrl = from_table(_dob_table(inp), "dob")
+    sensors = _base(_base_name(inp)).model.sensors
     if sensors.delay:
         raise ParameterError("sensors.delay", sensors.delay, "0 for the sampled-loop analysis")
     return ctrl, "exact" if sensors.exact_velocity else "difference"

@@ -22,6 +22,7 @@ box on the denominator's coefficients.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -68,7 +69,7 @@ class SampledLoop:
     H: np.ndarray
     Ts: float
 
-    @property
+    @functools.cached_property
     def poles(self) -> np.ndarray:
         """Closed-loop poles in the ``z`` plane (largest modulus first)."""
         p = np.linalg.eigvals(self.F + np.outer(self.G, self.H))
