@@ -277,3 +277,86 @@ def test_data_must_be_a_folder(tmp_path, capsys, kind):
     assert main(["app", "--port", "0", "--no-browser", "--data", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--data: got" in err and "expected an existing folder" in err
+
+
+# --- issue 20: only changed data travels; changes during a computation coalesce -------
+def _data_events(doc, record: list) -> None:
+    """Record ``(source name, columns)`` of every change of a data source's columns (what
+    the server sends the page): all columns for a replaced table, the changed ones for
+    an update of some."""
+    from bokeh.document.events import ColumnDataChangedEvent, ModelChangedEvent
+
+    def cb(event) -> None:
+        for e in getattr(event, "events", [event]):
+            if isinstance(e, ColumnDataChangedEvent):
+                record.append((e.model.name, sorted(e.cols or e.model.data)))
+            elif isinstance(e, ModelChangedEvent) and e.attr == "data":
+                record.append((e.model.name, sorted(e.model.data)))
+
+    doc.on_change(cb)
+
+
+def _slide(designer, tau: float) -> None:  # as the browser sends a released slider
+    designer.tau.set_from_json("value", tau)
+    designer.tau.set_from_json("value_throttled", tau)
+
+
+def test_a_new_tau_sends_only_the_columns_that_changed(designer):
+    events: list = []
+    _data_events(designer.doc, events)
+    n = designer.updates
+    _slide(designer, 0.015)
+    assert designer.updates == n + 1
+    sent = dict(events)
+    assert len(sent) == len(events)  # one message a source at most
+    # the PD alone does not depend on the DOB's tau: its run is not sent again
+    assert "pd_src" not in sent
+    # the closed loop: the new angles and torque, not the time axis, the load, nor the
+    # classic DOB's d_hat (NaN for the motor DOB)
+    assert sent["dob_src"] == ["q", "theta", "theta_n", "u"]
+    assert sent["w_src"] == ["f"]  # the ends of the new grid; 1/|W| is the same
+    assert {"f", "q_db"} <= set(sent["bode_src"])
+    # the same values again: nothing at all is sent
+    events.clear()
+    designer.refresh()
+    assert designer.updates == n + 2 and events == []
+
+
+def test_changes_during_a_computation_coalesce_into_one(tmp_path):
+    """A held arrow key: five new tau values while the first computation runs give one
+    more computation (of the last value), not five."""
+
+    class Manual:  # an executor whose jobs run when the test says
+        def __init__(self) -> None:
+            self.jobs: list = []
+
+        def submit(self, fn):
+            from concurrent.futures import Future
+
+            fut: Future = Future()
+            self.jobs.append((fn, fut))
+            return fut
+
+        def run_next(self) -> None:
+            fn, fut = self.jobs.pop(0)
+            fut.set_result(fn())
+
+    doc = Document()
+    ticks: list = []
+    doc.add_next_tick_callback = ticks.append  # type: ignore[method-assign]
+    pool = Manual()
+    designer = Designer(doc, tmp_path, executor=pool)  # type: ignore[arg-type]
+    ticks.pop(0)()  # the first computation starts
+    assert len(pool.jobs) == 1
+    for tau in (0.011, 0.012, 0.013, 0.014, 0.015):
+        _slide(designer, tau)
+    assert len(pool.jobs) == 1  # coalesced while the first one runs
+    pool.run_next()
+    ticks.pop(0)()  # its result arrives: the newest values are computed instead
+    assert designer.updates == 0 and len(pool.jobs) == 1
+    pool.run_next()
+    ticks.pop(0)()
+    assert designer.updates == 1 and designer.inputs.tau == 0.015
+    assert not pool.jobs and not ticks
+    _slide(designer, 0.02)  # a change after a pause starts at once
+    assert len(pool.jobs) == 1

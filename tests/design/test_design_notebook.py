@@ -1,4 +1,5 @@
-"""Notebook summaries of design results (DOBFilters, DiscreteDOB)."""
+"""Notebook summaries of design results (DOBFilters, DiscreteDOB): the tables and a
+small inline SVG figure of the filters' magnitudes."""
 
 import control
 
@@ -20,3 +21,20 @@ def test_discrete_filters_summary_shows_lee_jung_eq22():
     assert "0.01 s (100 Hz), method zoh" in page
     assert "(263.158 z^2 - 526.068 z + 262.771) / (1 z^2 - 1.90246 z + 0.904837)" in page
     assert "0.951229" in page  # e^{-Ts/tau}: stable
+
+
+def test_summaries_carry_an_inline_svg_of_the_magnitudes():
+    cont = dob_filters(PN, binomial_q(2, 0, 0.2))._repr_html_()
+    disc = discretize_dob(PN, binomial_q(2, 0, 0.2), 0.01)._repr_html_()
+    for page, title in ((cont, "|Q| and |1 - Q|"), (disc, "|Q(z)|, |1 - Q(z)| up to 50 Hz")):
+        assert page.count("<svg") == 1 and "<?xml" not in page, title
+        svg = page[page.index("<svg") : page.index("</svg>")]
+        assert svg.count('id="line2d_') >= 2  # Q and 1 - Q
+        assert len(svg) < 200_000
+    # the element alone, to inline in HTML: no XML prolog, nothing after it
+    from flexjoint.design import discretize
+    from flexjoint.design.plots import magnitude_svg
+
+    q = binomial_q(2, 0, 0.2)
+    svg = magnitude_svg({"Q": q, "Q(z)": discretize(q, 0.01, "zoh")}, "t")
+    assert svg.startswith("<svg") and svg.rstrip().endswith("</svg>")

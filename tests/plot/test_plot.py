@@ -162,3 +162,50 @@ def test_the_nyquist_frequency_line_is_labelled():
     fig = bode({"Q(z)": qz})
     labels = [ln.get_label() for ln in fig.axes[0].lines]
     assert any(lab.startswith("Nyquist 500 Hz") for lab in labels)
+
+
+# --- issue 20: styles that never hide a curve, small responses magnified ---------------
+def test_a_discrete_response_never_hides_its_continuous_one():
+    """Q(z) follows Q(s) closely below Nyquist: Q(s) is wide and pale underneath, Q(z)
+    thin and dashed on top (bode, the design's plot_bode, compare)."""
+    from flexjoint.design.plots import plot_bode
+
+    q = binomial_q(3, 1, 0.2)
+    fig = bode({"Q": q, "Q(z)": discretize(q, 0.01, "zoh")})
+    for ax in fig.axes:
+        cont, disc = ax.lines[0], ax.lines[1]
+        assert cont.get_linewidth() >= disc.get_linewidth() + 1.0
+        assert cont.get_alpha() < 1.0 and disc.get_linestyle() == "--"
+        assert disc.get_zorder() > cont.get_zorder()
+    ax = plot_bode({"Q31": q}, Ts=0.01).axes[0]
+    cont = next(ln for ln in ax.lines if ln.get_label() == "Q31")
+    disc = next(ln for ln in ax.lines if ln.get_label() == "Q31(z) zoh")
+    assert cont.get_linewidth() >= disc.get_linewidth() + 1.0 and cont.get_alpha() < 1.0
+    assert disc.get_zorder() > cont.get_zorder()
+    # two equal runs: the second thinner on top of the first
+    a = _run()
+    lines = compare([a, a], "q", ["one", "two"]).axes[0].lines
+    assert lines[0].get_linewidth() > lines[1].get_linewidth() + 0.5
+    assert lines[1].get_zorder() > lines[0].get_zorder()
+
+
+def test_small_disturbance_responses_are_magnified_in_an_inset():
+    q = kim_q("3-2", 0.01, 2.3, 0.01)
+    fig = disturbance_response(PN_MOTOR, pd(50.0, 5.0), {"3-2": q}, amplitude=15.0, T=12.0)
+    main = fig.axes[0]
+    no_dob, dob = main.lines
+    (inset,) = main.child_axes
+    (line,) = inset.lines
+    np.testing.assert_array_equal(line.get_ydata(), dob.get_ydata())
+    peak = float(np.max(np.abs(dob.get_ydata())))
+    lo, hi = inset.get_ylim()
+    assert lo <= -peak or lo <= np.min(dob.get_ydata()) and hi >= np.max(dob.get_ydata())
+    # at its own scale: the DOB's response fills the inset, not a flat line
+    assert peak > 0.3 * (hi - lo)
+    assert hi - lo < 0.1 * np.ptp(main.get_ylim())
+    assert "3-2" in inset.get_title()
+    # not asked, or nothing small: no inset
+    off = disturbance_response(PN_MOTOR, pd(50.0, 5.0), {"3-2": q}, amplitude=15.0, inset=False)
+    assert not off.axes[0].child_axes
+    alone = disturbance_response(PN_MOTOR, pd(50.0, 5.0), amplitude=15.0)
+    assert not alone.axes[0].child_axes

@@ -13,7 +13,8 @@ import time
 import pytest
 
 FLEXJOINT = os.path.join(os.path.dirname(sys.executable), "flexjoint")
-IDS = ["kim2014-testbed", "leejung-onewheel"]
+#: Le-Tien's 7-joint arm: legends of 3 variants x 7 joints
+IDS = ["kim2014-testbed", "leejung-onewheel", "letien-7dof"]
 
 
 @pytest.fixture(scope="module")
@@ -171,6 +172,65 @@ def test_report_renders_offline_in_headless_chromium(reproduced, browser, tmp_pa
     (tmp_path / "report.png").write_bytes(browser.get_screenshot_as_png())
     errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
     assert not errors, errors
+
+
+def _load_report(browser, page, n_figs):
+    browser.get(page.as_uri())
+    wait_for_figures = (
+        "return !!window.Bokeh && "
+        + FIGS
+        + ".length === arguments[0] && "
+        + FIGS
+        + ".every(v => v.bbox && v.bbox.height > 100)"
+    )
+    from fj_browser import wait_for
+
+    wait_for(lambda: browser.execute_script(wait_for_figures, n_figs), 30, "the figures")
+
+
+def test_report_hover_legends_and_claims_column_in_chromium(reproduced, browser):
+    """At 1280 px: every figure has a hover tool, every legend lies inside its figure,
+    and the claims column is a readable share of the claims table."""
+    page = reproduced[0] / "report.html"
+    n_figs = page.read_text().count('<div class="bkfig">')
+    _load_report(browser, page, n_figs)
+    assert browser.execute_script("return window.innerWidth") == 1280
+    tools = browser.execute_script(
+        "return " + FIGS + ".map(v => [v.model.title.text, v.model.toolbar.tools.map(t => t.type)])"
+    )
+    assert len(tools) == n_figs
+    for title, types in tools:
+        assert "HoverTool" in types, title
+    boxes = browser.execute_script(
+        "return " + FIGS + ".map(v => {"
+        " const L = [...v.renderer_views.values()].find(r => r.model.type === 'Legend');"
+        " const b = L.bbox;"
+        " return [v.model.title.text, L.model.items.length, b.left, b.top, b.right, b.bottom,"
+        " v.bbox.width, v.bbox.height]; })"
+    )
+    assert max(b[1] for b in boxes) >= 10  # the arm's joint errors: 3 variants + 7 joints
+    for title, n, left, top, right, bottom, width, height in boxes:
+        assert 0 <= left and right <= width and 0 <= top and bottom <= height, (
+            title,
+            n,
+            (left, top, right, bottom),
+            (width, height),
+        )
+    # the claims table: the claim column at least a quarter of the table, "ours" less
+    widths = browser.execute_script(
+        "const t = document.querySelector('table.claims');"
+        "return [t.getBoundingClientRect().width,"
+        " ...[...t.rows[0].cells].map(c => c.getBoundingClientRect().width)]"
+    )
+    table, scenario, claim, published, ours, verdict = widths
+    assert claim >= 0.25 * table and claim > ours, widths
+    assert ours >= 0.12 * table, widths  # the value and its criterion stay readable
+    # the criterion wraps in its cell: no cell is wider than its column
+    overflow = browser.execute_script(
+        "return [...document.querySelectorAll('table.claims td')]"
+        ".filter(c => c.scrollWidth > c.clientWidth + 1).length"
+    )
+    assert overflow == 0
 
 
 def test_interrupted_reproduce_leaves_no_corrupt_directory(tmp_path):

@@ -1,4 +1,5 @@
-"""Notebook view of a scenario run: the claims table, and a short repr."""
+"""Notebook view of a scenario run: the claims table, the metric table, a small inline
+figure, and a short repr."""
 
 import pytest
 
@@ -20,9 +21,29 @@ def test_short_repr(onewheel):
 
 def test_claims_table(onewheel):
     page = onewheel._repr_html_()
-    assert page.count("<tr>") == len(onewheel.claims) + 1
+    claims = page.split("</table>")[0]
+    assert claims.count("<tr>") == len(onewheel.claims) + 1
     for c in onewheel.claims:
         assert c["claim"] in page
     held = sum(c["holds"] for c in onewheel.claims)
     assert f"{held} of {len(onewheel.claims)} claims hold" in page
     assert "pd-paper diverged at t = " in page
+
+
+def test_metric_table_and_inline_figure(onewheel):
+    page = onewheel._repr_html_()
+    metrics = page.split("<caption style='text-align:left'>metrics</caption>")[1]
+    metrics = metrics.split("</table>")[0]
+    # one row a variant, one column a metric with its unit
+    assert metrics.count("<tr>") == 1 + 4
+    for name in ("peak_q", "rms_q", "effort_noise", "diverged"):
+        assert f"<th>{name}" in metrics, name
+    assert "<th>peak_q [rad]</th>" in metrics
+    value = onewheel.metrics["dob-q20.peak_q"]
+    assert f"{value:.4g}" in metrics
+    # the figure: q of every variant, inline SVG (no file, no network)
+    svg = page.split("<svg", 1)[1]
+    assert page.count("<svg") == 1 and "<?xml" not in page and "<!DOCTYPE" not in page
+    assert 'href="http' not in svg.split("</svg>")[0].replace('xmlns="http', "")
+    kept = type(onewheel)(onewheel.scenario, metrics=onewheel.metrics)  # no results kept
+    assert "<svg" not in kept._repr_html_() and "peak_q" in kept._repr_html_()

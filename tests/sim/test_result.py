@@ -85,6 +85,16 @@ def test_short_repr_and_notebook_summary(dob_run):
         assert part in page, part
 
 
+def test_notebook_summary_carries_a_small_inline_svg_figure(dob_run):
+    page = dob_run._repr_html_()
+    assert page.count("<svg") == 1 and "<?xml" not in page
+    svg = page[page.index("<svg") : page.index("</svg>")]
+    assert len(svg) < 200_000  # small: at most 400 points a line
+    # q and u against t: two axes, each one line of the one joint
+    assert svg.count('id="axes_') == 2
+    assert svg.count('id="line2d_') >= 2
+
+
 def test_diverged_run_says_so():
     from flexjoint.models import InvertedStick, Step
 

@@ -146,6 +146,8 @@ class Designer:
         self.updates = 0
         self._quiet = False
         self._generation = 0  # of the latest computation asked for
+        self._busy = False  # a computation runs (under the server)
+        self._dirty = False  # the widgets changed while it ran
         self._identified: tuple | None = None  # (num, den, name) of the chosen file
         self.inputs = M.defaults("kim")  # of the plots shown
         self._shown = self.inputs  # of the widgets
@@ -500,13 +502,21 @@ class Designer:
     # --- updates ----------------------------------------------------------------------
     def refresh(self) -> None:
         """Recompute everything from the widgets (on a worker thread under the server;
-        the plots change when the results arrive)."""
+        the plots change when the results arrive).  Under the server one computation
+        runs at a time: changes that arrive meanwhile (a held arrow key, a slider
+        dragged with the keyboard) are coalesced into one more computation, of the
+        newest values, when it ends; the first change of a pause starts at once."""
+        if self._busy:
+            self._dirty = True
+            return
         try:
             inp = self._read()
         except Exception as e:
             return self._error(e)
         self._generation += 1
         gen = self._generation
+        self._busy = self.executor is not None
+        self._dirty = False
 
         def work():
             if gen != self._generation:
@@ -550,6 +560,10 @@ class Designer:
         fut.add_done_callback(back)
 
     def _computed(self, gen: int, inp: M.Inputs, r: Any, e: Any) -> None:
+        self._busy = False
+        if self._dirty:  # the widgets changed meanwhile: compute their values instead
+            self._dirty = False
+            return self.refresh()
         if gen != self._generation:
             return  # a newer change is on its way
         if e is not None:
@@ -605,37 +619,50 @@ class Designer:
         else:
             self.status.text = f"<span style='color:#a4161a'>error: {html.escape(text)}</span>"
 
+    def _send(self, src: Any, cols: dict[str, Any]) -> None:
+        """Put ``cols`` into ``src`` sending only what changed: nothing when every column
+        equals the one shown (the cached PD run), else the changed columns alone (the
+        time axis stays), or the whole table when the number of rows changes."""
+        new = {k: np.asarray(v) for k, v in cols.items()}
+        old = src.data
+        same_rows = set(new) == set(old) and all(len(old[k]) == len(v) for k, v in new.items())
+        if not same_rows:
+            src.data = new
+            return
+        changed = {k: v for k, v in new.items() if not _same(old[k], v)}
+        if changed:
+            src.data.update(changed)
+
     def _push(self, inp: M.Inputs, fv: dict, cl: dict) -> None:
-        self.bode_src.data = {
-            "f": fv["f"],
-            "q_db": fv["q_db"],
-            "s_db": fv["s_db"],
-            "q_deg": fv["q_deg"],
-        }
-        self.bodez_src.data = {
-            "f": fv["fz"],
-            "q_db": fv["qz_db"],
-            "s_db": fv["sz_db"],
-            "q_deg": fv["qz_deg"],
-        }
+        self._send(
+            self.bode_src,
+            {"f": fv["f"], "q_db": fv["q_db"], "s_db": fv["s_db"], "q_deg": fv["q_deg"]},
+        )
+        self._send(
+            self.bodez_src,
+            {"f": fv["fz"], "q_db": fv["qz_db"], "s_db": fv["sz_db"], "q_deg": fv["qz_deg"]},
+        )
         w_db = fv["w_inv_db"] if math.isfinite(fv["w_inv_db"]) else float("nan")
-        self.w_src.data = {"f": [fv["f"][0], fv["f"][-1]], "db": [w_db, w_db]}
+        self._send(self.w_src, {"f": [fv["f"][0], fv["f"][-1]], "db": [w_db, w_db]})
         self.nyq_span.location = fv["nyquist_hz"]
         dob, pd = cl["results"]["dob"], cl["results"]["pd"]
         sl = _decimate(len(dob))
         nan = np.full(len(dob.t[sl]), np.nan)
         motor = inp.dob == "motor"
-        self.dob_src.data = {
-            "t": dob.t[sl],
-            "theta": dob.theta[sl, 0],
-            "theta_n": dob.signal("theta_n")[sl, 0] if motor else nan,
-            "q": dob.q[sl, 0],
-            "u": dob.u[sl, 0],
-            "load": dob.tau_ext_link[sl, 0],
-            "d_hat": nan if motor else dob.signal("d_hat")[sl, 0],
-        }
+        self._send(
+            self.dob_src,
+            {
+                "t": dob.t[sl],
+                "theta": dob.theta[sl, 0],
+                "theta_n": dob.signal("theta_n")[sl, 0] if motor else nan,
+                "q": dob.q[sl, 0],
+                "u": dob.u[sl, 0],
+                "load": dob.tau_ext_link[sl, 0],
+                "d_hat": nan if motor else dob.signal("d_hat")[sl, 0],
+            },
+        )
         sp = _decimate(len(pd))
-        self.pd_src.data = {"t": pd.t[sp], "q": pd.q[sp, 0], "u": pd.u[sp, 0]}
+        self._send(self.pd_src, {"t": pd.t[sp], "q": pd.q[sp, 0], "u": pd.u[sp, 0]})
         self.angles_title.text = (
             "closed loop: Kim & Chung's testbed, ±15 Nm link loads"
             if motor
@@ -699,6 +726,16 @@ class Designer:
             return path
 
         self._save("C code", work)
+
+
+def _same(a: Any, b: np.ndarray) -> bool:
+    """Does the column ``a`` shown hold exactly the values ``b`` (NaN equal to NaN)?"""
+    a = np.asarray(a)
+    if a.shape != b.shape:
+        return False
+    if a.dtype.kind in "fc" and b.dtype.kind in "fc":
+        return bool(np.array_equal(a, b, equal_nan=True))
+    return bool(np.array_equal(a, b))
 
 
 def _fmt(x: float, unit: str = "") -> str:

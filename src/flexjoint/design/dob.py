@@ -99,7 +99,7 @@ class DOBFilters:
                 ("poles of Q", _roots_text(self.q)),
                 ("rejection bandwidth", f"{wb / (2 * math.pi):.4g} Hz (|1 - Q| = -3 dB)"),
             ],
-        )
+        ) + _svg({"Q": self.q, "1 - Q": self.sensitivity}, "|Q| and |1 - Q|")
 
 
 @dataclass(frozen=True)
@@ -139,7 +139,26 @@ class DiscreteDOB:
             den = P.tf_coeffs(sys)[1]
             r = float(np.max(np.abs(np.roots(den)))) if len(den) > 1 else 0.0
             rows.append((f"largest |pole| of {html.escape(label)}", f"{r:.6g}"))
-        return _html_table("DiscreteDOB", rows)
+        qz = {f"Q(z) {self.method}": self.q, "1 - Q(z)": P.make_tf(*_one_minus(self.q), self.Ts)}
+        return _html_table("DiscreteDOB", rows) + _svg(
+            qz, f"|Q(z)|, |1 - Q(z)| up to {0.5 / self.Ts:g} Hz"
+        )
+
+
+def _one_minus(sys: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(num, den)`` of ``1 - sys``."""
+    num, den = P.tf_coeffs(sys)
+    return P.polysub_clean(den, num), den
+
+
+def _svg(systems: dict, title: str) -> str:
+    """The small magnitude figure of a summary (inline SVG; "" when it cannot be drawn)."""
+    from .plots import magnitude_svg
+
+    try:
+        return f"<div>{magnitude_svg(systems, title)}</div>"
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):  # a summary never fails
+        return ""
 
 
 def _tf_text(sys: Any, var: str) -> str:

@@ -18,12 +18,63 @@ from flexjoint.errors import ParameterError
 from . import _poly as P
 from .qfilter import q_from_spec
 
-__all__ = ["plot_bode", "plot_tau_sweep"]
+__all__ = ["plot_bode", "plot_tau_sweep", "inline_svg", "magnitude_svg"]
 
 
 def _db(x: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore"):
         return 20.0 * np.log10(np.maximum(np.abs(x), 1e-300))
+
+
+#: the size [in] of the small figures of the notebook summaries
+REPR_SIZE = (4.8, 2.2)
+
+
+def inline_svg(fig) -> str:
+    """The ``<svg>`` element of a matplotlib figure, to inline in HTML (no XML prolog,
+    text as paths: nothing to fetch, no font needed)."""
+    import io
+
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", metadata={"Date": None})
+    text = buf.getvalue()
+    return text[text.index("<svg") :]
+
+
+def magnitude_svg(systems: Mapping[str, Any], title: str) -> str:
+    """A small inline-SVG magnitude plot [dB] of ``{label: system}`` against frequency
+    [Hz] (a discrete system up to its Nyquist frequency, dashed): the figure of a design's
+    notebook summary."""
+    from matplotlib.figure import Figure
+
+    items = dict(systems)
+    conts = [s for s in items.values() if not s.dt]
+    w = _default_omega(conts) if conts else np.logspace(-2, 3, 400)
+    w = w[:: max(1, len(w) // 200)]
+    fig = Figure(figsize=REPR_SIZE, layout="constrained")
+    ax = fig.subplots(1, 1)
+    for k, (label, sys) in enumerate(items.items()):
+        num, den = P.tf_coeffs(sys)
+        if sys.dt:
+            ww = w[w < math.pi / sys.dt]
+            v = P.evaluate(num, den, np.exp(1j * ww * sys.dt))
+            ax.semilogx(ww / (2 * math.pi), _db(v), "--", color=f"C{k % 10}", lw=1.2, label=label)
+        else:
+            v = P.evaluate(num, den, 1j * w)
+            ax.semilogx(w / (2 * math.pi), _db(v), color=f"C{k % 10}", lw=1.4, label=label)
+    ax.set_ylim(bottom=max(ax.get_ylim()[0], -80))
+    ax.set_xlabel("frequency [Hz]", fontsize=8)
+    ax.set_ylabel("magnitude [dB]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title, fontsize=8)
+    return inline_svg(fig)
+
+
+#: a continuous filter wide and pale under its discrete form, thin and dashed
+_WIDE: dict[str, Any] = {"lw": 2.8, "alpha": 0.55, "zorder": 2}
+_THIN: dict[str, Any] = {"ls": "--", "lw": 1.2, "zorder": 3}
 
 
 def _default_omega(systems: Sequence[Any]) -> np.ndarray:
@@ -103,29 +154,28 @@ def plot_bode(
         qn, qd = P.tf_coeffs(q, "Q")
         jw = 1j * w
         qv = P.evaluate(qn, qd, jw)
-        axes[0].semilogx(x, _db(qv), color=color, label=f"{label}")
-        axes[0].semilogx(x, _db(1.0 - qv), color=color, ls=":", label=f"1 - {label}")
-        axes[1].semilogx(x, np.degrees(np.unwrap(np.angle(qv))), color=color, label=label)
+        axes[0].semilogx(x, _db(qv), color=color, label=f"{label}", **_WIDE)
+        axes[0].semilogx(x, _db(1.0 - qv), color=color, ls=":", lw=1.5, label=f"1 - {label}")
+        axes[1].semilogx(x, np.degrees(np.unwrap(np.angle(qv))), color=color, label=label, **_WIDE)
         filters = dob_filters(Pn, q) if Pn is not None else None
         if filters is not None:
             pv = P.evaluate(*P.tf_coeffs(filters.pn_inv_q), jw)
-            axes[2].semilogx(x, _db(pv), color=color, label=f"Pn^-1 {label}")
+            axes[2].semilogx(x, _db(pv), color=color, label=f"Pn^-1 {label}", **_WIDE)
         if Ts is not None:
             wn = w[w < math.pi / Ts]
             z = np.exp(1j * wn * Ts)
             xd = wn / (2 * math.pi) if hz else wn
             qz = discretize(q, Ts, method)
             qzv = P.evaluate(*P.tf_coeffs(qz), z)
-            axes[0].semilogx(xd, _db(qzv), color=color, ls="--", lw=1, label=f"{label}(z) {method}")
+            axes[0].semilogx(xd, _db(qzv), color=color, label=f"{label}(z) {method}", **_THIN)
             if filters is not None:
                 pz = discretize(filters.pn_inv_q, Ts, method)
                 axes[2].semilogx(
                     xd,
                     _db(P.evaluate(*P.tf_coeffs(pz), z)),
                     color=color,
-                    ls="--",
-                    lw=1,
                     label=f"Pn^-1 {label}(z)",
+                    **_THIN,
                 )
     axes[0].set_ylabel("magnitude [dB]")
     axes[0].set_ylim(bottom=max(axes[0].get_ylim()[0], -100))

@@ -17,7 +17,7 @@ from flexjoint.design.dob import DiscreteDOB, DOBFilters
 from flexjoint.design.responses import frequency_response, sensitivity
 from flexjoint.errors import ParameterError
 
-__all__ = ["bode", "nyquist", "systems_of", "default_omega"]
+__all__ = ["bode", "nyquist", "systems_of", "default_omega", "line_style"]
 
 
 def systems_of(systems: Any) -> dict[str, Any]:
@@ -80,6 +80,17 @@ def default_omega(systems: Mapping[str, Any], points: int = 600) -> np.ndarray:
     return np.logspace(math.log10(lo), math.log10(hi), points)
 
 
+#: continuous responses wide and pale, drawn under discrete ones (thin, dashed): a
+#: Q(z) that follows its Q(s) never hides it
+CONTINUOUS_STYLE = {"ls": "-", "lw": 2.8, "alpha": 0.55, "zorder": 2}
+DISCRETE_STYLE = {"ls": "--", "lw": 1.2, "alpha": 1.0, "zorder": 3}
+
+
+def line_style(discrete: bool) -> dict[str, Any]:
+    """The matplotlib line style of a continuous or discrete response."""
+    return dict(DISCRETE_STYLE if discrete else CONTINUOUS_STYLE)
+
+
 def _db(x: np.ndarray) -> np.ndarray:
     return 20.0 * np.log10(np.maximum(np.abs(x), 1e-300))
 
@@ -98,8 +109,9 @@ def bode(
     Parameters
     ----------
     systems : a control system, ``{label: system}``, or a DOB filter set; continuous
-        systems are drawn solid, discrete ones dashed up to their Nyquist frequency
-        (marked by a vertical line)
+        systems are drawn solid, wide and pale, discrete ones thin and dashed on top
+        up to their Nyquist frequency (marked by a vertical line), so that neither hides
+        the other
     omega : frequencies [rad/s] (default :func:`default_omega`)
     hz : frequency axis in Hz (default) or rad/s
     phase : draw the phase axis
@@ -138,18 +150,9 @@ def bode(
         dt = _dt(sys)
         ww = w[w < math.pi / dt] if dt else w
         g = frequency_response(sys, ww)
-        style = "--" if dt else "-"
         color = f"C{k % 10}"
-        axs[0].semilogx(ww * scale, _db(g), style, color=color, lw=1.3, label=label)
-        if phase:
-            axs[1].semilogx(
-                ww * scale,
-                np.degrees(np.unwrap(np.angle(g))),
-                style,
-                color=color,
-                lw=1.3,
-                label=label,
-            )
+        for a, y in zip(axs, (_db(g), np.degrees(np.unwrap(np.angle(g))))):
+            a.semilogx(ww * scale, y, color=color, label=label, **line_style(bool(dt)))
         if dt:
             nyquists.add(math.pi / dt)
     for wn in sorted(nyquists):

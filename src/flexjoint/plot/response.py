@@ -172,6 +172,7 @@ def disturbance_response(
     T: float | None = None,
     title: str | None = None,
     ax: Any = None,
+    inset: bool | None = None,
 ):
     """Output after a step disturbance of ``amplitude`` [Nm] at the plant input, with the
     outer controller ``K`` alone and with each DOB of ``Q`` (ideal loop, nominal plant;
@@ -186,6 +187,10 @@ def disturbance_response(
     T : end time [s] (default from the slowest pole)
     title : axis title
     ax : an existing Axes
+    inset : None (default): the responses whose peak is below a tenth of the largest
+        (a DOB's, beside the loop without it) are drawn again in an inset at their own
+        scale, where they do not lie flat; True: always an inset of all but the largest
+        response; False: never
 
     Returns
     -------
@@ -214,4 +219,47 @@ def disturbance_response(
         title=title or "Response to a step disturbance at the plant input",
         ax=ax,
     )
+    main = ax if ax is not None else fig.axes[0]
+    if inset is not False:
+        _magnify(main, force=inset is True)
     return fig
+
+
+#: a response whose peak is below this share of the largest is shown in the inset
+SMALL = 0.1
+
+
+def _magnify(ax: Any, force: bool = False) -> Any:
+    """An inset axis redrawing the responses of ``ax`` whose peak is below
+    :data:`SMALL` of the largest (all but the largest with ``force``) at their own
+    scale; it sits in the half the largest response leaves free.  Returns the inset
+    (None: nothing is small)."""
+    lines = [ln for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+    peaks = [float(np.nanmax(np.abs(np.asarray(ln.get_ydata(), float)))) for ln in lines]
+    if len(lines) < 2 or not max(peaks) > 0:
+        return None
+    big = int(np.argmax(peaks))
+    small = [
+        ln
+        for k, (ln, p) in enumerate(zip(lines, peaks))
+        if k != big and (force or p < SMALL * peaks[big])
+    ]
+    if not small:
+        return None
+    y_big = np.asarray(lines[big].get_ydata(), float)
+    lo, hi = ax.get_ylim()
+    upper = y_big[-1] < (lo + hi) / 2  # the largest response ends low: the top is free
+    ins = ax.inset_axes([0.5, 0.52 if upper else 0.1, 0.47, 0.4])
+    for ln in small:
+        ins.plot(
+            ln.get_xdata(),
+            ln.get_ydata(),
+            color=ln.get_color(),
+            ls=ln.get_linestyle(),
+            lw=ln.get_linewidth(),
+            drawstyle=ln.get_drawstyle(),
+        )
+    ins.set_title("magnified: " + ", ".join(ln.get_label() for ln in small), fontsize=7)
+    ins.tick_params(labelsize=7)
+    ins.grid(True, alpha=0.3)
+    return ins

@@ -229,7 +229,9 @@ def compare(
                     x[m, j],
                     color=f"C{k % 10}",
                     ls=["-", "--", ":", "-."][jj % 4],
-                    lw=1.2,
+                    # each run thinner than the one before: equal runs stay visible
+                    lw=max(2.8 - 0.6 * k, 1.0),
+                    zorder=2 + k,
                     label=str(lab) + (f" [{j}]" if res.n > 1 else ""),
                 )
     for ax, name in zip(axes, names):

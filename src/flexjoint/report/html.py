@@ -16,7 +16,7 @@ import html
 import math
 from datetime import datetime, timezone
 
-__all__ = ["render_report", "fmt_value", "is_published"]
+__all__ = ["render_report", "fmt_value", "is_published", "CLAIM_COLUMNS"]
 
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:72em;
@@ -29,7 +29,13 @@ th{background:#f4f4f4}td.num{font-family:ui-monospace,monospace;white-space:nowr
 .note{color:#555;font-size:0.92em}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:0.85em;color:#555}code{background:#f6f6f6;padding:0 3px}
 .bkfig{margin:0.8em 0;width:100%}.own{color:#777;font-style:italic}
+table.claims{table-layout:fixed}table.claims td{overflow-wrap:anywhere}
+table.claims td.num{white-space:normal}table.claims .crit{font-family:ui-monospace,monospace}
 """
+
+#: the widths of the claims table's columns (scenario, claim, published, ours, verdict):
+#: fixed, so that a long criterion wraps in its cell instead of crowding out the claim
+CLAIM_COLUMNS = (("scenario", 12), ("claim", 32), ("published", 22), ("ours", 18), ("verdict", 16))
 
 _SCRIPT = """
 window.addEventListener('load', function () {
@@ -75,12 +81,15 @@ def _claims_table(claims: list[dict]) -> str:
         rows.append(
             f"<tr><td>{html.escape(c['scenario'])}</td><td><b>{html.escape(c['claim'])}</b><br>"
             f"{html.escape(c.get('text', ''))}</td><td>{published}</td>"
-            f"<td class=num>{fmt_value(c['value'])}<br><span class=note>{html.escape(c['criterion'])}"
-            f"</span></td><td>{verdict}{note}</td></tr>"
+            f"<td class=num>{fmt_value(c['value'])}<br><span class='note crit'>"
+            f"{html.escape(c['criterion'])}</span></td><td>{verdict}{note}</td></tr>"
         )
+    cols = "".join(f'<col style="width:{w}%">' for _, w in CLAIM_COLUMNS)
+    head = "".join(f"<th>{name}</th>" for name, _ in CLAIM_COLUMNS)
     return (
-        "<table><tr><th>scenario</th><th>claim</th><th>published</th><th>ours</th>"
-        "<th>verdict</th></tr>" + "".join(rows) + "</table>"
+        f"<table class=claims><colgroup>{cols}</colgroup><tr>{head}</tr>"
+        + "".join(rows)
+        + "</table>"
     )
 
 
@@ -159,7 +168,8 @@ def render_report(
         )
         + f". Generated {now}"
         + (f" by <code>{html.escape(command)}</code>" if command else "")
-        + ". Figures: drag to pan, scroll to zoom, click a legend entry to hide it.</p>",
+        + ". Figures: drag to pan, scroll to zoom, hover for the values, click a legend "
+        "entry to hide its lines (a variant, or a series in every variant).</p>",
         "<h2>Claims</h2>",
         _claims_table(all_claims),
     ]

@@ -84,8 +84,59 @@ class ScenarioRun:
         return (
             f"<table><caption style='text-align:left'>{cap}</caption><tr><th>claim</th>"
             "<th>published</th><th>value</th><th>criterion</th><th>verdict</th></tr>"
-            f"{rows}</table>{div}"
+            f"{rows}</table>{div}{self._metric_table(num)}{self._svg()}"
         )
+
+    def _metric_table(self, num) -> str:
+        """Rows: the variants; columns: the metrics with their units."""
+        e = html.escape
+        units = {m.name: m.unit for m in self.scenario.model.metrics}
+        variants: dict[str, None] = {}
+        names: dict[str, None] = {}
+        for key in self.metrics:
+            v, _, m = key.partition(".")
+            variants.setdefault(v)
+            names.setdefault(m)
+        if not names:
+            return ""
+        head = "".join(
+            f"<th>{e(m)}" + (f" [{e(units[m])}]" if units.get(m) else "") + "</th>" for m in names
+        )
+        rows = "".join(
+            f"<tr><td>{e(v)}</td>"
+            + "".join(
+                f"<td style='font-family:monospace'>{num(self.metrics.get(f'{v}.{m}'))}</td>"
+                for m in names
+            )
+            + "</tr>"
+            for v in variants
+        )
+        return (
+            "<table><caption style='text-align:left'>metrics</caption>"
+            f"<tr><th>variant</th>{head}</tr>{rows}</table>"
+        )
+
+    def _svg(self) -> str:
+        """The small figure of the summary: the link angle ``q`` (first joint) of every
+        variant kept in ``results`` (inline SVG)."""
+        runs = {v: r for v, r in self.results.items() if len(r) > 1}
+        if not runs:
+            return ""
+        from matplotlib.figure import Figure
+
+        from flexjoint.design.plots import REPR_SIZE, inline_svg
+
+        fig = Figure(figsize=(REPR_SIZE[0] * 1.5, REPR_SIZE[1]), layout="constrained")
+        ax = fig.subplots(1, 1)
+        for k, (v, r) in enumerate(runs.items()):
+            step = max(1, math.ceil(len(r) / 400))
+            ax.plot(r.t[::step], r.q[::step, 0], color=f"C{k % 10}", lw=1.1, label=v)
+        ax.set_xlabel("t [s]", fontsize=8)
+        ax.set_ylabel("q [rad] (joint 1)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+        return f"<div>{inline_svg(fig)}</div>"
 
 
 def run_variant(

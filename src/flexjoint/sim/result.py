@@ -244,7 +244,32 @@ class SimulationResult:
             '<tr><th style="text-align:left;padding-right:1em">state</th>'
             f'<td style="text-align:left">{status}</td></tr>'
         )
-        return f"<table><caption><b>SimulationResult</b></caption>{body}</table>"
+        return f"<table><caption><b>SimulationResult</b></caption>{body}</table>" + self._svg()
+
+    def _svg(self) -> str:
+        """The small figure of the notebook summary: ``q`` and ``u`` of every joint
+        against time (inline SVG, at most 400 points a line); "" for an empty result."""
+        if len(self) < 2:
+            return ""
+        from matplotlib.figure import Figure
+
+        from flexjoint.design.plots import REPR_SIZE, inline_svg
+
+        step = max(1, math.ceil(len(self) / 400))
+        t = self.t[::step]
+        fig = Figure(figsize=(REPR_SIZE[0] * 1.5, REPR_SIZE[1]), layout="constrained")
+        axs = fig.subplots(1, 2)
+        for ax, name in zip(axs, ("q", "u")):
+            y = getattr(self, name)[::step]
+            for j in range(self.n):
+                ax.plot(t, y[:, j], color=f"C{j % 10}", lw=1.1, label=f"joint {j + 1}")
+            ax.set_xlabel("t [s]", fontsize=8)
+            ax.set_ylabel(f"{name} [{UNITS[name]}]", fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(True, alpha=0.3)
+        if self.n > 1:
+            axs[0].legend(fontsize=7)
+        return f"<div>{inline_svg(fig)}</div>"
 
     def signal(self, name: str) -> np.ndarray:
         """A block signal by full name (``"1.dob.theta_n"``) or by unique suffix
