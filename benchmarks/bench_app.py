@@ -110,6 +110,10 @@ return null;
 """
 
 
+#: the status line's text ("update N: X ms (design ..., simulation ...)")
+_STATUS = "return Bokeh.documents[0].get_model_by_name('status').text.replace(/<[^>]*>/g, '')"
+
+
 def _start_app(tmp: Path):
     """``flexjoint app --port 0 --no-browser``: (process, url)."""
     import os
@@ -189,7 +193,7 @@ def browser_main(updates: int, as_json: bool) -> int:
         _wait(lambda: "update 1" in driver.title, 60, "the first update")
         driver.execute_script(_PROBE)
         handle = driver.execute_script(_FIND_HANDLE)
-        lat, sizes, frames = [], [], []
+        lat, sizes, frames, server = [], [], [], []
         _ws_received(driver)
         for k in range(updates):
             n = len(driver.execute_script("return window.__fj.painted"))
@@ -208,6 +212,8 @@ def browser_main(updates: int, as_json: bool) -> int:
             )
             release = driver.execute_script("return window.__fj.release")
             lat.append((painted[0][1] - release) / 1e3)
+            status = driver.execute_script(_STATUS)
+            server.append(float(status.split(": ", 1)[1].split(" ms")[0]) / 1e3)
             b, f = _ws_received(driver)
             sizes.append(b)
             frames.append(f)
@@ -220,6 +226,7 @@ def browser_main(updates: int, as_json: bool) -> int:
         "updates": len(lat),
         "median_s": statistics.median(lat),
         "max_s": max(lat),
+        "server_median_s": statistics.median(server),
         "bytes_median": statistics.median(sizes),
         "frames_median": statistics.median(frames),
         "target_s": TARGET_S,
@@ -231,7 +238,8 @@ def browser_main(updates: int, as_json: bool) -> int:
         print(
             f"flexjoint app in Chromium, slider release to repaint: median "
             f"{out['median_s'] * 1e3:.0f} ms, max {out['max_s'] * 1e3:.0f} ms over {len(lat)} "
-            f"moves; received a move {out['bytes_median'] / 1e3:.0f} kB in "
+            f"moves (design and simulation in the server {out['server_median_s'] * 1e3:.0f} ms); "
+            f"received a move {out['bytes_median'] / 1e3:.0f} kB in "
             f"{out['frames_median']:.0f} frames; target < {TARGET_S * 1e3:.0f} ms: "
             + ("PASS" if out["ok"] else "FAIL")
         )
