@@ -2,8 +2,6 @@
 hover read-out on every figure, legends grouped by variant that fit in their figure,
 Q(z) drawn as each variant discretises it, and a claims table whose columns are fixed."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -179,7 +177,8 @@ def test_claims_table_columns_are_fixed_and_the_criterion_wraps():
     assert sum(widths.values()) == 100 and widths["claim"] >= 25
     assert widths["ours"] <= widths["claim"]
     assert "table.claims{table-layout:fixed}" in page
-    assert math.isclose(sum(w for _, w in CLAIM_COLUMNS), 100)
+    # the criterion wraps (the column is fixed): it is not in a no-wrap cell
+    assert "<span class='note crit'>c4-cascade-int.tau_s_osc_hold" in page
 
 
 def test_a_scenario_without_a_dob_has_no_bode_figure():

@@ -9,7 +9,9 @@ N``), which the browser test watches.
 
 Under the server the computations and the saves run on worker threads, never on the
 event loop that serves every session: a change shows "computing…" and the results
-arrive on the loop when they are ready (a newer change supersedes an older one).  A bad
+arrive on the loop when they are ready; one computation runs at a time for a document,
+and the changes that arrive meanwhile (a held arrow key) are coalesced into one more, of
+the newest values.  Only the columns whose values changed are sent to the page.  A bad
 value is shown in one line beside its field, without a server path; no callback raises.
 The identified model is a file uploaded through the page or one of the regular files of
 the folder named by ``flexjoint app --data DIR`` (:class:`flexjoint.app.model.DataFolder`).

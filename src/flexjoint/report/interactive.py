@@ -1,13 +1,17 @@
-"""Interactive figures of a scenario run (Bokeh, zoom and pan), embedded in the report
-with Bokeh's JavaScript inlined, so that the page works offline.
+"""Interactive figures of a scenario run (Bokeh, zoom, pan and a hover read-out),
+embedded in the report with Bokeh's JavaScript inlined, so that the page works offline.
 
 For each scenario: the ``[[plots]]`` of its file (time series, one colour per variant
-and a dash per series, so a ``theta_n`` drawn over ``theta`` stays visible; Bode plots of
-the DOB variants' Q-filters, continuous and discrete, in Hz), and always the motor
-command ``u`` with the load (the external torques) per variant.  Long series are reduced
-to the minimum and maximum of each of at most :data:`MAX_BUCKETS` buckets, which keeps
-every peak.  :func:`scenario_bokeh` returns the HTML fragment (plain strings, so it
-crosses process boundaries); :func:`bokeh_js` the inline library.
+and a dash per series or joint, so a ``theta_n`` drawn over ``theta`` stays visible;
+Bode plots of the DOB variants' Q-filters, ``Q(s)`` wide and pale under ``Q(z)``
+discretised as the variant runs it, in Hz), and a figure of the motor command ``u`` of
+the variants no plot of the file shows it for, with the load (the external torques,
+drawn once when the variants share it).  Every line is named ``"<variant>: <series>"``
+for the hover read-out (series, t or f, value); the legend has one entry a variant and
+one a dash (:class:`_Lines`), and a figure grows until its legend fits.  Long series
+are reduced to the minimum and maximum of each of at most :data:`MAX_BUCKETS` buckets,
+which keeps every peak.  :func:`scenario_bokeh` returns the HTML fragment (plain
+strings, so it crosses process boundaries); :func:`bokeh_js` the inline library.
 """
 
 from __future__ import annotations
