@@ -5,13 +5,13 @@ written by flexjoint's tomli-w writer (``flexjoint._io.toml_value``)."""
 from __future__ import annotations
 
 import dataclasses
+import tomllib
 from collections.abc import Callable
 from pathlib import Path
 
 import control
 import numpy as np
 import pytest
-import tomllib
 
 from flexjoint._io import toml_value
 from flexjoint.design.qfilter import kim_inner_controller

@@ -576,34 +576,41 @@ class Designer:
         )
         empty4: dict[str, list] = {k: [] for k in ("x0", "y0", "x1", "y1")}
         if "error" in lv:
-            self.loop_src.data = {k: [] for k in self.loop_src.data}
-            self.gm_src.data, self.pm_src.data = empty4, dict(empty4)
-            self.poles_src.data = {"x": [], "y": []}
-            self.vpoles_src.data = {"x": [], "y": []}
-            self.nyq_src.data = {k: [] for k in self.nyq_src.data}
+            self._send(self.loop_src, {k: [] for k in self.loop_src.data})
+            self._send(self.gm_src, empty4)
+            self._send(self.pm_src, dict(empty4))
+            self._send(self.poles_src, {"x": [], "y": []})
+            self._send(self.vpoles_src, {"x": [], "y": []})
+            self._send(self.nyq_src, {k: [] for k in self.nyq_src.data})
             self.loop_title.text = "open loop: not analysed"
             return
-        self.loop_src.data = {k: lv[k] for k in self.loop_src.data}
+        self._send(self.loop_src, {k: lv[k] for k in self.loop_src.data})
         self.loop_nyq_span.location = lv["nyquist_hz"]
         m = lv["margins"]
         gm_ok = math.isfinite(m["gm_db"])
         pm_ok = math.isfinite(m["pm_deg"])
-        self.gm_src.data = (
-            {"x0": [m["f_pc_hz"]], "y0": [-m["gm_db"]], "x1": [m["f_pc_hz"]], "y1": [0.0]}
-            if gm_ok
-            else empty4
+        self._send(
+            self.gm_src,
+            (
+                {"x0": [m["f_pc_hz"]], "y0": [-m["gm_db"]], "x1": [m["f_pc_hz"]], "y1": [0.0]}
+                if gm_ok
+                else empty4
+            ),
         )
         if pm_ok:
             lf = np.log(lv["f"])
             p = float(np.interp(math.log(m["f_gc_hz"]), lf, lv["l_deg"]))
-            self.pm_src.data = {
-                "x0": [m["f_gc_hz"]],
-                "y0": [p],
-                "x1": [m["f_gc_hz"]],
-                "y1": [p - m["pm_deg"]],
-            }
+            self._send(
+                self.pm_src,
+                {
+                    "x0": [m["f_gc_hz"]],
+                    "y0": [p],
+                    "x1": [m["f_gc_hz"]],
+                    "y1": [p - m["pm_deg"]],
+                },
+            )
         else:
-            self.pm_src.data = dict(empty4)
+            self._send(self.pm_src, dict(empty4))
         gm = f"GM {m['gm_db']:.3g} dB at {m['f_pc_hz']:.3g} Hz" if gm_ok else "GM ∞"
         pm = f"PM {m['pm_deg']:.3g}° at {m['f_gc_hz']:.3g} Hz" if pm_ok else "PM ∞"
         self.loop_title.text = f"open loop L = C·P at the plant input (sampled): {gm}, {pm}"
@@ -614,8 +621,8 @@ class Designer:
             f"phase of L; outer loop: GM {ogm}, PM {opm}; min |1 + L| = {m['sm']:.3g}"
         )
         poles, vp = lv["poles"], lv["vertex_poles"]
-        self.poles_src.data = {"x": poles.real, "y": poles.imag}
-        self.vpoles_src.data = {"x": vp.real, "y": vp.imag}
+        self._send(self.poles_src, {"x": poles.real, "y": poles.imag})
+        self._send(self.vpoles_src, {"x": vp.real, "y": vp.imag})
         r = max(abs(p) for p in poles) if len(poles) else 0.0
         self.zplane_title.text = f"closed-loop poles: max |z| = {r:.5g} " + (
             "(stable)" if lv["stable"] else "(UNSTABLE here or at a vertex)"
@@ -624,14 +631,17 @@ class Designer:
         nan = np.nan
         pos = (d.omega >= 0) & ~d.far
         neg = (d.omega <= 0) & ~d.far
-        self.nyq_src.data = {
-            "re": np.where(pos, d.scaled.real, nan),
-            "im": np.where(pos, d.scaled.imag, nan),
-            "re_neg": np.where(neg, d.scaled.real, nan),
-            "im_neg": np.where(neg, d.scaled.imag, nan),
-            "re_far": np.where(d.far, d.scaled.real, nan),
-            "im_far": np.where(d.far, d.scaled.imag, nan),
-        }
+        self._send(
+            self.nyq_src,
+            {
+                "re": np.where(pos, d.scaled.real, nan),
+                "im": np.where(pos, d.scaled.imag, nan),
+                "re_neg": np.where(neg, d.scaled.real, nan),
+                "im_neg": np.where(neg, d.scaled.imag, nan),
+                "re_far": np.where(d.far, d.scaled.real, nan),
+                "im_far": np.where(d.far, d.scaled.imag, nan),
+            },
+        )
         self.nyquist_title.text = (
             f"Nyquist of L: N = {d.count} (clockwise around −1), "
             f"P = {d.open_loop_unstable}, Z = N + P = {d.closed_loop_unstable}"
