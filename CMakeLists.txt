@@ -56,6 +56,10 @@ list(GET FLEXJOINT_CMEEL_PREFIX 0 FLEXJOINT_CMEEL_PREFIX_0)
 message(STATUS "flexjoint: cmeel prefix ${FLEXJOINT_CMEEL_PREFIX}")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
+# Boost.JSON parses the design documents (cpp/src/design_json.cpp): the boost_json
+# config of the same cmeel prefix (the Boost that Pinocchio's wheels ship); the shared
+# library sits beside libpinocchio, where the extension's RPATH already points.
+find_package(boost_json CONFIG REQUIRED)
 if(FLEXJOINT_FUZZ)
   # a fuzzing build holds the fuzz targets only (no Pinocchio, extension or tests)
   add_subdirectory(cpp/fuzz)
@@ -72,6 +76,7 @@ add_library(flexjoint_core STATIC ${FLEXJOINT_CORE_SOURCES})
 target_include_directories(flexjoint_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
                                                 $<INSTALL_INTERFACE:include>)
 target_link_libraries(flexjoint_core PUBLIC Eigen3::Eigen ${CMAKE_DL_LIBS})  # dlopen: CompiledBlock
+target_link_libraries(flexjoint_core PRIVATE Boost::json)  # the design reader
 target_compile_options(flexjoint_core PRIVATE ${FLEXJOINT_OPT} -Wall -Wextra)
 
 # --- the single translation unit that includes Pinocchio ------------------------------

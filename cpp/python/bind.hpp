@@ -13,6 +13,7 @@ namespace nb = nanobind;
 void bind_link_model(nb::module_& m);             // link_model.hpp
 void bind_signal(nb::module_& m);                 // signal.hpp
 void bind_dfilter(nb::module_& m);                // dfilter.hpp
+void bind_design_json(nb::module_& m);            // design_json.hpp
 void bind_friction(nb::module_& m);               // friction.hpp
 void bind_engine(nb::module_& m);                 // block.hpp, basic_blocks.hpp, simulator.hpp
 void bind_compiled_block(nb::module_& m);         // compiled_block.hpp

@@ -9,6 +9,7 @@ NB_MODULE(_core, m) {
   bind_link_model(m);
   bind_signal(m);
   bind_dfilter(m);
+  bind_design_json(m);
   bind_friction(m);
   bind_engine(m);  // Bus, Block (the base of every block below), Simulator
   bind_compiled_block(m);

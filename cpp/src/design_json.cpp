@@ -1,11 +1,12 @@
-// A strict JSON reader and the controller factories for the designs of `flexjoint design
-// ... --json` (see design_json.hpp).
+// The reader of the design document (flexjoint.design.document, `flexjoint design ... --json`)
+// and the controller factories built from it (see design_json.hpp).  The JSON text is
+// parsed by Boost.JSON (its SAX parser, feeding flexjoint::Json values).
 #include "flexjoint/design_json.hpp"
 
-#include <cctype>
+#include <boost/json/basic_parser_impl.hpp>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -114,357 +115,204 @@ const Json* Json::find_path(std::string_view path) const {
   return nullptr;
 }
 
-// ---- parser -----------------------------------------------------------------------------
+// ---- parser: Boost.JSON's SAX parser builds the Json values -------------------------------
 
 namespace {
 
-constexpr int kMaxDepth = kMaxJsonDepth;
-
-class Parser {
+// The basic_parser handler: every SAX event adds a value to the container on top of the
+// stack.  Boost.JSON validates the text (RFC 8259: UTF-8, escapes, numbers; no comments,
+// trailing commas, NaN or Infinity); the handler adds what it leaves to the caller:
+// duplicate member names, the value count limit, doubles out of range.
+class Builder {
  public:
-  Parser(std::string_view text, const std::string& source) : t_(text), src_(source) {}
+  static constexpr std::size_t max_array_size = static_cast<std::size_t>(-1);
+  static constexpr std::size_t max_object_size = static_cast<std::size_t>(-1);
+  static constexpr std::size_t max_string_size = static_cast<std::size_t>(-1);
+  static constexpr std::size_t max_key_size = static_cast<std::size_t>(-1);
 
-  Json document() {
-    if (t_.size() > kMaxJsonBytes)
-      fail_at(kMaxJsonBytes, "the document is longer than " + std::to_string(kMaxJsonBytes) +
-                                 " bytes (the design reader's limit)");
-    try {
-      skip_ws();
-      if (at_end()) fail("expected a JSON value, got end of input");
-      Json v = value(0);
-      skip_ws();
-      if (!at_end()) fail("expected end of input after the JSON value, got " + got());
-      return v;
-    } catch (const std::bad_alloc&) {
-      fail("out of memory reading the document");
-    }
+  std::string error;  // a message of the handler's own (else Boost's error code)
+  Json root;
+
+  bool on_document_begin(boost::system::error_code&) { return true; }
+  bool on_document_end(boost::system::error_code&) { return true; }
+
+  bool on_array_begin(boost::system::error_code& ec) { return open(false, ec); }
+  bool on_object_begin(boost::system::error_code& ec) { return open(true, ec); }
+  bool on_array_end(std::size_t, boost::system::error_code& ec) { return close(ec); }
+  bool on_object_end(std::size_t, boost::system::error_code& ec) { return close(ec); }
+
+  bool on_string_part(boost::json::string_view s, std::size_t, boost::system::error_code&) {
+    part_.append(s.data(), s.size());
+    return true;
   }
+  bool on_string(boost::json::string_view s, std::size_t, boost::system::error_code& ec) {
+    part_.append(s.data(), s.size());
+    std::string v;
+    v.swap(part_);
+    return add(Json::string(std::move(v)), ec);
+  }
+  bool on_key_part(boost::json::string_view s, std::size_t, boost::system::error_code&) {
+    part_.append(s.data(), s.size());
+    return true;
+  }
+  bool on_key(boost::json::string_view s, std::size_t, boost::system::error_code& ec) {
+    part_.append(s.data(), s.size());
+    Frame& f = stack_.back();
+    for (const auto& m : f.object)
+      if (m.first == part_) return fail("duplicate member name \"" + part_ + "\"", ec);
+    f.key.swap(part_);
+    part_.clear();
+    return true;
+  }
+  bool on_number_part(boost::json::string_view, boost::system::error_code&) { return true; }
+  bool on_int64(std::int64_t i, boost::json::string_view s, boost::system::error_code& ec) {
+    // "-0" is an integer for Boost.JSON; as a double it keeps its sign (Python's -0.0)
+    if (i == 0 && !s.empty() && s[0] == '-') return add(Json::number(-0.0), ec);
+    return add(Json::number(static_cast<double>(i)), ec);
+  }
+  bool on_uint64(std::uint64_t u, boost::json::string_view, boost::system::error_code& ec) {
+    return add(Json::number(static_cast<double>(u)), ec);
+  }
+  bool on_double(double d, boost::json::string_view, boost::system::error_code& ec) {
+    if (!std::isfinite(d)) return fail("a number out of the range of a double", ec);
+    return add(Json::number(d), ec);
+  }
+  bool on_bool(bool b, boost::system::error_code& ec) { return add(Json::boolean(b), ec); }
+  bool on_null(boost::system::error_code& ec) { return add(Json(), ec); }
+  bool on_comment_part(boost::json::string_view, boost::system::error_code&) { return true; }
+  bool on_comment(boost::json::string_view, boost::system::error_code&) { return true; }
 
  private:
-  std::string_view t_;
-  const std::string& src_;
-  std::size_t i_ = 0;
-  std::size_t values_ = 0;  // values read so far (kMaxJsonValues)
+  struct Frame {
+    bool is_object = false;
+    Json::Array array;
+    Json::Object object;
+    std::string key;
+  };
+  std::vector<Frame> stack_;
+  std::string part_;
+  std::size_t values_ = 0;
 
-  bool at_end() const { return i_ >= t_.size(); }
-  char peek() const { return t_[i_]; }
-
-  [[noreturn]] void fail(const std::string& what) const { fail_at(i_, what); }
-  [[noreturn]] void fail_at(std::size_t pos, const std::string& what) const {
-    int line = 1, col = 1;
-    for (std::size_t k = 0; k < pos && k < t_.size(); ++k) {
-      if (t_[k] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
-    throw std::invalid_argument(src_ + ":" + std::to_string(line) + ":" + std::to_string(col) +
-                                ": " + what);
+  bool fail(std::string what, boost::system::error_code& ec) {
+    error = std::move(what);
+    ec = boost::json::error::exception;
+    return false;
   }
-  std::string got() const {
-    if (at_end()) return "end of input";
-    const unsigned char c = static_cast<unsigned char>(peek());
-    if (c >= 0x20 && c < 0x7f) return std::string("'") + static_cast<char>(c) + "'";
-    char buf[16];
-    std::snprintf(buf, sizeof buf, "byte 0x%02x", c);
-    return buf;
-  }
-
-  void skip_ws() {
-    while (!at_end() && (peek() == ' ' || peek() == '\t' || peek() == '\n' || peek() == '\r')) ++i_;
-  }
-
-  void expect_word(const char* w) {
-    const std::size_t start = i_;
-    for (const char* p = w; *p; ++p, ++i_)
-      if (at_end() || peek() != *p)
-        fail_at(start, std::string("expected a JSON value, got ") + describe_word(start));
-  }
-  std::string describe_word(std::size_t start) const {
-    std::size_t e = start;
-    while (e < t_.size() && e - start < 12 &&
-           (std::isalnum(static_cast<unsigned char>(t_[e])) || t_[e] == '_'))
-      ++e;
-    if (e == start) {
-      Parser q(t_, src_);
-      q.i_ = start;
-      return q.got();
-    }
-    return "'" + std::string(t_.substr(start, e - start)) + "'";
-  }
-
-  Json value(int depth) {
-    if (depth >= kMaxDepth)
-      fail("arrays and objects nested deeper than " + std::to_string(kMaxDepth) +
-           " levels (the design reader's limit)");
+  bool count(boost::system::error_code& ec) {
     if (++values_ > kMaxJsonValues)
-      fail("more than " + std::to_string(kMaxJsonValues) +
-           " values in the document (the design reader's limit)");
-    switch (peek()) {
-      case '{':
-        return object(depth);
-      case '[':
-        return array(depth);
-      case '"':
-        return Json::string(string());
-      case 't':
-        expect_word("true");
-        return Json::boolean(true);
-      case 'f':
-        expect_word("false");
-        return Json::boolean(false);
-      case 'n':
-        expect_word("null");
-        return Json();
-      default:
-        if (peek() == '-' || (peek() >= '0' && peek() <= '9')) return number();
-        fail("expected a JSON value, got " + describe_word(i_) +
-             (peek() == 'N' || peek() == 'I' ? " (NaN and Infinity are not JSON)" : ""));
-    }
+      return fail("more than " + std::to_string(kMaxJsonValues) +
+                      " values in the document (the design reader's limit)",
+                  ec);
+    return true;
   }
-
-  Json object(int depth) {
-    ++i_;  // '{'
-    Json::Object members;
-    skip_ws();
-    if (!at_end() && peek() == '}') {
-      ++i_;
-      return Json::object(std::move(members));
-    }
-    for (;;) {
-      skip_ws();
-      if (at_end() || peek() != '"')
-        fail("expected a member name (a string) in an object, got " + got());
-      const std::size_t key_pos = i_;
-      std::string key = string();
-      for (const auto& m : members)
-        if (m.first == key) fail_at(key_pos, "duplicate member name \"" + key + "\"");
-      skip_ws();
-      if (at_end() || peek() != ':') fail("expected ':' after the member name, got " + got());
-      ++i_;
-      skip_ws();
-      if (at_end()) fail("expected a JSON value, got end of input");
-      Json v = value(depth + 1);
-      members.emplace_back(std::move(key), std::move(v));
-      skip_ws();
-      if (!at_end() && peek() == ',') {
-        ++i_;
-        skip_ws();
-        if (!at_end() && peek() == '}') fail("expected a member name after ',', got '}'");
-        continue;
-      }
-      if (!at_end() && peek() == '}') {
-        ++i_;
-        return Json::object(std::move(members));
-      }
-      fail("expected ',' or '}' after an object member, got " + got());
-    }
+  bool open(bool is_object, boost::system::error_code& ec) {
+    if (!count(ec)) return false;
+    stack_.emplace_back();
+    stack_.back().is_object = is_object;
+    return true;
   }
-
-  Json array(int depth) {
-    ++i_;  // '['
-    Json::Array items;
-    skip_ws();
-    if (!at_end() && peek() == ']') {
-      ++i_;
-      return Json::array(std::move(items));
-    }
-    for (;;) {
-      skip_ws();
-      if (at_end()) fail("expected a JSON value, got end of input");
-      items.push_back(value(depth + 1));
-      skip_ws();
-      if (!at_end() && peek() == ',') {
-        ++i_;
-        skip_ws();
-        if (!at_end() && peek() == ']') fail("expected a JSON value after ',', got ']'");
-        continue;
-      }
-      if (!at_end() && peek() == ']') {
-        ++i_;
-        return Json::array(std::move(items));
-      }
-      fail("expected ',' or ']' after an array element, got " + got());
-    }
+  bool close(boost::system::error_code& ec) {
+    Frame f = std::move(stack_.back());
+    stack_.pop_back();
+    Json v = f.is_object ? Json::object(std::move(f.object)) : Json::array(std::move(f.array));
+    return place(std::move(v), ec);
   }
-
-  static int hex(char c) {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
+  bool add(Json v, boost::system::error_code& ec) {
+    if (!count(ec)) return false;
+    return place(std::move(v), ec);
   }
-  unsigned hex4() {
-    unsigned u = 0;
-    for (int k = 0; k < 4; ++k, ++i_) {
-      const int h = at_end() ? -1 : hex(peek());
-      if (h < 0) fail("expected 4 hex digits after \\u, got " + got());
-      u = 16 * u + static_cast<unsigned>(h);
-    }
-    return u;
-  }
-  static void utf8(unsigned cp, std::string& out) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
+  bool place(Json v, boost::system::error_code&) {
+    if (stack_.empty()) {
+      root = std::move(v);
+    } else if (stack_.back().is_object) {
+      Frame& f = stack_.back();
+      f.object.emplace_back(std::move(f.key), std::move(v));
+      f.key.clear();
     } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
+      stack_.back().array.push_back(std::move(v));
     }
-  }
-  // Length of the valid UTF-8 sequence starting at i_ (0 if invalid).
-  std::size_t utf8_length() const {
-    const auto b = [&](std::size_t k) {
-      return i_ + k < t_.size() ? static_cast<unsigned char>(t_[i_ + k]) : 0u;
-    };
-    const unsigned c = b(0);
-    const auto cont = [&](std::size_t k) { return (b(k) & 0xC0) == 0x80; };
-    if (c >= 0xC2 && c <= 0xDF) return cont(1) ? 2 : 0;
-    if (c >= 0xE0 && c <= 0xEF) {
-      if (!cont(1) || !cont(2)) return 0;
-      if (c == 0xE0 && b(1) < 0xA0) return 0;   // overlong
-      if (c == 0xED && b(1) >= 0xA0) return 0;  // surrogate
-      return 3;
-    }
-    if (c >= 0xF0 && c <= 0xF4) {
-      if (!cont(1) || !cont(2) || !cont(3)) return 0;
-      if (c == 0xF0 && b(1) < 0x90) return 0;
-      if (c == 0xF4 && b(1) >= 0x90) return 0;
-      return 4;
-    }
-    return 0;
-  }
-
-  std::string string() {
-    const std::size_t start = i_;
-    ++i_;  // '"'
-    std::string out;
-    for (;;) {
-      if (at_end()) fail_at(start, "unterminated string");
-      const unsigned char c = static_cast<unsigned char>(peek());
-      if (c == '"') {
-        ++i_;
-        return out;
-      }
-      if (c < 0x20) fail("control character in a string (write it as an escape), got " + got());
-      if (c == '\\') {
-        ++i_;
-        if (at_end()) fail_at(start, "unterminated string");
-        const char e = peek();
-        ++i_;
-        switch (e) {
-          case '"':
-          case '\\':
-          case '/':
-            out += e;
-            break;
-          case 'b':
-            out += '\b';
-            break;
-          case 'f':
-            out += '\f';
-            break;
-          case 'n':
-            out += '\n';
-            break;
-          case 'r':
-            out += '\r';
-            break;
-          case 't':
-            out += '\t';
-            break;
-          case 'u': {
-            const std::size_t at = i_ - 2;
-            unsigned cp = hex4();
-            if (cp >= 0xDC00 && cp <= 0xDFFF) fail_at(at, "unpaired surrogate \\u escape");
-            if (cp >= 0xD800 && cp <= 0xDBFF) {
-              if (i_ + 1 >= t_.size() || t_[i_] != '\\' || t_[i_ + 1] != 'u')
-                fail_at(at, "unpaired surrogate \\u escape");
-              i_ += 2;
-              const unsigned lo = hex4();
-              if (lo < 0xDC00 || lo > 0xDFFF) fail_at(at, "unpaired surrogate \\u escape");
-              cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
-            }
-            utf8(cp, out);
-            break;
-          }
-          default:
-            --i_;
-            fail(
-                "invalid escape in a string: expected one of \\\" \\\\ \\/ \\b \\f \\n \\r "
-                "\\t \\u, got " +
-                got());
-        }
-        continue;
-      }
-      if (c < 0x80) {
-        out += static_cast<char>(c);
-        ++i_;
-        continue;
-      }
-      const std::size_t n = utf8_length();
-      if (n == 0) fail("invalid UTF-8 in a string, got " + got());
-      out.append(t_.substr(i_, n));
-      i_ += n;
-    }
-  }
-
-  Json number() {
-    const std::size_t start = i_;
-    const auto digits = [&] {
-      std::size_t k = 0;
-      while (!at_end() && peek() >= '0' && peek() <= '9') ++i_, ++k;
-      return k;
-    };
-    if (peek() == '-') ++i_;
-    if (at_end() || !(peek() >= '0' && peek() <= '9'))
-      fail("expected a digit in a number, got " + got());
-    if (peek() == '0') {
-      ++i_;
-      if (!at_end() && peek() >= '0' && peek() <= '9')
-        fail_at(start, "a number must not start with 0 followed by digits");
-    } else {
-      digits();
-    }
-    if (!at_end() && peek() == '.') {
-      ++i_;
-      if (digits() == 0) fail("expected a digit after the decimal point, got " + got());
-    }
-    if (!at_end() && (peek() == 'e' || peek() == 'E')) {
-      ++i_;
-      if (!at_end() && (peek() == '+' || peek() == '-')) ++i_;
-      if (digits() == 0) fail("expected a digit in the exponent, got " + got());
-    }
-    const std::string_view text = t_.substr(start, i_ - start);
-    double x = 0.0;
-    const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
-    if (r.ec == std::errc::result_out_of_range) {
-      // a negative exponent underflows to 0 (not an error); anything else overflows
-      const std::size_t e = text.find_first_of("eE");
-      if (e == std::string_view::npos || text[e + 1] != '-')
-        fail_at(start, "number " + std::string(text) + " is out of the range of a double");
-      x = text[0] == '-' ? -0.0 : 0.0;
-    } else if (r.ec != std::errc() || r.ptr != text.data() + text.size()) {
-      fail_at(start, "invalid number " + std::string(text));
-    }
-    return Json::number(x);
+    return true;
   }
 };
+
+// "<source>:<line>:<column>: <what>" at byte `pos` of `text`.
+[[noreturn]] void fail_at(std::string_view text, std::size_t pos, const std::string& source,
+                          const std::string& what) {
+  int line = 1, col = 1;
+  for (std::size_t k = 0; k < pos && k < text.size(); ++k) {
+    if (text[k] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  throw std::invalid_argument(source + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                              ": " + what);
+}
+
+// The byte at `pos`, for a message: 'x', or "byte 0x.." when it is not printable.
+std::string got_at(std::string_view text, std::size_t pos) {
+  if (pos >= text.size()) return "end of input";
+  const unsigned char c = static_cast<unsigned char>(text[pos]);
+  if (c >= 0x20 && c < 0x7f) return std::string("'") + static_cast<char>(c) + "'";
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "byte 0x%02x", c);
+  return buf;
+}
+
+// Boost.JSON's error code as a sentence of the reader's messages.
+std::string syntax_message(const boost::system::error_code& ec, std::string_view text,
+                           std::size_t pos) {
+  namespace bj = boost::json;
+  if (ec == bj::error::too_deep)
+    return "arrays and objects nested deeper than " + std::to_string(kMaxJsonDepth) +
+           " levels (the design reader's limit)";
+  if (ec == bj::error::incomplete) return "incomplete JSON: the text ends inside a value";
+  if (ec == bj::error::extra_data)
+    return "expected end of input after the JSON value, got " + got_at(text, pos);
+  if (ec == bj::error::exponent_overflow || ec == bj::error::number_too_large)
+    return "a number out of the range of a double";
+  std::string what = "invalid JSON (" + ec.message() + "), got " + got_at(text, pos);
+  if (pos < text.size() && (text[pos] == 'N' || text[pos] == 'I'))
+    what += " (NaN and Infinity are not JSON)";
+  return what;
+}
 
 }  // namespace
 
 Json parse_json(std::string_view text, const std::string& source) {
-  return Parser(text, source).document();
+  if (text.size() > kMaxJsonBytes)
+    fail_at(text, kMaxJsonBytes, source,
+            "the document is longer than " + std::to_string(kMaxJsonBytes) +
+                " bytes (the design reader's limit)");
+  std::size_t first = 0;
+  while (first < text.size() &&
+         (text[first] == ' ' || text[first] == '\t' || text[first] == '\n' || text[first] == '\r'))
+    ++first;
+  if (first == text.size()) fail_at(text, first, source, "expected a JSON value, got end of input");
+  boost::json::parse_options opt;
+  opt.max_depth = static_cast<std::size_t>(kMaxJsonDepth);
+  opt.numbers = boost::json::number_precision::precise;  // the nearest double, as Python's
+  try {
+    boost::json::basic_parser<Builder> p(opt);
+    boost::system::error_code ec;
+    const std::size_t n = p.write_some(false, text.data(), text.size(), ec);
+    if (ec) {
+      if (!p.handler().error.empty()) fail_at(text, n, source, p.handler().error);
+      fail_at(text, n, source, syntax_message(ec, text, n));
+    }
+    std::size_t end = n;  // write_some stops after one complete value
+    while (end < text.size() &&
+           (text[end] == ' ' || text[end] == '\t' || text[end] == '\n' || text[end] == '\r'))
+      ++end;
+    if (end != text.size())
+      fail_at(text, end, source,
+              "expected end of input after the JSON value, got " + got_at(text, end));
+    return std::move(p.handler().root);
+  } catch (const std::bad_alloc&) {
+    fail_at(text, 0, source, "out of memory reading the document");
+  }
 }
 
 namespace {
@@ -539,6 +387,7 @@ class Fields {
     if (!root.is_object())
       throw std::invalid_argument(src_ + ": expected a JSON object (the output of " +
                                   "flexjoint design ... --json), got " + describe(root));
+    check_version();
   }
   const std::string& source() const { return src_; }
 
@@ -604,6 +453,22 @@ class Fields {
     if (!v->is_string()) bad(field, "a string", describe(*v));
     return v->as_string();
   }
+  // "schema" and "version" of a design document: version 2 (flexjoint.design.document),
+  // or an object without them (version 1, the same layout before it had a version)
+  void check_version() const {
+    if (const Json* s = root_.find("schema"))
+      if (!s->is_string() || s->as_string() != kDesignSchema)
+        bad("schema", std::string("\"") + kDesignSchema + "\" (a flexjoint design document)",
+            describe(*s));
+    if (const Json* v = root_.find("version")) {
+      if (!v->is_number() || !(v->as_number() == 1.0 || v->as_number() == kDesignVersion))
+        bad("version",
+            "1 or " + std::to_string(kDesignVersion) +
+                " (this reader knows design documents up to version " +
+                std::to_string(kDesignVersion) + "; a newer flexjoint wrote this one)",
+            describe(*v));
+    }
+  }
   std::vector<std::string> warnings() const {
     std::vector<std::string> out;
     const Json* v = find("warnings");
@@ -652,9 +517,7 @@ Eigen::VectorXd ss_vector(const Fields& f, const Json& v, const std::string& fie
 }
 
 DiscreteSS ss_from_fields(const Fields& f, const Json& v, const std::string& field) {
-  const std::string what =
-      "a discrete filter: {\"A\", \"B\", \"C\", \"D\"} (state space) or {\"num\", \"den\"} "
-      "(transfer function in z)";
+  const std::string what = "a discrete filter: {\"A\", \"B\", \"C\", \"D\"} (state space)";
   if (!v.is_object()) f.bad(field, what, describe(v));
   if (const Json* Aj = v.find("A")) {
     const std::string fa = field + ".A";
@@ -682,48 +545,20 @@ DiscreteSS ss_from_fields(const Fields& f, const Json& v, const std::string& fie
     }
     return DiscreteSS(Am, B, C.transpose(), D);
   }
-  if (!v.find("num") && !v.find("den")) f.missing(field + ".A", what);
-  const std::string en = "coefficients, highest power of z first";
-  const auto member = [&](const char* k) -> const Json& {
-    const Json* m = v.find(k);
-    if (!m) f.missing(field + "." + k, en);
-    return *m;
-  };
-  std::vector<double> num = f.numbers(member("num"), field + ".num", en);
-  std::vector<double> den = f.numbers(member("den"), field + ".den", en);
-  if (den.empty() || den[0] == 0.0)
-    f.bad(field + ".den", "a non-zero leading coefficient",
-          den.empty() ? std::string("no coefficients") : std::string("0"));
-  std::size_t lead = 0;
-  while (lead + 1 < num.size() && num[lead] == 0.0) ++lead;
-  num.erase(num.begin(), num.begin() + static_cast<std::ptrdiff_t>(lead));
-  if (num.empty()) f.bad(field + ".num", "at least one coefficient", "none");
-  if (num.size() > den.size())
-    f.bad(field + ".num",
-          "a proper filter (no more coefficients than den's " + std::to_string(den.size()) + ")",
-          std::to_string(num.size()) + " coefficients");
-  if (static_cast<Eigen::Index>(den.size()) > kMaxFilterOrder + 1)
-    f.bad(field + ".den",
-          "at most " + std::to_string(kMaxFilterOrder + 1) + " coefficients (order " +
-              std::to_string(kMaxFilterOrder) + ", the reader's limit)",
-          std::to_string(den.size()) + " coefficients");
-  // controllable canonical form of (b0 z^n + ... + bn) / (z^n + a1 z^(n-1) + ... + an)
-  const Eigen::Index n = static_cast<Eigen::Index>(den.size()) - 1;
-  const double a0 = den[0];
-  std::vector<double> b(den.size(), 0.0);
-  for (std::size_t k = 0; k < num.size(); ++k) b[den.size() - num.size() + k] = num[k] / a0;
-  if (n == 0) return DiscreteSS::gain(b[0]);
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
-  Eigen::VectorXd B = Eigen::VectorXd::Zero(n);
-  Eigen::RowVectorXd C(n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const double aj = den[static_cast<std::size_t>(j) + 1] / a0;
-    A(0, j) = -aj;
-    C[j] = b[static_cast<std::size_t>(j) + 1] - aj * b[0];
-    if (j > 0) A(j, j - 1) = 1.0;
+  if (v.find("num") || v.find("den")) {
+    // a transfer function: the document carries its realisation (Python's) in "ss"
+    std::string where = "\"ss\"";
+    for (const auto& [tf, ss] : {std::pair<const char*, const char*>{"q_z", "ss.q"},
+                                 {"pn_inv_q_z", "ss.pn_inv_q"},
+                                 {"c_z", "ss.c"}})
+      if (field == tf) where = "\"" + std::string(ss) + "\"";
+    f.bad(field,
+          "a state-space filter {\"A\", \"B\", \"C\", \"D\"}: the design document carries "
+          "the realisation of each discrete filter in " +
+              where + " (C++ does not realise a transfer function)",
+          "a transfer function {\"num\", \"den\"}");
   }
-  B[0] = 1.0;
-  return DiscreteSS(A, B, C, b[0]);
+  f.missing(field + ".A", what);
 }
 
 double ts_of(const Fields& f) {
@@ -748,9 +583,7 @@ DiscreteSS discrete_ss_from_json(const Json& filter, const std::string& field,
 DiscreteSS discrete_ss_from_json(const std::string& text_or_path, const std::string& field) {
   const Json doc = load_json(text_or_path);
   Fields f(doc, json_source(text_or_path));
-  return ss_from_fields(
-      f, f.get(field, "a discrete filter ({\"A\", \"B\", \"C\", \"D\"} or {\"num\", \"den\"})"),
-      field);
+  return ss_from_fields(f, f.get(field, "a discrete filter ({\"A\", \"B\", \"C\", \"D\"})"), field);
 }
 
 double design_ts(const Json& design, const std::string& source) {
@@ -780,12 +613,7 @@ MotorDobDesign motor_dob_design_from_json(const Json& design, const MotorDobOpti
   const std::string kim =
       "of a Kim & Chung design: flexjoint design dob|qfilter --q kim:ORDER --ts TS --json";
   d.c1 = f.number("c1", "a number, the gain on the velocity error [N m s/rad] " + kim);
-  if (f.find("ss.c"))
-    d.C0 = ss_from_fields(f, *f.find("ss.c"), "ss.c");
-  else if (f.find("c_z"))
-    d.C0 = ss_from_fields(f, *f.find("c_z"), "c_z");
-  else
-    f.missing("ss.c", "C0(z) as a state-space filter (or \"c_z\" as num/den) " + kim);
+  d.C0 = ss_from_fields(f, f.get("ss.c", "C0(z) as a state-space filter " + kim), "ss.c");
   d.ts = ts_of(f);
   d.q_spec = f.string_or("q_spec", "");
   if (const Json* t = f.find("tau")) d.tau = f.number(*t, "tau", "a number [s]");

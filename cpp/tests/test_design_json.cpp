@@ -1,5 +1,6 @@
-// The strict JSON reader and the controllers built from `flexjoint design ... --json`
-// (design_json.hpp): valid documents, malformed ones, missing fields and wrong sizes.
+// The design-document reader (Boost.JSON) and the controllers built from `flexjoint design
+// ... --json` (design_json.hpp): valid documents, malformed ones, versions, missing fields
+// and wrong sizes.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -86,44 +87,39 @@ TEST_CASE("JSON: valid documents") {
 }
 
 TEST_CASE("JSON: malformed documents name the place and what was expected") {
+  // Boost.JSON checks the syntax; the message names the line, the column and the byte
   const auto err = [](const char* text) { return error_of([&] { parse_json(text, "d.json"); }); };
-  CHECK(err("{\"a\": 1,}") == "d.json:1:9: expected a member name after ',', got '}'");
-  CHECK(err("[1, 2,]") == "d.json:1:7: expected a JSON value after ',', got ']'");
-  CHECK(err("{\"a\": 1\n \"b\": 2}") ==
-        "d.json:2:2: expected ',' or '}' after an object member, got '\"'");
-  CHECK(err("[1 2]") == "d.json:1:4: expected ',' or ']' after an array element, got '2'");
-  CHECK(err("{\"a\" 1}") == "d.json:1:6: expected ':' after the member name, got '1'");
-  CHECK(err("{a: 1}") == "d.json:1:2: expected a member name (a string) in an object, got 'a'");
+  CHECK(err("{\"a\": 1,}") == "d.json:1:9: invalid JSON (syntax error), got '}'");
+  CHECK(err("[1, 2,]") == "d.json:1:7: invalid JSON (syntax error), got ']'");
+  CHECK(err("{\"a\": 1\n \"b\": 2}") == "d.json:2:2: invalid JSON (syntax error), got '\"'");
+  CHECK(err("[1 2]") == "d.json:1:4: invalid JSON (syntax error), got '2'");
+  CHECK(err("{\"a\" 1}") == "d.json:1:6: invalid JSON (syntax error), got '1'");
+  CHECK(err("{a: 1}") == "d.json:1:2: invalid JSON (syntax error), got 'a'");
   CHECK(err("") == "d.json:1:1: expected a JSON value, got end of input");
   CHECK(err("  \n ") == "d.json:2:2: expected a JSON value, got end of input");
-  CHECK(err("{\"a\": ") == "d.json:1:7: expected a JSON value, got end of input");
-  CHECK(err("[1, 2") == "d.json:1:6: expected ',' or ']' after an array element, got end of input");
+  CHECK(err("{\"a\": ") == "d.json:1:7: incomplete JSON: the text ends inside a value");
+  CHECK(err("[1, 2") == "d.json:1:6: incomplete JSON: the text ends inside a value");
   CHECK(err("{} {}") == "d.json:1:4: expected end of input after the JSON value, got '{'");
-  CHECK(err("\"abc") == "d.json:1:1: unterminated string");
-  CHECK(err("\"a\tb\"") ==
-        "d.json:1:3: control character in a string (write it as an escape), got byte 0x09");
-  CHECK(err("\"\\x\"") ==
-        "d.json:1:3: invalid escape in a string: expected one of \\\" \\\\ \\/ \\b \\f \\n \\r "
-        "\\t \\u, got 'x'");
-  CHECK(err("\"\\u12g4\"") == "d.json:1:6: expected 4 hex digits after \\u, got 'g'");
-  CHECK(err("\"\\ud83d\"") == "d.json:1:2: unpaired surrogate \\u escape");
-  CHECK(err("\"\xff\"") == "d.json:1:2: invalid UTF-8 in a string, got byte 0xff");
-  CHECK(err("{\"a\": 1, \"a\": 2}") == "d.json:1:10: duplicate member name \"a\"");
-  CHECK(err("[01]") == "d.json:1:2: a number must not start with 0 followed by digits");
-  CHECK(err("[1.]") == "d.json:1:4: expected a digit after the decimal point, got ']'");
-  CHECK(err("[.5]") == "d.json:1:2: expected a JSON value, got '.'");
-  CHECK(err("[+1]") == "d.json:1:2: expected a JSON value, got '+'");
-  CHECK(err("[1e]") == "d.json:1:4: expected a digit in the exponent, got ']'");
-  CHECK(err("[-]") == "d.json:1:3: expected a digit in a number, got ']'");
-  CHECK(err("[1e400]") == "d.json:1:2: number 1e400 is out of the range of a double");
+  CHECK(err("\"abc") == "d.json:1:5: incomplete JSON: the text ends inside a value");
+  CHECK(err("\"a\tb\"") == "d.json:1:3: invalid JSON (syntax error), got byte 0x09");
+  CHECK(err("\"\\x\"") == "d.json:1:3: invalid JSON (syntax error), got 'x'");
+  CHECK(err("\"\\u12g4\"") == "d.json:1:6: invalid JSON (expected hex digit), got 'g'");
+  CHECK(contains(err("\"\\ud83d\""), "d.json:1:8: invalid JSON"));  // unpaired surrogate
+  CHECK(err("\"\xff\"") == "d.json:1:2: invalid JSON (syntax error), got byte 0xff");
+  CHECK(err("{\"a\": 1, \"a\": 2}") == "d.json:1:12: duplicate member name \"a\"");
+  CHECK(err("[01]") == "d.json:1:3: invalid JSON (syntax error), got '1'");
+  CHECK(err("[1.]") == "d.json:1:4: invalid JSON (syntax error), got ']'");
+  CHECK(err("[.5]") == "d.json:1:2: invalid JSON (syntax error), got '.'");
+  CHECK(err("[+1]") == "d.json:1:2: invalid JSON (syntax error), got '+'");
+  CHECK(err("[1e]") == "d.json:1:4: invalid JSON (syntax error), got ']'");
+  CHECK(err("[-]") == "d.json:1:3: invalid JSON (syntax error), got ']'");
+  CHECK(err("[1e400]") == "d.json:1:7: a number out of the range of a double");
   CHECK(err("[NaN]") ==
-        "d.json:1:2: expected a JSON value, got 'NaN' (NaN and Infinity are not "
-        "JSON)");
+        "d.json:1:2: invalid JSON (syntax error), got 'N' (NaN and Infinity are not JSON)");
   CHECK(err("[Infinity]") ==
-        "d.json:1:2: expected a JSON value, got 'Infinity' (NaN and "
-        "Infinity are not JSON)");
-  CHECK(err("[tru]") == "d.json:1:2: expected a JSON value, got 'tru'");
-  CHECK(err("// comment\n{}") == "d.json:1:1: expected a JSON value, got '/'");
+        "d.json:1:2: invalid JSON (syntax error), got 'I' (NaN and Infinity are not JSON)");
+  CHECK(err("[tru]") == "d.json:1:2: invalid JSON (syntax error), got 't'");
+  CHECK(err("// comment\n{}") == "d.json:1:1: invalid JSON (syntax error), got '/'");
   CHECK(contains(err(std::string(300, '[').c_str()), "nested deeper than 64"));
   // parse errors are std::invalid_argument
   CHECK_THROWS_AS(parse_json("{"), std::invalid_argument);
@@ -140,37 +136,49 @@ TEST_CASE("JSON files: text or path, unreadable files named") {
   REQUIRE(f);
   std::fputs("{\"ts\": 0.001,\n \"x\": [1, 2,]}", f);
   std::fclose(f);
-  CHECK(error_of([&] { load_json(path); }) ==
-        path + ":2:13: expected a JSON value after ',', got ']'");
+  CHECK(error_of([&] { load_json(path); }) == path + ":2:13: invalid JSON (syntax error), got ']'");
   std::remove(path.c_str());
 }
 
-TEST_CASE("discrete filters from state space and from num/den give the same output") {
+TEST_CASE("discrete filters come from the document's state space, never from num/den") {
   const DiscreteSS ss = discrete_ss_from_json(kQ20, "ss.q");
-  const Json doc = parse_json(kQ20);
-  DiscreteSS tf = discrete_ss_from_json(*doc.find("q_z"), "q_z");
   CHECK(ss.order() == 2);
-  CHECK(tf.order() == 2);
-  DiscreteSS a = ss, b = tf;
-  for (int k = 0; k < 200; ++k) {
-    const double u = std::sin(0.1 * k) + (k > 50 ? 1.0 : 0.0);
-    const double ya = a.step(u), yb = b.step(u);
-    CHECK(ya == doctest::Approx(yb).epsilon(1e-9).scale(1.0));
-  }
   CHECK(ss.dc_gain() == doctest::Approx(1.0).epsilon(1e-12));
-  // static gains: "A": [] (how flexjoint design prints them) and num/den of degree 0
+  // a transfer function is refused, naming the field that holds its realisation
+  CHECK(error_of([] { discrete_ss_from_json(kQ20, "q_z"); }) ==
+        "JSON text: field \"q_z\": expected a state-space filter {\"A\", \"B\", \"C\", \"D\"}: "
+        "the design document carries the realisation of each discrete filter in \"ss.q\" (C++ "
+        "does not realise a transfer function), got a transfer function {\"num\", \"den\"}");
+  // static gains: "A": [] (how flexjoint design prints them)
   const DiscreteSS g = discrete_ss_from_json(
       parse_json(R"({"A": [], "B": [], "C": [[]], "D": [[22999.999999999996]]})"), "ss.c");
   CHECK(g.order() == 0);
   CHECK(g.dc_gain() == 22999.999999999996);
-  const DiscreteSS h =
-      discrete_ss_from_json(parse_json(R"({"num": [0, 0, 3], "den": [2, 1]})"), "c_z");
-  CHECK(h.order() == 1);
-  CHECK(h.dc_gain() == doctest::Approx(1.0));  // 1.5 / (z + 0.5) at z = 1
   // flat B and C, scalar D
   const DiscreteSS flat =
       discrete_ss_from_json(parse_json(R"({"A": [[0.5]], "B": [1], "C": [0.5], "D": 0})"), "f");
   CHECK(flat.dc_gain() == doctest::Approx(1.0));
+}
+
+TEST_CASE("design documents: version 2, version 1 (no version), newer ones refused") {
+  const std::string v2 =
+      replace(kQ20, "{", R"({"schema": "flexjoint.design", "version": 2, "kind": "dob",)");
+  CHECK(classic_dob_design_from_json(v2).q.order() == 2);
+  CHECK(classic_dob_design_from_json(kQ20).q.order() == 2);  // version 1
+  CHECK(error_of([&] {
+          classic_dob_design_from_json(replace(v2, "\"version\": 2", "\"version\": 3"));
+        }) ==
+        "JSON text: field \"version\": expected 1 or 2 (this reader knows design documents up "
+        "to version 2; a newer flexjoint wrote this one), got the number 3");
+  CHECK(error_of([&] {
+          motor_dob_design_from_json(replace(v2, "\"version\": 2", "\"version\": \"2\""));
+        }) ==
+        "JSON text: field \"version\": expected 1 or 2 (this reader knows design documents up "
+        "to version 2; a newer flexjoint wrote this one), got the string \"2\"");
+  CHECK(
+      error_of([&] { discrete_ss_from_json(replace(v2, "flexjoint.design", "other"), "ss.q"); }) ==
+      "JSON text: field \"schema\": expected \"flexjoint.design\" (a flexjoint design "
+      "document), got the string \"other\"");
 }
 
 TEST_CASE("discrete filters: wrong sizes and types name the field") {
@@ -197,23 +205,15 @@ TEST_CASE("discrete filters: wrong sizes and types name the field") {
         "of A), got the string \"x\" at index 0");
   CHECK(err(R"({"A": [[1]], "B": [[1]], "D": [[0]]})") ==
         "q.json: field \"ss.q.C\" is missing (expected the C of the state-space filter)");
-  CHECK(err(R"({"num": [1, 2, 3], "den": [1, 0.5]})") ==
-        "q.json: field \"ss.q.num\": expected a proper filter (no more coefficients than den's "
-        "2), got 3 coefficients");
-  CHECK(err(R"({"num": [1], "den": [0, 1]})") ==
-        "q.json: field \"ss.q.den\": expected a non-zero leading coefficient, got 0");
-  CHECK(err(R"({"num": [1]})") ==
-        "q.json: field \"ss.q.den\" is missing (expected coefficients, highest power of z "
-        "first)");
   CHECK(err(R"({"x": 1})") ==
         "q.json: field \"ss.q.A\" is missing (expected a discrete filter: {\"A\", \"B\", \"C\", "
-        "\"D\"} (state space) or {\"num\", \"den\"} (transfer function in z))");
+        "\"D\"} (state space))");
   CHECK(err("[1]") ==
         "q.json: field \"ss.q\": expected a discrete filter: {\"A\", \"B\", \"C\", \"D\"} (state "
-        "space) or {\"num\", \"den\"} (transfer function in z), got an array of 1 values");
+        "space), got an array of 1 values");
   CHECK(error_of([] { discrete_ss_from_json(kQ20, "q_z_ss"); }) ==
         "JSON text: field \"q_z_ss\" is missing (expected a discrete filter ({\"A\", \"B\", "
-        "\"C\", \"D\"} or {\"num\", \"den\"}))");
+        "\"C\", \"D\"}))");
 }
 
 TEST_CASE("motor DOB from a Kim & Chung design") {
@@ -233,13 +233,14 @@ TEST_CASE("motor DOB from a Kim & Chung design") {
   MotorDobOptions measured;
   measured.estimated_feedback = false;
   CHECK_FALSE(motor_dob_from_json(pd, kKim32, measured)->estimated_feedback());
-  // C0 from "c_z" when there is no "ss.c": the same filter
+  // no "ss.c": refused (C0(z) is not realised from "c_z" in C++)
   const std::string no_ss = replace(
       kKim32,
       R"("ss": {"c": {"A": [[1.0]], "B": [[1.0]], "C": [[4600.0]], "D": [[71299.99999999999]]}},)",
       "");
-  DiscreteSS a = d.C0, b = motor_dob_design_from_json(no_ss).C0;
-  for (int k = 0; k < 20; ++k) CHECK(a.step(0.001 * k) == doctest::Approx(b.step(0.001 * k)));
+  CHECK(error_of([&] { motor_dob_design_from_json(no_ss); }) ==
+        "JSON text: field \"ss.c\" is missing (expected C0(z) as a state-space filter of a Kim "
+        "& Chung design: flexjoint design dob|qfilter --q kim:ORDER --ts TS --json)");
   // design_period_steps: ts / h must be an integer
   CHECK(design_period_steps(d.ts, 1e-4) == 20);
   CHECK(error_of([] { design_period_steps(0.002, 3e-4); }) ==
@@ -378,17 +379,17 @@ TEST_CASE("design reader limits: size, values, depth and filter order, each with
   many += "0]";
   REQUIRE(many.size() < kMaxJsonBytes);
   CHECK(contains(err(many), "more than 262144 values in the document"));
-  CHECK(contains(err(many), "d.json:1:524288:"));
-  // an order-20000 transfer function (it built a 20000 x 20000 A: 3.2 GB)
-  std::string den = "[1";
-  for (int k = 0; k < 20000; ++k) den += ",0.5";
-  den += "]";
-  const std::string tf = "{\"q\": {\"num\": [1], \"den\": " + den + "}}";
-  CHECK(error_of([&] { discrete_ss_from_json(tf, "q"); }) ==
-        "JSON text: field \"q.den\": expected at most 257 coefficients (order 256, the reader's "
-        "limit), got 20001 coefficients");
-  const std::string tf_ok = "{\"q\": {\"num\": [1], \"den\": [1, 0.5]}}";
-  CHECK(discrete_ss_from_json(tf_ok, "q").order() == 1);
+  CHECK(contains(err(many), "d.json:1:524289:"));  // just after the 262145th value
+  // an order-300 state space: refused before the filter is built
+  std::string row = "[0";
+  for (int k = 1; k < 300; ++k) row += ",0";
+  row += "]";
+  std::string A = "[" + row;
+  for (int k = 1; k < 300; ++k) A += "," + row;
+  A += "]";
+  const std::string big_ss = "{\"q\": {\"A\": " + A + ", \"B\": [], \"C\": [], \"D\": 0}}";
+  CHECK(contains(error_of([&] { discrete_ss_from_json(big_ss, "q"); }),
+                 "JSON text: field \"q.A\": expected at most 256 states (the reader's limit)"));
   // a design file over the limit is read no further than the limit
   const std::string path = "flexjoint_test_design_big.json";
   std::FILE* f = std::fopen(path.c_str(), "w");

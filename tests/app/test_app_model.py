@@ -91,6 +91,7 @@ def test_saved_scenario_runs_and_gives_what_the_app_showed(tmp_path):
 
 def test_design_json_is_the_design_command_output():
     d = M.design_json(M.defaults("stick"))
+    assert (d["schema"], d["version"], d["kind"]) == ("flexjoint.design", 2, "dob")
     assert d["q_spec"] == "Q20" and d["ts"] == 0.01 and d["method"] == "zoh"
     assert [round(x, 1) for x in d["pn_inv_q_z"]["num"]] == [263.2, -526.1, 262.8]
     k = M.design_json(M.defaults("kim"))

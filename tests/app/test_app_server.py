@@ -230,6 +230,41 @@ def test_save_buttons_never_replace_a_file_and_name_the_absolute_path(designer):
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [".flexjoint"]
 
 
+def test_the_saved_design_is_the_document_the_design_command_prints(designer, monkeypatch):
+    """The JSON save runs in this process (no subprocess) and writes the design document:
+    it loads with DesignDocument.from_json and equals what `flexjoint design dob ...
+    --json` prints for the same inputs."""
+    import contextlib
+    import io
+    import subprocess
+
+    from flexjoint.design.cli import main
+    from flexjoint.design.document import DesignDocument
+
+    def no_subprocess(*a, **k):
+        raise AssertionError("the save started a process")
+
+    monkeypatch.setattr(subprocess, "run", no_subprocess)
+    monkeypatch.setattr(subprocess, "Popen", no_subprocess)
+    for plant in ("kim", "stick"):
+        designer.plant.value = plant
+        inp = designer.inputs
+        designer._save_json()
+        path = designer.status.text.split("saved: ")[1].split("</span>")[0]
+        assert os.path.isabs(path)
+        with open(path, encoding="utf-8") as f:
+            saved = DesignDocument.from_json(f.read(), path)
+        argv = ["dob", "--num", *map(repr, M._trim(inp.num)), "--den"]
+        argv += [*map(repr, M._trim(inp.den)), "--q", inp.q, "--tau", repr(float(inp.tau))]
+        argv += ["--ts", repr(float(inp.Ts)), "--method", inp.method]
+        argv += ["--omega-convention", "physical", "--json"]
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+            assert main(argv) == 0
+        assert saved == DesignDocument.from_json(buf.getvalue()), plant
+        assert saved["q_spec"] == inp.q and saved.kind == "dob"
+
+
 def test_export_button_hidden_without_the_export_package(tmp_path, monkeypatch):
     from flexjoint.app import model
 

@@ -234,7 +234,7 @@ def test_examples_name_a_bad_design_file(examples, tmp_path):
     bad.write_text('{"ts": 0.002, "c1": 1.0,}')
     for args, message in (
         ([tmp_path / "missing.json"], f"cannot read design file '{tmp_path}/missing.json'"),
-        ([bad], f"{bad}:1:25: expected a member name after ',', got '}}'"),
+        ([bad], f"{bad}:1:25: invalid JSON (syntax error), got '}}'"),
     ):
         done = subprocess.run(
             [examples / "example_motor_dob", *args], capture_output=True, text=True, timeout=60

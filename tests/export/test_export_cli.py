@@ -210,19 +210,14 @@ def test_export_filter_from_the_design_json(tmp_path):
         (["filter", "--num", "1", "--den", "1", "-0.5", "--dt", "-1"], "--dt: got '-1'"),
         (["filter", "--from-json", "JSON", "--which", "q_s"], "continuous-time filter"),
         (["filter", "--from-json", "JSON", "--which", "zz"], "--which: got 'zz', expected q_z"),
+        (["filter", "--from-json", "JSON", "--which", "c_z"], "--which c_z: got '"),
     ],
 )
 def test_one_line_errors_and_nothing_written(tmp_path, args, message):
-    j = tmp_path / "in.json"
-    j.write_text(
-        json.dumps(
-            {
-                "ts": 0.01,
-                "q_s": {"num": [1.0], "den": [0.2, 1.0]},
-                "q_z": {"num": [0.1], "den": [1.0, -0.9]},
-            }
-        )
-    )
+    from flexjoint.design.document import qfilter_document
+
+    j = tmp_path / "in.json"  # a design document with q_s and q_z
+    j.write_text(qfilter_document(q="Q20", tau=0.2, ts=0.01).to_json())
     out = tmp_path / "out"
     r = _cli("export", *[str(j) if a == "JSON" else a for a in args], "--out", out)
     assert r.returncode == 2, r.stdout + r.stderr

@@ -7,10 +7,12 @@
 //   auto dob = flexjoint::motor_dob_from_json(pd, "kim.json");       // once, at start-up
 //   ... dob->step(bus) every 2 ms: allocation free (dob.hpp)
 //
-// The reader is a small strict JSON parser (RFC 8259: no comments, no trailing commas, no
-// NaN/Infinity, no duplicate keys, one value per document).  Every error is a
+// The JSON is the design document of flexjoint.design.document (docs/design.md: "schema"
+// "flexjoint.design", "version" 2; an object without them is version 1), parsed by
+// Boost.JSON, strictly (RFC 8259: no comments, no trailing commas, no NaN/Infinity, no
+// duplicate keys, one value per document).  Every error is a
 // std::invalid_argument whose message names where it comes from and what was expected:
-//   kim.json:3:17: expected ',' or '}' after an object member, got ']'
+//   kim.json:3:17: invalid JSON (syntax error), got ']'
 //   kim.json: field "ss.c.A": expected a square matrix (a list of rows of numbers), got 2 x 3
 // Reading happens at configuration time; nothing here is meant for the real-time path.
 //
@@ -37,6 +39,10 @@ constexpr std::size_t kMaxJsonBytes = std::size_t(1) << 20;   // 1 MiB
 constexpr std::size_t kMaxJsonValues = std::size_t(1) << 18;  // 262144
 constexpr int kMaxJsonDepth = 64;
 constexpr long kMaxFilterOrder = 256;
+// The design document this reader knows (flexjoint.design.document, docs/design.md): its
+// "schema" and newest "version"; an object without them is read as version 1.
+constexpr const char* kDesignSchema = "flexjoint.design";
+constexpr int kDesignVersion = 2;
 
 // ---- JSON values ------------------------------------------------------------------------
 
@@ -95,17 +101,17 @@ std::string json_source(const std::string& text_or_path);
 
 // ---- filters -------------------------------------------------------------------------------
 
-// A discrete SISO filter from a JSON object in either form `flexjoint design` prints:
+// A discrete SISO filter from a JSON object in the form the design document carries it:
 //   {"A": [[..], ..], "B": [[b1], ..], "C": [[c1, ..]], "D": [[d]]}  (state space; the
-//       format the core runs, e.g. "ss.q", "q_z_ss", "ss.c"), B and C also as flat lists
-//       and D also as a number;
-//   {"num": [..], "den": [..]}  (transfer function in z, highest power first, e.g. "q_z",
-//       "c_z"), realised in controllable canonical form; it must be proper.
+//       realisation Python computed, e.g. "ss.q", "ss.pn_inv_q", "ss.c"), B and C also as
+//       flat lists and D also as a number.
+// A transfer function ({"num", "den"}, e.g. "q_z") is refused, naming the "ss" field that
+// holds its realisation: C++ runs Python's realisation, it does not build one of its own.
 // `field` names the value in the error messages.
 DiscreteSS discrete_ss_from_json(const Json& filter, const std::string& field = "filter",
                                  const std::string& source = "JSON");
 // The filter at the dotted path `field` of a design document (text or file path):
-//   discrete_ss_from_json("q.json", "q_z_ss")   // flexjoint design qfilter ... --ts TS
+//   discrete_ss_from_json("q.json", "ss.q")     // flexjoint design qfilter ... --ts TS
 //   discrete_ss_from_json("dob.json", "ss.q")   // flexjoint design dob ...
 DiscreteSS discrete_ss_from_json(const std::string& text_or_path, const std::string& field);
 
@@ -126,7 +132,7 @@ int design_period_steps(double ts, double h);
 struct MotorDobDesign {
   double Bn = 0.0, Dn = 0.0;          // nominal inertia [kg m^2], damping [N m s/rad]
   double c1 = 0.0;                    // "c1" [N m s/rad]
-  DiscreteSS C0;                      // "ss.c" (else "c_z") [N m/rad]
+  DiscreteSS C0;                      // "ss.c" [N m/rad]
   double ts = 0.0;                    // "ts" [s]: C0(z) is discretised for this period
   std::string q_spec;                 // "q_spec", e.g. "kim:3-2"
   double tau = 0.0;                   // "tau" [s]

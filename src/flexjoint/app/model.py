@@ -43,6 +43,7 @@ __all__ = [
     "frequency_view",
     "scenario_raw",
     "run_closed_loop",
+    "design_document",
     "design_json",
     "scenario_toml",
     "toml_text",
@@ -741,25 +742,27 @@ def new_folder(folder: str | os.PathLike, name: str) -> str:
     raise ParameterError("save", name, f"a free name among {MAX_NUMBERED} numbered ones")
 
 
-def design_json(inp: Inputs) -> dict:
-    """The design as ``flexjoint design dob ... --json`` prints it: that command, run on
-    the inputs (``--omega-convention physical``; its warnings are in ``"warnings"``)."""
-    import subprocess
-    import sys
+def design_document(inp: Inputs):
+    """The design of the inputs as a :class:`flexjoint.design.document.DesignDocument`:
+    what ``flexjoint design dob ... --omega-convention physical --json`` prints for them
+    (its design warnings in ``"warnings"``), computed in this process."""
+    from flexjoint.design.document import dob_document
 
     check(inp)
-    argv = ["dob", "--num", *map(repr, _trim(inp.num)), "--den", *map(repr, _trim(inp.den))]
-    argv += ["--q", inp.q, "--tau", repr(float(inp.tau)), "--ts", repr(float(inp.Ts))]
-    argv += ["--method", inp.method, "--omega-convention", "physical", "--json"]
-    r = subprocess.run(
-        [sys.executable, "-m", "flexjoint.design.cli", *argv],
-        capture_output=True,
-        text=True,
-        timeout=120,
+    return dob_document(
+        num=_trim(inp.num),
+        den=_trim(inp.den),
+        q=inp.q,
+        tau=float(inp.tau),
+        ts=float(inp.Ts),
+        method=inp.method,
+        omega_convention="physical",
     )
-    if r.returncode != 0:
-        raise ParameterError("design", " ".join(argv), r.stderr.strip() or "a valid design")
-    return json.loads(r.stdout)
+
+
+def design_json(inp: Inputs) -> dict:
+    """The design of the inputs as the JSON object of :func:`design_document`."""
+    return design_document(inp).as_dict()
 
 
 def toml_text(raw: dict) -> str:

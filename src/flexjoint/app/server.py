@@ -669,12 +669,10 @@ class Designer:
         self._run(save, done, busy="saving…")
 
     def _save_json(self) -> None:
-        import json
-
         inp, out = self.inputs, self.out_dir
 
         def work() -> str:
-            text = json.dumps(M.design_json(inp), indent=2) + "\n"
+            text = M.design_document(inp).to_json(indent=2)
             return M.save_new(out, "design.json", text)
 
         self._save("design (JSON)", work)

@@ -16,7 +16,6 @@ Examples::
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -191,31 +190,21 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 # --------------------------------------------------------------------------- #
-def _emit(args: argparse.Namespace, payload: dict, lines: list[str], caught: list) -> int:
+def _emit(args: argparse.Namespace, result: Any, lines: list[str], caught: list) -> int:
+    from .document import document_of
+
     messages = [str(w.message) for w in caught]
     for m in messages:
         sys.stderr.write(f"{PROG}: warning: {m}\n")
     if args.strict and messages:
         sys.stderr.write(f"{PROG}: error: {messages[0]} (--strict)\n")
         return 2
-    payload["warnings"] = messages
     if args.json:
-        sys.stdout.write(json.dumps(payload, allow_nan=False, default=_json_default) + "\n")
+        doc = document_of(result, messages, plot=args.plot or None)
+        sys.stdout.write(doc.to_json())
     else:
         sys.stdout.write("\n".join(lines) + "\n")
     return 0
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(type(obj).__name__)
-
-
-def _finite(x: float) -> float | None:
-    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def _tf_line(label: str, sys_: Any, var: str) -> str:
@@ -224,21 +213,14 @@ def _tf_line(label: str, sys_: Any, var: str) -> str:
     return f"{label:<14} ({P.fmt_poly(num, var)}) / ({P.fmt_poly(den, var)})"
 
 
-def _ss_dict(sysd: Any) -> dict:
-    from .dob import to_discrete_ss
-
-    A, B, C, D = to_discrete_ss(sysd)
-    return {"A": A.tolist(), "B": B.tolist(), "C": C.tolist(), "D": D.tolist()}
-
-
 def _run(func, args: argparse.Namespace) -> int:
     try:
         _check_args(args)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", DesignWarning)
-            payload, lines = func(args)
+            result, lines = func(args)
         caught = [w for w in caught if issubclass(w.category, DesignWarning)]
-        return _emit(args, payload, lines, caught)
+        return _emit(args, result, lines, caught)
     except (FlexjointError, ValueError, ZeroDivisionError, np.linalg.LinAlgError, OSError) as exc:
         text = " ".join(str(exc).split()) or type(exc).__name__
         sys.stderr.write(f"{PROG}: error: {text}\n")
@@ -273,107 +255,50 @@ def _check_args(args: argparse.Namespace) -> None:
         )
 
 
-def _kim_params(args: argparse.Namespace, num=None, den=None):
-    bn, dn = args.bn, args.dn
-    if (
-        (bn is None or dn is None)
-        and num is not None
-        and len(num) == 1
-        and len(den) == 3
-        and den[2] == 0
-    ):
-        bn = den[0] / num[0] if bn is None else bn
-        dn = den[1] / num[0] if dn is None else dn
-    return bn, dn
-
-
-def _kim_order(args: argparse.Namespace) -> str | None:
-    """The Kim & Chung order of ``--q``, or None for the other families."""
-    family, params = parse_q_spec(args.q)
-    return params[0] if family == "kim" else None
-
-
-def _kim_discrete(args: argparse.Namespace, C: Any, method: str):
-    """``C(s)`` discretised as the motor-DOB block runs it: ``(C0(z), payload fields, lines)``.
-
-    One path with :class:`flexjoint.sim.controllers.MotorDOB`:
-    :func:`flexjoint.design.dob.discretize_motor_dob` splits ``C = c1 s + C0`` and
-    discretises ``C0``; ``c1`` acts on the velocity error.
-    """
-    from .dob import coeffs_dict, discretize_motor_dob
-
-    c1, C0z = discretize_motor_dob(
-        C, args.ts, method, prewarp_hz=args.prewarp_hz if method == "tustin" else None
-    )
-    fields = {"c1": c1, "c_z": coeffs_dict(C0z), "c_z_method": method}
+def _kim_lines(k: Any) -> list[str]:
+    """The text of ``c1`` and ``C0(z)`` (:class:`flexjoint.design.document.KimDiscrete`)."""
     lines = []
-    if c1:
-        lines.append(f"{'c1':<14} {c1:.6g} N m s/rad on the velocity error (C = c1 s + C0)")
-    lines.append(_tf_line(f"{'C0' if c1 else 'C'}(z) {method}", C0z, "z"))
-    return C0z, fields, lines
+    if k.c1:
+        lines.append(f"{'c1':<14} {k.c1:.6g} N m s/rad on the velocity error (C = c1 s + C0)")
+    lines.append(_tf_line(f"{'C0' if k.c1 else 'C'}(z) {k.method}", k.C0z, "z"))
+    return lines
 
 
 def _qfilter(args: argparse.Namespace):
-    from .dob import coeffs_dict, discretize
-    from .qfilter import check_q, kim_gains, kim_inner_controller, q_from_spec
-    from .responses import rejection_bandwidth
+    from .document import _kim_params, design_qfilter
 
-    bn, dn = _kim_params(args)
-    Q = q_from_spec(args.q, args.tau, bn, dn)
-    check_q(Q)
-    num, den = P.tf_coeffs(Q)
-    wb = rejection_bandwidth(Q)
-    payload: dict = {
-        "q_spec": args.q,
-        "tau": args.tau,
-        "q_s": coeffs_dict(Q),
-        "dc_gain": P.dc_value(num, den),
-        "relative_degree": P.rel_degree(num, den),
-        "rejection_bandwidth_rad_s": _finite(wb),
-        "rejection_bandwidth_hz": _finite(wb / (2 * math.pi)),
-        "poles": [[float(p.real), float(p.imag)] for p in np.roots(den)],
-    }
+    bn, dn = _kim_params(args.bn, args.dn)
+    r = design_qfilter(args.q, args.tau, args.ts, args.method, args.prewarp_hz, bn, dn)
+    wb = r.bandwidth
     lines = [
         f"Q-filter {args.q}, tau = {args.tau:g} s",
-        _tf_line("Q(s)", Q, "s"),
-        f"{'Q(0)':<14} {payload['dc_gain']:.12g}",
-        f"{'rel. degree':<14} {payload['relative_degree']}",
+        _tf_line("Q(s)", r.Q, "s"),
+        f"{'Q(0)':<14} {r.dc_gain:.12g}",
+        f"{'rel. degree':<14} {r.relative_degree}",
         f"{'rejection bw':<14} {wb:.6g} rad/s ({wb / (2 * math.pi):.6g} Hz, |1-Q| = -3 dB)",
     ]
-    C = None
-    order = _kim_order(args)
-    if order is not None:
-        C = kim_inner_controller(order, args.tau, bn, dn)
-        g = kim_gains(order, args.tau, bn, dn)
-        payload["c_s"] = coeffs_dict(C)
-        payload["kim_gains"] = {k: _finite(v) for k, v in vars(g).items() if k != "order"}
-        lines.append(_tf_line("C(s)", C, "s"))
-        if order == "3-1":
+    if r.C is not None:
+        g = r.kim_gains
+        lines.append(_tf_line("C(s)", r.C, "s"))
+        if g.order == "3-1":
             lines.append(
                 f"{'lead':<14} alpha = {g.alpha:.6g}, phi_max = {g.phi_max_deg:.4f} deg "
                 f"at {g.omega_max:.6g} rad/s"
             )
-    if args.ts is not None:
-        Qz = discretize(Q, args.ts, args.method, args.prewarp_hz)
-        payload["ts"] = args.ts
-        payload["method"] = args.method
-        payload["q_z"] = coeffs_dict(Qz)
-        payload["q_z_ss"] = _ss_dict(Qz)
-        lines.append(_tf_line(f"Q(z) {args.method}", Qz, "z"))
-        if C is not None:
-            _, fields, clines = _kim_discrete(args, C, args.method)
-            payload.update(fields)
-            lines.extend(clines)
+    if r.ts is not None:
+        lines.append(_tf_line(f"Q(z) {args.method}", r.Qz, "z"))
+        if r.kim is not None:
+            lines.extend(_kim_lines(r.kim))
     if args.plot:
-        _save_bode(args, Q, None, f"{args.q}, tau = {args.tau:g} s", payload, lines)
-    return payload, lines
+        _save_bode(args, r.Q, None, f"{args.q}, tau = {args.tau:g} s", lines)
+    return r, lines
 
 
 #: the signature in the metadata of a ``--plot`` figure (PNG Software, else Creator)
 PLOT_MARK = "flexjoint design --plot"
 
 
-def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines: list) -> None:
+def _save_bode(args: argparse.Namespace, Q, Pn, title: str, lines: list) -> None:
     """Write the ``--plot`` Bode figure of Q (and Pn^-1 Q when Pn is given)."""
     from .plots import plot_bode
 
@@ -391,73 +316,30 @@ def _save_bode(args: argparse.Namespace, Q, Pn, title: str, payload: dict, lines
     fmt = os.path.splitext(args.plot)[1][1:].lower() or "png"
     meta = {"Software" if fmt == "png" else "Creator": PLOT_MARK}
     atomic_write(args.plot, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt, metadata=meta))
-    payload["plot"] = args.plot
     lines.append(f"plot written to {args.plot}")
 
 
 def _dob(args: argparse.Namespace):
-    import control
-
-    from .bounds import check_tau_bounds, plant_natural_frequency, tau_bounds
-    from .dob import coeffs_dict, discretize_dob, dob_filters
-    from .noise import noise_gain
-    from .qfilter import q_from_spec
-    from .responses import rejection_bandwidth
+    from .document import design_dob
 
     if args.ts is None:
         raise ParameterError("--ts", None, "a sampling period [s] for the discrete DOB filters")
     num = _floats(args.num, "--num")
     den = _floats(args.den, "--den")
-    Pn = control.tf(num, den)
-    bn, dn = _kim_params(args, P.trim(num), P.trim(den))
-    Q = q_from_spec(args.q, args.tau, bn, dn)
-    order = _kim_order(args)
-    kim = order is not None
-    f = dob_filters(Pn, Q, allow_improper=kim)
-    w = plant_natural_frequency(Pn, args.omega_convention)
-    bounds = tau_bounds(args.ts, w, args.rule)
-    check_tau_bounds(args.tau, bounds)
-    d = discretize_dob(Pn, Q, args.ts, args.method, args.prewarp_hz, allow_improper=kim)
-    improper = f.rel_degree_q < f.rel_degree_pn
-    wb = rejection_bandwidth(Q)
-    tb = bounds.as_dict()
-    tb["convention"] = args.omega_convention
-    payload: dict = {
-        "pn": coeffs_dict(Pn),
-        "q_spec": args.q,
-        "tau": args.tau,
-        "ts": args.ts,
-        "method": d.method,
-        "q_s": coeffs_dict(f.q),
-        "pn_inv_q_s": coeffs_dict(f.pn_inv_q),
-        "q_z": coeffs_dict(d.q),
-        "pn_inv_q_z": coeffs_dict(d.pn_inv_q),
-        "ss": {"q": _ss_dict(d.q), "pn_inv_q": _ss_dict(d.pn_inv_q)},
-        "tau_bounds": tb,
-        "rejection_bandwidth_rad_s": _finite(wb),
-        "rejection_bandwidth_hz": _finite(wb / (2 * math.pi)),
-        "pn_inv_q_improper": improper,
-    }
-    if not improper:
-        ng = noise_gain(Pn, Q, args.ts, args.method if args.method != "exact" else "zoh")
-        payload["noise_gain"] = {
-            "torque_peak": ng.torque_peak,
-            "torque_hf": ng.torque_hf,
-            "output_peak": ng.output_peak,
-            "torque_rms": ng.torque_rms,
-            "output_rms": ng.output_rms,
-        }
-    if order is not None:  # kim
-        from .qfilter import kim_inner_controller
-
-        C = kim_inner_controller(order, args.tau, bn, dn)
-        # "exact" concerns the classic filters; C0 then takes backward Euler
-        C0z, cfields, clines = _kim_discrete(
-            args, C, "backward_euler" if args.method == "exact" else args.method
-        )
-        payload["c_s"] = coeffs_dict(C)
-        payload.update(cfields)
-        payload["ss"]["c"] = _ss_dict(C0z)
+    r = design_dob(
+        num,
+        den,
+        args.q,
+        args.tau,
+        args.ts,
+        args.method,
+        args.prewarp_hz,
+        args.bn,
+        args.dn,
+        args.omega_convention,
+        args.rule,
+    )
+    f, d, bounds, wb = r.filters, r.discrete, r.bounds, r.bandwidth
     upper = "inf" if math.isinf(bounds.upper) else f"{bounds.upper:.4g}"
     lines = [
         f"DOB for Pn = ({P.fmt_poly(np.array(num))}) / ({P.fmt_poly(np.array(den))}), "
@@ -470,23 +352,24 @@ def _dob(args: argparse.Namespace):
         f"(omega = {bounds.omega_n:.4g} rad/s, {args.omega_convention}, rule {args.rule})",
         f"{'rejection bw':<14} {wb:.6g} rad/s ({wb / (2 * math.pi):.6g} Hz, |1-Q| = -3 dB)",
     ]
-    if improper:
+    if r.improper:
         lines.insert(
             5,
             f"{'':<14} (Pn^-1 Q is improper: realised by backward Euler, i.e. it uses "
             "the measured velocity; Kim & Chung run C(z) instead)",
         )
     else:
+        ng = r.noise
         lines.append(
             f"{'noise gain':<14} |Pn^-1 Q| peak {ng.torque_peak:.6g} N m/rad, "
             f"RMS {ng.torque_rms:.6g} N m per rad RMS white noise"
         )
-    if kim:
-        lines.append(_tf_line("C(s)", C, "s"))
-        lines.extend(clines)
+    if r.kim is not None:
+        lines.append(_tf_line("C(s)", r.kim.C, "s"))
+        lines.extend(_kim_lines(r.kim))
     if args.plot:
-        _save_bode(args, Q, Pn, f"DOB {args.q}, tau = {args.tau:g} s", payload, lines)
-    return payload, lines
+        _save_bode(args, r.filters.q, r.Pn, f"DOB {args.q}, tau = {args.tau:g} s", lines)
+    return r, lines
 
 
 def cmd_qfilter(args: argparse.Namespace) -> int:

@@ -213,22 +213,21 @@ def _coeffs(values, name: str) -> list:
 
 
 def _filters_from_json(path: str, which, name: str) -> list:
-    """``[(prefix, tf)]`` of the discrete filters in a ``flexjoint design --json`` file."""
+    """``[(prefix, tf)]`` of the discrete filters of a design document
+    (:class:`flexjoint.design.document.DesignDocument`, ``flexjoint design --json``)."""
     import control
 
-    from flexjoint.design.jsonio import load_design_json
+    from flexjoint.design.document import DesignDocument
 
-    data = load_design_json(path, "--from-json")  # size and depth limits, one-line errors
-    if not isinstance(data, dict):
-        raise ParameterError("--from-json", path, "one JSON object (flexjoint design --json)")
-    fields = which or [k for k in JSON_FILTERS if k in data]
+    # size and depth limits, the schema: one-line errors naming the field
+    doc = DesignDocument.load(path, "--from-json")
+    fields = which or [k for k in JSON_FILTERS if k in doc]
     if not fields:
         raise ParameterError(
             "--from-json",
             path,
             "a design with discrete filters (q_z, pn_inv_q_z, c_z): run flexjoint design with --ts",
         )
-    ts = data.get("ts")
     out = []
     for k in fields:
         if k in _CONTINUOUS:
@@ -239,17 +238,13 @@ def _filters_from_json(path: str, which, name: str) -> list:
             )
         if k not in JSON_FILTERS:
             raise ParameterError("--which", k, "q_z, pn_inv_q_z or c_z")
-        entry = data.get(k)
-        if not isinstance(entry, dict) or not {"num", "den"} <= set(entry):
+        if k not in doc:
             raise ParameterError(
-                f"{path}: {k}", entry, '{"num": [...], "den": [...]} (absent: design with --ts)'
+                f"--which {k}", f"{path} without {k}", "a filter of the design (design with --ts)"
             )
-        if not isinstance(ts, (int, float)) or isinstance(ts, bool) or not ts > 0:
-            raise ParameterError(
-                f"{path}: ts", ts, "the sample period [s] of the design (flexjoint design --ts)"
-            )
+        entry = doc[k]
         tf = control.tf(
-            _coeffs(entry["num"], f"{k}.num"), _coeffs(entry["den"], f"{k}.den"), float(ts)
+            _coeffs(entry["num"], f"{k}.num"), _coeffs(entry["den"], f"{k}.den"), doc.ts
         )
         out.append((f"{name}_{JSON_FILTERS[k]}", tf))
     return out
