@@ -24,8 +24,9 @@ import control
 import numpy as np
 
 from flexjoint.design.analysis import frequency_response
-from flexjoint.design.dob import discretize_dob, to_discrete_ss
+from flexjoint.design.dob import discretize_dob
 from flexjoint.design.qfilter import binomial_q, kim_inner_controller, kim_q
+from flexjoint.design.realization import to_discrete_ss
 
 
 def chain_lee_jung(Pn, omega):

@@ -283,7 +283,7 @@ def test_shipped_designs_are_what_flexjoint_design_prints():
     import control
 
     from flexjoint.design.cli import main
-    from flexjoint.design.dob import to_discrete_ss
+    from flexjoint.design.realization import to_discrete_ss
 
     commands = _design_commands()
     assert set(commands) == {p.name for p in DATA.glob("*.json")}, commands

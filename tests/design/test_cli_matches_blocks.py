@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from flexjoint.design import C_METHODS, DOB_METHODS, KIM_ORDERS, cli
-from flexjoint.design.dob import coeffs_dict, to_discrete_ss
 from flexjoint.design.qfilter import q_from_spec
+from flexjoint.design.realization import coeffs_dict, to_discrete_ss
 from flexjoint.sim import MotorPD
 from flexjoint.sim.controllers.dob import ClassicDOB, MotorDOB, _ss_filter
 

@@ -7,20 +7,18 @@ import scipy.signal as ss
 from fj_design_helpers import coeffs, response
 
 from flexjoint.design import DesignWarning
+from flexjoint.design.discretization import discretize
 from flexjoint.design.dob import (
     C_METHODS,
-    METHODS,
-    coeffs_dict,
-    discretize,
     discretize_dob,
     discretize_inner_controller,
     discretize_motor_dob,
     dob_filters,
     split_derivative,
-    to_discrete_ss,
-    to_sos,
 )
 from flexjoint.design.qfilter import binomial_q, butterworth_q, kim_inner_controller, kim_q
+from flexjoint.design.realization import coeffs_dict, to_discrete_ss, to_sos
+from flexjoint.design.specs import METHODS
 from flexjoint.errors import ParameterError
 
 # Lee & Jung eq. (22) and (23), as printed
@@ -398,7 +396,7 @@ def test_to_sos_keeps_the_delay(num, den):
     import control
     import scipy.signal as sig
 
-    from flexjoint.design.dob import to_sos
+    from flexjoint.design.realization import to_sos
 
     sos = to_sos(control.tf(num, den, 0.01))
     impulse = np.zeros(40)

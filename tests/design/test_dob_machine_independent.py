@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from flexjoint.design import _smallmat as M
-from flexjoint.design.dob import to_discrete_ss
 from flexjoint.design.qfilter import binomial_q
+from flexjoint.design.realization import to_discrete_ss
 
 #: fixed coefficients (so that only the realisation is compared): Kim & Chung's 3-2 Q(z)
 #: and (Pn^-1 Q)(z) of cpp/examples/data/kim-3-2-testbed.json, a binomial Q62 at 1 kHz,
@@ -41,9 +41,9 @@ FILTERS = [
 
 SCRIPT = r"""
 import json, sys, control
-from flexjoint.design.dob import to_discrete_ss
+from flexjoint.design.realization import to_discrete_ss
 from flexjoint.design.qfilter import binomial_q
-from flexjoint.design.dob import discretize
+from flexjoint.design.discretization import discretize
 filters = json.loads(sys.argv[1])
 filters.append(discretize(binomial_q(6, 2, 0.01), 0.001, "tustin"))
 out = []
@@ -177,7 +177,7 @@ def test_smallmat_pieces():
 def test_binomial_q62_balanced_as_before():
     """A poorly conditioned case (six poles at one point near z = 1): the realisation is
     still a realisation of the filter to the accuracy the old LAPACK path had."""
-    from flexjoint.design.dob import discretize
+    from flexjoint.design.discretization import discretize
 
     Qd = discretize(binomial_q(6, 2, 0.01), 0.001, "zoh")
     A, B, C, D = to_discrete_ss(Qd)

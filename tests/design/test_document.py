@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from flexjoint.design import cli
-from flexjoint.design.dob import to_discrete_ss
 from flexjoint.design.document import (
     SCHEMA,
     VERSION,
@@ -21,6 +20,7 @@ from flexjoint.design.document import (
     document_of,
     qfilter_document,
 )
+from flexjoint.design.realization import to_discrete_ss
 from flexjoint.errors import ParameterError
 
 ONEWHEEL = {"num": [0.095], "den": [1.0, 0.0, -5.57]}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from fj_design_helpers import response
 
-from flexjoint.design.dob import discretize
+from flexjoint.design.discretization import discretize
 from flexjoint.design.noise import noise_gain
 from flexjoint.design.qfilter import binomial_q
 

@@ -3,7 +3,7 @@
 import pytest
 
 import flexjoint.design as design
-from flexjoint.design import dob, qfilter, specs
+from flexjoint.design import discretization, dob, qfilter, specs
 from flexjoint.design.specs import (
     C_METHODS,
     DOB_METHODS,
@@ -23,10 +23,13 @@ def test_one_owner_for_every_constant():
     assert "foh" in DOB_METHODS
     for mod in (design, qfilter):
         assert mod.KIM_ORDERS is KIM_ORDERS
-    for mod in (design, dob):
-        assert (
-            mod.METHODS is METHODS and mod.C_METHODS is C_METHODS and mod.DOB_METHODS is DOB_METHODS
-        )
+    assert (
+        design.METHODS is METHODS
+        and design.C_METHODS is C_METHODS
+        and design.DOB_METHODS is DOB_METHODS
+    )
+    assert discretization.METHODS is METHODS
+    assert dob.C_METHODS is C_METHODS and dob.DOB_METHODS is DOB_METHODS
     assert sim_dob.ORDERS is KIM_ORDERS
     assert sim_dob.C_METHODS is C_METHODS and sim_dob.DOB_METHODS is DOB_METHODS
     assert qfilter.parse_q_spec is design.parse_q_spec is parse_q_spec
@@ -130,3 +133,29 @@ def test_specs_module_is_light():
     imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     imported |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     assert not any(m.split(".")[0] in ("control", "scipy", "numpy") for m in imported), imported
+
+
+def test_public_names_survive_the_module_split():
+    """design.discretization, .realization and .dob own the functions; the package exports
+    the same names as before the split, and they are the functions (a sub-module named
+    like one of them would replace it in the package once imported)."""
+    import importlib
+
+    for mod in ("discretization", "realization", "dob", "document", "reprs"):
+        importlib.import_module(f"flexjoint.design.{mod}")
+    from flexjoint.design import dob, realization
+
+    owners = {
+        "discretize": discretization,
+        "to_discrete_ss": realization,
+        "to_sos": realization,
+        "coeffs_dict": realization,
+        "dob_filters": dob,
+        "discretize_dob": dob,
+        "discretize_inner_controller": dob,
+    }
+    for name, owner in owners.items():
+        value = getattr(design, name)
+        assert callable(value) and value is getattr(owner, name), name
+        assert name in design.__all__
+    assert not hasattr(dob, "to_discrete_ss") and not hasattr(dob, "coeffs_dict")

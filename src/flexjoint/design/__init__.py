@@ -7,8 +7,17 @@ specs
     Q-filter spec parser; imported with the package (it needs no python-control).
 qfilter
     Q-filter families (binomial, Butterworth, Kim & Chung) and ``C <-> Q``.
+discretization
+    Discretisation of continuous systems (``c2d``: ZOH, FOH, Tustin, matched, Euler).
+realization
+    Hand-off formats of a discrete filter: the balanced state space, SOS, coefficients.
 dob
-    ``Q`` and ``P_n^{-1} Q`` filters, discretisation, state-space hand-off.
+    The DOB design: ``Q`` and ``P_n^{-1} Q`` filters, their discretisation, Kim & Chung's
+    ``c1 s + C0(z)``.
+document
+    The design document: the versioned design JSON other programs read.
+reprs
+    Notebook HTML of the design values.
 responses
     Frequency responses, ``S = 1 - Q``, ``T = Q``, rejection bandwidth.
 noise
@@ -60,14 +69,12 @@ _LAZY = {
         "q_from_c",
         "q_from_spec",
     ),
+    "discretization": ("discretize",),
+    "realization": ("coeffs_dict", "to_discrete_ss", "to_sos"),
     "dob": (
-        "coeffs_dict",
-        "discretize",
         "discretize_dob",
         "discretize_inner_controller",
         "dob_filters",
-        "to_discrete_ss",
-        "to_sos",
     ),
     "responses": (
         "frequency_response",

@@ -1,6 +1,6 @@
 """Small dense matrices in plain Python floats: the same result on every machine (private).
 
-The realisation of a discrete filter (:func:`flexjoint.design.dob.to_discrete_ss`) is a
+The realisation of a discrete filter (:func:`flexjoint.design.realization.to_discrete_ss`) is a
 handful of operations on matrices of the filter's order (at most about ten).  Done with
 numpy's ``@`` and LAPACK, the result depends on the BLAS kernels OpenBLAS picks for the
 CPU at run time (another summation order, fused multiply-adds), so the matrices a design

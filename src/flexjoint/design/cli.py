@@ -419,7 +419,7 @@ def cmd_dob(args: argparse.Namespace) -> int:
     constant bounds (eq. 17-19), the rejection bandwidth and noise gains, and
     with ``--json`` prints one object with ``q_s``, ``pn_inv_q_s``, ``q_z``,
     ``pn_inv_q_z`` (``{"num", "den"}``, ``den[0] = 1``), ``ss`` (the
-    :func:`flexjoint.design.dob.to_discrete_ss` hand-off) and ``tau_bounds``.
+    :func:`flexjoint.design.realization.to_discrete_ss` hand-off) and ``tau_bounds``.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""DOB filters ``Q`` and ``P_n^{-1} Q``, their discretisation and hand-off format.
+"""The DOB design: filters ``Q`` and ``P_n^{-1} Q`` and their discretisation.
 
 The classic DOB (Lee & Jung Fig. 7) estimates the disturbance as::
 
@@ -8,8 +8,9 @@ so the controller runs two filters, ``Q`` (on the applied torque ``u``) and
 ``P_n^{-1} Q`` (on the measured position ``y``).  Both must be proper and
 stable, which needs ``rel.deg(Q) >= rel.deg(P_n)`` and a minimum-phase
 ``P_n``.  The C++ core runs any discrete filter as the state-space recursion
-``x[k+1] = A x[k] + B u[k]``, ``y[k] = C x[k] + D u[k]``; :func:`to_discrete_ss`
-produces that hand-off.
+``x[k+1] = A x[k] + B u[k]``, ``y[k] = C x[k] + D u[k]``;
+:func:`flexjoint.design.realization.to_discrete_ss` produces that hand-off, and
+:func:`flexjoint.design.discretization.discretize` discretises each filter.
 
 Kim & Chung's equivalent form runs an inner controller ``C(s)`` instead;
 :func:`discretize_motor_dob` gives the ``(c_1, C_0(z))`` pair their motor-DOB block
@@ -19,37 +20,29 @@ runs.  The block specs of :mod:`flexjoint.sim.controllers.dob` and the
 
 from __future__ import annotations
 
-import html
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import control
 import numpy as np
-import scipy.signal as ss
 
 from flexjoint.errors import ParameterError, check_choice, check_positive
 
 from . import _poly as P
-from . import _smallmat as M
 from ._common import DesignWarning, check_ts
+from .discretization import discretize
 from .qfilter import check_q
-from .specs import C_METHODS, DOB_METHODS, METHODS
+from .specs import C_METHODS, DOB_METHODS
 
 __all__ = [
     "DOBFilters",
     "DiscreteDOB",
     "dob_filters",
-    "discretize",
     "discretize_dob",
     "discretize_inner_controller",
     "split_derivative",
     "discretize_motor_dob",
-    "to_discrete_ss",
-    "to_sos",
-    "coeffs_dict",
-    "METHODS",
     "C_METHODS",
     "DOB_METHODS",
 ]
@@ -85,21 +78,9 @@ class DOBFilters:
 
     def _repr_html_(self) -> str:
         """Notebook summary: the filters, relative degrees, the rejection bandwidth."""
-        from .responses import rejection_bandwidth
+        from .reprs import dob_filters_html
 
-        wb = rejection_bandwidth(self.q)
-        return _html_table(
-            "DOBFilters (continuous)",
-            [
-                ("P<sub>n</sub>(s)", _tf_text(self.pn, "s")),
-                ("Q(s)", _tf_text(self.q, "s")),
-                ("1 - Q(s)", _tf_text(self.sensitivity, "s")),
-                ("P<sub>n</sub><sup>-1</sup>Q(s)", _tf_text(self.pn_inv_q, "s")),
-                ("relative degree", f"Pn {self.rel_degree_pn}, Q {self.rel_degree_q}"),
-                ("poles of Q", _roots_text(self.q)),
-                ("rejection bandwidth", f"{wb / (2 * math.pi):.4g} Hz (|1 - Q| = -3 dB)"),
-            ],
-        )
+        return dob_filters_html(self)
 
 
 @dataclass(frozen=True)
@@ -128,46 +109,9 @@ class DiscreteDOB:
 
     def _repr_html_(self) -> str:
         """Notebook summary: period, method, the filters and their largest pole radius."""
-        rows = [
-            ("Ts", f"{self.Ts:g} s ({1.0 / self.Ts:g} Hz), method {html.escape(self.method)}"),
-            ("Q(z)", _tf_text(self.q, "z")),
-            ("P<sub>n</sub><sup>-1</sup>Q(z)", _tf_text(self.pn_inv_q, "z")),
-        ]
-        if self.pn is not None:
-            rows.append(("P<sub>n</sub>(z)", _tf_text(self.pn, "z")))
-        for label, sys in (("Q(z)", self.q), ("Pn^-1 Q(z)", self.pn_inv_q)):
-            den = P.tf_coeffs(sys)[1]
-            r = float(np.max(np.abs(np.roots(den)))) if len(den) > 1 else 0.0
-            rows.append((f"largest |pole| of {html.escape(label)}", f"{r:.6g}"))
-        return _html_table("DiscreteDOB", rows)
+        from .reprs import discrete_dob_html
 
-
-def _tf_text(sys: Any, var: str) -> str:
-    num, den = P.tf_coeffs(sys)
-    num, den = num / den[0], den / den[0]
-    return html.escape(f"({P.fmt_poly(num, var)}) / ({P.fmt_poly(den, var)})")
-
-
-def _roots_text(sys: Any) -> str:
-    den = P.tf_coeffs(sys)[1]
-    out = []
-    for r in np.roots(den) if len(den) > 1 else []:
-        r = complex(r)
-        small = abs(r.imag) <= 1e-6 * max(abs(r), 1e-300)
-        out.append(
-            f"{r.real:.4g}" if small else f"{r.real:.4g} {'+-'[r.imag < 0]} {abs(r.imag):.4g}j"
-        )
-    return ", ".join(out) or "none"
-
-
-def _html_table(title: str, rows: list[tuple[str, str]]) -> str:
-    """A two-column HTML table (cells already escaped) for ``_repr_html_``."""
-    body = "".join(
-        f'<tr><th style="text-align:left;padding-right:1em">{k}</th>'
-        f'<td style="text-align:left;font-family:monospace">{v}</td></tr>'
-        for k, v in rows
-    )
-    return f"<table><caption><b>{html.escape(title)}</b></caption>{body}</table>"
+        return discrete_dob_html(self)
 
 
 def _zlist(z: np.ndarray) -> list:
@@ -254,159 +198,8 @@ def dob_filters(Pn: Any, Q: Any, allow_improper: bool = False) -> DOBFilters:
 
 
 # --------------------------------------------------------------------------- #
-# discretisation
+# discretisation of the DOB filters and of Kim & Chung's inner controller
 # --------------------------------------------------------------------------- #
-def _substitute(num: np.ndarray, den: np.ndarray, a: np.ndarray, b: np.ndarray) -> P.Coeffs:
-    """Replace s by a(z)/b(z) (both degree 1) in num(s)/den(s)."""
-    M = max(len(num), len(den)) - 1
-
-    def sub(p: np.ndarray) -> np.ndarray:
-        out = np.zeros(M + 1)
-        deg = len(p) - 1
-        for i, c in enumerate(p):
-            k = deg - i
-            term = np.array([1.0])
-            for _ in range(k):
-                term = P.conv(term, a)
-            for _ in range(M - k):
-                term = P.conv(term, b)
-            out = np.polyadd(out, c * term)
-        return out
-
-    return sub(num), sub(den)
-
-
-def _matched(num: np.ndarray, den: np.ndarray, Ts: float) -> P.Coeffs:
-    zeros = np.roots(num) if len(num) > 1 else np.array([])
-    poles = np.roots(den) if len(den) > 1 else np.array([])
-    r = len(poles) - len(zeros)
-    zd = np.exp(zeros * Ts)
-    pd = np.exp(poles * Ts)
-    if r > 1:  # keep one sample of delay
-        zd = np.concatenate([zd, -np.ones(r - 1)])
-    nd = np.real(np.poly(zd)) if zd.size else np.array([1.0])
-    dd = np.real(np.poly(pd)) if pd.size else np.array([1.0])
-    # gain: match the lowest-order behaviour at s = 0 / z = 1, counting
-    # integrators/differentiators l = (#zeros at 0) - (#poles at 0).
-    tol = 1e-9
-    nz0 = int(np.sum(np.abs(zeros) < tol))
-    np0 = int(np.sum(np.abs(poles) < tol))
-    num_c = (
-        P.trim(np.real(np.poly(zeros[np.abs(zeros) >= tol]))) * num[0] if zeros.size else num.copy()
-    )
-    den_c = (
-        P.trim(np.real(np.poly(poles[np.abs(poles) >= tol]))) * den[0] if poles.size else den.copy()
-    )
-    zd_r = zd[np.abs(zd - 1.0) >= 1e-12]
-    pd_r = pd[np.abs(pd - 1.0) >= 1e-12]
-    nd_r = np.real(np.poly(zd_r)) if zd_r.size else np.array([1.0])
-    dd_r = np.real(np.poly(pd_r)) if pd_r.size else np.array([1.0])
-    kc = np.polyval(num_c, 0.0) / np.polyval(den_c, 0.0)
-    # near s = 0: G(s) ~ kc s^(nz0-np0); near z = 1: (z - 1) ~ s Ts
-    kd = np.polyval(nd_r, 1.0) / np.polyval(dd_r, 1.0) * Ts ** (nz0 - np0)
-    if kd == 0 or not np.isfinite(kd):
-        raise ParameterError(
-            "sys", "zero gain at DC", "a system with a finite, non-zero matched gain"
-        )
-    return nd * (kc / kd), dd
-
-
-def discretize(
-    sys: Any, Ts: float, method: str = "zoh", prewarp_hz: float | None = None
-) -> control.TransferFunction:
-    r"""Discretise a SISO continuous system.
-
-    Methods (``s`` replaced or the system sampled):
-
-    * ``"zoh"`` -- exact for piecewise-constant inputs,
-      ``G(z) = (1 - z^{-1}) \mathcal{Z}\{G(s)/s\}``.  Applied to
-      ``P_n^{-1} Q`` with Lee & Jung's rounded ``P_n = 0.095/(s^2 - 5.57)`` it
-      reproduces their eq. (22)-(23) to the printed digits.
-    * ``"foh"`` -- triangle hold.
-    * ``"tustin"`` -- ``s = c (z - 1)/(z + 1)``, ``c = 2/T_s`` or, with
-      ``prewarp_hz = f``, ``c = ω/\tan(ω T_s/2)``, ``ω = 2π f`` (exact response
-      at ``f``).
-    * ``"matched"`` -- poles and zeros mapped by ``z = e^{s T_s}``, all but one
-      zero at infinity mapped to ``z = -1``, gain matched at DC (or of the
-      lowest non-vanishing term when there are poles/zeros at ``s = 0``).
-    * ``"backward_euler"`` -- ``s = (z - 1)/(T_s z)``; also accepts improper
-      systems (a PD becomes a causal difference).
-    * ``"forward_euler"`` -- ``s = (z - 1)/T_s`` (may turn stable poles unstable).
-
-    Parameters
-    ----------
-    sys : control.TransferFunction or control.StateSpace
-        Continuous SISO system (proper, except for ``backward_euler``).
-    Ts : float
-        Sampling period [s], > 0.
-    method : str
-        One of :data:`METHODS`.
-    prewarp_hz : float, optional
-        Tustin prewarping frequency [Hz], ``0 < f < 1/(2 T_s)``.
-
-    Returns
-    -------
-    control.TransferFunction
-        Discrete TF with ``dt = Ts``, ``den[0] = 1``.
-
-    Raises
-    ------
-    ParameterError
-        ``Ts <= 0``, unknown method, improper ``sys`` (except backward
-        Euler), prewarp frequency outside ``(0, Nyquist)`` or given for a
-        method other than tustin.
-
-    References
-    ----------
-    G. F. Franklin, J. D. Powell, M. Workman, *Digital Control of Dynamic
-    Systems*, ch. 6; Lee & Jung eq. (22)-(23).
-
-    Examples
-    --------
-    >>> import control
-    >>> Gd = discretize(control.tf([1], [0.2, 1]), 0.01, "zoh")
-    >>> [round(float(c), 6) for c in Gd.num[0][0]], [round(float(c), 6) for c in Gd.den[0][0]]
-    ([0.048771], [1.0, -0.951229])
-    """
-    Ts = check_ts(Ts)
-    method = check_choice("method", method, METHODS)
-    num, den = P.tf_coeffs(sys, "sys")
-    if P.timebase(sys):
-        raise ParameterError("sys", sys, "a continuous-time system")
-    if prewarp_hz is not None and method != "tustin":
-        raise ParameterError("prewarp_hz", prewarp_hz, "None unless method='tustin'")
-    improper = len(num) > len(den)
-    if improper and method != "backward_euler":
-        raise ParameterError(
-            "sys",
-            f"improper system (relative degree {len(den) - len(num)})",
-            f"a proper system for method {method!r} (use 'backward_euler' for a PD)",
-        )
-    if method in ("zoh", "foh"):
-        nd, dd, _ = ss.cont2discrete((num, den), Ts, method=method)
-        nd = np.atleast_1d(np.squeeze(nd))
-    elif method == "tustin":
-        if prewarp_hz is None:
-            c = 2.0 / Ts
-        else:
-            f = check_positive("prewarp_hz", prewarp_hz, "Hz")
-            if not f < 0.5 / Ts:
-                raise ParameterError(
-                    "prewarp_hz", f, f"a frequency below Nyquist {0.5 / Ts:.6g} Hz"
-                )
-            w = 2.0 * math.pi * f
-            c = w / math.tan(w * Ts / 2.0)
-        nd, dd = _substitute(num, den, np.array([c, -c]), np.array([1.0, 1.0]))
-    elif method == "backward_euler":
-        nd, dd = _substitute(num, den, np.array([1.0, -1.0]), np.array([Ts, 0.0]))
-    elif method == "forward_euler":
-        nd, dd = _substitute(num, den, np.array([1.0, -1.0]), np.array([0.0, Ts]))
-    else:
-        nd, dd = _matched(num, den, Ts)
-    nd, dd = P.trim(nd), P.trim(dd)
-    return P.make_tf(nd, dd, Ts)
-
-
 def discretize_dob(
     Pn: Any,
     Q: Any,
@@ -471,6 +264,7 @@ def discretize_dob(
     --------
     >>> import control
     >>> from flexjoint.design.qfilter import binomial_q
+    >>> from flexjoint.design.realization import coeffs_dict
     >>> d = discretize_dob(control.tf([0.095], [1, 0, -5.57]), binomial_q(2, 0, 0.2), 0.01)
     >>> c = coeffs_dict(d.pn_inv_q)
     >>> [float(f"{x:.4g}") for x in c["num"]], [float(f"{x:.4g}") for x in c["den"]]
@@ -686,6 +480,7 @@ def discretize_motor_dob(
     Examples
     --------
     >>> from flexjoint.design.qfilter import kim_inner_controller
+    >>> from flexjoint.design.realization import coeffs_dict
     >>> c1, C0z = discretize_motor_dob(kim_inner_controller("3-2", 0.01, 2.3, 0.01), 0.002)
     >>> round(c1, 6), coeffs_dict(C0z)["den"]
     (689.99, [1.0, -1.0])
@@ -700,204 +495,3 @@ def discretize_motor_dob(
         return c1, discretize(C0, Ts, method, prewarp_hz)
     except ParameterError as e:
         raise ParameterError(f"{name}.{e.name}", P.tf_repr(e.value), e.expected) from None
-
-
-# --------------------------------------------------------------------------- #
-# hand-off formats
-# --------------------------------------------------------------------------- #
-def coeffs_dict(sys: Any) -> dict[str, list]:
-    """Coefficients of a SISO system as ``{"num": [...], "den": [...]}``, ``den[0] = 1``.
-
-    Parameters
-    ----------
-    sys : control.TransferFunction or control.StateSpace
-
-    Returns
-    -------
-    dict
-        Highest power first (powers of ``s`` or ``z``), plain floats.
-
-    References
-    ----------
-    The ``{"num", "den"}`` layout of ``flexjoint design dob --json``;
-    Lee & Jung eq. (22)-(23) print their filters in this normalisation.
-
-    Examples
-    --------
-    >>> import control
-    >>> coeffs_dict(control.tf([2.0], [2.0, 4.0]))
-    {'num': [1.0], 'den': [1.0, 2.0]}
-    """
-    num, den = P.tf_coeffs(sys, "sys")
-    return {"num": [float(x) for x in num / den[0]], "den": [float(x) for x in den / den[0]]}
-
-
-def to_discrete_ss(sysd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    r"""Minimal, well-conditioned state-space realisation of a discrete SISO filter.
-
-    .. math::
-
-        x[k+1] = A x[k] + B u[k],\qquad y[k] = C x[k] + D u[k]
-
-    Common pole/zero factors are cancelled first, so the **state dimension
-    equals the order of the (reduced) denominator**.  The controllable
-    canonical form is then transformed: for a stable filter (all poles with
-    ``|z| < 1``) into a balanced realisation (equal, diagonal controllability
-    and observability Gramians), otherwise by a diagonal similarity that
-    balances the norms of the rows and columns of ``A`` (powers of 2, exact).
-    A static gain gives 0-by-0 ``A``.  This is the format the C++ core runs.
-
-    The transformation is computed in Python floats in a fixed order
-    (:mod:`flexjoint.design._smallmat`: Gaussian elimination for the Gramians,
-    Cholesky, a one-sided Jacobi SVD, the Schur-Cohn test for ``|z| < 1``), not
-    with numpy's BLAS or LAPACK, whose kernels OpenBLAS chooses by CPU: the same
-    coefficients give the same matrices, bit for bit, on every machine.  Each
-    balanced state's sign makes its ``B`` entry non-negative.
-
-    Parameters
-    ----------
-    sysd : control.TransferFunction or control.StateSpace
-        Discrete-time SISO filter (``dt > 0``), proper.
-
-    Returns
-    -------
-    A, B, C, D : numpy.ndarray
-        Shapes ``(n, n)``, ``(n, 1)``, ``(1, n)``, ``(1, 1)``.
-
-    Raises
-    ------
-    ParameterError
-        Continuous-time or improper input.
-
-    References
-    ----------
-    B. C. Moore, "Principal component analysis in linear systems", IEEE TAC
-    26(1), 1981 (balanced realisation); E. E. Osborne / LAPACK ``gebal``
-    (diagonal balancing of ``A``); M. R. Hestenes, J. SIAM 6, 1958 (one-sided
-    Jacobi SVD); E. I. Jury, *Theory and Application of the z-Transform
-    Method*, 1964 (Schur-Cohn stability test).
-
-    Examples
-    --------
-    >>> import control, numpy as np
-    >>> A, B, C, D = to_discrete_ss(control.tf([0.5, 0.1], [1.0, -1.2, 0.36], 0.01))
-    >>> A.shape, B.shape, C.shape, D.shape
-    ((2, 2), (2, 1), (1, 2), (1, 1))
-    >>> bool(np.allclose(np.sort(np.linalg.eigvals(A).real), [0.6, 0.6], atol=1e-6))
-    True
-    """
-    if not P.timebase(sysd):
-        raise ParameterError("sysd", sysd, "a discrete-time system (dt > 0)")
-    num, den = P.tf_coeffs(sysd, "sysd")
-    if len(num) > len(den):
-        raise ParameterError("sysd", sysd, "a proper (causal) discrete filter")
-    num, den = P.cancel(num, den)
-    num = num / den[0]
-    den = den / den[0]
-    n = len(den) - 1
-    if n == 0:
-        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[float(num[0])]])
-    b = np.concatenate([np.zeros(n + 1 - len(num)), num])
-    d0 = b[0]
-    c = b[1:] - d0 * den[1:]
-    A = np.zeros((n, n))
-    A[0, :] = -den[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1))
-    B[0, 0] = 1.0
-    C = c.reshape(1, n)
-    D = np.array([[d0]])
-    if M.schur_stable([float(x) for x in den], 1.0 - 1e-9):
-        try:
-            return _balanced(A, B, C, D)
-        except (ValueError, ZeroDivisionError):
-            pass
-    sc = M.balance_diag(M.matrix(A.tolist()))
-    Ab = [[float(A[i, j]) * sc[j] / sc[i] for j in range(n)] for i in range(n)]
-    return (
-        np.array(Ab),
-        np.array([[float(B[i, 0]) / sc[i]] for i in range(n)]),
-        np.array([[float(C[0, j]) * sc[j] for j in range(n)]]),
-        D,
-    )
-
-
-def _balanced(A, B, C, D):
-    """Moore's balanced realisation of the stable (A, B, C), computed in Python floats
-    (:mod:`flexjoint.design._smallmat`: no BLAS or LAPACK, the same bits on every
-    machine); the sign of each state is chosen so that its B entry is >= 0."""
-    a, b, c = M.matrix(A), M.matrix(B), M.matrix(C)
-    Wc = M.dlyap(a, M.matmul(b, M.transpose(b)))
-    Wo = M.dlyap(M.transpose(a), M.matmul(M.transpose(c), c))
-    n = len(a)
-    Lc = M.cholesky([[0.5 * (Wc[i][j] + Wc[j][i]) for j in range(n)] for i in range(n)])
-    Lo = M.cholesky([[0.5 * (Wo[i][j] + Wo[j][i]) for j in range(n)] for i in range(n)])
-    U, sv, V = M.svd(M.matmul(M.transpose(Lo), Lc))
-    if sv[-1] <= 1e-14 * sv[0]:
-        raise ValueError("near non-minimal")
-    h = [1.0 / math.sqrt(x) for x in sv]
-    T = M.matmul(Lc, [[V[i][j] * h[j] for j in range(n)] for i in range(n)])
-    Ti = M.matmul([[U[j][i] * h[i] for j in range(n)] for i in range(n)], M.transpose(Lo))
-    Bb = M.matmul(Ti, b)
-    for i in range(n):  # a deterministic sign of each state: B_i >= 0
-        if Bb[i][0] < 0.0:
-            Ti[i] = [-x for x in Ti[i]]
-            for row in T:
-                row[i] = -row[i]
-    Ab = M.matmul(M.matmul(Ti, a), T)
-    return np.array(Ab), np.array(M.matmul(Ti, b)), np.array(M.matmul(c, T)), D
-
-
-def to_sos(sysd: Any) -> np.ndarray:
-    """Second-order sections of a discrete SISO filter (scipy ``sos`` layout).
-
-    Each row is ``[b0, b1, b2, 1, a1, a2]`` in powers of ``z^{-1}``; the
-    cascade of the rows equals the filter.  Pairing and ordering follow
-    :func:`scipy.signal.zpk2sos` (poles closest to the unit circle last).
-
-    Parameters
-    ----------
-    sysd : control.TransferFunction
-        Discrete-time, proper filter.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape ``(n_sections, 6)``.
-
-    References
-    ----------
-    SciPy :func:`scipy.signal.zpk2sos`; L. B. Jackson, *Digital Filters and
-    Signal Processing*, ch. 11 (cascade form and pairing).
-
-    Examples
-    --------
-    >>> import control
-    >>> sos = to_sos(control.tf([1.0, 0.5], [1.0, -1.5, 0.56], 0.01))
-    >>> sos.shape
-    (1, 6)
-    """
-    if not P.timebase(sysd):
-        raise ParameterError("sysd", sysd, "a discrete-time system (dt > 0)")
-    num, den = P.tf_coeffs(sysd, "sysd")
-    if len(num) > len(den):
-        raise ParameterError("sysd", sysd, "a proper (causal) discrete filter")
-    num, den = P.cancel(num, den)
-    z = np.roots(num) if len(num) > 1 else np.array([])
-    p = np.roots(den) if len(den) > 1 else np.array([])
-    sos = ss.zpk2sos(z, p, float(num[0] / den[0]))
-    # zpk2sos evens out the zero and pole counts with zeros at z = 0, which would drop the
-    # delay of a strictly proper filter (0.1/(z - 0.9) would become 0.1 z/(z - 0.9)): put
-    # the relative degree back as z^-1 factors, into sections with room, else new ones.
-    delay = len(den) - len(num)
-    for row in sos:
-        while delay > 0 and row[2] == 0.0:
-            row[:3] = (0.0, row[0], row[1])
-            delay -= 1
-    while delay > 0:
-        step = min(delay, 2)
-        sos = np.vstack(
-            [sos, [0.0, 1.0, 0.0, 1.0, 0.0, 0.0] if step == 1 else [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]]
-        )
-        delay -= step
-    return sos

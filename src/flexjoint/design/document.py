@@ -8,7 +8,7 @@ It is a versioned JSON object (docs/design.md, "The design document")::
      "ss": {"q": {"A": ..., "B": ..., "C": ..., "D": ...}, ...}, "warnings": []}
 
 ``ss`` carries the realisation Python computed for every discrete filter
-(:func:`flexjoint.design.dob.to_discrete_ss`: balanced, the same matrices on every
+(:func:`flexjoint.design.realization.to_discrete_ss`: balanced, the same matrices on every
 machine), so every reader runs Python's realisation instead of building its own.
 
 Building one is a plain function of the design inputs, no command line involved::
@@ -468,7 +468,7 @@ def _tf(coeffs: dict, ts: float) -> Any:
 
 
 def _ss_dict(sysd: Any) -> dict:
-    from .dob import to_discrete_ss
+    from .realization import to_discrete_ss
 
     A, B, C, D = to_discrete_ss(sysd)
     return {"A": A.tolist(), "B": B.tolist(), "C": C.tolist(), "D": D.tolist()}
@@ -576,7 +576,7 @@ def design_qfilter(
     family also gets its inner controller ``C(s)`` (``bn``, ``dn``) and, with ``ts``,
     ``c1`` and ``C0(z)``.  Design warnings are :class:`~flexjoint.design.DesignWarning`."""
     from . import _poly as P
-    from .dob import discretize
+    from .discretization import discretize
     from .qfilter import check_q, kim_gains, kim_inner_controller, q_from_spec
     from .responses import rejection_bandwidth
 
@@ -685,7 +685,7 @@ def document_of(
 ) -> DesignDocument:
     """The document of a design result, with the design's ``warnings`` (messages) and the
     path of a Bode ``plot`` written beside it."""
-    from .dob import coeffs_dict
+    from .realization import coeffs_dict
 
     wb = result.bandwidth
     fields: dict[str, Any]

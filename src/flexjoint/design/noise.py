@@ -95,7 +95,8 @@ def noise_gain(Pn: Any, Q: Any, Ts: float | None = None, method: str = "zoh") ->
     >>> round(g20.torque_hf, 1), round(g31.torque_hf, 1)
     (263.2, 789.5)
     """
-    from .dob import discretize, dob_filters
+    from .discretization import discretize
+    from .dob import dob_filters
 
     f = dob_filters(Pn, Q)
     pn_, pd_ = P.tf_coeffs(f.pn_inv_q)

@@ -88,7 +88,8 @@ def plot_bode(
     """
     from matplotlib.figure import Figure
 
-    from .dob import discretize, dob_filters
+    from .discretization import discretize
+    from .dob import dob_filters
 
     items = dict(Q) if isinstance(Q, Mapping) else {"Q": Q}
     if not items:

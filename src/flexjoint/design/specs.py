@@ -39,7 +39,7 @@ __all__ = [
 KimOrder = Literal["1", "2-1", "3-1", "3-2"]
 KIM_ORDERS: tuple[str, ...] = typing.get_args(KimOrder)
 
-#: Methods of :func:`flexjoint.design.dob.discretize`.
+#: Methods of :func:`flexjoint.design.discretization.discretize`.
 Method = Literal["zoh", "foh", "tustin", "matched", "backward_euler", "forward_euler"]
 METHODS: tuple[str, ...] = typing.get_args(Method)
 

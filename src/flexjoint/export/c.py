@@ -1412,13 +1412,13 @@ def _test_program(
 # ---------------------------------------------------------------------------------------
 def _sos(num: np.ndarray, den: np.ndarray) -> np.ndarray:
     """Second-order sections ``[b0, b1, b2, 1, a1, a2]`` (powers of z^-1) of ``num(z) /
-    den(z)`` by the design layer's :func:`flexjoint.design.dob.to_sos` (which keeps the
+    den(z)`` by the design layer's :func:`flexjoint.design.realization.to_sos` (which keeps the
     delay of a strictly proper filter), checked here against the impulse response of
     ``num / den`` before any code is written from them."""
     import control
     import scipy.signal as ss
 
-    from flexjoint.design.dob import to_sos
+    from flexjoint.design.realization import to_sos
 
     num = np.asarray(num, float) / den[0]
     den = np.asarray(den, float) / den[0]
@@ -1438,7 +1438,7 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
 
     from flexjoint import __version__, _core
     from flexjoint.design._poly import tf_parts, tf_repr
-    from flexjoint.design.dob import to_discrete_ss
+    from flexjoint.design.realization import to_discrete_ss
 
     precision = _check_precision(precision)
     prefix = check_prefix(name, "name")
@@ -1457,7 +1457,7 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
             tf_repr(tf),
             "a discrete filter (dt > 0): a continuous "
             "one is discretised first, e.g. "
-            "flexjoint.design.dob.discretize",
+            "flexjoint.design.discretize",
         )
     if len(num) > len(den):
         raise ParameterError(

@@ -74,9 +74,9 @@ class SS:
     def of(cls, sysd: Any, name: str) -> SS:
         """The realisation :func:`flexjoint.sim.controllers.dob` hands to the core for the
         discrete transfer function ``sysd`` (a static gain ``num/den`` when the
-        denominator is a constant, else :func:`flexjoint.design.dob.to_discrete_ss`)."""
+        denominator is a constant, else :func:`flexjoint.design.realization.to_discrete_ss`)."""
         from flexjoint.design._poly import tf_parts
-        from flexjoint.design.dob import to_discrete_ss
+        from flexjoint.design.realization import to_discrete_ss
 
         num, den, _ = tf_parts(sysd, name)
         if len(den) == 1:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from flexjoint.design.dob import to_discrete_ss
+from flexjoint.design.realization import to_discrete_ss
 
 
 def plant_1dof(B, K, D, J, fv, Ts):

@@ -9,8 +9,8 @@ import control
 import numpy as np
 import pytest
 
-from flexjoint.design.dob import to_discrete_ss
 from flexjoint.design.qfilter import binomial_q
+from flexjoint.design.realization import to_discrete_ss
 from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks, InvertedStick, Sine, Step
 from flexjoint.sim import MotorPD, simulate

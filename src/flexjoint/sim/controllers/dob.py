@@ -76,7 +76,7 @@ def split_derivative(C: Any, name: str = "C"):
 def _ss_filter(sysd: Any, name: str, allow_integrators: bool):
     """Discrete TF -> (A, B, C, D) -> _core.DiscreteSS, after a pole check."""
     from flexjoint import _core
-    from flexjoint.design.dob import to_discrete_ss
+    from flexjoint.design.realization import to_discrete_ss
 
     num, den, dt = _coeffs(sysd, name)
     if len(num) > len(den):
