@@ -195,6 +195,20 @@ def test_export_filter_from_the_design_json(tmp_path):
     _runs_and_passes([str(tmp_path / "d" / f) for f in ("lp.c", "lp_test.c")], tmp_path / "d")
 
 
+def test_a_malformed_design_document_is_one_line_naming_the_field(tmp_path):
+    from flexjoint.design.document import qfilter_document
+
+    j = tmp_path / "d.json"
+    j.write_text(
+        qfilter_document(q="Q20", tau=0.2, ts=0.01).to_json().replace('"ts": 0.01', '"ts": "x"')
+    )
+    r = _cli("export", "filter", "--from-json", j, "--out", tmp_path / "out")
+    assert r.returncode == 2 and not (tmp_path / "out").exists(), r.stdout + r.stderr
+    assert r.stderr.strip().splitlines() == [
+        f"flexjoint export: error: --from-json {j}: ts: got 'x', expected a positive number [s]"
+    ]
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
