@@ -88,6 +88,8 @@ class DesignDocument:
     kind: str
     fields: Mapping[str, Any] = field(default_factory=dict)
 
+    __hash__ = None  # type: ignore[assignment]  # the fields are JSON values: lists, dicts
+
     def __post_init__(self) -> None:
         data = {"schema": SCHEMA, "version": VERSION, "kind": self.kind, **dict(self.fields)}
         _check_document(data, VERSION, "design")
@@ -638,7 +640,7 @@ def design_dob(
     from .responses import rejection_bandwidth
 
     if ts is None:
-        raise ParameterError("--ts", None, "a sampling period [s] for the discrete DOB filters")
+        raise ParameterError("ts", None, "a sampling period [s] for the discrete DOB filters")
     num, den = [float(x) for x in num], [float(x) for x in den]
     Pn = control.tf(num, den)
     bn, dn = _kim_params(bn, dn, list(P.trim(num)), list(P.trim(den)))
