@@ -129,6 +129,7 @@ def test_tables_are_the_descriptions_and_the_pd_is_the_shipped_one(monkeypatch):
 
 def test_design_json_is_the_design_command_output():
     d = M.design_json(M.defaults("stick"))
+    assert (d["schema"], d["version"], d["kind"]) == ("flexjoint.design", 2, "dob")
     assert d["q_spec"] == "Q20" and d["ts"] == 0.01 and d["method"] == "zoh"
     assert [round(x, 1) for x in d["pn_inv_q_z"]["num"]] == [263.2, -526.1, 262.8]
     k = M.design_json(M.defaults("kim"))

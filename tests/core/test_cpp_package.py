@@ -234,7 +234,7 @@ def test_examples_name_a_bad_design_file(examples, tmp_path):
     bad.write_text('{"ts": 0.002, "c1": 1.0,}')
     for args, message in (
         ([tmp_path / "missing.json"], f"cannot read design file '{tmp_path}/missing.json'"),
-        ([bad], f"{bad}:1:25: expected a member name after ',', got '}}'"),
+        ([bad], f"{bad}:1:25: invalid JSON (syntax error), got '}}'"),
     ):
         done = subprocess.run(
             [examples / "example_motor_dob", *args], capture_output=True, text=True, timeout=60
@@ -283,7 +283,7 @@ def test_shipped_designs_are_what_flexjoint_design_prints():
     import control
 
     from flexjoint.design.cli import main
-    from flexjoint.design.dob import to_discrete_ss
+    from flexjoint.design.realization import to_discrete_ss
 
     commands = _design_commands()
     assert set(commands) == {p.name for p in DATA.glob("*.json")}, commands

@@ -188,7 +188,7 @@ def _plant(plant: Any, name: str = "plant"):
 
 
 def _discrete(sysd: Any, name: str):
-    from .dob import to_discrete_ss
+    from .realization import to_discrete_ss
 
     A, B, C, D = to_discrete_ss(sysd)
     A = np.atleast_2d(np.asarray(A, float))
