@@ -11,13 +11,21 @@ plan
 rig
     A simulated rig: run an excitation and log what a real rig logs (with the truth).
 data
-    Reading and validating a log (CSV or Parquet, named columns, units).
+    Reading and validating a log (CSV or Parquet, named columns, units); the aligned
+    channels of a fit.
 frequency
     Frequency response with coherence (H1, closed-loop, periodic).
-forms, fitting, linear
-    Nominal plant models (Kim & Chung's motor, Lee & Jung's stick, a general
-    transfer function): filtered least squares, output error, frequency-domain fit,
-    confidence intervals.
+forms
+    Model forms of the nominal plant (Kim & Chung's motor, Lee & Jung's stick, a
+    general transfer function) and the evaluation of their models.
+estimators
+    Filtered least squares, output error, frequency-domain fit (the ``Fit``).
+stats
+    Confidence intervals, the coloured-residual covariance, determinedness, fit %.
+numerics
+    Small linear-algebra kernels; a model's discretisation through the design layer.
+plant
+    The nominal plant from a log (``identify_plant``).
 joint
     Joint stiffness and damping.
 friction
@@ -51,7 +59,7 @@ _LAZY = {
     ),
     "rig": ("run_rig", "encoder_sensors"),
     "frequency": ("FrequencyResponse", "frequency_response"),
-    "linear": ("identify_plant",),
+    "plant": ("identify_plant",),
     "joint": ("identify_joint",),
     "friction": ("identify_friction",),
     "result": ("Identification",),

@@ -646,3 +646,69 @@ def concat(records: list[MeasuredData], gap: float | None = None) -> MeasuredDat
         units=records[0].units,
         meta=meta,
     )
+
+
+# --------------------------------------------------------------------------- channels of a fit
+@dataclass(frozen=True)
+class Channels:
+    """Aligned input and output of a fit: ``w`` held over each sample period, ``y`` the
+    output at the same instants, ``r`` the excitation (or None)."""
+
+    w: np.ndarray
+    y: np.ndarray
+    r: np.ndarray | None
+    Ts: float
+    delay: int
+
+    def __len__(self) -> int:
+        return int(self.w.size)
+
+    def window(self, k0: int, k1: int) -> Channels:
+        return Channels(
+            self.w[k0:k1],
+            self.y[k0:k1],
+            None if self.r is None else self.r[k0:k1],
+            self.Ts,
+            self.delay,
+        )
+
+
+def align(
+    u: np.ndarray,
+    y: np.ndarray,
+    Ts: float,
+    delay: int,
+    tau_s: np.ndarray | None = None,
+    r: np.ndarray | None = None,
+) -> Channels:
+    """Undo a measurement delay of ``delay`` samples and build the held input.
+
+    ``y[k + delay]`` was measured at tick ``k``; the held input over ``[t_k, t_k+1)`` is
+    ``u[k]`` minus the mean joint torque over the interval (the trapezoid
+    ``(tau_s[k] + tau_s[k+1]) / 2`` of the samples after :func:`smooth_correction`).
+    """
+    if not isinstance(delay, (int, np.integer)) or delay < 0:
+        raise ParameterError("delay", delay, "an integer >= 0 [samples]")
+    n = u.size - delay - 1
+    if n < 16:
+        raise ParameterError("samples", u.size, f"more than {delay + 17} samples")
+    ya = y[delay : delay + n]
+    w = u[:n].astype(float).copy()
+    if tau_s is not None:
+        ta = smooth_correction(tau_s[delay : delay + n + 1].astype(float))
+        w -= 0.5 * (ta[:-1] + ta[1:])
+    ra = None if r is None else r[:n]
+    return Channels(w, ya.astype(float), ra, Ts, int(delay))
+
+
+def smooth_correction(x: np.ndarray) -> np.ndarray:
+    """``x - delta^2 x / 12``: samples whose linear interpolation (first-order hold, or
+    the trapezoid mean over a period) matches the smooth signal to O((omega Ts)^4)
+    instead of O((omega Ts)^2) (the interpolation's response is ``sinc^2(omega Ts/2)
+    ~ 1 - (omega Ts)^2 / 12``)."""
+    if x.size < 3:
+        return x.copy()
+    d2 = np.empty_like(x)
+    d2[1:-1] = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    d2[0], d2[-1] = d2[1], d2[-2]
+    return x - d2 / 12.0

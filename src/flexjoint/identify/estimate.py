@@ -45,7 +45,7 @@ def identify(
 ) -> Identification:
     """Identify ``model`` from ``data`` (a :class:`MeasuredData` or a CSV/Parquet path).
 
-    ``options`` go to :func:`~flexjoint.identify.linear.identify_plant` (``motor``,
+    ``options`` go to :func:`~flexjoint.identify.plant.identify_plant` (``motor``,
     ``stick``, ``tf``: ``num_order``, ``den_order``, ``output``, ``delay``, ``lam_hz``,
     ``validate``), :func:`~flexjoint.identify.joint.identify_joint` (``lam_hz``,
     ``link_inertia``, ``B``) or :func:`~flexjoint.identify.friction.identify_friction`
@@ -68,7 +68,7 @@ def identify(
         from .friction import identify_friction
 
         return identify_friction(data, **options)
-    from .linear import identify_plant
+    from .plant import identify_plant
 
     data, note = _even(data)
     r = identify_plant(data, model, **options)

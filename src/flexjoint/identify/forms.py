@@ -17,6 +17,10 @@ form              P(s)                        equation error
 For ``motor`` the input is ``w = u - tau_s`` (the motor torque less the measured joint
 torque: the motor side of Kim & Chung's nominal model), otherwise ``w = u``.
 
+A form's model is evaluated here too: its exact ZOH equivalent (:func:`zoh_model`, the
+design layer's discretisation), its frequency response, its output for a held input with
+fitted initial conditions (:func:`simulate_output`) and its stability.
+
 Examples
 --------
 >>> f = form("stick")
@@ -28,9 +32,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from flexjoint.errors import ParameterError, check_choice
 
-__all__ = ["Form", "form", "FORMS"]
+from .numerics import discrete_tf, orthonormal
+
+__all__ = [
+    "Form",
+    "form",
+    "FORMS",
+    "zoh_model",
+    "model_response",
+    "simulate_output",
+    "is_stable_form",
+]
 
 #: the model forms of the ``--model`` option that are transfer functions
 FORMS = ("motor", "stick", "tf")
@@ -113,3 +129,59 @@ def form(name: str, num_order: int | None = None, den_order: int | None = None) 
     names = tuple(f"a{k}" for k in range(den_order - 1, -1, -1))
     names += tuple(f"b{k}" for k in range(num_order, -1, -1))
     return Form("tf", names, num_order, den_order)
+
+
+# --------------------------------------------------------------------------- model evaluation
+def zoh_model(f: Form, p, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(numd, dend)`` of the ZOH equivalent of ``P(s)`` (powers of ``z^-1``)."""
+    num, den = f.tf(p)
+    return discrete_tf(num, den, Ts, "zoh")
+
+
+def model_response(f: Form, p, omega: np.ndarray, Ts: float) -> np.ndarray:
+    """The ZOH model's frequency response at ``omega`` [rad/s]."""
+    numd, dend = zoh_model(f, p, Ts)
+    zi = np.exp(-1j * omega * Ts)  # z^-1
+    return np.polyval(numd[::-1], zi) / np.polyval(dend[::-1], zi)
+
+
+def free_response_basis(dend: np.ndarray, numd: np.ndarray, N: int, offset: bool) -> np.ndarray:
+    """Orthonormal basis of the free responses (every initial condition) and, with
+    ``offset``, of the response to a constant input."""
+    from scipy.signal import lfilter
+
+    n = len(dend) - 1
+    imp = np.zeros(N)
+    imp[0] = 1.0
+    h = lfilter([1.0], dend, imp)
+    cols = [np.r_[np.zeros(i), h[: N - i]] for i in range(n)]
+    if offset:
+        cols.append(lfilter(numd, dend, np.ones(N)))
+    return orthonormal(np.column_stack(cols))
+
+
+def project_out(Q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``r`` less its projection on the orthonormal columns of ``Q``."""
+    return r - np.einsum("ij,j->i", Q, np.einsum("ji,j->i", Q, r))
+
+
+def simulate_output(
+    f: Form, p, w: np.ndarray, y: np.ndarray, Ts: float, offset: bool = True
+) -> np.ndarray:
+    """The model's output for the held input ``w``, with the initial conditions (and an
+    input offset) fitted to ``y`` by least squares."""
+    from scipy.signal import lfilter
+
+    numd, dend = zoh_model(f, p, Ts)
+    yh = lfilter(numd, dend, w)
+    Q = free_response_basis(dend, numd, w.size, offset)
+    return y - project_out(Q, y - yh)
+
+
+def is_stable_form(f: Form, p) -> bool:
+    """No pole of ``P(s)`` in the open right half plane (integrators allowed)."""
+    _, den = f.tf(p)
+    r = np.roots(np.trim_zeros(np.asarray(den, float), "f"))
+    if r.size == 0:
+        return True
+    return bool(np.all(r.real <= 1e-9 * max(1.0, float(np.max(np.abs(r))))))

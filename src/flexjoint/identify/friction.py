@@ -35,10 +35,10 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from . import _lin as L
 from .data import MeasuredData
-from .fitting import Z95, hac_covariance
+from .numerics import gram, lstsq, pinv_sym
 from .result import Identification
+from .stats import Z95, hac_covariance
 
 __all__ = [
     "identify_friction",
@@ -177,7 +177,7 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
 
     def cost(logvs: float) -> float:
         X = design(math.exp(logvs))
-        p, _ = L.lstsq(X, F / sg)
+        p, _ = lstsq(X, F / sg)
         e = F / sg - np.einsum("ij,j->i", X, p)
         return float(np.einsum("i,i", e, e))
 
@@ -190,7 +190,7 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
     res = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-6})
     vs = math.exp(float(res.x))
     X = design(vs)
-    lin, _ = L.lstsq(X, F / sg)
+    lin, _ = lstsq(X, F / sg)
     f_c, dfs, f_v = (float(x) for x in lin[:3])
     f_l = float(lin[3]) if with_load else 0.0
     theta = np.array([f_c, f_c + dfs, vs, f_v, f_l])
@@ -209,7 +209,7 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
         J = J[:, :4]
     dof = max(v.size - J.shape[1], 1)
     s2 = max(float(np.einsum("i,i", r0, r0)) / dof, 1.0)
-    cov = L.pinv_sym(L.gram(J)) * s2
+    cov = pinv_sym(gram(J)) * s2
     std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
     if not with_load:
         std = np.r_[std, math.nan]
@@ -300,7 +300,7 @@ def _fit_presliding(
             Ys.append(Fr)
         X = np.vstack(Xs)
         Y = np.concatenate(Ys)
-        p, H = L.lstsq(X, Y)
+        p, H = lstsq(X, Y)
         e = Y - np.einsum("ij,j->i", X, p)
         return p, e, X, H
 
@@ -569,10 +569,10 @@ def _fit_static_coulomb(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
     sg = np.array([p[5] for p in pl])
     cols = [np.sign(v), v] + ([np.sign(v) * ld] if with_load else [])
     X = np.column_stack(cols) / sg[:, None]
-    p, H = L.lstsq(X, F / sg)
+    p, H = lstsq(X, F / sg)
     e = F / sg - np.einsum("ij,j->i", X, p)
     s2 = max(float(np.einsum("i,i", e, e)) / max(v.size - X.shape[1], 1), 1.0)
-    std = np.sqrt(np.clip(np.diag(L.pinv_sym(H)) * s2, 0, np.inf))
+    std = np.sqrt(np.clip(np.diag(pinv_sym(H)) * s2, 0, np.inf))
     est = {"f_c": float(p[0]), "f_s": float(p[0]), "f_v": float(p[1])}
     ci = {
         "f_c": (p[0] - Z95 * std[0], p[0] + Z95 * std[0]),

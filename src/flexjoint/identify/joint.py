@@ -24,12 +24,12 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from . import _lin as L
-from .data import MeasuredData
-from .fitting import Fit, _cond, _svf_filtered, hac_covariance, smooth_correction
+from .data import MeasuredData, smooth_correction
+from .estimators import Fit, svf_filtered
 from .frequency import frequency_response
-from .linear import determinedness
+from .numerics import lstsq
 from .result import Identification
+from .stats import condition, determinedness, hac_covariance
 
 __all__ = ["identify_joint"]
 
@@ -37,11 +37,11 @@ __all__ = ["identify_joint"]
 def _fls(target: np.ndarray, regs: list[np.ndarray], names: tuple, drop: int, notes) -> Fit:
     X = np.column_stack(regs)[drop:]
     Y = target[drop:]
-    p, H = L.lstsq(X, Y)
+    p, H = lstsq(X, Y)
     e = Y - np.einsum("ij,j->i", X, p)
     cov = hac_covariance(X, e, H)
     rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
-    return Fit("fls", names, p, cov, rms, int(e.size), _cond(H), tuple(notes))
+    return Fit("fls", names, p, cov, rms, int(e.size), condition(H), tuple(notes))
 
 
 def identify_joint(
@@ -85,14 +85,14 @@ def identify_joint(
     lam = 2 * math.pi * lam_hz
     order = 3
     drop = int(math.ceil((order + 8.0) / (lam * Ts)))
-    dfl = _svf_filtered(smooth_correction(defl), {0, 1}, order, lam, Ts, "foh")
-    one = _svf_filtered(np.ones_like(defl), {0}, order, lam, Ts, "zoh")[0]
+    dfl = svf_filtered(smooth_correction(defl), {0, 1}, order, lam, Ts, "foh")
+    one = svf_filtered(np.ones_like(defl), {0}, order, lam, Ts, "zoh")[0]
     notes = [f"state-variable filter {lam_hz:.3g} Hz, order {order}"]
     info: dict[str, Any] = {"Ts": Ts, "samples": len(data), "svf_hz": lam_hz}
     if math.isfinite(f_res):
         info["resonance_hz"] = f_res
     if data.tau_s is not None:
-        ft = _svf_filtered(smooth_correction(data.tau_s), {0}, order, lam, Ts, "foh")[0]
+        ft = svf_filtered(smooth_correction(data.tau_s), {0}, order, lam, Ts, "foh")[0]
         fit = _fls(ft, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
         info["method"] = "joint-torque equation (tau_s logged)"
         K, D = float(fit.p[0]), float(fit.p[1])
@@ -110,7 +110,7 @@ def identify_joint(
             f"no tau_s column: the joint torque is read as J q'' with J = {J:.4g} kg m^2 "
             "(a free link; gravity or link friction bias K and D)"
         )
-        q2 = _svf_filtered(smooth_correction(data.q), {2}, order, lam, Ts, "foh")[2]
+        q2 = svf_filtered(smooth_correction(data.q), {2}, order, lam, Ts, "foh")[2]
         fit = _fls(J * q2, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
         info["method"] = "link equation J q'' = K (theta - q) + D (dtheta - dq) (no tau_s)"
         info["J"] = J

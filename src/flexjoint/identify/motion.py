@@ -31,7 +31,7 @@ How (all on the actual, uneven stamps):
   left out: there the bristles' pre-sliding transient (LuGre) is not a static map of
   the velocity, and fitting it with one biases ``f_c`` and ``f_v``.
 - **Intervals** from the sandwich covariance with the residual's own correlation
-  (Newey-West, :func:`flexjoint.identify.fitting.hac_covariance`) or a delete-a-block
+  (Newey-West, :func:`flexjoint.identify.stats.hac_covariance`) or a delete-a-block
   jackknife over 20 contiguous stretches (Student-t quantile), whichever is wider, on
   the parameters that are not at a bound; for the Stribeck model widened by the
   uncertainty of ``v_s``.
@@ -63,7 +63,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import stamp_stats
-from .fitting import Z95, hac_covariance
+from .stats import Z95, hac_covariance
 
 __all__ = [
     "MOTION_MODELS",

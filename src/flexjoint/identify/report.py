@@ -29,7 +29,7 @@ def bode_figure(result: Identification) -> Any:
     """Measured response (dots, coloured by coherence) and the model's ZOH response."""
     from matplotlib.figure import Figure
 
-    from .fitting import _model_response
+    from .forms import model_response
 
     fr = result.plots["frequency_response"]
     f = result.plots["form"]
@@ -37,7 +37,7 @@ def bode_figure(result: Identification) -> Any:
     fig = Figure(figsize=(7.5, 6.5))
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2, 1.3]})
     ok = result.plots["band"]
-    Gm = _model_response(f, p, fr.omega, fr.Ts)
+    Gm = model_response(f, p, fr.omega, fr.Ts)
     ax1.loglog(
         fr.f[~ok], np.abs(fr.G[~ok]), ".", color="0.75", ms=3, label="measured (low coherence)"
     )

@@ -52,7 +52,7 @@ class Identification:
     ci : name -> (low, high), 95 %
     warnings : what the data cannot show, in words
     objects : toolkit objects (``"tf"``, ``"drive"``, ``"friction"``)
-    fits : the individual fits (method -> :class:`~flexjoint.identify.fitting.Fit`)
+    fits : the individual fits (method -> :class:`~flexjoint.identify.estimators.Fit`)
     info : other numbers (delay, sample period, validation fit %, ...)
     plots : data kept for the report (frequency response, plateau points, ...)
     toml_table : the TOML table the fragment belongs to (e.g. ``friction``)

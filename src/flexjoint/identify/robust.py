@@ -122,9 +122,9 @@ class AutoDesign:
 
 
 def _zoh_motor(B: float, D: float, Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    from . import _lin as L
+    from .numerics import discrete_tf
 
-    return L.c2d([1.0], [B, D, 0.0], Ts, "zoh")
+    return discrete_tf([1.0], [B, D, 0.0], Ts, "zoh")
 
 
 def _discrete_stable(order, tau, Bn, Dn, Ts, delay, plants) -> bool:

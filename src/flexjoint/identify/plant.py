@@ -33,26 +33,15 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from .data import MeasuredData
-from .fitting import (
-    Channels,
-    Fit,
-    align,
-    fit_fls,
-    fit_frequency,
-    fit_oe,
-    fit_percent,
-    is_stable_form,
-    simulate_output,
-)
-from .forms import Form, form
+from .data import Channels, MeasuredData, align
+from .estimators import Fit, fit_fls, fit_frequency, fit_oe
+from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
+from .stats import determinedness, fit_percent
 
-__all__ = ["identify_plant", "channels_for", "determinedness", "REL_CI_LIMIT", "COHERENCE_MIN"]
+__all__ = ["identify_plant", "channels_for", "COHERENCE_MIN"]
 
-#: a parameter whose relative 95 % half-width exceeds this is "not determined"
-REL_CI_LIMIT = 0.5
 #: coherence below which a frequency counts as not excited
 COHERENCE_MIN = 0.6
 
@@ -70,29 +59,6 @@ def channels_for(
         raise ParameterError("output", out, f"a column the data has (no {out!r} column)")
     tau = data.tau_s if f.name == "motor" else None
     return align(data.u, y, data.Ts, delay, tau_s=tau, r=data.r), out
-
-
-def determinedness(
-    fit: Fit, names: tuple[str, ...], scales: dict[str, float] | None = None
-) -> dict[str, str]:
-    """name -> reason, for each parameter the fit does not determine: a 95 % half-width
-    above :data:`REL_CI_LIMIT` of the estimate (or of ``scales[name]`` when larger: a
-    coefficient that is truly near zero is still determined), or a singular information
-    matrix."""
-    bad = {}
-    std = fit.std
-    scales = scales or {}
-    for i, k in enumerate(names):
-        p, s = float(fit.p[i]), float(std[i])
-        ref = max(abs(p), scales.get(k, 0.0))
-        if not (math.isfinite(p) and math.isfinite(s)):
-            bad[k] = "no finite estimate"
-        elif fit.cond > 1e12:
-            bad[k] = f"singular information matrix (condition {fit.cond:.2g})"
-        elif 1.96 * s > REL_CI_LIMIT * ref:
-            rel = 1.96 * s / ref if ref != 0 else math.inf
-            bad[k] = f"95 % interval +-{rel:.0%} of the estimate {p:.4g}"
-    return bad
 
 
 def _coef_scales(f: Form, p) -> dict[str, float]:

@@ -1,16 +1,20 @@
-"""Small linear-algebra kernels of the estimators (internal).
+"""Numerical kernels of the estimators: products, least squares, Levenberg-Marquardt,
+and the discretisation of a model as ``(b, a)`` arrays.
 
 The fits handle long vectors (one value a sample) against a handful of parameters.
 Multi-threaded BLAS is slow on such shapes on a loaded machine (a dot product of 60 000
 values or a 5x5 product can take milliseconds while threads wait for cores), so these
 kernels use :func:`numpy.einsum` (no BLAS threads) for products, normal equations with
-scaled columns for least squares, a Taylor scaling-and-squaring matrix exponential for
-the few-state discretisations, and a small Levenberg-Marquardt loop.
+scaled columns for least squares, and a small Levenberg-Marquardt loop.
+
+The discretisation is not done here: :func:`discrete_tf` hands the continuous model to
+the design layer's :func:`flexjoint.design.dob.discretize` (the one owner of ``c2d``) and
+returns its result as arrays in powers of ``z^-1`` for :func:`scipy.signal.lfilter`.
 
 Examples
 --------
 >>> import numpy as np
->>> b, a = c2d([1.0], [1.0, 1.0], 0.1, "zoh")
+>>> b, a = discrete_tf([1.0], [1.0, 1.0], 0.1, "zoh")
 >>> [round(float(x), 6) for x in b], [round(float(x), 6) for x in a]
 ([0.0, 0.095163], [1.0, -0.904837])
 """
@@ -26,9 +30,7 @@ __all__ = [
     "gram",
     "xty",
     "mm",
-    "expm",
-    "c2d",
-    "c2d_ss",
+    "discrete_tf",
     "lstsq",
     "orthonormal",
     "levmar",
@@ -51,87 +53,19 @@ def mm(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.einsum("ij,jk->ik", A, B)
 
 
-def expm(M: np.ndarray) -> np.ndarray:
-    """Matrix exponential of a small matrix (Taylor series after scaling to a norm below
-    1/2, then squaring)."""
-    norm = float(np.max(np.sum(np.abs(M), axis=0))) if M.size else 0.0
-    s = max(0, int(math.ceil(math.log2(norm / 0.5)))) if norm > 0.5 else 0
-    A = M / (2.0**s)
-    n = M.shape[0]
-    E = np.eye(n)
-    term = np.eye(n)
-    for k in range(1, 20):
-        term = mm(term, A) / k
-        E = E + term
-        if float(np.max(np.abs(term))) < 1e-18 * float(np.max(np.abs(E))):
-            break
-    for _ in range(s):
-        E = mm(E, E)
-    return E
+def discrete_tf(num, den, Ts: float, method: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
+    """``(b, a)`` in powers of ``z^-1`` (``b`` padded to the length of ``a``) of
+    ``num/den`` (highest power of ``s`` first) discretised by
+    :func:`flexjoint.design.dob.discretize` with ``method`` (``"zoh"``: input held,
+    ``"foh"``: input linear between samples)."""
+    import control
 
+    from flexjoint.design.dob import discretize
 
-def _companion(num, den) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
-    num = np.asarray(num, dtype=float)
-    n = den.size - 1
-    if num.size > den.size:
-        raise ValueError("improper transfer function")
-    num = np.r_[np.zeros(den.size - num.size), num] / den[0]
-    den = den / den[0]
-    D = float(num[0])
-    c = num[1:] - D * den[1:]
-    A = np.zeros((n, n))
-    if n:
-        A[0, :] = -den[1:]
-        A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1))
-    if n:
-        B[0, 0] = 1.0
-    return A, B, c.reshape(1, n), D
-
-
-def c2d_ss(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, Ts: float, method: str
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(b, a)`` in powers of ``z^-1`` of a SISO state-space model discretised with
-    ``"zoh"`` (input held) or ``"foh"`` (input linear between samples)."""
-    n = A.shape[0]
-    if n == 0:
-        return np.array([D]), np.array([1.0])
-    if method == "zoh":
-        M = np.zeros((n + 1, n + 1))
-        M[:n, :n] = A * Ts
-        M[:n, n:] = B * Ts
-        E = expm(M)
-        Phi, G = E[:n, :n], E[:n, n:]
-        D0 = D
-    elif method == "foh":
-        M = np.zeros((n + 2, n + 2))
-        M[:n, :n] = A * Ts
-        M[:n, n : n + 1] = B * Ts
-        M[n, n + 1] = 1.0
-        E = expm(M)
-        Phi, Ga, Gb = E[:n, :n], E[:n, n : n + 1], E[:n, n + 1 :]
-        D0 = D + float(mm(C, Gb)[0, 0])
-        G = mm(Phi, Gb) + Ga - Gb
-    else:
-        raise ValueError(f"method {method!r}")
-    a = np.real(np.poly(Phi))
-    # Markov parameters h[0] = D0, h[k] = C Phi^(k-1) G; b = (a * h) truncated
-    h = np.empty(n + 1)
-    h[0] = D0
-    v = G
-    for k in range(1, n + 1):
-        h[k] = float(mm(C, v)[0, 0])
-        v = mm(Phi, v)
-    b = np.array([sum(a[i] * h[k - i] for i in range(k + 1)) for k in range(n + 1)])
-    return b, a
-
-
-def c2d(num, den, Ts: float, method: str = "zoh") -> tuple[np.ndarray, np.ndarray]:
-    """``(b, a)`` of ``num/den`` (highest power of ``s`` first) discretised by ``method``."""
-    A, B, C, D = _companion(num, den)
-    return c2d_ss(A, B, C, D, Ts, method)
+    sysd = discretize(control.tf(np.asarray(num, float), np.asarray(den, float)), Ts, method)
+    b = np.asarray(sysd.num[0][0], dtype=float)
+    a = np.asarray(sysd.den[0][0], dtype=float)
+    return np.r_[np.zeros(a.size - b.size), b], a
 
 
 def lstsq(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

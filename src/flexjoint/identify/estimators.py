@@ -1,0 +1,230 @@
+"""Parametric fits of a model form: filtered least squares, output error, frequency domain.
+
+All three work on the *aligned* channels of :func:`flexjoint.identify.data.align`: the measurements shifted by
+the sensor delay, and the input ``w`` a held (zero-order-hold) torque, so that the
+discrete model is the exact ZOH equivalent of ``P(s)``:
+
+- :func:`fit_fls` -- time-domain equation error with a state-variable filter
+  ``F(s) = (lam / (s + lam))^(n+1)``: ``sum_j p_j F R_j = F T`` solved by least squares
+  (``F s^k y`` discretised as first-order hold of the sampled output, ``F s^k w`` as
+  zero-order hold of the held input, both exact for their signal class), plus a constant
+  (torque offset);
+- :func:`fit_oe` -- output error: the ZOH model simulated from ``w``, its initial
+  conditions and an input offset fitted linearly (variable projection), the parameters
+  by Levenberg-Marquardt;
+- :func:`fit_frequency` -- weighted nonlinear least squares between the measured
+  response and the ZOH model on the unit circle, each point weighted by its variance
+  from the coherence (:func:`~flexjoint.identify.frequency.variance_of_G`).
+
+Confidence intervals come from the Jacobian (information matrix) of each fit, with the
+coloured-residual covariance of :mod:`flexjoint.identify.stats`.  Each fit returns a
+:class:`Fit`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from flexjoint.identify.data import Channels
+>>> from flexjoint.identify.forms import form
+>>> rng = np.random.default_rng(1)
+>>> Ts = 1e-3; w = np.repeat(rng.standard_normal(4000), 5)
+>>> import scipy.signal as ss
+>>> b, a, _ = ss.cont2discrete(([2.0], [1.0, 3.0]), Ts, "zoh")
+>>> y = ss.lfilter(np.ravel(b), a, w) + 1e-4 * rng.standard_normal(w.size)
+>>> fit = fit_fls(Channels(w, y, None, Ts, 0), form("tf", 0, 1), lam=2 * np.pi * 20)
+>>> [round(float(x), 2) for x in fit.p[:2]]
+[3.0, 2.0]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flexjoint.errors import ParameterError
+
+from . import numerics as N
+from .data import Channels, smooth_correction
+from .forms import Form, Term, is_stable_form, model_response, simulate_output
+from .frequency import FrequencyResponse, variance_of_G
+from .stats import Z95, condition, hac_covariance
+
+__all__ = ["Fit", "fit_fls", "fit_oe", "fit_frequency", "svf_filtered"]
+
+
+@dataclass(frozen=True)
+class Fit:
+    """One parametric fit.
+
+    Attributes
+    ----------
+    method : ``"fls"``, ``"oe"`` or ``"frequency"``
+    names : parameter names
+    p : estimates
+    cov : their covariance
+    rms : RMS of the residual (target units for fls, output units for oe, normalised
+        for frequency)
+    n : number of residuals
+    cond : condition number of the column-scaled information matrix
+    notes : remarks of the fit (delay chosen, filter bandwidth, ...)
+    """
+
+    method: str
+    names: tuple[str, ...]
+    p: np.ndarray
+    cov: np.ndarray
+    rms: float
+    n: int
+    cond: float
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def std(self) -> np.ndarray:
+        return np.sqrt(np.clip(np.diag(self.cov), 0.0, np.inf))
+
+    def ci(self) -> np.ndarray:
+        """95 % confidence intervals, one ``(low, high)`` row a parameter."""
+        s = self.std
+        return np.c_[self.p - Z95 * s, self.p + Z95 * s]
+
+    def as_dict(self) -> dict:
+        ci = self.ci()
+        return {
+            "estimates": {k: float(v) for k, v in zip(self.names, self.p)},
+            "ci": {k: [float(a), float(b)] for k, (a, b) in zip(self.names, ci)},
+            "rms": float(self.rms),
+            "condition": float(self.cond),
+            "notes": list(self.notes),
+        }
+
+
+# --------------------------------------------------------------------------- FLS
+def _ss_discrete(A: np.ndarray, B: np.ndarray, C: np.ndarray, Ts: float, hold: str):
+    """``(b, a)`` of ``C (sI - A)^-1 B`` discretised by ``hold`` (the design layer's
+    :func:`~flexjoint.identify.numerics.discrete_tf`)."""
+    from scipy.signal import ss2tf
+
+    num, den = ss2tf(A, B, C, np.zeros((1, 1)))
+    return N.discrete_tf(np.ravel(num), den, Ts, hold)
+
+
+def svf_filtered(x: np.ndarray, powers: set[int], order: int, lam: float, Ts: float, hold: str):
+    """``s^k F(s) x`` for each ``k`` in ``powers``, ``F = (lam/(s+lam))^order`` realised as
+    a chain of first-order lags (well scaled), discretised by ``hold``."""
+    from scipy.signal import lfilter
+
+    if max(powers) >= order:
+        raise ValueError(f"s^{max(powers)} F(s) is not strictly proper for order {order}")
+    A = -lam * np.eye(order) + lam * np.eye(order, k=-1)
+    B = np.zeros((order, 1))
+    B[0, 0] = lam
+    out = {}
+    C = np.zeros((1, order))
+    C[0, -1] = 1.0
+    for k in range(max(powers) + 1):
+        if k in powers:
+            b, a = _ss_discrete(A, B, C, Ts, hold)
+            out[k] = lfilter(b, a, x)
+        C = N.mm(C, A)
+    return out
+
+
+def _combine(terms: list[Term], fy: dict, fw: dict) -> np.ndarray:
+    acc = None
+    for side, k, c in terms:
+        col = c * (fy[k] if side == "y" else fw[k])
+        acc = col if acc is None else acc + col
+    assert acc is not None
+    return acc
+
+
+def fit_fls(ch: Channels, f: Form, lam: float, offset: bool = True, covariance: bool = True) -> Fit:
+    """Filtered least squares (time-domain equation error) of form ``f``; ``lam`` the
+    state-variable filter's bandwidth [rad/s] (``covariance=False``: estimates only)."""
+    target, regs = f.equation()
+    order = f.den_order + 1
+    py = {k for side, k, _ in target + [t for r in regs for t in r] if side == "y"}
+    pw = {k for side, k, _ in target + [t for r in regs for t in r] if side == "w"}
+    fy = svf_filtered(smooth_correction(ch.y), py, order, lam, ch.Ts, "foh")
+    fw = svf_filtered(ch.w, pw | {0}, order, lam, ch.Ts, "zoh")
+    cols = [_combine(r, fy, fw) for r in regs]
+    if offset:
+        cols.append(svf_filtered(np.ones_like(ch.w), {0}, order, lam, ch.Ts, "zoh")[0])
+    X = np.column_stack(cols)
+    Y = _combine(target, fy, fw)
+    drop = int(math.ceil((order + 8.0) / (lam * ch.Ts)))
+    if X.shape[0] - drop < 4 * X.shape[1]:
+        raise ParameterError(
+            "samples", len(ch), f"a record longer than the filter transient ({drop} samples)"
+        )
+    X, Y = X[drop:], Y[drop:]
+    p, H = N.lstsq(X, Y)
+    e = Y - np.einsum("ij,j->i", X, p)
+    cov = hac_covariance(X, e, H) if covariance else np.full((p.size, p.size), np.nan)
+    names = f.params + (("offset",) if offset else ())
+    notes = (f"state-variable filter {lam / (2 * math.pi):.3g} Hz, order {order}",)
+    rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
+    return Fit("fls", names, p, cov, rms, int(e.size), condition(H), notes)
+
+
+# --------------------------------------------------------------------------- OE
+def fit_oe(ch: Channels, f: Form, p0, offset: bool = True, max_iter: int = 30) -> Fit:
+    """Output-error fit of a stable (or integrating) form from the start ``p0``."""
+    p0 = np.asarray(p0, dtype=float)[: len(f.params)]
+    if not is_stable_form(f, p0):
+        raise ParameterError(
+            "model",
+            f.name,
+            "a stable model for output error (an unstable plant cannot be simulated open "
+            "loop: use the filtered least-squares or frequency-domain fit)",
+        )
+    y = ch.y
+    scale = np.where(np.abs(p0) > 0, np.abs(p0), 1.0)
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        try:
+            return y - simulate_output(f, x * scale, ch.w, y, ch.Ts, offset)
+        except (ValueError, np.linalg.LinAlgError):
+            return np.full(y.size, 1e6)
+
+    x, e, J, nfev = N.levmar(resid, p0 / scale, max_iter=max_iter)
+    p = x * scale
+    J = J / scale
+    H = N.gram(J)
+    cov = hac_covariance(J, e, H)
+    notes = (f"output error, {nfev} evaluations",)
+    rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
+    return Fit("oe", f.params, p, cov, rms, int(e.size), condition(H), notes)
+
+
+# --------------------------------------------------------------------------- frequency
+def fit_frequency(
+    fr: FrequencyResponse, f: Form, p0, mask: np.ndarray | None = None, max_iter: int = 60
+) -> Fit:
+    """Weighted nonlinear least squares on the measured response ``fr`` (of the aligned
+    channels) against the ZOH model, from the start ``p0``."""
+    m = np.ones(fr.f.size, bool) if mask is None else np.asarray(mask, bool)
+    if m.sum() < len(f.params) + 1:
+        raise ParameterError(
+            "frequency response", int(m.sum()), f"more than {len(f.params)} excited frequencies"
+        )
+    G = fr.G[m]
+    om = fr.omega[m]
+    sig = np.sqrt(variance_of_G(fr)[m]) + 1e-12 * np.abs(G)
+    p0 = np.asarray(p0, dtype=float)[: len(f.params)]
+    scale = np.where(np.abs(p0) > 0, np.abs(p0), 1.0)
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        d = (G - model_response(f, x * scale, om, fr.Ts)) / sig
+        return np.r_[d.real, d.imag]
+
+    x, e, J, _ = N.levmar(resid, p0 / scale, max_iter=max_iter)
+    p = x * scale
+    J = J / scale
+    dof = max(e.size - p.size, 1)
+    s2 = float(np.einsum("i,i", e, e)) / dof
+    H = N.gram(J)
+    cov = N.pinv_sym(H) * s2
+    notes = (f"{int(m.sum())} frequencies, {fr.estimator} estimate, chi2/dof {s2:.3g}",)
+    return Fit("frequency", f.params, p, cov, math.sqrt(s2), int(e.size), condition(H), notes)
