@@ -99,3 +99,20 @@ def test_uneven_stamps_are_resampled_with_a_warning(stick_data):
     assert r.warnings[0].startswith("uneven time stamps (steps 0.0096..0.0104 s")
     assert "resampled to an even step of 0.01 s" in r.warnings[0]
     assert _rel(r.estimates["b"], 0.095) < 0.05 and _rel(-r.estimates["a"], -5.57) < 0.05
+
+
+def test_a_noisy_torque_input_is_named_not_blamed_on_the_model():
+    """Independent generator (fj_motor_rig): 0.5 Nm of JTS noise in u - tau_s biases
+    output error (errors in variables); the cross-check says so instead of suggesting a
+    wrong model structure, and the reported filtered least squares stays on the truth."""
+    from fj_motor_rig import generate
+
+    from flexjoint.identify.plant import input_noise
+
+    lg = generate(0, tau_noise=0.5)
+    assert abs(input_noise(lg["tau_s"]) - 0.5) < 0.05
+    r = identify(MeasuredData(lg["t"], lg["u"], lg["theta"], tau_s=lg["tau_s"]), "motor")
+    assert _rel(r.estimates["Bn"], lg["truth"]["Bn"]) < 0.03
+    oe = [w for w in r.warnings if "the oe fit" in w]
+    assert oe and all("torque input u - tau_s is noisy" in w for w in oe), r.warnings
+    assert not any("model structure" in w for w in r.warnings), r.warnings

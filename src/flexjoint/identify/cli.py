@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from typing import Any
 
 __all__ = ["register", "cmd_identify", "cmd_design_auto"]
@@ -85,6 +86,13 @@ def _fit_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="FILE",
         help="friction: held-out logs (or bags); the model is chosen by their error",
+    )
+    p.add_argument(
+        "--plan",
+        default=None,
+        metavar="plan.json",
+        help="friction: the plan's segments (plateaus, pre-sliding) as the log's windows, "
+        "its t = 0 at the log's first stamp",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--report", metavar="FILE.html", default=None, help="write the fit report")
@@ -326,9 +334,16 @@ def _fit(a: argparse.Namespace) -> int:
     _check_fit_args(a)
     if a.validate and a.model != "friction":
         raise ValueError(f"--validate: got --model {a.model}, expected --model friction")
+    if a.plan is not None and a.model != "friction":
+        raise ValueError(f"--plan: got --model {a.model}, expected --model friction")
+    segments = None
+    if a.plan is not None:
+        from .plan import read_plan_segments
+
+        segments = read_plan_segments(a.plan)
     if a.joint == "all":
-        return _fit_all_joints(a)
-    data = _load(a.files, a)
+        return _fit_all_joints(a, segments)
+    data = _with_plan(_load(a.files, a), segments)
     held = [_load_one(f, a) for f in a.validate]
     opts: dict[str, Any] = {}
     if a.model in ("motor", "stick", "tf"):
@@ -380,7 +395,17 @@ def _fit(a: argparse.Namespace) -> int:
     return 0
 
 
-def _fit_all_joints(a: argparse.Namespace) -> int:
+def _with_plan(data, segments):
+    """``data`` with a plan's segments as its windows, the plan's t = 0 at its first
+    stamp (``segments`` None: unchanged)."""
+    if segments is None:
+        return data
+    t0 = float(data.t[0])
+    shifted = [(name, t0 + lo, t0 + hi) for name, lo, hi in segments]
+    return replace(data, meta={**data.meta, "segments": shifted})
+
+
+def _fit_all_joints(a: argparse.Namespace, segments=None) -> int:
     """``--joint all`` on a bag: every joint of the topic in one pass, one row a joint."""
     from flexjoint.errors import ParameterError
 
@@ -397,6 +422,7 @@ def _fit_all_joints(a: argparse.Namespace) -> int:
     results = {}
     for log in logs:
         data = MeasuredData.from_columns(log.columns, source=f"{log.source}:{log.joint}")
+        data = _with_plan(data, segments)
         results[log.joint] = identify(data, a.model, **opts)
     if a.json:
         print(json.dumps({j: r.as_dict() for j, r in results.items()}, allow_nan=False))

@@ -17,9 +17,17 @@ Coulomb + viscous.
 **Pre-sliding.**  Under a small torque oscillation the motor does not slide: the
 bristles deflect, ``z`` follows the LuGre law ``dz/dt = v - sigma0 |v| z / g(v)`` (with
 the identified level ``g``) and the friction is ``sigma0 z + sigma1 dz/dt + f_v v``.
-With the measured motion, ``z`` is integrated for a trial ``sigma0`` and
+The windows are found where the torque oscillates below the friction level and the
+motor does not travel (:func:`find_presliding`: its net displacement within half its
+range plus a few encoder counts; the range itself is not bounded), or given (the
+segments of a plan, ``--plan plan.json``).  With the measured motion, ``z`` is
+integrated at the actual stamps for a trial ``sigma0`` (the chord velocity of the
+angle, so the linear part is the displacement itself), and
 ``u - tau_s = B theta'' + sigma0 z + sigma1 dz/dt + f_v v + c`` is solved for
-``sigma1``, ``B`` and ``c``; ``sigma0`` minimises the residual.  LuGre is reported only
+``sigma1``, ``B`` and ``c`` after the smoothing kernel of
+:mod:`flexjoint.identify.motion` is applied to every term (the held command integrated
+exactly over each tick, so its half-sample does not bias ``sigma1``; the measurements
+taken ``delay`` rows late); ``sigma0`` minimises the residual.  LuGre is reported only
 when the data support it (a pre-sliding window, a displacement of many encoder counts,
 determined intervals); otherwise the result is a Stribeck (or Coulomb) model and a
 warning says why.
@@ -216,22 +224,66 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
     return {"theta": theta, "std": std, "chi2_dof": s2, "grid_cost": (grid, costs)}
 
 
+#: the net travel a pre-sliding window may show, in encoder counts (beyond half its range)
+PRESLIDING_COUNTS = 3
+#: the largest torque span of a pre-sliding window, in friction levels: an oscillation
+#: of up to half the break-away torque spans one level; a reversal while sliding spans
+#: 2 f_c, at least 1.33 levels for f_s up to 1.5 f_c
+SPAN = 1.2
+
+
 def find_presliding(
-    t: np.ndarray, theta: np.ndarray, F: np.ndarray, f_level: float, windows=None
+    t: np.ndarray,
+    theta: np.ndarray,
+    F: np.ndarray,
+    f_level: float,
+    windows=None,
+    quantum: float = 0.0,
 ) -> list[tuple[float, float]]:
-    """Pre-sliding windows: the given ones, or runs of at least 2 s in which the torque
-    oscillates (standard deviation above 5 % of the friction level) while the motor's
-    position stays within a tenth of a degree of its start."""
+    """Pre-sliding windows: the given ones, or runs of at least 2 s in which
+
+    - the torque oscillates: its standard deviation is above 5 % of the friction level
+      ``f_level`` and, averaged over 50 ms, it crosses its median four times or more
+      (two cycles; a reversal crosses it once),
+    - it stays below the level: its span (0.5 to 99.5 percentile) is below
+      :data:`SPAN` levels, so the motor cannot break away (a reversal while sliding
+      swings the friction by ``2 f_c``), and
+    - the motor does not travel: the net displacement (means of the first and the last
+      0.1 s) is at most half the run's range plus :data:`PRESLIDING_COUNTS` encoder
+      counts (``quantum``, the encoder resolution [rad]).
+
+    The range of the motion itself is not bounded: a soft bristle under half the
+    break-away torque may deflect by hundreds of counts."""
     if windows is not None:
         return list(windows)
-    Ts = float(t[1] - t[0])
+    Ts = float(np.median(np.diff(t)))
     W = max(int(round(1.0 / Ts)), 16)
+    edge = max(int(round(0.1 / Ts)), 2)
+    slack = PRESLIDING_COUNTS * max(quantum, 0.0)
+
+    box = np.ones(max(int(round(0.05 / Ts)), 1))
+    box /= box.size
+
+    def still(k: int, j: int) -> bool:
+        th, f = theta[k:j], F[k:j]
+        lo, hi = np.percentile(f, [0.5, 99.5])
+        net = abs(float(np.mean(th[-edge:]) - np.mean(th[:edge])))
+        return bool(hi - lo < SPAN * f_level and net <= 0.5 * float(np.ptp(th)) + slack)
+
+    def oscillates(k: int, j: int) -> bool:
+        f = F[k:j]
+        if not np.std(f) > 0.05 * f_level:
+            return False
+        sm = np.convolve(f - np.median(f), box, mode="valid")
+        sm = sm[sm != 0.0]
+        return int(np.count_nonzero(np.diff(np.sign(sm)))) >= 4
+
     out = []
     k = 0
     while k + 2 * W <= theta.size:
         j = k + 2 * W
-        if np.ptp(theta[k:j]) < 1.7e-3 and np.std(F[k:j]) > 0.05 * f_level:
-            while j + W <= theta.size and np.ptp(theta[k : j + W]) < 1.7e-3:
+        if oscillates(k, j) and still(k, j):
+            while j + W <= theta.size and still(k, j + W):
                 j += W
             out.append((float(t[k]), float(t[j - 1])))
             k = j
@@ -240,64 +292,95 @@ def find_presliding(
     return out
 
 
-def _lugre_z(v: np.ndarray, g: np.ndarray, sigma0: float, Ts: float, z0: float) -> np.ndarray:
-    """Bristle deflection for the speed ``v`` and level ``g``: the exact update of
-    ``dz/dt = v - a z``, ``a = sigma0 |v| / g``, for ``v`` held over each sample."""
-    a = sigma0 * np.abs(v) / g
-    e = np.exp(-a * Ts)
-    small = a * Ts < 1e-9
-    gain = np.where(small, Ts, (1.0 - e) / np.where(small, 1.0, a))
-    z = np.empty(v.size)
+def _lugre_z(dtheta: np.ndarray, dt: np.ndarray, a: np.ndarray, z0: float) -> np.ndarray:
+    """Bristle deflection at the stamps: ``dz/dt = v - a z`` integrated exactly over each
+    interval with the chord velocity ``v = dtheta / dt`` of the measured angle held over
+    it (so that the linear part is the displacement itself, the encoder's quantisation
+    not accumulated) and the decay rate ``a = sigma0 |v| / g`` of a smoothed velocity."""
+    ad = a[:-1] * dt
+    e = np.exp(-ad)
+    small = ad < 1e-9
+    gain = np.where(small, 1.0, (1.0 - e) / np.where(small, 1.0, ad))  # per unit dtheta
+    z = np.empty(dt.size + 1)
     zk = z0
-    vz = v * gain
-    for k in range(v.size):
+    inc = gain * dtheta
+    for k in range(dt.size):
         z[k] = zk
-        zk = e[k] * zk + vz[k]
+        zk = e[k] * zk + inc[k]
+    z[-1] = zk
     return z
 
 
-def _smooth(x: np.ndarray, Ts: float, f_c: float) -> np.ndarray:
-    from scipy.signal import butter, filtfilt
-
-    b, a = butter(2, min(f_c * 2 * Ts, 0.5))
-    return filtfilt(b, a, x)
-
-
 def _fit_presliding(
-    t, theta, F, tau_s, windows, static: dict, Ts: float, B: float | None
+    data: MeasuredData, windows, static: dict, B: float | None, delay: int
 ) -> dict[str, Any] | None:
+    """LuGre's ``sigma0``, ``sigma1`` (and ``B``, an offset) from the pre-sliding
+    windows, with the smoothing kernel of :mod:`flexjoint.identify.motion` at the actual
+    stamps: the held command integrated exactly over each tick (its half-sample), the
+    measurements taken ``delay`` rows late, ``theta''`` by parts, and every regressor
+    (the bristle force ``sigma0 z``, its rate, ``f_v v``) smoothed by the same kernel."""
     from scipy.optimize import minimize_scalar
+
+    from .motion import _lp_derivative, prepare_motion
 
     f_c, f_s, v_s, f_v, f_l = static["values"]
     rows = []
     for a, b in windows:
-        k = (t >= a) & (t <= b)
-        if k.sum() < 200:
+        k = np.flatnonzero((data.t >= a) & (data.t <= b))
+        if k.size < 200:
             continue
-        th = _smooth(theta[k], Ts, 40.0)
-        v = np.gradient(th, Ts)
-        acc = np.gradient(v, Ts)
-        g = f_c + f_l * np.abs(tau_s[k]) + (f_s - f_c) * np.exp(-((v / v_s) ** 2))
-        rows.append((th, v, acc, np.maximum(g, 1e-9), F[k] - f_v * v))
+        sl = slice(int(k[0]), min(int(k[-1]) + 1 + delay, len(data)))
+        ts_w = None if data.tau_s is None else data.tau_s[sl]
+        try:
+            sig = prepare_motion(data.t[sl], data.u[sl], data.theta[sl], ts_w, None, delay)
+        except ParameterError:
+            continue
+        m = sig.v_all.size
+        tk = data.t[sl][:m]
+        th = data.theta[sl][delay : delay + m]
+        load = sig.load_all
+        w = max(2, int(round(0.5 * sig.kernel.idx.shape[1] / 2)))
+        v_sm = _lp_derivative(tk, th, min(w, (m - 1) // 2))
+        g = f_c + f_l * load + (f_s - f_c) * np.exp(-((v_sm / v_s) ** 2))
+        g = np.maximum(g, 1e-9)
+        c = sig.kernel.centres
+        target = sig.y - f_v * sig.smooth(sig.v_all)
+        rows.append(
+            {
+                "sig": sig,
+                "dth": np.diff(th),
+                "dt": np.diff(tk),
+                "v_sm": v_sm,
+                "g": g,
+                "F0": float(
+                    np.mean(
+                        (data.u[sl][:m] - (0.0 if ts_w is None else ts_w[delay : delay + m]))[:20]
+                    )
+                ),
+                "target": target,
+                "plot": (th[c], sig.v, sig.a, g[c], target),
+            }
+        )
     if not rows:
         return None
-    rng = max(float(np.ptp(r[0])) for r in rows)
+    rng = max(float(np.ptp(r["plot"][0])) for r in rows)
 
     def regress(sigma0: float):
         Xs, Ys = [], []
-        for _th, v, acc, g, Fr in rows:
-            z0 = float(
-                np.clip(np.mean(Fr[:20]) / sigma0, -0.9 * g[0] / sigma0, 0.9 * g[0] / sigma0)
-            )
-            z = _lugre_z(v, g, sigma0, Ts, z0)
-            zd = v - sigma0 * np.abs(v) * z / g
-            cols = [sigma0 * z, zd, np.ones_like(z)]
+        for r in rows:
+            sig, g0 = r["sig"], float(r["g"][0])
+            z0 = float(np.clip(r["F0"] / sigma0, -0.9 * g0 / sigma0, 0.9 * g0 / sigma0))
+            decay = sigma0 * np.abs(r["v_sm"]) / r["g"]
+            z = _lugre_z(r["dth"], r["dt"], decay, z0)
+            zd = sig.v_all - decay * z
+            cols = [sigma0 * sig.smooth(z), sig.smooth(zd), np.ones_like(sig.y)]
+            Y = r["target"]
             if B is None:
-                cols.insert(2, acc)
+                cols.insert(2, sig.a)
             else:
-                Fr = Fr - B * acc
+                Y = Y - B * sig.a
             Xs.append(np.column_stack(cols))
-            Ys.append(Fr)
+            Ys.append(Y)
         X = np.vstack(Xs)
         Y = np.concatenate(Ys)
         p, H = lstsq(X, Y)
@@ -310,7 +393,7 @@ def _fit_presliding(
         return float(np.einsum("i,i", e, e))
 
     # the scale of sigma0: the force amplitude over the displacement amplitude
-    F_amp = max(float(np.ptp(r[4])) for r in rows)
+    F_amp = max(float(np.ptp(r["target"])) for r in rows)
     s_guess = F_amp / max(rng, 1e-12)
     grid = np.linspace(math.log(s_guess / 30), math.log(s_guess * 30), 31)
     costs = [cost(gv) for gv in grid]
@@ -337,11 +420,11 @@ def _fit_presliding(
     cm = cost(float(res.x) - h)
     curv = (cp + cm - 2 * c0) / (h * h)
     var_log = 2.0 * s2 / curv if curv > 0 else math.inf
-    rel = math.sqrt(var_log + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
-    # the residual is strongly coloured (the deflection is a slow signal): widen the
-    # profile interval by the residual's correlation length
+    # the residual is strongly coloured (the deflection is a slow signal): the profile's
+    # white-noise variance is widened by the residual's correlation length; the
+    # coefficient's own variance is already the sandwich (Newey-West) one
     n_corr = _corr_len(e)
-    rel *= math.sqrt(n_corr)
+    rel = math.sqrt(var_log * n_corr + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
     sigma1 = float(p[1])
     s1_std = float(std[1])
     out = {
@@ -352,7 +435,7 @@ def _fit_presliding(
         "range": rng,
         "B": float(p[2]) if B is None else B,
         "windows": windows,
-        "rows": rows,
+        "rows": [r["plot"] for r in rows],
         "rms": math.sqrt(float(np.einsum("i,i", e, e)) / e.size),
     }
     return out
@@ -485,10 +568,10 @@ def identify_friction(
         )
     # pre-sliding
     level = est["f_s"] if math.isfinite(est["f_s"]) else est["f_c"]
-    ps_windows = find_presliding(t, th, F, max(level, 1e-9), presliding)
+    q = _quantum(data.theta)
+    ps_windows = find_presliding(t, th, F, max(level, 1e-9), presliding, quantum=q)
     lugre = None
     if ps_windows:
-        q = _quantum(data.theta)
         static = {
             "values": (
                 est["f_c"],
@@ -498,7 +581,7 @@ def identify_friction(
                 est["f_l"] if math.isfinite(est["f_l"]) else 0.0,
             )
         }
-        lugre = _fit_presliding(t, th, F, ts, ps_windows, static, data.Ts, B)
+        lugre = _fit_presliding(data, ps_windows, static, B, delay)
         if lugre is not None:
             counts = lugre["range"] / q if q > 0 else math.inf
             info["presliding_range_rad"] = lugre["range"]

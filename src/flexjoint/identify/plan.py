@@ -20,7 +20,10 @@ from flexjoint.errors import ParameterError, check_choice, check_nonnegative, ch
 
 from . import signals as S
 
-__all__ = ["write_plan", "make_excitation", "PLAN_KINDS", "RIGS"]
+__all__ = ["write_plan", "make_excitation", "read_plan_segments", "PLAN_KINDS", "RIGS"]
+
+#: the largest plan.json read [bytes] (a plan of the largest signal is a few kB)
+MAX_PLAN_BYTES = 1 << 20
 
 PLAN_KINDS = S.KINDS
 #: simulated rigs a plan's scenario can use
@@ -173,3 +176,42 @@ def write_plan(
             json.dump(meta, f, indent=2, default=float)
     o = os.fspath(out)
     return {k: os.path.join(o, k) for k in ("signal.csv", "scenario.toml", "plan.json")}
+
+
+def read_plan_segments(path: str | os.PathLike) -> list[tuple[str, float, float]]:
+    """The segments ``(name, t0, t1)`` [s from the signal's start] of a ``plan.json``
+    written by :func:`write_plan` (an untrusted file: its size, JSON and every segment
+    checked; a bad one is one :class:`ParameterError` naming the file)."""
+    import math
+
+    where = os.fspath(path)
+    want = "a plan.json written by `flexjoint identify plan`"
+    with open(where, "rb") as f:
+        raw = f.read(MAX_PLAN_BYTES + 1)
+    if len(raw) > MAX_PLAN_BYTES:
+        raise ParameterError(f"{where}: size", f"more than {MAX_PLAN_BYTES} bytes", want)
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        raise ParameterError(where, "a file that is not UTF-8 JSON", want) from None
+    segs = doc.get("segments") if isinstance(doc, dict) else None
+    if not isinstance(segs, list) or not segs:
+        raise ParameterError(f"{where}: segments", type(segs).__name__, "a non-empty list")
+    out = []
+    for i, seg in enumerate(segs):
+        ok = (
+            isinstance(seg, list)
+            and len(seg) == 3
+            and isinstance(seg[0], str)
+            and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                for x in seg[1:]
+            )
+            and 0.0 <= seg[1] < seg[2]
+        )
+        if not ok:
+            raise ParameterError(
+                f"{where}: segments[{i}]", repr(seg)[:80], "[name, t0, t1] with 0 <= t0 < t1 [s]"
+            )
+        out.append((seg[0], float(seg[1]), float(seg[2])))
+    return out

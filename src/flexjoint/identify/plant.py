@@ -98,6 +98,42 @@ def _response(ch: Channels, Ts: float) -> FrequencyResponse:
     return frequency_response(ch.w, ch.y, Ts, r=ch.r)
 
 
+#: the output-error cross-check blames a noisy input when the input noise's open-loop
+#: response reaches this fraction of the output's variation
+NOISY_INPUT = 0.05
+
+
+def input_noise(x: np.ndarray) -> float:
+    """The white-noise level of a measured signal [its unit, RMS] from its third
+    differences (robust: the median absolute deviation; a smooth signal's third
+    difference is ``(omega Ts)^3`` of it, white noise's ``sqrt(20)`` of it)."""
+    d3 = np.diff(np.asarray(x, float), 3)
+    if d3.size < 16:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d3 - np.median(d3))) / math.sqrt(20.0))
+
+
+def _noisy_input(data, f: Form, ch: Channels, p) -> tuple[float, float] | None:
+    """``(noise, share)`` when the motor model's input ``u - tau_s`` carries the joint
+    torque sensor's noise at a level whose open-loop response through the identified
+    model (initial conditions and offset projected out, as output error does) is at
+    least :data:`NOISY_INPUT` of the output's variation; else None."""
+    if f.name != "motor" or data.tau_s is None:
+        return None
+    sigma = input_noise(data.tau_s)
+    if sigma <= 0.0:
+        return None
+    rng = np.random.default_rng(0)
+    noise = sigma * rng.standard_normal(len(ch))
+    try:
+        yn = simulate_output(f, p, noise, np.zeros(len(ch)), ch.Ts)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    spread = float(np.std(ch.y))
+    share = float(np.sqrt(np.mean(yn * yn))) / spread if spread > 0 else 0.0
+    return (sigma, share) if share >= NOISY_INPUT else None
+
+
 def _choose_delay(data, f, output, lam, max_delay):
     best = None
     for d in range(max_delay + 1):
@@ -206,6 +242,7 @@ def identify_plant(
     ci = fls.ci()
     estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
     cis = {k: (float(ci[i, 0]), float(ci[i, 1])) for i, k in enumerate(f.params)}
+    noisy = _noisy_input(data, f, ch, p) if "oe" in fits else None
     for name, other in fits.items():
         if name == "fls":
             continue
@@ -215,10 +252,17 @@ def identify_plant(
             diff = abs(float(other.p[i] - fls.p[i]))
             sd = math.hypot(float(other.std[i]), float(fls.std[i]))
             if diff > 3.0 * sd and diff > 0.02 * abs(float(fls.p[i])):
+                why = "(model structure, or leakage in the frequency response?)"
+                if name == "oe" and noisy is not None:
+                    why = (
+                        f"because the torque input u - tau_s is noisy (tau_s noise about "
+                        f"{noisy[0]:.2g} Nm RMS; its open-loop response is {noisy[1]:.0%} of "
+                        "the output's variation): output error takes the noise for a true "
+                        "input, filtered least squares, reported, counts it as equation error"
+                    )
                 warnings.append(
                     f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with filtered least "
-                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations "
-                    "(model structure, or leakage in the frequency response?)"
+                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations {why}"
                 )
     info: dict[str, Any] = {
         "Ts": data.Ts,
