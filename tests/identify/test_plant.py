@@ -116,3 +116,40 @@ def test_a_noisy_torque_input_is_named_not_blamed_on_the_model():
     oe = [w for w in r.warnings if "the oe fit" in w]
     assert oe and all("torque input u - tau_s is noisy" in w for w in oe), r.warnings
     assert not any("model structure" in w for w in r.warnings), r.warnings
+
+
+def test_a_log_with_gaps_is_split_not_interpolated_across():
+    """Independent generator (fj_motor_rig) with 1.5 s of rows lost at 12 s and 0.3 s
+    at 30 s: the fit uses the longest stretch between the gaps, the warning gives the
+    gaps' statistics, and the estimate stays on the truth."""
+    from fj_motor_rig import generate
+
+    lg = generate(1, tau_noise=0.01)
+    t = lg["t"]
+    keep = ~(((t >= 12.0) & (t < 13.5)) | ((t >= 30.0) & (t < 30.3)))
+    d = MeasuredData(t[keep], lg["u"][keep], lg["theta"][keep], tau_s=lg["tau_s"][keep])
+    r = identify(d, "motor")
+    note = r.warnings[0]
+    assert note.startswith("time stamps with gaps (") and "2 gaps (largest 1.501 s" in note
+    assert "longest stretch without one, 13.5..29.999 s (16500 of" in note
+    assert "nothing is interpolated across a gap" in note
+    assert r.info["samples"] == 16500
+    assert _rel(r.estimates["Bn"], lg["truth"]["Bn"]) < 0.03
+
+
+@pytest.mark.parametrize("counts", [2**12, 2**13, 2**14])
+def test_joint_k_interval_covers_the_quantisation_biased_truth(counts):
+    """Independent generator (fj_joint_rig): coarse encoders bias K low (errors in the
+    deflection) by more than its statistical interval; the interval carries the bias
+    bound, so it covers the truth, and stays tight (at most 5 %)."""
+    from fj_joint_rig import generate
+
+    lg = generate(0, counts=counts)
+    d = MeasuredData(lg["t"], lg["u"], lg["theta"], q=lg["q"], tau_s=lg["tau_s"])
+    r = identify(d, "joint")
+    K, (lo, hi) = r.estimates["K"], r.ci["K"]
+    stat = 1.96 * float(r.fits["fls"].std[0])
+    assert abs(K - 2.0e4) > stat  # the bias is real: the statistics alone miss the truth
+    assert r.info["systematic"]["K"] > 0.5 * abs(K - 2.0e4)
+    assert lo <= 2.0e4 <= hi and (hi - lo) / 2 < 0.05 * K, (lo, hi)
+    assert r.info["quantum_rad"]["theta"] == pytest.approx(lg["quantum"])

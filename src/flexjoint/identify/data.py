@@ -85,6 +85,8 @@ _SI = {"time": "s", "angle": "rad", "torque": "Nm", "velocity": "rad/s"}
 MIN_SAMPLES = 256
 #: largest relative deviation of a time step from the median step
 JITTER = 0.01
+#: a step longer than this many median steps is a gap
+GAP = 3.0
 #: most columns a log may have (a flexjoint time series has about 15 a joint); a wider
 #: file is refused from its header, before any row is read
 MAX_COLUMNS = 10_000
@@ -376,8 +378,9 @@ def _check_required(found: Any, names: list[str], source: str) -> None:
 
 def stamp_stats(t: np.ndarray) -> dict[str, Any]:
     """Statistics of a log's time stamps: median, smallest and largest step [s], RMS
-    jitter about the median [s], the number of gaps (steps over 3 median steps) and
-    whether any step is off the median by more than :data:`JITTER`."""
+    jitter about the median [s], the number of gaps (steps over :data:`GAP` median
+    steps), the largest gap and their sum [s], and whether any step is off the median by
+    more than :data:`JITTER`."""
     dt = np.diff(np.asarray(t, float))
     med = float(np.median(dt))
     return {
@@ -385,9 +388,20 @@ def stamp_stats(t: np.ndarray) -> dict[str, Any]:
         "min_step_s": float(dt.min()),
         "max_step_s": float(dt.max()),
         "jitter_rms_s": float(np.sqrt(np.mean((dt - med) ** 2))),
-        "gaps": int(np.count_nonzero(dt > 3.0 * med)),
+        "gaps": int(np.count_nonzero(dt > GAP * med)),
+        "largest_gap_s": float(dt.max()) if np.any(dt > GAP * med) else 0.0,
+        "gap_total_s": float(np.sum(dt[dt > GAP * med])),
         "uneven": bool(np.any(np.abs(dt - med) > JITTER * med)),
     }
+
+
+def gap_stretches(t: np.ndarray) -> list[tuple[int, int]]:
+    """The row ranges ``[k0, k1)`` of a log between its gaps (steps over :data:`GAP`
+    median steps), in time order."""
+    dt = np.diff(np.asarray(t, float))
+    cut = np.flatnonzero(dt > GAP * float(np.median(dt))) + 1
+    edges = [0, *cut.tolist(), int(np.asarray(t).size)]
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:])]
 
 
 def _raw(header: str) -> str:

@@ -22,11 +22,12 @@ at the actual stamps; the other estimators take the log resampled to an even ste
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from typing import Any
 
 from flexjoint.errors import ParameterError, check_choice
 
-from .data import MeasuredData, load_data
+from .data import MIN_SAMPLES, MeasuredData, gap_stretches, load_data
 from .result import Identification
 
 __all__ = ["identify", "MODELS", "MAX_DELAY"]
@@ -77,16 +78,39 @@ def identify(
 
 def _even(data: MeasuredData) -> tuple[MeasuredData, str]:
     """An evenly spaced log for the frequency-domain and filtered estimators, and the
-    warning that says how it was made (empty when the stamps were even already)."""
+    warning that says how it was made (empty when the stamps were even already).
+
+    A log with gaps is split at them: the fits use its longest stretch without a gap
+    (resampled within itself when its stamps jitter), so that nothing is interpolated
+    across a gap; only when no stretch has :data:`~flexjoint.identify.data.MIN_SAMPLES`
+    rows is the whole log resampled across its gaps, and the warning says so."""
     st = data.stamp_stats()
-    if not st["uneven"]:
+    if not st["uneven"] and not st["gaps"]:
         return data, ""
-    note = (
-        f"uneven time stamps (steps {st['min_step_s']:.4g}..{st['max_step_s']:.4g} s, "
-        f"RMS jitter {st['jitter_rms_s']:.3g} s, {st['gaps']} gaps): resampled to an even "
-        f"step of {data.Ts:g} s (measurements interpolated linearly, the command held)"
+    stats = (
+        f"steps {st['min_step_s']:.4g}..{st['max_step_s']:.4g} s, RMS jitter "
+        f"{st['jitter_rms_s']:.3g} s, {st['gaps']} gaps"
     )
-    return data.resampled(), note
+    how = f"resampled to an even step of {data.Ts:g} s (measurements interpolated linearly, the command held)"
+    if st["gaps"]:
+        stats += f" (largest {st['largest_gap_s']:.4g} s, {st['gap_total_s']:.4g} s in all)"
+        k0, k1 = max(gap_stretches(data.t), key=lambda ab: ab[1] - ab[0])
+        if k1 - k0 >= MIN_SAMPLES:
+            cols: dict[str, Any] = {c: v[k0:k1] for c, v in data.columns().items()}
+            part = replace(data, **cols)
+            note = (
+                f"time stamps with gaps ({stats}): split at the gaps, the fit uses the "
+                f"longest stretch without one, {part.t[0]:.6g}..{part.t[-1]:.6g} s "
+                f"({k1 - k0} of {len(data)} samples); nothing is interpolated across a gap"
+            )
+            if part.stamp_stats()["uneven"]:
+                return part.resampled(), note + f", the stretch {how}"
+            return part, note
+        return data.resampled(), (
+            f"uneven time stamps ({stats}; no stretch between gaps has {MIN_SAMPLES} "
+            f"samples): {how}, across the gaps"
+        )
+    return data.resampled(), f"uneven time stamps ({stats}): {how}"
 
 
 def _noted(r: Identification, note: str) -> Identification:

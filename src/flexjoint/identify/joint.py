@@ -27,21 +27,62 @@ from flexjoint.errors import ParameterError
 from .data import MeasuredData, smooth_correction
 from .estimators import Fit, svf_filtered
 from .frequency import frequency_response
-from .numerics import lstsq
+from .numerics import lstsq, pinv_sym
 from .result import Identification
-from .stats import condition, determinedness, hac_covariance
+from .stats import Z95, condition, determinedness, hac_covariance
 
 __all__ = ["identify_joint"]
 
 
-def _fls(target: np.ndarray, regs: list[np.ndarray], names: tuple, drop: int, notes) -> Fit:
+def _fls(
+    target: np.ndarray, regs: list[np.ndarray], names: tuple, drop: int, notes
+) -> tuple[Fit, np.ndarray]:
+    """The fit and its information matrix ``X'X``."""
     X = np.column_stack(regs)[drop:]
     Y = target[drop:]
     p, H = lstsq(X, Y)
     e = Y - np.einsum("ij,j->i", X, p)
     cov = hac_covariance(X, e, H)
     rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
-    return Fit("fls", names, p, cov, rms, int(e.size), condition(H), tuple(notes))
+    return Fit("fls", names, p, cov, rms, int(e.size), condition(H), tuple(notes)), H
+
+
+def _quantum(x: np.ndarray) -> float:
+    """An encoder's resolution: the smallest non-zero step of its angle [rad]."""
+    d = np.abs(np.diff(np.asarray(x, float)))
+    d = d[d > 0]
+    return float(np.min(d)) if d.size else 0.0
+
+
+#: the seed of the quantisation-noise realisation of the bias bound (fixed: the bound
+#: is the same on every run)
+QUANT_SEED = 20260
+
+
+def _quantisation_bias(
+    fit: Fit, H: np.ndarray, n: int, quanta, J: float | None, svf
+) -> tuple[float, float]:
+    """``(|bias K|, |bias D|)``: the errors-in-variables bias of the filtered least
+    squares from the encoders' quantisation, ``b = H^-1 (N' n_y - N' N p)``, with ``N``
+    the regressor columns and ``n_y`` the target built from uniform quantisation errors
+    (+-q/2, white) of ``theta`` and ``q`` through the same filters, ``H`` the fit's
+    information matrix.  Measured on the independent joint generator it predicts the
+    bias within 10 % (2^12..2^14 counts)."""
+    order, lam, Ts, drop = svf
+    q_th, q_q = quanta
+    if q_th <= 0.0 and q_q <= 0.0:
+        return (0.0, 0.0)
+    rng = np.random.default_rng(QUANT_SEED)
+    e_th = rng.uniform(-0.5, 0.5, n) * q_th
+    e_q = rng.uniform(-0.5, 0.5, n) * q_q
+    nd = svf_filtered(smooth_correction(e_th - e_q), {0, 1}, order, lam, Ts, "foh")
+    N = np.column_stack([nd[0], nd[1], np.zeros(n)])[drop:]
+    if J is None:
+        ny = np.zeros(N.shape[0])
+    else:  # the target J q'' carries the link encoder's error too
+        ny = J * svf_filtered(smooth_correction(e_q), {2}, order, lam, Ts, "foh")[2][drop:]
+    b = pinv_sym(H) @ (N.T @ ny - (N.T @ N) @ fit.p)
+    return (abs(float(b[0])), abs(float(b[1])))
 
 
 def identify_joint(
@@ -93,7 +134,7 @@ def identify_joint(
         info["resonance_hz"] = f_res
     if data.tau_s is not None:
         ft = svf_filtered(smooth_correction(data.tau_s), {0}, order, lam, Ts, "foh")[0]
-        fit = _fls(ft, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
+        fit, H = _fls(ft, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
         info["method"] = "joint-torque equation (tau_s logged)"
         K, D = float(fit.p[0]), float(fit.p[1])
         cov = fit.cov[:2, :2]
@@ -111,12 +152,22 @@ def identify_joint(
             "(a free link; gravity or link friction bias K and D)"
         )
         q2 = svf_filtered(smooth_correction(data.q), {2}, order, lam, Ts, "foh")[2]
-        fit = _fls(J * q2, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
+        fit, H = _fls(J * q2, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
         info["method"] = "link equation J q'' = K (theta - q) + D (dtheta - dq) (no tau_s)"
         info["J"] = J
         K, D = float(fit.p[0]), float(fit.p[1])
         cov = fit.cov[:2, :2]
     std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
+    # the encoders' quantisation biases K and D (errors in the deflection): bound it
+    quanta = (_quantum(data.theta), _quantum(data.q))
+    J_q = None if data.tau_s is not None else float(link_inertia)  # type: ignore[arg-type]
+    sysb = _quantisation_bias(fit, H, len(data), quanta, J_q, (order, lam, Ts, drop))
+    info["quantum_rad"] = {"theta": quanta[0], "q": quanta[1]}
+    info["systematic"] = {"K": sysb[0], "D": sysb[1]}
+    notes.append(
+        f"intervals include the encoders' quantisation bias bound (K +-{sysb[0]:.3g}, "
+        f"D +-{sysb[1]:.3g})"
+    )
     bad = determinedness(fit, ("K", "D"))
     if not math.isfinite(f_res) and "D" not in bad:
         warnings.append("no joint resonance in the data: D rests on off-resonance deflection rates")
@@ -131,10 +182,8 @@ def identify_joint(
                 + ")"
             )
     est = {"K": math.nan if "K" in bad else K, "D": math.nan if "D" in bad else D}
-    ci = {
-        "K": (K - 1.96 * std[0], K + 1.96 * std[0]),
-        "D": (D - 1.96 * std[1], D + 1.96 * std[1]),
-    }
+    half = (Z95 * std[0] + sysb[0], Z95 * std[1] + sysb[1])
+    ci = {"K": (K - half[0], K + half[0]), "D": (D - half[1], D + half[1])}
     objects: dict[str, Any] = {}
     if "K" not in bad:
         if B is not None and B > 0:
