@@ -311,6 +311,53 @@ def _lugre_z(dtheta: np.ndarray, dt: np.ndarray, a: np.ndarray, z0: float) -> np
     return z
 
 
+def _profile_sigma0(regress, s_guess: float, span: float, points: int):
+    """``sigma0`` by variable projection: the residual of ``regress(sigma0)`` (linear in
+    the other parameters) on a log grid ``s_guess / span .. s_guess * span``, refined by
+    a bounded search; returns ``(s0, p, e, X, H, std, rel)`` with ``std`` the sandwich
+    standard deviations of ``p`` and ``rel`` the relative standard deviation of the
+    effective stiffness ``s0 p[0]``."""
+    from scipy.optimize import minimize_scalar
+
+    def cost(logs0: float) -> float:
+        _p, e, _, _ = regress(math.exp(logs0))
+        # p[0] multiplies sigma0 z: at the optimum it is 1 (the bristle force itself)
+        return float(np.einsum("i,i", e, e))
+
+    grid = np.linspace(math.log(s_guess / span), math.log(s_guess * span), points)
+    costs = [cost(gv) for gv in grid]
+    i = int(np.argmin(costs))
+    res = minimize_scalar(
+        cost,
+        bounds=(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]),
+        method="bounded",
+        options={"xatol": 1e-5},
+    )
+    s0 = math.exp(float(res.x))
+    p, e, X, H = regress(s0)
+    # the bristle force enters as c * sigma0 z: the effective stiffness is c * sigma0 at
+    # small deflection; report sigma0 c and its interval from the sandwich covariance
+    cov = hac_covariance(X, e, H)
+    std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
+    # the width of the cost valley in sigma0 (profile) adds to the interval
+    c0 = float(res.fun)
+    dof = max(e.size - X.shape[1] - 1, 1)
+    s2 = c0 / dof
+    h = 0.02
+    cp = cost(float(res.x) + h)
+    cm = cost(float(res.x) - h)
+    curv = (cp + cm - 2 * c0) / (h * h)
+    var_log = 2.0 * s2 / curv if curv > 0 else math.inf
+    if i in (0, grid.size - 1):  # the valley's floor is outside the grid
+        var_log = math.inf
+    # the residual is strongly coloured (the deflection is a slow signal): the profile's
+    # white-noise variance is widened by the residual's correlation length; the
+    # coefficient's own variance is already the sandwich (Newey-West) one
+    n_corr = _corr_len(e)
+    rel = math.sqrt(var_log * n_corr + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
+    return s0, p, e, X, H, std, rel
+
+
 def _fit_presliding(
     data: MeasuredData, windows, static: dict, B: float | None, delay: int
 ) -> dict[str, Any] | None:
@@ -319,7 +366,6 @@ def _fit_presliding(
     stamps: the held command integrated exactly over each tick (its half-sample), the
     measurements taken ``delay`` rows late, ``theta''`` by parts, and every regressor
     (the bristle force ``sigma0 z``, its rate, ``f_v v``) smoothed by the same kernel."""
-    from scipy.optimize import minimize_scalar
 
     from .motion import _lp_derivative, prepare_motion
 
@@ -387,44 +433,10 @@ def _fit_presliding(
         e = Y - np.einsum("ij,j->i", X, p)
         return p, e, X, H
 
-    def cost(logs0: float) -> float:
-        p, e, _, _ = regress(math.exp(logs0))
-        # p[0] multiplies sigma0 z: at the optimum it is 1 (the bristle force itself)
-        return float(np.einsum("i,i", e, e))
-
     # the scale of sigma0: the force amplitude over the displacement amplitude
     F_amp = max(float(np.ptp(r["target"])) for r in rows)
-    s_guess = F_amp / max(rng, 1e-12)
-    grid = np.linspace(math.log(s_guess / 30), math.log(s_guess * 30), 31)
-    costs = [cost(gv) for gv in grid]
-    i = int(np.argmin(costs))
-    res = minimize_scalar(
-        cost,
-        bounds=(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]),
-        method="bounded",
-        options={"xatol": 1e-5},
-    )
-    s0 = math.exp(float(res.x))
-    p, e, X, H = regress(s0)
-    # the bristle force enters as c * sigma0 z: the effective stiffness is c * sigma0 at
-    # small deflection; report sigma0 c and its interval from the sandwich covariance
-    cov = hac_covariance(X, e, H)
-    std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
+    s0, p, e, X, H, std, rel = _profile_sigma0(regress, F_amp / max(rng, 1e-12), 30.0, 31)
     sigma0 = s0 * float(p[0])
-    # the width of the cost valley in sigma0 (profile) adds to the interval
-    c0 = float(res.fun)
-    dof = max(e.size - X.shape[1] - 1, 1)
-    s2 = c0 / dof
-    h = 0.02
-    cp = cost(float(res.x) + h)
-    cm = cost(float(res.x) - h)
-    curv = (cp + cm - 2 * c0) / (h * h)
-    var_log = 2.0 * s2 / curv if curv > 0 else math.inf
-    # the residual is strongly coloured (the deflection is a slow signal): the profile's
-    # white-noise variance is widened by the residual's correlation length; the
-    # coefficient's own variance is already the sandwich (Newey-West) one
-    n_corr = _corr_len(e)
-    rel = math.sqrt(var_log * n_corr + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
     sigma1 = float(p[1])
     s1_std = float(std[1])
     out = {
