@@ -33,7 +33,27 @@ def test_trajectory_log_is_fitted_from_motion(two_logs):
     assert any("friction fitted over the log's own motion" in w for w in r.warnings)
     assert r.info["stamps"]["uneven"]
     assert r.info["choice"].startswith("smallest BIC")
-    assert math.isnan(r.estimates["sigma0"])
+
+
+def test_reversals_at_low_speed_determine_lugre():
+    """The generator's PD reverses about 36 times in 20 s: the bristle state integrated
+    over the log at its stamps determines sigma0 within 20 % and sigma1 within 10 %
+    (truth 2000, 20) on each of 8 seeds, and the fragment is a LuGre model.  The
+    intervals are a little narrow (the estimates lean low by a few %): they cover the
+    truth on 5 (sigma0) and 4 (sigma1) of these 8 seeds; docs/identify.md gives the
+    rate over 24 seeds."""
+    covered = [0, 0]
+    for g in generate(range(8), duration=20.0):
+        r = identify_friction(MeasuredData(t=g["t"], u=g["u"], theta=g["theta"]), delay=1)
+        s0, s1 = r.estimates["sigma0"], r.estimates["sigma1"]
+        assert s0 == pytest.approx(TRUTH.sigma0, rel=0.2), s0
+        assert s1 == pytest.approx(TRUTH.sigma1, rel=0.1), s1
+        covered[0] += r.ci["sigma0"][0] <= TRUTH.sigma0 <= r.ci["sigma0"][1]
+        covered[1] += r.ci["sigma1"][0] <= TRUTH.sigma1 <= r.ci["sigma1"][1]
+        assert r.info["kind"] == "lugre" and r.info["lugre"]["reversals"] >= 30
+        f = Friction(**tomllib.loads(r.to_toml())["friction"])
+        assert f.kind == "lugre" and f.sigma0 == pytest.approx(s0, rel=1e-5)
+    assert covered[0] >= 5 and covered[1] >= 4, covered
 
 
 def test_fragment_loads_as_friction_and_keeps_the_bias_as_a_comment(two_logs):
@@ -80,6 +100,8 @@ def test_one_sided_plateaus_do_not_give_a_negative_coulomb_level():
     assert r.estimates["f_v"] == pytest.approx(0.3, rel=1e-3)
     f = Friction(**tomllib.loads(r.to_toml())["friction"])
     assert f.kind == "viscous" and f.f_v == pytest.approx(0.3, rel=1e-3)
+    assert math.isnan(r.estimates["sigma0"])
+    assert any("fewer than 4 velocity reversals" in w for w in r.warnings)
 
 
 def test_one_direction_report_figures_have_no_nan():

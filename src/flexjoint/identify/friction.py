@@ -31,6 +31,11 @@ taken ``delay`` rows late); ``sigma0`` minimises the residual.  LuGre is reporte
 when the data support it (a pre-sliding window, a displacement of many encoder counts,
 determined intervals); otherwise the result is a Stribeck (or Coulomb) model and a
 warning says why.
+
+**LuGre from motion.**  A log without plateaus is fitted over its own motion
+(:mod:`flexjoint.identify.motion`); when it holds velocity reversals, the bristle state
+is integrated over the whole log and ``sigma0``, ``sigma1`` are fitted on every row
+(:func:`_lugre_from_motion`), otherwise they are reported as not determined.
 """
 
 from __future__ import annotations
@@ -296,18 +301,22 @@ def _lugre_z(dtheta: np.ndarray, dt: np.ndarray, a: np.ndarray, z0: float) -> np
     """Bristle deflection at the stamps: ``dz/dt = v - a z`` integrated exactly over each
     interval with the chord velocity ``v = dtheta / dt`` of the measured angle held over
     it (so that the linear part is the displacement itself, the encoder's quantisation
-    not accumulated) and the decay rate ``a = sigma0 |v| / g`` of a smoothed velocity."""
+    not accumulated) and the decay rate ``a = sigma0 |v| / g`` of each interval."""
     ad = a[:-1] * dt
     e = np.exp(-ad)
     small = ad < 1e-9
     gain = np.where(small, 1.0, (1.0 - e) / np.where(small, 1.0, ad))  # per unit dtheta
+    # z[k+1] = e[k] z[k] + inc[k] for every k at once: a prefix scan (log2 n passes) of
+    # the affine steps, (A2, B2) after (A1, B1) = (A2 A1, A2 B1 + B2)
+    A, Bc = e.copy(), gain * dtheta
+    d = 1
+    while d < A.size:
+        Bc[d:] = A[d:] * Bc[:-d] + Bc[d:]
+        A[d:] = A[d:] * A[:-d]
+        d *= 2
     z = np.empty(dt.size + 1)
-    zk = z0
-    inc = gain * dtheta
-    for k in range(dt.size):
-        z[k] = zk
-        zk = e[k] * zk + inc[k]
-    z[-1] = zk
+    z[0] = z0
+    z[1:] = A * z0 + Bc
     return z
 
 
@@ -686,6 +695,124 @@ def _motion_signals(data: MeasuredData, delay: int):
     return prepare_motion(data.t, data.u, data.theta, data.tau_s, data.dtheta, delay=delay)
 
 
+#: velocity reversals a motion log needs before LuGre is fitted from it
+MIN_REVERSALS = 4
+#: the most rows of the LuGre fit from motion (a longer log is thinned evenly)
+MAX_LUGRE_ROWS = 6000
+
+
+def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: int):
+    """LuGre from a motion log with velocity reversals (the pre-sliding content of a
+    trajectory): ``K[u] - K[tau_s] = B K[theta''] + K[sigma0 z] + sigma1 K[z'] +
+    f_v K[v] + bias`` on every row, smoothed by the motion kernel ``sig``, with the
+    bristle state ``z`` integrated over the log at the actual stamps (the chord velocity
+    of the measured angle held over each interval, both in ``z``'s input and in its
+    decay ``sigma0 |v| / g(v)``; ``z'`` the mean rate over each interval, smoothed as a
+    held signal).  The level ``g = f_c (1 + df exp(-(v/v_s)^2)) + f_l |tau_s|`` keeps
+    ``f_c`` and ``f_l`` of the static fit ``best``; ``sigma0``, ``v_s`` and ``df`` are
+    searched (Nelder-Mead on their logarithms), the rest is linear.  Intervals: the
+    sandwich variance of the linear coefficients plus the curvature of the cost in the
+    searched parameters (widened by the residual's correlation length), propagated to
+    ``sigma1``.  None without :data:`MIN_REVERSALS` reversals or a Coulomb level."""
+    from scipy.optimize import minimize
+
+    e = best.estimates
+    f_c = e["f_c"]
+    if not (math.isfinite(f_c) and f_c > 0):
+        return None
+    f_l = e["f_l"] if math.isfinite(e.get("f_l", math.nan)) else 0.0
+    m = sig.v_all.size
+    tk = data.t[:m]
+    th = data.theta[delay : delay + m]
+    dth, dt = np.diff(th), np.diff(tk)
+    v_ch = dth / dt
+    moving = v_ch[v_ch != 0.0]
+    reversals = int(np.count_nonzero(np.diff(np.sign(moving))))
+    if reversals < MIN_REVERSALS:
+        return None
+    load_mid = 0.5 * (sig.load_all[1:] + sig.load_all[:-1])
+    # the rows of the fit: every centre up to MAX_LUGRE_ROWS, else every k-th (the kernel
+    # spans many stamps, so the rows left out repeat the information of their neighbours)
+    rows = np.arange(0, sig.y.size, max(1, math.ceil(sig.y.size / MAX_LUGRE_ROWS)))
+    W0, Wh = sig.kernel._W0[rows], sig.kernel._Wh[rows]
+    kv = W0 @ sig.v_all
+    acc = sig.a[rows]
+    Y = (sig.y if B is None else sig.y - B * sig.a)[rows]
+
+    def regress(x):
+        s0, v_s, df = (math.exp(float(c)) for c in x)
+        g = f_c * (1.0 + df * np.exp(-((v_ch / v_s) ** 2))) + f_l * load_mid
+        decay = np.append(s0 * np.abs(v_ch) / np.maximum(g, 1e-12), 0.0)
+        z = _lugre_z(dth, dt, decay, float(np.sign(v_ch[0]) * g[0] / s0))
+        cols = [s0 * (W0 @ z), Wh @ np.append(np.diff(z) / dt, 0.0), kv]
+        if B is None:
+            cols.append(acc)
+        cols.append(np.ones_like(Y))
+        X = np.column_stack(cols)
+        p, H = lstsq(X, Y)
+        return p, Y - np.einsum("ij,j->i", X, p), X, H
+
+    def cost(x) -> float:
+        _p, r, _X, _H = regress(x)
+        return float(np.einsum("i,i", r, r))
+
+    v_s0 = e["v_s"] if math.isfinite(e.get("v_s", math.nan)) else 0.1 * float(np.max(np.abs(v_ch)))
+    df0 = max((e["f_s"] - f_c) / f_c, 0.05) if math.isfinite(e.get("f_s", math.nan)) else 0.2
+    # a bristle deflection of one to a thousand encoder counts at the Coulomb level
+    q = max(_quantum(data.theta), 1e-12)
+    grid = np.linspace(math.log(f_c / (1000.0 * q)), math.log(f_c / q), 9)
+    costs = [cost((gs, math.log(v_s0), math.log(df0))) for gs in grid]
+    i = int(np.argmin(costs))
+    if i in (0, grid.size - 1):
+        return None
+    res = minimize(
+        cost,
+        np.array([grid[i], math.log(v_s0), math.log(df0)]),
+        method="Nelder-Mead",
+        options={"xatol": 1e-3, "fatol": 1e-9 * costs[i], "maxiter": 300},
+    )
+    x = np.asarray(res.x, float)
+    p, r, X, H = regress(x)
+    cov_lin = hac_covariance(X, r, H)
+    std = np.sqrt(np.clip(np.diag(cov_lin), 0.0, np.inf))
+    # curvature of the cost in the searched parameters (central differences)
+    h = 0.02
+    c0 = float(res.fun)
+    Hx = np.empty((3, 3))
+    for a_ in range(3):
+        for b_ in range(a_, 3):
+            da, db = np.eye(3)[a_] * h, np.eye(3)[b_] * h
+            Hx[a_, b_] = Hx[b_, a_] = (
+                cost(x + da + db) - cost(x + da - db) - cost(x - da + db) + cost(x - da - db)
+            ) / (4 * h * h)
+    dof = max(r.size - X.shape[1] - 3, 1)
+    s2 = c0 / dof
+    try:
+        cov_x = 2.0 * s2 * np.linalg.inv(Hx) * _corr_len(r)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(cov_x)) or np.any(np.diag(cov_x) < 0):
+        return None
+    # how sigma1 (p[1]) and the scale p[0] move with the searched parameters
+    grad = np.empty((2, 3))
+    for a_ in range(3):
+        d = np.eye(3)[a_] * h
+        grad[:, a_] = (regress(x + d)[0][:2] - regress(x - d)[0][:2]) / (2 * h)
+    s0 = math.exp(float(x[0])) * float(p[0])
+    var_rel0 = float(cov_x[0, 0]) + (float(std[0]) / max(abs(float(p[0])), 1e-12)) ** 2
+    var_s1 = float(std[1]) ** 2 + float(grad[1] @ cov_x @ grad[1])
+    return {
+        "sigma0": s0,
+        "sigma0_std": abs(s0) * math.sqrt(var_rel0),
+        "sigma1": float(p[1]),
+        "sigma1_std": math.sqrt(var_s1),
+        "f_s": f_c * (1.0 + math.exp(float(x[2]))),
+        "v_s": math.exp(float(x[1])),
+        "reversals": reversals,
+        "rms": math.sqrt(float(np.einsum("i,i", r, r)) / r.size),
+    }
+
+
 def identify_friction_motion(
     data: MeasuredData,
     B: float | None = None,
@@ -727,14 +854,48 @@ def identify_friction_motion(
     if B is None:
         est["B"] = best.estimates["B"]
     ci = {k: v for k, v in best.ci.items() if k in est}
-    warnings.append(
-        "sigma0, sigma1 not determined from sliding motion (run `flexjoint identify plan "
-        "presliding`)"
-    )
+    lugre = _lugre_from_motion(data, sig, best, B, delay)
+    lugre_info: dict[str, Any] = {}
+    if lugre is None:
+        warnings.append(
+            f"sigma0, sigma1 not determined: the motion has fewer than {MIN_REVERSALS} "
+            "velocity reversals, or no Coulomb level (run `flexjoint identify plan "
+            "presliding`)"
+        )
+    else:
+        s0, s0s, s1, s1s = (lugre[k] for k in ("sigma0", "sigma0_std", "sigma1", "sigma1_std"))
+        ci["sigma0"] = (s0 - Z95 * s0s, s0 + Z95 * s0s)
+        ci["sigma1"] = (s1 - Z95 * s1s, s1 + Z95 * s1s)
+        lugre_info = {"lugre": {k: lugre[k] for k in ("reversals", "rms", "f_s", "v_s")}}
+        if not (s0 > 0 and Z95 * s0s < 0.5 * s0):
+            warnings.append(
+                f"sigma0, sigma1 not determined by the {lugre['reversals']} velocity "
+                f"reversals (sigma0 95 % interval +-{Z95 * s0s / max(abs(s0), 1e-12):.0%}; "
+                "run `flexjoint identify plan presliding`)"
+            )
+        else:
+            est["sigma0"] = s0
+            if s1 >= 0 and Z95 * s1s < 0.5 * max(s1, 1e-300):
+                est["sigma1"] = s1
+            else:
+                warnings.append(
+                    f"sigma1 not determined by the reversals ({s1:.3g} +- {Z95 * s1s:.2g} Nm s/rad)"
+                )
     objects: dict[str, Any] = {}
     kw = best.friction_params()
     kind = str(kw.get("kind", best.kind))
-    if kind == "viscous":
+    if math.isfinite(est["sigma0"]) and kind != "viscous" and lugre is not None:
+        kind = "lugre"
+        objects["friction"] = Friction.lugre(
+            sigma0=est["sigma0"],
+            sigma1=est["sigma1"] if math.isfinite(est["sigma1"]) else 0.0,
+            f_c=float(kw["f_c"]),
+            f_s=max(lugre["f_s"], float(kw["f_c"])),
+            v_s=lugre["v_s"],
+            f_v=float(kw["f_v"]),
+            **({"f_l": float(kw["f_l"])} if "f_l" in kw else {}),
+        )
+    elif kind == "viscous":
         objects["friction"] = Friction(kind="viscous", f_v=float(kw["f_v"]))
     elif best.kind == "stribeck":
         objects["friction"] = Friction.stribeck(**kw)
@@ -753,6 +914,7 @@ def identify_friction_motion(
         "toml_extra": {"kind": kind},
         # not keys of a [friction] table: reported as comments of the fragment
         "toml_comment_only": ["bias", "B"],
+        **lugre_info,
     }
     for name, s in held.items():
         info[f"rms_held_out[{name}]"] = best.rms_on(s)
