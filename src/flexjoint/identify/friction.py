@@ -51,7 +51,7 @@ from flexjoint.errors import ParameterError
 from .data import MeasuredData
 from .numerics import gram, lstsq, pinv_sym
 from .result import Identification
-from .stats import Z95, hac_covariance
+from .stats import Z95, hac_covariance, resolution
 
 __all__ = [
     "identify_friction",
@@ -91,12 +91,6 @@ def stribeck(v, f_c, f_s, v_s, f_v, f_l=0.0, load=0.0) -> np.ndarray:
     )
 
 
-def _quantum(x: np.ndarray) -> float:
-    d = np.abs(np.diff(x))
-    d = d[d > 0]
-    return float(np.min(d)) if d.size else 0.0
-
-
 def _friction_signal(data: MeasuredData, delay: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(theta, F, tau_s)`` aligned: the measured angle and joint torque shifted back by
     ``delay`` samples against the command, ``F = u - tau_s``."""
@@ -116,7 +110,7 @@ def find_plateaus(
     is reached), and so is a plateau whose friction still drifts between its
     two halves (the bristles have not reached steady sliding)."""
     Ts = float(t[1] - t[0])
-    q = _quantum(theta)
+    q = resolution(theta)
     out: list[Plateau] = []
     if windows is None:
         W = max(int(round(0.1 / Ts)), 2)
@@ -589,7 +583,7 @@ def identify_friction(
         )
     # pre-sliding
     level = est["f_s"] if math.isfinite(est["f_s"]) else est["f_c"]
-    q = _quantum(data.theta)
+    q = resolution(data.theta)
     ps_windows = find_presliding(t, th, F, max(level, 1e-9), presliding, quantum=q)
     lugre = None
     if ps_windows:
@@ -759,7 +753,7 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     v_s0 = e["v_s"] if math.isfinite(e.get("v_s", math.nan)) else 0.1 * float(np.max(np.abs(v_ch)))
     df0 = max((e["f_s"] - f_c) / f_c, 0.05) if math.isfinite(e.get("f_s", math.nan)) else 0.2
     # a bristle deflection of one to a thousand encoder counts at the Coulomb level
-    q = max(_quantum(data.theta), 1e-12)
+    q = max(resolution(data.theta), 1e-12)
     grid = np.linspace(math.log(f_c / (1000.0 * q)), math.log(f_c / q), 9)
     costs = [cost((gs, math.log(v_s0), math.log(df0))) for gs in grid]
     i = int(np.argmin(costs))

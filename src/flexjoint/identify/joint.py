@@ -27,9 +27,17 @@ from flexjoint.errors import ParameterError
 from .data import MeasuredData, smooth_correction
 from .estimators import Fit, svf_filtered
 from .frequency import frequency_response
-from .numerics import lstsq, pinv_sym
+from .numerics import lstsq
 from .result import Identification
-from .stats import Z95, condition, determinedness, hac_covariance
+from .stats import (
+    QUANT_SEED,
+    Z95,
+    condition,
+    determinedness,
+    hac_covariance,
+    quantisation_bias,
+    resolution,
+)
 
 __all__ = ["identify_joint"]
 
@@ -45,18 +53,6 @@ def _fls(
     cov = hac_covariance(X, e, H)
     rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
     return Fit("fls", names, p, cov, rms, int(e.size), condition(H), tuple(notes)), H
-
-
-def _quantum(x: np.ndarray) -> float:
-    """An encoder's resolution: the smallest non-zero step of its angle [rad]."""
-    d = np.abs(np.diff(np.asarray(x, float)))
-    d = d[d > 0]
-    return float(np.min(d)) if d.size else 0.0
-
-
-#: the seed of the quantisation-noise realisation of the bias bound (fixed: the bound
-#: is the same on every run)
-QUANT_SEED = 20260
 
 
 def _quantisation_bias(
@@ -81,7 +77,7 @@ def _quantisation_bias(
         ny = np.zeros(N.shape[0])
     else:  # the target J q'' carries the link encoder's error too
         ny = J * svf_filtered(smooth_correction(e_q), {2}, order, lam, Ts, "foh")[2][drop:]
-    b = pinv_sym(H) @ (N.T @ ny - (N.T @ N) @ fit.p)
+    b = quantisation_bias(H, fit.p, N, ny)
     return (abs(float(b[0])), abs(float(b[1])))
 
 
@@ -159,7 +155,7 @@ def identify_joint(
         cov = fit.cov[:2, :2]
     std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
     # the encoders' quantisation biases K and D (errors in the deflection): bound it
-    quanta = (_quantum(data.theta), _quantum(data.q))
+    quanta = (resolution(data.theta), resolution(data.q))
     J_q = None if data.tau_s is not None else float(link_inertia)  # type: ignore[arg-type]
     sysb = _quantisation_bias(fit, H, len(data), quanta, J_q, (order, lam, Ts, drop))
     info["quantum_rad"] = {"theta": quanta[0], "q": quanta[1]}

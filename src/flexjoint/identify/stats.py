@@ -27,7 +27,14 @@ __all__ = [
     "condition",
     "determinedness",
     "fit_percent",
+    "resolution",
+    "quantisation_bias",
+    "QUANT_SEED",
 ]
+
+#: the seed of the quantisation-noise realisation of the bias bounds (fixed: a bound is
+#: the same on every run)
+QUANT_SEED = 20260
 
 #: two-sided 95 % normal quantile
 Z95 = 1.959963984540054
@@ -117,3 +124,20 @@ def fit_percent(y: np.ndarray, yhat: np.ndarray) -> float:
     if den == 0.0:
         return math.nan
     return 100.0 * (1.0 - float(np.linalg.norm(y - yhat)) / den)
+
+
+def resolution(x: np.ndarray) -> float:
+    """An encoder's resolution: the smallest non-zero step of its angle (0 for a signal
+    that never moves)."""
+    d = np.abs(np.diff(np.asarray(x, float)))
+    d = d[d > 0]
+    return float(np.min(d)) if d.size else 0.0
+
+
+def quantisation_bias(H: np.ndarray, p: np.ndarray, N: np.ndarray, n_y: np.ndarray) -> np.ndarray:
+    """The errors-in-variables bias of least squares ``p`` (information matrix ``H``)
+    when the regressors carry the errors ``N`` and the target ``n_y``:
+    ``b = H^-1 (N' n_y - N' N p)`` (the expectation of the estimate's error to first
+    order; ``N``, ``n_y`` built from a realisation of the errors through the same
+    filters as the data)."""
+    return pinv_sym(H) @ (N.T @ n_y - (N.T @ N) @ p)
