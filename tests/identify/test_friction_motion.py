@@ -111,3 +111,18 @@ def test_one_direction_report_figures_have_no_nan():
     r = identify_friction(d, delay=0)
     assert np.all(np.isfinite(r.plots["motion"]["measured"]))
     assert len(figures(r)) == 2
+
+
+def test_a_gap_is_not_smoothed_across():
+    """1.2 s of rows lost in the middle of a trajectory log: the rows whose smoothing
+    window spans the gap are left out (and said), the estimates hold."""
+    g = generate([5], duration=20.0)[0]
+    t = g["t"]
+    keep = ~((t >= 8.0) & (t < 9.2))
+    d = MeasuredData(t=t[keep], u=g["u"][keep], theta=g["theta"][keep])
+    r = identify_friction(d, delay=1)
+    note = [w for w in r.warnings if "spans one of the log's 1 gaps" in w]
+    assert note and "(largest 1.2" in note[0] and "nothing is smoothed across a gap" in note[0]
+    assert r.estimates["f_c"] == pytest.approx(TRUTH.f_c, rel=0.05)
+    assert r.estimates["f_v"] == pytest.approx(TRUTH.f_v, rel=0.05)
+    assert abs(r.estimates["bias"] - TRUTH.bias) < 0.01

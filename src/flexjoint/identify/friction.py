@@ -727,7 +727,8 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     load_mid = 0.5 * (sig.load_all[1:] + sig.load_all[:-1])
     # the rows of the fit: every centre up to MAX_LUGRE_ROWS, else every k-th (the kernel
     # spans many stamps, so the rows left out repeat the information of their neighbours)
-    rows = np.arange(0, sig.y.size, max(1, math.ceil(sig.y.size / MAX_LUGRE_ROWS)))
+    usable = np.flatnonzero(~sig.gap_rows) if sig.gap_rows.size else np.arange(sig.y.size)
+    rows = usable[:: max(1, math.ceil(usable.size / MAX_LUGRE_ROWS))]
     W0, Wh = sig.kernel._W0[rows], sig.kernel._Wh[rows]
     kv = W0 @ sig.v_all
     acc = sig.a[rows]
@@ -843,6 +844,13 @@ def identify_friction_motion(
             "on the bench; with a link attached its reaction is counted as friction)"
         )
     warnings += best.warnings
+    n_gap = int(np.count_nonzero(sig.gap_rows))
+    if n_gap:
+        warnings.append(
+            f"{n_gap} rows whose smoothing window spans one of the log's "
+            f"{sig.stamps['gaps']} gaps (largest {sig.stamps['largest_gap_s']:.4g} s) are left "
+            "out: nothing is smoothed across a gap"
+        )
     est = {k: best.estimates[k] for k in ("f_c", "f_s", "v_s", "f_v", "f_l", "bias")}
     est["sigma0"] = est["sigma1"] = math.nan
     if B is None:

@@ -62,7 +62,7 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from .data import stamp_stats
+from .data import GAP, stamp_stats
 from .stats import Z95, hac_covariance
 
 __all__ = [
@@ -95,9 +95,12 @@ class MotionSignals:
     y_raw : ``u - tau_s`` at the stamps, unsmoothed [Nm]
     load : ``|tau_s|`` at the stamps [Nm] (zeros without a joint torque)
     v_all, load_all : velocity and load at every stamp (the smoother's input)
-    sliding : rows whose smoothing window holds no velocity reversal: there the
-        friction is a static map of the velocity (in LuGre too); at a reversal the
-        bristles' pre-sliding transient is not, so the static fits leave those rows out
+    sliding : rows whose smoothing window holds no velocity reversal (and no gap):
+        there the friction is a static map of the velocity (in LuGre too); at a reversal
+        the bristles' pre-sliding transient is not, so the static fits leave those rows
+        out
+    gap_rows : rows whose smoothing window spans a gap of the log (a step over
+        ``data.GAP`` median steps): left out of every fit
     has_load : whether ``tau_s`` was logged
     stamps : statistics of the stamps (median, min, max step [s], jitter, gaps)
     """
@@ -113,6 +116,7 @@ class MotionSignals:
     kernel: Any
     sliding: np.ndarray
     has_load: bool
+    gap_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     stamps: dict = field(default_factory=dict)
     cache: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -323,6 +327,12 @@ def prepare_motion(
     else:
         load_all = np.zeros(m)
         y_raw = u[:m][c].copy()
+    # rows whose smoothing window spans a gap of the log: nothing is smoothed across it
+    cut = np.flatnonzero(np.diff(tk) > GAP * med)
+    gap_rows = np.zeros(c.size, bool)
+    if cut.size:
+        j = np.searchsorted(tk[cut], tk[c] + T) - 1
+        gap_rows = (j >= 0) & (tk[cut + 1][np.maximum(j, 0)] > tk[c] - T)
     return MotionSignals(
         t=tk[c],
         v=v_all[c],
@@ -333,7 +343,8 @@ def prepare_motion(
         v_all=v_all,
         load_all=load_all,
         kernel=L,
-        sliding=_sliding(L, v_all),
+        sliding=_sliding(L, v_all) & ~gap_rows,
+        gap_rows=gap_rows,
         has_load=tau_s is not None,
         stamps=stamp_stats(t),
     )
