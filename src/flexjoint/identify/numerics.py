@@ -58,11 +58,23 @@ def discrete_tf(num, den, Ts: float, method: str = "zoh") -> tuple[np.ndarray, n
     ``num/den`` (highest power of ``s`` first) discretised by
     :func:`flexjoint.design.dob.discretize` with ``method`` (``"zoh"``: input held,
     ``"foh"``: input linear between samples)."""
+    import warnings
+
     import control
+    from scipy.signal import BadCoefficients
 
     from flexjoint.design.dob import discretize
 
-    sysd = discretize(control.tf(np.asarray(num, float), np.asarray(den, float)), Ts, method)
+    num = np.atleast_1d(np.asarray(num, float))
+    # leading coefficients that are round-off of a cancellation (ss2tf of a strictly
+    # proper filter gives ~1e-17 there) are zeros, not a badly conditioned numerator
+    lead = np.flatnonzero(np.abs(num) > 1e-13 * float(np.max(np.abs(num), initial=0.0)))
+    num = num[lead[0] :] if lead.size else num[-1:]
+    with warnings.catch_warnings():
+        # a trial model of a search (Levenberg-Marquardt) may be extreme: scipy's
+        # "badly conditioned" note is about that trial, judged by the fit's cost anyway
+        warnings.simplefilter("ignore", BadCoefficients)
+        sysd = discretize(control.tf(num, np.asarray(den, float)), Ts, method)
     b = np.asarray(sysd.num[0][0], dtype=float)
     a = np.asarray(sysd.den[0][0], dtype=float)
     return np.r_[np.zeros(a.size - b.size), b], a
