@@ -17,12 +17,25 @@ Coulomb + viscous.
 **Pre-sliding.**  Under a small torque oscillation the motor does not slide: the
 bristles deflect, ``z`` follows the LuGre law ``dz/dt = v - sigma0 |v| z / g(v)`` (with
 the identified level ``g``) and the friction is ``sigma0 z + sigma1 dz/dt + f_v v``.
-With the measured motion, ``z`` is integrated for a trial ``sigma0`` and
+The windows are found where the torque oscillates below the friction level and the
+motor does not travel (:func:`find_presliding`: its net displacement within half its
+range plus a few encoder counts; the range itself is not bounded), or given (the
+segments of a plan, ``--plan plan.json``).  With the measured motion, ``z`` is
+integrated at the actual stamps for a trial ``sigma0`` (the chord velocity of the
+angle, so the linear part is the displacement itself), and
 ``u - tau_s = B theta'' + sigma0 z + sigma1 dz/dt + f_v v + c`` is solved for
-``sigma1``, ``B`` and ``c``; ``sigma0`` minimises the residual.  LuGre is reported only
+``sigma1``, ``B`` and ``c`` after the smoothing kernel of
+:mod:`flexjoint.identify.motion` is applied to every term (the held command integrated
+exactly over each tick, so its half-sample does not bias ``sigma1``; the measurements
+taken ``delay`` rows late); ``sigma0`` minimises the residual.  LuGre is reported only
 when the data support it (a pre-sliding window, a displacement of many encoder counts,
 determined intervals); otherwise the result is a Stribeck (or Coulomb) model and a
 warning says why.
+
+**LuGre from motion.**  A log without plateaus is fitted over its own motion
+(:mod:`flexjoint.identify.motion`); when it holds velocity reversals, the bristle state
+is integrated over the whole log and ``sigma0``, ``sigma1`` are fitted on every row
+(:func:`_lugre_from_motion`), otherwise they are reported as not determined.
 """
 
 from __future__ import annotations
@@ -35,10 +48,10 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from . import _lin as L
 from .data import MeasuredData
-from .fitting import Z95, hac_covariance
+from .numerics import gram, lstsq, pinv_sym
 from .result import Identification
+from .stats import Z95, hac_covariance, resolution
 
 __all__ = [
     "identify_friction",
@@ -78,12 +91,6 @@ def stribeck(v, f_c, f_s, v_s, f_v, f_l=0.0, load=0.0) -> np.ndarray:
     )
 
 
-def _quantum(x: np.ndarray) -> float:
-    d = np.abs(np.diff(x))
-    d = d[d > 0]
-    return float(np.min(d)) if d.size else 0.0
-
-
 def _friction_signal(data: MeasuredData, delay: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(theta, F, tau_s)`` aligned: the measured angle and joint torque shifted back by
     ``delay`` samples against the command, ``F = u - tau_s``."""
@@ -103,7 +110,7 @@ def find_plateaus(
     is reached), and so is a plateau whose friction still drifts between its
     two halves (the bristles have not reached steady sliding)."""
     Ts = float(t[1] - t[0])
-    q = _quantum(theta)
+    q = resolution(theta)
     out: list[Plateau] = []
     if windows is None:
         W = max(int(round(0.1 / Ts)), 2)
@@ -177,7 +184,7 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
 
     def cost(logvs: float) -> float:
         X = design(math.exp(logvs))
-        p, _ = L.lstsq(X, F / sg)
+        p, _ = lstsq(X, F / sg)
         e = F / sg - np.einsum("ij,j->i", X, p)
         return float(np.einsum("i,i", e, e))
 
@@ -190,7 +197,7 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
     res = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-6})
     vs = math.exp(float(res.x))
     X = design(vs)
-    lin, _ = L.lstsq(X, F / sg)
+    lin, _ = lstsq(X, F / sg)
     f_c, dfs, f_v = (float(x) for x in lin[:3])
     f_l = float(lin[3]) if with_load else 0.0
     theta = np.array([f_c, f_c + dfs, vs, f_v, f_l])
@@ -209,29 +216,73 @@ def _fit_static(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
         J = J[:, :4]
     dof = max(v.size - J.shape[1], 1)
     s2 = max(float(np.einsum("i,i", r0, r0)) / dof, 1.0)
-    cov = L.pinv_sym(L.gram(J)) * s2
+    cov = pinv_sym(gram(J)) * s2
     std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
     if not with_load:
         std = np.r_[std, math.nan]
     return {"theta": theta, "std": std, "chi2_dof": s2, "grid_cost": (grid, costs)}
 
 
+#: the net travel a pre-sliding window may show, in encoder counts (beyond half its range)
+PRESLIDING_COUNTS = 3
+#: the largest torque span of a pre-sliding window, in friction levels: an oscillation
+#: of up to half the break-away torque spans one level; a reversal while sliding spans
+#: 2 f_c, at least 1.33 levels for f_s up to 1.5 f_c
+SPAN = 1.2
+
+
 def find_presliding(
-    t: np.ndarray, theta: np.ndarray, F: np.ndarray, f_level: float, windows=None
+    t: np.ndarray,
+    theta: np.ndarray,
+    F: np.ndarray,
+    f_level: float,
+    windows=None,
+    quantum: float = 0.0,
 ) -> list[tuple[float, float]]:
-    """Pre-sliding windows: the given ones, or runs of at least 2 s in which the torque
-    oscillates (standard deviation above 5 % of the friction level) while the motor's
-    position stays within a tenth of a degree of its start."""
+    """Pre-sliding windows: the given ones, or runs of at least 2 s in which
+
+    - the torque oscillates: its standard deviation is above 5 % of the friction level
+      ``f_level`` and, averaged over 50 ms, it crosses its median four times or more
+      (two cycles; a reversal crosses it once),
+    - it stays below the level: its span (0.5 to 99.5 percentile) is below
+      :data:`SPAN` levels, so the motor cannot break away (a reversal while sliding
+      swings the friction by ``2 f_c``), and
+    - the motor does not travel: the net displacement (means of the first and the last
+      0.1 s) is at most half the run's range plus :data:`PRESLIDING_COUNTS` encoder
+      counts (``quantum``, the encoder resolution [rad]).
+
+    The range of the motion itself is not bounded: a soft bristle under half the
+    break-away torque may deflect by hundreds of counts."""
     if windows is not None:
         return list(windows)
-    Ts = float(t[1] - t[0])
+    Ts = float(np.median(np.diff(t)))
     W = max(int(round(1.0 / Ts)), 16)
+    edge = max(int(round(0.1 / Ts)), 2)
+    slack = PRESLIDING_COUNTS * max(quantum, 0.0)
+
+    box = np.ones(max(int(round(0.05 / Ts)), 1))
+    box /= box.size
+
+    def still(k: int, j: int) -> bool:
+        th, f = theta[k:j], F[k:j]
+        lo, hi = np.percentile(f, [0.5, 99.5])
+        net = abs(float(np.mean(th[-edge:]) - np.mean(th[:edge])))
+        return bool(hi - lo < SPAN * f_level and net <= 0.5 * float(np.ptp(th)) + slack)
+
+    def oscillates(k: int, j: int) -> bool:
+        f = F[k:j]
+        if not np.std(f) > 0.05 * f_level:
+            return False
+        sm = np.convolve(f - np.median(f), box, mode="valid")
+        sm = sm[sm != 0.0]
+        return int(np.count_nonzero(np.diff(np.sign(sm)))) >= 4
+
     out = []
     k = 0
     while k + 2 * W <= theta.size:
         j = k + 2 * W
-        if np.ptp(theta[k:j]) < 1.7e-3 and np.std(F[k:j]) > 0.05 * f_level:
-            while j + W <= theta.size and np.ptp(theta[k : j + W]) < 1.7e-3:
+        if oscillates(k, j) and still(k, j):
+            while j + W <= theta.size and still(k, j + W):
                 j += W
             out.append((float(t[k]), float(t[j - 1])))
             k = j
@@ -240,79 +291,43 @@ def find_presliding(
     return out
 
 
-def _lugre_z(v: np.ndarray, g: np.ndarray, sigma0: float, Ts: float, z0: float) -> np.ndarray:
-    """Bristle deflection for the speed ``v`` and level ``g``: the exact update of
-    ``dz/dt = v - a z``, ``a = sigma0 |v| / g``, for ``v`` held over each sample."""
-    a = sigma0 * np.abs(v) / g
-    e = np.exp(-a * Ts)
-    small = a * Ts < 1e-9
-    gain = np.where(small, Ts, (1.0 - e) / np.where(small, 1.0, a))
-    z = np.empty(v.size)
-    zk = z0
-    vz = v * gain
-    for k in range(v.size):
-        z[k] = zk
-        zk = e[k] * zk + vz[k]
+def _lugre_z(dtheta: np.ndarray, dt: np.ndarray, a: np.ndarray, z0: float) -> np.ndarray:
+    """Bristle deflection at the stamps: ``dz/dt = v - a z`` integrated exactly over each
+    interval with the chord velocity ``v = dtheta / dt`` of the measured angle held over
+    it (so that the linear part is the displacement itself, the encoder's quantisation
+    not accumulated) and the decay rate ``a = sigma0 |v| / g`` of each interval."""
+    ad = a[:-1] * dt
+    e = np.exp(-ad)
+    small = ad < 1e-9
+    gain = np.where(small, 1.0, (1.0 - e) / np.where(small, 1.0, ad))  # per unit dtheta
+    # z[k+1] = e[k] z[k] + inc[k] for every k at once: a prefix scan (log2 n passes) of
+    # the affine steps, (A2, B2) after (A1, B1) = (A2 A1, A2 B1 + B2)
+    A, Bc = e.copy(), gain * dtheta
+    d = 1
+    while d < A.size:
+        Bc[d:] = A[d:] * Bc[:-d] + Bc[d:]
+        A[d:] = A[d:] * A[:-d]
+        d *= 2
+    z = np.empty(dt.size + 1)
+    z[0] = z0
+    z[1:] = A * z0 + Bc
     return z
 
 
-def _smooth(x: np.ndarray, Ts: float, f_c: float) -> np.ndarray:
-    from scipy.signal import butter, filtfilt
-
-    b, a = butter(2, min(f_c * 2 * Ts, 0.5))
-    return filtfilt(b, a, x)
-
-
-def _fit_presliding(
-    t, theta, F, tau_s, windows, static: dict, Ts: float, B: float | None
-) -> dict[str, Any] | None:
+def _profile_sigma0(regress, s_guess: float, span: float, points: int):
+    """``sigma0`` by variable projection: the residual of ``regress(sigma0)`` (linear in
+    the other parameters) on a log grid ``s_guess / span .. s_guess * span``, refined by
+    a bounded search; returns ``(s0, p, e, X, H, std, rel)`` with ``std`` the sandwich
+    standard deviations of ``p`` and ``rel`` the relative standard deviation of the
+    effective stiffness ``s0 p[0]``."""
     from scipy.optimize import minimize_scalar
 
-    f_c, f_s, v_s, f_v, f_l = static["values"]
-    rows = []
-    for a, b in windows:
-        k = (t >= a) & (t <= b)
-        if k.sum() < 200:
-            continue
-        th = _smooth(theta[k], Ts, 40.0)
-        v = np.gradient(th, Ts)
-        acc = np.gradient(v, Ts)
-        g = f_c + f_l * np.abs(tau_s[k]) + (f_s - f_c) * np.exp(-((v / v_s) ** 2))
-        rows.append((th, v, acc, np.maximum(g, 1e-9), F[k] - f_v * v))
-    if not rows:
-        return None
-    rng = max(float(np.ptp(r[0])) for r in rows)
-
-    def regress(sigma0: float):
-        Xs, Ys = [], []
-        for _th, v, acc, g, Fr in rows:
-            z0 = float(
-                np.clip(np.mean(Fr[:20]) / sigma0, -0.9 * g[0] / sigma0, 0.9 * g[0] / sigma0)
-            )
-            z = _lugre_z(v, g, sigma0, Ts, z0)
-            zd = v - sigma0 * np.abs(v) * z / g
-            cols = [sigma0 * z, zd, np.ones_like(z)]
-            if B is None:
-                cols.insert(2, acc)
-            else:
-                Fr = Fr - B * acc
-            Xs.append(np.column_stack(cols))
-            Ys.append(Fr)
-        X = np.vstack(Xs)
-        Y = np.concatenate(Ys)
-        p, H = L.lstsq(X, Y)
-        e = Y - np.einsum("ij,j->i", X, p)
-        return p, e, X, H
-
     def cost(logs0: float) -> float:
-        p, e, _, _ = regress(math.exp(logs0))
+        _p, e, _, _ = regress(math.exp(logs0))
         # p[0] multiplies sigma0 z: at the optimum it is 1 (the bristle force itself)
         return float(np.einsum("i,i", e, e))
 
-    # the scale of sigma0: the force amplitude over the displacement amplitude
-    F_amp = max(float(np.ptp(r[4])) for r in rows)
-    s_guess = F_amp / max(rng, 1e-12)
-    grid = np.linspace(math.log(s_guess / 30), math.log(s_guess * 30), 31)
+    grid = np.linspace(math.log(s_guess / span), math.log(s_guess * span), points)
     costs = [cost(gv) for gv in grid]
     i = int(np.argmin(costs))
     res = minimize_scalar(
@@ -327,7 +342,6 @@ def _fit_presliding(
     # small deflection; report sigma0 c and its interval from the sandwich covariance
     cov = hac_covariance(X, e, H)
     std = np.sqrt(np.clip(np.diag(cov), 0, np.inf))
-    sigma0 = s0 * float(p[0])
     # the width of the cost valley in sigma0 (profile) adds to the interval
     c0 = float(res.fun)
     dof = max(e.size - X.shape[1] - 1, 1)
@@ -337,11 +351,95 @@ def _fit_presliding(
     cm = cost(float(res.x) - h)
     curv = (cp + cm - 2 * c0) / (h * h)
     var_log = 2.0 * s2 / curv if curv > 0 else math.inf
-    rel = math.sqrt(var_log + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
-    # the residual is strongly coloured (the deflection is a slow signal): widen the
-    # profile interval by the residual's correlation length
+    if i in (0, grid.size - 1):  # the valley's floor is outside the grid
+        var_log = math.inf
+    # the residual is strongly coloured (the deflection is a slow signal): the profile's
+    # white-noise variance is widened by the residual's correlation length; the
+    # coefficient's own variance is already the sandwich (Newey-West) one
     n_corr = _corr_len(e)
-    rel *= math.sqrt(n_corr)
+    rel = math.sqrt(var_log * n_corr + (std[0] / max(abs(p[0]), 1e-12)) ** 2)
+    return s0, p, e, X, H, std, rel
+
+
+def _fit_presliding(
+    data: MeasuredData, windows, static: dict, B: float | None, delay: int
+) -> dict[str, Any] | None:
+    """LuGre's ``sigma0``, ``sigma1`` (and ``B``, an offset) from the pre-sliding
+    windows, with the smoothing kernel of :mod:`flexjoint.identify.motion` at the actual
+    stamps: the held command integrated exactly over each tick (its half-sample), the
+    measurements taken ``delay`` rows late, ``theta''`` by parts, and every regressor
+    (the bristle force ``sigma0 z``, its rate, ``f_v v``) smoothed by the same kernel."""
+
+    from .motion import _lp_derivative, prepare_motion
+
+    f_c, f_s, v_s, f_v, f_l = static["values"]
+    rows = []
+    for a, b in windows:
+        k = np.flatnonzero((data.t >= a) & (data.t <= b))
+        if k.size < 200:
+            continue
+        sl = slice(int(k[0]), min(int(k[-1]) + 1 + delay, len(data)))
+        ts_w = None if data.tau_s is None else data.tau_s[sl]
+        try:
+            sig = prepare_motion(data.t[sl], data.u[sl], data.theta[sl], ts_w, None, delay)
+        except ParameterError:
+            continue
+        m = sig.v_all.size
+        tk = data.t[sl][:m]
+        th = data.theta[sl][delay : delay + m]
+        load = sig.load_all
+        w = max(2, int(round(0.5 * sig.kernel.idx.shape[1] / 2)))
+        v_sm = _lp_derivative(tk, th, min(w, (m - 1) // 2))
+        g = f_c + f_l * load + (f_s - f_c) * np.exp(-((v_sm / v_s) ** 2))
+        g = np.maximum(g, 1e-9)
+        c = sig.kernel.centres
+        target = sig.y - f_v * sig.smooth(sig.v_all)
+        rows.append(
+            {
+                "sig": sig,
+                "dth": np.diff(th),
+                "dt": np.diff(tk),
+                "v_sm": v_sm,
+                "g": g,
+                "F0": float(
+                    np.mean(
+                        (data.u[sl][:m] - (0.0 if ts_w is None else ts_w[delay : delay + m]))[:20]
+                    )
+                ),
+                "target": target,
+                "plot": (th[c], sig.v, sig.a, g[c], target),
+            }
+        )
+    if not rows:
+        return None
+    rng = max(float(np.ptp(r["plot"][0])) for r in rows)
+
+    def regress(sigma0: float):
+        Xs, Ys = [], []
+        for r in rows:
+            sig, g0 = r["sig"], float(r["g"][0])
+            z0 = float(np.clip(r["F0"] / sigma0, -0.9 * g0 / sigma0, 0.9 * g0 / sigma0))
+            decay = sigma0 * np.abs(r["v_sm"]) / r["g"]
+            z = _lugre_z(r["dth"], r["dt"], decay, z0)
+            zd = sig.v_all - decay * z
+            cols = [sigma0 * sig.smooth(z), sig.smooth(zd), np.ones_like(sig.y)]
+            Y = r["target"]
+            if B is None:
+                cols.insert(2, sig.a)
+            else:
+                Y = Y - B * sig.a
+            Xs.append(np.column_stack(cols))
+            Ys.append(Y)
+        X = np.vstack(Xs)
+        Y = np.concatenate(Ys)
+        p, H = lstsq(X, Y)
+        e = Y - np.einsum("ij,j->i", X, p)
+        return p, e, X, H
+
+    # the scale of sigma0: the force amplitude over the displacement amplitude
+    F_amp = max(float(np.ptp(r["target"])) for r in rows)
+    s0, p, e, X, H, std, rel = _profile_sigma0(regress, F_amp / max(rng, 1e-12), 30.0, 31)
+    sigma0 = s0 * float(p[0])
     sigma1 = float(p[1])
     s1_std = float(std[1])
     out = {
@@ -352,7 +450,7 @@ def _fit_presliding(
         "range": rng,
         "B": float(p[2]) if B is None else B,
         "windows": windows,
-        "rows": rows,
+        "rows": [r["plot"] for r in rows],
         "rms": math.sqrt(float(np.einsum("i,i", e, e)) / e.size),
     }
     return out
@@ -485,10 +583,10 @@ def identify_friction(
         )
     # pre-sliding
     level = est["f_s"] if math.isfinite(est["f_s"]) else est["f_c"]
-    ps_windows = find_presliding(t, th, F, max(level, 1e-9), presliding)
+    q = resolution(data.theta)
+    ps_windows = find_presliding(t, th, F, max(level, 1e-9), presliding, quantum=q)
     lugre = None
     if ps_windows:
-        q = _quantum(data.theta)
         static = {
             "values": (
                 est["f_c"],
@@ -498,7 +596,7 @@ def identify_friction(
                 est["f_l"] if math.isfinite(est["f_l"]) else 0.0,
             )
         }
-        lugre = _fit_presliding(t, th, F, ts, ps_windows, static, data.Ts, B)
+        lugre = _fit_presliding(data, ps_windows, static, B, delay)
         if lugre is not None:
             counts = lugre["range"] / q if q > 0 else math.inf
             info["presliding_range_rad"] = lugre["range"]
@@ -569,10 +667,10 @@ def _fit_static_coulomb(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
     sg = np.array([p[5] for p in pl])
     cols = [np.sign(v), v] + ([np.sign(v) * ld] if with_load else [])
     X = np.column_stack(cols) / sg[:, None]
-    p, H = L.lstsq(X, F / sg)
+    p, H = lstsq(X, F / sg)
     e = F / sg - np.einsum("ij,j->i", X, p)
     s2 = max(float(np.einsum("i,i", e, e)) / max(v.size - X.shape[1], 1), 1.0)
-    std = np.sqrt(np.clip(np.diag(L.pinv_sym(H)) * s2, 0, np.inf))
+    std = np.sqrt(np.clip(np.diag(pinv_sym(H)) * s2, 0, np.inf))
     est = {"f_c": float(p[0]), "f_s": float(p[0]), "f_v": float(p[1])}
     ci = {
         "f_c": (p[0] - Z95 * std[0], p[0] + Z95 * std[0]),
@@ -589,6 +687,125 @@ def _motion_signals(data: MeasuredData, delay: int):
     from .motion import prepare_motion
 
     return prepare_motion(data.t, data.u, data.theta, data.tau_s, data.dtheta, delay=delay)
+
+
+#: velocity reversals a motion log needs before LuGre is fitted from it
+MIN_REVERSALS = 4
+#: the most rows of the LuGre fit from motion (a longer log is thinned evenly)
+MAX_LUGRE_ROWS = 6000
+
+
+def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: int):
+    """LuGre from a motion log with velocity reversals (the pre-sliding content of a
+    trajectory): ``K[u] - K[tau_s] = B K[theta''] + K[sigma0 z] + sigma1 K[z'] +
+    f_v K[v] + bias`` on every row, smoothed by the motion kernel ``sig``, with the
+    bristle state ``z`` integrated over the log at the actual stamps (the chord velocity
+    of the measured angle held over each interval, both in ``z``'s input and in its
+    decay ``sigma0 |v| / g(v)``; ``z'`` the mean rate over each interval, smoothed as a
+    held signal).  The level ``g = f_c (1 + df exp(-(v/v_s)^2)) + f_l |tau_s|`` keeps
+    ``f_c`` and ``f_l`` of the static fit ``best``; ``sigma0``, ``v_s`` and ``df`` are
+    searched (Nelder-Mead on their logarithms), the rest is linear.  Intervals: the
+    sandwich variance of the linear coefficients plus the curvature of the cost in the
+    searched parameters (widened by the residual's correlation length), propagated to
+    ``sigma1``.  None without :data:`MIN_REVERSALS` reversals or a Coulomb level."""
+    from scipy.optimize import minimize
+
+    e = best.estimates
+    f_c = e["f_c"]
+    if not (math.isfinite(f_c) and f_c > 0):
+        return None
+    f_l = e["f_l"] if math.isfinite(e.get("f_l", math.nan)) else 0.0
+    m = sig.v_all.size
+    tk = data.t[:m]
+    th = data.theta[delay : delay + m]
+    dth, dt = np.diff(th), np.diff(tk)
+    v_ch = dth / dt
+    moving = v_ch[v_ch != 0.0]
+    reversals = int(np.count_nonzero(np.diff(np.sign(moving))))
+    if reversals < MIN_REVERSALS:
+        return None
+    load_mid = 0.5 * (sig.load_all[1:] + sig.load_all[:-1])
+    # the rows of the fit: every centre up to MAX_LUGRE_ROWS, else every k-th (the kernel
+    # spans many stamps, so the rows left out repeat the information of their neighbours)
+    usable = np.flatnonzero(~sig.gap_rows) if sig.gap_rows.size else np.arange(sig.y.size)
+    rows = usable[:: max(1, math.ceil(usable.size / MAX_LUGRE_ROWS))]
+    W0, Wh = sig.kernel._W0[rows], sig.kernel._Wh[rows]
+    kv = W0 @ sig.v_all
+    acc = sig.a[rows]
+    Y = (sig.y if B is None else sig.y - B * sig.a)[rows]
+
+    def regress(x):
+        s0, v_s, df = (math.exp(float(c)) for c in x)
+        g = f_c * (1.0 + df * np.exp(-((v_ch / v_s) ** 2))) + f_l * load_mid
+        decay = np.append(s0 * np.abs(v_ch) / np.maximum(g, 1e-12), 0.0)
+        z = _lugre_z(dth, dt, decay, float(np.sign(v_ch[0]) * g[0] / s0))
+        cols = [s0 * (W0 @ z), Wh @ np.append(np.diff(z) / dt, 0.0), kv]
+        if B is None:
+            cols.append(acc)
+        cols.append(np.ones_like(Y))
+        X = np.column_stack(cols)
+        p, H = lstsq(X, Y)
+        return p, Y - np.einsum("ij,j->i", X, p), X, H
+
+    def cost(x) -> float:
+        _p, r, _X, _H = regress(x)
+        return float(np.einsum("i,i", r, r))
+
+    v_s0 = e["v_s"] if math.isfinite(e.get("v_s", math.nan)) else 0.1 * float(np.max(np.abs(v_ch)))
+    df0 = max((e["f_s"] - f_c) / f_c, 0.05) if math.isfinite(e.get("f_s", math.nan)) else 0.2
+    # a bristle deflection of one to a thousand encoder counts at the Coulomb level
+    q = max(resolution(data.theta), 1e-12)
+    grid = np.linspace(math.log(f_c / (1000.0 * q)), math.log(f_c / q), 9)
+    costs = [cost((gs, math.log(v_s0), math.log(df0))) for gs in grid]
+    i = int(np.argmin(costs))
+    if i in (0, grid.size - 1):
+        return None
+    res = minimize(
+        cost,
+        np.array([grid[i], math.log(v_s0), math.log(df0)]),
+        method="Nelder-Mead",
+        options={"xatol": 1e-3, "fatol": 1e-9 * costs[i], "maxiter": 300},
+    )
+    x = np.asarray(res.x, float)
+    p, r, X, H = regress(x)
+    cov_lin = hac_covariance(X, r, H)
+    std = np.sqrt(np.clip(np.diag(cov_lin), 0.0, np.inf))
+    # curvature of the cost in the searched parameters (central differences)
+    h = 0.02
+    c0 = float(res.fun)
+    Hx = np.empty((3, 3))
+    for a_ in range(3):
+        for b_ in range(a_, 3):
+            da, db = np.eye(3)[a_] * h, np.eye(3)[b_] * h
+            Hx[a_, b_] = Hx[b_, a_] = (
+                cost(x + da + db) - cost(x + da - db) - cost(x - da + db) + cost(x - da - db)
+            ) / (4 * h * h)
+    dof = max(r.size - X.shape[1] - 3, 1)
+    s2 = c0 / dof
+    try:
+        cov_x = 2.0 * s2 * np.linalg.inv(Hx) * _corr_len(r)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(cov_x)) or np.any(np.diag(cov_x) < 0):
+        return None
+    # how sigma1 (p[1]) and the scale p[0] move with the searched parameters
+    grad = np.empty((2, 3))
+    for a_ in range(3):
+        d = np.eye(3)[a_] * h
+        grad[:, a_] = (regress(x + d)[0][:2] - regress(x - d)[0][:2]) / (2 * h)
+    s0 = math.exp(float(x[0])) * float(p[0])
+    var_rel0 = float(cov_x[0, 0]) + (float(std[0]) / max(abs(float(p[0])), 1e-12)) ** 2
+    var_s1 = float(std[1]) ** 2 + float(grad[1] @ cov_x @ grad[1])
+    return {
+        "sigma0": s0,
+        "sigma0_std": abs(s0) * math.sqrt(var_rel0),
+        "sigma1": float(p[1]),
+        "sigma1_std": math.sqrt(var_s1),
+        "f_s": f_c * (1.0 + math.exp(float(x[2]))),
+        "v_s": math.exp(float(x[1])),
+        "reversals": reversals,
+        "rms": math.sqrt(float(np.einsum("i,i", r, r)) / r.size),
+    }
 
 
 def identify_friction_motion(
@@ -627,19 +844,60 @@ def identify_friction_motion(
             "on the bench; with a link attached its reaction is counted as friction)"
         )
     warnings += best.warnings
+    n_gap = int(np.count_nonzero(sig.gap_rows))
+    if n_gap:
+        warnings.append(
+            f"{n_gap} rows whose smoothing window spans one of the log's "
+            f"{sig.stamps['gaps']} gaps (largest {sig.stamps['largest_gap_s']:.4g} s) are left "
+            "out: nothing is smoothed across a gap"
+        )
     est = {k: best.estimates[k] for k in ("f_c", "f_s", "v_s", "f_v", "f_l", "bias")}
     est["sigma0"] = est["sigma1"] = math.nan
     if B is None:
         est["B"] = best.estimates["B"]
     ci = {k: v for k, v in best.ci.items() if k in est}
-    warnings.append(
-        "sigma0, sigma1 not determined from sliding motion (run `flexjoint identify plan "
-        "presliding`)"
-    )
+    lugre = _lugre_from_motion(data, sig, best, B, delay)
+    lugre_info: dict[str, Any] = {}
+    if lugre is None:
+        warnings.append(
+            f"sigma0, sigma1 not determined: the motion has fewer than {MIN_REVERSALS} "
+            "velocity reversals, or no Coulomb level (run `flexjoint identify plan "
+            "presliding`)"
+        )
+    else:
+        s0, s0s, s1, s1s = (lugre[k] for k in ("sigma0", "sigma0_std", "sigma1", "sigma1_std"))
+        ci["sigma0"] = (s0 - Z95 * s0s, s0 + Z95 * s0s)
+        ci["sigma1"] = (s1 - Z95 * s1s, s1 + Z95 * s1s)
+        lugre_info = {"lugre": {k: lugre[k] for k in ("reversals", "rms", "f_s", "v_s")}}
+        if not (s0 > 0 and Z95 * s0s < 0.5 * s0):
+            warnings.append(
+                f"sigma0, sigma1 not determined by the {lugre['reversals']} velocity "
+                f"reversals (sigma0 95 % interval +-{Z95 * s0s / max(abs(s0), 1e-12):.0%}; "
+                "run `flexjoint identify plan presliding`)"
+            )
+        else:
+            est["sigma0"] = s0
+            if s1 >= 0 and Z95 * s1s < 0.5 * max(s1, 1e-300):
+                est["sigma1"] = s1
+            else:
+                warnings.append(
+                    f"sigma1 not determined by the reversals ({s1:.3g} +- {Z95 * s1s:.2g} Nm s/rad)"
+                )
     objects: dict[str, Any] = {}
     kw = best.friction_params()
     kind = str(kw.get("kind", best.kind))
-    if kind == "viscous":
+    if math.isfinite(est["sigma0"]) and kind != "viscous" and lugre is not None:
+        kind = "lugre"
+        objects["friction"] = Friction.lugre(
+            sigma0=est["sigma0"],
+            sigma1=est["sigma1"] if math.isfinite(est["sigma1"]) else 0.0,
+            f_c=float(kw["f_c"]),
+            f_s=max(lugre["f_s"], float(kw["f_c"])),
+            v_s=lugre["v_s"],
+            f_v=float(kw["f_v"]),
+            **({"f_l": float(kw["f_l"])} if "f_l" in kw else {}),
+        )
+    elif kind == "viscous":
         objects["friction"] = Friction(kind="viscous", f_v=float(kw["f_v"]))
     elif best.kind == "stribeck":
         objects["friction"] = Friction.stribeck(**kw)
@@ -658,6 +916,7 @@ def identify_friction_motion(
         "toml_extra": {"kind": kind},
         # not keys of a [friction] table: reported as comments of the fragment
         "toml_comment_only": ["bias", "B"],
+        **lugre_info,
     }
     for name, s in held.items():
         info[f"rms_held_out[{name}]"] = best.rms_on(s)

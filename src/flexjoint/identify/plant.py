@@ -33,26 +33,15 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from .data import MeasuredData
-from .fitting import (
-    Channels,
-    Fit,
-    align,
-    fit_fls,
-    fit_frequency,
-    fit_oe,
-    fit_percent,
-    is_stable_form,
-    simulate_output,
-)
-from .forms import Form, form
+from .data import Channels, MeasuredData, align
+from .estimators import Fit, fit_fls, fit_frequency, fit_oe
+from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
+from .stats import determinedness, fit_percent
 
-__all__ = ["identify_plant", "channels_for", "determinedness", "REL_CI_LIMIT", "COHERENCE_MIN"]
+__all__ = ["identify_plant", "channels_for", "COHERENCE_MIN"]
 
-#: a parameter whose relative 95 % half-width exceeds this is "not determined"
-REL_CI_LIMIT = 0.5
 #: coherence below which a frequency counts as not excited
 COHERENCE_MIN = 0.6
 
@@ -70,29 +59,6 @@ def channels_for(
         raise ParameterError("output", out, f"a column the data has (no {out!r} column)")
     tau = data.tau_s if f.name == "motor" else None
     return align(data.u, y, data.Ts, delay, tau_s=tau, r=data.r), out
-
-
-def determinedness(
-    fit: Fit, names: tuple[str, ...], scales: dict[str, float] | None = None
-) -> dict[str, str]:
-    """name -> reason, for each parameter the fit does not determine: a 95 % half-width
-    above :data:`REL_CI_LIMIT` of the estimate (or of ``scales[name]`` when larger: a
-    coefficient that is truly near zero is still determined), or a singular information
-    matrix."""
-    bad = {}
-    std = fit.std
-    scales = scales or {}
-    for i, k in enumerate(names):
-        p, s = float(fit.p[i]), float(std[i])
-        ref = max(abs(p), scales.get(k, 0.0))
-        if not (math.isfinite(p) and math.isfinite(s)):
-            bad[k] = "no finite estimate"
-        elif fit.cond > 1e12:
-            bad[k] = f"singular information matrix (condition {fit.cond:.2g})"
-        elif 1.96 * s > REL_CI_LIMIT * ref:
-            rel = 1.96 * s / ref if ref != 0 else math.inf
-            bad[k] = f"95 % interval +-{rel:.0%} of the estimate {p:.4g}"
-    return bad
 
 
 def _coef_scales(f: Form, p) -> dict[str, float]:
@@ -130,6 +96,42 @@ def _response(ch: Channels, Ts: float) -> FrequencyResponse:
             if fr is not None:
                 return fr
     return frequency_response(ch.w, ch.y, Ts, r=ch.r)
+
+
+#: the output-error cross-check blames a noisy input when the input noise's open-loop
+#: response reaches this fraction of the output's variation
+NOISY_INPUT = 0.05
+
+
+def input_noise(x: np.ndarray) -> float:
+    """The white-noise level of a measured signal [its unit, RMS] from its third
+    differences (robust: the median absolute deviation; a smooth signal's third
+    difference is ``(omega Ts)^3`` of it, white noise's ``sqrt(20)`` of it)."""
+    d3 = np.diff(np.asarray(x, float), 3)
+    if d3.size < 16:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d3 - np.median(d3))) / math.sqrt(20.0))
+
+
+def _noisy_input(data, f: Form, ch: Channels, p) -> tuple[float, float] | None:
+    """``(noise, share)`` when the motor model's input ``u - tau_s`` carries the joint
+    torque sensor's noise at a level whose open-loop response through the identified
+    model (initial conditions and offset projected out, as output error does) is at
+    least :data:`NOISY_INPUT` of the output's variation; else None."""
+    if f.name != "motor" or data.tau_s is None:
+        return None
+    sigma = input_noise(data.tau_s)
+    if sigma <= 0.0:
+        return None
+    rng = np.random.default_rng(0)
+    noise = sigma * rng.standard_normal(len(ch))
+    try:
+        yn = simulate_output(f, p, noise, np.zeros(len(ch)), ch.Ts)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    spread = float(np.std(ch.y))
+    share = float(np.sqrt(np.mean(yn * yn))) / spread if spread > 0 else 0.0
+    return (sigma, share) if share >= NOISY_INPUT else None
 
 
 def _choose_delay(data, f, output, lam, max_delay):
@@ -240,6 +242,7 @@ def identify_plant(
     ci = fls.ci()
     estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
     cis = {k: (float(ci[i, 0]), float(ci[i, 1])) for i, k in enumerate(f.params)}
+    noisy = _noisy_input(data, f, ch, p) if "oe" in fits else None
     for name, other in fits.items():
         if name == "fls":
             continue
@@ -249,10 +252,17 @@ def identify_plant(
             diff = abs(float(other.p[i] - fls.p[i]))
             sd = math.hypot(float(other.std[i]), float(fls.std[i]))
             if diff > 3.0 * sd and diff > 0.02 * abs(float(fls.p[i])):
+                why = "(model structure, or leakage in the frequency response?)"
+                if name == "oe" and noisy is not None:
+                    why = (
+                        f"because the torque input u - tau_s is noisy (tau_s noise about "
+                        f"{noisy[0]:.2g} Nm RMS; its open-loop response is {noisy[1]:.0%} of "
+                        "the output's variation): output error takes the noise for a true "
+                        "input, filtered least squares, reported, counts it as equation error"
+                    )
                 warnings.append(
                     f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with filtered least "
-                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations "
-                    "(model structure, or leakage in the frequency response?)"
+                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations {why}"
                 )
     info: dict[str, Any] = {
         "Ts": data.Ts,
