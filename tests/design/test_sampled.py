@@ -9,8 +9,8 @@ from scipy.linalg import expm
 
 from flexjoint.design import q_from_spec
 from flexjoint.design.dob import discretize_dob, discretize_motor_dob
-from flexjoint.design.realization import to_discrete_ss
 from flexjoint.design.qfilter import kim_inner_controller
+from flexjoint.design.realization import to_discrete_ss
 from flexjoint.design.sampled import (
     classic_dob_loop,
     interval_vertices,

@@ -63,7 +63,7 @@ def discrete_tf(num, den, Ts: float, method: str = "zoh") -> tuple[np.ndarray, n
     import control
     from scipy.signal import BadCoefficients
 
-    from flexjoint.design.dob import discretize
+    from flexjoint.design.discretization import discretize
 
     num = np.atleast_1d(np.asarray(num, float))
     # leading coefficients that are round-off of a cancellation (ss2tf of a strictly
