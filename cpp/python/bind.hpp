@@ -20,6 +20,13 @@ void bind_friction_compensation(nb::module_& m);  // friction_compensation.hpp
 void bind_motor_controllers(nb::module_& m);      // motor_controllers.hpp
 void bind_dob(nb::module_& m);                    // dob.hpp
 void bind_cascade(nb::module_& m);                // cascade.hpp
+void bind_batch(nb::module_& m);                  // batch.hpp
+
+namespace flexjoint {
+struct SimLog;
+}
+// The log of a run as a dict of numpy arrays (bind_engine.cpp; SimulationResult.from_core).
+nb::dict sim_log_to_dict(const flexjoint::SimLog& log);
 
 // Every array argument of a binding is checked before it reaches the core's raw loops:
 // ValueError "<fn>: <arg> has 3 values, expected 7 (one per joint)".

@@ -328,3 +328,6 @@ void bind_engine(nb::module_& m) {
       "block"_a, "theta"_a, "tau_s"_a, "calls"_a, "with_setpoint"_a = true,
       "Wall time [s] of each step() of a block on a synthetic bus (for benchmarks).");
 }
+
+// bind.hpp: the same dict for the runs of a batch (bind_batch.cpp).
+nb::dict sim_log_to_dict(const SimLog& log) { return log_to_dict(log); }

@@ -16,4 +16,5 @@ NB_MODULE(_core, m) {
   bind_motor_controllers(m);
   bind_dob(m);
   bind_cascade(m);
+  bind_batch(m);  // BatchSimulator (runs Simulators)
 }

@@ -52,6 +52,7 @@ class InertiaLink final : public LinkModel {
   void mass_matrix(const Vec&, Mat& M) override { M = J_.asDiagonal(); }
   void coriolis_matrix(const Vec&, const Vec&, Mat& C) override { C.setZero(J_.size(), J_.size()); }
   double potential_energy(const Vec&) override { return 0.0; }
+  const Vec* independent_inverse_inertia() const override { return &inv_J_; }
   std::unique_ptr<LinkModel> clone() const override { return std::make_unique<InertiaLink>(*this); }
 
  private:

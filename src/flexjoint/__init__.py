@@ -12,7 +12,7 @@ from flexjoint.errors import FlexjointError, ParameterError, SimulationDiverged 
 
 
 def __getattr__(name):  # lazy: importing flexjoint must not build or load the core
-    if name in {"simulate", "SimulationResult"}:
+    if name in {"simulate", "simulate_batch", "SimulationResult", "BatchResult"}:
         from flexjoint import sim
 
         return getattr(sim, name)
@@ -23,4 +23,12 @@ def __dir__():  # tab completion sees the lazy names too
     return sorted(set(globals()) | set(__all__))
 
 
-__all__ = ["FlexjointError", "ParameterError", "SimulationDiverged", "simulate", "SimulationResult"]
+__all__ = [
+    "FlexjointError",
+    "ParameterError",
+    "SimulationDiverged",
+    "simulate",
+    "simulate_batch",
+    "SimulationResult",
+    "BatchResult",
+]

@@ -37,6 +37,9 @@ class LinkModel {
   virtual std::unique_ptr<LinkModel> clone() const = 0;
   // Potential energy of gravity (for energy checks); kinetic energy is 0.5 dq' M dq.
   virtual double potential_energy(const Vec& q) = 0;
+  // 1 / J per joint when the model is n independent inertias (ddq = tau * (1 / J)), else
+  // nullptr: the batched engine (batch.hpp) steps such plants across runs in SIMD lanes.
+  virtual const Vec* independent_inverse_inertia() const { return nullptr; }
 
  private:
   Mat ct_M_, ct_C_;

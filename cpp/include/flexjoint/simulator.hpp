@@ -92,6 +92,7 @@ class Simulator {
   void replace_block(std::size_t index, std::shared_ptr<Block> block);
 
  private:
+  friend class BatchSimulator;  // batch.hpp: steps many runs' plants together
   void tick_controllers();
   void prepare_inputs();
   void integrate();

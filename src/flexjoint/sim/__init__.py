@@ -2,13 +2,16 @@
 
 # the papers' controllers register their scenario kinds (BLOCK_KINDS) on import
 from flexjoint.sim import controllers  # noqa: F401
+from flexjoint.sim.batch import BatchResult, simulate_batch
 from flexjoint.sim.blocks import BlockSpec, CompiledController, MotorPD, OpenLoop, PythonController
 from flexjoint.sim.result import SimulationResult
 from flexjoint.sim.simulate import simulate
 
 __all__ = [
     "simulate",
+    "simulate_batch",
     "SimulationResult",
+    "BatchResult",
     "BlockSpec",
     "MotorPD",
     "OpenLoop",

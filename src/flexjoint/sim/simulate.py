@@ -197,6 +197,77 @@ def simulate(
     >>> round(float(r.theta[-1, 0]), 3)
     0.1
     """
+    run = build_run(
+        robot,
+        controllers,
+        duration,
+        h=h,
+        integrator=integrator,
+        reference=reference,
+        external_torque_link=external_torque_link,
+        external_torque_motor=external_torque_motor,
+        feedforward=feedforward,
+        sensors=sensors,
+        sensor_delay=sensor_delay,
+        q0=q0,
+        theta0=theta0,
+        log_every=log_every,
+        seed=seed,
+        state_bound=state_bound,
+        allow_native=allow_native,
+        raise_on_divergence=raise_on_divergence,
+    )
+    from flexjoint import _core
+
+    sim, duration = run.sim, run.duration
+
+    try:
+        d = sim.run(duration)
+    except _core.LogBudgetError as e:  # refused by the core before anything was allocated
+        raise ParameterError(
+            "duration",
+            duration,
+            f"a run whose log fits the memory budget of {sim.max_log_bytes} bytes: with "
+            f"h = {run.meta['h']:g} s and log_every = {run.log_every} it needs {sim.log_bytes(duration):.4g} "
+            f"bytes (shorten the run, raise log_every or set {_MAX_LOG_BYTES_ENV})",
+        ) from e
+    return finish_run(d, run, raise_on_divergence=bool(raise_on_divergence))
+
+
+class BuiltRun(typing.NamedTuple):
+    """A checked run, built and ready: the native simulator and what its result needs."""
+
+    sim: typing.Any  # flexjoint._core.Simulator
+    meta: dict
+    duration: float
+    log_every: int
+    state_bound: float
+
+
+def build_run(
+    robot,
+    controllers,
+    duration,
+    *,
+    h,
+    integrator,
+    reference,
+    external_torque_link,
+    external_torque_motor,
+    feedforward,
+    sensors,
+    sensor_delay,
+    q0,
+    theta0,
+    log_every,
+    seed,
+    state_bound,
+    allow_native,
+    raise_on_divergence=True,
+) -> BuiltRun:
+    """Check the arguments of :func:`simulate` (same rules, order and messages) and build
+    the native simulator of the run.  ``simulate`` runs it
+    alone, :func:`flexjoint.sim.batch.simulate_batch` in a batch."""
     from flexjoint import _core
 
     if not isinstance(robot, FlexibleJointRobot):
@@ -276,17 +347,6 @@ def simulate(
         x0[:n] = check_vector("q0", q0, n, "rad")
     x0[2 * n : 3 * n] = check_vector("theta0", theta0, n, "rad") if theta0 is not None else x0[:n]
     sim.set_initial_state(x0)
-
-    try:
-        d = sim.run(duration)
-    except _core.LogBudgetError as e:  # refused by the core before anything was allocated
-        raise ParameterError(
-            "duration",
-            duration,
-            f"a run whose log fits the memory budget of {sim.max_log_bytes} bytes: with "
-            f"h = {h:g} s and log_every = {int(log_every)} it needs {sim.log_bytes(duration):.4g} "
-            f"bytes (shorten the run, raise log_every or set {_MAX_LOG_BYTES_ENV})",
-        ) from e
     meta = {
         "h": h,
         "integrator": integrator,
@@ -296,7 +356,14 @@ def simulate(
         "blocks": [c.name for c in blocks],
         "n": n,
     }
-    result = SimulationResult.from_core(d, meta)
+    return BuiltRun(sim, meta, duration, int(log_every), state_bound)
+
+
+def finish_run(d: dict, run: BuiltRun, *, raise_on_divergence: bool) -> SimulationResult:
+    """The result of ``run`` from the core's log ``d``; raises
+    :class:`SimulationDiverged` for a diverged run when asked."""
+    state_bound = run.state_bound
+    result = SimulationResult.from_core(d, run.meta)
     if result.diverged and raise_on_divergence:
         t_div = float(result.t_diverged if result.t_diverged is not None else math.nan)
         state = result.diverged_state or "?"

@@ -1,0 +1,457 @@
+#include "flexjoint/batch.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+#include "flexjoint/checks.hpp"
+
+// Lane vectors are GCC/Clang vector extensions: four doubles, one run per lane.  Their +, -,
+// *, / are the IEEE operations of the scalar code, lane by lane, so a lane computes exactly
+// what Plant::step computes for its run as long as no multiply-add is fused: the AVX2 clone
+// below is built for "avx2" only (no "fma"), where the compiler cannot contract.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+#if defined(__x86_64__) && defined(__GNUC__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
+// Function multiversioning: an AVX2 clone and the x86-64 baseline, chosen by the loader
+// (ifunc) from the CPU at hand; the shipped build never assumes AVX2.
+#define FJ_LANE_CLONES __attribute__((target_clones("avx2", "default")))
+#define FJ_HAVE_CLONES 1
+#else
+#define FJ_LANE_CLONES
+#define FJ_HAVE_CLONES 0
+#endif
+#define FJ_INLINE inline __attribute__((always_inline))
+
+namespace flexjoint {
+
+namespace {
+constexpr int W = 4;  // runs per lane group (one 256-bit register of doubles)
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+// The same vector read from or written to memory aligned to a double only.
+typedef double v4u __attribute__((vector_size(32), aligned(8), may_alias));
+
+FJ_INLINE v4d ld(const double* p) { return *reinterpret_cast<const v4u*>(p); }
+FJ_INLINE void st(double* p, v4d v) { *reinterpret_cast<v4u*>(p) = v; }
+FJ_INLINE v4d splat(double a) { return v4d{a, a, a, a}; }
+// |x| as fabs computes it: the sign bit cleared (vector casts reinterpret the bits).
+FJ_INLINE v4d vabs(v4d x) { return (v4d)((v4l)x & 0x7fffffffffffffffLL); }
+
+// The exponential-RK4 coefficients of Plant::etd_coefficients for one run and joint (the
+// same operations in the same order; tests/sim/test_batch.py holds
+// the batched logs bit-identical to Simulator::run's).
+// clang-format off
+constexpr double kInvFact[19] = {
+    1.0, 1.0, 1.0 / 2, 1.0 / 6, 1.0 / 24, 1.0 / 120, 1.0 / 720, 1.0 / 5040, 1.0 / 40320,
+    1.0 / 362880, 1.0 / 3628800, 1.0 / 39916800, 1.0 / 479001600, 1.0 / 6227020800.0,
+    1.0 / 87178291200.0, 1.0 / 1307674368000.0, 1.0 / 20922789888000.0,
+    1.0 / 355687428096000.0, 1.0 / 6402373705728000.0};
+constexpr double kTermLimit[17] = {
+    0.0,     1e-17,   5.47e-9, 4.93e-6, 1.56e-4, 1.29e-3, 5.41e-3, 1.53e-2, 3.40e-2,
+    6.40e-2, 1.07e-1, 1.64e-1, 2.36e-1, 3.24e-1, 4.26e-1, 5.42e-1, 6.73e-1};
+// clang-format on
+
+struct Etd {
+  double eh, ef, p1h, b1, b2, b4;
+};
+
+FJ_INLINE Etd etd(double a0, double h) {
+  Etd e;
+  if (a0 == 0.0) {
+    e.eh = 1.0;
+    e.ef = 1.0;
+    e.p1h = 1.0;
+    e.b1 = 1.0 - 3.0 * 0.5 + 4.0 * kInvFact[3];
+    e.b2 = 2.0 * 0.5 - 4.0 * kInvFact[3];
+    e.b4 = 4.0 * kInvFact[3] - 0.5;
+    return e;
+  }
+  const double c = -a0 * h;
+  const double ac = std::fabs(c);
+  double p1, p2, p3, em1h, em1;
+  if (ac < 0.5) {
+    int m = 1;
+    while (m < 16 && !(ac < kTermLimit[m])) ++m;
+    double s1 = kInvFact[m], s2 = kInvFact[m + 1], s3 = kInvFact[m + 2];
+    for (int j = m - 2; j >= 0; --j) {
+      s1 = s1 * c + kInvFact[j + 1];
+      s2 = s2 * c + kInvFact[j + 2];
+      s3 = s3 * c + kInvFact[j + 3];
+    }
+    p1 = s1;
+    p2 = s2;
+    p3 = s3;
+    const double ch = 0.5 * c;
+    double s = kInvFact[m];
+    for (int j = m - 2; j >= 0; --j) s = s * ch + kInvFact[j + 1];
+    e.p1h = s;
+    em1h = ch * s;
+    em1 = em1h * (2.0 + em1h);
+  } else {
+    em1h = std::expm1(0.5 * c);
+    em1 = em1h * (2.0 + em1h);
+    p1 = em1 / c;
+    p2 = (em1 - c) / (c * c);
+    p3 = (em1 - c - 0.5 * c * c) / (c * c * c);
+    e.p1h = em1h / (0.5 * c);
+  }
+  e.eh = 1.0 + em1h;
+  e.ef = 1.0 + em1;
+  e.b1 = p1 - 3.0 * p2 + 4.0 * p3;
+  e.b2 = 2.0 * p2 - 4.0 * p3;
+  e.b4 = 4.0 * p3 - p2;
+  return e;
+}
+}  // namespace
+
+// Four runs side by side: element [j * W + l] is value j of lane l (a state component, or a
+// joint's parameter).  Lanes past `used` repeat the last run; their results are dropped.
+struct BatchLanes {
+  std::size_t run[W] = {0, 0, 0, 0};
+  int used = 0;
+  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, r2_max, sigma0, sigma1, f_v;
+  std::vector<unsigned char> stribeck;        // per joint and lane: f_s != f_c
+  std::vector<const FrictionParams*> fric;    // per joint and lane (the static models)
+  std::vector<unsigned char> lugre;           // per joint (the same kind in every lane)
+  std::vector<double> x, k1, k2, k3, k4, xs;  // 5 n per lane
+  std::vector<double> a0, eh, ef, p1h, b1, b2, b4, za;
+  std::vector<double> tau_m, el, el_mid, el_end, em, em_mid, em_end;
+};
+
+namespace {
+
+// LuGre decay rate a = sigma0 |v| / g(v, tau_s) of every lane (lugre_rate with the level
+// cache); the Stribeck exponential per lane, with the scalar code's libm call.
+FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s) {
+  v4d g = ld(&L.f_c[o]) + ld(&L.f_l[o]) * vabs(tau_s);
+  const v4d r = v * ld(&L.inv_vs[o]);
+  const v4d r2 = r * r;
+  for (int l = 0; l < W; ++l)
+    if (L.stribeck[o + l] && r2[l] < L.r2_max[o + l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+  // g > 1e-12 ? g : 1e-12, lane by lane (a NaN level takes the floor, as in lugre_rate)
+  const v4l big = (v4l)(g > splat(1e-12));
+  const v4l sel = (big & (v4l)g) | (~big & (v4l)splat(1e-12));
+  return ld(&L.sigma0[o]) * vabs(v) / (v4d)sel;
+}
+
+// Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
+FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
+                        int stage) {
+  const double* el = stage == 0 ? L.el.data() : (stage == 1 ? L.el_mid.data() : L.el_end.data());
+  const double* em = stage == 0 ? L.em.data() : (stage == 1 ? L.em_mid.data() : L.em_end.data());
+  for (int i = 0; i < n; ++i) {
+    const int o = i * W;
+    const v4d qi = ld(x + o), dqi = ld(x + (n + i) * W), th = ld(x + (2 * n + i) * W),
+              v = ld(x + (3 * n + i) * W);
+    const v4d tau_s = ld(&L.K[o]) * (th - qi) + ld(&L.D[o]) * (v - dqi);
+    v4d tau_f, dz = splat(0.0);
+    if (L.lugre[i]) {
+      const v4d z = ld(x + (4 * n + i) * W);
+      const v4d a0 = ld(&L.a0[o]);
+      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s);
+      const v4d zdot = v - a * z;
+      tau_f = -(ld(&L.sigma0[o]) * z + ld(&L.sigma1[o]) * zdot + ld(&L.f_v[o]) * v);
+      dz = v - (a - a0) * z;
+    } else {
+      for (int l = 0; l < W; ++l) tau_f[l] = static_friction(*L.fric[o + l], v[l], tau_s[l]);
+    }
+    const v4d tl = tau_s + ld(el + o);
+    st(dx + (2 * n + i) * W, v);
+    st(dx + (3 * n + i) * W, (ld(&L.tau_m[o]) + tau_f - tau_s + ld(em + o)) * ld(&L.inv_B[o]));
+    st(dx + (4 * n + i) * W, dz);
+    st(dx + o, dqi);
+    st(dx + (n + i) * W, tl * ld(&L.inv_J[o]));
+  }
+}
+
+// Plant::step_rk4 for every lane of a group.
+FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
+  double* x = L.x.data();
+  for (int i = 0; i < n; ++i) {
+    const int o = i * W;
+    v4d a0 = splat(0.0);
+    if (L.lugre[i]) {
+      const v4d v = ld(x + (3 * n + i) * W);
+      const v4d tau_s = ld(&L.K[o]) * (ld(x + (2 * n + i) * W) - ld(x + o)) +
+                        ld(&L.D[o]) * (v - ld(x + (n + i) * W));
+      a0 = lane_rate(L, o, v, tau_s);
+    }
+    st(&L.a0[o], a0);
+    for (int l = 0; l < W; ++l) {
+      const Etd e = etd(a0[l], h);
+      L.eh[o + l] = e.eh;
+      L.ef[o + l] = e.ef;
+      L.p1h[o + l] = e.p1h;
+      L.b1[o + l] = e.b1;
+      L.b2[o + l] = e.b2;
+      L.b4[o + l] = e.b4;
+    }
+  }
+  double* k1 = L.k1.data();
+  double* k2 = L.k2.data();
+  double* k3 = L.k3.data();
+  double* k4 = L.k4.data();
+  double* xs = L.xs.data();
+  const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
+  const int z0 = 4 * n;
+  lane_rhs(L, n, x, k1, true, 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k1 + j * W));
+    const int o = i * W, z = (z0 + i) * W;
+    const v4d za = ld(&L.eh[o]) * ld(x + z) + hh * ld(&L.p1h[o]) * ld(k1 + z);
+    st(&L.za[o], za);
+    st(xs + z, za);
+  }
+  lane_rhs(L, n, xs, k2, false, 1);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k2 + j * W));
+    const int o = i * W, z = (z0 + i) * W;
+    st(xs + z, ld(&L.eh[o]) * ld(x + z) + hh * ld(&L.p1h[o]) * ld(k2 + z));
+  }
+  lane_rhs(L, n, xs, k3, false, 1);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hv * ld(k3 + j * W));
+    const int o = i * W, z = (z0 + i) * W;
+    st(xs + z, ld(&L.eh[o]) * ld(&L.za[o]) + hh * ld(&L.p1h[o]) * (two * ld(k3 + z) - ld(k1 + z)));
+  }
+  lane_rhs(L, n, xs, k4, false, 2);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < z0; j += n) {
+      const int e = j * W;
+      st(x + e, ld(x + e) + h6 * (ld(k1 + e) + two * ld(k2 + e) + two * ld(k3 + e) + ld(k4 + e)));
+    }
+    const int o = i * W, z = (z0 + i) * W;
+    st(x + z, ld(&L.ef[o]) * ld(x + z) +
+                  hv * (ld(&L.b1[o]) * ld(k1 + z) + ld(&L.b2[o]) * (ld(k2 + z) + ld(k3 + z)) +
+                        ld(&L.b4[o]) * ld(k4 + z)));
+  }
+}
+
+bool lane_path_avx2() {
+#if FJ_HAVE_CLONES
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+}  // namespace
+
+std::string BatchSimulator::simd_path() { return lane_path_avx2() ? "avx2" : "generic"; }
+
+BatchSimulator::BatchSimulator(std::vector<Simulator*> runs) : runs_(std::move(runs)) {
+  if (runs_.empty()) throw std::invalid_argument("runs: got an empty batch, expected >= 1 run");
+  for (std::size_t r = 0; r < runs_.size(); ++r)
+    if (!runs_[r]) throw std::invalid_argument("runs[" + std::to_string(r) + "]: null");
+  const Simulator& s0 = *runs_[0];
+  n_ = s0.n();
+  h_ = s0.opt_.h;
+  vectorised_ = s0.opt_.integrator == Integrator::RK4;
+  for (std::size_t r = 0; r < runs_.size(); ++r) {
+    Simulator& s = *runs_[r];
+    const std::string where = "runs[" + std::to_string(r) + "]";
+    if (s.n() != n_)
+      throw std::invalid_argument(where + ".n: got " + std::to_string(s.n()) +
+                                  ", expected the batch's " + std::to_string(n_) + " joints");
+    if (s.opt_.h != h_)
+      throw std::invalid_argument(where + ".h: got " + fmt_number(s.opt_.h) +
+                                  " s, expected the batch's h = " + fmt_number(h_) + " s");
+    if (s.opt_.integrator != s0.opt_.integrator)
+      throw std::invalid_argument(where + ".integrator: got " +
+                                  std::to_string(static_cast<int>(s.opt_.integrator)) +
+                                  ", expected the batch's integrator");
+    if (s.opt_.log_every != s0.opt_.log_every)
+      throw std::invalid_argument(where + ".log_every: got " + std::to_string(s.opt_.log_every) +
+                                  ", expected the batch's " + std::to_string(s0.opt_.log_every));
+    for (std::size_t q = 0; q < r; ++q)
+      if (runs_[q] == runs_[r])
+        throw std::invalid_argument(where + ": the same simulator as runs[" + std::to_string(q) +
+                                    "], expected one simulator per run");
+    if (!s.plant_->link().independent_inverse_inertia()) vectorised_ = false;
+    for (int i = 0; i < n_; ++i)
+      if ((s.plant_->friction()[i].kind == FrictionKind::LuGre) !=
+          (s0.plant_->friction()[i].kind == FrictionKind::LuGre))
+        vectorised_ = false;
+  }
+  for (std::size_t r = 0; r < runs_.size(); ++r) all_.push_back(r);
+}
+
+BatchSimulator::~BatchSimulator() = default;
+
+void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
+  lanes_.clear();
+  if (!vectorised_) return;
+  const int n = n_;
+  for (std::size_t g = 0; g < active.size(); g += W) {
+    BatchLanes L;
+    L.used = static_cast<int>(std::min<std::size_t>(W, active.size() - g));
+    for (int l = 0; l < W; ++l) L.run[l] = active[g + std::min(l, L.used - 1)];
+    const std::size_t P = static_cast<std::size_t>(n) * W;
+    for (auto* v : {&L.K,      &L.D,      &L.inv_B,  &L.inv_J,  &L.f_c,    &L.f_l,   &L.dfs,
+                    &L.inv_vs, &L.r2_max, &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
+                    &L.ef,     &L.p1h,    &L.b1,     &L.b2,     &L.b4,     &L.za,    &L.tau_m,
+                    &L.el,     &L.el_mid, &L.el_end, &L.em,     &L.em_mid, &L.em_end})
+      v->assign(P, 0.0);
+    for (auto* v : {&L.x, &L.k1, &L.k2, &L.k3, &L.k4, &L.xs}) v->assign(5 * P, 0.0);
+    L.stribeck.assign(P, 0);
+    L.fric.assign(P, nullptr);
+    L.lugre.assign(n, 0);
+    for (int i = 0; i < n; ++i) {
+      L.lugre[i] = runs_[L.run[0]]->plant_->friction()[i].kind == FrictionKind::LuGre;
+      for (int l = 0; l < W; ++l) {
+        Plant& p = *runs_[L.run[l]]->plant_;
+        const DriveParams& d = p.drives()[i];
+        const FrictionParams& f = p.friction()[i];
+        const FrictionLevelCache c = friction_level_cache(f);
+        const int o = i * W + l;
+        L.K[o] = d.K;
+        L.D[o] = d.D;
+        L.inv_B[o] = 1.0 / d.B;
+        L.inv_J[o] = (*p.link().independent_inverse_inertia())[i];
+        L.f_c[o] = f.f_c;
+        L.f_l[o] = f.f_l;
+        L.dfs[o] = f.f_s - f.f_c;
+        L.inv_vs[o] = c.inv_vs;
+        L.r2_max[o] = c.r2_max;
+        L.sigma0[o] = f.sigma0;
+        L.sigma1[o] = f.sigma1;
+        L.f_v[o] = f.f_v;
+        L.stribeck[o] = f.f_s != f.f_c;
+        L.fric[o] = &f;
+      }
+    }
+    lanes_.push_back(std::move(L));
+  }
+}
+
+void BatchSimulator::run_controllers(std::size_t r) {
+  // The one place where a run's sensors, signals and controller blocks step (through the
+  // engine's own prepare_inputs: the same calls as the one-at-a-time engine).
+  runs_[r]->prepare_inputs();
+}
+
+void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
+  if (!vectorised_) {
+    for (std::size_t r : active) {
+      Simulator& s = *runs_[r];
+      s.plant_->step(s.opt_.integrator, s.opt_.h, s.in_, s.x_);
+    }
+    return;
+  }
+  const int n = n_;
+  for (BatchLanes& L : lanes_) {
+    for (int l = 0; l < W; ++l) {
+      const Simulator& s = *runs_[L.run[l]];
+      const PlantInputs& in = s.in_;
+      for (int j = 0; j < 5 * n; ++j) L.x[j * W + l] = s.x_[j];
+      for (int i = 0; i < n; ++i) {
+        const int o = i * W + l;
+        L.tau_m[o] = in.tau_m[i];
+        L.el[o] = in.tau_ext_l[i];
+        L.em[o] = in.tau_ext_m[i];
+        L.el_mid[o] = in.ext_varying ? in.tau_ext_l_mid[i] : in.tau_ext_l[i];
+        L.el_end[o] = in.ext_varying ? in.tau_ext_l_end[i] : in.tau_ext_l[i];
+        L.em_mid[o] = in.ext_varying ? in.tau_ext_m_mid[i] : in.tau_ext_m[i];
+        L.em_end[o] = in.ext_varying ? in.tau_ext_m_end[i] : in.tau_ext_m[i];
+      }
+    }
+    lanes_step_rk4(L, n, h_);
+    for (int l = 0; l < L.used; ++l) {
+      Simulator& s = *runs_[L.run[l]];
+      for (int j = 0; j < 5 * n; ++j) s.x_[j] = L.x[j * W + l];
+    }
+  }
+}
+
+void BatchSimulator::advance(std::size_t r) {
+  Simulator& s = *runs_[r];
+  ++s.k_;
+  s.t_ = static_cast<double>(s.k_) * s.opt_.h;
+}
+
+void BatchSimulator::reset() {
+  for (Simulator* s : runs_) s->reset();
+  build_lanes(all_);
+}
+
+void BatchSimulator::step() {
+  for (std::size_t r : all_) run_controllers(r);
+  step_plants(all_);
+  for (std::size_t r : all_) advance(r);
+}
+
+std::vector<SimLog> BatchSimulator::run(double duration) {
+  const std::size_t N = runs_.size();
+  const std::int64_t steps = runs_[0]->run_steps(duration);
+  const std::int64_t log_every = runs_[0]->opt_.log_every;
+  // Every run's log budget is checked before any log is allocated (Simulator::run's rule).
+  for (std::size_t r = 0; r < N; ++r) {
+    const double bytes = runs_[r]->log_bytes(duration);
+    if (bytes > static_cast<double>(runs_[r]->opt_.max_log_bytes))
+      throw LogBudgetError("runs[" + std::to_string(r) + "]: duration: got " +
+                               fmt_number(duration) + " s, a log of " + fmt_number(bytes) +
+                               " bytes, expected a log within the memory budget of " +
+                               std::to_string(runs_[r]->opt_.max_log_bytes) +
+                               " bytes (shorten the run or raise log_every)",
+                           bytes);
+  }
+  const std::int64_t samples = steps / log_every + 1;
+  std::vector<SimLog> logs(N);
+  for (std::size_t r = 0; r < N; ++r) {
+    Simulator& s = *runs_[r];
+    const int n = s.n();
+    s.reset();
+    const std::size_t cells = static_cast<std::size_t>(samples) * static_cast<std::size_t>(n);
+    SimLog& log = logs[r];
+    log.n = n;
+    log.t.assign(static_cast<std::size_t>(samples), 0.0);
+    for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f,
+                    &log.u, &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
+      v->assign(cells, 0.0);
+    s.log_counts_.clear();
+    for (std::size_t b = 0; b < s.blocks_.size(); ++b) {
+      const auto names = s.blocks_[b]->log_names();
+      s.log_counts_.push_back(names.size());
+      for (const auto& name : names)
+        log.block_names.push_back(std::to_string(b) + "." + s.blocks_[b]->kind() + "." + name);
+    }
+    log.block_values.assign(log.block_names.size(), std::vector<double>(cells, 0.0));
+  }
+  std::vector<std::size_t> active = all_;
+  build_lanes(active);
+  std::vector<std::int64_t> rows(N, 0);
+  std::int64_t next_log = 0;
+  for (std::int64_t k = 0; k < steps && !active.empty(); ++k) {
+    for (std::size_t r : active) run_controllers(r);
+    if (k == next_log) {
+      next_log += log_every;
+      for (std::size_t r : active) runs_[r]->record(logs[r], rows[r]++);
+    }
+    step_plants(active);
+    bool stopped = false;
+    for (std::size_t r : active) {
+      advance(r);
+      if (!runs_[r]->check_state(logs[r])) stopped = true;
+    }
+    if (stopped) {  // a diverged run stops alone; the others go on in new lane groups
+      std::vector<std::size_t> still;
+      for (std::size_t r : active)
+        if (!logs[r].diverged) still.push_back(r);
+      active.swap(still);
+      build_lanes(active);
+    }
+  }
+  for (std::size_t r = 0; r < N; ++r) {
+    if (!logs[r].diverged && rows[r] < samples) {
+      run_controllers(r);
+      runs_[r]->record(logs[r], rows[r]++);
+    }
+    logs[r].samples = rows[r];
+    logs[r].steps_done = runs_[r]->k_;
+  }
+  return logs;
+}
+
+}  // namespace flexjoint

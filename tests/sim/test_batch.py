@@ -1,0 +1,236 @@
+"""simulate_batch: the batched engine gives each run exactly simulate()'s samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexjoint.errors import ParameterError
+from flexjoint.models import Drive, FlexibleJointRobot, Friction, InertiaLinks, PlanarArm2, Step
+from flexjoint.models.sensors import Sensors
+from flexjoint.models.signals import Pulse
+from flexjoint.sim import MotorPD, simulate
+from flexjoint.sim.batch import BATCH_MARK, simulate_batch
+from flexjoint.sim.controllers import MotorDOB
+from flexjoint.sim.result import SERIES
+
+DURATION = 0.6
+
+
+def _testbed(B=2.3, f_c=12.0, f_s=14.0, J=1.0, kind="lugre"):
+    """The kim2014-testbed plant (LuGre with Stribeck, joint damping), parameters moved."""
+    if kind == "lugre":
+        fr = Friction.lugre(f_c=f_c, f_s=f_s, v_s=0.05, sigma0=5e3, sigma1=50.0, f_v=0.5)
+    else:
+        fr = Friction(kind=kind, f_c=f_c, f_s=f_s, f_v=0.5, v_s=0.05)
+    return FlexibleJointRobot(InertiaLinks((J,)), Drive(B=B, K=2e4, D=18.9), fr)
+
+
+def _runs(count=8):
+    """Runs that differ in drive, friction, link, sensors, seed, gains, controller and load."""
+    runs = []
+    for i in range(count):
+        pd_ = MotorPD(Kc=40.0 + 5.0 * i, Kd=5.0, rate_hz=500.0)
+        ctl = pd_ if i % 2 else MotorDOB(inner=pd_, Bn=2.3, order="3-2", tau=0.005 + 0.002 * i)
+        run = {
+            "robot": _testbed(B=2.0 + 0.1 * i, f_c=10.0 + i, f_s=13.0 + i, J=0.8 + 0.05 * i),
+            "controllers": ctl,
+            "seed": 100 + i,
+            "sensors": Sensors(theta_noise=1e-5 * (i % 3), tau_noise=0.05, theta_resolution=1e-6),
+        }
+        if i % 3:  # some runs with a time-varying load, some without, in one lane group
+            run["external_torque_link"] = Pulse(amplitude=15.0, t_on=0.1, t_off=0.3, ramp=0.1)
+        runs.append(run)
+    return runs
+
+
+def _alone(run, **kw):
+    args = dict(run)
+    robot = args.pop("robot")
+    ctl = args.pop("controllers")
+    return simulate(robot, ctl, DURATION, raise_on_divergence=False, **kw, **args)
+
+
+def _assert_identical(a, b):
+    assert len(a) == len(b)
+    np.testing.assert_array_equal(a.t, b.t)
+    for name in SERIES:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.signals.keys() == b.signals.keys()
+    for name in a.signals:
+        np.testing.assert_array_equal(a.signals[name], b.signals[name], err_msg=name)
+    assert (a.diverged, a.t_diverged, a.diverged_state) == (
+        b.diverged,
+        b.t_diverged,
+        b.diverged_state,
+    )
+
+
+def test_batch_in_simd_lanes_is_bit_identical_to_one_at_a_time():
+    runs = _runs(8)
+    res = simulate_batch(runs, DURATION, log_every=5, batch_size=8, threads=1)
+    assert res.vectorised == (True,) * 8  # the 1-DOF LuGre plant runs in lanes
+    assert res.simd in {"avx2", "generic"}
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone(run, log_every=5))
+    # the runs did differ (a batch that ran one run eight times would pass the loop above
+    # only if simulate() did the same)
+    assert len({float(r.theta[-1, 0]) for r in res}) == 8
+
+
+def test_a_batch_that_is_not_a_multiple_of_the_lanes_and_static_friction():
+    # 5 runs: one lane group of 4 and one padded group; Stribeck (static) friction.
+    runs = [{"robot": _testbed(B=2.0 + 0.2 * i, kind="stribeck"), "seed": i} for i in range(5)]
+    common = {"controllers": MotorPD(Kc=50.0, Kd=5.0, rate_hz=1000.0), "reference": Step(0.05)}
+    res = simulate_batch(runs, DURATION, log_every=3, **common)
+    assert all(res.vectorised)
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone({**common, **run}, log_every=3))
+
+
+def test_plants_outside_the_lanes_run_per_run_in_the_batch_and_are_identical():
+    arm = FlexibleJointRobot(
+        PlanarArm2(), Drive(B=0.5, K=5e3, D=5.0), Friction.lugre(f_c=1.0, sigma0=1e3, sigma1=5.0)
+    )
+    runs = [{"robot": arm, "q0": [0.1 * i, 0.0], "seed": i} for i in range(3)]
+    common = {"controllers": MotorPD(Kc=200.0, Kd=20.0, rate_hz=1000.0)}
+    res = simulate_batch(runs, 0.3, log_every=4, **common)
+    assert res.vectorised == (False, False, False)
+    for run, got in zip(runs, res):
+        _assert_identical(
+            got,
+            simulate(arm, common["controllers"], 0.3, log_every=4, q0=run["q0"], seed=run["seed"]),
+        )
+    # the semi-implicit integrator too (per run: only RK4 has lanes)
+    tb = [{"robot": _testbed(B=2.0 + 0.3 * i)} for i in range(2)]
+    res = simulate_batch(tb, 0.3, integrator="semi_implicit", **common)
+    assert res.vectorised == (False, False)
+    for run, got in zip(tb, res):
+        _assert_identical(
+            got, simulate(run["robot"], common["controllers"], 0.3, integrator="semi_implicit")
+        )
+
+
+def test_one_diverging_run_stops_alone_and_the_others_complete_identically():
+    runs = _runs(8)
+    # run 3 has a destabilising gain: a derivative gain far beyond what the 500 Hz loop
+    # can hold (Kd T / B > 2) makes the sampled loop grow until the state leaves its bound
+    runs[3] = {
+        **runs[3],
+        "controllers": MotorPD(Kc=50.0, Kd=5000.0, rate_hz=500.0),
+        "reference": Step(0.1),
+    }
+    res = simulate_batch(runs, DURATION, log_every=5, threads=1)
+    assert res.diverged.tolist() == [i == 3 for i in range(8)]
+    assert np.isnan(res.t_diverged[[0, 1, 2, 4, 5, 6, 7]]).all()
+    alone = _alone(runs[3], log_every=5)
+    assert alone.diverged and res[3].t_diverged == alone.t_diverged < DURATION
+    assert res[3].diverged_state == alone.diverged_state
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone(run, log_every=5))
+    # the stacked array pads the diverged run with NaN after its last sample
+    theta = res.array("theta")
+    assert theta.shape == (8, len(res[0]), 1)
+    assert np.isnan(theta[3, len(res[3]) :]).all() and not np.isnan(theta[0]).any()
+
+
+def test_threads_and_batch_sizes_do_not_change_any_run():
+    runs = _runs(6)
+    one = simulate_batch(runs, 0.3, log_every=10, threads=1, batch_size=6)
+    many = simulate_batch(runs, 0.3, log_every=10, threads=3, batch_size=2)
+    for a, b in zip(one, many):
+        _assert_identical(a, b)
+
+
+def test_bad_input_is_one_line_naming_the_run_and_field():
+    runs = [{"robot": _testbed()}, {"robot": _testbed(), "seed": -1}]
+    with pytest.raises(ParameterError, match=r"^runs\[1\]\.seed: got -1, expected"):
+        simulate_batch(runs, 0.1)
+    with pytest.raises(ParameterError, match=r"^runs\[0\]\.h: got .*, expected one of robot"):
+        simulate_batch([{"robot": _testbed(), "h": 1e-3}], 0.1)
+    with pytest.raises(ParameterError, match=r"^runs\[0\]\.robot: got None, expected a Flex"):
+        simulate_batch([{"seed": 1}], 0.1)
+    with pytest.raises(ParameterError, match=r"^runs: got .*, expected at least one run"):
+        simulate_batch([], 0.1)
+    with pytest.raises(ParameterError, match=r"^runs: got .*, expected a sequence of mappings"):
+        simulate_batch({"robot": _testbed()}, 0.1)
+    with pytest.raises(ParameterError, match=r"^threads: got 0, expected"):
+        simulate_batch([{"robot": _testbed()}], 0.1, threads=0)
+    with pytest.raises(ParameterError, match=r"^duration: got -1"):
+        simulate_batch([{"robot": _testbed()}], -1)
+    with pytest.raises(ParameterError, match=r"^gain: got 3, expected no such argument"):
+        simulate_batch([{"robot": _testbed()}], 0.1, gain=3)
+
+
+def test_the_logs_of_a_batch_share_one_memory_budget(monkeypatch):
+    runs = [{"robot": _testbed()} for _ in range(4)]
+    one = simulate_batch(runs[:1], 0.1)[0]
+    per_run = 8 * len(one) * (1 + 11 + len(one.signals))
+    monkeypatch.setenv("FLEXJOINT_MAX_LOG_BYTES", str(3 * per_run))
+    simulate_batch(runs[:3], 0.1)  # fits
+    with pytest.raises(
+        ParameterError, match=r"^runs: got 4, expected runs whose logs fit the memory budget of"
+    ):
+        simulate_batch(runs, 0.1)
+
+
+def test_core_batch_refuses_runs_of_another_structure():
+    from flexjoint import _core
+    from flexjoint.sim.simulate import build_run
+
+    def sim(h, log_every=1):
+        kw = {
+            k: None
+            for k in (
+                "reference",
+                "external_torque_link",
+                "external_torque_motor",
+                "feedforward",
+                "sensors",
+                "q0",
+                "theta0",
+            )
+        }
+        return build_run(
+            _testbed(),
+            (),
+            0.1,
+            h=h,
+            integrator="rk4",
+            sensor_delay=0,
+            log_every=log_every,
+            seed=0,
+            state_bound=1e6,
+            allow_native=False,
+            **kw,
+        ).sim
+
+    a, b = sim(1e-4), sim(2e-4)
+    with pytest.raises(ValueError, match=r"^runs\[1\]\.h: got 0.0002 s, expected the batch's h"):
+        _core.BatchSimulator([a, b])
+    with pytest.raises(ValueError, match=r"^runs\[1\]\.log_every: got 2, expected the batch's 1"):
+        _core.BatchSimulator([a, sim(1e-4, 2)])
+    with pytest.raises(ValueError, match=r"^runs\[1\]: the same simulator as runs\[0\]"):
+        _core.BatchSimulator([a, a])
+
+
+def test_to_parquet_round_trip_and_never_replaces_a_foreign_file(tmp_path):
+    runs = _runs(3)
+    res = simulate_batch(runs, 0.2, log_every=20)
+    path = tmp_path / "batch.parquet"
+    res.to_parquet(path)
+    df = pd.read_parquet(path)
+    assert df["run"].tolist() == [i for i, r in enumerate(res) for _ in range(len(r))]
+    np.testing.assert_array_equal(df.loc[df.run == 2, "theta[0]"].to_numpy(), res[2].theta[:, 0])
+    assert df.attrs["units"]["theta[0]"] == "rad"
+    res.to_parquet(path)  # its own file: replaced
+    foreign = tmp_path / "mine.parquet"
+    foreign.write_bytes(b"someone else's data")
+    with pytest.raises(ParameterError, match=r"^path: got .*mine.parquet"):
+        res.to_parquet(foreign)
+    assert foreign.read_bytes() == b"someone else's data"
+    res.to_parquet(foreign, force=True)
+    assert BATCH_MARK.encode() in foreign.read_bytes()[-65536:]
+    with pytest.raises(ParameterError, match=r"^path: got .*x.csv"):
+        res.to_parquet(tmp_path / "x.csv")
