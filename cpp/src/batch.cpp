@@ -322,6 +322,12 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.fric[o] = &f;
       }
     }
+    // The lanes keep the state from here on (only the plant changes it during a run);
+    // each step writes it back to the runs for their sensors, log and divergence check.
+    for (int l = 0; l < W; ++l) {
+      const Vec& x = runs_[L.run[l]]->x_;
+      for (int j = 0; j < 5 * n; ++j) L.x[j * W + l] = x[j];
+    }
     lanes_.push_back(std::move(L));
   }
 }
@@ -343,9 +349,7 @@ void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
   const int n = n_;
   for (BatchLanes& L : lanes_) {
     for (int l = 0; l < W; ++l) {
-      const Simulator& s = *runs_[L.run[l]];
-      const PlantInputs& in = s.in_;
-      for (int j = 0; j < 5 * n; ++j) L.x[j * W + l] = s.x_[j];
+      const PlantInputs& in = runs_[L.run[l]]->in_;
       for (int i = 0; i < n; ++i) {
         const int o = i * W + l;
         L.tau_m[o] = in.tau_m[i];
@@ -377,6 +381,7 @@ void BatchSimulator::reset() {
 }
 
 void BatchSimulator::step() {
+  if (vectorised_ && lanes_.empty()) build_lanes(all_);
   for (std::size_t r : all_) run_controllers(r);
   step_plants(all_);
   for (std::size_t r : all_) advance(r);

@@ -43,8 +43,9 @@ class BatchSimulator {
   // Throws LogBudgetError (prefixed "runs[i]: ") before allocating any log when one run's
   // log would pass its memory budget.
   std::vector<SimLog> run(double duration);
-  // Lower-level API for benchmarks: reset every run, then `steps` physics steps of all
-  // runs (no logging, no divergence check).
+  // Lower-level API for benchmarks: reset() resets every run, step() advances all runs
+  // by one physics step (no logging, no divergence check; the lanes hold the state
+  // taken at reset()).
   void reset();
   void step();
 

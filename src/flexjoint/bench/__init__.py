@@ -17,7 +17,10 @@ noisy machine in absolute terms says little):
    flexible-joint Panda, at equal accuracy and at the same step;
 4. :mod:`~flexjoint.bench.ticks`: wall time of single controller ticks;
 5. :mod:`~flexjoint.bench.export_bench`: the generated C code's tick against the native
-   block's, and its Cortex-M4F code and state sizes.
+   block's, and its Cortex-M4F code and state sizes;
+6. :mod:`~flexjoint.bench.batch`: the batched engine's step per run against the
+   one-at-a-time step (CPU time, side by side), and the runs per CPU-second of whole-
+   scenario sweeps on the local engine.
 
 ``flexjoint bench [--quick] [--json]`` runs them all; ``--json`` prints one JSON object
 on stdout (progress goes to stderr).  :func:`run_all` returns the same dictionary.
@@ -70,6 +73,9 @@ TARGETS = (
     ("export_letien5_7dof_tick_ratio", "<=", 1.0),
     ("export_kim32_m4_text_bytes", "<=", 1024),
     ("export_kim32_m4_state_bytes", "<=", 64),
+    ("batch_step_speedup", ">=", 4.0),
+    ("sweep_runs_per_core_s_kim", ">=", 20.0),
+    ("sweep_runs_per_core_s_letien7dof", ">=", 10.0),
 )
 
 
@@ -170,6 +176,11 @@ def run_all(quick: bool = False) -> dict:
 
     progress("export: generated C against the native blocks")
     report.update(export_bench.bench(quick=quick))
+    from flexjoint.bench import batch
+
+    progress("batch: batched engine against one run at a time; sweep runs per CPU-second")
+    report.update(batch.bench(quick=quick))
+    report.update(batch.sweep_rates(quick=quick))
     report["verdicts"] = verdicts(report)
     report["bench_wall_s"] = time.perf_counter() - t_start
     for k in HEADLINE_KEYS:

@@ -1,0 +1,129 @@
+"""Benchmark: the batched engine against the one-at-a-time engine (``batch_step_speedup``).
+
+The 1-DOF testbed of :mod:`flexjoint.bench.fjr1` (LuGre friction, 500 Hz motor PD, the
+pushing load on the link), 16 runs whose drive, friction and gains differ.  Each run is
+stepped alone by its ``Simulator`` (``time_steps``), then the same 16 simulators are
+stepped together by one ``BatchSimulator``; both on the calling thread, timed on its CPU
+clock (:func:`time.thread_time`), side by side in one run.  The figure is the ratio of the
+CPU time per run-step: one-at-a-time over batched.
+"""
+
+from __future__ import annotations
+
+import time
+
+from flexjoint.bench import fjr1
+from flexjoint.bench._common import median_time
+
+RUNS = 16  #: runs in the batch (four lane groups)
+
+
+def _simulators(runs: int = RUNS):
+    """The testbed's native simulators, one per run, with parameters moved run by run."""
+    from dataclasses import replace
+
+    from flexjoint.sim.blocks import MotorPD
+    from flexjoint.sim.simulate import build_run
+
+    sims = []
+    for i in range(runs):
+        tb = replace(fjr1.TESTBED, B=2.0 + 0.04 * i, f_c=11.0 + 0.1 * i, Kc=45.0 + 0.5 * i)
+        built = build_run(
+            fjr1.robot(tb),
+            MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=fjr1.RATE_HZ),
+            fjr1.DURATION,
+            h=fjr1.H,
+            integrator="rk4",
+            reference=None,
+            external_torque_link=fjr1.external_torque(tb),
+            external_torque_motor=None,
+            feedforward=None,
+            sensors=None,
+            sensor_delay=0,
+            q0=None,
+            theta0=None,
+            log_every=fjr1.LOG_EVERY,
+            seed=i,
+            state_bound=1e6,
+            allow_native=False,
+        )
+        sims.append(built.sim)
+    return sims
+
+
+def bench(quick: bool = False) -> dict:
+    """CPU time per run-step of the one-at-a-time and the batched engine, and their ratio."""
+    from flexjoint import _core
+
+    steps = 5_000 if quick else 50_000  # 0.5 s / 5 s simulated per run
+    repeats = 1 if quick else 3
+    sims = _simulators()
+    batch = _core.BatchSimulator(sims)
+
+    def alone():
+        for s in sims:
+            s.time_steps(steps)
+
+    one = median_time(alone, repeats, clock=time.thread_time) / (len(sims) * steps)
+    together = median_time(lambda: batch.time_steps(steps), repeats, clock=time.thread_time)
+    together /= len(sims) * steps
+    return {
+        "batch_runs": len(sims),
+        "batch_vectorised": bool(batch.vectorised),
+        "batch_simd": str(_core.batch_simd_path()),
+        "batch_step_cpu_ns": together * 1e9,
+        "single_step_cpu_ns": one * 1e9,
+        "batch_step_speedup": one / together,
+    }
+
+
+#: (bench key, shipped scenario, runs): the sweeps timed by :func:`sweep_rates`
+SWEEPS = (
+    ("sweep_runs_per_core_s_kim", "kim2014-testbed", 6),
+    ("sweep_runs_per_core_s_letien7dof", "letien-7dof", 2),
+)
+
+
+def sweep_rate(scenario: str, runs: int, workers: int = 2) -> float | None:
+    """Runs per CPU-second of a sweep of the whole shipped ``scenario`` (every variant,
+    metrics and claims) on the local engine: ``runs`` runs that differ in the scenario's
+    noise seed, CPU time of this process and of its worker processes.  ``None`` when the
+    workers' CPU time cannot be counted (they are this process's children only when it
+    forks them, from a single thread)."""
+    import resource
+    import tempfile
+    import threading
+
+    from flexjoint.sweep import load_sweep, run_sweep
+
+    if threading.active_count() != 1:
+        return None
+    spec = load_sweep(
+        {
+            "name": f"bench-{scenario}",
+            "scenario": scenario,
+            "seed": 1,
+            "vary": [{"field": "seed", "grid": list(range(runs))}],
+        }
+    )
+    me, kids = resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN
+
+    def cpu() -> float:
+        return sum(r.ru_utime + r.ru_stime for r in map(resource.getrusage, (me, kids)))
+
+    with tempfile.TemporaryDirectory(prefix="flexjoint-bench-sweep-") as out:
+        t0 = cpu()
+        res = run_sweep(spec, out, workers=workers, progress=False, figures=False)
+        used = cpu() - t0
+    return res.computed / used if used > 0 and res.computed == runs else None
+
+
+def sweep_rates(quick: bool = False) -> dict:
+    """:data:`SWEEPS`' runs per CPU-second (``quick``: the 1-DOF sweep only)."""
+    out: dict = {}
+    for key, scenario, runs in SWEEPS:
+        if quick and scenario != "kim2014-testbed":
+            out[key] = None
+            continue
+        out[key] = sweep_rate(scenario, 2 if quick else runs)
+    return out
