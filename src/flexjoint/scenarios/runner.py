@@ -5,6 +5,7 @@ from __future__ import annotations
 import html
 import math
 import time
+import typing
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
@@ -13,7 +14,7 @@ from flexjoint.scenarios.claims import evaluate_all
 from flexjoint.scenarios.loader import Scenario, ScenarioError, load
 from flexjoint.scenarios.metrics import compute_all
 
-__all__ = ["ScenarioRun", "run", "run_variant"]
+__all__ = ["ScenarioRun", "run", "run_many", "run_variant", "variant_arguments"]
 
 
 @dataclass
@@ -88,27 +89,21 @@ class ScenarioRun:
         )
 
 
-def run_variant(
+def variant_arguments(
     sc: Scenario, name: str, controllers: list | None = None, *, allow_native: bool = False
-):
-    """Simulate one variant; returns (SimulationResult, wall seconds).  Never raises on
-    divergence: the partial result has ``diverged = True``.  ``controllers`` replaces the
-    variant's block descriptions (e.g. a generated controller in place of the native
-    one), everything else of the scenario kept.  ``allow_native`` loads and runs the
-    shared object of a compiled controller (without it such a variant is refused)."""
-    from flexjoint.sim import simulate
-
+) -> dict:
+    """The :func:`flexjoint.sim.simulate` arguments of variant ``name`` of ``sc`` (robot,
+    controllers, duration and keywords), as :func:`run_variant` runs them."""
     var = sc.model.variants[sc.variants.index(name)]
     m = sc.model
     blocks = build.run_controllers(sc, var, allow_native) if controllers is None else controllers
     sig = build.signals(sc, var)
     sens, delay = build.sensors(sc, var)
     q0, theta0 = build.initial_state(sc)
-    t0 = time.perf_counter()
-    res = simulate(
-        build.robot(sc),
-        blocks,
-        m.duration,
+    return dict(
+        robot=build.robot(sc),
+        controllers=blocks,
+        duration=m.duration,
         h=m.h,
         integrator=m.integrator,
         reference=sig["reference"],
@@ -122,10 +117,85 @@ def run_variant(
         log_every=m.log_every,
         seed=var.seed if var.seed is not None else m.seed,
         state_bound=m.state_bound,
-        raise_on_divergence=False,
         allow_native=allow_native,
     )
+
+
+def run_variant(
+    sc: Scenario, name: str, controllers: list | None = None, *, allow_native: bool = False
+):
+    """Simulate one variant; returns (SimulationResult, wall seconds).  Never raises on
+    divergence: the partial result has ``diverged = True``.  ``controllers`` replaces the
+    variant's block descriptions (e.g. a generated controller in place of the native
+    one), everything else of the scenario kept.  ``allow_native`` loads and runs the
+    shared object of a compiled controller (without it such a variant is refused)."""
+    from flexjoint.sim import simulate
+
+    args = variant_arguments(sc, name, controllers, allow_native=allow_native)
+    t0 = time.perf_counter()
+    res = simulate(**args, raise_on_divergence=False)
     return res, time.perf_counter() - t0
+
+
+def run_many(
+    scenarios: Iterable[Scenario],
+    keep_results: bool = True,
+    *,
+    allow_native: bool = False,
+    batch_size: int = 16,
+    threads: int | None = 1,
+) -> list[ScenarioRun]:
+    """:func:`run` of every scenario (all variants), their simulations together in the
+    batched engine (:func:`flexjoint.sim.batch.simulate_batch`: runs of equal duration,
+    step, integrator and log interval share calls).  Each outcome equals :func:`run`'s
+    (the same samples, so the same metrics and claims); ``wall_s`` is a variant's share
+    of its batch's wall time.  Raises what the first failing scenario raises (run the
+    scenarios one by one with :func:`run` to tell each one's error)."""
+    from flexjoint.sim.batch import simulate_batch
+
+    scs = list(scenarios)
+    for sc in scs:  # refuse (or load) every compiled controller before any run
+        for var in sc.model.variants:
+            build.run_controllers(sc, var, allow_native)
+    shared = ("duration", "h", "integrator", "log_every", "allow_native")
+    groups: dict[tuple, list[tuple[int, str, dict]]] = {}
+    for k, sc in enumerate(scs):
+        for v in sc.variants:
+            args = variant_arguments(sc, v, allow_native=allow_native)
+            key = tuple(args.pop(a) for a in shared)
+            groups.setdefault(key, []).append((k, v, args))
+    results: dict[tuple[int, str], typing.Any] = {}
+    walls: dict[tuple[int, str], float] = {}
+    for (duration, h, integrator, log_every, native), items in groups.items():
+        t0 = time.perf_counter()
+        batch = simulate_batch(
+            [args for _, _, args in items],
+            duration,
+            h=h,
+            integrator=integrator,
+            log_every=log_every,
+            allow_native=native,
+            batch_size=batch_size,
+            threads=threads,
+        )
+        share = (time.perf_counter() - t0) / len(items)
+        for (k, v, _), res in zip(items, batch):
+            results[(k, v)] = res
+            walls[(k, v)] = share
+    outs = []
+    for k, sc in enumerate(scs):
+        out = ScenarioRun(sc)
+        for v in sc.variants:  # in run()'s order
+            res = results[(k, v)]
+            out.wall_s[v] = walls[(k, v)]
+            if res.diverged:
+                out.diverged[v] = {"t": float(res.t_diverged), "state": str(res.diverged_state)}
+            out.metrics.update(compute_all(sc, v, res))
+            if keep_results:
+                out.results[v] = res
+        out.claims = evaluate_all(sc, out.metrics, None)
+        outs.append(out)
+    return outs
 
 
 def run(
