@@ -34,7 +34,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
 from flexjoint.errors import exit_text
-from flexjoint.sweep.execute import RunTask, execute
+from flexjoint.sweep.execute import RunTask, batchable, execute, execute_batch
 from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
 
@@ -119,11 +119,13 @@ def _worker_init() -> None:
 
 
 def _worker_main(conn) -> None:
-    """A worker process: runs the tasks it receives on ``conn``, one at a time, in order.
+    """A worker process: runs the tasks it receives on ``conn``, one at a time, in order;
+    a task is one run, or a batch (a list) of runs executed together
+    (:func:`~flexjoint.sweep.execute.execute_batch`).
 
-    Before each run it sends ``("start", index)``, after it ``("done", record)``; so the
-    driver knows, at any moment, the run this process is executing.  ``None`` (or the
-    driver's end closing) ends the process."""
+    Before each task it sends ``("start", index)`` (of its first run), after it one
+    ``("done", record)`` per run; so the driver knows, at any moment, the task this
+    process is executing.  ``None`` (or the driver's end closing) ends the process."""
     _worker_init()
     while True:
         try:
@@ -137,12 +139,14 @@ def _worker_main(conn) -> None:
             continue
         if task is None:
             return
-        conn.send(("start", task.index))
-        rec = execute(task)
-        try:
-            conn.send(("done", rec))
-        except Exception as e:  # a record that cannot be pickled (a runner's odd values)
-            conn.send(("done", _failed(task, f"{type(e).__name__}: {e}".splitlines()[0])))
+        batch = task if isinstance(task, list) else [task]
+        conn.send(("start", batch[0].index))
+        recs = execute_batch(batch) if len(batch) > 1 else [execute(batch[0])]
+        for t, rec in zip(batch, recs):
+            try:
+                conn.send(("done", rec))
+            except Exception as e:  # a record that cannot be pickled (a runner's odd values)
+                conn.send(("done", _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])))
 
 
 def _mp_context():
@@ -174,15 +178,22 @@ class _Worker:
         self.proc.start()
         child.close()  # only the worker holds its end: its death closes the pipe
         self.conn = parent
-        self.sent: deque[RunTask] = deque()  # runs sent and not returned, oldest first
+        # tasks sent (each a batch of one run or more) whose runs have not all returned,
+        # oldest first; a batch loses its runs as their records arrive
+        self.sent: deque[list[RunTask]] = deque()
+        self.batched: set[int] = set()  # runs sent to it in a batch of more than one
         self.running = False  # whether sent[0] has announced its start
         self.ever_started = False
         self.gone = False  # a send failed: nothing more is sent to it
 
-    def send(self, task: RunTask) -> None:
+    def send(self, task: RunTask | list[RunTask]) -> None:
+        """Send one run, or a batch (a list) of runs executed together."""
         data = pickle.dumps(task)  # raises here, before anything is written
         self.conn.send_bytes(data)
-        self.sent.append(task)
+        batch = list(task) if isinstance(task, list) else [task]
+        self.sent.append(batch)
+        if len(batch) > 1:
+            self.batched.update(t.index for t in batch)
 
     def messages(self) -> Iterator[tuple]:
         """Every whole message the worker has written so far (without blocking)."""
@@ -211,8 +222,35 @@ class _Worker:
         self.conn.close()
 
 
+#: runs of the default scenario runner sent to a worker as one batch (their simulations
+#: share the batched engine's calls); a custom runner's runs go one by one
+BATCH_RUNS = 4
+
+
+def _next_batch(pending: deque, solo: set, batch_runs: int) -> list[RunTask]:
+    """The next task for a worker: the first pending run, with the runs after it that may
+    share its batch (batchable, not to be run alone), up to ``batch_runs``."""
+    first = pending.popleft()
+    batch = [first]
+    if first.index in solo or not batchable(first):
+        return batch
+    while (
+        pending
+        and len(batch) < batch_runs
+        and pending[0].index not in solo
+        and batchable(pending[0])
+        and pending[0].allow_native == first.allow_native
+    ):
+        batch.append(pending.popleft())
+    return batch
+
+
 def local_records(
-    tasks: Sequence[RunTask], workers: int | None = None, *, max_attempts: int = 3
+    tasks: Sequence[RunTask],
+    workers: int | None = None,
+    *,
+    max_attempts: int = 3,
+    batch_runs: int | None = None,
 ) -> Iterator[dict]:
     """Run ``tasks`` on ``workers`` local worker processes; yield records as runs finish.
 
@@ -223,6 +261,12 @@ def local_records(
     back to the queue as they were, the other workers are not disturbed, and a fresh
     process takes the dead one's place.  Closing the generator (the consumer stopped,
     Ctrl-C) stops every worker before it returns.
+
+    Runs of the default scenario runner go to a worker in batches of up to
+    ``batch_runs`` (default :data:`BATCH_RUNS`; :func:`~flexjoint.sweep.execute.execute_batch`); each run's record is
+    sent and persisted as it is made.  A worker that dies during a batch of more than one
+    run is charged nothing: the batch's runs without a record go back to the queue to run
+    alone, so that the run that kills a worker is found and charged exactly as above.
     """
     from multiprocessing.connection import wait
 
@@ -230,6 +274,8 @@ def local_records(
         return
     n = max(1, min(workers or default_workers(), len(tasks)))
     pending = deque(tasks)
+    solo: set[int] = set()  # runs of a batch whose worker died: they run alone from now
+    batch_runs = max(1, BATCH_RUNS if batch_runs is None else int(batch_runs))
     ctx = _mp_context()
     pool: list[_Worker] = []
     idle_deaths = 0  # workers in a row that died before starting any run
@@ -243,18 +289,19 @@ def local_records(
                 for w in pool:
                     if not pending or len(w.sent) >= depth or w.gone:
                         continue
-                    t = pending.popleft()
+                    batch = _next_batch(pending, solo, batch_runs)
                     try:
-                        w.send(t)
+                        w.send(batch if len(batch) > 1 else batch[0])
                     except OSError:
                         # the worker's end is closed: it is dying, though is_alive() may
                         # not say so yet (forkserver reports exits late); its sentinel
                         # will, and its death is handled below like any other
-                        pending.appendleft(t)
+                        pending.extendleft(reversed(batch))
                         w.gone = True
                         w.proc.terminate()
                     except Exception as e:  # e.g. a runner that cannot be pickled
-                        yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
+                        for t in batch:
+                            yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
             if not pending and not any(w.sent for w in pool):
                 break  # (the last runs could not be sent)
             by_fd = {}
@@ -269,21 +316,35 @@ def local_records(
                     if msg[0] == "start":
                         w.running = w.ever_started = True
                     elif msg[0] == "done":
-                        w.sent.popleft()
-                        w.running = False
-                        yield msg[1]
+                        rec = msg[1]
+                        head = w.sent[0]
+                        at = next((k for k, t in enumerate(head) if t.index == rec["index"]), 0)
+                        head.pop(at)
+                        if not head:
+                            w.sent.popleft()
+                            w.running = False
+                        yield rec
                     else:  # "error": a task the worker could not read
                         w.running = False
-                        yield _failed(w.sent.popleft(), msg[1])
+                        for t in w.sent.popleft():
+                            yield _failed(t, msg[1])
                 if alive:
                     continue
                 w.proc.join()
                 how = exit_text(w.proc.exitcode)
                 lost = list(w.sent)
                 culprit = lost.pop(0) if w.running else None
-                pending.extendleft(reversed(lost))  # not started: as they were
-                if culprit is not None:
-                    t = culprit
+                # not started: as they were
+                pending.extendleft(reversed([t for b in lost for t in b]))
+                if culprit is not None and culprit[0].index in w.batched:
+                    # died during a batch (computing it or sending its records): which
+                    # run killed it is not known, so none is charged; each of its runs
+                    # without a record runs alone from now on
+                    solo.update(t.index for t in culprit)
+                    pending.extendleft(reversed(culprit))
+                    idle_deaths = 0
+                elif culprit is not None:
+                    t = culprit[0]
                     if t.attempt >= max_attempts:
                         yield _failed(t, f"worker process died ({how}; {t.attempt} attempts)")
                     else:

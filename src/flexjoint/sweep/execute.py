@@ -23,7 +23,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["RunTask", "execute", "scenario_runner", "outcome_fields", "claim_key"]
+__all__ = [
+    "RunTask",
+    "execute",
+    "execute_batch",
+    "batchable",
+    "scenario_runner",
+    "outcome_fields",
+    "claim_key",
+]
 
 _SCENARIOS: dict[str, Any] = {}  # per worker process: loaded scenario by reference
 
@@ -106,10 +114,8 @@ def outcome_fields(outcome: Any) -> tuple[dict[str, float], dict[str, bool | Non
     return metrics, claims, diverged
 
 
-def execute(task: RunTask) -> dict:
-    """Run one task and return its record; never raises for a failing or diverging run."""
-    t0 = time.perf_counter()
-    record: dict[str, Any] = {
+def _new_record(task: RunTask) -> dict[str, Any]:
+    return {
         "index": task.index,
         "cell": task.cell,
         "params": task.params,
@@ -124,6 +130,36 @@ def execute(task: RunTask) -> dict:
         "claims": {},
         "diverged": {},
     }
+
+
+def _record_outcome(record: dict[str, Any], outcome: Any) -> None:
+    metrics, claims, diverged = outcome_fields(outcome)
+    record.update(metrics=metrics, claims=claims, diverged=diverged)
+    if diverged:
+        first = min(
+            diverged.items(),
+            key=lambda kv: kv[1]["t"] if math.isfinite(kv[1]["t"]) else math.inf,
+        )
+        record.update(
+            status="diverged",
+            diverged_t=first[1]["t"],
+            diverged_state=f"{first[0]}: {first[1]['state']}"
+            if len(diverged) == 1
+            else "; ".join(f"{k}: {v['state']} at t = {v['t']:g} s" for k, v in diverged.items()),
+        )
+
+
+def _record_error(record: dict[str, Any], e: BaseException) -> None:
+    msg = str(e).strip().splitlines()[0] if str(e).strip() else ""
+    tb = traceback.extract_tb(e.__traceback__)
+    where = f" ({os.path.basename(tb[-1].filename)}:{tb[-1].lineno})" if tb else ""
+    record.update(status="failed", error=f"{type(e).__name__}: {msg}{where}")
+
+
+def execute(task: RunTask) -> dict:
+    """Run one task and return its record; never raises for a failing or diverging run."""
+    t0 = time.perf_counter()
+    record = _new_record(task)
     try:
         if task.runner is None:
             outcome = scenario_runner(
@@ -131,26 +167,59 @@ def execute(task: RunTask) -> dict:
             )
         else:
             outcome = task.runner(task.scenario, dict(task.overrides))
-        metrics, claims, diverged = outcome_fields(outcome)
-        record.update(metrics=metrics, claims=claims, diverged=diverged)
-        if diverged:
-            first = min(
-                diverged.items(),
-                key=lambda kv: kv[1]["t"] if math.isfinite(kv[1]["t"]) else math.inf,
-            )
-            record.update(
-                status="diverged",
-                diverged_t=first[1]["t"],
-                diverged_state=f"{first[0]}: {first[1]['state']}"
-                if len(diverged) == 1
-                else "; ".join(
-                    f"{k}: {v['state']} at t = {v['t']:g} s" for k, v in diverged.items()
-                ),
-            )
+        _record_outcome(record, outcome)
     except Exception as e:  # recorded, never dropped
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else ""
-        tb = traceback.extract_tb(e.__traceback__)
-        where = f" ({os.path.basename(tb[-1].filename)}:{tb[-1].lineno})" if tb else ""
-        record.update(status="failed", error=f"{type(e).__name__}: {msg}{where}")
+        _record_error(record, e)
     record["elapsed_s"] = time.perf_counter() - t0
     return record
+
+
+def batchable(task: RunTask) -> bool:
+    """Whether ``task`` may share a batch: the default scenario runner (a custom runner
+    runs alone, as it always did)."""
+    return task.runner is None
+
+
+def execute_batch(tasks: list[RunTask]) -> list[dict]:
+    """The records of ``tasks`` (default runner, one ``allow_native``), their simulations
+    run together in the batched engine (:func:`flexjoint.scenarios.runner.run_many`).
+    Every record equals :func:`execute`'s for the same task (the same samples, metrics,
+    claims and status; a task whose scenario cannot be built gets its own failed record);
+    ``elapsed_s`` is the batch's time shared out.  Should the batch itself raise, each
+    remaining task is executed alone, so every error is its own run's."""
+    if (
+        len(tasks) <= 1
+        or not all(batchable(t) for t in tasks)
+        or len({t.allow_native for t in tasks}) > 1
+    ):
+        return [execute(t) for t in tasks]
+    from flexjoint.scenarios.runner import run_many
+
+    t0 = time.perf_counter()
+    out: dict[int, dict] = {}
+    loaded = []
+    for t in tasks:  # the scenario of each run (a bad draw fails its own run here)
+        try:
+            sc = _load(t.scenario)
+            loaded.append((t, sc.with_overrides(dict(t.overrides)) if t.overrides else sc))
+        except Exception:
+            out[t.index] = execute(t)
+    if loaded:
+        try:
+            outcomes = run_many(
+                [sc for _, sc in loaded], keep_results=False, allow_native=tasks[0].allow_native
+            )
+        except Exception:
+            for t, _ in loaded:
+                out[t.index] = execute(t)
+        else:
+            share = (time.perf_counter() - t0) / len(loaded)
+            for (t, _), outcome in zip(loaded, outcomes):
+                record = _new_record(t)
+                try:
+                    _record_outcome(record, outcome)
+                except Exception as e:
+                    _record_error(record, e)
+                record["elapsed_s"] = share
+                out[t.index] = record
+    return [out[t.index] for t in tasks]

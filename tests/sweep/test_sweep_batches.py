@@ -1,0 +1,127 @@
+"""The local engine sends runs of the scenario runner to its workers in batches (their
+simulations in the batched engine): the table is the one of runs executed one by one,
+a worker that dies in a batch costs no run an attempt, and an interrupted sweep resumes
+to the same table."""
+
+from __future__ import annotations
+
+import os
+
+import pandas as pd
+import pytest
+
+from flexjoint.sweep import engines, run_sweep
+
+RUNS = 8
+SHORT = f"""
+name = "kim2014-batches"
+title = "kim2014-testbed, 12 s, for the batch tests"
+scenario = "kim2014-testbed"
+runs = {RUNS}
+seed = 5
+
+[overrides]
+duration = 12.0
+"metrics.realised_stiffness_neg.window" = [7.5, 9.0]
+"metrics.residual_after_unload.window" = [11.5, 12.0]
+"metrics.final_residual.window" = [11.0, 12.0]
+"metrics.follow_error_rms.window" = [0.0, 12.0]
+
+[[vary]]
+field = "variants.dob.controllers.0.tau"
+grid = [0.003, 0.01]
+
+[[vary]]
+field = "friction.f_c"
+also = ["friction.f_s"]
+dist = "uniform"
+low = -0.5
+high = 1.0
+mode = "relative"
+"""
+VOLATILE = ["elapsed_s", "worker", "attempts"]
+
+
+def stable(df):
+    return df.drop(columns=VOLATILE).reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def sweep_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("batchsweep") / "kim2014-batches.toml"
+    p.write_text(SHORT)
+    return str(p)
+
+
+@pytest.fixture(scope="module")
+def one_by_one(sweep_file, tmp_path_factory):
+    """The table of the runs executed one at a time (batches of one: the engine before)."""
+    mp = pytest.MonkeyPatch()
+    mp.setattr(engines, "BATCH_RUNS", 1)
+    try:
+        res = run_sweep(
+            sweep_file,
+            tmp_path_factory.mktemp("one") / "o",
+            workers=2,
+            progress=False,
+            figures=False,
+        )
+    finally:
+        mp.undo()
+    assert res.ok + res.diverged == RUNS
+    return res.frame()
+
+
+def test_batched_table_equals_the_one_by_one_table(sweep_file, one_by_one, tmp_path):
+    res = run_sweep(sweep_file, tmp_path / "o", workers=1, progress=False, figures=False)
+    df = res.frame()
+    pd.testing.assert_frame_equal(stable(df), stable(one_by_one))
+    assert (df["attempts"] == 1).all()
+    # the runs did go in batches: the runs of a batch share out its time, one run at a
+    # time each has its own
+    assert df.groupby("elapsed_s").size().max() == engines.BATCH_RUNS
+    assert one_by_one.groupby("elapsed_s").size().max() == 1
+
+
+def test_a_worker_that_dies_in_a_batch_charges_no_run(sweep_file, one_by_one, tmp_path):
+    flag = tmp_path / "die-once"
+    flag.write_text("")
+    real = engines.execute_batch
+
+    def die_once(batch):  # the first batch kills its worker, as a crash in native code
+        try:
+            os.unlink(flag)
+        except FileNotFoundError:
+            return real(batch)
+        os._exit(9)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(engines, "execute_batch", die_once)
+    try:
+        res = run_sweep(sweep_file, tmp_path / "o", workers=2, progress=False, figures=False)
+    finally:
+        mp.undo()
+    df = res.frame()
+    assert not flag.exists()  # it did die once
+    assert res.failed == 0 and (df["attempts"] == 1).all()
+    pd.testing.assert_frame_equal(stable(df), stable(one_by_one))
+
+
+def test_interrupted_after_one_batch_resumes_to_the_same_table(sweep_file, one_by_one, tmp_path):
+    out = tmp_path / "o"
+    got = []
+
+    def stop_after_a_batch(rec):
+        got.append(rec["index"])
+        if len(got) == engines.BATCH_RUNS:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(
+            sweep_file, out, workers=1, progress=False, figures=False, on_record=stop_after_a_batch
+        )
+    assert sorted(got) == list(range(engines.BATCH_RUNS))  # one whole batch, persisted
+    assert len(os.listdir(out / "runs")) == engines.BATCH_RUNS
+    res = run_sweep(sweep_file, out, workers=1, progress=False, figures=False)
+    assert (res.resumed, res.computed) == (engines.BATCH_RUNS, RUNS - engines.BATCH_RUNS)
+    pd.testing.assert_frame_equal(stable(res.frame()), stable(one_by_one))
