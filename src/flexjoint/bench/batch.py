@@ -79,7 +79,7 @@ def bench(quick: bool = False) -> dict:
 
 #: (bench key, shipped scenario, runs): the sweeps timed by :func:`sweep_rates`
 SWEEPS = (
-    ("sweep_runs_per_core_s_kim", "kim2014-testbed", 6),
+    ("sweep_runs_per_core_s_kim", "kim2014-testbed", 8),
     ("sweep_runs_per_core_s_letien7dof", "letien-7dof", 2),
 )
 
@@ -87,9 +87,11 @@ SWEEPS = (
 def sweep_rate(scenario: str, runs: int, workers: int = 2) -> float | None:
     """Runs per CPU-second of a sweep of the whole shipped ``scenario`` (every variant,
     metrics and claims) on the local engine: ``runs`` runs that differ in the scenario's
-    noise seed, CPU time of this process and of its worker processes.  ``None`` when the
+    noise seed, after a one-run warm-up, CPU time of this process and of its worker
+    processes.  ``None`` when the
     workers' CPU time cannot be counted (they are this process's children only when it
     forks them, from a single thread)."""
+    import os
     import resource
     import tempfile
     import threading
@@ -112,8 +114,13 @@ def sweep_rate(scenario: str, runs: int, workers: int = 2) -> float | None:
         return sum(r.ru_utime + r.ru_stime for r in map(resource.getrusage, (me, kids)))
 
     with tempfile.TemporaryDirectory(prefix="flexjoint-bench-sweep-") as out:
+        # warm-up (not timed): the first sweep of a process pays its imports and the
+        # scenario's first load and designs, which the forked workers then inherit
+        run_sweep(spec, os.path.join(out, "warm"), runs=1, workers=1, progress=False, figures=False)
         t0 = cpu()
-        res = run_sweep(spec, out, workers=workers, progress=False, figures=False)
+        res = run_sweep(
+            spec, os.path.join(out, "timed"), workers=workers, progress=False, figures=False
+        )
         used = cpu() - t0
     return res.computed / used if used > 0 and res.computed == runs else None
 
