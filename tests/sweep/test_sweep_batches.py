@@ -125,3 +125,24 @@ def test_interrupted_after_one_batch_resumes_to_the_same_table(sweep_file, one_b
     res = run_sweep(sweep_file, out, workers=1, progress=False, figures=False)
     assert (res.resumed, res.computed) == (engines.BATCH_RUNS, RUNS - engines.BATCH_RUNS)
     pd.testing.assert_frame_equal(stable(res.frame()), stable(one_by_one))
+
+
+def test_dask_runs_one_task_per_batch_with_the_same_table(sweep_file, one_by_one, tmp_path):
+    # last in this file: the cluster's threads make this process multi-threaded
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        res = run_sweep(
+            sweep_file,
+            tmp_path / "o",
+            engine="dask",
+            scheduler=cluster.scheduler_address,
+            progress=False,
+            figures=False,
+        )
+    df = res.frame()
+    pd.testing.assert_frame_equal(stable(df), stable(one_by_one))
+    assert df.groupby("elapsed_s").size().max() == engines.BATCH_RUNS  # one task a batch

@@ -15,6 +15,9 @@
            ``allowed-failures`` is 0, so each death is decided that way at once; an
            existing scheduler first reschedules per its own setting (default 3).
 
+Runs of the default scenario runner travel in batches (:data:`BATCH_RUNS` runs: one
+message to a local worker, one Dask task), their simulations run together in the batched
+engine; a worker that dies in a batch charges none of its runs, which then run alone.
 The sweep switches off the Dask workers' statistical profiler (see ``_no_profiler``).
 The local engine sends two runs ahead to each worker; Dask's scheduler queues the rest.
 Neither raises for a failing run: that is a record with status ``failed``.
@@ -410,9 +413,10 @@ def _connect(scheduler: str | None, workers: int | None):
     return Client(cluster, set_as_default=False), cluster
 
 
-def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
-    """:func:`execute` on a Dask worker, after announcing ``key`` on the scheduler's event
-    log ``topic`` (a synchronous call: the announcement is stored before the run starts)."""
+def _dask_execute(task: RunTask | list[RunTask], key: str, topic: str) -> dict | list[dict]:
+    """:func:`execute` (or, for a batch, :func:`execute_batch`) on a Dask worker, after
+    announcing ``key`` on the scheduler's event log ``topic`` (a synchronous call: the
+    announcement is stored before the run starts)."""
     try:
         from distributed import get_client, get_worker
 
@@ -421,7 +425,7 @@ def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
         get_client().log_event(topic, msg)
     except Exception:  # without it, a death is attributed as Dask does (see dask_records)
         pass
-    return execute(task)
+    return execute_batch(task) if isinstance(task, list) else execute(task)
 
 
 def _died_running(client, topic: str, key: str) -> bool:
@@ -458,6 +462,11 @@ def dask_records(
     with ``KilledWorker`` is charged one attempt only if it was executing on a worker that
     died (the culprit); a run that was merely assigned to that worker (queued behind the
     culprit) is resubmitted as it was (at most ``3 * max_attempts`` times, then charged).
+
+    Runs of the default scenario runner go as one task per batch of up to
+    :data:`BATCH_RUNS` runs (:func:`~flexjoint.sweep.execute.execute_batch`).  A batch
+    that comes back with ``KilledWorker`` charges no run: each of its runs is submitted
+    again alone, so a run that kills its worker is found and charged as above.
     """
     from concurrent.futures import CancelledError
 
@@ -476,19 +485,50 @@ def dask_records(
         seq = itertools.count()
         spared: dict[int, int] = {}  # index -> resubmissions without an attempt charged
 
-        def submit(t: RunTask):
+        def submit(batch: list[RunTask]):
+            t = batch[0]
             key = f"{key_prefix}-{nonce}-{t.index}-{t.attempt}-{next(seq)}"
-            return client.submit(_dask_execute, t, key, topic, pure=False, key=key)
+            arg = batch if len(batch) > 1 else t
+            return client.submit(_dask_execute, arg, key, topic, pure=False, key=key)
 
-        by_key = {}
+        by_key: dict = {}
         futures = []
-        for t in tasks:
-            f = submit(t)
-            by_key[f.key] = t
+        queue = deque(tasks)
+        while queue:
+            batch = _next_batch(queue, set(), BATCH_RUNS)
+            f = submit(batch)
+            by_key[f.key] = batch
             futures.append(f)
         ac = as_completed(futures, loop=client.loop)
         for f in ac:
-            t = by_key.pop(f.key)
+            batch = by_key.pop(f.key)
+            if len(batch) > 1:
+                try:
+                    recs = f.result()
+                except CancelledError:
+                    raise SweepError(
+                        "--scheduler",
+                        scheduler or "LocalCluster",
+                        "a cluster that stays up (run cancelled: lost the scheduler; "
+                        "run the same command again to resume)",
+                    ) from None
+                except KilledWorker:
+                    # which run of the batch killed its worker is not known: none is
+                    # charged, each runs again alone
+                    for t in batch:
+                        nf = submit([t])
+                        by_key[nf.key] = [t]
+                        ac.add(nf)
+                    f.release()
+                    continue
+                except Exception as exc:  # e.g. a batch that cannot be pickled
+                    recs = [
+                        _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0]) for t in batch
+                    ]
+                f.release()
+                yield from recs
+                continue
+            t = batch[0]
             # Ask the future itself, not its status: a run that finished can lose its result
             # (its worker died since) and is then recomputed, so its status may be "lost" or
             # "pending" here, and result() waits for the recomputation (and raises what
@@ -512,8 +552,8 @@ def dask_records(
                 else:
                     nt = None
                 if nt is not None:
-                    nf = submit(nt)
-                    by_key[nf.key] = nt
+                    nf = submit([nt])
+                    by_key[nf.key] = [nt]
                     ac.add(nf)
                     f.release()
                     continue
