@@ -234,3 +234,24 @@ def test_to_parquet_round_trip_and_never_replaces_a_foreign_file(tmp_path):
     assert BATCH_MARK.encode() in foreign.read_bytes()[-65536:]
     with pytest.raises(ParameterError, match=r"^path: got .*x.csv"):
         res.to_parquet(tmp_path / "x.csv")
+
+
+def test_python_controllers_run_in_the_batch_threads_and_match():
+    from flexjoint.sim import PythonController
+
+    def law(gain):
+        def fn(bus):  # a motor PD written in Python (takes the GIL in the worker thread)
+            bus.u = gain * (bus.q_d - bus.theta) - 5.0 * bus.dtheta
+
+        return PythonController(fn=fn, rate_hz=500.0)
+
+    runs = [
+        {"robot": _testbed(B=2.0 + 0.2 * i), "controllers": law(40.0 + 10.0 * i)} for i in range(4)
+    ]
+    common = {"reference": Step(0.05)}
+    res = simulate_batch(runs, 0.3, log_every=10, threads=2, batch_size=2, **common)
+    for run, got in zip(runs, res):
+        _assert_identical(
+            got, simulate(run["robot"], run["controllers"], 0.3, log_every=10, **common)
+        )
+    assert len({float(r.theta[-1, 0]) for r in res}) == 4
