@@ -166,6 +166,78 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
   }
 }
 
+// etd() for the four lanes at once when each lane's bristle rate is 0 or takes the Taylor
+// branch (|a0 h| < 0.5: the sliding and pre-sliding steps); false (nothing written) when
+// a lane needs expm1.  Each lane runs the Horner recursions over its own number of terms
+// m (the steps j > m - 2 leave it unchanged), so it computes exactly what etd() does.
+FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
+  const v4d c = -a0 * splat(h);
+  const v4d ac = vabs(c);
+  int m[W];
+  int m_max = 1;
+  bool any = false;
+  for (int l = 0; l < W; ++l) {
+    if (a0[l] == 0.0) {
+      m[l] = 1;
+      continue;
+    }
+    if (!(ac[l] < 0.5)) return false;
+    int ml = 1;
+    while (ml < 16 && !(ac[l] < kTermLimit[ml])) ++ml;
+    m[l] = ml;
+    m_max = ml > m_max ? ml : m_max;
+    any = true;
+  }
+  const Etd rest = etd(0.0, h);
+  if (!any) {
+    for (int l = 0; l < W; ++l) {
+      L.eh[o + l] = rest.eh;
+      L.ef[o + l] = rest.ef;
+      L.p1h[o + l] = rest.p1h;
+      L.b1[o + l] = rest.b1;
+      L.b2[o + l] = rest.b2;
+      L.b4[o + l] = rest.b4;
+    }
+    return true;
+  }
+  v4d s1, s2, s3, s;
+  for (int l = 0; l < W; ++l) {
+    s1[l] = kInvFact[m[l]];
+    s2[l] = kInvFact[m[l] + 1];
+    s3[l] = kInvFact[m[l] + 2];
+    s[l] = kInvFact[m[l]];
+  }
+  const v4d ch = splat(0.5) * c;
+  for (int j = m_max - 2; j >= 0; --j) {
+    v4l on;  // lanes whose recursion includes step j (j <= m - 2)
+    for (int l = 0; l < W; ++l) on[l] = j <= m[l] - 2 ? -1 : 0;
+    const v4d n1 = s1 * c + splat(kInvFact[j + 1]);
+    const v4d n2 = s2 * c + splat(kInvFact[j + 2]);
+    const v4d n3 = s3 * c + splat(kInvFact[j + 3]);
+    const v4d nh = s * ch + splat(kInvFact[j + 1]);
+    s1 = (v4d)((on & (v4l)n1) | (~on & (v4l)s1));
+    s2 = (v4d)((on & (v4l)n2) | (~on & (v4l)s2));
+    s3 = (v4d)((on & (v4l)n3) | (~on & (v4l)s3));
+    s = (v4d)((on & (v4l)nh) | (~on & (v4l)s));
+  }
+  const v4d em1h = ch * s;
+  const v4d em1 = em1h * (splat(2.0) + em1h);
+  const v4d eh = splat(1.0) + em1h, ef = splat(1.0) + em1;
+  const v4d b1 = s1 - splat(3.0) * s2 + splat(4.0) * s3;
+  const v4d b2 = splat(2.0) * s2 - splat(4.0) * s3;
+  const v4d b4 = splat(4.0) * s3 - s2;
+  for (int l = 0; l < W; ++l) {
+    const bool at_rest = a0[l] == 0.0;
+    L.eh[o + l] = at_rest ? rest.eh : eh[l];
+    L.ef[o + l] = at_rest ? rest.ef : ef[l];
+    L.p1h[o + l] = at_rest ? rest.p1h : s[l];
+    L.b1[o + l] = at_rest ? rest.b1 : b1[l];
+    L.b2[o + l] = at_rest ? rest.b2 : b2[l];
+    L.b4[o + l] = at_rest ? rest.b4 : b4[l];
+  }
+  return true;
+}
+
 // Plant::step_rk4 for every lane of a group.
 FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
   double* x = L.x.data();
@@ -179,14 +251,16 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
       a0 = lane_rate(L, o, v, tau_s);
     }
     st(&L.a0[o], a0);
-    for (int l = 0; l < W; ++l) {
-      const Etd e = etd(a0[l], h);
-      L.eh[o + l] = e.eh;
-      L.ef[o + l] = e.ef;
-      L.p1h[o + l] = e.p1h;
-      L.b1[o + l] = e.b1;
-      L.b2[o + l] = e.b2;
-      L.b4[o + l] = e.b4;
+    if (!lanes_etd_series(L, o, a0, h)) {
+      for (int l = 0; l < W; ++l) {
+        const Etd e = etd(a0[l], h);
+        L.eh[o + l] = e.eh;
+        L.ef[o + l] = e.ef;
+        L.p1h[o + l] = e.p1h;
+        L.b1[o + l] = e.b1;
+        L.b2[o + l] = e.b2;
+        L.b4[o + l] = e.b4;
+      }
     }
   }
   double* k1 = L.k1.data();
