@@ -5,7 +5,10 @@ to the same table."""
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 
 import pandas as pd
 import pytest
@@ -83,27 +86,45 @@ def test_batched_table_equals_the_one_by_one_table(sweep_file, one_by_one, tmp_p
     assert one_by_one.groupby("elapsed_s").size().max() == 1
 
 
+# Runs in a fresh interpreter: its workers are forked from a single-threaded process, so
+# they run the patched execute_batch (a pytest session that started a Dask cluster before
+# is multi-threaded, and its pool would start clean forkserver workers instead).
+DIE_ONCE = """
+import json, os, sys
+from flexjoint.sweep import engines, run_sweep
+
+flag, sweep_file, out = sys.argv[1:4]
+real = engines.execute_batch
+
+
+def die_once(batch):  # the first batch kills its worker, as a crash in native code
+    try:
+        os.unlink(flag)
+    except FileNotFoundError:
+        return real(batch)
+    os._exit(9)
+
+
+engines.execute_batch = die_once
+res = run_sweep(sweep_file, out, workers=2, progress=False, figures=False)
+print(json.dumps({"failed": res.failed, "table": res.table}))
+"""
+
+
 def test_a_worker_that_dies_in_a_batch_charges_no_run(sweep_file, one_by_one, tmp_path):
     flag = tmp_path / "die-once"
     flag.write_text("")
-    real = engines.execute_batch
-
-    def die_once(batch):  # the first batch kills its worker, as a crash in native code
-        try:
-            os.unlink(flag)
-        except FileNotFoundError:
-            return real(batch)
-        os._exit(9)
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(engines, "execute_batch", die_once)
-    try:
-        res = run_sweep(sweep_file, tmp_path / "o", workers=2, progress=False, figures=False)
-    finally:
-        mp.undo()
-    df = res.frame()
+    proc = subprocess.run(
+        [sys.executable, "-c", DIE_ONCE, str(flag), sweep_file, str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
     assert not flag.exists()  # it did die once
-    assert res.failed == 0 and (df["attempts"] == 1).all()
+    df = pd.read_parquet(out["table"])
+    assert out["failed"] == 0 and (df["attempts"] == 1).all()
     pd.testing.assert_frame_equal(stable(df), stable(one_by_one))
 
 
