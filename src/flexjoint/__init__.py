@@ -13,7 +13,15 @@ from flexjoint.errors import FlexjointError, ParameterError, SimulationDiverged 
 
 # lazy: importing flexjoint must not build or load the core
 __getattr__, __dir__ = lazy_attributes(
-    __name__, {"simulate": "sim", "SimulationResult": "sim", "Experiment": "sim"}, globals()
+    __name__,
+    {
+        "simulate": "sim",
+        "simulate_batch": "sim",
+        "SimulationResult": "sim",
+        "BatchResult": "sim",
+        "Experiment": "sim",
+    },
+    globals(),
 )
 
 
@@ -22,6 +30,8 @@ __all__ = [
     "ParameterError",
     "SimulationDiverged",
     "simulate",
+    "simulate_batch",
     "SimulationResult",
+    "BatchResult",
     "Experiment",
 ]

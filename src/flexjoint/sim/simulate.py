@@ -233,6 +233,45 @@ def run_experiment(
     set-up as one value (see :class:`~flexjoint.sim.experiment.Experiment`)."""
     from flexjoint import _core
 
+    run = build_run(robot, controllers, experiment, allow_native=allow_native)
+    sim, duration = run.sim, run.duration
+    try:
+        d = sim.run(duration)
+    except _core.LogBudgetError as e:  # refused by the core before anything was allocated
+        raise ParameterError(
+            "duration",
+            duration,
+            f"a run whose log fits the memory budget of {sim.max_log_bytes} bytes: with "
+            f"h = {run.meta['h']:g} s and log_every = {run.log_every} it needs "
+            f"{sim.log_bytes(duration):.4g} bytes (shorten the run, raise log_every or set "
+            f"{_MAX_LOG_BYTES_ENV})",
+        ) from e
+    return finish_run(d, run, raise_on_divergence=experiment.raise_on_divergence)
+
+
+class BuiltRun(typing.NamedTuple):
+    """A checked run, built and ready: the native simulator and what its result needs."""
+
+    sim: typing.Any  # flexjoint._core.Simulator
+    meta: dict
+    duration: float
+    log_every: int
+    state_bound: float
+
+
+def build_run(
+    robot: FlexibleJointRobot,
+    controllers: Sequence[ControllerSpec] | ControllerSpec,
+    experiment: Experiment,
+    *,
+    allow_native: bool = False,
+) -> BuiltRun:
+    """Check what of ``experiment`` depends on the robot and its controllers (one signal
+    and sensor per joint, the delay within the run, the block rates) and build the
+    native simulator of the run.  :func:`run_experiment` runs it alone,
+    :func:`flexjoint.sim.batch.simulate_batch` in a batch."""
+    from flexjoint import _core
+
     if not isinstance(robot, FlexibleJointRobot):
         raise ParameterError("robot", robot, "a FlexibleJointRobot")
     if not isinstance(experiment, Experiment):
@@ -303,17 +342,6 @@ def run_experiment(
     else:
         x0[2 * n : 3 * n] = x0[:n]
     sim.set_initial_state(x0)
-
-    try:
-        d = sim.run(duration)
-    except _core.LogBudgetError as e:  # refused by the core before anything was allocated
-        raise ParameterError(
-            "duration",
-            duration,
-            f"a run whose log fits the memory budget of {sim.max_log_bytes} bytes: with "
-            f"h = {h:g} s and log_every = {int(log_every)} it needs {sim.log_bytes(duration):.4g} "
-            f"bytes (shorten the run, raise log_every or set {_MAX_LOG_BYTES_ENV})",
-        ) from e
     meta = {
         "h": h,
         "integrator": ex.integrator,
@@ -323,13 +351,19 @@ def run_experiment(
         "blocks": [c.name for c in blocks],
         "n": n,
     }
-    result = SimulationResult.from_core(d, meta)
-    if result.diverged and ex.raise_on_divergence:
+    return BuiltRun(sim, meta, duration, int(log_every), ex.state_bound)
+
+
+def finish_run(d: dict, run: BuiltRun, *, raise_on_divergence: bool) -> SimulationResult:
+    """The result of ``run`` from the core's log ``d``; raises
+    :class:`SimulationDiverged` for a diverged run when asked."""
+    result = SimulationResult.from_core(d, run.meta)
+    if result.diverged and raise_on_divergence:
         t_div = float(result.t_diverged if result.t_diverged is not None else math.nan)
         state = result.diverged_state or "?"
         raise SimulationDiverged(
             f"simulation diverged at t = {t_div:.6g} s: {state} "
-            f"(bound {ex.state_bound:g}); {len(result)} samples kept in .result",
+            f"(bound {run.state_bound:g}); {len(result)} samples kept in .result",
             t_div,
             state,
             result,

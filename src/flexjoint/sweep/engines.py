@@ -15,6 +15,9 @@
            ``allowed-failures`` is 0, so each death is decided that way at once; an
            existing scheduler first reschedules per its own setting (default 3).
 
+Runs of the default scenario runner travel in batches (:data:`BATCH_RUNS` runs: one
+message to a local worker, one Dask task), their simulations run together in the batched
+engine; a worker that dies in a batch charges none of its runs, which then run alone.
 The sweep switches off the Dask workers' statistical profiler (see ``_no_profiler``).
 The local engine sends two runs ahead to each worker; Dask's scheduler queues the rest.
 Neither raises for a failing run: that is a record with status ``failed``.
@@ -34,7 +37,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
 from flexjoint.errors import exit_text
-from flexjoint.sweep.execute import RunTask, execute
+from flexjoint.sweep.execute import RunTask, batchable, execute, execute_batch
 from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
 
@@ -119,11 +122,13 @@ def _worker_init() -> None:
 
 
 def _worker_main(conn) -> None:
-    """A worker process: runs the tasks it receives on ``conn``, one at a time, in order.
+    """A worker process: runs the tasks it receives on ``conn``, one at a time, in order;
+    a task is one run, or a batch (a list) of runs executed together
+    (:func:`~flexjoint.sweep.execute.execute_batch`).
 
-    Before each run it sends ``("start", index)``, after it ``("done", record)``; so the
-    driver knows, at any moment, the run this process is executing.  ``None`` (or the
-    driver's end closing) ends the process."""
+    Before each task it sends ``("start", index)`` (of its first run), after it one
+    ``("done", record)`` per run; so the driver knows, at any moment, the task this
+    process is executing.  ``None`` (or the driver's end closing) ends the process."""
     _worker_init()
     while True:
         try:
@@ -137,12 +142,14 @@ def _worker_main(conn) -> None:
             continue
         if task is None:
             return
-        conn.send(("start", task.index))
-        rec = execute(task)
-        try:
-            conn.send(("done", rec))
-        except Exception as e:  # a record that cannot be pickled (a runner's odd values)
-            conn.send(("done", _failed(task, f"{type(e).__name__}: {e}".splitlines()[0])))
+        batch = task if isinstance(task, list) else [task]
+        conn.send(("start", batch[0].index))
+        recs = execute_batch(batch) if len(batch) > 1 else [execute(batch[0])]
+        for t, rec in zip(batch, recs):
+            try:
+                conn.send(("done", rec))
+            except Exception as e:  # a record that cannot be pickled (a runner's odd values)
+                conn.send(("done", _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])))
 
 
 def _mp_context():
@@ -174,15 +181,22 @@ class _Worker:
         self.proc.start()
         child.close()  # only the worker holds its end: its death closes the pipe
         self.conn = parent
-        self.sent: deque[RunTask] = deque()  # runs sent and not returned, oldest first
+        # tasks sent (each a batch of one run or more) whose runs have not all returned,
+        # oldest first; a batch loses its runs as their records arrive
+        self.sent: deque[list[RunTask]] = deque()
+        self.batched: set[int] = set()  # runs sent to it in a batch of more than one
         self.running = False  # whether sent[0] has announced its start
         self.ever_started = False
         self.gone = False  # a send failed: nothing more is sent to it
 
-    def send(self, task: RunTask) -> None:
+    def send(self, task: RunTask | list[RunTask]) -> None:
+        """Send one run, or a batch (a list) of runs executed together."""
         data = pickle.dumps(task)  # raises here, before anything is written
         self.conn.send_bytes(data)
-        self.sent.append(task)
+        batch = list(task) if isinstance(task, list) else [task]
+        self.sent.append(batch)
+        if len(batch) > 1:
+            self.batched.update(t.index for t in batch)
 
     def messages(self) -> Iterator[tuple]:
         """Every whole message the worker has written so far (without blocking)."""
@@ -211,8 +225,35 @@ class _Worker:
         self.conn.close()
 
 
+#: runs of the default scenario runner sent to a worker as one batch (their simulations
+#: share the batched engine's calls); a custom runner's runs go one by one
+BATCH_RUNS = 4
+
+
+def _next_batch(pending: deque, solo: set, batch_runs: int) -> list[RunTask]:
+    """The next task for a worker: the first pending run, with the runs after it that may
+    share its batch (batchable, not to be run alone), up to ``batch_runs``."""
+    first = pending.popleft()
+    batch = [first]
+    if first.index in solo or not batchable(first):
+        return batch
+    while (
+        pending
+        and len(batch) < batch_runs
+        and pending[0].index not in solo
+        and batchable(pending[0])
+        and pending[0].allow_native == first.allow_native
+    ):
+        batch.append(pending.popleft())
+    return batch
+
+
 def local_records(
-    tasks: Sequence[RunTask], workers: int | None = None, *, max_attempts: int = 3
+    tasks: Sequence[RunTask],
+    workers: int | None = None,
+    *,
+    max_attempts: int = 3,
+    batch_runs: int | None = None,
 ) -> Iterator[dict]:
     """Run ``tasks`` on ``workers`` local worker processes; yield records as runs finish.
 
@@ -223,6 +264,12 @@ def local_records(
     back to the queue as they were, the other workers are not disturbed, and a fresh
     process takes the dead one's place.  Closing the generator (the consumer stopped,
     Ctrl-C) stops every worker before it returns.
+
+    Runs of the default scenario runner go to a worker in batches of up to
+    ``batch_runs`` (default :data:`BATCH_RUNS`; :func:`~flexjoint.sweep.execute.execute_batch`); each run's record is
+    sent and persisted as it is made.  A worker that dies during a batch of more than one
+    run is charged nothing: the batch's runs without a record go back to the queue to run
+    alone, so that the run that kills a worker is found and charged exactly as above.
     """
     from multiprocessing.connection import wait
 
@@ -230,6 +277,8 @@ def local_records(
         return
     n = max(1, min(workers or default_workers(), len(tasks)))
     pending = deque(tasks)
+    solo: set[int] = set()  # runs of a batch whose worker died: they run alone from now
+    batch_runs = max(1, BATCH_RUNS if batch_runs is None else int(batch_runs))
     ctx = _mp_context()
     pool: list[_Worker] = []
     idle_deaths = 0  # workers in a row that died before starting any run
@@ -243,18 +292,19 @@ def local_records(
                 for w in pool:
                     if not pending or len(w.sent) >= depth or w.gone:
                         continue
-                    t = pending.popleft()
+                    batch = _next_batch(pending, solo, batch_runs)
                     try:
-                        w.send(t)
+                        w.send(batch if len(batch) > 1 else batch[0])
                     except OSError:
                         # the worker's end is closed: it is dying, though is_alive() may
                         # not say so yet (forkserver reports exits late); its sentinel
                         # will, and its death is handled below like any other
-                        pending.appendleft(t)
+                        pending.extendleft(reversed(batch))
                         w.gone = True
                         w.proc.terminate()
                     except Exception as e:  # e.g. a runner that cannot be pickled
-                        yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
+                        for t in batch:
+                            yield _failed(t, f"{type(e).__name__}: {e}".splitlines()[0])
             if not pending and not any(w.sent for w in pool):
                 break  # (the last runs could not be sent)
             by_fd = {}
@@ -269,21 +319,35 @@ def local_records(
                     if msg[0] == "start":
                         w.running = w.ever_started = True
                     elif msg[0] == "done":
-                        w.sent.popleft()
-                        w.running = False
-                        yield msg[1]
+                        rec = msg[1]
+                        head = w.sent[0]
+                        at = next((k for k, t in enumerate(head) if t.index == rec["index"]), 0)
+                        head.pop(at)
+                        if not head:
+                            w.sent.popleft()
+                            w.running = False
+                        yield rec
                     else:  # "error": a task the worker could not read
                         w.running = False
-                        yield _failed(w.sent.popleft(), msg[1])
+                        for t in w.sent.popleft():
+                            yield _failed(t, msg[1])
                 if alive:
                     continue
                 w.proc.join()
                 how = exit_text(w.proc.exitcode)
                 lost = list(w.sent)
                 culprit = lost.pop(0) if w.running else None
-                pending.extendleft(reversed(lost))  # not started: as they were
-                if culprit is not None:
-                    t = culprit
+                # not started: as they were
+                pending.extendleft(reversed([t for b in lost for t in b]))
+                if culprit is not None and culprit[0].index in w.batched:
+                    # died during a batch (computing it or sending its records): which
+                    # run killed it is not known, so none is charged; each of its runs
+                    # without a record runs alone from now on
+                    solo.update(t.index for t in culprit)
+                    pending.extendleft(reversed(culprit))
+                    idle_deaths = 0
+                elif culprit is not None:
+                    t = culprit[0]
                     if t.attempt >= max_attempts:
                         yield _failed(t, f"worker process died ({how}; {t.attempt} attempts)")
                     else:
@@ -349,9 +413,10 @@ def _connect(scheduler: str | None, workers: int | None):
     return Client(cluster, set_as_default=False), cluster
 
 
-def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
-    """:func:`execute` on a Dask worker, after announcing ``key`` on the scheduler's event
-    log ``topic`` (a synchronous call: the announcement is stored before the run starts)."""
+def _dask_execute(task: RunTask | list[RunTask], key: str, topic: str) -> dict | list[dict]:
+    """:func:`execute` (or, for a batch, :func:`execute_batch`) on a Dask worker, after
+    announcing ``key`` on the scheduler's event log ``topic`` (a synchronous call: the
+    announcement is stored before the run starts)."""
     try:
         from distributed import get_client, get_worker
 
@@ -360,7 +425,7 @@ def _dask_execute(task: RunTask, key: str, topic: str) -> dict:
         get_client().log_event(topic, msg)
     except Exception:  # without it, a death is attributed as Dask does (see dask_records)
         pass
-    return execute(task)
+    return execute_batch(task) if isinstance(task, list) else execute(task)
 
 
 def _died_running(client, topic: str, key: str) -> bool:
@@ -397,6 +462,11 @@ def dask_records(
     with ``KilledWorker`` is charged one attempt only if it was executing on a worker that
     died (the culprit); a run that was merely assigned to that worker (queued behind the
     culprit) is resubmitted as it was (at most ``3 * max_attempts`` times, then charged).
+
+    Runs of the default scenario runner go as one task per batch of up to
+    :data:`BATCH_RUNS` runs (:func:`~flexjoint.sweep.execute.execute_batch`).  A batch
+    that comes back with ``KilledWorker`` charges no run: each of its runs is submitted
+    again alone, so a run that kills its worker is found and charged as above.
     """
     from concurrent.futures import CancelledError
 
@@ -415,19 +485,50 @@ def dask_records(
         seq = itertools.count()
         spared: dict[int, int] = {}  # index -> resubmissions without an attempt charged
 
-        def submit(t: RunTask):
+        def submit(batch: list[RunTask]):
+            t = batch[0]
             key = f"{key_prefix}-{nonce}-{t.index}-{t.attempt}-{next(seq)}"
-            return client.submit(_dask_execute, t, key, topic, pure=False, key=key)
+            arg = batch if len(batch) > 1 else t
+            return client.submit(_dask_execute, arg, key, topic, pure=False, key=key)
 
-        by_key = {}
+        by_key: dict = {}
         futures = []
-        for t in tasks:
-            f = submit(t)
-            by_key[f.key] = t
+        queue = deque(tasks)
+        while queue:
+            batch = _next_batch(queue, set(), BATCH_RUNS)
+            f = submit(batch)
+            by_key[f.key] = batch
             futures.append(f)
         ac = as_completed(futures, loop=client.loop)
         for f in ac:
-            t = by_key.pop(f.key)
+            batch = by_key.pop(f.key)
+            if len(batch) > 1:
+                try:
+                    recs = f.result()
+                except CancelledError:
+                    raise SweepError(
+                        "--scheduler",
+                        scheduler or "LocalCluster",
+                        "a cluster that stays up (run cancelled: lost the scheduler; "
+                        "run the same command again to resume)",
+                    ) from None
+                except KilledWorker:
+                    # which run of the batch killed its worker is not known: none is
+                    # charged, each runs again alone
+                    for t in batch:
+                        nf = submit([t])
+                        by_key[nf.key] = [t]
+                        ac.add(nf)
+                    f.release()
+                    continue
+                except Exception as exc:  # e.g. a batch that cannot be pickled
+                    recs = [
+                        _failed(t, f"{type(exc).__name__}: {exc}".splitlines()[0]) for t in batch
+                    ]
+                f.release()
+                yield from recs
+                continue
+            t = batch[0]
             # Ask the future itself, not its status: a run that finished can lose its result
             # (its worker died since) and is then recomputed, so its status may be "lost" or
             # "pending" here, and result() waits for the recomputation (and raises what
@@ -451,8 +552,8 @@ def dask_records(
                 else:
                     nt = None
                 if nt is not None:
-                    nf = submit(nt)
-                    by_key[nf.key] = nt
+                    nf = submit([nt])
+                    by_key[nf.key] = [nt]
                     ac.add(nf)
                     f.release()
                     continue
