@@ -53,6 +53,7 @@ class InertiaLink final : public LinkModel {
   void coriolis_matrix(const Vec&, const Vec&, Mat& C) override { C.setZero(J_.size(), J_.size()); }
   double potential_energy(const Vec&) override { return 0.0; }
   std::unique_ptr<LinkModel> clone() const override { return std::make_unique<InertiaLink>(*this); }
+  const Vec* decoupled_inverse_inertia() const override { return &inv_J_; }
 
  private:
   Vec J_, inv_J_;

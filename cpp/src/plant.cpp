@@ -15,6 +15,11 @@
 #else
 #define FJ_SMALL_LOOPS
 #endif
+#if defined(__GNUC__)
+#define FJ_INLINE inline __attribute__((always_inline))
+#else
+#define FJ_INLINE inline
+#endif
 
 namespace flexjoint {
 
@@ -57,6 +62,53 @@ inline void phi123_series(double c, int m, double& p1, double& p2, double& p3) {
   p1 = s1;
   p2 = s2;
   p3 = s3;
+}
+
+// ETDRK4 coefficients of one joint for the frozen bristle rate a0 and the step h:
+// e^{c/2}, e^{c}, phi_1(c/2) and the weights of the final z update, c = -a0 h.
+struct EtdCoefficients {
+  double e_half, e_full, p1h, b1, b2, b4;
+};
+
+FJ_INLINE EtdCoefficients etd_coefficients_of(double a0, double h) {
+  EtdCoefficients r;
+  if (a0 == 0.0) {  // no bristle decay (at rest, or no LuGre): classic RK4 weights
+    r.e_half = 1.0;
+    r.e_full = 1.0;
+    r.p1h = 1.0;
+    r.b1 = 1.0 - 3.0 * 0.5 + 4.0 * kInvFact[3];
+    r.b2 = 2.0 * 0.5 - 4.0 * kInvFact[3];
+    r.b4 = 4.0 * kInvFact[3] - 0.5;
+    return r;
+  }
+  const double c = -a0 * h;
+  const double ac = std::fabs(c);
+  double p1, p2, p3, em1h, em1;
+  if (ac < 0.5) {
+    // Taylor series (no cancellation), as few terms as |c| allows: phi_k(c) and
+    // phi_1(c/2), then e^{c/2} - 1 = (c/2) phi_1(c/2) without expm1 or a division.
+    const int m = taylor_terms(ac);
+    phi123_series(c, m, p1, p2, p3);
+    const double ch = 0.5 * c;
+    double s = kInvFact[m];
+    for (int j = m - 2; j >= 0; --j) s = s * ch + kInvFact[j + 1];
+    r.p1h = s;  // phi_1(c/2)
+    em1h = ch * s;
+    em1 = em1h * (2.0 + em1h);  // e^{c} - 1
+  } else {
+    em1h = std::expm1(0.5 * c);  // e^{c/2} - 1
+    em1 = em1h * (2.0 + em1h);   // e^{c} - 1
+    p1 = em1 / c;
+    p2 = (em1 - c) / (c * c);
+    p3 = (em1 - c - 0.5 * c * c) / (c * c * c);
+    r.p1h = em1h / (0.5 * c);  // phi_1(c/2)
+  }
+  r.e_half = 1.0 + em1h;
+  r.e_full = 1.0 + em1;
+  r.b1 = p1 - 3.0 * p2 + 4.0 * p3;
+  r.b2 = 2.0 * p2 - 4.0 * p3;
+  r.b4 = 4.0 * p3 - p2;
+  return r;
 }
 }  // namespace
 
@@ -114,6 +166,11 @@ Plant::Plant(std::unique_ptr<LinkModel> link, std::vector<DriveParams> drives,
     if (friction_[i].kind == FrictionKind::LuGre) any_lugre_ = true;
     inv_B_.push_back(1.0 / drives_[i].B);
     level_cache_.push_back(friction_level_cache(friction_[i]));
+  }
+  if (const Vec* w = link_->decoupled_inverse_inertia()) {
+    if (w->size() != n_) throw std::invalid_argument("link: inverse inertia of the wrong size");
+    inv_J_.assign(w->data(), w->data() + n_);
+    decoupled_ = true;
   }
   const int N = 5 * n_;
   for (Vec* v : {&k1_, &k2_, &k3_, &k4_, &xs_}) v->setZero(N);
@@ -189,42 +246,13 @@ void Plant::derivative(const Vec& x, const PlantInputs& in, Vec& dx) {
 
 void Plant::etd_coefficients(int i, double a0, double h) {
   a0_[i] = a0;
-  if (a0 == 0.0) {  // no bristle decay (at rest, or no LuGre): classic RK4 weights
-    e_half_[i] = 1.0;
-    e_full_[i] = 1.0;
-    p1h_[i] = 1.0;
-    b1_[i] = 1.0 - 3.0 * 0.5 + 4.0 * kInvFact[3];
-    b2_[i] = 2.0 * 0.5 - 4.0 * kInvFact[3];
-    b4_[i] = 4.0 * kInvFact[3] - 0.5;
-    return;
-  }
-  const double c = -a0 * h;
-  const double ac = std::fabs(c);
-  double p1, p2, p3, em1h, em1;
-  if (ac < 0.5) {
-    // Taylor series (no cancellation), as few terms as |c| allows: phi_k(c) and
-    // phi_1(c/2), then e^{c/2} - 1 = (c/2) phi_1(c/2) without expm1 or a division.
-    const int m = taylor_terms(ac);
-    phi123_series(c, m, p1, p2, p3);
-    const double ch = 0.5 * c;
-    double s = kInvFact[m];
-    for (int j = m - 2; j >= 0; --j) s = s * ch + kInvFact[j + 1];
-    p1h_[i] = s;  // phi_1(c/2)
-    em1h = ch * s;
-    em1 = em1h * (2.0 + em1h);  // e^{c} - 1
-  } else {
-    em1h = std::expm1(0.5 * c);  // e^{c/2} - 1
-    em1 = em1h * (2.0 + em1h);   // e^{c} - 1
-    p1 = em1 / c;
-    p2 = (em1 - c) / (c * c);
-    p3 = (em1 - c - 0.5 * c * c) / (c * c * c);
-    p1h_[i] = em1h / (0.5 * c);  // phi_1(c/2)
-  }
-  e_half_[i] = 1.0 + em1h;
-  e_full_[i] = 1.0 + em1;
-  b1_[i] = p1 - 3.0 * p2 + 4.0 * p3;
-  b2_[i] = 2.0 * p2 - 4.0 * p3;
-  b4_[i] = 4.0 * p3 - p2;
+  const EtdCoefficients c = etd_coefficients_of(a0, h);
+  e_half_[i] = c.e_half;
+  e_full_[i] = c.e_full;
+  p1h_[i] = c.p1h;
+  b1_[i] = c.b1;
+  b2_[i] = c.b2;
+  b4_[i] = c.b4;
 }
 
 FJ_SMALL_LOOPS void Plant::step_rk4(double h, const PlantInputs& in, Vec& xv) {
@@ -298,10 +326,98 @@ FJ_SMALL_LOOPS void Plant::step_rk4(double h, const PlantInputs& in, Vec& xv) {
   }
 }
 
+namespace {
+// The right-hand side of one joint of a decoupled link (rhs_split for one joint, the same
+// operations in the same order): ds = (dq, ddq, dtheta, ddtheta, dz) at s = (q, dq,
+// theta, dtheta, z), with the frozen bristle rate a0 taken out of dz; a_known: the
+// bristle rate at s when the caller has it (the step start).
+struct JointRate {
+  double dq, ddq, dth, ddth, dz;
+};
+
+FJ_INLINE JointRate joint_rhs(const DriveParams& d, const FrictionParams& f,
+                              const FrictionLevelCache& cache, double inv_B, double inv_J,
+                              const double* s, double tau_m, double ext_l, double ext_m, double a0,
+                              const double* a_known) {
+  const double qi = s[0], dqi = s[1], th = s[2], v = s[3];
+  const double tau_s = d.K * (th - qi) + d.D * (v - dqi);
+  double tau_f, dz = 0.0;
+  if (f.kind == FrictionKind::LuGre) {
+    const double z = s[4];
+    const double a = a_known ? *a_known : lugre_rate(f, v, tau_s, &cache);
+    const double zdot = v - a * z;
+    tau_f = lugre_torque(f, z, zdot, v);
+    dz = v - (a - a0) * z;
+  } else if (f.kind == FrictionKind::None) {
+    tau_f = 0.0;
+  } else if (f.kind == FrictionKind::Viscous) {
+    tau_f = -f.f_v * v;
+  } else {
+    tau_f = static_friction(f, v, tau_s);
+  }
+  JointRate r;
+  r.dth = v;
+  r.ddth = (tau_m + tau_f - tau_s + ext_m) * inv_B;
+  r.dz = dz;
+  r.dq = dqi;
+  r.ddq = (tau_s + ext_l) * inv_J;
+  return r;
+}
+}  // namespace
+
+FJ_SMALL_LOOPS void Plant::step_rk4_decoupled(double h, const PlantInputs& in, Vec& xv) {
+  // step_rk4 for a link whose joints are independent inertias (decoupled_inverse_inertia):
+  // each joint's whole step in registers, no forward-dynamics call, no stage arrays.  The
+  // same operations in the same order as step_rk4, so the same numbers to the last bit.
+  const int n = n_;
+  double* __restrict x = xv.data();
+  const double hh = 0.5 * h;
+  const double h6 = h / 6.0;
+  const bool vary = in.ext_varying;
+  for (int i = 0; i < n; ++i) {
+    const DriveParams& d = drives_[i];
+    const FrictionParams& f = friction_[i];
+    const FrictionLevelCache& cache = level_cache_[i];
+    const double inv_B = inv_B_[i], inv_J = inv_J_[i];
+    const double tau_m = in.tau_m[i];
+    const double l0 = in.tau_ext_l[i], m0 = in.tau_ext_m[i];
+    const double l1 = vary ? in.tau_ext_l_mid[i] : l0, l2 = vary ? in.tau_ext_l_end[i] : l0;
+    const double m1 = vary ? in.tau_ext_m_mid[i] : m0, m2 = vary ? in.tau_ext_m_end[i] : m0;
+    const double s0[5] = {x[i], x[n + i], x[2 * n + i], x[3 * n + i], x[4 * n + i]};
+    double a0 = 0.0;
+    if (f.kind == FrictionKind::LuGre) {
+      const double v = s0[3];
+      const double tau_s = d.K * (s0[2] - s0[0]) + d.D * (v - s0[1]);
+      a0 = lugre_rate(f, v, tau_s, &cache);
+    }
+    const EtdCoefficients c = etd_coefficients_of(a0, h);
+    const double eh = c.e_half, p1h = c.p1h;
+    const JointRate k1 = joint_rhs(d, f, cache, inv_B, inv_J, s0, tau_m, l0, m0, a0, &a0);
+    const double za = eh * s0[4] + hh * p1h * k1.dz;
+    const double sa[5] = {s0[0] + hh * k1.dq, s0[1] + hh * k1.ddq, s0[2] + hh * k1.dth,
+                          s0[3] + hh * k1.ddth, za};
+    const JointRate k2 = joint_rhs(d, f, cache, inv_B, inv_J, sa, tau_m, l1, m1, a0, nullptr);
+    const double sb[5] = {s0[0] + hh * k2.dq, s0[1] + hh * k2.ddq, s0[2] + hh * k2.dth,
+                          s0[3] + hh * k2.ddth, eh * s0[4] + hh * p1h * k2.dz};
+    const JointRate k3 = joint_rhs(d, f, cache, inv_B, inv_J, sb, tau_m, l1, m1, a0, nullptr);
+    const double sc[5] = {s0[0] + h * k3.dq, s0[1] + h * k3.ddq, s0[2] + h * k3.dth,
+                          s0[3] + h * k3.ddth, eh * za + hh * p1h * (2.0 * k3.dz - k1.dz)};
+    const JointRate k4 = joint_rhs(d, f, cache, inv_B, inv_J, sc, tau_m, l2, m2, a0, nullptr);
+    x[i] = s0[0] + h6 * (k1.dq + 2.0 * k2.dq + 2.0 * k3.dq + k4.dq);
+    x[n + i] = s0[1] + h6 * (k1.ddq + 2.0 * k2.ddq + 2.0 * k3.ddq + k4.ddq);
+    x[2 * n + i] = s0[2] + h6 * (k1.dth + 2.0 * k2.dth + 2.0 * k3.dth + k4.dth);
+    x[3 * n + i] = s0[3] + h6 * (k1.ddth + 2.0 * k2.ddth + 2.0 * k3.ddth + k4.ddth);
+    x[4 * n + i] = c.e_full * s0[4] + h * (c.b1 * k1.dz + c.b2 * (k2.dz + k3.dz) + c.b4 * k4.dz);
+  }
+}
+
 void Plant::step(Integrator method, double h, const PlantInputs& in, Vec& x) {
   const int n = n_;
   if (method == Integrator::RK4) {
-    step_rk4(h, in, x);
+    if (decoupled_)
+      step_rk4_decoupled(h, in, x);
+    else
+      step_rk4(h, in, x);
     return;
   }
   // Semi-implicit (symplectic) Euler: velocities from forces at the current positions,
@@ -356,6 +472,16 @@ void Plant::outputs(const Vec& x, PlantOutputs& out) {
     } else {
       out.tau_f[i] = static_friction(f, v, tau_s);
     }
+  }
+}
+
+void Plant::joint_torques(const Vec& x, PlantOutputs& out) const {
+  const int n = n_;
+  for (int i = 0; i < n; ++i) {
+    const DriveParams& d = drives_[i];
+    const double q = x[i], dq = x[n + i], th = x[2 * n + i], v = x[3 * n + i];
+    out.tau_s[i] = d.K * (th - q) + d.D * (v - dq);
+    out.dtau_s[i] = d.K * (v - dq);
   }
 }
 

@@ -12,8 +12,16 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 
+// Each term adds its value to v.y and, with D (eval), its derivatives to v.dy, v.ddy;
+// without D (value) only v.y, by the same operations.
+
 // Smooth-edged pulse: linear ramps of duration r at both edges (r = 0: ideal).
-void pulse(const SignalTerm& s, double t, SignalValue& v) {
+template <bool D>
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void
+pulse(const SignalTerm& s, double t, SignalValue& v) {
   const double r = s.ramp;
   if (r <= 0.0) {
     if (t >= s.t0 && t < s.t1) v.y += s.a;
@@ -22,15 +30,16 @@ void pulse(const SignalTerm& s, double t, SignalValue& v) {
   if (t < s.t0 || t >= s.t1 + r) return;
   if (t < s.t0 + r) {
     v.y += s.a * (t - s.t0) / r;
-    v.dy += s.a / r;
+    if (D) v.dy += s.a / r;
   } else if (t < s.t1) {
     v.y += s.a;
   } else {
     v.y += s.a * (1.0 - (t - s.t1) / r);
-    v.dy -= s.a / r;
+    if (D) v.dy -= s.a / r;
   }
 }
 
+template <bool D>
 void quintic(const SignalTerm& s, double t, SignalValue& v) {
   if (t <= s.t0) return;
   if (t >= s.t1) {
@@ -40,10 +49,12 @@ void quintic(const SignalTerm& s, double t, SignalValue& v) {
   const double T = s.t1 - s.t0, x = (t - s.t0) / T;
   const double x2 = x * x, x3 = x2 * x;
   v.y += s.a * x3 * (10.0 - 15.0 * x + 6.0 * x2);
+  if (!D) return;
   v.dy += s.a * 30.0 * x2 * (1.0 - x) * (1.0 - x) / T;
   v.ddy += s.a * 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (T * T);
 }
 
+template <bool D>
 void table(const SignalTerm& s, double t, SignalValue& v) {
   const auto& ts = s.ts;
   const auto& ys = s.ys;
@@ -62,7 +73,7 @@ void table(const SignalTerm& s, double t, SignalValue& v) {
   const std::size_t i = static_cast<std::size_t>(it - ts.begin()) - 1;
   const double slope = (ys[i + 1] - ys[i]) / (ts[i + 1] - ts[i]);
   v.y += ys[i] + slope * (t - ts[i]);
-  v.dy += slope;
+  if (D) v.dy += slope;
 }
 
 void check_term(const SignalTerm& s) {
@@ -95,47 +106,75 @@ void Signal::add(const SignalTerm& term) {
   terms_.push_back(term);
 }
 
-SignalValue Signal::eval(double t) const {
+namespace {
+// Adds term s at the K times t[0..K) to v[0..K) (no time NaN): one dispatch on the kind
+// for the K times.
+template <bool D, int K>
+void add_term(const SignalTerm& s, const double* t, SignalValue* v) {
+  switch (s.kind) {
+    case TermKind::Constant:
+      for (int k = 0; k < K; ++k) v[k].y += s.a;
+      break;
+    case TermKind::Step:
+      for (int k = 0; k < K; ++k)
+        if (t[k] >= s.t0) v[k].y += s.a;
+      break;
+    case TermKind::Pulse:
+      for (int k = 0; k < K; ++k) pulse<D>(s, t[k], v[k]);
+      break;
+    case TermKind::Sine:
+      for (int k = 0; k < K; ++k) {
+        if (!(t[k] >= s.t0)) continue;
+        const double w = kTwoPi * s.f, arg = w * (t[k] - s.t0) + s.phase;
+        v[k].y += s.a * std::sin(arg) + s.b;
+        if (D) {
+          v[k].dy += s.a * w * std::cos(arg);
+          v[k].ddy -= s.a * w * w * std::sin(arg);
+        }
+      }
+      break;
+    case TermKind::Quintic:
+      for (int k = 0; k < K; ++k) quintic<D>(s, t[k], v[k]);
+      break;
+    case TermKind::Table:
+      for (int k = 0; k < K; ++k) table<D>(s, t[k], v[k]);
+      break;
+    case TermKind::Ramp:
+      for (int k = 0; k < K; ++k) {
+        if (!(t[k] >= s.t0)) continue;
+        v[k].y += s.a * (t[k] - s.t0);
+        if (D) v[k].dy += s.a;
+      }
+      break;
+  }
+}
+
+template <bool D>
+SignalValue eval_terms(const std::vector<SignalTerm>& terms, double t) {
   SignalValue v;
   if (std::isnan(t)) {
     // no term is defined at an unknown time (and a table must not search with it)
     const double nan = std::nan("");
     return {nan, nan, nan};
   }
-  for (const auto& s : terms_) {
-    switch (s.kind) {
-      case TermKind::Constant:
-        v.y += s.a;
-        break;
-      case TermKind::Step:
-        if (t >= s.t0) v.y += s.a;
-        break;
-      case TermKind::Pulse:
-        pulse(s, t, v);
-        break;
-      case TermKind::Sine:
-        if (t >= s.t0) {
-          const double w = kTwoPi * s.f, arg = w * (t - s.t0) + s.phase;
-          v.y += s.a * std::sin(arg) + s.b;
-          v.dy += s.a * w * std::cos(arg);
-          v.ddy -= s.a * w * w * std::sin(arg);
-        }
-        break;
-      case TermKind::Quintic:
-        quintic(s, t, v);
-        break;
-      case TermKind::Table:
-        table(s, t, v);
-        break;
-      case TermKind::Ramp:
-        if (t >= s.t0) {
-          v.y += s.a * (t - s.t0);
-          v.dy += s.a;
-        }
-        break;
-    }
-  }
+  for (const auto& s : terms) add_term<D, 1>(s, &t, &v);
   return v;
+}
+
+}  // namespace
+
+SignalValue Signal::eval(double t) const { return eval_terms<true>(terms_, t); }
+
+double Signal::value(double t) const { return eval_terms<false>(terms_, t).y; }
+
+void Signal::values3(const double t[3], double y[3]) const {
+  if (std::isnan(t[0]) || std::isnan(t[1]) || std::isnan(t[2])) {
+    for (int k = 0; k < 3; ++k) y[k] = value(t[k]);
+    return;
+  }
+  SignalValue v[3];
+  for (const auto& s : terms_) add_term<false, 3>(s, t, v);
+  for (int k = 0; k < 3; ++k) y[k] = v[k].y;
 }
 
 }  // namespace flexjoint

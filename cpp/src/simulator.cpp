@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "flexjoint/checks.hpp"
@@ -139,7 +140,7 @@ void Simulator::tick_controllers() {
   }
   if (k_ == next_sample_) {
     next_sample_ += sensor_period_;
-    plant_->outputs(x_, out_);
+    plant_->joint_torques(x_, out_);  // what the sensors read (not the friction)
     sq_ = x_.head(n);
     sdq_ = x_.segment(n, n);
     sth_ = x_.segment(2 * n, n);
@@ -177,17 +178,21 @@ void Simulator::prepare_inputs() {
   const double h = opt_.h;
   const double t_mid = t_ + 0.5 * h, t_end = t_ + h * (1.0 - 1e-9);
   bool varying = false;
+  const double ts[3] = {t_, t_mid, t_end};
+  double y[3];
   for (int i = 0; i < n; ++i) {
     if (!ext_l_[i].empty()) {
-      in_.tau_ext_l[i] = ext_l_[i].value(t_);
-      in_.tau_ext_l_mid[i] = ext_l_[i].value(t_mid);
-      in_.tau_ext_l_end[i] = ext_l_[i].value(t_end);
+      ext_l_[i].values3(ts, y);
+      in_.tau_ext_l[i] = y[0];
+      in_.tau_ext_l_mid[i] = y[1];
+      in_.tau_ext_l_end[i] = y[2];
       varying = true;
     }
     if (!ext_m_[i].empty()) {
-      in_.tau_ext_m[i] = ext_m_[i].value(t_);
-      in_.tau_ext_m_mid[i] = ext_m_[i].value(t_mid);
-      in_.tau_ext_m_end[i] = ext_m_[i].value(t_end);
+      ext_m_[i].values3(ts, y);
+      in_.tau_ext_m[i] = y[0];
+      in_.tau_ext_m_mid[i] = y[1];
+      in_.tau_ext_m_end[i] = y[2];
       varying = true;
     }
   }
@@ -234,7 +239,17 @@ void Simulator::record(SimLog& log, std::int64_t row) {
   }
 }
 
-bool Simulator::check_state(SimLog& log) {
+bool Simulator::state_ok() const {
+  // |v| <= min(state_bound, DBL_MAX) holds exactly for the finite values within the
+  // bound: one comparison per value and one branch per step.
+  const double lim = std::min(opt_.state_bound, std::numeric_limits<double>::max());
+  const double* x = x_.data();
+  bool ok = true;
+  for (int j = 0, N = 5 * n(); j < N; ++j) ok &= std::fabs(x[j]) <= lim;
+  return ok;
+}
+
+void Simulator::report_divergence(SimLog& log) const {
   const int n = this->n();
   static const char* names[] = {"q", "dq", "theta", "dtheta", "z"};
   for (int j = 0; j < 5 * n; ++j) {
@@ -245,10 +260,9 @@ bool Simulator::check_state(SimLog& log) {
       log.diverged = true;
       log.t_diverged = t_;
       log.diverged_state = buf;
-      return false;
+      return;
     }
   }
-  return true;
 }
 
 std::int64_t Simulator::run_steps(double duration) const {
@@ -312,7 +326,8 @@ SimLog Simulator::run(double duration) {
       record(log, row++);
     }
     integrate();
-    if (!check_state(log)) {
+    if (!state_ok()) {
+      report_divergence(log);
       ok = false;
       break;
     }

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "flexjoint/motor_controllers.hpp"
 #include "flexjoint/simulator.hpp"
@@ -88,4 +89,90 @@ TEST_CASE("engine: PD holds, rates, diverged runs keep samples") {
   CHECK(bad.samples > 1);
   CHECK(bad.t_diverged < 100.0);
   CHECK(bad.diverged_state.size() > 0);
+}
+
+namespace {
+// The inertia link without its decoupled_inverse_inertia(): the plant then takes the
+// general RK4 path (stage arrays, a forward-dynamics call per stage).
+class CoupledInertia final : public LinkModel {
+ public:
+  explicit CoupledInertia(const Vec& J) : inner_(make_inertia_link(J)) {}
+  int nq() const override { return inner_->nq(); }
+  std::string name() const override { return "coupled_inertia"; }
+  void forward_dynamics(const Vec& q, const Vec& dq, const Vec& tau, Vec& ddq) override {
+    inner_->forward_dynamics(q, dq, tau, ddq);
+  }
+  void inverse_dynamics(const Vec& q, const Vec& dq, const Vec& ddq, Vec& tau) override {
+    inner_->inverse_dynamics(q, dq, ddq, tau);
+  }
+  void gravity(const Vec& q, Vec& g) override { inner_->gravity(q, g); }
+  void mass_matrix(const Vec& q, Mat& M) override { inner_->mass_matrix(q, M); }
+  void coriolis_matrix(const Vec& q, const Vec& dq, Mat& C) override {
+    inner_->coriolis_matrix(q, dq, C);
+  }
+  double potential_energy(const Vec& q) override { return inner_->potential_energy(q); }
+  std::unique_ptr<LinkModel> clone() const override {
+    return std::make_unique<CoupledInertia>(*this);
+  }
+  CoupledInertia(const CoupledInertia& o) : LinkModel(), inner_(o.inner_->clone()) {}
+
+ private:
+  std::unique_ptr<LinkModel> inner_;
+};
+}  // namespace
+
+TEST_CASE("RK4 on independent inertias: the joint-by-joint step equals the general one") {
+  // four joints, one of each friction kind, varying external torques on both sides, a
+  // held motor torque that changes sign: every state bit for bit after each step
+  Vec J(4);
+  J << 1.0, 0.3, 2.5, 0.7;
+  std::vector<DriveParams> d(4);
+  std::vector<FrictionParams> f(4);
+  for (int i = 0; i < 4; ++i) {
+    d[i].B = 2.3 - 0.4 * i;
+    d[i].K = 2e4 / (i + 1);
+    d[i].D = 17.0 + i;
+  }
+  f[0].kind = FrictionKind::LuGre;
+  f[0].f_c = 12.0;
+  f[0].f_s = 14.0;
+  f[0].v_s = 0.05;
+  f[0].f_l = 0.02;
+  f[0].sigma0 = 1e5;
+  f[0].sigma1 = 50.0;
+  f[0].f_v = 0.5;
+  f[1].kind = FrictionKind::Stribeck;
+  f[1].f_c = 3.0;
+  f[1].f_s = 4.0;
+  f[1].f_v = 0.2;
+  f[2].kind = FrictionKind::Viscous;
+  f[2].f_v = 0.7;
+  Plant fast(make_inertia_link(J), d, f);
+  Plant general(std::make_unique<CoupledInertia>(J), d, f);
+  PlantInputs in;
+  in.resize(4);
+  in.ext_varying = true;
+  Vec xa = Vec::Zero(20), xb = Vec::Zero(20);
+  const double h = 1e-4;
+  int moved = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double t = k * h;
+    for (int i = 0; i < 4; ++i) {
+      in.tau_m[i] = (k / 2500 % 2 ? -30.0 : 30.0) * (i + 1);
+      in.tau_ext_l[i] = 5.0 * std::sin(3.0 * t + i);
+      in.tau_ext_l_mid[i] = 5.0 * std::sin(3.0 * (t + 0.5 * h) + i);
+      in.tau_ext_l_end[i] = 5.0 * std::sin(3.0 * (t + h) + i);
+      in.tau_ext_m[i] = -2.0 * std::cos(5.0 * t);
+      in.tau_ext_m_mid[i] = -2.0 * std::cos(5.0 * (t + 0.5 * h));
+      in.tau_ext_m_end[i] = -2.0 * std::cos(5.0 * (t + h));
+    }
+    fast.step(Integrator::RK4, h, in, xa);
+    general.step(Integrator::RK4, h, in, xb);
+    bool same = true;
+    for (int j = 0; j < 20; ++j) same &= std::memcmp(&xa[j], &xb[j], sizeof(double)) == 0;
+    REQUIRE(same);
+    moved += std::fabs(xa[12]) > 1e-3;  // the LuGre joint's motor moves
+  }
+  CHECK(moved > 1000);
+  CHECK(xa[9] != 0.0);  // the Stribeck joint's motor moved
 }

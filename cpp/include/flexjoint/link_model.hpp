@@ -35,6 +35,11 @@ class LinkModel {
   virtual void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a,
                                bool with_gravity, Vec& tau);
   virtual std::unique_ptr<LinkModel> clone() const = 0;
+  // For links whose joints are independent constant inertias without gravity or
+  // Coriolis terms (forward dynamics ddq_i = tau_i * inv_J_i, whatever q and dq): the n
+  // values inv_J_i that forward_dynamics multiplies by; nullptr otherwise.  The plant then
+  // integrates joint by joint without calling forward_dynamics (the same products).
+  virtual const Vec* decoupled_inverse_inertia() const { return nullptr; }
   // Potential energy of gravity (for energy checks); kinetic energy is 0.5 dq' M dq.
   virtual double potential_energy(const Vec& q) = 0;
 

@@ -61,6 +61,8 @@ class Plant {
   void step(Integrator method, double h, const PlantInputs& in, Vec& x);
   // Joint torque, its rate and the friction torque at state x (for logging/sensors).
   void outputs(const Vec& x, PlantOutputs& out);
+  // Only the joint torque and its rate of outputs() (out.tau_f is left as it is).
+  void joint_torques(const Vec& x, PlantOutputs& out) const;
   // Continuous right-hand side dx/dt (for tests and the reference integrators).
   void derivative(const Vec& x, const PlantInputs& in, Vec& dx);
   // Total mechanical energy: kinetic (links + motors) + gravity + spring (no bristles).
@@ -79,12 +81,18 @@ class Plant {
   // ETDRK4 coefficients of joint i for the frozen bristle rate a0 and step h.
   void etd_coefficients(int i, double a0, double h);
   void step_rk4(double h, const PlantInputs& in, Vec& x);
+  // step_rk4 joint by joint, for a link of independent inertias (decoupled_).
+  void step_rk4_decoupled(double h, const PlantInputs& in, Vec& x);
   int n_;
   std::unique_ptr<LinkModel> link_;
   std::vector<DriveParams> drives_;
   std::vector<FrictionParams> friction_;
   bool any_lugre_ = false;
   std::vector<double> inv_B_;  // 1 / B per joint (multiplications on the hot path)
+  // The link's joints are independent inertias (LinkModel::decoupled_inverse_inertia):
+  // 1 / J per joint, the factors of its forward dynamics.
+  bool decoupled_ = false;
+  std::vector<double> inv_J_;
   // Per joint: the constants of the LuGre level g on the RK4 path (friction.hpp).
   std::vector<FrictionLevelCache> level_cache_;
   // workspace

@@ -36,7 +36,11 @@ class Signal {
   bool empty() const { return terms_.empty(); }
   // Value and derivatives at time t [s] (all NaN for a NaN t); allocation free.
   SignalValue eval(double t) const;
-  double value(double t) const { return eval(t).y; }
+  // eval(t).y without the derivatives (the same operations for the value).
+  double value(double t) const;
+  // value() at three times (y[k] = value(t[k]), the same numbers) in one pass over the
+  // terms: the engine's external torques at the start, middle and end of a step.
+  void values3(const double t[3], double y[3]) const;
   const std::vector<SignalTerm>& terms() const { return terms_; }
 
  private:

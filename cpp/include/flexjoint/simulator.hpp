@@ -96,7 +96,10 @@ class Simulator {
   void prepare_inputs();
   void integrate();
   void record(SimLog& log, std::int64_t row);
-  bool check_state(SimLog& log);
+  // False when a state value is not finite or beyond the bound (after each step); then
+  // report_divergence() writes the first such value into the log.
+  bool state_ok() const;
+  void report_divergence(SimLog& log) const;
   std::unique_ptr<Plant> plant_;
   std::vector<SensorParams> sensor_params_;
   SimOptions opt_;

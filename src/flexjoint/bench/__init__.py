@@ -17,7 +17,10 @@ noisy machine in absolute terms says little):
    flexible-joint Panda, at equal accuracy and at the same step;
 4. :mod:`~flexjoint.bench.ticks`: wall time of single controller ticks;
 5. :mod:`~flexjoint.bench.export_bench`: the generated C code's tick against the native
-   block's, and its Cortex-M4F code and state sizes.
+   block's, and its Cortex-M4F code and state sizes;
+6. :mod:`~flexjoint.bench.c_loop`: the engine's one-at-a-time step on the 1-DOF testbed
+   against a hand-written C loop of the same arithmetic (compiled here; the final states
+   must agree bit for bit): ``engine_over_c_loop``.
 
 ``flexjoint bench [--quick] [--json]`` runs them all; ``--json`` prints one JSON object
 on stdout (progress goes to stderr).  :func:`run_all` returns the same dictionary.
@@ -52,6 +55,7 @@ HEADLINE_KEYS = (
     "mujoco_speedup_same_step",
     "tick_median_us",
     "tick_p999_us",
+    "engine_over_c_loop",
 )
 
 #: target of each headline figure: (key, comparison, bound).  The 1-DOF target is 40x a
@@ -66,6 +70,7 @@ TARGETS = (
     ("panda_rk4_step_over_aba", "<=", 5.0),
     ("panda_realtime_factor_cpu", ">=", 20.0),
     ("mujoco_speedup", ">=", 2.0),
+    ("engine_over_c_loop", "<=", 1.3),
     ("export_kim32_tick_ratio", "<=", 1.0),
     ("export_letien5_7dof_tick_ratio", "<=", 1.0),
     ("export_kim32_m4_text_bytes", "<=", 1024),
@@ -160,6 +165,10 @@ def run_all(quick: bool = False) -> dict:
         report["fjr1_speedup_vs_solve_ivp"] = (
             var["python_scipy_solve_ivp_wall_30s_scaled"] / report["fjr1_wall_s"]
         )
+    from flexjoint.bench import c_loop
+
+    progress("fjr1: the engine's step against a hand-written C loop of the same arithmetic")
+    report.update(c_loop.bench(quick=quick))
     progress("panda: step cost and real-time factor")
     report.update(panda.bench(quick=quick))
     progress("mujoco: comparison on the flexible-joint Panda")
