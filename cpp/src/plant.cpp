@@ -64,6 +64,35 @@ inline void phi123_series(double c, int m, double& p1, double& p2, double& p3) {
   p3 = s3;
 }
 
+// The drive and friction part of one joint's right-hand side at (q, dq, theta, dtheta, z)
+// with the frozen bristle rate a0 taken out of dz: the joint torque tau_s, the motor
+// acceleration and dz.  a_known: the bristle rate there when the caller has it (the step
+// start).  The one copy of these formulas for rhs_split and the joint-by-joint step.
+struct JointForces {
+  double tau_s, ddth, dz;
+};
+
+FJ_INLINE JointForces joint_forces(const DriveParams& d, const FrictionParams& f,
+                                   const FrictionLevelCache& cache, double inv_B, double qi,
+                                   double dqi, double th, double v, double z, double tau_m,
+                                   double ext_m, double a0, const double* a_known) {
+  const double tau_s = d.K * (th - qi) + d.D * (v - dqi);
+  double tau_f, dz = 0.0;
+  if (f.kind == FrictionKind::LuGre) {
+    const double a = a_known ? *a_known : lugre_rate(f, v, tau_s, &cache);
+    const double zdot = v - a * z;
+    tau_f = lugre_torque(f, z, zdot, v);
+    dz = v - (a - a0) * z;
+  } else if (f.kind == FrictionKind::None) {
+    tau_f = 0.0;
+  } else if (f.kind == FrictionKind::Viscous) {
+    tau_f = -f.f_v * v;
+  } else {
+    tau_f = static_friction(f, v, tau_s);
+  }
+  return {tau_s, (tau_m + tau_f - tau_s + ext_m) * inv_B, dz};
+}
+
 // ETDRK4 coefficients of one joint for the frozen bristle rate a0 and the step h:
 // e^{c/2}, e^{c}, phi_1(c/2) and the weights of the final z update, c = -a0 h.
 struct EtdCoefficients {
@@ -205,30 +234,16 @@ FJ_SMALL_LOOPS void Plant::rhs_split(const double* x, const PlantInputs& in,
   double* dq = dq_.data();
   double* tl = tau_link_.data();
   for (int i = 0; i < n; ++i) {
-    const DriveParams& d = drives_[i];
-    const FrictionParams& f = friction_[i];
     const double qi = x[i], dqi = x[n + i], th = x[2 * n + i], v = x[3 * n + i];
-    const double tau_s = d.K * (th - qi) + d.D * (v - dqi);
-    double tau_f, dz = 0.0;
-    if (f.kind == FrictionKind::LuGre) {
-      const double z = x[4 * n + i];
-      const double a = a_known ? a_known[i] : lugre_rate(f, v, tau_s, &level_cache_[i]);
-      const double zdot = v - a * z;
-      tau_f = lugre_torque(f, z, zdot, v);
-      dz = v - (a - a0[i]) * z;
-    } else if (f.kind == FrictionKind::None) {
-      tau_f = 0.0;
-    } else if (f.kind == FrictionKind::Viscous) {
-      tau_f = -f.f_v * v;
-    } else {
-      tau_f = static_friction(f, v, tau_s);
-    }
+    const JointForces j =
+        joint_forces(drives_[i], friction_[i], level_cache_[i], inv_B_[i], qi, dqi, th, v,
+                     x[4 * n + i], tau_m[i], ext_m[i], a0[i], a_known ? a_known + i : nullptr);
     q[i] = qi;
     dq[i] = dqi;
-    tl[i] = tau_s + ext_l[i];
+    tl[i] = j.tau_s + ext_l[i];
     dx[2 * n + i] = v;
-    dx[3 * n + i] = (tau_m[i] + tau_f - tau_s + ext_m[i]) * inv_B_[i];
-    dx[4 * n + i] = dz;
+    dx[3 * n + i] = j.ddth;
+    dx[4 * n + i] = j.dz;
   }
   link_->forward_dynamics(q_, dq_, tau_link_, ddq_);
   const double* __restrict ddq = ddq_.data();
@@ -328,9 +343,7 @@ FJ_SMALL_LOOPS void Plant::step_rk4(double h, const PlantInputs& in, Vec& xv) {
 
 namespace {
 // The right-hand side of one joint of a decoupled link (rhs_split for one joint, the same
-// operations in the same order): ds = (dq, ddq, dtheta, ddtheta, dz) at s = (q, dq,
-// theta, dtheta, z), with the frozen bristle rate a0 taken out of dz; a_known: the
-// bristle rate at s when the caller has it (the step start).
+// operations): ds = (dq, ddq, dtheta, ddtheta, dz) at s = (q, dq, theta, dtheta, z).
 struct JointRate {
   double dq, ddq, dth, ddth, dz;
 };
@@ -339,29 +352,9 @@ FJ_INLINE JointRate joint_rhs(const DriveParams& d, const FrictionParams& f,
                               const FrictionLevelCache& cache, double inv_B, double inv_J,
                               const double* s, double tau_m, double ext_l, double ext_m, double a0,
                               const double* a_known) {
-  const double qi = s[0], dqi = s[1], th = s[2], v = s[3];
-  const double tau_s = d.K * (th - qi) + d.D * (v - dqi);
-  double tau_f, dz = 0.0;
-  if (f.kind == FrictionKind::LuGre) {
-    const double z = s[4];
-    const double a = a_known ? *a_known : lugre_rate(f, v, tau_s, &cache);
-    const double zdot = v - a * z;
-    tau_f = lugre_torque(f, z, zdot, v);
-    dz = v - (a - a0) * z;
-  } else if (f.kind == FrictionKind::None) {
-    tau_f = 0.0;
-  } else if (f.kind == FrictionKind::Viscous) {
-    tau_f = -f.f_v * v;
-  } else {
-    tau_f = static_friction(f, v, tau_s);
-  }
-  JointRate r;
-  r.dth = v;
-  r.ddth = (tau_m + tau_f - tau_s + ext_m) * inv_B;
-  r.dz = dz;
-  r.dq = dqi;
-  r.ddq = (tau_s + ext_l) * inv_J;
-  return r;
+  const JointForces j =
+      joint_forces(d, f, cache, inv_B, s[0], s[1], s[2], s[3], s[4], tau_m, ext_m, a0, a_known);
+  return {s[1], (j.tau_s + ext_l) * inv_J, s[3], j.ddth, j.dz};
 }
 }  // namespace
 
