@@ -343,7 +343,7 @@ BatchSimulator::BatchSimulator(std::vector<Simulator*> runs) : runs_(std::move(r
       if (runs_[q] == runs_[r])
         throw std::invalid_argument(where + ": the same simulator as runs[" + std::to_string(q) +
                                     "], expected one simulator per run");
-    if (!s.plant_->link().independent_inverse_inertia()) vectorised_ = false;
+    if (!s.plant_->link().decoupled_inverse_inertia()) vectorised_ = false;
     for (int i = 0; i < n_; ++i)
       if ((s.plant_->friction()[i].kind == FrictionKind::LuGre) !=
           (s0.plant_->friction()[i].kind == FrictionKind::LuGre))
@@ -383,7 +383,7 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.K[o] = d.K;
         L.D[o] = d.D;
         L.inv_B[o] = 1.0 / d.B;
-        L.inv_J[o] = (*p.link().independent_inverse_inertia())[i];
+        L.inv_J[o] = (*p.link().decoupled_inverse_inertia())[i];
         L.f_c[o] = f.f_c;
         L.f_l[o] = f.f_l;
         L.dfs[o] = f.f_s - f.f_c;

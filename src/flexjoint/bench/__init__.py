@@ -21,6 +21,9 @@ noisy machine in absolute terms says little):
 6. :mod:`~flexjoint.bench.batch`: the batched engine's step per run against the
    one-at-a-time step (CPU time, side by side), and the runs per CPU-second of whole-
    scenario sweeps on the local engine.
+7. :mod:`~flexjoint.bench.c_loop`: the engine's one-at-a-time step on the 1-DOF testbed
+   against a hand-written C loop of the same arithmetic (compiled here; the final states
+   must agree bit for bit): ``engine_over_c_loop``.
 
 ``flexjoint bench [--quick] [--json]`` runs them all; ``--json`` prints one JSON object
 on stdout (progress goes to stderr).  :func:`run_all` returns the same dictionary.
@@ -56,6 +59,7 @@ HEADLINE_KEYS = (
     "mujoco_speedup_same_step",
     "tick_median_us",
     "tick_p999_us",
+    "engine_over_c_loop",
 )
 
 #: target of each headline figure: (key, comparison, bound).  The 1-DOF target is 40x a
@@ -70,6 +74,7 @@ TARGETS = (
     ("panda_rk4_step_over_aba", "<=", 5.0),
     ("panda_realtime_factor_cpu", ">=", 20.0),
     ("mujoco_speedup", ">=", 2.0),
+    ("engine_over_c_loop", "<=", 1.3),
     ("export_kim32_tick_ratio", "<=", 1.0),
     ("export_letien5_7dof_tick_ratio", "<=", 1.0),
     ("export_kim32_m4_text_bytes", "<=", 1024),
@@ -158,6 +163,10 @@ def run_all(quick: bool = False) -> dict:
         report["fjr1_speedup_vs_solve_ivp"] = (
             var["python_scipy_solve_ivp_wall_30s_scaled"] / report["fjr1_wall_s"]
         )
+    from flexjoint.bench import c_loop
+
+    progress("fjr1: the engine's step against a hand-written C loop of the same arithmetic")
+    report.update(c_loop.bench(quick=quick))
     progress("panda: step cost and real-time factor")
     report.update(panda.bench(quick=quick))
     progress("mujoco: comparison on the flexible-joint Panda")
