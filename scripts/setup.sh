@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sets up everything flexjoint needs on a fresh machine (Debian + CPython 3.10+):
+# Sets up everything flexjoint needs on a fresh machine (Debian + CPython 3.11+):
 # system packages (doctest for the C++ tests, Chromium and chromium-driver for the browser
 # tests of the report and the app, ccache, the
 # C and ARM cross compilers and qemu-arm for the generated code's tests),
@@ -54,8 +54,18 @@ if [ "${FLEXJOINT_NO_LOCK:-0}" != 1 ] && [ -f requirements-lock.txt ]; then
 fi
 # Build dependencies first (same versions at build and run time: the extension links
 # the libpinocchio of this environment's cmeel prefix).
-$PIP install "scikit-build-core>=0.10" "nanobind>=2.4,<3" "pin==4.1.0" cmeel-eigen \
-  cmeel-urdfdom-headers example-robot-data 2>&1 | grep -v "^WARNING: Location" || true
-$PIP install --no-build-isolation -e ".[test]" 2>&1 | grep -v "^WARNING: Location" || true
+# pip's own status decides (grep only drops a noisy warning): a failed build must stop
+# here, not leave the previous build's extension in place behind an "ok".
+pip_quiet() {
+  local rc
+  set +e
+  $PIP install "$@" 2>&1 | grep -v "^WARNING: Location"
+  rc=${PIPESTATUS[0]}
+  set -e
+  return "$rc"
+}
+pip_quiet "scikit-build-core>=0.10" "nanobind>=2.4,<3" "pin==4.1.0" cmeel-eigen \
+  cmeel-urdfdom-headers example-robot-data || { echo "setup: installing the build dependencies failed" >&2; exit 1; }
+pip_quiet --no-build-isolation -e ".[test]" || { echo "setup: building flexjoint failed (the compiler's messages are above)" >&2; exit 1; }
 .venv/bin/python -c "import flexjoint._core" || { echo "setup: the native core failed to build or import" >&2; exit 1; }
 echo "setup: ok ($(.venv/bin/python -c 'import flexjoint; print(flexjoint.__version__)'))"

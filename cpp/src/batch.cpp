@@ -512,7 +512,10 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
     bool stopped = false;
     for (std::size_t r : active) {
       advance(r);
-      if (!runs_[r]->check_state(logs[r])) stopped = true;
+      if (!runs_[r]->state_ok()) {
+        runs_[r]->report_divergence(logs[r]);
+        stopped = true;
+      }
     }
     if (stopped) {  // a diverged run stops alone; the others go on in new lane groups
       std::vector<std::size_t> still;
