@@ -70,6 +70,7 @@ file(GLOB FLEXJOINT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/c
 list(FILTER FLEXJOINT_CORE_SOURCES EXCLUDE REGEX "pinocchio_.*\\.cpp$")
 add_library(flexjoint_core STATIC ${FLEXJOINT_CORE_SOURCES})
 target_include_directories(flexjoint_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+                                                $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/kernels>
                                                 $<INSTALL_INTERFACE:include>)
 target_link_libraries(flexjoint_core PUBLIC Eigen3::Eigen ${CMAKE_DL_LIBS})  # dlopen: CompiledBlock
 target_compile_options(flexjoint_core PRIVATE ${FLEXJOINT_OPT} -Wall -Wextra)
@@ -113,6 +114,9 @@ if(FLEXJOINT_BUILD_PYTHON)
     BUILD_WITH_INSTALL_RPATH OFF)
   # component "python": the only one a wheel installs (pyproject.toml install.components)
   install(TARGETS _core LIBRARY DESTINATION flexjoint COMPONENT python)
+  # the control-law kernels, which flexjoint export copies into the generated C
+  install(DIRECTORY cpp/kernels/ DESTINATION flexjoint/_kernels COMPONENT python
+          FILES_MATCHING PATTERN "*.h")
 endif()
 
 # --- C++ package: cmake --install <build> --prefix P --component dev -------------------
@@ -134,6 +138,7 @@ install(TARGETS flexjoint_core flexjoint_pinocchio flexjoint_package EXPORT flex
         ARCHIVE DESTINATION lib COMPONENT dev)
 install(DIRECTORY cpp/include/flexjoint DESTINATION include COMPONENT dev
         FILES_MATCHING PATTERN "*.hpp")
+install(DIRECTORY cpp/kernels/ DESTINATION include COMPONENT dev FILES_MATCHING PATTERN "fj_*.h")
 set(FLEXJOINT_CMAKE_DIR lib/cmake/flexjoint)
 install(EXPORT flexjointTargets NAMESPACE flexjoint:: DESTINATION ${FLEXJOINT_CMAKE_DIR}
         COMPONENT dev)

@@ -2,6 +2,7 @@
 // happens in flexjoint.sim.controllers.dob; the checks here are a safety net.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/map.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
@@ -22,6 +23,17 @@ void bind_dob(nb::module_& m) {
       .def_prop_ro("estimated_feedback", &MotorDOB::estimated_feedback)
       .def_prop_ro("theta_n", [](const MotorDOB& b) { return Vec(b.theta_n()); })
       .def_prop_ro("dtheta_n", [](const MotorDOB& b) { return Vec(b.dtheta_n()); });
+  m.def(
+      "motor_dob_kernel",
+      [](double Bn, double Dn, double c1, double eps, double Ts) {
+        fj_motor_dob k;
+        fj_motor_dob_configure(&k, Bn, Dn, c1, eps, Ts);
+        return std::map<std::string, double>{{"c1", k.c1},   {"eps", k.eps}, {"phi", k.phi},
+                                             {"psi", k.psi}, {"gw", k.gw},   {"gth", k.gth}};
+      },
+      "Bn"_a, "Dn"_a, "c1"_a, "eps"_a, "Ts"_a,
+      "The parameters of the motor-DOB kernel (cpp/kernels/fj_motor_dob.h) of one joint at "
+      "the period Ts, as MotorDOB::configure computes them.");
   nb::class_<ClassicDOB, Block>(m, "ClassicDOB")
       .def(nb::init<std::shared_ptr<Block>, std::vector<DiscreteSS>, std::vector<DiscreteSS>,
                     bool>(),

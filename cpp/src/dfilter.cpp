@@ -26,12 +26,8 @@ DiscreteSS DiscreteSS::gain(double D) {
 }
 
 double DiscreteSS::step(double u) {
-  const double y = C_.dot(x_) + D_ * u;
-  if (x_.size() > 0) {
-    tmp_.noalias() = A_ * x_;
-    x_ = tmp_ + B_ * u;
-  }
-  return y;
+  const fj_dss f = kernel();
+  return fj_dss_step(&f, x_.data(), tmp_.data(), u);
 }
 
 void DiscreteSS::reset_to_steady(double u) {

@@ -2,6 +2,7 @@
 // dob.hpp for the equations).
 #include "flexjoint/dob.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -31,30 +32,16 @@ MotorDOB::MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn,
     if (!(Bn[i] > 0)) throw std::invalid_argument("motor_dob.Bn: must be positive");
     if (!(Dn[i] >= 0)) throw std::invalid_argument("motor_dob.Dn: must be non-negative");
   }
-  for (Vec* v : {&phi_, &psi_, &gw_, &gth_, &th_n_, &dth_n_, &e_n_, &tau_a_, &tau_c_, &tau_k_,
-                 &th_meas_, &dth_meas_, &th_nk_, &dth_nk_})
+  for (Vec* v : {&th_n_, &dth_n_, &e_n_, &tau_a_, &tau_c_, &tau_k_, &th_meas_, &dth_meas_, &th_nk_,
+                 &dth_nk_})
     v->setZero(n);
+  k_.assign(static_cast<size_t>(n), fj_motor_dob{});  // set by configure(Ts)
 }
 
 void MotorDOB::configure(double Ts) {
   WrapperBlock::configure(Ts);
-  // Exact ZOH discretisation of  B dw/dt = -D w + u,  dth/dt = w  over Ts:
-  //   w+  = phi w + gw u,   th+ = th + psi w + gth u,   a = D/B,
-  //   phi = e^{-a Ts}, psi = (1 - phi)/a, gw = psi/B, gth = (Ts - psi)/(a B).
-  for (int i = 0; i < Bn_.size(); ++i) {
-    const double B = Bn_[i], a = Dn_[i] / Bn_[i], x = a * Ts;
-    if (x < 1e-6) {  // series (D_n -> 0: double integrator)
-      psi_[i] = Ts * (1.0 - x / 2.0 + x * x / 6.0);
-      gth_[i] = Ts * Ts * (0.5 - x / 6.0 + x * x / 24.0) / B;
-      phi_[i] = 1.0 - x + x * x / 2.0;
-    } else {
-      const double one_minus_phi = -std::expm1(-x);
-      phi_[i] = 1.0 - one_minus_phi;
-      psi_[i] = one_minus_phi / a;
-      gth_[i] = (Ts - psi_[i]) / (a * B);
-    }
-    gw_[i] = psi_[i] / B;
-  }
+  for (int i = 0; i < Bn_.size(); ++i)
+    fj_motor_dob_configure(&k_[static_cast<size_t>(i)], Bn_[i], Dn_[i], c1_[i], eps_[i], Ts);
 }
 
 void MotorDOB::reset(const Bus& bus) {
@@ -68,8 +55,12 @@ void MotorDOB::reset(const Bus& bus) {
 void MotorDOB::step(Bus& bus) {
   const int n = this->n();
   if (!started_) {  // the nominal motor starts where the real one is
-    th_n_ = bus.y.theta;
-    dth_n_ = bus.y.dtheta;
+    for (int i = 0; i < n; ++i) {
+      fj_motor_dob_state s;
+      fj_motor_dob_start(&s, bus.y.theta[i], bus.y.dtheta[i]);
+      th_n_[i] = s.th_n;
+      dth_n_[i] = s.dth_n;
+    }
     started_ = true;
   }
   if (estimated_) {
@@ -84,25 +75,21 @@ void MotorDOB::step(Bus& bus) {
     wrapped_->step(bus);
   }
   for (int i = 0; i < n; ++i) {
-    const double th = bus.y.theta[i], dth = bus.y.dtheta[i], ts = bus.y.tau_s[i];
     tau_c_[i] = bus.u[i];
     th_nk_[i] = th_n_[i];
     dth_nk_[i] = dth_n_[i];
-    e_n_[i] = th_n_[i] - th;
-    const double de = dth_n_[i] - dth;
-    tau_a_[i] = C0_[i].step(e_n_[i]) + c1_[i] * de;
-    double tk = 0.0;
-    if (eps_[i] > 0.0) {
-      const double p = de * ts;
-      if (p < 0.0 && std::fabs(dth_n_[i]) >= eps_[i]) tk = p / dth_n_[i];
-    }
-    tau_k_[i] = tk;
-    bus.u[i] = tau_c_[i] + tk + tau_a_[i];
-    // nominal motor, input held over the tick
-    const double w = tau_c_[i] + tk - ts;
-    const double v = dth_n_[i];
-    th_n_[i] += psi_[i] * v + gth_[i] * w;
-    dth_n_[i] = phi_[i] * v + gw_[i] * w;
+    DiscreteSS& C0 = C0_[static_cast<size_t>(i)];
+    const fj_dss c0 = C0.kernel();
+    fj_motor_dob_state s{th_n_[i], dth_n_[i]};
+    fj_motor_dob_out o;
+    fj_motor_dob_step(&k_[static_cast<size_t>(i)], &c0, C0.state_data(), C0.scratch_data(), &s,
+                      bus.y.theta[i], bus.y.dtheta[i], bus.y.tau_s[i], tau_c_[i], &o);
+    th_n_[i] = s.th_n;
+    dth_n_[i] = s.dth_n;
+    e_n_[i] = o.e_n;
+    tau_a_[i] = o.tau_a;
+    tau_k_[i] = o.tau_k;
+    bus.u[i] = o.u;
   }
 }
 
@@ -128,6 +115,10 @@ ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_
   d_hat_.setZero(n);
   v_.setZero(n);
   y_.setZero(n);
+  int m = 1;  // the kernel's scratch: the largest filter order
+  for (int i = 0; i < n; ++i)
+    m = std::max({m, pnq_[static_cast<size_t>(i)].order(), q_[static_cast<size_t>(i)].order()});
+  tmp_.setZero(m);
 }
 
 void ClassicDOB::reset(const Bus& bus) {
@@ -142,14 +133,14 @@ void ClassicDOB::reset(const Bus& bus) {
 void ClassicDOB::step(Bus& bus) {
   wrapped_->step(bus);
   for (int i = 0; i < n(); ++i) {
+    const auto k = static_cast<size_t>(i);
     v_[i] = bus.u[i];
     y_[i] = link_ ? bus.y.q[i] : bus.y.theta[i];
-    const double py = pnq_[i].step(y_[i]);
-    const double qx = q_[i].output(0.0);  // C_q x_q[k]
-    const double u = (v_[i] - py + qx) / (1.0 - dq_[i]);
-    d_hat_[i] = py - (qx + dq_[i] * u);
-    q_[i].step(u);
-    bus.u[i] = u;
+    const fj_classic_dob p{pnq_[k].kernel(), q_[k].kernel()};
+    double d_hat = 0.0;
+    bus.u[i] = fj_classic_dob_step(&p, pnq_[k].state_data(), q_[k].state_data(), tmp_.data(), v_[i],
+                                   y_[i], &d_hat);
+    d_hat_[i] = d_hat;
   }
 }
 

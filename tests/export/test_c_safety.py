@@ -207,7 +207,7 @@ def test_every_constant_is_used_or_listed_as_documentation(tmp_path, controller)
     assert every == set(used) | set(doc) | (api & every), every - set(used) - set(doc) - api
     if isinstance(controller, MotorDOB):  # Bn, Dn: the code runs the exact-ZOH coefficients
         assert {"CTL_DOB_BN_0", "CTL_DOB_DN_0"} <= set(doc)
-        assert ("CTL_DOB_EPS_0" in doc) == (controller.passivity_epsilon == 0.0)
+        assert "CTL_DOB_EPS_0" in used  # a kernel parameter (0: the term is off)
 
 
 def _export_json(scenario: str, variant: str, out) -> dict:

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "fj_classic_dob.h"
+#include "fj_motor_dob.h"
 #include "flexjoint/block.hpp"
 #include "flexjoint/dfilter.hpp"
 
@@ -33,6 +35,8 @@ namespace flexjoint {
 //   5. the nominal model B_n ddtheta_n + D_n dtheta_n = tau_c + tau_k - tau_s[k] is
 //      advanced to t_{k+1} by its exact zero-order-hold discretisation.
 // The nominal state starts at the measured (theta, dtheta) of the first tick.
+// Steps 2-5 are the C99 kernel cpp/kernels/fj_motor_dob.h (the generated C runs it too);
+// this block holds the wrapped controller, the bus and the log.
 class MotorDOB : public WrapperBlock {
  public:
   MotorDOB(std::shared_ptr<Block> inner, const Vec& Bn, const Vec& Dn, std::vector<DiscreteSS> C0,
@@ -57,15 +61,17 @@ class MotorDOB : public WrapperBlock {
   // Nominal-model state (for tests and real-time use).
   const Vec& theta_n() const { return th_n_; }
   const Vec& dtheta_n() const { return dth_n_; }
+  // The kernel's parameters of joint i (after configure).
+  const fj_motor_dob& kernel(int i) const { return k_[static_cast<size_t>(i)]; }
 
  private:
   Vec Bn_, Dn_, c1_, eps_;
   std::vector<DiscreteSS> C0_;
   bool estimated_;
   bool started_ = false;
-  // exact ZOH coefficients of  B_n s^2 + D_n s  per joint
-  Vec phi_, psi_, gw_, gth_;
-  // state and logged signals
+  // the kernel's parameters per joint (exact ZOH coefficients of  B_n s^2 + D_n s)
+  std::vector<fj_motor_dob> k_;
+  // state (the nominal motor, also handed to the wrapped block) and logged signals
   Vec th_n_, dth_n_, e_n_, tau_a_, tau_c_, tau_k_;
   Vec th_nk_, dth_nk_;  // nominal state at the last tick (logged)
   // measured angles saved while the wrapped block sees the nominal ones
@@ -78,7 +84,7 @@ class MotorDOB : public WrapperBlock {
 // direct feedthrough D_q of Q(z) is solved exactly:
 //   u[k] = (v[k] - (P_n^-1 Q)(z) y[k] + C_q x_q[k]) / (1 - D_q)
 // so no artificial delay is added; with a strictly proper Q(z) (e.g. ZOH) Q acts on
-// u[k-1], u[k-2], ... only.
+// u[k-1], u[k-2], ... only.  The arithmetic is the C99 kernel cpp/kernels/fj_classic_dob.h.
 class ClassicDOB : public WrapperBlock {
  public:
   ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
@@ -100,6 +106,7 @@ class ClassicDOB : public WrapperBlock {
   Vec dq_;  // direct feedthrough of each Q(z)
   bool link_;
   Vec d_hat_, v_, y_;
+  Vec tmp_;  // the kernel's scratch (the largest filter order)
 };
 
 }  // namespace flexjoint

@@ -165,6 +165,12 @@ def check_prefix(prefix: Any, name: str = "prefix") -> str:
             prefix,
             f"a name outside the name spaces the C standard reserves ({low}_... is one)",
         )
+    if low == "fj" or low.startswith("fj_"):
+        raise ParameterError(
+            name,
+            prefix,
+            "a name outside fj_..., the names of flexjoint's kernels the generated code embeds",
+        )
     return prefix
 
 
@@ -313,6 +319,7 @@ class _Emitter:
         self.funcs: list = []  # static function texts, in dependency order
         self.fields: set = {"theta", "dtheta"}
         self.doc: list = []  # comment lines of the parameter listing
+        self.kernels: set = set()  # the kernels (cpp/kernels) the code calls
 
     # -- helpers ------------------------------------------------------------------------
     def lit(self, x) -> str:
@@ -371,33 +378,6 @@ class _Emitter:
             "D": self.macro(f"{tag}_D", ss.D, f"{what}: D"),
         }
         return names
-
-    def ss_output(self, names: dict, m: int, x: str, u: str) -> str:
-        """``C x + D u`` in the summation order of the core (Eigen's dot product)."""
-        dot = _eigen_sum([f"{names['C'][k]} * {x}[{k}]" for k in range(m)]) if m else self.lit(0.0)
-        return f"{dot} + {names['D']} * {u}"
-
-    def ss_update(self, names: dict, m: int, x: str, u: str, indent: str) -> list:
-        """``x = A x + B u`` as ``DiscreteSS::step`` (gemv: row sums in column order)."""
-        lines = []
-        for i in range(m):
-            row = " + ".join(f"{names['A'][i][j]} * {x}[{j}]" for j in range(m))
-            lines.append(f"{indent}const {self.real} t{i} = {row};")
-        for i in range(m):
-            lines.append(f"{indent}{x}[{i}] = t{i} + {names['B'][i]} * {u};")
-        return lines
-
-    def ss_step_fn(self, fname: str, names: dict, m: int) -> str:
-        r = self.real
-        body = [
-            f"static {r} {fname}({r} *x, {r} in)",
-            "{",
-            f"    const {r} y = {self.ss_output(names, m, 'x', 'in')};",
-        ]
-        body += self.ss_update(names, m, "x", "in", "    ")
-        body += ["    return y;", "}"]
-        self.funcs.append("\n".join(body))
-        return fname
 
     # -- parameters -------------------------------------------------------------------------
     def params(self, node: Node, tag: str) -> dict:
@@ -498,121 +478,139 @@ class _Emitter:
         self.funcs.append("\n".join(b))
         return fname
 
+    def dss_table(self, tag: str, name: str, filters: list, what: str) -> list:
+        """``static const fj_dss {name}[N]``: the kernel parameters of one filter per
+        joint (their numbers as macros), as lines of a function body."""
+        lines, init = [], []
+        for j, ss in enumerate(filters):
+            names = self.ss_macros(f"{tag}_{what}_{j}", ss, f"{what}(z) of joint {j}")
+            m = ss.order
+            if m:
+                flat = [names["A"][i][k] for i in range(m) for k in range(m)]
+                for key, vals in (("A", flat), ("B", names["B"]), ("C", names["C"])):
+                    lines.append(
+                        f"    static const fj_real {name}_{key}{j}[{len(vals)}] = "
+                        f"{{{', '.join(vals)}}};"
+                    )
+                init.append(f"{{{m}, {name}_A{j}, {name}_B{j}, {name}_C{j}, {names['D']}}}")
+            else:
+                init.append(f"{{0, NULL, NULL, NULL, {names['D']}}}")
+        lines.append(f"    static const fj_dss {name}[{self.P}_N] = {{{', '.join(init)}}};")
+        return lines
+
     def _motor_dob(self, node: Node, tag: str) -> str:
+        """The kernel fj_motor_dob (cpp/kernels/fj_motor_dob.h) per joint, as the native
+        MotorDOB::step calls it."""
         inner = self.emit(_wrapped(node), tag)
+        self.kernels.add("fj_motor_dob")
         mp = self.params(node, tag)
         self.fields |= {"tau_s"}
         r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
         th_n = self.add_state(r, f"{tag}_th_n", (N,), "nominal motor angle theta_n [rad]", z)
         dth_n = self.add_state(r, f"{tag}_dth_n", (N,), "nominal motor velocity [rad/s]", z)
         started = self.add_state("int", f"{tag}_started", (), "nominal model started", "0")
-        c0: list[_Call] = []
+        xs = []
         for j, ss in enumerate(node.filters["C0"]):
-            names = self.ss_macros(f"{tag}_C0_{j}", ss, f"C0(z) of joint {j}")
             if ss.order:
-                x = self.add_state(
-                    r, f"{tag}_c0_x{j}", (str(ss.order),), f"state of C0(z), joint {j}", z
+                xs.append(
+                    self.add_state(
+                        r, f"{tag}_c0_x{j}", (str(ss.order),), f"state of C0(z), joint {j}", z
+                    )
                 )
-                fn = self.ss_step_fn(f"{self.p}_{tag}_c0_{j}", names, ss.order)
-                c0.append(_Call(fn, x))
             else:
-                c0.append(_Call(None, self.ss_output(names, 0, "", "%s")))
-        est = node.opts["estimated"]
-        eps = node.params["eps"]
+                xs.append("NULL")
+        mmax = max([1] + [ss.order for ss in node.filters["C0"]])
+        par = ", ".join(
+            "{" + ", ".join(mp[k][j] for k in ("c1", "eps", "phi", "psi", "gw", "gth")) + "}"
+            for j in range(self.n)
+        )
         fname = f"{self.p}_{tag}_step"
-        b = [
-            self.head(fname),
+        b = [self.head(fname)]
+        b += self.dss_table(tag, "c0", node.filters["C0"], "C0")
+        b += [
+            f"    static const fj_motor_dob par[{N}] = {{{par}}};",
+            f"    fj_real *const c0_x[{N}] = {{{', '.join(xs)}}};",
+            f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
             f"    {r} tau_c[{N}];",
             "    int i;",
             f"    if (!{started}) {{ /* the nominal motor starts where the real one is */",
             f"        for (i = 0; i < {N}; ++i) {{",
-            f"            {th_n}[i] = theta[i];",
-            f"            {dth_n}[i] = dtheta[i];",
+            "            fj_motor_dob_state st;",
+            "            fj_motor_dob_start(&st, theta[i], dtheta[i]);",
+            f"            {th_n}[i] = st.th_n;",
+            f"            {dth_n}[i] = st.dth_n;",
             "        }",
             f"        {started} = 1;",
             "    }",
         ]
-        if est:
+        if node.opts["estimated"]:
             b.append(f"    {inner}(s, in, {th_n}, {dth_n}, tau_c); /* estimated feedback */")
         else:
             b.append(f"    {inner}(s, in, theta, dtheta, tau_c); /* measured feedback */")
-        for j in range(self.n):
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} th = theta[{j}], dth = dtheta[{j}], ts = in->tau_s[{j}];",
-                f"        const {r} e_n = {th_n}[{j}] - th;",
-                f"        const {r} de = {dth_n}[{j}] - dth;",
-                f"        const {r} tau_a = {c0[j]('e_n')} + {mp['c1'][j]} * de;",
-            ]
-            if eps[j] > 0.0:
-                b += [
-                    f"        {r} tk = {z};",
-                    "        { /* passivity term (eqs. 6-8) */",
-                    f"            const {r} p = de * ts;",
-                    f"            if (p < {z} && {self.f('fabs')}({dth_n}[{j}]) >= {mp['eps'][j]})",
-                    f"                tk = p / {dth_n}[{j}];",
-                    "        }",
-                ]
-            else:
-                b.append(f"        const {r} tk = {z};")
-            b += [
-                f"        const {r} w = tau_c[{j}] + tk - ts;",
-                f"        const {r} v = {dth_n}[{j}];",
-                f"        u[{j}] = tau_c[{j}] + tk + tau_a;",
-                "        /* nominal motor over the tick, input held (exact ZOH) */",
-                f"        {th_n}[{j}] += {mp['psi'][j]} * v + {mp['gth'][j]} * w;",
-                f"        {dth_n}[{j}] = {mp['phi'][j]} * v + {mp['gw'][j]} * w;",
-                "    }",
-            ]
-        b.append("}")
+        b += [
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_motor_dob_state st;",
+            "        fj_motor_dob_out o;",
+            f"        st.th_n = {th_n}[i];",
+            f"        st.dth_n = {dth_n}[i];",
+            "        fj_motor_dob_step(&par[i], &c0[i], c0_x[i], tmp, &st, theta[i], dtheta[i],",
+            "                          in->tau_s[i], tau_c[i], &o);",
+            f"        {th_n}[i] = st.th_n;",
+            f"        {dth_n}[i] = st.dth_n;",
+            "        u[i] = o.u;",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
     def _classic_dob(self, node: Node, tag: str) -> str:
+        """The kernel fj_classic_dob (cpp/kernels/fj_classic_dob.h) per joint, as the
+        native ClassicDOB::step calls it."""
         outer = self.emit(_wrapped(node), tag)
-        mp = self.params(node, tag)
+        self.kernels.add("fj_classic_dob")
+        self.params(node, tag)  # D_q: documentation (the kernel reads Q's D)
         link = node.opts["link"]
         if link:
             self.fields |= {"q"}
         r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        pnq: list[_Call] = []
-        qo: list[str] = []
-        qu: list[list[str]] = []
-        for j in range(self.n):
-            f1, f2 = node.filters["pnq"][j], node.filters["q"][j]
-            n1 = self.ss_macros(f"{tag}_PNQ_{j}", f1, f"(Pn^-1 Q)(z) of joint {j}")
-            n2 = self.ss_macros(f"{tag}_Q_{j}", f2, f"Q(z) of joint {j}")
-            if f1.order:
-                x1 = self.add_state(
-                    r, f"{tag}_pnq_x{j}", (str(f1.order),), f"state of (Pn^-1 Q)(z), joint {j}", z
-                )
-                fn = self.ss_step_fn(f"{self.p}_{tag}_pnq_{j}", n1, f1.order)
-                pnq.append(_Call(fn, x1))
-            else:
-                pnq.append(_Call(None, self.ss_output(n1, 0, "", "%s")))
-            if f2.order:
-                x2 = self.add_state(
-                    r, f"{tag}_q_x{j}", (str(f2.order),), f"state of Q(z), joint {j}", z
-                )
-                qo.append(self.ss_output(n2, f2.order, x2, z))
-                qu.append(self.ss_update(n2, f2.order, x2, "uj", "            "))
-            else:
-                qo.append(self.ss_output(n2, 0, "", z))
-                qu.append([])
+        xs: dict = {"pnq": [], "q": []}
+        for key, what in (("pnq", "(Pn^-1 Q)(z)"), ("q", "Q(z)")):
+            for j, ss in enumerate(node.filters[key]):
+                if ss.order:
+                    xs[key].append(
+                        self.add_state(
+                            r,
+                            f"{tag}_{key}_x{j}",
+                            (str(ss.order),),
+                            f"state of {what}, joint {j}",
+                            z,
+                        )
+                    )
+                else:
+                    xs[key].append("NULL")
+        mmax = max([1] + [ss.order for key in ("pnq", "q") for ss in node.filters[key]])
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname), f"    {r} v[{N}];", f"    {outer}(s, in, theta, dtheta, v);"]
-        for j in range(self.n):
-            y = f"in->q[{j}]" if link else f"theta[{j}]"
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} py = {pnq[j](y)};",
-                f"        const {r} qx = {qo[j]}; /* C_q x_q[k] */",
-                f"        const {r} uj = (v[{j}] - py + qx) / ({self.lit(1.0)} - {mp['Dq'][j]});",
-            ]
-            if qu[j]:
-                b += ["        {"] + qu[j] + ["        }"]
-            b += [f"        u[{j}] = uj;", "    }"]
-        b.append("}")
+        b = [self.head(fname)]
+        b += self.dss_table(tag, "pnq", node.filters["pnq"], "PNQ")
+        b += self.dss_table(tag, "qf", node.filters["q"], "Q")
+        par = ", ".join(f"{{pnq[{j}], qf[{j}]}}" for j in range(self.n))
+        b += [
+            f"    const fj_classic_dob par[{N}] = {{{par}}};",
+            f"    fj_real *const pnq_x[{N}] = {{{', '.join(xs['pnq'])}}};",
+            f"    fj_real *const q_x[{N}] = {{{', '.join(xs['q'])}}};",
+            f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
+            f"    {r} v[{N}];",
+            "    int i;",
+            f"    {outer}(s, in, theta, dtheta, v);",
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_real d_hat;",
+            "        u[i] = fj_classic_dob_step(&par[i], pnq_x[i], q_x[i], tmp, v[i], "
+            + ("in->q[i]" if link else "theta[i]")
+            + ", &d_hat);",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
@@ -823,17 +821,6 @@ class _Emitter:
     _state_feedback = _cascade_inner
 
 
-class _Call:
-    """A filter step as an expression: ``fn(x, u)`` (a state-space filter with state
-    ``x``) or, for a static gain, the expression ``template % u``."""
-
-    def __init__(self, fn: str | None, arg: str):
-        self.fn, self.arg = fn, arg
-
-    def __call__(self, u: str) -> str:
-        return f"{self.fn}({self.arg}, {u})" if self.fn else self.arg % u
-
-
 def _wrapped(node: Node) -> Node:
     if node.inner is None:
         raise ValueError(f"{node.kind}: no wrapped block")
@@ -842,32 +829,6 @@ def _wrapped(node: Node) -> Node:
 
 def _safe(key: str) -> str:
     return re.sub(r"[^A-Za-z0-9]", "", key)
-
-
-def _eigen_sum(terms: list) -> str:
-    """The sum of ``terms`` in the order of Eigen's vectorised reduction with 2-double
-    packets (SSE2), as ``DiscreteSS`` computes ``C.dot(x)`` in the core: sequential for up
-    to 3 terms, pairwise partial sums beyond."""
-    t = list(terms)
-    n = len(t)
-    if n < 2:
-        return t[0]
-    add = lambda a, b: f"({a} + {b})"  # noqa: E731
-    size = (n // 2) * 2
-    size2 = (n // 4) * 4
-    r0 = [t[0], t[1]]
-    if size > 2:
-        r1 = [t[2], t[3]]
-        for k in range(4, size2, 4):
-            r0 = [add(r0[0], t[k]), add(r0[1], t[k + 1])]
-            r1 = [add(r1[0], t[k + 2]), add(r1[1], t[k + 3])]
-        r0 = [add(r0[0], r1[0]), add(r0[1], r1[1])]
-        if size > size2:
-            r0 = [add(r0[0], t[size2]), add(r0[1], t[size2 + 1])]
-    res = add(r0[0], r0[1])
-    for k in range(size, n):
-        res = add(res, t[k])
-    return res
 
 
 # ---------------------------------------------------------------------------------------
@@ -1234,6 +1195,17 @@ def _source(
         "#include <math.h>",
         "",
     ]
+    if e.kernels:
+        from flexjoint.export.kernels import embedded
+
+        out += [
+            "/* The control-law kernels of flexjoint's core (cpp/kernels), verbatim: the",
+            " * native blocks compile the same text. */",
+            "#define FJ_EMBEDDED 1",
+            *(["#define FJ_REAL_FLOAT 1"] if lang.single else []),
+            "",
+            embedded(e.kernels),
+        ]
     out += [fn + "\n" for fn in e.funcs]
     out += [f"void {p}_reset({p}_state *s)", "{"]
     if any(x.startswith("for ") for x in e.reset):

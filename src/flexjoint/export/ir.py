@@ -1,13 +1,13 @@
-"""What a controller block computes, as numbers: the lowering of block descriptions to
-the data the C generator needs (:mod:`flexjoint.export.c`).
+"""What a controller block computes, as numbers: the tree of block descriptions the C
+generator (:mod:`flexjoint.export.c`) walks.
 
 Each node mirrors one native block of the core (``cpp/src/motor_controllers.cpp``,
 ``dob.cpp``, ``cascade.cpp``, ``friction_compensation.cpp``) and holds exactly the values
-that block receives from its description's ``build(robot)``: the same gain vectors, the
-same state-space matrices of the discrete filters (``to_discrete_ss`` of the same
-transfer functions), the same nominal-model coefficients (computed here with the
-operations of ``MotorDOB::configure``).  Nothing here is a second design path: the
-descriptions' own design functions are called.
+that block receives.  The disturbance observers lower themselves (``MotorDOB.lower``,
+``ClassicDOB.lower``: the numbers their ``build`` hands to the core), and the values the
+core derives at ``configure`` (the motor DOB's exact-ZOH coefficients) come from the
+core's kernel (``_core.motor_dob_kernel``).  The other kinds still read their gains here
+from the descriptions (``gains`` of the same fields their ``build`` reads).
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ from flexjoint.sim.controllers import (
     MotorPID,
     StateFeedback,
 )
+from flexjoint.sim.controllers.dob import SS
 
 __all__ = ["SS", "Node", "lower", "split_outer", "EXPORTABLE_KINDS"]
 
@@ -54,41 +55,6 @@ EXPORTABLE_KINDS = (
     "cascade_inner",
     "state_feedback",
 )
-
-
-@dataclass(frozen=True)
-class SS:
-    """A discrete SISO filter as the core runs it (``DiscreteSS``):
-    ``y = C x + D u``, ``x+ = A x + B u``; ``A`` is m x m (m = 0: a static gain)."""
-
-    A: tuple
-    B: tuple
-    C: tuple
-    D: float
-
-    @property
-    def order(self) -> int:
-        return len(self.B)
-
-    @classmethod
-    def of(cls, sysd: Any, name: str) -> SS:
-        """The realisation :func:`flexjoint.sim.controllers.dob` hands to the core for the
-        discrete transfer function ``sysd`` (a static gain ``num/den`` when the
-        denominator is a constant, else :func:`flexjoint.design.dob.to_discrete_ss`)."""
-        from flexjoint.design._poly import tf_parts
-        from flexjoint.design.dob import to_discrete_ss
-
-        num, den, _ = tf_parts(sysd, name)
-        if len(den) == 1:
-            return cls((), (), (), float(num[0] / den[0]))
-        A, B, C, D = to_discrete_ss(sysd)
-        A = np.asarray(A, float)
-        return cls(
-            tuple(tuple(float(v) for v in row) for row in A),
-            tuple(float(v) for v in np.asarray(B, float).ravel()),
-            tuple(float(v) for v in np.asarray(C, float).ravel()),
-            float(np.asarray(D).ravel()[0]),
-        )
 
 
 @dataclass
@@ -176,11 +142,12 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
     if isinstance(spec, MotorDOB):
         return _motor_dob(spec, robot, Ts, outer)
     if isinstance(spec, ClassicDOB):
-        node = Node("classic_dob", nm, opts={"link": spec.output == "q"})
+        low = spec.lower(robot)
+        node = Node("classic_dob", nm, opts={"link": low.link})
+        node.filters["pnq"] = list(low.pnq)
+        node.filters["q"] = list(low.q)
+        node.params["Dq"] = tuple(f.D for f in low.q)
         pq, qz = spec.filters
-        node.filters["pnq"] = [SS.of(pq, f"{nm}.pn_inv_q_z")] * n
-        node.filters["q"] = [SS.of(qz, f"{nm}.q_z")] * n
-        node.params["Dq"] = tuple(f.D for f in node.filters["q"])
         node.doc = {
             "method": spec.method,
             "output": spec.output,
@@ -316,26 +283,24 @@ def _gravity_pd(spec: GravityCompPD, robot) -> Node:
 
 
 def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:
-    n, nm = robot.n, spec.name
-    Bn = gains(f"{nm}.Bn", spec.Bn, n, "kg m^2", allow_zero=False)
-    Dn = gains(f"{nm}.Dn", spec.Dn, n, "Nm s/rad")
-    design = list(spec.inner_controllers())
-    if len(design) != n:
-        design = design * n
-    if len(design) != n:
-        raise ParameterError(f"{nm}.Bn", spec.Bn, f"a scalar or {n} values (one per joint)")
-    node = Node("motor_dob", nm, opts={"estimated": spec.feedback == "estimated"})
-    node.filters["C0"] = [SS.of(cz, f"{nm}.C(z)") for _, cz in design]
-    coef = [_nominal_zoh(float(b), float(d), Ts) for b, d in zip(Bn, Dn)]
+    """The kernel parameters of ``spec.lower(robot)``, with the nominal model's exact-ZOH
+    coefficients at ``Ts`` as the core's kernel computes them
+    (``fj_motor_dob_configure``)."""
+    from flexjoint import _core
+
+    low = spec.lower(robot)
+    node = Node("motor_dob", spec.name, opts={"estimated": low.estimated})
+    node.filters["C0"] = list(low.C0)
+    k = [
+        _core.motor_dob_kernel(b, d, c, e, Ts)
+        for b, d, c, e in zip(low.Bn, low.Dn, low.c1, low.eps)
+    ]
     node.params = {
-        "Bn": _floats(Bn),
-        "Dn": _floats(Dn),
-        "c1": tuple(float(c) for c, _ in design),
-        "eps": (float(spec.passivity_epsilon),) * n,
-        "phi": tuple(c[0] for c in coef),
-        "psi": tuple(c[1] for c in coef),
-        "gw": tuple(c[2] for c in coef),
-        "gth": tuple(c[3] for c in coef),
+        "Bn": low.Bn,
+        "Dn": low.Dn,
+        **{
+            key: tuple(float(x[key]) for x in k) for key in ("c1", "eps", "phi", "psi", "gw", "gth")
+        },
     }
     custom = "c" if spec.c is not None else ("q" if spec.q is not None else None)
     node.doc = {
@@ -344,27 +309,10 @@ def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:
         "design": custom or "order",
         "method": spec.method,
         "feedback": spec.feedback,
-        "C0_z": [_tf_text(cz) for _, cz in design],
+        "C0_z": list(low.C0_z),
     }
     node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
     return node
-
-
-def _nominal_zoh(B: float, D: float, Ts: float) -> tuple:
-    """``(phi, psi, gw, gth)`` of the exact ZOH discretisation of ``B s^2 + D s`` with
-    the operations of ``MotorDOB::configure`` (series for ``a Ts < 1e-6``)."""
-    a = D / B
-    x = a * Ts
-    if x < 1e-6:
-        psi = Ts * (1.0 - x / 2.0 + x * x / 6.0)
-        gth = Ts * Ts * (0.5 - x / 6.0 + x * x / 24.0) / B
-        phi = 1.0 - x + x * x / 2.0
-    else:
-        one_minus_phi = -math.expm1(-x)
-        phi = 1.0 - one_minus_phi
-        psi = one_minus_phi / a
-        gth = (Ts - psi) / (a * B)
-    return phi, psi, psi / B, gth
 
 
 _KINDS = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}

@@ -9,6 +9,7 @@ and executed by the native core as discrete state-space recursions
 
 from __future__ import annotations
 
+import functools
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -22,6 +23,9 @@ from flexjoint.sim.blocks import OBJECT, BlockSpec, gains
 from flexjoint.sim.controllers.motor import check_gain_signs, inherit_rate
 
 __all__ = [
+    "SS",
+    "MotorDOBLowered",
+    "ClassicDOBLowered",
     "MotorDOB",
     "ClassicDOB",
     "ORDERS",
@@ -108,6 +112,118 @@ def _ss_filter(sysd: Any, name: str, allow_integrators: bool):
     )
 
 
+@dataclass(frozen=True)
+class SS:
+    """A discrete SISO filter as the core runs it (the kernel ``cpp/kernels/fj_dss.h``):
+    ``y = C x + D u``, ``x+ = A x + B u``; ``A`` is m x m (m = 0: a static gain)."""
+
+    A: tuple
+    B: tuple
+    C: tuple
+    D: float
+
+    @property
+    def order(self) -> int:
+        return len(self.B)
+
+    @classmethod
+    def of(cls, sysd: Any, name: str, allow_integrators: bool = False) -> SS:
+        """The realisation of the discrete transfer function ``sysd`` (after the pole
+        check of the blocks: proper, stable, integrators z = 1 if ``allow_integrators``)."""
+        f = _ss_filter(sysd, name, allow_integrators)
+        if f.order == 0:
+            return cls((), (), (), float(f.dc_gain()))
+        from flexjoint.design.dob import to_discrete_ss
+
+        A, B, Cm, D = to_discrete_ss(sysd)
+        return cls(
+            tuple(tuple(float(v) for v in row) for row in np.asarray(A, float)),
+            tuple(float(v) for v in np.asarray(B, float).ravel()),
+            tuple(float(v) for v in np.asarray(Cm, float).ravel()),
+            float(np.asarray(D).ravel()[0]),
+        )
+
+    def core(self):
+        """The native filter (``_core.DiscreteSS``) of these numbers."""
+        from flexjoint import _core
+
+        m = self.order
+        return _core.DiscreteSS(
+            np.asarray(self.A, float).reshape(m, m),
+            np.asarray(self.B, float),
+            np.asarray(self.C, float),
+            float(self.D),
+        )
+
+
+@dataclass(frozen=True)
+class MotorDOBLowered:
+    """What a :class:`MotorDOB` is for the core and the generated C (the parameters of the
+    kernel ``cpp/kernels/fj_motor_dob.h``, per joint): the nominal motor ``Bn``, ``Dn``,
+    ``C(s) = c1 s + C0(z)``, the passivity threshold ``eps``, the feedback; ``C0_z``: the
+    discrete ``C0`` as text (for comments).  The exact-ZOH coefficients of the nominal
+    motor depend on the period the engine configures; the kernel computes them
+    (``fj_motor_dob_configure``, ``_core.motor_dob_kernel``)."""
+
+    Bn: tuple
+    Dn: tuple
+    c1: tuple
+    eps: tuple
+    C0: tuple  # SS per joint
+    estimated: bool
+    C0_z: tuple
+
+
+@dataclass(frozen=True)
+class ClassicDOBLowered:
+    """What a :class:`ClassicDOB` is for the core and the generated C (the parameters of
+    the kernel ``cpp/kernels/fj_classic_dob.h``, per joint): the filters
+    ``(P_n^-1 Q)(z)`` and ``Q(z)`` and whether ``y`` is the link angle."""
+
+    pnq: tuple  # SS per joint
+    q: tuple  # SS per joint
+    link: bool
+
+
+class _DesignKey:
+    """The inputs of a MotorDOB's filter design as a hashable content key (a continuous
+    ``c`` or ``q`` by its coefficients); carries the spec the design reads."""
+
+    def __init__(self, spec: MotorDOB, Bn: float, Dn: float):
+        self.spec, self.Bn, self.Dn = spec, Bn, Dn
+
+        def tf_key(sys: Any, field_name: str) -> Any:
+            if sys is None:
+                return None
+            num, den, dt = _coeffs(sys, f"{spec.name}.{field_name}")
+            return (tuple(map(float, num)), tuple(map(float, den)), dt)
+
+        self.key = (
+            spec.name,
+            spec.order,
+            spec.tau,
+            spec.method,
+            float(spec.rate_hz),
+            Bn,
+            Dn,
+            tf_key(spec.c, "c"),
+            tf_key(spec.q, "q"),
+        )
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _DesignKey) and self.key == other.key
+
+
+@functools.lru_cache(maxsize=256)
+def _motor_dob_design(key: _DesignKey) -> tuple:
+    """``(c1, C0(z), SS of C0)`` of one joint (cached by the design's inputs)."""
+    c1, C0z = key.spec._design_joint(key.Bn, key.Dn)
+    return c1, C0z, SS.of(C0z, f"{key.spec.name}.C(z)", allow_integrators=True)
+
+
 # ----------------------------------------------------------------------------- MotorDOB
 @dataclass(frozen=True, kw_only=True)
 class MotorDOB(BlockSpec):
@@ -179,7 +295,6 @@ class MotorDOB(BlockSpec):
     method: CMethod = "tustin"
     passivity_epsilon: float = 0.0
     name: str = field(default="motor_dob", metadata=OBJECT)
-    _design: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self):
         nm = self.name
@@ -205,8 +320,18 @@ class MotorDOB(BlockSpec):
         m = max(Bn.size, Dn.size)
         if Bn.size not in (1, m) or Dn.size not in (1, m):
             raise ParameterError(f"{nm}.Dn", self.Dn, f"a scalar or {m} values (as Bn)")
+        self._designs()  # refuse a bad design now (cached: lower() reuses it)
+
+    def _designs(self) -> tuple:
+        """``(c1, C0(z), SS)`` per designed joint (one per value of Bn/Dn), from the
+        design cache (:func:`_motor_dob_design`, keyed by the design's inputs)."""
+        Bn = np.atleast_1d(np.asarray(self.Bn, float))
+        Dn = np.atleast_1d(np.asarray(self.Dn, float))
+        m = max(Bn.size, Dn.size)
         Bn, Dn = np.broadcast_to(Bn, (m,)), np.broadcast_to(Dn, (m,))
-        object.__setattr__(self, "_design", tuple(self._design_joint(b, d) for b, d in zip(Bn, Dn)))
+        return tuple(
+            _motor_dob_design(_DesignKey(self, float(b), float(d))) for b, d in zip(Bn, Dn)
+        )
 
     # one joint: (c1, C0(z) filter arguments)
     def _design_joint(self, Bn: float, Dn: float):
@@ -252,28 +377,47 @@ class MotorDOB(BlockSpec):
                 f"Q = Pn C/(1 + Pn C) with poles {np.round(poles, 6).tolist()}",
                 "a C(s) whose equivalent Q-filter is stable",
             )
-        _ss_filter(C0z, f"{nm}.C(z)", allow_integrators=True)  # check now
         return float(c1), C0z
 
     def inner_controllers(self):
         """Per designed joint: ``(c1, C0(z))`` with ``tau_a = C0(z) e_n + c1 de_n``."""
-        return self._design
+        return tuple((c1, cz) for c1, cz, _ in self._designs())
 
-    def build(self, robot):
-        from flexjoint import _core
+    def lower(self, robot) -> MotorDOBLowered:
+        """The kernel's numbers of this block on ``robot`` (per joint), which both
+        :meth:`build` and the C generator use."""
+        from flexjoint.design._poly import tf_repr
 
         n = robot.n
         nm = self.name
         Bn = gains(f"{nm}.Bn", self.Bn, n, "kg m^2", allow_zero=False)
         Dn = gains(f"{nm}.Dn", self.Dn, n, "Nm s/rad")
-        design = self._design if len(self._design) == n else self._design * n
+        design = self._designs()
+        design = design if len(design) == n else design * n
         if len(design) != n:
             raise ParameterError(f"{nm}.Bn", self.Bn, f"a scalar or {n} values (one per joint)")
-        C0 = [_ss_filter(cz, f"{nm}.C(z)", True) for _, cz in design]
-        c1 = np.array([c for c, _ in design], float)
-        eps = np.full(n, float(self.passivity_epsilon))
+        return MotorDOBLowered(
+            Bn=tuple(float(b) for b in Bn),
+            Dn=tuple(float(d) for d in Dn),
+            c1=tuple(float(c) for c, _, _ in design),
+            eps=(float(self.passivity_epsilon),) * n,
+            C0=tuple(ss for _, _, ss in design),
+            estimated=self.feedback == "estimated",
+            C0_z=tuple(str(tf_repr(cz)) for _, cz, _ in design),
+        )
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        low = self.lower(robot)
         return _core.MotorDOB(
-            self.inner.build(robot), Bn, Dn, C0, c1, self.feedback == "estimated", eps
+            self.inner.build(robot),
+            np.array(low.Bn),
+            np.array(low.Dn),
+            [ss.core() for ss in low.C0],
+            np.array(low.c1),
+            low.estimated,
+            np.array(low.eps),
         )
 
 
@@ -419,17 +563,25 @@ class ClassicDOB(BlockSpec):
         """``(P_n^{-1}Q (z), Q(z))`` as run by the block."""
         return self._filters
 
-    def build(self, robot):
-        from flexjoint import _core
-
+    def lower(self, robot) -> ClassicDOBLowered:
+        """The kernel's numbers of this block on ``robot`` (the same filters for every
+        joint), which both :meth:`build` and the C generator use."""
         n = robot.n
         pq, qz = self._filters
         nm = self.name
+        f1 = SS.of(pq, f"{nm}.pn_inv_q_z")
+        f2 = SS.of(qz, f"{nm}.q_z")
+        return ClassicDOBLowered(pnq=(f1,) * n, q=(f2,) * n, link=self.output == "q")
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        low = self.lower(robot)
         return _core.ClassicDOB(
             self.outer.build(robot),
-            [_ss_filter(pq, f"{nm}.pn_inv_q_z", False) for _ in range(n)],
-            [_ss_filter(qz, f"{nm}.q_z", False) for _ in range(n)],
-            self.output == "q",
+            [f.core() for f in low.pnq],
+            [f.core() for f in low.q],
+            low.link,
         )
 
 
