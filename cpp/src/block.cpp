@@ -1,6 +1,8 @@
 // The bus of the blocks (see block.hpp).
 #include "flexjoint/block.hpp"
 
+#include "flexjoint/friction_compensation.hpp"
+
 #include <stdexcept>
 
 namespace flexjoint {
@@ -64,6 +66,43 @@ void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& d
   ddth = bus.ddtheta_d[i];
   td = bus.tau_d[i] + bus.dtau_d[i] * dt;
   dtd = bus.dtau_d[i];
+}
+
+// ---- set-point followers ------------------------------------------------------------
+
+SetpointFollower::SetpointFollower(int n, int hold_ticks, bool extrapolate,
+                                   std::shared_ptr<FrictionCompensator> friction,
+                                   const std::string& what)
+    : fric_(std::move(friction)) {
+  if (n == 0) throw std::invalid_argument(what + ": no joints");
+  if (fric_ && fric_->n() != n)
+    throw std::invalid_argument(what + ": friction compensation has " + std::to_string(fric_->n()) +
+                                " joints, expected " + std::to_string(n));
+  if (hold_ticks < 1) throw std::invalid_argument(what + ": hold_ticks must be >= 1");
+  sp_.hold_ticks = hold_ticks;
+  sp_.extrapolate = extrapolate;
+}
+
+void SetpointFollower::configure(double Ts) {
+  Block::configure(Ts);
+  if (fric_) fric_->configure(Ts);
+}
+
+BusContract SetpointFollower::contract() const {
+  BusContract c{channel::measurement | channel::reference, 0, channel::u};
+  sp_.declare(c);
+  return c;
+}
+
+void SetpointFollower::connect(Channels available) {
+  Block::connect(available);
+  sp_.outer = this->available(channel::motor_setpoint);
+}
+
+void SetpointFollower::reset(const Bus&) {
+  clear_state();
+  sp_.tick = 0;
+  if (fric_) fric_->reset();
 }
 
 // ---- log ------------------------------------------------------------------------------

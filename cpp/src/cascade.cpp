@@ -158,44 +158,26 @@ void CascadeOuter::step(Bus& bus) {
 CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD, const Vec& KT,
                            const Vec& KS, StateFeedbackOptions opt,
                            std::shared_ptr<FrictionCompensator> friction)
-    : J_(J), KP_(KP), KI_(KI), KD_(KD), KT_(KT), KS_(KS), opt_(opt), fric_(std::move(friction)) {
+    : SetpointFollower(static_cast<int>(J.size()), opt.hold_ticks, opt.extrapolate,
+                       std::move(friction), "state feedback"),
+      J_(J),
+      KP_(KP),
+      KI_(KI),
+      KD_(KD),
+      KT_(KT),
+      KS_(KS),
+      opt_(opt) {
   const int n = static_cast<int>(J.size());
-  if (n == 0) throw std::invalid_argument("state feedback: no joints");
   check_size(KP, n, "state feedback KP");
   check_size(KI, n, "state feedback KI");
   check_size(KD, n, "state feedback KD");
   check_size(KT, n, "state feedback KT");
   check_size(KS, n, "state feedback KS");
-  if (fric_ && fric_->n() != n)
-    throw std::invalid_argument("state feedback: friction compensation has " +
-                                std::to_string(fric_->n()) + " joints, expected " +
-                                std::to_string(n));
-  if (opt_.hold_ticks < 1) throw std::invalid_argument("state feedback: hold_ticks must be >= 1");
-  sp_.hold_ticks = opt_.hold_ticks;
-  sp_.extrapolate = opt_.extrapolate;
   for (Vec* v : {&e_, &et_, &xi_, &fhat_, &thd_, &td_}) v->setZero(n);
 }
 
-void CascadeInner::configure(double Ts) {
-  Block::configure(Ts);
-  if (fric_) fric_->configure(Ts);
-}
-
-BusContract CascadeInner::contract() const {
-  BusContract c{channel::measurement | channel::reference, 0, channel::u};
-  sp_.declare(c);
-  return c;
-}
-
-void CascadeInner::connect(Channels available) {
-  Block::connect(available);
-  sp_.outer = this->available(channel::motor_setpoint);
-}
-
-void CascadeInner::reset(const Bus&) {
+void CascadeInner::clear_state() {
   for (Vec* v : {&e_, &et_, &xi_, &fhat_, &thd_, &td_}) v->setZero();
-  sp_.tick = 0;
-  if (fric_) fric_->reset();
 }
 
 void CascadeInner::step(Bus& bus) {

@@ -1,6 +1,10 @@
 // Motor-level controllers (see motor_controllers.hpp for the laws).
 #include "flexjoint/motor_controllers.hpp"
 
+#include "fj_gravity_pd.h"
+#include "fj_inertia_reshaping.h"
+#include "fj_motor_pd.h"
+
 #include <stdexcept>
 
 #include "flexjoint/checks.hpp"
@@ -21,9 +25,9 @@ void MotorPD::step(Bus& bus) {
   const Vec& th_d = available(channel::theta_d) ? bus.theta_d : bus.q_d;
   const Vec& dth_d = available(channel::dtheta_d) ? bus.dtheta_d : bus.dq_d;
   for (int i = 0; i < Kc_.size(); ++i) {
-    e_[i] = bus.y.theta[i] - th_d[i];
-    const double de = bus.y.dtheta[i] - (use_dsp_ ? dth_d[i] : 0.0);
-    bus.u[i] = -Kc_[i] * e_[i] - Kd_[i] * de;
+    const fj_motor_pd p{Kc_[i], Kd_[i]};
+    bus.u[i] = fj_motor_pd_step(&p, bus.y.theta[i], bus.y.dtheta[i], th_d[i],
+                                use_dsp_ ? dth_d[i] : 0.0, &e_[i]);
   }
 }
 
@@ -52,10 +56,10 @@ void GravityCompPD::step(Bus& bus) {
   model_->gravity(bus.q_d, g_);
   for (int i = 0; i < Kc_.size(); ++i) {
     // eq. 43: theta_d = q_d + K^-1 g(q_d); the gravity set-point is held constant
-    bus.write_motor_setpoint(i, K_[i], g_[i], 0.0, 0.0);
-    theta_d_[i] = bus.theta_d[i];
-    e_[i] = bus.y.theta[i] - theta_d_[i];
-    bus.u[i] = -Kc_[i] * e_[i] - Kd_[i] * bus.y.dtheta[i] + g_[i];
+    const fj_gravity_pd p{Kc_[i], Kd_[i], K_[i]};
+    bus.u[i] = fj_gravity_pd_step(&p, bus.y.theta[i], bus.y.dtheta[i], bus.q_d[i], g_[i],
+                                  &theta_d_[i], &e_[i]);
+    bus.write_motor_setpoint(i, K_[i], g_[i], 0.0, 0.0);  // theta_d: the same q_d + g / K
   }
 }
 
@@ -79,7 +83,8 @@ void InertiaReshaping::step(Bus& bus) {
   wrapped_->step(bus);
   for (int i = 0; i < r_.size(); ++i) {
     tau_c_[i] = bus.u[i];
-    bus.u[i] = r_[i] * tau_c_[i] + (1.0 - r_[i]) * bus.y.tau_s[i];
+    const fj_inertia_reshaping p{r_[i]};
+    bus.u[i] = fj_inertia_reshaping_step(&p, tau_c_[i], bus.y.tau_s[i]);
   }
 }
 
@@ -87,38 +92,20 @@ void InertiaReshaping::step(Bus& bus) {
 
 MotorPID::MotorPID(const Vec& KP, const Vec& KI, const Vec& KD, bool torque_feedforward,
                    int hold_ticks, std::shared_ptr<FrictionCompensator> friction)
-    : KP_(KP), KI_(KI), KD_(KD), ff_(torque_feedforward), fric_(std::move(friction)) {
+    : SetpointFollower(static_cast<int>(KP.size()), hold_ticks, true, std::move(friction),
+                       "motor pid"),
+      KP_(KP),
+      KI_(KI),
+      KD_(KD),
+      ff_(torque_feedforward) {
   const int n = static_cast<int>(KP.size());
-  if (n == 0) throw std::invalid_argument("motor pid: no joints");
   check_size(KI, n, "motor pid KI");
   check_size(KD, n, "motor pid KD");
-  if (fric_ && fric_->n() != n)
-    throw std::invalid_argument("motor pid: friction compensation has the wrong joint count");
-  if (hold_ticks < 1) throw std::invalid_argument("motor pid: hold_ticks must be >= 1");
-  sp_.hold_ticks = hold_ticks;
   for (Vec* v : {&e_, &xi_, &fhat_, &thd_}) v->setZero(n);
 }
 
-void MotorPID::configure(double Ts) {
-  Block::configure(Ts);
-  if (fric_) fric_->configure(Ts);
-}
-
-BusContract MotorPID::contract() const {
-  BusContract c{channel::measurement | channel::reference, 0, channel::u};
-  sp_.declare(c);
-  return c;
-}
-
-void MotorPID::connect(Channels available) {
-  Block::connect(available);
-  sp_.outer = this->available(channel::motor_setpoint);
-}
-
-void MotorPID::reset(const Bus&) {
+void MotorPID::clear_state() {
   for (Vec* v : {&e_, &xi_, &fhat_, &thd_}) v->setZero();
-  sp_.tick = 0;
-  if (fric_) fric_->reset();
 }
 
 void MotorPID::step(Bus& bus) {

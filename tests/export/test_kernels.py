@@ -18,7 +18,7 @@ from flexjoint.export.c import generate_c
 from flexjoint.export.kernels import KERNELS, embedded, kernel_dir
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
 from flexjoint.sim.blocks import MotorPD
-from flexjoint.sim.controllers import ClassicDOB, MotorDOB
+from flexjoint.sim.controllers import ClassicDOB, GravityCompPD, InertiaReshaping, MotorDOB
 
 ROBOT = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4))
 SOURCE_KERNELS = Path(__file__).resolve().parents[2] / "cpp" / "kernels"
@@ -38,15 +38,18 @@ def test_the_kernels_read_are_the_ones_the_core_compiles():
             ClassicDOB(outer=PD, Pn=control.tf([1.0 / 2.3], [1.0, 0.0, 0.0]), Q="Q31", tau=0.02),
             "fj_classic_dob",
         ),
+        (MotorPD(Kc=50.0, Kd=5.0, track_velocity=True, rate_hz=500.0), "fj_motor_pd"),
+        (GravityCompPD(Kc=50.0, Kd=5.0, rate_hz=500.0), "fj_gravity_pd"),
+        (InertiaReshaping(inner=PD, B_theta=0.6), "fj_inertia_reshaping"),
     ],
 )
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_generated_code_embeds_the_kernel_verbatim(controller, kernel, precision):
     code = generate_c(controller, ROBOT, prefix="ctl", ticks=64, precision=precision)
     c = code.files["ctl.c"]
-    for k in ("fj_real", "fj_dss", kernel):
+    for k in ("fj_real", *KERNELS[kernel], kernel):
         text = (SOURCE_KERNELS / f"{k}.h").read_text(encoding="utf-8")
-        assert text in c and c.count(text) == 1
+        assert c.count(text) == 1, k
     assert f"{kernel}_step(" in c.split(embedded({kernel}), 1)[1]  # the glue calls it
     assert ("#define FJ_REAL_FLOAT 1" in c) is (precision == "float")
     assert "_eigen" not in c

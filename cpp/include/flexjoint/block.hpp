@@ -154,6 +154,31 @@ class Block {
 // inertia reshaping around any motor-level controller): the wrapped block is configured
 // and connected with the wrapper, and the wrapper's contract is the wrapped block's plus
 // the measurements it reads and the command u it writes.
+class FrictionCompensator;
+
+// The base of the motor-level blocks that follow an outer loop's set-point (MotorPID,
+// CascadeInner): the set-point source, the optional friction compensation and what they
+// share of configure (the compensator's period), contract (the set-point: optional, or
+// needed with hold_ticks > 1), connect (whether an outer block writes it) and reset (tick
+// 0, the compensator's state, then the derived block's clear_state()).
+class SetpointFollower : public Block {
+ public:
+  void configure(double Ts) override;
+  BusContract contract() const override;
+  void connect(Channels available) override;
+  void reset(const Bus& bus) override;
+
+ protected:
+  // n joints (> 0), hold_ticks (>= 1) inner ticks per outer tick, the compensation (none:
+  // null; n joints); `what` names the block in the messages ("motor pid").
+  SetpointFollower(int n, int hold_ticks, bool extrapolate,
+                   std::shared_ptr<FrictionCompensator> friction, const std::string& what);
+  // Zeroes the derived block's state and logged signals (called by reset()).
+  virtual void clear_state() = 0;
+  std::shared_ptr<FrictionCompensator> fric_;
+  SetpointSource sp_;
+};
+
 class WrapperBlock : public Block {
  public:
   explicit WrapperBlock(std::shared_ptr<Block> wrapped) : wrapped_(std::move(wrapped)) {}

@@ -94,19 +94,14 @@ struct StateFeedbackOptions {
 // Inner loop of the cascade (eq. 10); with tracking = false the set-point state feedback
 // of Albu-Schaeffer & Hirzinger (controller 2): u = tau_d + K_P e - K_D dtheta +
 // K_T e_tau - K_S dtau_s (+ K_I int e) - tau_f_hat.
-class CascadeInner : public Block {
+class CascadeInner : public SetpointFollower {
  public:
   CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD, const Vec& KT,
                const Vec& KS, StateFeedbackOptions opt,
                std::shared_ptr<FrictionCompensator> friction);
   std::string kind() const override { return opt_.tracking ? "cascade_inner" : "state_feedback"; }
   int n() const override { return static_cast<int>(J_.size()); }
-  void configure(double Ts) override;
-  void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  // The outer set-point if a block before writes it (needed with hold_ticks > 1), else q_d.
-  BusContract contract() const override;
-  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("e_theta", e_);
     v.signal("e_tau", et_);
@@ -120,9 +115,8 @@ class CascadeInner : public Block {
  private:
   Vec J_, KP_, KI_, KD_, KT_, KS_;
   StateFeedbackOptions opt_;
-  std::shared_ptr<FrictionCompensator> fric_;
-  SetpointSource sp_;
   Vec e_, et_, xi_, fhat_, thd_, td_;
+  void clear_state() override;
 };
 
 }  // namespace flexjoint

@@ -95,18 +95,13 @@ class InertiaReshaping : public WrapperBlock {
 // Controller 1: PID on the motor position,
 //   u = tau_ff + K_P e + K_I int(e) + K_D de - tau_f_hat,  e = theta_d - theta,
 // de = dtheta_d - dtheta; tau_ff = tau_d of the outer block when `torque_feedforward`.
-class MotorPID final : public Block {
+class MotorPID final : public SetpointFollower {
  public:
   MotorPID(const Vec& KP, const Vec& KI, const Vec& KD, bool torque_feedforward, int hold_ticks,
            std::shared_ptr<FrictionCompensator> friction);
   std::string kind() const override { return "motor_pid"; }
   int n() const override { return static_cast<int>(KP_.size()); }
-  void configure(double Ts) override;
-  void reset(const Bus& bus) override;
   void step(Bus& bus) override;
-  // The outer set-point if a block before writes it (needed with hold_ticks > 1), else q_d.
-  BusContract contract() const override;
-  void connect(Channels available) override;
   void visit_log(LogVisitor& v) const override {
     v.signal("e_theta", e_);
     v.signal("xi", xi_);
@@ -117,9 +112,8 @@ class MotorPID final : public Block {
  private:
   Vec KP_, KI_, KD_;
   bool ff_;
-  std::shared_ptr<FrictionCompensator> fric_;
-  SetpointSource sp_;
   Vec e_, xi_, fhat_, thd_;
+  void clear_state() override;
 };
 
 }  // namespace flexjoint

@@ -394,40 +394,50 @@ class _Emitter:
         self.doc.append((tag, node))
         return getattr(self, "_" + node.kind)(node, tag)
 
+    def par_table(self, ctype: str, mp: dict, keys: tuple) -> str:
+        """``static const ctype par[N] = {...}``: a kernel's parameters per joint."""
+        rows = ", ".join("{" + ", ".join(mp[k][j] for k in keys) + "}" for j in range(self.n))
+        return f"    static const {ctype} par[{self.P}_N] = {{{rows}}};"
+
     def _motor_pd(self, node: Node, tag: str) -> str:
+        """The kernel fj_motor_pd (cpp/kernels/fj_motor_pd.h), as MotorPD::step calls it."""
+        self.kernels.add("fj_motor_pd")
         mp = self.params(node, tag)
         track = node.opts["track_velocity"]
         self.fields |= {"q_d", "theta_d"} | ({"dq_d", "dtheta_d"} if track else set())
-        r = self.real
+        r, N = self.real, f"{self.P}_N"
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)]
-        for j in range(self.n):
-            b.append(f"    {{ /* joint {j} */")
-            b.append(
-                f"        const {r} th_d = in->has_setpoint ? in->theta_d[{j}] : in->q_d[{j}];"
-            )
-            b.append(f"        const {r} e = theta[{j}] - th_d;")
-            if track:
-                b.append(
-                    f"        const {r} dth_d = in->has_setpoint ? in->dtheta_d[{j}] : "
-                    f"in->dq_d[{j}];"
-                )
-                b.append(f"        const {r} de = dtheta[{j}] - dth_d;")
-            else:
-                b.append(f"        const {r} de = dtheta[{j}] - {self.lit(0.0)};")
-            b.append(f"        u[{j}] = -{mp['Kc'][j]} * e - {mp['Kd'][j]} * de;")
-            b.append("    }")
-        b.append("}")
+        dth_d = "in->has_setpoint ? in->dtheta_d[i] : in->dq_d[i]" if track else self.lit(0.0)
+        b = [
+            self.head(fname),
+            self.par_table("fj_motor_pd", mp, ("Kc", "Kd")),
+            "    int i;",
+            f"    for (i = 0; i < {N}; ++i) {{",
+            f"        const {r} th_d = in->has_setpoint ? in->theta_d[i] : in->q_d[i];",
+            f"        const {r} dth_d = {dth_d};",
+            "        fj_real e;",
+            "        u[i] = fj_motor_pd_step(&par[i], theta[i], dtheta[i], th_d, dth_d, &e);",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
     def _gravity_comp_pd(self, node: Node, tag: str) -> str:
+        """The kernel fj_gravity_pd (cpp/kernels/fj_gravity_pd.h) with g(q_d) of the
+        closed-form link model, as GravityCompPD::step calls it."""
+        self.kernels.add("fj_gravity_pd")
         mp = self.params(node, tag)
         self.fields |= {"q_d"}
-        r, f = self.real, self.f
+        r, f, N = self.real, self.f, f"{self.P}_N"
         grav = node.opts["gravity"]
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname), "    /* g(q_d) of the link model (cpp/src/link_model.cpp) */"]
+        b = [
+            self.head(fname),
+            self.par_table("fj_gravity_pd", mp, ("Kc", "Kd", "K")),
+            "    int i;",
+            "    /* g(q_d) of the link model (cpp/src/link_model.cpp) */",
+        ]
         if grav["kind"] == "none":
             for j in range(self.n):
                 b.append(f"    const {r} g{j} = {self.lit(0.0)};")
@@ -448,33 +458,36 @@ class _Emitter:
                 f"{m['g']} * c1 + {m['m2']} * {m['lc2']} * {m['g']} * c12;"
             )
             b.append(f"    const {r} g1 = {m['m2']} * {m['lc2']} * {m['g']} * c12;")
-        for j in range(self.n):
-            b.append(f"    {{ /* joint {j}: theta_d = q_d + g / K (write_motor_setpoint) */")
-            b.append(f"        const {r} th_d = in->q_d[{j}] + g{j} / {mp['K'][j]};")
-            b.append(f"        const {r} e = theta[{j}] - th_d;")
-            b.append(f"        u[{j}] = -{mp['Kc'][j]} * e - {mp['Kd'][j]} * dtheta[{j}] + g{j};")
-            b.append("    }")
-        b.append("}")
+        b += [
+            f"    const {r} g[{N}] = {{{', '.join(f'g{j}' for j in range(self.n))}}};",
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_real th_d, e;",
+            "        u[i] = fj_gravity_pd_step(&par[i], theta[i], dtheta[i], in->q_d[i], g[i], "
+            "&th_d, &e);",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
     def _inertia_reshaping(self, node: Node, tag: str) -> str:
+        """The kernel fj_inertia_reshaping (cpp/kernels/fj_inertia_reshaping.h)."""
         inner = self.emit(_wrapped(node), tag)
+        self.kernels.add("fj_inertia_reshaping")
         mp = self.params(node, tag)
         self.fields |= {"tau_s"}
-        r = self.real
+        r, N = self.real, f"{self.P}_N"
         fname = f"{self.p}_{tag}_step"
         b = [
             self.head(fname),
-            f"    {r} tau_c[{self.P}_N];",
+            self.par_table("fj_inertia_reshaping", mp, ("r",)),
+            f"    {r} tau_c[{N}];",
+            "    int i;",
             f"    {inner}(s, in, theta, dtheta, tau_c);",
+            f"    for (i = 0; i < {N}; ++i)",
+            "        u[i] = fj_inertia_reshaping_step(&par[i], tau_c[i], in->tau_s[i]);",
+            "}",
         ]
-        for j in range(self.n):
-            b.append(
-                f"    u[{j}] = {mp['r'][j]} * tau_c[{j}] + ({self.lit(1.0)} - {mp['r'][j]}) "
-                f"* in->tau_s[{j}];"
-            )
-        b.append("}")
         self.funcs.append("\n".join(b))
         return fname
 
@@ -520,15 +533,11 @@ class _Emitter:
             else:
                 xs.append("NULL")
         mmax = max([1] + [ss.order for ss in node.filters["C0"]])
-        par = ", ".join(
-            "{" + ", ".join(mp[k][j] for k in ("c1", "eps", "phi", "psi", "gw", "gth")) + "}"
-            for j in range(self.n)
-        )
         fname = f"{self.p}_{tag}_step"
         b = [self.head(fname)]
         b += self.dss_table(tag, "c0", node.filters["C0"], "C0")
         b += [
-            f"    static const fj_motor_dob par[{N}] = {{{par}}};",
+            self.par_table("fj_motor_dob", mp, ("c1", "eps", "phi", "psi", "gw", "gth")),
             f"    fj_real *const c0_x[{N}] = {{{', '.join(xs)}}};",
             f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
             f"    {r} tau_c[{N}];",
@@ -957,6 +966,25 @@ def _default_ticks(n: int) -> int:
     return int(max(64, min(400, _TEST_VALUES // fields)))
 
 
+#: the input struct's fields, documented
+_FIELD_DOC = {
+    "theta": "motor angle [rad]",
+    "dtheta": "motor velocity [rad/s]",
+    "q": "link angle [rad]",
+    "dq": "link velocity [rad/s]",
+    "tau_s": "joint torque [Nm]",
+    "dtau_s": "joint torque rate [Nm/s]",
+    "q_d": "link reference [rad]",
+    "dq_d": "its velocity [rad/s]",
+    "ddq_d": "its acceleration [rad/s^2]",
+    "theta_d": "motor set-point [rad]",
+    "dtheta_d": "its velocity [rad/s]",
+    "ddtheta_d": "its acceleration [rad/s^2]",
+    "tau_d": "joint-torque set-point [Nm]",
+    "dtau_d": "its rate [Nm/s]",
+}
+
+
 def _header(
     e: _Emitter,
     lang: _Lang,
@@ -972,39 +1000,30 @@ def _header(
     outer,
     used: set,
 ) -> str:
-    p, P, r = lang.p, lang.P, lang.real
-    lines = [
-        f"/* {p}.h: generated by flexjoint {version} (flexjoint export c); do not edit.",
-        " *",
-        f" * Controller: {desc}" + (f", from {source}" if source else ""),
-        f" * Sampling period Ts = {Ts!r} s ({1.0 / Ts:.6g} Hz), {e.n} joint(s), "
-        f"{precision} precision.",
-        " *",
-    ]
+    p, r = lang.p, lang.real
+    doc = []
     for tag, nd in e.doc:
-        lines.append(f" * {nd.name} [{tag}]: {_LAWS.get(nd.kind, nd.kind)}")
+        doc.append(f"{nd.name} [{tag}]: {_LAWS.get(nd.kind, nd.kind)}")
         for k, v in nd.opts.items():
             if k == "estimated":
                 continue  # shown as feedback
             if isinstance(v, tuple):
-                lines.append(f" *     {k} = {', '.join(map(str, v))}")
+                doc.append(f"    {k} = {', '.join(map(str, v))}")
             elif k != "gravity":
-                lines.append(f" *     {k} = {v}")
+                doc.append(f"    {k} = {v}")
             else:
-                lines.append(f" *     gravity model: {v}")
+                doc.append(f"    gravity model: {v}")
         for k, v in nd.doc.items():
             if v is not None:
-                lines.append(f" *     {k}: {v}")
+                doc.append(f"    {k}: {v}")
         for k, unit, meaning in _DOCS.get(nd.kind, []):
             if k in nd.params:
                 vals = ", ".join(f"{x:.10g}" for x in nd.params[k])
-                lines.append(
-                    f" *     {k} [{unit}] = {vals}" + (f"  ({meaning})" if meaning else "")
-                )
+                doc.append(f"    {k} [{unit}] = {vals}" + (f"  ({meaning})" if meaning else ""))
+    outer_note = ""
     if outer is not None:
-        lines += [
-            " *",
-            f" * Outer loop ({outer.name}, {outer.rate_hz:g} Hz): not generated "
+        outer_note = (
+            f"Outer loop ({outer.name}, {outer.rate_hz:g} Hz): not generated "
             "(it needs the robot's M, C, g).  Your dynamics code computes tau_d, dtau_d, "
             f"ddtau_d at the outer rate and calls {p}_motor_setpoint() for each joint "
             "(Bus::write_motor_setpoint).  The set-point is held between outer ticks"
@@ -1012,132 +1031,35 @@ def _header(
                 " and extrapolated to first order over them."
                 if "phase" in "".join(s[1] for s in e.state)
                 else "."
-            ),
-        ]
-    lines += [
-        " *",
-        " * u is the command before the actuator's saturation (the engine clips it to",
-        " * the drive's tau_max); like the native blocks, the integrators have no",
-        " * anti-windup.  Bit-equality with the native block in double precision needs",
-        " * IEEE arithmetic without contraction: no -ffast-math, -ffp-contract=off",
-        " * (the default of gcc and clang with -std=c99).",
-        " *",
-        " * Usage (every Ts):",
-        f" *     {p}_state s;  {p}_input in;  {r} u[{P}_N];",
-        f" *     {p}_init(&s);",
-        " *     loop: fill in (measurements, reference"
-        + (", set-point" if has_sp else "")
-        + f"); {p}_step(&s, &in, u); apply u;",
-        " */",
-        f"#ifndef {P}_H",
-        f"#define {P}_H",
-        "",
-        "#include <stddef.h>",
-        "",
-        *_EXTERN_C_OPEN,
-        f"#define {P}_N {e.n} /* joints */",
-        f"#define {P}_TS {lang.lit(Ts)} /* sampling period [s] */",
-        f"#define {P}_TS_SECONDS {Ts!r} /* the same, as a double literal */",
-    ]
-    if has_sp:
-        for j, k in enumerate(K):
-            lines.append(
-                f"#define {P}_K_{j} {lang.lit(k)} /* joint stiffness [Nm/rad], joint {j} */"
             )
-    lines.append("")
-    lines.append(f"/* The constants {p}.c computes with. */")
-    for name, val, comment in e.macros:
-        if name in used:
-            lines.append(f"#define {name} {val}" + (_inline(comment) if comment else ""))
-    doc_only = [m for m in e.macros if m[0] not in used]
-    if doc_only:
-        lines += [
-            "",
-            f"/* Documentation only: parameters {p}.c does not read (the code computes",
-            " * with the constants above, e.g. the nominal model's exact-ZOH coefficients",
-            " * instead of Bn and Dn, or a term this configuration leaves out). */",
-        ]
-        for name, val, comment in doc_only:
-            lines.append(f"#define {name} {val}" + (_inline(comment) if comment else ""))
-    lines += [
-        "",
-        f"typedef {'float' if lang.single else 'double'} {r};",
-        "",
-        "/* What the controller reads at a tick (SI units, motor angles on the link side). */",
-        "typedef struct {",
-    ]
-    field_doc = {
-        "theta": "motor angle [rad]",
-        "dtheta": "motor velocity [rad/s]",
-        "q": "link angle [rad]",
-        "dq": "link velocity [rad/s]",
-        "tau_s": "joint torque [Nm]",
-        "dtau_s": "joint torque rate [Nm/s]",
-        "q_d": "link reference [rad]",
-        "dq_d": "its velocity [rad/s]",
-        "ddq_d": "its acceleration [rad/s^2]",
-        "theta_d": "motor set-point [rad]",
-        "dtheta_d": "its velocity [rad/s]",
-        "ddtheta_d": "its acceleration [rad/s^2]",
-        "tau_d": "joint-torque set-point [Nm]",
-        "dtau_d": "its rate [Nm/s]",
-    }
-    for f in fields:
-        lines.append(f"    {r} {f}[{P}_N]; /* {field_doc[f]} */")
-    if has_sp:
-        lines.append(
-            "    int has_setpoint; /* 1: theta_d ... hold an outer loop's set-point; "
-            "0: use q_d (no outer loop) */"
         )
-    lines += [
-        f"}} {p}_input;",
-        "",
-        "/* The controller's state: owned by the caller. */",
-        "typedef struct {",
-    ]
-    if not e.state:
-        lines.append("    int unused; /* this controller has no state */")
-    for ctype, name, dims, comment in e.state:
-        ct = r if ctype == r else ctype
-        d = "".join(f"[{x}]" for x in dims)
-        lines.append(f"    {ct} {name}{d};{_inline(comment)}")
-    lines += [
-        f"}} {p}_state;",
-        "",
-        f"void {p}_init({p}_state *s);   /* the state of the native block's reset() */",
-        f"void {p}_reset({p}_state *s);  /* the same */",
-        f"void {p}_step({p}_state *s, const {p}_input *in, {r} u[{P}_N]);",
-    ]
-    if has_sp:
-        lines += [
-            "",
-            "/* The motor-level set-point of joint i from a joint-torque set-point "
-            "(Le-Tien eq. 15,",
-            " * Bus::write_motor_setpoint): theta_d = q_d + tau_d/K, dtheta_d = dq_d + dtau_d/K,",
-            " * ddtheta_d = ddq_d + ddtau_d/K; also stores tau_d, dtau_d, q_d ... and "
-            "sets has_setpoint. */",
-            f"void {p}_motor_setpoint({p}_input *in, int i, {r} q_d, {r} dq_d, {r} ddq_d,",
-            f"    {r} tau_d, {r} dtau_d, {r} ddtau_d);",
-        ]
-    lines += [
-        "",
-        "#ifndef FLEXJOINT_NO_SIM_ADAPTER",
-        "/* Simulator adapter (flexjoint's shared-object loader): bus = t, then 14 blocks of N",
-        " * values (theta, dtheta, q, dq, tau_s, dtau_s, q_d, dq_d, ddq_d, theta_d, dtheta_d,",
-        " * ddtheta_d, tau_d, dtau_d), then has_setpoint: 2 + 14 N doubles. */",
-        f"size_t {p}_sim_state_size(void);",
-        f"int {p}_sim_n(void);",
-        f"double {p}_sim_period(void);",
-        f"void {p}_sim_init(void *state);",
-        f"void {p}_sim_reset(void *state, const double *bus);",
-        f"void {p}_sim_step(void *state, const double *bus, double *u);",
-        "#endif",
-        "",
-        *_EXTERN_C_CLOSE,
-        f"#endif /* {P}_H */",
-        "",
-    ]
-    return "\n".join(_wrap_comment(lines))
+    text = _render(
+        "controller.h.j2",
+        p=p,
+        P=lang.P,
+        r=r,
+        version=version,
+        desc=comment_safe(desc),
+        source_note=comment_safe(f", from {source}") if source else "",
+        Ts_repr=repr(Ts),
+        Ts_lit=lang.lit(Ts),
+        rate=f"{1.0 / Ts:.6g}",
+        n=e.n,
+        precision=precision,
+        doc=[comment_safe(d) for d in doc],
+        outer_note=comment_safe(outer_note),
+        has_sp=has_sp,
+        K=[lang.lit(k) for k in K] if has_sp else [],
+        macros=[m for m in e.macros if m[0] in used],
+        doc_macros=[m for m in e.macros if m[0] not in used],
+        ctype="float" if lang.single else "double",
+        fields=[(f, _FIELD_DOC[f]) for f in fields],
+        state=[
+            (r if ctype == r else ctype, name, "".join(f"[{x}]" for x in dims), comment)
+            for ctype, name, dims, comment in e.state
+        ],
+    )
+    return "\n".join(_wrap_comment(text.split("\n")))
 
 
 #: the declarations of a generated header have C linkage when it is included from C++
@@ -1187,106 +1109,74 @@ def _wrap_comment(lines: list, width: int = 96) -> list:
 def _source(
     e: _Emitter, lang: _Lang, top: str, fields: tuple, has_sp: bool, K: list, Ts: float
 ) -> str:
-    p, P, r = lang.p, lang.P, lang.real
-    out = [
-        f"/* {p}.c: generated by flexjoint (flexjoint export c); do not edit.  See {p}.h. */",
-        f'#include "{p}.h"',
-        "",
-        "#include <math.h>",
-        "",
-    ]
+    p, P = lang.p, lang.P
+    kernels = ""
     if e.kernels:
         from flexjoint.export.kernels import embedded
 
-        out += [
-            "/* The control-law kernels of flexjoint's core (cpp/kernels), verbatim: the",
-            " * native blocks compile the same text. */",
-            "#define FJ_EMBEDDED 1",
-            *(["#define FJ_REAL_FLOAT 1"] if lang.single else []),
-            "",
-            embedded(e.kernels),
-        ]
-    out += [fn + "\n" for fn in e.funcs]
-    out += [f"void {p}_reset({p}_state *s)", "{"]
-    if any(x.startswith("for ") for x in e.reset):
-        out.append("    int i;")
-    if not e.state:
-        out.append("    s->unused = 0;")
-    out += [f"    {x}" for x in e.reset]
-    out += [
-        "}",
-        "",
-        f"void {p}_init({p}_state *s)",
-        "{",
-        f"    {p}_reset(s);",
-        "}",
-        "",
-        f"void {p}_step({p}_state *s, const {p}_input *in, {r} u[{P}_N])",
-        "{",
-        f"    {top}(s, in, in->theta, in->dtheta, u);",
-        "}",
-        "",
-    ]
-    if has_sp:
-        out += [
-            f"void {p}_motor_setpoint({p}_input *in, int i, {r} q_d, {r} dq_d, {r} ddq_d,",
-            f"    {r} tau_d, {r} dtau_d, {r} ddtau_d)",
-            "{",
-            f"    static const {r} K[{P}_N] = {{"
-            + ", ".join(f"{P}_K_{j}" for j in range(e.n))
-            + "};",
-            f"    if (i < 0 || i >= {P}_N) return;",
-        ]
-        used = set()
-        for f, expr in (
-            ("tau_d", "tau_d"),
-            ("dtau_d", "dtau_d"),
-            ("theta_d", "q_d + tau_d / K[i]"),
-            ("dtheta_d", "dq_d + dtau_d / K[i]"),
-            ("ddtheta_d", "ddq_d + ddtau_d / K[i]"),
-            ("q_d", "q_d"),
-            ("dq_d", "dq_d"),
-            ("ddq_d", "ddq_d"),
-        ):
-            if f in fields:
-                out.append(f"    in->{f}[i] = {expr};")
-                used |= set(re.findall(r"[a-z_]+", expr))
-        for a in ("q_d", "dq_d", "ddq_d", "tau_d", "dtau_d", "ddtau_d"):
-            if a not in used:
-                out.append(f"    (void){a};")
-        out += ["    in->has_setpoint = 1;", "}", ""]
-    out += [
-        "#ifndef FLEXJOINT_NO_SIM_ADAPTER",
-        f"size_t {p}_sim_state_size(void) {{ return sizeof({p}_state); }}",
-        f"int {p}_sim_n(void) {{ return {P}_N; }}",
-        f"double {p}_sim_period(void) {{ return {P}_TS_SECONDS; }}",
-        f"void {p}_sim_init(void *state) {{ {p}_init(({p}_state *)state); }}",
-        f"void {p}_sim_reset(void *state, const double *bus)",
-        "{",
-        "    (void)bus;",
-        f"    {p}_reset(({p}_state *)state);",
-        "}",
-        f"void {p}_sim_step(void *state, const double *bus, double *u)",
-        "{",
-        f"    {p}_input in;",
-        f"    {r} out[{P}_N];",
-        "    int i;",
-        f"    for (i = 0; i < {P}_N; ++i) {{",
-    ]
-    for f in fields:
-        k = BUS_FIELDS.index(f)
-        out.append(f"        in.{f}[i] = ({r})bus[1 + {k} * {P}_N + i];")
-    out.append("    }")
-    if has_sp:
-        out.append(f"    in.has_setpoint = bus[1 + 14 * {P}_N] != 0.0;")
-    out += [
-        f"    {p}_step(({p}_state *)state, &in, out);",
-        f"    for (i = 0; i < {P}_N; ++i) u[i] = (double)out[i];",
-        "}",
-        "#endif",
-        "",
-    ]
-    return "\n".join(out)
+        kernels = embedded(e.kernels)
+    setpoint, used = [], set()
+    for f, expr in (
+        ("tau_d", "tau_d"),
+        ("dtau_d", "dtau_d"),
+        ("theta_d", "q_d + tau_d / K[i]"),
+        ("dtheta_d", "dq_d + dtau_d / K[i]"),
+        ("ddtheta_d", "ddq_d + ddtau_d / K[i]"),
+        ("q_d", "q_d"),
+        ("dq_d", "dq_d"),
+        ("ddq_d", "ddq_d"),
+    ):
+        if f in fields:
+            setpoint.append((f, expr))
+            used |= set(re.findall(r"[a-z_]+", expr))
+    return _render(
+        "controller.c.j2",
+        p=p,
+        P=P,
+        r=lang.real,
+        single=lang.single,
+        kernels=kernels,
+        funcs=e.funcs,
+        state=e.state,
+        reset=e.reset,
+        reset_loops=any(x.startswith("for ") for x in e.reset),
+        top=top,
+        has_sp=has_sp,
+        K_names=", ".join(f"{P}_K_{j}" for j in range(e.n)),
+        setpoint=setpoint,
+        setpoint_unused=[
+            a for a in ("q_d", "dq_d", "ddq_d", "tau_d", "dtau_d", "ddtau_d") if a not in used
+        ],
+        bus_fields=[(f, BUS_FIELDS.index(f)) for f in fields],
+    )
+
+
+def _render(template: str, **values: Any) -> str:
+    """A file skeleton of ``templates/`` filled with ``values`` (C text: no escaping;
+    every string that reaches a comment is passed through :func:`comment_safe` by the
+    caller (the ``inline`` filter does it for end-of-line comments), every name has been
+    checked by :func:`check_prefix`)."""
+    return _templates().get_template(template).render(**values)
+
+
+_TEMPLATES: Any = None
+
+
+def _templates() -> Any:
+    global _TEMPLATES
+    if _TEMPLATES is None:
+        import jinja2
+
+        _TEMPLATES = jinja2.Environment(
+            loader=jinja2.FileSystemLoader(str(Path(__file__).parent / "templates")),
+            autoescape=False,  # C, not HTML
+            trim_blocks=True,
+            lstrip_blocks=True,
+            keep_trailing_newline=True,
+            undefined=jinja2.StrictUndefined,
+        )
+        _TEMPLATES.filters["inline"] = _inline
+    return _TEMPLATES
 
 
 def _c_double(x: float) -> str:
@@ -1297,86 +1187,36 @@ def _c_double(x: float) -> str:
 def _test_program(
     lang: _Lang, n: int, fields: tuple, rec: Recording, precision: str, desc: str
 ) -> str:
-    p, P, r = lang.p, lang.P, lang.real
     has_sp = "theta_d" in fields
     cols = [(f, j) for f in fields for j in range(n)]
-    T = rec.ticks
     rtol = TEST_RTOL[precision]
     peak = np.maximum(1.0, np.max(np.abs(rec.u), axis=0))
-    lines = [
-        f"/* {p}_test.c: test vectors of {p} ({desc}), generated by flexjoint.",
-        " *",
-        f" * {T} consecutive ticks from reset: the inputs a native flexjoint block saw in",
-        " * a closed-loop run (ideal sensors, exact velocities) and the commands it",
-        " * computed.  Pass: for every tick and joint i, |u - u_ref| <= RTOL * "
-        "max(1, max_k |u_ref_i|),",
-        f" * RTOL = {rtol:g} ({precision}).  Exit status 0 on pass, 1 on failure.",
-        " * Build: cc -std=c99 -O2 " + f"{p}.c {p}_test.c -lm -o {p}_test",
-        " */",
-        "#include <math.h>",
-        "#include <stdio.h>",
-        f'#include "{p}.h"',
-        "",
-        f"#define NT {T}",
-        f"#define NC {len(cols) + (1 if has_sp else 0)}",
-        f"#define RTOL {rtol!r}",
-        "",
-        "/* per tick: "
-        + ", ".join(f"{f}[{j}]" for f, j in cols)
-        + (", has_setpoint" if has_sp else "")
-        + " */",
-        "static const double IN[NT][NC] = {",
-    ]
-    for k in range(T):
+    inputs = []
+    for k in range(rec.ticks):
         vals = [rec.bus[k, bus_index(f, j, n)] for f, j in cols]
         if has_sp:
             vals.append(rec.bus[k, bus_index("has_setpoint", 0, n)])
-        lines.append("    {" + ", ".join(_c_double(v) for v in vals) + "},")
-    lines += ["};", "", f"static const double UREF[NT][{P}_N] = {{"]
-    for k in range(T):
-        lines.append("    {" + ", ".join(_c_double(v) for v in rec.u[k]) + "},")
-    lines += [
-        "};",
-        "",
-        f"static const double PEAK[{P}_N] = {{" + ", ".join(_c_double(v) for v in peak) + "};",
-        "",
-        "int main(void)",
-        "{",
-        f"    {p}_state s;",
-        f"    {p}_input in;",
-        f"    {r} u[{P}_N];",
-        "    double worst = 0.0; /* max |u - u_ref| / max(1, peak) */",
-        "    int k, i, bad = 0;",
-        f"    {p}_init(&s);",
-        "    for (k = 0; k < NT; ++k) {",
-        f"        for (i = 0; i < {P}_N; ++i) {{",
-    ]
-    for c, f in enumerate(fields):
-        lines.append(f"            in.{f}[i] = ({r})IN[k][{c} * {P}_N + i];")
-    lines.append("        }")
-    if has_sp:
-        lines.append(f"        in.has_setpoint = IN[k][{len(cols)}] != 0.0;")
-    lines += [
-        f"        {p}_step(&s, &in, u);",
-        f"        for (i = 0; i < {P}_N; ++i) {{",
-        "            const double d = fabs((double)u[i] - UREF[k][i]) / PEAK[i];",
-        "            if (!(d <= RTOL)) {",
-        "                if (bad < 5)",
-        '                    printf("tick %d joint %d: u = %.17g, expected %.17g\\n", k, i,',
-        "                           (double)u[i], UREF[k][i]);",
-        "                ++bad;",
-        "            }",
-        "            if (d > worst) worst = d;",
-        "        }",
-        "    }",
-        f'    printf("{p}: %d ticks, %d joint(s), {precision}, state %u bytes: '
-        f'max |u - u_ref| / max(1, peak) = %.3g (tolerance %.3g): %s\\n",',
-        f'           NT, {P}_N, (unsigned)sizeof({p}_state), worst, RTOL, bad ? "FAIL" : "PASS");',
-        "    return bad ? 1 : 0;",
-        "}",
-        "",
-    ]
-    return "\n".join(_wrap_comment(lines))
+        inputs.append(", ".join(_c_double(v) for v in vals))
+    text = _render(
+        "controller_test.c.j2",
+        p=lang.p,
+        P=lang.P,
+        r=lang.real,
+        desc=comment_safe(desc),
+        T=rec.ticks,
+        NC=len(cols) + (1 if has_sp else 0),
+        ncols=len(cols),
+        rtol=repr(rtol),
+        rtol_g=f"{rtol:g}",
+        precision=precision,
+        columns=", ".join(f"{f}[{j}]" for f, j in cols) + (", has_setpoint" if has_sp else ""),
+        inputs=inputs,
+        uref=[", ".join(_c_double(v) for v in rec.u[k]) for k in range(rec.ticks)],
+        peak=", ".join(_c_double(v) for v in peak),
+        fields=fields,
+        has_sp=has_sp,
+    )
+    return "\n".join(_wrap_comment(text.split("\n")))
 
 
 # ---------------------------------------------------------------------------------------

@@ -158,21 +158,14 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
         node.inner = lower(_given(spec.outer, spec, "outer"), robot, Ts, outer)
         return node
     if isinstance(spec, InertiaReshaping):
-        node = Node("inertia_reshaping", nm, params={"r": _floats(spec.ratio(robot))})
+        node = Node("inertia_reshaping", nm, params=dict(spec.lower(robot).params))
         node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
         return node
     if isinstance(spec, GravityCompPD):
         return _gravity_pd(spec, robot)
     if isinstance(spec, MotorPD):
-        return Node(
-            "motor_pd",
-            nm,
-            params={
-                "Kc": _floats(gains(f"{nm}.Kc", spec.Kc, n, "Nm/rad")),
-                "Kd": _floats(gains(f"{nm}.Kd", spec.Kd, n, "Nm s/rad")),
-            },
-            opts={"track_velocity": bool(spec.track_velocity)},
-        )
+        pd = spec.lower(robot)
+        return Node("motor_pd", nm, params=dict(pd.params), opts=dict(pd.opts))
     if isinstance(spec, MotorPID):
         node = Node(
             "motor_pid",
@@ -248,12 +241,9 @@ def _tf_text(sys: Any) -> str:
 def _gravity_pd(spec: GravityCompPD, robot) -> Node:
     from flexjoint.models import InertiaLinks, InvertedStick, PlanarArm2
 
-    n, nm = robot.n, spec.name
-    model = robot.links if spec.model is None else spec.model
-    if model.n != n:
-        raise ParameterError(
-            f"{nm}.model", f"{model.n} joints", f"a link model with {n} joints (the robot's)"
-        )
+    nm = spec.name
+    low = spec.lower(robot)
+    model = low.opts["model"]
     if isinstance(model, InertiaLinks):
         grav: dict = {"kind": "none"}
     elif isinstance(model, InvertedStick):
@@ -270,16 +260,7 @@ def _gravity_pd(spec: GravityCompPD, robot) -> Node:
             "closed-form links (InertiaLinks, InvertedStick, PlanarArm2): "
             "the gravity g(q) of a URDF robot is not generated",
         )
-    return Node(
-        "gravity_comp_pd",
-        nm,
-        params={
-            "Kc": _floats(gains(f"{nm}.Kc", spec.Kc, n, "Nm/rad")),
-            "Kd": _floats(gains(f"{nm}.Kd", spec.Kd, n, "Nm s/rad")),
-            "K": _floats([d.K for d in robot.drives]),
-        },
-        opts={"gravity": grav},
-    )
+    return Node("gravity_comp_pd", nm, params=dict(low.params), opts={"gravity": grav})
 
 
 def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:

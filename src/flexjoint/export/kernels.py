@@ -19,6 +19,9 @@ KERNELS: dict[str, tuple[str, ...]] = {
     "fj_dss": ("fj_real",),
     "fj_motor_dob": ("fj_real", "fj_dss"),
     "fj_classic_dob": ("fj_real", "fj_dss"),
+    "fj_motor_pd": ("fj_real",),
+    "fj_gravity_pd": ("fj_real",),
+    "fj_inertia_reshaping": ("fj_real",),
 }
 
 

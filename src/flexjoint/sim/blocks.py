@@ -269,6 +269,22 @@ def check_gain_signs(name: str, value: Any, unit: str, positive: bool = False) -
         )
 
 
+@dataclass(frozen=True)
+class Lowered:
+    """The numbers a block spec's native block and its generated C both run with
+    (``spec.lower(robot)``): ``kernel``, the control-law kernel of the core
+    (``cpp/kernels/<kernel>.h``); ``params``, its parameters per joint (field name ->
+    one float per joint); ``opts``, the block's other settings."""
+
+    kernel: str
+    params: Mapping[str, tuple]
+    opts: Mapping[str, Any] = field(default_factory=dict)
+
+
+def _per_joint(v: Any) -> tuple:
+    return tuple(float(x) for x in np.asarray(v, float).ravel())
+
+
 class BlockSpec(ControllerSpec):
     """Base class: one block with a rate [Hz] and a ``build(robot)`` method."""
 
@@ -322,14 +338,24 @@ class MotorPD(BlockSpec):
         check_gain_signs(f"{self.name}.Kc", self.Kc, "Nm/rad")
         check_gain_signs(f"{self.name}.Kd", self.Kd, "Nm s/rad")
 
+    def lower(self, robot) -> Lowered:
+        """The parameters of the kernel ``fj_motor_pd`` per joint of ``robot``."""
+        n = robot.n
+        return Lowered(
+            "fj_motor_pd",
+            {
+                "Kc": _per_joint(gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad")),
+                "Kd": _per_joint(gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad")),
+            },
+            {"track_velocity": bool(self.track_velocity)},
+        )
+
     def build(self, robot):
         from flexjoint import _core
 
-        n = robot.n
+        low = self.lower(robot)
         return _core.MotorPD(
-            gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
-            gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
-            bool(self.track_velocity),
+            np.array(low.params["Kc"]), np.array(low.params["Kd"]), low.opts["track_velocity"]
         )
 
 

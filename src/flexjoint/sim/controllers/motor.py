@@ -12,7 +12,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from flexjoint.errors import ParameterError, check_positive
-from flexjoint.sim.blocks import OBJECT, BlockSpec, check_gain_signs, gains
+from flexjoint.sim.blocks import OBJECT, BlockSpec, Lowered, check_gain_signs, gains
 
 __all__ = ["GravityCompPD", "InertiaReshaping", "inherit_rate", "check_gain_signs"]
 
@@ -99,9 +99,9 @@ class GravityCompPD(BlockSpec):
                     "None or a flexjoint LinkModel (e.g. PlanarArm2())",
                 )
 
-    def build(self, robot):
-        from flexjoint import _core
-
+    def lower(self, robot) -> Lowered:
+        """The parameters of the kernel ``fj_gravity_pd`` per joint of ``robot``; the link
+        model whose gravity g(q_d) the block uses is ``opts["model"]``."""
         n = robot.n
         model = robot.links if self.model is None else self.model
         if model.n != n:
@@ -110,13 +110,22 @@ class GravityCompPD(BlockSpec):
                 f"{model.n} joints",
                 f"a link model with {n} joints (the robot's)",
             )
-        K = np.array([d.K for d in robot.drives], dtype=float)
-        return _core.GravityCompPD(
-            gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"),
-            gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"),
-            K,
-            model.build(),
+        return Lowered(
+            "fj_gravity_pd",
+            {
+                "Kc": tuple(map(float, gains(f"{self.name}.Kc", self.Kc, n, "Nm/rad"))),
+                "Kd": tuple(map(float, gains(f"{self.name}.Kd", self.Kd, n, "Nm s/rad"))),
+                "K": tuple(float(d.K) for d in robot.drives),
+            },
+            {"model": model},
         )
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        low = self.lower(robot)
+        p = {k: np.array(v, dtype=float) for k, v in low.params.items()}
+        return _core.GravityCompPD(p["Kc"], p["Kd"], p["K"], low.opts["model"].build())
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -173,7 +182,12 @@ class InertiaReshaping(BlockSpec):
         )
         return B / Bt
 
+    def lower(self, robot) -> Lowered:
+        """The parameter of the kernel ``fj_inertia_reshaping`` per joint of ``robot``."""
+        return Lowered("fj_inertia_reshaping", {"r": tuple(map(float, self.ratio(robot)))})
+
     def build(self, robot):
         from flexjoint import _core
 
-        return _core.InertiaReshaping(self.inner.build(robot), self.ratio(robot))
+        low = self.lower(robot)
+        return _core.InertiaReshaping(self.inner.build(robot), np.array(low.params["r"]))
