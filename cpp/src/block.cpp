@@ -1,6 +1,7 @@
 // The bus of the blocks (see block.hpp).
 #include "flexjoint/block.hpp"
 
+#include "fj_setpoint.h"
 #include "flexjoint/friction_compensation.hpp"
 
 #include <stdexcept>
@@ -50,22 +51,17 @@ void Bus::resize(int n_) {
 
 void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
                          double& td, double& dtd) const {
-  if (!outer) {
-    th = bus.q_d[i];
-    dth = bus.dq_d[i];
-    ddth = bus.ddq_d[i];
-    td = 0.0;
-    dtd = 0.0;
-    return;
-  }
   // time since the outer block's last tick (both blocks start at t = 0)
   const double dt =
-      (extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
-  th = bus.theta_d[i] + bus.dtheta_d[i] * dt;
-  dth = bus.dtheta_d[i] + bus.ddtheta_d[i] * dt;
-  ddth = bus.ddtheta_d[i];
-  td = bus.tau_d[i] + bus.dtau_d[i] * dt;
-  dtd = bus.dtau_d[i];
+      (outer && extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
+  fj_setpoint sp;
+  fj_setpoint_get(&sp, outer ? 1 : 0, dt, bus.theta_d[i], bus.dtheta_d[i], bus.ddtheta_d[i],
+                  bus.tau_d[i], bus.dtau_d[i], bus.q_d[i], bus.dq_d[i], bus.ddq_d[i]);
+  th = sp.th;
+  dth = sp.dth;
+  ddth = sp.ddth;
+  td = sp.td;
+  dtd = sp.dtd;
 }
 
 // ---- set-point followers ------------------------------------------------------------

@@ -2,6 +2,8 @@
 // position integrators (see cascade.hpp for the laws).
 #include "flexjoint/cascade.hpp"
 
+#include "fj_cascade_inner.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -184,32 +186,22 @@ void CascadeInner::step(Bus& bus) {
   const int n = this->n();
   const Measurement& y = bus.y;
   if (fric_) fric_->estimate(bus, fhat_);
+  const fj_cascade_inner base{
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, Ts_, opt_.tracking ? 1 : 0, opt_.integrators ? 1 : 0};
   for (int i = 0; i < n; ++i) {
-    double th, dth, ddth, td, dtd;
-    sp_.get(bus, i, Ts_, th, dth, ddth, td, dtd);
-    const double e = th - y.theta[i];
-    const double et = td - y.tau_s[i];
-    double de, det, u;
-    if (opt_.tracking) {
-      de = dth - y.dtheta[i];
-      det = dtd - y.dtau_s[i];
-      u = J_[i] * ddth + td;
-    } else {
-      de = -y.dtheta[i];
-      det = -y.dtau_s[i];
-      u = td;
-    }
-    u += KP_[i] * e + KD_[i] * de + KT_[i] * et + KS_[i] * det;
-    if (opt_.integrators) {
-      u += KI_[i] * xi_[i];
-      xi_[i] += Ts_ * e;  // forward Euler: u_k uses the integral of e up to t_k
-    }
-    if (fric_) u -= fhat_[i];
-    bus.u[i] = u;
-    e_[i] = e;
-    et_[i] = et;
-    thd_[i] = th;
-    td_[i] = td;
+    fj_setpoint sp;
+    sp_.get(bus, i, Ts_, sp.th, sp.dth, sp.ddth, sp.td, sp.dtd);
+    fj_cascade_inner p = base;
+    p.J = J_[i];
+    p.KP = KP_[i];
+    p.KI = KI_[i];
+    p.KD = KD_[i];
+    p.KT = KT_[i];
+    p.KS = KS_[i];
+    bus.u[i] = fj_cascade_inner_step(&p, &xi_[i], &sp, y.theta[i], y.dtheta[i], y.tau_s[i],
+                                     y.dtau_s[i], fric_ ? 1 : 0, fhat_[i], &e_[i], &et_[i]);
+    thd_[i] = sp.th;
+    td_[i] = sp.td;
   }
   if (fric_) fric_->applied(bus, bus.u);
   ++sp_.tick;

@@ -4,6 +4,7 @@
 #include "fj_gravity_pd.h"
 #include "fj_inertia_reshaping.h"
 #include "fj_motor_pd.h"
+#include "fj_motor_pid.h"
 
 #include <stdexcept>
 
@@ -111,17 +112,17 @@ void MotorPID::clear_state() {
 void MotorPID::step(Bus& bus) {
   const int n = this->n();
   if (fric_) fric_->estimate(bus, fhat_);
+  const fj_motor_pid base{0.0, 0.0, 0.0, Ts_, ff_ ? 1 : 0};
   for (int i = 0; i < n; ++i) {
-    double th, dth, ddth, td, dtd;
-    sp_.get(bus, i, Ts_, th, dth, ddth, td, dtd);
-    const double e = th - bus.y.theta[i];
-    const double de = dth - bus.y.dtheta[i];
-    double u = (ff_ ? td : 0.0) + KP_[i] * e + KD_[i] * de + KI_[i] * xi_[i];
-    xi_[i] += Ts_ * e;
-    if (fric_) u -= fhat_[i];
-    bus.u[i] = u;
-    e_[i] = e;
-    thd_[i] = th;
+    fj_setpoint sp;
+    sp_.get(bus, i, Ts_, sp.th, sp.dth, sp.ddth, sp.td, sp.dtd);
+    fj_motor_pid p = base;
+    p.KP = KP_[i];
+    p.KI = KI_[i];
+    p.KD = KD_[i];
+    bus.u[i] = fj_motor_pid_step(&p, &xi_[i], &sp, bus.y.theta[i], bus.y.dtheta[i], fric_ ? 1 : 0,
+                                 fhat_[i], &e_[i]);
+    thd_[i] = sp.th;
   }
   if (fric_) fric_->applied(bus, bus.u);
   ++sp_.tick;

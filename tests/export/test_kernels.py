@@ -18,7 +18,16 @@ from flexjoint.export.c import generate_c
 from flexjoint.export.kernels import KERNELS, embedded, kernel_dir
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
 from flexjoint.sim.blocks import MotorPD
-from flexjoint.sim.controllers import ClassicDOB, GravityCompPD, InertiaReshaping, MotorDOB
+from flexjoint.sim.controllers import (
+    CascadeInner,
+    ClassicDOB,
+    FrictionObserver,
+    GravityCompPD,
+    InertiaReshaping,
+    MotorDOB,
+    MotorPID,
+    StateFeedback,
+)
 
 ROBOT = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4))
 SOURCE_KERNELS = Path(__file__).resolve().parents[2] / "cpp" / "kernels"
@@ -41,6 +50,12 @@ def test_the_kernels_read_are_the_ones_the_core_compiles():
         (MotorPD(Kc=50.0, Kd=5.0, track_velocity=True, rate_hz=500.0), "fj_motor_pd"),
         (GravityCompPD(Kc=50.0, Kd=5.0, rate_hz=500.0), "fj_gravity_pd"),
         (InertiaReshaping(inner=PD, B_theta=0.6), "fj_inertia_reshaping"),
+        (MotorPID(KP=100.0, KI=10.0, KD=5.0, rate_hz=1000.0), "fj_motor_pid"),
+        (CascadeInner(KI=10.0, rate_hz=1000.0), "fj_cascade_inner"),
+        (
+            StateFeedback(rate_hz=1000.0, friction=FrictionObserver(bandwidth_hz=20.0)),
+            "fj_cascade_inner",
+        ),
     ],
 )
 @pytest.mark.parametrize("precision", ["double", "float"])

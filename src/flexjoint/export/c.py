@@ -5,9 +5,10 @@
 * ``P.h``: the sampling period and every parameter as ``#define`` constants, the input
   and state structs, ``P_init``, ``P_reset``, ``P_step`` (and ``P_motor_setpoint`` when
   the controller takes an outer set-point), the simulator adapter ``P_sim_*``;
-* ``P.c``: the arithmetic of the native block, operation for operation (the same
-  expressions in the same order, the same filter realisations, the same constants), so
-  that in double precision it reproduces the native block's command tick by tick;
+* ``P.c``: the core's control-law kernels (``cpp/kernels``) verbatim, the parameter
+  initialisers of the blocks (the numbers their specs lower to) and the glue that calls
+  the kernels in the native blocks' order, so that in double precision it reproduces the
+  native block's command tick by tick;
 * ``P_test.c``: a test-vector program (inputs recorded from the native block in a
   closed-loop run -> the native block's commands); exit status 0 when they agree.
 
@@ -720,21 +721,6 @@ class _Emitter:
             ]
         return pre, post
 
-    def _sp(self, j: int, what: str, dt: str) -> str:
-        """SetpointSource::get: the outer set-point (extrapolated by dt) or the reference."""
-        z = self.lit(0.0)
-        if what == "th":
-            return f"in->has_setpoint ? in->theta_d[{j}] + in->dtheta_d[{j}] * {dt} : in->q_d[{j}]"
-        if what == "dth":
-            return (
-                f"in->has_setpoint ? in->dtheta_d[{j}] + in->ddtheta_d[{j}] * {dt} : in->dq_d[{j}]"
-            )
-        if what == "ddth":
-            return f"in->has_setpoint ? in->ddtheta_d[{j}] : in->ddq_d[{j}]"
-        if what == "td":
-            return f"in->has_setpoint ? in->tau_d[{j}] + in->dtau_d[{j}] * {dt} : {z}"
-        return f"in->has_setpoint ? in->dtau_d[{j}] : {z}"
-
     def _dt(self, phase: str | None) -> str:
         if phase is None:
             return f"    const {self.real} dt = {self.lit(0.0)};"
@@ -745,39 +731,47 @@ class _Emitter:
             return []
         return [f"    if (++{phase} == {node.opts['hold']}) {phase} = 0;"]
 
+    def _setpoint_call(self, dt: str) -> str:
+        return (
+            "        fj_setpoint_get(&sp, in->has_setpoint, "
+            f"{dt}, in->theta_d[i], in->dtheta_d[i], in->ddtheta_d[i],\n"
+            "                        in->tau_d[i], in->dtau_d[i], in->q_d[i], in->dq_d[i], "
+            "in->ddq_d[i]);"
+        )
+
     def _motor_pid(self, node: Node, tag: str) -> str:
+        """The kernels fj_setpoint and fj_motor_pid (cpp/kernels), as MotorPID::step
+        calls them; the friction estimate before them."""
+        self.kernels |= {"fj_setpoint", "fj_motor_pid"}
         mp = self.params(node, tag)
         self._setpoint_fields()
         r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
         xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z)
         phase = self._phase(node, tag)
         pre, post = self._friction_estimate(node.friction, tag)
+        fric = node.friction is not None
+        mp["Ts"] = [f"{self.P}_TS"] * self.n
+        mp["ff"] = ["1" if node.opts["ff"] else "0"] * self.n
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)] + pre + [self._dt(phase), "    (void)dt;"]
-        ff = node.opts["ff"]
-        for j in range(self.n):
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} th = {self._sp(j, 'th', 'dt')};",
-                f"        const {r} dth = {self._sp(j, 'dth', 'dt')};",
-            ]
-            if ff:
-                b.append(f"        const {r} td = {self._sp(j, 'td', 'dt')};")
-            b += [
-                f"        const {r} e = th - theta[{j}];",
-                f"        const {r} de = dth - dtheta[{j}];",
-                f"        {r} uj = {'td' if ff else z} + {mp['KP'][j]} * e + {mp['KD'][j]} * de "
-                f"+ {mp['KI'][j]} * {xi}[{j}];",
-                f"        {xi}[{j}] += {self.P}_TS * e;",
-            ]
-            if node.friction is not None:
-                b.append(f"        uj -= fhat[{j}];")
-            b += [f"        u[{j}] = uj;", "    }"]
+        b = [self.head(fname), self.par_table("fj_motor_pid", mp, ("KP", "KI", "KD", "Ts", "ff"))]
+        b += pre + [self._dt(phase), "    (void)dt;", "    int i;"]
+        b += [
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_setpoint sp;",
+            "        fj_real e;",
+            self._setpoint_call("dt"),
+            f"        u[i] = fj_motor_pid_step(&par[i], &{xi}[i], &sp, theta[i], dtheta[i], "
+            + ("1, fhat[i], &e);" if fric else f"0, {z}, &e);"),
+            "    }",
+        ]
         b += post + self._tick(node, phase) + ["}"]
         self.funcs.append("\n".join(b))
         return fname
 
     def _cascade_inner(self, node: Node, tag: str) -> str:
+        """The kernels fj_setpoint and fj_cascade_inner (cpp/kernels), as
+        CascadeInner::step calls them; the friction estimate before them."""
+        self.kernels |= {"fj_setpoint", "fj_cascade_inner"}
         mp = self.params(node, tag)
         self._setpoint_fields()
         self.fields |= {"tau_s", "dtau_s"}
@@ -786,43 +780,29 @@ class _Emitter:
         xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z) if integ else None
         phase = self._phase(node, tag)
         pre, post = self._friction_estimate(node.friction, tag)
+        fric = node.friction is not None
+        mp["Ts"] = [f"{self.P}_TS"] * self.n
+        mp["tracking"] = ["1" if tracking else "0"] * self.n
+        mp["integrators"] = ["1" if integ else "0"] * self.n
+        keys = ("J", "KP", "KI", "KD", "KT", "KS", "Ts", "tracking", "integrators")
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)] + pre + [self._dt(phase), "    (void)dt;"]
-        for j in range(self.n):
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} th = {self._sp(j, 'th', 'dt')};",
-                f"        const {r} td = {self._sp(j, 'td', 'dt')};",
-                f"        const {r} e = th - theta[{j}];",
-                f"        const {r} et = td - in->tau_s[{j}];",
-            ]
-            if tracking:
-                b += [
-                    f"        const {r} dth = {self._sp(j, 'dth', 'dt')};",
-                    f"        const {r} ddth = {self._sp(j, 'ddth', 'dt')};",
-                    f"        const {r} dtd = {self._sp(j, 'dtd', 'dt')};",
-                    f"        const {r} de = dth - dtheta[{j}];",
-                    f"        const {r} det = dtd - in->dtau_s[{j}];",
-                    f"        {r} uj = {mp['J'][j]} * ddth + td;",
-                ]
-            else:
-                b += [
-                    f"        const {r} de = -dtheta[{j}];",
-                    f"        const {r} det = -in->dtau_s[{j}];",
-                    f"        {r} uj = td;",
-                ]
-            b.append(
-                f"        uj += {mp['KP'][j]} * e + {mp['KD'][j]} * de + {mp['KT'][j]} * et + "
-                f"{mp['KS'][j]} * det;"
-            )
-            if integ:
-                b += [
-                    f"        uj += {mp['KI'][j]} * {xi}[{j}];",
-                    f"        {xi}[{j}] += {self.P}_TS * e; /* forward Euler */",
-                ]
-            if node.friction is not None:
-                b.append(f"        uj -= fhat[{j}];")
-            b += [f"        u[{j}] = uj;", "    }"]
+        b = [self.head(fname), self.par_table("fj_cascade_inner", mp, keys)]
+        b += pre + [self._dt(phase), "    (void)dt;", "    int i;"]
+        b += [
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_setpoint sp;",
+            "        fj_real e, et;",
+        ]
+        if xi is None:
+            b.append(f"        fj_real xi = {z}; /* no integrators */")
+        b += [
+            self._setpoint_call("dt"),
+            f"        u[i] = fj_cascade_inner_step(&par[i], {'&xi' if xi is None else f'&{xi}[i]'}, "
+            "&sp, theta[i], dtheta[i], in->tau_s[i],",
+            "                                     in->dtau_s[i], "
+            + ("1, fhat[i], &e, &et);" if fric else f"0, {z}, &e, &et);"),
+            "    }",
+        ]
         b += post + self._tick(node, phase) + ["}"]
         self.funcs.append("\n".join(b))
         return fname

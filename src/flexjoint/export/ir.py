@@ -6,18 +6,18 @@ Each node mirrors one native block of the core (``cpp/src/motor_controllers.cpp`
 that block receives.  The disturbance observers lower themselves (``MotorDOB.lower``,
 ``ClassicDOB.lower``: the numbers their ``build`` hands to the core), and the values the
 core derives at ``configure`` (the motor DOB's exact-ZOH coefficients) come from the
-core's kernel (``_core.motor_dob_kernel``).  The other kinds still read their gains here
-from the descriptions (``gains`` of the same fields their ``build`` reads).
+core's kernel (``_core.motor_dob_kernel``).  Every exportable block lowers itself
+(``spec.lower(robot)``); what stays here is the tree, the refusals (blocks without
+native arithmetic, URDF gravity), the closed-form gravity model and the friction
+compensation (``_friction``, the numbers of ``LuGreCompensation.build`` and
+``FrictionObserver.build``, which keep their generated code in :mod:`flexjoint.export.c`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
-
-import numpy as np
 
 from flexjoint.errors import ParameterError
 from flexjoint.sim.blocks import (
@@ -26,7 +26,6 @@ from flexjoint.sim.blocks import (
     OpenLoop,
     PythonController,
     compiled_in,
-    gains,
 )
 from flexjoint.sim.controllers import (
     CascadeInner,
@@ -38,7 +37,6 @@ from flexjoint.sim.controllers import (
     LuGreCompensation,
     MotorDOB,
     MotorPID,
-    StateFeedback,
 )
 from flexjoint.sim.controllers.dob import SS
 
@@ -71,10 +69,6 @@ class Node:
     inner: Node | None = None
     friction: Node | None = None
     doc: dict = field(default_factory=dict)  # design facts for the comment header
-
-
-def _floats(v) -> tuple:
-    return tuple(float(x) for x in np.asarray(v, float).ravel())
 
 
 def _refuse(spec: Any, why: str) -> ParameterError:
@@ -119,7 +113,6 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
     """The :class:`Node` tree of the block description ``spec`` built for ``robot`` at the
     period ``Ts`` [s]; ``outer``: the cascade outer loop before it (set-point source).
     Raises :class:`ParameterError` naming the block for what cannot be generated."""
-    n = robot.n
     if isinstance(spec, PythonController):
         raise _refuse(
             spec,
@@ -167,49 +160,19 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
         pd = spec.lower(robot)
         return Node("motor_pd", nm, params=dict(pd.params), opts=dict(pd.opts))
     if isinstance(spec, MotorPID):
+        pid = spec.lower(robot)
         node = Node(
-            "motor_pid",
-            nm,
-            params={
-                "KP": _floats(gains("motor_pid.KP", spec.KP, n, "Nm/rad", allow_zero=False)),
-                "KI": _floats(gains("motor_pid.KI", spec.KI, n, "Nm/(rad s)")),
-                "KD": _floats(gains("motor_pid.KD", spec.KD, n, "Nm s/rad")),
-            },
-            opts={
-                "ff": bool(spec.torque_feedforward),
-                "hold": _hold(spec.rate_hz, spec.outer_rate_hz),
-                "extrapolate": True,
-            },
+            "motor_pid", nm, params=dict(pid.params), opts={**pid.opts, "extrapolate": True}
         )
         node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
         return node
     if isinstance(spec, CascadeInner):  # also StateFeedback
-        B = np.array([d.B for d in robot.drives], float)
-        J = B if spec.J is None else gains(f"{nm}.J", spec.J, n, "kg m^2", allow_zero=False)
-        use_int = bool(spec.integrators)
-        KI = (
-            gains(f"{nm}.KI", spec.KI, n, "Nm/(rad s)", allow_zero=not use_int)
-            if use_int
-            else np.zeros(n)
-        )
-        tracking = not isinstance(spec, StateFeedback)
+        inner = spec.lower(robot)
         node = Node(
-            "cascade_inner" if tracking else "state_feedback",
+            "cascade_inner" if inner.opts["tracking"] else "state_feedback",
             nm,
-            params={
-                "J": _floats(J),
-                "KP": _floats(gains(f"{nm}.KP", spec.KP, n, "Nm/rad", allow_zero=False)),
-                "KI": _floats(KI),
-                "KD": _floats(gains(f"{nm}.KD", spec.KD, n, "Nm s/rad", allow_zero=False)),
-                "KT": _floats(gains(f"{nm}.KT", spec.KT, n, "-")),
-                "KS": _floats(gains(f"{nm}.KS", spec.KS, n, "s")),
-            },
-            opts={
-                "tracking": tracking,
-                "integrators": use_int,
-                "hold": _hold(spec.rate_hz, spec.outer_rate_hz),
-                "extrapolate": bool(spec.extrapolate),
-            },
+            params=dict(inner.params),
+            opts=dict(inner.opts),
         )
         node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
         return node
@@ -223,13 +186,6 @@ def _given(inner: BlockSpec | None, spec: Any, field_name: str) -> BlockSpec:
     if inner is None:
         raise ParameterError(f"{spec.name}.{field_name}", None, "a wrapped block")
     return inner
-
-
-def _hold(rate_hz: float, outer_rate_hz: float | None) -> int:
-    """Inner ticks per outer tick (``_hold_ticks`` of the descriptions, validated there)."""
-    if outer_rate_hz is None:
-        return 1
-    return int(round(rate_hz / outer_rate_hz))
 
 
 def _tf_text(sys: Any) -> str:
@@ -296,50 +252,21 @@ def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:
     return node
 
 
-_KINDS = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}
-
-
 def _friction(spec: Any, robot, rate_hz: float, owner: str) -> Node | None:
-    """The friction compensation of a motor-level block, as its ``build`` makes it."""
+    """The friction compensation of a motor-level block, as it lowers itself."""
     if spec is None:
         return None
-    n = robot.n
     if isinstance(spec, LuGreCompensation):
-        f = robot.friction if spec.friction is None else spec.friction
-        f = tuple(f)
-        if len(f) == 1 and n > 1:
-            f = f * n
-        if len(f) != n:
-            raise ParameterError("lugre_compensation.friction", f"{len(f)} models", f"1 or {n}")
-        keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
-        params = {k: tuple(float(getattr(x, k)) for x in f) for k in keys}
-        return Node(
-            "lugre", "lugre_compensation", params=params, opts={"kinds": tuple(x.kind for x in f)}
-        )
+        low = spec.lower(robot)
+        return Node("lugre", "lugre_compensation", params=dict(low.params), opts=dict(low.opts))
     if isinstance(spec, FrictionObserver):
-        Bn = (
-            np.array([d.B for d in robot.drives])
-            if spec.Bn is None
-            else gains("friction_observer.Bn", spec.Bn, n, "kg m^2", allow_zero=False)
-        )
-        L = 2 * math.pi * spec.bandwidth_hz
-        if L / rate_hz > 1.0:
-            raise ParameterError(
-                "friction_observer.bandwidth_hz",
-                spec.bandwidth_hz,
-                f"a bandwidth below rate/(2 pi) = {rate_hz / (2 * math.pi):.4g} Hz",
-            )
+        low = spec.lower(robot, rate_hz)
         return Node(
             "friction_observer",
             "friction_observer",
-            params={"Bn": _floats(Bn), "L": (float(L),) * n},
-            opts={"bandwidth_hz": float(spec.bandwidth_hz)},
+            params=dict(low.params),
+            opts=dict(low.opts),
         )
     raise ParameterError(
         f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)"
     )
-
-
-def friction_kind_code(kind: str) -> int:
-    """``FrictionKind`` of the core for a :class:`flexjoint.models.Friction` kind."""
-    return _KINDS[kind]

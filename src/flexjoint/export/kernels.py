@@ -22,6 +22,9 @@ KERNELS: dict[str, tuple[str, ...]] = {
     "fj_motor_pd": ("fj_real",),
     "fj_gravity_pd": ("fj_real",),
     "fj_inertia_reshaping": ("fj_real",),
+    "fj_setpoint": ("fj_real",),
+    "fj_motor_pid": ("fj_real", "fj_setpoint"),
+    "fj_cascade_inner": ("fj_real", "fj_setpoint"),
 }
 
 

@@ -32,7 +32,14 @@ import numpy as np
 
 from flexjoint.errors import ParameterError, check_nonnegative, check_positive
 from flexjoint.models.friction import Friction
-from flexjoint.sim.blocks import OBJECT, BlockSpec, ControllerSpec, check_gain_signs, gains
+from flexjoint.sim.blocks import (
+    OBJECT,
+    BlockSpec,
+    ControllerSpec,
+    Lowered,
+    check_gain_signs,
+    gains,
+)
 
 __all__ = [
     "LuGreCompensation",
@@ -80,16 +87,31 @@ class LuGreCompensation:
             raise ParameterError("lugre_compensation.friction", f, "a Friction or a list of them")
         object.__setattr__(self, "friction", items)
 
-    def build(self, robot):
-        from flexjoint import _core
-
+    def models(self, robot) -> tuple:
+        """The friction model compensated at each joint of ``robot``."""
         n = robot.n
-        f = robot.friction if self.friction is None else self.friction
+        f = tuple(robot.friction if self.friction is None else self.friction)
         if len(f) == 1 and n > 1:
             f = f * n
         if len(f) != n:
             raise ParameterError("lugre_compensation.friction", f"{len(f)} models", f"1 or {n}")
-        return _core.LuGreCompensator([x.to_core() for x in f])
+        return f
+
+    def lower(self, robot) -> Lowered:
+        """The compensation's numbers per joint of ``robot`` (the friction models'
+        parameters; ``opts["kinds"]`` their kinds)."""
+        f = self.models(robot)
+        keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
+        return Lowered(
+            "lugre",
+            {k: tuple(float(getattr(x, k)) for x in f) for k in keys},
+            {"kinds": tuple(x.kind for x in f)},
+        )
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        return _core.LuGreCompensator([x.to_core() for x in self.models(robot)])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -115,9 +137,9 @@ class FrictionObserver:
             check_positive("friction_observer.bandwidth_hz", self.bandwidth_hz, "Hz"),
         )
 
-    def build(self, robot, rate_hz: float):
-        from flexjoint import _core
-
+    def lower(self, robot, rate_hz: float) -> Lowered:
+        """The observer's numbers per joint of ``robot`` at the block rate ``rate_hz``:
+        ``Bn`` and ``L = 2 pi bandwidth_hz`` [rad/s]."""
         n = robot.n
         Bn = (
             np.array([d.B for d in robot.drives])
@@ -131,7 +153,17 @@ class FrictionObserver:
                 self.bandwidth_hz,
                 f"a bandwidth below rate/(2 pi) = {rate_hz / (2 * math.pi):.4g} Hz",
             )
-        return _core.FrictionObserver(Bn, np.full(n, L))
+        return Lowered(
+            "friction_observer",
+            {"Bn": tuple(float(b) for b in Bn), "L": (float(L),) * n},
+            {"bandwidth_hz": float(self.bandwidth_hz)},
+        )
+
+    def build(self, robot, rate_hz: float):
+        from flexjoint import _core
+
+        low = self.lower(robot, rate_hz)
+        return _core.FrictionObserver(np.array(low.params["Bn"]), np.array(low.params["L"]))
 
 
 def _build_friction(spec, robot, rate_hz, owner):
@@ -308,9 +340,10 @@ class CascadeInner(BlockSpec):
         if self.J is not None:
             check_gain_signs(f"{nm}.J", self.J, "kg m^2", positive=True)
 
-    def build(self, robot):
-        from flexjoint import _core
-
+    def lower(self, robot) -> Lowered:
+        """The parameters of the kernel ``fj_cascade_inner`` per joint of ``robot`` (the
+        period is the engine's); ``opts``: tracking, integrators, hold (inner ticks per
+        outer tick), extrapolate."""
         n, nm = robot.n, self.name
         B, _ = _robot_B_K(robot)
         J = B if self.J is None else gains(f"{nm}.J", self.J, n, "kg m^2", allow_zero=False)
@@ -318,25 +351,41 @@ class CascadeInner(BlockSpec):
         KD = gains(f"{nm}.KD", self.KD, n, "Nm s/rad", allow_zero=False)
         KT = gains(f"{nm}.KT", self.KT, n, "-")
         KS = gains(f"{nm}.KS", self.KS, n, "s")
-        use_int = self.integrators
+        use_int = bool(self.integrators)
         KI = (
             gains(f"{nm}.KI", self.KI, n, "Nm/(rad s)", allow_zero=not use_int)
             if use_int
             else np.zeros(n)
         )
-        fr = _build_friction(self.friction, robot, self.rate_hz, nm)
+        params = {"J": J, "KP": KP, "KI": KI, "KD": KD, "KT": KT, "KS": KS}
+        return Lowered(
+            "fj_cascade_inner",
+            {k: tuple(float(x) for x in v) for k, v in params.items()},
+            {
+                "tracking": bool(self._tracking),
+                "integrators": use_int,
+                "hold": _hold_ticks(self.rate_hz, self.outer_rate_hz, nm),
+                "extrapolate": bool(self.extrapolate),
+            },
+        )
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        low = self.lower(robot)
+        p = {k: np.array(v, dtype=float) for k, v in low.params.items()}
         return _core.CascadeInner(
-            J,
-            KP,
-            KI,
-            KD,
-            KT,
-            KS,
-            self._tracking,
-            use_int,
-            _hold_ticks(self.rate_hz, self.outer_rate_hz, nm),
-            bool(self.extrapolate),
-            fr,
+            p["J"],
+            p["KP"],
+            p["KI"],
+            p["KD"],
+            p["KT"],
+            p["KS"],
+            low.opts["tracking"],
+            low.opts["integrators"],
+            low.opts["hold"],
+            low.opts["extrapolate"],
+            _build_friction(self.friction, robot, self.rate_hz, self.name),
         )
 
 
@@ -389,16 +438,35 @@ class MotorPID(BlockSpec):
         for key, unit in (("KP", "Nm/rad"), ("KI", "Nm/(rad s)"), ("KD", "Nm s/rad")):
             check_gain_signs(f"{self.name}.{key}", getattr(self, key), unit)
 
+    def lower(self, robot) -> Lowered:
+        """The parameters of the kernel ``fj_motor_pid`` per joint of ``robot`` (the
+        period is the engine's); ``opts``: ff (torque feed-forward), hold."""
+        n = robot.n
+        params = {
+            "KP": gains("motor_pid.KP", self.KP, n, "Nm/rad", allow_zero=False),
+            "KI": gains("motor_pid.KI", self.KI, n, "Nm/(rad s)"),
+            "KD": gains("motor_pid.KD", self.KD, n, "Nm s/rad"),
+        }
+        return Lowered(
+            "fj_motor_pid",
+            {k: tuple(float(x) for x in v) for k, v in params.items()},
+            {
+                "ff": bool(self.torque_feedforward),
+                "hold": _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name),
+            },
+        )
+
     def build(self, robot):
         from flexjoint import _core
 
-        n = robot.n
+        low = self.lower(robot)
+        p = {k: np.array(v, dtype=float) for k, v in low.params.items()}
         return _core.MotorPID(
-            gains("motor_pid.KP", self.KP, n, "Nm/rad", allow_zero=False),
-            gains("motor_pid.KI", self.KI, n, "Nm/(rad s)"),
-            gains("motor_pid.KD", self.KD, n, "Nm s/rad"),
-            bool(self.torque_feedforward),
-            _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name),
+            p["KP"],
+            p["KI"],
+            p["KD"],
+            low.opts["ff"],
+            low.opts["hold"],
             _build_friction(self.friction, robot, self.rate_hz, self.name),
         )
 
