@@ -99,6 +99,9 @@ def test_install_layout(prefix):
     headers = {p.name for p in (prefix / "include" / "flexjoint").glob("*.hpp")}
     shipped = {p.name for p in (ROOT / "cpp" / "include" / "flexjoint").glob("*.hpp")}
     assert headers == shipped
+    # the control-law kernels the headers include (cpp/kernels)
+    kernels = {p.name for p in (prefix / "include").glob("fj_*.h")}
+    assert kernels == {p.name for p in (ROOT / "cpp" / "kernels").glob("fj_*.h")} != set()
     # the extension is component "python" (the wheel's), not part of the C++ package
     assert not list(prefix.rglob("_core*.so"))
     text = (cfg / "flexjointTargets.cmake").read_text()
