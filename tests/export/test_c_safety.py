@@ -80,7 +80,21 @@ def test_source_and_block_names_stay_in_their_comments(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "prefix", ["math", "Math", "stddef", "stdio", "errno", "STDINT", "time", "mtx", "fe", "sig"]
+    "prefix",
+    [
+        "math",
+        "Math",
+        "stddef",
+        "stdio",
+        "errno",
+        "STDINT",
+        "time",
+        "mtx",
+        "fe",
+        "sig",
+        "fj",
+        "FJ_dss",
+    ],
 )
 def test_a_prefix_that_collides_with_the_c_library_is_refused(tmp_path, prefix):
     with pytest.raises(ParameterError) as e:
