@@ -1,6 +1,8 @@
 // Friction compensation of the motor-level blocks (see friction_compensation.hpp).
 #include "flexjoint/friction_compensation.hpp"
 
+#include "fj_friction_observer.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -61,17 +63,24 @@ void FrictionObserver::reset() {
 
 void FrictionObserver::estimate(const Bus& bus, Vec& fhat) {
   if (!started_) {
-    for (int i = 0; i < n(); ++i) I_[i] = Bn_[i] * bus.y.dtheta[i];
+    for (int i = 0; i < n(); ++i) {
+      const fj_friction_observer p{Bn_[i], L_[i], Ts_};
+      fj_friction_observer_start(&p, &I_[i], bus.y.dtheta[i]);
+    }
     started_ = true;
   }
   for (int i = 0; i < n(); ++i) {
-    r_[i] = L_[i] * (Bn_[i] * bus.y.dtheta[i] - I_[i]);
+    const fj_friction_observer p{Bn_[i], L_[i], Ts_};
+    r_[i] = fj_friction_observer_estimate(&p, &I_[i], bus.y.dtheta[i]);
     fhat[i] = r_[i];
   }
 }
 
 void FrictionObserver::applied(const Bus& bus, const Vec& u) {
-  for (int i = 0; i < n(); ++i) I_[i] += Ts_ * (u[i] - bus.y.tau_s[i] + r_[i]);
+  for (int i = 0; i < n(); ++i) {
+    const fj_friction_observer p{Bn_[i], L_[i], Ts_};
+    fj_friction_observer_applied(&p, &I_[i], u[i], bus.y.tau_s[i], r_[i]);
+  }
 }
 
 }  // namespace flexjoint

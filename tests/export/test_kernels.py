@@ -5,6 +5,7 @@ their law and parameters are the documented ones."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import control
@@ -56,6 +57,10 @@ def test_the_kernels_read_are_the_ones_the_core_compiles():
             StateFeedback(rate_hz=1000.0, friction=FrictionObserver(bandwidth_hz=20.0)),
             "fj_cascade_inner",
         ),
+        (
+            MotorPID(KP=100.0, KD=5.0, rate_hz=1000.0, friction=FrictionObserver()),
+            "fj_friction_observer",
+        ),
     ],
 )
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -65,7 +70,8 @@ def test_generated_code_embeds_the_kernel_verbatim(controller, kernel, precision
     for k in ("fj_real", *KERNELS[kernel], kernel):
         text = (SOURCE_KERNELS / f"{k}.h").read_text(encoding="utf-8")
         assert c.count(text) == 1, k
-    assert f"{kernel}_step(" in c.split(embedded({kernel}), 1)[1]  # the glue calls it
+    glue = c.split(embedded({kernel}), 1)[1]
+    assert re.search(rf"\b{kernel}_\w+\(&", glue)  # the glue calls it
     assert ("#define FJ_REAL_FLOAT 1" in c) is (precision == "float")
     assert "_eigen" not in c
 

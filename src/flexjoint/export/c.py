@@ -704,20 +704,30 @@ class _Emitter:
                 else:
                     pre += ["        (void)v;", "        (void)ts;", f"        fhat[{j}] = {z};"]
                 pre.append("    }")
-        else:  # friction observer
+        else:  # friction observer: the kernel fj_friction_observer
+            self.kernels.add("fj_friction_observer")
             I_ = self.add_state(r, f"{ftag}_I", (N,), "observer momentum integral I [Nm s]", z)
             st = self.add_state("int", f"{ftag}_started", (), "observer started", "0")
-            pre += [f"    {r} fo_r[{N}];", f"    if (!{st}) {{"]
-            pre += [f"        {I_}[{j}] = {mp['Bn'][j]} * dtheta[{j}];" for j in range(self.n)]
-            pre += [f"        {st} = 1;", "    }"]
-            for j in range(self.n):
-                pre += [
-                    f"    fo_r[{j}] = {mp['L'][j]} * ({mp['Bn'][j]} * dtheta[{j}] - {I_}[{j}]);",
-                    f"    fhat[{j}] = fo_r[{j}];",
-                ]
+            rows = ", ".join(f"{{{mp['Bn'][j]}, {mp['L'][j]}, {self.P}_TS}}" for j in range(self.n))
+            pre += [
+                f"    static const fj_friction_observer fo_par[{N}] = {{{rows}}};",
+                f"    {r} fo_r[{N}];",
+                "    int fo_i;",
+                f"    if (!{st}) {{",
+                f"        for (fo_i = 0; fo_i < {N}; ++fo_i)",
+                f"            fj_friction_observer_start(&fo_par[fo_i], &{I_}[fo_i], dtheta[fo_i]);",
+                f"        {st} = 1;",
+                "    }",
+                f"    for (fo_i = 0; fo_i < {N}; ++fo_i) {{",
+                f"        fo_r[fo_i] = fj_friction_observer_estimate(&fo_par[fo_i], &{I_}[fo_i], "
+                "dtheta[fo_i]);",
+                "        fhat[fo_i] = fo_r[fo_i];",
+                "    }",
+            ]
             post = [
-                f"    {I_}[{j}] += {self.P}_TS * (u[{j}] - in->tau_s[{j}] + fo_r[{j}]);"
-                for j in range(self.n)
+                f"    for (fo_i = 0; fo_i < {N}; ++fo_i)",
+                f"        fj_friction_observer_applied(&fo_par[fo_i], &{I_}[fo_i], u[fo_i], "
+                "in->tau_s[fo_i], fo_r[fo_i]);",
             ]
         return pre, post
 
