@@ -23,23 +23,8 @@ LuGreCompensator::LuGreCompensator(std::vector<FrictionParams> params) : p_(std:
 
 void LuGreCompensator::estimate(const Bus& bus, Vec& fhat) {
   for (int i = 0; i < n(); ++i) {
-    const FrictionParams& f = p_[i];
-    const double v = bus.y.dtheta[i];
-    const double ts = bus.y.tau_s[i];
-    if (f.kind == FrictionKind::LuGre) {
-      const double a = lugre_rate(f, v, ts);
-      const double zdot = v - a * z_[i];
-      fhat[i] = lugre_torque(f, z_[i], zdot, v);
-      // exact solution of dz/dt = v - a z over one tick with v, tau_s held
-      if (a * Ts_ > 1e-12) {
-        const double zss = v / a;
-        z_[i] = zss + (z_[i] - zss) * std::exp(-a * Ts_);
-      } else {
-        z_[i] += v * Ts_;
-      }
-    } else {
-      fhat[i] = static_friction(f, v, ts);
-    }
+    const fj_friction k = friction_kernel(p_[static_cast<size_t>(i)]);
+    fhat[i] = fj_lugre_comp_step(&k, &z_[i], Ts_, bus.y.dtheta[i], bus.y.tau_s[i]);
   }
 }
 

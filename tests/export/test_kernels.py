@@ -16,8 +16,8 @@ from fj_export_helpers import need
 from flexjoint import _core
 from flexjoint.export import toolchain
 from flexjoint.export.c import generate_c
-from flexjoint.export.kernels import KERNELS, embedded, kernel_dir
-from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
+from flexjoint.export.kernels import KERNELS, kernel_dir
+from flexjoint.models import Drive, FlexibleJointRobot, Friction, InertiaLinks
 from flexjoint.sim.blocks import MotorPD
 from flexjoint.sim.controllers import (
     CascadeInner,
@@ -25,12 +25,14 @@ from flexjoint.sim.controllers import (
     FrictionObserver,
     GravityCompPD,
     InertiaReshaping,
+    LuGreCompensation,
     MotorDOB,
     MotorPID,
     StateFeedback,
 )
 
 ROBOT = FlexibleJointRobot(InertiaLinks((1.0,)), Drive(B=2.3, K=2e4))
+LUGRE = Friction.lugre(f_c=12.0, f_s=14.0, v_s=0.05, f_l=0.05, f_v=0.5, sigma0=1e5, sigma1=300.0)
 SOURCE_KERNELS = Path(__file__).resolve().parents[2] / "cpp" / "kernels"
 PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0)
 
@@ -61,6 +63,10 @@ def test_the_kernels_read_are_the_ones_the_core_compiles():
             MotorPID(KP=100.0, KD=5.0, rate_hz=1000.0, friction=FrictionObserver()),
             "fj_friction_observer",
         ),
+        (
+            CascadeInner(KI=10.0, rate_hz=1000.0, friction=LuGreCompensation(friction=LUGRE)),
+            "fj_friction",
+        ),
     ],
 )
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -70,8 +76,10 @@ def test_generated_code_embeds_the_kernel_verbatim(controller, kernel, precision
     for k in ("fj_real", *KERNELS[kernel], kernel):
         text = (SOURCE_KERNELS / f"{k}.h").read_text(encoding="utf-8")
         assert c.count(text) == 1, k
-    glue = c.split(embedded({kernel}), 1)[1]
-    assert re.search(rf"\b{kernel}_\w+\(&", glue)  # the glue calls it
+    own = (SOURCE_KERNELS / f"{kernel}.h").read_text(encoding="utf-8")
+    glue = c.split(own, 1)[1]
+    functions = re.findall(r"static inline \w+ (\w+)\(", own)
+    assert any(re.search(rf"\b{f}\(&", glue) for f in functions)  # the glue calls it
     assert ("#define FJ_REAL_FLOAT 1" in c) is (precision == "float")
     assert "_eigen" not in c
 

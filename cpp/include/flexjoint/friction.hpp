@@ -2,12 +2,16 @@
 // load-dependent level g(v, tau_s) = f_c + f_l |tau_s| + (f_s - f_c) exp(-(v/v_s)^2)
 // (Le-Tien & Albu-Schaeffer, Table II).  All torques in Nm on the link side of the gear.
 //
-// This header is the one implementation of these laws: the plant and its integrators,
-// the friction compensation of the controllers and, through the binding
-// (_core.friction_level, _core.steady_friction), flexjoint.models.Friction all call it.
+// The laws are the C99 kernel cpp/kernels/fj_friction.h (which the generated C embeds);
+// this header adapts them to FrictionParams and adds the plant's fast level.  The plant
+// and its integrators, the friction compensation of the controllers and, through the
+// binding (_core.friction_level, _core.steady_friction), flexjoint.models.Friction all
+// call it.
 #pragma once
 #include <algorithm>
 #include <cmath>
+
+#include "fj_friction.h"
 
 namespace flexjoint {
 
@@ -48,28 +52,33 @@ inline FrictionLevelCache friction_level_cache(const FrictionParams& p) {
 // is skipped: the same g to within a few ulp (cpp/tests/test_friction.cpp).
 inline double friction_level(const FrictionParams& p, double v, double tau_s,
                              const FrictionLevelCache* fast = nullptr) {
+  if (!fast) return fj_friction_level(p.f_c, p.f_s, p.v_s, p.f_l, v, tau_s);
   double g = p.f_c + p.f_l * std::fabs(tau_s);
   if (p.f_s != p.f_c) {
-    const double r = fast ? v * fast->inv_vs : v / p.v_s;
+    const double r = v * fast->inv_vs;
     const double r2 = r * r;
-    if (!fast || r2 < fast->r2_max) g += (p.f_s - p.f_c) * std::exp(-r2);
+    if (r2 < fast->r2_max) g += (p.f_s - p.f_c) * std::exp(-r2);
   }
   return g;
 }
 
 // Static friction torque (acting on the motor, sign opposite to v) of the memoryless
 // models; LuGre is handled with its state z by the integrators.
+// The kernel's parameters of p.
+inline fj_friction friction_kernel(const FrictionParams& p) {
+  return fj_friction{
+      static_cast<int>(p.kind), p.f_v, p.f_c, p.f_s, p.v_s, p.f_l, p.sigma0, p.sigma1, p.v_eps};
+}
+
 inline double static_friction(const FrictionParams& p, double v, double tau_s) {
   switch (p.kind) {
-    case FrictionKind::None:
-      return 0.0;
     case FrictionKind::Viscous:
-      return -p.f_v * v;
     case FrictionKind::Coulomb:
     case FrictionKind::Stribeck: {
-      const double s = std::tanh(v / p.v_eps);
-      return -(p.f_v * v + friction_level(p, v, tau_s) * s);
+      const fj_friction k = friction_kernel(p);
+      return fj_friction_static(&k, v, tau_s);
     }
+    case FrictionKind::None:
     case FrictionKind::LuGre:
       return 0.0;
   }
@@ -79,13 +88,12 @@ inline double static_friction(const FrictionParams& p, double v, double tau_s) {
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of  dz/dt = v - a z.
 inline double lugre_rate(const FrictionParams& p, double v, double tau_s,
                          const FrictionLevelCache* fast = nullptr) {
-  const double g = friction_level(p, v, tau_s, fast);
-  return p.sigma0 * std::fabs(v) / (g > 1e-12 ? g : 1e-12);
+  return fj_lugre_rate(p.sigma0, v, friction_level(p, v, tau_s, fast));
 }
 
 // LuGre friction torque tau_f = -(sigma0 z + sigma1 dz/dt + f_v v) (acting on the motor).
 inline double lugre_torque(const FrictionParams& p, double z, double zdot, double v) {
-  return -(p.sigma0 * z + p.sigma1 * zdot + p.f_v * v);
+  return fj_lugre_torque(p.sigma0, p.sigma1, p.f_v, z, zdot, v);
 }
 
 // Steady sliding friction of LuGre at constant v (dz/dt = 0): the Stribeck curve with load

@@ -649,61 +649,37 @@ class _Emitter:
         """Lines computing fhat[] (all joints, before the law) and lines after it."""
         if fr is None:
             return [], []
-        r, N, z, f = self.real, f"{self.P}_N", self.lit(0.0), self.f
+        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
         ftag = f"{tag}_{_TAG[fr.kind]}"
         self.doc.append((ftag, fr))
         mp = self.params(fr, ftag)
         self.fields |= {"tau_s"}
         pre = [f"    {r} fhat[{N}];"]
         post: list = []
-        if fr.kind == "lugre":
+        if fr.kind == "lugre":  # the kernel fj_friction (fj_lugre_comp_step)
+            self.kernels.add("fj_friction")
             kinds = fr.opts["kinds"]
-            zs = None
+            codes = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}
+            keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
+            rows = ", ".join(
+                "{" + ", ".join([str(codes[kind])] + [mp[k][j] for k in keys]) + "}"
+                for j, kind in enumerate(kinds)
+            )
+            pre += [
+                f"    static const fj_friction lg_par[{N}] = {{{rows}}}; /* {', '.join(kinds)} */",
+                "    int lg_i;",
+            ]
             if "lugre" in kinds:
                 zs = self.add_state(r, f"{ftag}_z", (N,), "bristle deflection z [rad]", z)
-            for j, kind in enumerate(kinds):
-                pre += [
-                    f"    {{ /* joint {j}: {kind} (friction.hpp) */",
-                    f"        const {r} v = dtheta[{j}], ts = in->tau_s[{j}];",
-                ]
-                lev = [f"        {r} g = {mp['f_c'][j]} + {mp['f_l'][j]} * {f('fabs')}(ts);"]
-                if fr.params["f_s"][j] != fr.params["f_c"][j]:
-                    lev += [
-                        "        {",
-                        f"            const {r} rr = v / {mp['v_s'][j]};",
-                        f"            const {r} r2 = rr * rr;",
-                        f"            g += ({mp['f_s'][j]} - {mp['f_c'][j]}) * {f('exp')}(-r2);",
-                        "        }",
-                    ]
-                if kind == "lugre":
-                    pre += lev
-                    tiny = self.lit(1e-12)
-                    pre += [
-                        "        {",
-                        f"            const {r} a = {mp['sigma0'][j]} * {f('fabs')}(v) / "
-                        f"(g > {tiny} ? g : {tiny});",
-                        f"            const {r} zdot = v - a * {zs}[{j}];",
-                        f"            fhat[{j}] = -({mp['sigma0'][j]} * {zs}[{j}] + "
-                        f"{mp['sigma1'][j]} * zdot + {mp['f_v'][j]} * v);",
-                        f"            if (a * {self.P}_TS > {tiny}) {{",
-                        f"                const {r} zss = v / a;",
-                        f"                {zs}[{j}] = zss + ({zs}[{j}] - zss) * "
-                        f"{f('exp')}(-a * {self.P}_TS);",
-                        "            } else {",
-                        f"                {zs}[{j}] += v * {self.P}_TS;",
-                        "            }",
-                        "        }",
-                    ]
-                elif kind == "viscous":
-                    pre += ["        (void)ts;", f"        fhat[{j}] = -{mp['f_v'][j]} * v;"]
-                elif kind in ("coulomb", "stribeck"):
-                    pre += lev + [
-                        f"        fhat[{j}] = -({mp['f_v'][j]} * v + g * "
-                        f"{f('tanh')}(v / {mp['v_eps'][j]}));"
-                    ]
-                else:
-                    pre += ["        (void)v;", "        (void)ts;", f"        fhat[{j}] = {z};"]
-                pre.append("    }")
+                zp = f"&{zs}[lg_i]"
+            else:
+                pre.append(f"    fj_real lg_z = {z}; /* no LuGre joint: no state */")
+                zp = "&lg_z"
+            pre += [
+                f"    for (lg_i = 0; lg_i < {N}; ++lg_i)",
+                f"        fhat[lg_i] = fj_lugre_comp_step(&lg_par[lg_i], {zp}, {self.P}_TS, "
+                "dtheta[lg_i], in->tau_s[lg_i]);",
+            ]
         else:  # friction observer: the kernel fj_friction_observer
             self.kernels.add("fj_friction_observer")
             I_ = self.add_state(r, f"{ftag}_I", (N,), "observer momentum integral I [Nm s]", z)

@@ -26,6 +26,7 @@ KERNELS: dict[str, tuple[str, ...]] = {
     "fj_motor_pid": ("fj_real", "fj_setpoint"),
     "fj_cascade_inner": ("fj_real", "fj_setpoint"),
     "fj_friction_observer": ("fj_real",),
+    "fj_friction": ("fj_real",),
 }
 
 
