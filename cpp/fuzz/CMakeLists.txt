@@ -11,7 +11,8 @@ set(FJ_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-reco
 # the sources the reader's factories (MotorDOB, ClassicDOB) need
 add_library(flexjoint_fuzz_core STATIC ${FJ_SRC}/design_json.cpp ${FJ_SRC}/dfilter.cpp
             ${FJ_SRC}/dob.cpp ${FJ_SRC}/block.cpp ${FJ_SRC}/signal.cpp)
-target_include_directories(flexjoint_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
+target_include_directories(flexjoint_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include
+                                                  ${PROJECT_SOURCE_DIR}/cpp/kernels)
 target_link_libraries(flexjoint_fuzz_core PUBLIC Eigen3::Eigen)
 target_compile_options(flexjoint_fuzz_core PRIVATE ${FJ_FUZZ_FLAGS})
 foreach(t fuzz_design_json fuzz_signal)
