@@ -32,7 +32,7 @@ typedef struct {
 
 /* u of one joint (th, dth, ts, dts: theta, dtheta, tau_s, dtau_s); *e = theta_d - theta,
  * *et = tau_d - tau_s. */
-static inline fj_real fj_cascade_inner_step(const fj_cascade_inner *p, fj_real *xi,
+FJ_INLINE fj_real fj_cascade_inner_step(const fj_cascade_inner *p, fj_real *xi,
                                             const fj_setpoint *sp, fj_real th, fj_real dth,
                                             fj_real ts, fj_real dts, int has_friction,
                                             fj_real fhat, fj_real *e, fj_real *et)

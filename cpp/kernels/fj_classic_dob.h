@@ -25,7 +25,7 @@ typedef struct {
 /* One tick: v the outer controller's command, y the measured position; the filters'
  * states pnq_x, q_x and a scratch tmp (max order values).  Returns u; *d_hat the
  * disturbance estimate. */
-static inline fj_real fj_classic_dob_step(const fj_classic_dob *p, fj_real *pnq_x,
+FJ_INLINE fj_real fj_classic_dob_step(const fj_classic_dob *p, fj_real *pnq_x,
                                           fj_real *q_x, fj_real *tmp, fj_real v, fj_real y,
                                           fj_real *d_hat)
 {

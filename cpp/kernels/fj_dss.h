@@ -31,7 +31,7 @@ typedef struct {
  * terms 0 and 1, lanes (c, d) at 2 and 3, each lane adds every 4th term while 4 remain,
  * then a += c, b += d, then the next pair of terms if two remain, then a + b, then the
  * last odd term. */
-static inline fj_real fj_dss_dot(int m, const fj_real *c, const fj_real *x)
+FJ_INLINE fj_real fj_dss_dot(int m, const fj_real *c, const fj_real *x)
 {
     int k;
     fj_real a, b, res;
@@ -61,20 +61,20 @@ static inline fj_real fj_dss_dot(int m, const fj_real *c, const fj_real *x)
 }
 
 /* y = C x + D u, the state unchanged. */
-static inline fj_real fj_dss_output(const fj_dss *f, const fj_real *x, fj_real u)
+FJ_INLINE fj_real fj_dss_output(const fj_dss *f, const fj_real *x, fj_real u)
 {
     return fj_dss_dot(f->m, f->C, x) + f->D * u;
 }
 
 /* The state of a filter at rest. */
-static inline void fj_dss_reset(const fj_dss *f, fj_real *x)
+FJ_INLINE void fj_dss_reset(const fj_dss *f, fj_real *x)
 {
     int i;
     for (i = 0; i < f->m; ++i) x[i] = FJ_C(0.0);
 }
 
 /* y[k] = C x[k] + D u[k]; then x = A x + B u (tmp: m values of scratch). */
-static inline fj_real fj_dss_step(const fj_dss *f, fj_real *x, fj_real *tmp, fj_real u)
+FJ_INLINE fj_real fj_dss_step(const fj_dss *f, fj_real *x, fj_real *tmp, fj_real u)
 {
     int i, j;
     const int m = f->m;

@@ -36,7 +36,7 @@ typedef struct {
     fj_real v_eps;   /* sgn smoothing of the static models [rad/s] */
 } fj_friction;
 
-static inline fj_real fj_friction_level(fj_real f_c, fj_real f_s, fj_real v_s, fj_real f_l,
+FJ_INLINE fj_real fj_friction_level(fj_real f_c, fj_real f_s, fj_real v_s, fj_real f_l,
                                         fj_real v, fj_real ts)
 {
     fj_real g = f_c + f_l * FJ_FABS(ts);
@@ -49,7 +49,7 @@ static inline fj_real fj_friction_level(fj_real f_c, fj_real f_s, fj_real v_s, f
 }
 
 /* The friction torque of the memoryless kinds (0 for none and LuGre). */
-static inline fj_real fj_friction_static(const fj_friction *p, fj_real v, fj_real ts)
+FJ_INLINE fj_real fj_friction_static(const fj_friction *p, fj_real v, fj_real ts)
 {
     if (p->kind == FJ_FRICTION_VISCOUS) return -p->f_v * v;
     if (p->kind == FJ_FRICTION_COULOMB || p->kind == FJ_FRICTION_STRIBECK) {
@@ -60,12 +60,12 @@ static inline fj_real fj_friction_static(const fj_friction *p, fj_real v, fj_rea
 }
 
 /* LuGre decay rate a = sigma0 |v| / g of dz/dt = v - a z, for the level g. */
-static inline fj_real fj_lugre_rate(fj_real sigma0, fj_real v, fj_real g)
+FJ_INLINE fj_real fj_lugre_rate(fj_real sigma0, fj_real v, fj_real g)
 {
     return sigma0 * FJ_FABS(v) / (g > FJ_C(1e-12) ? g : FJ_C(1e-12));
 }
 
-static inline fj_real fj_lugre_torque(fj_real sigma0, fj_real sigma1, fj_real f_v, fj_real z,
+FJ_INLINE fj_real fj_lugre_torque(fj_real sigma0, fj_real sigma1, fj_real f_v, fj_real z,
                                       fj_real zdot, fj_real v)
 {
     return -(sigma0 * z + sigma1 * zdot + f_v * v);
@@ -73,7 +73,7 @@ static inline fj_real fj_lugre_torque(fj_real sigma0, fj_real sigma1, fj_real f_
 
 /* The LuGre compensation of one tick: tau_f_hat for the motor velocity v and the joint
  * torque ts; the bristle state z (LuGre kind only) advanced over Ts. */
-static inline fj_real fj_lugre_comp_step(const fj_friction *p, fj_real *z, fj_real Ts,
+FJ_INLINE fj_real fj_lugre_comp_step(const fj_friction *p, fj_real *z, fj_real Ts,
                                          fj_real v, fj_real ts)
 {
     if (p->kind == FJ_FRICTION_LUGRE) {

@@ -21,21 +21,21 @@ typedef struct {
     fj_real Ts;  /* period [s] */
 } fj_friction_observer;
 
-static inline void fj_friction_observer_start(const fj_friction_observer *p, fj_real *I,
+FJ_INLINE void fj_friction_observer_start(const fj_friction_observer *p, fj_real *I,
                                               fj_real dth)
 {
     *I = p->Bn * dth;
 }
 
 /* r = tau_f_hat of the tick. */
-static inline fj_real fj_friction_observer_estimate(const fj_friction_observer *p,
+FJ_INLINE fj_real fj_friction_observer_estimate(const fj_friction_observer *p,
                                                     const fj_real *I, fj_real dth)
 {
     return p->L * (p->Bn * dth - *I);
 }
 
 /* After the command u of the tick (tau_s measured, r the tick's estimate). */
-static inline void fj_friction_observer_applied(const fj_friction_observer *p, fj_real *I,
+FJ_INLINE void fj_friction_observer_applied(const fj_friction_observer *p, fj_real *I,
                                                 fj_real u, fj_real ts, fj_real r)
 {
     *I += p->Ts * (u - ts + r);

@@ -20,7 +20,7 @@ typedef struct {
 
 /* u of one joint for the reference q_d and its gravity g; *th_d the motor set-point,
  * *e = theta - theta_d. */
-static inline fj_real fj_gravity_pd_step(const fj_gravity_pd *p, fj_real th, fj_real dth,
+FJ_INLINE fj_real fj_gravity_pd_step(const fj_gravity_pd *p, fj_real th, fj_real dth,
                                          fj_real q_d, fj_real g, fj_real *th_d, fj_real *e)
 {
     const fj_real thd = q_d + g / p->K;

@@ -15,7 +15,7 @@ typedef struct {
     fj_real r;  /* r = B / B_theta (> 0) */
 } fj_inertia_reshaping;
 
-static inline fj_real fj_inertia_reshaping_step(const fj_inertia_reshaping *p, fj_real tau_c,
+FJ_INLINE fj_real fj_inertia_reshaping_step(const fj_inertia_reshaping *p, fj_real tau_c,
                                                 fj_real ts)
 {
     return p->r * tau_c + (FJ_C(1.0) - p->r) * ts;

@@ -45,7 +45,7 @@ typedef struct {
 
 /* The parameters for Bn > 0 [kg m^2], Dn >= 0 [Nm s/rad] at the period Ts [s]: exact ZOH
  * of B dw/dt = -D w + u, dth/dt = w (a series in x = a Ts below 1e-6: D -> 0). */
-static inline void fj_motor_dob_configure(fj_motor_dob *p, double Bn, double Dn, double c1,
+FJ_INLINE void fj_motor_dob_configure(fj_motor_dob *p, double Bn, double Dn, double c1,
                                           double eps, double Ts)
 {
     const double B = Bn, a = Dn / Bn, x = a * Ts;
@@ -68,14 +68,14 @@ static inline void fj_motor_dob_configure(fj_motor_dob *p, double Bn, double Dn,
     p->gth = (fj_real)gth;
 }
 
-static inline void fj_motor_dob_reset(fj_motor_dob_state *s)
+FJ_INLINE void fj_motor_dob_reset(fj_motor_dob_state *s)
 {
     s->th_n = FJ_C(0.0);
     s->dth_n = FJ_C(0.0);
 }
 
 /* The first tick: the nominal motor starts at the measured (theta, dtheta). */
-static inline void fj_motor_dob_start(fj_motor_dob_state *s, fj_real th, fj_real dth)
+FJ_INLINE void fj_motor_dob_start(fj_motor_dob_state *s, fj_real th, fj_real dth)
 {
     s->th_n = th;
     s->dth_n = dth;
@@ -83,7 +83,7 @@ static inline void fj_motor_dob_start(fj_motor_dob_state *s, fj_real th, fj_real
 
 /* One tick: measured th, dth, ts (theta, dtheta, tau_s) and the wrapped command tau_c;
  * C0 with its state c0_x and scratch c0_tmp (C0->m values each). */
-static inline void fj_motor_dob_step(const fj_motor_dob *p, const fj_dss *C0, fj_real *c0_x,
+FJ_INLINE void fj_motor_dob_step(const fj_motor_dob *p, const fj_dss *C0, fj_real *c0_x,
                                      fj_real *c0_tmp, fj_motor_dob_state *s, fj_real th,
                                      fj_real dth, fj_real ts, fj_real tau_c,
                                      fj_motor_dob_out *o)

@@ -20,7 +20,7 @@ typedef struct {
 } fj_motor_pd;
 
 /* u of one joint; *e = theta - theta_d. */
-static inline fj_real fj_motor_pd_step(const fj_motor_pd *p, fj_real th, fj_real dth,
+FJ_INLINE fj_real fj_motor_pd_step(const fj_motor_pd *p, fj_real th, fj_real dth,
                                        fj_real th_d, fj_real dth_d, fj_real *e)
 {
     const fj_real err = th - th_d;

@@ -25,7 +25,7 @@ typedef struct {
 } fj_motor_pid;
 
 /* u of one joint; *e = theta_d - theta. */
-static inline fj_real fj_motor_pid_step(const fj_motor_pid *p, fj_real *xi,
+FJ_INLINE fj_real fj_motor_pid_step(const fj_motor_pid *p, fj_real *xi,
                                         const fj_setpoint *sp, fj_real th, fj_real dth,
                                         int has_friction, fj_real fhat, fj_real *e)
 {

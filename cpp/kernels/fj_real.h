@@ -5,13 +5,22 @@
  * included (generated C in single precision).  FJ_C(x) is a constant of that type and
  * FJ_FABS, FJ_EXP, FJ_TANH, FJ_SIN, FJ_COS the math functions of that type.
  *
- * The kernels are C99 and C++17, header-only (static inline), include only <math.h>, use
- * no heap and no globals; the generated code embeds them verbatim (docs/export.md).
+ * The kernels are C99 and C++17, header-only (FJ_INLINE: static inline), include only
+ * <math.h>, use no heap and no globals; the generated code embeds them verbatim
+ * (docs/export.md).
  */
 #ifndef FJ_REAL_H
 #define FJ_REAL_H
 
 #include <math.h>
+
+/* A kernel function: static inline; marked unused for gcc and clang, which would warn
+ * (-Wunused-function) about the functions a generated file embeds but does not call. */
+#if defined(__GNUC__) || defined(__clang__)
+#define FJ_INLINE static inline __attribute__((unused))
+#else
+#define FJ_INLINE static inline
+#endif
 
 #ifdef FJ_REAL_FLOAT
 typedef float fj_real;

@@ -18,7 +18,7 @@ typedef struct {
 /* outer != 0: th = theta_d + dtheta_d dt, dth = dtheta_d + ddtheta_d dt,
  * ddth = ddtheta_d, td = tau_d + dtau_d dt, dtd = dtau_d; else the reference q_d, dq_d,
  * ddq_d and no torque set-point. */
-static inline void fj_setpoint_get(fj_setpoint *sp, int outer, fj_real dt, fj_real theta_d,
+FJ_INLINE void fj_setpoint_get(fj_setpoint *sp, int outer, fj_real dt, fj_real theta_d,
                                    fj_real dtheta_d, fj_real ddtheta_d, fj_real tau_d,
                                    fj_real dtau_d, fj_real q_d, fj_real dq_d, fj_real ddq_d)
 {

@@ -78,7 +78,7 @@ def test_generated_code_embeds_the_kernel_verbatim(controller, kernel, precision
         assert c.count(text) == 1, k
     own = (SOURCE_KERNELS / f"{kernel}.h").read_text(encoding="utf-8")
     glue = c.split(own, 1)[1]
-    functions = re.findall(r"static inline \w+ (\w+)\(", own)
+    functions = re.findall(r"FJ_INLINE \w+ (\w+)\(", own)
     assert any(re.search(rf"\b{f}\(&", glue) for f in functions)  # the glue calls it
     assert ("#define FJ_REAL_FLOAT 1" in c) is (precision == "float")
     assert "_eigen" not in c
