@@ -1,6 +1,9 @@
 // The bus of the blocks (see block.hpp).
 #include "flexjoint/block.hpp"
 
+#include "fj_setpoint.h"
+#include "flexjoint/friction_compensation.hpp"
+
 #include <stdexcept>
 
 namespace flexjoint {
@@ -48,22 +51,54 @@ void Bus::resize(int n_) {
 
 void SetpointSource::get(const Bus& bus, int i, double Ts, double& th, double& dth, double& ddth,
                          double& td, double& dtd) const {
-  if (!outer) {
-    th = bus.q_d[i];
-    dth = bus.dq_d[i];
-    ddth = bus.ddq_d[i];
-    td = 0.0;
-    dtd = 0.0;
-    return;
-  }
   // time since the outer block's last tick (both blocks start at t = 0)
   const double dt =
-      (extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
-  th = bus.theta_d[i] + bus.dtheta_d[i] * dt;
-  dth = bus.dtheta_d[i] + bus.ddtheta_d[i] * dt;
-  ddth = bus.ddtheta_d[i];
-  td = bus.tau_d[i] + bus.dtau_d[i] * dt;
-  dtd = bus.dtau_d[i];
+      (outer && extrapolate && hold_ticks > 1) ? static_cast<double>(tick % hold_ticks) * Ts : 0.0;
+  fj_setpoint sp;
+  fj_setpoint_get(&sp, outer ? 1 : 0, dt, bus.theta_d[i], bus.dtheta_d[i], bus.ddtheta_d[i],
+                  bus.tau_d[i], bus.dtau_d[i], bus.q_d[i], bus.dq_d[i], bus.ddq_d[i]);
+  th = sp.th;
+  dth = sp.dth;
+  ddth = sp.ddth;
+  td = sp.td;
+  dtd = sp.dtd;
+}
+
+// ---- set-point followers ------------------------------------------------------------
+
+SetpointFollower::SetpointFollower(int n, int hold_ticks, bool extrapolate,
+                                   std::shared_ptr<FrictionCompensator> friction,
+                                   const std::string& what)
+    : fric_(std::move(friction)) {
+  if (n == 0) throw std::invalid_argument(what + ": no joints");
+  if (fric_ && fric_->n() != n)
+    throw std::invalid_argument(what + ": friction compensation has " + std::to_string(fric_->n()) +
+                                " joints, expected " + std::to_string(n));
+  if (hold_ticks < 1) throw std::invalid_argument(what + ": hold_ticks must be >= 1");
+  sp_.hold_ticks = hold_ticks;
+  sp_.extrapolate = extrapolate;
+}
+
+void SetpointFollower::configure(double Ts) {
+  Block::configure(Ts);
+  if (fric_) fric_->configure(Ts);
+}
+
+BusContract SetpointFollower::contract() const {
+  BusContract c{channel::measurement | channel::reference, 0, channel::u};
+  sp_.declare(c);
+  return c;
+}
+
+void SetpointFollower::connect(Channels available) {
+  Block::connect(available);
+  sp_.outer = this->available(channel::motor_setpoint);
+}
+
+void SetpointFollower::reset(const Bus&) {
+  clear_state();
+  sp_.tick = 0;
+  if (fric_) fric_->reset();
 }
 
 // ---- log ------------------------------------------------------------------------------

@@ -2,6 +2,8 @@
 // position integrators (see cascade.hpp for the laws).
 #include "flexjoint/cascade.hpp"
 
+#include "fj_cascade_inner.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -158,76 +160,48 @@ void CascadeOuter::step(Bus& bus) {
 CascadeInner::CascadeInner(const Vec& J, const Vec& KP, const Vec& KI, const Vec& KD, const Vec& KT,
                            const Vec& KS, StateFeedbackOptions opt,
                            std::shared_ptr<FrictionCompensator> friction)
-    : J_(J), KP_(KP), KI_(KI), KD_(KD), KT_(KT), KS_(KS), opt_(opt), fric_(std::move(friction)) {
+    : SetpointFollower(static_cast<int>(J.size()), opt.hold_ticks, opt.extrapolate,
+                       std::move(friction), "state feedback"),
+      J_(J),
+      KP_(KP),
+      KI_(KI),
+      KD_(KD),
+      KT_(KT),
+      KS_(KS),
+      opt_(opt) {
   const int n = static_cast<int>(J.size());
-  if (n == 0) throw std::invalid_argument("state feedback: no joints");
   check_size(KP, n, "state feedback KP");
   check_size(KI, n, "state feedback KI");
   check_size(KD, n, "state feedback KD");
   check_size(KT, n, "state feedback KT");
   check_size(KS, n, "state feedback KS");
-  if (fric_ && fric_->n() != n)
-    throw std::invalid_argument("state feedback: friction compensation has " +
-                                std::to_string(fric_->n()) + " joints, expected " +
-                                std::to_string(n));
-  if (opt_.hold_ticks < 1) throw std::invalid_argument("state feedback: hold_ticks must be >= 1");
-  sp_.hold_ticks = opt_.hold_ticks;
-  sp_.extrapolate = opt_.extrapolate;
   for (Vec* v : {&e_, &et_, &xi_, &fhat_, &thd_, &td_}) v->setZero(n);
 }
 
-void CascadeInner::configure(double Ts) {
-  Block::configure(Ts);
-  if (fric_) fric_->configure(Ts);
-}
-
-BusContract CascadeInner::contract() const {
-  BusContract c{channel::measurement | channel::reference, 0, channel::u};
-  sp_.declare(c);
-  return c;
-}
-
-void CascadeInner::connect(Channels available) {
-  Block::connect(available);
-  sp_.outer = this->available(channel::motor_setpoint);
-}
-
-void CascadeInner::reset(const Bus&) {
+void CascadeInner::clear_state() {
   for (Vec* v : {&e_, &et_, &xi_, &fhat_, &thd_, &td_}) v->setZero();
-  sp_.tick = 0;
-  if (fric_) fric_->reset();
 }
 
 void CascadeInner::step(Bus& bus) {
   const int n = this->n();
   const Measurement& y = bus.y;
   if (fric_) fric_->estimate(bus, fhat_);
+  const fj_cascade_inner base{
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, Ts_, opt_.tracking ? 1 : 0, opt_.integrators ? 1 : 0};
   for (int i = 0; i < n; ++i) {
-    double th, dth, ddth, td, dtd;
-    sp_.get(bus, i, Ts_, th, dth, ddth, td, dtd);
-    const double e = th - y.theta[i];
-    const double et = td - y.tau_s[i];
-    double de, det, u;
-    if (opt_.tracking) {
-      de = dth - y.dtheta[i];
-      det = dtd - y.dtau_s[i];
-      u = J_[i] * ddth + td;
-    } else {
-      de = -y.dtheta[i];
-      det = -y.dtau_s[i];
-      u = td;
-    }
-    u += KP_[i] * e + KD_[i] * de + KT_[i] * et + KS_[i] * det;
-    if (opt_.integrators) {
-      u += KI_[i] * xi_[i];
-      xi_[i] += Ts_ * e;  // forward Euler: u_k uses the integral of e up to t_k
-    }
-    if (fric_) u -= fhat_[i];
-    bus.u[i] = u;
-    e_[i] = e;
-    et_[i] = et;
-    thd_[i] = th;
-    td_[i] = td;
+    fj_setpoint sp;
+    sp_.get(bus, i, Ts_, sp.th, sp.dth, sp.ddth, sp.td, sp.dtd);
+    fj_cascade_inner p = base;
+    p.J = J_[i];
+    p.KP = KP_[i];
+    p.KI = KI_[i];
+    p.KD = KD_[i];
+    p.KT = KT_[i];
+    p.KS = KS_[i];
+    bus.u[i] = fj_cascade_inner_step(&p, &xi_[i], &sp, y.theta[i], y.dtheta[i], y.tau_s[i],
+                                     y.dtau_s[i], fric_ ? 1 : 0, fhat_[i], &e_[i], &et_[i]);
+    thd_[i] = sp.th;
+    td_[i] = sp.td;
   }
   if (fric_) fric_->applied(bus, bus.u);
   ++sp_.tick;

@@ -1,6 +1,8 @@
 // Friction compensation of the motor-level blocks (see friction_compensation.hpp).
 #include "flexjoint/friction_compensation.hpp"
 
+#include "fj_friction_observer.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -21,23 +23,8 @@ LuGreCompensator::LuGreCompensator(std::vector<FrictionParams> params) : p_(std:
 
 void LuGreCompensator::estimate(const Bus& bus, Vec& fhat) {
   for (int i = 0; i < n(); ++i) {
-    const FrictionParams& f = p_[i];
-    const double v = bus.y.dtheta[i];
-    const double ts = bus.y.tau_s[i];
-    if (f.kind == FrictionKind::LuGre) {
-      const double a = lugre_rate(f, v, ts);
-      const double zdot = v - a * z_[i];
-      fhat[i] = lugre_torque(f, z_[i], zdot, v);
-      // exact solution of dz/dt = v - a z over one tick with v, tau_s held
-      if (a * Ts_ > 1e-12) {
-        const double zss = v / a;
-        z_[i] = zss + (z_[i] - zss) * std::exp(-a * Ts_);
-      } else {
-        z_[i] += v * Ts_;
-      }
-    } else {
-      fhat[i] = static_friction(f, v, ts);
-    }
+    const fj_friction k = friction_kernel(p_[static_cast<size_t>(i)]);
+    fhat[i] = fj_lugre_comp_step(&k, &z_[i], Ts_, bus.y.dtheta[i], bus.y.tau_s[i]);
   }
 }
 
@@ -61,17 +48,24 @@ void FrictionObserver::reset() {
 
 void FrictionObserver::estimate(const Bus& bus, Vec& fhat) {
   if (!started_) {
-    for (int i = 0; i < n(); ++i) I_[i] = Bn_[i] * bus.y.dtheta[i];
+    for (int i = 0; i < n(); ++i) {
+      const fj_friction_observer p{Bn_[i], L_[i], Ts_};
+      fj_friction_observer_start(&p, &I_[i], bus.y.dtheta[i]);
+    }
     started_ = true;
   }
   for (int i = 0; i < n(); ++i) {
-    r_[i] = L_[i] * (Bn_[i] * bus.y.dtheta[i] - I_[i]);
+    const fj_friction_observer p{Bn_[i], L_[i], Ts_};
+    r_[i] = fj_friction_observer_estimate(&p, &I_[i], bus.y.dtheta[i]);
     fhat[i] = r_[i];
   }
 }
 
 void FrictionObserver::applied(const Bus& bus, const Vec& u) {
-  for (int i = 0; i < n(); ++i) I_[i] += Ts_ * (u[i] - bus.y.tau_s[i] + r_[i]);
+  for (int i = 0; i < n(); ++i) {
+    const fj_friction_observer p{Bn_[i], L_[i], Ts_};
+    fj_friction_observer_applied(&p, &I_[i], u[i], bus.y.tau_s[i], r_[i]);
+  }
 }
 
 }  // namespace flexjoint

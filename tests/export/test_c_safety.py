@@ -80,7 +80,21 @@ def test_source_and_block_names_stay_in_their_comments(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "prefix", ["math", "Math", "stddef", "stdio", "errno", "STDINT", "time", "mtx", "fe", "sig"]
+    "prefix",
+    [
+        "math",
+        "Math",
+        "stddef",
+        "stdio",
+        "errno",
+        "STDINT",
+        "time",
+        "mtx",
+        "fe",
+        "sig",
+        "fj",
+        "FJ_dss",
+    ],
 )
 def test_a_prefix_that_collides_with_the_c_library_is_refused(tmp_path, prefix):
     with pytest.raises(ParameterError) as e:
@@ -207,7 +221,7 @@ def test_every_constant_is_used_or_listed_as_documentation(tmp_path, controller)
     assert every == set(used) | set(doc) | (api & every), every - set(used) - set(doc) - api
     if isinstance(controller, MotorDOB):  # Bn, Dn: the code runs the exact-ZOH coefficients
         assert {"CTL_DOB_BN_0", "CTL_DOB_DN_0"} <= set(doc)
-        assert ("CTL_DOB_EPS_0" in doc) == (controller.passivity_epsilon == 0.0)
+        assert "CTL_DOB_EPS_0" in used  # a kernel parameter (0: the term is off)
 
 
 def _export_json(scenario: str, variant: str, out) -> dict:

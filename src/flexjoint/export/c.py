@@ -5,9 +5,10 @@
 * ``P.h``: the sampling period and every parameter as ``#define`` constants, the input
   and state structs, ``P_init``, ``P_reset``, ``P_step`` (and ``P_motor_setpoint`` when
   the controller takes an outer set-point), the simulator adapter ``P_sim_*``;
-* ``P.c``: the arithmetic of the native block, operation for operation (the same
-  expressions in the same order, the same filter realisations, the same constants), so
-  that in double precision it reproduces the native block's command tick by tick;
+* ``P.c``: the core's control-law kernels (``cpp/kernels``) verbatim, the parameter
+  initialisers of the blocks (the numbers their specs lower to) and the glue that calls
+  the kernels in the native blocks' order, so that in double precision it reproduces the
+  native block's command tick by tick;
 * ``P_test.c``: a test-vector program (inputs recorded from the native block in a
   closed-loop run -> the native block's commands); exit status 0 when they agree.
 
@@ -165,6 +166,12 @@ def check_prefix(prefix: Any, name: str = "prefix") -> str:
             prefix,
             f"a name outside the name spaces the C standard reserves ({low}_... is one)",
         )
+    if low == "fj" or low.startswith("fj_"):
+        raise ParameterError(
+            name,
+            prefix,
+            "a name outside fj_..., the names of flexjoint's kernels the generated code embeds",
+        )
     return prefix
 
 
@@ -313,6 +320,7 @@ class _Emitter:
         self.funcs: list = []  # static function texts, in dependency order
         self.fields: set = {"theta", "dtheta"}
         self.doc: list = []  # comment lines of the parameter listing
+        self.kernels: set = set()  # the kernels (cpp/kernels) the code calls
 
     # -- helpers ------------------------------------------------------------------------
     def lit(self, x) -> str:
@@ -372,33 +380,6 @@ class _Emitter:
         }
         return names
 
-    def ss_output(self, names: dict, m: int, x: str, u: str) -> str:
-        """``C x + D u`` in the summation order of the core (Eigen's dot product)."""
-        dot = _eigen_sum([f"{names['C'][k]} * {x}[{k}]" for k in range(m)]) if m else self.lit(0.0)
-        return f"{dot} + {names['D']} * {u}"
-
-    def ss_update(self, names: dict, m: int, x: str, u: str, indent: str) -> list:
-        """``x = A x + B u`` as ``DiscreteSS::step`` (gemv: row sums in column order)."""
-        lines = []
-        for i in range(m):
-            row = " + ".join(f"{names['A'][i][j]} * {x}[{j}]" for j in range(m))
-            lines.append(f"{indent}const {self.real} t{i} = {row};")
-        for i in range(m):
-            lines.append(f"{indent}{x}[{i}] = t{i} + {names['B'][i]} * {u};")
-        return lines
-
-    def ss_step_fn(self, fname: str, names: dict, m: int) -> str:
-        r = self.real
-        body = [
-            f"static {r} {fname}({r} *x, {r} in)",
-            "{",
-            f"    const {r} y = {self.ss_output(names, m, 'x', 'in')};",
-        ]
-        body += self.ss_update(names, m, "x", "in", "    ")
-        body += ["    return y;", "}"]
-        self.funcs.append("\n".join(body))
-        return fname
-
     # -- parameters -------------------------------------------------------------------------
     def params(self, node: Node, tag: str) -> dict:
         out = {}
@@ -414,40 +395,50 @@ class _Emitter:
         self.doc.append((tag, node))
         return getattr(self, "_" + node.kind)(node, tag)
 
+    def par_table(self, ctype: str, mp: dict, keys: tuple) -> str:
+        """``static const ctype par[N] = {...}``: a kernel's parameters per joint."""
+        rows = ", ".join("{" + ", ".join(mp[k][j] for k in keys) + "}" for j in range(self.n))
+        return f"    static const {ctype} par[{self.P}_N] = {{{rows}}};"
+
     def _motor_pd(self, node: Node, tag: str) -> str:
+        """The kernel fj_motor_pd (cpp/kernels/fj_motor_pd.h), as MotorPD::step calls it."""
+        self.kernels.add("fj_motor_pd")
         mp = self.params(node, tag)
         track = node.opts["track_velocity"]
         self.fields |= {"q_d", "theta_d"} | ({"dq_d", "dtheta_d"} if track else set())
-        r = self.real
+        r, N = self.real, f"{self.P}_N"
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)]
-        for j in range(self.n):
-            b.append(f"    {{ /* joint {j} */")
-            b.append(
-                f"        const {r} th_d = in->has_setpoint ? in->theta_d[{j}] : in->q_d[{j}];"
-            )
-            b.append(f"        const {r} e = theta[{j}] - th_d;")
-            if track:
-                b.append(
-                    f"        const {r} dth_d = in->has_setpoint ? in->dtheta_d[{j}] : "
-                    f"in->dq_d[{j}];"
-                )
-                b.append(f"        const {r} de = dtheta[{j}] - dth_d;")
-            else:
-                b.append(f"        const {r} de = dtheta[{j}] - {self.lit(0.0)};")
-            b.append(f"        u[{j}] = -{mp['Kc'][j]} * e - {mp['Kd'][j]} * de;")
-            b.append("    }")
-        b.append("}")
+        dth_d = "in->has_setpoint ? in->dtheta_d[i] : in->dq_d[i]" if track else self.lit(0.0)
+        b = [
+            self.head(fname),
+            self.par_table("fj_motor_pd", mp, ("Kc", "Kd")),
+            "    int i;",
+            f"    for (i = 0; i < {N}; ++i) {{",
+            f"        const {r} th_d = in->has_setpoint ? in->theta_d[i] : in->q_d[i];",
+            f"        const {r} dth_d = {dth_d};",
+            "        fj_real e;",
+            "        u[i] = fj_motor_pd_step(&par[i], theta[i], dtheta[i], th_d, dth_d, &e);",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
     def _gravity_comp_pd(self, node: Node, tag: str) -> str:
+        """The kernel fj_gravity_pd (cpp/kernels/fj_gravity_pd.h) with g(q_d) of the
+        closed-form link model, as GravityCompPD::step calls it."""
+        self.kernels.add("fj_gravity_pd")
         mp = self.params(node, tag)
         self.fields |= {"q_d"}
-        r, f = self.real, self.f
+        r, f, N = self.real, self.f, f"{self.P}_N"
         grav = node.opts["gravity"]
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname), "    /* g(q_d) of the link model (cpp/src/link_model.cpp) */"]
+        b = [
+            self.head(fname),
+            self.par_table("fj_gravity_pd", mp, ("Kc", "Kd", "K")),
+            "    int i;",
+            "    /* g(q_d) of the link model (cpp/src/link_model.cpp) */",
+        ]
         if grav["kind"] == "none":
             for j in range(self.n):
                 b.append(f"    const {r} g{j} = {self.lit(0.0)};")
@@ -468,151 +459,168 @@ class _Emitter:
                 f"{m['g']} * c1 + {m['m2']} * {m['lc2']} * {m['g']} * c12;"
             )
             b.append(f"    const {r} g1 = {m['m2']} * {m['lc2']} * {m['g']} * c12;")
-        for j in range(self.n):
-            b.append(f"    {{ /* joint {j}: theta_d = q_d + g / K (write_motor_setpoint) */")
-            b.append(f"        const {r} th_d = in->q_d[{j}] + g{j} / {mp['K'][j]};")
-            b.append(f"        const {r} e = theta[{j}] - th_d;")
-            b.append(f"        u[{j}] = -{mp['Kc'][j]} * e - {mp['Kd'][j]} * dtheta[{j}] + g{j};")
-            b.append("    }")
-        b.append("}")
+        b += [
+            f"    const {r} g[{N}] = {{{', '.join(f'g{j}' for j in range(self.n))}}};",
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_real th_d, e;",
+            "        u[i] = fj_gravity_pd_step(&par[i], theta[i], dtheta[i], in->q_d[i], g[i], "
+            "&th_d, &e);",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
     def _inertia_reshaping(self, node: Node, tag: str) -> str:
+        """The kernel fj_inertia_reshaping (cpp/kernels/fj_inertia_reshaping.h)."""
         inner = self.emit(_wrapped(node), tag)
+        self.kernels.add("fj_inertia_reshaping")
         mp = self.params(node, tag)
         self.fields |= {"tau_s"}
-        r = self.real
+        r, N = self.real, f"{self.P}_N"
         fname = f"{self.p}_{tag}_step"
         b = [
             self.head(fname),
-            f"    {r} tau_c[{self.P}_N];",
+            self.par_table("fj_inertia_reshaping", mp, ("r",)),
+            f"    {r} tau_c[{N}];",
+            "    int i;",
             f"    {inner}(s, in, theta, dtheta, tau_c);",
+            f"    for (i = 0; i < {N}; ++i)",
+            "        u[i] = fj_inertia_reshaping_step(&par[i], tau_c[i], in->tau_s[i]);",
+            "}",
         ]
-        for j in range(self.n):
-            b.append(
-                f"    u[{j}] = {mp['r'][j]} * tau_c[{j}] + ({self.lit(1.0)} - {mp['r'][j]}) "
-                f"* in->tau_s[{j}];"
-            )
-        b.append("}")
         self.funcs.append("\n".join(b))
         return fname
 
+    def dss_table(self, tag: str, name: str, filters: list, what: str) -> list:
+        """``static const fj_dss {name}[N]``: the kernel parameters of one filter per
+        joint (their numbers as macros), as lines of a function body."""
+        lines, init = [], []
+        for j, ss in enumerate(filters):
+            names = self.ss_macros(f"{tag}_{what}_{j}", ss, f"{what}(z) of joint {j}")
+            m = ss.order
+            if m:
+                flat = [names["A"][i][k] for i in range(m) for k in range(m)]
+                for key, vals in (("A", flat), ("B", names["B"]), ("C", names["C"])):
+                    lines.append(
+                        f"    static const fj_real {name}_{key}{j}[{len(vals)}] = "
+                        f"{{{', '.join(vals)}}};"
+                    )
+                init.append(f"{{{m}, {name}_A{j}, {name}_B{j}, {name}_C{j}, {names['D']}}}")
+            else:
+                init.append(f"{{0, NULL, NULL, NULL, {names['D']}}}")
+        lines.append(f"    static const fj_dss {name}[{self.P}_N] = {{{', '.join(init)}}};")
+        return lines
+
     def _motor_dob(self, node: Node, tag: str) -> str:
+        """The kernel fj_motor_dob (cpp/kernels/fj_motor_dob.h) per joint, as the native
+        MotorDOB::step calls it."""
         inner = self.emit(_wrapped(node), tag)
+        self.kernels.add("fj_motor_dob")
         mp = self.params(node, tag)
         self.fields |= {"tau_s"}
         r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
         th_n = self.add_state(r, f"{tag}_th_n", (N,), "nominal motor angle theta_n [rad]", z)
         dth_n = self.add_state(r, f"{tag}_dth_n", (N,), "nominal motor velocity [rad/s]", z)
         started = self.add_state("int", f"{tag}_started", (), "nominal model started", "0")
-        c0: list[_Call] = []
+        xs = []
         for j, ss in enumerate(node.filters["C0"]):
-            names = self.ss_macros(f"{tag}_C0_{j}", ss, f"C0(z) of joint {j}")
             if ss.order:
-                x = self.add_state(
-                    r, f"{tag}_c0_x{j}", (str(ss.order),), f"state of C0(z), joint {j}", z
+                xs.append(
+                    self.add_state(
+                        r, f"{tag}_c0_x{j}", (str(ss.order),), f"state of C0(z), joint {j}", z
+                    )
                 )
-                fn = self.ss_step_fn(f"{self.p}_{tag}_c0_{j}", names, ss.order)
-                c0.append(_Call(fn, x))
             else:
-                c0.append(_Call(None, self.ss_output(names, 0, "", "%s")))
-        est = node.opts["estimated"]
-        eps = node.params["eps"]
+                xs.append("NULL")
+        mmax = max([1] + [ss.order for ss in node.filters["C0"]])
         fname = f"{self.p}_{tag}_step"
-        b = [
-            self.head(fname),
+        b = [self.head(fname)]
+        b += self.dss_table(tag, "c0", node.filters["C0"], "C0")
+        b += [
+            self.par_table("fj_motor_dob", mp, ("c1", "eps", "phi", "psi", "gw", "gth")),
+            f"    fj_real *const c0_x[{N}] = {{{', '.join(xs)}}};",
+            f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
             f"    {r} tau_c[{N}];",
             "    int i;",
             f"    if (!{started}) {{ /* the nominal motor starts where the real one is */",
             f"        for (i = 0; i < {N}; ++i) {{",
-            f"            {th_n}[i] = theta[i];",
-            f"            {dth_n}[i] = dtheta[i];",
+            "            fj_motor_dob_state st;",
+            "            fj_motor_dob_start(&st, theta[i], dtheta[i]);",
+            f"            {th_n}[i] = st.th_n;",
+            f"            {dth_n}[i] = st.dth_n;",
             "        }",
             f"        {started} = 1;",
             "    }",
         ]
-        if est:
+        if node.opts["estimated"]:
             b.append(f"    {inner}(s, in, {th_n}, {dth_n}, tau_c); /* estimated feedback */")
         else:
             b.append(f"    {inner}(s, in, theta, dtheta, tau_c); /* measured feedback */")
-        for j in range(self.n):
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} th = theta[{j}], dth = dtheta[{j}], ts = in->tau_s[{j}];",
-                f"        const {r} e_n = {th_n}[{j}] - th;",
-                f"        const {r} de = {dth_n}[{j}] - dth;",
-                f"        const {r} tau_a = {c0[j]('e_n')} + {mp['c1'][j]} * de;",
-            ]
-            if eps[j] > 0.0:
-                b += [
-                    f"        {r} tk = {z};",
-                    "        { /* passivity term (eqs. 6-8) */",
-                    f"            const {r} p = de * ts;",
-                    f"            if (p < {z} && {self.f('fabs')}({dth_n}[{j}]) >= {mp['eps'][j]})",
-                    f"                tk = p / {dth_n}[{j}];",
-                    "        }",
-                ]
-            else:
-                b.append(f"        const {r} tk = {z};")
-            b += [
-                f"        const {r} w = tau_c[{j}] + tk - ts;",
-                f"        const {r} v = {dth_n}[{j}];",
-                f"        u[{j}] = tau_c[{j}] + tk + tau_a;",
-                "        /* nominal motor over the tick, input held (exact ZOH) */",
-                f"        {th_n}[{j}] += {mp['psi'][j]} * v + {mp['gth'][j]} * w;",
-                f"        {dth_n}[{j}] = {mp['phi'][j]} * v + {mp['gw'][j]} * w;",
-                "    }",
-            ]
-        b.append("}")
+        b += [
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_motor_dob_state st;",
+            "        fj_motor_dob_out o;",
+            f"        st.th_n = {th_n}[i];",
+            f"        st.dth_n = {dth_n}[i];",
+            "        fj_motor_dob_step(&par[i], &c0[i], c0_x[i], tmp, &st, theta[i], dtheta[i],",
+            "                          in->tau_s[i], tau_c[i], &o);",
+            f"        {th_n}[i] = st.th_n;",
+            f"        {dth_n}[i] = st.dth_n;",
+            "        u[i] = o.u;",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
     def _classic_dob(self, node: Node, tag: str) -> str:
+        """The kernel fj_classic_dob (cpp/kernels/fj_classic_dob.h) per joint, as the
+        native ClassicDOB::step calls it."""
         outer = self.emit(_wrapped(node), tag)
-        mp = self.params(node, tag)
+        self.kernels.add("fj_classic_dob")
+        self.params(node, tag)  # D_q: documentation (the kernel reads Q's D)
         link = node.opts["link"]
         if link:
             self.fields |= {"q"}
         r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        pnq: list[_Call] = []
-        qo: list[str] = []
-        qu: list[list[str]] = []
-        for j in range(self.n):
-            f1, f2 = node.filters["pnq"][j], node.filters["q"][j]
-            n1 = self.ss_macros(f"{tag}_PNQ_{j}", f1, f"(Pn^-1 Q)(z) of joint {j}")
-            n2 = self.ss_macros(f"{tag}_Q_{j}", f2, f"Q(z) of joint {j}")
-            if f1.order:
-                x1 = self.add_state(
-                    r, f"{tag}_pnq_x{j}", (str(f1.order),), f"state of (Pn^-1 Q)(z), joint {j}", z
-                )
-                fn = self.ss_step_fn(f"{self.p}_{tag}_pnq_{j}", n1, f1.order)
-                pnq.append(_Call(fn, x1))
-            else:
-                pnq.append(_Call(None, self.ss_output(n1, 0, "", "%s")))
-            if f2.order:
-                x2 = self.add_state(
-                    r, f"{tag}_q_x{j}", (str(f2.order),), f"state of Q(z), joint {j}", z
-                )
-                qo.append(self.ss_output(n2, f2.order, x2, z))
-                qu.append(self.ss_update(n2, f2.order, x2, "uj", "            "))
-            else:
-                qo.append(self.ss_output(n2, 0, "", z))
-                qu.append([])
+        xs: dict = {"pnq": [], "q": []}
+        for key, what in (("pnq", "(Pn^-1 Q)(z)"), ("q", "Q(z)")):
+            for j, ss in enumerate(node.filters[key]):
+                if ss.order:
+                    xs[key].append(
+                        self.add_state(
+                            r,
+                            f"{tag}_{key}_x{j}",
+                            (str(ss.order),),
+                            f"state of {what}, joint {j}",
+                            z,
+                        )
+                    )
+                else:
+                    xs[key].append("NULL")
+        mmax = max([1] + [ss.order for key in ("pnq", "q") for ss in node.filters[key]])
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname), f"    {r} v[{N}];", f"    {outer}(s, in, theta, dtheta, v);"]
-        for j in range(self.n):
-            y = f"in->q[{j}]" if link else f"theta[{j}]"
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} py = {pnq[j](y)};",
-                f"        const {r} qx = {qo[j]}; /* C_q x_q[k] */",
-                f"        const {r} uj = (v[{j}] - py + qx) / ({self.lit(1.0)} - {mp['Dq'][j]});",
-            ]
-            if qu[j]:
-                b += ["        {"] + qu[j] + ["        }"]
-            b += [f"        u[{j}] = uj;", "    }"]
-        b.append("}")
+        b = [self.head(fname)]
+        b += self.dss_table(tag, "pnq", node.filters["pnq"], "PNQ")
+        b += self.dss_table(tag, "qf", node.filters["q"], "Q")
+        par = ", ".join(f"{{pnq[{j}], qf[{j}]}}" for j in range(self.n))
+        b += [
+            f"    const fj_classic_dob par[{N}] = {{{par}}};",
+            f"    fj_real *const pnq_x[{N}] = {{{', '.join(xs['pnq'])}}};",
+            f"    fj_real *const q_x[{N}] = {{{', '.join(xs['q'])}}};",
+            f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
+            f"    {r} v[{N}];",
+            "    int i;",
+            f"    {outer}(s, in, theta, dtheta, v);",
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_real d_hat;",
+            "        u[i] = fj_classic_dob_step(&par[i], pnq_x[i], q_x[i], tmp, v[i], "
+            + ("in->q[i]" if link else "theta[i]")
+            + ", &d_hat);",
+            "    }",
+            "}",
+        ]
         self.funcs.append("\n".join(b))
         return fname
 
@@ -641,92 +649,63 @@ class _Emitter:
         """Lines computing fhat[] (all joints, before the law) and lines after it."""
         if fr is None:
             return [], []
-        r, N, z, f = self.real, f"{self.P}_N", self.lit(0.0), self.f
+        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
         ftag = f"{tag}_{_TAG[fr.kind]}"
         self.doc.append((ftag, fr))
         mp = self.params(fr, ftag)
         self.fields |= {"tau_s"}
         pre = [f"    {r} fhat[{N}];"]
         post: list = []
-        if fr.kind == "lugre":
+        if fr.kind == "lugre":  # the kernel fj_friction (fj_lugre_comp_step)
+            self.kernels.add("fj_friction")
             kinds = fr.opts["kinds"]
-            zs = None
+            codes = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}
+            keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
+            rows = ", ".join(
+                "{" + ", ".join([str(codes[kind])] + [mp[k][j] for k in keys]) + "}"
+                for j, kind in enumerate(kinds)
+            )
+            pre += [
+                f"    static const fj_friction lg_par[{N}] = {{{rows}}}; /* {', '.join(kinds)} */",
+                "    int lg_i;",
+            ]
             if "lugre" in kinds:
                 zs = self.add_state(r, f"{ftag}_z", (N,), "bristle deflection z [rad]", z)
-            for j, kind in enumerate(kinds):
-                pre += [
-                    f"    {{ /* joint {j}: {kind} (friction.hpp) */",
-                    f"        const {r} v = dtheta[{j}], ts = in->tau_s[{j}];",
-                ]
-                lev = [f"        {r} g = {mp['f_c'][j]} + {mp['f_l'][j]} * {f('fabs')}(ts);"]
-                if fr.params["f_s"][j] != fr.params["f_c"][j]:
-                    lev += [
-                        "        {",
-                        f"            const {r} rr = v / {mp['v_s'][j]};",
-                        f"            const {r} r2 = rr * rr;",
-                        f"            g += ({mp['f_s'][j]} - {mp['f_c'][j]}) * {f('exp')}(-r2);",
-                        "        }",
-                    ]
-                if kind == "lugre":
-                    pre += lev
-                    tiny = self.lit(1e-12)
-                    pre += [
-                        "        {",
-                        f"            const {r} a = {mp['sigma0'][j]} * {f('fabs')}(v) / "
-                        f"(g > {tiny} ? g : {tiny});",
-                        f"            const {r} zdot = v - a * {zs}[{j}];",
-                        f"            fhat[{j}] = -({mp['sigma0'][j]} * {zs}[{j}] + "
-                        f"{mp['sigma1'][j]} * zdot + {mp['f_v'][j]} * v);",
-                        f"            if (a * {self.P}_TS > {tiny}) {{",
-                        f"                const {r} zss = v / a;",
-                        f"                {zs}[{j}] = zss + ({zs}[{j}] - zss) * "
-                        f"{f('exp')}(-a * {self.P}_TS);",
-                        "            } else {",
-                        f"                {zs}[{j}] += v * {self.P}_TS;",
-                        "            }",
-                        "        }",
-                    ]
-                elif kind == "viscous":
-                    pre += ["        (void)ts;", f"        fhat[{j}] = -{mp['f_v'][j]} * v;"]
-                elif kind in ("coulomb", "stribeck"):
-                    pre += lev + [
-                        f"        fhat[{j}] = -({mp['f_v'][j]} * v + g * "
-                        f"{f('tanh')}(v / {mp['v_eps'][j]}));"
-                    ]
-                else:
-                    pre += ["        (void)v;", "        (void)ts;", f"        fhat[{j}] = {z};"]
-                pre.append("    }")
-        else:  # friction observer
+                zp = f"&{zs}[lg_i]"
+            else:
+                pre.append(f"    fj_real lg_z = {z}; /* no LuGre joint: no state */")
+                zp = "&lg_z"
+            pre += [
+                f"    for (lg_i = 0; lg_i < {N}; ++lg_i)",
+                f"        fhat[lg_i] = fj_lugre_comp_step(&lg_par[lg_i], {zp}, {self.P}_TS, "
+                "dtheta[lg_i], in->tau_s[lg_i]);",
+            ]
+        else:  # friction observer: the kernel fj_friction_observer
+            self.kernels.add("fj_friction_observer")
             I_ = self.add_state(r, f"{ftag}_I", (N,), "observer momentum integral I [Nm s]", z)
             st = self.add_state("int", f"{ftag}_started", (), "observer started", "0")
-            pre += [f"    {r} fo_r[{N}];", f"    if (!{st}) {{"]
-            pre += [f"        {I_}[{j}] = {mp['Bn'][j]} * dtheta[{j}];" for j in range(self.n)]
-            pre += [f"        {st} = 1;", "    }"]
-            for j in range(self.n):
-                pre += [
-                    f"    fo_r[{j}] = {mp['L'][j]} * ({mp['Bn'][j]} * dtheta[{j}] - {I_}[{j}]);",
-                    f"    fhat[{j}] = fo_r[{j}];",
-                ]
+            rows = ", ".join(f"{{{mp['Bn'][j]}, {mp['L'][j]}, {self.P}_TS}}" for j in range(self.n))
+            pre += [
+                f"    static const fj_friction_observer fo_par[{N}] = {{{rows}}};",
+                f"    {r} fo_r[{N}];",
+                "    int fo_i;",
+                f"    if (!{st}) {{",
+                f"        for (fo_i = 0; fo_i < {N}; ++fo_i)",
+                f"            fj_friction_observer_start(&fo_par[fo_i], &{I_}[fo_i], dtheta[fo_i]);",
+                f"        {st} = 1;",
+                "    }",
+                f"    for (fo_i = 0; fo_i < {N}; ++fo_i) {{",
+                f"        fo_r[fo_i] = fj_friction_observer_estimate(&fo_par[fo_i], &{I_}[fo_i], "
+                "dtheta[fo_i]);",
+                "        fhat[fo_i] = fo_r[fo_i];",
+                "    }",
+            ]
             post = [
-                f"    {I_}[{j}] += {self.P}_TS * (u[{j}] - in->tau_s[{j}] + fo_r[{j}]);"
-                for j in range(self.n)
+                f"    for (fo_i = 0; fo_i < {N}; ++fo_i)",
+                f"        fj_friction_observer_applied(&fo_par[fo_i], &{I_}[fo_i], u[fo_i], "
+                "in->tau_s[fo_i], fo_r[fo_i]);",
             ]
         return pre, post
-
-    def _sp(self, j: int, what: str, dt: str) -> str:
-        """SetpointSource::get: the outer set-point (extrapolated by dt) or the reference."""
-        z = self.lit(0.0)
-        if what == "th":
-            return f"in->has_setpoint ? in->theta_d[{j}] + in->dtheta_d[{j}] * {dt} : in->q_d[{j}]"
-        if what == "dth":
-            return (
-                f"in->has_setpoint ? in->dtheta_d[{j}] + in->ddtheta_d[{j}] * {dt} : in->dq_d[{j}]"
-            )
-        if what == "ddth":
-            return f"in->has_setpoint ? in->ddtheta_d[{j}] : in->ddq_d[{j}]"
-        if what == "td":
-            return f"in->has_setpoint ? in->tau_d[{j}] + in->dtau_d[{j}] * {dt} : {z}"
-        return f"in->has_setpoint ? in->dtau_d[{j}] : {z}"
 
     def _dt(self, phase: str | None) -> str:
         if phase is None:
@@ -738,39 +717,47 @@ class _Emitter:
             return []
         return [f"    if (++{phase} == {node.opts['hold']}) {phase} = 0;"]
 
+    def _setpoint_call(self, dt: str) -> str:
+        return (
+            "        fj_setpoint_get(&sp, in->has_setpoint, "
+            f"{dt}, in->theta_d[i], in->dtheta_d[i], in->ddtheta_d[i],\n"
+            "                        in->tau_d[i], in->dtau_d[i], in->q_d[i], in->dq_d[i], "
+            "in->ddq_d[i]);"
+        )
+
     def _motor_pid(self, node: Node, tag: str) -> str:
+        """The kernels fj_setpoint and fj_motor_pid (cpp/kernels), as MotorPID::step
+        calls them; the friction estimate before them."""
+        self.kernels |= {"fj_setpoint", "fj_motor_pid"}
         mp = self.params(node, tag)
         self._setpoint_fields()
         r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
         xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z)
         phase = self._phase(node, tag)
         pre, post = self._friction_estimate(node.friction, tag)
+        fric = node.friction is not None
+        mp["Ts"] = [f"{self.P}_TS"] * self.n
+        mp["ff"] = ["1" if node.opts["ff"] else "0"] * self.n
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)] + pre + [self._dt(phase), "    (void)dt;"]
-        ff = node.opts["ff"]
-        for j in range(self.n):
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} th = {self._sp(j, 'th', 'dt')};",
-                f"        const {r} dth = {self._sp(j, 'dth', 'dt')};",
-            ]
-            if ff:
-                b.append(f"        const {r} td = {self._sp(j, 'td', 'dt')};")
-            b += [
-                f"        const {r} e = th - theta[{j}];",
-                f"        const {r} de = dth - dtheta[{j}];",
-                f"        {r} uj = {'td' if ff else z} + {mp['KP'][j]} * e + {mp['KD'][j]} * de "
-                f"+ {mp['KI'][j]} * {xi}[{j}];",
-                f"        {xi}[{j}] += {self.P}_TS * e;",
-            ]
-            if node.friction is not None:
-                b.append(f"        uj -= fhat[{j}];")
-            b += [f"        u[{j}] = uj;", "    }"]
+        b = [self.head(fname), self.par_table("fj_motor_pid", mp, ("KP", "KI", "KD", "Ts", "ff"))]
+        b += pre + [self._dt(phase), "    (void)dt;", "    int i;"]
+        b += [
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_setpoint sp;",
+            "        fj_real e;",
+            self._setpoint_call("dt"),
+            f"        u[i] = fj_motor_pid_step(&par[i], &{xi}[i], &sp, theta[i], dtheta[i], "
+            + ("1, fhat[i], &e);" if fric else f"0, {z}, &e);"),
+            "    }",
+        ]
         b += post + self._tick(node, phase) + ["}"]
         self.funcs.append("\n".join(b))
         return fname
 
     def _cascade_inner(self, node: Node, tag: str) -> str:
+        """The kernels fj_setpoint and fj_cascade_inner (cpp/kernels), as
+        CascadeInner::step calls them; the friction estimate before them."""
+        self.kernels |= {"fj_setpoint", "fj_cascade_inner"}
         mp = self.params(node, tag)
         self._setpoint_fields()
         self.fields |= {"tau_s", "dtau_s"}
@@ -779,59 +766,34 @@ class _Emitter:
         xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z) if integ else None
         phase = self._phase(node, tag)
         pre, post = self._friction_estimate(node.friction, tag)
+        fric = node.friction is not None
+        mp["Ts"] = [f"{self.P}_TS"] * self.n
+        mp["tracking"] = ["1" if tracking else "0"] * self.n
+        mp["integrators"] = ["1" if integ else "0"] * self.n
+        keys = ("J", "KP", "KI", "KD", "KT", "KS", "Ts", "tracking", "integrators")
         fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)] + pre + [self._dt(phase), "    (void)dt;"]
-        for j in range(self.n):
-            b += [
-                f"    {{ /* joint {j} */",
-                f"        const {r} th = {self._sp(j, 'th', 'dt')};",
-                f"        const {r} td = {self._sp(j, 'td', 'dt')};",
-                f"        const {r} e = th - theta[{j}];",
-                f"        const {r} et = td - in->tau_s[{j}];",
-            ]
-            if tracking:
-                b += [
-                    f"        const {r} dth = {self._sp(j, 'dth', 'dt')};",
-                    f"        const {r} ddth = {self._sp(j, 'ddth', 'dt')};",
-                    f"        const {r} dtd = {self._sp(j, 'dtd', 'dt')};",
-                    f"        const {r} de = dth - dtheta[{j}];",
-                    f"        const {r} det = dtd - in->dtau_s[{j}];",
-                    f"        {r} uj = {mp['J'][j]} * ddth + td;",
-                ]
-            else:
-                b += [
-                    f"        const {r} de = -dtheta[{j}];",
-                    f"        const {r} det = -in->dtau_s[{j}];",
-                    f"        {r} uj = td;",
-                ]
-            b.append(
-                f"        uj += {mp['KP'][j]} * e + {mp['KD'][j]} * de + {mp['KT'][j]} * et + "
-                f"{mp['KS'][j]} * det;"
-            )
-            if integ:
-                b += [
-                    f"        uj += {mp['KI'][j]} * {xi}[{j}];",
-                    f"        {xi}[{j}] += {self.P}_TS * e; /* forward Euler */",
-                ]
-            if node.friction is not None:
-                b.append(f"        uj -= fhat[{j}];")
-            b += [f"        u[{j}] = uj;", "    }"]
+        b = [self.head(fname), self.par_table("fj_cascade_inner", mp, keys)]
+        b += pre + [self._dt(phase), "    (void)dt;", "    int i;"]
+        b += [
+            f"    for (i = 0; i < {N}; ++i) {{",
+            "        fj_setpoint sp;",
+            "        fj_real e, et;",
+        ]
+        if xi is None:
+            b.append(f"        fj_real xi = {z}; /* no integrators */")
+        b += [
+            self._setpoint_call("dt"),
+            f"        u[i] = fj_cascade_inner_step(&par[i], {'&xi' if xi is None else f'&{xi}[i]'}, "
+            "&sp, theta[i], dtheta[i], in->tau_s[i],",
+            "                                     in->dtau_s[i], "
+            + ("1, fhat[i], &e, &et);" if fric else f"0, {z}, &e, &et);"),
+            "    }",
+        ]
         b += post + self._tick(node, phase) + ["}"]
         self.funcs.append("\n".join(b))
         return fname
 
     _state_feedback = _cascade_inner
-
-
-class _Call:
-    """A filter step as an expression: ``fn(x, u)`` (a state-space filter with state
-    ``x``) or, for a static gain, the expression ``template % u``."""
-
-    def __init__(self, fn: str | None, arg: str):
-        self.fn, self.arg = fn, arg
-
-    def __call__(self, u: str) -> str:
-        return f"{self.fn}({self.arg}, {u})" if self.fn else self.arg % u
 
 
 def _wrapped(node: Node) -> Node:
@@ -842,32 +804,6 @@ def _wrapped(node: Node) -> Node:
 
 def _safe(key: str) -> str:
     return re.sub(r"[^A-Za-z0-9]", "", key)
-
-
-def _eigen_sum(terms: list) -> str:
-    """The sum of ``terms`` in the order of Eigen's vectorised reduction with 2-double
-    packets (SSE2), as ``DiscreteSS`` computes ``C.dot(x)`` in the core: sequential for up
-    to 3 terms, pairwise partial sums beyond."""
-    t = list(terms)
-    n = len(t)
-    if n < 2:
-        return t[0]
-    add = lambda a, b: f"({a} + {b})"  # noqa: E731
-    size = (n // 2) * 2
-    size2 = (n // 4) * 4
-    r0 = [t[0], t[1]]
-    if size > 2:
-        r1 = [t[2], t[3]]
-        for k in range(4, size2, 4):
-            r0 = [add(r0[0], t[k]), add(r0[1], t[k + 1])]
-            r1 = [add(r1[0], t[k + 2]), add(r1[1], t[k + 3])]
-        r0 = [add(r0[0], r1[0]), add(r0[1], r1[1])]
-        if size > size2:
-            r0 = [add(r0[0], t[size2]), add(r0[1], t[size2 + 1])]
-    res = add(r0[0], r0[1])
-    for k in range(size, n):
-        res = add(res, t[k])
-    return res
 
 
 # ---------------------------------------------------------------------------------------
@@ -996,6 +932,25 @@ def _default_ticks(n: int) -> int:
     return int(max(64, min(400, _TEST_VALUES // fields)))
 
 
+#: the input struct's fields, documented
+_FIELD_DOC = {
+    "theta": "motor angle [rad]",
+    "dtheta": "motor velocity [rad/s]",
+    "q": "link angle [rad]",
+    "dq": "link velocity [rad/s]",
+    "tau_s": "joint torque [Nm]",
+    "dtau_s": "joint torque rate [Nm/s]",
+    "q_d": "link reference [rad]",
+    "dq_d": "its velocity [rad/s]",
+    "ddq_d": "its acceleration [rad/s^2]",
+    "theta_d": "motor set-point [rad]",
+    "dtheta_d": "its velocity [rad/s]",
+    "ddtheta_d": "its acceleration [rad/s^2]",
+    "tau_d": "joint-torque set-point [Nm]",
+    "dtau_d": "its rate [Nm/s]",
+}
+
+
 def _header(
     e: _Emitter,
     lang: _Lang,
@@ -1011,39 +966,30 @@ def _header(
     outer,
     used: set,
 ) -> str:
-    p, P, r = lang.p, lang.P, lang.real
-    lines = [
-        f"/* {p}.h: generated by flexjoint {version} (flexjoint export c); do not edit.",
-        " *",
-        f" * Controller: {desc}" + (f", from {source}" if source else ""),
-        f" * Sampling period Ts = {Ts!r} s ({1.0 / Ts:.6g} Hz), {e.n} joint(s), "
-        f"{precision} precision.",
-        " *",
-    ]
+    p, r = lang.p, lang.real
+    doc = []
     for tag, nd in e.doc:
-        lines.append(f" * {nd.name} [{tag}]: {_LAWS.get(nd.kind, nd.kind)}")
+        doc.append(f"{nd.name} [{tag}]: {_LAWS.get(nd.kind, nd.kind)}")
         for k, v in nd.opts.items():
             if k == "estimated":
                 continue  # shown as feedback
             if isinstance(v, tuple):
-                lines.append(f" *     {k} = {', '.join(map(str, v))}")
+                doc.append(f"    {k} = {', '.join(map(str, v))}")
             elif k != "gravity":
-                lines.append(f" *     {k} = {v}")
+                doc.append(f"    {k} = {v}")
             else:
-                lines.append(f" *     gravity model: {v}")
+                doc.append(f"    gravity model: {v}")
         for k, v in nd.doc.items():
             if v is not None:
-                lines.append(f" *     {k}: {v}")
+                doc.append(f"    {k}: {v}")
         for k, unit, meaning in _DOCS.get(nd.kind, []):
             if k in nd.params:
                 vals = ", ".join(f"{x:.10g}" for x in nd.params[k])
-                lines.append(
-                    f" *     {k} [{unit}] = {vals}" + (f"  ({meaning})" if meaning else "")
-                )
+                doc.append(f"    {k} [{unit}] = {vals}" + (f"  ({meaning})" if meaning else ""))
+    outer_note = ""
     if outer is not None:
-        lines += [
-            " *",
-            f" * Outer loop ({outer.name}, {outer.rate_hz:g} Hz): not generated "
+        outer_note = (
+            f"Outer loop ({outer.name}, {outer.rate_hz:g} Hz): not generated "
             "(it needs the robot's M, C, g).  Your dynamics code computes tau_d, dtau_d, "
             f"ddtau_d at the outer rate and calls {p}_motor_setpoint() for each joint "
             "(Bus::write_motor_setpoint).  The set-point is held between outer ticks"
@@ -1051,137 +997,35 @@ def _header(
                 " and extrapolated to first order over them."
                 if "phase" in "".join(s[1] for s in e.state)
                 else "."
-            ),
-        ]
-    lines += [
-        " *",
-        " * u is the command before the actuator's saturation (the engine clips it to",
-        " * the drive's tau_max); like the native blocks, the integrators have no",
-        " * anti-windup.  Bit-equality with the native block in double precision needs",
-        " * IEEE arithmetic without contraction: no -ffast-math, -ffp-contract=off",
-        " * (the default of gcc and clang with -std=c99).",
-        " *",
-        " * Usage (every Ts):",
-        f" *     {p}_state s;  {p}_input in;  {r} u[{P}_N];",
-        f" *     {p}_init(&s);",
-        " *     loop: fill in (measurements, reference"
-        + (", set-point" if has_sp else "")
-        + f"); {p}_step(&s, &in, u); apply u;",
-        " */",
-        f"#ifndef {P}_H",
-        f"#define {P}_H",
-        "",
-        "#include <stddef.h>",
-        "",
-        *_EXTERN_C_OPEN,
-        f"#define {P}_N {e.n} /* joints */",
-        f"#define {P}_TS {lang.lit(Ts)} /* sampling period [s] */",
-        f"#define {P}_TS_SECONDS {Ts!r} /* the same, as a double literal */",
-    ]
-    if has_sp:
-        for j, k in enumerate(K):
-            lines.append(
-                f"#define {P}_K_{j} {lang.lit(k)} /* joint stiffness [Nm/rad], joint {j} */"
             )
-    lines.append("")
-    lines.append(f"/* The constants {p}.c computes with. */")
-    for name, val, comment in e.macros:
-        if name in used:
-            lines.append(f"#define {name} {val}" + (_inline(comment) if comment else ""))
-    doc_only = [m for m in e.macros if m[0] not in used]
-    if doc_only:
-        lines += [
-            "",
-            f"/* Documentation only: parameters {p}.c does not read (the code computes",
-            " * with the constants above, e.g. the nominal model's exact-ZOH coefficients",
-            " * instead of Bn and Dn, or a term this configuration leaves out). */",
-        ]
-        for name, val, comment in doc_only:
-            lines.append(f"#define {name} {val}" + (_inline(comment) if comment else ""))
-    lines += [
-        "",
-        f"typedef {'float' if lang.single else 'double'} {r};",
-        "",
-        "/* What the controller reads at a tick (SI units, motor angles on the link side). */",
-        "typedef struct {",
-    ]
-    field_doc = {
-        "theta": "motor angle [rad]",
-        "dtheta": "motor velocity [rad/s]",
-        "q": "link angle [rad]",
-        "dq": "link velocity [rad/s]",
-        "tau_s": "joint torque [Nm]",
-        "dtau_s": "joint torque rate [Nm/s]",
-        "q_d": "link reference [rad]",
-        "dq_d": "its velocity [rad/s]",
-        "ddq_d": "its acceleration [rad/s^2]",
-        "theta_d": "motor set-point [rad]",
-        "dtheta_d": "its velocity [rad/s]",
-        "ddtheta_d": "its acceleration [rad/s^2]",
-        "tau_d": "joint-torque set-point [Nm]",
-        "dtau_d": "its rate [Nm/s]",
-    }
-    for f in fields:
-        lines.append(f"    {r} {f}[{P}_N]; /* {field_doc[f]} */")
-    if has_sp:
-        lines.append(
-            "    int has_setpoint; /* 1: theta_d ... hold an outer loop's set-point; "
-            "0: use q_d (no outer loop) */"
         )
-    lines += [
-        f"}} {p}_input;",
-        "",
-        "/* The controller's state: owned by the caller. */",
-        "typedef struct {",
-    ]
-    if not e.state:
-        lines.append("    int unused; /* this controller has no state */")
-    for ctype, name, dims, comment in e.state:
-        ct = r if ctype == r else ctype
-        d = "".join(f"[{x}]" for x in dims)
-        lines.append(f"    {ct} {name}{d};{_inline(comment)}")
-    lines += [
-        f"}} {p}_state;",
-        "",
-        f"void {p}_init({p}_state *s);   /* the state of the native block's reset() */",
-        f"void {p}_reset({p}_state *s);  /* the same */",
-        f"void {p}_step({p}_state *s, const {p}_input *in, {r} u[{P}_N]);",
-    ]
-    if has_sp:
-        lines += [
-            "",
-            "/* The motor-level set-point of joint i from a joint-torque set-point "
-            "(Le-Tien eq. 15,",
-            " * Bus::write_motor_setpoint): theta_d = q_d + tau_d/K, dtheta_d = dq_d + dtau_d/K,",
-            " * ddtheta_d = ddq_d + ddtau_d/K; also stores tau_d, dtau_d, q_d ... and "
-            "sets has_setpoint. */",
-            f"void {p}_motor_setpoint({p}_input *in, int i, {r} q_d, {r} dq_d, {r} ddq_d,",
-            f"    {r} tau_d, {r} dtau_d, {r} ddtau_d);",
-        ]
-    lines += [
-        "",
-        "#ifndef FLEXJOINT_NO_SIM_ADAPTER",
-        "/* Simulator adapter (flexjoint's shared-object loader): bus = t, then 14 blocks of N",
-        " * values (theta, dtheta, q, dq, tau_s, dtau_s, q_d, dq_d, ddq_d, theta_d, dtheta_d,",
-        " * ddtheta_d, tau_d, dtau_d), then has_setpoint: 2 + 14 N doubles. */",
-        f"size_t {p}_sim_state_size(void);",
-        f"int {p}_sim_n(void);",
-        f"double {p}_sim_period(void);",
-        f"void {p}_sim_init(void *state);",
-        f"void {p}_sim_reset(void *state, const double *bus);",
-        f"void {p}_sim_step(void *state, const double *bus, double *u);",
-        "#endif",
-        "",
-        *_EXTERN_C_CLOSE,
-        f"#endif /* {P}_H */",
-        "",
-    ]
-    return "\n".join(_wrap_comment(lines))
-
-
-#: the declarations of a generated header have C linkage when it is included from C++
-_EXTERN_C_OPEN = ("#ifdef __cplusplus", 'extern "C" {', "#endif", "")
-_EXTERN_C_CLOSE = ("#ifdef __cplusplus", "}", "#endif", "")
+    text = _render(
+        "controller.h.j2",
+        p=p,
+        P=lang.P,
+        r=r,
+        version=version,
+        desc=comment_safe(desc),
+        source_note=comment_safe(f", from {source}") if source else "",
+        Ts_repr=repr(Ts),
+        Ts_lit=lang.lit(Ts),
+        rate=f"{1.0 / Ts:.6g}",
+        n=e.n,
+        precision=precision,
+        doc=[comment_safe(d) for d in doc],
+        outer_note=comment_safe(outer_note),
+        has_sp=has_sp,
+        K=[lang.lit(k) for k in K] if has_sp else [],
+        macros=[m for m in e.macros if m[0] in used],
+        doc_macros=[m for m in e.macros if m[0] not in used],
+        ctype="float" if lang.single else "double",
+        fields=[(f, _FIELD_DOC[f]) for f in fields],
+        state=[
+            (r if ctype == r else ctype, name, "".join(f"[{x}]" for x in dims), comment)
+            for ctype, name, dims, comment in e.state
+        ],
+    )
+    return "\n".join(_wrap_comment(text.split("\n")))
 
 
 def _inline(comment: str) -> str:
@@ -1226,96 +1070,76 @@ def _wrap_comment(lines: list, width: int = 96) -> list:
 def _source(
     e: _Emitter, lang: _Lang, top: str, fields: tuple, has_sp: bool, K: list, Ts: float
 ) -> str:
-    p, P, r = lang.p, lang.P, lang.real
-    out = [
-        f"/* {p}.c: generated by flexjoint (flexjoint export c); do not edit.  See {p}.h. */",
-        f'#include "{p}.h"',
-        "",
-        "#include <math.h>",
-        "",
-    ]
-    out += [fn + "\n" for fn in e.funcs]
-    out += [f"void {p}_reset({p}_state *s)", "{"]
-    if any(x.startswith("for ") for x in e.reset):
-        out.append("    int i;")
-    if not e.state:
-        out.append("    s->unused = 0;")
-    out += [f"    {x}" for x in e.reset]
-    out += [
-        "}",
-        "",
-        f"void {p}_init({p}_state *s)",
-        "{",
-        f"    {p}_reset(s);",
-        "}",
-        "",
-        f"void {p}_step({p}_state *s, const {p}_input *in, {r} u[{P}_N])",
-        "{",
-        f"    {top}(s, in, in->theta, in->dtheta, u);",
-        "}",
-        "",
-    ]
-    if has_sp:
-        out += [
-            f"void {p}_motor_setpoint({p}_input *in, int i, {r} q_d, {r} dq_d, {r} ddq_d,",
-            f"    {r} tau_d, {r} dtau_d, {r} ddtau_d)",
-            "{",
-            f"    static const {r} K[{P}_N] = {{"
-            + ", ".join(f"{P}_K_{j}" for j in range(e.n))
-            + "};",
-            f"    if (i < 0 || i >= {P}_N) return;",
-        ]
-        used = set()
-        for f, expr in (
-            ("tau_d", "tau_d"),
-            ("dtau_d", "dtau_d"),
-            ("theta_d", "q_d + tau_d / K[i]"),
-            ("dtheta_d", "dq_d + dtau_d / K[i]"),
-            ("ddtheta_d", "ddq_d + ddtau_d / K[i]"),
-            ("q_d", "q_d"),
-            ("dq_d", "dq_d"),
-            ("ddq_d", "ddq_d"),
-        ):
-            if f in fields:
-                out.append(f"    in->{f}[i] = {expr};")
-                used |= set(re.findall(r"[a-z_]+", expr))
-        for a in ("q_d", "dq_d", "ddq_d", "tau_d", "dtau_d", "ddtau_d"):
-            if a not in used:
-                out.append(f"    (void){a};")
-        out += ["    in->has_setpoint = 1;", "}", ""]
-    out += [
-        "#ifndef FLEXJOINT_NO_SIM_ADAPTER",
-        f"size_t {p}_sim_state_size(void) {{ return sizeof({p}_state); }}",
-        f"int {p}_sim_n(void) {{ return {P}_N; }}",
-        f"double {p}_sim_period(void) {{ return {P}_TS_SECONDS; }}",
-        f"void {p}_sim_init(void *state) {{ {p}_init(({p}_state *)state); }}",
-        f"void {p}_sim_reset(void *state, const double *bus)",
-        "{",
-        "    (void)bus;",
-        f"    {p}_reset(({p}_state *)state);",
-        "}",
-        f"void {p}_sim_step(void *state, const double *bus, double *u)",
-        "{",
-        f"    {p}_input in;",
-        f"    {r} out[{P}_N];",
-        "    int i;",
-        f"    for (i = 0; i < {P}_N; ++i) {{",
-    ]
-    for f in fields:
-        at, per = bus_offset(f)  # the core's bus layout
-        out.append(f"        in.{f}[i] = ({r})bus[{at} + {per} * {P}_N + i];")
-    out.append("    }")
-    if has_sp:
-        at, per = bus_offset("has_setpoint")
-        out.append(f"    in.has_setpoint = bus[{at} + {per} * {P}_N] != 0.0;")
-    out += [
-        f"    {p}_step(({p}_state *)state, &in, out);",
-        f"    for (i = 0; i < {P}_N; ++i) u[i] = (double)out[i];",
-        "}",
-        "#endif",
-        "",
-    ]
-    return "\n".join(out)
+    p, P = lang.p, lang.P
+    kernels = ""
+    if e.kernels:
+        from flexjoint.export.kernels import embedded
+
+        kernels = embedded(e.kernels)
+    setpoint, used = [], set()
+    for f, expr in (
+        ("tau_d", "tau_d"),
+        ("dtau_d", "dtau_d"),
+        ("theta_d", "q_d + tau_d / K[i]"),
+        ("dtheta_d", "dq_d + dtau_d / K[i]"),
+        ("ddtheta_d", "ddq_d + ddtau_d / K[i]"),
+        ("q_d", "q_d"),
+        ("dq_d", "dq_d"),
+        ("ddq_d", "ddq_d"),
+    ):
+        if f in fields:
+            setpoint.append((f, expr))
+            used |= set(re.findall(r"[a-z_]+", expr))
+    return _render(
+        "controller.c.j2",
+        p=p,
+        P=P,
+        r=lang.real,
+        single=lang.single,
+        kernels=kernels,
+        funcs=e.funcs,
+        state=e.state,
+        reset=e.reset,
+        reset_loops=any(x.startswith("for ") for x in e.reset),
+        top=top,
+        has_sp=has_sp,
+        K_names=", ".join(f"{P}_K_{j}" for j in range(e.n)),
+        setpoint=setpoint,
+        setpoint_unused=[
+            a for a in ("q_d", "dq_d", "ddq_d", "tau_d", "dtau_d", "ddtau_d") if a not in used
+        ],
+        bus_fields=[(f, *bus_offset(f)) for f in fields],  # the core's bus layout
+        sp_at=bus_offset("has_setpoint")[0],
+        sp_per=bus_offset("has_setpoint")[1],
+    )
+
+
+def _render(template: str, **values: Any) -> str:
+    """A file skeleton of ``templates/`` filled with ``values`` (C text: no escaping;
+    every string that reaches a comment is passed through :func:`comment_safe` by the
+    caller (the ``inline`` filter does it for end-of-line comments), every name has been
+    checked by :func:`check_prefix`)."""
+    return _templates().get_template(template).render(**values)
+
+
+_TEMPLATES: Any = None
+
+
+def _templates() -> Any:
+    global _TEMPLATES
+    if _TEMPLATES is None:
+        import jinja2
+
+        _TEMPLATES = jinja2.Environment(
+            loader=jinja2.FileSystemLoader(str(Path(__file__).parent / "templates")),
+            autoescape=False,  # C, not HTML
+            trim_blocks=True,
+            lstrip_blocks=True,
+            keep_trailing_newline=True,
+            undefined=jinja2.StrictUndefined,
+        )
+        _TEMPLATES.filters["inline"] = _inline
+    return _TEMPLATES
 
 
 def _c_double(x: float) -> str:
@@ -1326,86 +1150,36 @@ def _c_double(x: float) -> str:
 def _test_program(
     lang: _Lang, n: int, fields: tuple, rec: Recording, precision: str, desc: str
 ) -> str:
-    p, P, r = lang.p, lang.P, lang.real
     has_sp = "theta_d" in fields
     cols = [(f, j) for f in fields for j in range(n)]
-    T = rec.ticks
     rtol = TEST_RTOL[precision]
     peak = np.maximum(1.0, np.max(np.abs(rec.u), axis=0))
-    lines = [
-        f"/* {p}_test.c: test vectors of {p} ({desc}), generated by flexjoint.",
-        " *",
-        f" * {T} consecutive ticks from reset: the inputs a native flexjoint block saw in",
-        " * a closed-loop run (ideal sensors, exact velocities) and the commands it",
-        " * computed.  Pass: for every tick and joint i, |u - u_ref| <= RTOL * "
-        "max(1, max_k |u_ref_i|),",
-        f" * RTOL = {rtol:g} ({precision}).  Exit status 0 on pass, 1 on failure.",
-        " * Build: cc -std=c99 -O2 " + f"{p}.c {p}_test.c -lm -o {p}_test",
-        " */",
-        "#include <math.h>",
-        "#include <stdio.h>",
-        f'#include "{p}.h"',
-        "",
-        f"#define NT {T}",
-        f"#define NC {len(cols) + (1 if has_sp else 0)}",
-        f"#define RTOL {rtol!r}",
-        "",
-        "/* per tick: "
-        + ", ".join(f"{f}[{j}]" for f, j in cols)
-        + (", has_setpoint" if has_sp else "")
-        + " */",
-        "static const double IN[NT][NC] = {",
-    ]
-    for k in range(T):
+    inputs = []
+    for k in range(rec.ticks):
         vals = [rec.bus[k, bus_index(f, j, n)] for f, j in cols]
         if has_sp:
             vals.append(rec.bus[k, bus_index("has_setpoint", 0, n)])
-        lines.append("    {" + ", ".join(_c_double(v) for v in vals) + "},")
-    lines += ["};", "", f"static const double UREF[NT][{P}_N] = {{"]
-    for k in range(T):
-        lines.append("    {" + ", ".join(_c_double(v) for v in rec.u[k]) + "},")
-    lines += [
-        "};",
-        "",
-        f"static const double PEAK[{P}_N] = {{" + ", ".join(_c_double(v) for v in peak) + "};",
-        "",
-        "int main(void)",
-        "{",
-        f"    {p}_state s;",
-        f"    {p}_input in;",
-        f"    {r} u[{P}_N];",
-        "    double worst = 0.0; /* max |u - u_ref| / max(1, peak) */",
-        "    int k, i, bad = 0;",
-        f"    {p}_init(&s);",
-        "    for (k = 0; k < NT; ++k) {",
-        f"        for (i = 0; i < {P}_N; ++i) {{",
-    ]
-    for c, f in enumerate(fields):
-        lines.append(f"            in.{f}[i] = ({r})IN[k][{c} * {P}_N + i];")
-    lines.append("        }")
-    if has_sp:
-        lines.append(f"        in.has_setpoint = IN[k][{len(cols)}] != 0.0;")
-    lines += [
-        f"        {p}_step(&s, &in, u);",
-        f"        for (i = 0; i < {P}_N; ++i) {{",
-        "            const double d = fabs((double)u[i] - UREF[k][i]) / PEAK[i];",
-        "            if (!(d <= RTOL)) {",
-        "                if (bad < 5)",
-        '                    printf("tick %d joint %d: u = %.17g, expected %.17g\\n", k, i,',
-        "                           (double)u[i], UREF[k][i]);",
-        "                ++bad;",
-        "            }",
-        "            if (d > worst) worst = d;",
-        "        }",
-        "    }",
-        f'    printf("{p}: %d ticks, %d joint(s), {precision}, state %u bytes: '
-        f'max |u - u_ref| / max(1, peak) = %.3g (tolerance %.3g): %s\\n",',
-        f'           NT, {P}_N, (unsigned)sizeof({p}_state), worst, RTOL, bad ? "FAIL" : "PASS");',
-        "    return bad ? 1 : 0;",
-        "}",
-        "",
-    ]
-    return "\n".join(_wrap_comment(lines))
+        inputs.append(", ".join(_c_double(v) for v in vals))
+    text = _render(
+        "controller_test.c.j2",
+        p=lang.p,
+        P=lang.P,
+        r=lang.real,
+        desc=comment_safe(desc),
+        T=rec.ticks,
+        NC=len(cols) + (1 if has_sp else 0),
+        ncols=len(cols),
+        rtol=repr(rtol),
+        rtol_g=f"{rtol:g}",
+        precision=precision,
+        columns=", ".join(f"{f}[{j}]" for f, j in cols) + (", has_setpoint" if has_sp else ""),
+        inputs=inputs,
+        uref=[", ".join(_c_double(v) for v in rec.u[k]) for k in range(rec.ticks)],
+        peak=", ".join(_c_double(v) for v in peak),
+        fields=fields,
+        has_sp=has_sp,
+    )
+    return "\n".join(_wrap_comment(text.split("\n")))
 
 
 # ---------------------------------------------------------------------------------------
@@ -1487,110 +1261,34 @@ def generate_filter(tf: Any, name: str, *, precision: str = "double") -> Generat
     for s in range(S):
         for col, key in ((0, "B0"), (1, "B1"), (2, "B2"), (4, "A1"), (5, "A2")):
             macros.append((f"{P}_S{s}_{key}", lang.lit(sos[s, col])))
-    zero = lang.lit(0.0)
-    h = [
-        f"/* {p}.h: generated by flexjoint {__version__} (flexjoint export filter); do not edit.",
-        " *",
-        f" * Discrete filter {tf_repr(sysd)}",
-        f" * dt = {dt!r} s, {S} second-order section(s), {precision} precision.",
-        " * Section s (direct form II transposed):",
-        " *     y = b0 x + s0;  s0 = b1 x - a1 y + s1;  s1 = b2 x - a2 y",
-        " *",
-        f" * Usage: {p}_state f; {p}_init(&f); every dt: y = {p}_step(&f, x);",
-        " */",
-        f"#ifndef {P}_H",
-        f"#define {P}_H",
-        "",
-        *_EXTERN_C_OPEN,
-        f"#define {P}_DT {lang.lit(dt)} /* sample period [s] */",
-        f"#define {P}_SECTIONS {S}",
-    ]
-    h += [f"#define {m} {v}" for m, v in macros]
-    h += [
-        "",
-        f"typedef {'float' if lang.single else 'double'} {r};",
-        "",
-        f"typedef struct {{ {r} s[{P}_SECTIONS][2]; }} {p}_state;",
-        "",
-        f"void {p}_init({p}_state *f);",
-        f"void {p}_reset({p}_state *f);",
-        f"{r} {p}_step({p}_state *f, {r} x);",
-        "",
-        *_EXTERN_C_CLOSE,
-        f"#endif /* {P}_H */",
-        "",
-    ]
-    c = [
-        f"/* {p}.c: generated by flexjoint (flexjoint export filter); do not edit. */",
-        f'#include "{p}.h"',
-        "",
-        f"void {p}_reset({p}_state *f)",
-        "{",
-        "    int i;",
-        f"    for (i = 0; i < {P}_SECTIONS; ++i) {{",
-        f"        f->s[i][0] = {zero};",
-        f"        f->s[i][1] = {zero};",
-        "    }",
-        "}",
-        "",
-        f"void {p}_init({p}_state *f) {{ {p}_reset(f); }}",
-        "",
-        f"{r} {p}_step({p}_state *f, {r} x)",
-        "{",
-        f"    {r} y;",
-    ]
-    for s in range(S):
-        b0, b1, b2, a1, a2 = (f"{P}_S{s}_{k}" for k in ("B0", "B1", "B2", "A1", "A2"))
-        c += [
-            f"    y = {b0} * x + f->s[{s}][0];",
-            f"    f->s[{s}][0] = {b1} * x - {a1} * y + f->s[{s}][1];",
-            f"    f->s[{s}][1] = {b2} * x - {a2} * y;",
-            "    x = y;",
-        ]
-    c += ["    return y;", "}", ""]
     rtol = FILTER_RTOL[precision]
     peak = max(1.0, float(np.max(np.abs(y))))
-    t = [
-        f"/* {p}_test.c: test vectors of the filter {p}, generated by flexjoint: the outputs",
-        " * of the core's state-space recursion (DiscreteSS) for the same filter.  Pass:",
-        f" * |y - y_ref| <= RTOL * max(1, max |y_ref|), RTOL = {rtol:g} ({precision}).",
-        " */",
-        "#include <math.h>",
-        "#include <stdio.h>",
-        f'#include "{p}.h"',
-        "",
-        f"#define NT {len(x)}",
-        f"#define RTOL {rtol!r}",
-        f"#define PEAK {_c_double(peak)}",
-        "",
-        "static const double X[NT] = {",
-    ]
-    t += ["    " + ", ".join(_c_double(v) for v in x[i : i + 6]) + "," for i in range(0, len(x), 6)]
-    t += ["};", "static const double YREF[NT] = {"]
-    t += ["    " + ", ".join(_c_double(v) for v in y[i : i + 6]) + "," for i in range(0, len(y), 6)]
-    t += [
-        "};",
-        "",
-        "int main(void)",
-        "{",
-        f"    {p}_state f;",
-        "    double worst = 0.0;",
-        "    int k;",
-        f"    {p}_init(&f);",
-        "    for (k = 0; k < NT; ++k) {",
-        f"        const double d = fabs((double){p}_step(&f, ({r})X[k]) - YREF[k]) / PEAK;",
-        "        if (!(d <= worst)) worst = d;",
-        "    }",
-        f'    printf("{p}: %d samples, {precision}: max |y - y_ref| / max(1, peak) = %.3g '
-        f'(tolerance %.3g): %s\\n", NT, worst, RTOL, worst <= RTOL ? "PASS" : "FAIL");',
-        "    return worst <= RTOL ? 0 : 1;",
-        "}",
-        "",
-    ]
+    common = {"p": p, "P": P, "r": r, "S": S, "precision": precision}
+    h = _render(
+        "filter.h.j2",
+        **common,
+        version=__version__,
+        tf_text=comment_safe(tf_repr(sysd)),
+        dt_repr=repr(dt),
+        dt_lit=lang.lit(dt),
+        macros=macros,
+        ctype="float" if lang.single else "double",
+    )
+    c = _render("filter.c.j2", **common, zero=lang.lit(0.0))
+    t = _render(
+        "filter_test.c.j2",
+        **common,
+        NT=len(x),
+        rtol=repr(rtol),
+        rtol_g=f"{rtol:g}",
+        peak=_c_double(peak),
+        x_rows=[", ".join(_c_double(v) for v in x[i : i + 6]) for i in range(0, len(x), 6)],
+        y_rows=[", ".join(_c_double(v) for v in y[i : i + 6]) for i in range(0, len(y), 6)],
+    )
     files = {
-        f"{p}.h": "\n".join(_wrap_comment(h)),
-        f"{p}.c": "\n".join(c),
-        f"{p}_test.c": "\n".join(_wrap_comment(t)),
+        f"{p}.h": "\n".join(_wrap_comment(h.split("\n"))),
+        f"{p}.c": c,
+        f"{p}_test.c": "\n".join(_wrap_comment(t.split("\n"))),
     }
     return Generated(
         files=files,

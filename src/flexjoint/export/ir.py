@@ -1,23 +1,23 @@
-"""What a controller block computes, as numbers: the lowering of block descriptions to
-the data the C generator needs (:mod:`flexjoint.export.c`).
+"""What a controller block computes, as numbers: the tree of block descriptions the C
+generator (:mod:`flexjoint.export.c`) walks.
 
 Each node mirrors one native block of the core (``cpp/src/motor_controllers.cpp``,
 ``dob.cpp``, ``cascade.cpp``, ``friction_compensation.cpp``) and holds exactly the values
-that block receives from its description's ``build(robot)``: the same gain vectors, the
-same state-space matrices of the discrete filters (``to_discrete_ss`` of the same
-transfer functions), the same nominal-model coefficients (computed here with the
-operations of ``MotorDOB::configure``).  Nothing here is a second design path: the
-descriptions' own design functions are called.
+that block receives.  The disturbance observers lower themselves (``MotorDOB.lower``,
+``ClassicDOB.lower``: the numbers their ``build`` hands to the core), and the values the
+core derives at ``configure`` (the motor DOB's exact-ZOH coefficients) come from the
+core's kernel (``_core.motor_dob_kernel``).  Every exportable block lowers itself
+(``spec.lower(robot)``); what stays here is the tree, the refusals (blocks without
+native arithmetic, URDF gravity), the closed-form gravity model and the friction
+compensation (``_friction``, the numbers of ``LuGreCompensation.build`` and
+``FrictionObserver.build``, which keep their generated code in :mod:`flexjoint.export.c`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
-
-import numpy as np
 
 from flexjoint.errors import ParameterError
 from flexjoint.sim.blocks import (
@@ -26,7 +26,6 @@ from flexjoint.sim.blocks import (
     OpenLoop,
     PythonController,
     compiled_in,
-    gains,
 )
 from flexjoint.sim.controllers import (
     CascadeInner,
@@ -38,8 +37,8 @@ from flexjoint.sim.controllers import (
     LuGreCompensation,
     MotorDOB,
     MotorPID,
-    StateFeedback,
 )
+from flexjoint.sim.controllers.dob import SS
 
 __all__ = ["SS", "Node", "lower", "split_outer", "EXPORTABLE_KINDS"]
 
@@ -56,41 +55,6 @@ EXPORTABLE_KINDS = (
 )
 
 
-@dataclass(frozen=True)
-class SS:
-    """A discrete SISO filter as the core runs it (``DiscreteSS``):
-    ``y = C x + D u``, ``x+ = A x + B u``; ``A`` is m x m (m = 0: a static gain)."""
-
-    A: tuple
-    B: tuple
-    C: tuple
-    D: float
-
-    @property
-    def order(self) -> int:
-        return len(self.B)
-
-    @classmethod
-    def of(cls, sysd: Any, name: str) -> SS:
-        """The realisation :func:`flexjoint.sim.controllers.dob` hands to the core for the
-        discrete transfer function ``sysd`` (a static gain ``num/den`` when the
-        denominator is a constant, else :func:`flexjoint.design.realization.to_discrete_ss`)."""
-        from flexjoint.design._poly import tf_parts
-        from flexjoint.design.realization import to_discrete_ss
-
-        num, den, _ = tf_parts(sysd, name)
-        if len(den) == 1:
-            return cls((), (), (), float(num[0] / den[0]))
-        A, B, C, D = to_discrete_ss(sysd)
-        A = np.asarray(A, float)
-        return cls(
-            tuple(tuple(float(v) for v in row) for row in A),
-            tuple(float(v) for v in np.asarray(B, float).ravel()),
-            tuple(float(v) for v in np.asarray(C, float).ravel()),
-            float(np.asarray(D).ravel()[0]),
-        )
-
-
 @dataclass
 class Node:
     """One block: its ``kind``, its description's ``name``, per-joint parameter vectors
@@ -105,10 +69,6 @@ class Node:
     inner: Node | None = None
     friction: Node | None = None
     doc: dict = field(default_factory=dict)  # design facts for the comment header
-
-
-def _floats(v) -> tuple:
-    return tuple(float(x) for x in np.asarray(v, float).ravel())
 
 
 def _refuse(spec: Any, why: str) -> ParameterError:
@@ -153,7 +113,6 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
     """The :class:`Node` tree of the block description ``spec`` built for ``robot`` at the
     period ``Ts`` [s]; ``outer``: the cascade outer loop before it (set-point source).
     Raises :class:`ParameterError` naming the block for what cannot be generated."""
-    n = robot.n
     if isinstance(spec, PythonController):
         raise _refuse(
             spec,
@@ -176,11 +135,12 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
     if isinstance(spec, MotorDOB):
         return _motor_dob(spec, robot, Ts, outer)
     if isinstance(spec, ClassicDOB):
-        node = Node("classic_dob", nm, opts={"link": spec.output == "q"})
+        low = spec.lower(robot)
+        node = Node("classic_dob", nm, opts={"link": low.link})
+        node.filters["pnq"] = list(low.pnq)
+        node.filters["q"] = list(low.q)
+        node.params["Dq"] = tuple(f.D for f in low.q)
         pq, qz = spec.filters
-        node.filters["pnq"] = [SS.of(pq, f"{nm}.pn_inv_q_z")] * n
-        node.filters["q"] = [SS.of(qz, f"{nm}.q_z")] * n
-        node.params["Dq"] = tuple(f.D for f in node.filters["q"])
         node.doc = {
             "method": spec.method,
             "output": spec.output,
@@ -191,65 +151,28 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
         node.inner = lower(_given(spec.outer, spec, "outer"), robot, Ts, outer)
         return node
     if isinstance(spec, InertiaReshaping):
-        node = Node("inertia_reshaping", nm, params={"r": _floats(spec.ratio(robot))})
+        node = Node("inertia_reshaping", nm, params=dict(spec.lower(robot).params))
         node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
         return node
     if isinstance(spec, GravityCompPD):
         return _gravity_pd(spec, robot)
     if isinstance(spec, MotorPD):
-        return Node(
-            "motor_pd",
-            nm,
-            params={
-                "Kc": _floats(gains(f"{nm}.Kc", spec.Kc, n, "Nm/rad")),
-                "Kd": _floats(gains(f"{nm}.Kd", spec.Kd, n, "Nm s/rad")),
-            },
-            opts={"track_velocity": bool(spec.track_velocity)},
-        )
+        pd = spec.lower(robot)
+        return Node("motor_pd", nm, params=dict(pd.params), opts=dict(pd.opts))
     if isinstance(spec, MotorPID):
+        pid = spec.lower(robot)
         node = Node(
-            "motor_pid",
-            nm,
-            params={
-                "KP": _floats(gains("motor_pid.KP", spec.KP, n, "Nm/rad", allow_zero=False)),
-                "KI": _floats(gains("motor_pid.KI", spec.KI, n, "Nm/(rad s)")),
-                "KD": _floats(gains("motor_pid.KD", spec.KD, n, "Nm s/rad")),
-            },
-            opts={
-                "ff": bool(spec.torque_feedforward),
-                "hold": _hold(spec.rate_hz, spec.outer_rate_hz),
-                "extrapolate": True,
-            },
+            "motor_pid", nm, params=dict(pid.params), opts={**pid.opts, "extrapolate": True}
         )
         node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
         return node
     if isinstance(spec, CascadeInner):  # also StateFeedback
-        B = np.array([d.B for d in robot.drives], float)
-        J = B if spec.J is None else gains(f"{nm}.J", spec.J, n, "kg m^2", allow_zero=False)
-        use_int = bool(spec.integrators)
-        KI = (
-            gains(f"{nm}.KI", spec.KI, n, "Nm/(rad s)", allow_zero=not use_int)
-            if use_int
-            else np.zeros(n)
-        )
-        tracking = not isinstance(spec, StateFeedback)
+        inner = spec.lower(robot)
         node = Node(
-            "cascade_inner" if tracking else "state_feedback",
+            "cascade_inner" if inner.opts["tracking"] else "state_feedback",
             nm,
-            params={
-                "J": _floats(J),
-                "KP": _floats(gains(f"{nm}.KP", spec.KP, n, "Nm/rad", allow_zero=False)),
-                "KI": _floats(KI),
-                "KD": _floats(gains(f"{nm}.KD", spec.KD, n, "Nm s/rad", allow_zero=False)),
-                "KT": _floats(gains(f"{nm}.KT", spec.KT, n, "-")),
-                "KS": _floats(gains(f"{nm}.KS", spec.KS, n, "s")),
-            },
-            opts={
-                "tracking": tracking,
-                "integrators": use_int,
-                "hold": _hold(spec.rate_hz, spec.outer_rate_hz),
-                "extrapolate": bool(spec.extrapolate),
-            },
+            params=dict(inner.params),
+            opts=dict(inner.opts),
         )
         node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
         return node
@@ -265,13 +188,6 @@ def _given(inner: BlockSpec | None, spec: Any, field_name: str) -> BlockSpec:
     return inner
 
 
-def _hold(rate_hz: float, outer_rate_hz: float | None) -> int:
-    """Inner ticks per outer tick (``_hold_ticks`` of the descriptions, validated there)."""
-    if outer_rate_hz is None:
-        return 1
-    return int(round(rate_hz / outer_rate_hz))
-
-
 def _tf_text(sys: Any) -> str:
     from flexjoint.design._poly import tf_repr
 
@@ -281,12 +197,9 @@ def _tf_text(sys: Any) -> str:
 def _gravity_pd(spec: GravityCompPD, robot) -> Node:
     from flexjoint.models import InertiaLinks, InvertedStick, PlanarArm2
 
-    n, nm = robot.n, spec.name
-    model = robot.links if spec.model is None else spec.model
-    if model.n != n:
-        raise ParameterError(
-            f"{nm}.model", f"{model.n} joints", f"a link model with {n} joints (the robot's)"
-        )
+    nm = spec.name
+    low = spec.lower(robot)
+    model = low.opts["model"]
     if isinstance(model, InertiaLinks):
         grav: dict = {"kind": "none"}
     elif isinstance(model, InvertedStick):
@@ -303,39 +216,28 @@ def _gravity_pd(spec: GravityCompPD, robot) -> Node:
             "closed-form links (InertiaLinks, InvertedStick, PlanarArm2): "
             "the gravity g(q) of a URDF robot is not generated",
         )
-    return Node(
-        "gravity_comp_pd",
-        nm,
-        params={
-            "Kc": _floats(gains(f"{nm}.Kc", spec.Kc, n, "Nm/rad")),
-            "Kd": _floats(gains(f"{nm}.Kd", spec.Kd, n, "Nm s/rad")),
-            "K": _floats([d.K for d in robot.drives]),
-        },
-        opts={"gravity": grav},
-    )
+    return Node("gravity_comp_pd", nm, params=dict(low.params), opts={"gravity": grav})
 
 
 def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:
-    n, nm = robot.n, spec.name
-    Bn = gains(f"{nm}.Bn", spec.Bn, n, "kg m^2", allow_zero=False)
-    Dn = gains(f"{nm}.Dn", spec.Dn, n, "Nm s/rad")
-    design = list(spec.inner_controllers())
-    if len(design) != n:
-        design = design * n
-    if len(design) != n:
-        raise ParameterError(f"{nm}.Bn", spec.Bn, f"a scalar or {n} values (one per joint)")
-    node = Node("motor_dob", nm, opts={"estimated": spec.feedback == "estimated"})
-    node.filters["C0"] = [SS.of(cz, f"{nm}.C(z)") for _, cz in design]
-    coef = [_nominal_zoh(float(b), float(d), Ts) for b, d in zip(Bn, Dn)]
+    """The kernel parameters of ``spec.lower(robot)``, with the nominal model's exact-ZOH
+    coefficients at ``Ts`` as the core's kernel computes them
+    (``fj_motor_dob_configure``)."""
+    from flexjoint import _core
+
+    low = spec.lower(robot)
+    node = Node("motor_dob", spec.name, opts={"estimated": low.estimated})
+    node.filters["C0"] = list(low.C0)
+    k = [
+        _core.motor_dob_kernel(b, d, c, e, Ts)
+        for b, d, c, e in zip(low.Bn, low.Dn, low.c1, low.eps)
+    ]
     node.params = {
-        "Bn": _floats(Bn),
-        "Dn": _floats(Dn),
-        "c1": tuple(float(c) for c, _ in design),
-        "eps": (float(spec.passivity_epsilon),) * n,
-        "phi": tuple(c[0] for c in coef),
-        "psi": tuple(c[1] for c in coef),
-        "gw": tuple(c[2] for c in coef),
-        "gth": tuple(c[3] for c in coef),
+        "Bn": low.Bn,
+        "Dn": low.Dn,
+        **{
+            key: tuple(float(x[key]) for x in k) for key in ("c1", "eps", "phi", "psi", "gw", "gth")
+        },
     }
     custom = "c" if spec.c is not None else ("q" if spec.q is not None else None)
     node.doc = {
@@ -344,73 +246,27 @@ def _motor_dob(spec: MotorDOB, robot, Ts: float, outer) -> Node:
         "design": custom or "order",
         "method": spec.method,
         "feedback": spec.feedback,
-        "C0_z": [_tf_text(cz) for _, cz in design],
+        "C0_z": list(low.C0_z),
     }
     node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
     return node
 
 
-def _nominal_zoh(B: float, D: float, Ts: float) -> tuple:
-    """``(phi, psi, gw, gth)`` of the exact ZOH discretisation of ``B s^2 + D s`` with
-    the operations of ``MotorDOB::configure`` (series for ``a Ts < 1e-6``)."""
-    a = D / B
-    x = a * Ts
-    if x < 1e-6:
-        psi = Ts * (1.0 - x / 2.0 + x * x / 6.0)
-        gth = Ts * Ts * (0.5 - x / 6.0 + x * x / 24.0) / B
-        phi = 1.0 - x + x * x / 2.0
-    else:
-        one_minus_phi = -math.expm1(-x)
-        phi = 1.0 - one_minus_phi
-        psi = one_minus_phi / a
-        gth = (Ts - psi) / (a * B)
-    return phi, psi, psi / B, gth
-
-
-_KINDS = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}
-
-
 def _friction(spec: Any, robot, rate_hz: float, owner: str) -> Node | None:
-    """The friction compensation of a motor-level block, as its ``build`` makes it."""
+    """The friction compensation of a motor-level block, as it lowers itself."""
     if spec is None:
         return None
-    n = robot.n
     if isinstance(spec, LuGreCompensation):
-        f = robot.friction if spec.friction is None else spec.friction
-        f = tuple(f)
-        if len(f) == 1 and n > 1:
-            f = f * n
-        if len(f) != n:
-            raise ParameterError("lugre_compensation.friction", f"{len(f)} models", f"1 or {n}")
-        keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
-        params = {k: tuple(float(getattr(x, k)) for x in f) for k in keys}
-        return Node(
-            "lugre", "lugre_compensation", params=params, opts={"kinds": tuple(x.kind for x in f)}
-        )
+        low = spec.lower(robot)
+        return Node("lugre", "lugre_compensation", params=dict(low.params), opts=dict(low.opts))
     if isinstance(spec, FrictionObserver):
-        Bn = (
-            np.array([d.B for d in robot.drives])
-            if spec.Bn is None
-            else gains("friction_observer.Bn", spec.Bn, n, "kg m^2", allow_zero=False)
-        )
-        L = 2 * math.pi * spec.bandwidth_hz
-        if L / rate_hz > 1.0:
-            raise ParameterError(
-                "friction_observer.bandwidth_hz",
-                spec.bandwidth_hz,
-                f"a bandwidth below rate/(2 pi) = {rate_hz / (2 * math.pi):.4g} Hz",
-            )
+        low = spec.lower(robot, rate_hz)
         return Node(
             "friction_observer",
             "friction_observer",
-            params={"Bn": _floats(Bn), "L": (float(L),) * n},
-            opts={"bandwidth_hz": float(spec.bandwidth_hz)},
+            params=dict(low.params),
+            opts=dict(low.opts),
         )
     raise ParameterError(
         f"{owner}.friction", spec, "None, LuGreCompensation(...) or FrictionObserver(...)"
     )
-
-
-def friction_kind_code(kind: str) -> int:
-    """``FrictionKind`` of the core for a :class:`flexjoint.models.Friction` kind."""
-    return _KINDS[kind]
