@@ -34,7 +34,7 @@ def test_foh_is_exact_for_a_ramp_input():
 def test_the_motor_model_is_the_design_layers_zoh():
     import control
 
-    from flexjoint.design.dob import discretize
+    from flexjoint.design.discretization import discretize
 
     Ts, Bn, Dn = 1e-3, 0.07, 0.3
     b, a = zoh_model(form("motor"), [Bn, Dn], Ts)

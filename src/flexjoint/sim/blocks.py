@@ -469,6 +469,7 @@ class PythonController(BlockSpec):
         from flexjoint import _core
 
         fn = self.fn
+        assert fn is not None  # __post_init__ refused anything not callable
 
         def call(bus):
             fn(bus)

@@ -9,7 +9,7 @@ import dataclasses
 import control
 import numpy as np
 
-from flexjoint.design.dob import to_discrete_ss
+from flexjoint.design.realization import to_discrete_ss
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks
 from flexjoint.sim.blocks import MotorPD
 from flexjoint.sim.controllers import ClassicDOB, MotorDOB

@@ -410,6 +410,7 @@ class MotorDOB(BlockSpec):
         from flexjoint import _core
 
         low = self.lower(robot)
+        assert self.inner is not None  # inherit_rate (__post_init__) refused anything else
         return _core.MotorDOB(
             self.inner.build(robot),
             np.array(low.Bn),
@@ -591,6 +592,7 @@ class ClassicDOB(BlockSpec):
         from flexjoint import _core
 
         low = self.lower(robot)
+        assert self.outer is not None  # inherit_rate (__post_init__) refused anything else
         return _core.ClassicDOB(
             self.outer.build(robot),
             [f.core() for f in low.pnq],

@@ -190,4 +190,5 @@ class InertiaReshaping(BlockSpec):
         from flexjoint import _core
 
         low = self.lower(robot)
+        assert self.inner is not None  # inherit_rate (__post_init__) refused anything else
         return _core.InertiaReshaping(self.inner.build(robot), np.array(low.params["r"]))
