@@ -336,7 +336,7 @@ def test_export_button_writes_the_generated_c(tmp_path):
     files = M.export_c_code(M.defaults("kim"), tmp_path)
     assert files and any(str(f).endswith(".c") for f in files)
     header = next(f for f in files if str(f).endswith(".h"))
-    assert "fj_app_dob_step" in header.read_text()
+    assert "app_dob_step" in header.read_text()
 
 
 def test_saves_take_a_new_numbered_name(tmp_path):

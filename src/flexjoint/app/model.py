@@ -1098,4 +1098,4 @@ def export_c_code(inp: Inputs, out_dir: str | os.PathLike) -> list:
     sc = _scenario(scenario_raw(inp), _base_name(inp))
     var = sc.model.variants[sc.variants.index("dob")]
     (ctrl,) = build.controllers(sc, var)
-    return export_c(ctrl, build.robot(sc), out_dir, precision="double", prefix="fj_app_dob")
+    return export_c(ctrl, build.robot(sc), out_dir, precision="double", prefix="app_dob")
