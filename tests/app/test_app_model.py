@@ -7,6 +7,7 @@ import math
 import os
 import re
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -337,6 +338,24 @@ def test_export_button_writes_the_generated_c(tmp_path):
     assert files and any(str(f).endswith(".c") for f in files)
     header = next(f for f in files if str(f).endswith(".h"))
     assert "app_dob_step" in header.read_text()
+
+
+def test_the_exported_c_is_the_saved_scenarios_dob(tmp_path):
+    """The app exports its DOB description directly (tau: a float, the description, its
+    lower(), the C tables); the saved scenario's variant, read back, gives the same files."""
+    from flexjoint.export import export_c
+    from flexjoint.scenarios import build, load
+
+    inp = M.defaults("kim")
+    direct = M.export_c_code(inp, tmp_path / "app")
+    (tmp_path / "saved.toml").write_text(M.scenario_toml(inp))
+    sc = load(str(tmp_path / "saved.toml"))
+    (ctrl,) = build.controllers(sc, sc.model.variants[sc.variants.index("dob")])
+    saved = export_c(ctrl, build.robot(sc), tmp_path / "run", prefix="app_dob")
+    assert sorted(p.name for p in map(Path, direct)) == sorted(p.name for p in map(Path, saved))
+    for a in direct:
+        b = tmp_path / "run" / Path(a).name
+        assert Path(a).read_bytes() == b.read_bytes(), Path(a).name
 
 
 def test_saves_take_a_new_numbered_name(tmp_path):

@@ -789,6 +789,11 @@ def _pd(dob: str, Ts: float) -> dict:
 
 def _dob_table(inp: Inputs) -> dict:
     """The DOB variant's controller table: the description's own ``to_table()``."""
+    return _dob_spec(inp).to_table()
+
+
+def _dob_spec(inp: Inputs) -> Any:
+    """The DOB variant's block description (a MotorDOB or a ClassicDOB around the PD)."""
     from flexjoint.sim.controllers import ClassicDOB, MotorDOB
 
     inner = _pd_spec(inp.dob, inp.Ts)
@@ -811,7 +816,7 @@ def _dob_table(inp: Inputs) -> dict:
             Pn={"num": _trim(inp.num), "den": _trim(inp.den)},
             method=inp.method,  # type: ignore[arg-type]
         )
-    return dob.to_table()
+    return dob
 
 
 def scenario_raw(inp: Inputs) -> dict:
@@ -1095,7 +1100,7 @@ def export_c_code(inp: Inputs, out_dir: str | os.PathLike) -> list:
     from flexjoint.export import export_c
     from flexjoint.scenarios import build
 
+    # the description itself (what the saved scenario's table reads back as): its lower()
+    # gives the numbers of the kernels' parameter tables, as it does for the native block
     sc = _scenario(scenario_raw(inp), _base_name(inp))
-    var = sc.model.variants[sc.variants.index("dob")]
-    (ctrl,) = build.controllers(sc, var)
-    return export_c(ctrl, build.robot(sc), out_dir, precision="double", prefix="app_dob")
+    return export_c(_dob_spec(inp), build.robot(sc), out_dir, precision="double", prefix="app_dob")
