@@ -52,6 +52,15 @@ nb::dict log_to_dict(const SimLog& log) {
   for (std::size_t i = 0; i < log.block_names.size(); ++i)
     blocks[nb::str(log.block_names[i].c_str())] = to_numpy(log.block_values[i], S, n);
   d["blocks"] = blocks;
+  // the sampled bus (SimOptions::log_bus): empty without it
+  nb::dict bus;
+  const std::size_t B = static_cast<std::size_t>(log.bus.samples);
+  if (!log.bus.names.empty()) {
+    bus["t"] = to_numpy(log.bus.t, B, 0);
+    for (std::size_t i = 0; i < log.bus.names.size(); ++i)
+      bus[nb::str(log.bus.names[i].c_str())] = to_numpy(log.bus.values[i], B, n);
+  }
+  d["bus"] = bus;
   d["diverged"] = log.diverged;
   d["t_diverged"] = log.t_diverged;
   d["diverged_state"] = log.diverged_state;
@@ -182,8 +191,9 @@ void bind_engine(nb::module_& m) {
           [](Simulator* self, const LinkModel& link, const std::vector<DriveParams>& drives,
              const std::vector<FrictionParams>& friction, const std::vector<SensorParams>& sensors,
              double h, Integrator integrator, std::int64_t log_every, double state_bound,
-             std::uint64_t seed, int sensor_delay, std::uint64_t max_log_bytes) {
+             std::uint64_t seed, int sensor_delay, std::uint64_t max_log_bytes, bool log_bus) {
             SimOptions o;
+            o.log_bus = log_bus;
             o.max_log_bytes = max_log_bytes;
             o.h = h;
             o.integrator = integrator;
@@ -195,7 +205,8 @@ void bind_engine(nb::module_& m) {
             new (self) Simulator(std::move(plant), sensors, o);
           },
           "link"_a, "drives"_a, "friction"_a, "sensors"_a, "h"_a, "integrator"_a, "log_every"_a,
-          "state_bound"_a, "seed"_a, "sensor_delay"_a, "max_log_bytes"_a = kDefaultMaxLogBytes)
+          "state_bound"_a, "seed"_a, "sensor_delay"_a, "max_log_bytes"_a = kDefaultMaxLogBytes,
+          "log_bus"_a = false)
       .def_prop_ro("n", &Simulator::n)
       .def("add_block", &Simulator::add_block, "block"_a, "period_steps"_a)
       .def("set_reference", &Simulator::set_reference, "joint"_a, "signal"_a)

@@ -480,23 +480,8 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
   std::vector<SimLog> logs(N);
   for (std::size_t r = 0; r < N; ++r) {
     Simulator& s = *runs_[r];
-    const int n = s.n();
     s.reset();
-    const std::size_t cells = static_cast<std::size_t>(samples) * static_cast<std::size_t>(n);
-    SimLog& log = logs[r];
-    log.n = n;
-    log.t.assign(static_cast<std::size_t>(samples), 0.0);
-    for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f,
-                    &log.u, &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
-      v->assign(cells, 0.0);
-    s.log_counts_.clear();
-    for (std::size_t b = 0; b < s.blocks_.size(); ++b) {
-      const auto names = s.blocks_[b]->log_names();
-      s.log_counts_.push_back(names.size());
-      for (const auto& name : names)
-        log.block_names.push_back(std::to_string(b) + "." + s.blocks_[b]->kind() + "." + name);
-    }
-    log.block_values.assign(log.block_names.size(), std::vector<double>(cells, 0.0));
+    s.open_log(logs[r], steps);
   }
   std::vector<std::size_t> active = all_;
   build_lanes(active);
@@ -532,6 +517,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
     }
     logs[r].samples = rows[r];
     logs[r].steps_done = runs_[r]->k_;
+    runs_[r]->close_log(logs[r]);
   }
   return logs;
 }

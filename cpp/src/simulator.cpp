@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "flexjoint/checks.hpp"
+#include "flexjoint/compiled_block.hpp"
 
 namespace flexjoint {
 
@@ -125,6 +126,7 @@ void Simulator::reset() {
   bus_.resize(n());
   std::fill(next_tick_.begin(), next_tick_.end(), 0L);
   next_sample_ = 0;
+  bus_log_on_ = false;
   for (auto& b : blocks_) b->reset(bus_);
 }
 
@@ -165,7 +167,56 @@ void Simulator::tick_controllers() {
     bus_.t = t_;
     blocks_[b]->step(bus_);
   }
-  if (any) u_held_ = bus_.u + bus_.u_ff;
+  if (any) {
+    u_held_ = bus_.u + bus_.u_ff;
+    if (bus_log_on_) record_bus();
+  }
+}
+
+std::int64_t Simulator::bus_log_rows(std::int64_t steps) const {
+  if (!opt_.log_bus || blocks_.empty()) return 0;
+  // the blocks tick at the multiples of their periods in k = 0..steps (the last one with
+  // the log's last sample): every multiple of the shortest period when the others are
+  // multiples of it, else at most the multiples of each period, one row a step
+  const int p = *std::min_element(periods_.begin(), periods_.end());
+  std::int64_t rows = steps / p + 1;
+  if (std::any_of(periods_.begin(), periods_.end(), [p](int per) { return per % p != 0; })) {
+    rows = 0;
+    for (int per : periods_) rows += steps / per + 1;
+    rows = std::min<std::int64_t>(rows, steps + 1);
+  }
+  return rows;
+}
+
+std::size_t Simulator::bus_log_fields() const {
+  Channels written = 0;
+  for (const auto& b : blocks_) written |= b->contract().writes;
+  // the measurement and reference fields, the set-point ones when a block writes them,
+  // then u and u_ff
+  const std::size_t bus = (written & channel::motor_setpoint) ? kBusFieldCount : 9;
+  return bus + 2;
+}
+
+void Simulator::record_bus() {
+  BusLog& b = bus_log_;
+  if (b.samples >= static_cast<std::int64_t>(b.t.size())) return;  // (step() after a run)
+  const int n = this->n();
+  const std::size_t row = static_cast<std::size_t>(b.samples++);
+  const std::size_t o = row * static_cast<std::size_t>(n);
+  b.t[row] = bus_.t;
+  const auto fields = bus_fields(bus_);
+  const std::size_t m = b.values.size() - 2;
+  for (std::size_t f = 0; f < m; ++f) {
+    const Vec& v = *fields[f];
+    double* out = b.values[f].data() + o;
+    for (int i = 0; i < n; ++i) out[i] = v[i];
+  }
+  double* u = b.values[m].data() + o;
+  double* ff = b.values[m + 1].data() + o;
+  for (int i = 0; i < n; ++i) {
+    u[i] = bus_.u[i];
+    ff[i] = bus_.u_ff[i];
+  }
 }
 
 void Simulator::prepare_inputs() {
@@ -281,7 +332,10 @@ double Simulator::log_bytes(double duration) const {
   for (const auto& b : blocks_) names += b->log_names().size();
   // t, then 11 plant signals and every block signal per joint
   const double per_sample = 1.0 + (11.0 + static_cast<double>(names)) * n();
-  return samples * per_sample * sizeof(double);
+  // the sampled bus: t, then its fields per joint, at each tick
+  const double bus_rows = static_cast<double>(bus_log_rows(steps));
+  const double per_tick = bus_rows > 0 ? 1.0 + static_cast<double>(bus_log_fields()) * n() : 0.0;
+  return (samples * per_sample + bus_rows * per_tick) * sizeof(double);
 }
 
 SimLog Simulator::run(double duration) {
@@ -297,24 +351,10 @@ SimLog Simulator::run(double duration) {
             std::to_string(opt_.max_log_bytes) + " bytes (shorten the run or raise log_every)",
         bytes);
   }
-  const int n = this->n();
   reset();
-  const std::int64_t samples = steps / opt_.log_every + 1;
-  const std::size_t cells = static_cast<std::size_t>(samples) * static_cast<std::size_t>(n);
   SimLog log;
-  log.n = n;
-  log.t.assign(static_cast<std::size_t>(samples), 0.0);
-  for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f, &log.u,
-                  &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
-    v->assign(cells, 0.0);
-  log_counts_.clear();
-  for (std::size_t b = 0; b < blocks_.size(); ++b) {
-    const auto names = blocks_[b]->log_names();
-    log_counts_.push_back(names.size());
-    for (const auto& s : names)
-      log.block_names.push_back(std::to_string(b) + "." + blocks_[b]->kind() + "." + s);
-  }
-  log.block_values.assign(log.block_names.size(), std::vector<double>(cells, 0.0));
+  open_log(log, steps);
+  const std::int64_t samples = steps / opt_.log_every + 1;
   // Row k holds the state at t_k and the inputs applied on [t_k, t_k + h).
   std::int64_t row = 0;
   bool ok = true;
@@ -338,7 +378,44 @@ SimLog Simulator::run(double duration) {
   }
   log.samples = row;
   log.steps_done = k_;
+  close_log(log);
   return log;
+}
+
+void Simulator::open_log(SimLog& log, std::int64_t steps) {
+  const int n = this->n();
+  const std::int64_t samples = steps / opt_.log_every + 1;
+  const std::size_t cells = static_cast<std::size_t>(samples) * static_cast<std::size_t>(n);
+  log.n = n;
+  log.t.assign(static_cast<std::size_t>(samples), 0.0);
+  for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f, &log.u,
+                  &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
+    v->assign(cells, 0.0);
+  log_counts_.clear();
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    const auto names = blocks_[b]->log_names();
+    log_counts_.push_back(names.size());
+    for (const auto& s : names)
+      log.block_names.push_back(std::to_string(b) + "." + blocks_[b]->kind() + "." + s);
+  }
+  log.block_values.assign(log.block_names.size(), std::vector<double>(cells, 0.0));
+  bus_log_ = BusLog{};
+  const std::int64_t rows = bus_log_rows(steps);
+  if (rows > 0) {
+    const std::size_t fields = bus_log_fields();
+    for (std::size_t f = 0; f + 2 < fields; ++f) bus_log_.names.emplace_back(kBusFields[f]);
+    bus_log_.names.emplace_back("u");
+    bus_log_.names.emplace_back("u_ff");
+    bus_log_.t.assign(static_cast<std::size_t>(rows), 0.0);
+    bus_log_.values.assign(fields, std::vector<double>(static_cast<std::size_t>(rows) * n, 0.0));
+    bus_log_on_ = true;
+  }
+}
+
+void Simulator::close_log(SimLog& log) {
+  bus_log_on_ = false;
+  log.bus = std::move(bus_log_);
+  bus_log_ = BusLog{};
 }
 
 }  // namespace flexjoint

@@ -28,6 +28,8 @@ struct SimOptions {
   // run() refuses, before allocating anything, a run whose log would need more bytes
   // (LogBudgetError); the constructor refuses a sensor delay line that would.
   std::uint64_t max_log_bytes = kDefaultMaxLogBytes;
+  // Also log the sampled bus (SimLog::bus): what the controllers saw at each tick.
+  bool log_bus = false;
 };
 
 // Thrown by Simulator::run() when the log of the run would pass SimOptions::max_log_bytes.
@@ -41,6 +43,18 @@ class LogBudgetError : public std::invalid_argument {
   double bytes_;
 };
 
+// The sampled bus as the controllers saw it, one row per controller tick (every step at
+// which a block ticks; with one rate, every sensor sample): the tick's time, then per
+// joint the bus fields of kBusFields (compiled_block.hpp) -- the set-point fields only
+// when a block writes them -- then the command u at the end of the tick (before the
+// feed-forward and the saturation) and the feed-forward u_ff.  Row-major (tick, joint).
+struct BusLog {
+  std::int64_t samples = 0;
+  std::vector<double> t;
+  std::vector<std::string> names;           // field names, in the order above
+  std::vector<std::vector<double>> values;  // one vector (capacity * n) per name
+};
+
 // Everything recorded by a run, row-major (sample, joint).
 struct SimLog {
   int n = 0;
@@ -49,6 +63,7 @@ struct SimLog {
   std::vector<double> q, dq, theta, dtheta, z, tau_s, tau_f, u, tau_ext_l, tau_ext_m, q_d;
   std::vector<std::string> block_names;           // "<block index>.<kind>.<signal>"
   std::vector<std::vector<double>> block_values;  // one vector (samples * n) per name
+  BusLog bus;                                     // empty unless SimOptions::log_bus
   // divergence
   bool diverged = false;
   double t_diverged = 0.0;
@@ -97,6 +112,15 @@ class Simulator {
   void prepare_inputs();
   void integrate();
   void record(SimLog& log, std::int64_t row);
+  // Allocates every series of the log of a run of `steps` physics steps (after reset();
+  // run() and the batched engine), and hands the sampled-bus log over at the end.
+  void open_log(SimLog& log, std::int64_t steps);
+  void close_log(SimLog& log);
+  // Rows of the sampled-bus log of a run of `steps` steps (0 unless log_bus), the fields
+  // it holds per joint, and one row written at the end of a tick.
+  std::int64_t bus_log_rows(std::int64_t steps) const;
+  std::size_t bus_log_fields() const;
+  void record_bus();
   // False when a state value is not finite or beyond the bound (after each step); then
   // report_divergence() writes the first such value into the log.
   bool state_ok() const;
@@ -122,7 +146,9 @@ class Simulator {
   Vec u_held_;
   std::vector<std::size_t> log_counts_;  // signals logged per block (set by run())
   std::vector<double> log_buf_;
-  long k_ = 0;  // physics step counter
+  BusLog bus_log_;           // filled during run() when log_bus (moved into the SimLog)
+  bool bus_log_on_ = false;  // set by open_log(), cleared by reset() and close_log()
+  long k_ = 0;               // physics step counter
   double t_ = 0.0;
 };
 

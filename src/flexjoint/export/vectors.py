@@ -14,13 +14,11 @@ Bus layout (``BUS_FIELDS``), ``2 + 14 n`` doubles, as the native core publishes 
 written by the blocks before them): with 1.0 they use the set-point fields (held between
 the outer block's ticks), with 0.0 the link reference (``theta_d = q_d`` ...).
 
-:func:`record` runs the native blocks with :func:`flexjoint.sim.simulate` and records,
-tick by tick, the bus the chosen block sees and the command ``u`` it writes (before the
-engine's feed-forward and saturation): a recording ``PythonController`` runs just before
-the block and one just after it, at its rate.  The set-point derivatives ``dtheta_d``,
-``ddtheta_d`` and ``dtau_d`` are not on the Python view of the bus; they are rebuilt from
-the outer block's logged ``dtau_d``/``ddtau_d`` with the operations of
-``Bus::write_motor_setpoint`` and checked against the recorded ``theta_d`` bit for bit.
+:func:`record` runs the native blocks with :func:`flexjoint.sim.simulate`, the engine's
+sampled-bus log on (``Experiment.log_sampled_bus``, docs/engine.md), and keeps, tick by
+tick, the bus the last block saw (the measurements as sampled, noise and delay included,
+the references, the set-point of an outer block) and the command ``u`` it wrote (before
+the engine's feed-forward and saturation): no Python runs in the loop.
 """
 
 from __future__ import annotations
@@ -29,12 +27,11 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from flexjoint.errors import ParameterError
-from flexjoint.sim.blocks import PythonController, compiled_in, native_refusal, period_steps
+from flexjoint.sim.blocks import compiled_in, native_refusal, period_steps
 from flexjoint.sim.experiment import Experiment
 
 __all__ = [
@@ -75,19 +72,6 @@ BUS_FIELDS: tuple[str, ...] = tuple(
     k for k in bus_layout(1) if k not in ("t", "has_setpoint", "size")
 )
 _SETPOINT = ("theta_d", "dtheta_d", "ddtheta_d", "tau_d", "dtau_d")
-_DIRECT = (
-    "theta",
-    "dtheta",
-    "q",
-    "dq",
-    "tau_s",
-    "dtau_s",
-    "q_d",
-    "dq_d",
-    "ddq_d",
-    "theta_d",
-    "tau_d",
-)
 
 
 def bus_size(n: int) -> int:
@@ -140,49 +124,6 @@ def excitation(robot, duration: float, q0=None) -> list:
     return out
 
 
-def _rebuild_setpoint(
-    res, writer: Any, w_index: int, robot, bus: np.ndarray, n: int, per: int, per_w: int
-) -> None:
-    """Fill dtheta_d, ddtheta_d, dtau_d of ``bus`` from the writer block's log."""
-    K = np.array([d.K for d in robot.drives], float)
-    kind = writer.kind
-    ticks = bus.shape[0]
-    steps = np.arange(ticks) * per
-    s_w = (steps // per_w) * per_w  # the writer's last tick
-    j_w = s_w // per  # ... as a row of this block's ticks
-    col = lambda f: slice(bus_index(f, 0, n), bus_index(f, 0, n) + n)  # noqa: E731
-    dq_d, ddq_d, q_d = bus[j_w, col("dq_d")], bus[j_w, col("ddq_d")], bus[j_w, col("q_d")]
-    pre = f"{w_index}.{kind}."
-    if kind == "cascade_outer" and not writer.setpoint:
-        tau = res.signals[pre + "tau_d"][s_w]
-        dtau = res.signals[pre + "dtau_d"][s_w]
-        ddtau = res.signals[pre + "ddtau_d"][s_w]
-        bus[:, col("dtau_d")] = dtau
-        bus[:, col("dtheta_d")] = dq_d + dtau / K
-        bus[:, col("ddtheta_d")] = ddq_d + ddtau / K
-    elif kind == "cascade_outer":  # set-point mode: derivatives written as 0
-        tau = res.signals[pre + "tau_d"][s_w]
-        bus[:, col("dtau_d")] = 0.0
-        bus[:, col("dtheta_d")] = 0.0
-        bus[:, col("ddtheta_d")] = 0.0
-    elif kind == "gravity_comp_pd":  # write_motor_setpoint(i, K, g, 0, 0)
-        tau = res.signals[pre + "g_d"][s_w]
-        bus[:, col("dtau_d")] = 0.0
-        bus[:, col("dtheta_d")] = dq_d + 0.0 / K
-        bus[:, col("ddtheta_d")] = ddq_d + 0.0 / K
-    else:
-        raise ParameterError(
-            "controllers",
-            f"set-point written by {kind}",
-            "a cascade_outer or gravity_comp_pd as the outer block",
-        )
-    rebuilt = q_d + tau / K
-    if not np.array_equal(rebuilt, bus[:, col("theta_d")]):
-        raise RuntimeError(
-            "recording: the outer block's log does not rebuild theta_d (bus contract changed?)"
-        )
-
-
 def record(
     blocks: Sequence,
     index: int,
@@ -193,7 +134,9 @@ def record(
     h: float | None = None,
 ) -> Recording:
     """Record ``ticks`` ticks of block ``blocks[index]`` in a closed-loop run of ``blocks``
-    (descriptions, outer loop first) on ``robot``.
+    (descriptions, outer loop first) on ``robot``: the buses it saw and its commands,
+    from the engine's sampled-bus log.  ``index`` is the last block's (the one whose
+    command the engine holds, and the one :func:`flexjoint.export.export_c` generates).
 
     ``experiment``: the run's set-up (:class:`~flexjoint.sim.experiment.Experiment`:
     signals, sensors and delay, initial state, seed, integrator; its duration and logging
@@ -209,7 +152,16 @@ def record(
         for _, c in compiled_in(b):
             if not c.allow_native:
                 raise native_refusal(c)
-    target = blocks[index]
+    if not blocks:
+        raise ParameterError("blocks", blocks, "at least one block description")
+    last = len(blocks) - 1
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or index != last:
+        raise ParameterError(
+            "index",
+            index,
+            f"{last}, the last block (its command u is the one the engine holds)",
+        )
+    target = blocks[last]
     n = robot.n
     if h is None and experiment is not None:
         h = experiment.h
@@ -222,38 +174,9 @@ def record(
     exp = experiment if experiment is not None else Experiment(duration=duration, h=h)
     if exp.reference is None:
         exp = exp.replace(reference=excitation(robot, duration, exp.q0))
-    rows: list = []
-    outs: list = []
-
-    def after(bus):
-        # blocks write only set-points and u: the measurements and the reference are what
-        # the block saw, the set-point is the outer block's (when there is one)
-        rows.append((bus.t, *(getattr(bus, f) for f in _DIRECT)))
-        outs.append(bus.u)
-
-    post = PythonController(fn=after, rate_hz=float(target.rate_hz), name="record")
-    run = blocks[: index + 1] + [post] + blocks[index + 1 :]
-    writers = [(i, b) for i, b in enumerate(blocks[:index]) if "theta_d" in b.build(robot).writes]
-    steps = int(round(duration / h))
-    exp = exp.replace(
-        duration=duration,
-        h=h,
-        log_every=1 if writers else max(1, steps),
-        raise_on_divergence=True,
-    )
-    res = run_experiment(robot, run, exp)
-    # the run's last sample ticks the blocks once more (Simulator::run): keep `ticks`
-    if len(outs) < ticks or len(rows) < ticks:
-        raise RuntimeError(f"recording: {len(outs)} ticks recorded, expected {ticks}")
-    rows, outs = rows[:ticks], outs[:ticks]
-    bus = np.zeros((ticks, bus_size(n)))
-    for k, row in enumerate(rows):
-        bus[k, 0] = row[0]
-        for f, v in zip(_DIRECT, row[1:]):
-            i0 = bus_index(f, 0, n)
-            bus[k, i0 : i0 + n] = np.asarray(v, float)
+    writers = [b for b in blocks[:index] if "theta_d" in b.build(robot).writes]
     if writers:
-        w_index, writer = writers[-1]
+        writer = writers[-1]
         per_w = period_steps(writer.rate_hz, h, writer.name)
         if per_w % per:
             raise ParameterError(
@@ -261,12 +184,32 @@ def record(
                 target.rate_hz,
                 f"a multiple of the outer block's rate {writer.rate_hz:g} Hz",
             )
-        _rebuild_setpoint(res, writer, w_index, robot, bus, n, per, per_w)
+    steps = int(round(duration / h))
+    exp = exp.replace(
+        duration=duration,
+        h=h,
+        log_every=max(1, steps),
+        raise_on_divergence=True,
+        log_sampled_bus=True,
+    )
+    sampled = run_experiment(robot, blocks, exp).bus
+    # one row per tick of any block: keep the target's ticks (the multiples of its
+    # period); the run's last sample ticks the blocks once more (Simulator::run)
+    step = np.rint(sampled["t"] / h).astype(np.int64)
+    rows = np.flatnonzero(step % per == 0)[:ticks]
+    if rows.size < ticks:
+        raise RuntimeError(f"recording: {rows.size} ticks recorded, expected {ticks}")
+    bus = np.zeros((ticks, bus_size(n)))
+    bus[:, 0] = sampled["t"][rows]
+    for f in BUS_FIELDS:
+        # set-point fields: those of an outer block; what the block itself wrote
+        # (gravity compensation) is not an input
+        if f in sampled and (writers or f not in _SETPOINT):
+            i0 = bus_index(f, 0, n)
+            bus[:, i0 : i0 + n] = sampled[f][rows]
+    if writers:
         bus[:, bus_index("has_setpoint", 0, n)] = 1.0
-    else:  # what the block itself wrote (gravity compensation) is not an input
-        for f in _SETPOINT:
-            bus[:, bus_index(f, 0, n) : bus_index(f, 0, n) + n] = 0.0
-    return Recording(bus=bus, u=np.asarray(outs, float).reshape(ticks, n), period=period, h=h)
+    return Recording(bus=bus, u=np.array(sampled["u"][rows], float), period=period, h=h)
 
 
 def scenario_recording(

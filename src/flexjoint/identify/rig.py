@@ -1,10 +1,12 @@
 """A simulated rig: run an excitation on a flexjoint robot and log what a real rig logs.
 
-:func:`run_rig` simulates the experiment with :func:`flexjoint.simulate` and the
-robot's :class:`~flexjoint.models.Sensors` (encoder quantisation, noise, a delay of
+:func:`run_rig` simulates the excitation with :func:`flexjoint.sim.simulate.run_experiment`
+and the rig's :class:`~flexjoint.models.Sensors` (encoder quantisation, noise, a delay of
 ``sensor_delay`` samples) and records, at every controller tick, the command ``u`` and
-the measurements the controller saw at that tick (quantised, noisy, delayed): exactly
-the columns a drive's data logger writes.  The true parameters are kept in
+the measurements the controller saw at that tick (quantised, noisy, delayed), from the
+engine's sampled-bus log (``Experiment.log_sampled_bus``): exactly the columns a drive's
+data logger writes.  The set-up (sensors, delay, seed, physics step, load, divergence
+rule) is an :class:`~flexjoint.sim.experiment.Experiment` or a few keywords.  The true parameters are kept in
 ``data.meta["truth"]``, so estimators can be checked against them.
 
 Examples
@@ -34,7 +36,8 @@ from flexjoint.models.drive import Drive
 from flexjoint.models.friction import Friction
 from flexjoint.models.robots import FlexibleJointRobot
 from flexjoint.models.sensors import Sensors
-from flexjoint.sim.blocks import BlockSpec, OpenLoop, PythonController
+from flexjoint.sim.blocks import BlockSpec, OpenLoop
+from flexjoint.sim.experiment import Experiment
 
 from .data import MeasuredData
 from .signals import Excitation
@@ -84,11 +87,13 @@ def run_rig(
     excitation: Excitation,
     controller: BlockSpec | None = None,
     sensors: Sensors | None = None,
-    sensor_delay: int = 1,
-    seed: int = 0,
-    h: float = 1e-4,
+    sensor_delay: int | None = None,
+    seed: int | None = None,
+    h: float | None = None,
     external_torque_link: Any = None,
-    raise_on_divergence: bool = True,
+    raise_on_divergence: bool | None = None,
+    *,
+    experiment: Experiment | None = None,
 ) -> MeasuredData:
     """Run ``excitation`` on joint 0 of ``robot`` and return the rig's log.
 
@@ -99,23 +104,30 @@ def run_rig(
     controller : a block description ticking at the excitation's rate (e.g. a
         stabilising :class:`~flexjoint.sim.MotorPD`); default open loop.  A
         ``reference`` excitation needs a position controller.
-    sensors : default :func:`encoder_sensors`
-    sensor_delay : measurement delay [samples]
-    seed : sensor-noise seed
-    h : physics step [s]; the controller period must be a multiple
-    external_torque_link : a load on the link (a flexjoint Signal)
+    experiment : the rig's set-up as an :class:`~flexjoint.sim.experiment.Experiment`
+        (sensors, sensor delay, seed, physics step h, integrator, loads, divergence
+        rule; its ideal sensors when it has none).  Its duration and logging are the
+        excitation's, and the excitation drives its channel (``feedforward``, or
+        ``reference`` from ``q0`` = the first set-point).  Default: the rig's
+        :func:`encoder_sensors`, a delay of 1 sample, seed 0, h = 1e-4 s.
+    sensors, sensor_delay, seed, h, external_torque_link, raise_on_divergence : change
+        these fields of the set-up (None: keep them)
 
     Returns
     -------
     MeasuredData with ``t, u, theta, q, tau_s`` and, for a torque excitation, ``r``;
     ``meta["truth"]`` holds :func:`truth_of` and the sensors.
     """
-    from flexjoint.sim.simulate import simulate
+    from flexjoint.sim.simulate import run_experiment
 
     if not isinstance(robot, FlexibleJointRobot) or robot.n != 1:
         raise ParameterError("robot", robot, "a one-joint FlexibleJointRobot")
     if not isinstance(excitation, Excitation):
         raise ParameterError("excitation", excitation, "an identify Excitation")
+    if experiment is None:
+        experiment = Experiment(sensors=encoder_sensors(), sensor_delay=1)
+    elif not isinstance(experiment, Experiment):
+        raise ParameterError("experiment", experiment, "a flexjoint Experiment")
     rate = 1.0 / excitation.Ts
     if excitation.channel == "reference" and controller is None:
         raise ParameterError(
@@ -126,38 +138,38 @@ def run_rig(
         raise ParameterError(
             "controller.rate_hz", ctrl.rate_hz, f"the excitation's rate {rate:g} Hz"
         )
-    sens = sensors if sensors is not None else encoder_sensors()
-    rows: list[tuple[float, float, float]] = []
-
-    def log(bus: Any) -> None:
-        rows.append((float(bus.theta[0]), float(bus.q[0]), float(bus.tau_s[0])))
-
-    steps = int(round(excitation.Ts / h))
-    duration = (len(excitation) - 1) * excitation.Ts
-    kw: dict[str, Any] = {}
+    changes: dict[str, Any] = {
+        k: v
+        for k, v in (
+            ("sensors", sensors),
+            ("sensor_delay", sensor_delay),
+            ("seed", seed),
+            ("h", h),
+            ("external_torque_link", external_torque_link),
+            ("raise_on_divergence", raise_on_divergence),
+        )
+        if v is not None
+    }
+    ex = experiment.replace(**changes) if changes else experiment
+    sens = ex.sensors_per_joint(1)[0]
+    steps = int(round(excitation.Ts / ex.h))
+    run: dict[str, Any] = {
+        "duration": (len(excitation) - 1) * excitation.Ts,
+        "log_every": steps,
+        "log_sampled_bus": True,
+    }
     if excitation.channel == "feedforward":
-        kw["feedforward"] = excitation.signal()
+        run["feedforward"] = excitation.signal()
     else:
-        kw["reference"] = excitation.signal()
-        kw["q0"] = float(excitation.y[0])
-    res = simulate(
-        robot,
-        [PythonController(fn=log, rate_hz=rate), ctrl],
-        duration,
-        h=h,
-        sensors=sens,
-        sensor_delay=sensor_delay,
-        seed=seed,
-        log_every=steps,
-        external_torque_link=external_torque_link,
-        raise_on_divergence=raise_on_divergence,
-        **kw,
-    )
-    n = min(len(rows), len(res))
-    m = np.asarray(rows[:n])
+        run["reference"] = excitation.signal()
+        run["q0"] = float(excitation.y[0])
+    res = run_experiment(robot, [ctrl], ex.replace(**run))
+    # one bus row per tick, one log sample per tick: the same ticks (fewer when diverged)
+    bus = res.bus
+    n = min(len(bus["t"]), len(res))
     truth = truth_of(robot)
     truth["sensors"] = dataclasses.asdict(sens)
-    truth["sensor_delay"] = sensor_delay
+    truth["sensor_delay"] = ex.sensor_delay
     meta: dict[str, Any] = {
         "truth": truth,
         "excitation": excitation.kind,
@@ -168,9 +180,9 @@ def run_rig(
     return MeasuredData(
         t=res.t[:n].copy(),
         u=res.u[:n, 0].copy(),
-        theta=m[:, 0].copy(),
-        q=m[:, 1].copy(),
-        tau_s=m[:, 2].copy(),
+        theta=bus["theta"][:n, 0].copy(),
+        q=bus["q"][:n, 0].copy(),
+        tau_s=bus["tau_s"][:n, 0].copy(),
         r=excitation.y[:n].copy() if excitation.channel == "feedforward" else None,
         source=f"simulated rig ({excitation.kind})",
         units={},

@@ -43,6 +43,7 @@ PER_RUN_KEYS = (
     "theta0",
     "seed",
     "state_bound",
+    "log_sampled_bus",
 )
 _DEFAULTS: dict[str, typing.Any] = {
     "controllers": (),

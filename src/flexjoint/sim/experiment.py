@@ -59,6 +59,9 @@ class Experiment:
     state_bound : a state beyond this magnitude is a divergence
     raise_on_divergence : raise :class:`flexjoint.errors.SimulationDiverged` (True) or
         return the partial result with ``diverged = True``
+    log_sampled_bus : also log the bus as the controllers saw it, one row per controller
+        tick (``SimulationResult.bus``: the sampled measurements, the references, the
+        command ``u`` and the feed-forward; docs/engine.md); counted in the log budget
 
     ``replace(**changes)`` gives a copy with some fields changed (checked again).
     """
@@ -78,6 +81,7 @@ class Experiment:
     seed: int = 0
     state_bound: float = 1e6
     raise_on_divergence: bool = True
+    log_sampled_bus: bool = False
 
     def __post_init__(self) -> None:
         put = object.__setattr__
@@ -94,6 +98,7 @@ class Experiment:
         put(self, "seed", check_int("seed", self.seed, 0, MAX_SEED, "an integer in [0, 2^64)"))
         put(self, "state_bound", check_positive("state_bound", self.state_bound))
         put(self, "raise_on_divergence", _flag("raise_on_divergence", self.raise_on_divergence))
+        put(self, "log_sampled_bus", _flag("log_sampled_bus", self.log_sampled_bus))
         s = self.sensors
         if s is not None and not isinstance(s, Sensors):
             if isinstance(s, (str, bytes)) or not hasattr(s, "__iter__"):

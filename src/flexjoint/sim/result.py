@@ -73,6 +73,12 @@ class SimulationResult:
     tau_ext_link, tau_ext_motor : external torques [Nm]
     q_d : reference [rad]
     signals : every block's logged internal signals, ``"<i>.<kind>.<name>"`` -> (samples, n)
+    bus : the sampled bus, with ``log_sampled_bus`` (else empty): one row per controller
+        tick, ``"t"`` -> (ticks,) and the bus fields as the controllers saw them
+        (``"theta"``, ``"dtheta"``, ``"q"``, ``"dq"``, ``"tau_s"``, ``"dtau_s"``, ``"q_d"``,
+        ``"dq_d"``, ``"ddq_d"``, the set-point fields when a block writes them, ``"u"`` the
+        command at the end of the tick and ``"u_ff"``) -> (ticks, n); its own keys, apart
+        from the true-state series (docs/engine.md)
     diverged : whether the run stopped early; then ``t_diverged`` [s] and ``diverged_state``
     """
 
@@ -93,6 +99,7 @@ class SimulationResult:
     t_diverged: float | None = None
     diverged_state: str | None = None
     meta: dict = field(default_factory=dict)
+    bus: dict = field(default_factory=dict)
 
     units = UNITS
 
@@ -106,6 +113,7 @@ class SimulationResult:
             t_diverged=float(d["t_diverged"]) if d["diverged"] else None,
             diverged_state=str(d["diverged_state"]) if d["diverged"] else None,
             meta=meta,
+            bus={k: np.asarray(v) for k, v in d.get("bus", {}).items()},
         )
 
     @property

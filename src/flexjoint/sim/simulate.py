@@ -141,6 +141,7 @@ def simulate(
     seed: int | None = None,
     state_bound: float | None = None,
     raise_on_divergence: bool | None = None,
+    log_sampled_bus: bool | None = None,
     allow_native: bool = False,
 ) -> SimulationResult:
     """Simulate a flexible-joint robot under multi-rate digital control.
@@ -210,6 +211,7 @@ def simulate(
             ("seed", seed),
             ("state_bound", state_bound),
             ("raise_on_divergence", raise_on_divergence),
+            ("log_sampled_bus", log_sampled_bus),
         )
         if v is not None
     }
@@ -315,6 +317,7 @@ def build_run(
         int(ex.seed),
         int(ex.sensor_delay),
         _max_log_bytes(),
+        bool(ex.log_sampled_bus),
     )
     rates = []
     for c, k in zip(blocks, periods):
