@@ -18,7 +18,8 @@ namespace {
 
 // Run i of a family of 1-DOF testbeds (LuGre with Stribeck, a link load, a PD whose gains
 // move with i); `kd` overrides the derivative gain (a huge one diverges).
-std::unique_ptr<Simulator> testbed(int i, bool planar = false, double kd = 5.0) {
+std::unique_ptr<Simulator> testbed(int i, bool planar = false, double kd = 5.0,
+                                   bool log_bus = false) {
   FrictionParams f;
   f.kind = FrictionKind::LuGre;
   f.f_c = 10.0 + i;
@@ -42,6 +43,7 @@ std::unique_ptr<Simulator> testbed(int i, bool planar = false, double kd = 5.0) 
   SimOptions o;
   o.log_every = 5;
   o.seed = 100 + i;
+  o.log_bus = log_bus;
   auto sim = std::make_unique<Simulator>(std::move(plant), sp, o);
   sim->add_block(std::make_shared<MotorPD>(Vec::Constant(n, 40.0 + 5.0 * i), Vec::Constant(n, kd)),
                  20);
@@ -71,6 +73,10 @@ void check_same(const SimLog& a, const SimLog& b) {
   CHECK(a.diverged == b.diverged);
   CHECK(a.t_diverged == b.t_diverged);
   CHECK(a.diverged_state == b.diverged_state);
+  CHECK(a.bus.samples == b.bus.samples);
+  CHECK(a.bus.names == b.bus.names);
+  CHECK(a.bus.t == b.bus.t);
+  CHECK(a.bus.values == b.bus.values);
 }
 
 }  // namespace
@@ -95,6 +101,25 @@ TEST_CASE("batched logs equal one-at-a-time logs bit for bit; a diverging run st
       check_same(logs[i], one);
     }
   }
+}
+
+TEST_CASE("the batched engine logs the sampled bus as one run at a time does") {
+  std::vector<std::unique_ptr<Simulator>> alone, batched;
+  std::vector<Simulator*> ptrs;
+  for (int i = 0; i < 5; ++i) {
+    const double kd = i == 3 ? 5000.0 : 5.0;  // run 3 diverges: its rows stop there
+    alone.push_back(testbed(i, false, kd, true));
+    batched.push_back(testbed(i, false, kd, true));
+    ptrs.push_back(batched.back().get());
+  }
+  const std::vector<SimLog> logs = BatchSimulator(ptrs).run(0.3);
+  for (int i = 0; i < 5; ++i) {
+    const SimLog one = alone[i]->run(0.3);
+    check_same(logs[i], one);
+    CHECK(one.bus.names.size() == 11);  // 9 bus fields (no set-point), u, u_ff
+    if (i != 3) CHECK(one.bus.samples == 3000 / 20 + 1);
+  }
+  CHECK(logs[3].bus.samples < 3000 / 20);
 }
 
 TEST_CASE("a batched step allocates nothing") {

@@ -105,3 +105,38 @@ TEST_CASE("log names and values agree for every block, wrapped blocks prefixed")
     }
   }
 }
+
+TEST_CASE("the sampled bus: one row per tick, counted in the budget, nothing after the run") {
+  auto make = [](bool on) {
+    SimOptions o;
+    o.log_bus = on;
+    std::vector<DriveParams> d(2);
+    for (auto& x : d) {
+      x.B = 0.5;
+      x.K = 2000.0;
+      x.D = 5.0;
+    }
+    auto plant = std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
+                                         d, std::vector<FrictionParams>(2));
+    auto sim = std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), o);
+    sim->add_block(std::make_shared<MotorPD>(Vec::Constant(2, 50.0), Vec::Constant(2, 5.0)), 4);
+    return sim;
+  };
+  auto off = make(false), on = make(true);
+  // 100 steps, a tick every 4: 26 rows of t and 11 fields of 2 joints
+  CHECK(on->log_bytes(0.01) - off->log_bytes(0.01) == 26.0 * (1 + 11 * 2) * 8);
+  const SimLog a = off->run(0.01), b = on->run(0.01);
+  CHECK(a.bus.samples == 0);
+  CHECK(a.bus.names.empty());
+  REQUIRE(b.bus.samples == 26);
+  CHECK(b.bus.names.front() == "theta");
+  CHECK(b.bus.names.back() == "u_ff");
+  CHECK(b.bus.t[1] == 4 * 1e-4);
+  CHECK(a.theta == b.theta);
+  CHECK(a.u == b.u);
+  // ideal sensors: the row of a tick holds the state at that step
+  CHECK(b.bus.values[0][2 * 25] == b.theta[2 * 100]);
+  // steps after the run write no row anywhere
+  for (int k = 0; k < 20; ++k) on->step();
+  CHECK(on->run(0.01).bus.values == b.bus.values);
+}
