@@ -414,6 +414,10 @@ void Simulator::open_log(SimLog& log, std::int64_t steps) {
 
 void Simulator::close_log(SimLog& log) {
   bus_log_on_ = false;
+  // the rows written (fewer than allocated after a divergence or for unrelated rates)
+  const std::size_t rows = static_cast<std::size_t>(bus_log_.samples);
+  bus_log_.t.resize(rows);
+  for (auto& v : bus_log_.values) v.resize(rows * static_cast<std::size_t>(n()));
   log.bus = std::move(bus_log_);
   bus_log_ = BusLog{};
 }

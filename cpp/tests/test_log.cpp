@@ -129,6 +129,8 @@ TEST_CASE("the sampled bus: one row per tick, counted in the budget, nothing aft
   CHECK(a.bus.samples == 0);
   CHECK(a.bus.names.empty());
   REQUIRE(b.bus.samples == 26);
+  CHECK(b.bus.t.size() == 26);
+  CHECK(b.bus.values[3].size() == 26 * 2);
   CHECK(b.bus.names.front() == "theta");
   CHECK(b.bus.names.back() == "u_ff");
   CHECK(b.bus.t[1] == 4 * 1e-4);

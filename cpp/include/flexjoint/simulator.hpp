@@ -52,7 +52,7 @@ struct BusLog {
   std::int64_t samples = 0;
   std::vector<double> t;
   std::vector<std::string> names;           // field names, in the order above
-  std::vector<std::vector<double>> values;  // one vector (capacity * n) per name
+  std::vector<std::vector<double>> values;  // one vector (samples * n) per name
 };
 
 // Everything recorded by a run, row-major (sample, joint).
