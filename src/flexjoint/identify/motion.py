@@ -663,13 +663,16 @@ def _jackknife_std(X: np.ndarray, y: np.ndarray, names: list[str]) -> np.ndarray
     nb = JACKKNIFE_BLOCKS
     if y.size < 20 * nb:
         return np.full(len(names), math.nan)
+    # each block's cross products once; a fit without block b is the whole sum minus
+    # block b's (the same normal equations as on the remaining rows, a pass over the
+    # log instead of twenty)
+    edges = [int(b[0]) for b in np.array_split(np.arange(y.size), nb)] + [y.size]
+    Gb = [np.einsum("ni,nj->ij", X[a:c], X[a:c]) for a, c in zip(edges[:-1], edges[1:])]
+    bb = [np.einsum("ni,n->i", X[a:c], y[a:c]) for a, c in zip(edges[:-1], edges[1:])]
+    G_all, b_all = np.sum(Gb, axis=0), np.sum(bb, axis=0)
     ps = []
-    for b in np.array_split(np.arange(y.size), nb):
-        keep = np.ones(y.size, dtype=bool)
-        keep[b] = False
-        Xk, yk = X[keep], y[keep]
-        G = np.einsum("ni,nj->ij", Xk, Xk)
-        ps.append(_bounded_solve(G, np.einsum("ni,n->i", Xk, yk), names))
+    for Gk, bk in zip(Gb, bb):
+        ps.append(_bounded_solve(G_all - Gk, b_all - bk, names))
     P = np.array(ps)
     var = (nb - 1) / nb * np.sum((P - P.mean(axis=0)) ** 2, axis=0)
     return np.sqrt(var) * _T19_OVER_Z
