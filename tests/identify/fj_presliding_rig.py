@@ -60,12 +60,16 @@ def generate(
     torque_noise: float = 0.02,
     delay: int = 1,
     presliding: float = 8.0,
+    latency: float = 0.0,
 ):
     """A log ``dict(t, u, theta, plateaus, presliding, truth, delay)``: ``u`` the command
     of each tick, ``theta`` the angle measured ``delay`` ticks before the tick's stamp,
     the plateau windows and the pre-sliding window [s] (ticks times), the truth.  The
     pre-sliding oscillation (0.5, 2 and 6 Hz, faded in and out over 1 s) peaks at
-    ``fraction`` of the break-away torque ``f_s``."""
+    ``fraction`` of the break-away torque ``f_s``.  ``latency`` (a fraction of a tick,
+    a multiple of ``h / Ts``): the encoder latches that long before each tick, on top
+    of the ``delay`` whole ticks (a sensor whose latency is not a whole number of
+    ticks)."""
     rng = random.Random(seed)
     b = bench
     q = 2.0 * math.pi / counts
@@ -81,12 +85,15 @@ def generate(
     u_applied = 0.0
     seen = [0.0] * (delay + 1)
     log_t, log_u, log_th = [], [], []
+    lag = int(round(latency * Ts / h))
+    past = [0.0] * (lag + 1)  # the angle at the last lag + 1 fine steps, newest last
     ci = 0
     last_seen = vel = 0.0
     for n in range(n_steps):
         t = n * h
+        past = past[1:] + [th]
         if n % steps_tick == 0:
-            seen = seen[1:] + [round(th / q) * q]
+            seen = seen[1:] + [round(past[0] / q) * q]
             meas = seen[0]
             if t < t_pd:
                 while ci + 1 < len(corners) - 1 and corners[ci + 1][0] <= t:

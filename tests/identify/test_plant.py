@@ -118,6 +118,24 @@ def test_a_noisy_torque_input_is_named_not_blamed_on_the_model():
     assert not any("model structure" in w for w in r.warnings), r.warnings
 
 
+@pytest.mark.parametrize("counts, warned", [(2**12, True), (2**13, False)])
+def test_a_coarse_angle_under_feedback_is_said_to_bias_the_motor_model(counts, warned):
+    """Independent generator (fj_motor_rig), a PD on the quantised angle: with 2^12
+    counts Bn is biased by about -0.9 % while its interval is +-0.28 % (the
+    quantisation also enters u); the warning says so with the angle's step in quanta.
+    At 2^13 the interval covers and nothing is said."""
+    from fj_motor_rig import generate
+
+    lg = generate(0, counts=counts, tau_noise=0.01, duration=20.0)
+    r = identify(MeasuredData(lg["t"], lg["u"], lg["theta"], tau_s=lg["tau_s"]), "motor", delay=1)
+    lo, hi = r.ci["Bn"]
+    coarse = [w for w in r.warnings if "of its quantum" in w]
+    assert bool(coarse) is warned, r.warnings
+    assert (lo <= lg["truth"]["Bn"] <= hi) is not warned, (lo, hi)
+    if warned:
+        assert "biases Bn and Dn beyond their intervals" in coarse[0]
+
+
 def test_a_log_with_gaps_is_split_not_interpolated_across():
     """Independent generator (fj_motor_rig) with 1.5 s of rows lost at 12 s and 0.3 s
     at 30 s: the fit uses the longest stretch between the gaps, the warning gives the

@@ -123,3 +123,21 @@ def test_plan_needs_the_friction_model(tmp_path, capsys):
     argv = ["identify", str(tmp_path / "x.csv"), "--model", "motor", "--plan", "p.json"]
     assert main(argv) == 2
     assert "--plan: got --model motor, expected --model friction" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_sensor_latency_of_half_a_tick_is_inside_the_timing_bound(seed):
+    """The encoder latches half a tick before each tick, on top of the one-tick delay
+    (``--delay 1`` cannot say a half): sigma1 moves by about 0.5 %, outside its
+    statistical interval; the interval with the timing bound (half a tick plus the
+    stamps' jitter, the fit repeated on the shifted target) covers the truth."""
+    lg = generate(seed, latency=0.5, h=1e-4)
+    truth = lg["truth"].sigma1
+    r = identify_friction(_data(lg), delay=1, motion=False)
+    sys = r.info["systematic"]
+    assert sys["timing_s"] == pytest.approx(0.5e-3, rel=1e-6)
+    lo, hi = r.ci["sigma1"]
+    s1 = r.estimates["sigma1"]
+    assert 0.002 * truth < sys["sigma1"] < 0.01 * truth, sys
+    assert not (lo + sys["sigma1"] <= truth <= hi - sys["sigma1"]), (s1, lo, hi, sys)
+    assert lo <= truth <= hi, (s1, lo, hi, sys)

@@ -49,6 +49,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import MeasuredData
+from .motion import timing_bias
 from .numerics import gram, lstsq, pinv_sym
 from .result import Identification
 from .stats import Z95, hac_covariance, resolution
@@ -407,6 +408,7 @@ def _fit_presliding(
                     )
                 ),
                 "target": target,
+                "rate": sig.u_rate,
                 "plot": (th[c], sig.v, sig.a, g[c], target),
             }
         )
@@ -442,11 +444,18 @@ def _fit_presliding(
     sigma0 = s0 * float(p[0])
     sigma1 = float(p[1])
     s1_std = float(std[1])
+    # the timing bound: the coefficients' change when the measurements move by the
+    # timing uncertainty against the command (at the fitted sigma0)
+    delta = max(float(r["sig"].timing_s) for r in rows)
+    dp = timing_bias(X, np.concatenate([r["rate"] for r in rows]), delta, _solver(H))
     out = {
         "sigma0": sigma0,
         "sigma0_std": abs(sigma0) * rel,
+        "sigma0_sys": abs(s0 * float(dp[0])),
         "sigma1": sigma1,
         "sigma1_std": s1_std,
+        "sigma1_sys": float(dp[1]),
+        "timing_s": delta,
         "range": rng,
         "B": float(p[2]) if B is None else B,
         "windows": windows,
@@ -454,6 +463,31 @@ def _fit_presliding(
         "rms": math.sqrt(float(np.einsum("i,i", e, e)) / e.size),
     }
     return out
+
+
+def _lugre_intervals(lugre: dict) -> dict[str, tuple[float, float]]:
+    """95 % intervals of sigma0, sigma1: the statistical half-width plus the timing
+    bound (:func:`flexjoint.identify.motion.timing_bias`)."""
+    out = {}
+    for k in ("sigma0", "sigma1"):
+        half = Z95 * lugre[k + "_std"] + abs(lugre.get(k + "_sys", 0.0))
+        out[k] = (lugre[k] - half, lugre[k] + half)
+    return out
+
+
+def _systematic_note(lugre: dict) -> dict[str, float]:
+    return {
+        "timing_s": float(lugre["timing_s"]),
+        "sigma0": abs(float(lugre["sigma0_sys"])),
+        "sigma1": abs(float(lugre["sigma1_sys"])),
+    }
+
+
+def _solver(H: np.ndarray):
+    """``db -> H^-1 db`` (the change of an unconstrained least-squares fit with the
+    information matrix ``H`` when its ``X' y`` changes by ``db``)."""
+    Hi = pinv_sym(H)
+    return lambda db: np.einsum("ij,j->i", Hi, db)
 
 
 def _corr_len(e: np.ndarray) -> float:
@@ -603,8 +637,8 @@ def identify_friction(
             info["presliding_counts"] = counts
             s0, s0s = lugre["sigma0"], lugre["sigma0_std"]
             s1, s1s = lugre["sigma1"], lugre["sigma1_std"]
-            ci["sigma0"] = (s0 - Z95 * s0s, s0 + Z95 * s0s)
-            ci["sigma1"] = (s1 - Z95 * s1s, s1 + Z95 * s1s)
+            ci.update(_lugre_intervals(lugre))
+            info["systematic"] = _systematic_note(lugre)
             plots["presliding"] = lugre
             if counts < 10:
                 warnings.append(
@@ -733,8 +767,9 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     kv = W0 @ sig.v_all
     acc = sig.a[rows]
     Y = (sig.y if B is None else sig.y - B * sig.a)[rows]
+    rate = sig.u_rate[rows]
 
-    def regress(x):
+    def regress(x, Yv=Y):
         s0, v_s, df = (math.exp(float(c)) for c in x)
         g = f_c * (1.0 + df * np.exp(-((v_ch / v_s) ** 2))) + f_l * load_mid
         decay = np.append(s0 * np.abs(v_ch) / np.maximum(g, 1e-12), 0.0)
@@ -742,13 +777,13 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
         cols = [s0 * (W0 @ z), Wh @ np.append(np.diff(z) / dt, 0.0), kv]
         if B is None:
             cols.append(acc)
-        cols.append(np.ones_like(Y))
+        cols.append(np.ones_like(Yv))
         X = np.column_stack(cols)
-        p, H = lstsq(X, Y)
-        return p, Y - np.einsum("ij,j->i", X, p), X, H
+        p, H = lstsq(X, Yv)
+        return p, Yv - np.einsum("ij,j->i", X, p), X, H
 
-    def cost(x) -> float:
-        _p, r, _X, _H = regress(x)
+    def cost(x, Yv=Y) -> float:
+        _p, r, _X, _H = regress(x, Yv)
         return float(np.einsum("i,i", r, r))
 
     v_s0 = e["v_s"] if math.isfinite(e.get("v_s", math.nan)) else 0.1 * float(np.max(np.abs(v_ch)))
@@ -796,11 +831,30 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     s0 = math.exp(float(x[0])) * float(p[0])
     var_rel0 = float(cov_x[0, 0]) + (float(std[0]) / max(abs(float(p[0])), 1e-12)) ** 2
     var_s1 = float(std[1]) ** 2 + float(grad[1] @ cov_x @ grad[1])
+    # the timing bound: the whole fit repeated (from its optimum) with the target moved
+    # by the timing uncertainty either way, the larger change of each estimate (the
+    # bristle fit is far from linear in a time shift: a first-order bound missed most
+    # of sigma0's change on the test generator)
+    sys0 = sys1 = 0.0
+    for sgn in (1.0, -1.0):
+        Ys = Y + sgn * sig.timing_s * rate
+        rs = minimize(
+            lambda xx, Ys=Ys: cost(xx, Ys),
+            x,
+            method="Nelder-Mead",
+            options={"xatol": 1e-3, "fatol": 1e-9 * c0, "maxiter": 300},
+        )
+        ps = regress(np.asarray(rs.x, float), Ys)[0]
+        sys0 = max(sys0, abs(math.exp(float(rs.x[0])) * float(ps[0]) - s0))
+        sys1 = max(sys1, abs(float(ps[1]) - float(p[1])))
     return {
         "sigma0": s0,
         "sigma0_std": abs(s0) * math.sqrt(var_rel0),
+        "sigma0_sys": sys0,
         "sigma1": float(p[1]),
         "sigma1_std": math.sqrt(var_s1),
+        "sigma1_sys": sys1,
+        "timing_s": sig.timing_s,
         "f_s": f_c * (1.0 + math.exp(float(x[2]))),
         "v_s": math.exp(float(x[1])),
         "reversals": reversals,
@@ -866,8 +920,7 @@ def identify_friction_motion(
         )
     else:
         s0, s0s, s1, s1s = (lugre[k] for k in ("sigma0", "sigma0_std", "sigma1", "sigma1_std"))
-        ci["sigma0"] = (s0 - Z95 * s0s, s0 + Z95 * s0s)
-        ci["sigma1"] = (s1 - Z95 * s1s, s1 + Z95 * s1s)
+        ci.update(_lugre_intervals(lugre))
         lugre_info = {"lugre": {k: lugre[k] for k in ("reversals", "rms", "f_s", "v_s")}}
         if not (s0 > 0 and Z95 * s0s < 0.5 * s0):
             warnings.append(
@@ -918,6 +971,12 @@ def identify_friction_motion(
         "toml_comment_only": ["bias", "B"],
         **lugre_info,
     }
+    # the timing bound in the intervals, reported by itself
+    systematic = {"timing_s": sig.timing_s}
+    systematic.update({k: v for k, v in best.systematic.items() if k in ci})
+    if lugre is not None:
+        systematic.update({k: v for k, v in _systematic_note(lugre).items() if k in ci})
+    info["systematic"] = systematic
     for name, s in held.items():
         info[f"rms_held_out[{name}]"] = best.rms_on(s)
     plots = {

@@ -103,6 +103,10 @@ class MotionSignals:
         ``data.GAP`` median steps): left out of every fit
     has_load : whether ``tau_s`` was logged
     stamps : statistics of the stamps (median, min, max step [s], jitter, gaps)
+    u_rate : time derivative of the smoothed command ``L[u]`` at the rows [Nm/s]: the
+        change of the target when the measurements move in time against the command
+    timing_s : the timing uncertainty of the measurements against the command [s]
+        (:func:`timing_uncertainty`)
     """
 
     t: np.ndarray
@@ -118,11 +122,31 @@ class MotionSignals:
     has_load: bool
     gap_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     stamps: dict = field(default_factory=dict)
+    u_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    timing_s: float = 0.0
     cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def smooth(self, x: np.ndarray) -> np.ndarray:
         """The smoothing kernel applied to a signal given at every stamp."""
         return self.kernel(x)
+
+
+def timing_uncertainty(stamps: dict) -> float:
+    """How far the measurements may sit in time from where the fit puts them [s]:
+    half the median step (the delay is a whole number of samples, ``--delay``; a
+    sensor's latency within the tick is not known) plus the stamps' RMS jitter (a stamp
+    is when the sample was written, not when the encoder latched it)."""
+    return 0.5 * float(stamps["median_step_s"]) + float(stamps["jitter_rms_s"])
+
+
+def timing_bias(X: np.ndarray, rate: np.ndarray, delta: float, solve) -> np.ndarray:
+    """Bound of the parameters' bias from a timing error of ``delta`` seconds between
+    the measurements and the command: the fit repeated on the target moved by
+    ``delta`` in time (to first order ``y + delta y'``, ``rate = y'`` on the fit's
+    rows), ``|p(delta) - p(0)|``.  ``solve(db)`` is the change of the parameters when
+    ``X' y`` changes by ``db`` (the bounded fit repeated, or ``H^-1 db``)."""
+    db = np.einsum("ni,n->i", X, rate) * delta
+    return np.abs(solve(db))
 
 
 def _K(s: np.ndarray) -> np.ndarray:
@@ -319,6 +343,7 @@ def prepare_motion(
         v_all = _lp_derivative(tk, th, 2)
     a = L.second_derivative(th)
     y = L.held(u[:m])
+    u_rate = np.gradient(y, tk[c]) if c.size > 1 else np.zeros(c.size)
     if tau_s is not None:
         ts = np.asarray(tau_s, float)[delay:]
         y = y - L(ts)
@@ -346,7 +371,9 @@ def prepare_motion(
         sliding=_sliding(L, v_all) & ~gap_rows,
         gap_rows=gap_rows,
         has_load=tau_s is not None,
-        stamps=stamp_stats(t),
+        stamps=(st := stamp_stats(t)),
+        u_rate=u_rate,
+        timing_s=timing_uncertainty(st),
     )
 
 
@@ -367,6 +394,8 @@ class MotionFit:
     warnings : what the data do not show
     determined : False when the model's own parameters are not determined by the
         motion (a Stribeck hump that is not resolved): :func:`choose_model` skips it
+    systematic : the bound of each estimate's bias from the timing uncertainty
+        (:func:`timing_bias`), part of ``ci``
     """
 
     kind: str
@@ -379,6 +408,7 @@ class MotionFit:
     warnings: list[str] = field(default_factory=list)
     determined: bool = True
     combined_level: float = math.nan
+    systematic: dict[str, float] = field(default_factory=dict)
 
     def friction(self, v, load=0.0) -> np.ndarray:
         """The fitted friction torque at velocity ``v`` [Nm] (without the bias)."""
@@ -577,20 +607,33 @@ def fit_motion_friction(
         if kind == "stribeck":
             # the width of the v_s valley adds to the other intervals
             std = _widen_for_vs(sig, with_load, B, v_s, names, p, std, both)
+        # the systematic part: a timing error of the measurements against the command
+        sysb = np.zeros(len(names))
+        if sig.u_rate.size == sig.y.size and sig.timing_s > 0:
+            G = np.einsum("ni,nj->ij", X, X)
+            b0 = np.einsum("ni,n->i", X, y)
+            sysb = timing_bias(
+                X,
+                sig.u_rate[sig.sliding],
+                sig.timing_s,
+                lambda db, G=G, b0=b0, names=names, p=p: _bounded_solve(G, b0 + db, names) - p,
+            )
         est = dict.fromkeys(("f_c", "f_s", "v_s", "f_v", "f_l", "bias", "B"), math.nan)
         ci: dict[str, tuple[float, float]] = {}
         val = dict(zip(names, p))
         sd = dict(zip(names, std))
+        sy = dict(zip(names, sysb))
         for k in ("f_c", "f_v", "f_l", "bias", "B"):
             if k in val:
                 est[k] = float(val[k])
-                ci[k] = _interval(k, val[k], sd[k])
+                ci[k] = _interval(k, val[k], sd[k], sy[k])
         if B is not None:
             est["B"] = float(B)
         if kind == "stribeck":
             est["f_s"] = float(val["f_c"] + val["df"])
             s = math.hypot(sd["f_c"], sd["df"]) if math.isfinite(sd["df"]) else sd["f_c"]
-            ci["f_s"] = (est["f_s"] - Z95 * s, est["f_s"] + Z95 * s)
+            sy_s = abs(float(sy["f_c"] + sy["df"]))
+            ci["f_s"] = (est["f_s"] - Z95 * s - sy_s, est["f_s"] + Z95 * s + sy_s)
             est["v_s"] = float(v_s)
             lo_vs, hi_vs = _vs_range(vmax)
             df_std = sd["df"]
@@ -646,6 +689,11 @@ def fit_motion_friction(
                 warnings=warnings,
                 determined=determined,
                 combined_level=combined,
+                systematic={
+                    k: (sy_s if k == "f_s" else float(sy[k]))
+                    for k in ci
+                    if k in sy or (k == "f_s" and kind == "stribeck")
+                },
             )
         )
     return out
@@ -683,13 +731,16 @@ def _at_bound(name: str, value: float) -> bool:
     return low is not None and value <= low + 1e-12
 
 
-def _interval(name: str, value: float, std: float) -> tuple[float, float]:
+def _interval(name: str, value: float, std: float, sys: float = 0.0) -> tuple[float, float]:
+    """The 95 % interval: the statistical half-width ``Z95 std`` plus the systematic
+    bound ``sys`` (timing), clipped at the physical bound."""
     if not math.isfinite(std):
         return (float(value), float(value))
-    lo = value - Z95 * std
+    half = Z95 * std + (abs(sys) if math.isfinite(sys) else 0.0)
+    lo = value - half
     if _LOWER.get(name) is not None:
         lo = max(lo, float(_LOWER[name]))  # type: ignore[arg-type]
-    return (float(lo), float(value + Z95 * std))
+    return (float(lo), float(value + half))
 
 
 def _rss_vs(sig, with_load, B, log_vs: float, bias: bool = True) -> float:

@@ -38,7 +38,7 @@ from .estimators import Fit, fit_fls, fit_frequency, fit_oe
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
-from .stats import determinedness, fit_percent
+from .stats import determinedness, fit_percent, resolution
 
 __all__ = ["identify_plant", "channels_for", "COHERENCE_MIN"]
 
@@ -132,6 +132,36 @@ def _noisy_input(data, f: Form, ch: Channels, p) -> tuple[float, float] | None:
     spread = float(np.std(ch.y))
     share = float(np.sqrt(np.mean(yn * yn))) / spread if spread > 0 else 0.0
     return (sigma, share) if share >= NOISY_INPUT else None
+
+
+#: below this RMS step of the angle a tick, in quanta, the motor model warns that a
+#: feedback controller on the quantised angle biases Bn and Dn beyond their intervals
+COARSE_STEP = 0.4
+
+
+def coarse_angle_warning(theta: np.ndarray) -> str:
+    """The warning of the motor model when the angle moves by less than
+    :data:`COARSE_STEP` of its quantum in a typical tick (RMS), else ``""``.
+
+    Under a feedback controller on that angle the quantisation error enters the command
+    ``u`` too, correlated with the error of the measured output: the fit's intervals
+    count it as noise and do not bound the bias it causes.  Measured on the independent
+    generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle, Bn = 0.8): 0.34
+    quanta a tick (2^12 counts) biased Bn by -0.9 % against an interval of +-0.28 %,
+    0.17 (2^10) by -31 %, 0.47 (2^13) by -0.02 % (covered)."""
+    q = resolution(theta)
+    if not q > 0 or theta.size < 3:
+        return ""
+    step = float(np.sqrt(np.mean(np.diff(theta) ** 2)))
+    if step >= COARSE_STEP * q:
+        return ""
+    return (
+        f"theta moves by {step / q:.2f} of its quantum ({q:.3g} rad) a tick (RMS): if a "
+        "feedback controller acts on this angle, its quantisation enters u as well and "
+        "biases Bn and Dn beyond their intervals, which count it as noise only (on the "
+        "independent test generator, a PD at 0.34 quanta a tick: Bn -0.9 % against "
+        "+-0.28 %; at 0.17: -31 %); log the angle with a finer encoder or excite faster"
+    )
 
 
 def _choose_delay(data, f, output, lam, max_delay):
@@ -236,6 +266,8 @@ def identify_plant(
             fls.notes + (fits_note,),
         )
         fits["fls"] = fls
+    if f.name == "motor" and (coarse := coarse_angle_warning(data.theta)):
+        warnings.append(coarse)
     bad = determinedness(fls, f.params, _coef_scales(f, fls.p))
     for k, why in bad.items():
         warnings.append(f"{k}: not determined by the data ({why})")
