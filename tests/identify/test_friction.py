@@ -30,6 +30,13 @@ def test_letien_rows_within_tolerance(row):
     assert err["v_s"] < 0.25 and err["sigma0"] < 0.30, err
     assert r.info["kind"] == "lugre"
     assert r.objects["friction"].kind == "lugre"
+    # sigma1 is off by 0.05 % (row 2) and 0.4 % (row 6), outside its statistical
+    # interval; the timing bound (half a tick of unknown latency) is part of it
+    f = letien_robot(row).friction[0]
+    for k in ("sigma0", "sigma1"):
+        lo, hi = r.ci[k]
+        assert lo <= getattr(f, k) <= hi, (k, r.estimates[k], lo, hi)
+    assert r.info["systematic"]["timing_s"] == pytest.approx(0.5e-3, rel=1e-3)
     assert math.isnan(r.estimates["f_l"])  # the plateaus carry no load: said, not guessed
     assert any("f_l not determined" in w for w in r.warnings)
 

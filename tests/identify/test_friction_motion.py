@@ -38,22 +38,29 @@ def test_trajectory_log_is_fitted_from_motion(two_logs):
 def test_reversals_at_low_speed_determine_lugre():
     """The generator's PD reverses about 36 times in 20 s: the bristle state integrated
     over the log at its stamps determines sigma0 within 20 % and sigma1 within 10 %
-    (truth 2000, 20) on each of 8 seeds, and the fragment is a LuGre model.  The
-    intervals are a little narrow (the estimates lean low by a few %): they cover the
-    truth on 5 (sigma0) and 4 (sigma1) of these 8 seeds; docs/identify.md gives the
-    rate over 24 seeds."""
+    (truth 2000, 20) on each of 12 seeds, and the fragment is a LuGre model.  The
+    intervals with the timing bound (the log's 5 ms ticks: half a tick of unknown
+    sensor latency plus the jitter) cover the truth on at least 11 of 12 seeds; the
+    statistical part alone covered 9 (sigma0) and 8 (sigma1) of them, too narrow where
+    the fit traded the Stribeck hump (v_s, f_s) against the bristles.  The bound is
+    wide (sigma1 about +-45 %) but not unbounded: its median stays below 60 %."""
     covered = [0, 0]
-    for g in generate(range(8), duration=20.0):
+    half = []
+    for g in generate(range(12), duration=20.0):
         r = identify_friction(MeasuredData(t=g["t"], u=g["u"], theta=g["theta"]), delay=1)
         s0, s1 = r.estimates["sigma0"], r.estimates["sigma1"]
         assert s0 == pytest.approx(TRUTH.sigma0, rel=0.2), s0
         assert s1 == pytest.approx(TRUTH.sigma1, rel=0.1), s1
         covered[0] += r.ci["sigma0"][0] <= TRUTH.sigma0 <= r.ci["sigma0"][1]
         covered[1] += r.ci["sigma1"][0] <= TRUTH.sigma1 <= r.ci["sigma1"][1]
+        half.append((r.ci["sigma1"][1] - r.ci["sigma1"][0]) / 2 / TRUTH.sigma1)
+        sys = r.info["systematic"]
+        assert sys["sigma0"] > 0 and sys["sigma1"] > 0 and sys["timing_s"] > 2.5e-3
         assert r.info["kind"] == "lugre" and r.info["lugre"]["reversals"] >= 30
         f = Friction(**tomllib.loads(r.to_toml())["friction"])
         assert f.kind == "lugre" and f.sigma0 == pytest.approx(s0, rel=1e-5)
-    assert covered[0] >= 5 and covered[1] >= 4, covered
+    assert covered[0] >= 11 and covered[1] >= 11, covered
+    assert float(np.median(half)) < 0.6, half
 
 
 def test_fragment_loads_as_friction_and_keeps_the_bias_as_a_comment(two_logs):

@@ -921,6 +921,18 @@ def identify_friction_motion(
     else:
         s0, s0s, s1, s1s = (lugre[k] for k in ("sigma0", "sigma0_std", "sigma1", "sigma1_std"))
         ci.update(_lugre_intervals(lugre))
+        big = [
+            f"{k} +-{abs(lugre[k + '_sys']):.3g}"
+            for k in ("sigma0", "sigma1")
+            if abs(lugre[k + "_sys"]) > Z95 * lugre[k + "_std"]
+        ]
+        if big:
+            warnings.append(
+                f"the intervals of {', '.join(big)} are mostly the timing bound: a sensor "
+                f"latency unknown within +-{1e3 * lugre['timing_s']:.2g} ms (half a tick "
+                "plus the stamps' jitter) moves the bristle fit that much; a faster log or "
+                "a pre-sliding test (`flexjoint identify plan presliding`) pins it better"
+            )
         lugre_info = {"lugre": {k: lugre[k] for k in ("reversals", "rms", "f_s", "v_s")}}
         if not (s0 > 0 and Z95 * s0s < 0.5 * s0):
             warnings.append(
