@@ -138,8 +138,11 @@ def test_a_coarse_angle_under_feedback_is_said_to_bias_the_motor_model(counts, w
 
 def test_a_log_with_gaps_is_split_not_interpolated_across():
     """Independent generator (fj_motor_rig) with 1.5 s of rows lost at 12 s and 0.3 s
-    at 30 s: the fit uses the longest stretch between the gaps, the warning gives the
-    gaps' statistics, and the estimate stays on the truth."""
+    at 30 s: nothing is interpolated across a gap, the warning gives the gaps'
+    statistics; the longest stretch gives the delay and the cross-checks, and the
+    reported filtered least squares uses all three stretches, each filtered from rest:
+    the estimate stays on the truth with an interval narrower than the longest stretch's
+    alone (38 200 rows against 16 500)."""
     from fj_motor_rig import generate
 
     lg = generate(1, tau_noise=0.01)
@@ -151,8 +154,34 @@ def test_a_log_with_gaps_is_split_not_interpolated_across():
     assert note.startswith("time stamps with gaps (") and "2 gaps (largest 1.501 s" in note
     assert "longest stretch without one, 13.5..29.999 s (16500 of" in note
     assert "nothing is interpolated across a gap" in note
-    assert r.info["samples"] == 16500
+    assert "the filtered least squares uses 3 stretches" in note and "(38200 of 38200" in note
+    assert r.info["samples"] == 16500 and r.info["stretches"] == 3
+    assert r.info["samples_fls"] > 37000
     assert _rel(r.estimates["Bn"], lg["truth"]["Bn"]) < 0.03
+    longest = identify(d.window(13.5, 30.0), "motor", delay=r.info["delay_samples"])
+    assert r.fits["fls"].std[0] < 0.8 * longest.fits["fls"].std[0]
+    lo, hi = r.ci["Bn"]
+    assert lo <= lg["truth"]["Bn"] <= hi or _rel(r.estimates["Bn"], lg["truth"]["Bn"]) < 0.005
+
+
+def test_joint_fit_uses_every_stretch_between_two_gaps():
+    """Independent generator (fj_joint_rig) with two gaps: K from the three stretches,
+    each filtered from rest (its own initial conditions), on the truth within its
+    interval (with the quantisation bound), narrower than the stretch 9..19 s alone."""
+    from fj_joint_rig import generate
+
+    lg = generate(0, counts=2**14)
+    t = lg["t"]
+    keep = ~(((t >= 8.0) & (t < 9.0)) | ((t >= 19.0) & (t < 19.5)))
+    cols = {k: lg[k][keep] for k in ("t", "u", "theta", "q", "tau_s")}
+    d = MeasuredData(cols["t"], cols["u"], cols["theta"], q=cols["q"], tau_s=cols["tau_s"])
+    r = identify(d, "joint")
+    assert r.info["stretches"] == 3
+    assert "the filtered least squares uses 3 stretches" in r.warnings[0]
+    K, (lo, hi) = r.estimates["K"], r.ci["K"]
+    assert lo <= 2.0e4 <= hi and abs(K / 2.0e4 - 1) < 0.03, (K, lo, hi)
+    longest = identify(d.window(9.0, 19.0), "joint")
+    assert r.fits["fls"].std[0] < 0.85 * longest.fits["fls"].std[0]
 
 
 @pytest.mark.parametrize("counts", [2**12, 2**13, 2**14])

@@ -221,12 +221,12 @@ class MeasuredData:
         """The statistics of the time stamps (:func:`stamp_stats`)."""
         return stamp_stats(self.t)
 
-    def resampled(self) -> MeasuredData:
-        """The log on an even grid of step :attr:`Ts` over the same span: measurements
-        (angles, torques, velocities) interpolated linearly, the commands ``u`` and
-        ``r`` held (the value in force at each new stamp).  ``meta["resampled"]``
-        holds the stamps' statistics before."""
-        Ts = self.Ts
+    def resampled(self, Ts: float | None = None) -> MeasuredData:
+        """The log on an even grid of step ``Ts`` (default :attr:`Ts`) over the same
+        span: measurements (angles, torques, velocities) interpolated linearly, the
+        commands ``u`` and ``r`` held (the value in force at each new stamp).
+        ``meta["resampled"]`` holds the stamps' statistics before."""
+        Ts = self.Ts if Ts is None else float(Ts)
         n = int(math.floor((self.t[-1] - self.t[0]) / Ts + 1e-9)) + 1
         t = self.t[0] + Ts * np.arange(n)
         held = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 1)

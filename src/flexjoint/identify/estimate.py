@@ -63,30 +63,34 @@ def identify(
     if model == "joint":
         from .joint import identify_joint
 
-        even, note = _even(data)
-        return _noted(identify_joint(even, **options), note)
+        even, others, note = _even(data)
+        return _noted(identify_joint(even, stretches=others, **options), note)
     if model == "friction":
         from .friction import identify_friction
 
         return identify_friction(data, **options)
     from .plant import identify_plant
 
-    data, note = _even(data)
-    r = identify_plant(data, model, **options)
+    data, others, note = _even(data)
+    r = identify_plant(data, model, stretches=others, **options)
     return _noted(r, note)
 
 
-def _even(data: MeasuredData) -> tuple[MeasuredData, str]:
-    """An evenly spaced log for the frequency-domain and filtered estimators, and the
-    warning that says how it was made (empty when the stamps were even already).
+def _even(data: MeasuredData) -> tuple[MeasuredData, list[MeasuredData], str]:
+    """An evenly spaced log for the frequency-domain and filtered estimators, the other
+    stretches of it (between gaps), and the warning that says how they were made (empty
+    when the stamps were even already).
 
-    A log with gaps is split at them: the fits use its longest stretch without a gap
-    (resampled within itself when its stamps jitter), so that nothing is interpolated
-    across a gap; only when no stretch has :data:`~flexjoint.identify.data.MIN_SAMPLES`
-    rows is the whole log resampled across its gaps, and the warning says so."""
+    A log with gaps is split at them, so that nothing is interpolated across a gap: the
+    longest stretch is the log of the delay search, the frequency response, the
+    cross-checks and the validation; the filtered least squares (the reported estimate)
+    uses every stretch of at least :data:`~flexjoint.identify.data.MIN_SAMPLES` rows,
+    each filtered from rest.  A stretch whose stamps jitter is resampled within itself
+    (to the longest one's step).  Only when no stretch has ``MIN_SAMPLES`` rows is the
+    whole log resampled across its gaps, and the warning says so."""
     st = data.stamp_stats()
     if not st["uneven"] and not st["gaps"]:
-        return data, ""
+        return data, [], ""
     stats = (
         f"steps {st['min_step_s']:.4g}..{st['max_step_s']:.4g} s, RMS jitter "
         f"{st['jitter_rms_s']:.3g} s, {st['gaps']} gaps"
@@ -94,23 +98,47 @@ def _even(data: MeasuredData) -> tuple[MeasuredData, str]:
     how = f"resampled to an even step of {data.Ts:g} s (measurements interpolated linearly, the command held)"
     if st["gaps"]:
         stats += f" (largest {st['largest_gap_s']:.4g} s, {st['gap_total_s']:.4g} s in all)"
-        k0, k1 = max(gap_stretches(data.t), key=lambda ab: ab[1] - ab[0])
+        spans = gap_stretches(data.t)
+        k0, k1 = max(spans, key=lambda ab: ab[1] - ab[0])
         if k1 - k0 >= MIN_SAMPLES:
-            cols: dict[str, Any] = {c: v[k0:k1] for c, v in data.columns().items()}
-            part = replace(data, **cols)
+
+            def cut(a: int, b: int) -> MeasuredData:
+                cols: dict[str, Any] = {c: v[a:b] for c, v in data.columns().items()}
+                return replace(data, **cols)
+
+            part = cut(k0, k1)
+            rest = [(a, b) for a, b in spans if b - a >= MIN_SAMPLES and (a, b) != (k0, k1)]
             note = (
-                f"time stamps with gaps ({stats}): split at the gaps, the fit uses the "
-                f"longest stretch without one, {part.t[0]:.6g}..{part.t[-1]:.6g} s "
-                f"({k1 - k0} of {len(data)} samples); nothing is interpolated across a gap"
+                f"time stamps with gaps ({stats}): split at the gaps, nothing is "
+                "interpolated across a gap; the longest stretch without one, "
+                f"{part.t[0]:.6g}..{part.t[-1]:.6g} s ({k1 - k0} of {len(data)} samples)"
             )
+            if rest:
+                used = sum(b - a for a, b in rest) + k1 - k0
+                note += (
+                    " gives the delay, the frequency response, the cross-checks and the "
+                    f"validation; the filtered least squares uses {len(rest) + 1} stretches "
+                    f"of at least {MIN_SAMPLES} samples ({used} of {len(data)} samples), "
+                    "each filtered from rest"
+                )
+            resample = part.stamp_stats()["uneven"]
+            others = []
+            for a, b in rest:
+                o = cut(a, b)
+                if o.stamp_stats()["uneven"] or abs(o.Ts - part.Ts) > 1e-9 * part.Ts:
+                    o = o.resampled(part.Ts)
+                    resample = True
+                others.append(o)
             if part.stamp_stats()["uneven"]:
-                return part.resampled(), note + f", the stretch {how}"
-            return part, note
-        return data.resampled(), (
+                part = part.resampled()
+            return part, others, note + (f", the stretches {how}" if resample else "")
+        return (
+            data.resampled(),
+            [],
             f"uneven time stamps ({stats}; no stretch between gaps has {MIN_SAMPLES} "
-            f"samples): {how}, across the gaps"
+            f"samples): {how}, across the gaps",
         )
-    return data.resampled(), f"uneven time stamps ({stats}): {how}"
+    return data.resampled(), [], f"uneven time stamps ({stats}): {how}"
 
 
 def _noted(r: Identification, note: str) -> Identification:

@@ -50,7 +50,7 @@ from .forms import Form, Term, is_stable_form, model_response, simulate_output
 from .frequency import FrequencyResponse, variance_of_G
 from .stats import Z95, condition, hac_covariance
 
-__all__ = ["Fit", "fit_fls", "fit_oe", "fit_frequency", "svf_filtered"]
+__all__ = ["Fit", "fit_fls", "fit_fls_stretches", "fit_oe", "fit_frequency", "svf_filtered"]
 
 
 @dataclass(frozen=True)
@@ -139,9 +139,14 @@ def _combine(terms: list[Term], fy: dict, fw: dict) -> np.ndarray:
     return acc
 
 
-def fit_fls(ch: Channels, f: Form, lam: float, offset: bool = True, covariance: bool = True) -> Fit:
-    """Filtered least squares (time-domain equation error) of form ``f``; ``lam`` the
-    state-variable filter's bandwidth [rad/s] (``covariance=False``: estimates only)."""
+def fls_transient(f: Form, lam: float, Ts: float) -> int:
+    """Samples of the state-variable filter's start-up transient (dropped)."""
+    return int(math.ceil((f.den_order + 1 + 8.0) / (lam * Ts)))
+
+
+def _fls_rows(ch: Channels, f: Form, lam: float, offset: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The regressors and target of filtered least squares on one stretch of a log,
+    the filter's start-up transient dropped (the filters start from rest)."""
     target, regs = f.equation()
     order = f.den_order + 1
     py = {k for side, k, _ in target + [t for r in regs for t in r] if side == "y"}
@@ -153,17 +158,40 @@ def fit_fls(ch: Channels, f: Form, lam: float, offset: bool = True, covariance: 
         cols.append(svf_filtered(np.ones_like(ch.w), {0}, order, lam, ch.Ts, "zoh")[0])
     X = np.column_stack(cols)
     Y = _combine(target, fy, fw)
-    drop = int(math.ceil((order + 8.0) / (lam * ch.Ts)))
+    drop = fls_transient(f, lam, ch.Ts)
     if X.shape[0] - drop < 4 * X.shape[1]:
         raise ParameterError(
             "samples", len(ch), f"a record longer than the filter transient ({drop} samples)"
         )
-    X, Y = X[drop:], Y[drop:]
+    return X[drop:], Y[drop:]
+
+
+def fit_fls(ch: Channels, f: Form, lam: float, offset: bool = True, covariance: bool = True) -> Fit:
+    """Filtered least squares (time-domain equation error) of form ``f``; ``lam`` the
+    state-variable filter's bandwidth [rad/s] (``covariance=False``: estimates only)."""
+    return fit_fls_stretches([ch], f, lam, offset, covariance)
+
+
+def fit_fls_stretches(
+    chs: list[Channels], f: Form, lam: float, offset: bool = True, covariance: bool = True
+) -> Fit:
+    """Filtered least squares over several stretches of a log (the parts between its
+    gaps): each stretch filtered from rest by itself (its own initial conditions), its
+    filter transient dropped, the rows of all stretches in one fit (a common offset)."""
+    if len(chs) > 1:  # stretches shorter than the filter transient hold no rows
+        need = fls_transient(f, lam, chs[0].Ts) + 4 * (len(f.params) + 1)
+        chs = [ch for ch in chs if len(ch) > need] or chs[:1]
+    rows = [_fls_rows(ch, f, lam, offset) for ch in chs]
+    X = np.vstack([r[0] for r in rows])
+    Y = np.concatenate([r[1] for r in rows])
     p, H = N.lstsq(X, Y)
     e = Y - np.einsum("ij,j->i", X, p)
     cov = hac_covariance(X, e, H) if covariance else np.full((p.size, p.size), np.nan)
     names = f.params + (("offset",) if offset else ())
-    notes = (f"state-variable filter {lam / (2 * math.pi):.3g} Hz, order {order}",)
+    order = f.den_order + 1
+    notes: tuple[str, ...] = (f"state-variable filter {lam / (2 * math.pi):.3g} Hz, order {order}",)
+    if len(chs) > 1:
+        notes += (f"{len(chs)} stretches between gaps, each filtered from rest",)
     rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
     return Fit("fls", names, p, cov, rms, int(e.size), condition(H), notes)
 

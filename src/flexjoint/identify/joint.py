@@ -18,6 +18,7 @@ The joint resonance (the peak of the link/motor response ``q/theta``, at
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -43,11 +44,13 @@ __all__ = ["identify_joint"]
 
 
 def _fls(
-    target: np.ndarray, regs: list[np.ndarray], names: tuple, drop: int, notes
+    parts: list[tuple[np.ndarray, list[np.ndarray]]], names: tuple, drop: int, notes
 ) -> tuple[Fit, np.ndarray]:
-    """The fit and its information matrix ``X'X``."""
-    X = np.column_stack(regs)[drop:]
-    Y = target[drop:]
+    """The fit over the ``(target, regressors)`` of each stretch of the log (each
+    filtered from rest, its first ``drop`` rows left out) and its information matrix
+    ``X'X``."""
+    X = np.vstack([np.column_stack(regs)[drop:] for _t, regs in parts])
+    Y = np.concatenate([target[drop:] for target, _r in parts])
     p, H = lstsq(X, Y)
     e = Y - np.einsum("ij,j->i", X, p)
     cov = hac_covariance(X, e, H)
@@ -86,6 +89,7 @@ def identify_joint(
     lam_hz: float | None = None,
     link_inertia: float | None = None,
     B: float | None = None,
+    stretches: Sequence[MeasuredData] = (),
 ) -> Identification:
     """Estimate ``K`` [Nm/rad] and ``D`` [Nm s/rad] (see the module docstring).
 
@@ -96,6 +100,9 @@ def identify_joint(
         at most a fifth of the sampling rate)
     link_inertia : the link inertia J [kg m^2], needed without ``tau_s``
     B : the motor inertia [kg m^2] (e.g. from the motor model), for the Drive object
+    stretches : other stretches of the same log (between its gaps, evenly sampled at
+        ``data.Ts``): the fit uses them with ``data``, each filtered from rest (its own
+        initial conditions); the resonance and the filter come from ``data``
     """
     from flexjoint.models.drive import Drive
 
@@ -106,7 +113,6 @@ def identify_joint(
             "a link encoder column q for the joint model (and tau_s if there is a JTS)",
         )
     Ts = data.Ts
-    defl = data.theta - data.q
     warnings: list[str] = []
     fr = frequency_response(data.theta, data.q, Ts)
     ok = fr.coherence > 0.5
@@ -122,15 +128,34 @@ def identify_joint(
     lam = 2 * math.pi * lam_hz
     order = 3
     drop = int(math.ceil((order + 8.0) / (lam * Ts)))
-    dfl = svf_filtered(smooth_correction(defl), {0, 1}, order, lam, Ts, "foh")
-    one = svf_filtered(np.ones_like(defl), {0}, order, lam, Ts, "zoh")[0]
+    parts = [d for d in (data, *stretches) if len(d) > drop + 16]
+    if stretches and data.tau_s is None and link_inertia is None:
+        parts = [data]  # the error below names the missing column
+
+    def regressors(d: MeasuredData) -> list[np.ndarray]:
+        assert d.q is not None  # every stretch of a log with a q column has one
+        dfl = svf_filtered(smooth_correction(d.theta - d.q), {0, 1}, order, lam, Ts, "foh")
+        one = svf_filtered(np.ones_like(d.theta), {0}, order, lam, Ts, "zoh")[0]
+        return [dfl[0], dfl[1], one]
+
     notes = [f"state-variable filter {lam_hz:.3g} Hz, order {order}"]
+    if len(parts) > 1:
+        notes.append(f"{len(parts)} stretches between gaps, each filtered from rest")
     info: dict[str, Any] = {"Ts": Ts, "samples": len(data), "svf_hz": lam_hz}
+    if len(parts) > 1:
+        info["stretches"] = len(parts)
+        info["samples_fls"] = sum(len(d) - drop for d in parts)
     if math.isfinite(f_res):
         info["resonance_hz"] = f_res
     if data.tau_s is not None:
-        ft = svf_filtered(smooth_correction(data.tau_s), {0}, order, lam, Ts, "foh")[0]
-        fit, H = _fls(ft, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
+
+        def torque(d: MeasuredData) -> np.ndarray:
+            assert d.tau_s is not None
+            return svf_filtered(smooth_correction(d.tau_s), {0}, order, lam, Ts, "foh")[0]
+
+        fit, H = _fls(
+            [(torque(d), regressors(d)) for d in parts], ("K", "D", "offset"), drop, notes
+        )
         info["method"] = "joint-torque equation (tau_s logged)"
         K, D = float(fit.p[0]), float(fit.p[1])
         cov = fit.cov[:2, :2]
@@ -147,8 +172,12 @@ def identify_joint(
             f"no tau_s column: the joint torque is read as J q'' with J = {J:.4g} kg m^2 "
             "(a free link; gravity or link friction bias K and D)"
         )
-        q2 = svf_filtered(smooth_correction(data.q), {2}, order, lam, Ts, "foh")[2]
-        fit, H = _fls(J * q2, [dfl[0], dfl[1], one], ("K", "D", "offset"), drop, notes)
+
+        def link(d: MeasuredData) -> np.ndarray:
+            assert d.q is not None
+            return J * svf_filtered(smooth_correction(d.q), {2}, order, lam, Ts, "foh")[2]
+
+        fit, H = _fls([(link(d), regressors(d)) for d in parts], ("K", "D", "offset"), drop, notes)
         info["method"] = "link equation J q'' = K (theta - q) + D (dtheta - dq) (no tau_s)"
         info["J"] = J
         K, D = float(fit.p[0]), float(fit.p[1])
@@ -157,7 +186,10 @@ def identify_joint(
     # the encoders' quantisation biases K and D (errors in the deflection): bound it
     quanta = (resolution(data.theta), resolution(data.q))
     J_q = None if data.tau_s is not None else float(link_inertia)  # type: ignore[arg-type]
-    sysb = _quantisation_bias(fit, H, len(data), quanta, J_q, (order, lam, Ts, drop))
+    # over the rows of all stretches: one noise record of their total length (the bias
+    # is a sum over the rows; the extra transients of the stretches are negligible)
+    n_all = sum(len(d) for d in parts) - drop * (len(parts) - 1)
+    sysb = _quantisation_bias(fit, H, n_all, quanta, J_q, (order, lam, Ts, drop))
     info["quantum_rad"] = {"theta": quanta[0], "q": quanta[1]}
     info["systematic"] = {"K": sysb[0], "D": sysb[1]}
     notes.append(

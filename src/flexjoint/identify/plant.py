@@ -27,6 +27,7 @@ input (the direct method) and the frequency response uses ``r`` as the instrumen
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import Channels, MeasuredData, align
-from .estimators import Fit, fit_fls, fit_frequency, fit_oe
+from .estimators import Fit, fit_fls, fit_fls_stretches, fit_frequency, fit_oe
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
@@ -186,6 +187,7 @@ def identify_plant(
     lam_hz: float | None = None,
     validate: float = 0.3,
     oe: bool = True,
+    stretches: Sequence[MeasuredData] = (),
 ) -> Identification:
     """Identify ``P(s)`` of ``model`` (see :mod:`flexjoint.identify.forms`) from ``data``.
 
@@ -200,6 +202,10 @@ def identify_plant(
     lam_hz : state-variable filter bandwidth [Hz] (default: from the coherent band)
     validate : fraction of the record held out for the validation (0: none)
     oe : also run the output-error fit (stable and integrating plants)
+    stretches : other stretches of the same log (between its gaps, evenly sampled at
+        ``data.Ts``): the reported filtered least squares uses them with ``data``, each
+        filtered from rest (its own initial conditions); the delay, the filter, the
+        frequency response, the cross-checks and the validation come from ``data``
 
     Returns
     -------
@@ -227,6 +233,9 @@ def identify_plant(
         ch, _ = channels_for(data, f, d, output)
         fls = fit_fls(ch, f, lam)
         delay_note = f"delay {d} samples (given)"
+    if stretches:
+        others = [channels_for(s, f, d, output)[0] for s in stretches]
+        fls = fit_fls_stretches([ch, *others], f, lam)
     fr = _response(ch, data.Ts)
     fits: dict[str, Fit] = {"fls": fls}
     band = fr.excited(COHERENCE_MIN) & (fr.f < 0.4 / data.Ts)
@@ -299,6 +308,7 @@ def identify_plant(
     info: dict[str, Any] = {
         "Ts": data.Ts,
         "samples": len(data),
+        **({"stretches": 1 + len(stretches), "samples_fls": fls.n} if stretches else {}),
         "delay_samples": d,
         "delay": delay_note,
         "input": f.input_name,
