@@ -34,7 +34,10 @@ How (all on the actual, uneven stamps):
   (Newey-West, :func:`flexjoint.identify.stats.hac_covariance`) or a delete-a-block
   jackknife over 20 contiguous stretches (Student-t quantile), whichever is wider, on
   the parameters that are not at a bound; for the Stribeck model widened by the
-  uncertainty of ``v_s``.
+  uncertainty of ``v_s``; plus a **timing bound** (:func:`timing_bias`): the change of
+  each estimate when the command moves against the measurements by half a tick (the
+  delay is whole samples) plus the stamps' RMS jitter, reported in
+  ``MotionFit.systematic``.
 - **Model choice** by the held-out error when held-out logs are given, otherwise by
   the Bayesian information criterion; the reason is part of the result.
 
