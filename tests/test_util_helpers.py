@@ -124,3 +124,60 @@ def test_the_command_lines_use_the_one_parser():
     assert isinstance(top, OneLineParser)
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert subs.choices and all(isinstance(p, OneLineParser) for p in subs.choices.values())
+
+
+# ------------------------------------------------------------------ sub-commands
+def test_add_command_splits_its_text_and_sets_the_handler():
+    from flexjoint._util import add_command
+
+    top = OneLineParser(prog="tool")
+    sub = top.add_subparsers(dest="cmd", parser_class=OneLineParser)
+    doc = """do a thing
+    quickly
+
+    The description: wrapped over
+    two lines.
+
+    And a second paragraph.
+    """
+    p = add_command(sub, "go", len, doc, usage="tool go [-h]")
+    assert p.description == "The description: wrapped over two lines. And a second paragraph."
+    assert p.usage == "tool go [-h]"
+    assert top.parse_args(["go"]).func is len
+    assert sub._choices_actions[0].help == "do a thing quickly"
+    q = add_command(sub, "stay", None, "only a summary")
+    assert q.description is None and "func" not in vars(top.parse_args(["stay"]))
+
+
+def test_the_commands_keep_their_help_texts():
+    """The sub-commands' texts come from one string each (summary, then description);
+    what ``flexjoint -h`` and ``flexjoint CMD -h`` show is the text they always had."""
+    from flexjoint.cli import build_parser
+
+    top = build_parser()
+    subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {a.dest: a.help for a in subs._choices_actions}
+    assert helps["bench"] == "run the performance benchmarks"
+    assert helps["export"] == "generate C code for a controller or a discrete filter"
+    assert helps["design"] == "disturbance-observer design (Q-filters, DOB filters)"
+    assert subs.choices["sweep"].description.startswith(
+        "Run a sweep file or a shipped sweep (see `flexjoint list`). Finished runs are "
+        "persisted one by one in OUT/runs/;"
+    )
+    assert subs.choices["app"].description.endswith("save the design as JSON, scenario TOML or C.")
+    export = subs.choices["export"]
+    export_subs = next(a for a in export._actions if isinstance(a, argparse._SubParsersAction))
+    assert export_subs.choices["filter"].description == (
+        "Generate a discrete filter (Q(z), (Pn^-1 Q)(z), C0(z), ...) as a cascade of "
+        "second-order sections in C99."
+    )
+    for name in ("app", "bench", "sweep"):
+        assert callable(subs.choices[name].get_default("func")), name
+
+
+def test_export_without_what_prints_its_help_and_exits_2(capsys):
+    from flexjoint.cli import main
+
+    assert main(["export"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage: flexjoint export") and "Generate C99 code" in err

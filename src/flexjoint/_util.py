@@ -5,7 +5,8 @@ nothing heavy at import, so that ``import flexjoint`` stays light).
   to null);
 * :func:`lazy_attributes`: a package's public names imported on first use;
 * :func:`one_line_error` and :class:`OneLineParser`: the command line's one-line
-  argparse errors (status 2).
+  argparse errors (status 2);
+* :func:`add_command`: a sub-command from its handler and its text, written once.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import sys
 from collections.abc import Callable, Mapping
 from typing import Any, NoReturn
 
-__all__ = ["jsonable", "lazy_attributes", "one_line_error", "OneLineParser"]
+__all__ = ["jsonable", "lazy_attributes", "one_line_error", "OneLineParser", "add_command"]
 
 
 def jsonable(x: Any, *, other: Callable[[Any], Any] | None = None, finite: bool = True) -> Any:
@@ -85,3 +86,29 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         one_line_error(self.prog, message)
+
+
+def add_command(
+    subparsers: Any, name: str, func: Callable[[Any], Any] | None, doc: str, **kwargs: Any
+) -> argparse.ArgumentParser:
+    """Add the sub-command ``name`` to ``subparsers`` (an ``add_subparsers()`` result).
+
+    ``doc`` is the command's text, laid out as a docstring: its first paragraph is the
+    one-line help in the parent's list of commands, the paragraphs after it (if any) the
+    description its own ``--help`` shows (argparse re-flows both).  ``func`` (called as
+    ``args.func(args)``, it returns the exit status) is set as the default of ``func``
+    when given; ``kwargs`` go to ``add_parser`` (``usage``, ``add_help``...).
+
+    >>> top = argparse.ArgumentParser(prog="tool")
+    >>> p = add_command(top.add_subparsers(), "hi", len, "say hi\n\nPrint a greeting.")
+    >>> p.description, top.parse_args(["hi"]).func is len
+    ('Print a greeting.', True)
+    """
+    summary, _, body = doc.strip().partition("\n\n")
+    description = " ".join(body.split()) or None
+    p = subparsers.add_parser(
+        name, help=" ".join(summary.split()), description=description, **kwargs
+    )
+    if func is not None:
+        p.set_defaults(func=func)
+    return p

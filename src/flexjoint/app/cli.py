@@ -3,7 +3,10 @@ the browser."""
 
 from __future__ import annotations
 
+from typing import Any
+
 from flexjoint._io import FORCE_HELP
+from flexjoint._util import add_command
 
 __all__ = ["register", "cmd_app"]
 
@@ -20,14 +23,17 @@ def _port(text: str) -> int:
     return v
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "app",
-        help="interactive DOB designer in the browser (local, 127.0.0.1)",
-        description="Serve the DOB designer on http://127.0.0.1:PORT/ and open it in the "
-        "browser: plant, Q family, tau, Ts and the uncertainty interval; live Bode plots "
-        "and closed-loop runs; save the design as JSON, scenario TOML or C.",
-    )
+_APP = """interactive DOB designer in the browser (local, 127.0.0.1)
+
+Serve the DOB designer on http://127.0.0.1:PORT/ and open it in the browser: plant, Q
+family, tau, Ts and the uncertainty interval; live Bode plots and closed-loop runs; save
+the design as JSON, scenario TOML or C.
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add ``flexjoint app`` to the CLI."""
+    p = add_command(subparsers, "app", cmd_app, _APP)
     p.add_argument(
         "--port", type=_port, default=5006, help="TCP port (default 5006; 0: a free one)"
     )
@@ -46,7 +52,6 @@ def register(subparsers) -> None:
         help="folder of identified models (JSON) the page offers; only its regular files "
         "of at most 1 MiB are read (without it: upload through the page only)",
     )
-    p.set_defaults(func=cmd_app)
 
 
 def cmd_app(args) -> int:

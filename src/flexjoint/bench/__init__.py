@@ -31,13 +31,15 @@ on stdout (progress goes to stderr).  :func:`run_all` returns the same dictionar
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import platform
 import sys
 import time
+from typing import Any
 
-from flexjoint._util import jsonable
+from flexjoint._util import add_command, jsonable
 from flexjoint.bench._common import finite_or_none, progress
 
 __all__ = ["run_all", "register", "verdicts", "failed_targets", "HEADLINE_KEYS", "TARGETS"]
@@ -116,10 +118,22 @@ def failed_targets(report: dict) -> list[str]:
     return [k for k, v in report.get("verdicts", {}).items() if str(v).startswith("FAIL")]
 
 
+#: the benchmarks after the 1-DOF baselines, in order: (module of flexjoint.bench, its
+#: progress line); each module's ``bench(quick=...)`` returns its report keys
+_SUITES = (
+    ("c_loop", "fjr1: the engine's step against a hand-written C loop of the same arithmetic"),
+    ("panda", "panda: step cost and real-time factor"),
+    ("mujoco_fjr", "mujoco: comparison on the flexible-joint Panda"),
+    ("ticks", "ticks: controller tick timing"),
+    ("export_bench", "export: generated C against the native blocks"),
+    ("batch", "batch: batched engine against one run at a time; sweep runs per CPU-second"),
+)
+
+
 def run_all(quick: bool = False) -> dict:
     """Run every benchmark; ``quick`` shortens each to a few seconds in total (for
     tests: the figures are then rough)."""
-    from flexjoint.bench import fjr1, mujoco_fjr, panda, python_baseline, ticks
+    from flexjoint.bench import fjr1, python_baseline
 
     t_start = time.perf_counter()
     report: dict = {
@@ -163,24 +177,11 @@ def run_all(quick: bool = False) -> dict:
         report["fjr1_speedup_vs_solve_ivp"] = (
             var["python_scipy_solve_ivp_wall_30s_scaled"] / report["fjr1_wall_s"]
         )
-    from flexjoint.bench import c_loop
-
-    progress("fjr1: the engine's step against a hand-written C loop of the same arithmetic")
-    report.update(c_loop.bench(quick=quick))
-    progress("panda: step cost and real-time factor")
-    report.update(panda.bench(quick=quick))
-    progress("mujoco: comparison on the flexible-joint Panda")
-    report.update(mujoco_fjr.bench(quick=quick))
-    progress("ticks: controller tick timing")
-    report.update(ticks.bench(quick=quick))
-    from flexjoint.bench import export_bench
-
-    progress("export: generated C against the native blocks")
-    report.update(export_bench.bench(quick=quick))
+    for name, what in _SUITES:
+        progress(what)
+        report.update(importlib.import_module(f"flexjoint.bench.{name}").bench(quick=quick))
     from flexjoint.bench import batch
 
-    progress("batch: batched engine against one run at a time; sweep runs per CPU-second")
-    report.update(batch.bench(quick=quick))
     report.update(batch.sweep_rates(quick=quick))
     report["verdicts"] = verdicts(report)
     report["bench_wall_s"] = time.perf_counter() - t_start
@@ -244,20 +245,20 @@ def _cmd(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+_BENCH = """run the performance benchmarks
+
+Time the native engine: the 1-DOF testbed against plain Python, the 7-DOF Panda against
+native ABA, flexjoint against MuJoCo at equal accuracy, and single controller ticks.
+Exit status 1 when a full run misses a target.
+"""
+
+
+def register(subparsers: Any) -> None:
     """Add ``flexjoint bench [--quick] [--json]`` to the CLI."""
-    p = subparsers.add_parser(
-        "bench",
-        help="run the performance benchmarks",
-        description="Time the native engine: the 1-DOF testbed against plain Python, the "
-        "7-DOF Panda against native ABA, flexjoint against MuJoCo at equal "
-        "accuracy, and single controller ticks.  Exit status 1 when a full run misses a "
-        "target.",
-    )
+    p = add_command(subparsers, "bench", _cmd, _BENCH)
     p.add_argument(
         "--quick",
         action="store_true",
         help="short runs (a few seconds, rough figures; targets reported, not enforced)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(func=_cmd)

@@ -26,7 +26,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from flexjoint._util import one_line_error
+from flexjoint._util import add_command, one_line_error
 from flexjoint.errors import FlexjointError, ParameterError
 
 
@@ -114,6 +114,32 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--strict", action="store_true", help="treat design warnings as errors (exit 2)")
 
 
+def _command(subparsers: Any, name: str, func: Any, doc: str) -> argparse.ArgumentParser:
+    """:func:`flexjoint._util.add_command` whose parser's errors are one line under
+    ``PROG`` (also when this module's :func:`build_parser` is the top parser)."""
+    p = add_command(subparsers, name, func, doc)
+    # a per-instance override of ArgumentParser.error (deliberate: one-line errors on this
+    # parser only), which mypy's method-assign check flags as a general rule
+    p.error = types.MethodType(_one_line_error, p)  # type: ignore[method-assign]
+    return p
+
+
+_DESIGN = """disturbance-observer design (Q-filters, DOB filters)
+
+Disturbance-observer design: Q-filters and DOB filters.
+"""
+_QFILTER = """design a Q-filter and show its properties
+
+Design a Q-filter; print Q(s), Q(z), bandwidth, and for the Kim & Chung family the inner
+controller C(s).
+"""
+_DOB = """DOB filters Q and Pn^-1 Q for a nominal plant
+
+Build, check and discretise the DOB filters for a nominal plant Pn = num/den
+(coefficients highest power first).
+"""
+
+
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``design`` sub-command (``qfilter``, ``dob``) to ``subparsers``.
 
@@ -141,32 +167,14 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     >>> args.func.__name__
     'cmd_qfilter'
     """
-    design = subparsers.add_parser(
-        "design",
-        help="disturbance-observer design (Q-filters, DOB filters)",
-        description="Disturbance-observer design: Q-filters and DOB filters.",
-    )
-    design.error = types.MethodType(_one_line_error, design)
+    design = _command(subparsers, "design", None, _DESIGN)
     sub = design.add_subparsers(dest="design_command", metavar="{qfilter,dob}")
     sub.required = True
 
-    pq = sub.add_parser(
-        "qfilter",
-        help="design a Q-filter and show its properties",
-        description="Design a Q-filter; print Q(s), Q(z), bandwidth, and for the "
-        "Kim & Chung family the inner controller C(s).",
-    )
-    pq.error = types.MethodType(_one_line_error, pq)
+    pq = _command(sub, "qfilter", cmd_qfilter, _QFILTER)
     _add_common(pq)
-    pq.set_defaults(func=cmd_qfilter)
 
-    pd = sub.add_parser(
-        "dob",
-        help="DOB filters Q and Pn^-1 Q for a nominal plant",
-        description="Build, check and discretise the DOB filters for a nominal "
-        "plant Pn = num/den (coefficients highest power first).",
-    )
-    pd.error = types.MethodType(_one_line_error, pd)
+    pd = _command(sub, "dob", cmd_dob, _DOB)
     pd.add_argument("--num", nargs="+", required=True, help="numerator of Pn, highest power first")
     pd.add_argument(
         "--den", nargs="+", required=True, help="denominator of Pn, highest power first"
@@ -185,7 +193,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         default="period",
         help="tau upper bound: 1/f_n (period, Lee & Jung) or 1/omega_n",
     )
-    pd.set_defaults(func=cmd_dob, ts=None)
+    pd.set_defaults(ts=None)
     return design
 
 

@@ -18,8 +18,10 @@ import json
 import math
 import re
 import sys
+from typing import Any
 
 from flexjoint._io import FORCE_HELP
+from flexjoint._util import add_command
 from flexjoint.errors import ParameterError
 
 __all__ = ["register", "main"]
@@ -29,21 +31,27 @@ JSON_FILTERS = {"q_z": "q", "pn_inv_q_z": "pn_inv_q", "c_z": "c0"}
 _CONTINUOUS = {"q_s", "pn_inv_q_s", "c_s", "pn"}
 
 
-def register(subparsers) -> None:
+_EXPORT = """generate C code for a controller or a discrete filter
+
+Generate C99 code (header, source and a test-vector program) for the controller of a
+scenario variant or for a discrete filter of flexjoint design.  See docs/export.md.
+"""
+_EXPORT_C = """a scenario variant's controller
+
+Generate the controller of a scenario variant as C99.
+"""
+_EXPORT_FILTER = """a discrete filter as a biquad cascade
+
+Generate a discrete filter (Q(z), (Pn^-1 Q)(z), C0(z), ...) as a cascade of second-order
+sections in C99.
+"""
+
+
+def register(subparsers: Any) -> None:
     """Add ``flexjoint export c`` and ``flexjoint export filter`` to the CLI."""
-    p = subparsers.add_parser(
-        "export",
-        help="generate C code for a controller or a discrete filter",
-        description="Generate C99 code (header, source and a test-vector program) for the "
-        "controller of a scenario variant or for a discrete filter of "
-        "flexjoint design.  See docs/export.md.",
-    )
+    p = add_command(subparsers, "export", None, _EXPORT)
     sub = p.add_subparsers(dest="export_command", metavar="WHAT", parser_class=type(p))
-    c = sub.add_parser(
-        "c",
-        help="a scenario variant's controller",
-        description="Generate the controller of a scenario variant as C99.",
-    )
+    c = add_command(sub, "c", cmd_c, _EXPORT_C)
     c.add_argument("scenario", metavar="NAME|FILE", help="a shipped scenario or a TOML file")
     c.add_argument(
         "--variant",
@@ -59,13 +67,7 @@ def register(subparsers) -> None:
         help="C prefix of the generated names (default <scenario>_<variant>)",
     )
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    c.set_defaults(func=cmd_c)
-    f = sub.add_parser(
-        "filter",
-        help="a discrete filter as a biquad cascade",
-        description="Generate a discrete filter (Q(z), (Pn^-1 Q)(z), C0(z), "
-        "...) as a cascade of second-order sections in C99.",
-    )
+    f = add_command(sub, "filter", cmd_filter, _EXPORT_FILTER)
     f.add_argument(
         "--from-json",
         metavar="FILE",
@@ -105,8 +107,12 @@ def register(subparsers) -> None:
     f.add_argument("--force", action="store_true", help=FORCE_HELP)
     f.add_argument("--precision", default="double", help="double (default) or float")
     f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    f.set_defaults(func=cmd_filter)
-    p.set_defaults(func=lambda args: (p.print_help(sys.stderr), 2)[1])
+
+    def usage(args: Any) -> int:  # ``flexjoint export`` without WHAT
+        p.print_help(sys.stderr)
+        return 2
+
+    p.set_defaults(func=usage)
 
 
 def _prefix_of(*parts: str) -> str:

@@ -7,21 +7,25 @@ from __future__ import annotations
 import json
 import signal
 import sys
+from typing import Any
 
+from flexjoint._util import add_command
 from flexjoint.cli import USER_ERRORS, error_line, positive_int
 
 __all__ = ["register", "main"]
 
 
-def register(subparsers) -> None:
+_SWEEP = """run a Monte Carlo / design sweep over a scenario (resumable)
+
+Run a sweep file or a shipped sweep (see `flexjoint list`). Finished runs are persisted
+one by one in OUT/runs/; running the same command again resumes. Writes
+OUT/results.parquet and OUT/figures/*.png.
+"""
+
+
+def register(subparsers: Any) -> None:
     """Add the ``sweep`` sub-command to the ``flexjoint`` parser."""
-    p = subparsers.add_parser(
-        "sweep",
-        help="run a Monte Carlo / design sweep over a scenario (resumable)",
-        description="Run a sweep file or a shipped sweep (see `flexjoint list`). Finished runs "
-        "are persisted one by one in OUT/runs/; running the same command again "
-        "resumes. Writes OUT/results.parquet and OUT/figures/*.png.",
-    )
+    p = add_command(subparsers, "sweep", main, _SWEEP)
     p.add_argument("sweep", metavar="FILE|NAME", help="a sweep TOML file or a shipped sweep name")
     p.add_argument(
         "--engine",
@@ -83,7 +87,6 @@ def register(subparsers) -> None:
         help='load and run the shared objects of compiled controllers (kind = "compiled", '
         "in the scenario or an override: native code); refused without it",
     )
-    p.set_defaults(func=main)
 
 
 def main(args) -> int:
