@@ -263,3 +263,22 @@ def test_kim_input_errors():
         kim_q("2-1", 10.0, 2.3, 1.0)
     with pytest.raises(ParameterError, match="Bn/Dn"):
         q_from_spec("kim:3-1", 0.1)
+
+
+def test_q_family_from_a_spec_or_a_callable():
+    from flexjoint.design.qfilter import q_family
+
+    make = q_family("Q31", "family")
+    for got, want in zip(coeffs(make(0.2)), coeffs(binomial_q(3, 1, 0.2)), strict=True):
+        np.testing.assert_array_equal(got, want)
+    kim = q_family("kim:2-1", "family", 2.3, 0.01)
+    want_kim = coeffs(q_from_spec("kim:2-1", 0.05, 2.3, 0.01))
+    for got, want in zip(coeffs(kim(0.05)), want_kim, strict=True):
+        np.testing.assert_array_equal(got, want)
+
+    def mine(tau):
+        return binomial_q(2, 0, tau)
+
+    assert q_family(mine, "family") is mine
+    with pytest.raises(ParameterError, match=r"^q_family: got 3, expected a Q spec string"):
+        q_family(3, "q_family")  # type: ignore[arg-type]

@@ -24,55 +24,17 @@ module          contents
 
 from __future__ import annotations
 
-from .bounds import TauBounds, check_tau_bounds, plant_natural_frequency, tau_bounds
-from .intervals import IntervalResult, max_tau_for_interval_plant
-from .l2gain import L2Gain, l2_gain
-from .noise import NoiseGain, noise_gain
-from .nyquist import NyquistData, nyquist_data
-from .outer_loop import OuterLoop, pd_outer_loop
-from .responses import (
-    complementary_sensitivity,
-    frequency_response,
-    rejection_bandwidth,
-    sensitivity,
-)
-from .robustness import DelayEffect, RobustMargin, delay_effect, robust_stability_margin
-from .sampled import (
-    SampledLoop,
-    classic_dob_loop,
-    interval_vertices,
-    margins,
-    motor_dob_loop,
-    pd_loop,
-)
+from . import bounds, intervals, l2gain, noise, nyquist, outer_loop, responses, robustness, sampled
+from .bounds import *  # noqa: F403
+from .intervals import *  # noqa: F403
+from .l2gain import *  # noqa: F403
+from .noise import *  # noqa: F403
+from .nyquist import *  # noqa: F403
+from .outer_loop import *  # noqa: F403
+from .responses import *  # noqa: F403
+from .robustness import *  # noqa: F403
+from .sampled import *  # noqa: F403
 
-__all__ = [
-    "frequency_response",
-    "sensitivity",
-    "complementary_sensitivity",
-    "rejection_bandwidth",
-    "NoiseGain",
-    "noise_gain",
-    "RobustMargin",
-    "robust_stability_margin",
-    "IntervalResult",
-    "max_tau_for_interval_plant",
-    "TauBounds",
-    "tau_bounds",
-    "plant_natural_frequency",
-    "check_tau_bounds",
-    "DelayEffect",
-    "delay_effect",
-    "L2Gain",
-    "l2_gain",
-    "OuterLoop",
-    "pd_outer_loop",
-    "SampledLoop",
-    "pd_loop",
-    "motor_dob_loop",
-    "classic_dob_loop",
-    "interval_vertices",
-    "margins",
-    "NyquistData",
-    "nyquist_data",
-]
+#: the topic modules, in the order of the table above; each owns its list of names
+_TOPICS = (responses, noise, robustness, intervals, bounds, l2gain, outer_loop, sampled, nyquist)
+__all__ = [name for topic in _TOPICS for name in topic.__all__]

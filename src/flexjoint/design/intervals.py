@@ -17,7 +17,8 @@ import numpy as np
 from flexjoint.errors import ParameterError, check_positive
 
 from . import _poly as P
-from .qfilter import c_from_q, q_from_spec
+from .qfilter import c_from_q
+from .qfilter import q_family as make_family
 
 __all__ = ["IntervalResult", "max_tau_for_interval_plant"]
 
@@ -167,18 +168,7 @@ def max_tau_for_interval_plant(
     >>> r.tau_max
     inf
     """
-    family: Callable[[float], Any]
-    if isinstance(q_family, str):
-        spec = q_family
-
-        def from_spec(tau: float) -> Any:
-            return q_from_spec(spec, tau, Bn, Dn)
-
-        family = from_spec
-    elif callable(q_family):
-        family = q_family
-    else:
-        raise ParameterError("q_family", q_family, "a Q spec string or a callable tau -> Q")
+    family = make_family(q_family, "q_family", Bn, Dn)
     nb = _parse_bounds(num_bounds, "num_bounds")
     db = _parse_bounds(den_bounds, "den_bounds")
     if db[0][0] <= 0.0 <= db[0][1]:

@@ -16,7 +16,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from . import _poly as P
-from .qfilter import q_from_spec
+from .qfilter import q_family
 
 __all__ = ["plot_bode", "plot_tau_sweep", "inline_svg", "magnitude_svg"]
 
@@ -241,20 +241,8 @@ def plot_tau_sweep(
     """
     from matplotlib.figure import Figure
 
-    make: Callable[[float], Any]
-    if isinstance(family, str):
-        spec = family
-
-        def from_spec(tau: float) -> Any:
-            return q_from_spec(spec, tau, Bn, Dn)
-
-        make = from_spec
-        label = family
-    elif callable(family):
-        make = family
-        label = getattr(family, "__name__", "Q")
-    else:
-        raise ParameterError("family", family, "a Q spec string or a callable tau -> Q")
+    make = q_family(family, "family", Bn, Dn)
+    label = family if isinstance(family, str) else getattr(family, "__name__", "Q")
     taus = list(taus)
     if not taus:
         raise ParameterError("taus", taus, "at least one time constant")

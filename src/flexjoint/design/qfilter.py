@@ -20,6 +20,7 @@ inertias in kg m^2, damping in N m s/rad.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,6 +54,7 @@ __all__ = [
     "c_from_q",
     "check_q",
     "q_from_spec",
+    "q_family",
     "parse_q_spec",
     "KIM_ORDERS",
     "Q_FAMILIES",
@@ -677,3 +679,41 @@ def q_from_spec(
         )
     (kim_order,) = params
     return kim_q(kim_order, tau, Bn, Dn)
+
+
+def q_family(
+    family: str | Callable[[float], Any],
+    name: str,
+    Bn: float | None = None,
+    Dn: float | None = None,
+) -> Callable[[float], Any]:
+    """A Q-filter family as a function ``tau -> Q``.
+
+    Parameters
+    ----------
+    family : a spec for :func:`q_from_spec` (``"Q31"``, ``"kim:2-1"``) or a callable
+        ``tau -> Q`` (returned as it is)
+    name : the parameter's name in the error message
+    Bn, Dn : nominal inertia and damping for a Kim & Chung spec
+
+    Raises
+    ------
+    ParameterError
+        ``family`` is neither a string nor a callable.
+
+    Examples
+    --------
+    >>> make = q_family("Q20", "family")
+    >>> [float(c) for c in make(1.0).den[0][0]]
+    [1.0, 2.0, 1.0]
+    """
+    if isinstance(family, str):
+        spec = family
+
+        def from_spec(tau: float) -> Any:
+            return q_from_spec(spec, tau, Bn, Dn)
+
+        return from_spec
+    if callable(family):
+        return family
+    raise ParameterError(name, family, "a Q spec string or a callable tau -> Q")

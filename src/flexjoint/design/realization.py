@@ -25,6 +25,17 @@ from . import _smallmat as M
 __all__ = ["to_discrete_ss", "to_sos", "coeffs_dict"]
 
 
+def _proper_discrete(sysd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The coefficients (highest power first, common roots cancelled) of a discrete,
+    proper SISO filter ``sysd``; a :class:`ParameterError` naming ``sysd`` otherwise."""
+    if not P.timebase(sysd):
+        raise ParameterError("sysd", sysd, "a discrete-time system (dt > 0)")
+    num, den = P.tf_coeffs(sysd, "sysd")
+    if len(num) > len(den):
+        raise ParameterError("sysd", sysd, "a proper (causal) discrete filter")
+    return P.cancel(num, den)
+
+
 def coeffs_dict(sys: Any) -> dict[str, list]:
     """Coefficients of a SISO system as ``{"num": [...], "den": [...]}``, ``den[0] = 1``.
 
@@ -106,12 +117,7 @@ def to_discrete_ss(sysd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     >>> bool(np.allclose(np.sort(np.linalg.eigvals(A).real), [0.6, 0.6], atol=1e-6))
     True
     """
-    if not P.timebase(sysd):
-        raise ParameterError("sysd", sysd, "a discrete-time system (dt > 0)")
-    num, den = P.tf_coeffs(sysd, "sysd")
-    if len(num) > len(den):
-        raise ParameterError("sysd", sysd, "a proper (causal) discrete filter")
-    num, den = P.cancel(num, den)
+    num, den = _proper_discrete(sysd)
     num = num / den[0]
     den = den / den[0]
     n = len(den) - 1
@@ -197,12 +203,7 @@ def to_sos(sysd: Any) -> np.ndarray:
     >>> sos.shape
     (1, 6)
     """
-    if not P.timebase(sysd):
-        raise ParameterError("sysd", sysd, "a discrete-time system (dt > 0)")
-    num, den = P.tf_coeffs(sysd, "sysd")
-    if len(num) > len(den):
-        raise ParameterError("sysd", sysd, "a proper (causal) discrete filter")
-    num, den = P.cancel(num, den)
+    num, den = _proper_discrete(sysd)
     z = np.roots(num) if len(num) > 1 else np.array([])
     p = np.roots(den) if len(den) > 1 else np.array([])
     sos = ss.zpk2sos(z, p, float(num[0] / den[0]))
