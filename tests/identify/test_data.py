@@ -122,3 +122,23 @@ def test_velocity_columns_with_units(tmp_path):
     d = load_data(_csv(tmp_path / "v.csv", "t,u,theta,dtheta [rpm]", rows))
     assert d.dtheta is not None and d.dtheta[0] == pytest.approx(2 * np.pi)
     assert d.units["dtheta"] == "rpm"
+
+
+def test_check_increasing_names_the_first_step_back():
+    """The one check of increasing times (CSV/Parquet logs and bag topics): the first
+    sample not after the one before it, counted from 1, in the caller's words."""
+    from flexjoint.identify.data import check_increasing
+
+    check_increasing(np.array([0.0, 0.1, 0.3]), "f.csv: column 't'", "row", "t = ", "x")
+    with pytest.raises(DataError) as e:
+        check_increasing(
+            np.array([0.0, 0.1, 0.1, 0.05]), "f.csv: column 't'", "row", "t = ", "rising"
+        )
+    assert str(e.value) == "f.csv: column 't', row 3: got t = 0.1 s after 0.1 s, expected rising"
+    with pytest.raises(DataError) as e:
+        check_increasing(
+            np.array([2.0, 1.0]), "b: topic /j", "message", "header stamp ", "up", ".9f"
+        )
+    assert str(e.value) == (
+        "b: topic /j, message 2: got header stamp 1.000000000 s after 2.000000000 s, expected up"
+    )

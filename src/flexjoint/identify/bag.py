@@ -36,7 +36,7 @@ import numpy as np
 
 from flexjoint.errors import did_you_mean
 
-from .data import DataError, stamp_stats
+from .data import DataError, check_increasing, stamp_stats
 
 __all__ = ["BagLog", "read_bag", "read_bag_joints", "bag_joint_names", "JOINT_STATE"]
 
@@ -151,14 +151,8 @@ def _read_topic(reader, typestore, path: str, topic: str):
     if names is None:
         raise DataError(f"{path}: topic {topic}", "no messages", "a recorded topic")
     t = np.asarray(stamps)
-    back = np.flatnonzero(np.diff(t) <= 0)
-    if back.size:
-        i = int(back[0]) + 1
-        raise DataError(
-            f"{path}: topic {topic}, message {i + 1}",
-            f"header stamp {t[i]:.9f} s after {t[i - 1]:.9f} s",
-            "increasing header stamps",
-        )
+    where = f"{path}: topic {topic}"
+    check_increasing(t, where, "message", "header stamp ", "increasing header stamps", ".9f")
     return t, names, {f: np.vstack(v) for f, v in rows.items()}
 
 

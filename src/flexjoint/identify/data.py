@@ -433,18 +433,26 @@ def _numeric(values: Any, header: str, source: str) -> np.ndarray:
     return arr
 
 
-def _check_time(t: np.ndarray, source: str, min_samples: int) -> None:
-    if t.size < min_samples:
-        raise DataError(f"{source}: column 't'", f"{t.size} samples", f"at least {min_samples}")
-    dt = np.diff(t)
-    back = np.flatnonzero(dt <= 0.0)
+def check_increasing(
+    t: np.ndarray, where: str, item: str, value: str, expected: str, fmt: str = ".9g"
+) -> None:
+    """A :class:`DataError` at the first sample of ``t`` that is not after the one before
+    it: ``"<where>, <item> <k>: got <value><t_k> s after <t_k-1> s, expected <expected>"``
+    (``k`` counts from 1, the times are printed with ``fmt``)."""
+    back = np.flatnonzero(np.diff(t) <= 0.0)
     if back.size:
         i = int(back[0]) + 1
         raise DataError(
-            f"{source}: column 't', row {i + 1}",
-            f"t = {t[i]:.9g} s after {t[i - 1]:.9g} s",
-            "strictly increasing times",
+            f"{where}, {item} {i + 1}",
+            f"{value}{t[i]:{fmt}} s after {t[i - 1]:{fmt}} s",
+            expected,
         )
+
+
+def _check_time(t: np.ndarray, source: str, min_samples: int) -> None:
+    if t.size < min_samples:
+        raise DataError(f"{source}: column 't'", f"{t.size} samples", f"at least {min_samples}")
+    check_increasing(t, f"{source}: column 't'", "row", "t = ", "strictly increasing times")
     # uneven (jittered) stamps are a real robot's: kept, reported by
     # MeasuredData.stamp_stats, resampled only by the estimators that need an even step
 

@@ -25,6 +25,36 @@ from .result import Identification
 __all__ = ["bode_figure", "stribeck_figure", "validation_figure", "figures", "write_fit_report"]
 
 
+def _figure(height: float) -> tuple[Any, Any]:
+    """A figure of the report's width (7.5 in) and ``height`` [in] with one axis."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.5, height))
+    return fig, fig.subplots()
+
+
+def _finish(
+    fig: Any,
+    ax: Any,
+    xlabel: str,
+    ylabel: str,
+    title: str,
+    *,
+    legend: bool = True,
+    grid: str = "major",
+) -> Any:
+    """Label, grid (``grid``: the ticks it follows) and lay out a figure of
+    :func:`_figure`; returns ``fig``."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, which=grid, alpha=0.3)
+    if legend:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def bode_figure(result: Identification) -> Any:
     """Measured response (dots, coloured by coherence) and the model's ZOH response."""
     from matplotlib.figure import Figure
@@ -63,14 +93,11 @@ def bode_figure(result: Identification) -> Any:
 
 def stribeck_figure(result: Identification) -> Any:
     """The identified Stribeck curve with the plateau points (both signs)."""
-    from matplotlib.figure import Figure
-
     from .friction import stribeck
 
     pl = result.plots["plateaus"]
     e = result.estimates
-    fig = Figure(figsize=(7.5, 4.2))
-    ax = fig.subplots()
+    fig, ax = _figure(4.2)
     v = np.array([p[2] for p in pl])
     F = np.array([p[3] for p in pl])
     ax.semilogx(np.abs(v[v > 0]), F[v > 0], "o", color="C0", label="plateaus, v > 0")
@@ -84,77 +111,52 @@ def stribeck_figure(result: Identification) -> Any:
         ax.semilogx(
             grid, stribeck(grid, e["f_c"], fs, vs, e["f_v"]), "-", color="C3", label="identified"
         )
-    ax.set_xlabel("motor speed |v| [rad/s]")
-    ax.set_ylabel("friction |F| [Nm]")
-    ax.set_title(f"Stribeck curve ({result.info.get('kind', '?')} model)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    title = f"Stribeck curve ({result.info.get('kind', '?')} model)"
+    return _finish(fig, ax, "motor speed |v| [rad/s]", "friction |F| [Nm]", title, grid="both")
 
 
 def validation_figure(result: Identification) -> Any:
     """Model output against the held-out measurement."""
-    from matplotlib.figure import Figure
-
     v = result.plots["validation"]
-    fig = Figure(figsize=(7.5, 3.8))
-    ax = fig.subplots()
+    fig, ax = _figure(3.8)
     ax.plot(v["t"], v["y"], "-", color="C0", lw=1.2, label="measured (held out)")
     ax.plot(v["t"], v["yhat"], "--", color="C3", lw=1.0, label="model")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"{result.info.get('output', 'y')} [rad]")
-    ax.set_title(f"held-out validation: fit {v['fit_percent']:.1f} %")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    ylabel = f"{result.info.get('output', 'y')} [rad]"
+    return _finish(fig, ax, "t [s]", ylabel, f"held-out validation: fit {v['fit_percent']:.1f} %")
 
 
 def presliding_figure(result: Identification) -> Any:
     """Friction against bristle deflection in the pre-sliding window (hysteresis)."""
-    from matplotlib.figure import Figure
-
     ps = result.plots["presliding"]
-    fig = Figure(figsize=(7.5, 3.8))
-    ax = fig.subplots()
+    fig, ax = _figure(3.8)
     for th, _v, _a, _g, Fr in ps["rows"]:
         ax.plot((th - th[0]) * 1e3, Fr, "-", lw=0.8, color="C0")
-    ax.set_xlabel("motor displacement [mrad]")
-    ax.set_ylabel("u - tau_s - f_v v [Nm]")
-    ax.set_title(f"pre-sliding: sigma0 = {ps['sigma0']:.4g} Nm/rad")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
+    title = f"pre-sliding: sigma0 = {ps['sigma0']:.4g} Nm/rad"
+    return _finish(
+        fig, ax, "motor displacement [mrad]", "u - tau_s - f_v v [Nm]", title, legend=False
+    )
 
 
 def motion_figures(result: Identification) -> list[tuple[str, Any]]:
     """Friction fitted from motion: predicted against measured, over time and over
     velocity."""
-    from matplotlib.figure import Figure
-
     m = result.plots["motion"]
-    f1 = Figure(figsize=(7.5, 3.8))
-    ax = f1.subplots()
+    f1, ax = _figure(3.8)
     ax.plot(m["t"], m["measured"], "-", color="C0", lw=1.0, label="measured")
     ax.plot(m["t"], m["predicted"], "--", color="C3", lw=1.0, label=f"{m['kind']} model")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("friction [Nm]")
-    ax.set_title("friction over time (u - tau_s - B theta'' - bias, smoothed)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    f1.tight_layout()
-    f2 = Figure(figsize=(7.5, 3.8))
-    ax = f2.subplots()
+    _finish(
+        f1,
+        ax,
+        "t [s]",
+        "friction [Nm]",
+        "friction over time (u - tau_s - B theta'' - bias, smoothed)",
+    )
+    f2, ax = _figure(3.8)
     k = m["sliding"]
     ax.plot(m["v"][k], m["measured"][k], ".", ms=2, color="C0", alpha=0.4, label="measured")
     ax.plot(m["curve_v"], m["curve_F"], "-", color="C3", lw=1.2, label=f"{m['kind']} model")
-    ax.set_xlabel("motor velocity [rad/s]")
-    ax.set_ylabel("friction [Nm]")
-    ax.set_title("friction over velocity (rows without a reversal in their window)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    f2.tight_layout()
+    title = "friction over velocity (rows without a reversal in their window)"
+    _finish(f2, ax, "motor velocity [rad/s]", "friction [Nm]", title)
     return [
         ("Friction from motion: predicted and measured over time", f1),
         ("Friction from motion: predicted and measured over velocity", f2),
