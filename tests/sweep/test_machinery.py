@@ -572,3 +572,24 @@ def test_local_pool_send_to_a_dying_worker_requeues_the_run(monkeypatch):
     assert refused and sorted(recs) == list(range(8))
     assert all(r["status"] == "ok" for r in recs.values()), recs
     assert recs[3]["attempts"] == 1 and recs[3]["worker"].rsplit(":", 1)[1] != str(refused[0])
+
+
+def test_a_failed_record_has_the_fields_of_a_run_record():
+    """The driver's record of a run that never reached a worker is the one task record
+    (flexjoint.sweep.execute.new_record) with its failure filled in: same fields, same
+    order, so the store's columns do not depend on where a run failed."""
+    from flexjoint.sweep.engines import _failed
+    from flexjoint.sweep.execute import new_record
+
+    (task,) = _tasks(1, attempt=2)
+    ok = new_record(task)
+    bad = _failed(task, "ValueError: no")
+    assert list(bad) == [*ok, "elapsed_s"]
+    assert bad["status"] == "failed" and bad["error"] == "ValueError: no"
+    assert bad["worker"] is None and bad["elapsed_s"] is None
+    assert ok["worker"].endswith(f":{os.getpid()}") and ok["status"] == "ok"
+    assert {k: bad[k] for k in ("index", "cell", "attempts")} == {
+        "index": 0,
+        "cell": 0,
+        "attempts": 2,
+    }

@@ -37,7 +37,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
 from flexjoint.errors import exit_text
-from flexjoint.sweep.execute import RunTask, batchable, execute, execute_batch
+from flexjoint.sweep.execute import RunTask, batchable, execute, execute_batch, new_record
 from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
 
@@ -86,22 +86,10 @@ def default_workers() -> int:
 
 
 def _failed(task: RunTask, error: str) -> dict:
-    return {
-        "index": task.index,
-        "cell": task.cell,
-        "params": task.params,
-        "variates": task.variates,
-        "attempts": task.attempt,
-        "worker": None,
-        "status": "failed",
-        "error": error,
-        "diverged_t": None,
-        "diverged_state": None,
-        "metrics": {},
-        "claims": {},
-        "diverged": {},
-        "elapsed_s": None,
-    }
+    """The record of a run that failed outside a worker's run (``error``: one line)."""
+    record = new_record(task)
+    record.update(worker=None, status="failed", error=error, elapsed_s=None)
+    return record
 
 
 # ----------------------------------------------------------------------------- local ---
@@ -428,6 +416,16 @@ def _dask_execute(task: RunTask | list[RunTask], key: str, topic: str) -> dict |
     return execute_batch(task) if isinstance(task, list) else execute(task)
 
 
+def _lost_scheduler(scheduler: str | None) -> SweepError:
+    """The error of a sweep whose Dask futures were cancelled (the scheduler went away)."""
+    return SweepError(
+        "--scheduler",
+        scheduler or "LocalCluster",
+        "a cluster that stays up (run cancelled: lost the scheduler; "
+        "run the same command again to resume)",
+    )
+
+
 def _died_running(client, topic: str, key: str) -> bool:
     """Whether ``key`` was executing on a worker that has left the cluster since: among
     the last runs that worker announced (as many as it has threads; one thread: the run
@@ -506,12 +504,7 @@ def dask_records(
                 try:
                     recs = f.result()
                 except CancelledError:
-                    raise SweepError(
-                        "--scheduler",
-                        scheduler or "LocalCluster",
-                        "a cluster that stays up (run cancelled: lost the scheduler; "
-                        "run the same command again to resume)",
-                    ) from None
+                    raise _lost_scheduler(scheduler) from None
                 except KilledWorker:
                     # which run of the batch killed its worker is not known: none is
                     # charged, each runs again alone
@@ -536,12 +529,7 @@ def dask_records(
             try:
                 rec = f.result()
             except CancelledError:
-                raise SweepError(
-                    "--scheduler",
-                    scheduler or "LocalCluster",
-                    "a cluster that stays up (run cancelled: lost the scheduler; "
-                    "run the same command again to resume)",
-                ) from None
+                raise _lost_scheduler(scheduler) from None
             except KilledWorker:
                 charged = _died_running(client, topic, f.key)
                 if not charged and spared.get(t.index, 0) < 3 * max_attempts:

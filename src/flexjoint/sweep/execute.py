@@ -114,7 +114,8 @@ def outcome_fields(outcome: Any) -> tuple[dict[str, float], dict[str, bool | Non
     return metrics, claims, diverged
 
 
-def _new_record(task: RunTask) -> dict[str, Any]:
+def new_record(task: RunTask) -> dict[str, Any]:
+    """The record of ``task`` run by this process, before its outcome is filled in."""
     return {
         "index": task.index,
         "cell": task.cell,
@@ -159,7 +160,7 @@ def _record_error(record: dict[str, Any], e: BaseException) -> None:
 def execute(task: RunTask) -> dict:
     """Run one task and return its record; never raises for a failing or diverging run."""
     t0 = time.perf_counter()
-    record = _new_record(task)
+    record = new_record(task)
     try:
         if task.runner is None:
             outcome = scenario_runner(
@@ -215,7 +216,7 @@ def execute_batch(tasks: list[RunTask]) -> list[dict]:
         else:
             share = (time.perf_counter() - t0) / len(loaded)
             for (t, _), outcome in zip(loaded, outcomes):
-                record = _new_record(t)
+                record = new_record(t)
                 try:
                     _record_outcome(record, outcome)
                 except Exception as e:
