@@ -147,6 +147,31 @@ class _Lines:
         self.style_of.setdefault(style, (dash, width, alpha))
         return r
 
+    def of_variant(
+        self,
+        x: Any,
+        y: Any,
+        label: str,
+        vi: int,
+        style: str,
+        k: int,
+        *,
+        widths: tuple[float, float],
+    ) -> Any:
+        """A line of variant ``label`` (``vi``: its index, which picks its colour) in its
+        ``k``-th style (which picks the dash); ``widths``: of the first style, of the
+        others."""
+        return self.line(
+            x,
+            y,
+            group=label,
+            style=style,
+            series=f"{label}: {style}",
+            color=_COLOURS[vi % len(_COLOURS)],
+            dash=_DASHES[k % len(_DASHES)],
+            width=widths[0] if k == 0 else widths[1],
+        )
+
     def _entry(self, label: str, rs: list, color: str, dash: Any, width: float, alpha: float):
         """A legend entry drawn by an empty sample line of its own style whose
         visibility (a click on the entry) is passed on to the lines ``rs``."""
@@ -233,16 +258,7 @@ def _time_figure(p, run, variants, labels):
                 style = expr + (f", joint {j + 1}" if x.shape[1] > 1 else "")
                 k = styles.setdefault(style, len(styles))
                 tt, yy = envelope(t[m], x[m, j])
-                lines.line(
-                    tt,
-                    yy,
-                    group=labels[v],
-                    style=style,
-                    series=f"{labels[v]}: {style}",
-                    color=_COLOURS[vi % len(_COLOURS)],
-                    dash=_DASHES[k % len(_DASHES)],
-                    width=1.4 if k == 0 else 2.0,
-                )
+                lines.of_variant(tt, yy, labels[v], vi, style, k, widths=(1.4, 2.0))
     lines.finish()
     return fig
 
@@ -305,16 +321,7 @@ def _torque_figure(run, variants, labels):
         for j in range(res.n):
             style = "u" + (f", joint {j + 1}" if res.n > 1 else "")
             tt, yy = envelope(res.t, res.u[:, j])
-            lines.line(
-                tt,
-                yy,
-                group=labels[v],
-                style=style,
-                series=f"{labels[v]}: {style}",
-                color=_COLOURS[vi % len(_COLOURS)],
-                dash=_DASHES[j % len(_DASHES)],
-                width=1.3 if j == 0 else 1.8,
-            )
+            lines.of_variant(tt, yy, labels[v], vi, style, j, widths=(1.3, 1.8))
     for owner, name, j, t, a in loads:
         style = name + (f", joint {j + 1}" if run.results[variants[0]].n > 1 else "")
         mine = owner in variants  # one variant's own load, in its colour
@@ -344,16 +351,7 @@ def _cartesian_figure(p, run, variants, labels):
         if len(res) == 0 or res.diverged:
             continue
         tt, yy = envelope(res.t, cartesian_error(res, run.scenario) * 1e3)
-        lines.line(
-            tt,
-            yy,
-            group=labels[v],
-            style="|x_d - x|",
-            series=f"{labels[v]}: |x_d - x|",
-            color=_COLOURS[vi % len(_COLOURS)],
-            dash="solid",
-            width=1.4,
-        )
+        lines.of_variant(tt, yy, labels[v], vi, "|x_d - x|", 0, widths=(1.4, 1.4))
     lines.finish()
     return fig
 
@@ -397,46 +395,36 @@ def _bode_figures(p, sc, variants):
         g = frequency_response(d.q, w)
         wz = w[w < math.pi / d.Ts]
         gz = frequency_response(d.qz, wz)
-        zs = f"Q(z) {d.method}, Ts = {d.Ts:g} s"
-        qs = f"Q ({d.filter})"
-        # the continuous filter wide and pale under the discrete one, thin and dashed
-        for lines, yc, yz in (
-            (lm, 20 * np.log10(np.abs(g)), 20 * np.log10(np.maximum(np.abs(gz), 1e-12))),
-            (lp, np.degrees(np.unwrap(np.angle(g))), np.degrees(np.unwrap(np.angle(gz)))),
+        z_label = f"Q(z) {d.method}, Ts = {d.Ts:g} s"
+        q_label = f"Q ({d.filter})"
+        # the continuous filter wide and pale under the discrete one, thin and dashed;
+        # (style, legend text, dash, width, alpha) of each
+        cont = ("Q", q_label, "solid", 4.0, 0.45)
+        disc = ("Q(z)", z_label, "dashed", 1.6, 1.0)
+        sens = ("1 - Q", "1 - Q", "dotted", 2.0, 1.0)  # the sensitivity S = 1 - Q
+        fz = wz / (2 * math.pi)
+        for lines, x, y, (style, text, dash, width, alpha) in (
+            (lm, f, 20 * np.log10(np.abs(g)), cont),
+            (lm, fz, 20 * np.log10(np.maximum(np.abs(gz), 1e-12)), disc),
+            (lp, f, np.degrees(np.unwrap(np.angle(g))), cont),
+            (lp, fz, np.degrees(np.unwrap(np.angle(gz))), disc),
+            (lm, f, 20 * np.log10(np.maximum(np.abs(1 - g), 1e-12)), sens),
         ):
             lines.line(
-                f,
-                yc,
+                x,
+                y,
                 group=d.label,
-                style="Q",
-                series=f"{d.label}: {qs}",
+                style=style,
+                series=f"{d.label}: {text}",
                 color=c,
-                dash="solid",
-                width=4.0,
-                alpha=0.45,
+                dash=dash,
+                width=width,
+                alpha=alpha,
             )
-            lines.line(
-                wz / (2 * math.pi),
-                yz,
-                group=d.label,
-                style="Q(z)",
-                series=f"{d.label}: {zs}",
-                color=c,
-                dash="dashed",
-                width=1.6,
-            )
-        lm.line(
-            f,
-            20 * np.log10(np.maximum(np.abs(1 - g), 1e-12)),
-            group=d.label,
-            style="1 - Q",
-            series=f"{d.label}: 1 - Q",
-            color=c,
-            dash="dotted",
-            width=2.0,
-        )
     mag.y_range.start = -80
-    from bokeh.models import Span
+    # the module that defines it: bokeh.models re-exports it through star imports its
+    # type stubs do not carry
+    from bokeh.models.annotations.geometry import Span
 
     for fig, lines in ((mag, lm), (phase, lp)):
         for Ts in sorted(set(periods)):
