@@ -381,3 +381,10 @@ def test_the_pd_baseline_is_the_saved_scenarios_pd_variant(tmp_path, plant):
         assert got.t.shape == ref.t.shape
         assert np.max(np.abs(got.q - ref.q)) <= 1e-9
         assert np.max(np.abs(got.u - ref.u)) <= 1e-9
+
+
+def test_motor_nominal_is_the_motor_form_or_a_one_line_error():
+    assert M.motor_nominal([1.0], [2.3, 0.01, 0.0]) == (2.3, 0.01)
+    assert M.motor_nominal([2.0], [4.6, 0.02, 0.0]) == (2.3, 0.01)
+    with pytest.raises(ParameterError, match=r"^Pn: got .*, expected a motor form c/\(a s\^2"):
+        M.motor_nominal([0.095], [1.0, 0.0, -5.57])  # the stick: Lee & Jung's classic DOB

@@ -160,6 +160,19 @@ def motor_form(num, den) -> tuple[float, float] | None:
     return d[0] / n[0], d[1] / n[0]
 
 
+def motor_nominal(num, den) -> tuple[float, float]:
+    """``(Bn, Dn)`` of a motor-form ``Pn`` (:func:`motor_form`); a ParameterError
+    naming ``Pn`` for any other plant.
+
+    >>> motor_nominal([1.0], [2.3, 0.01, 0.0])
+    (2.3, 0.01)
+    """
+    bn_dn = motor_form(num, den)
+    if bn_dn is None:
+        raise ParameterError("Pn", f"{list(num)} / {list(den)}", "a motor form c/(a s^2 + b s)")
+    return bn_dn
+
+
 def plant_tf(inp: Inputs):
     """``Pn(s)`` of the inputs (a ``control.TransferFunction``)."""
     import control
@@ -616,7 +629,7 @@ def _loops(inp: Inputs):
     def loop(plant, at="plant"):
         if inp.dob == "motor":
             c1, C0z = ctrl.inner_controllers()[0]
-            Bn, Dn = motor_form(inp.num, inp.den)
+            Bn, Dn = motor_nominal(inp.num, inp.den)
             return motor_dob_loop(
                 plant, Bn, Dn, c1, C0z, Kc, Kd, Ts,
                 feedback=ctrl.feedback, velocity=velocity, at=at,
@@ -793,7 +806,7 @@ def _dob_table(inp: Inputs) -> dict:
 
     inner = _pd_spec(inp.dob, inp.Ts)
     if inp.dob == "motor":
-        Bn, Dn = motor_form(inp.num, inp.den)  # type: ignore[misc]
+        Bn, Dn = motor_nominal(inp.num, inp.den)
         dob: Any = MotorDOB(
             inner=inner,
             order=inp.q.split(":", 1)[1],  # type: ignore[arg-type]

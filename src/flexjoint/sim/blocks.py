@@ -443,6 +443,7 @@ class PythonController(BlockSpec):
         from flexjoint import _core
 
         fn = self.fn
+        assert fn is not None  # __post_init__ refuses anything but a callable
 
         def call(bus):
             fn(bus)
