@@ -100,7 +100,7 @@ def add_command(
     when given; ``kwargs`` go to ``add_parser`` (``usage``, ``add_help``...).
 
     >>> top = argparse.ArgumentParser(prog="tool")
-    >>> p = add_command(top.add_subparsers(), "hi", len, "say hi\n\nPrint a greeting.")
+    >>> p = add_command(top.add_subparsers(), "hi", len, "say hi\\n\\nPrint a greeting.")
     >>> p.description, top.parse_args(["hi"]).func is len
     ('Print a greeting.', True)
     """

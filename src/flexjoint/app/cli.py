@@ -54,7 +54,7 @@ def register(subparsers: Any) -> None:
     )
 
 
-def cmd_app(args) -> int:
+def cmd_app(args: Any) -> int:
     from flexjoint._io import check_output_dir
     from flexjoint.app.server import serve
 

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import stat
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -146,7 +147,7 @@ def _trim(c) -> list[float]:
     return a
 
 
-def motor_form(num, den) -> tuple[float, float] | None:
+def motor_form(num: Sequence[float], den: Sequence[float]) -> tuple[float, float] | None:
     """``(Bn, Dn)`` when ``Pn = c/(a s^2 + b s)`` (a > 0, b >= 0), else None.
 
     >>> motor_form([1.0], [2.3, 0.01, 0.0])
@@ -160,7 +161,7 @@ def motor_form(num, den) -> tuple[float, float] | None:
     return d[0] / n[0], d[1] / n[0]
 
 
-def motor_nominal(num, den) -> tuple[float, float]:
+def motor_nominal(num: Sequence[float], den: Sequence[float]) -> tuple[float, float]:
     """``(Bn, Dn)`` of a motor-form ``Pn`` (:func:`motor_form`); a ParameterError
     naming ``Pn`` for any other plant.
 
@@ -173,7 +174,7 @@ def motor_nominal(num, den) -> tuple[float, float]:
     return bn_dn
 
 
-def plant_tf(inp: Inputs):
+def plant_tf(inp: Inputs) -> Any:
     """``Pn(s)`` of the inputs (a ``control.TransferFunction``)."""
     import control
 
@@ -499,7 +500,7 @@ def adapt(old: Inputs, new: Inputs) -> Inputs:
     return new
 
 
-def q_filter(inp: Inputs):
+def q_filter(inp: Inputs) -> Any:
     """The continuous Q-filter of the inputs."""
     from flexjoint.design import q_from_spec
 
@@ -508,7 +509,7 @@ def q_filter(inp: Inputs):
     return q_from_spec(inp.q, inp.tau, Bn, Dn)
 
 
-def uncertainty_weight(interval) -> float:
+def uncertainty_weight(interval: Sequence[float]) -> float:
     """``W``: the largest ``|P/Pn - 1|`` when the leading denominator coefficient (the
     inertia) is ``k`` times the nominal one, ``k`` in ``interval`` (its high-frequency
     value, ``|1/k - 1|``, which bounds it at every frequency for these plants)."""
@@ -1007,7 +1008,7 @@ def new_folder(folder: str | os.PathLike, name: str) -> str:
     raise ParameterError("save", name, f"a free name among {MAX_NUMBERED} numbered ones")
 
 
-def design_document(inp: Inputs):
+def design_document(inp: Inputs) -> Any:
     """The design of the inputs as a :class:`flexjoint.design.document.DesignDocument`:
     what ``flexjoint design dob ... --omega-convention physical --json`` prints for them
     (its design warnings in ``"warnings"``), computed in this process."""

@@ -30,7 +30,7 @@ def _db(x: np.ndarray) -> np.ndarray:
 REPR_SIZE = (4.8, 2.2)
 
 
-def inline_svg(fig) -> str:
+def inline_svg(fig: Any) -> str:
     """The ``<svg>`` element of a matplotlib figure, to inline in HTML (no XML prolog,
     text as paths: nothing to fetch, no font needed)."""
     import io
@@ -97,7 +97,7 @@ def plot_bode(
     omega: Any = None,
     hz: bool = True,
     title: str | None = None,
-):
+) -> Any:
     r"""Bode plot of ``Q``, ``1 - Q`` and (with ``Pn``) ``P_n^{-1} Q``.
 
     Top axis: ``|Q|`` and ``|1 - Q|`` [dB]; middle: phase of ``Q`` [deg];
@@ -204,7 +204,7 @@ def plot_tau_sweep(
     Bn: float | None = None,
     Dn: float | None = None,
     title: str | None = None,
-):
+) -> Any:
     r"""Q-filter characteristics against the time constant (Lee & Jung Fig. 8).
 
     Plots ``|Q(jω)|`` (top) and ``|1 - Q(jω)|`` (bottom) in dB for each ``τ``:

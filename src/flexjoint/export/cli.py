@@ -122,7 +122,7 @@ def _prefix_of(*parts: str) -> str:
     return text[:40].rstrip("_")
 
 
-def cmd_c(args) -> int:
+def cmd_c(args: Any) -> int:
     from flexjoint.export.c import (
         _check_precision,
         _default_ticks,
@@ -256,7 +256,7 @@ def _filters_from_json(path: str, which, name: str) -> list:
     return out
 
 
-def cmd_filter(args) -> int:
+def cmd_filter(args: Any) -> int:
     import control
 
     from flexjoint.export.c import (
@@ -317,7 +317,7 @@ def cmd_filter(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """``python -m flexjoint.export.cli c ...`` (the leading ``export`` is optional)."""
     from flexjoint.cli import main as flexjoint_main
 

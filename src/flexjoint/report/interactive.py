@@ -40,7 +40,9 @@ def bokeh_js() -> str:
     return Resources(mode="inline", components=["bokeh"]).render_js()
 
 
-def envelope(t: np.ndarray, y: np.ndarray, buckets: int = MAX_BUCKETS):
+def envelope(
+    t: np.ndarray, y: np.ndarray, buckets: int = MAX_BUCKETS
+) -> tuple[np.ndarray, np.ndarray]:
     """``(t, y)`` reduced to the minimum and the maximum of each of ``buckets`` equal
     chunks, in time order (unchanged when short).
 
@@ -441,7 +443,7 @@ def _bode_figures(p, sc, variants):
     return [mag, phase]
 
 
-def scenario_bokeh(run) -> str:
+def scenario_bokeh(run: Any) -> str:
     """The HTML fragment (``<div>`` elements and their ``<script>``) of the interactive
     figures of one scenario run; "" when there is nothing to draw."""
     from bokeh.embed import components

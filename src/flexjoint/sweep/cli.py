@@ -89,7 +89,7 @@ def register(subparsers: Any) -> None:
     )
 
 
-def main(args) -> int:
+def main(args: Any) -> int:
     """Run the sweep described by parsed ``args``; return the exit status."""
     from flexjoint.sweep.schema import load_sweep
     from flexjoint.sweep.study import run_sweep

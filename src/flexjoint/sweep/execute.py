@@ -60,7 +60,7 @@ def _load(ref: str):
     return sc
 
 
-def scenario_runner(scenario: str, overrides: dict[str, Any], *, allow_native: bool = False):
+def scenario_runner(scenario: str, overrides: dict[str, Any], *, allow_native: bool = False) -> Any:
     """Default runner: ``run(load(scenario).with_overrides(overrides), keep_results=False)``
     (``allow_native``: its compiled controllers may load their shared objects)."""
     from flexjoint.scenarios import run
