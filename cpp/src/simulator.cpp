@@ -179,19 +179,22 @@ void Simulator::prepare_inputs() {
   const double t_mid = t_ + 0.5 * h, t_end = t_ + h * (1.0 - 1e-9);
   bool varying = false;
   const double ts[3] = {t_, t_mid, t_end};
-  // joint i's torque of a (non-empty) signal into its three stage vectors
-  auto sample = [&](const Signal& s, int i, Vec& start, Vec& mid, Vec& end) {
-    if (s.empty()) return;
-    double y[3];
-    s.values3(ts, y);
-    start[i] = y[0];
-    mid[i] = y[1];
-    end[i] = y[2];
-    varying = true;
-  };
+  double y[3];
   for (int i = 0; i < n; ++i) {
-    sample(ext_l_[i], i, in_.tau_ext_l, in_.tau_ext_l_mid, in_.tau_ext_l_end);
-    sample(ext_m_[i], i, in_.tau_ext_m, in_.tau_ext_m_mid, in_.tau_ext_m_end);
+    if (!ext_l_[i].empty()) {
+      ext_l_[i].values3(ts, y);
+      in_.tau_ext_l[i] = y[0];
+      in_.tau_ext_l_mid[i] = y[1];
+      in_.tau_ext_l_end[i] = y[2];
+      varying = true;
+    }
+    if (!ext_m_[i].empty()) {
+      ext_m_[i].values3(ts, y);
+      in_.tau_ext_m[i] = y[0];
+      in_.tau_ext_m_mid[i] = y[1];
+      in_.tau_ext_m_end[i] = y[2];
+      varying = true;
+    }
   }
   in_.ext_varying = varying;
 }
