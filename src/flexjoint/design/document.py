@@ -315,13 +315,29 @@ class _Check:
 
 _C = Callable[[_Check, Any, str], None]
 
-# field -> (check, required) for each kind; the order is the document's
-_COMMON_TAIL: dict[str, tuple[_C, bool]] = {
-    "warnings": (lambda c, v, f: c.strings(v, f), True),
-    "plot": (lambda c, v, f: c.string(v, f), False),
-}
+# the checks of the schema below, by the value they take
+_coeffs, _string, _positive = _Check.coeffs, _Check.string, _Check.positive
+_number, _integer, _boolean = _Check.number, _Check.integer, _Check.boolean
+
+
+def _number_or_null(c: _Check, v: Any, f: str) -> None:
+    c.number(v, f, null=True)
+
+
+def _checked_with_the_filters(c: _Check, v: Any, f: str) -> None:
+    """``ss``: checked against the discrete filters (:func:`_check_ss`)."""
+
+
 _TAU_BOUNDS = ("lower", "upper", "omega_n", "f_n", "rule", "convention")
 _NOISE_GAIN = ("torque_peak", "torque_hf", "output_peak", "torque_rms", "output_rms")
+
+
+def _tau_bounds(c: _Check, v: Any, f: str) -> None:
+    c.numbers_dict(v, f, _TAU_BOUNDS, ("rule", "convention"))
+
+
+def _noise_gain(c: _Check, v: Any, f: str) -> None:
+    c.numbers_dict(v, f, _NOISE_GAIN)
 
 
 def _poles(c: _Check, v: Any, f: str) -> None:
@@ -335,51 +351,54 @@ def _kim_gains(c: _Check, v: Any, f: str) -> None:
         c.number(x, f"{f}.{k}", null=True)
 
 
+# field -> (check, required) for each kind; the order is the document's.  The fields both
+# kinds have in the same place are written once: the rejection bandwidth, and the tail
+# (Kim & Chung's c1 + C0(z), optional, then the warnings and the plot).
+_BANDWIDTH: dict[str, tuple[_C, bool]] = {
+    "rejection_bandwidth_rad_s": (_number_or_null, True),
+    "rejection_bandwidth_hz": (_number_or_null, True),
+}
+_TAIL: dict[str, tuple[_C, bool]] = {
+    "c1": (_number, False),
+    "c_z": (_coeffs, False),
+    "c_z_method": (_string, False),
+    "warnings": (_Check.strings, True),
+    "plot": (_string, False),
+}
 _SCHEMA: dict[str, dict[str, tuple[_C, bool]]] = {
     "dob": {
-        "pn": (lambda c, v, f: c.coeffs(v, f), True),
-        "q_spec": (lambda c, v, f: c.string(v, f), True),
-        "tau": (lambda c, v, f: c.positive(v, f), True),
-        "ts": (lambda c, v, f: c.positive(v, f), True),
-        "method": (lambda c, v, f: c.string(v, f), True),
-        "q_s": (lambda c, v, f: c.coeffs(v, f), True),
-        "pn_inv_q_s": (lambda c, v, f: c.coeffs(v, f), True),
-        "q_z": (lambda c, v, f: c.coeffs(v, f), True),
-        "pn_inv_q_z": (lambda c, v, f: c.coeffs(v, f), True),
-        "ss": (lambda c, v, f: None, True),  # checked with the filters (_check_ss)
-        "tau_bounds": (
-            lambda c, v, f: c.numbers_dict(v, f, _TAU_BOUNDS, ("rule", "convention")),
-            True,
-        ),
-        "rejection_bandwidth_rad_s": (lambda c, v, f: c.number(v, f, null=True), True),
-        "rejection_bandwidth_hz": (lambda c, v, f: c.number(v, f, null=True), True),
-        "pn_inv_q_improper": (lambda c, v, f: c.boolean(v, f), True),
-        "noise_gain": (lambda c, v, f: c.numbers_dict(v, f, _NOISE_GAIN), False),
-        "c_s": (lambda c, v, f: c.coeffs(v, f), False),
-        "c1": (lambda c, v, f: c.number(v, f), False),
-        "c_z": (lambda c, v, f: c.coeffs(v, f), False),
-        "c_z_method": (lambda c, v, f: c.string(v, f), False),
-        **_COMMON_TAIL,
+        "pn": (_coeffs, True),
+        "q_spec": (_string, True),
+        "tau": (_positive, True),
+        "ts": (_positive, True),
+        "method": (_string, True),
+        "q_s": (_coeffs, True),
+        "pn_inv_q_s": (_coeffs, True),
+        "q_z": (_coeffs, True),
+        "pn_inv_q_z": (_coeffs, True),
+        "ss": (_checked_with_the_filters, True),
+        "tau_bounds": (_tau_bounds, True),
+        **_BANDWIDTH,
+        "pn_inv_q_improper": (_boolean, True),
+        "noise_gain": (_noise_gain, False),
+        "c_s": (_coeffs, False),
+        **_TAIL,
     },
     "qfilter": {
-        "q_spec": (lambda c, v, f: c.string(v, f), True),
-        "tau": (lambda c, v, f: c.positive(v, f), True),
-        "q_s": (lambda c, v, f: c.coeffs(v, f), True),
-        "dc_gain": (lambda c, v, f: c.number(v, f), True),
-        "relative_degree": (lambda c, v, f: c.integer(v, f), True),
-        "rejection_bandwidth_rad_s": (lambda c, v, f: c.number(v, f, null=True), True),
-        "rejection_bandwidth_hz": (lambda c, v, f: c.number(v, f, null=True), True),
+        "q_spec": (_string, True),
+        "tau": (_positive, True),
+        "q_s": (_coeffs, True),
+        "dc_gain": (_number, True),
+        "relative_degree": (_integer, True),
+        **_BANDWIDTH,
         "poles": (_poles, True),
-        "c_s": (lambda c, v, f: c.coeffs(v, f), False),
+        "c_s": (_coeffs, False),
         "kim_gains": (_kim_gains, False),
-        "ts": (lambda c, v, f: c.positive(v, f), False),
-        "method": (lambda c, v, f: c.string(v, f), False),
-        "q_z": (lambda c, v, f: c.coeffs(v, f), False),
-        "ss": (lambda c, v, f: None, False),
-        "c1": (lambda c, v, f: c.number(v, f), False),
-        "c_z": (lambda c, v, f: c.coeffs(v, f), False),
-        "c_z_method": (lambda c, v, f: c.string(v, f), False),
-        **_COMMON_TAIL,
+        "ts": (_positive, False),
+        "method": (_string, False),
+        "q_z": (_coeffs, False),
+        "ss": (_checked_with_the_filters, False),
+        **_TAIL,
     },
 }
 
