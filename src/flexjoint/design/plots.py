@@ -16,7 +16,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from . import _poly as P
-from .qfilter import q_from_spec
+from .qfilter import q_family
 
 __all__ = ["plot_bode", "plot_tau_sweep", "inline_svg", "magnitude_svg"]
 
@@ -30,7 +30,7 @@ def _db(x: np.ndarray) -> np.ndarray:
 REPR_SIZE = (4.8, 2.2)
 
 
-def inline_svg(fig) -> str:
+def inline_svg(fig: Any) -> str:
     """The ``<svg>`` element of a matplotlib figure, to inline in HTML (no XML prolog,
     text as paths: nothing to fetch, no font needed)."""
     import io
@@ -97,7 +97,7 @@ def plot_bode(
     omega: Any = None,
     hz: bool = True,
     title: str | None = None,
-):
+) -> Any:
     r"""Bode plot of ``Q``, ``1 - Q`` and (with ``Pn``) ``P_n^{-1} Q``.
 
     Top axis: ``|Q|`` and ``|1 - Q|`` [dB]; middle: phase of ``Q`` [deg];
@@ -204,7 +204,7 @@ def plot_tau_sweep(
     Bn: float | None = None,
     Dn: float | None = None,
     title: str | None = None,
-):
+) -> Any:
     r"""Q-filter characteristics against the time constant (Lee & Jung Fig. 8).
 
     Plots ``|Q(jω)|`` (top) and ``|1 - Q(jω)|`` (bottom) in dB for each ``τ``:
@@ -241,20 +241,8 @@ def plot_tau_sweep(
     """
     from matplotlib.figure import Figure
 
-    make: Callable[[float], Any]
-    if isinstance(family, str):
-        spec = family
-
-        def from_spec(tau: float) -> Any:
-            return q_from_spec(spec, tau, Bn, Dn)
-
-        make = from_spec
-        label = family
-    elif callable(family):
-        make = family
-        label = getattr(family, "__name__", "Q")
-    else:
-        raise ParameterError("family", family, "a Q spec string or a callable tau -> Q")
+    make = q_family(family, "family", Bn, Dn)
+    label = family if isinstance(family, str) else getattr(family, "__name__", "Q")
     taus = list(taus)
     if not taus:
         raise ParameterError("taus", taus, "at least one time constant")
