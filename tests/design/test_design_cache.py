@@ -68,3 +68,38 @@ def test_a_changed_urdf_is_a_new_robot(tmp_path):
     assert not np.array_equal(m1, m2)
     m2[0] = -1.0  # a caller's copy: mutating it does not touch the cache
     assert cg.worst_case_link_inertia(robot, samples=8)[0] != -1.0
+
+
+def test_design_cascade_places_each_joint_once_per_content():
+    # the pole placement and Lyapunov check of design_cascade, per joint: a second design
+    # of the same robot and gains (another scenario object, a sweep run) computes nothing
+    from flexjoint.models import presets
+
+    robot = presets.panda_fjr()
+    cg._JOINT_DESIGN.clear()
+    d1 = cg.design_cascade(robot, Kq="auto", Lambda=5.0)
+    assert cg.design_cache_info()["joint_design"] == {"hits": 0, "misses": robot.n}
+    d2 = cg.design_cascade(robot, Kq="auto", Lambda=5.0)
+    assert cg.design_cache_info()["joint_design"] == {"hits": robot.n, "misses": robot.n}
+    for g in cg.GAIN_NAMES:
+        assert np.array_equal(getattr(d1, g), getattr(d2, g))
+    assert d1.check.conditions == d2.check.conditions
+    d2.check.conditions.clear()  # a caller's list: the cached conditions stay
+    d3 = cg.design_cascade(robot, Kq="auto", Lambda=5.0)
+    assert d3.check.conditions == d1.check.conditions
+    # one joint's Lambda changed: that joint alone is designed again, with new gains
+    lam = [5.0] * robot.n
+    lam[2] = 6.0
+    d4 = cg.design_cascade(robot, Kq="auto", Lambda=lam)
+    assert cg.design_cache_info()["joint_design"]["misses"] == robot.n + 1
+    assert d4.KP[2] != d1.KP[2] and d4.KP[0] == d1.KP[0]
+
+
+def test_cached_joint_design_equals_the_direct_computation():
+    cg._JOINT_DESIGN.clear()
+    J, K, M, Kq, Lam = 0.6322, 7743.0, 0.3405, 5.0, 5.0
+    P = cg.default_poles(J, K, M, Lam)
+    g = cg.place_cascade_poles(J, K, M, Kq, Lam, **P)
+    conds = cg.check_lyapunov(J, K, Kq, Lam, g, joint=0).conditions
+    for _ in range(2):  # the miss and the hit
+        assert cg._joint_design(J, K, M, Kq, Lam, P, 0) == (g, conds)

@@ -96,6 +96,7 @@ class _ContentCache:
 
 _MINIMAL_KQ = _ContentCache()
 _LINK_INERTIA = _ContentCache(64)
+_JOINT_DESIGN = _ContentCache(1024)
 
 
 def design_cache_info() -> dict:
@@ -104,6 +105,7 @@ def design_cache_info() -> dict:
     return {
         "minimal_Kq": {"hits": _MINIMAL_KQ.hits, "misses": _MINIMAL_KQ.misses},
         "worst_case_link_inertia": {"hits": _LINK_INERTIA.hits, "misses": _LINK_INERTIA.misses},
+        "joint_design": {"hits": _JOINT_DESIGN.hits, "misses": _JOINT_DESIGN.misses},
     }
 
 
@@ -537,6 +539,28 @@ def _auto_poles(J, K, M, Lambda, Kq):
         return _legacy_poles(J, K, M, Lambda)
 
 
+def _joint_design(J, K, M, Kq, Lam, poles: dict, joint: int) -> tuple[CascadeGains, list]:
+    """Pole placement and Lyapunov conditions of one joint (``design_cascade``'s work per
+    joint), computed once per content of its inputs (:data:`_JOINT_DESIGN`): the runs of
+    a sweep, and a scenario's validation and build, ask for the same joints again."""
+
+    def compute() -> tuple[CascadeGains, tuple]:
+        g = place_cascade_poles(J, K, M, Kq, Lam, **poles)
+        return g, tuple(check_lyapunov(J, K, Kq, Lam, g, joint=joint).conditions)
+
+    try:
+        key = (
+            *(float(v) for v in (J, K, M, Kq, Lam)),
+            tuple(sorted((str(k), float(v)) for k, v in poles.items())),
+            int(joint),
+        )
+    except (TypeError, ValueError):  # not plain numbers: computed (and checked) each time
+        g, conds = compute()
+    else:
+        g, conds = _JOINT_DESIGN.get(key, compute)
+    return g, list(conds)  # a new list: the caller's design cannot change the cached one
+
+
 @dataclass(frozen=True)
 class CascadeDesign:
     """Per-joint gains (arrays of n) and the Lyapunov check of every joint."""
@@ -624,9 +648,9 @@ def design_cascade(
         pi = plist[i]
         if not isinstance(pi, dict) or set(pi) != {"p", "w1", "xi1", "w2", "xi2"}:
             raise ParameterError(f"poles[{i}]", pi, "a dict with keys p, w1, xi1, w2, xi2")
-        g = place_cascade_poles(J[i], K[i], Mw[i], Kq[i], Lam[i], **pi)
+        g, joint_conds = _joint_design(J[i], K[i], Mw[i], Kq[i], Lam[i], pi, i)
         rows.append(g.as_tuple())
-        conds += check_lyapunov(J[i], K[i], Kq[i], Lam[i], g, joint=i).conditions
+        conds += joint_conds
     check = LyapunovCheck(conds)
     if checked and not check.ok:
         name, value, margin = check.failed()[0]

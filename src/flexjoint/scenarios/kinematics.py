@@ -3,7 +3,10 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
+import threading
+from collections import OrderedDict
 
 import numpy as np
 
@@ -52,6 +55,8 @@ class _FK:
         elif not model.existFrame(frame):
             raise ParameterError("robot.ee_frame", frame, f"a frame of {os.path.basename(urdf)}")
         self.frame = model.getFrameId(frame)
+        self._positions: OrderedDict = OrderedDict()  # content of Q -> positions
+        self._lock = threading.Lock()  # guards the memo
         order = [model.names[i] for i in range(1, model.njoints)]
         self.perm = [order.index(j) for j in joints]
 
@@ -63,6 +68,24 @@ class _FK:
         return cls._cache[key]
 
     def positions(self, Q: np.ndarray) -> np.ndarray:
+        """End-effector positions (samples x 3) at the joint angles ``Q`` (samples x n).
+        Kept for the last few distinct ``Q`` by content (the bytes of the array): the runs
+        of a sweep share their reference trajectory, whose positions are computed once."""
+        Q = np.ascontiguousarray(Q, dtype=float)
+        key = (Q.shape, hashlib.blake2b(Q.tobytes(), digest_size=20).digest())
+        with self._lock:
+            hit = self._positions.get(key)
+            if hit is not None:
+                self._positions.move_to_end(key)
+                return hit.copy()
+        out = self._positions_of(Q)
+        with self._lock:
+            self._positions[key] = out.copy()
+            while len(self._positions) > 8:
+                self._positions.popitem(last=False)
+        return out
+
+    def _positions_of(self, Q: np.ndarray) -> np.ndarray:
         pin, model, data = self.pin, self.model, self.data
         out = np.empty((Q.shape[0], 3))
         qv = np.zeros(model.nq)
