@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -104,6 +105,8 @@ Signal::Signal(std::vector<SignalTerm> terms) : terms_(std::move(terms)) {
 void Signal::add(const SignalTerm& term) {
   check_term(term);
   terms_.push_back(term);
+  piece_lo_ = 1.0;  // the kept piece was that of the other terms
+  piece_hi_ = 0.0;
 }
 
 namespace {
@@ -161,6 +164,87 @@ SignalValue eval_terms(const std::vector<SignalTerm>& terms, double t) {
   return v;
 }
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Narrows [lo, hi) to the times around t (t in [lo, hi)) at which term s takes the branch
+// it takes at t, and returns whether that branch is a constant (adds a fixed number or
+// nothing).  A branch taken for t <= b is the piece t < nextafter(b, inf).  False for a
+// term that varies at t, or whose bounds are not numbers.
+bool constant_piece(const SignalTerm& s, double t, double& lo, double& hi) {
+  auto below = [&](double b) { hi = std::min(hi, b); };  // t < b holds on the piece
+  auto above = [&](double b) { lo = std::max(lo, b); };  // t >= b holds on the piece
+  auto up = [](double b) { return std::nextafter(b, kInf); };
+  switch (s.kind) {
+    case TermKind::Constant:
+      return true;
+    case TermKind::Step:
+      if (std::isnan(s.t0)) return false;
+      t >= s.t0 ? above(s.t0) : below(s.t0);
+      return true;
+    case TermKind::Pulse: {
+      const double r = s.ramp;
+      if (std::isnan(r) || std::isnan(s.t0) || std::isnan(s.t1)) return false;
+      if (r <= 0.0) {
+        if (t < s.t0) {
+          below(s.t0);
+        } else if (t < s.t1) {
+          above(s.t0);
+          below(s.t1);
+        } else {
+          above(s.t1);
+        }
+        return true;
+      }
+      const double end = s.t1 + r, rise = s.t0 + r;
+      if (t < s.t0) {
+        below(s.t0);
+        return true;
+      }
+      if (t >= end) {
+        above(end);
+        return true;
+      }
+      if (t >= rise && t < s.t1) {  // the hold (inside [t0, t1 + r), past the ramp up)
+        above(std::max(rise, s.t0));
+        below(std::min(s.t1, end));
+        return true;
+      }
+      return false;
+    }
+    case TermKind::Sine:
+    case TermKind::Ramp:
+      if (std::isnan(s.t0) || t >= s.t0) return false;
+      below(s.t0);
+      return true;
+    case TermKind::Quintic:
+      if (std::isnan(s.t0) || std::isnan(s.t1)) return false;
+      if (t <= s.t0) {
+        below(up(s.t0));
+        return true;
+      }
+      if (t >= s.t1) {  // and t > t0 (the first branch did not return)
+        above(s.t1);
+        above(up(s.t0));
+        return true;
+      }
+      return false;
+    case TermKind::Table: {
+      const auto& ts = s.ts;
+      if (ts.empty() || ts.size() == 1) return true;
+      if (t <= ts.front()) {
+        below(up(ts.front()));
+        return true;
+      }
+      if (t >= ts.back()) {
+        above(ts.back());
+        return true;
+      }
+      return false;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 SignalValue Signal::eval(double t) const { return eval_terms<true>(terms_, t); }
@@ -172,9 +256,27 @@ void Signal::values3(const double t[3], double y[3]) const {
     for (int k = 0; k < 3; ++k) y[k] = value(t[k]);
     return;
   }
+  if (t[0] >= piece_lo_ && t[0] < piece_hi_ && t[1] >= piece_lo_ && t[1] < piece_hi_ &&
+      t[2] >= piece_lo_ && t[2] < piece_hi_) {
+    y[0] = y[1] = y[2] = piece_y_;
+    return;
+  }
   SignalValue v[3];
   for (const auto& s : terms_) add_term<false, 3>(s, t, v);
   for (int k = 0; k < 3; ++k) y[k] = v[k].y;
+  // The piece around t[0] on which every term takes the same branch with a constant
+  // value: there the terms add the same numbers in the same order, so v[0].y is the value
+  // at every time of the piece, bit for bit.
+  double lo = -kInf, hi = kInf;
+  for (const auto& s : terms_)
+    if (!constant_piece(s, t[0], lo, hi)) {
+      piece_lo_ = 1.0;
+      piece_hi_ = 0.0;
+      return;
+    }
+  piece_lo_ = lo;
+  piece_hi_ = hi;
+  piece_y_ = v[0].y;
 }
 
 }  // namespace flexjoint

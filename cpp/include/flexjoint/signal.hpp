@@ -40,11 +40,16 @@ class Signal {
   double value(double t) const;
   // value() at three times (y[k] = value(t[k]), the same numbers) in one pass over the
   // terms: the engine's external torques at the start, middle and end of a step.
+  // It keeps the last piece of time on which every term is constant ([piece_lo_,
+  // piece_hi_), value piece_y_, computed by the same operations): three times inside it
+  // take that value without a pass over the terms (a load pulse is constant most of a
+  // run).  Not for concurrent calls on one Signal (each simulator owns its signals).
   void values3(const double t[3], double y[3]) const;
   const std::vector<SignalTerm>& terms() const { return terms_; }
 
  private:
   std::vector<SignalTerm> terms_;
+  mutable double piece_lo_ = 1.0, piece_hi_ = 0.0, piece_y_ = 0.0;  // empty: lo > hi
 };
 
 }  // namespace flexjoint
