@@ -422,23 +422,35 @@ void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
   }
   const int n = n_;
   for (BatchLanes& L : lanes_) {
+    // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
+    // stage values of a held external torque are its start value).
+    double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
+    double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
+    double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
     for (int l = 0; l < W; ++l) {
       const PlantInputs& in = runs_[L.run[l]]->in_;
-      for (int i = 0; i < n; ++i) {
-        const int o = i * W + l;
-        L.tau_m[o] = in.tau_m[i];
-        L.el[o] = in.tau_ext_l[i];
-        L.em[o] = in.tau_ext_m[i];
-        L.el_mid[o] = in.ext_varying ? in.tau_ext_l_mid[i] : in.tau_ext_l[i];
-        L.el_end[o] = in.ext_varying ? in.tau_ext_l_end[i] : in.tau_ext_l[i];
-        L.em_mid[o] = in.ext_varying ? in.tau_ext_m_mid[i] : in.tau_ext_m[i];
-        L.em_end[o] = in.ext_varying ? in.tau_ext_m_end[i] : in.tau_ext_m[i];
+      const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
+      const bool vary = in.ext_varying;
+      const double* l1 = vary ? in.tau_ext_l_mid.data() : l0;
+      const double* l2 = vary ? in.tau_ext_l_end.data() : l0;
+      const double* m1 = vary ? in.tau_ext_m_mid.data() : m0;
+      const double* m2 = vary ? in.tau_ext_m_end.data() : m0;
+      for (int i = 0, o = l; i < n; ++i, o += W) {
+        tm[o] = u[i];
+        el[o] = l0[i];
+        em[o] = m0[i];
+        el_mid[o] = l1[i];
+        el_end[o] = l2[i];
+        em_mid[o] = m1[i];
+        em_end[o] = m2[i];
       }
     }
     lanes_step_rk4(L, n, h_);
+    const double* lx = L.x.data();
+    const int states = 5 * n;
     for (int l = 0; l < L.used; ++l) {
-      Simulator& s = *runs_[L.run[l]];
-      for (int j = 0; j < 5 * n; ++j) s.x_[j] = L.x[j * W + l];
+      double* x = runs_[L.run[l]]->x_.data();
+      for (int j = 0; j < states; ++j) x[j] = lx[j * W + l];
     }
   }
 }
