@@ -36,6 +36,9 @@ typedef double v4u __attribute__((vector_size(32), aligned(8), may_alias));
 FJ_INLINE v4d ld(const double* p) { return *reinterpret_cast<const v4u*>(p); }
 FJ_INLINE void st(double* p, v4d v) { *reinterpret_cast<v4u*>(p) = v; }
 FJ_INLINE v4d splat(double a) { return v4d{a, a, a, a}; }
+FJ_INLINE v4l splatl(long long a) { return v4l{a, a, a, a}; }
+// Lane by lane: a where the mask is all ones, b where it is zero (bits copied, no arithmetic).
+FJ_INLINE v4d blend(v4l mask, v4d a, v4d b) { return (v4d)((mask & (v4l)a) | (~mask & (v4l)b)); }
 // |x| as fabs computes it: the sign bit cleared (vector casts reinterpret the bits).
 FJ_INLINE v4d vabs(v4d x) { return (v4d)((v4l)x & 0x7fffffffffffffffLL); }
 
@@ -173,52 +176,49 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
 FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   const v4d c = -a0 * splat(h);
   const v4d ac = vabs(c);
-  int m[W];
-  int m_max = 1;
+  const v4l rest = (v4l)(a0 == splat(0.0));  // lanes at rest take etd(0, h)
+  const v4l series = (v4l)(ac < splat(0.5));
   bool any = false;
   for (int l = 0; l < W; ++l) {
-    if (a0[l] == 0.0) {
-      m[l] = 1;
-      continue;
-    }
-    if (!(ac[l] < 0.5)) return false;
-    int ml = 1;
-    while (ml < 16 && !(ac[l] < kTermLimit[ml])) ++ml;
-    m[l] = ml;
-    m_max = ml > m_max ? ml : m_max;
+    if (rest[l]) continue;
+    if (!series[l]) return false;  // this lane needs expm1 (NaN too)
     any = true;
   }
-  const Etd rest = etd(0.0, h);
+  const Etd e0 = etd(0.0, h);
   if (!any) {
     for (int l = 0; l < W; ++l) {
-      L.eh[o + l] = rest.eh;
-      L.ef[o + l] = rest.ef;
-      L.p1h[o + l] = rest.p1h;
-      L.b1[o + l] = rest.b1;
-      L.b2[o + l] = rest.b2;
-      L.b4[o + l] = rest.b4;
+      L.eh[o + l] = e0.eh;
+      L.ef[o + l] = e0.ef;
+      L.p1h[o + l] = e0.p1h;
+      L.b1[o + l] = e0.b1;
+      L.b2[o + l] = e0.b2;
+      L.b4[o + l] = e0.b4;
     }
     return true;
   }
+  // Terms of each lane: etd()'s `while (m < 16 && !(ac < kTermLimit[m])) ++m` from m = 1
+  // is 1 + the number of the increasing limits 1..15 that ac reaches (ac is a number
+  // below 0.5 here; a lane at rest has ac = 0 and m = 1, as etd() would use).
+  v4l m = splatl(1);
+  for (int k = 1; k < 16; ++k) m -= (v4l)(ac >= splat(kTermLimit[k]));
+  int m_max = 1;
   v4d s1, s2, s3, s;
   for (int l = 0; l < W; ++l) {
-    s1[l] = kInvFact[m[l]];
-    s2[l] = kInvFact[m[l] + 1];
-    s3[l] = kInvFact[m[l] + 2];
-    s[l] = kInvFact[m[l]];
+    const int ml = static_cast<int>(m[l]);
+    m_max = ml > m_max ? ml : m_max;
+    s1[l] = kInvFact[ml];
+    s2[l] = kInvFact[ml + 1];
+    s3[l] = kInvFact[ml + 2];
+    s[l] = kInvFact[ml];
   }
   const v4d ch = splat(0.5) * c;
+  const v4l last = m - splatl(2);  // lane l's recursion runs j = m - 2 ... 0
   for (int j = m_max - 2; j >= 0; --j) {
-    v4l on;  // lanes whose recursion includes step j (j <= m - 2)
-    for (int l = 0; l < W; ++l) on[l] = j <= m[l] - 2 ? -1 : 0;
-    const v4d n1 = s1 * c + splat(kInvFact[j + 1]);
-    const v4d n2 = s2 * c + splat(kInvFact[j + 2]);
-    const v4d n3 = s3 * c + splat(kInvFact[j + 3]);
-    const v4d nh = s * ch + splat(kInvFact[j + 1]);
-    s1 = (v4d)((on & (v4l)n1) | (~on & (v4l)s1));
-    s2 = (v4d)((on & (v4l)n2) | (~on & (v4l)s2));
-    s3 = (v4d)((on & (v4l)n3) | (~on & (v4l)s3));
-    s = (v4d)((on & (v4l)nh) | (~on & (v4l)s));
+    const v4l on = (v4l)(splatl(j) <= last);  // lanes whose recursion includes step j
+    s1 = blend(on, s1 * c + splat(kInvFact[j + 1]), s1);
+    s2 = blend(on, s2 * c + splat(kInvFact[j + 2]), s2);
+    s3 = blend(on, s3 * c + splat(kInvFact[j + 3]), s3);
+    s = blend(on, s * ch + splat(kInvFact[j + 1]), s);
   }
   const v4d em1h = ch * s;
   const v4d em1 = em1h * (splat(2.0) + em1h);
@@ -226,15 +226,12 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   const v4d b1 = s1 - splat(3.0) * s2 + splat(4.0) * s3;
   const v4d b2 = splat(2.0) * s2 - splat(4.0) * s3;
   const v4d b4 = splat(4.0) * s3 - s2;
-  for (int l = 0; l < W; ++l) {
-    const bool at_rest = a0[l] == 0.0;
-    L.eh[o + l] = at_rest ? rest.eh : eh[l];
-    L.ef[o + l] = at_rest ? rest.ef : ef[l];
-    L.p1h[o + l] = at_rest ? rest.p1h : s[l];
-    L.b1[o + l] = at_rest ? rest.b1 : b1[l];
-    L.b2[o + l] = at_rest ? rest.b2 : b2[l];
-    L.b4[o + l] = at_rest ? rest.b4 : b4[l];
-  }
+  st(&L.eh[o], blend(rest, splat(e0.eh), eh));
+  st(&L.ef[o], blend(rest, splat(e0.ef), ef));
+  st(&L.p1h[o], blend(rest, splat(e0.p1h), s));
+  st(&L.b1[o], blend(rest, splat(e0.b1), b1));
+  st(&L.b2[o], blend(rest, splat(e0.b2), b2));
+  st(&L.b4[o], blend(rest, splat(e0.b4), b4));
   return true;
 }
 
