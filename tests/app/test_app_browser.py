@@ -223,8 +223,11 @@ def test_unstable_designs_show_red_with_the_reason_and_the_loop_view(app, browse
         return colour == "rgb(164, 22, 26)"
 
     assert verdict().startswith("robust: sampled loop stable") and not red()
+    # the loop view's data travel when its tab is shown: none while it is hidden
+    assert len(_data(browser, "loop_src", "l_db")) == 0
+    browser.execute_script("Bokeh.documents[0].get_model_by_name('views').active = 1")
+    wait_for(lambda: len(_data(browser, "loop_src", "l_db")) > 100, 10, "the loop view's data")
     # the loop view: open-loop Bode with margins, z-plane poles, the Nyquist curve
-    assert len(_data(browser, "loop_src", "l_db")) > 100
     assert len(_data(browser, "poles_src", "x")) > 3
     assert len(_data(browser, "nyq_src", "re")) > 100
     assert "N = 0 (clockwise around −1)" in _model(browser, "nyquist_title", "text")

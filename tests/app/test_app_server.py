@@ -334,7 +334,22 @@ def test_tau_typed_or_slid_within_the_sampling_rule(designer):
     assert designer.tau.start == pytest.approx(0.0055) and designer.updates == n + 3
 
 
+def test_the_loop_view_travels_when_its_tab_is_shown(designer):
+    assert "robust: sampled loop stable" in designer.verdict.text  # always sent
+    assert len(designer.loop_src.data["f"]) == 0 and len(designer.nyq_src.data["re"]) == 0
+    designer.views.active = 1
+    assert len(designer.loop_src.data["f"]) > 100 and "GM" in designer.loop_title.text
+    events: list = []
+    _data_events(designer.doc, events)
+    designer.views.active = 0
+    designer.views.active = 1  # shown again, nothing new: nothing is sent
+    assert not [e for e in events if e[0] in ("loop_src", "nyq_src", "poles_src")]
+    designer.tau_text.value = "0.02"  # a new design while shown: sent at once
+    assert any(e[0] == "nyq_src" for e in events)
+
+
 def test_verdict_and_loop_view_follow_the_sampled_loop(designer):
+    designer.views.active = 1  # the loop view's tab
     assert "robust: sampled loop stable" in designer.verdict.text
     assert len(designer.nyq_src.data["re"]) > 100 and len(designer.poles_src.data["x"]) > 3
     assert "GM" in designer.loop_title.text and "PM" in designer.loop_title.text

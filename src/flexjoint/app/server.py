@@ -426,6 +426,11 @@ class Designer:
             ],
             name="views",
         )
+        # the loop view's data travel when its tab is shown: a hidden figure needs none,
+        # and the shown figures repaint sooner without them (the verdict is always sent)
+        self._loop_shown: Any = None
+        self._loop_pending: Any = None
+        self.views.on_change("active", lambda attr, old, new: self._show_loop())
         doc.add_root(row(controls, self.views))
         doc.title = TITLE
         if executor is None:
@@ -574,6 +579,19 @@ class Designer:
             f"<div style='color:{colour};background:{back};border:1px solid {colour};"
             f"padding:4px 6px;border-radius:4px'><b>{html.escape(verdict['text'])}</b></div>"
         )
+        self._loop_pending = lv
+        if self.views.active == 1:
+            self._show_loop()
+
+    def _show_loop(self) -> None:
+        """Send the newest loop view to its figures, when its tab is shown."""
+        lv = self._loop_pending
+        if self.views.active != 1 or lv is None or lv is self._loop_shown:
+            return
+        self._loop_shown = lv
+        self._draw_loop(lv)
+
+    def _draw_loop(self, lv: dict) -> None:
         empty4: dict[str, list] = {k: [] for k in ("x0", "y0", "x1", "y1")}
         if "error" in lv:
             self._send(self.loop_src, {k: [] for k in self.loop_src.data})
