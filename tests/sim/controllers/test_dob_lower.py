@@ -1,5 +1,5 @@
 """Specs lower themselves: MotorDOB and ClassicDOB give the plain numbers their native
-block is built from (``lower``), the motor DOB's design runs once per set of inputs (a
+block is built from (``lower``), each DOB's design runs once per set of inputs (a
 content-keyed cache) and the description itself holds no designed state."""
 
 from __future__ import annotations
@@ -71,3 +71,27 @@ def test_classic_dob_lowers_to_its_filters_for_every_joint():
     A, B, C, D = to_discrete_ss(qz)
     assert np.array_equal(low.q[0].B, np.asarray(B).ravel()) and low.q[1] == low.q[0]
     assert low.pnq[0].order == len(to_discrete_ss(pq)[1])
+
+
+def test_classic_dob_holds_no_designed_state_and_designs_once():
+    names = {f.name for f in dataclasses.fields(ClassicDOB)}
+    assert not any(n.startswith("_") for n in names), names
+    pn = {"num": [0.095], "den": [1.0, 0.0, -5.57]}
+    dob_module._classic_dob_design.cache_clear()
+    a = ClassicDOB(outer=PD, Pn=pn, Q="Q31", tau=0.02)
+    assert not any(k.startswith("_") for k in vars(a)), vars(a)
+    # the same inputs again, written as a transfer function and around another outer block
+    b = ClassicDOB(
+        outer=MotorPD(Kc=1.0, Kd=1.0, rate_hz=500.0),
+        Pn=control.tf([0.095], [1.0, 0.0, -5.57]),
+        Q="Q31",
+        tau=0.02,
+    )
+    assert a.lower(ROBOT2) == b.lower(ROBOT2)
+    info = dob_module._classic_dob_design.cache_info()
+    assert info.misses == 2  # a table and a transfer function are two keys...
+    ClassicDOB(outer=PD, Pn=dict(pn), Q="Q31", tau=0.02).lower(ROBOT2)
+    assert dob_module._classic_dob_design.cache_info().misses == 2  # ...an equal table hits
+    c = ClassicDOB(outer=PD, Pn=pn, Q="Q31", tau=0.03)
+    assert dob_module._classic_dob_design.cache_info().misses == 3
+    assert c.lower(ROBOT2) != a.lower(ROBOT2)

@@ -423,6 +423,51 @@ class MotorDOB(BlockSpec):
 
 
 # ---------------------------------------------------------------------------- ClassicDOB
+def _content_key(value: Any, name: str) -> Any:
+    """A hashable key of a ClassicDOB input by its content: a transfer function by its
+    coefficients and sample period, a ``{num, den}`` table by its numbers, else itself."""
+    if value is None or isinstance(value, (str, int, float)):
+        return value
+    if isinstance(value, Mapping):
+        return tuple(
+            (str(k), tuple(float(x) for x in np.ravel(np.asarray(v, float))))
+            for k, v in sorted(value.items())
+        )
+    num, den, dt = _coeffs(value, name)
+    return (tuple(map(float, num)), tuple(map(float, den)), dt)
+
+
+class _ClassicKey:
+    """The inputs of a ClassicDOB's filter design as a hashable content key; carries the
+    spec the design reads."""
+
+    def __init__(self, spec: ClassicDOB):
+        nm = spec.name
+        self.spec = spec
+        self.key = (
+            nm,
+            spec.method,
+            float(spec.rate_hz),
+            spec.tau,
+            _content_key(spec.Pn, f"{nm}.Pn"),
+            _content_key(spec.Q, f"{nm}.Q"),
+            _content_key(spec.pn_inv_q_z, f"{nm}.pn_inv_q_z"),
+            _content_key(spec.q_z, f"{nm}.q_z"),
+        )
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _ClassicKey) and self.key == other.key
+
+
+@functools.lru_cache(maxsize=256)
+def _classic_dob_design(key: _ClassicKey) -> tuple:
+    """A ClassicDOB's filters (cached by the design's inputs)."""
+    return key.spec._design_filters()
+
+
 @dataclass(frozen=True, kw_only=True)
 class ClassicDOB(BlockSpec):
     r"""Classic DOB on a rigid plant (Lee & Jung, Fig. 7) around any outer controller.
@@ -474,13 +519,20 @@ class ClassicDOB(BlockSpec):
     q_z: Any = field(default=None, metadata=OBJECT)
     output: Output = "q"
     name: str = field(default="classic_dob", metadata=OBJECT)
-    _filters: tuple = field(default=(), init=False, repr=False, compare=False)
-    _q_continuous: Any = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        nm = self.name
         inherit_rate(self, self.outer, "outer")
         self._check_fields()
+        self._design()  # refuse a bad design now (cached: lower() reuses it)
+
+    def _design(self) -> tuple:
+        """``(P_n^{-1}Q (z), Q(z), continuous Q, SS of P_n^{-1}Q, SS of Q)`` from the
+        design cache (:func:`_classic_dob_design`, keyed by the design's inputs)."""
+        return _classic_dob_design(_ClassicKey(self))
+
+    def _design_filters(self) -> tuple:
+        """The design itself (run once per distinct input, by the cache)."""
+        nm = self.name
         Ts = 1.0 / self.rate_hz
         Pn, Q = self._continuous(Ts)
         direct = self.pn_inv_q_z is not None or self.q_z is not None
@@ -532,8 +584,7 @@ class ClassicDOB(BlockSpec):
         Dq = _feedthrough(qz)
         if abs(1.0 - Dq) < 1e-9:
             raise ParameterError(f"{nm}.q_z", _tfstr(qz), "a Q(z) with direct feedthrough D != 1")
-        object.__setattr__(self, "_filters", (pq, qz))
-        object.__setattr__(self, "_q_continuous", Q)
+        return pq, qz, Q, SS.of(pq, f"{nm}.pn_inv_q_z"), SS.of(qz, f"{nm}.q_z")
 
     def _continuous(self, Ts: float):
         """``(Pn, Q)`` as continuous systems: each from a ``{num, den}`` table, ``Q``
@@ -571,21 +622,18 @@ class ClassicDOB(BlockSpec):
     @property
     def q_filter(self):
         """The continuous Q-filter (None when the discrete filters were given)."""
-        return self._q_continuous
+        return self._design()[2]
 
     @property
     def filters(self):
         """``(P_n^{-1}Q (z), Q(z))`` as run by the block."""
-        return self._filters
+        return self._design()[:2]
 
     def lower(self, robot) -> ClassicDOBLowered:
         """The kernel's numbers of this block on ``robot`` (the same filters for every
         joint), which both :meth:`build` and the C generator use."""
         n = robot.n
-        pq, qz = self._filters
-        nm = self.name
-        f1 = SS.of(pq, f"{nm}.pn_inv_q_z")
-        f2 = SS.of(qz, f"{nm}.q_z")
+        f1, f2 = self._design()[3:]
         return ClassicDOBLowered(pnq=(f1,) * n, q=(f2,) * n, link=self.output == "q")
 
     def build(self, robot):
