@@ -187,7 +187,7 @@ def simulate_batch(
     ...                      controllers=MotorPD(Kc=50.0, Kd=5.0, rate_hz=500.0),
     ...                      reference=Step(0.1), log_every=20)
     >>> res.array("theta").shape
-    (3, 101, 1)
+    (3, 1001, 1)
     """
     from flexjoint import _core
 
