@@ -138,19 +138,14 @@ def run_rig(
         raise ParameterError(
             "controller.rate_hz", ctrl.rate_hz, f"the excitation's rate {rate:g} Hz"
         )
-    changes: dict[str, Any] = {
-        k: v
-        for k, v in (
-            ("sensors", sensors),
-            ("sensor_delay", sensor_delay),
-            ("seed", seed),
-            ("h", h),
-            ("external_torque_link", external_torque_link),
-            ("raise_on_divergence", raise_on_divergence),
-        )
-        if v is not None
-    }
-    ex = experiment.replace(**changes) if changes else experiment
+    ex = experiment.updated(
+        sensors=sensors,
+        sensor_delay=sensor_delay,
+        seed=seed,
+        h=h,
+        external_torque_link=external_torque_link,
+        raise_on_divergence=raise_on_divergence,
+    )
     sens = ex.sensors_per_joint(1)[0]
     steps = int(round(excitation.Ts / ex.h))
     run: dict[str, Any] = {

@@ -117,6 +117,13 @@ class Experiment:
             )
         return dataclasses.replace(self, **changes)
 
+    def updated(self, **changes: Any) -> Experiment:
+        """A copy with the fields given as keywords changed, a keyword of None keeping
+        the field as it is (how ``simulate()`` and the identification rig apply their
+        keywords to an experiment); ``self`` when nothing changes."""
+        given = {k: v for k, v in changes.items() if v is not None}
+        return self.replace(**given) if given else self
+
     def sensors_per_joint(self, n: int) -> list[Sensors]:
         """One :class:`Sensors` per joint of an ``n``-joint robot."""
         s = self.sensors

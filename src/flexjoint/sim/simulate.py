@@ -6,7 +6,6 @@ import math
 import os
 import typing
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
@@ -194,33 +193,26 @@ def simulate(
     >>> round(float(r.theta[-1, 0]), 3)
     0.1
     """
-    changes: dict[str, Any] = {
-        k: v
-        for k, v in (
-            ("h", h),
-            ("integrator", integrator),
-            ("reference", reference),
-            ("external_torque_link", external_torque_link),
-            ("external_torque_motor", external_torque_motor),
-            ("feedforward", feedforward),
-            ("sensors", sensors),
-            ("sensor_delay", sensor_delay),
-            ("q0", q0),
-            ("theta0", theta0),
-            ("log_every", log_every),
-            ("seed", seed),
-            ("state_bound", state_bound),
-            ("raise_on_divergence", raise_on_divergence),
-            ("log_sampled_bus", log_sampled_bus),
-        )
-        if v is not None
-    }
     if not isinstance(robot, FlexibleJointRobot):
         raise ParameterError("robot", robot, "a FlexibleJointRobot")
-    if isinstance(duration, Experiment):
-        experiment = duration.replace(**changes) if changes else duration
-    else:
-        experiment = Experiment(duration=duration, **changes)
+    base = duration if isinstance(duration, Experiment) else Experiment(duration=duration)
+    experiment = base.updated(
+        h=h,
+        integrator=integrator,
+        reference=reference,
+        external_torque_link=external_torque_link,
+        external_torque_motor=external_torque_motor,
+        feedforward=feedforward,
+        sensors=sensors,
+        sensor_delay=sensor_delay,
+        q0=q0,
+        theta0=theta0,
+        log_every=log_every,
+        seed=seed,
+        state_bound=state_bound,
+        raise_on_divergence=raise_on_divergence,
+        log_sampled_bus=log_sampled_bus,
+    )
     return run_experiment(robot, controllers, experiment, allow_native=allow_native)
 
 
