@@ -185,30 +185,26 @@ class ClassicDOBLowered:
     link: bool
 
 
-class _DesignKey:
-    """The inputs of a MotorDOB's filter design as a hashable content key (a continuous
-    ``c`` or ``q`` by its coefficients); carries the spec the design reads."""
-
-    def __init__(self, spec: MotorDOB, Bn: float, Dn: float):
-        self.spec, self.Bn, self.Dn = spec, Bn, Dn
-
-        def tf_key(sys: Any, field_name: str) -> Any:
-            if sys is None:
-                return None
-            num, den, dt = _coeffs(sys, f"{spec.name}.{field_name}")
-            return (tuple(map(float, num)), tuple(map(float, den)), dt)
-
-        self.key = (
-            spec.name,
-            spec.order,
-            spec.tau,
-            spec.method,
-            float(spec.rate_hz),
-            Bn,
-            Dn,
-            tf_key(spec.c, "c"),
-            tf_key(spec.q, "q"),
+def _content_key(value: Any, name: str) -> Any:
+    """A hashable key of a DOB design input by its content: a transfer function by its
+    coefficients and sample period, a ``{num, den}`` table by its numbers, else itself."""
+    if value is None or isinstance(value, (str, int, float)):
+        return value
+    if isinstance(value, Mapping):
+        return tuple(
+            (str(k), tuple(float(x) for x in np.ravel(np.asarray(v, float))))
+            for k, v in sorted(value.items())
         )
+    num, den, dt = _coeffs(value, name)
+    return (tuple(map(float, num)), tuple(map(float, den)), dt)
+
+
+class _DesignKey:
+    """The inputs of a DOB's filter design as a hashable content key (``key``, built with
+    :func:`_content_key`); carries the spec the design reads and the design's arguments."""
+
+    def __init__(self, spec: Any, key: tuple, *args: float):
+        self.spec, self.key, self.args = spec, key, args
 
     def __hash__(self) -> int:
         return hash(self.key)
@@ -220,7 +216,7 @@ class _DesignKey:
 @functools.lru_cache(maxsize=256)
 def _motor_dob_design(key: _DesignKey) -> tuple:
     """``(c1, C0(z), SS of C0)`` of one joint (cached by the design's inputs)."""
-    c1, C0z = key.spec._design_joint(key.Bn, key.Dn)
+    c1, C0z = key.spec._design_joint(*key.args)
     return c1, C0z, SS.of(C0z, f"{key.spec.name}.C(z)", allow_integrators=True)
 
 
@@ -329,8 +325,19 @@ class MotorDOB(BlockSpec):
         Dn = np.atleast_1d(np.asarray(self.Dn, float))
         m = max(Bn.size, Dn.size)
         Bn, Dn = np.broadcast_to(Bn, (m,)), np.broadcast_to(Dn, (m,))
+        nm = self.name
+        key = (
+            nm,
+            self.order,
+            self.tau,
+            self.method,
+            float(self.rate_hz),
+            _content_key(self.c, f"{nm}.c"),
+            _content_key(self.q, f"{nm}.q"),
+        )
         return tuple(
-            _motor_dob_design(_DesignKey(self, float(b), float(d))) for b, d in zip(Bn, Dn)
+            _motor_dob_design(_DesignKey(self, (*key, b, d), b, d))
+            for b, d in zip(map(float, Bn), map(float, Dn))
         )
 
     # one joint: (c1, C0(z) filter arguments)
@@ -423,47 +430,8 @@ class MotorDOB(BlockSpec):
 
 
 # ---------------------------------------------------------------------------- ClassicDOB
-def _content_key(value: Any, name: str) -> Any:
-    """A hashable key of a ClassicDOB input by its content: a transfer function by its
-    coefficients and sample period, a ``{num, den}`` table by its numbers, else itself."""
-    if value is None or isinstance(value, (str, int, float)):
-        return value
-    if isinstance(value, Mapping):
-        return tuple(
-            (str(k), tuple(float(x) for x in np.ravel(np.asarray(v, float))))
-            for k, v in sorted(value.items())
-        )
-    num, den, dt = _coeffs(value, name)
-    return (tuple(map(float, num)), tuple(map(float, den)), dt)
-
-
-class _ClassicKey:
-    """The inputs of a ClassicDOB's filter design as a hashable content key; carries the
-    spec the design reads."""
-
-    def __init__(self, spec: ClassicDOB):
-        nm = spec.name
-        self.spec = spec
-        self.key = (
-            nm,
-            spec.method,
-            float(spec.rate_hz),
-            spec.tau,
-            _content_key(spec.Pn, f"{nm}.Pn"),
-            _content_key(spec.Q, f"{nm}.Q"),
-            _content_key(spec.pn_inv_q_z, f"{nm}.pn_inv_q_z"),
-            _content_key(spec.q_z, f"{nm}.q_z"),
-        )
-
-    def __hash__(self) -> int:
-        return hash(self.key)
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, _ClassicKey) and self.key == other.key
-
-
 @functools.lru_cache(maxsize=256)
-def _classic_dob_design(key: _ClassicKey) -> tuple:
+def _classic_dob_design(key: _DesignKey) -> tuple:
     """A ClassicDOB's filters (cached by the design's inputs)."""
     return key.spec._design_filters()
 
@@ -528,7 +496,18 @@ class ClassicDOB(BlockSpec):
     def _design(self) -> tuple:
         """``(P_n^{-1}Q (z), Q(z), continuous Q, SS of P_n^{-1}Q, SS of Q)`` from the
         design cache (:func:`_classic_dob_design`, keyed by the design's inputs)."""
-        return _classic_dob_design(_ClassicKey(self))
+        nm = self.name
+        key = (
+            nm,
+            self.method,
+            float(self.rate_hz),
+            self.tau,
+            _content_key(self.Pn, f"{nm}.Pn"),
+            _content_key(self.Q, f"{nm}.Q"),
+            _content_key(self.pn_inv_q_z, f"{nm}.pn_inv_q_z"),
+            _content_key(self.q_z, f"{nm}.q_z"),
+        )
+        return _classic_dob_design(_DesignKey(self, key))
 
     def _design_filters(self) -> tuple:
         """The design itself (run once per distinct input, by the cache)."""
