@@ -4,13 +4,12 @@ Figures (matplotlib ``Figure`` objects, no pyplot state, Agg-safe):
 :func:`bode_figure` -- the measured frequency response and the model, with the
 coherence; :func:`stribeck_figure` -- the Stribeck curve with the plateau points;
 :func:`validation_figure` -- the model against held-out data, with the fit %.  The page
-reuses the project report's style and PNG encoding (:mod:`flexjoint.report`).
+is the template ``fit_report.html.j2`` of the project report's environment
+(:mod:`flexjoint.report.pages`: its style, autoescaped), with the report's PNG encoding.
 """
 
 from __future__ import annotations
 
-import base64
-import html
 import math
 import os
 from typing import Any
@@ -18,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from flexjoint.report.figures import png_bytes
-from flexjoint.report.html import _CSS, fmt_value
+from flexjoint.report.html import fmt_value, png_figure
+from flexjoint.report.pages import Markup, render_page
 
 from .result import Identification
 
@@ -179,19 +179,26 @@ def figures(result: Identification) -> list[tuple[str, Any]]:
     return out
 
 
-def _table(result: Identification) -> str:
-    rows = []
-    for k, v in result.estimates.items():
-        lo, hi = result.ci.get(k, (math.nan, math.nan))
-        ci = f"[{fmt_value(lo)}, {fmt_value(hi)}]" if result.determined(k) else "not determined"
-        rows.append(
-            f"<tr><td><code>{html.escape(k)}</code></td><td class=num>{fmt_value(v)}</td><td class=num>{ci}</td></tr>"
-        )
-    return (
-        "<table><tr><th>parameter</th><th>estimate</th><th>95 % interval</th></tr>"
-        + "".join(rows)
-        + "</table>"
-    )
+def _result(r: Identification) -> dict:
+    """The page's data of one result: estimates with their intervals, warnings, the
+    scalar details, the figures (inline PNG) and the TOML fragment."""
+    estimates = []
+    for k, v in r.estimates.items():
+        lo, hi = r.ci.get(k, (math.nan, math.nan))
+        interval = f"[{fmt_value(lo)}, {fmt_value(hi)}]" if r.determined(k) else "not determined"
+        estimates.append({"name": k, "value": fmt_value(v), "interval": interval})
+    return {
+        "model": r.model,
+        "estimates": estimates,
+        "warnings": list(r.warnings),
+        "info": [
+            (k, fmt_value(v))
+            for k, v in r.info.items()
+            if isinstance(v, (int, float, str)) and k != "toml_extra"
+        ],
+        "figures": [png_figure(cap, png_bytes(fig)) for cap, fig in figures(r)],
+        "toml": r.to_toml(),
+    }
 
 
 #: the signature of a fit report: an existing file is replaced only if it holds it
@@ -199,43 +206,15 @@ GENERATOR = '<meta name=generator content="flexjoint identify">'
 
 
 def render_fit_report(results: list[Identification], title: str, source: str) -> str:
-    """The HTML page of one or more results."""
-    parts = [
-        f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8>{GENERATOR}",
-        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-        f"<h1>{html.escape(title)}</h1><p class=note>data: {html.escape(source)}</p>",
-    ]
-    for r in results:
-        parts.append(f"<h2>{html.escape(r.model)} model</h2>")
-        parts.append(_table(r))
-        if r.warnings:
-            parts.append(
-                "<ul>"
-                + "".join(f"<li class=no>{html.escape(w)}</li>" for w in r.warnings)
-                + "</ul>"
-            )
-        info = {
-            k: v
-            for k, v in r.info.items()
-            if isinstance(v, (int, float, str)) and k != "toml_extra"
-        }
-        parts.append(
-            "<details><summary>details</summary><table>"
-            + "".join(
-                f"<tr><td><code>{html.escape(k)}</code></td><td>{fmt_value(v)}</td></tr>"
-                for k, v in info.items()
-            )
-            + "</table></details>"
-        )
-        for cap, fig in figures(r):
-            b64 = base64.b64encode(png_bytes(fig)).decode("ascii")
-            parts.append(
-                f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,{b64}">'
-                f"<figcaption>{html.escape(cap)}</figcaption></figure>"
-            )
-        parts.append(f"<pre>{html.escape(r.to_toml())}</pre>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    """The HTML page of one or more results (the template
+    ``flexjoint/report/templates/fit_report.html.j2``)."""
+    return render_page(
+        "fit_report.html.j2",
+        generator=Markup(GENERATOR),  # our own constant
+        title=title,
+        source=source,
+        results=[_result(r) for r in results],
+    )
 
 
 def write_fit_report(

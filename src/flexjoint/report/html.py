@@ -7,56 +7,37 @@ shows its PNG figures (inline base64).  A small inline script marks the page whe
 image has rendered (``<body data-images-ok="true|false" data-images="N">``).  The
 "published" column quotes the paper only for claims that have a published statement;
 the others are the toolkit's own checks.
+
+The page is the template ``templates/report.html.j2`` (:mod:`flexjoint.report.pages`):
+this module turns the sections into plain data (numbers formatted as text), the
+template lays them out and escapes every text.
 """
 
 from __future__ import annotations
 
 import base64
-import html
 import math
 from datetime import UTC, datetime
 
-__all__ = ["render_report", "fmt_value", "is_published", "CLAIM_COLUMNS"]
+from flexjoint.report.pages import Markup, render_page
 
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:72em;
-color:#222;line-height:1.4;padding:0 1em}
-h1{font-size:1.6em}h2{font-size:1.25em;margin-top:2em;border-bottom:1px solid #ccc}
-table{border-collapse:collapse;width:100%;font-size:0.88em;margin:0.8em 0}
-th,td{border:1px solid #ddd;padding:4px 6px;vertical-align:top;text-align:left}
-th{background:#f4f4f4}td.num{font-family:ui-monospace,monospace;white-space:nowrap}
-.ok{color:#146c2e;font-weight:600}.no{color:#a4161a;font-weight:600}
-.note{color:#555;font-size:0.92em}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
-figcaption{font-size:0.85em;color:#555}code{background:#f6f6f6;padding:0 3px}
-.bkfig{margin:0.8em 0;width:100%}.own{color:#777;font-style:italic}
-table.claims{table-layout:fixed}table.claims td{overflow-wrap:anywhere}
-table.claims td.num{white-space:normal}table.claims .crit{font-family:ui-monospace,monospace}
-"""
+__all__ = ["render_report", "fmt_value", "is_published", "png_figure", "CLAIM_COLUMNS"]
 
 #: the widths of the claims table's columns (scenario, claim, published, ours, verdict):
 #: fixed, so that a long criterion wraps in its cell instead of crowding out the claim
 CLAIM_COLUMNS = (("scenario", 12), ("claim", 32), ("published", 22), ("ours", 18), ("verdict", 16))
 
-_SCRIPT = """
-window.addEventListener('load', function () {
-  var imgs = document.getElementsByTagName('img'); var ok = true;
-  for (var i = 0; i < imgs.length; i++) {
-    if (!imgs[i].complete || imgs[i].naturalWidth === 0) { ok = false; }
-  }
-  document.body.setAttribute('data-images', String(imgs.length));
-  document.body.setAttribute('data-images-ok', ok ? 'true' : 'false');
-});
-"""
-
 
 def fmt_value(x) -> str:
+    """A metric's value as text (4 significant digits, "–" for none, "diverged" for
+    +inf); plain text: the page's template escapes it."""
     if x is None:
         return "–"
     if isinstance(x, float) and not math.isfinite(x):
         return "diverged" if x > 0 else str(x)
     if isinstance(x, (int, float)):
         return f"{x:.4g}"
-    return html.escape(str(x))
+    return str(x)
 
 
 def is_published(claim: dict) -> bool:
@@ -64,37 +45,27 @@ def is_published(claim: dict) -> bool:
     return bool(str(claim.get("published") or "").strip())
 
 
-def _claims_table(claims: list[dict]) -> str:
-    rows = []
-    for c in claims:
-        published = (
-            html.escape(c["published"])
-            if is_published(c)
-            else '<span class="own">– (own check, not a published claim)</span>'
-        )
-        verdict = (
-            '<span class="ok">holds</span>'
-            if c["holds"]
-            else '<span class="no">does not hold</span>'
-        )
-        note = f'<div class="note">{html.escape(c.get("note", ""))}</div>' if c.get("note") else ""
-        rows.append(
-            f"<tr><td>{html.escape(c['scenario'])}</td><td><b>{html.escape(c['claim'])}</b><br>"
-            f"{html.escape(c.get('text', ''))}</td><td>{published}</td>"
-            f"<td class=num>{fmt_value(c['value'])}<br><span class='note crit'>"
-            f"{html.escape(c['criterion'])}</span></td><td>{verdict}{note}</td></tr>"
-        )
-    cols = "".join(f'<col style="width:{w}%">' for _, w in CLAIM_COLUMNS)
-    head = "".join(f"<th>{name}</th>" for name, _ in CLAIM_COLUMNS)
-    return (
-        f"<table class=claims><colgroup>{cols}</colgroup><tr>{head}</tr>"
-        + "".join(rows)
-        + "</table>"
-    )
+def png_figure(caption: str, png: bytes) -> dict:
+    """A figure of a page: its caption and its PNG as an inline ``data:`` address."""
+    return {"caption": caption, "src": "data:image/png;base64," + base64.b64encode(png).decode()}
 
 
-def _variant_metric_table(variants: list, metrics: dict, units: dict) -> str:
-    """Rows: the variants; columns: the metrics, each with its unit."""
+def _claim(c: dict) -> dict:
+    return {
+        "scenario": c["scenario"],
+        "claim": c["claim"],
+        "text": c.get("text", ""),
+        "published": c["published"] if is_published(c) else "",
+        "value": fmt_value(c["value"]),
+        "criterion": c["criterion"],
+        "holds": bool(c["holds"]),
+        "note": c.get("note") or "",
+    }
+
+
+def _variant_table(variants: list, metrics: dict, units: dict) -> dict | None:
+    """Rows: the variants; columns: the metrics, each with its unit (None: no metric of
+    a variant)."""
     names: dict[str, None] = {}
     known = {v for v, _ in variants}
     for key in metrics:
@@ -102,43 +73,53 @@ def _variant_metric_table(variants: list, metrics: dict, units: dict) -> str:
         if v in known:
             names.setdefault(m)
     if not names:
-        return ""
-    unit_of = {}
+        return None
+    columns = []
     for m in names:
         us = {units.get(f"{v}.{m}", "") for v, _ in variants if f"{v}.{m}" in metrics}
-        unit_of[m] = next(iter(us)) if len(us) == 1 else ""
-    head = "".join(
-        f"<th><code>{html.escape(m)}</code>"
-        + (f" [{html.escape(unit_of[m])}]" if unit_of[m] else "")
-        + "</th>"
-        for m in names
-    )
-    rows = []
-    for v, label in variants:
-        cells = "".join(
-            f"<td class=num>{fmt_value(metrics[f'{v}.{m}'])}</td>"
-            if f"{v}.{m}" in metrics
-            else "<td class=num>–</td>"
-            for m in names
-        )
-        if any(f"{v}.{m}" in metrics for m in names):
-            rows.append(f"<tr><td>{html.escape(label)}</td>{cells}</tr>")
-    return f"<table class=vm><tr><th>variant</th>{head}</tr>{''.join(rows)}</table>"
+        columns.append({"name": m, "unit": next(iter(us)) if len(us) == 1 else ""})
+    rows = [
+        {
+            "label": label,
+            "cells": [
+                fmt_value(metrics[f"{v}.{m}"]) if f"{v}.{m}" in metrics else "–" for m in names
+            ],
+        }
+        for v, label in variants
+        if any(f"{v}.{m}" in metrics for m in names)
+    ]
+    return {"metrics": columns, "rows": rows}
 
 
-def _metrics_table(metrics: dict, units: dict) -> str:
-    rows = "".join(
-        f"<tr><td><code>{html.escape(k)}</code></td><td class=num>{fmt_value(v)}</td>"
-        f"<td>{html.escape(units.get(k, ''))}</td></tr>"
-        for k, v in metrics.items()
-    )
-    return f"<table><tr><th>metric</th><th>value</th><th>unit</th></tr>{rows}</table>"
+def _section(s: dict) -> dict:
+    units = s.get("units", {})
+    return {
+        "name": s["name"],
+        "title": s["title"],
+        "paper": s.get("paper") or "",
+        "description": s.get("description") or "",
+        "diverged": [
+            {"variant": v, "t": f"{d['t']:.3g}", "state": d["state"]}
+            for v, d in (s.get("diverged") or {}).items()
+        ],
+        "variant_table": _variant_table(s.get("variants", []), s["metrics"], units),
+        # Bokeh's <div>s and <script> of our own figures (flexjoint.report.interactive)
+        "interactive": Markup(s.get("interactive") or ""),
+        "figures": [png_figure(cap, png) for cap, png in s.get("figures", [])],
+        "metrics": [
+            {"name": k, "value": fmt_value(v), "unit": units.get(k, "")}
+            for k, v in s["metrics"].items()
+        ],
+        "wall_s": [
+            {"variant": k, "seconds": f"{v:.2f}"} for k, v in (s.get("wall_s") or {}).items()
+        ],
+    }
 
 
 def render_report(
     sections: list[dict], title: str = "flexjoint reproduction report", command: str = ""
 ) -> str:
-    """HTML text of a report.
+    """HTML text of a report (the template ``templates/report.html.j2``).
 
     ``sections``: one dict a scenario with ``name``, ``title``, ``paper``, ``description``,
     ``claims`` (list of claim dicts), ``metrics`` (dict), ``units`` (dict),
@@ -149,64 +130,20 @@ def render_report(
     from flexjoint.report.interactive import bokeh_js
 
     all_claims = [c for s in sections for c in s["claims"]]
-    n_hold = sum(c["holds"] for c in all_claims)
     pub = [c for c in all_claims if is_published(c)]
-    now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     interactive = any(s.get("interactive") for s in sections)
-    parts = [
-        "<!DOCTYPE html><html lang=en><head><meta charset=utf-8>",
-        f"<title>{html.escape(title)}</title><style>{_CSS}</style>",
-        f"<script>{_SCRIPT}</script>",
-        bokeh_js() if interactive else "",
-        "</head><body>",
-        f"<h1>{html.escape(title)}</h1>",
-        f"<p>{sum(c['holds'] for c in pub)} of {len(pub)} published claims hold in simulation"
-        + (
-            f" ({n_hold} of {len(all_claims)} claims with the toolkit's own checks)"
-            if len(pub) != len(all_claims)
-            else ""
-        )
-        + f". Generated {now}"
-        + (f" by <code>{html.escape(command)}</code>" if command else "")
-        + ". Figures: drag to pan, scroll to zoom, hover for the values, click a legend "
-        "entry to hide its lines (a variant, or a series in every variant).</p>",
-        "<h2>Claims</h2>",
-        _claims_table(all_claims),
-    ]
-    for s in sections:
-        parts.append(
-            f'<h2 id="{html.escape(s["name"])}">{html.escape(s["name"])}: '
-            f"{html.escape(s['title'])}</h2>"
-        )
-        if s.get("paper"):
-            parts.append(f"<p class=note>{html.escape(s['paper'])}</p>")
-        if s.get("description"):
-            parts.append(f"<p>{html.escape(s['description'])}</p>")
-        if s.get("diverged"):
-            items = ", ".join(
-                f"{html.escape(v)} at t = {d['t']:.3g} s ({html.escape(d['state'])})"
-                for v, d in s["diverged"].items()
-            )
-            parts.append(f"<p class=no>Diverged: {items}</p>")
-        vm = _variant_metric_table(s.get("variants", []), s["metrics"], s.get("units", {}))
-        if vm:
-            parts.append(vm)
-        if s.get("interactive"):
-            parts.append(s["interactive"])
-        else:
-            for cap, png in s.get("figures", []):
-                b64 = base64.b64encode(png).decode("ascii")
-                parts.append(
-                    f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,{b64}">'
-                    f"<figcaption>{html.escape(cap)}</figcaption></figure>"
-                )
-        parts.append(
-            "<details><summary>metrics</summary>"
-            + _metrics_table(s["metrics"], s.get("units", {}))
-            + "</details>"
-        )
-        if s.get("wall_s"):
-            wall = ", ".join(f"{html.escape(k)} {v:.2f} s" for k, v in s["wall_s"].items())
-            parts.append(f"<p class=note>simulation wall time: {wall}</p>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    return render_page(
+        "report.html.j2",
+        title=title,
+        command=command,
+        generated=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        published=len(pub),
+        published_hold=sum(bool(c["holds"]) for c in pub),
+        total=len(all_claims),
+        total_hold=sum(bool(c["holds"]) for c in all_claims),
+        # the <script> elements of Bokeh's library, inlined once (our own markup)
+        bokeh_js=Markup(bokeh_js() if interactive else ""),
+        columns=CLAIM_COLUMNS,
+        claims=[_claim(c) for c in all_claims],
+        sections=[_section(s) for s in sections],
+    )
