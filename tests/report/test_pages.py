@@ -149,3 +149,26 @@ def test_no_page_is_assembled_in_python():
     for mod in ("report/html.py", "identify/report.py"):
         text = (PKG / mod).read_text()
         assert not re.search(r"^import html$|html\.escape", text, re.M), mod
+
+
+def test_a_hostile_scenario_file_shows_as_text_with_its_interactive_figures(tmp_path):
+    """The whole route: a scenario file whose title and a variant's label hold markup,
+    run, drawn by Bokeh (inserted as our markup: Bokeh's JSON escapes the label) and
+    written as the page; nothing of it reaches the page as an element."""
+    from flexjoint.report.rundir import section
+    from flexjoint.scenarios import load, run
+
+    src = (PKG / "scenarios" / "data" / "leejung-onewheel.toml").read_text()
+    label = "</script><script>alert(1)</script>\\\"'><img src=x onerror=1>"
+    assert 'label = "PD only (Kp = 70, Kd = 10)"' in src
+    src = src.replace("PD only (Kp = 70, Kd = 10)", label, 1)
+    src = re.sub(r'(?m)^title = ".*"$', 'title = "</script><b>T</b>"', src, count=1)
+    path = tmp_path / "hostile.toml"
+    path.write_text(src)
+    sc = load(str(path))
+    assert sc.title == "</script><b>T</b>"
+    page = render_report([section(run(sc), [])])
+    assert "data-root-id" in page and "<figure>" not in page  # the Bokeh figures
+    assert "<script>alert(1)" not in page and "<img src=x" not in page and "<b>T</b>" not in page
+    assert "&lt;/script&gt;&lt;b&gt;T&lt;/b&gt;" in page  # the heading
+    assert "<td>&lt;/script&gt;&lt;script&gt;alert(1)&lt;/script&gt;&#34;&#39;&gt;" in page
