@@ -445,3 +445,37 @@ def test_changes_during_a_computation_coalesce_into_one(tmp_path):
     assert not pool.jobs and not ticks
     _slide(designer, 0.02)  # a change after a pause starts at once
     assert len(pool.jobs) == 1
+
+
+def test_a_figure_is_built_from_its_spec():
+    """_plot makes a figure from a small spec: axes, size, the glyphs in their order and
+    the legend's attributes (beside the plot when asked)."""
+    from bokeh.models import Span
+    from bokeh.plotting import figure
+
+    from flexjoint.app.server import _glyph, _plot
+
+    span = Span(dimension="height", location=1.0)
+    fig = _plot(
+        figure,
+        "spec",
+        "a title",
+        ("x [s]", "y [m]"),
+        (320, 200),
+        [
+            _glyph("line", [0.0, 1.0], [1.0, 2.0], color="#1f77b4", legend_label="one"),
+            _glyph("add_layout", span),
+            _glyph("scatter", [0.5], [1.5], marker="x", legend_label="two"),
+        ],
+        {"click_policy": "hide", "label_text_font_size": "8pt", "right": True},
+        x_axis_type="log",
+    )
+    assert (fig.name, fig.title.text, fig.width, fig.height) == ("spec", "a title", 320, 200)
+    assert (fig.xaxis[0].axis_label, fig.yaxis[0].axis_label) == ("x [s]", "y [m]")
+    assert type(fig.x_scale).__name__ == "LogScale"
+    assert [type(r.glyph).__name__ for r in fig.renderers] == ["Line", "Scatter"]
+    assert span in fig.center
+    legend = fig.legend[0]
+    assert [item.label.value for item in legend.items] == ["one", "two"]
+    assert (legend.click_policy, legend.label_text_font_size) == ("hide", "8pt")
+    assert legend in fig.right and legend not in fig.center

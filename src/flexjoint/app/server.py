@@ -31,7 +31,7 @@ import re
 import socket
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -84,6 +84,57 @@ _FIELD_OF = {
     "method": "method",
     "interval": "interval",
 }
+#: the tools of every figure of the page
+_TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
+#: the colours of the figures' lines (matplotlib's first ones, and grey for "PD alone")
+BLUE, ORANGE, GREEN, RED, PURPLE, GREY = (
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#999999"
+)  # fmt: skip
+
+
+def _glyph(method: str, *args: Any, **keywords: Any) -> tuple[str, tuple, dict[str, Any]]:
+    """A call of a figure's ``method`` (``line``, ``scatter``, ``add_layout``, ...) for
+    :func:`_plot` to make."""
+    return method, args, keywords
+
+
+def _plot(
+    figure: Callable[..., Any],
+    name: str,
+    title: Any,
+    axes: tuple[str, str],
+    size: tuple[int, int],
+    glyphs: Sequence[tuple[str, tuple, dict[str, Any]]],
+    legend: dict[str, Any] | None = None,
+    **options: Any,
+) -> Any:
+    """One figure of the page from its spec: its ``name`` and ``title``, ``axes`` the
+    (x, y) labels, ``size`` (width, height) [px], ``glyphs`` what it draws in this order,
+    each a call of a method of the figure (:func:`_glyph`; ``add_layout`` places an
+    annotation), ``legend`` the attributes of its legend (``right=True``: the
+    legend beside the plot), ``options`` the figure's other keywords (axis type, ranges,
+    aspect)."""
+    fig = figure(
+        title=title,
+        x_axis_label=axes[0],
+        y_axis_label=axes[1],
+        width=size[0],
+        height=size[1],
+        tools=_TOOLS,
+        name=name,
+        **options,
+    )
+    for method, args, keywords in glyphs:
+        getattr(fig, method)(*args, **keywords)
+    settings = dict(legend or {})
+    right = settings.pop("right", False)
+    for key, value in settings.items():
+        setattr(fig.legend, key, value)
+    if right:
+        fig.add_layout(fig.legend[0], "right")
+    return fig
+
+
 #: an absolute path of two parts or more (not the "/" of a unit or a fraction)
 _PATH = re.compile(r"(?<![\w.)\]|])/[^\s/'\"<>]+(?:/[^\s/'\"<>]+)+/?")
 
@@ -256,121 +307,61 @@ class Designer:
         self.w_src = ColumnDataSource({"f": [], "db": []}, name="w_src")
         self._loop_view(figure, ColumnDataSource, Title, Span)
 
-        tools = "pan,wheel_zoom,box_zoom,reset,save"
-        mag = figure(
-            title="Bode: |Q|, |1 − Q| (solid), discrete (dashed)",
-            x_axis_type="log",
-            x_axis_label="frequency [Hz]",
-            y_axis_label="magnitude [dB]",
-            y_range=DataRange1d(start=-80),
-            width=760,
-            height=260,
-            tools=tools,
-            name="bode_mag",
-        )
-        mag.line("f", "q_db", source=self.bode_src, color="#1f77b4", line_width=2, legend_label="Q")
-        mag.line(
-            "f", "s_db", source=self.bode_src, color="#ff7f0e", line_width=2, legend_label="1 − Q"
-        )
-        mag.line(
-            "f",
-            "q_db",
-            source=self.bodez_src,
-            color="#1f77b4",
-            line_dash="dashed",
-            legend_label="Q(z)",
-        )
-        mag.line(
-            "f",
-            "s_db",
-            source=self.bodez_src,
-            color="#ff7f0e",
-            line_dash="dashed",
-            legend_label="1 − Q(z)",
-        )
+        bode, bodez, dob, pd = self.bode_src, self.bodez_src, self.dob_src, self.pd_src
         self.nyq_span = Span(dimension="height", location=1.0, line_color="black", line_alpha=0.5)
-        mag.add_layout(self.nyq_span)
-        mag.line(
-            "f",
-            "db",
-            source=self.w_src,
-            color="#d62728",
-            line_dash="dotted",
-            line_width=2,
-            legend_label="1/|W| (robust: |Q| below)",
-        )
-        for fig in (mag,):
-            fig.legend.click_policy = "hide"
-            fig.add_layout(fig.legend[0], "right")
-        phase = figure(
-            title="phase of Q",
-            x_axis_type="log",
-            x_range=mag.x_range,
-            x_axis_label="frequency [Hz]",
-            y_axis_label="phase [deg]",
-            width=760,
-            height=200,
-            tools=tools,
-            name="bode_phase",
-        )
-        phase.line("f", "q_deg", source=self.bode_src, color="#1f77b4", line_width=2)
-        phase.line("f", "q_deg", source=self.bodez_src, color="#1f77b4", line_dash="dashed")
+        # continuous filters solid and wide, discrete ones dashed: source, legend suffix, style
+        kinds = ((bode, "", {"line_width": 2}), (bodez, "(z)", {"line_dash": "dashed"}))
+        mag = _plot(
+            figure, "bode_mag", "Bode: |Q|, |1 − Q| (solid), discrete (dashed)",
+            ("frequency [Hz]", "magnitude [dB]"), (760, 260),
+            [
+                *(
+                    _glyph("line", "f", column, source=src, color=color,
+                           legend_label=label + suffix, **style)
+                    for src, suffix, style in kinds
+                    for column, color, label in (("q_db", BLUE, "Q"), ("s_db", ORANGE, "1 − Q"))
+                ),
+                _glyph("add_layout", self.nyq_span),
+                _glyph("line", "f", "db", source=self.w_src, color=RED, line_dash="dotted",
+                       line_width=2, legend_label="1/|W| (robust: |Q| below)"),
+            ],
+            {"click_policy": "hide", "right": True},
+            x_axis_type="log", y_range=DataRange1d(start=-80),
+        )  # fmt: skip
+        phase = _plot(
+            figure, "bode_phase", "phase of Q", ("frequency [Hz]", "phase [deg]"), (760, 200),
+            [
+                _glyph("line", "f", "q_deg", source=src, color=BLUE, **style)
+                for src, _, style in kinds
+            ],
+            x_axis_type="log", x_range=mag.x_range,
+        )  # fmt: skip
         self.angles_title = Title(text="closed loop: angles")
-        self.angles = figure(
-            title=self.angles_title,
-            x_axis_label="t [s]",
-            y_axis_label="angle [rad]",
-            width=760,
-            height=240,
-            tools=tools,
-            name="angles",
-        )
-        self.angles.line("t", "q", source=self.pd_src, color="#999999", legend_label="q, PD alone")
-        self.angles.line(
-            "t", "theta", source=self.dob_src, color="#1f77b4", line_width=2, legend_label="θ"
-        )
-        self.angles.line(
-            "t",
-            "theta_n",
-            source=self.dob_src,
-            color="#d62728",
-            line_dash="dashed",
-            line_width=2,
-            legend_label="θ_n",
-        )
-        self.angles.line("t", "q", source=self.dob_src, color="#2ca02c", legend_label="q")
-        self.angles.legend.click_policy = "hide"
-        self.angles.add_layout(self.angles.legend[0], "right")
-        torques = figure(
-            title="closed loop: torques",
+        self.angles = _plot(
+            figure, "angles", self.angles_title, ("t [s]", "angle [rad]"), (760, 240),
+            [
+                _glyph("line", "t", "q", source=pd, color=GREY, legend_label="q, PD alone"),
+                _glyph("line", "t", "theta", source=dob, color=BLUE, line_width=2,
+                       legend_label="θ"),
+                _glyph("line", "t", "theta_n", source=dob, color=RED, line_dash="dashed",
+                       line_width=2, legend_label="θ_n"),
+                _glyph("line", "t", "q", source=dob, color=GREEN, legend_label="q"),
+            ],
+            {"click_policy": "hide", "right": True},
+        )  # fmt: skip
+        torques = _plot(
+            figure, "torques", "closed loop: torques", ("t [s]", "torque [Nm]"), (760, 220),
+            [
+                _glyph("line", "t", "u", source=pd, color=GREY, legend_label="u, PD alone"),
+                _glyph("line", "t", "u", source=dob, color=BLUE, line_width=2, legend_label="u"),
+                _glyph("line", "t", "load", source=dob, color="#000000", line_dash="dashed",
+                       legend_label="load"),
+                _glyph("line", "t", "d_hat", source=dob, color=PURPLE, line_dash="dotted",
+                       legend_label="d̂ (classic DOB)"),
+            ],
+            {"click_policy": "hide", "right": True},
             x_range=self.angles.x_range,
-            x_axis_label="t [s]",
-            y_axis_label="torque [Nm]",
-            width=760,
-            height=220,
-            tools=tools,
-            name="torques",
-        )
-        torques.line("t", "u", source=self.pd_src, color="#999999", legend_label="u, PD alone")
-        torques.line("t", "u", source=self.dob_src, color="#1f77b4", line_width=2, legend_label="u")
-        torques.line(
-            "t",
-            "load",
-            source=self.dob_src,
-            color="#000000",
-            line_dash="dashed",
-            legend_label="load",
-        )
-        torques.line(
-            "t",
-            "d_hat",
-            source=self.dob_src,
-            color="#9467bd",
-            line_dash="dotted",
-            legend_label="d̂ (classic DOB)",
-        )
-        torques.legend.click_policy = "hide"
-        torques.add_layout(torques.legend[0], "right")
+        )  # fmt: skip
 
         choosers: tuple[Any, ...] = (self.plant, self.q, self.ts, self.method)
         for wdg in choosers + (self.num, self.den):
@@ -444,132 +435,94 @@ class Designer:
         """The figures of the sampled loop (like a control-system designer's): the open
         loop's Bode plot with its margins, the closed-loop poles in the z plane with the
         unit circle, and the Nyquist plot on the indented contour with the -1 region."""
-        tools = "pan,wheel_zoom,box_zoom,reset,save"
         cols = ("f", "l_db", "l_deg", "lo_db", "lo_deg", "pd_db", "pd_deg")
-        self.loop_src = ColumnDataSource({k: [] for k in cols}, name="loop_src")
+        self.loop_src = loop = ColumnDataSource({k: [] for k in cols}, name="loop_src")
         self.gm_src = ColumnDataSource({k: [] for k in ("x0", "y0", "x1", "y1")}, name="gm_src")
         self.pm_src = ColumnDataSource({k: [] for k in ("x0", "y0", "x1", "y1")}, name="pm_src")
         self.poles_src = ColumnDataSource({"x": [], "y": []}, name="poles_src")
         self.vpoles_src = ColumnDataSource({"x": [], "y": []}, name="vpoles_src")
         nq = ("re", "im", "re_neg", "im_neg", "re_far", "im_far")
-        self.nyq_src = ColumnDataSource({k: [] for k in nq}, name="nyq_src")
+        self.nyq_src = nyq = ColumnDataSource({k: [] for k in nq}, name="nyq_src")
         self.loop_title = Title(
             text="open loop L = C·P at the plant input (sampled)", name="loop_title"
         )
-        mag = figure(
-            title=self.loop_title,
-            x_axis_type="log",
-            x_axis_label="frequency [Hz]",
-            y_axis_label="|L| [dB]",
-            width=880,
-            height=260,
-            tools=tools,
-            name="loop_mag",
-        )
-        for key, color, dash, label in (
-            ("l", "#1f77b4", "solid", "L = C·P (PD + DOB)"),
-            ("lo", "#2ca02c", "dashed", "outer loop (PD; DOB closed)"),
-            ("pd", "#999999", "dotted", "PD alone"),
-        ):
-            mag.line(
-                "f", f"{key}_db", source=self.loop_src, color=color, line_dash=dash,
-                line_width=2, legend_label=label,
-            )  # fmt: skip
-        mag.add_layout(Span(dimension="width", location=0.0, line_color="black", line_alpha=0.4))
-        mag.segment(
-            "x0", "y0", "x1", "y1", source=self.gm_src, color="#d62728", line_width=3,
-            legend_label="gain margin",
-        )  # fmt: skip
         self.loop_nyq_span = Span(
             dimension="height", location=1.0, line_color="black", line_alpha=0.5
         )
-        mag.add_layout(self.loop_nyq_span)
-        mag.legend.click_policy = "hide"
-        mag.legend.label_text_font_size = "8pt"
-        mag.add_layout(mag.legend[0], "right")
-        self.loop_phase_title = Title(text="phase of L", name="loop_phase_title")
-        phase = figure(
-            title=self.loop_phase_title,
+        # the three loops of both Bode axes: key of the columns, colour, dash, legend
+        loops = (
+            ("l", BLUE, "solid", "L = C·P (PD + DOB)"),
+            ("lo", GREEN, "dashed", "outer loop (PD; DOB closed)"),
+            ("pd", GREY, "dotted", "PD alone"),
+        )
+        mag = _plot(
+            figure, "loop_mag", self.loop_title, ("frequency [Hz]", "|L| [dB]"), (880, 260),
+            [
+                *(
+                    _glyph("line", "f", f"{key}_db", source=loop, color=color, line_dash=dash,
+                           line_width=2, legend_label=label)
+                    for key, color, dash, label in loops
+                ),
+                _glyph("add_layout",
+                       Span(dimension="width", location=0.0, line_color="black", line_alpha=0.4)),
+                _glyph("segment", "x0", "y0", "x1", "y1", source=self.gm_src, color=RED,
+                       line_width=3, legend_label="gain margin"),
+                _glyph("add_layout", self.loop_nyq_span),
+            ],
+            {"click_policy": "hide", "label_text_font_size": "8pt", "right": True},
             x_axis_type="log",
-            x_range=mag.x_range,
-            x_axis_label="frequency [Hz]",
-            y_axis_label="phase [deg]",
-            width=880,
-            height=220,
-            tools=tools,
-            name="loop_phase",
-        )
-        phase.line("f", "l_deg", source=self.loop_src, color="#1f77b4", line_width=2)
-        phase.line(
-            "f", "lo_deg", source=self.loop_src, color="#2ca02c", line_dash="dashed", line_width=2
-        )
-        phase.line(
-            "f", "pd_deg", source=self.loop_src, color="#999999", line_dash="dotted", line_width=2
-        )
-        phase.segment(
-            "x0", "y0", "x1", "y1", source=self.pm_src, color="#d62728", line_width=3,
-            legend_label="phase margin",
         )  # fmt: skip
-        phase.legend.location = "bottom_left"
-        phase.legend.label_text_font_size = "8pt"
+        self.loop_phase_title = Title(text="phase of L", name="loop_phase_title")
+        phase = _plot(
+            figure, "loop_phase", self.loop_phase_title, ("frequency [Hz]", "phase [deg]"),
+            (880, 220),
+            [
+                *(
+                    _glyph("line", "f", f"{key}_deg", source=loop, color=color, line_dash=dash,
+                           line_width=2)
+                    for key, color, dash, _ in loops
+                ),
+                _glyph("segment", "x0", "y0", "x1", "y1", source=self.pm_src, color=RED,
+                       line_width=3, legend_label="phase margin"),
+            ],
+            {"location": "bottom_left", "label_text_font_size": "8pt"},
+            x_axis_type="log", x_range=mag.x_range,
+        )  # fmt: skip
         self.zplane_title = Title(text="closed-loop poles (z plane)", name="zplane_title")
-        zp = figure(
-            title=self.zplane_title,
-            x_axis_label="Re z",
-            y_axis_label="Im z",
-            width=430,
-            height=420,
-            match_aspect=True,
-            tools=tools,
-            name="zplane",
-        )
         t = np.linspace(0.0, 2 * math.pi, 241)
-        zp.line(np.cos(t), np.sin(t), color="black", line_alpha=0.6, legend_label="|z| = 1")
-        zp.scatter(
-            "x", "y", source=self.vpoles_src, marker="circle", size=4, color="#999999",
-            legend_label="vertices of the uncertainty box",
-        )  # fmt: skip
-        zp.scatter(
-            "x", "y", source=self.poles_src, marker="x", size=11, line_width=2,
-            color="#1f77b4", legend_label="nominal plant",
-        )  # fmt: skip
-        zp.legend.location = "top_left"
-        zp.legend.label_text_font_size = "8pt"
-        zp.legend.background_fill_alpha = 0.6
-        self.nyquist_title = Title(text="Nyquist of L (indented contour)", name="nyquist_title")
-        ny = figure(
-            title=self.nyquist_title,
-            x_axis_label="Re L",
-            y_axis_label="Im L",
-            width=450,
-            height=420,
+        zp = _plot(
+            figure, "zplane", self.zplane_title, ("Re z", "Im z"), (430, 420),
+            [
+                _glyph("line", np.cos(t), np.sin(t), color="black", line_alpha=0.6,
+                       legend_label="|z| = 1"),
+                _glyph("scatter", "x", "y", source=self.vpoles_src, marker="circle", size=4,
+                       color=GREY, legend_label="vertices of the uncertainty box"),
+                _glyph("scatter", "x", "y", source=self.poles_src, marker="x", size=11,
+                       line_width=2, color=BLUE, legend_label="nominal plant"),
+            ],
+            {"location": "top_left", "label_text_font_size": "8pt", "background_fill_alpha": 0.6},
             match_aspect=True,
-            tools=tools,
-            name="nyquist",
-        )
-        ny.ellipse(
-            x=-1.0, y=0.0, width=1.0, height=1.0, fill_color="#d62728", fill_alpha=0.12,
-            line_color="#d62728", line_alpha=0.5, legend_label="|1 + L| < 0.5 (|S| > 6 dB)",
         )  # fmt: skip
-        ny.line(
-            "re", "im", source=self.nyq_src, color="#1f77b4", line_width=2, legend_label="ω > 0"
-        )
-        ny.line(
-            "re_neg", "im_neg", source=self.nyq_src, color="#1f77b4", line_dash="dotted",
-            legend_label="ω < 0",
+        self.nyquist_title = Title(text="Nyquist of L (indented contour)", name="nyquist_title")
+        ny = _plot(
+            figure, "nyquist", self.nyquist_title, ("Re L", "Im L"), (450, 420),
+            [
+                _glyph("ellipse", x=-1.0, y=0.0, width=1.0, height=1.0, fill_color=RED,
+                       fill_alpha=0.12, line_color=RED, line_alpha=0.5,
+                       legend_label="|1 + L| < 0.5 (|S| > 6 dB)"),
+                _glyph("line", "re", "im", source=nyq, color=BLUE, line_width=2,
+                       legend_label="ω > 0"),
+                _glyph("line", "re_neg", "im_neg", source=nyq, color=BLUE, line_dash="dotted",
+                       legend_label="ω < 0"),
+                _glyph("line", "re_far", "im_far", source=nyq, color=ORANGE, line_dash="dashed",
+                       legend_label="|L| > 10, drawn compressed"),
+                _glyph("scatter", [-1.0], [0.0], marker="cross", size=14, line_width=2,
+                       color=RED, legend_label="−1"),
+            ],
+            {"location": "top_left", "label_text_font_size": "8pt", "click_policy": "hide",
+             "background_fill_alpha": 0.6},
+            match_aspect=True,
         )  # fmt: skip
-        ny.line(
-            "re_far", "im_far", source=self.nyq_src, color="#ff7f0e", line_dash="dashed",
-            legend_label="|L| > 10, drawn compressed",
-        )  # fmt: skip
-        ny.scatter(
-            [-1.0], [0.0], marker="cross", size=14, line_width=2, color="#d62728",
-            legend_label="−1",
-        )  # fmt: skip
-        ny.legend.location = "top_left"
-        ny.legend.label_text_font_size = "8pt"
-        ny.legend.click_policy = "hide"
-        ny.legend.background_fill_alpha = 0.6
         self.loop_figures = (mag, phase, zp, ny)
 
     def _push_loop(self, lv: dict, verdict: dict) -> None:

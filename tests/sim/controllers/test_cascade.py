@@ -328,6 +328,26 @@ def test_bad_input():
         simulate(robot, [MotorPID(KP=-5.0)], 0.01, h=H12)
 
 
+@pytest.mark.parametrize("cls", [MotorPID, CascadeInner, StateFeedback])
+def test_motor_level_blocks_share_one_build_and_one_set_of_gain_checks(cls):
+    """MotorPID and CascadeInner (and StateFeedback) are one base's: the same build()
+    hands the lowered gains and options to the native block of the kind, and every
+    gain of the table of signs is a lowered gain whose negative value is refused by
+    name."""
+    from flexjoint.sim.controllers.cascade import _MotorLevelBlock
+
+    assert issubclass(cls, _MotorLevelBlock)
+    assert cls.build is _MotorLevelBlock.build
+    robot = _testbed()
+    spec = cls(KI=1.0)
+    assert type(spec.build(robot)).__name__ == cls._NATIVE
+    params = spec.lower(robot).params
+    for key, _unit in cls._GAIN_UNITS:
+        assert key in params
+        with pytest.raises(ParameterError, match=rf"^{cls().name}\.{key}: got -1\.0"):
+            cls(**{key: -1.0})
+
+
 # ---- one API: LetienController (letien_controller is its shorthand) -----------------------
 
 

@@ -291,8 +291,42 @@ class CascadeOuter(BlockSpec):
 # ---- motor-level blocks -------------------------------------------------------------------
 
 
+class _MotorLevelBlock(BlockSpec):
+    """What the motor-level blocks (:class:`CascadeInner`, :class:`MotorPID`) share: the
+    sign checks of their gains (``_GAIN_UNITS``: field and unit), the held set-point of
+    an outer block, a friction compensation, and :meth:`build`: the native block
+    ``_core.<_NATIVE>`` takes the lowered gains, then the options, both in the order
+    :meth:`lower` gives them, then the compensation."""
+
+    _NATIVE: ClassVar[str]
+    _GAIN_UNITS: ClassVar[tuple[tuple[str, str], ...]]
+    friction: Any
+    outer_rate_hz: float | None
+
+    def __post_init__(self):
+        self._check_rate()
+        _check_friction_field(self.friction, self.name)
+        _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name)
+        for key, unit in self._GAIN_UNITS:
+            check_gain_signs(f"{self.name}.{key}", getattr(self, key), unit)
+
+    def lower(self, robot) -> Lowered:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def build(self, robot):
+        from flexjoint import _core
+
+        low = self.lower(robot)
+        native = getattr(_core, self._NATIVE)
+        return native(
+            *(np.array(v, dtype=float) for v in low.params.values()),
+            *low.opts.values(),
+            _build_friction(self.friction, robot, self.rate_hz, self.name),
+        )
+
+
 @dataclass(frozen=True, kw_only=True)
-class CascadeInner(BlockSpec):
+class CascadeInner(_MotorLevelBlock):
     """Inner state feedback with position integrators (Le-Tien eq. 10)::
 
         u = J ddtheta_d + tau_d + K_P e + K_D de + K_I int(e) + K_T e_tau + K_S de_tau - tau_f_hat
@@ -324,22 +358,19 @@ class CascadeInner(BlockSpec):
     J: Any = None
     name: str = field(default="cascade_inner", metadata=OBJECT)
     _tracking = True
+    _NATIVE = "CascadeInner"
+    _GAIN_UNITS = (
+        ("KP", "Nm/rad"),
+        ("KI", "Nm/(rad s)"),
+        ("KD", "Nm s/rad"),
+        ("KT", "-"),
+        ("KS", "s"),
+    )
 
     def __post_init__(self):
-        self._check_rate()
-        _check_friction_field(self.friction, self.name)
-        _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name)
-        nm = self.name
-        for key, unit in (
-            ("KP", "Nm/rad"),
-            ("KI", "Nm/(rad s)"),
-            ("KD", "Nm s/rad"),
-            ("KT", "-"),
-            ("KS", "s"),
-        ):
-            check_gain_signs(f"{nm}.{key}", getattr(self, key), unit)
+        super().__post_init__()
         if self.J is not None:
-            check_gain_signs(f"{nm}.J", self.J, "kg m^2", positive=True)
+            check_gain_signs(f"{self.name}.J", self.J, "kg m^2", positive=True)
 
     def lower(self, robot) -> Lowered:
         """The parameters of the kernel ``fj_cascade_inner`` per joint of ``robot`` (the
@@ -370,25 +401,6 @@ class CascadeInner(BlockSpec):
             },
         )
 
-    def build(self, robot):
-        from flexjoint import _core
-
-        low = self.lower(robot)
-        p = {k: np.array(v, dtype=float) for k, v in low.params.items()}
-        return _core.CascadeInner(
-            p["J"],
-            p["KP"],
-            p["KI"],
-            p["KD"],
-            p["KT"],
-            p["KS"],
-            low.opts["tracking"],
-            low.opts["integrators"],
-            low.opts["hold"],
-            low.opts["extrapolate"],
-            _build_friction(self.friction, robot, self.rate_hz, self.name),
-        )
-
 
 @dataclass(frozen=True, kw_only=True)
 class StateFeedback(CascadeInner):
@@ -413,7 +425,7 @@ class StateFeedback(CascadeInner):
 
 
 @dataclass(frozen=True, kw_only=True)
-class MotorPID(BlockSpec):
+class MotorPID(_MotorLevelBlock):
     """PID on the motor position (Le-Tien controller 1)::
 
         u = tau_ff + K_P e + K_I int(e) + K_D de - tau_f_hat,  e = theta_d - theta
@@ -431,13 +443,8 @@ class MotorPID(BlockSpec):
     torque_feedforward: bool = True
     outer_rate_hz: float | None = None
     name: str = field(default="motor_pid", metadata=OBJECT)
-
-    def __post_init__(self):
-        self._check_rate()
-        _check_friction_field(self.friction, self.name)
-        _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name)
-        for key, unit in (("KP", "Nm/rad"), ("KI", "Nm/(rad s)"), ("KD", "Nm s/rad")):
-            check_gain_signs(f"{self.name}.{key}", getattr(self, key), unit)
+    _NATIVE = "MotorPID"
+    _GAIN_UNITS = (("KP", "Nm/rad"), ("KI", "Nm/(rad s)"), ("KD", "Nm s/rad"))
 
     def lower(self, robot) -> Lowered:
         """The parameters of the kernel ``fj_motor_pid`` per joint of ``robot`` (the
@@ -455,20 +462,6 @@ class MotorPID(BlockSpec):
                 "ff": bool(self.torque_feedforward),
                 "hold": _hold_ticks(self.rate_hz, self.outer_rate_hz, self.name),
             },
-        )
-
-    def build(self, robot):
-        from flexjoint import _core
-
-        low = self.lower(robot)
-        p = {k: np.array(v, dtype=float) for k, v in low.params.items()}
-        return _core.MotorPID(
-            p["KP"],
-            p["KI"],
-            p["KD"],
-            low.opts["ff"],
-            low.opts["hold"],
-            _build_friction(self.friction, robot, self.rate_hz, self.name),
         )
 
 
