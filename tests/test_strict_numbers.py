@@ -15,6 +15,7 @@ from flexjoint.errors import (
     check_vector,
     is_finite_number,
     is_number,
+    parse_coefficients,
 )
 
 NOT_NUMBERS = ["5", "nan", b"1", True, False, np.bool_(True), None, [1.0], {"a": 1}, 1j]
@@ -91,3 +92,46 @@ def test_an_integer_beyond_the_float_range_is_not_a_gain():
         MotorPD(Kc=10**400)
     with pytest.raises(ParameterError, match=r"^motor_pd.Kd: got \[1000"):
         MotorPD(Kd=[10**400])
+
+
+# ---- coefficients typed as text: the command line's words and the app's fields ----------
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("1 0 -5.57", [1.0, 0.0, -5.57]),
+        ("2.3, 0.01 0", [2.3, 0.01, 0.0]),
+        (["1", "0", "-5.57"], [1.0, 0.0, -5.57]),
+        (["1,0;", " -5.57 "], [1.0, 0.0, -5.57]),
+    ],
+)
+def test_coefficients_are_read_from_words_or_one_text(text, expected):
+    assert parse_coefficients("--den", text, "numbers") == expected
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (["1", "zero"], "--den: got 'zero', expected numbers, highest power first"),
+        ("1 inf", "--den: got '1 inf', expected finite numbers"),
+        (["1", "nan"], "--den: got 'nan', expected finite numbers"),
+        ([" ", ","], "--den: got [' ', ','], expected at least one coefficient"),
+        ("", "--den: got '', expected at least one coefficient"),
+    ],
+)
+def test_bad_coefficients_are_one_line_naming_the_option(text, message):
+    with pytest.raises(ParameterError) as e:
+        parse_coefficients("--den", text, "numbers, highest power first")
+    assert str(e.value) == message
+
+
+def test_the_design_command_and_the_app_read_coefficients_alike():
+    """design dob --num/--den and the app's Pn fields share the one parser."""
+    from flexjoint.app.model import coefficients
+    from flexjoint.design import cli
+
+    assert coefficients("1, 0 -5.57", "Pn denominator") == (1.0, 0.0, -5.57)
+    assert not hasattr(cli, "_floats")
+    with pytest.raises(ParameterError, match=r"^Pn numerator: got '1 x', expected numbers"):
+        coefficients("1 x", "Pn numerator")

@@ -8,6 +8,7 @@ line, e.g. ``drive.B: got -1.0, expected a positive number [kg m^2]``.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -23,6 +24,7 @@ __all__ = [
     "check_int",
     "check_vector",
     "as_numbers",
+    "parse_coefficients",
     "is_number",
     "is_finite_number",
     "check_choice",
@@ -171,6 +173,33 @@ def as_numbers(name: str, value: Any, expected: str) -> np.ndarray:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):  # ragged nesting, an int beyond float
         raise ParameterError(name, value, expected) from None
+
+
+def parse_coefficients(name: str, text: str | Iterable[str], expected: str) -> list[float]:
+    """The coefficients of a polynomial written as text: one string, or several (the
+    words of a command line), each holding numbers separated by spaces, commas or
+    semicolons (``"1 0 -5.57"``, ``["1,0", "-5.57"]``).  A string holding a word that
+    is no number is refused as ``name: got <that string>, expected <expected>``, one
+    holding an infinity or a NaN as not finite, and no number at all as no
+    coefficient.
+
+    >>> parse_coefficients("--den", ["1,", "0;-5.57"], "numbers")
+    [1.0, 0.0, -5.57]
+    """
+    strings = [text] if isinstance(text, str) else list(text)
+    words = [(s, w) for s in strings for w in re.split(r"[\s,;]+", str(s)) if w]
+    values = []
+    for s, w in words:
+        try:
+            values.append(float(w))
+        except ValueError:
+            raise ParameterError(name, s, expected) from None
+    for (s, _), x in zip(words, values):
+        if not math.isfinite(x):
+            raise ParameterError(name, s, "finite numbers")
+    if not values:
+        raise ParameterError(name, text, "at least one coefficient")
+    return values
 
 
 def did_you_mean(value: Any, choices: Iterable[str]) -> str:

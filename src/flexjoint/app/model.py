@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from flexjoint.design.specs import KIM_ORDERS, METHODS
-from flexjoint.errors import ParameterError
+from flexjoint.errors import ParameterError, parse_coefficients
 
 __all__ = [
     "Inputs",
@@ -424,15 +424,7 @@ def coefficients(text: Any, name: str) -> tuple:
     """
     if not isinstance(text, str) or len(text) > 1000:
         raise ParameterError(name, text, "numbers separated by spaces")
-    try:
-        vals = tuple(float(x) for x in text.replace(",", " ").split())
-    except ValueError:
-        raise ParameterError(name, text, "numbers separated by spaces") from None
-    if not vals:
-        raise ParameterError(name, text, "at least one coefficient")
-    if not all(map(math.isfinite, vals)):
-        raise ParameterError(name, text, "finite numbers")
-    return vals
+    return tuple(parse_coefficients(name, text, "numbers separated by spaces"))
 
 
 def inputs_from_fields(

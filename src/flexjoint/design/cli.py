@@ -27,7 +27,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from flexjoint._util import add_command, one_line_error
-from flexjoint.errors import FlexjointError, ParameterError
+from flexjoint.errors import FlexjointError, ParameterError, parse_coefficients
 
 
 class _Lazy:
@@ -54,27 +54,6 @@ PROG = "flexjoint design"
 
 def _one_line_error(self: argparse.ArgumentParser, message: str) -> NoReturn:
     one_line_error(PROG, message)
-
-
-def _floats(values: Sequence[str], name: str) -> list[float]:
-    out: list[float] = []
-    for v in values:
-        for part in str(v).replace(";", ",").split(","):
-            part = part.strip()
-            if not part:
-                continue
-            try:
-                x = float(part)
-            except ValueError:
-                raise ParameterError(
-                    name, v, "numbers, highest power first (e.g. 1 0 -5.57)"
-                ) from None
-            if not math.isfinite(x):
-                raise ParameterError(name, v, "finite numbers")
-            out.append(x)
-    if not out:
-        raise ParameterError(name, values, "at least one coefficient")
-    return out
 
 
 def _plot_formats() -> list[str]:
@@ -332,8 +311,9 @@ def _dob(args: argparse.Namespace):
 
     if args.ts is None:
         raise ParameterError("--ts", None, "a sampling period [s] for the discrete DOB filters")
-    num = _floats(args.num, "--num")
-    den = _floats(args.den, "--den")
+    expected = "numbers, highest power first (e.g. 1 0 -5.57)"
+    num = parse_coefficients("--num", args.num, expected)
+    den = parse_coefficients("--den", args.den, expected)
     r = design_dob(
         num,
         den,

@@ -12,8 +12,10 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -66,8 +68,18 @@ class Signal:
         return float(self.evaluate([t])[0, 0])
 
 
+def _field(core: str, check: Callable[[str, Any, str], float] | None, unit: str = "", **kw):
+    """A field of a term: its name in the core's term (``core``), its check
+    (:mod:`flexjoint.errors`; None: the term checks it itself) and unit; ``kw`` as
+    :func:`dataclasses.field`'s (a default)."""
+    return field(metadata={"core": core, "check": check, "unit": unit}, **kw)
+
+
 class _Term(Signal):
-    """An elementary term; subclasses define ``_term()`` returning the core term."""
+    """An elementary term; subclasses define ``_term()`` returning the core term, or
+    declare their fields with :func:`_field`: then the checks run in the order of the
+    fields (a message names ``<kind>.<field>``, the kind being the class's name in lower
+    case, the core's ``TermKind``) and the core term is made from the fields."""
 
     @property
     def terms(self) -> tuple:
@@ -84,6 +96,21 @@ class _Term(Signal):
         for k, v in fields.items():
             setattr(term, k, v)
         return term
+
+    def _declared(self) -> list:
+        return [f for f in dataclasses.fields(self) if "core" in f.metadata]  # type: ignore[arg-type]
+
+    def __post_init__(self):
+        kind = type(self).__name__.lower()
+        for f in self._declared():
+            check = f.metadata["check"]
+            if check is not None:
+                value = check(f"{kind}.{f.name}", getattr(self, f.name), f.metadata["unit"])
+                object.__setattr__(self, f.name, value)
+
+    def _term(self):
+        fields = {f.metadata["core"]: getattr(self, f.name) for f in self._declared()}
+        return self._core_term(type(self).__name__.lower(), **fields)
 
 
 @dataclass(frozen=True, repr=True)
@@ -103,15 +130,8 @@ class Constant(_Term):
 class Step(_Term):
     """``y = amplitude`` for ``t >= t0`` [s], else 0."""
 
-    amplitude: float
-    t0: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "amplitude", check_finite("step.amplitude", self.amplitude))
-        object.__setattr__(self, "t0", check_nonnegative("step.t0", self.t0, "s"))
-
-    def _term(self):
-        return self._core_term("step", a=self.amplitude, t0=self.t0)
+    amplitude: float = _field("a", check_finite)
+    t0: float = _field("t0", check_nonnegative, "s", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -119,47 +139,28 @@ class Pulse(_Term):
     """``amplitude`` on ``[t_on, t_off)`` [s] with linear ramps of ``ramp`` seconds at both
     edges (a hand pushing: ramp of ~1-2 s; an ideal step: ramp 0)."""
 
-    amplitude: float
-    t_on: float
-    t_off: float
-    ramp: float = 0.0
+    amplitude: float = _field("a", check_finite)
+    t_on: float = _field("t0", check_nonnegative, "s")
+    t_off: float = _field("t1", None)  # after t_on + ramp: checked below
+    ramp: float = _field("ramp", check_nonnegative, "s", default=0.0)
 
     def __post_init__(self):
-        object.__setattr__(self, "amplitude", check_finite("pulse.amplitude", self.amplitude))
-        object.__setattr__(self, "t_on", check_nonnegative("pulse.t_on", self.t_on, "s"))
-        object.__setattr__(self, "ramp", check_nonnegative("pulse.ramp", self.ramp, "s"))
+        super().__post_init__()
         if not check_finite("pulse.t_off", self.t_off, "s") > self.t_on + self.ramp:
             raise ParameterError(
                 "pulse.t_off", self.t_off, f"a time after t_on + ramp = {self.t_on + self.ramp} [s]"
             )
-
-    def _term(self):
-        return self._core_term(
-            "pulse", a=self.amplitude, t0=self.t_on, t1=self.t_off, ramp=self.ramp
-        )
 
 
 @dataclass(frozen=True)
 class Sine(_Term):
     """``amplitude sin(2 pi freq_hz (t - t0) + phase) + offset`` for ``t >= t0``."""
 
-    amplitude: float
-    freq_hz: float
-    phase: float = 0.0
-    offset: float = 0.0
-    t0: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "amplitude", check_finite("sine.amplitude", self.amplitude))
-        object.__setattr__(self, "freq_hz", check_positive("sine.freq_hz", self.freq_hz, "Hz"))
-        object.__setattr__(self, "phase", check_finite("sine.phase", self.phase, "rad"))
-        object.__setattr__(self, "offset", check_finite("sine.offset", self.offset))
-        object.__setattr__(self, "t0", check_nonnegative("sine.t0", self.t0, "s"))
-
-    def _term(self):
-        return self._core_term(
-            "sine", a=self.amplitude, f=self.freq_hz, phase=self.phase, b=self.offset, t0=self.t0
-        )
+    amplitude: float = _field("a", check_finite)
+    freq_hz: float = _field("f", check_positive, "Hz")
+    phase: float = _field("phase", check_finite, "rad", default=0.0)
+    offset: float = _field("b", check_finite, default=0.0)
+    t0: float = _field("t0", check_nonnegative, "s", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -195,15 +196,8 @@ class Quintic(_Term):
 class Ramp(_Term):
     """``slope (t - t0)`` for ``t >= t0``."""
 
-    slope: float
-    t0: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "slope", check_finite("ramp.slope", self.slope))
-        object.__setattr__(self, "t0", check_nonnegative("ramp.t0", self.t0, "s"))
-
-    def _term(self):
-        return self._core_term("ramp", a=self.slope, t0=self.t0)
+    slope: float = _field("a", check_finite)
+    t0: float = _field("t0", check_nonnegative, "s", default=0.0)
 
 
 class Table(_Term):
