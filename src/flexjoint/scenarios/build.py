@@ -217,45 +217,34 @@ def sensors(sc, variant=None):
     return obj, s.delay
 
 
-_TERM_FIELDS = {
-    "constant": ("value",),
-    "step": ("amplitude",),
-    "pulse": ("amplitude",),
-    "sine": ("amplitude", "offset"),
-    "quintic": ("y0", "y1"),
-    "ramp": ("slope",),
-    "table": (),
-}
+#: the model of each kind of term: the class of that name (``"step"``: Step, ...)
+_TERMS = {cls.__name__.lower(): cls for cls in (Constant, Step, Pulse, Sine, Quintic, Ramp, Table)}
 
 
 def _term_signal(t, j_pos: int, nj: int, file: str, where: str):
-    vals = {}
-    for k in _TERM_FIELDS[t.kind]:
+    """The term ``t`` for the joint at position ``j_pos`` of the ``nj`` it names: a
+    per-joint field (:func:`flexjoint.scenarios.schema.per_joint_fields`) takes that
+    joint's value; the others are the model's keywords as they stand (a constant's
+    ``value`` is its ``value_``)."""
+    per_joint = S.per_joint_fields(type(t))
+    kw = {}
+    for k in type(t).model_fields:
+        if k in ("kind", "joint"):
+            continue
         v = getattr(t, k)
-        if isinstance(v, list):
-            if len(v) != nj:
-                raise ScenarioError(
-                    file,
-                    f"{where}.{k}",
-                    f"got {len(v)} values, expected {nj} (one per joint listed in 'joint')",
-                )
-            vals[k] = float(v[j_pos])
-        else:
-            vals[k] = float(v)
+        if k in per_joint:
+            if isinstance(v, list):
+                if len(v) != nj:
+                    raise ScenarioError(
+                        file,
+                        f"{where}.{k}",
+                        f"got {len(v)} values, expected {nj} (one per joint listed in 'joint')",
+                    )
+                v = v[j_pos]
+            v = float(v)
+        kw["value_" if k == "value" else k] = v
     try:
-        if t.kind == "constant":
-            return Constant(vals["value"])
-        if t.kind == "step":
-            return Step(vals["amplitude"], t.t0)
-        if t.kind == "pulse":
-            return Pulse(vals["amplitude"], t.t_on, t.t_off, t.ramp)
-        if t.kind == "sine":
-            return Sine(vals["amplitude"], t.freq_hz, t.phase, vals["offset"], t.t0)
-        if t.kind == "quintic":
-            return Quintic(t.t0, t.t1, vals["y0"], vals["y1"])
-        if t.kind == "ramp":
-            return Ramp(vals["slope"], t.t0)
-        return Table(t.t, t.y)
+        return _TERMS[t.kind](**kw)
     except ParameterError as e:
         raise from_parameter_error(file, where, e) from None
 

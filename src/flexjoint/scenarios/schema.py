@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Union, get_args
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
 
@@ -345,6 +345,13 @@ NumOrList = Annotated[
         "a finite number or a list of them (one per joint listed)",
     ),
 ]
+
+
+def per_joint_fields(term: type[BaseModel]) -> tuple[str, ...]:
+    """The fields of a kind of term typed :data:`NumOrList`: a number, or one per joint
+    listed in its ``joint``."""
+    (check,) = get_args(NumOrList)[1:]
+    return tuple(k for k, f in term.model_fields.items() if check in f.metadata)
 
 
 class _Term(_M):
