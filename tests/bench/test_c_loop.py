@@ -86,3 +86,22 @@ def test_bench_without_a_compiler_says_what_to_install(monkeypatch):
     r = c_loop.bench(quick=True)
     assert r["engine_over_c_loop"] is None
     assert "gcc: not found" in r["c_loop_error"]
+
+
+def test_the_benchmark_programs_share_one_timing_header(tmp_path):
+    """fjr1_loop.c and the generated code's harness read the clock and sort the times
+    with the functions of one header, written next to each program."""
+    from importlib import resources
+
+    from flexjoint.bench._common import write_c_sources
+    from flexjoint.bench.export_bench import harness_source
+
+    loop = resources.files("flexjoint.bench").joinpath("fjr1_loop.c").read_text()
+    harness = harness_source("kim32", ("theta", "q"), 1)
+    write_c_sources(tmp_path, {"loop.c": loop, "harness.c": harness})
+    header = (tmp_path / "fj_timing.h").read_text()
+    assert "clock_gettime" in header and "fj_cmp_double" in header
+    for name in ("loop.c", "harness.c"):
+        text = (tmp_path / name).read_text()
+        assert '#include "fj_timing.h"' in text
+        assert "clock_gettime" not in text and "fj_clock_ns(" in text and "fj_cmp_double" in text

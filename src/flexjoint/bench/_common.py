@@ -7,6 +7,17 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+
+
+def write_c_sources(out_dir: Path, sources: dict[str, str]) -> None:
+    """Write a benchmark's C ``sources`` ({file name: text}) into ``out_dir``, with the
+    timing header they include (``fj_timing.h``: the clock reading and the order of
+    the sorted times, one text for every benchmark program)."""
+    timing = resources.files("flexjoint.bench").joinpath("fj_timing.h").read_text()
+    for name, text in {"fj_timing.h": timing, **sources}.items():
+        (out_dir / name).write_text(text)
 
 
 def progress(message: str) -> None:

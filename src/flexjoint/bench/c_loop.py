@@ -25,6 +25,7 @@ from importlib import resources
 from pathlib import Path
 
 from flexjoint.bench import fjr1
+from flexjoint.bench._common import write_c_sources
 from flexjoint.export import toolchain
 
 __all__ = ["bench", "build", "c_loop", "engine", "loop_args", "FLAGS", "STATE"]
@@ -39,9 +40,9 @@ def build(out_dir: str | Path) -> Path:
     """Compile ``fjr1_loop.c`` into ``out_dir``; returns the executable.  Raises
     :class:`~flexjoint.export.toolchain.ToolMissing` without gcc."""
     out_dir = Path(out_dir)
-    src = out_dir / "fjr1_loop.c"
-    src.write_text(resources.files("flexjoint.bench").joinpath("fjr1_loop.c").read_text())
-    return toolchain.compile_c("gcc", [src], out_dir / "fjr1_loop", FLAGS)
+    text = resources.files("flexjoint.bench").joinpath("fjr1_loop.c").read_text()
+    write_c_sources(out_dir, {"fjr1_loop.c": text})
+    return toolchain.compile_c("gcc", [out_dir / "fjr1_loop.c"], out_dir / "fjr1_loop", FLAGS)
 
 
 def loop_args(duration: float, tb: fjr1.Testbed = fjr1.TESTBED, repeats: int = 1) -> list[str]:

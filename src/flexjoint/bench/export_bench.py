@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flexjoint.bench._common import progress
+from flexjoint.bench._common import progress, write_c_sources
 from flexjoint.export import toolchain
 from flexjoint.export.c import generate_c, write_files
 from flexjoint.export.vectors import bus_index, excitation, record
@@ -56,20 +56,8 @@ def harness_source(prefix: str, fields: tuple, n: int) -> str:
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
+#include "fj_timing.h"
 #include "{prefix}.h"
-
-static double now_ns(void)
-{{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
-}}
-
-static int cmp(const void *a, const void *b)
-{{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}}
 
 int main(int argc, char **argv)
 {{
@@ -96,20 +84,20 @@ int main(int argc, char **argv)
     for (r = 0; r < reps; ++r) {{
         {prefix}_init(&s);
         for (k = 0; k < ticks; ++k) {{
-            t0 = now_ns();
+            t0 = fj_clock_ns(CLOCK_MONOTONIC);
             {prefix}_step(&s, &in[k], u);
-            dt[r * ticks + k] = now_ns() - t0;
+            dt[r * ticks + k] = fj_clock_ns(CLOCK_MONOTONIC) - t0;
             sink += u[0];
         }}
         {prefix}_init(&s);
-        t0 = now_ns();
+        t0 = fj_clock_ns(CLOCK_MONOTONIC);
         for (k = 0; k < ticks; ++k) {{
             {prefix}_step(&s, &in[k], u);
             sink += u[0];
         }}
-        batch += (now_ns() - t0) / (double)ticks;
+        batch += (fj_clock_ns(CLOCK_MONOTONIC) - t0) / (double)ticks;
     }}
-    qsort(dt, (size_t)(ticks * reps), sizeof *dt, cmp);
+    qsort(dt, (size_t)(ticks * reps), sizeof *dt, fj_cmp_double);
     printf("%.6g %.6g %.6g %.17g\\n", dt[(ticks * reps) / 2],
            dt[(long)(0.999 * (double)(ticks * reps - 1))], batch / (double)reps, sink);
     free(in);
@@ -161,7 +149,7 @@ def _one(key: str, quick: bool, work: Path) -> dict:
     cols = [bus_index(f, j, n) for f in gen.fields for j in range(n)]
     data = np.hstack([rec.bus[:, cols], rec.bus[:, [bus_index("has_setpoint", 0, n)]]])
     (d / "inputs.bin").write_bytes(np.ascontiguousarray(data, dtype="<f8").tobytes())
-    (d / "harness.c").write_text(harness_source(key, gen.fields, n))
+    write_c_sources(d, {"harness.c": harness_source(key, gen.fields, n)})
     exe = toolchain.compile_c("gcc", [d / f"{key}.c", d / "harness.c"], d / "harness", ["-O2"])
     r = toolchain.run([exe, d / "inputs.bin", ticks, reps], timeout=600)
     if r.returncode != 0:

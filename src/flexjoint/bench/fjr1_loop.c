@@ -22,6 +22,8 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "fj_timing.h"
+
 #define MAX_PULSES 8
 
 /* With -DFJ_COUNT_FLOPS the loop tallies its floating-point operations as written (each
@@ -220,19 +222,6 @@ static void run(const model_t *m, long steps, long period, double *x)
     }
 }
 
-static double cpu_ns(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 int main(int argc, char **argv)
 {
     model_t m;
@@ -279,11 +268,11 @@ int main(int argc, char **argv)
     if (!t) return 2;
     run(&m, steps, period, x); /* warm-up */
     for (r = 0; r < reps; ++r) {
-        const double t0 = cpu_ns();
+        const double t0 = fj_clock_ns(CLOCK_THREAD_CPUTIME_ID);
         run(&m, steps, period, x);
-        t[r] = (cpu_ns() - t0) / (double)steps;
+        t[r] = (fj_clock_ns(CLOCK_THREAD_CPUTIME_ID) - t0) / (double)steps;
     }
-    qsort(t, (size_t)reps, sizeof *t, cmp);
+    qsort(t, (size_t)reps, sizeof *t, fj_cmp_double);
     printf("%a %a %a %a %a\n%.6g %.6g\n", x[0], x[1], x[2], x[3], x[4], t[0], t[reps / 2]);
 #ifdef FJ_COUNT_FLOPS
     {
