@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from flexjoint.errors import (
     ParameterError,
@@ -11,6 +11,7 @@ from flexjoint.errors import (
     check_nonnegative,
     check_positive,
 )
+from flexjoint.models._fields import check_fields, checked
 
 
 @dataclass(frozen=True)
@@ -31,26 +32,16 @@ class Sensors:
     given to :func:`flexjoint.simulate` as ``sensor_delay``.
     """
 
-    theta_resolution: float = 0.0
-    q_resolution: float = 0.0
-    theta_noise: float = 0.0
-    q_noise: float = 0.0
-    tau_noise: float = 0.0
-    tau_bias: float = 0.0
+    theta_resolution: float = checked(check_nonnegative, "rad", default=0.0)
+    q_resolution: float = checked(check_nonnegative, "rad", default=0.0)
+    theta_noise: float = checked(check_nonnegative, "rad", default=0.0)
+    q_noise: float = checked(check_nonnegative, "rad", default=0.0)
+    tau_noise: float = checked(check_nonnegative, "Nm", default=0.0)
+    tau_bias: float = checked(check_finite, "Nm", default=0.0)
     exact_velocity: bool = True
 
     def __post_init__(self) -> None:
-        for name, unit in (
-            ("theta_resolution", "rad"),
-            ("q_resolution", "rad"),
-            ("theta_noise", "rad"),
-            ("q_noise", "rad"),
-            ("tau_noise", "Nm"),
-        ):
-            object.__setattr__(
-                self, name, check_nonnegative(f"sensors.{name}", getattr(self, name), unit)
-            )
-        object.__setattr__(self, "tau_bias", check_finite("sensors.tau_bias", self.tau_bias, "Nm"))
+        check_fields(self, "sensors")
         if not isinstance(self.exact_velocity, bool):
             raise ParameterError("sensors.exact_velocity", self.exact_velocity, "true or false")
 
@@ -68,14 +59,6 @@ class Sensors:
         from flexjoint import _core
 
         s = _core.SensorParams()
-        for name in (
-            "theta_resolution",
-            "q_resolution",
-            "theta_noise",
-            "q_noise",
-            "tau_noise",
-            "tau_bias",
-            "exact_velocity",
-        ):
-            setattr(s, name, getattr(self, name))
+        for f in fields(self):
+            setattr(s, f.name, getattr(self, f.name))
         return s

@@ -13,9 +13,8 @@ Examples
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,6 +26,7 @@ from flexjoint.errors import (
     check_positive,
     is_finite_number,
 )
+from flexjoint.models._fields import check_fields, checked
 
 
 class Signal:
@@ -68,18 +68,12 @@ class Signal:
         return float(self.evaluate([t])[0, 0])
 
 
-def _field(core: str, check: Callable[[str, Any, str], float] | None, unit: str = "", **kw):
-    """A field of a term: its name in the core's term (``core``), its check
-    (:mod:`flexjoint.errors`; None: the term checks it itself) and unit; ``kw`` as
-    :func:`dataclasses.field`'s (a default)."""
-    return field(metadata={"core": core, "check": check, "unit": unit}, **kw)
-
-
 class _Term(Signal):
     """An elementary term; subclasses define ``_term()`` returning the core term, or
-    declare their fields with :func:`_field`: then the checks run in the order of the
-    fields (a message names ``<kind>.<field>``, the kind being the class's name in lower
-    case, the core's ``TermKind``) and the core term is made from the fields."""
+    declare their fields with :func:`flexjoint.models._fields.checked` and the name of
+    each in the core's term (``core``): then the checks run in the order of the fields
+    (a message names ``<kind>.<field>``, the kind being the class's name in lower case,
+    the core's ``TermKind``) and the core term is made from the fields."""
 
     @property
     def terms(self) -> tuple:
@@ -97,19 +91,12 @@ class _Term(Signal):
             setattr(term, k, v)
         return term
 
-    def _declared(self) -> list:
-        return [f for f in dataclasses.fields(self) if "core" in f.metadata]  # type: ignore[arg-type]
-
     def __post_init__(self):
-        kind = type(self).__name__.lower()
-        for f in self._declared():
-            check = f.metadata["check"]
-            if check is not None:
-                value = check(f"{kind}.{f.name}", getattr(self, f.name), f.metadata["unit"])
-                object.__setattr__(self, f.name, value)
+        check_fields(self, type(self).__name__.lower())
 
     def _term(self):
-        fields = {f.metadata["core"]: getattr(self, f.name) for f in self._declared()}
+        declared = dataclasses.fields(self)  # type: ignore[arg-type]
+        fields = {f.metadata["core"]: getattr(self, f.name) for f in declared}
         return self._core_term(type(self).__name__.lower(), **fields)
 
 
@@ -130,8 +117,8 @@ class Constant(_Term):
 class Step(_Term):
     """``y = amplitude`` for ``t >= t0`` [s], else 0."""
 
-    amplitude: float = _field("a", check_finite)
-    t0: float = _field("t0", check_nonnegative, "s", default=0.0)
+    amplitude: float = checked(check_finite, core="a")
+    t0: float = checked(check_nonnegative, "s", core="t0", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -139,10 +126,10 @@ class Pulse(_Term):
     """``amplitude`` on ``[t_on, t_off)`` [s] with linear ramps of ``ramp`` seconds at both
     edges (a hand pushing: ramp of ~1-2 s; an ideal step: ramp 0)."""
 
-    amplitude: float = _field("a", check_finite)
-    t_on: float = _field("t0", check_nonnegative, "s")
-    t_off: float = _field("t1", None)  # after t_on + ramp: checked below
-    ramp: float = _field("ramp", check_nonnegative, "s", default=0.0)
+    amplitude: float = checked(check_finite, core="a")
+    t_on: float = checked(check_nonnegative, "s", core="t0")
+    t_off: float = checked(None, core="t1")  # after t_on + ramp: checked below
+    ramp: float = checked(check_nonnegative, "s", core="ramp", default=0.0)
 
     def __post_init__(self):
         super().__post_init__()
@@ -156,11 +143,11 @@ class Pulse(_Term):
 class Sine(_Term):
     """``amplitude sin(2 pi freq_hz (t - t0) + phase) + offset`` for ``t >= t0``."""
 
-    amplitude: float = _field("a", check_finite)
-    freq_hz: float = _field("f", check_positive, "Hz")
-    phase: float = _field("phase", check_finite, "rad", default=0.0)
-    offset: float = _field("b", check_finite, default=0.0)
-    t0: float = _field("t0", check_nonnegative, "s", default=0.0)
+    amplitude: float = checked(check_finite, core="a")
+    freq_hz: float = checked(check_positive, "Hz", core="f")
+    phase: float = checked(check_finite, "rad", core="phase", default=0.0)
+    offset: float = checked(check_finite, core="b", default=0.0)
+    t0: float = checked(check_nonnegative, "s", core="t0", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -196,8 +183,8 @@ class Quintic(_Term):
 class Ramp(_Term):
     """``slope (t - t0)`` for ``t >= t0``."""
 
-    slope: float = _field("a", check_finite)
-    t0: float = _field("t0", check_nonnegative, "s", default=0.0)
+    slope: float = checked(check_finite, core="a")
+    t0: float = checked(check_nonnegative, "s", core="t0", default=0.0)
 
 
 class Table(_Term):

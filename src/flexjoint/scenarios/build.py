@@ -8,6 +8,7 @@ A controller table is the keyword arguments of a block description of
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -203,15 +204,7 @@ def sensors(sc, variant=None):
     s = variant.sensors if variant is not None and variant.sensors is not None else sc.model.sensors
     prefix = "sensors"
     try:
-        obj = Sensors(
-            s.theta_resolution,
-            s.q_resolution,
-            s.theta_noise,
-            s.q_noise,
-            s.tau_noise,
-            s.tau_bias,
-            s.exact_velocity,
-        )
+        obj = Sensors(**{f.name: getattr(s, f.name) for f in dataclasses.fields(Sensors)})
     except ParameterError as e:
         raise from_parameter_error(sc.source, prefix, e) from None
     return obj, s.delay
