@@ -12,6 +12,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -25,6 +26,7 @@ from flexjoint.errors import (
     check_positive,
     is_finite_number,
 )
+from flexjoint.models._fields import check_fields, checked
 
 
 class Signal:
@@ -67,7 +69,11 @@ class Signal:
 
 
 class _Term(Signal):
-    """An elementary term; subclasses define ``_term()`` returning the core term."""
+    """An elementary term; subclasses define ``_term()`` returning the core term, or
+    declare their fields with :func:`flexjoint.models._fields.checked` and the name of
+    each in the core's term (``core``): then the checks run in the order of the fields
+    (a message names ``<kind>.<field>``, the kind being the class's name in lower case,
+    the core's ``TermKind``) and the core term is made from the fields."""
 
     @property
     def terms(self) -> tuple:
@@ -84,6 +90,14 @@ class _Term(Signal):
         for k, v in fields.items():
             setattr(term, k, v)
         return term
+
+    def __post_init__(self):
+        check_fields(self, type(self).__name__.lower())
+
+    def _term(self):
+        declared = dataclasses.fields(self)  # type: ignore[arg-type]
+        fields = {f.metadata["core"]: getattr(self, f.name) for f in declared}
+        return self._core_term(type(self).__name__.lower(), **fields)
 
 
 @dataclass(frozen=True, repr=True)
@@ -103,15 +117,8 @@ class Constant(_Term):
 class Step(_Term):
     """``y = amplitude`` for ``t >= t0`` [s], else 0."""
 
-    amplitude: float
-    t0: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "amplitude", check_finite("step.amplitude", self.amplitude))
-        object.__setattr__(self, "t0", check_nonnegative("step.t0", self.t0, "s"))
-
-    def _term(self):
-        return self._core_term("step", a=self.amplitude, t0=self.t0)
+    amplitude: float = checked(check_finite, core="a")
+    t0: float = checked(check_nonnegative, "s", core="t0", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -119,47 +126,28 @@ class Pulse(_Term):
     """``amplitude`` on ``[t_on, t_off)`` [s] with linear ramps of ``ramp`` seconds at both
     edges (a hand pushing: ramp of ~1-2 s; an ideal step: ramp 0)."""
 
-    amplitude: float
-    t_on: float
-    t_off: float
-    ramp: float = 0.0
+    amplitude: float = checked(check_finite, core="a")
+    t_on: float = checked(check_nonnegative, "s", core="t0")
+    t_off: float = checked(None, core="t1")  # after t_on + ramp: checked below
+    ramp: float = checked(check_nonnegative, "s", core="ramp", default=0.0)
 
     def __post_init__(self):
-        object.__setattr__(self, "amplitude", check_finite("pulse.amplitude", self.amplitude))
-        object.__setattr__(self, "t_on", check_nonnegative("pulse.t_on", self.t_on, "s"))
-        object.__setattr__(self, "ramp", check_nonnegative("pulse.ramp", self.ramp, "s"))
+        super().__post_init__()
         if not check_finite("pulse.t_off", self.t_off, "s") > self.t_on + self.ramp:
             raise ParameterError(
                 "pulse.t_off", self.t_off, f"a time after t_on + ramp = {self.t_on + self.ramp} [s]"
             )
-
-    def _term(self):
-        return self._core_term(
-            "pulse", a=self.amplitude, t0=self.t_on, t1=self.t_off, ramp=self.ramp
-        )
 
 
 @dataclass(frozen=True)
 class Sine(_Term):
     """``amplitude sin(2 pi freq_hz (t - t0) + phase) + offset`` for ``t >= t0``."""
 
-    amplitude: float
-    freq_hz: float
-    phase: float = 0.0
-    offset: float = 0.0
-    t0: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "amplitude", check_finite("sine.amplitude", self.amplitude))
-        object.__setattr__(self, "freq_hz", check_positive("sine.freq_hz", self.freq_hz, "Hz"))
-        object.__setattr__(self, "phase", check_finite("sine.phase", self.phase, "rad"))
-        object.__setattr__(self, "offset", check_finite("sine.offset", self.offset))
-        object.__setattr__(self, "t0", check_nonnegative("sine.t0", self.t0, "s"))
-
-    def _term(self):
-        return self._core_term(
-            "sine", a=self.amplitude, f=self.freq_hz, phase=self.phase, b=self.offset, t0=self.t0
-        )
+    amplitude: float = checked(check_finite, core="a")
+    freq_hz: float = checked(check_positive, "Hz", core="f")
+    phase: float = checked(check_finite, "rad", core="phase", default=0.0)
+    offset: float = checked(check_finite, core="b", default=0.0)
+    t0: float = checked(check_nonnegative, "s", core="t0", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -195,15 +183,8 @@ class Quintic(_Term):
 class Ramp(_Term):
     """``slope (t - t0)`` for ``t >= t0``."""
 
-    slope: float
-    t0: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "slope", check_finite("ramp.slope", self.slope))
-        object.__setattr__(self, "t0", check_nonnegative("ramp.t0", self.t0, "s"))
-
-    def _term(self):
-        return self._core_term("ramp", a=self.slope, t0=self.t0)
+    slope: float = checked(check_finite, core="a")
+    t0: float = checked(check_nonnegative, "s", core="t0", default=0.0)
 
 
 class Table(_Term):
