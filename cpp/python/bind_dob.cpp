@@ -39,5 +39,10 @@ void bind_dob(nb::module_& m) {
                     bool>(),
            "outer"_a, "pn_inv_q"_a, "q"_a, "measure_link"_a,
            "Classic DOB: d_hat = (Pn^-1 Q)(z) y - Q(z) u, u = v - d_hat.")
-      .def_prop_ro("outer", &ClassicDOB::outer);
+      .def_static("sections", &ClassicDOB::sections, "outer"_a, "pn_inv_q"_a, "q"_a,
+                  "measure_link"_a,
+                  "The classic DOB with both filters as second-order sections in the delta "
+                  "operator (fj_sos.h): per joint the rows b0, b1, b2, a1, a2, flattened.")
+      .def_prop_ro("outer", &ClassicDOB::outer)
+      .def_prop_ro("realization", &ClassicDOB::realization);
 }

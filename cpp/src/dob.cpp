@@ -121,10 +121,61 @@ ClassicDOB::ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_
   tmp_.setZero(m);
 }
 
+namespace {
+// The rows of one cascade (delta form, fj_sos.h): a positive multiple of 5 finite numbers.
+void check_sections(const std::vector<double>& c, const char* what) {
+  if (c.empty() || c.size() % 5 != 0)
+    throw std::invalid_argument(std::string("classic_dob.") + what +
+                                ": expected rows of 5 coefficients (b0, b1, b2, a1, a2)");
+  for (double x : c)
+    if (!std::isfinite(x))
+      throw std::invalid_argument(std::string("classic_dob.") + what +
+                                  ": expected finite coefficients");
+}
+}  // namespace
+
+std::shared_ptr<ClassicDOB> ClassicDOB::sections(std::shared_ptr<Block> outer,
+                                                 std::vector<std::vector<double>> pn_inv_q,
+                                                 std::vector<std::vector<double>> q,
+                                                 bool measure_link) {
+  return std::shared_ptr<ClassicDOB>(
+      new ClassicDOB(SosTag{}, std::move(outer), std::move(pn_inv_q), std::move(q), measure_link));
+}
+
+ClassicDOB::ClassicDOB(SosTag, std::shared_ptr<Block> outer,
+                       std::vector<std::vector<double>> pn_inv_q,
+                       std::vector<std::vector<double>> q, bool measure_link)
+    : WrapperBlock(
+          check_wrapped(std::move(outer), static_cast<int>(pn_inv_q.size()), "classic_dob")),
+      sos_(true),
+      pnq_c_(std::move(pn_inv_q)),
+      q_c_(std::move(q)),
+      link_(measure_link) {
+  const auto n = pnq_c_.size();
+  if (q_c_.size() != n) throw std::invalid_argument("classic_dob.Q: expected one filter per joint");
+  dq_.setZero(static_cast<Eigen::Index>(n));
+  for (size_t i = 0; i < n; ++i) {
+    check_sections(pnq_c_[i], "pn_inv_q");
+    check_sections(q_c_[i], "Q");
+    const fj_sos f{static_cast<int>(q_c_[i].size() / 5), q_c_[i].data()};
+    dq_[static_cast<Eigen::Index>(i)] = fj_sos_feedthrough(&f);
+    if (std::fabs(1.0 - dq_[static_cast<Eigen::Index>(i)]) < 1e-9)
+      throw std::invalid_argument("classic_dob.Q: direct feedthrough D = 1 (ill-posed loop)");
+    pnq_s_.emplace_back(2 * (pnq_c_[i].size() / 5), 0.0);
+    q_s_.emplace_back(2 * (q_c_[i].size() / 5), 0.0);
+  }
+  d_hat_.setZero(static_cast<Eigen::Index>(n));
+  v_.setZero(static_cast<Eigen::Index>(n));
+  y_.setZero(static_cast<Eigen::Index>(n));
+  tmp_.setZero(1);
+}
+
 void ClassicDOB::reset(const Bus& bus) {
   wrapped_->reset(bus);
   for (auto& f : pnq_) f.reset();
   for (auto& f : q_) f.reset();
+  for (auto& s : pnq_s_) std::fill(s.begin(), s.end(), 0.0);
+  for (auto& s : q_s_) std::fill(s.begin(), s.end(), 0.0);
   d_hat_.setZero();
   v_.setZero();
   y_.setZero();
@@ -136,6 +187,15 @@ void ClassicDOB::step(Bus& bus) {
     const auto k = static_cast<size_t>(i);
     v_[i] = bus.u[i];
     y_[i] = link_ ? bus.y.q[i] : bus.y.theta[i];
+    if (sos_) {
+      const fj_classic_dob_sos p{{static_cast<int>(pnq_c_[k].size() / 5), pnq_c_[k].data()},
+                                 {static_cast<int>(q_c_[k].size() / 5), q_c_[k].data()}};
+      double d_hat = 0.0;
+      bus.u[i] =
+          fj_classic_dob_sos_step(&p, pnq_s_[k].data(), q_s_[k].data(), v_[i], y_[i], &d_hat);
+      d_hat_[i] = d_hat;
+      continue;
+    }
     const fj_classic_dob p{pnq_[k].kernel(), q_[k].kernel()};
     double d_hat = 0.0;
     bus.u[i] = fj_classic_dob_step(&p, pnq_[k].state_data(), q_[k].state_data(), tmp_.data(), v_[i],

@@ -2,7 +2,10 @@
 // stepping and basic behaviour.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
+#include <vector>
 
 #include "flexjoint/basic_blocks.hpp"
 #include "flexjoint/dob.hpp"
@@ -59,7 +62,10 @@ std::unique_ptr<Simulator> planar_sim() {
 TEST_CASE("gravity compensation, inertia reshaping, DOBs: no heap allocation per step") {
   auto link = make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81);
   const Vec Kc = Vec::Constant(2, 100.0), Kd = Vec::Constant(2, 10.0), K = Vec::Constant(2, 2000.0);
-  for (int variant = 0; variant < 4; ++variant) {
+  // (1 - a)/(z - a), a = 0.9, then (z + 0.5)/(z + 0.2), as delta-form sections
+  // {b0, b1, b2, a1, a2} (cpp/kernels/fj_sos.h)
+  const std::vector<double> sections{0.0, 0.1, 0.1, 1.1, 0.1, 1.0, 2.5, 1.5, 2.2, 1.2};
+  for (int variant = 0; variant < 5; ++variant) {
     auto sim = planar_sim();
     auto gc = std::make_shared<GravityCompPD>(Kc, Kd, K, *link);
     std::shared_ptr<Block> top;
@@ -74,6 +80,8 @@ TEST_CASE("gravity compensation, inertia reshaping, DOBs: no heap allocation per
       top =
           std::make_shared<ClassicDOB>(gc, std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)},
                                        std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)}, false);
+    if (variant == 4)
+      top = ClassicDOB::sections(gc, {sections, sections}, {sections, sections}, false);
     sim->add_block(top, 10);
     SignalTerm s;
     s.kind = TermKind::Sine;
@@ -88,6 +96,48 @@ TEST_CASE("gravity compensation, inertia reshaping, DOBs: no heap allocation per
     CHECK_MESSAGE(allocs == 0, "variant " << variant);
     CHECK(std::isfinite(sim->state()[0]));
   }
+}
+
+TEST_CASE("classic DOB: second-order sections run the state-space form's filters") {
+  // the same first-order filters, (1 - a)/(z - a), as fj_dss and as one fj_sos section
+  // (delta form: 0.1 (d + 1) / ((d + 1)(d + 0.1)), d = z - 1)
+  const std::vector<double> section{0.0, 0.1, 0.1, 1.1, 0.1};
+  auto run = [](std::shared_ptr<Block> top) {
+    auto sim = planar_sim();
+    sim->add_block(top, 10);
+    SignalTerm s;
+    s.kind = TermKind::Sine;
+    s.a = 0.1;
+    s.f = 0.5;
+    sim->set_reference(0, Signal({s}));
+    sim->reset();
+    std::vector<double> u;
+    for (int k = 0; k < 3000; ++k) {
+      sim->step();
+      u.push_back(sim->state()[0]);
+    }
+    return u;
+  };
+  const Vec Kc = Vec::Constant(2, 100.0), Kd = Vec::Constant(2, 10.0);
+  auto ss = std::make_shared<ClassicDOB>(
+      std::make_shared<MotorPD>(Kc, Kd), std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)},
+      std::vector<DiscreteSS>{lowpass(0.9), lowpass(0.9)}, false);
+  auto sos = ClassicDOB::sections(std::make_shared<MotorPD>(Kc, Kd), {section, section},
+                                  {section, section}, false);
+  CHECK(ss->realization() == "ss");
+  CHECK(sos->realization() == "sos");
+  CHECK(sos->n() == 2);
+  const auto a = run(ss), b = run(sos);
+  double peak = 0.0, diff = 0.0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    peak = std::max(peak, std::fabs(a[k]));
+    diff = std::max(diff, std::fabs(a[k] - b[k]));
+  }
+  CHECK(peak > 1e-3);
+  CHECK(diff <= 1e-12 * peak);
+  CHECK_THROWS_AS(ClassicDOB::sections(std::make_shared<MotorPD>(Kc, Kd),
+                                       {{0.0, 0.1, 0.0, -0.9}, section}, {section, section}, false),
+                  std::invalid_argument);
 }
 
 TEST_CASE("motor DOB: nominal ZOH model is exact for a free motor") {

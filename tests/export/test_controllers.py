@@ -1,7 +1,8 @@
 """Block options the shipped scenarios do not use, generated and compared with the native
 block tick by tick (double, 1e-12): the four Kim & Chung orders with estimated and
 measured feedback and the passivity term, gravity compensation of the inverted stick,
-velocity tracking, classic DOBs of order 4-6 (the core's pairwise dot product), the
+velocity tracking, classic DOBs of order 4-6 (the core's pairwise dot product) and in
+second-order sections (realization "sos"), the
 static friction models in the LuGre compensation, the friction observer without an outer
 loop, set-point hold without extrapolation, and the difference derivatives of the outer
 loop."""
@@ -101,6 +102,31 @@ CASES = {
         )
         for q in ("binomial:4,1", "butterworth:5", "binomial:6,2")
     },
+    **{
+        f"classic_dob_{q.replace(':', '').replace(',', '')}_sos": (
+            ClassicDOB(
+                outer=MotorPD(Kc=70.0, Kd=10.0, rate_hz=100.0),
+                Pn=PN,
+                Q=q_from_spec(q, 0.2),
+                method="zoh",
+                output="theta",
+                realization="sos",
+            ),
+            ONE_WHEEL,
+        )
+        for q in ("binomial:2,0", "butterworth:5", "binomial:6,2")
+    },
+    "classic_dob_tustin_link_sos": (
+        ClassicDOB(
+            outer=MotorPD(Kc=70.0, Kd=10.0, rate_hz=100.0),
+            Pn=PN,
+            Q="Q31",
+            tau=0.2,
+            method="tustin",
+            realization="sos",
+        ),
+        ONE_WHEEL,
+    ),
     "classic_dob_tustin_link": (
         ClassicDOB(
             outer=MotorPD(Kc=70.0, Kd=10.0, rate_hz=100.0), Pn=PN, Q="Q31", tau=0.2, method="tustin"

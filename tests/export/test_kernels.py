@@ -50,6 +50,16 @@ def test_the_kernels_read_are_the_ones_the_core_compiles():
             ClassicDOB(outer=PD, Pn=control.tf([1.0 / 2.3], [1.0, 0.0, 0.0]), Q="Q31", tau=0.02),
             "fj_classic_dob",
         ),
+        (
+            ClassicDOB(
+                outer=PD,
+                Pn=control.tf([1.0 / 2.3], [1.0, 0.0, 0.0]),
+                Q="Q31",
+                tau=0.02,
+                realization="sos",
+            ),
+            "fj_classic_dob_sos",
+        ),
         (MotorPD(Kc=50.0, Kd=5.0, track_velocity=True, rate_hz=500.0), "fj_motor_pd"),
         (GravityCompPD(Kc=50.0, Kd=5.0, rate_hz=500.0), "fj_gravity_pd"),
         (InertiaReshaping(inner=PD, B_theta=0.6), "fj_inertia_reshaping"),

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "fj_classic_dob.h"
+#include "fj_classic_dob_sos.h"
 #include "fj_motor_dob.h"
 #include "flexjoint/block.hpp"
 #include "flexjoint/dfilter.hpp"
@@ -89,8 +90,15 @@ class ClassicDOB : public WrapperBlock {
  public:
   ClassicDOB(std::shared_ptr<Block> outer, std::vector<DiscreteSS> pn_inv_q,
              std::vector<DiscreteSS> q, bool measure_link);
+  // The same law with both filters as cascades of second-order sections (the kernel
+  // cpp/kernels/fj_classic_dob_sos.h): per joint, the rows {b0, b1, b2, a1, a2} of each
+  // section in the delta operator (cpp/kernels/fj_sos.h), one after the other.
+  static std::shared_ptr<ClassicDOB> sections(std::shared_ptr<Block> outer,
+                                              std::vector<std::vector<double>> pn_inv_q,
+                                              std::vector<std::vector<double>> q,
+                                              bool measure_link);
   std::string kind() const override { return "classic_dob"; }
-  int n() const override { return static_cast<int>(pnq_.size()); }
+  int n() const override { return static_cast<int>(d_hat_.size()); }
   void reset(const Bus& bus) override;
   void step(Bus& bus) override;
   void visit_log(LogVisitor& v) const override {
@@ -100,9 +108,17 @@ class ClassicDOB : public WrapperBlock {
     v.wrapped(*wrapped_);
   }
   const std::shared_ptr<Block>& outer() const { return wrapped_; }
+  // "ss" (the balanced state space, fj_classic_dob.h) or "sos" (fj_classic_dob_sos.h)
+  std::string realization() const { return sos_ ? "sos" : "ss"; }
 
  private:
+  struct SosTag {};
+  ClassicDOB(SosTag, std::shared_ptr<Block> outer, std::vector<std::vector<double>> pn_inv_q,
+             std::vector<std::vector<double>> q, bool measure_link);
   std::vector<DiscreteSS> pnq_, q_;
+  // realization "sos": the sections per joint and their states (2 per section)
+  bool sos_ = false;
+  std::vector<std::vector<double>> pnq_c_, q_c_, pnq_s_, q_s_;
   Vec dq_;  // direct feedthrough of each Q(z)
   bool link_;
   Vec d_hat_, v_, y_;

@@ -311,6 +311,13 @@ _LAWS = {
 # The emitter
 # ---------------------------------------------------------------------------------------
 class _Emitter:
+    """The generic half of the generated glue: literals, named constants, the state table
+    and the per-joint tables of the kernels' parameters.  The per-kind half, the state
+    fields, the parameter initialiser and the kernel call of each block, is a template
+    entry, ``templates/kinds/<kind>.c.j2``, rendered by :meth:`emit` with this emitter as
+    ``e`` (its methods record the constants, state fields, inputs and kernels the entry
+    uses, in the order it calls them)."""
+
     def __init__(self, lang: _Lang, n: int, Ts: float):
         self.L, self.n, self.Ts = lang, n, Ts
         self.p, self.P, self.real = lang.p, lang.P, lang.real
@@ -322,7 +329,15 @@ class _Emitter:
         self.doc: list = []  # comment lines of the parameter listing
         self.kernels: set = set()  # the kernels (cpp/kernels) the code calls
 
-    # -- helpers ------------------------------------------------------------------------
+    # -- what a template entry records ----------------------------------------------------
+    def use(self, *kernels: str) -> None:
+        """The entry calls these kernels (embedded verbatim, with their includes)."""
+        self.kernels |= set(kernels)
+
+    def need(self, *fields: str) -> None:
+        """The entry reads these input fields."""
+        self.fields |= set(fields)
+
     def lit(self, x) -> str:
         return self.L.lit(x)
 
@@ -348,7 +363,8 @@ class _Emitter:
             )
         return names
 
-    def add_state(self, ctype: str, name: str, dims: tuple, comment: str, zero: str) -> str:
+    def state_field(self, ctype: str, name: str, dims: tuple, comment: str, zero: str) -> str:
+        """A field of the state struct (reset to ``zero``); returns ``s->name``."""
         self.state.append((ctype, name, dims, comment))
         if not dims:
             self.reset.append(f"s->{name} = {zero};")
@@ -358,6 +374,31 @@ class _Emitter:
             raise ValueError(dims)
         return f"s->{name}"
 
+    def filter_states(self, prefix: str, orders: Sequence[int], what: str) -> list:
+        """One state array per joint of a filter of these orders (``NULL`` for order 0)."""
+        z = self.lit(0.0)
+        return [
+            self.state_field(self.real, f"{prefix}{j}", (str(m),), f"state of {what}, joint {j}", z)
+            if m
+            else "NULL"
+            for j, m in enumerate(orders)
+        ]
+
+    @staticmethod
+    def orders(filters: Sequence) -> list:
+        """The state sizes of per-joint filters: an :class:`SS`'s order, or two per
+        second-order section."""
+        return [f.order if isinstance(f, SS) else 2 * len(f) for f in filters]
+
+    @staticmethod
+    def scratch(filters: Sequence) -> int:
+        """The size of the fj_dss scratch array for these filters (at least 1)."""
+        return max([1] + [f.order for f in filters])
+
+    def per_joint(self, pattern: str) -> list:
+        """``pattern % {"j": j}`` for every joint."""
+        return [pattern % {"j": j} for j in range(self.n)]
+
     def head(self, fname: str) -> str:
         r, p = self.real, self.p
         return (
@@ -366,7 +407,21 @@ class _Emitter:
             f"    (void)s;\n    (void)in;\n    (void)theta;\n    (void)dtheta;\n"
         )
 
-    # -- filters --------------------------------------------------------------------------
+    # -- parameter tables ---------------------------------------------------------------
+    def params(self, node: Node, tag: str) -> dict:
+        """The named constants of ``node.params`` (one per joint): key -> macro names."""
+        out = {}
+        docs = {k: (u, m) for k, u, m in _DOCS.get(node.kind, [])}
+        for key, values in node.params.items():
+            unit, meaning = docs.get(key, ("", ""))
+            out[key] = self.joint_macros(tag, key, values, unit, meaning)
+        return out
+
+    def par_table(self, ctype: str, mp: dict, keys: tuple, name: str = "par") -> str:
+        """``static const ctype name[N] = {...}``: a kernel's parameters per joint."""
+        rows = ", ".join("{" + ", ".join(mp[k][j] for k in keys) + "}" for j in range(self.n))
+        return f"    static const {ctype} {name}[{self.P}_N] = {{{rows}}};"
+
     def ss_macros(self, tag: str, ss: SS, what: str) -> dict:
         m = ss.order
         names = {
@@ -380,119 +435,7 @@ class _Emitter:
         }
         return names
 
-    # -- parameters -------------------------------------------------------------------------
-    def params(self, node: Node, tag: str) -> dict:
-        out = {}
-        docs = {k: (u, m) for k, u, m in _DOCS.get(node.kind, [])}
-        for key, values in node.params.items():
-            unit, meaning = docs.get(key, ("", ""))
-            out[key] = self.joint_macros(tag, key, values, unit, meaning)
-        return out
-
-    # -- nodes ------------------------------------------------------------------------------
-    def emit(self, node: Node, path: str) -> str:
-        tag = f"{path}_{_TAG[node.kind]}" if path else _TAG[node.kind]
-        self.doc.append((tag, node))
-        return getattr(self, "_" + node.kind)(node, tag)
-
-    def par_table(self, ctype: str, mp: dict, keys: tuple) -> str:
-        """``static const ctype par[N] = {...}``: a kernel's parameters per joint."""
-        rows = ", ".join("{" + ", ".join(mp[k][j] for k in keys) + "}" for j in range(self.n))
-        return f"    static const {ctype} par[{self.P}_N] = {{{rows}}};"
-
-    def _motor_pd(self, node: Node, tag: str) -> str:
-        """The kernel fj_motor_pd (cpp/kernels/fj_motor_pd.h), as MotorPD::step calls it."""
-        self.kernels.add("fj_motor_pd")
-        mp = self.params(node, tag)
-        track = node.opts["track_velocity"]
-        self.fields |= {"q_d", "theta_d"} | ({"dq_d", "dtheta_d"} if track else set())
-        r, N = self.real, f"{self.P}_N"
-        fname = f"{self.p}_{tag}_step"
-        dth_d = "in->has_setpoint ? in->dtheta_d[i] : in->dq_d[i]" if track else self.lit(0.0)
-        b = [
-            self.head(fname),
-            self.par_table("fj_motor_pd", mp, ("Kc", "Kd")),
-            "    int i;",
-            f"    for (i = 0; i < {N}; ++i) {{",
-            f"        const {r} th_d = in->has_setpoint ? in->theta_d[i] : in->q_d[i];",
-            f"        const {r} dth_d = {dth_d};",
-            "        fj_real e;",
-            "        u[i] = fj_motor_pd_step(&par[i], theta[i], dtheta[i], th_d, dth_d, &e);",
-            "    }",
-            "}",
-        ]
-        self.funcs.append("\n".join(b))
-        return fname
-
-    def _gravity_comp_pd(self, node: Node, tag: str) -> str:
-        """The kernel fj_gravity_pd (cpp/kernels/fj_gravity_pd.h) with g(q_d) of the
-        closed-form link model, as GravityCompPD::step calls it."""
-        self.kernels.add("fj_gravity_pd")
-        mp = self.params(node, tag)
-        self.fields |= {"q_d"}
-        r, f, N = self.real, self.f, f"{self.P}_N"
-        grav = node.opts["gravity"]
-        fname = f"{self.p}_{tag}_step"
-        b = [
-            self.head(fname),
-            self.par_table("fj_gravity_pd", mp, ("Kc", "Kd", "K")),
-            "    int i;",
-            "    /* g(q_d) of the link model (cpp/src/link_model.cpp) */",
-        ]
-        if grav["kind"] == "none":
-            for j in range(self.n):
-                b.append(f"    const {r} g{j} = {self.lit(0.0)};")
-        elif grav["kind"] == "inverted_stick":
-            mgl = self.macro(f"{tag}_MGL", grav["mgl"], "M g L [Nm] of the inverted stick")
-            b.append(f"    const {r} g0 = -{mgl} * {f('sin')}(in->q_d[0]);")
-        else:
-            m = {
-                k: self.macro(f"{tag}_{k}", grav[k], f"planar arm {k}")
-                for k in ("m1", "m2", "l1", "lc1", "lc2", "g")
-            }
-            b.append(
-                f"    const {r} c1 = {f('cos')}(in->q_d[0]), "
-                f"c12 = {f('cos')}(in->q_d[0] + in->q_d[1]);"
-            )
-            b.append(
-                f"    const {r} g0 = ({m['m1']} * {m['lc1']} + {m['m2']} * {m['l1']}) * "
-                f"{m['g']} * c1 + {m['m2']} * {m['lc2']} * {m['g']} * c12;"
-            )
-            b.append(f"    const {r} g1 = {m['m2']} * {m['lc2']} * {m['g']} * c12;")
-        b += [
-            f"    const {r} g[{N}] = {{{', '.join(f'g{j}' for j in range(self.n))}}};",
-            f"    for (i = 0; i < {N}; ++i) {{",
-            "        fj_real th_d, e;",
-            "        u[i] = fj_gravity_pd_step(&par[i], theta[i], dtheta[i], in->q_d[i], g[i], "
-            "&th_d, &e);",
-            "    }",
-            "}",
-        ]
-        self.funcs.append("\n".join(b))
-        return fname
-
-    def _inertia_reshaping(self, node: Node, tag: str) -> str:
-        """The kernel fj_inertia_reshaping (cpp/kernels/fj_inertia_reshaping.h)."""
-        inner = self.emit(_wrapped(node), tag)
-        self.kernels.add("fj_inertia_reshaping")
-        mp = self.params(node, tag)
-        self.fields |= {"tau_s"}
-        r, N = self.real, f"{self.P}_N"
-        fname = f"{self.p}_{tag}_step"
-        b = [
-            self.head(fname),
-            self.par_table("fj_inertia_reshaping", mp, ("r",)),
-            f"    {r} tau_c[{N}];",
-            "    int i;",
-            f"    {inner}(s, in, theta, dtheta, tau_c);",
-            f"    for (i = 0; i < {N}; ++i)",
-            "        u[i] = fj_inertia_reshaping_step(&par[i], tau_c[i], in->tau_s[i]);",
-            "}",
-        ]
-        self.funcs.append("\n".join(b))
-        return fname
-
-    def dss_table(self, tag: str, name: str, filters: list, what: str) -> list:
+    def dss_table(self, tag: str, name: str, filters: list, what: str) -> str:
         """``static const fj_dss {name}[N]``: the kernel parameters of one filter per
         joint (their numbers as macros), as lines of a function body."""
         lines, init = [], []
@@ -510,296 +453,64 @@ class _Emitter:
             else:
                 init.append(f"{{0, NULL, NULL, NULL, {names['D']}}}")
         lines.append(f"    static const fj_dss {name}[{self.P}_N] = {{{', '.join(init)}}};")
-        return lines
+        return "\n".join(lines)
 
-    def _motor_dob(self, node: Node, tag: str) -> str:
-        """The kernel fj_motor_dob (cpp/kernels/fj_motor_dob.h) per joint, as the native
-        MotorDOB::step calls it."""
-        inner = self.emit(_wrapped(node), tag)
-        self.kernels.add("fj_motor_dob")
-        mp = self.params(node, tag)
-        self.fields |= {"tau_s"}
-        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        th_n = self.add_state(r, f"{tag}_th_n", (N,), "nominal motor angle theta_n [rad]", z)
-        dth_n = self.add_state(r, f"{tag}_dth_n", (N,), "nominal motor velocity [rad/s]", z)
-        started = self.add_state("int", f"{tag}_started", (), "nominal model started", "0")
-        xs = []
-        for j, ss in enumerate(node.filters["C0"]):
-            if ss.order:
-                xs.append(
-                    self.add_state(
-                        r, f"{tag}_c0_x{j}", (str(ss.order),), f"state of C0(z), joint {j}", z
-                    )
+    def sos_table(self, tag: str, name: str, filters: list, what: str) -> str:
+        """``static const fj_sos {name}[N]``: one cascade of second-order sections per
+        joint (rows ``b0, b1, b2, a1, a2``; the numbers as macros), as lines of a
+        function body."""
+        lines, init = [], []
+        for j, rows in enumerate(filters):
+            vals = [
+                self.macro(
+                    f"{tag}_{what}_{j}_S{k}_{c}", v, f"{what}(z) of joint {j}: section {k} {c}"
                 )
-            else:
-                xs.append("NULL")
-        mmax = max([1] + [ss.order for ss in node.filters["C0"]])
-        fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)]
-        b += self.dss_table(tag, "c0", node.filters["C0"], "C0")
-        b += [
-            self.par_table("fj_motor_dob", mp, ("c1", "eps", "phi", "psi", "gw", "gth")),
-            f"    fj_real *const c0_x[{N}] = {{{', '.join(xs)}}};",
-            f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
-            f"    {r} tau_c[{N}];",
-            "    int i;",
-            f"    if (!{started}) {{ /* the nominal motor starts where the real one is */",
-            f"        for (i = 0; i < {N}; ++i) {{",
-            "            fj_motor_dob_state st;",
-            "            fj_motor_dob_start(&st, theta[i], dtheta[i]);",
-            f"            {th_n}[i] = st.th_n;",
-            f"            {dth_n}[i] = st.dth_n;",
-            "        }",
-            f"        {started} = 1;",
-            "    }",
-        ]
-        if node.opts["estimated"]:
-            b.append(f"    {inner}(s, in, {th_n}, {dth_n}, tau_c); /* estimated feedback */")
-        else:
-            b.append(f"    {inner}(s, in, theta, dtheta, tau_c); /* measured feedback */")
-        b += [
-            f"    for (i = 0; i < {N}; ++i) {{",
-            "        fj_motor_dob_state st;",
-            "        fj_motor_dob_out o;",
-            f"        st.th_n = {th_n}[i];",
-            f"        st.dth_n = {dth_n}[i];",
-            "        fj_motor_dob_step(&par[i], &c0[i], c0_x[i], tmp, &st, theta[i], dtheta[i],",
-            "                          in->tau_s[i], tau_c[i], &o);",
-            f"        {th_n}[i] = st.th_n;",
-            f"        {dth_n}[i] = st.dth_n;",
-            "        u[i] = o.u;",
-            "    }",
-            "}",
-        ]
-        self.funcs.append("\n".join(b))
-        return fname
-
-    def _classic_dob(self, node: Node, tag: str) -> str:
-        """The kernel fj_classic_dob (cpp/kernels/fj_classic_dob.h) per joint, as the
-        native ClassicDOB::step calls it."""
-        outer = self.emit(_wrapped(node), tag)
-        self.kernels.add("fj_classic_dob")
-        self.params(node, tag)  # D_q: documentation (the kernel reads Q's D)
-        link = node.opts["link"]
-        if link:
-            self.fields |= {"q"}
-        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        xs: dict = {"pnq": [], "q": []}
-        for key, what in (("pnq", "(Pn^-1 Q)(z)"), ("q", "Q(z)")):
-            for j, ss in enumerate(node.filters[key]):
-                if ss.order:
-                    xs[key].append(
-                        self.add_state(
-                            r,
-                            f"{tag}_{key}_x{j}",
-                            (str(ss.order),),
-                            f"state of {what}, joint {j}",
-                            z,
-                        )
-                    )
-                else:
-                    xs[key].append("NULL")
-        mmax = max([1] + [ss.order for key in ("pnq", "q") for ss in node.filters[key]])
-        fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname)]
-        b += self.dss_table(tag, "pnq", node.filters["pnq"], "PNQ")
-        b += self.dss_table(tag, "qf", node.filters["q"], "Q")
-        par = ", ".join(f"{{pnq[{j}], qf[{j}]}}" for j in range(self.n))
-        b += [
-            f"    const fj_classic_dob par[{N}] = {{{par}}};",
-            f"    fj_real *const pnq_x[{N}] = {{{', '.join(xs['pnq'])}}};",
-            f"    fj_real *const q_x[{N}] = {{{', '.join(xs['q'])}}};",
-            f"    fj_real tmp[{mmax}]; /* the filters' scratch */",
-            f"    {r} v[{N}];",
-            "    int i;",
-            f"    {outer}(s, in, theta, dtheta, v);",
-            f"    for (i = 0; i < {N}; ++i) {{",
-            "        fj_real d_hat;",
-            "        u[i] = fj_classic_dob_step(&par[i], pnq_x[i], q_x[i], tmp, v[i], "
-            + ("in->q[i]" if link else "theta[i]")
-            + ", &d_hat);",
-            "    }",
-            "}",
-        ]
-        self.funcs.append("\n".join(b))
-        return fname
-
-    # -- Le-Tien motor-level blocks ---------------------------------------------------------
-    def _setpoint_fields(self) -> None:
-        self.fields |= {
-            "q_d",
-            "dq_d",
-            "ddq_d",
-            "theta_d",
-            "dtheta_d",
-            "ddtheta_d",
-            "tau_d",
-            "dtau_d",
-        }
-
-    def _phase(self, node: Node, tag: str) -> str | None:
-        hold = node.opts["hold"]
-        if hold > 1 and node.opts["extrapolate"]:
-            return self.add_state(
-                "int", f"{tag}_phase", (), f"inner ticks since the outer tick (0..{hold - 1})", "0"
+                for k, row in enumerate(rows)
+                for c, v in zip(("B0", "B1", "B2", "A1", "A2"), row)
+            ]
+            lines.append(
+                f"    static const fj_real {name}_c{j}[{len(vals)}] = {{{', '.join(vals)}}};"
             )
-        return None
+            init.append(f"{{{len(rows)}, {name}_c{j}}}")
+        lines.append(f"    static const fj_sos {name}[{self.P}_N] = {{{', '.join(init)}}};")
+        return "\n".join(lines)
 
-    def _friction_estimate(self, fr: Node | None, tag: str) -> tuple:
-        """Lines computing fhat[] (all joints, before the law) and lines after it."""
-        if fr is None:
-            return [], []
-        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        ftag = f"{tag}_{_TAG[fr.kind]}"
-        self.doc.append((ftag, fr))
-        mp = self.params(fr, ftag)
-        self.fields |= {"tau_s"}
-        pre = [f"    {r} fhat[{N}];"]
-        post: list = []
-        if fr.kind == "lugre":  # the kernel fj_friction (fj_lugre_comp_step)
-            self.kernels.add("fj_friction")
-            kinds = fr.opts["kinds"]
-            codes = {"none": 0, "viscous": 1, "coulomb": 2, "stribeck": 3, "lugre": 4}
-            keys = ("f_v", "f_c", "f_s", "v_s", "f_l", "sigma0", "sigma1", "v_eps")
-            rows = ", ".join(
-                "{" + ", ".join([str(codes[kind])] + [mp[k][j] for k in keys]) + "}"
-                for j, kind in enumerate(kinds)
-            )
-            pre += [
-                f"    static const fj_friction lg_par[{N}] = {{{rows}}}; /* {', '.join(kinds)} */",
-                "    int lg_i;",
-            ]
-            if "lugre" in kinds:
-                zs = self.add_state(r, f"{ftag}_z", (N,), "bristle deflection z [rad]", z)
-                zp = f"&{zs}[lg_i]"
-            else:
-                pre.append(f"    fj_real lg_z = {z}; /* no LuGre joint: no state */")
-                zp = "&lg_z"
-            pre += [
-                f"    for (lg_i = 0; lg_i < {N}; ++lg_i)",
-                f"        fhat[lg_i] = fj_lugre_comp_step(&lg_par[lg_i], {zp}, {self.P}_TS, "
-                "dtheta[lg_i], in->tau_s[lg_i]);",
-            ]
-        else:  # friction observer: the kernel fj_friction_observer
-            self.kernels.add("fj_friction_observer")
-            I_ = self.add_state(r, f"{ftag}_I", (N,), "observer momentum integral I [Nm s]", z)
-            st = self.add_state("int", f"{ftag}_started", (), "observer started", "0")
-            rows = ", ".join(f"{{{mp['Bn'][j]}, {mp['L'][j]}, {self.P}_TS}}" for j in range(self.n))
-            pre += [
-                f"    static const fj_friction_observer fo_par[{N}] = {{{rows}}};",
-                f"    {r} fo_r[{N}];",
-                "    int fo_i;",
-                f"    if (!{st}) {{",
-                f"        for (fo_i = 0; fo_i < {N}; ++fo_i)",
-                f"            fj_friction_observer_start(&fo_par[fo_i], &{I_}[fo_i], dtheta[fo_i]);",
-                f"        {st} = 1;",
-                "    }",
-                f"    for (fo_i = 0; fo_i < {N}; ++fo_i) {{",
-                f"        fo_r[fo_i] = fj_friction_observer_estimate(&fo_par[fo_i], &{I_}[fo_i], "
-                "dtheta[fo_i]);",
-                "        fhat[fo_i] = fo_r[fo_i];",
-                "    }",
-            ]
-            post = [
-                f"    for (fo_i = 0; fo_i < {N}; ++fo_i)",
-                f"        fj_friction_observer_applied(&fo_par[fo_i], &{I_}[fo_i], u[fo_i], "
-                "in->tau_s[fo_i], fo_r[fo_i]);",
-            ]
-        return pre, post
+    # -- blocks -------------------------------------------------------------------------
+    @staticmethod
+    def child_tag(node: Node, path: str) -> str:
+        """The tag of ``node``'s names (``dob_pd``: the PD inside the DOB)."""
+        return f"{path}_{_TAG[node.kind]}" if path else _TAG[node.kind]
 
-    def _dt(self, phase: str | None) -> str:
-        if phase is None:
-            return f"    const {self.real} dt = {self.lit(0.0)};"
-        return f"    const {self.real} dt = ({self.real}){phase} * {self.P}_TS;"
+    def document(self, node: Node, path: str) -> str:
+        """List ``node`` in the header's parameter comment; returns its tag."""
+        tag = self.child_tag(node, path)
+        self.doc.append((tag, node))
+        return tag
 
-    def _tick(self, node: Node, phase: str | None) -> list:
-        if phase is None:
-            return []
-        return [f"    if (++{phase} == {node.opts['hold']}) {phase} = 0;"]
+    @staticmethod
+    def wrapped(node: Node) -> Node:
+        if node.inner is None:
+            raise ValueError(f"{node.kind}: no wrapped block")
+        return node.inner
 
-    def _setpoint_call(self, dt: str) -> str:
-        return (
-            "        fj_setpoint_get(&sp, in->has_setpoint, "
-            f"{dt}, in->theta_d[i], in->dtheta_d[i], in->ddtheta_d[i],\n"
-            "                        in->tau_d[i], in->dtau_d[i], in->q_d[i], in->dq_d[i], "
-            "in->ddq_d[i]);"
+    def emit(self, node: Node, path: str) -> str:
+        """The static step function of ``node`` from its template entry
+        ``templates/kinds/<kind>.c.j2`` (a wrapper's entry emits its wrapped block first);
+        returns the function's name."""
+        tag = self.document(node, path)
+        fname = f"{self.p}_{tag}_step"
+        text = _render(
+            f"kinds/{node.kind}.c.j2",
+            e=self,
+            node=node,
+            tag=tag,
+            fname=fname,
+            r=self.real,
+            N=f"{self.P}_N",
+            z=self.lit(0.0),
         )
-
-    def _motor_pid(self, node: Node, tag: str) -> str:
-        """The kernels fj_setpoint and fj_motor_pid (cpp/kernels), as MotorPID::step
-        calls them; the friction estimate before them."""
-        self.kernels |= {"fj_setpoint", "fj_motor_pid"}
-        mp = self.params(node, tag)
-        self._setpoint_fields()
-        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z)
-        phase = self._phase(node, tag)
-        pre, post = self._friction_estimate(node.friction, tag)
-        fric = node.friction is not None
-        mp["Ts"] = [f"{self.P}_TS"] * self.n
-        mp["ff"] = ["1" if node.opts["ff"] else "0"] * self.n
-        fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname), self.par_table("fj_motor_pid", mp, ("KP", "KI", "KD", "Ts", "ff"))]
-        b += pre + [self._dt(phase), "    (void)dt;", "    int i;"]
-        b += [
-            f"    for (i = 0; i < {N}; ++i) {{",
-            "        fj_setpoint sp;",
-            "        fj_real e;",
-            self._setpoint_call("dt"),
-            f"        u[i] = fj_motor_pid_step(&par[i], &{xi}[i], &sp, theta[i], dtheta[i], "
-            + ("1, fhat[i], &e);" if fric else f"0, {z}, &e);"),
-            "    }",
-        ]
-        b += post + self._tick(node, phase) + ["}"]
-        self.funcs.append("\n".join(b))
+        self.funcs.append(text[:-1] if text.endswith("\n") else text)
         return fname
-
-    def _cascade_inner(self, node: Node, tag: str) -> str:
-        """The kernels fj_setpoint and fj_cascade_inner (cpp/kernels), as
-        CascadeInner::step calls them; the friction estimate before them."""
-        self.kernels |= {"fj_setpoint", "fj_cascade_inner"}
-        mp = self.params(node, tag)
-        self._setpoint_fields()
-        self.fields |= {"tau_s", "dtau_s"}
-        r, N, z = self.real, f"{self.P}_N", self.lit(0.0)
-        tracking, integ = node.opts["tracking"], node.opts["integrators"]
-        xi = self.add_state(r, f"{tag}_xi", (N,), "integral of e [rad s]", z) if integ else None
-        phase = self._phase(node, tag)
-        pre, post = self._friction_estimate(node.friction, tag)
-        fric = node.friction is not None
-        mp["Ts"] = [f"{self.P}_TS"] * self.n
-        mp["tracking"] = ["1" if tracking else "0"] * self.n
-        mp["integrators"] = ["1" if integ else "0"] * self.n
-        keys = ("J", "KP", "KI", "KD", "KT", "KS", "Ts", "tracking", "integrators")
-        fname = f"{self.p}_{tag}_step"
-        b = [self.head(fname), self.par_table("fj_cascade_inner", mp, keys)]
-        b += pre + [self._dt(phase), "    (void)dt;", "    int i;"]
-        b += [
-            f"    for (i = 0; i < {N}; ++i) {{",
-            "        fj_setpoint sp;",
-            "        fj_real e, et;",
-        ]
-        if xi is None:
-            b.append(f"        fj_real xi = {z}; /* no integrators */")
-        b += [
-            self._setpoint_call("dt"),
-            f"        u[i] = fj_cascade_inner_step(&par[i], {'&xi' if xi is None else f'&{xi}[i]'}, "
-            "&sp, theta[i], dtheta[i], in->tau_s[i],",
-            "                                     in->dtau_s[i], "
-            + ("1, fhat[i], &e, &et);" if fric else f"0, {z}, &e, &et);"),
-            "    }",
-        ]
-        b += post + self._tick(node, phase) + ["}"]
-        self.funcs.append("\n".join(b))
-        return fname
-
-    _state_feedback = _cascade_inner
-
-
-def _wrapped(node: Node) -> Node:
-    if node.inner is None:
-        raise ValueError(f"{node.kind}: no wrapped block")
-    return node.inner
 
 
 def _safe(key: str) -> str:
@@ -1028,6 +739,11 @@ def _header(
     return "\n".join(_wrap_comment(text.split("\n")))
 
 
+def _braced(items: Sequence[str]) -> str:
+    """A C initialiser ``{a, b, c}`` of the items."""
+    return "{" + ", ".join(items) + "}"
+
+
 def _inline(comment: str) -> str:
     """`` /* comment */`` after a line of code, the text made safe (:func:`comment_safe`)."""
     return f" /* {comment_safe(comment)} */"
@@ -1132,6 +848,7 @@ def _templates() -> Any:
 
         _TEMPLATES = jinja2.Environment(
             loader=jinja2.FileSystemLoader(str(Path(__file__).parent / "templates")),
+            extensions=["jinja2.ext.do"],
             autoescape=False,  # C, not HTML
             trim_blocks=True,
             lstrip_blocks=True,
@@ -1139,6 +856,7 @@ def _templates() -> Any:
             undefined=jinja2.StrictUndefined,
         )
         _TEMPLATES.filters["inline"] = _inline
+        _TEMPLATES.filters["braced"] = _braced
     return _TEMPLATES
 
 

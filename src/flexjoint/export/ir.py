@@ -19,6 +19,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from flexjoint.errors import ParameterError
 from flexjoint.sim.blocks import (
     BlockSpec,
@@ -137,9 +139,13 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
     if isinstance(spec, ClassicDOB):
         low = spec.lower(robot)
         node = Node("classic_dob", nm, opts={"link": low.link})
-        node.filters["pnq"] = list(low.pnq)
+        node.filters["pnq"] = list(low.pnq)  # SS, or rows of sections ("sos")
         node.filters["q"] = list(low.q)
-        node.params["Dq"] = tuple(f.D for f in low.q)
+        if low.realization == "sos":
+            node.opts["realization"] = "sos"
+            node.params["Dq"] = tuple(float(np.prod([row[0] for row in f])) for f in low.q)
+        else:
+            node.params["Dq"] = tuple(f.D for f in low.q)
         pq, qz = spec.filters
         node.doc = {
             "method": spec.method,

@@ -30,9 +30,12 @@ __all__ = [
     "ClassicDOB",
     "ORDERS",
     "FEEDBACK",
+    "REALIZATIONS",
     "C_METHODS",
     "DOB_METHODS",
     "split_derivative",
+    "sections",
+    "delta_cascade",
 ]
 
 #: Q-filter orders of Kim & Chung (Remarks 1-3); "1st" is accepted for "1".  The orders and
@@ -43,6 +46,10 @@ Feedback = Literal["estimated", "measured"]
 FEEDBACK: tuple[str, ...] = typing.get_args(Feedback)
 #: what the classic DOB measures as y
 Output = Literal["q", "theta"]
+#: how the classic DOB runs its filters: "ss" the balanced state space (fj_classic_dob.h),
+#: "sos" cascades of second-order sections (fj_classic_dob_sos.h)
+Realization = Literal["ss", "sos"]
+REALIZATIONS: tuple[str, ...] = typing.get_args(Realization)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -176,13 +183,17 @@ class MotorDOBLowered:
 
 @dataclass(frozen=True)
 class ClassicDOBLowered:
-    """What a :class:`ClassicDOB` is for the core and the generated C (the parameters of
-    the kernel ``cpp/kernels/fj_classic_dob.h``, per joint): the filters
-    ``(P_n^-1 Q)(z)`` and ``Q(z)`` and whether ``y`` is the link angle."""
+    """What a :class:`ClassicDOB` is for the core and the generated C, per joint: the
+    filters ``(P_n^-1 Q)(z)`` and ``Q(z)`` and whether ``y`` is the link angle.  With
+    ``realization="ss"`` the filters are :class:`SS` (the kernel
+    ``cpp/kernels/fj_classic_dob.h``); with ``"sos"`` they are second-order sections in
+    the delta operator, a tuple of rows ``(b0, b1, b2, a1, a2)`` per joint
+    (:func:`sections`, the kernel ``cpp/kernels/fj_classic_dob_sos.h``)."""
 
-    pnq: tuple  # SS per joint
-    q: tuple  # SS per joint
+    pnq: tuple  # per joint: SS ("ss") or rows of sections ("sos")
+    q: tuple  # per joint: SS ("ss") or rows of sections ("sos")
     link: bool
+    realization: str = "ss"
 
 
 def _content_key(value: Any, name: str) -> Any:
@@ -436,6 +447,59 @@ def _classic_dob_design(key: _DesignKey) -> tuple:
     return key.spec._design_filters()
 
 
+@functools.lru_cache(maxsize=256)
+def _classic_dob_sections(key: _DesignKey) -> tuple:
+    """A ClassicDOB's filters as second-order sections (cached by the design's inputs)."""
+    nm = key.spec.name
+    pq, qz = key.spec._design()[:2]
+    return sections(pq, f"{nm}.pn_inv_q_z"), sections(qz, f"{nm}.q_z")
+
+
+def sections(sysd: Any, name: str) -> tuple:
+    """The second-order sections of the discrete filter ``sysd`` as the kernel
+    ``cpp/kernels/fj_sos.h`` runs them: rows ``(b0, b1, b2, a1, a2)`` of
+    ``(b0 + b1 d^-1 + b2 d^-2) / (1 + a1 d^-1 + a2 d^-2)`` in the delta operator
+    ``d = z - 1``.  The sections are :func:`flexjoint.design.realization.to_sos`'s (scipy's
+    pairing; the delay of a strictly proper filter kept), each rewritten in ``d``
+    (``z = d + 1``), and the cascade is checked against the impulse response of ``sysd``
+    (to 1e-6 of its peak)."""
+    import scipy.signal as sig
+
+    from flexjoint.design.realization import to_sos
+
+    num, den, _ = _coeffs(sysd, name)
+    num, den = np.asarray(num, float) / den[0], np.asarray(den, float) / den[0]
+    rows = tuple(
+        (b0, 2.0 * b0 + b1, b0 + b1 + b2, 2.0 + a1, 1.0 + a1 + a2)
+        for b0, b1, b2, _, a1, a2 in (map(float, r) for r in np.atleast_2d(to_sos(sysd)))
+    )
+    impulse = np.zeros(256)
+    impulse[0] = 1.0
+    want = sig.lfilter(np.concatenate([np.zeros(len(den) - len(num)), num]), den, impulse)
+    got = delta_cascade(rows, impulse)
+    # a wrong pairing or a lost delay is an O(1) error; the realisations of a filter with
+    # coinciding poles (binomial Q62) differ by ~1e-8 of the peak in double: rounding only
+    if np.max(np.abs(got - want)) > 1e-6 * max(1e-300, float(np.max(np.abs(want)))):
+        raise ParameterError(name, _tfstr(sysd), "a filter its second-order sections reproduce")
+    return rows
+
+
+def delta_cascade(rows: Any, x: Any) -> np.ndarray:
+    """The output of the cascade of delta-form sections ``rows`` (see :func:`sections`)
+    for the input sequence ``x`` from rest, in the kernel's order of operations."""
+    s = np.zeros((len(rows), 2))
+    out = np.empty(len(x))
+    for k, u in enumerate(np.asarray(x, float)):
+        v = float(u)
+        for i, (b0, b1, b2, a1, a2) in enumerate(rows):
+            y = b0 * v + s[i, 0]
+            s[i, 0] = s[i, 0] + (b1 * v - a1 * y + s[i, 1])
+            s[i, 1] = s[i, 1] + (b2 * v - a2 * y)
+            v = y
+        out[k] = v
+    return out
+
+
 @dataclass(frozen=True, kw_only=True)
 class ClassicDOB(BlockSpec):
     r"""Classic DOB on a rigid plant (Lee & Jung, Fig. 7) around any outer controller.
@@ -465,6 +529,10 @@ class ClassicDOB(BlockSpec):
     pn_inv_q_z, q_z : discrete filters (``dt`` = the block period) given directly instead
         of ``Pn`` and ``Q``
     output : ``"q"`` (link encoder, default) or ``"theta"`` (motor encoder) as ``y``
+    realization : how the filters run: ``"ss"`` (default) the balanced state space, or
+        ``"sos"`` cascades of second-order sections (the same transfer functions; in
+        single precision a high-order filter with coinciding poles, a binomial ``Q62``,
+        stays accurate only in this form, see docs/export.md)
 
     The rigid plant is simulated as a flexible-joint robot with a very stiff, damped
     drive and a small motor inertia (e.g. ``Drive(B=0.01, K=1e6, D=...)``), and ``y``
@@ -486,18 +554,30 @@ class ClassicDOB(BlockSpec):
     pn_inv_q_z: Any = field(default=None, metadata=OBJECT)
     q_z: Any = field(default=None, metadata=OBJECT)
     output: Output = "q"
+    realization: Realization = "ss"
     name: str = field(default="classic_dob", metadata=OBJECT)
 
     def __post_init__(self):
         inherit_rate(self, self.outer, "outer")
         self._check_fields()
         self._design()  # refuse a bad design now (cached: lower() reuses it)
+        if self.realization == "sos":
+            self._sections()
 
     def _design(self) -> tuple:
         """``(P_n^{-1}Q (z), Q(z), continuous Q, SS of P_n^{-1}Q, SS of Q)`` from the
         design cache (:func:`_classic_dob_design`, keyed by the design's inputs)."""
+        return _classic_dob_design(_DesignKey(self, self._key()))
+
+    def _sections(self) -> tuple:
+        """``(sections of P_n^{-1}Q (z), sections of Q(z))`` from the design cache
+        (:func:`_classic_dob_sections`, keyed by the design's inputs)."""
+        return _classic_dob_sections(_DesignKey(self, self._key()))
+
+    def _key(self) -> tuple:
+        """The design's inputs as a content key."""
         nm = self.name
-        key = (
+        return (
             nm,
             self.method,
             float(self.rate_hz),
@@ -507,7 +587,6 @@ class ClassicDOB(BlockSpec):
             _content_key(self.pn_inv_q_z, f"{nm}.pn_inv_q_z"),
             _content_key(self.q_z, f"{nm}.q_z"),
         )
-        return _classic_dob_design(_DesignKey(self, key))
 
     def _design_filters(self) -> tuple:
         """The design itself (run once per distinct input, by the cache)."""
@@ -612,14 +691,25 @@ class ClassicDOB(BlockSpec):
         """The kernel's numbers of this block on ``robot`` (the same filters for every
         joint), which both :meth:`build` and the C generator use."""
         n = robot.n
+        link = self.output == "q"
+        if self.realization == "sos":
+            s1, s2 = self._sections()
+            return ClassicDOBLowered(pnq=(s1,) * n, q=(s2,) * n, link=link, realization="sos")
         f1, f2 = self._design()[3:]
-        return ClassicDOBLowered(pnq=(f1,) * n, q=(f2,) * n, link=self.output == "q")
+        return ClassicDOBLowered(pnq=(f1,) * n, q=(f2,) * n, link=link)
 
     def build(self, robot):
         from flexjoint import _core
 
         low = self.lower(robot)
         assert self.outer is not None  # inherit_rate (__post_init__) refused anything else
+        if low.realization == "sos":
+            return _core.ClassicDOB.sections(
+                self.outer.build(robot),
+                [[c for row in f for c in row] for f in low.pnq],
+                [[c for row in f for c in row] for f in low.q],
+                low.link,
+            )
         return _core.ClassicDOB(
             self.outer.build(robot),
             [f.core() for f in low.pnq],
