@@ -225,86 +225,13 @@ def _mname(*parts: str) -> str:
     return "_".join(p.upper() for p in parts if p)
 
 
-_TAG = {
-    "motor_pd": "pd",
-    "gravity_comp_pd": "gpd",
-    "inertia_reshaping": "ir",
-    "motor_dob": "dob",
-    "classic_dob": "cdob",
-    "motor_pid": "pid",
-    "cascade_inner": "inner",
-    "state_feedback": "sf",
-    "lugre": "lugre",
-    "friction_observer": "fo",
-}
-
-#: per kind: (parameter, unit, meaning) for the comment header
-_DOCS = {
-    "motor_pd": [("Kc", "Nm/rad", "motor stiffness K_C"), ("Kd", "Nm s/rad", "motor damping K_D")],
-    "gravity_comp_pd": [
-        ("Kc", "Nm/rad", "motor stiffness K_C"),
-        ("Kd", "Nm s/rad", "motor damping K_D"),
-        ("K", "Nm/rad", "joint stiffness (theta_d = q_d + g(q_d)/K)"),
-    ],
-    "inertia_reshaping": [("r", "-", "r = B / B_theta")],
-    "motor_dob": [
-        ("Bn", "kg m^2", "nominal motor inertia"),
-        ("Dn", "Nm s/rad", "nominal motor damping"),
-        ("c1", "Nm s/rad", "derivative gain of C(s) = c1 s + C0(s)"),
-        ("eps", "rad/s", "passivity term threshold (0: off)"),
-        ("phi", "-", "nominal ZOH: e^{-a Ts}, a = Dn/Bn"),
-        ("psi", "s", "nominal ZOH: (1 - phi)/a"),
-        ("gw", "1/(kg m^2) s", "nominal ZOH: psi/Bn"),
-        ("gth", "s^2/(kg m^2)", "nominal ZOH: (Ts - psi)/(a Bn)"),
-    ],
-    "classic_dob": [("Dq", "-", "direct feedthrough of Q(z)")],
-    "motor_pid": [("KP", "Nm/rad", ""), ("KI", "Nm/(rad s)", ""), ("KD", "Nm s/rad", "")],
-    "cascade_inner": [
-        ("J", "kg m^2", "motor inertia of J ddtheta_d"),
-        ("KP", "Nm/rad", ""),
-        ("KI", "Nm/(rad s)", ""),
-        ("KD", "Nm s/rad", ""),
-        ("KT", "-", ""),
-        ("KS", "s", ""),
-    ],
-    "lugre": [
-        ("f_v", "Nm s/rad", "viscous"),
-        ("f_c", "Nm", "Coulomb level"),
-        ("f_s", "Nm", "static level"),
-        ("v_s", "rad/s", "Stribeck velocity"),
-        ("f_l", "-", "load dependence"),
-        ("sigma0", "Nm/rad", "bristle stiffness"),
-        ("sigma1", "Nm s/rad", "bristle damping"),
-        ("v_eps", "rad/s", "sgn smoothing (static models)"),
-    ],
-    "friction_observer": [
-        ("Bn", "kg m^2", "nominal motor inertia"),
-        ("L", "rad/s", "observer bandwidth"),
-    ],
-}
-_DOCS["state_feedback"] = _DOCS["cascade_inner"]
-
-_LAWS = {
-    "motor_pd": "u = -K_C (theta - theta_d) - K_D (dtheta [- dtheta_d])   (MotorPD::step)",
-    "gravity_comp_pd": "u = -K_C (theta - theta_d) - K_D dtheta + g(q_d), theta_d = q_d + "
-    "g(q_d)/K   (Kim & Chung eq. 43, GravityCompPD::step)",
-    "inertia_reshaping": "u = r tau_c + (1 - r) tau_s   (Kim & Chung eq. 42)",
-    "motor_dob": "u = tau_c + tau_k + C0(z) e_n + c1 (dtheta_n - dtheta), e_n = theta_n - "
-    "theta; nominal motor Bn ddtheta_n + Dn dtheta_n = tau_c + tau_k - tau_s "
-    "(exact ZOH)   (Kim & Chung Fig. 3, MotorDOB::step)",
-    "classic_dob": "u = (v - (Pn^-1 Q)(z) y + C_q x_q) / (1 - D_q), d_hat = (Pn^-1 Q)(z) y "
-    "- Q(z) u   (Lee & Jung Fig. 7, ClassicDOB::step)",
-    "motor_pid": "u = tau_d + K_P e + K_D de + K_I int(e) - tau_f_hat, e = theta_d - theta "
-    "(Le-Tien controller 1, MotorPID::step)",
-    "cascade_inner": "u = J ddtheta_d + tau_d + K_P e + K_D de + K_I int(e) + K_T e_tau + "
-    "K_S de_tau - tau_f_hat   (Le-Tien eq. 10, CascadeInner::step)",
-    "state_feedback": "u = tau_d + K_P e - K_D dtheta + K_T e_tau - K_S dtau_s - tau_f_hat "
-    "(Le-Tien controller 2, CascadeInner::step with tracking = false)",
-    "lugre": "dz/dt = v - sigma0 |v| z / g(v, tau_s), tau_f_hat = -(sigma0 z + sigma1 dz/dt + "
-    "f_v v), z advanced exactly over Ts   (LuGreCompensator::estimate)",
-    "friction_observer": "r = L (Bn dtheta - I), dI/dt = u - tau_s + r, tau_f_hat = r "
-    "(FrictionObserver)",
-}
+def _kind(kind: str) -> Any:
+    """The template entry of a block kind, ``templates/kinds/<kind>.c.j2``, as a module:
+    ``short`` (the tag of its generated names), ``law`` (one line for the header),
+    ``units`` (``(parameter, unit, meaning)`` per parameter, for the header) and the macro
+    ``step(e, node, tag, fname, r, N, z)`` that writes its static step function (the
+    friction compensations: ``pre`` and ``post`` around the law of their block)."""
+    return _templates().get_template(f"kinds/{kind}.c.j2").module
 
 
 # ---------------------------------------------------------------------------------------
@@ -411,7 +338,7 @@ class _Emitter:
     def params(self, node: Node, tag: str) -> dict:
         """The named constants of ``node.params`` (one per joint): key -> macro names."""
         out = {}
-        docs = {k: (u, m) for k, u, m in _DOCS.get(node.kind, [])}
+        docs = {k: (u, m) for k, u, m in _kind(node.kind).units}
         for key, values in node.params.items():
             unit, meaning = docs.get(key, ("", ""))
             out[key] = self.joint_macros(tag, key, values, unit, meaning)
@@ -479,7 +406,8 @@ class _Emitter:
     @staticmethod
     def child_tag(node: Node, path: str) -> str:
         """The tag of ``node``'s names (``dob_pd``: the PD inside the DOB)."""
-        return f"{path}_{_TAG[node.kind]}" if path else _TAG[node.kind]
+        short = _kind(node.kind).short
+        return f"{path}_{short}" if path else short
 
     def document(self, node: Node, path: str) -> str:
         """List ``node`` in the header's parameter comment; returns its tag."""
@@ -495,19 +423,12 @@ class _Emitter:
 
     def emit(self, node: Node, path: str) -> str:
         """The static step function of ``node`` from its template entry
-        ``templates/kinds/<kind>.c.j2`` (a wrapper's entry emits its wrapped block first);
-        returns the function's name."""
+        ``templates/kinds/<kind>.c.j2`` (the macro ``step``; a wrapper's entry emits its
+        wrapped block first); returns the function's name."""
         tag = self.document(node, path)
         fname = f"{self.p}_{tag}_step"
-        text = _render(
-            f"kinds/{node.kind}.c.j2",
-            e=self,
-            node=node,
-            tag=tag,
-            fname=fname,
-            r=self.real,
-            N=f"{self.P}_N",
-            z=self.lit(0.0),
+        text = str(
+            _kind(node.kind).step(self, node, tag, fname, self.real, f"{self.P}_N", self.lit(0.0))
         )
         self.funcs.append(text[:-1] if text.endswith("\n") else text)
         return fname
@@ -680,7 +601,8 @@ def _header(
     p, r = lang.p, lang.real
     doc = []
     for tag, nd in e.doc:
-        doc.append(f"{nd.name} [{tag}]: {_LAWS.get(nd.kind, nd.kind)}")
+        entry = _kind(nd.kind)
+        doc.append(f"{nd.name} [{tag}]: {entry.law}")
         for k, v in nd.opts.items():
             if k == "estimated":
                 continue  # shown as feedback
@@ -693,7 +615,7 @@ def _header(
         for k, v in nd.doc.items():
             if v is not None:
                 doc.append(f"    {k}: {v}")
-        for k, unit, meaning in _DOCS.get(nd.kind, []):
+        for k, unit, meaning in entry.units:
             if k in nd.params:
                 vals = ", ".join(f"{x:.10g}" for x in nd.params[k])
                 doc.append(f"    {k} [{unit}] = {vals}" + (f"  ({meaning})" if meaning else ""))

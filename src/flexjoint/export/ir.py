@@ -10,13 +10,16 @@ core's kernel (``_core.motor_dob_kernel``).  Every exportable block lowers itsel
 (``spec.lower(robot)``); what stays here is the tree, the refusals (blocks without
 native arithmetic, URDF gravity), the closed-form gravity model and the friction
 compensation (``_friction``, the numbers of ``LuGreCompensation.build`` and
-``FrictionObserver.build``, which keep their generated code in :mod:`flexjoint.export.c`).
+``FrictionObserver.build``).  A kind with a template entry
+(``templates/kinds/<kind>.c.j2``) whose ``lower(robot)`` is a plain
+:class:`flexjoint.sim.blocks.Lowered` becomes a node without code here (``_plain``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,7 +27,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 from flexjoint.sim.blocks import (
     BlockSpec,
-    MotorPD,
+    Lowered,
     OpenLoop,
     PythonController,
     compiled_in,
@@ -35,7 +38,6 @@ from flexjoint.sim.controllers import (
     ClassicDOB,
     FrictionObserver,
     GravityCompPD,
-    InertiaReshaping,
     LuGreCompensation,
     MotorDOB,
     MotorPID,
@@ -156,15 +158,8 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
         }
         node.inner = lower(_given(spec.outer, spec, "outer"), robot, Ts, outer)
         return node
-    if isinstance(spec, InertiaReshaping):
-        node = Node("inertia_reshaping", nm, params=dict(spec.lower(robot).params))
-        node.inner = lower(_given(spec.inner, spec, "inner"), robot, Ts, outer)
-        return node
     if isinstance(spec, GravityCompPD):
         return _gravity_pd(spec, robot)
-    if isinstance(spec, MotorPD):
-        pd = spec.lower(robot)
-        return Node("motor_pd", nm, params=dict(pd.params), opts=dict(pd.opts))
     if isinstance(spec, MotorPID):
         pid = spec.lower(robot)
         node = Node(
@@ -182,9 +177,30 @@ def lower(spec: BlockSpec, robot, Ts: float, outer: BlockSpec | None = None) -> 
         )
         node.friction = _friction(spec.friction, robot, spec.rate_hz, nm)
         return node
+    lower_spec = getattr(spec, "lower", None)
+    if _has_entry(getattr(spec, "kind", "")) and callable(lower_spec):
+        low = lower_spec(robot)
+        if isinstance(low, Lowered):
+            return _plain(spec, low, robot, Ts, outer)
     raise _refuse(
         spec, "one of the block kinds flexjoint generates C for: " + ", ".join(EXPORTABLE_KINDS)
     )
+
+
+def _has_entry(kind: str) -> bool:
+    """Whether the kind has a template entry (``templates/kinds/<kind>.c.j2``)."""
+    return bool(kind) and (Path(__file__).parent / "templates" / "kinds" / f"{kind}.c.j2").is_file()
+
+
+def _plain(spec: BlockSpec, low: Lowered, robot, Ts: float, outer) -> Node:
+    """The node of a block whose ``lower(robot)`` is all its template entry reads (the
+    kernel's parameters per joint and its options: ``motor_pd``, ``inertia_reshaping``,
+    and a new kind added as docs/controllers.md describes); a wrapper's wrapped block (its
+    nested field) becomes the node's ``inner``."""
+    node = Node(spec.kind, spec.name, params=dict(low.params), opts=dict(low.opts))
+    for name in getattr(spec, "nested_fields", ()):
+        node.inner = lower(_given(getattr(spec, name), spec, name), robot, Ts, outer)
+    return node
 
 
 def _given(inner: BlockSpec | None, spec: Any, field_name: str) -> BlockSpec:
