@@ -11,7 +11,7 @@ import warnings
 import control
 import numpy as np
 import pytest
-from fj_export_helpers import Adapter, deviation, shared_object
+from fj_export_helpers import Adapter, deviation, need, shared_object
 
 from flexjoint.design import q_from_spec
 from flexjoint.export.c import generate_c, write_files
@@ -69,3 +69,65 @@ def test_low_order_q_in_sections_is_as_close_as_the_state_space(tmp_path, q):
     assert np.array_equal(sos["double"], sos["native"])
     assert deviation(sos["float"], sos["native"]) < 1e-3
     assert deviation(ss["float"], ss["native"]) < 1e-3
+
+
+def test_a_scenario_table_chooses_the_sections(tmp_path):
+    """``realization = "sos"`` in a scenario's classic_dob table reaches the export: the
+    generated float code runs the section kernel and its test vectors pass."""
+    from flexjoint.export import toolchain
+    from flexjoint.export.cli import main
+    from flexjoint.scenarios.loader import data_dir
+
+    text = (data_dir() / "leejung-onewheel.toml").read_text()
+    assert text.count('method = "zoh"\n') >= 2
+    toml = tmp_path / "lj-sos.toml"
+    toml.write_text(text.replace('method = "zoh"\n', 'method = "zoh"\nrealization = "sos"\n'))
+    out = tmp_path / "out"
+    args = ["c", str(toml), "--variant", "dob-q31", "--precision", "float", "--out", str(out)]
+    assert main([*args, "--prefix", "lj"]) == 0
+    code = (out / "lj.c").read_text()
+    assert "fj_classic_dob_sos_step(&par[i]" in code and "fj_classic_dob_step(" not in code
+    assert "realization = sos" in (out / "lj.h").read_text()
+    need("gcc")
+    exe = toolchain.compile_c("gcc", [out / "lj.c", out / "lj_test.c"], tmp_path / "t", ["-O2"])
+    r = toolchain.run([exe])
+    assert r.returncode == 0 and "PASS" in r.stdout, r.stdout
+
+
+def test_q62_float_in_the_closed_loop(tmp_path):
+    """The float code in the engine's loop (CompiledController), 20 s of the one-wheel
+    robot with a step and a 0.5 Hz disturbance: in the state space the robot falls (the
+    run diverges); in sections it follows the native double block to 1e-5."""
+    from flexjoint.errors import SimulationDiverged
+    from flexjoint.models import Sine, Step
+    from flexjoint.sim import CompiledController, simulate
+
+    kw = dict(reference=Step(0.05), external_torque_link=Sine(5.0, 0.5))
+    dev = {}
+    for realization in ("ss", "sos"):
+        spec = ClassicDOB(
+            outer=MotorPD(Kc=70.0, Kd=10.0, rate_hz=100.0),
+            Pn=PN,
+            Q=q_from_spec("binomial:6,2", 0.2),
+            method="zoh",
+            output="theta",
+            realization=realization,
+        )
+        native = simulate(ONE_WHEEL, spec, 20.0, **kw)
+        d = tmp_path / realization
+        gen = generate_c(spec, ONE_WHEEL, prefix="c", precision="float", ticks=100)
+        write_files(gen.files, d)
+        lib = str(shared_object(d / "c.c", d))
+        compiled = CompiledController(library=lib, prefix="c", allow_native=True)
+        try:
+            res = simulate(ONE_WHEEL, [compiled], 20.0, **kw)
+        except SimulationDiverged:
+            dev[realization] = np.inf
+            continue
+        dev[realization] = max(
+            float(np.max(np.abs(getattr(res, k) - getattr(native, k)) / peak))
+            for k in ("theta", "q", "u")
+            for peak in [np.maximum(1.0, np.max(np.abs(getattr(native, k)), axis=0))]
+        )
+    assert dev["ss"] == np.inf, dev  # measured: diverges at t = 7.5 s
+    assert dev["sos"] < 1e-4, dev  # measured: 8.9e-6
