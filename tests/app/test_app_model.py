@@ -95,6 +95,7 @@ def test_saved_scenario_runs_and_gives_what_the_app_showed(tmp_path):
         "rate_hz": 100.0,
         "method": "zoh",
         "output": "q",
+        "realization": "ss",
     }
 
 
