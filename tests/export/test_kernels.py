@@ -158,3 +158,42 @@ def test_filter_kernel_sums_c_x_in_its_documented_pairwise_order():
     f = _core.DiscreteSS(np.zeros((5, 5)), np.ones(5), C, 0.0)
     assert f.step(1.0) == 0.0
     assert f.step(0.0) == 1.0
+
+
+_SOS_PROGRAM = r"""
+#include <stdio.h>
+#include "fj_classic_dob_sos.h"
+int main(void)
+{
+    /* 0.5/(z - 0.5) in the delta operator d = z - 1: 0.5 (d + 1) / (d^2 + 1.5 d + 0.5) */
+    static const fj_real c[5] = {FJ_C(0.0), FJ_C(0.5), FJ_C(0.5), FJ_C(1.5), FJ_C(0.5)};
+    const fj_sos f = {1, c};
+    const fj_classic_dob_sos dob = {{1, c}, {1, c}};
+    fj_real s[2], ps[2], qs[2], d0, d1, u0, u1;
+    int k;
+    fj_sos_reset(&f, s);
+    for (k = 0; k < 4; ++k) printf("%.9g ", (double)fj_sos_step(&f, s, k == 0 ? FJ_C(1.0) : FJ_C(0.0)));
+    printf("%.9g\n", (double)fj_sos_feedthrough(&f));
+    fj_sos_reset(&dob.pnq, ps);
+    fj_sos_reset(&dob.q, qs);
+    u0 = fj_classic_dob_sos_step(&dob, ps, qs, FJ_C(1.0), FJ_C(1.0), &d0);
+    u1 = fj_classic_dob_sos_step(&dob, ps, qs, FJ_C(2.0), FJ_C(0.0), &d1);
+    printf("%.9g %.9g %.9g %.9g\n", (double)u0, (double)d0, (double)u1, (double)d1);
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_the_section_kernels_build_alone_and_compute_the_law(tmp_path, precision):
+    need("gcc")
+    src = tmp_path / "sos.c"
+    src.write_text(_SOS_PROGRAM)
+    flags = ["-I", str(SOURCE_KERNELS)] + (["-DFJ_REAL_FLOAT"] if precision == "float" else [])
+    exe = toolchain.compile_c("gcc", [src], tmp_path / "sos", flags)
+    first, second = toolchain.run([exe]).stdout.splitlines()
+    # the impulse response of 0.5/(z - 0.5): 0, 0.5, 0.25, 0.125; no feedthrough
+    assert list(map(float, first.split())) == [0.0, 0.5, 0.25, 0.125, 0.0]
+    # tick 0: u = v - (Pn^-1 Q) y + Q_0 = 1 - 0 + 0, d_hat = 0; tick 1: (Pn^-1 Q) y = 0.5
+    # (y[0] = 1 through the filter), Q_0 = 0.5 (u[0] = 1): u = 2 - 0.5 + 0.5, d_hat = 0
+    assert list(map(float, second.split())) == [1.0, 0.0, 2.0, 0.0]
