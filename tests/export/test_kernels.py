@@ -197,3 +197,20 @@ def test_the_section_kernels_build_alone_and_compute_the_law(tmp_path, precision
     # tick 0: u = v - (Pn^-1 Q) y + Q_0 = 1 - 0 + 0, d_hat = 0; tick 1: (Pn^-1 Q) y = 0.5
     # (y[0] = 1 through the filter), Q_0 = 0.5 (u[0] = 1): u = 2 - 0.5 + 0.5, d_hat = 0
     assert list(map(float, second.split())) == [1.0, 0.0, 2.0, 0.0]
+
+
+def test_each_exportable_kind_has_one_template_entry():
+    """The glue of a kind is its entry templates/kinds/<kind>.c.j2 (the friction
+    compensations have entries of their own; files starting with _ are shared pieces)."""
+    from flexjoint.export import c as gen
+    from flexjoint.export.ir import EXPORTABLE_KINDS
+
+    kinds = Path(gen.__file__).parent / "templates" / "kinds"
+    entries = {p.name[: -len(".c.j2")] for p in kinds.glob("*.c.j2") if not p.name.startswith("_")}
+    assert entries == {*EXPORTABLE_KINDS, "lugre", "friction_observer"}
+    shorts = [gen._kind(k).short for k in sorted(entries)]
+    assert len(set(shorts)) == len(shorts)  # the tags of the generated names differ
+    for k in sorted(entries):
+        entry = gen._kind(k)
+        assert entry.law and all(len(u) == 3 for u in entry.units), k
+        assert callable(getattr(entry, "step", None) or getattr(entry, "pre", None)), k
