@@ -6,7 +6,9 @@ nothing heavy at import, so that ``import flexjoint`` stays light).
 * :func:`lazy_attributes`: a package's public names imported on first use;
 * :func:`one_line_error` and :class:`OneLineParser`: the command line's one-line
   argparse errors (status 2);
-* :func:`add_command`: a sub-command from its handler and its text, written once.
+* :func:`add_command`: a sub-command from its handler and its text, written once;
+* :class:`ContentCache`: a bounded, thread-safe memo keyed by the content of its inputs
+  (the gain designs, the parsed URDF models).
 """
 
 from __future__ import annotations
@@ -15,10 +17,19 @@ import argparse
 import importlib
 import math
 import sys
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from typing import Any, NoReturn
 
-__all__ = ["jsonable", "lazy_attributes", "one_line_error", "OneLineParser", "add_command"]
+__all__ = [
+    "jsonable",
+    "lazy_attributes",
+    "one_line_error",
+    "OneLineParser",
+    "add_command",
+    "ContentCache",
+]
 
 
 def jsonable(x: Any, *, other: Callable[[Any], Any] | None = None, finite: bool = True) -> Any:
@@ -112,3 +123,46 @@ def add_command(
     if func is not None:
         p.set_defaults(func=func)
     return p
+
+
+class ContentCache:
+    """A bounded, thread-safe memo of a pure function, keyed by the *content* of its
+    inputs (numbers, file bytes, not object identity): what is the same across many
+    scenario objects, validations, builds and sweep runs (a robot's gain design, a parsed
+    URDF model) is computed once (issue 19: design once).  Only successful results are
+    kept; the least recently used entry goes first beyond ``maxsize``.
+
+    >>> cache = ContentCache(2)
+    >>> cache.get(("a", 1), lambda: 41 + 1), cache.get(("a", 1), lambda: 0)
+    (42, 42)
+    >>> cache.hits, cache.misses
+    (1, 1)
+    """
+
+    def __init__(self, maxsize: int = 512):
+        self.maxsize = maxsize
+        self._data: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key: Any, compute: Callable[[], Any]) -> Any:
+        """The value of ``key``, computed by ``compute()`` (outside the lock: a slow
+        computation does not block other threads) the first time."""
+        with self._lock:
+            if key in self._data:
+                self._data.move_to_end(key)
+                self.hits += 1
+                return self._data[key]
+            self.misses += 1
+        value = compute()
+        with self._lock:
+            self._data[key] = value
+            while len(self._data) > self.maxsize:
+                self._data.popitem(last=False)
+        return value
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+            self.hits = self.misses = 0

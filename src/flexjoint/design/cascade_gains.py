@@ -30,14 +30,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-import threading
-from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from flexjoint._util import ContentCache
 from flexjoint.errors import ParameterError, check_positive
 
 __all__ = [
@@ -61,42 +60,10 @@ __all__ = [
 ]
 
 
-class _ContentCache:
-    """A bounded, thread-safe memo of a pure function, keyed by the *content* of its
-    inputs (numbers, not object identity): the gain design of one robot and gain set is
-    computed once, however many scenario objects, validations, builds and sweep runs ask
-    for it (issue: design once).  Only successful results are kept."""
-
-    def __init__(self, maxsize: int = 512):
-        self.maxsize = maxsize
-        self._data: OrderedDict = OrderedDict()
-        self._lock = threading.Lock()
-        self.hits = 0
-        self.misses = 0
-
-    def get(self, key, compute: Callable[[], Any]):
-        with self._lock:
-            if key in self._data:
-                self._data.move_to_end(key)
-                self.hits += 1
-                return self._data[key]
-            self.misses += 1
-        value = compute()  # outside the lock: a slow design does not block other threads
-        with self._lock:
-            self._data[key] = value
-            while len(self._data) > self.maxsize:
-                self._data.popitem(last=False)
-        return value
-
-    def clear(self) -> None:
-        with self._lock:
-            self._data.clear()
-            self.hits = self.misses = 0
-
-
-_MINIMAL_KQ = _ContentCache()
-_LINK_INERTIA = _ContentCache(64)
-_JOINT_DESIGN = _ContentCache(1024)
+# content-keyed memos of the designs (flexjoint._util.ContentCache)
+_MINIMAL_KQ = ContentCache()
+_LINK_INERTIA = ContentCache(64)
+_JOINT_DESIGN = ContentCache(1024)
 
 
 def design_cache_info() -> dict:

@@ -19,6 +19,7 @@ from typing import Literal
 
 import numpy as np
 
+from flexjoint._util import ContentCache
 from flexjoint.errors import (
     ParameterError,
     as_numbers,
@@ -147,7 +148,18 @@ class PlanarArm2(LinkModel):
 
 
 def panda_urdf_path() -> Path:
-    """Path of the Franka Panda URDF shipped by the ``example-robot-data`` wheel."""
+    """Path of the Franka Panda URDF shipped by the ``example-robot-data`` wheel (looked
+    up once per process; a path that is no longer a file is looked up again)."""
+    global _PANDA_URDF
+    if _PANDA_URDF is None or not _PANDA_URDF.is_file():
+        _PANDA_URDF = _find_panda_urdf()
+    return _PANDA_URDF
+
+
+_PANDA_URDF: Path | None = None
+
+
+def _find_panda_urdf() -> Path:
     import sysconfig
 
     candidates = [Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"]
@@ -222,10 +234,14 @@ class UrdfRobot(LinkModel):
     def available_joints(path: str) -> list[str]:
         from flexjoint import _core
 
+        path = os.fspath(path)
         try:
-            return list(_core.urdf_joint_names(os.fspath(path)))
+            names = _URDF_JOINTS.get(
+                _urdf_content(path), lambda: tuple(_core.urdf_joint_names(path))
+            )
         except ValueError as e:
             raise ParameterError("robot.urdf", path, f"a URDF Pinocchio can parse ({e})") from None
+        return list(names)
 
     @classmethod
     def panda(cls) -> UrdfRobot:
@@ -237,11 +253,18 @@ class UrdfRobot(LinkModel):
         return len(self.joints)
 
     def build(self):
+        """A fresh native model: a copy (``clone()``, its own workspace) of the one parsed
+        for this content of the URDF file, joints, gravity and backend (parsed once per
+        process, :data:`_URDF_LINKS`: every run of a sweep builds the same robot)."""
         from flexjoint import _core
 
+        key = (_urdf_content(self.path), self.joints, self.gravity_vector, self.dynamics)
         try:
-            return _core.make_urdf_link(
-                self.path, list(self.joints), np.asarray(self.gravity_vector), self.dynamics
+            parsed = _URDF_LINKS.get(
+                key,
+                lambda: _core.make_urdf_link(
+                    self.path, list(self.joints), np.asarray(self.gravity_vector), self.dynamics
+                ),
             )
         except ValueError as e:
             if str(e).startswith("robot.dynamics"):
@@ -258,6 +281,22 @@ class UrdfRobot(LinkModel):
                     "robot.joints", name, f"{expected}; '{name}' {detail}"
                 ) from None
             raise ParameterError("robot.joints", list(self.joints), str(e)) from None
+        return parsed.clone()
+
+
+#: URDF models parsed by Pinocchio, by the content of what they are built from: the
+#: native models (``UrdfRobot.build`` hands out clones) and the joint names of a file
+_URDF_LINKS = ContentCache(16)
+_URDF_JOINTS = ContentCache(16)
+
+
+def _urdf_content(path: str) -> tuple[str, bytes]:
+    """A URDF file's cache key: its path (meshes and includes are relative to it) and the
+    BLAKE2b digest of its bytes, so that an edited file is parsed again."""
+    import hashlib
+
+    with open(path, "rb") as f:
+        return path, hashlib.blake2b(f.read(), digest_size=20).digest()
 
 
 def _per_joint(name: str, value, n: int, kind) -> tuple:
