@@ -42,3 +42,28 @@ def test_the_memo_is_bounded():
     for k in range(20):
         fk.positions(np.full((2, 7), 0.01 * k))
     assert len(fk._positions) <= 8
+
+
+def _every_frame(fk: _FK, Q: np.ndarray) -> np.ndarray:
+    """The positions as Pinocchio's ``framesForwardKinematics`` (every frame) gives them."""
+    out = np.empty((Q.shape[0], 3))
+    qv = np.zeros(fk.model.nq)
+    for i in range(Q.shape[0]):
+        qv[fk.perm] = Q[i]
+        fk.pin.framesForwardKinematics(fk.model, fk.data, qv)
+        out[i] = fk.data.oMf[fk.frame].translation
+    return out
+
+
+def test_positions_equal_every_frame_kinematics_bit_for_bit():
+    # the end-effector frame alone is the same product as in the all-frames update
+    rng = np.random.default_rng(11)
+    cases = (
+        (tuple(PANDA_JOINTS), None),
+        (tuple(PANDA_JOINTS[:4]), "panda_link4"),  # joints 5-7 locked
+        (tuple(reversed(PANDA_JOINTS[:4])), "panda_link4"),  # angles in another order
+    )
+    for joints, frame in cases:
+        fk = _FK(str(panda_urdf_path()), joints, frame)
+        Q = rng.uniform(-3.0, 3.0, (500, len(joints)))
+        assert np.array_equal(fk._positions_of(Q), _every_frame(fk, Q))

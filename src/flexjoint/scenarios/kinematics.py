@@ -86,13 +86,21 @@ class _FK:
         return out
 
     def _positions_of(self, Q: np.ndarray) -> np.ndarray:
-        pin, model, data = self.pin, self.model, self.data
+        """The joint placements (``forwardKinematics``) and then the end-effector frame's
+        alone (``updateFramePlacement``: the product ``framesForwardKinematics`` forms for
+        every frame, so the same numbers bit for bit), each sample's configuration a row
+        of one array (no per-sample scatter when the joints are in the model's order)."""
+        pin, model, data, frame = self.pin, self.model, self.data, self.frame
         out = np.empty((Q.shape[0], 3))
-        qv = np.zeros(model.nq)
-        for i in range(Q.shape[0]):
-            qv[self.perm] = Q[i]
-            pin.framesForwardKinematics(model, data, qv)
-            out[i] = data.oMf[self.frame].translation
+        if self.perm == list(range(model.nq)):
+            rows = Q
+        else:
+            rows = np.zeros((Q.shape[0], model.nq))
+            rows[:, self.perm] = Q
+        kinematics, placement = pin.forwardKinematics, pin.updateFramePlacement
+        for i, q in enumerate(rows):
+            kinematics(model, data, q)
+            out[i] = placement(model, data, frame).translation
         return out
 
 
