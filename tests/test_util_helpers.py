@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from flexjoint._util import OneLineParser, jsonable, lazy_attributes, one_line_error
+from flexjoint._util import ContentCache, OneLineParser, jsonable, lazy_attributes, one_line_error
 
 
 # --------------------------------------------------------------------------- jsonable
@@ -181,3 +181,34 @@ def test_export_without_what_prints_its_help_and_exits_2(capsys):
     assert main(["export"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("usage: flexjoint export") and "Generate C99 code" in err
+
+
+def test_content_cache_is_bounded_and_keeps_only_successes():
+    cache = ContentCache(2)
+    calls = []
+
+    def value(k):
+        calls.append(k)
+        return k * 10
+
+    assert [cache.get(k, lambda k=k: value(k)) for k in (1, 2, 1, 3, 1, 2)] == [
+        10,
+        20,
+        10,
+        30,
+        10,
+        20,
+    ]
+    assert calls == [1, 2, 3, 2]  # 2 was the least recently used when 3 came in
+    assert (cache.hits, cache.misses) == (2, 4)
+
+    def fails():
+        raise ValueError("no")
+
+    for _ in range(2):
+        with pytest.raises(ValueError):
+            cache.get("bad", fails)
+    assert cache.misses == 6  # a failure is computed again
+    cache.clear()
+    assert (cache.hits, cache.misses) == (0, 0)
+    assert cache.get(1, lambda: 7) == 7

@@ -129,8 +129,8 @@ class ContentCache:
     """A bounded, thread-safe memo of a pure function, keyed by the *content* of its
     inputs (numbers, file bytes, not object identity): what is the same across many
     scenario objects, validations, builds and sweep runs (a robot's gain design, a parsed
-    URDF model) is computed once (issue 19: design once).  Only successful results are
-    kept; the least recently used entry goes first beyond ``maxsize``.
+    URDF model) is computed once.  Only successful results are kept; the least recently
+    used entry goes first beyond ``maxsize``.
 
     >>> cache = ContentCache(2)
     >>> cache.get(("a", 1), lambda: 41 + 1), cache.get(("a", 1), lambda: 0)
