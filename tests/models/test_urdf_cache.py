@@ -9,6 +9,7 @@ import pytest
 
 import flexjoint.models.robots as robots
 from flexjoint import _core
+from flexjoint.errors import ParameterError
 from flexjoint.models import UrdfRobot
 
 
@@ -106,3 +107,15 @@ def test_panda_urdf_path_is_looked_up_once(monkeypatch):
     p = robots.panda_urdf_path()
     assert robots.panda_urdf_path() == p and p.is_file()
     assert len(calls) == 1
+
+
+def test_a_urdf_removed_after_the_description_is_refused_in_one_line(tmp_path, counted):
+    src = UrdfRobot.panda()
+    path = tmp_path / "panda.urdf"
+    shutil.copy(src.path, path)
+    robot = UrdfRobot(str(path), src.joints)
+    path.unlink()
+    with pytest.raises(
+        ParameterError, match=r"robot\.urdf: got .*panda\.urdf', expected a readable"
+    ):
+        robot.build()

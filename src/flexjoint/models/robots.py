@@ -295,8 +295,11 @@ def _urdf_content(path: str) -> tuple[str, bytes]:
     BLAKE2b digest of its bytes, so that an edited file is parsed again."""
     import hashlib
 
-    with open(path, "rb") as f:
-        return path, hashlib.blake2b(f.read(), digest_size=20).digest()
+    try:
+        with open(path, "rb") as f:
+            return path, hashlib.blake2b(f.read(), digest_size=20).digest()
+    except OSError as e:  # gone or unreadable since the description was made
+        raise ParameterError("robot.urdf", path, f"a readable URDF file ({e.strerror})") from None
 
 
 def _per_joint(name: str, value, n: int, kind) -> tuple:
