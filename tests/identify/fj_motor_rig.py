@@ -20,10 +20,13 @@ def generate(
     tau_noise: float = 0.5,
     counts: int = 2**17,
     delay: int = 1,
+    latency: float = 0.0,
 ):
     """``dict(t, u, theta, tau_s, truth)``; ``tau_s`` carries white noise of
     ``tau_noise`` Nm RMS (the torque input ``u - tau_s`` of the motor model is then
-    noisy), ``theta[k]`` is the angle of tick ``k - delay`` quantised."""
+    noisy), ``theta[k]`` is the angle of tick ``k - delay`` quantised, latched
+    ``latency`` ticks (a fraction, 0 <= latency < 1) before that tick: a sensor whose
+    latency is not a whole number of ticks."""
     rng = np.random.default_rng(seed)
     n = int(round(duration / Ts))
     t = np.arange(n) * Ts
@@ -43,14 +46,20 @@ def generate(
     u = np.empty(n)
     meas = np.empty(n)
     prev = 0.0
+    latched = 0.0  # the angle `latency` ticks before this tick
+    tau = (1.0 - latency) * Ts
+    e_l = math.exp(-D * tau / B)
+    l_tv = (B / D) * (1.0 - e_l)
+    l_tw = (tau - (B / D) * (1.0 - e_l)) / D
     for k in range(n):
-        hist = hist[1:] + [round(th / q) * q]
+        hist = hist[1:] + [round((latched if latency else th) / q) * q]
         m = hist[0]
         vel = (m - prev) / Ts if k else 0.0
         prev = m
         u[k] = -Kc * m - Kd * vel + r[k]
         meas[k] = m
         w = u[k] - load[k]
+        latched = th + l_tv * v + l_tw * w  # exact for w held, (1 - latency) Ts on
         th, v = th + g_tv * v + g_tw * w, e * v + g_v * w
     return {
         "t": t,

@@ -17,7 +17,10 @@ def test_kim_motor_intervals_cover_the_truth_over_50_seeds():
     seeds = 50
     for seed in range(seeds):
         d = kim_record(seed=seed, periods=2, theta_noise=2e-5, tau_noise=0.05)
-        r = identify(d, "motor", oe=False, validate=0.0, delay=1)
+        # the rig's one sample of latency stated exactly (no timing bound): the
+        # statistical part of the intervals by itself
+        r = identify(d, "motor", oe=False, validate=0.0, latency_s=d.Ts, latency_tol_s=0.0)
+        assert r.info["systematic"]["Bn"] == 0.0
         for k, v in truth.items():
             lo, hi = r.ci[k]
             hits[k] += lo <= v <= hi

@@ -24,7 +24,10 @@ def test_kim_motor_bn_dn_within_3_percent(kim_data):
     assert r.info["delay_samples"] == 1  # one sample of sensor delay, found
     lo, hi = r.ci["Bn"]
     assert lo < r.estimates["Bn"] < hi
-    assert not r.warnings, r.warnings
+    # the one warning: Dn's interval is mostly the timing bound (half a sample of
+    # unknown sensor latency moves Dn by several times its value on this motor)
+    assert len(r.warnings) == 1 and "Dn +-" in r.warnings[0], r.warnings
+    assert "mostly the timing bound" in r.warnings[0]
     assert r.info["validation_fit_percent"] > 95.0
     tf = r.objects["tf"]
     assert np.allclose(tf.den[0][0], [r.estimates["Bn"], r.estimates["Dn"], 0.0])

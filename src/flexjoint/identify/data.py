@@ -674,13 +674,22 @@ def concat(records: list[MeasuredData], gap: float | None = None) -> MeasuredDat
 @dataclass(frozen=True)
 class Channels:
     """Aligned input and output of a fit: ``w`` held over each sample period, ``y`` the
-    output at the same instants, ``r`` the excitation (or None)."""
+    output at the same instants, ``r`` the excitation (or None).
+
+    ``shift`` [s], in ``[0, Ts)``: the command acts that long after each output sample
+    (a measurement latency that is not a whole number of ticks); ``u`` is then the
+    command of each row (the one before it acts over the first ``shift`` seconds of
+    the row) and ``w`` holds each period's mean input (exact for the integral over
+    the period; the filtered least squares filters ``u`` exactly,
+    :func:`flexjoint.identify.estimators.svf_filtered`)."""
 
     w: np.ndarray
     y: np.ndarray
     r: np.ndarray | None
     Ts: float
     delay: int
+    u: np.ndarray | None = None
+    shift: float = 0.0
 
     def __len__(self) -> int:
         return int(self.w.size)
@@ -692,7 +701,17 @@ class Channels:
             None if self.r is None else self.r[k0:k1],
             self.Ts,
             self.delay,
+            None if self.u is None else self.u[k0:k1],
+            self.shift,
         )
+
+    def command_mean(self) -> np.ndarray:
+        """The mean over each period of the command part of ``w`` (``u`` moved by
+        ``shift``); ``w`` less it is the measured part (``-tau_s``)."""
+        assert self.u is not None
+        a = self.shift / self.Ts
+        prev = np.concatenate([self.u[:1], self.u[:-1]])
+        return (1.0 - a) * self.u + a * prev
 
 
 def align(
@@ -702,25 +721,42 @@ def align(
     delay: int,
     tau_s: np.ndarray | None = None,
     r: np.ndarray | None = None,
+    shift: float = 0.0,
+    tau_lag: float = 0.0,
 ) -> Channels:
     """Undo a measurement delay of ``delay`` samples and build the held input.
 
-    ``y[k + delay]`` was measured at tick ``k``; the held input over ``[t_k, t_k+1)`` is
-    ``u[k]`` minus the mean joint torque over the interval (the trapezoid
-    ``(tau_s[k] + tau_s[k+1]) / 2`` of the samples after :func:`smooth_correction`).
+    ``y[k + delay]`` was measured at tick ``k`` (``shift`` seconds before it, when
+    given: the command then acts ``shift`` after the output sample); the held input
+    over ``[t_k, t_k+1)`` is ``u[k]`` minus the mean joint torque over the interval
+    (the trapezoid ``(tau_s[k] + tau_s[k+1]) / 2`` of the samples after
+    :func:`smooth_correction`, taken ``tau_lag`` samples later than ``y``: a torque
+    sensor whose delay differs from the encoder's, fractions interpolated linearly).
     """
     if not isinstance(delay, (int, np.integer)) or delay < 0:
         raise ParameterError("delay", delay, "an integer >= 0 [samples]")
+    if not 0.0 <= shift < Ts:
+        raise ParameterError("shift", shift, f"a time in [0, {Ts:g}) s")
     n = u.size - delay - 1
     if n < 16:
         raise ParameterError("samples", u.size, f"more than {delay + 17} samples")
     ya = y[delay : delay + n]
     w = u[:n].astype(float).copy()
+    uc = None
+    if shift > 0.0:
+        uc = w.copy()
+        a = shift / Ts
+        w = (1.0 - a) * w + a * np.concatenate([w[:1], w[:-1]])
     if tau_s is not None:
-        ta = smooth_correction(tau_s[delay : delay + n + 1].astype(float))
+        if tau_lag == 0.0:
+            ta = smooth_correction(tau_s[delay : delay + n + 1].astype(float))
+        else:
+            ts = smooth_correction(np.asarray(tau_s, float))
+            pos = delay + tau_lag + np.arange(n + 1, dtype=float)
+            ta = np.interp(pos, np.arange(ts.size, dtype=float), ts)
         w -= 0.5 * (ta[:-1] + ta[1:])
     ra = None if r is None else r[:n]
-    return Channels(w, ya.astype(float), ra, Ts, int(delay))
+    return Channels(w, ya.astype(float), ra, Ts, int(delay), uc, float(shift))
 
 
 def smooth_correction(x: np.ndarray) -> np.ndarray:

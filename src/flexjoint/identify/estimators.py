@@ -37,6 +37,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -116,16 +117,78 @@ def svf_filtered(x: np.ndarray, powers: set[int], order: int, lam: float, Ts: fl
 
     if max(powers) >= order:
         raise ValueError(f"s^{max(powers)} F(s) is not strictly proper for order {order}")
+    out = {}
+    for k in sorted(powers):
+        b, a = _svf_coefficients(order, float(lam), float(Ts), hold, k)
+        out[k] = lfilter(b, a, x)
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _svf_coefficients(order: int, lam: float, Ts: float, hold: str, k: int):
+    """``(b, a)`` of ``s^k F(s)``, ``F = (lam/(s+lam))^order`` as a chain of first-order
+    lags, discretised by ``hold`` (the fits filter with the same few filters many
+    times: the delay, the torque sensor's timing and the timing bound)."""
     A = -lam * np.eye(order) + lam * np.eye(order, k=-1)
     B = np.zeros((order, 1))
     B[0, 0] = lam
-    out = {}
     C = np.zeros((1, order))
     C[0, -1] = 1.0
+    for _ in range(k):
+        C = N.mm(C, A)
+    b, a = _ss_discrete(A, B, C, Ts, hold)
+    b.flags.writeable = False
+    a.flags.writeable = False
+    return b, a
+
+
+def _shifted_zoh(A: np.ndarray, B: np.ndarray, C: np.ndarray, Ts: float, shift: float):
+    """``(b_now, b_prev, a)``: the exact sampled response of ``C (sI - A)^-1 B`` to a
+    held input that changes ``shift`` seconds after each sample (``0 <= shift < Ts``):
+    ``x[k+1] = Phi x[k] + G_now u[k] + G_prev u[k-1]``, the previous command acting
+    over the first ``shift`` seconds of each period; ``y = lfilter(b_now, a, u) +
+    lfilter(b_prev, a, u[k-1])``."""
+    from scipy.linalg import expm
+    from scipy.signal import ss2tf
+
+    n = A.shape[0]
+
+    def gamma(tau: float) -> tuple[np.ndarray, np.ndarray]:
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n], M[:n, n:] = A * tau, B * tau
+        E = expm(M)
+        return E[:n, :n], E[:n, n:]  # e^{A tau}, int_0^tau e^{A s} ds B
+
+    Phi, _ = gamma(Ts)
+    E_late, G_now = gamma(Ts - shift)
+    _, G_f = gamma(shift)
+    G_prev = N.mm(E_late, G_f)
+    D = np.zeros((1, 1))
+    b_now, a = ss2tf(Phi, G_now, C, D)
+    b_prev, _ = ss2tf(Phi, G_prev, C, D)
+    return np.ravel(b_now), np.ravel(b_prev), np.asarray(a, float)
+
+
+def svf_filtered_shifted(
+    u: np.ndarray, powers: set[int], order: int, lam: float, Ts: float, shift: float
+) -> dict[int, np.ndarray]:
+    """``s^k F(s) u`` of a held command that changes ``shift`` seconds after each sample
+    (a sub-tick measurement latency), exactly (:func:`_shifted_zoh`)."""
+    from scipy.signal import lfilter
+
+    if max(powers) >= order:
+        raise ValueError(f"s^{max(powers)} F(s) is not strictly proper for order {order}")
+    A = -lam * np.eye(order) + lam * np.eye(order, k=-1)
+    B = np.zeros((order, 1))
+    B[0, 0] = lam
+    C = np.zeros((1, order))
+    C[0, -1] = 1.0
+    prev = np.concatenate([u[:1], u[:-1]])
+    out = {}
     for k in range(max(powers) + 1):
         if k in powers:
-            b, a = _ss_discrete(A, B, C, Ts, hold)
-            out[k] = lfilter(b, a, x)
+            b_now, b_prev, a = _shifted_zoh(A, B, C, Ts, shift)
+            out[k] = lfilter(b_now, a, u) + lfilter(b_prev, a, prev)
         C = N.mm(C, A)
     return out
 
@@ -152,7 +215,12 @@ def _fls_rows(ch: Channels, f: Form, lam: float, offset: bool) -> tuple[np.ndarr
     py = {k for side, k, _ in target + [t for r in regs for t in r] if side == "y"}
     pw = {k for side, k, _ in target + [t for r in regs for t in r] if side == "w"}
     fy = svf_filtered(smooth_correction(ch.y), py, order, lam, ch.Ts, "foh")
-    fw = svf_filtered(ch.w, pw | {0}, order, lam, ch.Ts, "zoh")
+    if ch.shift > 0.0 and ch.u is not None:  # the command acts shift after each sample
+        fw = svf_filtered(ch.w - ch.command_mean(), pw | {0}, order, lam, ch.Ts, "zoh")
+        fu = svf_filtered_shifted(ch.u, pw | {0}, order, lam, ch.Ts, ch.shift)
+        fw = {k: fw[k] + fu[k] for k in fw}
+    else:
+        fw = svf_filtered(ch.w, pw | {0}, order, lam, ch.Ts, "zoh")
     cols = [_combine(r, fy, fw) for r in regs]
     if offset:
         cols.append(svf_filtered(np.ones_like(ch.w), {0}, order, lam, ch.Ts, "zoh")[0])

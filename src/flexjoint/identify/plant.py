@@ -39,19 +39,27 @@ from .estimators import Fit, fit_fls, fit_fls_stretches, fit_frequency, fit_oe
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
-from .stats import determinedness, fit_percent, resolution
+from .stats import Z95, determinedness, fit_percent, resolution
 
-__all__ = ["identify_plant", "channels_for", "COHERENCE_MIN"]
+__all__ = ["identify_plant", "channels_for", "check_latency", "split_latency", "COHERENCE_MIN"]
 
 #: coherence below which a frequency counts as not excited
 COHERENCE_MIN = 0.6
 
 
 def channels_for(
-    data: MeasuredData, f: Form, delay: int, output: str | None = None
+    data: MeasuredData,
+    f: Form,
+    delay: int,
+    output: str | None = None,
+    shift: float = 0.0,
+    tau_lag: float = 0.0,
 ) -> tuple[Channels, str]:
     """Aligned channels of ``data`` for form ``f`` (output ``theta`` for ``motor``, ``q``
-    if logged else ``theta`` for ``stick``)."""
+    if logged else ``theta`` for ``stick``): the measurements taken ``delay`` samples
+    late (negative: early, the bound's refits), the command acting ``shift`` seconds
+    after each sample, the joint torque ``tau_lag`` samples later than the angle
+    (:func:`~flexjoint.identify.data.align`)."""
     out = output or ("q" if f.name == "stick" and data.q is not None else "theta")
     if out not in ("theta", "q"):
         raise ParameterError("output", out, "'theta' or 'q'")
@@ -59,7 +67,77 @@ def channels_for(
     if y is None:
         raise ParameterError("output", out, f"a column the data has (no {out!r} column)")
     tau = data.tau_s if f.name == "motor" else None
-    return align(data.u, y, data.Ts, delay, tau_s=tau, r=data.r), out
+    u, r, d = data.u, data.r, int(delay)
+    if d < 0:  # the measurement of row k was taken after the command of row k - d
+        u, r, d = u[-d:], (None if r is None else r[-d:]), 0
+    ch = align(u, y, data.Ts, d, tau_s=tau, r=r, shift=shift, tau_lag=tau_lag)
+    return ch, out
+
+
+def split_latency(latency_s: float, Ts: float) -> tuple[int, float]:
+    """``(delay, shift)``: a latency [s] as whole samples and the rest, ``0 <= shift <
+    Ts`` (a latency within 1e-9 of a whole number of samples is that number)."""
+    k = latency_s / Ts
+    d = int(math.floor(k + 1e-9))
+    shift = max(latency_s - d * Ts, 0.0) if abs(k - round(k)) > 1e-9 else 0.0
+    if shift >= Ts:
+        d, shift = d + 1, 0.0
+    return d, shift
+
+
+def timing_uncertainty(data: MeasuredData) -> float:
+    """How far the measurements may sit in time from where the fit puts them [s] when
+    no latency is stated: half a sample (the delay is a whole number of samples; a
+    sensor's latency within the tick is not known) plus the RMS jitter of the stamps
+    before any resampling (a stamp is when a sample was written, not when the encoder
+    latched it; not counted for a log resampled across gaps, whose steps include the
+    gaps)."""
+    st = data.meta.get("resampled") or data.stamp_stats()
+    jitter = float(st["jitter_rms_s"]) if not st["gaps"] else 0.0
+    return 0.5 * data.Ts + jitter
+
+
+#: the JTS's timing against the encoder searched over this many samples either way, in
+#: half samples (then refined to 0.05 samples by a parabola through the smallest three)
+TAU_LAG_RANGE = 3.0
+
+
+def _choose_tau_lag(data, f, d, output, lam, shift) -> float:
+    """The joint torque sensor's timing against the angle [samples]: the lag of
+    ``tau_s`` (0 = logged with the angle's delay) whose filtered least-squares
+    equation error is smallest.  A torque sensor is read on its own path (an ADC, a
+    filter, another bus): on the independent generator ``tests/identify/fj_motor_rig.py``
+    it is 1.5 samples ahead of the angle (not delayed, and the load held over each
+    tick), which biased Dn by -11 % and Bn by +0.1 % when taken as 0."""
+    lags = np.arange(-TAU_LAG_RANGE, TAU_LAG_RANGE + 0.25, 0.5)
+    cost = []
+    for lag in lags:
+        ch, _ = channels_for(data, f, d, output, shift, float(lag))
+        cost.append(fit_fls(ch, f, lam, covariance=False).rms ** 2)
+    i = int(np.argmin(cost))
+    lag = float(lags[i])
+    if 0 < i < lags.size - 1:
+        c0, c1, c2 = cost[i - 1], cost[i], cost[i + 1]
+        curv = c0 - 2.0 * c1 + c2
+        if curv > 0:
+            lag += float(np.clip(0.25 * (c0 - c2) / curv, -0.25, 0.25))
+    return round(round(lag / 0.05) * 0.05, 2) + 0.0
+
+
+def _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, p0) -> np.ndarray:
+    """The change of each parameter when the whole filtered least squares is repeated
+    with the command moved by ``delta`` seconds against the measurements, either way
+    (the larger change): the timing bound of the intervals."""
+    out = np.zeros(len(p0))
+    for sgn in (1.0, -1.0):
+        d, shift = split_latency(latency + sgn * delta, data.Ts)
+        chs = [channels_for(x, f, d, output, shift, tau_lag)[0] for x in (data, *stretches)]
+        try:
+            fit = fit_fls_stretches(chs, f, lam, covariance=False)
+        except ParameterError:
+            return np.full(len(p0), math.inf)
+        out = np.maximum(out, np.abs(fit.p - p0))
+    return out
 
 
 def _coef_scales(f: Form, p) -> dict[str, float]:
@@ -176,6 +254,37 @@ def _choose_delay(data, f, output, lam, max_delay):
     return best
 
 
+def check_latency(
+    latency_s: float | None, latency_tol_s: float | None, data: MeasuredData
+) -> tuple[float | None, float | None]:
+    """``(latency_s, latency_tol_s)`` checked (one line naming the option): the latency a
+    finite time in [0, the log's duration), the tolerance a finite time in [0, one
+    sample] (default a tenth of the median step) and only with a latency."""
+    Ts = data.Ts
+    if latency_s is None:
+        if latency_tol_s is not None:
+            raise ParameterError("latency_tol_s", latency_tol_s, "a latency_s to go with it")
+        return None, None
+    dur = float(data.t[-1] - data.t[0])
+    if isinstance(latency_s, bool) or not (
+        isinstance(latency_s, (int, float)) and math.isfinite(latency_s) and 0 <= latency_s < dur
+    ):
+        raise ParameterError(
+            "latency_s", latency_s, f"a time in [0, {dur:.6g}) s (shorter than the log)"
+        )
+    if latency_tol_s is None:
+        latency_tol_s = 0.1 * Ts
+    if isinstance(latency_tol_s, bool) or not (
+        isinstance(latency_tol_s, (int, float))
+        and math.isfinite(latency_tol_s)
+        and 0 <= latency_tol_s <= Ts
+    ):
+        raise ParameterError(
+            "latency_tol_s", latency_tol_s, f"a time in [0, {Ts:g}] s (at most one sample)"
+        )
+    return float(latency_s), float(latency_tol_s)
+
+
 def identify_plant(
     data: MeasuredData,
     model: str = "motor",
@@ -188,6 +297,8 @@ def identify_plant(
     validate: float = 0.3,
     oe: bool = True,
     stretches: Sequence[MeasuredData] = (),
+    latency_s: float | None = None,
+    latency_tol_s: float | None = None,
 ) -> Identification:
     """Identify ``P(s)`` of ``model`` (see :mod:`flexjoint.identify.forms`) from ``data``.
 
@@ -206,15 +317,22 @@ def identify_plant(
         ``data.Ts``): the reported filtered least squares uses them with ``data``, each
         filtered from rest (its own initial conditions); the delay, the filter, the
         frequency response, the cross-checks and the validation come from ``data``
+    latency_s : the known latency from the measurements to the command [s] (sub-tick
+        allowed; replaces the delay search): the fits shift by it exactly
+    latency_tol_s : how well ``latency_s`` is known [s] (default a tenth of a sample):
+        the timing bound of the intervals; without ``latency_s`` the bound is half a
+        sample plus the stamps' RMS jitter
 
     Returns
     -------
     Identification with the estimates of the filtered least-squares fit, ``objects["tf"]``
-    the nominal ``control.TransferFunction``, ``fits`` (``fls``, ``oe``, ``frequency``).
+    the nominal ``control.TransferFunction``, ``fits`` (``fls``, ``oe``, ``frequency``);
+    the intervals carry the timing bound (``info["systematic"]``).
     """
     import control
 
     f = form(model, num_order, den_order)
+    latency_s, latency_tol_s = check_latency(latency_s, latency_tol_s, data)
     warnings: list[str] = []
     if f.name == "motor" and data.tau_s is None:
         warnings.append(
@@ -225,16 +343,29 @@ def identify_plant(
     ch0, out = channels_for(data, f, 0, output)
     fr0 = _response(ch0, data.Ts)
     lam, lam_src = _svf_bandwidth(fr0, data.Ts, lam_hz)
-    if delay is None:
+    shift = 0.0
+    if latency_s is not None:
+        d, shift = split_latency(latency_s, data.Ts)
+        if delay is not None and int(delay) != d:
+            raise ParameterError(
+                "delay",
+                delay,
+                f"{d} samples, the whole samples of latency_s = {latency_s:g} s (or no delay)",
+            )
+        delay_note = f"latency {latency_s:g} s (given: {d} samples + {shift:.6g} s)"
+    elif delay is None:
         d, fls, ch = _choose_delay(data, f, output, lam, max_delay)
         delay_note = f"delay {d} samples (estimated: smallest equation error in 0..{max_delay})"
     else:
         d = int(delay)
-        ch, _ = channels_for(data, f, d, output)
-        fls = fit_fls(ch, f, lam)
         delay_note = f"delay {d} samples (given)"
+    tau_lag = 0.0
+    if f.name == "motor" and data.tau_s is not None:
+        tau_lag = _choose_tau_lag(data, f, d, output, lam, shift)
+    ch, _ = channels_for(data, f, d, output, shift, tau_lag)
+    fls = fit_fls(ch, f, lam)
     if stretches:
-        others = [channels_for(s, f, d, output)[0] for s in stretches]
+        others = [channels_for(s, f, d, output, shift, tau_lag)[0] for s in stretches]
         fls = fit_fls_stretches([ch, *others], f, lam)
     fr = _response(ch, data.Ts)
     fits: dict[str, Fit] = {"fls": fls}
@@ -280,9 +411,34 @@ def identify_plant(
     bad = determinedness(fls, f.params, _coef_scales(f, fls.p))
     for k, why in bad.items():
         warnings.append(f"{k}: not determined by the data ({why})")
-    ci = fls.ci()
+    # the timing bound: the fit repeated with the command moved by the timing
+    # uncertainty against the measurements (half a sample plus the stamps' jitter, or
+    # the stated latency's tolerance), the larger change of each parameter
+    latency = d * data.Ts + shift
+    delta = timing_uncertainty(data) if latency_tol_s is None else float(latency_tol_s)
+    npar = len(f.params)
+    sysb = np.zeros(npar)
+    if delta > 0:
+        sysb = _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, fls.p)
+        sysb = sysb[:npar]
+    half = Z95 * fls.std[:npar] + sysb
     estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
-    cis = {k: (float(ci[i, 0]), float(ci[i, 1])) for i, k in enumerate(f.params)}
+    cis = {
+        k: (float(fls.p[i] - half[i]), float(fls.p[i] + half[i])) for i, k in enumerate(f.params)
+    }
+    big = [
+        f"{k} +-{sysb[i]:.3g}"
+        for i, k in enumerate(f.params)
+        if k not in bad and sysb[i] > Z95 * float(fls.std[i])
+    ]
+    if big:
+        how = (
+            f"the stated latency's tolerance +-{1e3 * delta:.3g} ms"
+            if latency_s is not None
+            else f"a sensor latency unknown within +-{1e3 * delta:.3g} ms (half a sample "
+            "plus the stamps' jitter; state it with --latency / latency_s= to narrow it)"
+        )
+        warnings.append(f"the intervals of {', '.join(big)} are mostly the timing bound: {how}")
     noisy = _noisy_input(data, f, ch, p) if "oe" in fits else None
     for name, other in fits.items():
         if name == "fls":
@@ -311,6 +467,9 @@ def identify_plant(
         **({"stretches": 1 + len(stretches), "samples_fls": fls.n} if stretches else {}),
         "delay_samples": d,
         "delay": delay_note,
+        "latency_s": latency,
+        **({"tau_s_lag_samples": tau_lag} if f.name == "motor" and data.tau_s is not None else {}),
+        "systematic": {"timing_s": delta, **{k: float(sysb[i]) for i, k in enumerate(f.params)}},
         "input": f.input_name,
         "output": out,
         "svf_hz": lam / (2 * math.pi),
@@ -323,7 +482,7 @@ def identify_plant(
         info["num"], info["den"] = num, den
     plots: dict[str, Any] = {"frequency_response": fr, "form": f, "p": p, "band": band}
     if validate > 0:
-        v = _validate(data, f, d, output, lam, validate, stable)
+        v = _validate(data, f, (d, output, shift, tau_lag), lam, validate, stable)
         if v is not None:
             info["validation_fit_percent"] = v["fit_percent"]
             info["validation"] = v["how"]
@@ -353,12 +512,12 @@ def identify_plant(
     )
 
 
-def _validate(data, f, d, output, lam, fraction, stable) -> dict | None:
+def _validate(data, f, how, lam, fraction, stable) -> dict | None:
     est, held = data.split(1.0 - fraction)
     if len(held) < 256 or len(est) < 512:
         return None
-    che, _ = channels_for(est, f, d, output)
-    chv, _ = channels_for(held, f, d, output)
+    che, _ = channels_for(est, f, *how)
+    chv, _ = channels_for(held, f, *how)
     try:
         fit = fit_fls(che, f, lam)
     except ParameterError:
