@@ -141,3 +141,23 @@ def test_a_sensor_latency_of_half_a_tick_is_inside_the_timing_bound(seed):
     assert 0.002 * truth < sys["sigma1"] < 0.01 * truth, sys
     assert not (lo + sys["sigma1"] <= truth <= hi - sys["sigma1"]), (s1, lo, hi, sys)
     assert lo <= truth <= hi, (s1, lo, hi, sys)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_stated_sub_tick_latency_narrows_sigma1_and_still_covers(seed):
+    """The encoder latches 0.3 of a tick early on top of the one-tick delay; stated
+    (latency_s = 1.3 ms) the command is integrated as acting 0.3 ms after each stamp,
+    exactly, and the timing bound is the tolerance (a tenth of a tick) instead of half
+    a tick: the sigma1 bound shrinks five-fold, the interval by a third, and covers."""
+    lg = generate(seed, latency=0.3, h=1e-4)
+    truth = lg["truth"].sigma1
+    free = identify_friction(_data(lg), delay=1, motion=False)
+    known = identify_friction(_data(lg), latency_s=1.3e-3, motion=False)
+    assert known.info["delay_samples"] == 1
+    assert known.info["systematic"]["timing_s"] == pytest.approx(1e-4)
+    assert known.info["systematic"]["sigma1"] < 0.3 * free.info["systematic"]["sigma1"]
+    w_free = free.ci["sigma1"][1] - free.ci["sigma1"][0]
+    w_known = known.ci["sigma1"][1] - known.ci["sigma1"][0]
+    assert w_known < 0.7 * w_free, (w_known, w_free)
+    lo, hi = known.ci["sigma1"]
+    assert lo <= truth <= hi, (known.estimates["sigma1"], lo, hi)

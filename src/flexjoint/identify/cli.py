@@ -98,6 +98,22 @@ def _fit_parser() -> argparse.ArgumentParser:
     p.add_argument("--report", metavar="FILE.html", default=None, help="write the fit report")
     p.add_argument("--force", action="store_true", help="--report may replace any file")
     p.add_argument("--delay", type=int, default=None, help="measurement delay [samples]")
+    p.add_argument(
+        "--latency",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="motor, stick, tf, friction: the known measurement latency [s], sub-tick "
+        "allowed (replaces --delay; the fits shift by it exactly)",
+    )
+    p.add_argument(
+        "--latency-tol",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="how well --latency is known [s] (default a tenth of the sample period): the "
+        "timing bound of the intervals (without --latency: half a sample + the jitter)",
+    )
     p.add_argument("--num-order", type=int, default=None, help="tf: numerator order")
     p.add_argument("--den-order", type=int, default=None, help="tf: denominator order")
     p.add_argument("--output", choices=("theta", "q"), default=None)
@@ -306,8 +322,10 @@ def _load(files: list[str], a: argparse.Namespace):
 def _check_fit_args(a: argparse.Namespace) -> None:
     """Every option of ``identify FILE`` checked, and the report's path, before any file
     is read."""
+    import math
+
     from flexjoint._io import check_output_file
-    from flexjoint.errors import check_positive
+    from flexjoint.errors import ParameterError, check_positive
 
     from .estimate import MAX_DELAY
     from .report import GENERATOR
@@ -317,6 +335,13 @@ def _check_fit_args(a: argparse.Namespace) -> None:
         check_positive("--link-inertia", a.link_inertia, "kg m^2")
     if a.bn_range is not None:
         _relative_range("--bn-range", a.bn_range)
+    for opt, val in (("--latency", a.latency), ("--latency-tol", a.latency_tol)):
+        if val is not None and not (math.isfinite(val) and val >= 0):
+            raise ParameterError(opt, val, "a time >= 0 [s]")
+    if a.latency_tol is not None and a.latency is None:
+        raise ParameterError("--latency-tol", a.latency_tol, "a --latency to go with it")
+    if a.latency is not None and a.model == "joint":
+        raise ParameterError("--latency", a.latency, "--model motor, stick, tf or friction")
     if a.report:
         check_output_file(a.report, mark=GENERATOR, force=a.force, option="--report")
 
@@ -345,9 +370,10 @@ def _fit(a: argparse.Namespace) -> int:
         return _fit_all_joints(a, segments)
     data = _with_plan(_load(a.files, a), segments)
     held = [_load_one(f, a) for f in a.validate]
-    opts: dict[str, Any] = {}
+    opts: dict[str, Any] = _latency_options(a, data)
     if a.model in ("motor", "stick", "tf"):
         opts = {
+            **opts,
             "delay": a.delay,
             "num_order": a.num_order,
             "den_order": a.den_order,
@@ -356,7 +382,7 @@ def _fit(a: argparse.Namespace) -> int:
     elif a.model == "joint":
         opts = {"link_inertia": a.link_inertia}
     elif a.delay is not None:
-        opts = {"delay": a.delay}
+        opts["delay"] = a.delay
     if held:
         opts["held_out"] = held
     r = identify(data, a.model, **opts)
@@ -395,6 +421,26 @@ def _fit(a: argparse.Namespace) -> int:
     return 0
 
 
+def _latency_options(a: argparse.Namespace, data) -> dict[str, Any]:
+    """``latency_s``, ``latency_tol_s`` of ``--latency``, ``--latency-tol``, checked
+    against the log (shorter than it; the tolerance at most one sample; ``--delay``, if
+    given too, its whole samples), each error naming the option."""
+    from flexjoint.errors import ParameterError
+
+    from .data import check_latency, split_latency
+
+    lat, tol = check_latency(a.latency, a.latency_tol, data, names=("--latency", "--latency-tol"))
+    if lat is None:
+        return {}
+    d = split_latency(lat, data.Ts)[0]
+    if a.delay is not None and a.delay != d:
+        raise ParameterError(
+            "--delay", a.delay, f"{d}, the whole samples of --latency {lat:g} s (or no --delay)"
+        )
+    a.delay = None  # the latency says it
+    return {"latency_s": lat, "latency_tol_s": tol}
+
+
 def _with_plan(data, segments):
     """``data`` with a plan's segments as its windows, the plan's t = 0 at its first
     stamp (``segments`` None: unchanged)."""
@@ -423,7 +469,7 @@ def _fit_all_joints(a: argparse.Namespace, segments=None) -> int:
     for log in logs:
         data = MeasuredData.from_columns(log.columns, source=f"{log.source}:{log.joint}")
         data = _with_plan(data, segments)
-        results[log.joint] = identify(data, a.model, **opts)
+        results[log.joint] = identify(data, a.model, **opts, **_latency_options(a, data))
     if a.json:
         print(json.dumps({j: r.as_dict() for j, r in results.items()}, allow_nan=False))
         return 0

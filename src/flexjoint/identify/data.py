@@ -52,6 +52,8 @@ __all__ = [
     "parse_units",
     "concat",
     "stamp_stats",
+    "split_latency",
+    "check_latency",
 ]
 
 #: the columns flexjoint reads (``tau_m`` is accepted for ``u``)
@@ -770,3 +772,48 @@ def smooth_correction(x: np.ndarray) -> np.ndarray:
     d2[1:-1] = x[2:] - 2.0 * x[1:-1] + x[:-2]
     d2[0], d2[-1] = d2[1], d2[-2]
     return x - d2 / 12.0
+
+
+def split_latency(latency_s: float, Ts: float) -> tuple[int, float]:
+    """``(delay, shift)``: a latency [s] as whole samples and the rest, ``0 <= shift <
+    Ts`` (a latency within 1e-9 of a whole number of samples is that number)."""
+    k = latency_s / Ts
+    d = int(math.floor(k + 1e-9))
+    shift = max(latency_s - d * Ts, 0.0) if abs(k - round(k)) > 1e-9 else 0.0
+    if shift >= Ts:
+        d, shift = d + 1, 0.0
+    return d, shift
+
+
+def check_latency(
+    latency_s: float | None,
+    latency_tol_s: float | None,
+    data: MeasuredData,
+    names: tuple[str, str] = ("latency_s", "latency_tol_s"),
+) -> tuple[float | None, float | None]:
+    """``(latency_s, latency_tol_s)`` checked (one line naming the option): the latency a
+    finite time in [0, the log's duration), the tolerance a finite time in [0, one
+    sample] (default a tenth of the median step) and only with a latency."""
+    Ts = data.Ts
+    if latency_s is None:
+        if latency_tol_s is not None:
+            raise ParameterError(names[1], latency_tol_s, f"a {names[0]} to go with it")
+        return None, None
+    dur = float(data.t[-1] - data.t[0])
+    if isinstance(latency_s, bool) or not (
+        isinstance(latency_s, (int, float)) and math.isfinite(latency_s) and 0 <= latency_s < dur
+    ):
+        raise ParameterError(
+            names[0], latency_s, f"a time in [0, {dur:.6g}) s (shorter than the log)"
+        )
+    if latency_tol_s is None:
+        latency_tol_s = 0.1 * Ts
+    if isinstance(latency_tol_s, bool) or not (
+        isinstance(latency_tol_s, (int, float))
+        and math.isfinite(latency_tol_s)
+        and 0 <= latency_tol_s <= Ts
+    ):
+        raise ParameterError(
+            names[1], latency_tol_s, f"a time in [0, {Ts:g}] s (at most one sample)"
+        )
+    return float(latency_s), float(latency_tol_s)

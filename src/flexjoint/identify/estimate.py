@@ -58,6 +58,10 @@ def identify(
         isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay <= MAX_DELAY
     ):
         raise ParameterError("delay", delay, f"an integer in 0..{MAX_DELAY} [samples]")
+    if model == "joint" and options.get("latency_s") is not None:
+        raise ParameterError(
+            "latency_s", options["latency_s"], "model motor, stick, tf or friction"
+        )
     if not isinstance(data, MeasuredData):
         data = load_data(data, units=units)
     if model == "joint":

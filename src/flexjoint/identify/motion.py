@@ -252,12 +252,41 @@ class _Kernel:
             return csr_matrix((w.ravel(), idx.ravel(), ptr), shape=(rows, n))
 
         self._W0, self._Wh, self._W2 = sparse(self.w0), sparse(self.wh), sparse(self.w2)
+        self._t, self._T, self._n = t, T, n
+        self._shifted: dict[float, Any] = {}
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self._W0 @ x
 
-    def held(self, x: np.ndarray) -> np.ndarray:
-        return self._Wh @ x
+    def held(self, x: np.ndarray, shift: float = 0.0) -> np.ndarray:
+        """``L[x]`` of a held signal; ``shift`` [s]: the signal changes that long after
+        each stamp (a command against measurements latched before their stamps)."""
+        if shift == 0.0:
+            return self._Wh @ x
+        if shift not in self._shifted:
+            self._shifted[shift] = self._held_matrix(shift)
+        return self._shifted[shift] @ x
+
+    def _held_matrix(self, shift: float):
+        """The exact kernel integral of a signal held over ``[t_j + shift, t_j+1 +
+        shift)``, at the centres (two more stamps either side: the shifted intervals
+        may reach into the window)."""
+        from scipy.sparse import csr_matrix
+
+        t, T, n = self._t, self._T, self._n
+        c = self.centres
+        half = (self.idx.shape[1] - 1) // 2 + 2
+        off = np.arange(-half, half + 1)
+        raw = c[:, None] + off[None, :]
+        valid = (raw >= 0) & (raw < n)
+        idx = np.clip(raw, 0, n - 1)
+        t_next = np.append(t[1:], t[-1] + float(np.median(np.diff(t))))
+        lo = (t[idx] + shift - t[c][:, None]) / T
+        hi = (t_next[idx] + shift - t[c][:, None]) / T
+        w = np.where(valid, _K(hi) - _K(lo), 0.0)
+        rows, width = idx.shape
+        ptr = np.arange(0, rows * width + 1, width)
+        return csr_matrix((w.ravel(), idx.ravel(), ptr), shape=(rows, n))
 
     def second_derivative(self, x: np.ndarray) -> np.ndarray:
         return self._W2 @ x
@@ -295,6 +324,8 @@ def prepare_motion(
     dtheta=None,
     delay: int = 0,
     smooth_s: float | None = None,
+    shift_s: float = 0.0,
+    timing_s: float | None = None,
 ) -> MotionSignals:
     """Smooth and differentiate a log for :func:`fit_motion_friction`.
 
@@ -310,6 +341,12 @@ def prepare_motion(
     smooth_s : half-width ``T`` of the smoothing kernel [s] (default: 10 median steps,
         within 10..100 ms): longer averages the encoder's quantisation better, shorter
         keeps more of the log's ends and costs less
+    shift_s : the measurements were latched that long before the stamps ``delay`` rows
+        back [s] (a stated sub-tick latency, 0 <= shift_s < one step): the command is
+        integrated as acting ``shift_s`` after each stamp, exactly
+    timing_s : the timing uncertainty of the measurements against the command [s]
+        (default :func:`timing_uncertainty`: half a step plus the stamps' RMS jitter;
+        a stated latency's tolerance)
     """
     t = np.asarray(t, float)
     u = np.asarray(u, float)
@@ -345,7 +382,7 @@ def prepare_motion(
     else:
         v_all = _lp_derivative(tk, th, 2)
     a = L.second_derivative(th)
-    y = L.held(u[:m])
+    y = L.held(u[:m], float(shift_s))
     u_rate = np.gradient(y, tk[c]) if c.size > 1 else np.zeros(c.size)
     if tau_s is not None:
         ts = np.asarray(tau_s, float)[delay:]
@@ -376,7 +413,7 @@ def prepare_motion(
         has_load=tau_s is not None,
         stamps=(st := stamp_stats(t)),
         u_rate=u_rate,
-        timing_s=timing_uncertainty(st),
+        timing_s=timing_uncertainty(st) if timing_s is None else float(timing_s),
     )
 
 

@@ -34,14 +34,14 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from .data import Channels, MeasuredData, align
+from .data import Channels, MeasuredData, align, check_latency, split_latency
 from .estimators import Fit, fit_fls, fit_fls_stretches, fit_frequency, fit_oe
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
 from .stats import Z95, determinedness, fit_percent, resolution
 
-__all__ = ["identify_plant", "channels_for", "check_latency", "split_latency", "COHERENCE_MIN"]
+__all__ = ["identify_plant", "channels_for", "COHERENCE_MIN"]
 
 #: coherence below which a frequency counts as not excited
 COHERENCE_MIN = 0.6
@@ -72,17 +72,6 @@ def channels_for(
         u, r, d = u[-d:], (None if r is None else r[-d:]), 0
     ch = align(u, y, data.Ts, d, tau_s=tau, r=r, shift=shift, tau_lag=tau_lag)
     return ch, out
-
-
-def split_latency(latency_s: float, Ts: float) -> tuple[int, float]:
-    """``(delay, shift)``: a latency [s] as whole samples and the rest, ``0 <= shift <
-    Ts`` (a latency within 1e-9 of a whole number of samples is that number)."""
-    k = latency_s / Ts
-    d = int(math.floor(k + 1e-9))
-    shift = max(latency_s - d * Ts, 0.0) if abs(k - round(k)) > 1e-9 else 0.0
-    if shift >= Ts:
-        d, shift = d + 1, 0.0
-    return d, shift
 
 
 def timing_uncertainty(data: MeasuredData) -> float:
@@ -252,37 +241,6 @@ def _choose_delay(data, f, output, lam, max_delay):
             best = (d, fit, ch)
     assert best is not None
     return best
-
-
-def check_latency(
-    latency_s: float | None, latency_tol_s: float | None, data: MeasuredData
-) -> tuple[float | None, float | None]:
-    """``(latency_s, latency_tol_s)`` checked (one line naming the option): the latency a
-    finite time in [0, the log's duration), the tolerance a finite time in [0, one
-    sample] (default a tenth of the median step) and only with a latency."""
-    Ts = data.Ts
-    if latency_s is None:
-        if latency_tol_s is not None:
-            raise ParameterError("latency_tol_s", latency_tol_s, "a latency_s to go with it")
-        return None, None
-    dur = float(data.t[-1] - data.t[0])
-    if isinstance(latency_s, bool) or not (
-        isinstance(latency_s, (int, float)) and math.isfinite(latency_s) and 0 <= latency_s < dur
-    ):
-        raise ParameterError(
-            "latency_s", latency_s, f"a time in [0, {dur:.6g}) s (shorter than the log)"
-        )
-    if latency_tol_s is None:
-        latency_tol_s = 0.1 * Ts
-    if isinstance(latency_tol_s, bool) or not (
-        isinstance(latency_tol_s, (int, float))
-        and math.isfinite(latency_tol_s)
-        and 0 <= latency_tol_s <= Ts
-    ):
-        raise ParameterError(
-            "latency_tol_s", latency_tol_s, f"a time in [0, {Ts:g}] s (at most one sample)"
-        )
-    return float(latency_s), float(latency_tol_s)
 
 
 def identify_plant(
