@@ -39,12 +39,16 @@ def test_reversals_at_low_speed_determine_lugre():
     """The generator's PD reverses about 36 times in 20 s: the bristle state integrated
     over the log at its stamps determines sigma0 within 20 % and sigma1 within 10 %
     (truth 2000, 20) on each of 12 seeds, and the fragment is a LuGre model.  The
-    intervals with the timing bound (the log's 5 ms ticks: half a tick of unknown
-    sensor latency plus the jitter) cover the truth on at least 11 of 12 seeds; the
-    statistical part alone covered 9 (sigma0) and 8 (sigma1) of them, too narrow where
-    the fit traded the Stribeck hump (v_s, f_s) against the bristles.  The bound is
-    wide (sigma1 about +-45 %) but not unbounded: its median stays below 60 %."""
+    generator's timing is exact (one row of delay), so the statistical part of the
+    intervals alone must cover the truth on at least 11 of 12 seeds (before: 9 and 8,
+    the curvature of the cost with the linear coefficients profiled out, too narrow
+    where the fit trades the Stribeck hump against the bristles; now the widest of it,
+    the sandwich on the joint Jacobian and a block jackknife, and the search started
+    from three v_s).  With the timing bound (the log's 5 ms ticks: half a tick of
+    unknown sensor latency plus the jitter) they cover on at least 11 of 12; the bound
+    is wide (sigma1 about +-45 %) but not unbounded: its median stays below 60 %."""
     covered = [0, 0]
+    stat = [0, 0]
     half = []
     for g in generate(range(12), duration=20.0):
         r = identify_friction(MeasuredData(t=g["t"], u=g["u"], theta=g["theta"]), delay=1)
@@ -53,6 +57,9 @@ def test_reversals_at_low_speed_determine_lugre():
         assert s1 == pytest.approx(TRUTH.sigma1, rel=0.1), s1
         covered[0] += r.ci["sigma0"][0] <= TRUTH.sigma0 <= r.ci["sigma0"][1]
         covered[1] += r.ci["sigma1"][0] <= TRUTH.sigma1 <= r.ci["sigma1"][1]
+        lg = r.info["lugre"]
+        stat[0] += abs(s0 - TRUTH.sigma0) <= 1.959963984540054 * lg["sigma0_std"]
+        stat[1] += abs(s1 - TRUTH.sigma1) <= 1.959963984540054 * lg["sigma1_std"]
         half.append((r.ci["sigma1"][1] - r.ci["sigma1"][0]) / 2 / TRUTH.sigma1)
         sys = r.info["systematic"]
         assert sys["sigma0"] > 0 and sys["sigma1"] > 0 and sys["timing_s"] > 2.5e-3
@@ -60,6 +67,7 @@ def test_reversals_at_low_speed_determine_lugre():
         f = Friction(**tomllib.loads(r.to_toml())["friction"])
         assert f.kind == "lugre" and f.sigma0 == pytest.approx(s0, rel=1e-5)
     assert covered[0] >= 11 and covered[1] >= 11, covered
+    assert stat[0] >= 11 and stat[1] >= 11, stat
     assert float(np.median(half)) < 0.6, half
 
 

@@ -49,7 +49,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import MeasuredData
-from .motion import timing_bias
+from .motion import _T19_OVER_Z, timing_bias
 from .numerics import gram, lstsq, pinv_sym
 from .result import Identification
 from .stats import Z95, hac_covariance, resolution
@@ -363,7 +363,7 @@ def _profile_sigma0(regress, s_guess: float, span: float, points: int):
 
 
 def _fit_presliding(
-    data: MeasuredData, windows, static: dict, B: float | None, delay: int
+    data: MeasuredData, windows, static: dict, B: float | None, delay: int, timing=(0.0, None)
 ) -> dict[str, Any] | None:
     """LuGre's ``sigma0``, ``sigma1`` (and ``B``, an offset) from the pre-sliding
     windows, with the smoothing kernel of :mod:`flexjoint.identify.motion` at the actual
@@ -382,7 +382,16 @@ def _fit_presliding(
         sl = slice(int(k[0]), min(int(k[-1]) + 1 + delay, len(data)))
         ts_w = None if data.tau_s is None else data.tau_s[sl]
         try:
-            sig = prepare_motion(data.t[sl], data.u[sl], data.theta[sl], ts_w, None, delay)
+            sig = prepare_motion(
+                data.t[sl],
+                data.u[sl],
+                data.theta[sl],
+                ts_w,
+                None,
+                delay,
+                shift_s=timing[0],
+                timing_s=timing[1],
+            )
         except ParameterError:
             continue
         m = sig.v_all.size
@@ -506,11 +515,13 @@ def _corr_len(e: np.ndarray) -> float:
 def identify_friction(
     data: MeasuredData,
     B: float | None = None,
-    delay: int = 1,
+    delay: int | None = None,
     plateaus: list[tuple[float, float]] | None = None,
     presliding: list[tuple[float, float]] | None = None,
     motion: bool = True,
     held_out: Sequence[MeasuredData] = (),
+    latency_s: float | None = None,
+    latency_tol_s: float | None = None,
 ) -> Identification:
     """Identify the motor friction from ``data`` (see the module docstring).
 
@@ -522,7 +533,11 @@ def identify_friction(
     ----------
     data : a log with plateaus (and optionally a pre-sliding part) and ``tau_s``
     B : motor inertia [kg m^2] (default: estimated in the pre-sliding fit)
-    delay : measurement delay [samples]
+    delay : measurement delay [samples] (default 1, or the whole samples of ``latency_s``)
+    latency_s : the known latency of the measurements [s] (sub-tick allowed): ``delay``
+        rows plus the rest within the tick, by which the command is moved exactly
+    latency_tol_s : its tolerance [s] (default a tenth of a step): the timing bound of
+        the intervals, instead of half a step plus the stamps' jitter
     plateaus, presliding : time windows ``(t0, t1)`` [s] (default: found in the data,
         or the segments a simulated rig recorded)
 
@@ -534,6 +549,7 @@ def identify_friction(
     """
     from flexjoint.models.friction import Friction
 
+    delay, timing = _timing(data, delay, latency_s, latency_tol_s)
     warnings: list[str] = []
     if data.tau_s is None:
         warnings.append(
@@ -564,7 +580,15 @@ def identify_friction(
             "torque offset)"
         )
         try:
-            return identify_friction_motion(data, B=B, delay=delay, held_out=held_out, reason=why)
+            return identify_friction_motion(
+                data,
+                B=B,
+                delay=delay,
+                held_out=held_out,
+                reason=why,
+                latency_s=latency_s,
+                latency_tol_s=latency_tol_s,
+            )
         except ParameterError as e:
             if e.name not in ("theta", "t"):
                 raise
@@ -630,7 +654,7 @@ def identify_friction(
                 est["f_l"] if math.isfinite(est["f_l"]) else 0.0,
             )
         }
-        lugre = _fit_presliding(data, ps_windows, static, B, delay)
+        lugre = _fit_presliding(data, ps_windows, static, B, delay, timing)
         if lugre is not None:
             counts = lugre["range"] / q if q > 0 else math.inf
             info["presliding_range_rad"] = lugre["range"]
@@ -717,10 +741,40 @@ def _fit_static_coulomb(pl: list[Plateau], with_load: bool) -> dict[str, Any]:
     return {"est": est, "ci": {k: (float(a), float(b)) for k, (a, b) in ci.items()}}
 
 
-def _motion_signals(data: MeasuredData, delay: int):
+def _motion_signals(data: MeasuredData, delay: int, timing=(0.0, None)):
+    """The motion fit's signals; ``timing``: ``(shift_s, timing_s)``, a stated
+    latency's part within the tick and its tolerance (None: half a step + jitter)."""
     from .motion import prepare_motion
 
-    return prepare_motion(data.t, data.u, data.theta, data.tau_s, data.dtheta, delay=delay)
+    return prepare_motion(
+        data.t,
+        data.u,
+        data.theta,
+        data.tau_s,
+        data.dtheta,
+        delay=delay,
+        shift_s=timing[0],
+        timing_s=timing[1],
+    )
+
+
+def _timing(data: MeasuredData, delay, latency_s, latency_tol_s) -> tuple[int, tuple]:
+    """``(delay, (shift_s, timing_s))`` of the friction fits: a stated latency as whole
+    rows and the rest (``delay``, if also given, must be its whole rows), or ``delay``
+    (default 1) with the half-step timing uncertainty."""
+    from .data import check_latency, split_latency
+
+    latency_s, latency_tol_s = check_latency(latency_s, latency_tol_s, data)
+    if latency_s is None:
+        return (1 if delay is None else int(delay)), (0.0, None)
+    d, shift = split_latency(latency_s, data.Ts)
+    if delay is not None and int(delay) != d:
+        raise ParameterError(
+            "delay",
+            delay,
+            f"{d} samples, the whole samples of latency_s = {latency_s:g} s (or no delay)",
+        )
+    return d, (shift, latency_tol_s)
 
 
 #: velocity reversals a motion log needs before LuGre is fitted from it
@@ -795,9 +849,27 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     i = int(np.argmin(costs))
     if i in (0, grid.size - 1):
         return None
+    # the cost has more than one valley in (v_s, f_s): a Stribeck hump traded against
+    # the bristles.  Short searches from three v_s (the static fit's, 1 % and 10 % of
+    # the largest speed), the whole search from the best of them
+    vmax = float(np.max(np.abs(v_ch)))
+    starts = [math.log(v_s0)]
+    for vs in (0.01 * vmax, 0.1 * vmax):
+        if all(abs(math.log(vs) - s_) > 0.5 for s_ in starts):
+            starts.append(math.log(vs))
+    tries = [
+        minimize(
+            cost,
+            np.array([grid[i], s_, math.log(df0)]),
+            method="Nelder-Mead",
+            options={"xatol": 1e-2, "fatol": 1e-7 * costs[i], "maxiter": 80},
+        )
+        for s_ in starts
+    ]
+    first = min(tries, key=lambda t_: float(t_.fun))
     res = minimize(
         cost,
-        np.array([grid[i], math.log(v_s0), math.log(df0)]),
+        np.asarray(first.x, float),
         method="Nelder-Mead",
         options={"xatol": 1e-3, "fatol": 1e-9 * costs[i], "maxiter": 300},
     )
@@ -831,6 +903,29 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     s0 = math.exp(float(x[0])) * float(p[0])
     var_rel0 = float(cov_x[0, 0]) + (float(std[0]) / max(abs(float(p[0])), 1e-12)) ** 2
     var_s1 = float(std[1]) ** 2 + float(grad[1] @ cov_x @ grad[1])
+    # The curvature above treats the linear coefficients as profiled out and widens by
+    # one correlation length: too narrow where the valley is long (on the motion
+    # generator it covered 9 and 8 of 12 seeds).  The joint Jacobian of the residual in
+    # (x, p) gives a sandwich variance with the residual's own correlation and a
+    # delete-a-block jackknife (linearised: one Gauss-Newton step without each of 20
+    # contiguous blocks, Student-t quantile); the widest of the three is reported.
+    Jx = np.empty((r.size, 3))
+    for a_ in range(3):
+        d = np.eye(3)[a_] * h
+        Jx[:, a_] = -np.einsum("ij,j->i", regress(x + d)[2] - regress(x - d)[2], p) / (2 * h)
+    J = np.column_stack([Jx, -X])
+    HJ = gram(J)
+    g0 = np.zeros(J.shape[1])
+    g0[0], g0[3] = s0, math.exp(float(x[0]))  # sigma0 = exp(x0) p0
+    g1 = np.zeros(J.shape[1])
+    g1[4] = 1.0  # sigma1 = p1
+    cov_h = hac_covariance(J, r, HJ)
+    cov_j = _linear_jackknife(J, r, HJ)
+    sd0 = max(
+        abs(s0) * math.sqrt(var_rel0),
+        *(math.sqrt(max(float(g0 @ c @ g0), 0.0)) for c in (cov_h, cov_j)),
+    )
+    sd1 = max(math.sqrt(var_s1), *(math.sqrt(max(float(g1 @ c @ g1), 0.0)) for c in (cov_h, cov_j)))
     # the timing bound: the whole fit repeated (from its optimum) with the target moved
     # by the timing uncertainty either way, the larger change of each estimate (the
     # bristle fit is far from linear in a time shift: a first-order bound missed most
@@ -849,10 +944,10 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
         sys1 = max(sys1, abs(float(ps[1]) - float(p[1])))
     return {
         "sigma0": s0,
-        "sigma0_std": abs(s0) * math.sqrt(var_rel0),
+        "sigma0_std": sd0,
         "sigma0_sys": sys0,
         "sigma1": float(p[1]),
-        "sigma1_std": math.sqrt(var_s1),
+        "sigma1_std": sd1,
         "sigma1_sys": sys1,
         "timing_s": sig.timing_s,
         "f_s": f_c * (1.0 + math.exp(float(x[2]))),
@@ -862,12 +957,29 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     }
 
 
+def _linear_jackknife(J: np.ndarray, r: np.ndarray, H: np.ndarray, nb: int = 20) -> np.ndarray:
+    """Covariance of a nonlinear least-squares fit by a linearised delete-a-block
+    jackknife: without block ``b`` the gradient is ``-J_b' r_b``, one Gauss-Newton step
+    moves the parameters by ``(H - J_b' J_b)^-1 J_b' r_b``; the blocks' spread, scaled
+    by the Student-t over the normal quantile (``nb - 1`` degrees of freedom)."""
+    edges = [int(b[0]) for b in np.array_split(np.arange(r.size), nb)] + [r.size]
+    steps = []
+    for a, c in zip(edges[:-1], edges[1:]):
+        Jb = J[a:c]
+        steps.append(pinv_sym(H - gram(Jb)) @ np.einsum("ij,i->j", Jb, r[a:c]))
+    D = np.array(steps)
+    D = D - D.mean(axis=0)
+    return (nb - 1) / nb * np.einsum("bi,bj->ij", D, D) * _T19_OVER_Z**2
+
+
 def identify_friction_motion(
     data: MeasuredData,
     B: float | None = None,
-    delay: int = 1,
+    delay: int | None = None,
     held_out: Sequence[MeasuredData] = (),
     reason: str = "",
+    latency_s: float | None = None,
+    latency_tol_s: float | None = None,
 ) -> Identification:
     """Friction from the log's own motion (:mod:`flexjoint.identify.motion`): Coulomb +
     viscous and Stribeck fitted at the actual stamps with a torque ``bias``, physical
@@ -882,9 +994,10 @@ def identify_friction_motion(
 
     from .motion import choose_model, fit_motion_friction, summary
 
-    sig = _motion_signals(data, delay)
+    delay, timing = _timing(data, delay, latency_s, latency_tol_s)
+    sig = _motion_signals(data, delay, timing)
     fits = fit_motion_friction(None, None, None, B=B, signals=sig)
-    held = {h.source: _motion_signals(h, delay) for h in held_out}
+    held = {h.source: _motion_signals(h, delay, timing) for h in held_out}
     best, why = choose_model(fits, list(held.values()))
     warnings = []
     if reason:
@@ -933,7 +1046,11 @@ def identify_friction_motion(
                 "plus the stamps' jitter) moves the bristle fit that much; a faster log or "
                 "a pre-sliding test (`flexjoint identify plan presliding`) pins it better"
             )
-        lugre_info = {"lugre": {k: lugre[k] for k in ("reversals", "rms", "f_s", "v_s")}}
+        lugre_info = {
+            "lugre": {
+                k: lugre[k] for k in ("reversals", "rms", "f_s", "v_s", "sigma0_std", "sigma1_std")
+            }
+        }
         if not (s0 > 0 and Z95 * s0s < 0.5 * s0):
             warnings.append(
                 f"sigma0, sigma1 not determined by the {lugre['reversals']} velocity "
