@@ -204,19 +204,24 @@ def _noisy_input(data, f: Form, ch: Channels, p) -> tuple[float, float] | None:
 
 #: below this RMS step of the angle a tick, in quanta, the motor model warns that a
 #: feedback controller on the quantised angle biases Bn and Dn beyond their intervals
-COARSE_STEP = 0.4
+COARSE_STEP = 0.6
 
 
 def coarse_angle_warning(theta: np.ndarray) -> str:
     """The warning of the motor model when the angle moves by less than
     :data:`COARSE_STEP` of its quantum in a typical tick (RMS), else ``""``.
 
-    Under a feedback controller on that angle the quantisation error enters the command
-    ``u`` too, correlated with the error of the measured output: the fit's intervals
-    count it as noise and do not bound the bias it causes.  Measured on the independent
-    generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle, Bn = 0.8): 0.34
-    quanta a tick (2^12 counts) biased Bn by -0.9 % against an interval of +-0.28 %,
-    0.17 (2^10) by -31 %, 0.47 (2^13) by -0.02 % (covered)."""
+    Under a feedback controller on that angle the quantisation error lies in the band
+    of the excitation (a slow sawtooth, correlated with the motion, not white noise),
+    and it enters the command ``u`` too: an error in the regressors that no filter
+    separates from the motion, which the fit's intervals count as noise.  Measured on
+    the independent generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle,
+    Bn = 0.8; the fit on the true angle with the same command is unbiased): 0.34 quanta
+    a tick (2^12 counts) biased Bn by -1.0 % against an interval of +-0.4 %, 0.17
+    (2^10) by -31 %, 0.47 (2^13) by -0.1 .. -0.2 % (two of four seeds outside
+    +-0.17 %), 0.69 (2^14) by under 0.1 % (covered).  Requantising the smoothed angle
+    (a bootstrap of the bias) recovered only a quarter of it at 2^12: no bound is
+    built, the warning says so."""
     q = resolution(theta)
     if not q > 0 or theta.size < 3:
         return ""
@@ -227,8 +232,8 @@ def coarse_angle_warning(theta: np.ndarray) -> str:
         f"theta moves by {step / q:.2f} of its quantum ({q:.3g} rad) a tick (RMS): if a "
         "feedback controller acts on this angle, its quantisation enters u as well and "
         "biases Bn and Dn beyond their intervals, which count it as noise only (on the "
-        "independent test generator, a PD at 0.34 quanta a tick: Bn -0.9 % against "
-        "+-0.28 %; at 0.17: -31 %); log the angle with a finer encoder or excite faster"
+        "independent test generator, a PD at 0.34 quanta a tick: Bn -1 % against "
+        "+-0.4 %; at 0.17: -31 %); log the angle with a finer encoder or excite faster"
     )
 
 
