@@ -141,3 +141,21 @@ def test_a_gap_is_not_smoothed_across():
     assert r.estimates["f_c"] == pytest.approx(TRUTH.f_c, rel=0.05)
     assert r.estimates["f_v"] == pytest.approx(TRUTH.f_v, rel=0.05)
     assert abs(r.estimates["bias"] - TRUTH.bias) < 0.01
+
+
+def test_a_stated_latency_reaches_the_motion_fit(two_logs):
+    """latency_s = 1.2 steps: one row of delay and 0.2 of a step by which the command is
+    integrated later, exactly; the timing bound is the tolerance (a tenth of a step)
+    instead of half a step plus the jitter, and the sliding estimates move by less than
+    their intervals."""
+    d = two_logs[0]
+    free = identify_friction(d, delay=1)
+    known = identify_friction(d, latency_s=1.2 * d.Ts)
+    assert known.info["delay_samples"] == 1
+    assert known.info["systematic"]["timing_s"] == pytest.approx(0.1 * d.Ts)
+    assert free.info["systematic"]["timing_s"] > 0.5 * d.Ts
+    for k in ("f_c", "f_v", "bias"):
+        lo, hi = free.ci[k]
+        assert lo <= known.estimates[k] <= hi, (k, known.estimates[k], lo, hi)
+        assert known.estimates[k] != free.estimates[k]  # the shift reached the fit
+    assert known.info["systematic"]["f_c"] < free.info["systematic"]["f_c"]

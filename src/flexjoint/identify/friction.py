@@ -792,10 +792,12 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     decay ``sigma0 |v| / g(v)``; ``z'`` the mean rate over each interval, smoothed as a
     held signal).  The level ``g = f_c (1 + df exp(-(v/v_s)^2)) + f_l |tau_s|`` keeps
     ``f_c`` and ``f_l`` of the static fit ``best``; ``sigma0``, ``v_s`` and ``df`` are
-    searched (Nelder-Mead on their logarithms), the rest is linear.  Intervals: the
-    sandwich variance of the linear coefficients plus the curvature of the cost in the
-    searched parameters (widened by the residual's correlation length), propagated to
-    ``sigma1``.  None without :data:`MIN_REVERSALS` reversals or a Coulomb level."""
+    searched (Nelder-Mead on their logarithms, from three ``v_s``), the rest is
+    linear.  Intervals: the statistical part is the widest of the sandwich variance of
+    the linear coefficients plus the curvature of the cost in the searched parameters
+    (widened by the residual's correlation length), the sandwich on the joint Jacobian
+    in both, and a linearised block jackknife (:func:`_linear_jackknife`); plus the
+    timing bound.  None without :data:`MIN_REVERSALS` reversals or a Coulomb level."""
     from scipy.optimize import minimize
 
     e = best.estimates

@@ -384,6 +384,11 @@ def identify_plant(
     if delta > 0:
         sysb = _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, fls.p)
         sysb = sysb[:npar]
+        if not np.all(np.isfinite(sysb)):  # the moved alignment leaves too few rows
+            warnings.append(
+                "timing bound not computed (too few samples): the intervals are statistical"
+            )
+            sysb = np.zeros(npar)
     half = Z95 * fls.std[:npar] + sysb
     estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
     cis = {
