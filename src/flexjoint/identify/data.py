@@ -52,6 +52,8 @@ __all__ = [
     "parse_units",
     "concat",
     "stamp_stats",
+    "split_latency",
+    "check_latency",
 ]
 
 #: the columns flexjoint reads (``tau_m`` is accepted for ``u``)
@@ -674,13 +676,22 @@ def concat(records: list[MeasuredData], gap: float | None = None) -> MeasuredDat
 @dataclass(frozen=True)
 class Channels:
     """Aligned input and output of a fit: ``w`` held over each sample period, ``y`` the
-    output at the same instants, ``r`` the excitation (or None)."""
+    output at the same instants, ``r`` the excitation (or None).
+
+    ``shift`` [s], in ``[0, Ts)``: the command acts that long after each output sample
+    (a measurement latency that is not a whole number of ticks); ``u`` is then the
+    command of each row (the one before it acts over the first ``shift`` seconds of
+    the row) and ``w`` holds each period's mean input (exact for the integral over
+    the period; the filtered least squares filters ``u`` exactly,
+    :func:`flexjoint.identify.estimators.svf_filtered`)."""
 
     w: np.ndarray
     y: np.ndarray
     r: np.ndarray | None
     Ts: float
     delay: int
+    u: np.ndarray | None = None
+    shift: float = 0.0
 
     def __len__(self) -> int:
         return int(self.w.size)
@@ -692,7 +703,17 @@ class Channels:
             None if self.r is None else self.r[k0:k1],
             self.Ts,
             self.delay,
+            None if self.u is None else self.u[k0:k1],
+            self.shift,
         )
+
+    def command_mean(self) -> np.ndarray:
+        """The mean over each period of the command part of ``w`` (``u`` moved by
+        ``shift``); ``w`` less it is the measured part (``-tau_s``)."""
+        assert self.u is not None
+        a = self.shift / self.Ts
+        prev = np.concatenate([self.u[:1], self.u[:-1]])
+        return (1.0 - a) * self.u + a * prev
 
 
 def align(
@@ -702,25 +723,42 @@ def align(
     delay: int,
     tau_s: np.ndarray | None = None,
     r: np.ndarray | None = None,
+    shift: float = 0.0,
+    tau_lag: float = 0.0,
 ) -> Channels:
     """Undo a measurement delay of ``delay`` samples and build the held input.
 
-    ``y[k + delay]`` was measured at tick ``k``; the held input over ``[t_k, t_k+1)`` is
-    ``u[k]`` minus the mean joint torque over the interval (the trapezoid
-    ``(tau_s[k] + tau_s[k+1]) / 2`` of the samples after :func:`smooth_correction`).
+    ``y[k + delay]`` was measured at tick ``k`` (``shift`` seconds before it, when
+    given: the command then acts ``shift`` after the output sample); the held input
+    over ``[t_k, t_k+1)`` is ``u[k]`` minus the mean joint torque over the interval
+    (the trapezoid ``(tau_s[k] + tau_s[k+1]) / 2`` of the samples after
+    :func:`smooth_correction`, taken ``tau_lag`` samples later than ``y``: a torque
+    sensor whose delay differs from the encoder's, fractions interpolated linearly).
     """
     if not isinstance(delay, (int, np.integer)) or delay < 0:
         raise ParameterError("delay", delay, "an integer >= 0 [samples]")
+    if not 0.0 <= shift < Ts:
+        raise ParameterError("shift", shift, f"a time in [0, {Ts:g}) s")
     n = u.size - delay - 1
     if n < 16:
         raise ParameterError("samples", u.size, f"more than {delay + 17} samples")
     ya = y[delay : delay + n]
     w = u[:n].astype(float).copy()
+    uc = None
+    if shift > 0.0:
+        uc = w.copy()
+        a = shift / Ts
+        w = (1.0 - a) * w + a * np.concatenate([w[:1], w[:-1]])
     if tau_s is not None:
-        ta = smooth_correction(tau_s[delay : delay + n + 1].astype(float))
+        if tau_lag == 0.0:
+            ta = smooth_correction(tau_s[delay : delay + n + 1].astype(float))
+        else:
+            ts = smooth_correction(np.asarray(tau_s, float))
+            pos = delay + tau_lag + np.arange(n + 1, dtype=float)
+            ta = np.interp(pos, np.arange(ts.size, dtype=float), ts)
         w -= 0.5 * (ta[:-1] + ta[1:])
     ra = None if r is None else r[:n]
-    return Channels(w, ya.astype(float), ra, Ts, int(delay))
+    return Channels(w, ya.astype(float), ra, Ts, int(delay), uc, float(shift))
 
 
 def smooth_correction(x: np.ndarray) -> np.ndarray:
@@ -734,3 +772,48 @@ def smooth_correction(x: np.ndarray) -> np.ndarray:
     d2[1:-1] = x[2:] - 2.0 * x[1:-1] + x[:-2]
     d2[0], d2[-1] = d2[1], d2[-2]
     return x - d2 / 12.0
+
+
+def split_latency(latency_s: float, Ts: float) -> tuple[int, float]:
+    """``(delay, shift)``: a latency [s] as whole samples and the rest, ``0 <= shift <
+    Ts`` (a latency within 1e-9 of a whole number of samples is that number)."""
+    k = latency_s / Ts
+    d = int(math.floor(k + 1e-9))
+    shift = max(latency_s - d * Ts, 0.0) if abs(k - round(k)) > 1e-9 else 0.0
+    if shift >= Ts:
+        d, shift = d + 1, 0.0
+    return d, shift
+
+
+def check_latency(
+    latency_s: float | None,
+    latency_tol_s: float | None,
+    data: MeasuredData,
+    names: tuple[str, str] = ("latency_s", "latency_tol_s"),
+) -> tuple[float | None, float | None]:
+    """``(latency_s, latency_tol_s)`` checked (one line naming the option): the latency a
+    finite time in [0, the log's duration), the tolerance a finite time in [0, one
+    sample] (default a tenth of the median step) and only with a latency."""
+    Ts = data.Ts
+    if latency_s is None:
+        if latency_tol_s is not None:
+            raise ParameterError(names[1], latency_tol_s, f"a {names[0]} to go with it")
+        return None, None
+    dur = float(data.t[-1] - data.t[0])
+    if isinstance(latency_s, bool) or not (
+        isinstance(latency_s, (int, float)) and math.isfinite(latency_s) and 0 <= latency_s < dur
+    ):
+        raise ParameterError(
+            names[0], latency_s, f"a time in [0, {dur:.6g}) s (shorter than the log)"
+        )
+    if latency_tol_s is None:
+        latency_tol_s = 0.1 * Ts
+    if isinstance(latency_tol_s, bool) or not (
+        isinstance(latency_tol_s, (int, float))
+        and math.isfinite(latency_tol_s)
+        and 0 <= latency_tol_s <= Ts
+    ):
+        raise ParameterError(
+            names[1], latency_tol_s, f"a time in [0, {Ts:g}] s (at most one sample)"
+        )
+    return float(latency_s), float(latency_tol_s)
