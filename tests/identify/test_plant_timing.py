@@ -81,7 +81,7 @@ def test_a_stated_latency_shifts_the_fit_and_narrows_the_intervals():
         ({"latency_s": 1e-3, "latency_tol_s": -1.0}, "latency_tol_s: got -1.0, expected"),
         ({"latency_s": 1e-3, "latency_tol_s": 0.5}, "(at most one sample)"),
         ({"latency_tol_s": 1e-4}, "latency_tol_s: got 0.0001, expected a latency_s"),
-        ({"latency_s": 1.3e-3, "delay": 2}, "delay: got 2, expected 1 samples"),
+        ({"latency_s": 1.3e-3, "delay": 2}, "delay: got 2, expected 1, the whole samples"),
     ],
 )
 def test_bad_latencies_are_one_line_errors(kw, text):

@@ -425,18 +425,12 @@ def _latency_options(a: argparse.Namespace, data) -> dict[str, Any]:
     """``latency_s``, ``latency_tol_s`` of ``--latency``, ``--latency-tol``, checked
     against the log (shorter than it; the tolerance at most one sample; ``--delay``, if
     given too, its whole samples), each error naming the option."""
-    from flexjoint.errors import ParameterError
-
-    from .data import check_latency, split_latency
+    from .data import check_latency, latency_rows
 
     lat, tol = check_latency(a.latency, a.latency_tol, data, names=("--latency", "--latency-tol"))
     if lat is None:
         return {}
-    d = split_latency(lat, data.Ts)[0]
-    if a.delay is not None and a.delay != d:
-        raise ParameterError(
-            "--delay", a.delay, f"{d}, the whole samples of --latency {lat:g} s (or no --delay)"
-        )
+    latency_rows(lat, data.Ts, a.delay, names=("--latency", "--delay"))
     a.delay = None  # the latency says it
     return {"latency_s": lat, "latency_tol_s": tol}
 

@@ -785,6 +785,24 @@ def split_latency(latency_s: float, Ts: float) -> tuple[int, float]:
     return d, shift
 
 
+def latency_rows(
+    latency_s: float,
+    Ts: float,
+    delay: int | None,
+    names: tuple[str, str] = ("latency_s", "delay"),
+) -> tuple[int, float]:
+    """:func:`split_latency`, with a ``delay`` given as well required to be the
+    latency's whole samples (one line naming ``names[1]``, the delay's option, if not)."""
+    d, shift = split_latency(latency_s, Ts)
+    if delay is not None and int(delay) != d:
+        raise ParameterError(
+            names[1],
+            delay,
+            f"{d}, the whole samples of {names[0]} = {latency_s:g} s (or no {names[1]})",
+        )
+    return d, shift
+
+
 def check_latency(
     latency_s: float | None,
     latency_tol_s: float | None,

@@ -762,18 +762,12 @@ def _timing(data: MeasuredData, delay, latency_s, latency_tol_s) -> tuple[int, t
     """``(delay, (shift_s, timing_s))`` of the friction fits: a stated latency as whole
     rows and the rest (``delay``, if also given, must be its whole rows), or ``delay``
     (default 1) with the half-step timing uncertainty."""
-    from .data import check_latency, split_latency
+    from .data import check_latency, latency_rows
 
     latency_s, latency_tol_s = check_latency(latency_s, latency_tol_s, data)
     if latency_s is None:
         return (1 if delay is None else int(delay)), (0.0, None)
-    d, shift = split_latency(latency_s, data.Ts)
-    if delay is not None and int(delay) != d:
-        raise ParameterError(
-            "delay",
-            delay,
-            f"{d} samples, the whole samples of latency_s = {latency_s:g} s (or no delay)",
-        )
+    d, shift = latency_rows(latency_s, data.Ts, delay)
     return d, (shift, latency_tol_s)
 
 

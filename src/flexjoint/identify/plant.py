@@ -34,7 +34,7 @@ import numpy as np
 
 from flexjoint.errors import ParameterError
 
-from .data import Channels, MeasuredData, align, check_latency, split_latency
+from .data import Channels, MeasuredData, align, check_latency, latency_rows, split_latency
 from .estimators import Fit, fit_fls, fit_fls_stretches, fit_frequency, fit_oe
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
@@ -308,13 +308,7 @@ def identify_plant(
     lam, lam_src = _svf_bandwidth(fr0, data.Ts, lam_hz)
     shift = 0.0
     if latency_s is not None:
-        d, shift = split_latency(latency_s, data.Ts)
-        if delay is not None and int(delay) != d:
-            raise ParameterError(
-                "delay",
-                delay,
-                f"{d} samples, the whole samples of latency_s = {latency_s:g} s (or no delay)",
-            )
+        d, shift = latency_rows(latency_s, data.Ts, delay)
         delay_note = f"latency {latency_s:g} s (given: {d} samples + {shift:.6g} s)"
     elif delay is None:
         d, fls, ch = _choose_delay(data, f, output, lam, max_delay)
