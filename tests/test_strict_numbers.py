@@ -118,6 +118,7 @@ def test_coefficients_are_read_from_words_or_one_text(text, expected):
         (["1", "nan"], "--den: got 'nan', expected finite numbers"),
         ([" ", ","], "--den: got [' ', ','], expected at least one coefficient"),
         ("", "--den: got '', expected at least one coefficient"),
+        ("1 1_000", "--den: got '1 1_000', expected numbers, highest power first"),
     ],
 )
 def test_bad_coefficients_are_one_line_naming_the_option(text, message):

@@ -179,7 +179,7 @@ def parse_coefficients(name: str, text: str | Iterable[str], expected: str) -> l
     """The coefficients of a polynomial written as text: one string, or several (the
     words of a command line), each holding numbers separated by spaces, commas or
     semicolons (``"1 0 -5.57"``, ``["1,0", "-5.57"]``).  A string holding a word that
-    is no number is refused as ``name: got <that string>, expected <expected>``, one
+    is no plain number (``1_000`` included) is refused as ``name: got <that string>, expected <expected>``, one
     holding an infinity or a NaN as not finite, and no number at all as no
     coefficient.
 
@@ -191,6 +191,8 @@ def parse_coefficients(name: str, text: str | Iterable[str], expected: str) -> l
     values = []
     for s, w in words:
         try:
+            if "_" in w:  # float() reads "1_000" as 1000; a typed coefficient is plain
+                raise ValueError(w)
             values.append(float(w))
         except ValueError:
             raise ParameterError(name, s, expected) from None

@@ -119,3 +119,12 @@ def test_a_urdf_removed_after_the_description_is_refused_in_one_line(tmp_path, c
         ParameterError, match=r"robot\.urdf: got .*panda\.urdf', expected a readable"
     ):
         robot.build()
+
+
+def test_a_missing_urdf_file_gives_one_error_not_a_wrapped_one(tmp_path):
+    # the readable-file check names the field once; it is not re-wrapped as a parse error
+    with pytest.raises(ParameterError) as e:
+        UrdfRobot.available_joints(str(tmp_path / "gone.urdf"))
+    msg = str(e.value)
+    assert msg.count("robot.urdf") == 1 and "expected a readable URDF file" in msg
+    assert "Pinocchio can parse" not in msg

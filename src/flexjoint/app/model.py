@@ -417,14 +417,17 @@ def _number(name: str, value: Any, unit: str) -> float:
 
 
 def coefficients(text: Any, name: str) -> tuple:
-    """The coefficients typed in a text field (``"1 0 -5.57"`` or with commas).
+    """The coefficients typed in a text field: numbers separated by spaces, commas or
+    semicolons (``"1 0 -5.57"``).
 
     >>> coefficients("2.3, 0.01 0", "Pn denominator")
     (2.3, 0.01, 0.0)
     """
     if not isinstance(text, str) or len(text) > 1000:
-        raise ParameterError(name, text, "numbers separated by spaces")
-    return tuple(parse_coefficients(name, text, "numbers separated by spaces"))
+        raise ParameterError(name, text, "numbers separated by spaces, commas or semicolons")
+    return tuple(
+        parse_coefficients(name, text, "numbers separated by spaces, commas or semicolons")
+    )
 
 
 def inputs_from_fields(

@@ -235,10 +235,9 @@ class UrdfRobot(LinkModel):
         from flexjoint import _core
 
         path = os.fspath(path)
+        key = _urdf_content(path)  # its own one-line error for a file that cannot be read
         try:
-            names = _URDF_JOINTS.get(
-                _urdf_content(path), lambda: tuple(_core.urdf_joint_names(path))
-            )
+            names = _URDF_JOINTS.get(key, lambda: tuple(_core.urdf_joint_names(path)))
         except ValueError as e:
             raise ParameterError("robot.urdf", path, f"a URDF Pinocchio can parse ({e})") from None
         return list(names)
