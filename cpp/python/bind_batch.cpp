@@ -14,12 +14,17 @@ void bind_batch(nb::module_& m) {
   m.def("batch_simd_path", &BatchSimulator::simd_path,
         "The lane code the batched engine runs on this CPU: 'avx2' or 'generic'.");
   nb::class_<BatchSimulator>(m, "BatchSimulator")
-      .def(nb::init<std::vector<Simulator*>>(), "runs"_a, nb::keep_alive<1, 2>(),
+      .def(nb::init<std::vector<Simulator*>, bool>(), "runs"_a, "exact"_a = true,
+           nb::keep_alive<1, 2>(),
            "The runs (Simulators of one structure: n, h, integrator, log_every) are stepped "
-           "together; each Simulator belongs to one batch and one thread at a time.")
+           "together; each Simulator belongs to one batch and one thread at a time.  exact: "
+           "logs bit-identical to Simulator.run's (False: the Stribeck exponential of the "
+           "SIMD lanes by a vector exp, results within 1e-12 relative).")
       .def_prop_ro("size", &BatchSimulator::size)
       .def_prop_ro("vectorised", &BatchSimulator::vectorised,
                    "Whether the plants are stepped in SIMD lanes (else one run at a time).")
+      .def_prop_ro("exact", &BatchSimulator::exact,
+                   "Whether the logs are bit-identical to Simulator.run's.")
       .def(
           "run",
           [](BatchSimulator& b, double duration) {
@@ -41,8 +46,10 @@ void bind_batch(nb::module_& m) {
             nb::gil_scoped_release r;
             b.reset();
             for (long i = 0; i < steps; ++i) b.step();
+            b.sync();
           },
           "steps"_a,
-          "reset(), then `steps` physics steps of every run, no logging (for benchmarks: "
-          "time it with the calling thread's CPU clock).");
+          "reset(), then `steps` physics steps of every run, no logging, and every run's "
+          "state brought up to date (for benchmarks: time it with the calling thread's CPU "
+          "clock).");
 }

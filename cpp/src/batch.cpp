@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "flexjoint/checks.hpp"
@@ -114,8 +115,17 @@ FJ_INLINE Etd etd(double a0, double h) {
 struct BatchLanes {
   std::size_t run[W] = {0, 0, 0, 0};
   int used = 0;
-  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, r2_max, sigma0, sigma1, f_v;
-  std::vector<unsigned char> stribeck;        // per joint and lane: f_s != f_c
+  // The runs' PlantInputs and state are not gathered yet (a new group): its next step
+  // takes the full path (BatchSimulator::full_inputs).
+  bool fresh = true;
+  // Every run of the group has the same external torque signals (term for term, bit for
+  // bit): fast_inputs evaluates them once, with the first run's Signals.
+  bool shared_ext = false;
+  double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
+  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, sigma0, sigma1, f_v;
+  // Per joint and lane: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
+  // f_s == f_c (no lane's r^2 is below it: no exponential).
+  std::vector<double> r2m;
   std::vector<const FrictionParams*> fric;    // per joint and lane (the static models)
   std::vector<unsigned char> lugre;           // per joint (the same kind in every lane)
   std::vector<double> x, k1, k2, k3, k4, xs;  // 5 n per lane
@@ -125,14 +135,49 @@ struct BatchLanes {
 
 namespace {
 
+// exp(x) of four lanes for x <= 0 (the Stribeck tail, exp(-r^2)), within a few ulp of
+// libm's (the relaxed mode, exact = false): x = k ln 2 + r with |r| <= ln 2 / 2 (Cody and
+// Waite's two-part ln 2, exact products for |k| < 2^21), exp(r) by its Taylor series to
+// r^13 / 13! (truncation < 5e-18 relative), times 2^k built in the exponent bits.  Lanes
+// below -708 (and NaN) give 0: there exp(x) |f_s - f_c| is far below the level's floor.
+FJ_INLINE v4d vexp_neg(v4d x) {
+  const v4l in = (v4l)(x >= splat(-708.0));
+  x = blend(in, x, splat(0.0));
+  const v4d shifter = splat(0x1.8p52);
+  const v4d t = x * splat(1.4426950408889634) + shifter;  // 1.5 2^52 + round(x / ln 2)
+  const v4d kd = t - shifter;
+  const v4l ki = (v4l)t - (v4l)shifter;
+  const v4d r =
+      (x - kd * splat(6.93147180369123816490e-01)) - kd * splat(1.90821492927058770002e-10);
+  v4d p = splat(kInvFact[13]);
+  for (int j = 12; j >= 0; --j) p = p * r + splat(kInvFact[j]);
+  const v4d scale = (v4d)((ki + splatl(1023)) << 52);
+  return blend(in, p * scale, splat(0.0));
+}
+
+FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of every lane (lugre_rate with the level
-// cache); the Stribeck exponential per lane, with the scalar code's libm call.
-FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s) {
+// cache).  The Stribeck exponential exp(-r^2): 1 where r^2 < 2^-54 (the correctly rounded
+// value, which libm returns: glibc's exp takes 1 + x there), so g + (f_s - f_c) exactly;
+// elsewhere, exact: libm's exp per lane (the scalar code's call), else one vector exp.
+FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact) {
   v4d g = ld(&L.f_c[o]) + ld(&L.f_l[o]) * vabs(tau_s);
   const v4d r = v * ld(&L.inv_vs[o]);
   const v4d r2 = r * r;
-  for (int l = 0; l < W; ++l)
-    if (L.stribeck[o + l] && r2[l] < L.r2_max[o + l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+  const v4l tail = (v4l)(r2 < ld(&L.r2m[o]));
+  const v4l one = tail & (v4l)(r2 < splat(0x1p-54));
+  const v4d dfs = ld(&L.dfs[o]);
+  g = blend(one, g + dfs, g);
+  const v4l rest = tail & ~one;
+  if (any(rest)) {
+    if (exact) {
+      for (int l = 0; l < W; ++l)
+        if (rest[l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+    } else {
+      g = blend(rest, g + dfs * vexp_neg(-r2), g);
+    }
+  }
   // g > 1e-12 ? g : 1e-12, lane by lane (a NaN level takes the floor, as in lugre_rate)
   const v4l big = (v4l)(g > splat(1e-12));
   const v4l sel = (big & (v4l)g) | (~big & (v4l)splat(1e-12));
@@ -141,7 +186,7 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s) {
 
 // Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
 FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
-                        int stage) {
+                        int stage, bool exact) {
   const double* el = stage == 0 ? L.el.data() : (stage == 1 ? L.el_mid.data() : L.el_end.data());
   const double* em = stage == 0 ? L.em.data() : (stage == 1 ? L.em_mid.data() : L.em_end.data());
   for (int i = 0; i < n; ++i) {
@@ -153,7 +198,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
     if (L.lugre[i]) {
       const v4d z = ld(x + (4 * n + i) * W);
       const v4d a0 = ld(&L.a0[o]);
-      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s);
+      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s, exact);
       const v4d zdot = v - a * z;
       tau_f = -(ld(&L.sigma0[o]) * z + ld(&L.sigma1[o]) * zdot + ld(&L.f_v[o]) * v);
       dz = v - (a - a0) * z;
@@ -236,7 +281,7 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
 }
 
 // Plant::step_rk4 for every lane of a group.
-FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
+FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
   double* x = L.x.data();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
@@ -245,7 +290,7 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
       const v4d v = ld(x + (3 * n + i) * W);
       const v4d tau_s = ld(&L.K[o]) * (ld(x + (2 * n + i) * W) - ld(x + o)) +
                         ld(&L.D[o]) * (v - ld(x + (n + i) * W));
-      a0 = lane_rate(L, o, v, tau_s);
+      a0 = lane_rate(L, o, v, tau_s, exact);
     }
     st(&L.a0[o], a0);
     if (!lanes_etd_series(L, o, a0, h)) {
@@ -267,7 +312,7 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
   double* xs = L.xs.data();
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   const int z0 = 4 * n;
-  lane_rhs(L, n, x, k1, true, 0);
+  lane_rhs(L, n, x, k1, true, 0, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k1 + j * W));
     const int o = i * W, z = (z0 + i) * W;
@@ -275,19 +320,19 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
     st(&L.za[o], za);
     st(xs + z, za);
   }
-  lane_rhs(L, n, xs, k2, false, 1);
+  lane_rhs(L, n, xs, k2, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k2 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(x + z) + hh * ld(&L.p1h[o]) * ld(k2 + z));
   }
-  lane_rhs(L, n, xs, k3, false, 1);
+  lane_rhs(L, n, xs, k3, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hv * ld(k3 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(&L.za[o]) + hh * ld(&L.p1h[o]) * (two * ld(k3 + z) - ld(k1 + z)));
   }
-  lane_rhs(L, n, xs, k4, false, 2);
+  lane_rhs(L, n, xs, k4, false, 2, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) {
       const int e = j * W;
@@ -312,7 +357,8 @@ bool lane_path_avx2() {
 
 std::string BatchSimulator::simd_path() { return lane_path_avx2() ? "avx2" : "generic"; }
 
-BatchSimulator::BatchSimulator(std::vector<Simulator*> runs) : runs_(std::move(runs)) {
+BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact)
+    : runs_(std::move(runs)), exact_(exact) {
   if (runs_.empty()) throw std::invalid_argument("runs: got an empty batch, expected >= 1 run");
   for (std::size_t r = 0; r < runs_.size(); ++r)
     if (!runs_[r]) throw std::invalid_argument("runs[" + std::to_string(r) + "]: null");
@@ -347,9 +393,31 @@ BatchSimulator::BatchSimulator(std::vector<Simulator*> runs) : runs_(std::move(r
         vectorised_ = false;
   }
   for (std::size_t r = 0; r < runs_.size(); ++r) all_.push_back(r);
+  next_event_.assign(runs_.size(), 0);
 }
 
 BatchSimulator::~BatchSimulator() = default;
+
+namespace {
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * 8) == 0);
+}
+// The same terms, bit for bit: two Signals that evaluate to the same numbers at every time.
+bool same_signal(const Signal& a, const Signal& b) {
+  const auto &x = a.terms(), &y = b.terms();
+  if (x.size() != y.size()) return false;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const SignalTerm &p = x[i], &q = y[i];
+    if (p.kind != q.kind || !same_bits(p.a, q.a) || !same_bits(p.b, q.b) ||
+        !same_bits(p.t0, q.t0) || !same_bits(p.t1, q.t1) || !same_bits(p.f, q.f) ||
+        !same_bits(p.phase, q.phase) || !same_bits(p.ramp, q.ramp) || !same_bits(p.ts, q.ts) ||
+        !same_bits(p.ys, q.ys))
+      return false;
+  }
+  return true;
+}
+}  // namespace
 
 void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
   lanes_.clear();
@@ -361,12 +429,11 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
     for (int l = 0; l < W; ++l) L.run[l] = active[g + std::min(l, L.used - 1)];
     const std::size_t P = static_cast<std::size_t>(n) * W;
     for (auto* v : {&L.K,      &L.D,      &L.inv_B,  &L.inv_J,  &L.f_c,    &L.f_l,   &L.dfs,
-                    &L.inv_vs, &L.r2_max, &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
+                    &L.inv_vs, &L.r2m,    &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
                     &L.ef,     &L.p1h,    &L.b1,     &L.b2,     &L.b4,     &L.za,    &L.tau_m,
                     &L.el,     &L.el_mid, &L.el_end, &L.em,     &L.em_mid, &L.em_end})
       v->assign(P, 0.0);
     for (auto* v : {&L.x, &L.k1, &L.k2, &L.k3, &L.k4, &L.xs}) v->assign(5 * P, 0.0);
-    L.stribeck.assign(P, 0);
     L.fric.assign(P, nullptr);
     L.lugre.assign(n, 0);
     for (int i = 0; i < n; ++i) {
@@ -385,16 +452,24 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.f_l[o] = f.f_l;
         L.dfs[o] = f.f_s - f.f_c;
         L.inv_vs[o] = c.inv_vs;
-        L.r2_max[o] = c.r2_max;
+        L.r2m[o] = f.f_s != f.f_c ? c.r2_max : -1.0;
         L.sigma0[o] = f.sigma0;
         L.sigma1[o] = f.sigma1;
         L.f_v[o] = f.f_v;
-        L.stribeck[o] = f.f_s != f.f_c;
         L.fric[o] = &f;
       }
     }
-    // The lanes keep the state from here on (only the plant changes it during a run);
-    // each step writes it back to the runs for their sensors, log and divergence check.
+    L.shared_ext = true;
+    const Simulator& s0 = *runs_[L.run[0]];
+    for (int l = 0; l < W; ++l) {
+      const Simulator& s = *runs_[L.run[l]];
+      L.lim[l] = std::min(s.opt_.state_bound, std::numeric_limits<double>::max());
+      for (int i = 0; i < n; ++i)
+        L.shared_ext = L.shared_ext && same_signal(s.ext_l_[i], s0.ext_l_[i]) &&
+                       same_signal(s.ext_m_[i], s0.ext_m_[i]);
+    }
+    // The lanes keep the state from here on (only the plant changes it during a run); a
+    // run gets it back when it samples its sensors, logs, diverges or ends (scatter).
     for (int l = 0; l < W; ++l) {
       const Vec& x = runs_[L.run[l]]->x_;
       for (int j = 0; j < 5 * n; ++j) L.x[j * W + l] = x[j];
@@ -404,51 +479,126 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
 }
 
 void BatchSimulator::run_controllers(std::size_t r) {
-  // The one place where a run's sensors, signals and controller blocks step (through the
-  // engine's own prepare_inputs: the same calls as the one-at-a-time engine).
+  // A run's sensors, signals and controller blocks for one step, through the engine's own
+  // prepare_inputs: the same calls as the one-at-a-time engine.
   runs_[r]->prepare_inputs();
+  next_event_[r] = next_event(r);
 }
 
-void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
-  if (!vectorised_) {
-    for (std::size_t r : active) {
-      Simulator& s = *runs_[r];
-      s.plant_->step(s.opt_.integrator, s.opt_.h, s.in_, s.x_);
+long BatchSimulator::next_event(std::size_t r) const {
+  const Simulator& s = *runs_[r];
+  long k = s.next_sample_;
+  for (long t : s.next_tick_) k = t < k ? t : k;
+  return k;
+}
+
+void BatchSimulator::scatter(const BatchLanes& L, int lane) {
+  double* x = runs_[L.run[lane]]->x_.data();
+  const double* lx = L.x.data() + lane;
+  for (int j = 0, states = 5 * n_; j < states; ++j) x[j] = lx[j * W];
+}
+
+void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
+                                 std::vector<std::int64_t>* rows) {
+  const int n = n_;
+  for (int l = 0; l < L.used; ++l) {
+    const std::size_t r = L.run[l];
+    scatter(L, l);
+    run_controllers(r);
+    if (logs) runs_[r]->record((*logs)[r], (*rows)[r]++);
+  }
+  // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
+  // stage values of a held external torque are its start value).
+  double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
+  double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
+  double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  for (int l = 0; l < W; ++l) {
+    const PlantInputs& in = runs_[L.run[l]]->in_;
+    const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
+    const bool vary = in.ext_varying;
+    const double* l1 = vary ? in.tau_ext_l_mid.data() : l0;
+    const double* l2 = vary ? in.tau_ext_l_end.data() : l0;
+    const double* m1 = vary ? in.tau_ext_m_mid.data() : m0;
+    const double* m2 = vary ? in.tau_ext_m_end.data() : m0;
+    for (int i = 0, o = l; i < n; ++i, o += W) {
+      tm[o] = u[i];
+      el[o] = l0[i];
+      em[o] = m0[i];
+      el_mid[o] = l1[i];
+      el_end[o] = l2[i];
+      em_mid[o] = m1[i];
+      em_end[o] = m2[i];
+    }
+  }
+  L.fresh = false;
+}
+
+// What prepare_inputs would change in the lanes, and nothing else: a run's controllers only
+// on its ticks (after its sensors got the state, when they sample), the saturated ZOH torque
+// into the lanes then; the external torques at the step's three stage times, once for the
+// group when its runs share the signals.  The lanes of the joints without a signal keep the
+// values the full path gathered (prepare_inputs does not write them either).  The runs'
+// PlantInputs go stale until the next full step, which is the only one that logs them.
+void BatchSimulator::fast_inputs(BatchLanes& L) {
+  const int n = n_;
+  double* tm = L.tau_m.data();
+  for (int l = 0; l < L.used; ++l) {
+    const std::size_t r = L.run[l];
+    Simulator& s = *runs_[r];
+    if (!s.blocks_.empty() && s.k_ != next_event_[r]) continue;
+    if (!s.blocks_.empty() && s.k_ == s.next_sample_) scatter(L, l);
+    s.tick_controllers();
+    s.plant_->saturate(s.u_held_, s.in_.tau_m);
+    next_event_[r] = next_event(r);
+    const double* u = s.in_.tau_m.data();
+    const int last = l + 1 == L.used ? W : l + 1;  // the padding lanes repeat the last run
+    for (int i = 0; i < n; ++i)
+      for (int d = l; d < last; ++d) tm[i * W + d] = u[i];
+  }
+  const Simulator& s0 = *runs_[L.run[0]];
+  const double h = h_, t = s0.t_;
+  const double ts[3] = {t, t + 0.5 * h, t + h * (1.0 - 1e-9)};  // prepare_inputs' times
+  double y[3];
+  double *el = L.el.data(), *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
+  double *em = L.em.data(), *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  auto put = [](double* a, double* b, double* c, int o, const double* v) {
+    a[o] = v[0];
+    b[o] = v[1];
+    c[o] = v[2];
+  };
+  if (L.shared_ext) {
+    for (int i = 0; i < n; ++i) {
+      if (!s0.ext_l_[i].empty()) {
+        s0.ext_l_[i].values3(ts, y);
+        for (int l = 0; l < W; ++l) put(el, el_mid, el_end, i * W + l, y);
+      }
+      if (!s0.ext_m_[i].empty()) {
+        s0.ext_m_[i].values3(ts, y);
+        for (int l = 0; l < W; ++l) put(em, em_mid, em_end, i * W + l, y);
+      }
     }
     return;
   }
-  const int n = n_;
-  for (BatchLanes& L : lanes_) {
-    // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
-    // stage values of a held external torque are its start value).
-    double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
-    double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
-    double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
-    for (int l = 0; l < W; ++l) {
-      const PlantInputs& in = runs_[L.run[l]]->in_;
-      const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
-      const bool vary = in.ext_varying;
-      const double* l1 = vary ? in.tau_ext_l_mid.data() : l0;
-      const double* l2 = vary ? in.tau_ext_l_end.data() : l0;
-      const double* m1 = vary ? in.tau_ext_m_mid.data() : m0;
-      const double* m2 = vary ? in.tau_ext_m_end.data() : m0;
-      for (int i = 0, o = l; i < n; ++i, o += W) {
-        tm[o] = u[i];
-        el[o] = l0[i];
-        em[o] = m0[i];
-        el_mid[o] = l1[i];
-        el_end[o] = l2[i];
-        em_mid[o] = m1[i];
-        em_end[o] = m2[i];
+  for (int l = 0; l < W; ++l) {
+    const Simulator& s = *runs_[L.run[l]];
+    for (int i = 0; i < n; ++i) {
+      if (!s.ext_l_[i].empty()) {
+        s.ext_l_[i].values3(ts, y);
+        put(el, el_mid, el_end, i * W + l, y);
+      }
+      if (!s.ext_m_[i].empty()) {
+        s.ext_m_[i].values3(ts, y);
+        put(em, em_mid, em_end, i * W + l, y);
       }
     }
-    lanes_step_rk4(L, n, h_);
-    const double* lx = L.x.data();
-    const int states = 5 * n;
-    for (int l = 0; l < L.used; ++l) {
-      double* x = runs_[L.run[l]]->x_.data();
-      for (int j = 0; j < states; ++j) x[j] = lx[j * W + l];
-    }
+  }
+}
+
+void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
+  // (the plants outside the lanes: one run at a time)
+  for (std::size_t r : active) {
+    Simulator& s = *runs_[r];
+    s.plant_->step(s.opt_.integrator, s.opt_.h, s.in_, s.x_);
   }
 }
 
@@ -463,11 +613,27 @@ void BatchSimulator::reset() {
   build_lanes(all_);
 }
 
+void BatchSimulator::sync() {
+  for (const BatchLanes& L : lanes_)
+    for (int l = 0; l < L.used; ++l) scatter(L, l);
+}
+
 void BatchSimulator::step() {
-  if (vectorised_ && lanes_.empty()) build_lanes(all_);
-  for (std::size_t r : all_) run_controllers(r);
-  step_plants(all_);
-  for (std::size_t r : all_) advance(r);
+  if (!vectorised_) {
+    for (std::size_t r : all_) run_controllers(r);
+    step_plants(all_);
+    for (std::size_t r : all_) advance(r);
+    return;
+  }
+  if (lanes_.empty()) build_lanes(all_);
+  for (BatchLanes& L : lanes_) {
+    if (L.fresh)
+      full_inputs(L, nullptr, nullptr);
+    else
+      fast_inputs(L);
+    lanes_step_rk4(L, n_, h_, exact_);
+    for (int l = 0; l < L.used; ++l) advance(L.run[l]);
+  }
 }
 
 std::vector<SimLog> BatchSimulator::run(double duration) {
@@ -496,22 +662,46 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
   build_lanes(active);
   std::vector<std::int64_t> rows(N, 0);
   std::int64_t next_log = 0;
+  const int states = 5 * n_;
   for (std::int64_t k = 0; k < steps && !active.empty(); ++k) {
-    for (std::size_t r : active) run_controllers(r);
-    if (k == next_log) {
-      next_log += log_every;
-      for (std::size_t r : active) runs_[r]->record(logs[r], rows[r]++);
-    }
-    step_plants(active);
+    const bool log_now = k == next_log;
+    if (log_now) next_log += log_every;
     bool stopped = false;
-    for (std::size_t r : active) {
-      advance(r);
-      if (!runs_[r]->state_ok()) {
-        runs_[r]->report_divergence(logs[r]);
-        stopped = true;
+    if (!vectorised_) {
+      for (std::size_t r : active) run_controllers(r);
+      if (log_now)
+        for (std::size_t r : active) runs_[r]->record(logs[r], rows[r]++);
+      step_plants(active);
+      for (std::size_t r : active) {
+        advance(r);
+        if (!runs_[r]->state_ok()) {
+          runs_[r]->report_divergence(logs[r]);
+          stopped = true;
+        }
+      }
+    } else {
+      for (BatchLanes& L : lanes_) {
+        if (log_now || L.fresh)
+          full_inputs(L, log_now ? &logs : nullptr, &rows);
+        else
+          fast_inputs(L);
+        lanes_step_rk4(L, n_, h_, exact_);
+        for (int l = 0; l < L.used; ++l) advance(L.run[l]);
+        // Simulator::state_ok of the four lanes at once: |x| <= lim (false for NaN)
+        const double* x = L.x.data();
+        const v4d lim = ld(L.lim);
+        v4l ok = splatl(-1);
+        for (int j = 0; j < states; ++j) ok &= (v4l)(vabs(ld(x + j * W)) <= lim);
+        for (int l = 0; l < L.used; ++l)
+          if (!ok[l]) {
+            scatter(L, l);
+            runs_[L.run[l]]->report_divergence(logs[L.run[l]]);
+            stopped = true;
+          }
       }
     }
     if (stopped) {  // a diverged run stops alone; the others go on in new lane groups
+      sync();
       std::vector<std::size_t> still;
       for (std::size_t r : active)
         if (!logs[r].diverged) still.push_back(r);
@@ -519,6 +709,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
       build_lanes(active);
     }
   }
+  sync();
   for (std::size_t r = 0; r < N; ++r) {
     if (!logs[r].diverged && rows[r] < samples) {
       run_controllers(r);

@@ -2,15 +2,28 @@
 // step, integrator and log interval; any drive, friction, sensor, seed and controller
 // parameters) stepped together in one call.
 //
-// Each run keeps its own Simulator: its sensors, signals and controller blocks step per run
-// exactly as in Simulator::run (one place: BatchSimulator::run_controllers).  The plant of
+// Each run keeps its own Simulator: its sensors and controller blocks step per run through
+// the engine's own code (Simulator::prepare_inputs, or its tick_controllers on the run's
+// ticks between log rows), so they compute what they compute in Simulator::run.  The plant of
 // runs whose link is a set of independent inertias (the 1-DOF testbeds) integrated with RK4
 // is stepped across runs in structure-of-arrays lanes, four runs per 256-bit register (AVX2
 // when the CPU has it, chosen at run time; the same code on two SSE2 halves otherwise).
 // The lanes perform the one-at-a-time plant's operations in its order, without fused
-// multiply-adds, so every run's log is bit-identical to Simulator::run's.  Any other plant
+// multiply-adds, so every run's log is bit-identical to Simulator::run's (unless exact = false,
+// below).  Any other plant
 // (URDF and closed-form multi-DOF links, the semi-implicit integrator, friction kinds that
 // differ between runs at one joint) is stepped per run inside the same call.
+//
+// Between the steps that need it, a lane group keeps its runs' plant state and inputs in
+// the lanes: a run's Simulator gets its state back only when it samples its sensors, logs a
+// row, diverges or ends; its controllers tick (and their zero-order hold is saturated into
+// the lanes) only on their ticks; an external torque that every run of a group has with the
+// same terms is evaluated once for the group.  The numbers are the same as per run.
+//
+// `exact` (the default) keeps every log bit-identical to Simulator::run's.  With
+// exact = false the Stribeck exponential of the lanes is a vector exp (a few ulp from libm's)
+// instead of one libm call per lane and stage: the logs then equal the one-at-a-time
+// engine's to <= 1e-12 relative (tests/sim/test_batch.py), not bit for bit.
 //
 // A run that diverges stops alone (its log says so, as Simulator::run's does); the others
 // continue unchanged.
@@ -30,13 +43,15 @@ class BatchSimulator {
   // The runs are not owned; they must outlive the batch.  Throws std::invalid_argument
   // naming the run ("runs[3].h: got ..., expected the batch's 1e-4 s") unless every run
   // has the first run's n, h, integrator and log_every.
-  explicit BatchSimulator(std::vector<Simulator*> runs);
+  explicit BatchSimulator(std::vector<Simulator*> runs, bool exact = true);
   ~BatchSimulator();
   BatchSimulator(const BatchSimulator&) = delete;
   BatchSimulator& operator=(const BatchSimulator&) = delete;
   std::size_t size() const { return runs_.size(); }
   // Whether the plants are stepped in SIMD lanes (else per run).
   bool vectorised() const { return vectorised_; }
+  // Whether the logs are bit-identical to Simulator::run's (see above).
+  bool exact() const { return exact_; }
   // "avx2" or "generic": the lane code this CPU runs.
   static std::string simd_path();
   // Runs every simulator for `duration` seconds from t = 0, as Simulator::run does for one.
@@ -45,17 +60,26 @@ class BatchSimulator {
   std::vector<SimLog> run(double duration);
   // Lower-level API for benchmarks: reset() resets every run, step() advances all runs
   // by one physics step (no logging, no divergence check; the lanes hold the state
-  // taken at reset()).
+  // taken at reset(), and a run's Simulator::state() is current only after sync()).
   void reset();
   void step();
+  void sync();
 
  private:
   void build_lanes(const std::vector<std::size_t>& active);
   void run_controllers(std::size_t r);  // sensors, signals and blocks of run r for one step
   void step_plants(const std::vector<std::size_t>& active);
   void advance(std::size_t r);
+  // Lane group L for one step: every run's inputs through prepare_inputs (and, with `log`,
+  // a log row) and gathered into the lanes ("full"), or only what changes ("fast").
+  void full_inputs(BatchLanes& L, std::vector<SimLog>* logs, std::vector<std::int64_t>* rows);
+  void fast_inputs(BatchLanes& L);
+  void scatter(const BatchLanes& L, int lane);  // lane's state into its run's Simulator
+  long next_event(std::size_t r) const;         // run r's next sensor sample or block tick
   std::vector<Simulator*> runs_;
   bool vectorised_ = false;
+  bool exact_ = true;
+  std::vector<long> next_event_;  // per run: the step of its next sample or tick
   int n_ = 0;
   double h_ = 0.0;
   std::vector<BatchLanes> lanes_;
