@@ -3,6 +3,7 @@
 // another structure are refused with the run and field named.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -120,6 +121,40 @@ TEST_CASE("the batched engine logs the sampled bus as one run at a time does") {
     if (i != 3) CHECK(one.bus.samples == 3000 / 20 + 1);
   }
   CHECK(logs[3].bus.samples < 3000 / 20);
+}
+
+TEST_CASE("step() keeps the state in the lanes; sync() gives each run the state of step() alone") {
+  // 6 runs (a full lane group and a padded one), 3000 steps: the controllers tick every
+  // 20 steps and sample their sensors from the lanes' state; after sync() every run's
+  // state is the one-at-a-time engine's bit for bit (exact) or to 1e-12 (exact = false).
+  for (bool exact : {true, false}) {
+    std::vector<std::unique_ptr<Simulator>> alone, batched;
+    std::vector<Simulator*> ptrs;
+    for (int i = 0; i < 6; ++i) {
+      alone.push_back(testbed(i));
+      batched.push_back(testbed(i));
+      ptrs.push_back(batched.back().get());
+    }
+    BatchSimulator batch(ptrs, exact);
+    CHECK(batch.exact() == exact);
+    batch.reset();
+    for (int k = 0; k < 3000; ++k) batch.step();
+    batch.sync();
+    for (int i = 0; i < 6; ++i) {
+      alone[i]->reset();
+      for (int k = 0; k < 3000; ++k) alone[i]->step();
+      const Vec& a = alone[i]->state();
+      const Vec& b = batched[i]->state();
+      CHECK(batched[i]->time() == alone[i]->time());
+      CHECK(std::fabs(a[3]) > 1e-3);  // the motor moves (dtheta)
+      for (int j = 0; j < 5; ++j) {
+        if (exact)
+          CHECK(b[j] == a[j]);
+        else
+          CHECK(std::fabs(b[j] - a[j]) <= 1e-12 * std::fabs(a[j]));
+      }
+    }
+  }
 }
 
 TEST_CASE("a batched step allocates nothing") {

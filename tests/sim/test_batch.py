@@ -9,7 +9,7 @@ import pytest
 from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, Friction, InertiaLinks, PlanarArm2, Step
 from flexjoint.models.sensors import Sensors
-from flexjoint.models.signals import Pulse
+from flexjoint.models.signals import Pulse, Sine
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.batch import BATCH_MARK, simulate_batch
 from flexjoint.sim.controllers import MotorDOB
@@ -77,6 +77,72 @@ def test_batch_in_simd_lanes_is_bit_identical_to_one_at_a_time():
     # the runs did differ (a batch that ran one run eight times would pass the loop above
     # only if simulate() did the same)
     assert len({float(r.theta[-1, 0]) for r in res}) == 8
+
+
+def test_a_load_every_run_of_a_lane_group_shares_is_evaluated_once_and_bit_identical():
+    # 8 runs: the first lane group shares one link load and one motor load (equal terms,
+    # separate objects: evaluated once for the group), the second group shares another
+    # link load; the references move the motors through sticking, the Stribeck region
+    # and sliding, and the runs tick their controllers at two rates.
+    runs = []
+    for i in range(8):
+        load = 15.0 if i < 4 else -9.0
+        run = {
+            "robot": _testbed(B=2.0 + 0.1 * i, f_c=10.0 + i, f_s=13.0 + i, J=0.8 + 0.05 * i),
+            "controllers": MotorPD(Kc=60.0 + 5.0 * i, Kd=6.0, rate_hz=500.0 if i % 2 else 1000.0),
+            "reference": Sine(0.2 + 0.02 * i, 2.0) if i % 3 else Step(0.1),
+            "external_torque_link": Pulse(amplitude=load, t_on=0.1, t_off=0.4, ramp=0.1),
+            "seed": i,
+        }
+        if i < 4:
+            run["external_torque_motor"] = Pulse(amplitude=2.0, t_on=0.2, t_off=0.5, ramp=0.05)
+        runs.append(run)
+    res = simulate_batch(runs, DURATION, log_every=7, threads=1, batch_size=8)
+    assert all(res.vectorised) and res.exact
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone(run, log_every=7))
+    assert len({float(r.theta[-1, 0]) for r in res}) == 8
+
+
+def _moving_runs(count=8):
+    """_runs() with references that move every motor through the Stribeck region."""
+    return [{**r, "reference": Sine(0.3, 3.0 + 0.5 * i)} for i, r in enumerate(_runs(count))]
+
+
+def test_relaxed_mode_stays_within_1e12_of_one_at_a_time_over_a_closed_loop_run():
+    # exact=False: the Stribeck exponential of the lanes is a vector exp, so the samples
+    # may differ from simulate()'s in the last bits; over a whole closed-loop run (PD and
+    # DOB controllers, noisy sensors, loads, moving references) every series stays within
+    # 1e-12 of its largest magnitude.
+    runs = _moving_runs(8)
+    res = simulate_batch(runs, 1.5, log_every=5, threads=1, exact=False)
+    assert all(res.vectorised) and not res.exact
+    for run, got in zip(runs, res):
+        ref = simulate(
+            run["robot"],
+            run["controllers"],
+            1.5,
+            log_every=5,
+            **{k: v for k, v in run.items() if k not in ("robot", "controllers")},
+        )
+        assert len(got) == len(ref) and not got.diverged
+        np.testing.assert_array_equal(got.t, ref.t)
+        for name in (*SERIES, *ref.signals):
+            a, b = got.series(name), ref.series(name)
+            scale = float(np.abs(b).max())
+            assert np.abs(a - b).max() <= 1e-12 * scale, name
+        assert float(np.abs(ref.dtheta).max()) > 0.1  # the motor slid (v_s = 0.05 rad/s)
+
+
+def test_a_diverging_run_stops_alone_in_the_relaxed_mode_too():
+    runs = _moving_runs(6)
+    runs[4] = {**runs[4], "controllers": MotorPD(Kc=50.0, Kd=5000.0, rate_hz=500.0)}
+    res = simulate_batch(runs, DURATION, log_every=5, threads=1, exact=False)
+    assert res.diverged.tolist() == [i == 4 for i in range(6)]
+    alone = _alone(runs[4], log_every=5)
+    assert alone.diverged and res[4].t_diverged == alone.t_diverged
+    for i in (0, 1, 2, 3, 5):
+        assert len(res[i]) == len(_alone(runs[i], log_every=5))
 
 
 def test_a_batch_that_is_not_a_multiple_of_the_lanes_and_static_friction():
@@ -159,6 +225,8 @@ def test_bad_input_is_one_line_naming_the_run_and_field():
         simulate_batch([{"robot": _testbed()}], 0.1, threads=0)
     with pytest.raises(ParameterError, match=r"^duration: got -1"):
         simulate_batch([{"robot": _testbed()}], -1)
+    with pytest.raises(ParameterError, match=r"^exact: got 'yes', expected True or False$"):
+        simulate_batch([{"robot": _testbed()}], 0.1, exact="yes")
     with pytest.raises(ParameterError, match=r"^gain: got 3, expected no such argument"):
         simulate_batch([{"robot": _testbed()}], 0.1, gain=3)
 

@@ -75,6 +75,7 @@ class BatchResult:
     results: tuple[SimulationResult, ...]
     vectorised: tuple[bool, ...] = field(default=())  # per run: plant in SIMD lanes
     simd: str = "generic"  # the lane code this CPU ran ("avx2" or "generic")
+    exact: bool = True  # bit-identical to simulate() (False: within 1e-12 relative)
 
     def __len__(self) -> int:
         return len(self.results)
@@ -155,6 +156,7 @@ def simulate_batch(
     allow_native: bool = False,
     threads: int | None = None,
     batch_size: int = DEFAULT_BATCH_SIZE,
+    exact: bool = True,
     **common: typing.Any,
 ) -> BatchResult:
     """Simulate many runs of one structure together.
@@ -169,6 +171,12 @@ def simulate_batch(
     threads : worker threads (default: every core); each runs one batch at a time with
         the GIL released
     batch_size : runs per call of the batched engine
+    exact : True (the default): every run's samples are bit-identical to
+        :func:`simulate`'s.  False: the SIMD lanes compute the Stribeck exponential with a
+        vector ``exp`` (a few ulp from libm's) instead of one libm call per lane and RK4
+        stage; the samples then equal :func:`simulate`'s to about 1e-12 relative (of each
+        series' largest magnitude), not bit for bit.  Plants outside the lanes are exact
+        either way.
     **common : any of :data:`PER_RUN_KEYS`, for every run that does not set it
 
     Returns
@@ -207,6 +215,9 @@ def simulate_batch(
     cpus = os.cpu_count() or 1
     threads = cpus if threads is None else check_int("threads", threads, 1, 4096)
     batch_size = check_int("batch_size", batch_size, 1, 2**20)
+    if not isinstance(exact, (bool, np.bool_)):
+        raise ParameterError("exact", exact, "True or False")
+    exact = bool(exact)
 
     built: list[BuiltRun] = []
     for i, run in enumerate(runs):
@@ -257,7 +268,7 @@ def simulate_batch(
     ]
 
     def run_batch(indices: list[int]) -> tuple[list[int], list[dict], bool]:
-        engine = _core.BatchSimulator([built[i].sim for i in indices])
+        engine = _core.BatchSimulator([built[i].sim for i in indices], exact=exact)
         return indices, engine.run(built[indices[0]].duration), bool(engine.vectorised)
 
     logs: list[dict | None] = [None] * len(built)
@@ -275,7 +286,7 @@ def simulate_batch(
     results = tuple(
         finish_run(typing.cast(dict, d), b, raise_on_divergence=False) for d, b in zip(logs, built)
     )
-    return BatchResult(results, tuple(lanes), str(_core.batch_simd_path()))
+    return BatchResult(results, tuple(lanes), str(_core.batch_simd_path()), exact)
 
 
 __all__ = ["simulate_batch", "BatchResult", "PER_RUN_KEYS", "SERIES"]
