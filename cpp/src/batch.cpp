@@ -122,6 +122,7 @@ struct BatchLanes {
   // bit): fast_inputs evaluates them once, with the first run's Signals.
   bool shared_ext = false;
   double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
+  long next_event = 0;           // the first step at which one of the runs ticks
   std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, sigma0, sigma1, f_v;
   // Per joint and lane: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
   // f_s == f_c (no lane's r^2 is below it: no exponential).
@@ -345,6 +346,86 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
   }
 }
 
+// Plant::step_rk4 for every lane of a group of one-joint runs (the 1-DOF testbeds): the
+// expressions of lanes_step_rk4 and lane_rhs with n = 1, in the same order, on local vectors
+// instead of the state and stage arrays (so that the compiler keeps them in registers).
+struct Rhs1 {
+  v4d q, dq, th, v, z;
+};
+
+FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre, bool first, v4d el,
+                         v4d em, bool exact) {
+  const v4d tau_s = ld(&L.K[0]) * (x.th - x.q) + ld(&L.D[0]) * (x.v - x.dq);
+  v4d tau_f, dz = splat(0.0);
+  if (lugre) {
+    const v4d a = first ? a0 : lane_rate(L, 0, x.v, tau_s, exact);
+    const v4d zdot = x.v - a * x.z;
+    tau_f = -(ld(&L.sigma0[0]) * x.z + ld(&L.sigma1[0]) * zdot + ld(&L.f_v[0]) * x.v);
+    dz = x.v - (a - a0) * x.z;
+  } else {
+    for (int l = 0; l < W; ++l) tau_f[l] = static_friction(*L.fric[l], x.v[l], tau_s[l]);
+  }
+  const v4d tl = tau_s + el;
+  Rhs1 d;
+  d.th = x.v;
+  d.v = (ld(&L.tau_m[0]) + tau_f - tau_s + em) * ld(&L.inv_B[0]);
+  d.z = dz;
+  d.q = x.dq;
+  d.dq = tl * ld(&L.inv_J[0]);
+  return d;
+}
+
+FJ_LANE_CLONES void lanes_step_rk4_1(BatchLanes& L, double h, bool exact) {
+  double* xp = L.x.data();
+  const Rhs1 x{ld(xp), ld(xp + W), ld(xp + 2 * W), ld(xp + 3 * W), ld(xp + 4 * W)};
+  const bool lugre = L.lugre[0];
+  v4d a0 = splat(0.0);
+  if (lugre) {
+    const v4d tau_s = ld(&L.K[0]) * (x.th - x.q) + ld(&L.D[0]) * (x.v - x.dq);
+    a0 = lane_rate(L, 0, x.v, tau_s, exact);
+  }
+  st(&L.a0[0], a0);
+  if (!lanes_etd_series(L, 0, a0, h)) {
+    for (int l = 0; l < W; ++l) {
+      const Etd e = etd(a0[l], h);
+      L.eh[l] = e.eh;
+      L.ef[l] = e.ef;
+      L.p1h[l] = e.p1h;
+      L.b1[l] = e.b1;
+      L.b2[l] = e.b2;
+      L.b4[l] = e.b4;
+    }
+  }
+  const v4d eh = ld(&L.eh[0]), p1h = ld(&L.p1h[0]);
+  const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
+  const v4d el0 = ld(&L.el[0]), el1 = ld(&L.el_mid[0]), el2 = ld(&L.el_end[0]);
+  const v4d em0 = ld(&L.em[0]), em1 = ld(&L.em_mid[0]), em2 = ld(&L.em_end[0]);
+  const Rhs1 k1 = lane_rhs1(L, x, a0, lugre, true, el0, em0, exact);
+  const v4d za = eh * x.z + hh * p1h * k1.z;
+  const Rhs1 x2{x.q + hh * k1.q, x.dq + hh * k1.dq, x.th + hh * k1.th, x.v + hh * k1.v, za};
+  const Rhs1 k2 = lane_rhs1(L, x2, a0, lugre, false, el1, em1, exact);
+  const Rhs1 x3{x.q + hh * k2.q, x.dq + hh * k2.dq, x.th + hh * k2.th, x.v + hh * k2.v,
+                eh * x.z + hh * p1h * k2.z};
+  const Rhs1 k3 = lane_rhs1(L, x3, a0, lugre, false, el1, em1, exact);
+  const Rhs1 x4{x.q + hv * k3.q, x.dq + hv * k3.dq, x.th + hv * k3.th, x.v + hv * k3.v,
+                eh * za + hh * p1h * (two * k3.z - k1.z)};
+  const Rhs1 k4 = lane_rhs1(L, x4, a0, lugre, false, el2, em2, exact);
+  st(xp, x.q + h6 * (k1.q + two * k2.q + two * k3.q + k4.q));
+  st(xp + W, x.dq + h6 * (k1.dq + two * k2.dq + two * k3.dq + k4.dq));
+  st(xp + 2 * W, x.th + h6 * (k1.th + two * k2.th + two * k3.th + k4.th));
+  st(xp + 3 * W, x.v + h6 * (k1.v + two * k2.v + two * k3.v + k4.v));
+  st(xp + 4 * W, ld(&L.ef[0]) * x.z + hv * (ld(&L.b1[0]) * k1.z + ld(&L.b2[0]) * (k2.z + k3.z) +
+                                            ld(&L.b4[0]) * k4.z));
+}
+
+// The lane code for n joints.
+FJ_INLINE void lanes_step(BatchLanes& L, int n, double h, bool exact) {
+  if (n == 1)
+    lanes_step_rk4_1(L, h, exact);
+  else
+    lanes_step_rk4(L, n, h, exact);
+}
+
 bool lane_path_avx2() {
 #if FJ_HAVE_CLONES
   __builtin_cpu_init();
@@ -487,6 +568,7 @@ void BatchSimulator::run_controllers(std::size_t r) {
 
 long BatchSimulator::next_event(std::size_t r) const {
   const Simulator& s = *runs_[r];
+  if (s.blocks_.empty()) return s.k_ + 1;  // a feed-forward torque sampled every step
   long k = s.next_sample_;
   for (long t : s.next_tick_) k = t < k ? t : k;
   return k;
@@ -506,6 +588,7 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
     scatter(L, l);
     run_controllers(r);
     if (logs) runs_[r]->record((*logs)[r], (*rows)[r]++);
+    L.next_event = l == 0 ? next_event_[r] : std::min(L.next_event, next_event_[r]);
   }
   // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
   // stage values of a held external torque are its start value).
@@ -542,20 +625,26 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
 void BatchSimulator::fast_inputs(BatchLanes& L) {
   const int n = n_;
   double* tm = L.tau_m.data();
-  for (int l = 0; l < L.used; ++l) {
-    const std::size_t r = L.run[l];
-    Simulator& s = *runs_[r];
-    if (!s.blocks_.empty() && s.k_ != next_event_[r]) continue;
-    if (!s.blocks_.empty() && s.k_ == s.next_sample_) scatter(L, l);
-    s.tick_controllers();
-    s.plant_->saturate(s.u_held_, s.in_.tau_m);
-    next_event_[r] = next_event(r);
-    const double* u = s.in_.tau_m.data();
-    const int last = l + 1 == L.used ? W : l + 1;  // the padding lanes repeat the last run
-    for (int i = 0; i < n; ++i)
-      for (int d = l; d < last; ++d) tm[i * W + d] = u[i];
-  }
   const Simulator& s0 = *runs_[L.run[0]];
+  if (s0.k_ >= L.next_event) {  // some run of the group ticks at this step
+    long next = std::numeric_limits<long>::max();
+    for (int l = 0; l < L.used; ++l) {
+      const std::size_t r = L.run[l];
+      Simulator& s = *runs_[r];
+      if (s.k_ == next_event_[r]) {
+        if (!s.blocks_.empty() && s.k_ == s.next_sample_) scatter(L, l);
+        s.tick_controllers();
+        s.plant_->saturate(s.u_held_, s.in_.tau_m);
+        next_event_[r] = next_event(r);
+        const double* u = s.in_.tau_m.data();
+        const int last = l + 1 == L.used ? W : l + 1;  // the padding lanes repeat the last run
+        for (int i = 0; i < n; ++i)
+          for (int d = l; d < last; ++d) tm[i * W + d] = u[i];
+      }
+      next = std::min(next, next_event_[r]);
+    }
+    L.next_event = next;
+  }
   const double h = h_, t = s0.t_;
   const double ts[3] = {t, t + 0.5 * h, t + h * (1.0 - 1e-9)};  // prepare_inputs' times
   double y[3];
@@ -602,7 +691,7 @@ void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
   }
 }
 
-void BatchSimulator::advance(std::size_t r) {
+inline void BatchSimulator::advance(std::size_t r) {
   Simulator& s = *runs_[r];
   ++s.k_;
   s.t_ = static_cast<double>(s.k_) * s.opt_.h;
@@ -631,7 +720,7 @@ void BatchSimulator::step() {
       full_inputs(L, nullptr, nullptr);
     else
       fast_inputs(L);
-    lanes_step_rk4(L, n_, h_, exact_);
+    lanes_step(L, n_, h_, exact_);
     for (int l = 0; l < L.used; ++l) advance(L.run[l]);
   }
 }
@@ -685,7 +774,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
           full_inputs(L, log_now ? &logs : nullptr, &rows);
         else
           fast_inputs(L);
-        lanes_step_rk4(L, n_, h_, exact_);
+        lanes_step(L, n_, h_, exact_);
         for (int l = 0; l < L.used; ++l) advance(L.run[l]);
         // Simulator::state_ok of the four lanes at once: |x| <= lim (false for NaN)
         const double* x = L.x.data();

@@ -155,6 +155,32 @@ def test_a_batch_that_is_not_a_multiple_of_the_lanes_and_static_friction():
         _assert_identical(got, _alone({**common, **run}, log_every=3))
 
 
+def test_lanes_of_two_independent_joints_are_bit_identical():
+    # two inertia links (a decoupled link: in lanes, by the n-joint lane code, not the
+    # one-joint one), each with its own LuGre motor and a load on joint 1 only
+    def robot(i):
+        fr = Friction.lugre(f_c=10.0 + i, f_s=13.0 + i, v_s=0.05, sigma0=5e3, sigma1=50.0)
+        return FlexibleJointRobot(
+            InertiaLinks((0.8 + 0.1 * i, 1.3)), Drive(B=2.0 + 0.1 * i, K=2e4, D=18.9), fr
+        )
+
+    runs = [
+        {
+            "robot": robot(i),
+            "reference": [Sine(0.2, 2.0 + i), Step(-0.1)],
+            "external_torque_link": {1: Pulse(amplitude=5.0, t_on=0.1, t_off=0.3, ramp=0.05)},
+            "seed": i,
+        }
+        for i in range(5)
+    ]
+    common = {"controllers": MotorPD(Kc=60.0, Kd=6.0, rate_hz=500.0)}
+    res = simulate_batch(runs, DURATION, log_every=6, threads=1, **common)
+    assert all(res.vectorised)
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone({**common, **run}, log_every=6))
+    assert float(np.abs(res[0].dtheta).max()) > 0.05  # past v_s: the Stribeck region
+
+
 def test_plants_outside_the_lanes_run_per_run_in_the_batch_and_are_identical():
     arm = FlexibleJointRobot(
         PlanarArm2(), Drive(B=0.5, K=5e3, D=5.0), Friction.lugre(f_c=1.0, sigma0=1e3, sigma1=5.0)
