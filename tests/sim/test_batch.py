@@ -45,11 +45,11 @@ def _runs(count=8):
     return runs
 
 
-def _alone(run, **kw):
+def _alone(run, duration=DURATION, **kw):
     args = dict(run)
     robot = args.pop("robot")
     ctl = args.pop("controllers")
-    return simulate(robot, ctl, DURATION, raise_on_divergence=False, **kw, **args)
+    return simulate(robot, ctl, duration, raise_on_divergence=False, **kw, **args)
 
 
 def _assert_identical(a, b):
@@ -110,28 +110,25 @@ def _moving_runs(count=8):
 
 
 def test_relaxed_mode_stays_within_1e12_of_one_at_a_time_over_a_closed_loop_run():
-    # exact=False: the Stribeck exponential of the lanes is a vector exp, so the samples
-    # may differ from simulate()'s in the last bits; over a whole closed-loop run (PD and
-    # DOB controllers, noisy sensors, loads, moving references) every series stays within
-    # 1e-12 of its largest magnitude.
+    # exact=False: the Stribeck exponential of the lanes is a vector exp (within 1 ulp of
+    # libm's, different in about one argument in ten), so the samples may differ from
+    # simulate()'s in the last bits; over a whole closed-loop run (PD and DOB controllers,
+    # noisy sensors, loads, moving references, 6 s) every series stays within 1e-12 of
+    # its largest magnitude (measured: 5e-15).
     runs = _moving_runs(8)
-    res = simulate_batch(runs, 1.5, log_every=5, threads=1, exact=False)
+    res = simulate_batch(runs, 6.0, log_every=20, threads=1, exact=False)
     assert all(res.vectorised) and not res.exact
+    differing = 0
     for run, got in zip(runs, res):
-        ref = simulate(
-            run["robot"],
-            run["controllers"],
-            1.5,
-            log_every=5,
-            **{k: v for k, v in run.items() if k not in ("robot", "controllers")},
-        )
+        ref = _alone(run, log_every=20, duration=6.0)
         assert len(got) == len(ref) and not got.diverged
         np.testing.assert_array_equal(got.t, ref.t)
         for name in (*SERIES, *ref.signals):
             a, b = got.series(name), ref.series(name)
-            scale = float(np.abs(b).max())
-            assert np.abs(a - b).max() <= 1e-12 * scale, name
+            assert np.abs(a - b).max() <= 1e-12 * float(np.abs(b).max()), name
+            differing += int((a != b).sum())
         assert float(np.abs(ref.dtheta).max()) > 0.1  # the motor slid (v_s = 0.05 rad/s)
+    assert differing > 0  # the relaxed exp was used (its last bits are not libm's)
 
 
 def test_a_diverging_run_stops_alone_in_the_relaxed_mode_too():
