@@ -19,6 +19,28 @@ def test_batch_bench_quick_reports_a_ratio_of_cpu_times():
     assert math.isclose(
         r["batch_step_speedup"], r["single_step_cpu_ns"] / r["batch_step_cpu_ns"], rel_tol=1e-12
     )
+    for mode in ("moving", "moving_relaxed"):
+        assert math.isclose(
+            r[f"batch_step_speedup_{mode}"],
+            r["single_step_cpu_ns_moving"] / r[f"batch_step_cpu_ns_{mode}"],
+            rel_tol=1e-12,
+        )
+
+
+def test_the_timed_window_is_at_rest_and_the_moving_one_slides():
+    # the testbed's first 5 s are before its load: every state stays 0; the sine
+    # reference of the moving runs makes the motors slide past v_s = 0.05 rad/s
+    rest, moving = batch._simulators(2), batch._simulators(2, moving=True)
+    speeds = []
+    for s in moving:
+        s.reset()
+        for _ in range(2000):
+            s.step()
+            speeds.append(abs(float(s.state[3])))
+    assert max(speeds) > 0.05
+    for s in rest:
+        s.time_steps(2000)
+        assert not s.state.any()
 
 
 def test_batch_targets_are_the_issue_s():

@@ -6,6 +6,13 @@ stepped alone by its ``Simulator`` (``time_steps``), then the same 16 simulators
 stepped together by one ``BatchSimulator``; both on the calling thread, timed on its CPU
 clock (:func:`time.thread_time`), side by side in one run.  The figure is the ratio of the
 CPU time per run-step: one-at-a-time over batched.
+
+``batch_step_speedup`` is the batched engine's default, exact mode (bit-identical to the
+one-at-a-time engine; what ``simulate_batch`` and the sweeps run).  The testbed's first
+5 s (the timed window) are at rest before the load arrives; ``*_moving`` keys time the same
+runs with a sine reference under which every motor slides at up to about 0.13 rad/s, inside
+the Stribeck band (where each lane and RK4 stage evaluates the exponential), in the exact
+and the relaxed mode (``exact=False``: the Stribeck exponential by a vector exp).
 """
 
 from __future__ import annotations
@@ -18,10 +25,12 @@ from flexjoint.bench._common import median_time
 RUNS = 16  #: runs in the batch (four lane groups)
 
 
-def _simulators(runs: int = RUNS):
-    """The testbed's native simulators, one per run, with parameters moved run by run."""
+def _simulators(runs: int = RUNS, moving: bool = False):
+    """The testbed's native simulators, one per run, with parameters moved run by run;
+    ``moving``: with a sine reference (0.3 rad, 2 Hz) under which the motors slide."""
     from dataclasses import replace
 
+    from flexjoint.models import Sine
     from flexjoint.sim.blocks import MotorPD
     from flexjoint.sim.experiment import Experiment
     from flexjoint.sim.simulate import build_run
@@ -35,10 +44,26 @@ def _simulators(runs: int = RUNS):
             external_torque_link=fjr1.external_torque(tb),
             log_every=fjr1.LOG_EVERY,
             seed=i,
+            reference=Sine(0.3, 2.0) if moving else None,
         )
         built = build_run(fjr1.robot(tb), MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=fjr1.RATE_HZ), setup)
         sims.append(built.sim)
     return sims
+
+
+def _ratio(sims, steps: int, repeats: int, exact: bool = True) -> tuple[float, float]:
+    """CPU seconds per run-step of ``sims`` stepped alone and stepped in one batch."""
+    from flexjoint import _core
+
+    batch = _core.BatchSimulator(sims, exact=exact)
+
+    def alone():
+        for s in sims:
+            s.time_steps(steps)
+
+    one = median_time(alone, repeats, clock=time.thread_time) / (len(sims) * steps)
+    together = median_time(lambda: batch.time_steps(steps), repeats, clock=time.thread_time)
+    return one, together / (len(sims) * steps)
 
 
 def bench(quick: bool = False) -> dict:
@@ -48,22 +73,22 @@ def bench(quick: bool = False) -> dict:
     steps = 5_000 if quick else 50_000  # 0.5 s / 5 s simulated per run
     repeats = 1 if quick else 3
     sims = _simulators()
-    batch = _core.BatchSimulator(sims)
-
-    def alone():
-        for s in sims:
-            s.time_steps(steps)
-
-    one = median_time(alone, repeats, clock=time.thread_time) / (len(sims) * steps)
-    together = median_time(lambda: batch.time_steps(steps), repeats, clock=time.thread_time)
-    together /= len(sims) * steps
+    one, together = _ratio(sims, steps, repeats)
+    moving = _simulators(moving=True)
+    one_m, together_m = _ratio(moving, steps, repeats)
+    _, relaxed_m = _ratio(moving, steps, repeats, exact=False)
     return {
         "batch_runs": len(sims),
-        "batch_vectorised": bool(batch.vectorised),
+        "batch_vectorised": bool(_core.BatchSimulator(sims).vectorised),
         "batch_simd": str(_core.batch_simd_path()),
         "batch_step_cpu_ns": together * 1e9,
         "single_step_cpu_ns": one * 1e9,
         "batch_step_speedup": one / together,
+        "single_step_cpu_ns_moving": one_m * 1e9,
+        "batch_step_cpu_ns_moving": together_m * 1e9,
+        "batch_step_speedup_moving": one_m / together_m,
+        "batch_step_cpu_ns_moving_relaxed": relaxed_m * 1e9,
+        "batch_step_speedup_moving_relaxed": one_m / relaxed_m,
     }
 
 
