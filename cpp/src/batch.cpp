@@ -837,17 +837,19 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
           for (int l = 0; l < L.used; ++l) advance(L.run[l]);
-          // Simulator::state_ok of the four lanes at once: |x| <= lim (false for NaN)
+          // Simulator::state_ok of each run from the lanes: |x| <= lim (false for NaN); in
+          // plain scalar code (this function is not a lane clone: emulated vector
+          // compares would go through the stack)
           const double* x = L.x.data();
-          const v4d lim = ld(L.lim);
-          v4l ok = splatl(-1);
-          for (int j = 0; j < states; ++j) ok &= (v4l)(vabs(ld(x + j * W)) <= lim);
-          for (int l = 0; l < L.used; ++l)
-            if (!ok[l]) {
+          for (int l = 0; l < L.used; ++l) {
+            bool ok = true;
+            for (int j = 0; j < states; ++j) ok &= std::fabs(x[j * W + l]) <= L.lim[l];
+            if (!ok) {
               scatter(L, l);
               runs_[L.run[l]]->report_divergence(logs[L.run[l]]);
               stopped = true;
             }
+          }
         }
       }
     }
