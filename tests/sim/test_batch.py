@@ -178,6 +178,29 @@ def test_lanes_of_two_independent_joints_are_bit_identical():
     assert float(np.abs(res[0].dtheta).max()) > 0.05  # past v_s: the Stribeck region
 
 
+def test_open_loop_runs_without_controllers_sample_their_feedforward_every_step():
+    # no blocks: the feed-forward torque is the motor torque, sampled at every physics
+    # step (the lanes take it each step, not only on ticks); runs with a shared and with
+    # their own torques, one of them with a state bound it leaves (stops alone)
+    runs = [
+        {
+            "robot": _testbed(B=2.0 + 0.1 * i),
+            "feedforward": Sine(20.0 + (i % 2) * 5.0, 1.5),
+            "external_torque_link": Pulse(amplitude=4.0, t_on=0.1, t_off=0.3, ramp=0.05),
+            "seed": i,
+        }
+        for i in range(6)
+    ]
+    runs[5] = {**runs[5], "state_bound": 0.02}
+    common = {"controllers": ()}
+    res = simulate_batch(runs, DURATION, log_every=4, threads=1, **common)
+    assert all(res.vectorised)
+    assert res.diverged.tolist() == [False] * 5 + [True]
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone({**common, **run}, log_every=4))
+    assert float(np.abs(res[0].dtheta).max()) > 0.05
+
+
 def test_plants_outside_the_lanes_run_per_run_in_the_batch_and_are_identical():
     arm = FlexibleJointRobot(
         PlanarArm2(), Drive(B=0.5, K=5e3, D=5.0), Friction.lugre(f_c=1.0, sigma0=1e3, sigma1=5.0)
