@@ -175,8 +175,8 @@ def simulate_batch(
         :func:`simulate`'s.  False: the SIMD lanes compute the Stribeck exponential with a
         vector ``exp`` (a few ulp from libm's) instead of one libm call per lane and RK4
         stage; the samples then equal :func:`simulate`'s to about 1e-12 relative (of each
-        series' largest magnitude), not bit for bit.  Plants outside the lanes are exact
-        either way.
+        series' largest magnitude), not bit for bit; the difference grows with the run's
+        length (docs/engine.md, "Batches").  Plants outside the lanes are exact either way.
     **common : any of :data:`PER_RUN_KEYS`, for every run that does not set it
 
     Returns
