@@ -19,7 +19,7 @@ void bind_batch(nb::module_& m) {
            "The runs (Simulators of one structure: n, h, integrator, log_every) are stepped "
            "together; each Simulator belongs to one batch and one thread at a time.  exact: "
            "logs bit-identical to Simulator.run's (False: the Stribeck exponential of the "
-           "SIMD lanes by a vector exp, results within 1e-12 relative).")
+           "SIMD lanes by a vector exp, results within about 1e-12 relative, not bit for bit).")
       .def_prop_ro("size", &BatchSimulator::size)
       .def_prop_ro("vectorised", &BatchSimulator::vectorised,
                    "Whether the plants are stepped in SIMD lanes (else one run at a time).")
