@@ -13,6 +13,9 @@ using namespace flexjoint;
 void bind_batch(nb::module_& m) {
   m.def("batch_simd_path", &BatchSimulator::simd_path,
         "The lane code the batched engine runs on this CPU: 'avx2' or 'generic'.");
+  m.def("batch_exp_path", &BatchSimulator::exp_path,
+        "How the batched engine's exact mode computes the Stribeck exponential on this "
+        "machine: 'vector' (the bits of glibc's exp, four lanes a call) or 'libm'.");
   nb::class_<BatchSimulator>(m, "BatchSimulator")
       .def(nb::init<std::vector<Simulator*>, bool>(), "runs"_a, "exact"_a = true,
            nb::keep_alive<1, 2>(),

@@ -14,6 +14,7 @@ def test_batch_bench_quick_reports_a_ratio_of_cpu_times():
     assert r["batch_runs"] == batch.RUNS
     assert r["batch_vectorised"] is True  # the 1-DOF testbed runs in SIMD lanes
     assert r["batch_simd"] in {"avx2", "generic"}
+    assert r["batch_exact_exp"] in {"vector", "libm"}
     for key in ("batch_step_cpu_ns", "single_step_cpu_ns", "batch_step_speedup"):
         assert math.isfinite(r[key]) and r[key] > 0, key
     assert math.isclose(

@@ -55,6 +55,10 @@ class BatchSimulator {
   bool exact() const { return exact_; }
   // "avx2" or "generic": the lane code this CPU runs.
   static std::string simd_path();
+  // How the exact mode's lanes compute the Stribeck exponential: "vector" (one call for
+  // four lanes that gives the bits of this process's libm: glibc's FMA variant, checked
+  // once a process against std::exp) or "libm" (one std::exp call per lane).
+  static std::string exp_path();
   // Runs every simulator for `duration` seconds from t = 0, as Simulator::run does for one.
   // Throws LogBudgetError (prefixed "runs[i]: ") before allocating any log when one run's
   // log would pass its memory budget.

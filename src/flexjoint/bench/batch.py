@@ -81,6 +81,7 @@ def bench(quick: bool = False) -> dict:
         "batch_runs": len(sims),
         "batch_vectorised": bool(_core.BatchSimulator(sims).vectorised),
         "batch_simd": str(_core.batch_simd_path()),
+        "batch_exact_exp": str(_core.batch_exp_path()),
         "batch_step_cpu_ns": together * 1e9,
         "single_step_cpu_ns": one * 1e9,
         "batch_step_speedup": one / together,
