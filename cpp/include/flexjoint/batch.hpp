@@ -20,11 +20,13 @@
 // the lanes) only on their ticks; an external torque that every run of a group has with the
 // same terms is evaluated once for the group.  The numbers are the same as per run.
 //
-// `exact` (the default) keeps every log bit-identical to Simulator::run's.  With
-// exact = false the Stribeck exponential of the lanes is a vector exp (within 1 ulp of glibc's)
-// instead of one libm call per lane and stage: the logs then equal the one-at-a-time
-// engine's to about 1e-12 relative, not bit for bit (<= 1e-12 over the closed-loop run of
-// tests/sim/test_batch.py; the difference grows with a run's length: docs/engine.md).
+// `exact` (the default) keeps every log bit-identical to Simulator::run's: the lanes' Stribeck
+// exponential is one vector call that gives glibc's exp bits where that was checked for
+// this process (exp_path() == "vector"), else one libm call per lane.  With exact = false
+// it is a vector exp of the batch's own (within 1 ulp of glibc's) on every machine: the
+// logs then equal the one-at-a-time engine's to about 1e-12 relative, not bit for bit
+// (<= 1e-12 over the closed-loop run of tests/sim/test_batch.py; the difference grows with
+// a run's length: docs/engine.md).
 //
 // A run that diverges stops alone (its log says so, as Simulator::run's does); the others
 // continue unchanged.

@@ -173,10 +173,11 @@ def simulate_batch(
     batch_size : runs per call of the batched engine
     exact : True (the default): every run's samples are bit-identical to
         :func:`simulate`'s.  False: the SIMD lanes compute the Stribeck exponential with a
-        vector ``exp`` (a few ulp from libm's) instead of one libm call per lane and RK4
-        stage; the samples then equal :func:`simulate`'s to about 1e-12 relative (of each
-        series' largest magnitude), not bit for bit; the difference grows with the run's
-        length (docs/engine.md, "Batches").  Plants outside the lanes are exact either way.
+        vector ``exp`` of their own (within 1 ulp of libm's) on every machine (the exact
+        mode has a bit-identical vector path only with glibc on a CPU with FMA); the
+        samples then equal :func:`simulate`'s to about 1e-12 relative (of each series'
+        largest magnitude), not bit for bit; the difference grows with the run's length
+        (docs/engine.md, "Batches").  Plants outside the lanes are exact either way.
     **common : any of :data:`PER_RUN_KEYS`, for every run that does not set it
 
     Returns
