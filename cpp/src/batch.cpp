@@ -1,8 +1,10 @@
 #include "flexjoint/batch.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "flexjoint/checks.hpp"
@@ -114,8 +116,19 @@ FJ_INLINE Etd etd(double a0, double h) {
 struct BatchLanes {
   std::size_t run[W] = {0, 0, 0, 0};
   int used = 0;
-  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, r2_max, sigma0, sigma1, f_v;
-  std::vector<unsigned char> stribeck;        // per joint and lane: f_s != f_c
+  // The runs' PlantInputs and state are not gathered yet (a new group): its next step
+  // takes the full path (BatchSimulator::full_inputs).
+  bool fresh = true;
+  // Every run of the group has the same external torque signals (term for term, bit for
+  // bit): fast_inputs evaluates them once, with the first run's Signals.
+  bool shared_ext = false;
+  double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
+  long next_event = 0;           // the first step at which one of the runs ticks
+  bool vexp = false;             // exact mode: exp_glibc_fma may stand for libm's exp
+  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, sigma0, sigma1, f_v;
+  // Per joint and lane: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
+  // f_s == f_c (no lane's r^2 is below it: no exponential).
+  std::vector<double> r2m;
   std::vector<const FrictionParams*> fric;    // per joint and lane (the static models)
   std::vector<unsigned char> lugre;           // per joint (the same kind in every lane)
   std::vector<double> x, k1, k2, k3, k4, xs;  // 5 n per lane
@@ -125,14 +138,197 @@ struct BatchLanes {
 
 namespace {
 
+// exp(x) of four lanes for x <= 0 (the Stribeck tail, exp(-r^2)), within a few ulp of
+// libm's (the relaxed mode, exact = false): x = k ln 2 + r with |r| <= ln 2 / 2 (Cody and
+// Waite's two-part ln 2, exact products for |k| < 2^21), exp(r) by its Taylor series to
+// r^13 / 13! (truncation < 5e-18 relative), times 2^k built in the exponent bits.  Measured
+// against glibc's exp on 4e6 arguments in [-44, 0]: at most 1 ulp apart, equal for 90 %.  Lanes
+// below -708 (and NaN) give 0: there exp(x) |f_s - f_c| is far below the level's floor.
+FJ_INLINE v4d vexp_neg(v4d x) {
+  const v4l in = (v4l)(x >= splat(-708.0));
+  x = blend(in, x, splat(0.0));
+  const v4d shifter = splat(0x1.8p52);
+  const v4d t = x * splat(1.4426950408889634) + shifter;  // 1.5 2^52 + round(x / ln 2)
+  const v4d kd = t - shifter;
+  const v4l ki = (v4l)t - (v4l)shifter;
+  const v4d r =
+      (x - kd * splat(6.93147180369123816490e-01)) - kd * splat(1.90821492927058770002e-10);
+  // 1 + (r + r^2 Q(r)), Q of degree 11 by Estrin's scheme (a short dependency chain: this
+  // exp sits on the RK4 stages' critical path); within 1 ulp of libm's exp on [-44, 0].
+  const v4d r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+  auto c = [](int j) { return splat(kInvFact[j]); };
+  const v4d q0 = (c(2) + c(3) * r) + (c(4) + c(5) * r) * r2;
+  const v4d q1 = (c(6) + c(7) * r) + (c(8) + c(9) * r) * r2;
+  const v4d q2 = (c(10) + c(11) * r) + (c(12) + c(13) * r) * r2;
+  const v4d p = splat(1.0) + (r + r2 * ((q0 + q1 * r4) + q2 * r8));
+  const v4d scale = (v4d)((ki + splatl(1023)) << 52);
+  return blend(in, p * scale, splat(0.0));
+}
+
+// exp(x) of four lanes bit for bit as glibc's exp computes it on a CPU with FMA (glibc >=
+// 2.28 picks its FMA variant there; e_exp.c): x = k ln 2 / 128 + r, 2^(k/128) from a
+// table as scale (1 + tail), a degree-5 polynomial, with the same fused multiply-adds.
+// For 2^-54 <= |x| < 512 (glibc's main path); the caller checks the range and, once a
+// process, that this function and the process's libm agree (exact_vector_exp()).
+// kExpTab[2k] = tail, kExpTab[2k + 1] = bits(scale) - (k << 45), where scale is 2^(k/128)
+// rounded to a double and tail (2^(k/128) - scale) / scale rounded: the values of glibc's
+// __exp_data.tab, regenerated from that definition with exact arithmetic.
+// clang-format off
+const std::uint64_t kExpTab[256] = {
+    0x0000000000000000ULL, 0x3ff0000000000000ULL, 0x3c9b3b4f1a88bf6eULL, 0x3feff63da9fb3335ULL,
+    0xbc7160139cd8dc5dULL, 0x3fefec9a3e778061ULL, 0xbc905e7a108766d1ULL, 0x3fefe315e86e7f85ULL,
+    0x3c8cd2523567f613ULL, 0x3fefd9b0d3158574ULL, 0xbc8bce8023f98efaULL, 0x3fefd06b29ddf6deULL,
+    0x3c60f74e61e6c861ULL, 0x3fefc74518759bc8ULL, 0x3c90a3e45b33d399ULL, 0x3fefbe3ecac6f383ULL,
+    0x3c979aa65d837b6dULL, 0x3fefb5586cf9890fULL, 0x3c8eb51a92fdeffcULL, 0x3fefac922b7247f7ULL,
+    0x3c3ebe3d702f9cd1ULL, 0x3fefa3ec32d3d1a2ULL, 0xbc6a033489906e0bULL, 0x3fef9b66affed31bULL,
+    0xbc9556522a2fbd0eULL, 0x3fef9301d0125b51ULL, 0xbc5080ef8c4eea55ULL, 0x3fef8abdc06c31ccULL,
+    0xbc91c923b9d5f416ULL, 0x3fef829aaea92de0ULL, 0x3c80d3e3e95c55afULL, 0x3fef7a98c8a58e51ULL,
+    0xbc801b15eaa59348ULL, 0x3fef72b83c7d517bULL, 0xbc8f1ff055de323dULL, 0x3fef6af9388c8deaULL,
+    0x3c8b898c3f1353bfULL, 0x3fef635beb6fcb75ULL, 0xbc96d99c7611eb26ULL, 0x3fef5be084045cd4ULL,
+    0x3c9aecf73e3a2f60ULL, 0x3fef54873168b9aaULL, 0xbc8fe782cb86389dULL, 0x3fef4d5022fcd91dULL,
+    0x3c8a6f4144a6c38dULL, 0x3fef463b88628cd6ULL, 0x3c807a05b0e4047dULL, 0x3fef3f49917ddc96ULL,
+    0x3c968efde3a8a894ULL, 0x3fef387a6e756238ULL, 0x3c875e18f274487dULL, 0x3fef31ce4fb2a63fULL,
+    0x3c80472b981fe7f2ULL, 0x3fef2b4565e27cddULL, 0xbc96b87b3f71085eULL, 0x3fef24dfe1f56381ULL,
+    0x3c82f7e16d09ab31ULL, 0x3fef1e9df51fdee1ULL, 0xbc3d219b1a6fbffaULL, 0x3fef187fd0dad990ULL,
+    0x3c8b3782720c0ab4ULL, 0x3fef1285a6e4030bULL, 0x3c6e149289cecb8fULL, 0x3fef0cafa93e2f56ULL,
+    0x3c834d754db0abb6ULL, 0x3fef06fe0a31b715ULL, 0x3c864201e2ac744cULL, 0x3fef0170fc4cd831ULL,
+    0x3c8fdd395dd3f84aULL, 0x3feefc08b26416ffULL, 0xbc86a3803b8e5b04ULL, 0x3feef6c55f929ff1ULL,
+    0xbc924aedcc4b5068ULL, 0x3feef1a7373aa9cbULL, 0xbc9907f81b512d8eULL, 0x3feeecae6d05d866ULL,
+    0xbc71d1e83e9436d2ULL, 0x3feee7db34e59ff7ULL, 0xbc991919b3ce1b15ULL, 0x3feee32dc313a8e5ULL,
+    0x3c859f48a72a4c6dULL, 0x3feedea64c123422ULL, 0xbc9312607a28698aULL, 0x3feeda4504ac801cULL,
+    0xbc58a78f4817895bULL, 0x3feed60a21f72e2aULL, 0xbc7c2c9b67499a1bULL, 0x3feed1f5d950a897ULL,
+    0x3c4363ed60c2ac11ULL, 0x3feece086061892dULL, 0x3c9666093b0664efULL, 0x3feeca41ed1d0057ULL,
+    0x3c6ecce1daa10379ULL, 0x3feec6a2b5c13cd0ULL, 0x3c93ff8e3f0f1230ULL, 0x3feec32af0d7d3deULL,
+    0x3c7690cebb7aafb0ULL, 0x3feebfdad5362a27ULL, 0x3c931dbdeb54e077ULL, 0x3feebcb299fddd0dULL,
+    0xbc8f94340071a38eULL, 0x3feeb9b2769d2ca7ULL, 0xbc87deccdc93a349ULL, 0x3feeb6daa2cf6642ULL,
+    0xbc78dec6bd0f385fULL, 0x3feeb42b569d4f82ULL, 0xbc861246ec7b5cf6ULL, 0x3feeb1a4ca5d920fULL,
+    0x3c93350518fdd78eULL, 0x3feeaf4736b527daULL, 0x3c7b98b72f8a9b05ULL, 0x3feead12d497c7fdULL,
+    0x3c9063e1e21c5409ULL, 0x3feeab07dd485429ULL, 0x3c34c7855019c6eaULL, 0x3feea9268a5946b7ULL,
+    0x3c9432e62b64c035ULL, 0x3feea76f15ad2148ULL, 0xbc8ce44a6199769fULL, 0x3feea5e1b976dc09ULL,
+    0xbc8c33c53bef4da8ULL, 0x3feea47eb03a5585ULL, 0xbc845378892be9aeULL, 0x3feea34634ccc320ULL,
+    0xbc93cedd78565858ULL, 0x3feea23882552225ULL, 0x3c5710aa807e1964ULL, 0x3feea155d44ca973ULL,
+    0xbc93b3efbf5e2228ULL, 0x3feea09e667f3bcdULL, 0xbc6a12ad8734b982ULL, 0x3feea012750bdabfULL,
+    0xbc6367efb86da9eeULL, 0x3fee9fb23c651a2fULL, 0xbc80dc3d54e08851ULL, 0x3fee9f7df9519484ULL,
+    0xbc781f647e5a3ecfULL, 0x3fee9f75e8ec5f74ULL, 0xbc86ee4ac08b7db0ULL, 0x3fee9f9a48a58174ULL,
+    0xbc8619321e55e68aULL, 0x3fee9feb564267c9ULL, 0x3c909ccb5e09d4d3ULL, 0x3feea0694fde5d3fULL,
+    0xbc7b32dcb94da51dULL, 0x3feea11473eb0187ULL, 0x3c94ecfd5467c06bULL, 0x3feea1ed0130c132ULL,
+    0x3c65ebe1abd66c55ULL, 0x3feea2f336cf4e62ULL, 0xbc88a1c52fb3cf42ULL, 0x3feea427543e1a12ULL,
+    0xbc9369b6f13b3734ULL, 0x3feea589994cce13ULL, 0xbc805e843a19ff1eULL, 0x3feea71a4623c7adULL,
+    0xbc94d450d872576eULL, 0x3feea8d99b4492edULL, 0x3c90ad675b0e8a00ULL, 0x3feeaac7d98a6699ULL,
+    0x3c8db72fc1f0eab4ULL, 0x3feeace5422aa0dbULL, 0xbc65b6609cc5e7ffULL, 0x3feeaf3216b5448cULL,
+    0x3c7bf68359f35f44ULL, 0x3feeb1ae99157736ULL, 0xbc93091fa71e3d83ULL, 0x3feeb45b0b91ffc6ULL,
+    0xbc5da9b88b6c1e29ULL, 0x3feeb737b0cdc5e5ULL, 0xbc6c23f97c90b959ULL, 0x3feeba44cbc8520fULL,
+    0xbc92434322f4f9aaULL, 0x3feebd829fde4e50ULL, 0xbc85ca6cd7668e4bULL, 0x3feec0f170ca07baULL,
+    0x3c71affc2b91ce27ULL, 0x3feec49182a3f090ULL, 0x3c6dd235e10a73bbULL, 0x3feec86319e32323ULL,
+    0xbc87c50422622263ULL, 0x3feecc667b5de565ULL, 0x3c8b1c86e3e231d5ULL, 0x3feed09bec4a2d33ULL,
+    0xbc91bbd1d3bcbb15ULL, 0x3feed503b23e255dULL, 0x3c90cc319cee31d2ULL, 0x3feed99e1330b358ULL,
+    0x3c8469846e735ab3ULL, 0x3feede6b5579fdbfULL, 0xbc82dfcd978e9db4ULL, 0x3feee36bbfd3f37aULL,
+    0x3c8c1a7792cb3387ULL, 0x3feee89f995ad3adULL, 0xbc907b8f4ad1d9faULL, 0x3feeee07298db666ULL,
+    0xbc55c3d956dcaebaULL, 0x3feef3a2b84f15fbULL, 0xbc90a40e3da6f640ULL, 0x3feef9728de5593aULL,
+    0xbc68d6f438ad9334ULL, 0x3feeff76f2fb5e47ULL, 0xbc91eee26b588a35ULL, 0x3fef05b030a1064aULL,
+    0x3c74ffd70a5fddcdULL, 0x3fef0c1e904bc1d2ULL, 0xbc91bdfbfa9298acULL, 0x3fef12c25bd71e09ULL,
+    0x3c736eae30af0cb3ULL, 0x3fef199bdd85529cULL, 0x3c8ee3325c9ffd94ULL, 0x3fef20ab5fffd07aULL,
+    0x3c84e08fd10959acULL, 0x3fef27f12e57d14bULL, 0x3c63cdaf384e1a67ULL, 0x3fef2f6d9406e7b5ULL,
+    0x3c676b2c6c921968ULL, 0x3fef3720dcef9069ULL, 0xbc808a1883ccb5d2ULL, 0x3fef3f0b555dc3faULL,
+    0xbc8fad5d3ffffa6fULL, 0x3fef472d4a07897cULL, 0xbc900dae3875a949ULL, 0x3fef4f87080d89f2ULL,
+    0x3c74a385a63d07a7ULL, 0x3fef5818dcfba487ULL, 0xbc82919e2040220fULL, 0x3fef60e316c98398ULL,
+    0x3c8e5a50d5c192acULL, 0x3fef69e603db3285ULL, 0x3c843a59ac016b4bULL, 0x3fef7321f301b460ULL,
+    0xbc82d52107b43e1fULL, 0x3fef7c97337b9b5fULL, 0xbc892ab93b470dc9ULL, 0x3fef864614f5a129ULL,
+    0x3c74b604603a88d3ULL, 0x3fef902ee78b3ff6ULL, 0x3c83c5ec519d7271ULL, 0x3fef9a51fbc74c83ULL,
+    0xbc8ff7128fd391f0ULL, 0x3fefa4afa2a490daULL, 0xbc8dae98e223747dULL, 0x3fefaf482d8e67f1ULL,
+    0x3c8ec3bc41aa2008ULL, 0x3fefba1bee615a27ULL, 0x3c842b94c3a9eb32ULL, 0x3fefc52b376bba97ULL,
+    0x3c8a64a931d185eeULL, 0x3fefd0765b6e4540ULL, 0xbc8e37bae43be3edULL, 0x3fefdbfdad9cbe14ULL,
+    0x3c77893b4d91cd9dULL, 0x3fefe7c1819e90d8ULL, 0x3c5305c14160cc89ULL, 0x3feff3c22b8f71f1ULL,
+};
+// clang-format on
+
+#if FJ_HAVE_CLONES
+__attribute__((target("avx2,fma"), optimize("fp-contract=off"), noinline)) void exp_glibc_fma(
+    const double* xp, double* yp) {
+  const v4d x = ld(xp);
+  v4d kd = __builtin_ia32_vfmaddpd256(x, splat(0x1.71547652b82fep+7), splat(0x1.8p52));
+  const v4l ki = (v4l)kd;
+  kd = kd - splat(0x1.8p52);
+  v4d r = __builtin_ia32_vfmaddpd256(kd, splat(-0x1.62e42fefa0000p-8), x);
+  r = __builtin_ia32_vfmaddpd256(kd, splat(-0x1.cf79abc9e3b3ap-47), r);
+  v4d tail;
+  v4l sbits;
+  for (int l = 0; l < W; ++l) {
+    const std::uint64_t k = static_cast<std::uint64_t>(ki[l]), idx = 2 * (k % 128);
+    const std::uint64_t t = kExpTab[idx];
+    std::memcpy(&tail[l], &t, sizeof t);
+    sbits[l] = static_cast<long long>(kExpTab[idx + 1] + (k << 45));
+  }
+  const v4d p23 =
+      __builtin_ia32_vfmaddpd256(r, splat(0x1.555555555543cp-3), splat(0x1.ffffffffffdbdp-2));
+  const v4d tr = r + tail;
+  const v4d r2 = r * r;
+  const v4d p45 =
+      __builtin_ia32_vfmaddpd256(r, splat(0x1.1111167a4d017p-7), splat(0x1.55555cf172b91p-5));
+  const v4d t = __builtin_ia32_vfmaddpd256(p23, r2, tr);
+  const v4d tmp = __builtin_ia32_vfmaddpd256(r2 * r2, p45, t);
+  const v4d scale = (v4d)sbits;
+  st(yp, __builtin_ia32_vfmaddpd256(scale, tmp, scale));
+}
+
+// Whether the lanes may take exp_glibc_fma for libm's exp: a CPU with AVX2 and FMA, and the
+// process's exp giving the same bits on 6000 arguments spread over (-512, 0) (another libm,
+// or glibc's variant without FMA, fails this and the lanes call libm per lane).
+bool exact_vector_exp() {
+  static const bool ok = [] {
+    __builtin_cpu_init();
+    if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma")) return false;
+    double x[W], y[W];
+    for (int i = 0; i < 6000; i += W) {
+      for (int l = 0; l < W; ++l) {
+        const int j = i + l;  // 2000 each on (-60, 0), (-1e-3, 0) and (-512, 0)
+        const double u = std::fmod((j + 0.5) * 0.6180339887498949, 1.0);
+        x[l] = -u * (j < 2000 ? 60.0 : (j < 4000 ? 1e-3 : 511.0)) - 0x1p-50;
+      }
+      exp_glibc_fma(x, y);
+      for (int l = 0; l < W; ++l) {
+        const double e = std::exp(x[l]);
+        if (std::memcmp(&e, &y[l], sizeof e) != 0) return false;
+      }
+    }
+    return true;
+  }();
+  return ok;
+}
+#else
+void exp_glibc_fma(const double*, double*) {}
+bool exact_vector_exp() { return false; }
+#endif
+
+FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of every lane (lugre_rate with the level
-// cache); the Stribeck exponential per lane, with the scalar code's libm call.
-FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s) {
+// cache).  The Stribeck exponential exp(-r^2): 1 where r^2 < 2^-54 (the correctly rounded
+// value, which libm returns: glibc's exp takes 1 + x there), so g + (f_s - f_c) exactly;
+// elsewhere, exact: libm's exp per lane (the scalar code's call), else one vector exp.
+FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact) {
   v4d g = ld(&L.f_c[o]) + ld(&L.f_l[o]) * vabs(tau_s);
   const v4d r = v * ld(&L.inv_vs[o]);
   const v4d r2 = r * r;
-  for (int l = 0; l < W; ++l)
-    if (L.stribeck[o + l] && r2[l] < L.r2_max[o + l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+  const v4l tail = (v4l)(r2 < ld(&L.r2m[o]));
+  const v4l one = tail & (v4l)(r2 < splat(0x1p-54));
+  const v4d dfs = ld(&L.dfs[o]);
+  g = blend(one, g + dfs, g);
+  const v4l rest = tail & ~one;
+  if (any(rest)) {
+    if (exact && L.vexp && !any(rest & ~(v4l)(r2 < splat(512.0)))) {
+      // libm's bits by one vector call (every lane that needs it in glibc's main path)
+      double arg[W], e[W];
+      st(arg, -r2);
+      exp_glibc_fma(arg, e);
+      g = blend(rest, g + dfs * ld(e), g);
+    } else if (exact) {
+      for (int l = 0; l < W; ++l)
+        if (rest[l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+    } else {
+      g = blend(rest, g + dfs * vexp_neg(-r2), g);
+    }
+  }
   // g > 1e-12 ? g : 1e-12, lane by lane (a NaN level takes the floor, as in lugre_rate)
   const v4l big = (v4l)(g > splat(1e-12));
   const v4l sel = (big & (v4l)g) | (~big & (v4l)splat(1e-12));
@@ -141,7 +337,7 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s) {
 
 // Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
 FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
-                        int stage) {
+                        int stage, bool exact) {
   const double* el = stage == 0 ? L.el.data() : (stage == 1 ? L.el_mid.data() : L.el_end.data());
   const double* em = stage == 0 ? L.em.data() : (stage == 1 ? L.em_mid.data() : L.em_end.data());
   for (int i = 0; i < n; ++i) {
@@ -153,7 +349,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
     if (L.lugre[i]) {
       const v4d z = ld(x + (4 * n + i) * W);
       const v4d a0 = ld(&L.a0[o]);
-      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s);
+      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s, exact);
       const v4d zdot = v - a * z;
       tau_f = -(ld(&L.sigma0[o]) * z + ld(&L.sigma1[o]) * zdot + ld(&L.f_v[o]) * v);
       dz = v - (a - a0) * z;
@@ -236,7 +432,7 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
 }
 
 // Plant::step_rk4 for every lane of a group.
-FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
+FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
   double* x = L.x.data();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
@@ -245,7 +441,7 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
       const v4d v = ld(x + (3 * n + i) * W);
       const v4d tau_s = ld(&L.K[o]) * (ld(x + (2 * n + i) * W) - ld(x + o)) +
                         ld(&L.D[o]) * (v - ld(x + (n + i) * W));
-      a0 = lane_rate(L, o, v, tau_s);
+      a0 = lane_rate(L, o, v, tau_s, exact);
     }
     st(&L.a0[o], a0);
     if (!lanes_etd_series(L, o, a0, h)) {
@@ -267,7 +463,7 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
   double* xs = L.xs.data();
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   const int z0 = 4 * n;
-  lane_rhs(L, n, x, k1, true, 0);
+  lane_rhs(L, n, x, k1, true, 0, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k1 + j * W));
     const int o = i * W, z = (z0 + i) * W;
@@ -275,19 +471,19 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
     st(&L.za[o], za);
     st(xs + z, za);
   }
-  lane_rhs(L, n, xs, k2, false, 1);
+  lane_rhs(L, n, xs, k2, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k2 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(x + z) + hh * ld(&L.p1h[o]) * ld(k2 + z));
   }
-  lane_rhs(L, n, xs, k3, false, 1);
+  lane_rhs(L, n, xs, k3, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hv * ld(k3 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(&L.za[o]) + hh * ld(&L.p1h[o]) * (two * ld(k3 + z) - ld(k1 + z)));
   }
-  lane_rhs(L, n, xs, k4, false, 2);
+  lane_rhs(L, n, xs, k4, false, 2, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) {
       const int e = j * W;
@@ -297,6 +493,127 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h) {
     st(x + z, ld(&L.ef[o]) * ld(x + z) +
                   hv * (ld(&L.b1[o]) * ld(k1 + z) + ld(&L.b2[o]) * (ld(k2 + z) + ld(k3 + z)) +
                         ld(&L.b4[o]) * ld(k4 + z)));
+  }
+}
+
+// Plant::step_rk4 for every lane of a group of one-joint runs (the 1-DOF testbeds): the
+// expressions of lanes_step_rk4 and lane_rhs with n = 1, in the same order, on local vectors
+// instead of the state and stage arrays (so that the compiler keeps them in registers).
+struct Rhs1 {
+  v4d q, dq, th, v, z;
+};
+
+FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre, bool first, v4d el,
+                         v4d em, bool exact) {
+  const v4d tau_s = ld(&L.K[0]) * (x.th - x.q) + ld(&L.D[0]) * (x.v - x.dq);
+  v4d tau_f, dz = splat(0.0);
+  if (lugre) {
+    const v4d a = first ? a0 : lane_rate(L, 0, x.v, tau_s, exact);
+    const v4d zdot = x.v - a * x.z;
+    tau_f = -(ld(&L.sigma0[0]) * x.z + ld(&L.sigma1[0]) * zdot + ld(&L.f_v[0]) * x.v);
+    dz = x.v - (a - a0) * x.z;
+  } else {
+    for (int l = 0; l < W; ++l) tau_f[l] = static_friction(*L.fric[l], x.v[l], tau_s[l]);
+  }
+  const v4d tl = tau_s + el;
+  Rhs1 d;
+  d.th = x.v;
+  d.v = (ld(&L.tau_m[0]) + tau_f - tau_s + em) * ld(&L.inv_B[0]);
+  d.z = dz;
+  d.q = x.dq;
+  d.dq = tl * ld(&L.inv_J[0]);
+  return d;
+}
+
+// G lane groups at once (their stages interleaved, so that the groups' dependency chains
+// overlap: the step is latency-bound); each group computes what it computes alone.
+template <int G>
+FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
+  Rhs1 x[G], k1[G], k2[G], k3[G], k4[G];
+  v4d a0[G], eh[G], p1h[G], za[G];
+  bool lugre[G];
+  for (int g = 0; g < G; ++g) {
+    BatchLanes& L = *Ls[g];
+    const double* xp = L.x.data();
+    x[g] = Rhs1{ld(xp), ld(xp + W), ld(xp + 2 * W), ld(xp + 3 * W), ld(xp + 4 * W)};
+    lugre[g] = L.lugre[0];
+    a0[g] = splat(0.0);
+    if (lugre[g]) {
+      const v4d tau_s = ld(&L.K[0]) * (x[g].th - x[g].q) + ld(&L.D[0]) * (x[g].v - x[g].dq);
+      a0[g] = lane_rate(L, 0, x[g].v, tau_s, exact);
+    }
+  }
+  for (int g = 0; g < G; ++g) {
+    BatchLanes& L = *Ls[g];
+    st(&L.a0[0], a0[g]);
+    if (!lanes_etd_series(L, 0, a0[g], h)) {
+      for (int l = 0; l < W; ++l) {
+        const Etd e = etd(a0[g][l], h);
+        L.eh[l] = e.eh;
+        L.ef[l] = e.ef;
+        L.p1h[l] = e.p1h;
+        L.b1[l] = e.b1;
+        L.b2[l] = e.b2;
+        L.b4[l] = e.b4;
+      }
+    }
+    eh[g] = ld(&L.eh[0]);
+    p1h[g] = ld(&L.p1h[0]);
+  }
+  const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
+  for (int g = 0; g < G; ++g) {
+    const BatchLanes& L = *Ls[g];
+    k1[g] = lane_rhs1(L, x[g], a0[g], lugre[g], true, ld(&L.el[0]), ld(&L.em[0]), exact);
+  }
+  for (int g = 0; g < G; ++g) {
+    const BatchLanes& L = *Ls[g];
+    const Rhs1 &xg = x[g], &k = k1[g];
+    za[g] = eh[g] * xg.z + hh * p1h[g] * k.z;
+    const Rhs1 x2{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v, za[g]};
+    k2[g] = lane_rhs1(L, x2, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+  }
+  for (int g = 0; g < G; ++g) {
+    const BatchLanes& L = *Ls[g];
+    const Rhs1 &xg = x[g], &k = k2[g];
+    const Rhs1 x3{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v,
+                  eh[g] * xg.z + hh * p1h[g] * k.z};
+    k3[g] = lane_rhs1(L, x3, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+  }
+  for (int g = 0; g < G; ++g) {
+    const BatchLanes& L = *Ls[g];
+    const Rhs1 &xg = x[g], &k = k3[g];
+    const Rhs1 x4{xg.q + hv * k.q, xg.dq + hv * k.dq, xg.th + hv * k.th, xg.v + hv * k.v,
+                  eh[g] * za[g] + hh * p1h[g] * (two * k.z - k1[g].z)};
+    k4[g] = lane_rhs1(L, x4, a0[g], lugre[g], false, ld(&L.el_end[0]), ld(&L.em_end[0]), exact);
+  }
+  for (int g = 0; g < G; ++g) {
+    BatchLanes& L = *Ls[g];
+    double* xp = L.x.data();
+    const Rhs1 &xg = x[g], &a = k1[g], &b = k2[g], &c = k3[g], &d = k4[g];
+    st(xp, xg.q + h6 * (a.q + two * b.q + two * c.q + d.q));
+    st(xp + W, xg.dq + h6 * (a.dq + two * b.dq + two * c.dq + d.dq));
+    st(xp + 2 * W, xg.th + h6 * (a.th + two * b.th + two * c.th + d.th));
+    st(xp + 3 * W, xg.v + h6 * (a.v + two * b.v + two * c.v + d.v));
+    st(xp + 4 * W, ld(&L.ef[0]) * xg.z +
+                       hv * (ld(&L.b1[0]) * a.z + ld(&L.b2[0]) * (b.z + c.z) + ld(&L.b4[0]) * d.z));
+  }
+}
+
+FJ_LANE_CLONES void lanes_step_rk4_1(BatchLanes* L, double h, bool exact) {
+  lanes_step_rk4_1g<1>(&L, h, exact);
+}
+FJ_LANE_CLONES void lanes_step_rk4_1x2(BatchLanes* const* L, double h, bool exact) {
+  lanes_step_rk4_1g<2>(L, h, exact);
+}
+
+// The lane code for `count` (1 or 2) groups of n joints from Ls[0].
+FJ_INLINE void lanes_step(BatchLanes* const* Ls, int count, int n, double h, bool exact) {
+  if (n != 1) {
+    for (int g = 0; g < count; ++g) lanes_step_rk4(*Ls[g], n, h, exact);
+  } else if (count == 2) {
+    lanes_step_rk4_1x2(Ls, h, exact);
+  } else {
+    lanes_step_rk4_1(Ls[0], h, exact);
   }
 }
 
@@ -312,7 +629,10 @@ bool lane_path_avx2() {
 
 std::string BatchSimulator::simd_path() { return lane_path_avx2() ? "avx2" : "generic"; }
 
-BatchSimulator::BatchSimulator(std::vector<Simulator*> runs) : runs_(std::move(runs)) {
+std::string BatchSimulator::exp_path() { return exact_vector_exp() ? "vector" : "libm"; }
+
+BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact)
+    : runs_(std::move(runs)), exact_(exact) {
   if (runs_.empty()) throw std::invalid_argument("runs: got an empty batch, expected >= 1 run");
   for (std::size_t r = 0; r < runs_.size(); ++r)
     if (!runs_[r]) throw std::invalid_argument("runs[" + std::to_string(r) + "]: null");
@@ -347,9 +667,31 @@ BatchSimulator::BatchSimulator(std::vector<Simulator*> runs) : runs_(std::move(r
         vectorised_ = false;
   }
   for (std::size_t r = 0; r < runs_.size(); ++r) all_.push_back(r);
+  next_event_.assign(runs_.size(), 0);
 }
 
 BatchSimulator::~BatchSimulator() = default;
+
+namespace {
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * 8) == 0);
+}
+// The same terms, bit for bit: two Signals that evaluate to the same numbers at every time.
+bool same_signal(const Signal& a, const Signal& b) {
+  const auto &x = a.terms(), &y = b.terms();
+  if (x.size() != y.size()) return false;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const SignalTerm &p = x[i], &q = y[i];
+    if (p.kind != q.kind || !same_bits(p.a, q.a) || !same_bits(p.b, q.b) ||
+        !same_bits(p.t0, q.t0) || !same_bits(p.t1, q.t1) || !same_bits(p.f, q.f) ||
+        !same_bits(p.phase, q.phase) || !same_bits(p.ramp, q.ramp) || !same_bits(p.ts, q.ts) ||
+        !same_bits(p.ys, q.ys))
+      return false;
+  }
+  return true;
+}
+}  // namespace
 
 void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
   lanes_.clear();
@@ -361,12 +703,11 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
     for (int l = 0; l < W; ++l) L.run[l] = active[g + std::min(l, L.used - 1)];
     const std::size_t P = static_cast<std::size_t>(n) * W;
     for (auto* v : {&L.K,      &L.D,      &L.inv_B,  &L.inv_J,  &L.f_c,    &L.f_l,   &L.dfs,
-                    &L.inv_vs, &L.r2_max, &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
+                    &L.inv_vs, &L.r2m,    &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
                     &L.ef,     &L.p1h,    &L.b1,     &L.b2,     &L.b4,     &L.za,    &L.tau_m,
                     &L.el,     &L.el_mid, &L.el_end, &L.em,     &L.em_mid, &L.em_end})
       v->assign(P, 0.0);
     for (auto* v : {&L.x, &L.k1, &L.k2, &L.k3, &L.k4, &L.xs}) v->assign(5 * P, 0.0);
-    L.stribeck.assign(P, 0);
     L.fric.assign(P, nullptr);
     L.lugre.assign(n, 0);
     for (int i = 0; i < n; ++i) {
@@ -385,16 +726,25 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.f_l[o] = f.f_l;
         L.dfs[o] = f.f_s - f.f_c;
         L.inv_vs[o] = c.inv_vs;
-        L.r2_max[o] = c.r2_max;
+        L.r2m[o] = f.f_s != f.f_c ? c.r2_max : -1.0;
         L.sigma0[o] = f.sigma0;
         L.sigma1[o] = f.sigma1;
         L.f_v[o] = f.f_v;
-        L.stribeck[o] = f.f_s != f.f_c;
         L.fric[o] = &f;
       }
     }
-    // The lanes keep the state from here on (only the plant changes it during a run);
-    // each step writes it back to the runs for their sensors, log and divergence check.
+    L.vexp = exact_vector_exp();
+    L.shared_ext = true;
+    const Simulator& s0 = *runs_[L.run[0]];
+    for (int l = 0; l < W; ++l) {
+      const Simulator& s = *runs_[L.run[l]];
+      L.lim[l] = std::min(s.opt_.state_bound, std::numeric_limits<double>::max());
+      for (int i = 0; i < n; ++i)
+        L.shared_ext = L.shared_ext && same_signal(s.ext_l_[i], s0.ext_l_[i]) &&
+                       same_signal(s.ext_m_[i], s0.ext_m_[i]);
+    }
+    // The lanes keep the state from here on (only the plant changes it during a run); a
+    // run gets it back when it samples its sensors, logs, diverges or ends (scatter).
     for (int l = 0; l < W; ++l) {
       const Vec& x = runs_[L.run[l]]->x_;
       for (int j = 0; j < 5 * n; ++j) L.x[j * W + l] = x[j];
@@ -404,55 +754,138 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
 }
 
 void BatchSimulator::run_controllers(std::size_t r) {
-  // The one place where a run's sensors, signals and controller blocks step (through the
-  // engine's own prepare_inputs: the same calls as the one-at-a-time engine).
+  // A run's sensors, signals and controller blocks for one step, through the engine's own
+  // prepare_inputs: the same calls as the one-at-a-time engine.
   runs_[r]->prepare_inputs();
+  next_event_[r] = next_event(r);
 }
 
-void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
-  if (!vectorised_) {
-    for (std::size_t r : active) {
+long BatchSimulator::next_event(std::size_t r) const {
+  const Simulator& s = *runs_[r];
+  if (s.blocks_.empty()) return s.k_ + 1;  // a feed-forward torque sampled every step
+  long k = s.next_sample_;
+  for (long t : s.next_tick_) k = t < k ? t : k;
+  return k;
+}
+
+void BatchSimulator::scatter(const BatchLanes& L, int lane) {
+  double* x = runs_[L.run[lane]]->x_.data();
+  const double* lx = L.x.data() + lane;
+  for (int j = 0, states = 5 * n_; j < states; ++j) x[j] = lx[j * W];
+}
+
+void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
+                                 std::vector<std::int64_t>* rows) {
+  const int n = n_;
+  for (int l = 0; l < L.used; ++l) {
+    const std::size_t r = L.run[l];
+    scatter(L, l);
+    run_controllers(r);
+    if (logs) runs_[r]->record((*logs)[r], (*rows)[r]++);
+    L.next_event = l == 0 ? next_event_[r] : std::min(L.next_event, next_event_[r]);
+  }
+  // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
+  // stage values of a held external torque are its start value).
+  double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
+  double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
+  double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  for (int l = 0; l < W; ++l) {
+    const PlantInputs& in = runs_[L.run[l]]->in_;
+    const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
+    const bool vary = in.ext_varying;
+    const double* l1 = vary ? in.tau_ext_l_mid.data() : l0;
+    const double* l2 = vary ? in.tau_ext_l_end.data() : l0;
+    const double* m1 = vary ? in.tau_ext_m_mid.data() : m0;
+    const double* m2 = vary ? in.tau_ext_m_end.data() : m0;
+    for (int i = 0, o = l; i < n; ++i, o += W) {
+      tm[o] = u[i];
+      el[o] = l0[i];
+      em[o] = m0[i];
+      el_mid[o] = l1[i];
+      el_end[o] = l2[i];
+      em_mid[o] = m1[i];
+      em_end[o] = m2[i];
+    }
+  }
+  L.fresh = false;
+}
+
+// What prepare_inputs would change in the lanes, and nothing else: a run's controllers only
+// on its ticks (after its sensors got the state, when they sample), the saturated ZOH torque
+// into the lanes then; the external torques at the step's three stage times, once for the
+// group when its runs share the signals.  The lanes of the joints without a signal keep the
+// values the full path gathered (prepare_inputs does not write them either).  The runs'
+// PlantInputs go stale until the next full step, which is the only one that logs them.
+void BatchSimulator::fast_inputs(BatchLanes& L) {
+  const int n = n_;
+  double* tm = L.tau_m.data();
+  const Simulator& s0 = *runs_[L.run[0]];
+  if (s0.k_ >= L.next_event) {  // some run of the group ticks at this step
+    long next = std::numeric_limits<long>::max();
+    for (int l = 0; l < L.used; ++l) {
+      const std::size_t r = L.run[l];
       Simulator& s = *runs_[r];
-      s.plant_->step(s.opt_.integrator, s.opt_.h, s.in_, s.x_);
+      if (s.k_ == next_event_[r]) {
+        if (!s.blocks_.empty() && s.k_ == s.next_sample_) scatter(L, l);
+        s.tick_controllers();
+        s.plant_->saturate(s.u_held_, s.in_.tau_m);
+        next_event_[r] = next_event(r);
+        const double* u = s.in_.tau_m.data();
+        const int last = l + 1 == L.used ? W : l + 1;  // the padding lanes repeat the last run
+        for (int i = 0; i < n; ++i)
+          for (int d = l; d < last; ++d) tm[i * W + d] = u[i];
+      }
+      next = std::min(next, next_event_[r]);
+    }
+    L.next_event = next;
+  }
+  const double h = h_, t = s0.t_;
+  const double ts[3] = {t, t + 0.5 * h, t + h * (1.0 - 1e-9)};  // prepare_inputs' times
+  double y[3];
+  double *el = L.el.data(), *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
+  double *em = L.em.data(), *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  auto put = [](double* a, double* b, double* c, int o, const double* v) {
+    a[o] = v[0];
+    b[o] = v[1];
+    c[o] = v[2];
+  };
+  if (L.shared_ext) {
+    for (int i = 0; i < n; ++i) {
+      if (!s0.ext_l_[i].empty()) {
+        s0.ext_l_[i].values3(ts, y);
+        for (int l = 0; l < W; ++l) put(el, el_mid, el_end, i * W + l, y);
+      }
+      if (!s0.ext_m_[i].empty()) {
+        s0.ext_m_[i].values3(ts, y);
+        for (int l = 0; l < W; ++l) put(em, em_mid, em_end, i * W + l, y);
+      }
     }
     return;
   }
-  const int n = n_;
-  for (BatchLanes& L : lanes_) {
-    // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
-    // stage values of a held external torque are its start value).
-    double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
-    double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
-    double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
-    for (int l = 0; l < W; ++l) {
-      const PlantInputs& in = runs_[L.run[l]]->in_;
-      const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
-      const bool vary = in.ext_varying;
-      const double* l1 = vary ? in.tau_ext_l_mid.data() : l0;
-      const double* l2 = vary ? in.tau_ext_l_end.data() : l0;
-      const double* m1 = vary ? in.tau_ext_m_mid.data() : m0;
-      const double* m2 = vary ? in.tau_ext_m_end.data() : m0;
-      for (int i = 0, o = l; i < n; ++i, o += W) {
-        tm[o] = u[i];
-        el[o] = l0[i];
-        em[o] = m0[i];
-        el_mid[o] = l1[i];
-        el_end[o] = l2[i];
-        em_mid[o] = m1[i];
-        em_end[o] = m2[i];
+  for (int l = 0; l < W; ++l) {
+    const Simulator& s = *runs_[L.run[l]];
+    for (int i = 0; i < n; ++i) {
+      if (!s.ext_l_[i].empty()) {
+        s.ext_l_[i].values3(ts, y);
+        put(el, el_mid, el_end, i * W + l, y);
       }
-    }
-    lanes_step_rk4(L, n, h_);
-    const double* lx = L.x.data();
-    const int states = 5 * n;
-    for (int l = 0; l < L.used; ++l) {
-      double* x = runs_[L.run[l]]->x_.data();
-      for (int j = 0; j < states; ++j) x[j] = lx[j * W + l];
+      if (!s.ext_m_[i].empty()) {
+        s.ext_m_[i].values3(ts, y);
+        put(em, em_mid, em_end, i * W + l, y);
+      }
     }
   }
 }
 
-void BatchSimulator::advance(std::size_t r) {
+void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
+  // (the plants outside the lanes: one run at a time)
+  for (std::size_t r : active) {
+    Simulator& s = *runs_[r];
+    s.plant_->step(s.opt_.integrator, s.opt_.h, s.in_, s.x_);
+  }
+}
+
+inline void BatchSimulator::advance(std::size_t r) {
   Simulator& s = *runs_[r];
   ++s.k_;
   s.t_ = static_cast<double>(s.k_) * s.opt_.h;
@@ -463,11 +896,33 @@ void BatchSimulator::reset() {
   build_lanes(all_);
 }
 
+void BatchSimulator::sync() {
+  for (const BatchLanes& L : lanes_)
+    for (int l = 0; l < L.used; ++l) scatter(L, l);
+}
+
 void BatchSimulator::step() {
-  if (vectorised_ && lanes_.empty()) build_lanes(all_);
-  for (std::size_t r : all_) run_controllers(r);
-  step_plants(all_);
-  for (std::size_t r : all_) advance(r);
+  if (!vectorised_) {
+    for (std::size_t r : all_) run_controllers(r);
+    step_plants(all_);
+    for (std::size_t r : all_) advance(r);
+    return;
+  }
+  if (lanes_.empty()) build_lanes(all_);
+  for (std::size_t g = 0; g < lanes_.size(); g += 2) {  // two groups at a time
+    const int count = g + 1 < lanes_.size() ? 2 : 1;
+    BatchLanes* Ls[2] = {&lanes_[g], &lanes_[g + count - 1]};
+    for (int c = 0; c < count; ++c) {
+      BatchLanes& L = *Ls[c];
+      if (L.fresh)
+        full_inputs(L, nullptr, nullptr);
+      else
+        fast_inputs(L);
+    }
+    lanes_step(Ls, count, n_, h_, exact_);
+    for (int c = 0; c < count; ++c)
+      for (int l = 0; l < Ls[c]->used; ++l) advance(Ls[c]->run[l]);
+  }
 }
 
 std::vector<SimLog> BatchSimulator::run(double duration) {
@@ -496,22 +951,56 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
   build_lanes(active);
   std::vector<std::int64_t> rows(N, 0);
   std::int64_t next_log = 0;
+  const int states = 5 * n_;
   for (std::int64_t k = 0; k < steps && !active.empty(); ++k) {
-    for (std::size_t r : active) run_controllers(r);
-    if (k == next_log) {
-      next_log += log_every;
-      for (std::size_t r : active) runs_[r]->record(logs[r], rows[r]++);
-    }
-    step_plants(active);
+    const bool log_now = k == next_log;
+    if (log_now) next_log += log_every;
     bool stopped = false;
-    for (std::size_t r : active) {
-      advance(r);
-      if (!runs_[r]->state_ok()) {
-        runs_[r]->report_divergence(logs[r]);
-        stopped = true;
+    if (!vectorised_) {
+      for (std::size_t r : active) run_controllers(r);
+      if (log_now)
+        for (std::size_t r : active) runs_[r]->record(logs[r], rows[r]++);
+      step_plants(active);
+      for (std::size_t r : active) {
+        advance(r);
+        if (!runs_[r]->state_ok()) {
+          runs_[r]->report_divergence(logs[r]);
+          stopped = true;
+        }
+      }
+    } else {
+      for (std::size_t g = 0; g < lanes_.size(); g += 2) {  // two groups at a time
+        const int count = g + 1 < lanes_.size() ? 2 : 1;
+        BatchLanes* Ls[2] = {&lanes_[g], &lanes_[g + count - 1]};
+        for (int c = 0; c < count; ++c) {
+          BatchLanes& L = *Ls[c];
+          if (log_now || L.fresh)
+            full_inputs(L, log_now ? &logs : nullptr, &rows);
+          else
+            fast_inputs(L);
+        }
+        lanes_step(Ls, count, n_, h_, exact_);
+        for (int c = 0; c < count; ++c) {
+          BatchLanes& L = *Ls[c];
+          for (int l = 0; l < L.used; ++l) advance(L.run[l]);
+          // Simulator::state_ok of each run from the lanes: |x| <= lim (false for NaN); in
+          // plain scalar code (this function is not a lane clone: emulated vector
+          // compares would go through the stack)
+          const double* x = L.x.data();
+          for (int l = 0; l < L.used; ++l) {
+            bool ok = true;
+            for (int j = 0; j < states; ++j) ok &= std::fabs(x[j * W + l]) <= L.lim[l];
+            if (!ok) {
+              scatter(L, l);
+              runs_[L.run[l]]->report_divergence(logs[L.run[l]]);
+              stopped = true;
+            }
+          }
+        }
       }
     }
     if (stopped) {  // a diverged run stops alone; the others go on in new lane groups
+      sync();
       std::vector<std::size_t> still;
       for (std::size_t r : active)
         if (!logs[r].diverged) still.push_back(r);
@@ -519,6 +1008,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
       build_lanes(active);
     }
   }
+  sync();
   for (std::size_t r = 0; r < N; ++r) {
     if (!logs[r].diverged && rows[r] < samples) {
       run_controllers(r);

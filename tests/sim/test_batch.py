@@ -9,7 +9,7 @@ import pytest
 from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, Friction, InertiaLinks, PlanarArm2, Step
 from flexjoint.models.sensors import Sensors
-from flexjoint.models.signals import Pulse
+from flexjoint.models.signals import Pulse, Sine
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.batch import BATCH_MARK, simulate_batch
 from flexjoint.sim.controllers import MotorDOB
@@ -45,11 +45,11 @@ def _runs(count=8):
     return runs
 
 
-def _alone(run, **kw):
+def _alone(run, duration=DURATION, **kw):
     args = dict(run)
     robot = args.pop("robot")
     ctl = args.pop("controllers")
-    return simulate(robot, ctl, DURATION, raise_on_divergence=False, **kw, **args)
+    return simulate(robot, ctl, duration, raise_on_divergence=False, **kw, **args)
 
 
 def _assert_identical(a, b):
@@ -79,6 +79,69 @@ def test_batch_in_simd_lanes_is_bit_identical_to_one_at_a_time():
     assert len({float(r.theta[-1, 0]) for r in res}) == 8
 
 
+def test_a_load_every_run_of_a_lane_group_shares_is_evaluated_once_and_bit_identical():
+    # 8 runs: the first lane group shares one link load and one motor load (equal terms,
+    # separate objects: evaluated once for the group), the second group shares another
+    # link load; the references move the motors through sticking, the Stribeck region
+    # and sliding, and the runs tick their controllers at two rates.
+    runs = []
+    for i in range(8):
+        load = 15.0 if i < 4 else -9.0
+        run = {
+            "robot": _testbed(B=2.0 + 0.1 * i, f_c=10.0 + i, f_s=13.0 + i, J=0.8 + 0.05 * i),
+            "controllers": MotorPD(Kc=60.0 + 5.0 * i, Kd=6.0, rate_hz=500.0 if i % 2 else 1000.0),
+            "reference": Sine(0.2 + 0.02 * i, 2.0) if i % 3 else Step(0.1),
+            "external_torque_link": Pulse(amplitude=load, t_on=0.1, t_off=0.4, ramp=0.1),
+            "seed": i,
+        }
+        if i < 4:
+            run["external_torque_motor"] = Pulse(amplitude=2.0, t_on=0.2, t_off=0.5, ramp=0.05)
+        runs.append(run)
+    res = simulate_batch(runs, DURATION, log_every=7, threads=1, batch_size=8)
+    assert all(res.vectorised) and res.exact
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone(run, log_every=7))
+    assert len({float(r.theta[-1, 0]) for r in res}) == 8
+
+
+def _moving_runs(count=8):
+    """_runs() with references that move every motor through the Stribeck region."""
+    return [{**r, "reference": Sine(0.3, 3.0 + 0.5 * i)} for i, r in enumerate(_runs(count))]
+
+
+def test_relaxed_mode_stays_within_1e12_of_one_at_a_time_over_a_closed_loop_run():
+    # exact=False: the Stribeck exponential of the lanes is a vector exp (within 1 ulp of
+    # libm's, different in about one argument in ten), so the samples may differ from
+    # simulate()'s in the last bits; over a whole closed-loop run (PD and DOB controllers,
+    # noisy sensors, loads, moving references, 6 s) every series stays within 1e-12 of
+    # its largest magnitude (measured: 5e-15).
+    runs = _moving_runs(8)
+    res = simulate_batch(runs, 6.0, log_every=20, threads=1, exact=False)
+    assert all(res.vectorised) and not res.exact
+    differing = 0
+    for run, got in zip(runs, res):
+        ref = _alone(run, log_every=20, duration=6.0)
+        assert len(got) == len(ref) and not got.diverged
+        np.testing.assert_array_equal(got.t, ref.t)
+        for name in (*SERIES, *ref.signals):
+            a, b = got.series(name), ref.series(name)
+            assert np.abs(a - b).max() <= 1e-12 * float(np.abs(b).max()), name
+            differing += int((a != b).sum())
+        assert float(np.abs(ref.dtheta).max()) > 0.1  # the motor slid (v_s = 0.05 rad/s)
+    assert differing > 0  # the relaxed exp was used (its last bits are not libm's)
+
+
+def test_a_diverging_run_stops_alone_in_the_relaxed_mode_too():
+    runs = _moving_runs(6)
+    runs[4] = {**runs[4], "controllers": MotorPD(Kc=50.0, Kd=5000.0, rate_hz=500.0)}
+    res = simulate_batch(runs, DURATION, log_every=5, threads=1, exact=False)
+    assert res.diverged.tolist() == [i == 4 for i in range(6)]
+    alone = _alone(runs[4], log_every=5)
+    assert alone.diverged and res[4].t_diverged == alone.t_diverged
+    for i in (0, 1, 2, 3, 5):
+        assert len(res[i]) == len(_alone(runs[i], log_every=5))
+
+
 def test_a_batch_that_is_not_a_multiple_of_the_lanes_and_static_friction():
     # 5 runs: one lane group of 4 and one padded group; Stribeck (static) friction.
     runs = [{"robot": _testbed(B=2.0 + 0.2 * i, kind="stribeck"), "seed": i} for i in range(5)]
@@ -87,6 +150,55 @@ def test_a_batch_that_is_not_a_multiple_of_the_lanes_and_static_friction():
     assert all(res.vectorised)
     for run, got in zip(runs, res):
         _assert_identical(got, _alone({**common, **run}, log_every=3))
+
+
+def test_lanes_of_two_independent_joints_are_bit_identical():
+    # two inertia links (a decoupled link: in lanes, by the n-joint lane code, not the
+    # one-joint one), each with its own LuGre motor and a load on joint 1 only
+    def robot(i):
+        fr = Friction.lugre(f_c=10.0 + i, f_s=13.0 + i, v_s=0.05, sigma0=5e3, sigma1=50.0)
+        return FlexibleJointRobot(
+            InertiaLinks((0.8 + 0.1 * i, 1.3)), Drive(B=2.0 + 0.1 * i, K=2e4, D=18.9), fr
+        )
+
+    runs = [
+        {
+            "robot": robot(i),
+            "reference": [Sine(0.2, 2.0 + i), Step(-0.1)],
+            "external_torque_link": {1: Pulse(amplitude=5.0, t_on=0.1, t_off=0.3, ramp=0.05)},
+            "seed": i,
+        }
+        for i in range(5)
+    ]
+    common = {"controllers": MotorPD(Kc=60.0, Kd=6.0, rate_hz=500.0)}
+    res = simulate_batch(runs, DURATION, log_every=6, threads=1, **common)
+    assert all(res.vectorised)
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone({**common, **run}, log_every=6))
+    assert float(np.abs(res[0].dtheta).max()) > 0.05  # past v_s: the Stribeck region
+
+
+def test_open_loop_runs_without_controllers_sample_their_feedforward_every_step():
+    # no blocks: the feed-forward torque is the motor torque, sampled at every physics
+    # step (the lanes take it each step, not only on ticks); runs with a shared and with
+    # their own torques, one of them with a state bound it leaves (stops alone)
+    runs = [
+        {
+            "robot": _testbed(B=2.0 + 0.1 * i),
+            "feedforward": Sine(20.0 + (i % 2) * 5.0, 1.5),
+            "external_torque_link": Pulse(amplitude=4.0, t_on=0.1, t_off=0.3, ramp=0.05),
+            "seed": i,
+        }
+        for i in range(6)
+    ]
+    runs[5] = {**runs[5], "state_bound": 0.02}
+    common = {"controllers": ()}
+    res = simulate_batch(runs, DURATION, log_every=4, threads=1, **common)
+    assert all(res.vectorised)
+    assert res.diverged.tolist() == [False] * 5 + [True]
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone({**common, **run}, log_every=4))
+    assert float(np.abs(res[0].dtheta).max()) > 0.05
 
 
 def test_plants_outside_the_lanes_run_per_run_in_the_batch_and_are_identical():
@@ -159,6 +271,8 @@ def test_bad_input_is_one_line_naming_the_run_and_field():
         simulate_batch([{"robot": _testbed()}], 0.1, threads=0)
     with pytest.raises(ParameterError, match=r"^duration: got -1"):
         simulate_batch([{"robot": _testbed()}], -1)
+    with pytest.raises(ParameterError, match=r"^exact: got 'yes', expected True or False$"):
+        simulate_batch([{"robot": _testbed()}], 0.1, exact="yes")
     with pytest.raises(ParameterError, match=r"^gain: got 3, expected no such argument"):
         simulate_batch([{"robot": _testbed()}], 0.1, gain=3)
 
