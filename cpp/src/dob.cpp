@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "flexjoint/checks.hpp"
 
@@ -125,12 +126,13 @@ namespace {
 // The rows of one cascade (delta form, fj_sos.h): a positive multiple of 5 finite numbers.
 void check_sections(const std::vector<double>& c, const char* what) {
   if (c.empty() || c.size() % 5 != 0)
-    throw std::invalid_argument(std::string("classic_dob.") + what +
-                                ": expected rows of 5 coefficients (b0, b1, b2, a1, a2)");
+    throw std::invalid_argument(std::string("classic_dob.") + what + ": got " +
+                                std::to_string(c.size()) +
+                                " coefficients, expected rows of 5 (b0, b1, b2, a1, a2)");
   for (double x : c)
     if (!std::isfinite(x))
-      throw std::invalid_argument(std::string("classic_dob.") + what +
-                                  ": expected finite coefficients");
+      throw std::invalid_argument(std::string("classic_dob.") + what + ": got " +
+                                  std::to_string(x) + ", expected finite coefficients");
 }
 }  // namespace
 

@@ -221,10 +221,6 @@ class _Lang:
         return name + "f" if self.single else name
 
 
-def _mname(*parts: str) -> str:
-    return "_".join(p.upper() for p in parts if p)
-
-
 def _kind(kind: str) -> Any:
     """The template entry of a block kind, ``templates/kinds/<kind>.c.j2``, as a module:
     ``short`` (the tag of its generated names), ``law`` (one line for the header),

@@ -532,7 +532,7 @@ def _design_from(r, data, bn_range, dn_range, noise, noise_limit, kc, kd, tau_li
         Di = (Dn - dn_range, Dn + dn_range)
     else:
         Di = r.ci.get("Dn", (Dn, Dn)) if r.determined("Dn") else (0.0, max(Dn, 0.0))
-        Di = (max(Di[0], 0.0), Di[1])  # a motor's damping is not negative
+        Di = (max(Di[0], 0.0), max(Di[1], 0.0))  # a motor's damping is not negative
     d = design_auto(
         Bn, Dn, data.Ts, B_interval=Bi, D_interval=Di,
         noise_theta=_noise_from(data) if noise is None else noise, noise_limit=noise_limit,

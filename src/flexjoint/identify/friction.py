@@ -49,7 +49,7 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import MeasuredData
-from .motion import _T19_OVER_Z, timing_bias
+from .motion import _T19_OVER_Z, JACKKNIFE_BLOCKS, timing_bias
 from .numerics import gram, lstsq, pinv_sym
 from .result import Identification
 from .stats import Z95, hac_covariance, resolution
@@ -953,11 +953,13 @@ def _lugre_from_motion(data: MeasuredData, sig, best, B: float | None, delay: in
     }
 
 
-def _linear_jackknife(J: np.ndarray, r: np.ndarray, H: np.ndarray, nb: int = 20) -> np.ndarray:
+def _linear_jackknife(J: np.ndarray, r: np.ndarray, H: np.ndarray) -> np.ndarray:
     """Covariance of a nonlinear least-squares fit by a linearised delete-a-block
     jackknife: without block ``b`` the gradient is ``-J_b' r_b``, one Gauss-Newton step
     moves the parameters by ``(H - J_b' J_b)^-1 J_b' r_b``; the blocks' spread, scaled
-    by the Student-t over the normal quantile (``nb - 1`` degrees of freedom)."""
+    by the Student-t over the normal quantile (``nb - 1`` degrees of freedom, the
+    factor ``_T19_OVER_Z`` of :data:`JACKKNIFE_BLOCKS` blocks)."""
+    nb = JACKKNIFE_BLOCKS
     edges = [int(b[0]) for b in np.array_split(np.arange(r.size), nb)] + [r.size]
     steps = []
     for a, c in zip(edges[:-1], edges[1:]):

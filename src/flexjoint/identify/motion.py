@@ -264,6 +264,8 @@ class _Kernel:
         if shift == 0.0:
             return self._Wh @ x
         if shift not in self._shifted:
+            if len(self._shifted) >= 4:  # a fit asks for a few shifts (±timing): keep those
+                self._shifted.clear()
             self._shifted[shift] = self._held_matrix(shift)
         return self._shifted[shift] @ x
 

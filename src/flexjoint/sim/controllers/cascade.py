@@ -295,11 +295,13 @@ class _MotorLevelBlock(BlockSpec):
     """What the motor-level blocks (:class:`CascadeInner`, :class:`MotorPID`) share: the
     sign checks of their gains (``_GAIN_UNITS``: field and unit), the held set-point of
     an outer block, a friction compensation, and :meth:`build`: the native block
-    ``_core.<_NATIVE>`` takes the lowered gains, then the options, both in the order
-    :meth:`lower` gives them, then the compensation."""
+    ``_core.<_NATIVE>`` takes the lowered gains and options as keywords (``_NATIVE_OPTS``
+    renames the options the core spells otherwise), then the compensation."""
 
     _NATIVE: ClassVar[str]
     _GAIN_UNITS: ClassVar[tuple[tuple[str, str], ...]]
+    #: the native constructor's keyword of each option of :meth:`lower` not spelled alike
+    _NATIVE_OPTS: ClassVar[dict[str, str]] = {"hold": "hold_ticks", "ff": "torque_feedforward"}
     friction: Any
     outer_rate_hz: float | None
 
@@ -319,9 +321,9 @@ class _MotorLevelBlock(BlockSpec):
         low = self.lower(robot)
         native = getattr(_core, self._NATIVE)
         return native(
-            *(np.array(v, dtype=float) for v in low.params.values()),
-            *low.opts.values(),
-            _build_friction(self.friction, robot, self.rate_hz, self.name),
+            **{k: np.array(v, dtype=float) for k, v in low.params.items()},
+            **{self._NATIVE_OPTS.get(k, k): v for k, v in low.opts.items()},
+            friction=_build_friction(self.friction, robot, self.rate_hz, self.name),
         )
 
 
