@@ -67,3 +67,63 @@ def test_positions_equal_every_frame_kinematics_bit_for_bit():
         fk = _FK(str(panda_urdf_path()), joints, frame)
         Q = rng.uniform(-3.0, 3.0, (500, len(joints)))
         assert np.array_equal(fk._positions_of(Q), _every_frame(fk, Q))
+
+
+def test_threads_sharing_one_model_get_their_own_positions():
+    # a sweep on threads shares the _FK of a URDF between its runs: each thread's
+    # kinematics must not see another's configuration (Pinocchio's Data is scratch space)
+    import sys
+    import threading
+
+    fk = _fk()
+    rng = np.random.default_rng(11)
+    Qs = [rng.uniform(-1.0, 1.0, (400, 7)) for _ in range(4)]
+    expected = [_fk()._positions_of(Q) for Q in Qs]
+    got: dict[int, list] = {k: [] for k in range(len(Qs))}
+    start = threading.Barrier(len(Qs))
+
+    def work(k: int) -> None:
+        start.wait()
+        for _ in range(3):
+            got[k].append(fk._positions_of(Qs[k]))
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as possible
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(len(Qs))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
+    for k, runs in got.items():
+        for p in runs:
+            assert np.array_equal(p, expected[k])
+
+
+def test_one_model_per_file_and_frame_also_across_threads(monkeypatch):
+    import threading
+    import time
+
+    real = _FK.__init__
+
+    def slow(self, *args):  # a parse long enough for every thread to ask meanwhile
+        time.sleep(0.05)
+        real(self, *args)
+
+    monkeypatch.setattr(_FK, "__init__", slow)
+    monkeypatch.setattr(_FK, "_cache", {})
+    made = []
+    start = threading.Barrier(4)
+
+    def work() -> None:
+        start.wait()
+        made.append(_FK.get(str(panda_urdf_path()), tuple(PANDA_JOINTS), None))
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len({id(m) for m in made}) == 1

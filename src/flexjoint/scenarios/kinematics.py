@@ -37,9 +37,14 @@ def ee_frame(sc) -> str | None:
 
 
 class _FK:
-    """End-effector position of a URDF robot (Pinocchio Python bindings)."""
+    """End-effector position of a URDF robot (Pinocchio Python bindings).
+
+    One instance per file, joints and frame (:meth:`get`), shared by every run of the
+    process, also by the threads of a sweep: the model is read only, and each thread
+    computes in its own Pinocchio ``Data`` (the algorithms' scratch space)."""
 
     _cache: dict = {}
+    _cache_lock = threading.Lock()
 
     def __init__(self, urdf: str, joints: tuple[str, ...], frame: str | None):
         import pinocchio as pin
@@ -49,7 +54,7 @@ class _FK:
         model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
         self.pin = pin
         self.model = model
-        self.data = model.createData()
+        self._data = threading.local()  # each thread's Data (see data)
         if frame is None:
             frame = model.frames[-1].name
         elif not model.existFrame(frame):
@@ -60,12 +65,21 @@ class _FK:
         order = [model.names[i] for i in range(1, model.njoints)]
         self.perm = [order.index(j) for j in joints]
 
+    @property
+    def data(self):
+        """This thread's Pinocchio ``Data`` of the model (made on first use)."""
+        d = getattr(self._data, "data", None)
+        if d is None:
+            d = self._data.data = self.model.createData()
+        return d
+
     @classmethod
     def get(cls, urdf: str, joints: tuple[str, ...], frame: str | None) -> _FK:
         key = (urdf, joints, frame)
-        if key not in cls._cache:
-            cls._cache[key] = cls(urdf, joints, frame)
-        return cls._cache[key]
+        with cls._cache_lock:  # (one parse of the file, whichever thread asks first)
+            if key not in cls._cache:
+                cls._cache[key] = cls(urdf, joints, frame)
+            return cls._cache[key]
 
     def positions(self, Q: np.ndarray) -> np.ndarray:
         """End-effector positions (samples x 3) at the joint angles ``Q`` (samples x n).
