@@ -1,7 +1,7 @@
-"""The local engine sends runs of the scenario runner to its workers in batches (their
+"""The local engines (threads, processes) run the scenario runner's runs in batches (their
 simulations in the batched engine): the table is the one of runs executed one by one,
-a worker that dies in a batch costs no run an attempt, and an interrupted sweep resumes
-to the same table."""
+a worker process that dies in a batch costs no run an attempt, and an interrupted sweep
+resumes to the same table."""
 
 from __future__ import annotations
 
@@ -106,7 +106,7 @@ def die_once(batch):  # the first batch kills its worker, as a crash in native c
 
 
 engines.execute_batch = die_once
-res = run_sweep(sweep_file, out, workers=2, progress=False, figures=False)
+res = run_sweep(sweep_file, out, engine="processes", workers=2, progress=False, figures=False)
 print(json.dumps({"failed": res.failed, "table": res.table}))
 """
 

@@ -1,4 +1,4 @@
-"""``flexjoint sweep FILE|NAME [--engine local|dask] [--scheduler ADDRESS] [--workers N]
+"""``flexjoint sweep FILE|NAME [--engine local|threads|processes|dask] [--scheduler ADDRESS] [--workers N]
 [--out DIR] [--runs N] [--force] [--no-figures] [--quiet] [--durable] [--retry-failed]
 [--json] [--allow-native]``."""
 
@@ -29,9 +29,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("sweep", metavar="FILE|NAME", help="a sweep TOML file or a shipped sweep name")
     p.add_argument(
         "--engine",
-        choices=("local", "dask"),
+        choices=("local", "threads", "processes", "dask"),
         default="local",
-        help="local process pool (default) or a Dask distributed cluster",
+        help="local (default): threads of this process, or worker processes when "
+        "--allow-native lets compiled controllers run a user's shared object (a crash "
+        "then costs one run, not the sweep); threads or processes to choose; dask: a "
+        "Dask distributed cluster",
     )
     p.add_argument(
         "--scheduler",
@@ -44,7 +47,7 @@ def register(subparsers: Any) -> None:
         metavar="N",
         type=positive_int,
         default=None,
-        help="worker processes (default: every core)",
+        help="threads or worker processes (default: every core)",
     )
     p.add_argument(
         "--out",

@@ -1,13 +1,19 @@
 """Engines: run a list of tasks and yield one record per run, as runs finish.
 
-``local``  worker processes on this machine (``fork`` from a single-threaded process,
+``threads`` a pool of threads in the driving process, each executing one batch at a
+           time (the batched engine releases the GIL while it simulates; loading,
+           designs and metrics take the GIL, ~10 % of a run).  No process to start, no
+           pickling; a crash in native code would end the sweep (the records on disk
+           stay), so code flexjoint did not write runs on ``processes`` instead
+           (:func:`local_engine`).
+``processes`` worker processes on this machine (``fork`` from a single-threaded process,
            else ``forkserver``), each with a pipe of its own, that announce each run they
            start.  A worker that dies (killed, out of memory, crashed in native code)
            is charged exactly the run it was executing: that run is retried, up to
            ``max_attempts``, then recorded as failed ("worker process died (SIGSEGV; 3
            attempts)"); the runs queued behind it are re-queued as they were, the other
            workers go on, and a fresh process replaces the dead one.
-``dask``   a Dask distributed cluster: an existing scheduler (``scheduler="tcp://..."``)
+``dask``    a Dask distributed cluster: an existing scheduler (``scheduler="tcp://..."``)
            or a ``LocalCluster`` started here.  Each run announces its start on the
            scheduler's event log; a run that comes back with ``KilledWorker`` is charged
            an attempt only if it was executing on a worker that died, else resubmitted
@@ -41,9 +47,25 @@ from flexjoint.sweep.execute import RunTask, batchable, execute, execute_batch, 
 from flexjoint.sweep.interrupt import critical
 from flexjoint.sweep.schema import SweepError
 
-__all__ = ["ENGINES", "local_records", "dask_records", "default_workers"]
+__all__ = [
+    "ENGINES",
+    "local_engine",
+    "thread_records",
+    "local_records",
+    "dask_records",
+    "default_workers",
+]
 
-ENGINES = ("local", "dask")
+#: ``local`` is ``threads`` or ``processes``, chosen by :func:`local_engine`
+ENGINES = ("local", "threads", "processes", "dask")
+
+
+def local_engine(*, custom_runner: bool, allow_native: bool) -> str:
+    """The engine ``local`` stands for: ``processes`` when the sweep may run code that
+    flexjoint did not write -- a custom runner, or compiled controllers (a user's shared
+    object, allowed by ``allow_native``) -- so that a crash costs one run, not the sweep;
+    ``threads`` otherwise."""
+    return "processes" if custom_runner or allow_native else "threads"
 
 
 # imported once in the forkserver (local) or up front on each Dask worker, so that workers
@@ -90,6 +112,83 @@ def _failed(task: RunTask, error: str) -> dict:
     record = new_record(task)
     record.update(worker=None, status="failed", error=error, elapsed_s=None)
     return record
+
+
+# --------------------------------------------------------------------------- threads ---
+_POLL_S = 0.2  # how often the driver's wait for records looks up (signals arrive anyway)
+
+
+def thread_records(
+    tasks: Sequence[RunTask],
+    workers: int | None = None,
+    *,
+    batch_runs: int | None = None,
+) -> Iterator[dict]:
+    """Run ``tasks`` on ``workers`` threads of this process; yield records as batches end.
+
+    Each thread takes the next batch of runs (:func:`_next_batch`, up to ``batch_runs``,
+    default :data:`BATCH_RUNS`) from a shared queue and executes it
+    (:func:`~flexjoint.sweep.execute.execute_batch`); the records come back to the
+    calling thread, which alone yields them (the driver persists each one).  Runs are
+    ordered as on the process pool; a record's ``worker`` is ``host:pid/t<k>``.
+
+    Closing the generator (the consumer stopped, Ctrl-C or SIGTERM in the calling
+    thread) lets no thread start another batch and waits for the batches being computed
+    (a thread in native code cannot be stopped): their records are dropped, so the runs
+    persisted are exactly the ones yielded, and the dropped ones run on resume.
+    """
+    import queue
+
+    if not tasks:
+        return
+    n = max(1, min(workers or default_workers(), len(tasks)))
+    pending = deque(tasks)
+    batch_runs = max(1, BATCH_RUNS if batch_runs is None else int(batch_runs))
+    take = threading.Lock()
+    stop = threading.Event()
+    out: queue.SimpleQueue = queue.SimpleQueue()  # lists of records; None: a thread ended
+
+    def work(k: int) -> None:
+        try:
+            while not stop.is_set():
+                with take:
+                    if not pending:
+                        return
+                    batch = _next_batch(pending, set(), batch_runs)
+                try:
+                    recs = execute_batch(batch) if len(batch) > 1 else [execute(batch[0])]
+                except BaseException as e:  # (execute records its errors; this is a bug)
+                    why = f"{type(e).__name__}: {e}".splitlines()[0]
+                    recs = [_failed(t, why) for t in batch]
+                for r in recs:
+                    if r.get("worker"):
+                        r["worker"] = f"{r['worker']}/t{k}"
+                out.put(recs)
+        finally:
+            out.put(None)
+
+    pool = [
+        threading.Thread(target=work, args=(k,), name=f"flexjoint-sweep-t{k}") for k in range(n)
+    ]
+    try:
+        for t in pool:
+            t.start()
+        running = n
+        while running:
+            try:
+                item = out.get(timeout=_POLL_S)
+            except queue.Empty:
+                continue
+            if item is None:
+                running -= 1
+                continue
+            yield from item
+    finally:
+        stop.set()
+        with critical():  # (a signal meanwhile is raised once they are joined)
+            for t in pool:
+                if t.ident is not None:  # started
+                    t.join()
 
 
 # ----------------------------------------------------------------------------- local ---

@@ -33,7 +33,9 @@ __all__ = [
     "claim_key",
 ]
 
-_SCENARIOS: dict[str, Any] = {}  # per worker process: loaded scenario by reference
+# loaded scenario by reference, per process (shared by a sweep's threads: a scenario is
+# not modified by its runs; one loaded by two threads at once is kept once)
+_SCENARIOS: dict[str, Any] = {}
 
 
 @dataclass(frozen=True)
@@ -56,7 +58,7 @@ def _load(ref: str):
     if sc is None:
         from flexjoint.scenarios import load
 
-        sc = _SCENARIOS[ref] = load(ref)
+        sc = _SCENARIOS.setdefault(ref, load(ref))
     return sc
 
 

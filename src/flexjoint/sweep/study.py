@@ -14,7 +14,14 @@ from typing import Any
 
 from flexjoint._util import jsonable
 from flexjoint.errors import ParameterError, check_int, did_you_mean
-from flexjoint.sweep.engines import ENGINES, dask_records, default_workers, local_records
+from flexjoint.sweep.engines import (
+    ENGINES,
+    dask_records,
+    default_workers,
+    local_engine,
+    local_records,
+    thread_records,
+)
 from flexjoint.sweep.execute import RunTask
 from flexjoint.sweep.interrupt import critical, signals
 from flexjoint.sweep.sampler import RunDraw, apply_mode, draw
@@ -38,6 +45,8 @@ class SweepResult:
     ``runs`` counts every run of the sweep present in the table (this call's and the ones
     resumed from ``out``), split into ``ok``, ``diverged`` and ``failed``; ``computed`` is
     how many were run by this call, ``resumed`` how many were already on disk.
+    ``engine`` is the engine that ran: ``threads``, ``processes`` or ``dask`` (``local``
+    resolved, see :func:`run_sweep`).
     """
 
     name: str
@@ -310,9 +319,15 @@ def run_sweep(
     out : str or path, optional
         Results folder (default ``./flexjoint-sweeps/<name>``).  Finished runs found there
         are not run again.
-    engine : {"local", "dask"}
-        ``local``: a process pool of ``workers`` processes (default: every core).
+    engine : {"local", "threads", "processes", "dask"}
+        ``threads``: ``workers`` threads of this process (default: every core), each
+        running batches of runs in the batched engine with the GIL released.
+        ``processes``: a pool of ``workers`` worker processes (a crash costs one run).
+        ``local`` (default): ``processes`` with a custom ``runner`` or with
+        ``allow_native`` (code flexjoint did not write), else ``threads``
+        (:func:`flexjoint.sweep.engines.local_engine`).
         ``dask``: a Dask cluster at ``scheduler``, or a LocalCluster of ``workers``.
+        :attr:`SweepResult.engine` says which engine ran.
     runs : int, optional
         Run count, overriding the sweep's (runs ``0 .. runs-1``).
     runner : callable, optional
@@ -352,6 +367,8 @@ def run_sweep(
         raise SweepError(e.name, e.value, e.expected) from None
     if scheduler is not None and engine != "dask":
         raise SweepError("--scheduler", scheduler, "no scheduler unless --engine dask")
+    if engine == "local":
+        engine = local_engine(custom_runner=runner is not None, allow_native=allow_native is True)
     if runs is not None:
         total = runs
     elif spec.runs is not None:  # the sweep's validation fills it in when the file has none
@@ -406,7 +423,8 @@ def run_sweep(
             smoothing=0.1,
         )
         bar.set_postfix(counts, refresh=False)
-    n_workers = workers if engine == "local" or scheduler is None else None
+    on_this_host = engine in ("threads", "processes")
+    n_workers = workers if on_this_host or scheduler is None else None
     computed = 0
     # Ctrl-C / SIGTERM (see flexjoint.sweep.interrupt): never between a record file and
     # its table row; the engine stops its workers, then the table of every record on
@@ -414,7 +432,9 @@ def run_sweep(
     with signals():
         try:
             if tasks:
-                if engine == "local":
+                if engine == "threads":
+                    records = thread_records(tasks, workers or default_workers())
+                elif engine == "processes":
                     records = local_records(
                         tasks, workers or default_workers(), max_attempts=max_attempts
                     )
@@ -477,6 +497,6 @@ def run_sweep(
         resumed=len(done),
         elapsed_s=time.perf_counter() - t0,
         engine=engine,
-        workers=n_workers or (default_workers() if engine == "local" else None),
+        workers=n_workers or (default_workers() if on_this_host else None),
         figures=figs,
     )
