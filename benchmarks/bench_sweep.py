@@ -1,6 +1,8 @@
 """Sweep throughput: runs per second of the kim2014-testbed scenario (full 45 s, all three
-variants) under friction and inertia variations, on the local pool with 1 and 2 processes
-and on a Dask LocalCluster of 2 worker processes (loopback).
+variants) under friction and inertia variations, on the local engine (threads, its
+default since issue 19; the figures of docs/performance.md "Sweeps (issue 6)" are of the
+process pool) with 1 and 2 workers and on a Dask LocalCluster of 2 worker processes
+(loopback).
 
     .venv/bin/python benchmarks/bench_sweep.py            # 1000 runs per engine
     .venv/bin/python benchmarks/bench_sweep.py --runs 200 --json
@@ -87,7 +89,7 @@ def main(argv=None) -> int:
     try:
         # warm-up (imports, scenario load) so that it is not charged to the first engine
         timed(spec, os.path.join(tmp, "warm"), 2, 1)
-        # local first: the process is still single-threaded, so the pool forks warm workers
+        # local first (threads; a process pool would fork warm workers: no Dask thread yet)
         out["local_1"] = timed(spec, os.path.join(tmp, "l1"), args.runs, 1)
         out["local_2"] = timed(spec, os.path.join(tmp, "l2"), args.runs, 2)
         from distributed import LocalCluster

@@ -28,10 +28,23 @@ def test_batch_targets_are_the_issue_s():
 
 
 def test_sweep_rate_counts_the_runs_over_every_process_cpu_time():
-    rate = batch.sweep_rate("kim2014-testbed", 1, workers=1)
+    rate = batch.sweep_rate("kim2014-testbed", 1, workers=1, engine="processes")
     if threading.active_count() != 1:  # workers not forked from here: not countable
         assert rate is None
         return
     # one whole kim2014-testbed run (three variants of 45 s) costs well over 10 ms and
     # well under 100 s of CPU time
+    assert rate is not None and 0.01 < rate < 100.0
+
+
+def test_sweep_rate_on_threads_counts_every_thread_also_beside_other_threads():
+    # (the process's CPU time covers its threads: countable whatever else runs)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        rate = batch.sweep_rate("kim2014-testbed", 2, workers=2)  # local: threads
+        assert batch.sweep_rate("kim2014-testbed", 1, workers=1, engine="processes") is None
+    finally:
+        stop.set()
     assert rate is not None and 0.01 < rate < 100.0

@@ -209,3 +209,57 @@ def test_cli_engines(tmp_path_factory, capsys):
         status = cli_main([*argv, "--out", str(out / engine), "--no-figures", "--quiet", "--json"])
         summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
         assert status == 0 and (summary["engine"], summary["ok"]) == (ran, 2)
+
+
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_a_signal_on_threads_stops_with_the_table_of_the_records_on_disk(
+    tmp_path, monkeypatch, signame
+):
+    """The signal comes the moment the 3rd record file is in place: the sweep stops, its
+    threads are joined before run_sweep raises, and the table holds exactly the records
+    on disk (that one included)."""
+    import os
+    import signal
+
+    from flexjoint.sweep.schema import load_sweep
+    from flexjoint.sweep.store import RunStore
+
+    sig = getattr(signal, signame)
+    real_write = RunStore.write
+    written = []
+
+    def write_then_signal(self, record):
+        stored = real_write(self, record)
+        written.append(record["index"])
+        if len(written) == 3:
+            os.kill(os.getpid(), sig)  # handled at the next bytecode: still inside write
+        return stored
+
+    monkeypatch.setattr(RunStore, "write", write_then_signal)
+    spec = load_sweep(
+        {
+            "name": "fake",
+            "scenario": "unused",
+            "runs": 40,
+            "overrides": {"delay": 0.05},
+            "vary": [{"field": "a", "grid": [0.5, 1.0]}],
+        }
+    )
+    out = tmp_path / "o"
+    with pytest.raises(KeyboardInterrupt) as e:
+        run_sweep(
+            spec,
+            out,
+            runner=analytic_runner,
+            engine="threads",
+            workers=2,
+            progress=False,
+            figures=False,
+        )
+    assert getattr(e.value, "signum", signal.SIGINT) == sig
+    assert not [t for t in threading.enumerate() if t.name.startswith("flexjoint-sweep")]
+    on_disk = sorted(int(p.name[1:9]) for p in (out / "runs").glob("r*.json"))
+    assert 3 <= len(on_disk) < 40 and not list((out / "runs").glob("*.tmp"))
+    assert list(pd.read_parquet(out / "results.parquet")["index"]) == on_disk
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL

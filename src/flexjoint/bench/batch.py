@@ -74,21 +74,23 @@ SWEEPS = (
 )
 
 
-def sweep_rate(scenario: str, runs: int, workers: int = 2) -> float | None:
+def sweep_rate(scenario: str, runs: int, workers: int = 2, engine: str = "local") -> float | None:
     """Runs per CPU-second of a sweep of the whole shipped ``scenario`` (every variant,
-    metrics and claims) on the local engine: ``runs`` runs that differ in the scenario's
-    noise seed, after a one-run warm-up, CPU time of this process and of its worker
-    processes.  ``None`` when the
-    workers' CPU time cannot be counted (they are this process's children only when it
-    forks them, from a single thread)."""
+    metrics and claims) on a local ``engine`` (``local``: threads for a shipped scenario;
+    ``threads`` or ``processes``): ``runs`` runs that differ in the scenario's noise
+    seed, after a one-run warm-up, CPU time of this process (all its threads) and of its
+    worker processes.  ``None`` when the workers' CPU time cannot be counted (processes
+    are this process's children only when it forks them, from a single thread)."""
     import os
     import resource
     import tempfile
     import threading
 
     from flexjoint.sweep import load_sweep, run_sweep
+    from flexjoint.sweep.engines import local_engine
 
-    if threading.active_count() != 1:
+    ran = local_engine(custom_runner=False, allow_native=False) if engine == "local" else engine
+    if ran == "processes" and threading.active_count() != 1:
         return None
     spec = load_sweep(
         {
@@ -98,20 +100,36 @@ def sweep_rate(scenario: str, runs: int, workers: int = 2) -> float | None:
             "vary": [{"field": "seed", "grid": list(range(runs))}],
         }
     )
-    me, kids = resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN
+    me, kids = resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN  # (SELF: every thread)
 
     def cpu() -> float:
         return sum(r.ru_utime + r.ru_stime for r in map(resource.getrusage, (me, kids)))
 
     with tempfile.TemporaryDirectory(prefix="flexjoint-bench-sweep-") as out:
         # warm-up (not timed): the first sweep of a process pays its imports and the
-        # scenario's first load and designs, which the forked workers then inherit
-        run_sweep(spec, os.path.join(out, "warm"), runs=1, workers=1, progress=False, figures=False)
+        # scenario's first load and designs, which its threads share and the forked
+        # workers inherit
+        run_sweep(
+            spec,
+            os.path.join(out, "warm"),
+            runs=1,
+            workers=1,
+            engine=ran,
+            progress=False,
+            figures=False,
+        )
         t0 = cpu()
         res = run_sweep(
-            spec, os.path.join(out, "timed"), workers=workers, progress=False, figures=False
+            spec,
+            os.path.join(out, "timed"),
+            workers=workers,
+            engine=ran,
+            progress=False,
+            figures=False,
         )
         used = cpu() - t0
+    if res.engine != ran:
+        return None
     return res.computed / used if used > 0 and res.computed == runs else None
 
 
