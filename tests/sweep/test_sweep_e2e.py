@@ -1,7 +1,8 @@
 """End to end with the real scenario runner: a shortened kim2014-testbed (12 s instead of
 45 s, the metric windows moved inside) under friction, inertia and Q time-constant
-variations.  Engines: the local process pool, and a real Dask cluster of two worker
-processes on loopback started here."""
+variations.  Engines: the local one (threads; the process pool against threads is in
+test_sweep_threads.py), and a real Dask cluster of two worker processes on loopback
+started here."""
 
 import json
 import os
@@ -66,7 +67,7 @@ def sweep_file(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def reference(sweep_file, tmp_path_factory):
-    """The sweep on the local pool (2 processes): the table every other run must match."""
+    """The sweep on the local engine (2 threads): the table every other run must match."""
     out = tmp_path_factory.mktemp("ref") / "out"
     res = run_sweep(sweep_file, out, workers=2, progress=False)
     return res, res.frame()

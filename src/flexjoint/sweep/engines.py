@@ -21,12 +21,13 @@
            ``allowed-failures`` is 0, so each death is decided that way at once; an
            existing scheduler first reschedules per its own setting (default 3).
 
-Runs of the default scenario runner travel in batches (:data:`BATCH_RUNS` runs: one
-message to a local worker, one Dask task), their simulations run together in the batched
-engine; a worker that dies in a batch charges none of its runs, which then run alone.
-The sweep switches off the Dask workers' statistical profiler (see ``_no_profiler``).
-The local engine sends two runs ahead to each worker; Dask's scheduler queues the rest.
-Neither raises for a failing run: that is a record with status ``failed``.
+Runs of the default scenario runner travel in batches (:data:`BATCH_RUNS` runs: what a
+thread takes at a time, one message to a worker process, one Dask task), their
+simulations run together in the batched engine; a worker process that dies in a batch
+charges none of its runs, which then run alone.  The sweep switches off the Dask
+workers' statistical profiler (see ``_no_profiler``).  The process pool sends two runs
+ahead to each worker; Dask's scheduler queues the rest.  No engine raises for a failing
+run: that is a record with status ``failed``.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def local_engine(*, custom_runner: bool, allow_native: bool) -> str:
     return "processes" if custom_runner or allow_native else "threads"
 
 
-# imported once in the forkserver (local) or up front on each Dask worker, so that workers
+# imported once in the forkserver (processes) or up front on each Dask worker, so that workers
 # start warm instead of each paying ~2 s of imports (python-control, scipy, the core)
 PRELOAD = ("flexjoint.sweep.execute", "flexjoint.scenarios", "flexjoint.design", "flexjoint.sim")
 
@@ -191,7 +192,7 @@ def thread_records(
                     t.join()
 
 
-# ----------------------------------------------------------------------------- local ---
+# ------------------------------------------------------------------------- processes ---
 def _worker_init() -> None:
     """In each worker process: leave Ctrl-C and SIGTERM handling to the parent (which
     stops the workers itself), and exit if the parent dies."""
