@@ -9,6 +9,11 @@ discrete model is the exact ZOH equivalent of ``P(s)``:
   (``F s^k y`` discretised as first-order hold of the sampled output, ``F s^k w`` as
   zero-order hold of the held input, both exact for their signal class), plus a constant
   (torque offset);
+- :func:`fit_iv_stretches` -- refined instrumental variables: the regressors of
+  filtered least squares, instrumented by the same filters applied to the model's
+  simulated output (from ``w`` only), iterated from the least-squares estimate;
+  consistent when the measured output carries errors that feed back into the command
+  (a quantised angle under a controller), where least squares is biased;
 - :func:`fit_oe` -- output error: the ZOH model simulated from ``w``, its initial
   conditions and an input offset fitted linearly (variable projection), the parameters
   by Levenberg-Marquardt;
@@ -39,7 +44,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,11 +52,19 @@ from flexjoint.errors import ParameterError
 
 from . import numerics as N
 from .data import Channels, smooth_correction
-from .forms import Form, Term, is_stable_form, model_response, simulate_output
+from .forms import Form, Term, is_stable_form, model_response, simulate_output, zoh_model
 from .frequency import FrequencyResponse, variance_of_G
 from .stats import Z95, condition, hac_covariance
 
-__all__ = ["Fit", "fit_fls", "fit_fls_stretches", "fit_oe", "fit_frequency", "svf_filtered"]
+__all__ = [
+    "Fit",
+    "fit_fls",
+    "fit_fls_stretches",
+    "fit_iv_stretches",
+    "fit_oe",
+    "fit_frequency",
+    "svf_filtered",
+]
 
 
 @dataclass(frozen=True)
@@ -262,6 +275,111 @@ def fit_fls_stretches(
         notes += (f"{len(chs)} stretches between gaps, each filtered from rest",)
     rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
     return Fit("fls", names, p, cov, rms, int(e.size), condition(H), notes)
+
+
+# --------------------------------------------------------------------------- IV
+#: refinements of the instrumental-variable estimate (each simulates the model anew)
+IV_ITERATIONS = 3
+
+
+def fit_iv_stretches(
+    chs: list[Channels],
+    f: Form,
+    lam: float,
+    p0,
+    noise: tuple[Channels, float] | None = None,
+    covariance: bool = True,
+    iterations: int = IV_ITERATIONS,
+) -> Fit:
+    """Refined instrumental variables over the stretches ``chs`` of a log (Young's SRIV,
+    with the state-variable filter of :func:`fit_fls`): the target and regressors of
+    filtered least squares from the measured output, the instruments the same regressor
+    columns built from the model's output simulated from the input ``w`` alone (initial
+    conditions and an input offset fitted), ``p = (Z'X)^-1 Z'Y``, the model re-simulated
+    ``iterations`` times from ``p0``.
+
+    The instruments hold no error of the measured output, so errors in it that also
+    enter the command through a feedback controller (a quantised angle: a sawtooth in
+    the band of the motion) bias no estimate, where least squares takes them into its
+    regressors.  Noise in a measured part of ``w`` (the torque sensor's) enters the
+    instruments instead: ``noise = (impulse, sigma)`` -- the aligned channels of a unit
+    impulse in that sensor (:func:`~flexjoint.identify.data.align` of zeros with the
+    impulse after the filter transient) and its white-noise level -- removes the
+    resulting bias, its expectation ``(Z'X)^-1 M sigma^2 sum_j h_Z[j] h_Y[j]`` from the
+    impulse responses of the instruments and of the target (``M`` rows).  The interval
+    is the sandwich ``(Z'X)^-1 S (X'Z)^-1`` with the Newey-West ``S`` of ``Z e``.
+    Raises ``ParameterError`` if the model is not stable (no simulation)."""
+    from scipy.signal import lfilter
+
+    npar = len(f.params)
+    p = np.asarray(p0, dtype=float).copy()
+    rows = [_fls_rows(ch, f, lam, True) for ch in chs]
+    X = np.vstack([r[0] for r in rows])
+    Y = np.concatenate([r[1] for r in rows])
+    ZX = np.eye(X.shape[1])
+    Z = X
+    for _ in range(max(int(iterations), 1)):
+        ps = _instrument_model(f, p[:npar])
+        zs = []
+        for ch in chs:
+            try:
+                xh = simulate_output(f, ps, ch.w, ch.y, ch.Ts)
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                raise ParameterError("model", f.name, f"a model that simulates ({exc})") from exc
+            zs.append(_fls_rows(replace(ch, y=xh), f, lam, True)[0])
+        Z = np.vstack(zs)
+        ZX = np.einsum("ki,kj->ij", Z, X)
+        if not np.all(np.isfinite(ZX)) or abs(np.linalg.det(_unit(ZX))) < 1e-12:
+            raise ParameterError("instruments", "singular", "instruments correlated with the data")
+        p = np.linalg.solve(ZX, N.xty(Z, Y))
+    notes: tuple[str, ...] = (
+        f"refined instrumental variables, {int(iterations)} simulations, state-variable "
+        f"filter {lam / (2 * math.pi):.3g} Hz",
+    )
+    if noise is not None and noise[1] > 0.0:
+        imp, sigma = noise
+        numd, dend = zoh_model(f, _instrument_model(f, p[:npar]), imp.Ts)
+        Zi, _ = _fls_rows(replace(imp, y=lfilter(numd, dend, imp.w)), f, lam, True)
+        _, Yi = _fls_rows(replace(imp, y=np.zeros_like(imp.w)), f, lam, True)
+        c = N.xty(Zi, Yi)
+        c[npar:] = 0.0  # the offset's instrument is no simulation
+        bias = np.linalg.solve(ZX, Y.size * sigma**2 * c)
+        p = p - bias
+        notes += (
+            "input-noise bias removed: "
+            + ", ".join(f"{k} {-bias[i]:+.3g}" for i, k in enumerate(f.params)),
+        )
+    e = Y - np.einsum("ij,j->i", X, p)
+    if covariance:
+        Hi = np.linalg.inv(ZX)
+        S = hac_covariance(Z, e, np.eye(Z.shape[1]))  # H = I: the middle S itself
+        cov = N.mm(N.mm(Hi, S), Hi.T)
+    else:
+        cov = np.full((p.size, p.size), np.nan)
+    rms = math.sqrt(float(np.einsum("i,i", e, e)) / e.size)
+    names = f.params + ("offset",)
+    return Fit("iv", names, p, cov, rms, int(e.size), condition(N.gram(X)), notes)
+
+
+def _instrument_model(f: Form, p: np.ndarray) -> np.ndarray:
+    """The model the instruments are simulated with: ``p``, the motor's ``Bn`` and
+    ``Dn`` taken by magnitude (an estimate with ``Dn`` a little below zero, as a timing
+    refit of a lightly damped motor gives, cannot be simulated for long; the instruments
+    need only be correlated with the regressors, not exact)."""
+    q = np.asarray(p, dtype=float).copy()
+    if f.name == "motor":
+        q = np.abs(q)
+    if not is_stable_form(f, q):
+        raise ParameterError(
+            "model", f.name, "a stable model for the instrumental variables (simulated)"
+        )
+    return q
+
+
+def _unit(A: np.ndarray) -> np.ndarray:
+    """``A`` scaled to a unit diagonal magnitude (for a singularity test)."""
+    d = np.sqrt(np.clip(np.abs(np.diag(A)), 1e-300, np.inf))
+    return A / np.outer(d, d)
 
 
 # --------------------------------------------------------------------------- OE

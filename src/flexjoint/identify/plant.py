@@ -35,7 +35,15 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import Channels, MeasuredData, align, check_latency, split_latency
-from .estimators import Fit, fit_fls, fit_fls_stretches, fit_frequency, fit_oe
+from .estimators import (
+    Fit,
+    fit_fls,
+    fit_fls_stretches,
+    fit_frequency,
+    fit_iv_stretches,
+    fit_oe,
+    fls_transient,
+)
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
@@ -113,20 +121,50 @@ def _choose_tau_lag(data, f, d, output, lam, shift) -> float:
     return round(round(lag / 0.05) * 0.05, 2) + 0.0
 
 
-def _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, p0) -> np.ndarray:
-    """The change of each parameter when the whole filtered least squares is repeated
-    with the command moved by ``delta`` seconds against the measurements, either way
-    (the larger change): the timing bound of the intervals."""
+def _timing_bound(
+    data, stretches, f, output, lam, latency, tau_lag, delta, p0, iv: bool = False
+) -> np.ndarray:
+    """The change of each parameter when the whole fit (filtered least squares, or with
+    ``iv`` the instrumental variables) is repeated with the command moved by ``delta``
+    seconds against the measurements, either way (the larger change): the timing bound
+    of the intervals."""
     out = np.zeros(len(p0))
     for sgn in (1.0, -1.0):
         d, shift = split_latency(latency + sgn * delta, data.Ts)
         chs = [channels_for(x, f, d, output, shift, tau_lag)[0] for x in (data, *stretches)]
         try:
-            fit = fit_fls_stretches(chs, f, lam, covariance=False)
+            if iv:
+                fit = _fit_iv(data, chs, f, d, shift, tau_lag, lam, p0, covariance=False)
+            else:
+                fit = fit_fls_stretches(chs, f, lam, covariance=False)
         except ParameterError:
             return np.full(len(p0), math.inf)
         out = np.maximum(out, np.abs(fit.p - p0))
     return out
+
+
+def _noise_impulse(data, f: Form, d: int, shift: float, tau_lag: float, lam: float) -> Channels:
+    """The aligned channels of a unit impulse in ``tau_s`` (all else zero), placed after
+    the state-variable filter's transient, with room for its response to decay: what
+    the torque sensor's white noise does to the input ``w`` of the fits."""
+    drop = fls_transient(f, lam, data.Ts)
+    m = drop + 16
+    n = m + max(2000, int(60.0 / (lam * data.Ts)))
+    imp = np.zeros(n)
+    imp[m] = 1.0
+    z = np.zeros(n)
+    return align(z, z, data.Ts, d, tau_s=imp, shift=shift, tau_lag=tau_lag)
+
+
+def _fit_iv(data, chs, f, d, shift, tau_lag, lam, p0, covariance: bool = True) -> Fit:
+    """The motor model's refined instrumental variables over the aligned stretches
+    ``chs``, the torque sensor's white noise (:func:`input_noise`) accounted for."""
+    noise = None
+    if data.tau_s is not None:
+        sigma = input_noise(data.tau_s)
+        if sigma > 0.0:
+            noise = (_noise_impulse(data, f, d, shift, tau_lag, lam), sigma)
+    return fit_iv_stretches(chs, f, lam, p0, noise=noise, covariance=covariance)
 
 
 def _coef_scales(f: Form, p) -> dict[str, float]:
@@ -327,11 +365,22 @@ def identify_plant(
         tau_lag = _choose_tau_lag(data, f, d, output, lam, shift)
     ch, _ = channels_for(data, f, d, output, shift, tau_lag)
     fls = fit_fls(ch, f, lam)
+    others = [channels_for(s, f, d, output, shift, tau_lag)[0] for s in stretches]
     if stretches:
-        others = [channels_for(s, f, d, output, shift, tau_lag)[0] for s in stretches]
         fls = fit_fls_stretches([ch, *others], f, lam)
     fr = _response(ch, data.Ts)
     fits: dict[str, Fit] = {"fls": fls}
+    # the motor model: refined instrumental variables, reported (a quantised angle under
+    # feedback biases filtered least squares beyond its interval; the instruments, the
+    # model simulated from the input, carry none of the angle's errors)
+    reported = fls
+    iv_failed = ""
+    if f.name == "motor":
+        try:
+            reported = _fit_iv(data, [ch, *others], f, d, shift, tau_lag, lam, fls.p)
+            fits["iv"] = reported
+        except ParameterError as e:
+            iv_failed = str(e)
     band = fr.excited(COHERENCE_MIN) & (fr.f < 0.4 / data.Ts)
     med = float(np.median(fr.coherence[fr.f < 0.4 / data.Ts]))
     if band.sum() < max(8, 2 * len(f.params)):
@@ -341,7 +390,7 @@ def identify_plant(
         )
     else:
         try:
-            fits["frequency"] = fit_frequency(fr, f, fls.p, band)
+            fits["frequency"] = fit_frequency(fr, f, reported.p, band)
         except (ValueError, np.linalg.LinAlgError) as e:
             warnings.append(f"frequency-domain fit failed: {e}")
         f_lo, f_hi = float(fr.f[band].min()), float(fr.f[band].max())
@@ -349,7 +398,7 @@ def identify_plant(
             warnings.append(
                 f"narrow excitation: coherence >= {COHERENCE_MIN} only in {f_lo:.3g}-{f_hi:.3g} Hz"
             )
-    p = fls.p[: len(f.params)]
+    p = reported.p[: len(f.params)]
     stable = is_stable_form(f, p)
     if oe and stable:
         try:
@@ -369,9 +418,11 @@ def identify_plant(
             fls.notes + (fits_note,),
         )
         fits["fls"] = fls
-    if f.name == "motor" and (coarse := coarse_angle_warning(data.theta)):
-        warnings.append(coarse)
-    bad = determinedness(fls, f.params, _coef_scales(f, fls.p))
+        if reported.method == "fls":
+            reported = fls
+    if f.name == "motor" and iv_failed and (coarse := coarse_angle_warning(data.theta)):
+        warnings.append(f"{coarse} (the instrumental variables failed: {iv_failed})")
+    bad = determinedness(reported, f.params, _coef_scales(f, reported.p))
     for k, why in bad.items():
         warnings.append(f"{k}: not determined by the data ({why})")
     # the timing bound: the fit repeated with the command moved by the timing
@@ -382,22 +433,23 @@ def identify_plant(
     npar = len(f.params)
     sysb = np.zeros(npar)
     if delta > 0:
-        sysb = _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, fls.p)
+        sysb = _timing_bound(
+            data, stretches, f, output, lam, latency, tau_lag, delta, reported.p, "iv" in fits
+        )
         sysb = sysb[:npar]
         if not np.all(np.isfinite(sysb)):  # the moved alignment leaves too few rows
             warnings.append(
                 "timing bound not computed (too few samples): the intervals are statistical"
             )
             sysb = np.zeros(npar)
-    half = Z95 * fls.std[:npar] + sysb
-    estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
-    cis = {
-        k: (float(fls.p[i] - half[i]), float(fls.p[i] + half[i])) for i, k in enumerate(f.params)
-    }
+    rp = reported.p
+    half = Z95 * reported.std[:npar] + sysb
+    estimates = {k: (math.nan if k in bad else float(rp[i])) for i, k in enumerate(f.params)}
+    cis = {k: (float(rp[i] - half[i]), float(rp[i] + half[i])) for i, k in enumerate(f.params)}
     big = [
         f"{k} +-{sysb[i]:.3g}"
         for i, k in enumerate(f.params)
-        if k not in bad and sysb[i] > Z95 * float(fls.std[i])
+        if k not in bad and sysb[i] > Z95 * float(reported.std[i])
     ]
     if big:
         how = (
@@ -408,26 +460,27 @@ def identify_plant(
         )
         warnings.append(f"the intervals of {', '.join(big)} are mostly the timing bound: {how}")
     noisy = _noisy_input(data, f, ch, p) if "oe" in fits else None
+    rname = "instrumental variables" if reported.method == "iv" else "filtered least squares"
     for name, other in fits.items():
-        if name == "fls":
+        if name in ("fls", "iv"):
             continue
         for i, k in enumerate(f.params):
             if k in bad:
                 continue
-            diff = abs(float(other.p[i] - fls.p[i]))
-            sd = math.hypot(float(other.std[i]), float(fls.std[i]))
-            if diff > 3.0 * sd and diff > 0.02 * abs(float(fls.p[i])):
+            diff = abs(float(other.p[i] - rp[i]))
+            sd = math.hypot(float(other.std[i]), float(reported.std[i]))
+            if diff > 3.0 * sd and diff > 0.02 * abs(float(rp[i])):
                 why = "(model structure, or leakage in the frequency response?)"
                 if name == "oe" and noisy is not None:
                     why = (
                         f"because the torque input u - tau_s is noisy (tau_s noise about "
                         f"{noisy[0]:.2g} Nm RMS; its open-loop response is {noisy[1]:.0%} of "
                         "the output's variation): output error takes the noise for a true "
-                        "input, filtered least squares, reported, counts it as equation error"
+                        f"input, the reported {rname} accounts for it"
                     )
                 warnings.append(
-                    f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with filtered least "
-                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations {why}"
+                    f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with the reported "
+                    f"{rname} ({rp[i]:.5g}) by more than 3 standard deviations {why}"
                 )
     info: dict[str, Any] = {
         "Ts": data.Ts,
@@ -444,7 +497,16 @@ def identify_plant(
         "svf_source": lam_src,
         "frequency_estimator": fr.estimator,
         "stable": stable,
+        "estimator": rname,
     }
+    if "iv" in fits:
+        q = resolution(data.theta)
+        step = float(np.sqrt(np.mean(np.diff(data.theta) ** 2))) if data.theta.size > 1 else 0.0
+        info["quantisation"] = {
+            "quantum_rad": q,
+            "step_quanta": step / q if q > 0 else math.inf,
+            "fls_bias": {k: float(fls.p[i] - rp[i]) for i, k in enumerate(f.params)},
+        }
     if f.name == "tf":
         num, den = f.tf(fls.p)
         info["num"], info["den"] = num, den
