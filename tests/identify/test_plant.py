@@ -36,9 +36,10 @@ def test_kim_motor_bn_dn_within_3_percent(kim_data):
 def test_kim_motor_cross_checks_agree(kim_data):
     r = identify(kim_data, "motor")
     assert set(r.fits) == {"fls", "iv", "oe", "frequency"}
-    assert r.info["estimator"] == "instrumental variables"
-    assert r.estimates["Bn"] == float(r.fits["iv"].p[0])
-    assert _rel(r.fits["iv"].p[0], r.fits["fls"].p[0]) < 1e-3  # a fine encoder: they agree
+    # a fine encoder: the instrumental variables agree with least squares, reported
+    assert _rel(r.fits["iv"].p[0], r.fits["fls"].p[0]) < 1e-5
+    assert r.info["estimator"] == "filtered least squares"
+    assert r.estimates["Bn"] == float(r.fits["fls"].p[0])
     assert _rel(r.fits["oe"].p[0], 2.3) < 0.01
     assert _rel(r.fits["frequency"].p[0], 2.3) < 0.02
     assert r.fits["frequency"].notes[0].split(",")[1].strip() == "periodic estimate"

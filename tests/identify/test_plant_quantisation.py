@@ -11,7 +11,7 @@ from fj_motor_rig import generate
 
 from flexjoint.identify import identify
 from flexjoint.identify.data import MeasuredData
-from flexjoint.identify.plant import coarse_angle_warning
+from flexjoint.identify.plant import IV_SWITCH, coarse_angle_warning
 
 BN, DN = 0.8, 0.05
 
@@ -47,14 +47,17 @@ def test_intervals_cover_the_truth_under_a_coarse_encoder(counts):
             assert abs(r.estimates["Bn"] - BN) < 0.004 * BN
 
 
-def test_a_fine_encoder_gives_the_least_squares_estimate():
-    """2^17 counts: the instrumental variables agree with least squares to 2e-5, and
-    the interval is as narrow as before (+-0.05 %, mostly the timing bound)."""
+def test_a_fine_encoder_reports_least_squares_unchanged():
+    """2^17 counts (4.5 quanta a tick): least squares differs from the instrumental
+    variables by 0.06 of its statistical half-width (under IV_SWITCH), so it is
+    reported as before, with its interval (+-0.05 %, mostly the timing bound)."""
     for seed in range(2):
         r = _identify(seed, 2**17)
         fls = r.fits["fls"]
-        assert r.estimates["Bn"] == pytest.approx(float(fls.p[0]), rel=2e-5)
-        assert r.estimates["Dn"] == pytest.approx(float(fls.p[1]), rel=2e-3)
+        assert r.info["estimator"] == "filtered least squares"
+        assert r.estimates["Bn"] == float(fls.p[0]) and r.estimates["Dn"] == float(fls.p[1])
+        gap = abs(r.info["quantisation"]["fls_bias"]["Bn"])
+        assert 0 < gap < IV_SWITCH * 1.96 * float(fls.std[0])
         lo, hi = r.ci["Bn"]
         assert lo <= BN <= hi and (hi - lo) / 2 < 6e-4 * BN
 
@@ -66,6 +69,7 @@ def test_the_torque_sensor_noise_in_the_instruments_is_accounted_for():
     removed, leaving the two within 0.02 %."""
     for seed in range(2):
         r = _identify(seed, 2**17, tau_noise=0.5)
+        assert r.info["estimator"] == "filtered least squares"
         iv, fls = r.fits["iv"], r.fits["fls"]
         assert any("input-noise bias removed: Bn -0.000" in n for n in iv.notes), iv.notes
         assert abs(float(iv.p[0] - fls.p[0])) < 2e-4 * BN, (iv.p, fls.p)

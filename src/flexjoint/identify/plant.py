@@ -7,7 +7,12 @@
 2. the frequency response with coherence (H1, or the closed-loop estimator
    ``S_ry / S_rw`` when the log has the excitation ``r``);
 3. filtered least squares (the reported estimate: its equation error carries the JTS
-   noise of ``w = u - tau_s`` as a white error, and it needs no stable simulation);
+   noise of ``w = u - tau_s`` as a white error, and it needs no stable simulation); for
+   the motor model also refined instrumental variables (the same regressors instrumented
+   by the model simulated from ``w``), reported instead when least squares differs from
+   them by more than :data:`IV_SWITCH` of its interval: a coarsely quantised angle under
+   a feedback controller biases least squares (the error is in its regressors and, via
+   the controller, in ``u``), not the instruments;
 4. output error (stable and integrating plants) and the frequency-domain fit, as
    cross-checks, with their own intervals;
 5. a validation: the model fitted on the first 70 % of the record, simulated on the
@@ -156,6 +161,13 @@ def _noise_impulse(data, f: Form, d: int, shift: float, tau_lag: float, lam: flo
     return align(z, z, data.Ts, d, tau_s=imp, shift=shift, tau_lag=tau_lag)
 
 
+#: the motor model reports the instrumental variables when filtered least squares
+#: differs from them by more than this fraction of its statistical 95 % half-width in
+#: Bn or Dn (its bias then shifts its interval by that much; below, least squares,
+#: the more efficient fit, is reported unchanged)
+IV_SWITCH = 0.25
+
+
 def _fit_iv(data, chs, f, d, shift, tau_lag, lam, p0, covariance: bool = True) -> Fit:
     """The motor model's refined instrumental variables over the aligned stretches
     ``chs``, the torque sensor's white noise (:func:`input_noise`) accounted for."""
@@ -252,14 +264,12 @@ def coarse_angle_warning(theta: np.ndarray) -> str:
     Under a feedback controller on that angle the quantisation error lies in the band
     of the excitation (a slow sawtooth, correlated with the motion, not white noise),
     and it enters the command ``u`` too: an error in the regressors that no filter
-    separates from the motion, which the fit's intervals count as noise.  Measured on
-    the independent generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle,
-    Bn = 0.8; the fit on the true angle with the same command is unbiased): 0.34 quanta
-    a tick (2^12 counts) biased Bn by -1.0 % against an interval of +-0.4 %, 0.17
-    (2^10) by -31 %, 0.47 (2^13) by -0.1 .. -0.2 % (two of four seeds outside
-    +-0.17 %), 0.69 (2^14) by under 0.1 % (covered).  Requantising the smoothed angle
-    (a bootstrap of the bias) recovered only a quarter of it at 2^12: no bound is
-    built, the warning says so."""
+    separates from the motion, which least squares' intervals count as noise.  Measured
+    on the independent generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle,
+    Bn = 0.8): 0.34 quanta a tick (2^12 counts) biased least squares' Bn by -1.0 %
+    against an interval of +-0.4 %, 0.17 (2^10) by -31 %.  The instrumental variables
+    remove this bias (``tests/identify/test_plant_quantisation.py``); the warning is
+    given only when they cannot be computed."""
     q = resolution(theta)
     if not q > 0 or theta.size < 3:
         return ""
@@ -326,9 +336,11 @@ def identify_plant(
 
     Returns
     -------
-    Identification with the estimates of the filtered least-squares fit, ``objects["tf"]``
-    the nominal ``control.TransferFunction``, ``fits`` (``fls``, ``oe``, ``frequency``);
-    the intervals carry the timing bound (``info["systematic"]``).
+    Identification with the estimates of the filtered least-squares fit (of the
+    instrumental variables for a motor whose angle's quantisation biases least squares:
+    ``info["estimator"]``, ``info["quantisation"]``), ``objects["tf"]`` the nominal
+    ``control.TransferFunction``, ``fits`` (``fls``, ``iv``, ``oe``, ``frequency``); the
+    intervals carry the timing bound (``info["systematic"]``).
     """
     import control
 
@@ -370,15 +382,20 @@ def identify_plant(
         fls = fit_fls_stretches([ch, *others], f, lam)
     fr = _response(ch, data.Ts)
     fits: dict[str, Fit] = {"fls": fls}
-    # the motor model: refined instrumental variables, reported (a quantised angle under
-    # feedback biases filtered least squares beyond its interval; the instruments, the
-    # model simulated from the input, carry none of the angle's errors)
+    # the motor model: refined instrumental variables, reported when filtered least
+    # squares differs from them by more than IV_SWITCH of its interval (a quantised angle
+    # under feedback biases least squares; the instruments, the model simulated from the
+    # input, carry none of the angle's errors)
     reported = fls
     iv_failed = ""
     if f.name == "motor":
         try:
-            reported = _fit_iv(data, [ch, *others], f, d, shift, tau_lag, lam, fls.p)
-            fits["iv"] = reported
+            iv = _fit_iv(data, [ch, *others], f, d, shift, tau_lag, lam, fls.p)
+            fits["iv"] = iv
+            npar = len(f.params)
+            gap = np.abs(iv.p[:npar] - fls.p[:npar])
+            if np.any(gap > IV_SWITCH * Z95 * fls.std[:npar]):
+                reported = iv
         except ParameterError as e:
             iv_failed = str(e)
     band = fr.excited(COHERENCE_MIN) & (fr.f < 0.4 / data.Ts)
@@ -434,7 +451,16 @@ def identify_plant(
     sysb = np.zeros(npar)
     if delta > 0:
         sysb = _timing_bound(
-            data, stretches, f, output, lam, latency, tau_lag, delta, reported.p, "iv" in fits
+            data,
+            stretches,
+            f,
+            output,
+            lam,
+            latency,
+            tau_lag,
+            delta,
+            reported.p,
+            reported.method == "iv",
         )
         sysb = sysb[:npar]
         if not np.all(np.isfinite(sysb)):  # the moved alignment leaves too few rows
@@ -505,7 +531,8 @@ def identify_plant(
         info["quantisation"] = {
             "quantum_rad": q,
             "step_quanta": step / q if q > 0 else math.inf,
-            "fls_bias": {k: float(fls.p[i] - rp[i]) for i, k in enumerate(f.params)},
+            "fls_bias": {k: float(fls.p[i] - fits["iv"].p[i]) for i, k in enumerate(f.params)},
+            "reported": rname,
         }
     if f.name == "tf":
         num, den = f.tf(fls.p)
