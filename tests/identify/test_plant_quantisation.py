@@ -45,6 +45,7 @@ def test_intervals_cover_the_truth_under_a_coarse_encoder(counts):
             assert abs(fls.p[0] - BN) > half_ls  # least squares misses the truth
             assert qi["fls_bias"]["Bn"] < -0.008 * BN  # and the bias it had is reported
             assert abs(r.estimates["Bn"] - BN) < 0.004 * BN
+            assert qi["note"].startswith("estimates from instrumental variables: theta moves")
 
 
 def test_a_fine_encoder_reports_least_squares_unchanged():
@@ -55,6 +56,7 @@ def test_a_fine_encoder_reports_least_squares_unchanged():
         r = _identify(seed, 2**17)
         fls = r.fits["fls"]
         assert r.info["estimator"] == "filtered least squares"
+        assert "note" not in r.info["quantisation"]
         assert r.estimates["Bn"] == float(fls.p[0]) and r.estimates["Dn"] == float(fls.p[1])
         gap = abs(r.info["quantisation"]["fls_bias"]["Bn"])
         assert 0 < gap < IV_SWITCH * 1.96 * float(fls.std[0])
@@ -91,3 +93,26 @@ def test_the_coarse_angle_warning_text():
     text = coarse_angle_warning(lg["theta"])
     assert text.startswith("theta moves by 0.3") and "of its quantum" in text
     assert coarse_angle_warning(generate(0, counts=2**17, duration=5.0)["theta"]) == ""
+
+
+def test_the_cli_says_which_fit_it_reports(tmp_path, capsys):
+    """`flexjoint identify --model motor` on a 2^12-count log: a note line names the
+    instrumental variables and least squares' difference; the JSON has the same."""
+    import json
+
+    import numpy as np
+
+    from flexjoint.cli import main
+
+    lg = generate(0, counts=2**12, tau_noise=0.01, duration=10.0)
+    path = tmp_path / "coarse.csv"
+    cols = np.column_stack([lg["t"], lg["u"], lg["theta"], lg["tau_s"]])
+    np.savetxt(path, cols, delimiter=",", header="t,u,theta,tau_s", comments="", fmt="%.12g")
+    assert main(["identify", str(path), "--model", "motor", "--delay", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "  note: estimates from instrumental variables: theta moves by 0.3" in text
+    assert "warning: theta moves by" not in text  # no coarse-angle warning
+    assert main(["identify", str(path), "--model", "motor", "--delay", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["info"]["estimator"] == "instrumental variables" and "iv" in out["fits"]
+    assert out["info"]["quantisation"]["fls_bias"]["Bn"] < 0

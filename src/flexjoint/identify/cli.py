@@ -410,6 +410,8 @@ def _fit(a: argparse.Namespace) -> int:
             lo, hi = r.ci.get(k, (float("nan"), float("nan")))
             txt = f"{v:.6g}  [{lo:.6g}, {hi:.6g}]" if r.determined(k) else "not determined"
             print(f"  {k:<8} {txt}")
+        if note := r.info.get("quantisation", {}).get("note"):
+            print(f"  note: {note}")
         for w in r.warnings:
             print(f"  warning: {w}")
         if "models" in r.info:

@@ -534,6 +534,14 @@ def identify_plant(
             "fls_bias": {k: float(fls.p[i] - fits["iv"].p[i]) for i, k in enumerate(f.params)},
             "reported": rname,
         }
+        if reported.method == "iv":
+            gap = info["quantisation"]["fls_bias"]["Bn"]
+            info["quantisation"]["note"] = (
+                f"estimates from instrumental variables: theta moves by {step / q:.2f} of its "
+                f"quantum a tick, and filtered least squares differs from them by Bn "
+                f"{gap:+.3g} ({gap / rp[0]:+.2%}), more than {IV_SWITCH:g} of its interval "
+                "(the angle's quantisation, fed back by a controller, biases least squares)"
+            )
     if f.name == "tf":
         num, den = f.tf(fls.p)
         info["num"], info["den"] = num, den
