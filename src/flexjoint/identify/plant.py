@@ -407,7 +407,7 @@ def identify_plant(
         )
     else:
         try:
-            fits["frequency"] = fit_frequency(fr, f, reported.p, band)
+            fits["frequency"] = fit_frequency(fr, f, fls.p, band)
         except (ValueError, np.linalg.LinAlgError) as e:
             warnings.append(f"frequency-domain fit failed: {e}")
         f_lo, f_hi = float(fr.f[band].min()), float(fr.f[band].max())
