@@ -1,6 +1,6 @@
 """Parametric fits of a model form: filtered least squares, output error, frequency domain.
 
-All three work on the *aligned* channels of :func:`flexjoint.identify.data.align`: the measurements shifted by
+All of them work on the *aligned* channels of :func:`flexjoint.identify.data.align`: the measurements shifted by
 the sensor delay, and the input ``w`` a held (zero-order-hold) torque, so that the
 discrete model is the exact ZOH equivalent of ``P(s)``:
 
