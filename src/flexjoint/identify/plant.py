@@ -7,7 +7,12 @@
 2. the frequency response with coherence (H1, or the closed-loop estimator
    ``S_ry / S_rw`` when the log has the excitation ``r``);
 3. filtered least squares (the reported estimate: its equation error carries the JTS
-   noise of ``w = u - tau_s`` as a white error, and it needs no stable simulation);
+   noise of ``w = u - tau_s`` as a white error, and it needs no stable simulation); for
+   the motor model also refined instrumental variables (the same regressors instrumented
+   by the model simulated from ``w``), reported instead when least squares differs from
+   them by more than :data:`IV_SWITCH` of its interval: a coarsely quantised angle under
+   a feedback controller biases least squares (the error is in its regressors and, via
+   the controller, in ``u``), not the instruments;
 4. output error (stable and integrating plants) and the frequency-domain fit, as
    cross-checks, with their own intervals;
 5. a validation: the model fitted on the first 70 % of the record, simulated on the
@@ -35,7 +40,15 @@ import numpy as np
 from flexjoint.errors import ParameterError
 
 from .data import Channels, MeasuredData, align, check_latency, latency_rows, split_latency
-from .estimators import Fit, fit_fls, fit_fls_stretches, fit_frequency, fit_oe
+from .estimators import (
+    Fit,
+    fit_fls,
+    fit_fls_stretches,
+    fit_frequency,
+    fit_iv_stretches,
+    fit_oe,
+    fls_transient,
+)
 from .forms import Form, form, is_stable_form, simulate_output
 from .frequency import FrequencyResponse, find_period, frequency_response, periodic_response
 from .result import Identification
@@ -113,20 +126,57 @@ def _choose_tau_lag(data, f, d, output, lam, shift) -> float:
     return round(round(lag / 0.05) * 0.05, 2) + 0.0
 
 
-def _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, p0) -> np.ndarray:
-    """The change of each parameter when the whole filtered least squares is repeated
-    with the command moved by ``delta`` seconds against the measurements, either way
-    (the larger change): the timing bound of the intervals."""
+def _timing_bound(
+    data, stretches, f, output, lam, latency, tau_lag, delta, p0, iv: bool = False
+) -> np.ndarray:
+    """The change of each parameter when the whole fit (filtered least squares, or with
+    ``iv`` the instrumental variables) is repeated with the command moved by ``delta``
+    seconds against the measurements, either way (the larger change): the timing bound
+    of the intervals."""
     out = np.zeros(len(p0))
     for sgn in (1.0, -1.0):
         d, shift = split_latency(latency + sgn * delta, data.Ts)
         chs = [channels_for(x, f, d, output, shift, tau_lag)[0] for x in (data, *stretches)]
         try:
-            fit = fit_fls_stretches(chs, f, lam, covariance=False)
+            if iv:
+                fit = _fit_iv(data, chs, f, d, shift, tau_lag, lam, p0, covariance=False)
+            else:
+                fit = fit_fls_stretches(chs, f, lam, covariance=False)
         except ParameterError:
             return np.full(len(p0), math.inf)
         out = np.maximum(out, np.abs(fit.p - p0))
     return out
+
+
+def _noise_impulse(data, f: Form, d: int, shift: float, tau_lag: float, lam: float) -> Channels:
+    """The aligned channels of a unit impulse in ``tau_s`` (all else zero), placed after
+    the state-variable filter's transient, with room for its response to decay: what
+    the torque sensor's white noise does to the input ``w`` of the fits."""
+    drop = fls_transient(f, lam, data.Ts)
+    m = drop + 16
+    n = m + max(2000, int(60.0 / (lam * data.Ts)))
+    imp = np.zeros(n)
+    imp[m] = 1.0
+    z = np.zeros(n)
+    return align(z, z, data.Ts, d, tau_s=imp, shift=shift, tau_lag=tau_lag)
+
+
+#: the motor model reports the instrumental variables when filtered least squares
+#: differs from them by more than this fraction of its statistical 95 % half-width in
+#: Bn or Dn (its bias then shifts its interval by that much; below, least squares,
+#: the more efficient fit, is reported unchanged)
+IV_SWITCH = 0.25
+
+
+def _fit_iv(data, chs, f, d, shift, tau_lag, lam, p0, covariance: bool = True) -> Fit:
+    """The motor model's refined instrumental variables over the aligned stretches
+    ``chs``, the torque sensor's white noise (:func:`input_noise`) accounted for."""
+    noise = None
+    if data.tau_s is not None:
+        sigma = input_noise(data.tau_s)
+        if sigma > 0.0:
+            noise = (_noise_impulse(data, f, d, shift, tau_lag, lam), sigma)
+    return fit_iv_stretches(chs, f, lam, p0, noise=noise, covariance=covariance)
 
 
 def _coef_scales(f: Form, p) -> dict[str, float]:
@@ -214,14 +264,12 @@ def coarse_angle_warning(theta: np.ndarray) -> str:
     Under a feedback controller on that angle the quantisation error lies in the band
     of the excitation (a slow sawtooth, correlated with the motion, not white noise),
     and it enters the command ``u`` too: an error in the regressors that no filter
-    separates from the motion, which the fit's intervals count as noise.  Measured on
-    the independent generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle,
-    Bn = 0.8; the fit on the true angle with the same command is unbiased): 0.34 quanta
-    a tick (2^12 counts) biased Bn by -1.0 % against an interval of +-0.4 %, 0.17
-    (2^10) by -31 %, 0.47 (2^13) by -0.1 .. -0.2 % (two of four seeds outside
-    +-0.17 %), 0.69 (2^14) by under 0.1 % (covered).  Requantising the smoothed angle
-    (a bootstrap of the bias) recovered only a quarter of it at 2^12: no bound is
-    built, the warning says so."""
+    separates from the motion, which least squares' intervals count as noise.  Measured
+    on the independent generator ``tests/identify/fj_motor_rig.py`` (a PD on the angle,
+    Bn = 0.8): 0.34 quanta a tick (2^12 counts) biased least squares' Bn by -1.0 %
+    against an interval of +-0.4 %, 0.17 (2^10) by -31 %.  The instrumental variables
+    remove this bias (``tests/identify/test_plant_quantisation.py``); the warning is
+    given only when they cannot be computed."""
     q = resolution(theta)
     if not q > 0 or theta.size < 3:
         return ""
@@ -288,9 +336,11 @@ def identify_plant(
 
     Returns
     -------
-    Identification with the estimates of the filtered least-squares fit, ``objects["tf"]``
-    the nominal ``control.TransferFunction``, ``fits`` (``fls``, ``oe``, ``frequency``);
-    the intervals carry the timing bound (``info["systematic"]``).
+    Identification with the estimates of the filtered least-squares fit (of the
+    instrumental variables for a motor whose angle's quantisation biases least squares:
+    ``info["estimator"]``, ``info["quantisation"]``), ``objects["tf"]`` the nominal
+    ``control.TransferFunction``, ``fits`` (``fls``, ``iv``, ``oe``, ``frequency``); the
+    intervals carry the timing bound (``info["systematic"]``).
     """
     import control
 
@@ -321,11 +371,27 @@ def identify_plant(
         tau_lag = _choose_tau_lag(data, f, d, output, lam, shift)
     ch, _ = channels_for(data, f, d, output, shift, tau_lag)
     fls = fit_fls(ch, f, lam)
+    others = [channels_for(s, f, d, output, shift, tau_lag)[0] for s in stretches]
     if stretches:
-        others = [channels_for(s, f, d, output, shift, tau_lag)[0] for s in stretches]
         fls = fit_fls_stretches([ch, *others], f, lam)
     fr = _response(ch, data.Ts)
     fits: dict[str, Fit] = {"fls": fls}
+    # the motor model: refined instrumental variables, reported when filtered least
+    # squares differs from them by more than IV_SWITCH of its interval (a quantised angle
+    # under feedback biases least squares; the instruments, the model simulated from the
+    # input, carry none of the angle's errors)
+    reported = fls
+    iv_failed = ""
+    if f.name == "motor":
+        try:
+            iv = _fit_iv(data, [ch, *others], f, d, shift, tau_lag, lam, fls.p)
+            fits["iv"] = iv
+            npar = len(f.params)
+            gap = np.abs(iv.p[:npar] - fls.p[:npar])
+            if np.any(gap > IV_SWITCH * Z95 * fls.std[:npar]):
+                reported = iv
+        except ParameterError as e:
+            iv_failed = str(e)
     band = fr.excited(COHERENCE_MIN) & (fr.f < 0.4 / data.Ts)
     med = float(np.median(fr.coherence[fr.f < 0.4 / data.Ts]))
     if band.sum() < max(8, 2 * len(f.params)):
@@ -343,7 +409,7 @@ def identify_plant(
             warnings.append(
                 f"narrow excitation: coherence >= {COHERENCE_MIN} only in {f_lo:.3g}-{f_hi:.3g} Hz"
             )
-    p = fls.p[: len(f.params)]
+    p = reported.p[: len(f.params)]
     stable = is_stable_form(f, p)
     if oe and stable:
         try:
@@ -363,9 +429,11 @@ def identify_plant(
             fls.notes + (fits_note,),
         )
         fits["fls"] = fls
-    if f.name == "motor" and (coarse := coarse_angle_warning(data.theta)):
-        warnings.append(coarse)
-    bad = determinedness(fls, f.params, _coef_scales(f, fls.p))
+        if reported.method == "fls":
+            reported = fls
+    if f.name == "motor" and iv_failed and (coarse := coarse_angle_warning(data.theta)):
+        warnings.append(f"{coarse} (the instrumental variables failed: {iv_failed})")
+    bad = determinedness(reported, f.params, _coef_scales(f, reported.p))
     for k, why in bad.items():
         warnings.append(f"{k}: not determined by the data ({why})")
     # the timing bound: the fit repeated with the command moved by the timing
@@ -376,22 +444,32 @@ def identify_plant(
     npar = len(f.params)
     sysb = np.zeros(npar)
     if delta > 0:
-        sysb = _timing_bound(data, stretches, f, output, lam, latency, tau_lag, delta, fls.p)
+        sysb = _timing_bound(
+            data,
+            stretches,
+            f,
+            output,
+            lam,
+            latency,
+            tau_lag,
+            delta,
+            reported.p,
+            reported.method == "iv",
+        )
         sysb = sysb[:npar]
         if not np.all(np.isfinite(sysb)):  # the moved alignment leaves too few rows
             warnings.append(
                 "timing bound not computed (too few samples): the intervals are statistical"
             )
             sysb = np.zeros(npar)
-    half = Z95 * fls.std[:npar] + sysb
-    estimates = {k: (math.nan if k in bad else float(fls.p[i])) for i, k in enumerate(f.params)}
-    cis = {
-        k: (float(fls.p[i] - half[i]), float(fls.p[i] + half[i])) for i, k in enumerate(f.params)
-    }
+    rp = reported.p
+    half = Z95 * reported.std[:npar] + sysb
+    estimates = {k: (math.nan if k in bad else float(rp[i])) for i, k in enumerate(f.params)}
+    cis = {k: (float(rp[i] - half[i]), float(rp[i] + half[i])) for i, k in enumerate(f.params)}
     big = [
         f"{k} +-{sysb[i]:.3g}"
         for i, k in enumerate(f.params)
-        if k not in bad and sysb[i] > Z95 * float(fls.std[i])
+        if k not in bad and sysb[i] > Z95 * float(reported.std[i])
     ]
     if big:
         how = (
@@ -402,26 +480,27 @@ def identify_plant(
         )
         warnings.append(f"the intervals of {', '.join(big)} are mostly the timing bound: {how}")
     noisy = _noisy_input(data, f, ch, p) if "oe" in fits else None
+    rname = "instrumental variables" if reported.method == "iv" else "filtered least squares"
     for name, other in fits.items():
-        if name == "fls":
+        if name in ("fls", "iv"):
             continue
         for i, k in enumerate(f.params):
             if k in bad:
                 continue
-            diff = abs(float(other.p[i] - fls.p[i]))
-            sd = math.hypot(float(other.std[i]), float(fls.std[i]))
-            if diff > 3.0 * sd and diff > 0.02 * abs(float(fls.p[i])):
+            diff = abs(float(other.p[i] - rp[i]))
+            sd = math.hypot(float(other.std[i]), float(reported.std[i]))
+            if diff > 3.0 * sd and diff > 0.02 * abs(float(rp[i])):
                 why = "(model structure, or leakage in the frequency response?)"
                 if name == "oe" and noisy is not None:
                     why = (
                         f"because the torque input u - tau_s is noisy (tau_s noise about "
                         f"{noisy[0]:.2g} Nm RMS; its open-loop response is {noisy[1]:.0%} of "
                         "the output's variation): output error takes the noise for a true "
-                        "input, filtered least squares, reported, counts it as equation error"
+                        f"input, the reported {rname} accounts for it"
                     )
                 warnings.append(
-                    f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with filtered least "
-                    f"squares ({fls.p[i]:.5g}) by more than 3 standard deviations {why}"
+                    f"{k}: the {name} fit ({other.p[i]:.5g}) disagrees with the reported "
+                    f"{rname} ({rp[i]:.5g}) by more than 3 standard deviations {why}"
                 )
     info: dict[str, Any] = {
         "Ts": data.Ts,
@@ -438,7 +517,25 @@ def identify_plant(
         "svf_source": lam_src,
         "frequency_estimator": fr.estimator,
         "stable": stable,
+        "estimator": rname,
     }
+    if "iv" in fits:
+        q = resolution(data.theta)
+        step = float(np.sqrt(np.mean(np.diff(data.theta) ** 2))) if data.theta.size > 1 else 0.0
+        info["quantisation"] = {
+            "quantum_rad": q,
+            "step_quanta": step / q if q > 0 else math.inf,
+            "fls_bias": {k: float(fls.p[i] - fits["iv"].p[i]) for i, k in enumerate(f.params)},
+            "reported": rname,
+        }
+        if reported.method == "iv":
+            gap = info["quantisation"]["fls_bias"]["Bn"]
+            info["quantisation"]["note"] = (
+                f"estimates from instrumental variables: theta moves by {step / q:.2f} of its "
+                f"quantum a tick, and filtered least squares differs from them by Bn "
+                f"{gap:+.3g} ({gap / rp[0]:+.2%}), more than {IV_SWITCH:g} of its interval "
+                "(the angle's quantisation, fed back by a controller, biases least squares)"
+            )
     if f.name == "tf":
         num, den = f.tf(fls.p)
         info["num"], info["den"] = num, den
