@@ -189,3 +189,18 @@ def test_joint_k_interval_covers_the_quantisation_biased_truth(counts):
     assert r.info["systematic"]["K"] > 0.5 * abs(K - 2.0e4)
     assert lo <= 2.0e4 <= hi and (hi - lo) / 2 < 0.05 * K, (lo, hi)
     assert r.info["quantum_rad"]["theta"] == pytest.approx(lg["quantum"])
+
+
+def test_a_coarse_angle_warns_for_models_without_instrumental_variables(stick_data):
+    """The stick and tf models fit by least squares alone: a coarsely quantised output
+    under feedback is named in a warning (the motor model corrects it instead), and the
+    fine-encoder log gives none."""
+    assert not any("quantum" in w for w in identify(stick_data, "stick").warnings)
+    y = stick_data.q if stick_data.q is not None else stick_data.theta
+    quantum = 4.0 * float(np.sqrt(np.mean(np.diff(y) ** 2)))  # 0.25 quanta a tick (RMS)
+    coarse_y = np.round(y / quantum) * quantum
+    field = "q" if stick_data.q is not None else "theta"
+    coarse = replace(stick_data, **{field: coarse_y})
+    warned = [w for w in identify(coarse, "stick").warnings if "quantum" in w]
+    assert len(warned) == 1 and warned[0].startswith(f"{field} moves by 0.")
+    assert "the stick model has no instrumental-variables fit" in warned[0]

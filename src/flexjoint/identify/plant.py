@@ -257,7 +257,7 @@ def _noisy_input(data, f: Form, ch: Channels, p) -> tuple[float, float] | None:
 COARSE_STEP = 0.6
 
 
-def coarse_angle_warning(theta: np.ndarray) -> str:
+def coarse_angle_warning(theta: np.ndarray, name: str = "theta", params: str = "Bn and Dn") -> str:
     """The warning of the motor model when the angle moves by less than
     :data:`COARSE_STEP` of its quantum in a typical tick (RMS), else ``""``.
 
@@ -277,9 +277,9 @@ def coarse_angle_warning(theta: np.ndarray) -> str:
     if step >= COARSE_STEP * q:
         return ""
     return (
-        f"theta moves by {step / q:.2f} of its quantum ({q:.3g} rad) a tick (RMS): if a "
+        f"{name} moves by {step / q:.2f} of its quantum ({q:.3g} rad) a tick (RMS): if a "
         "feedback controller acts on this angle, its quantisation enters u as well and "
-        "biases Bn and Dn beyond their intervals, which count it as noise only (on the "
+        f"biases {params} beyond their intervals, which count it as noise only (on the "
         "independent test generator, a PD at 0.34 quanta a tick: Bn -1 % against "
         "+-0.4 %; at 0.17: -31 %); log the angle with a finer encoder or excite faster"
     )
@@ -433,6 +433,10 @@ def identify_plant(
             reported = fls
     if f.name == "motor" and iv_failed and (coarse := coarse_angle_warning(data.theta)):
         warnings.append(f"{coarse} (the instrumental variables failed: {iv_failed})")
+    elif f.name != "motor" and (
+        coarse := coarse_angle_warning(getattr(data, out), out, "the estimates")
+    ):
+        warnings.append(f"{coarse} (the {f.name} model has no instrumental-variables fit)")
     bad = determinedness(reported, f.params, _coef_scales(f, reported.p))
     for k, why in bad.items():
         warnings.append(f"{k}: not determined by the data ({why})")
