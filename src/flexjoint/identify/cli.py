@@ -371,18 +371,19 @@ def _fit(a: argparse.Namespace) -> int:
     data = _with_plan(_load(a.files, a), segments)
     held = [_load_one(f, a) for f in a.validate]
     opts: dict[str, Any] = _latency_options(a, data)
+    delay = None if opts else a.delay  # a stated latency says the delay
     if a.model in ("motor", "stick", "tf"):
         opts = {
             **opts,
-            "delay": a.delay,
+            "delay": delay,
             "num_order": a.num_order,
             "den_order": a.den_order,
             "output": a.output,
         }
     elif a.model == "joint":
         opts = {"link_inertia": a.link_inertia}
-    elif a.delay is not None:
-        opts["delay"] = a.delay
+    elif delay is not None:
+        opts["delay"] = delay
     if held:
         opts["held_out"] = held
     r = identify(data, a.model, **opts)
@@ -433,7 +434,6 @@ def _latency_options(a: argparse.Namespace, data) -> dict[str, Any]:
     if lat is None:
         return {}
     latency_rows(lat, data.Ts, a.delay, names=("--latency", "--delay"))
-    a.delay = None  # the latency says it
     return {"latency_s": lat, "latency_tol_s": tol}
 
 
@@ -460,12 +460,14 @@ def _fit_all_joints(a: argparse.Namespace, segments=None) -> int:
     if a.validate or a.design or a.report:
         raise ParameterError("--joint", "all", "no --validate, --design or --report with it")
     logs = read_bag_joints(a.files[0], a.topic, None, _columns_option(a.column))
-    opts = {"delay": a.delay} if a.delay is not None else {}
     results = {}
     for log in logs:
         data = MeasuredData.from_columns(log.columns, source=f"{log.source}:{log.joint}")
         data = _with_plan(data, segments)
-        results[log.joint] = identify(data, a.model, **opts, **_latency_options(a, data))
+        opts = _latency_options(a, data)  # checked against each joint's own stamps
+        if a.delay is not None and not opts:
+            opts["delay"] = a.delay
+        results[log.joint] = identify(data, a.model, **opts)
     if a.json:
         print(json.dumps({j: r.as_dict() for j, r in results.items()}, allow_nan=False))
         return 0
