@@ -2,8 +2,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "flexjoint/link_model.hpp"
 #include "flexjoint/revolute_tree.hpp"
@@ -101,4 +103,303 @@ TEST_CASE("revolute tree rejects malformed descriptions") {
   tilted.axis = Eigen::Vector3d(1, 1, 0);
   CHECK_THROWS_AS(RevoluteTree({tilted}, Eigen::Vector3d::Zero()), std::invalid_argument);
   CHECK_THROWS_AS(RevoluteTree({}, Eigen::Vector3d::Zero()), std::invalid_argument);
+}
+
+// ---- The hand-written hot loops against the Eigen formulation they replaced -------------
+// EigenTree is the previous implementation of RevoluteTree's kinematics and forward
+// dynamics, verbatim in its arithmetic (Eigen 3.4 products, crosses and dots).  On the
+// project's x86-64 build (SSE2 packets, no FMA) the tree must give the same bits; where
+// Eigen forms other sums (AVX, FMA, NEON builds) the two agree to rounding.
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__SSE2__) && !defined(__FMA__) && \
+    !defined(__AVX__)
+#define TREE_BITWISE 1
+#else
+#define TREE_BITWISE 0
+#endif
+
+namespace {
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+class EigenTree {
+ public:
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  EigenTree(const std::vector<RevoluteBody>& bodies, const Vector3d& gravity) : g_(gravity) {
+    std::vector<Matrix3d> P(bodies.size());
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      const RevoluteBody& b = bodies[i];
+      P[i] = frame_with_z(b.axis);
+      const Matrix3d Pp = b.parent < 0 ? Matrix3d::Identity() : P[b.parent];
+      F f;
+      f.parent = b.parent;
+      f.R = Pp.transpose() * b.R_parent * P[i];
+      f.p = Pp.transpose() * b.p_parent;
+      f.mass = b.mass;
+      f.com = P[i].transpose() * b.com;
+      f.inertia = P[i].transpose() * b.inertia * P[i];
+      fixed_.push_back(f);
+    }
+    work_.resize(fixed_.size());
+  }
+  void forward_dynamics(const Vec& q, const Vec& dq, const Vec& tau, Vec& ddq) {
+    const int n = static_cast<int>(fixed_.size());
+    kinematics(q, dq);
+    for (int i = 0; i < n; ++i) {
+      const double m = fixed_[i].mass;
+      W& w = work_[i];
+      const Vector3d& c = w.com;
+      Matrix3d cx;
+      cx << 0.0, -c.z(), c.y(), c.z(), 0.0, -c.x(), -c.y(), c.x(), 0.0;
+      w.IA.topLeftCorner<3, 3>() =
+          w.Ic + m * (c.squaredNorm() * Matrix3d::Identity() - c * c.transpose());
+      w.IA.topRightCorner<3, 3>() = m * cx;
+      w.IA.bottomLeftCorner<3, 3>() = -m * cx;
+      w.IA.bottomRightCorner<3, 3>() = m * Matrix3d::Identity();
+      const Vector3d hl = m * (w.v - c.cross(w.w));
+      const Vector3d ha = w.Ic * w.w + c.cross(hl);
+      w.pA.head<3>() = w.w.cross(ha) + w.v.cross(hl);
+      w.pA.tail<3>() = w.w.cross(hl);
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      W& w = work_[i];
+      w.U.noalias() = w.IA.leftCols<3>() * w.axis;
+      w.U.noalias() += w.IA.rightCols<3>() * w.moment;
+      w.D = w.axis.dot(w.U.head<3>()) + w.moment.dot(w.U.tail<3>());
+      w.u = tau[i] - (w.axis.dot(w.pA.head<3>()) + w.moment.dot(w.pA.tail<3>()));
+      const int p = fixed_[i].parent;
+      if (p < 0) continue;
+      W& wp = work_[p];
+      const double Dinv = 1.0 / w.D;
+      const Vec6 UD = w.U * Dinv;
+      Mat6 Ia = w.IA;
+      Ia.noalias() -= UD * w.U.transpose();
+      Vec6 c6;
+      c6 << w.cw, w.cv;
+      wp.pA += w.pA + UD * w.u;
+      wp.pA.noalias() += Ia * c6;
+      wp.IA += Ia;
+    }
+    for (int i = 0; i < n; ++i) {
+      W& w = work_[i];
+      const int p = fixed_[i].parent;
+      Vector3d aw, av;
+      if (p < 0) {
+        aw.setZero();
+        av = -g_;
+      } else {
+        aw = work_[p].cw + w.cw;
+        av = work_[p].cv + w.cv;
+      }
+      const double a = (w.u - w.U.head<3>().dot(aw) - w.U.tail<3>().dot(av)) / w.D;
+      ddq[i] = a;
+      w.cw = aw + w.axis * a;
+      w.cv = av + w.moment * a;
+    }
+  }
+
+ private:
+  struct F {
+    int parent;
+    Matrix3d R;
+    Vector3d p;
+    double mass;
+    Vector3d com;
+    Matrix3d inertia;
+  };
+  struct W {
+    Matrix3d R;
+    Vector3d p, axis, moment, w, v, cw, cv, com;
+    Matrix3d Ic;
+    Mat6 IA;
+    Vec6 pA, U;
+    double D, u;
+  };
+  static Matrix3d frame_with_z(const Vector3d& k) {
+    if ((k - Vector3d::UnitZ()).norm() < 1e-15) return Matrix3d::Identity();
+    const Vector3d e = std::abs(k.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
+    const Vector3d x = (e - e.dot(k) * k).normalized();
+    Matrix3d P;
+    P.col(0) = x;
+    P.col(1) = k.cross(x);
+    P.col(2) = k;
+    return P;
+  }
+  void kinematics(const Vec& q, const Vec& dq) {
+    for (std::size_t i = 0; i < fixed_.size(); ++i) {
+      const F& f = fixed_[i];
+      W& w = work_[i];
+      Matrix3d T;
+      if (f.parent < 0) {
+        T = f.R;
+        w.p = f.p;
+      } else {
+        const W& wp = work_[f.parent];
+        T.noalias() = wp.R * f.R;
+        w.p.noalias() = wp.R * f.p;
+        w.p += wp.p;
+      }
+      const double s = std::sin(q[i]), c = std::cos(q[i]);
+      w.R.col(0) = c * T.col(0) + s * T.col(1);
+      w.R.col(1) = c * T.col(1) - s * T.col(0);
+      w.R.col(2) = T.col(2);
+      w.axis = T.col(2);
+      w.moment = w.p.cross(w.axis);
+      const double qd = dq[i];
+      if (f.parent < 0) {
+        w.w = w.axis * qd;
+        w.v = w.moment * qd;
+        w.cw.setZero();
+        w.cv.setZero();
+      } else {
+        const W& wp = work_[f.parent];
+        w.w = wp.w + w.axis * qd;
+        w.v = wp.v + w.moment * qd;
+        w.cw = w.w.cross(w.axis) * qd;
+        w.cv = (w.w.cross(w.moment) + w.v.cross(w.axis)) * qd;
+      }
+      w.com.noalias() = w.R * f.com;
+      w.com += w.p;
+      const Matrix3d RI = w.R * f.inertia;
+      w.Ic.noalias() = RI * w.R.transpose();
+    }
+  }
+  std::vector<F> fixed_;
+  std::vector<W> work_;
+  Vector3d g_;
+};
+
+// The Panda's seven links as Pinocchio reads them from example-robot-data's panda.urdf
+// (the reduced model of panda_joint1..7): parent, joint placement R (column-major) and p,
+// mass, COM, rotational inertia (column-major); every axis is the joint frame's z.
+struct BodyRow {
+  int parent;
+  double R[9], p[3], mass, com[3], inertia[9];
+};
+const BodyRow kPanda[7] = {
+    {-1,
+     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0},
+     {0.0, 0.0, 0.333},
+     4.970684,
+     {0.003875, 0.002081, -0.04762},
+     {0.70337, -0.000139, 0.006772, -0.000139, 0.70661, 0.019169, 0.006772, 0.019169, 0.009117}},
+    {0,
+     {1.0, 0.0, 0.0, 0.0, 2.220446049250313e-16, -1.0, 0.0, 1.0, 2.220446049250313e-16},
+     {0.0, 0.0, 0.0},
+     0.646926,
+     {-0.003141, -0.02872, 0.003495},
+     {0.007962, -0.003925, 0.010254, -0.003925, 0.02811, 0.000704, 0.010254, 0.000704, 0.025995}},
+    {1,
+     {1.0, 0.0, 0.0, 0.0, 2.220446049250313e-16, 1.0, 0.0, -1.0, 2.220446049250313e-16},
+     {0.0, -0.316, 0.0},
+     3.228604,
+     {0.027518, 0.039252, -0.066502},
+     {0.037242, -0.004761, -0.011396, -0.004761, 0.036155, -0.012805, -0.011396, -0.012805,
+      0.01083}},
+    {2,
+     {1.0, 0.0, 0.0, 0.0, 2.220446049250313e-16, 1.0, 0.0, -1.0, 2.220446049250313e-16},
+     {0.0825, 0.0, 0.0},
+     3.587895,
+     {-0.05316999999999998, 0.10441899999999996, 0.02745399999999999},
+     {0.025853, 0.007796, -0.001332, 0.007796, 0.019552, 0.008641, -0.001332, 0.008641, 0.028323}},
+    {3,
+     {1.0, 0.0, 0.0, 0.0, 2.220446049250313e-16, -1.0, 0.0, 1.0, 2.220446049250313e-16},
+     {-0.0825, 0.384, 0.0},
+     1.225946,
+     {-0.011953, 0.041065, -0.038437},
+     {0.035549, -0.002117, -0.004037, -0.002117, 0.029474, 0.000229, -0.004037, 0.000229,
+      0.008627}},
+    {4,
+     {1.0, 0.0, 0.0, 0.0, 2.220446049250313e-16, 1.0, 0.0, -1.0, 2.220446049250313e-16},
+     {0.0, 0.0, 0.0},
+     1.666555,
+     {0.060149, -0.014117, -0.010517},
+     {0.0019640000000000005, 0.000109, -0.001158, 0.000109, 0.004354, 0.000341, -0.001158, 0.000341,
+      0.005433}},
+    {5,
+     {1.0, 0.0, 0.0, 0.0, 2.220446049250313e-16, 1.0, 0.0, -1.0, 2.220446049250313e-16},
+     {0.088, 0.0, 0.0},
+     1.4955219999999998,
+     {0.0017208742976286579, 0.00136035441716123, 0.1004852811486558},
+     {0.016529853712634626, 0.0003948922971191777, -0.0007066957106145017, 0.0003948922971191777,
+      0.014107248642161839, -0.001051105327046708, -0.0007066957106145017, -0.001051105327046708,
+      0.006676955556640956}},
+};
+
+std::vector<RevoluteBody> panda_bodies() {
+  std::vector<RevoluteBody> out;
+  for (const BodyRow& r : kPanda) {
+    RevoluteBody b;
+    b.parent = r.parent;
+    b.R_parent = Eigen::Map<const Matrix3d>(r.R);
+    b.p_parent = Eigen::Map<const Vector3d>(r.p);
+    b.mass = r.mass;
+    b.com = Eigen::Map<const Vector3d>(r.com);
+    b.inertia = Eigen::Map<const Matrix3d>(r.inertia);
+    out.push_back(b);
+  }
+  return out;
+}
+
+// A random tree of n bodies (a chain or branching), tilted axes and frames, full inertias.
+std::vector<RevoluteBody> random_bodies(std::mt19937_64& rng, int n, bool chain) {
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  auto unit = [&] { return Vector3d(U(rng), U(rng), U(rng)).normalized(); };
+  std::vector<RevoluteBody> out(n);
+  for (int i = 0; i < n; ++i) {
+    RevoluteBody& b = out[i];
+    b.parent = chain ? i - 1 : (i == 0 ? -1 : static_cast<int>(rng() % (i + 1)) - 1);
+    b.R_parent = Eigen::AngleAxisd(3.0 * U(rng), unit()).toRotationMatrix();
+    b.p_parent = 0.3 * Vector3d(U(rng), U(rng), U(rng));
+    b.axis = i % 3 == 0 ? Vector3d::UnitZ() : unit();
+    b.mass = 0.5 + 2.0 * std::abs(U(rng));
+    b.com = 0.1 * Vector3d(U(rng), U(rng), U(rng));
+    Matrix3d A;
+    for (int k = 0; k < 9; ++k) A(k) = 0.1 * U(rng);
+    b.inertia = A * A.transpose() + 0.01 * Matrix3d::Identity();
+  }
+  return out;
+}
+
+// Forward dynamics of the tree and of EigenTree on `states` random states: the same bits
+// (to rounding off the bitwise build).  Returns the number of states that differ.
+int differing_states(const std::vector<RevoluteBody>& bodies, const Vector3d& g,
+                     std::mt19937_64& rng, int states) {
+  RevoluteTree tree(bodies, g);
+  EigenTree ref(bodies, g);
+  const int n = tree.nq();
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Vec q(n), dq(n), tau(n), a(n), a_ref(n);
+  int bad = 0;
+  for (int k = 0; k < states; ++k) {
+    for (int i = 0; i < n; ++i) {
+      q[i] = 3.2 * U(rng);
+      dq[i] = 3.0 * U(rng);
+      tau[i] = 20.0 * U(rng);
+    }
+    tree.forward_dynamics(q, dq, tau, a);
+    ref.forward_dynamics(q, dq, tau, a_ref);
+#if TREE_BITWISE
+    if (std::memcmp(a.data(), a_ref.data(), sizeof(double) * n) != 0) ++bad;
+#else
+    if ((a - a_ref).norm() > 1e-12 * (1.0 + a_ref.norm())) ++bad;
+#endif
+  }
+  return bad;
+}
+}  // namespace
+
+TEST_CASE("revolute tree forward dynamics: the Panda, bit for bit the Eigen formulation") {
+  std::mt19937_64 rng(19);
+  CHECK(differing_states(panda_bodies(), Vector3d(0, 0, -9.81), rng, 2000) == 0);
+  // a tilted gravity exercises every column of the base's bias
+  CHECK(differing_states(panda_bodies(), Vector3d(0.4, -1.1, -9.7), rng, 500) == 0);
+}
+
+TEST_CASE("revolute tree forward dynamics: random 7-joint trees, bit for bit") {
+  std::mt19937_64 rng(7);
+  for (int t = 0; t < 6; ++t) {
+    const auto bodies = random_bodies(rng, 7, t % 2 == 0);
+    CHECK(differing_states(bodies, Vector3d(0.1, -0.3, -9.81), rng, 1000) == 0);
+  }
 }

@@ -81,6 +81,12 @@ class RevoluteTree {
     double D, u;
   };
   void kinematics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq);
+  // The hot loops on raw storage (revolute_tree.cpp): bit for bit the Eigen formulation
+  // they replaced (kept as the reference in cpp/tests/test_revolute_tree.cpp).
+  static void kinematics_kernel(const Fixed* fixed, Work* work, int n, const double* q,
+                                const double* dq);
+  static void passes_kernel(const Fixed* fixed, Work* work, int n, const double* gravity,
+                            const double* tau, double* ddq);
 
   std::vector<Fixed> fixed_;
   std::vector<Work> work_;
