@@ -103,7 +103,7 @@ FJ_TREE_INLINE v4d ld4(const double* p) {
   return r;
 }
 FJ_TREE_INLINE void st2(double* p, v2d v) { std::memcpy(p, &v, sizeof v); }
-FJ_TREE_INLINE void st4(double* p, v4d v) { std::memcpy(p, &v, sizeof v); }
+FJ_TREE_INLINE void st4(double* p, const v4d& v) { std::memcpy(p, &v, sizeof v); }
 FJ_TREE_INLINE v2d splat2(double a) { return v2d{a, a}; }
 FJ_TREE_INLINE v4d splat4(double a) { return v4d{a, a, a, a}; }
 
