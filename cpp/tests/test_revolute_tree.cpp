@@ -107,7 +107,8 @@ TEST_CASE("revolute tree rejects malformed descriptions") {
 
 // ---- The hand-written hot loops against the Eigen formulation they replaced -------------
 // EigenTree is the previous implementation of RevoluteTree's kinematics and forward
-// dynamics, verbatim in its arithmetic (Eigen 3.4 products, crosses and dots).  On the
+// dynamics, verbatim in its arithmetic (Eigen 3.4 products, crosses and dots), with the
+// unchanged computed-torque recursion on top of that kinematics.  On the
 // project's x86-64 build (SSE2 packets, no FMA) the tree must give the same bits; where
 // Eigen forms other sums (AVX, FMA, NEON builds) the two agree to rounding.
 #if defined(__GNUC__) && defined(__x86_64__) && defined(__SSE2__) && !defined(__FMA__) && \
@@ -198,6 +199,53 @@ class EigenTree {
     }
   }
 
+  // tau = M(q) a + C(q,dq) v (+ g(q)): the unchanged Eigen recursion on this kinematics.
+  void computed_torque(const Vec& q, const Vec& dq, const Vec& v, const Vec& a, bool grav,
+                       Vec& tau) {
+    const int n = static_cast<int>(fixed_.size());
+    kinematics(q, dq);
+    auto apply = [](double m, const Vector3d& c, const Matrix3d& Ic, const Vector3d& w,
+                    const Vector3d& vl, Vector3d& ang, Vector3d& lin) {
+      lin = m * (vl - c.cross(w));
+      ang = Ic * w + c.cross(lin);
+    };
+    for (int i = 0; i < n; ++i) {
+      W& w = work_[i];
+      const int p = fixed_[i].parent;
+      const double vj = v[i], aj = a[i];
+      Vector3d aw = w.axis * aj + w.w.cross(w.axis) * vj;
+      Vector3d av = w.moment * aj + (w.w.cross(w.moment) + w.v.cross(w.axis)) * vj;
+      w.wr = w.axis * vj;
+      w.vr = w.moment * vj;
+      if (p < 0) {
+        if (grav) av -= g_;
+      } else {
+        const W& wp = work_[p];
+        aw += wp.cw;
+        av += wp.cv;
+        w.wr += wp.wr;
+        w.vr += wp.vr;
+      }
+      w.cw = aw;
+      w.cv = av;
+      const double m = fixed_[i].mass;
+      const Vector3d xw = w.w.cross(w.wr), xv = w.w.cross(w.vr) + w.v.cross(w.wr);
+      Vector3d fa, fl, hra, hrl, ha, hl;
+      apply(m, w.com, w.Ic, aw - 0.5 * xw, av - 0.5 * xv, fa, fl);
+      apply(m, w.com, w.Ic, w.wr, w.vr, hra, hrl);
+      apply(m, w.com, w.Ic, w.w, w.v, ha, hl);
+      w.pA.head<3>() =
+          fa + 0.5 * (w.w.cross(hra) + w.v.cross(hrl) + w.wr.cross(ha) + w.vr.cross(hl));
+      w.pA.tail<3>() = fl + 0.5 * (w.w.cross(hrl) + w.wr.cross(hl));
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      W& w = work_[i];
+      tau[i] = w.axis.dot(w.pA.head<3>()) + w.moment.dot(w.pA.tail<3>());
+      const int p = fixed_[i].parent;
+      if (p >= 0) work_[p].pA += w.pA;
+    }
+  }
+
  private:
   struct F {
     int parent;
@@ -209,7 +257,7 @@ class EigenTree {
   };
   struct W {
     Matrix3d R;
-    Vector3d p, axis, moment, w, v, cw, cv, com;
+    Vector3d p, axis, moment, w, v, cw, cv, wr, vr, com;
     Matrix3d Ic;
     Mat6 IA;
     Vec6 pA, U;
@@ -361,15 +409,23 @@ std::vector<RevoluteBody> random_bodies(std::mt19937_64& rng, int n, bool chain)
   return out;
 }
 
-// Forward dynamics of the tree and of EigenTree on `states` random states: the same bits
-// (to rounding off the bitwise build).  Returns the number of states that differ.
+// Forward dynamics and the computed-torque form of the tree and of EigenTree on `states`
+// random states: the same bits (to rounding off the bitwise build).  Returns the number
+// of results that differ.
 int differing_states(const std::vector<RevoluteBody>& bodies, const Vector3d& g,
                      std::mt19937_64& rng, int states) {
   RevoluteTree tree(bodies, g);
   EigenTree ref(bodies, g);
   const int n = tree.nq();
   std::uniform_real_distribution<double> U(-1.0, 1.0);
-  Vec q(n), dq(n), tau(n), a(n), a_ref(n);
+  Vec q(n), dq(n), tau(n), v(n), a(n), a_ref(n);
+  auto same = [n](const Vec& x, const Vec& y) {
+#if TREE_BITWISE
+    return std::memcmp(x.data(), y.data(), sizeof(double) * n) == 0;
+#else
+    return (x - y).norm() <= 1e-12 * (1.0 + y.norm());
+#endif
+  };
   int bad = 0;
   for (int k = 0; k < states; ++k) {
     for (int i = 0; i < n; ++i) {
@@ -379,11 +435,12 @@ int differing_states(const std::vector<RevoluteBody>& bodies, const Vector3d& g,
     }
     tree.forward_dynamics(q, dq, tau, a);
     ref.forward_dynamics(q, dq, tau, a_ref);
-#if TREE_BITWISE
-    if (std::memcmp(a.data(), a_ref.data(), sizeof(double) * n) != 0) ++bad;
-#else
-    if ((a - a_ref).norm() > 1e-12 * (1.0 + a_ref.norm())) ++bad;
-#endif
+    bad += !same(a, a_ref);
+    // the kinematics is shared with the computed-torque form (and RNEA, g(q))
+    for (int i = 0; i < n; ++i) v[i] = 2.0 * U(rng);
+    tree.computed_torque(q, dq, v, tau, k % 2 == 0, a);
+    ref.computed_torque(q, dq, v, tau, k % 2 == 0, a_ref);
+    bad += !same(a, a_ref);
   }
   return bad;
 }
