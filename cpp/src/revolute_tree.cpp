@@ -239,6 +239,13 @@ FJ_TREE_INLINE void articulated_update(const double* IA, const double* U, const 
 
 void RevoluteTree::kinematics_kernel(const Fixed* fixed, Work* work, int n, const double* q,
                                      const double* dq) {
+  // The joint angles' sines and cosines first: independent libm calls, which then
+  // overlap instead of sitting in the chain of the poses (3 % of a forward dynamics).
+  for (int i = 0; i < n; ++i) {
+    const double qi = q[i];  // one load: sin and cos of it become one sincos call
+    work[i].s = std::sin(qi);
+    work[i].c = std::cos(qi);
+  }
   for (int i = 0; i < n; ++i) {
     const Fixed& f = fixed[i];
     Work& w = work[i];
@@ -260,7 +267,7 @@ void RevoluteTree::kinematics_kernel(const Fixed* fixed, Work* work, int n, cons
       st2(p, t01 + ld2(wp.p.data()));
       p[2] = t2 + wp.p[2];
     }
-    const double s = std::sin(q[i]), c = std::cos(q[i]);
+    const double s = w.s, c = w.c;
     Packed3 R;
     const v2d cc = splat2(c), ss = splat2(s);
     R.c01[0] = cc * T.c01[0] + ss * T.c01[1];
@@ -285,7 +292,7 @@ void RevoluteTree::kinematics_kernel(const Fixed* fixed, Work* work, int n, cons
       mul3(wp.R.data(), f.p[0], f.p[1], f.p[2], t);
       for (int k = 0; k < 3; ++k) p[k] = t[k] + wp.p[k];
     }
-    const double s = std::sin(q[i]), c = std::cos(q[i]);
+    const double s = w.s, c = w.c;
     double* R = w.R.data();
     for (int k = 0; k < 3; ++k) {
       R[k] = c * T[k] + s * T[3 + k];

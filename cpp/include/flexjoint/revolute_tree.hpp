@@ -66,6 +66,7 @@ class RevoluteTree {
   // Per-call workspace, world coordinates.  Spatial vectors are [angular; linear] about
   // the world origin.
   struct Work {
+    double s, c;  // sin q, cos q
     Mat3 R;       // body orientation
     Vec3 p;       // joint origin
     Vec3 axis;    // S = [axis; p x axis]
