@@ -15,7 +15,11 @@
 #else
 #define FLEXJOINT_TREE_VEC 0
 #endif
+#if defined(__GNUC__)
 #define FJ_TREE_INLINE inline __attribute__((always_inline))
+#else
+#define FJ_TREE_INLINE inline
+#endif
 
 namespace flexjoint {
 namespace {
