@@ -374,29 +374,17 @@ void RevoluteTree::passes_kernel(const Fixed* fixed, Work* work, int n, const do
     const double* Ic = w.Ic.data();
     double* IA = w.IA.data();  // column-major 6x6: IA(r, k) = IA[r + 6 k]
     const double sn = dot3(c, c), snz = sn * 0.0;
-    const double mz = m * 0.0, nm = -m, nmz = nm * 0.0;
+    const double mz = m * 0.0, nm = -m;
     for (int k = 0; k < 3; ++k)
       for (int r = 0; r < 3; ++r)
         IA[r + 6 * k] = Ic[r + 3 * k] + m * ((r == k ? sn : snz) - c[r] * c[k]);
-    // [c]x = [0, -c2, c1; c2, 0, -c0; -c1, c0, 0]
-    IA[0 + 6 * 3] = mz;
-    IA[1 + 6 * 3] = m * c[2];
-    IA[2 + 6 * 3] = m * -c[1];
-    IA[0 + 6 * 4] = m * -c[2];
-    IA[1 + 6 * 4] = mz;
-    IA[2 + 6 * 4] = m * c[0];
-    IA[0 + 6 * 5] = m * c[1];
-    IA[1 + 6 * 5] = m * -c[0];
-    IA[2 + 6 * 5] = mz;
-    IA[3 + 6 * 0] = nmz;
-    IA[4 + 6 * 0] = nm * c[2];
-    IA[5 + 6 * 0] = nm * -c[1];
-    IA[3 + 6 * 1] = nm * -c[2];
-    IA[4 + 6 * 1] = nmz;
-    IA[5 + 6 * 1] = nm * c[0];
-    IA[3 + 6 * 2] = nm * c[1];
-    IA[4 + 6 * 2] = nm * -c[0];
-    IA[5 + 6 * 2] = nmz;
+    // [c]x = [0, -c2, c1; c2, 0, -c0; -c1, c0, 0], column-major
+    const double cx[9] = {0.0, c[2], -c[1], -c[2], 0.0, c[0], c[1], -c[0], 0.0};
+    for (int k = 0; k < 3; ++k)
+      for (int r = 0; r < 3; ++r) {
+        IA[r + 6 * (k + 3)] = m * cx[r + 3 * k];
+        IA[r + 3 + 6 * k] = nm * cx[r + 3 * k];
+      }
     for (int k = 3; k < 6; ++k)
       for (int r = 3; r < 6; ++r) IA[r + 6 * k] = r == k ? m : mz;
     // apply_inertia: hl = m (v - c x w), ha = Ic w + c x hl
