@@ -66,6 +66,7 @@ class RevoluteTree {
   // Per-call workspace, world coordinates.  Spatial vectors are [angular; linear] about
   // the world origin.
   struct Work {
+    double s, c;  // sin q, cos q
     Mat3 R;       // body orientation
     Vec3 p;       // joint origin
     Vec3 axis;    // S = [axis; p x axis]
@@ -81,6 +82,12 @@ class RevoluteTree {
     double D, u;
   };
   void kinematics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq);
+  // The hot loops on raw storage (revolute_tree.cpp): bit for bit the Eigen formulation
+  // they replaced (kept as the reference in cpp/tests/test_revolute_tree.cpp).
+  static void kinematics_kernel(const Fixed* fixed, Work* work, int n, const double* q,
+                                const double* dq);
+  static void passes_kernel(const Fixed* fixed, Work* work, int n, const double* gravity,
+                            const double* tau, double* ddq);
 
   std::vector<Fixed> fixed_;
   std::vector<Work> work_;
