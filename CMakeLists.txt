@@ -79,6 +79,10 @@ target_include_directories(flexjoint_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 target_link_libraries(flexjoint_core PUBLIC Eigen3::Eigen ${CMAKE_DL_LIBS})  # dlopen: CompiledBlock
 target_link_libraries(flexjoint_core PRIVATE Boost::json)  # the design reader
 target_compile_options(flexjoint_core PRIVATE ${FLEXJOINT_OPT} -Wall -Wextra)
+# The batched lanes' AVX2+FMA code (cpp/src/batch.cpp) is bit-identical to the one-at-a-time
+# engine only if no multiply-add is fused where the scalar code does not fuse one.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/batch.cpp PROPERTIES COMPILE_OPTIONS
+                            -ffp-contract=off)
 
 # --- the single translation unit that includes Pinocchio ------------------------------
 # FLEXJOINT_PINOCCHIO_LIBRARY: the libflexjoint_pinocchio.a of another build of the same

@@ -20,6 +20,7 @@
 // (ifunc) from the CPU at hand; the shipped build never assumes AVX2.
 #define FJ_LANE_CLONES __attribute__((target_clones("avx2", "default")))
 #define FJ_HAVE_CLONES 1
+#include <immintrin.h>
 #else
 #define FJ_LANE_CLONES
 #define FJ_HAVE_CLONES 0
@@ -32,6 +33,7 @@ namespace {
 constexpr int W = 4;  // runs per lane group (one 256-bit register of doubles)
 typedef double v4d __attribute__((vector_size(32)));
 typedef long long v4l __attribute__((vector_size(32)));
+typedef unsigned long long v4q __attribute__((vector_size(32)));
 // The same vector read from or written to memory aligned to a double only.
 typedef double v4u __attribute__((vector_size(32), aligned(8), may_alias));
 
@@ -243,22 +245,23 @@ const std::uint64_t kExpTab[256] = {
 // clang-format on
 
 #if FJ_HAVE_CLONES
-__attribute__((target("avx2,fma"), optimize("fp-contract=off"), noinline)) void exp_glibc_fma(
-    const double* xp, double* yp) {
-  const v4d x = ld(xp);
+// The four lanes in registers (inlined into the AVX2 + FMA lane code; batch.cpp is compiled
+// with -ffp-contract=off, so only the fused multiply-adds written here are fused): the
+// table's two words of each lane by two AVX2 gathers.
+#define FJ_FMA_TARGET __attribute__((target("avx2,fma")))
+FJ_INLINE FJ_FMA_TARGET v4d exp_fma4(v4d x) {
   v4d kd = __builtin_ia32_vfmaddpd256(x, splat(0x1.71547652b82fep+7), splat(0x1.8p52));
   const v4l ki = (v4l)kd;
   kd = kd - splat(0x1.8p52);
   v4d r = __builtin_ia32_vfmaddpd256(kd, splat(-0x1.62e42fefa0000p-8), x);
   r = __builtin_ia32_vfmaddpd256(kd, splat(-0x1.cf79abc9e3b3ap-47), r);
-  v4d tail;
-  v4l sbits;
-  for (int l = 0; l < W; ++l) {
-    const std::uint64_t k = static_cast<std::uint64_t>(ki[l]), idx = 2 * (k % 128);
-    const std::uint64_t t = kExpTab[idx];
-    std::memcpy(&tail[l], &t, sizeof t);
-    sbits[l] = static_cast<long long>(kExpTab[idx + 1] + (k << 45));
-  }
+  // per lane, as glibc: idx = 2 (k % 128), tail = T[idx], sbits = T[idx + 1] + (k << 45),
+  // k the bits of kd (unsigned arithmetic)
+  const v4q k = (v4q)ki;
+  const __m256i idx = (__m256i)((k & 127) << 1);
+  const auto* tab = reinterpret_cast<const long long*>(kExpTab);
+  const v4d tail = (v4d)_mm256_i64gather_epi64(tab, idx, 8);
+  const v4q sbits = (v4q)_mm256_i64gather_epi64(tab + 1, idx, 8) + (k << 45);
   const v4d p23 =
       __builtin_ia32_vfmaddpd256(r, splat(0x1.555555555543cp-3), splat(0x1.ffffffffffdbdp-2));
   const v4d tr = r + tail;
@@ -268,7 +271,12 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"), noinline)) void 
   const v4d t = __builtin_ia32_vfmaddpd256(p23, r2, tr);
   const v4d tmp = __builtin_ia32_vfmaddpd256(r2 * r2, p45, t);
   const v4d scale = (v4d)sbits;
-  st(yp, __builtin_ia32_vfmaddpd256(scale, tmp, scale));
+  return __builtin_ia32_vfmaddpd256(scale, tmp, scale);
+}
+
+// The same for four arguments in memory (the probe below, and the lane code built without FMA).
+__attribute__((target("avx2,fma"), noinline)) void exp_glibc_fma(const double* xp, double* yp) {
+  st(yp, exp_fma4(ld(xp)));
 }
 
 // Whether the lanes may take exp_glibc_fma for libm's exp: a CPU with AVX2 and FMA, and the
@@ -300,12 +308,35 @@ void exp_glibc_fma(const double*, double*) {}
 bool exact_vector_exp() { return false; }
 #endif
 
-FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+// The instruction-set specifics of the lane code, as template parameters: IsaBase is the
+// vector-extension code of every clone (the AVX2 clone without FMA and the x86-64 baseline:
+// glibc's exp bits by the out-of-line call); IsaFma the AVX2 + FMA build, which inlines
+// that exponential and tests masks with one instruction.
+struct IsaBase {
+  static FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+  static FJ_INLINE v4d exp_glibc(v4d x) {
+    double a[W], e[W];
+    st(a, x);
+    exp_glibc_fma(a, e);
+    return ld(e);
+  }
+};
+#if FJ_HAVE_CLONES
+// (not always_inline: a template below that calls them has no target of its own; the
+// entry points that instantiate them with IsaFma are flattened, which inlines them there)
+struct IsaFma {
+  static inline FJ_FMA_TARGET bool any(v4l m) {
+    return !_mm256_testz_si256((__m256i)m, (__m256i)m);
+  }
+  static inline FJ_FMA_TARGET v4d exp_glibc(v4d x) { return exp_fma4(x); }
+};
+#endif
 
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of every lane (lugre_rate with the level
 // cache).  The Stribeck exponential exp(-r^2): 1 where r^2 < 2^-54 (the correctly rounded
 // value, which libm returns: glibc's exp takes 1 + x there), so g + (f_s - f_c) exactly;
 // elsewhere, exact: libm's exp per lane (the scalar code's call), else one vector exp.
+template <class Isa>
 FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact) {
   v4d g = ld(&L.f_c[o]) + ld(&L.f_l[o]) * vabs(tau_s);
   const v4d r = v * ld(&L.inv_vs[o]);
@@ -315,13 +346,10 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact
   const v4d dfs = ld(&L.dfs[o]);
   g = blend(one, g + dfs, g);
   const v4l rest = tail & ~one;
-  if (any(rest)) {
-    if (exact && L.vexp && !any(rest & ~(v4l)(r2 < splat(512.0)))) {
-      // libm's bits by one vector call (every lane that needs it in glibc's main path)
-      double arg[W], e[W];
-      st(arg, -r2);
-      exp_glibc_fma(arg, e);
-      g = blend(rest, g + dfs * ld(e), g);
+  if (Isa::any(rest)) {
+    if (exact && L.vexp && !Isa::any(rest & ~(v4l)(r2 < splat(512.0)))) {
+      // libm's bits by the vector exp (every lane that needs it in glibc's main path)
+      g = blend(rest, g + dfs * Isa::exp_glibc(-r2), g);
     } else if (exact) {
       for (int l = 0; l < W; ++l)
         if (rest[l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
@@ -336,6 +364,7 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact
 }
 
 // Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
+template <class Isa>
 FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
                         int stage, bool exact) {
   const double* el = stage == 0 ? L.el.data() : (stage == 1 ? L.el_mid.data() : L.el_end.data());
@@ -349,7 +378,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
     if (L.lugre[i]) {
       const v4d z = ld(x + (4 * n + i) * W);
       const v4d a0 = ld(&L.a0[o]);
-      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s, exact);
+      const v4d a = first ? a0 : lane_rate<Isa>(L, o, v, tau_s, exact);
       const v4d zdot = v - a * z;
       tau_f = -(ld(&L.sigma0[o]) * z + ld(&L.sigma1[o]) * zdot + ld(&L.f_v[o]) * v);
       dz = v - (a - a0) * z;
@@ -367,54 +396,43 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
 
 // etd() for the four lanes at once when each lane's bristle rate is 0 or takes the Taylor
 // branch (|a0 h| < 0.5: the sliding and pre-sliding steps); false (nothing written) when
-// a lane needs expm1.  Each lane runs the Horner recursions over its own number of terms
-// m (the steps j > m - 2 leave it unchanged), so it computes exactly what etd() does.
+// a lane needs expm1.  Lane l's Horner recursions run j = m_l - 2 ... 0 from
+// s = 1 / m_l! (etd()'s m_l terms).  All lanes run j = m_max - 2 ... 0 from
+// s = 1 / m_max!: a step j of lane l's own recursion (j <= m_l - 2) multiplies by c, the
+// steps before it by +0, so that s = 0 + 1 / (j + 1)! exactly and the first step of its own
+// recursion starts from 1 / m_l!, as etd()'s does.  The same operations on the same
+// numbers, so the same bits.  j <= m_l - 2 is ac >= kTermLimit[j + 1] (m_l is 1 + the
+// number of the increasing limits 1..15 that ac reaches).
+template <class Isa>
 FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   const v4d c = -a0 * splat(h);
   const v4d ac = vabs(c);
-  const v4l rest = (v4l)(a0 == splat(0.0));  // lanes at rest take etd(0, h)
-  const v4l series = (v4l)(ac < splat(0.5));
-  bool any = false;
-  for (int l = 0; l < W; ++l) {
-    if (rest[l]) continue;
-    if (!series[l]) return false;  // this lane needs expm1 (NaN too)
-    any = true;
-  }
+  // a lane at rest has ac = 0: it passes, and takes etd(0, h) below
+  if (Isa::any(~(v4l)(ac < splat(0.5)))) return false;  // a lane needs expm1 (NaN too)
+  const v4l rest = (v4l)(a0 == splat(0.0));
   const Etd e0 = etd(0.0, h);
-  if (!any) {
-    for (int l = 0; l < W; ++l) {
-      L.eh[o + l] = e0.eh;
-      L.ef[o + l] = e0.ef;
-      L.p1h[o + l] = e0.p1h;
-      L.b1[o + l] = e0.b1;
-      L.b2[o + l] = e0.b2;
-      L.b4[o + l] = e0.b4;
-    }
+  if (!Isa::any(~rest)) {
+    st(&L.eh[o], splat(e0.eh));
+    st(&L.ef[o], splat(e0.ef));
+    st(&L.p1h[o], splat(e0.p1h));
+    st(&L.b1[o], splat(e0.b1));
+    st(&L.b2[o], splat(e0.b2));
+    st(&L.b4[o], splat(e0.b4));
     return true;
   }
-  // Terms of each lane: etd()'s `while (m < 16 && !(ac < kTermLimit[m])) ++m` from m = 1
-  // is 1 + the number of the increasing limits 1..15 that ac reaches (ac is a number
-  // below 0.5 here; a lane at rest has ac = 0 and m = 1, as etd() would use).
-  v4l m = splatl(1);
-  for (int k = 1; k < 16; ++k) m -= (v4l)(ac >= splat(kTermLimit[k]));
-  int m_max = 1;
-  v4d s1, s2, s3, s;
-  for (int l = 0; l < W; ++l) {
-    const int ml = static_cast<int>(m[l]);
-    m_max = ml > m_max ? ml : m_max;
-    s1[l] = kInvFact[ml];
-    s2[l] = kInvFact[ml + 1];
-    s3[l] = kInvFact[ml + 2];
-    s[l] = kInvFact[ml];
-  }
+  const double am = std::max(std::max(ac[0], ac[1]), std::max(ac[2], ac[3]));
+  int j0 = -1;  // m_max - 2
+  while (j0 < 14 && !(am < kTermLimit[j0 + 2])) ++j0;
+  v4d s1 = splat(kInvFact[j0 + 2]), s2 = splat(kInvFact[j0 + 3]), s3 = splat(kInvFact[j0 + 4]);
+  v4d s = s1;
   const v4d ch = splat(0.5) * c;
-  const v4l last = m - splatl(2);  // lane l's recursion runs j = m - 2 ... 0
-  for (int j = m_max - 2; j >= 0; --j) {
-    const v4l on = (v4l)(splatl(j) <= last);  // lanes whose recursion includes step j
-    s1 = blend(on, s1 * c + splat(kInvFact[j + 1]), s1);
-    s2 = blend(on, s2 * c + splat(kInvFact[j + 2]), s2);
-    s3 = blend(on, s3 * c + splat(kInvFact[j + 3]), s3);
-    s = blend(on, s * ch + splat(kInvFact[j + 1]), s);
+  for (int j = j0; j >= 0; --j) {
+    const v4l on = (v4l)(ac >= splat(kTermLimit[j + 1]));  // lanes whose recursion has step j
+    const v4d cj = (v4d)(on & (v4l)c), chj = (v4d)(on & (v4l)ch);
+    s1 = s1 * cj + splat(kInvFact[j + 1]);
+    s2 = s2 * cj + splat(kInvFact[j + 2]);
+    s3 = s3 * cj + splat(kInvFact[j + 3]);
+    s = s * chj + splat(kInvFact[j + 1]);
   }
   const v4d em1h = ch * s;
   const v4d em1 = em1h * (splat(2.0) + em1h);
@@ -431,8 +449,26 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   return true;
 }
 
+// The exponential-RK4 coefficients of joint offset o of a group: the lanes' series, or
+// etd() lane by lane when one of them needs expm1.
+template <class Isa>
+FJ_INLINE void lanes_etd(BatchLanes& L, int o, v4d a0, double h) {
+  st(&L.a0[o], a0);
+  if (lanes_etd_series<Isa>(L, o, a0, h)) return;
+  for (int l = 0; l < W; ++l) {
+    const Etd e = etd(a0[l], h);
+    L.eh[o + l] = e.eh;
+    L.ef[o + l] = e.ef;
+    L.p1h[o + l] = e.p1h;
+    L.b1[o + l] = e.b1;
+    L.b2[o + l] = e.b2;
+    L.b4[o + l] = e.b4;
+  }
+}
+
 // Plant::step_rk4 for every lane of a group.
-FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
+template <class Isa>
+FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact) {
   double* x = L.x.data();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
@@ -441,20 +477,9 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
       const v4d v = ld(x + (3 * n + i) * W);
       const v4d tau_s = ld(&L.K[o]) * (ld(x + (2 * n + i) * W) - ld(x + o)) +
                         ld(&L.D[o]) * (v - ld(x + (n + i) * W));
-      a0 = lane_rate(L, o, v, tau_s, exact);
+      a0 = lane_rate<Isa>(L, o, v, tau_s, exact);
     }
-    st(&L.a0[o], a0);
-    if (!lanes_etd_series(L, o, a0, h)) {
-      for (int l = 0; l < W; ++l) {
-        const Etd e = etd(a0[l], h);
-        L.eh[o + l] = e.eh;
-        L.ef[o + l] = e.ef;
-        L.p1h[o + l] = e.p1h;
-        L.b1[o + l] = e.b1;
-        L.b2[o + l] = e.b2;
-        L.b4[o + l] = e.b4;
-      }
-    }
+    lanes_etd<Isa>(L, o, a0, h);
   }
   double* k1 = L.k1.data();
   double* k2 = L.k2.data();
@@ -463,7 +488,7 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
   double* xs = L.xs.data();
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   const int z0 = 4 * n;
-  lane_rhs(L, n, x, k1, true, 0, exact);
+  lane_rhs<Isa>(L, n, x, k1, true, 0, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k1 + j * W));
     const int o = i * W, z = (z0 + i) * W;
@@ -471,19 +496,19 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
     st(&L.za[o], za);
     st(xs + z, za);
   }
-  lane_rhs(L, n, xs, k2, false, 1, exact);
+  lane_rhs<Isa>(L, n, xs, k2, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k2 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(x + z) + hh * ld(&L.p1h[o]) * ld(k2 + z));
   }
-  lane_rhs(L, n, xs, k3, false, 1, exact);
+  lane_rhs<Isa>(L, n, xs, k3, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hv * ld(k3 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(&L.za[o]) + hh * ld(&L.p1h[o]) * (two * ld(k3 + z) - ld(k1 + z)));
   }
-  lane_rhs(L, n, xs, k4, false, 2, exact);
+  lane_rhs<Isa>(L, n, xs, k4, false, 2, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) {
       const int e = j * W;
@@ -497,18 +522,19 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
 }
 
 // Plant::step_rk4 for every lane of a group of one-joint runs (the 1-DOF testbeds): the
-// expressions of lanes_step_rk4 and lane_rhs with n = 1, in the same order, on local vectors
-// instead of the state and stage arrays (so that the compiler keeps them in registers).
+// expressions of lanes_step_rk4_n and lane_rhs with n = 1, in the same order, on local
+// vectors instead of the state and stage arrays (so that the compiler keeps them in registers).
 struct Rhs1 {
   v4d q, dq, th, v, z;
 };
 
+template <class Isa>
 FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre, bool first, v4d el,
                          v4d em, bool exact) {
   const v4d tau_s = ld(&L.K[0]) * (x.th - x.q) + ld(&L.D[0]) * (x.v - x.dq);
   v4d tau_f, dz = splat(0.0);
   if (lugre) {
-    const v4d a = first ? a0 : lane_rate(L, 0, x.v, tau_s, exact);
+    const v4d a = first ? a0 : lane_rate<Isa>(L, 0, x.v, tau_s, exact);
     const v4d zdot = x.v - a * x.z;
     tau_f = -(ld(&L.sigma0[0]) * x.z + ld(&L.sigma1[0]) * zdot + ld(&L.f_v[0]) * x.v);
     dz = x.v - (a - a0) * x.z;
@@ -527,7 +553,7 @@ FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre,
 
 // G lane groups at once (their stages interleaved, so that the groups' dependency chains
 // overlap: the step is latency-bound); each group computes what it computes alone.
-template <int G>
+template <int G, class Isa>
 FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
   Rhs1 x[G], k1[G], k2[G], k3[G], k4[G];
   v4d a0[G], eh[G], p1h[G], za[G];
@@ -540,51 +566,43 @@ FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
     a0[g] = splat(0.0);
     if (lugre[g]) {
       const v4d tau_s = ld(&L.K[0]) * (x[g].th - x[g].q) + ld(&L.D[0]) * (x[g].v - x[g].dq);
-      a0[g] = lane_rate(L, 0, x[g].v, tau_s, exact);
+      a0[g] = lane_rate<Isa>(L, 0, x[g].v, tau_s, exact);
     }
   }
   for (int g = 0; g < G; ++g) {
     BatchLanes& L = *Ls[g];
-    st(&L.a0[0], a0[g]);
-    if (!lanes_etd_series(L, 0, a0[g], h)) {
-      for (int l = 0; l < W; ++l) {
-        const Etd e = etd(a0[g][l], h);
-        L.eh[l] = e.eh;
-        L.ef[l] = e.ef;
-        L.p1h[l] = e.p1h;
-        L.b1[l] = e.b1;
-        L.b2[l] = e.b2;
-        L.b4[l] = e.b4;
-      }
-    }
+    lanes_etd<Isa>(L, 0, a0[g], h);
     eh[g] = ld(&L.eh[0]);
     p1h[g] = ld(&L.p1h[0]);
   }
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
-    k1[g] = lane_rhs1(L, x[g], a0[g], lugre[g], true, ld(&L.el[0]), ld(&L.em[0]), exact);
+    k1[g] = lane_rhs1<Isa>(L, x[g], a0[g], lugre[g], true, ld(&L.el[0]), ld(&L.em[0]), exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
     const Rhs1 &xg = x[g], &k = k1[g];
     za[g] = eh[g] * xg.z + hh * p1h[g] * k.z;
     const Rhs1 x2{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v, za[g]};
-    k2[g] = lane_rhs1(L, x2, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+    k2[g] =
+        lane_rhs1<Isa>(L, x2, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
     const Rhs1 &xg = x[g], &k = k2[g];
     const Rhs1 x3{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v,
                   eh[g] * xg.z + hh * p1h[g] * k.z};
-    k3[g] = lane_rhs1(L, x3, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+    k3[g] =
+        lane_rhs1<Isa>(L, x3, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
     const Rhs1 &xg = x[g], &k = k3[g];
     const Rhs1 x4{xg.q + hv * k.q, xg.dq + hv * k.dq, xg.th + hv * k.th, xg.v + hv * k.v,
                   eh[g] * za[g] + hh * p1h[g] * (two * k.z - k1[g].z)};
-    k4[g] = lane_rhs1(L, x4, a0[g], lugre[g], false, ld(&L.el_end[0]), ld(&L.em_end[0]), exact);
+    k4[g] =
+        lane_rhs1<Isa>(L, x4, a0[g], lugre[g], false, ld(&L.el_end[0]), ld(&L.em_end[0]), exact);
   }
   for (int g = 0; g < G; ++g) {
     BatchLanes& L = *Ls[g];
@@ -599,21 +617,77 @@ FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
   }
 }
 
+// The entry points: the AVX2 clone (without FMA) and the x86-64 baseline of the generic
+// code, and on a CPU with AVX2 and FMA the IsaFma build.
+FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
+  lanes_step_rk4_n<IsaBase>(L, n, h, exact);
+}
 FJ_LANE_CLONES void lanes_step_rk4_1(BatchLanes* L, double h, bool exact) {
-  lanes_step_rk4_1g<1>(&L, h, exact);
+  lanes_step_rk4_1g<1, IsaBase>(&L, h, exact);
 }
 FJ_LANE_CLONES void lanes_step_rk4_1x2(BatchLanes* const* L, double h, bool exact) {
-  lanes_step_rk4_1g<2>(L, h, exact);
+  lanes_step_rk4_1g<2, IsaBase>(L, h, exact);
+}
+#if FJ_HAVE_CLONES
+FJ_FMA_TARGET __attribute__((flatten)) void lanes_step_rk4_fma(BatchLanes& L, int n, double h,
+                                                               bool exact) {
+  lanes_step_rk4_n<IsaFma>(L, n, h, exact);
+}
+template <int G>
+FJ_FMA_TARGET __attribute__((flatten)) void lanes_step_rk4_1_fma(BatchLanes* const* L, double h,
+                                                                 bool exact) {
+  lanes_step_rk4_1g<G, IsaFma>(L, h, exact);
+}
+#endif
+
+bool lane_path_fma() {
+#if FJ_HAVE_CLONES
+  static const bool ok = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }();
+  return ok;
+#else
+  return false;
+#endif
 }
 
-// The lane code for `count` (1 or 2) groups of n joints from Ls[0].
+// Lane groups stepped together (their RK4 stages interleaved).
+constexpr int kGroupsTogether = 4;
+
+// The lane code for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0].
 FJ_INLINE void lanes_step(BatchLanes* const* Ls, int count, int n, double h, bool exact) {
+#if FJ_HAVE_CLONES
+  if (lane_path_fma()) {
+    if (n != 1) {
+      for (int g = 0; g < count; ++g) lanes_step_rk4_fma(*Ls[g], n, h, exact);
+      return;
+    }
+    switch (count) {
+      case 4:
+        lanes_step_rk4_1_fma<4>(Ls, h, exact);
+        return;
+      case 3:
+        lanes_step_rk4_1_fma<3>(Ls, h, exact);
+        return;
+      case 2:
+        lanes_step_rk4_1_fma<2>(Ls, h, exact);
+        return;
+      default:
+        lanes_step_rk4_1_fma<1>(Ls, h, exact);
+        return;
+    }
+  }
+#endif
   if (n != 1) {
     for (int g = 0; g < count; ++g) lanes_step_rk4(*Ls[g], n, h, exact);
-  } else if (count == 2) {
-    lanes_step_rk4_1x2(Ls, h, exact);
-  } else {
-    lanes_step_rk4_1(Ls[0], h, exact);
+    return;
+  }
+  for (int g = 0; g < count; g += 2) {
+    if (g + 1 < count)
+      lanes_step_rk4_1x2(Ls + g, h, exact);
+    else
+      lanes_step_rk4_1(Ls[g], h, exact);
   }
 }
 
@@ -891,6 +965,12 @@ inline void BatchSimulator::advance(std::size_t r) {
   s.t_ = static_cast<double>(s.k_) * s.opt_.h;
 }
 
+int BatchSimulator::together(std::size_t g, BatchLanes** Ls) {
+  const int count = static_cast<int>(std::min<std::size_t>(kGroupsTogether, lanes_.size() - g));
+  for (int c = 0; c < count; ++c) Ls[c] = &lanes_[g + c];
+  return count;
+}
+
 void BatchSimulator::reset() {
   for (Simulator* s : runs_) s->reset();
   build_lanes(all_);
@@ -909,9 +989,9 @@ void BatchSimulator::step() {
     return;
   }
   if (lanes_.empty()) build_lanes(all_);
-  for (std::size_t g = 0; g < lanes_.size(); g += 2) {  // two groups at a time
-    const int count = g + 1 < lanes_.size() ? 2 : 1;
-    BatchLanes* Ls[2] = {&lanes_[g], &lanes_[g + count - 1]};
+  for (std::size_t g = 0; g < lanes_.size(); g += kGroupsTogether) {
+    BatchLanes* Ls[kGroupsTogether];
+    const int count = together(g, Ls);
     for (int c = 0; c < count; ++c) {
       BatchLanes& L = *Ls[c];
       if (L.fresh)
@@ -969,9 +1049,9 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
         }
       }
     } else {
-      for (std::size_t g = 0; g < lanes_.size(); g += 2) {  // two groups at a time
-        const int count = g + 1 < lanes_.size() ? 2 : 1;
-        BatchLanes* Ls[2] = {&lanes_[g], &lanes_[g + count - 1]};
+      for (std::size_t g = 0; g < lanes_.size(); g += kGroupsTogether) {
+        BatchLanes* Ls[kGroupsTogether];
+        const int count = together(g, Ls);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
           if (log_now || L.fresh)

@@ -83,6 +83,8 @@ class BatchSimulator {
   void fast_inputs(BatchLanes& L);
   void scatter(const BatchLanes& L, int lane);  // lane's state into its run's Simulator
   long next_event(std::size_t r) const;         // run r's next sensor sample or block tick
+  // The lane groups from g stepped together (Ls, at most the lane code's count): how many.
+  int together(std::size_t g, BatchLanes** Ls);
   std::vector<Simulator*> runs_;
   bool vectorised_ = false;
   bool exact_ = true;
