@@ -17,15 +17,19 @@ void bind_batch(nb::module_& m) {
         "How the batched engine's exact mode computes the Stribeck exponential on this "
         "machine: 'vector' (the bits of glibc's exp, four lanes a call) or 'libm'.");
   nb::class_<BatchSimulator>(m, "BatchSimulator")
-      .def(nb::init<std::vector<Simulator*>, bool>(), "runs"_a, "exact"_a = true,
-           nb::keep_alive<1, 2>(),
+      .def(nb::init<std::vector<Simulator*>, bool, const std::string&>(), "runs"_a,
+           "exact"_a = true, "lanes"_a = "", nb::keep_alive<1, 2>(),
            "The runs (Simulators of one structure: n, h, integrator, log_every) are stepped "
            "together; each Simulator belongs to one batch and one thread at a time.  exact: "
            "logs bit-identical to Simulator.run's (False: the Stribeck exponential of the "
-           "SIMD lanes by a vector exp, results within about 1e-12 relative, not bit for bit).")
+           "SIMD lanes by a vector exp, results within about 1e-12 relative, not bit for bit).  "
+           "lanes: the lane code ('generic', 'avx2', 'avx2-fma': the same numbers; for tests), "
+           "'' for the best this CPU runs.")
       .def_prop_ro("size", &BatchSimulator::size)
       .def_prop_ro("vectorised", &BatchSimulator::vectorised,
                    "Whether the plants are stepped in SIMD lanes (else one run at a time).")
+      .def_prop_ro("lane_code", &BatchSimulator::lane_code,
+                   "The lane code this batch runs: 'avx2-fma', 'avx2' or 'generic'.")
       .def_prop_ro("exact", &BatchSimulator::exact,
                    "Whether the logs are bit-identical to Simulator.run's.")
       .def(

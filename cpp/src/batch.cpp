@@ -11,18 +11,17 @@
 
 // Lane vectors are GCC/Clang vector extensions: four doubles, one run per lane.  Their +, -,
 // *, / are the IEEE operations of the scalar code, lane by lane, so a lane computes exactly
-// what Plant::step computes for its run as long as no multiply-add is fused: the AVX2 clone
-// below is built for "avx2" only (no "fma"), where the compiler cannot contract.
+// what Plant::step computes for its run as long as no multiply-add is fused: this file is
+// compiled with -ffp-contract=off (CMakeLists.txt), so that the AVX2 + FMA lane code fuses
+// only the multiply-adds written as such (glibc's exp, whose own code fuses them).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 #if defined(__x86_64__) && defined(__GNUC__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
-// Function multiversioning: an AVX2 clone and the x86-64 baseline, chosen by the loader
-// (ifunc) from the CPU at hand; the shipped build never assumes AVX2.
-#define FJ_LANE_CLONES __attribute__((target_clones("avx2", "default")))
+// Lane code for AVX2 and for AVX2 + FMA besides the x86-64 baseline, chosen at run time
+// from the CPU at hand (cpu_lane_code()); the shipped build never assumes AVX2.
 #define FJ_HAVE_CLONES 1
 #include <immintrin.h>
 #else
-#define FJ_LANE_CLONES
 #define FJ_HAVE_CLONES 0
 #endif
 #define FJ_INLINE inline __attribute__((always_inline))
@@ -617,96 +616,132 @@ FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
   }
 }
 
-// The entry points: the AVX2 clone (without FMA) and the x86-64 baseline of the generic
-// code, and on a CPU with AVX2 and FMA the IsaFma build.
-FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
+// The entry points, one per lane code: the x86-64 baseline (the vector types on SSE2
+// halves), AVX2 without FMA, and AVX2 + FMA (the lane code a CPU with both runs).  The
+// lane code is chosen at run time from the CPU (BatchSimulator::lanes_); the shipped build
+// never assumes more than x86-64.
+#if FJ_HAVE_CLONES
+#define FJ_AVX2_TARGET __attribute__((target("avx2")))
+#else
+#define FJ_AVX2_TARGET
+#endif
+enum LaneCode : int { kGeneric = 0, kAvx2 = 1, kAvx2Fma = 2 };
+constexpr const char* kLaneCodeNames[3] = {"generic", "avx2", "avx2-fma"};
+
+void lanes_n_generic(BatchLanes& L, int n, double h, bool exact) {
   lanes_step_rk4_n<IsaBase>(L, n, h, exact);
 }
-FJ_LANE_CLONES void lanes_step_rk4_1(BatchLanes* L, double h, bool exact) {
-  lanes_step_rk4_1g<1, IsaBase>(&L, h, exact);
-}
-FJ_LANE_CLONES void lanes_step_rk4_1x2(BatchLanes* const* L, double h, bool exact) {
-  lanes_step_rk4_1g<2, IsaBase>(L, h, exact);
+template <int G>
+void lanes1_generic(BatchLanes* const* L, double h, bool exact) {
+  lanes_step_rk4_1g<G, IsaBase>(L, h, exact);
 }
 #if FJ_HAVE_CLONES
-FJ_FMA_TARGET __attribute__((flatten)) void lanes_step_rk4_fma(BatchLanes& L, int n, double h,
-                                                               bool exact) {
+FJ_AVX2_TARGET void lanes_n_avx2(BatchLanes& L, int n, double h, bool exact) {
+  lanes_step_rk4_n<IsaBase>(L, n, h, exact);
+}
+template <int G>
+FJ_AVX2_TARGET void lanes1_avx2(BatchLanes* const* L, double h, bool exact) {
+  lanes_step_rk4_1g<G, IsaBase>(L, h, exact);
+}
+FJ_FMA_TARGET __attribute__((flatten)) void lanes_n_fma(BatchLanes& L, int n, double h,
+                                                        bool exact) {
   lanes_step_rk4_n<IsaFma>(L, n, h, exact);
 }
 template <int G>
-FJ_FMA_TARGET __attribute__((flatten)) void lanes_step_rk4_1_fma(BatchLanes* const* L, double h,
-                                                                 bool exact) {
+FJ_FMA_TARGET __attribute__((flatten)) void lanes1_fma(BatchLanes* const* L, double h, bool exact) {
   lanes_step_rk4_1g<G, IsaFma>(L, h, exact);
 }
 #endif
 
-bool lane_path_fma() {
+// The best lane code of this CPU.
+int cpu_lane_code() {
 #if FJ_HAVE_CLONES
-  static const bool ok = [] {
+  static const int code = [] {
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    if (!__builtin_cpu_supports("avx2")) return int{kGeneric};
+    return __builtin_cpu_supports("fma") ? int{kAvx2Fma} : int{kAvx2};
   }();
-  return ok;
+  return code;
 #else
-  return false;
+  return kGeneric;
 #endif
 }
 
-// Lane groups stepped together (their RK4 stages interleaved).
+// Lane groups stepped together (their RK4 stages interleaved): up to four with AVX2 + FMA
+// (its exponential inline, no call that spills the registers), two otherwise.
 constexpr int kGroupsTogether = 4;
 
-// The lane code for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0].
-FJ_INLINE void lanes_step(BatchLanes* const* Ls, int count, int n, double h, bool exact) {
+// The lane code `code` for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0].
+FJ_INLINE void lanes_step(int code, BatchLanes* const* Ls, int count, int n, double h, bool exact) {
 #if FJ_HAVE_CLONES
-  if (lane_path_fma()) {
+  if (code == kAvx2Fma) {
     if (n != 1) {
-      for (int g = 0; g < count; ++g) lanes_step_rk4_fma(*Ls[g], n, h, exact);
+      for (int g = 0; g < count; ++g) lanes_n_fma(*Ls[g], n, h, exact);
       return;
     }
     switch (count) {
       case 4:
-        lanes_step_rk4_1_fma<4>(Ls, h, exact);
+        lanes1_fma<4>(Ls, h, exact);
         return;
       case 3:
-        lanes_step_rk4_1_fma<3>(Ls, h, exact);
+        lanes1_fma<3>(Ls, h, exact);
         return;
       case 2:
-        lanes_step_rk4_1_fma<2>(Ls, h, exact);
+        lanes1_fma<2>(Ls, h, exact);
         return;
       default:
-        lanes_step_rk4_1_fma<1>(Ls, h, exact);
+        lanes1_fma<1>(Ls, h, exact);
         return;
     }
   }
+  if (code == kAvx2) {
+    if (n != 1) {
+      for (int g = 0; g < count; ++g) lanes_n_avx2(*Ls[g], n, h, exact);
+      return;
+    }
+    for (int g = 0; g < count; g += 2) {
+      if (g + 1 < count)
+        lanes1_avx2<2>(Ls + g, h, exact);
+      else
+        lanes1_avx2<1>(Ls + g, h, exact);
+    }
+    return;
+  }
 #endif
   if (n != 1) {
-    for (int g = 0; g < count; ++g) lanes_step_rk4(*Ls[g], n, h, exact);
+    for (int g = 0; g < count; ++g) lanes_n_generic(*Ls[g], n, h, exact);
     return;
   }
   for (int g = 0; g < count; g += 2) {
     if (g + 1 < count)
-      lanes_step_rk4_1x2(Ls + g, h, exact);
+      lanes1_generic<2>(Ls + g, h, exact);
     else
-      lanes_step_rk4_1(Ls[g], h, exact);
+      lanes1_generic<1>(Ls + g, h, exact);
   }
-}
-
-bool lane_path_avx2() {
-#if FJ_HAVE_CLONES
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
 }
 }  // namespace
 
-std::string BatchSimulator::simd_path() { return lane_path_avx2() ? "avx2" : "generic"; }
+std::string BatchSimulator::simd_path() { return cpu_lane_code() >= kAvx2 ? "avx2" : "generic"; }
+
+std::string BatchSimulator::lane_code() const { return kLaneCodeNames[lanes_code_]; }
 
 std::string BatchSimulator::exp_path() { return exact_vector_exp() ? "vector" : "libm"; }
 
-BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact)
+BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact, const std::string& lanes)
     : runs_(std::move(runs)), exact_(exact) {
+  lanes_code_ = cpu_lane_code();
+  if (!lanes.empty()) {
+    int code = -1;
+    for (int c = 0; c <= lanes_code_; ++c)
+      if (lanes == kLaneCodeNames[c]) code = c;
+    if (code < 0) {
+      std::string ok;
+      for (int c = 0; c <= lanes_code_; ++c) ok += std::string(c ? ", " : "") + kLaneCodeNames[c];
+      throw std::invalid_argument("lanes: got '" + lanes + "', expected one this CPU runs (" + ok +
+                                  ")");
+    }
+    lanes_code_ = code;
+  }
   if (runs_.empty()) throw std::invalid_argument("runs: got an empty batch, expected >= 1 run");
   for (std::size_t r = 0; r < runs_.size(); ++r)
     if (!runs_[r]) throw std::invalid_argument("runs[" + std::to_string(r) + "]: null");
@@ -999,7 +1034,7 @@ void BatchSimulator::step() {
       else
         fast_inputs(L);
     }
-    lanes_step(Ls, count, n_, h_, exact_);
+    lanes_step(lanes_code_, Ls, count, n_, h_, exact_);
     for (int c = 0; c < count; ++c)
       for (int l = 0; l < Ls[c]->used; ++l) advance(Ls[c]->run[l]);
   }
@@ -1059,7 +1094,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
           else
             fast_inputs(L);
         }
-        lanes_step(Ls, count, n_, h_, exact_);
+        lanes_step(lanes_code_, Ls, count, n_, h_, exact_);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
           for (int l = 0; l < L.used; ++l) advance(L.run[l]);

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "flexjoint/batch.hpp"
@@ -185,4 +187,49 @@ TEST_CASE("runs of another structure are refused, naming the run and the field")
                  "runs[1]: the same simulator as runs[0]"));
   CHECK(contains(error_of([&] { BatchSimulator(std::vector<Simulator*>{}); }),
                  "runs: got an empty batch"));
+}
+
+TEST_CASE("every lane code this CPU runs gives the logs bit for bit, with 1 to 4 groups together") {
+  // 5, 10 and 14 runs: two, three and four lane groups (the last one padded), stepped
+  // together by the AVX2 + FMA code, in pairs by the others; in the 10-run batch run 2
+  // diverges and the others go on in new groups.  The step references move every motor
+  // through the Stribeck region (the lanes' exponential) and back to rest.
+  int codes = 0;
+  for (const char* code : {"generic", "avx2", "avx2-fma"}) {
+    std::vector<Simulator*> probe_runs;
+    auto probe = testbed(0);
+    probe_runs.push_back(probe.get());
+    try {
+      BatchSimulator b(probe_runs, true, code);
+      CHECK(b.lane_code() == code);
+    } catch (const std::invalid_argument& e) {
+      CHECK(std::string(e.what()).rfind(std::string("lanes: got '") + code + "'", 0) == 0);
+      continue;  // not on this CPU
+    }
+    ++codes;
+    for (int count : {5, 10, 14}) {
+      std::vector<std::unique_ptr<Simulator>> alone, batched;
+      std::vector<Simulator*> ptrs;
+      for (int i = 0; i < count; ++i) {
+        const double kd = count == 10 && i == 2 ? 5000.0 : 5.0;
+        alone.push_back(testbed(i, false, kd));
+        batched.push_back(testbed(i, false, kd));
+        ptrs.push_back(batched.back().get());
+      }
+      BatchSimulator batch(ptrs, true, code);
+      const std::vector<SimLog> logs = batch.run(0.3);
+      for (int i = 0; i < count; ++i) {
+        const SimLog one = alone[i]->run(0.3);
+        CHECK(one.diverged == (count == 10 && i == 2));
+        check_same(logs[i], one);
+      }
+    }
+  }
+  CHECK(codes >= 1);  // the baseline runs everywhere
+  std::vector<Simulator*> one_run;
+  auto s = testbed(0);
+  one_run.push_back(s.get());
+  CHECK_THROWS_WITH_AS(BatchSimulator(one_run, true, "sse9"),
+                       doctest::Contains("lanes: got 'sse9', expected one this CPU runs (generic"),
+                       std::invalid_argument);
 }

@@ -306,6 +306,50 @@ def test_core_batch_refuses_runs_of_another_structure():
         _core.BatchSimulator([a, a])
 
 
+def test_every_lane_code_this_cpu_runs_gives_the_same_logs():
+    # the AVX2 + FMA lane code (glibc's exp inline, up to four lane groups interleaved),
+    # the AVX2 one and the x86-64 baseline: the same numbers, bit for bit, for 14 moving
+    # runs (four lane groups) with PD and DOB controllers, noisy sensors and loads
+    from flexjoint import _core
+    from flexjoint.sim.experiment import Experiment
+    from flexjoint.sim.simulate import build_run
+
+    def sims():
+        out = []
+        for r in _moving_runs(14):
+            setup = Experiment(
+                duration=0.3,
+                log_every=5,
+                seed=r["seed"],
+                sensors=r["sensors"],
+                reference=r["reference"],
+                external_torque_link=r.get("external_torque_link"),
+            )
+            out.append(build_run(r["robot"], r["controllers"], setup).sim)
+        return out
+
+    logs = {}
+    for code in ("generic", "avx2", "avx2-fma"):
+        try:
+            batch = _core.BatchSimulator(sims(), lanes=code)
+        except ValueError as e:
+            assert str(e).startswith(f"lanes: got '{code}', expected one this CPU runs (")
+            continue
+        assert batch.lane_code == code and batch.vectorised
+        logs[code] = batch.run(0.3)
+    assert "generic" in logs
+    best = _core.BatchSimulator(sims()).lane_code
+    assert best in logs
+    ref = logs["generic"]
+    assert len({float(log["theta"][-1, 0]) for log in ref}) == 14  # the runs differ
+    for code, got in logs.items():
+        for a, b in zip(ref, got):
+            for key in ("t", "q", "theta", "dtheta", "z", "tau_s", "tau_f", "u"):
+                np.testing.assert_array_equal(a[key], b[key], err_msg=f"{code} {key}")
+    with pytest.raises(ValueError, match=r"^lanes: got 'sse9', expected one this CPU runs"):
+        _core.BatchSimulator(sims()[:1], lanes="sse9")
+
+
 def test_to_parquet_round_trip_and_never_replaces_a_foreign_file(tmp_path):
     runs = _runs(3)
     res = simulate_batch(runs, 0.2, log_every=20)

@@ -6,11 +6,11 @@
 // the engine's own code (Simulator::prepare_inputs, or its tick_controllers on the run's
 // ticks between log rows), so they compute what they compute in Simulator::run.  The plant of
 // runs whose link is a set of independent inertias (the 1-DOF testbeds) integrated with RK4
-// is stepped across runs in structure-of-arrays lanes, four runs per 256-bit register (AVX2
-// when the CPU has it, chosen at run time; the same code on two SSE2 halves otherwise).
-// The lanes perform the one-at-a-time plant's operations in its order, without fused
-// multiply-adds, so every run's log is bit-identical to Simulator::run's (unless exact = false,
-// below).  Any other plant
+// is stepped across runs in structure-of-arrays lanes, four runs per 256-bit register (AVX2,
+// with FMA, when the CPU has it, chosen at run time; the same code on two SSE2 halves
+// otherwise).  The lanes perform the one-at-a-time plant's operations in its order, without
+// fused multiply-adds (but inside glibc's exp, whose own code fuses them), so every run's log
+// is bit-identical to Simulator::run's (unless exact = false, below).  Any other plant
 // (URDF and closed-form multi-DOF links, the semi-implicit integrator, friction kinds that
 // differ between runs at one joint) is stepped per run inside the same call.
 //
@@ -46,7 +46,10 @@ class BatchSimulator {
   // The runs are not owned; they must outlive the batch.  Throws std::invalid_argument
   // naming the run ("runs[3].h: got ..., expected the batch's 1e-4 s") unless every run
   // has the first run's n, h, integrator and log_every.
-  explicit BatchSimulator(std::vector<Simulator*> runs, bool exact = true);
+  // `lanes`: the lane code, "generic", "avx2" or "avx2-fma" (all give the same numbers; for
+  // tests), empty for the best this CPU runs; std::invalid_argument for one it cannot run.
+  explicit BatchSimulator(std::vector<Simulator*> runs, bool exact = true,
+                          const std::string& lanes = "");
   ~BatchSimulator();
   BatchSimulator(const BatchSimulator&) = delete;
   BatchSimulator& operator=(const BatchSimulator&) = delete;
@@ -55,8 +58,10 @@ class BatchSimulator {
   bool vectorised() const { return vectorised_; }
   // Whether the logs are bit-identical to Simulator::run's (see above).
   bool exact() const { return exact_; }
-  // "avx2" or "generic": the lane code this CPU runs.
+  // "avx2" or "generic": the width of the lane code this CPU runs.
   static std::string simd_path();
+  // The lane code this batch runs: "avx2-fma" (a CPU with AVX2 and FMA), "avx2" or "generic".
+  std::string lane_code() const;
   // How the exact mode's lanes compute the Stribeck exponential: "vector" (one call for
   // four lanes that gives the bits of this process's libm: glibc's FMA variant, checked
   // once a process against std::exp) or "libm" (one std::exp call per lane).
@@ -88,6 +93,7 @@ class BatchSimulator {
   std::vector<Simulator*> runs_;
   bool vectorised_ = false;
   bool exact_ = true;
+  int lanes_code_ = 0;            // batch.cpp's LaneCode
   std::vector<long> next_event_;  // per run: the step of its next sample or tick
   int n_ = 0;
   double h_ = 0.0;
