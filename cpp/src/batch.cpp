@@ -1,6 +1,7 @@
 #include "flexjoint/batch.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -59,6 +60,21 @@ constexpr double kTermLimit[17] = {
     6.40e-2, 1.07e-1, 1.64e-1, 2.36e-1, 3.24e-1, 4.26e-1, 5.42e-1, 6.73e-1};
 // clang-format on
 
+// The same numbers as four-lane rows (memory operands of the lanes' series loop).
+template <std::size_t N>
+struct Rows4 {
+  alignas(32) double v[N][W];
+};
+template <std::size_t N>
+constexpr Rows4<N> rows4(const double (&a)[N]) {
+  Rows4<N> t{};
+  for (std::size_t i = 0; i < N; ++i)
+    for (int l = 0; l < W; ++l) t.v[i][l] = a[i];
+  return t;
+}
+constexpr Rows4<19> kInvFact4 = rows4(kInvFact);
+constexpr Rows4<17> kTermLimit4 = rows4(kTermLimit);
+
 struct Etd {
   double eh, ef, p1h, b1, b2, b4;
 };
@@ -112,6 +128,38 @@ FJ_INLINE Etd etd(double a0, double h) {
 }
 }  // namespace
 
+// The slots of BatchLanes::buf.
+enum Slot : int {
+  sK,
+  sD,
+  sInvB,
+  sInvJ,
+  sFc,
+  sFl,
+  sDfs,
+  sInvVs,
+  sR2m,
+  sSigma0,
+  sSigma1,
+  sFv,
+  sA0,
+  sEh,
+  sEf,
+  sP1h,
+  sB1,
+  sB2,
+  sB4,
+  sZa,
+  sTauM,
+  sEl,
+  sElMid,
+  sElEnd,
+  sEm,
+  sEmMid,
+  sEmEnd,
+  kSlots
+};
+
 // Four runs side by side: element [j * W + l] is value j of lane l (a state component, or a
 // joint's parameter).  Lanes past `used` repeat the last run; their results are dropped.
 struct BatchLanes {
@@ -126,15 +174,29 @@ struct BatchLanes {
   double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
   long next_event = 0;           // the first step at which one of the runs ticks
   bool vexp = false;             // exact mode: exp_glibc_fma may stand for libm's exp
-  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, sigma0, sigma1, f_v;
-  // Per joint and lane: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
-  // f_s == f_c (no lane's r^2 is below it: no exponential).
-  std::vector<double> r2m;
+  // The per-joint values of the lanes, slot by slot in one buffer (Slot; slot s of joint i,
+  // lane l at buf[s * P + i * W + l], P = n W), so that the lane code reaches each from one
+  // base pointer; the named pointers below point into it.
+  std::vector<double> buf;
+  int P = 0;
+  // parameters; r2m: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
+  // f_s == f_c (no lane's r^2 is below it: no exponential)
+  double *K = nullptr, *D = nullptr, *inv_B = nullptr, *inv_J = nullptr, *f_c = nullptr,
+         *f_l = nullptr, *dfs = nullptr, *inv_vs = nullptr, *r2m = nullptr, *sigma0 = nullptr,
+         *sigma1 = nullptr, *f_v = nullptr;
+  // the step's exponential-RK4 coefficients, and its inputs
+  double *a0 = nullptr, *eh = nullptr, *ef = nullptr, *p1h = nullptr, *b1 = nullptr, *b2 = nullptr,
+         *b4 = nullptr, *za = nullptr;
+  double *tau_m = nullptr, *el = nullptr, *el_mid = nullptr, *el_end = nullptr, *em = nullptr,
+         *em_mid = nullptr, *em_end = nullptr;
   std::vector<const FrictionParams*> fric;    // per joint and lane (the static models)
   std::vector<unsigned char> lugre;           // per joint (the same kind in every lane)
   std::vector<double> x, k1, k2, k3, k4, xs;  // 5 n per lane
-  std::vector<double> a0, eh, ef, p1h, b1, b2, b4, za;
-  std::vector<double> tau_m, el, el_mid, el_end, em, em_mid, em_end;
+  BatchLanes() = default;
+  BatchLanes(BatchLanes&&) = default;  // (buf's storage moves with it: the pointers stay valid)
+  BatchLanes& operator=(BatchLanes&&) = default;
+  BatchLanes(const BatchLanes&) = delete;
+  BatchLanes& operator=(const BatchLanes&) = delete;
 };
 
 namespace {
@@ -335,14 +397,15 @@ struct IsaFma {
 // cache).  The Stribeck exponential exp(-r^2): 1 where r^2 < 2^-54 (the correctly rounded
 // value, which libm returns: glibc's exp takes 1 + x there), so g + (f_s - f_c) exactly;
 // elsewhere, exact: libm's exp per lane (the scalar code's call), else one vector exp.
+// b: the joint's values in the group's buffer (BatchLanes::buf + i W), P its slot stride.
 template <class Isa>
-FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact) {
-  v4d g = ld(&L.f_c[o]) + ld(&L.f_l[o]) * vabs(tau_s);
-  const v4d r = v * ld(&L.inv_vs[o]);
+FJ_INLINE v4d lane_rate(const BatchLanes& L, const double* b, int P, v4d v, v4d tau_s, bool exact) {
+  v4d g = ld(b + sFc * P) + ld(b + sFl * P) * vabs(tau_s);
+  const v4d r = v * ld(b + sInvVs * P);
   const v4d r2 = r * r;
-  const v4l tail = (v4l)(r2 < ld(&L.r2m[o]));
+  const v4l tail = (v4l)(r2 < ld(b + sR2m * P));
   const v4l one = tail & (v4l)(r2 < splat(0x1p-54));
-  const v4d dfs = ld(&L.dfs[o]);
+  const v4d dfs = ld(b + sDfs * P);
   g = blend(one, g + dfs, g);
   const v4l rest = tail & ~one;
   if (Isa::any(rest)) {
@@ -351,7 +414,7 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact
       g = blend(rest, g + dfs * Isa::exp_glibc(-r2), g);
     } else if (exact) {
       for (int l = 0; l < W; ++l)
-        if (rest[l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+        if (rest[l]) g[l] += b[sDfs * P + l] * std::exp(-r2[l]);
     } else {
       g = blend(rest, g + dfs * vexp_neg(-r2), g);
     }
@@ -359,15 +422,15 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact
   // g > 1e-12 ? g : 1e-12, lane by lane (a NaN level takes the floor, as in lugre_rate)
   const v4l big = (v4l)(g > splat(1e-12));
   const v4l sel = (big & (v4l)g) | (~big & (v4l)splat(1e-12));
-  return ld(&L.sigma0[o]) * vabs(v) / (v4d)sel;
+  return ld(b + sSigma0 * P) * vabs(v) / (v4d)sel;
 }
 
 // Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
 template <class Isa>
 FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
                         int stage, bool exact) {
-  const double* el = stage == 0 ? L.el.data() : (stage == 1 ? L.el_mid.data() : L.el_end.data());
-  const double* em = stage == 0 ? L.em.data() : (stage == 1 ? L.em_mid.data() : L.em_end.data());
+  const double* el = stage == 0 ? L.el : (stage == 1 ? L.el_mid : L.el_end);
+  const double* em = stage == 0 ? L.em : (stage == 1 ? L.em_mid : L.em_end);
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
     const v4d qi = ld(x + o), dqi = ld(x + (n + i) * W), th = ld(x + (2 * n + i) * W),
@@ -377,7 +440,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
     if (L.lugre[i]) {
       const v4d z = ld(x + (4 * n + i) * W);
       const v4d a0 = ld(&L.a0[o]);
-      const v4d a = first ? a0 : lane_rate<Isa>(L, o, v, tau_s, exact);
+      const v4d a = first ? a0 : lane_rate<Isa>(L, L.buf.data() + o, L.P, v, tau_s, exact);
       const v4d zdot = v - a * z;
       tau_f = -(ld(&L.sigma0[o]) * z + ld(&L.sigma1[o]) * zdot + ld(&L.f_v[o]) * v);
       dz = v - (a - a0) * z;
@@ -403,7 +466,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
 // numbers, so the same bits.  j <= m_l - 2 is ac >= kTermLimit[j + 1] (m_l is 1 + the
 // number of the increasing limits 1..15 that ac reaches).
 template <class Isa>
-FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
+FJ_INLINE bool lanes_etd_series(double* b, int P, v4d a0, double h) {
   const v4d c = -a0 * splat(h);
   const v4d ac = vabs(c);
   // a lane at rest has ac = 0: it passes, and takes etd(0, h) below
@@ -411,27 +474,28 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   const v4l rest = (v4l)(a0 == splat(0.0));
   const Etd e0 = etd(0.0, h);
   if (!Isa::any(~rest)) {
-    st(&L.eh[o], splat(e0.eh));
-    st(&L.ef[o], splat(e0.ef));
-    st(&L.p1h[o], splat(e0.p1h));
-    st(&L.b1[o], splat(e0.b1));
-    st(&L.b2[o], splat(e0.b2));
-    st(&L.b4[o], splat(e0.b4));
+    st(b + sEh * P, splat(e0.eh));
+    st(b + sEf * P, splat(e0.ef));
+    st(b + sP1h * P, splat(e0.p1h));
+    st(b + sB1 * P, splat(e0.b1));
+    st(b + sB2 * P, splat(e0.b2));
+    st(b + sB4 * P, splat(e0.b4));
     return true;
   }
   const double am = std::max(std::max(ac[0], ac[1]), std::max(ac[2], ac[3]));
   int j0 = -1;  // m_max - 2
   while (j0 < 14 && !(am < kTermLimit[j0 + 2])) ++j0;
-  v4d s1 = splat(kInvFact[j0 + 2]), s2 = splat(kInvFact[j0 + 3]), s3 = splat(kInvFact[j0 + 4]);
+  v4d s1 = ld(kInvFact4.v[j0 + 2]), s2 = ld(kInvFact4.v[j0 + 3]), s3 = ld(kInvFact4.v[j0 + 4]);
   v4d s = s1;
   const v4d ch = splat(0.5) * c;
   for (int j = j0; j >= 0; --j) {
-    const v4l on = (v4l)(ac >= splat(kTermLimit[j + 1]));  // lanes whose recursion has step j
+    const v4l on = (v4l)(ac >= ld(kTermLimit4.v[j + 1]));  // lanes whose recursion has step j
     const v4d cj = (v4d)(on & (v4l)c), chj = (v4d)(on & (v4l)ch);
-    s1 = s1 * cj + splat(kInvFact[j + 1]);
-    s2 = s2 * cj + splat(kInvFact[j + 2]);
-    s3 = s3 * cj + splat(kInvFact[j + 3]);
-    s = s * chj + splat(kInvFact[j + 1]);
+    const v4d f1 = ld(kInvFact4.v[j + 1]);
+    s1 = s1 * cj + f1;
+    s2 = s2 * cj + ld(kInvFact4.v[j + 2]);
+    s3 = s3 * cj + ld(kInvFact4.v[j + 3]);
+    s = s * chj + f1;
   }
   const v4d em1h = ch * s;
   const v4d em1 = em1h * (splat(2.0) + em1h);
@@ -439,29 +503,29 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   const v4d b1 = s1 - splat(3.0) * s2 + splat(4.0) * s3;
   const v4d b2 = splat(2.0) * s2 - splat(4.0) * s3;
   const v4d b4 = splat(4.0) * s3 - s2;
-  st(&L.eh[o], blend(rest, splat(e0.eh), eh));
-  st(&L.ef[o], blend(rest, splat(e0.ef), ef));
-  st(&L.p1h[o], blend(rest, splat(e0.p1h), s));
-  st(&L.b1[o], blend(rest, splat(e0.b1), b1));
-  st(&L.b2[o], blend(rest, splat(e0.b2), b2));
-  st(&L.b4[o], blend(rest, splat(e0.b4), b4));
+  st(b + sEh * P, blend(rest, splat(e0.eh), eh));
+  st(b + sEf * P, blend(rest, splat(e0.ef), ef));
+  st(b + sP1h * P, blend(rest, splat(e0.p1h), s));
+  st(b + sB1 * P, blend(rest, splat(e0.b1), b1));
+  st(b + sB2 * P, blend(rest, splat(e0.b2), b2));
+  st(b + sB4 * P, blend(rest, splat(e0.b4), b4));
   return true;
 }
 
 // The exponential-RK4 coefficients of joint offset o of a group: the lanes' series, or
 // etd() lane by lane when one of them needs expm1.
 template <class Isa>
-FJ_INLINE void lanes_etd(BatchLanes& L, int o, v4d a0, double h) {
-  st(&L.a0[o], a0);
-  if (lanes_etd_series<Isa>(L, o, a0, h)) return;
+FJ_INLINE void lanes_etd(double* b, int P, v4d a0, double h) {
+  st(b + sA0 * P, a0);
+  if (lanes_etd_series<Isa>(b, P, a0, h)) return;
   for (int l = 0; l < W; ++l) {
     const Etd e = etd(a0[l], h);
-    L.eh[o + l] = e.eh;
-    L.ef[o + l] = e.ef;
-    L.p1h[o + l] = e.p1h;
-    L.b1[o + l] = e.b1;
-    L.b2[o + l] = e.b2;
-    L.b4[o + l] = e.b4;
+    b[sEh * P + l] = e.eh;
+    b[sEf * P + l] = e.ef;
+    b[sP1h * P + l] = e.p1h;
+    b[sB1 * P + l] = e.b1;
+    b[sB2 * P + l] = e.b2;
+    b[sB4 * P + l] = e.b4;
   }
 }
 
@@ -476,9 +540,9 @@ FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact) {
       const v4d v = ld(x + (3 * n + i) * W);
       const v4d tau_s = ld(&L.K[o]) * (ld(x + (2 * n + i) * W) - ld(x + o)) +
                         ld(&L.D[o]) * (v - ld(x + (n + i) * W));
-      a0 = lane_rate<Isa>(L, o, v, tau_s, exact);
+      a0 = lane_rate<Isa>(L, L.buf.data() + o, L.P, v, tau_s, exact);
     }
-    lanes_etd<Isa>(L, o, a0, h);
+    lanes_etd<Isa>(L.buf.data() + o, L.P, a0, h);
   }
   double* k1 = L.k1.data();
   double* k2 = L.k2.data();
@@ -528,14 +592,14 @@ struct Rhs1 {
 };
 
 template <class Isa>
-FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre, bool first, v4d el,
-                         v4d em, bool exact) {
-  const v4d tau_s = ld(&L.K[0]) * (x.th - x.q) + ld(&L.D[0]) * (x.v - x.dq);
+FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const double* b, const Rhs1& x, v4d a0, bool lugre,
+                         bool first, v4d el, v4d em, bool exact) {
+  const v4d tau_s = ld(b + sK * W) * (x.th - x.q) + ld(b + sD * W) * (x.v - x.dq);
   v4d tau_f, dz = splat(0.0);
   if (lugre) {
-    const v4d a = first ? a0 : lane_rate<Isa>(L, 0, x.v, tau_s, exact);
+    const v4d a = first ? a0 : lane_rate<Isa>(L, b, W, x.v, tau_s, exact);
     const v4d zdot = x.v - a * x.z;
-    tau_f = -(ld(&L.sigma0[0]) * x.z + ld(&L.sigma1[0]) * zdot + ld(&L.f_v[0]) * x.v);
+    tau_f = -(ld(b + sSigma0 * W) * x.z + ld(b + sSigma1 * W) * zdot + ld(b + sFv * W) * x.v);
     dz = x.v - (a - a0) * x.z;
   } else {
     for (int l = 0; l < W; ++l) tau_f[l] = static_friction(*L.fric[l], x.v[l], tau_s[l]);
@@ -543,10 +607,10 @@ FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre,
   const v4d tl = tau_s + el;
   Rhs1 d;
   d.th = x.v;
-  d.v = (ld(&L.tau_m[0]) + tau_f - tau_s + em) * ld(&L.inv_B[0]);
+  d.v = (ld(b + sTauM * W) + tau_f - tau_s + em) * ld(b + sInvB * W);
   d.z = dz;
   d.q = x.dq;
-  d.dq = tl * ld(&L.inv_J[0]);
+  d.dq = tl * ld(b + sInvJ * W);
   return d;
 }
 
@@ -560,59 +624,67 @@ FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
   for (int g = 0; g < G; ++g) {
     BatchLanes& L = *Ls[g];
     const double* xp = L.x.data();
+    const double* b = L.buf.data();
     x[g] = Rhs1{ld(xp), ld(xp + W), ld(xp + 2 * W), ld(xp + 3 * W), ld(xp + 4 * W)};
     lugre[g] = L.lugre[0];
     a0[g] = splat(0.0);
     if (lugre[g]) {
-      const v4d tau_s = ld(&L.K[0]) * (x[g].th - x[g].q) + ld(&L.D[0]) * (x[g].v - x[g].dq);
-      a0[g] = lane_rate<Isa>(L, 0, x[g].v, tau_s, exact);
+      const v4d tau_s = ld(b + sK * W) * (x[g].th - x[g].q) + ld(b + sD * W) * (x[g].v - x[g].dq);
+      a0[g] = lane_rate<Isa>(L, b, W, x[g].v, tau_s, exact);
     }
   }
   for (int g = 0; g < G; ++g) {
-    BatchLanes& L = *Ls[g];
-    lanes_etd<Isa>(L, 0, a0[g], h);
-    eh[g] = ld(&L.eh[0]);
-    p1h[g] = ld(&L.p1h[0]);
+    double* b = Ls[g]->buf.data();
+    lanes_etd<Isa>(b, W, a0[g], h);
+    eh[g] = ld(b + sEh * W);
+    p1h[g] = ld(b + sP1h * W);
   }
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
-    k1[g] = lane_rhs1<Isa>(L, x[g], a0[g], lugre[g], true, ld(&L.el[0]), ld(&L.em[0]), exact);
+    const double* b = L.buf.data();
+    k1[g] =
+        lane_rhs1<Isa>(L, b, x[g], a0[g], lugre[g], true, ld(b + sEl * W), ld(b + sEm * W), exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
+    const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &k = k1[g];
     za[g] = eh[g] * xg.z + hh * p1h[g] * k.z;
     const Rhs1 x2{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v, za[g]};
-    k2[g] =
-        lane_rhs1<Isa>(L, x2, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+    k2[g] = lane_rhs1<Isa>(L, b, x2, a0[g], lugre[g], false, ld(b + sElMid * W), ld(b + sEmMid * W),
+                           exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
+    const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &k = k2[g];
     const Rhs1 x3{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v,
                   eh[g] * xg.z + hh * p1h[g] * k.z};
-    k3[g] =
-        lane_rhs1<Isa>(L, x3, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+    k3[g] = lane_rhs1<Isa>(L, b, x3, a0[g], lugre[g], false, ld(b + sElMid * W), ld(b + sEmMid * W),
+                           exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
+    const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &k = k3[g];
     const Rhs1 x4{xg.q + hv * k.q, xg.dq + hv * k.dq, xg.th + hv * k.th, xg.v + hv * k.v,
                   eh[g] * za[g] + hh * p1h[g] * (two * k.z - k1[g].z)};
-    k4[g] =
-        lane_rhs1<Isa>(L, x4, a0[g], lugre[g], false, ld(&L.el_end[0]), ld(&L.em_end[0]), exact);
+    k4[g] = lane_rhs1<Isa>(L, b, x4, a0[g], lugre[g], false, ld(b + sElEnd * W), ld(b + sEmEnd * W),
+                           exact);
   }
   for (int g = 0; g < G; ++g) {
     BatchLanes& L = *Ls[g];
     double* xp = L.x.data();
-    const Rhs1 &xg = x[g], &a = k1[g], &b = k2[g], &c = k3[g], &d = k4[g];
-    st(xp, xg.q + h6 * (a.q + two * b.q + two * c.q + d.q));
-    st(xp + W, xg.dq + h6 * (a.dq + two * b.dq + two * c.dq + d.dq));
-    st(xp + 2 * W, xg.th + h6 * (a.th + two * b.th + two * c.th + d.th));
-    st(xp + 3 * W, xg.v + h6 * (a.v + two * b.v + two * c.v + d.v));
-    st(xp + 4 * W, ld(&L.ef[0]) * xg.z +
-                       hv * (ld(&L.b1[0]) * a.z + ld(&L.b2[0]) * (b.z + c.z) + ld(&L.b4[0]) * d.z));
+    const double* b = L.buf.data();
+    const Rhs1 &xg = x[g], &a = k1[g], &bb = k2[g], &c = k3[g], &d = k4[g];
+    st(xp, xg.q + h6 * (a.q + two * bb.q + two * c.q + d.q));
+    st(xp + W, xg.dq + h6 * (a.dq + two * bb.dq + two * c.dq + d.dq));
+    st(xp + 2 * W, xg.th + h6 * (a.th + two * bb.th + two * c.th + d.th));
+    st(xp + 3 * W, xg.v + h6 * (a.v + two * bb.v + two * c.v + d.v));
+    st(xp + 4 * W,
+       ld(b + sEf * W) * xg.z +
+           hv * (ld(b + sB1 * W) * a.z + ld(b + sB2 * W) * (bb.z + c.z) + ld(b + sB4 * W) * d.z));
   }
 }
 
@@ -811,11 +883,15 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
     L.used = static_cast<int>(std::min<std::size_t>(W, active.size() - g));
     for (int l = 0; l < W; ++l) L.run[l] = active[g + std::min(l, L.used - 1)];
     const std::size_t P = static_cast<std::size_t>(n) * W;
-    for (auto* v : {&L.K,      &L.D,      &L.inv_B,  &L.inv_J,  &L.f_c,    &L.f_l,   &L.dfs,
-                    &L.inv_vs, &L.r2m,    &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
-                    &L.ef,     &L.p1h,    &L.b1,     &L.b2,     &L.b4,     &L.za,    &L.tau_m,
-                    &L.el,     &L.el_mid, &L.el_end, &L.em,     &L.em_mid, &L.em_end})
-      v->assign(P, 0.0);
+    L.P = static_cast<int>(P);
+    L.buf.assign(kSlots * P, 0.0);
+    double* const b = L.buf.data();
+    double** const slots[kSlots] = {&L.K,   &L.D,      &L.inv_B, &L.inv_J,  &L.f_c,    &L.f_l,
+                                    &L.dfs, &L.inv_vs, &L.r2m,   &L.sigma0, &L.sigma1, &L.f_v,
+                                    &L.a0,  &L.eh,     &L.ef,    &L.p1h,    &L.b1,     &L.b2,
+                                    &L.b4,  &L.za,     &L.tau_m, &L.el,     &L.el_mid, &L.el_end,
+                                    &L.em,  &L.em_mid, &L.em_end};
+    for (int k = 0; k < kSlots; ++k) *slots[k] = b + k * P;
     for (auto* v : {&L.x, &L.k1, &L.k2, &L.k3, &L.k4, &L.xs}) v->assign(5 * P, 0.0);
     L.fric.assign(P, nullptr);
     L.lugre.assign(n, 0);
@@ -895,9 +971,9 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
   }
   // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
   // stage values of a held external torque are its start value).
-  double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
-  double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
-  double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  double *tm = L.tau_m, *el = L.el, *em = L.em;
+  double *el_mid = L.el_mid, *el_end = L.el_end;
+  double *em_mid = L.em_mid, *em_end = L.em_end;
   for (int l = 0; l < W; ++l) {
     const PlantInputs& in = runs_[L.run[l]]->in_;
     const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
@@ -927,7 +1003,7 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
 // PlantInputs go stale until the next full step, which is the only one that logs them.
 void BatchSimulator::fast_inputs(BatchLanes& L) {
   const int n = n_;
-  double* tm = L.tau_m.data();
+  double* tm = L.tau_m;
   const Simulator& s0 = *runs_[L.run[0]];
   if (s0.k_ >= L.next_event) {  // some run of the group ticks at this step
     long next = std::numeric_limits<long>::max();
@@ -951,8 +1027,8 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
   const double h = h_, t = s0.t_;
   const double ts[3] = {t, t + 0.5 * h, t + h * (1.0 - 1e-9)};  // prepare_inputs' times
   double y[3];
-  double *el = L.el.data(), *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
-  double *em = L.em.data(), *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  double *el = L.el, *el_mid = L.el_mid, *el_end = L.el_end;
+  double *em = L.em, *em_mid = L.em_mid, *em_end = L.em_end;
   auto put = [](double* a, double* b, double* c, int o, const double* v) {
     a[o] = v[0];
     b[o] = v[1];
