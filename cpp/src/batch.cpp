@@ -172,8 +172,11 @@ struct BatchLanes {
   // bit): fast_inputs evaluates them once, with the first run's Signals.
   bool shared_ext = false;
   double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
-  long next_event = 0;           // the first step at which one of the runs ticks
-  bool vexp = false;             // exact mode: exp_glibc_fma may stand for libm's exp
+  // After a step, bit l set: lane l's state failed Simulator::state_ok's test (|x| <= lim,
+  // false for NaN), computed by the lane code on the new state.
+  int bad = 0;
+  long next_event = 0;  // the first step at which one of the runs ticks
+  bool vexp = false;    // exact mode: exp_glibc_fma may stand for libm's exp
   // The per-joint values of the lanes, slot by slot in one buffer (Slot; slot s of joint i,
   // lane l at buf[s * P + i * W + l], P = n W), so that the lane code reaches each from one
   // base pointer; the named pointers below point into it.
@@ -207,6 +210,8 @@ namespace {
 // r^13 / 13! (truncation < 5e-18 relative), times 2^k built in the exponent bits.  Measured
 // against glibc's exp on 4e6 arguments in [-44, 0]: at most 1 ulp apart, equal for 90 %.  Lanes
 // below -708 (and NaN) give 0: there exp(x) |f_s - f_c| is far below the level's floor.
+FJ_INLINE v4d ifact(int j) { return splat(kInvFact[j]); }
+
 FJ_INLINE v4d vexp_neg(v4d x) {
   const v4l in = (v4l)(x >= splat(-708.0));
   x = blend(in, x, splat(0.0));
@@ -219,10 +224,9 @@ FJ_INLINE v4d vexp_neg(v4d x) {
   // 1 + (r + r^2 Q(r)), Q of degree 11 by Estrin's scheme (a short dependency chain: this
   // exp sits on the RK4 stages' critical path); within 1 ulp of libm's exp on [-44, 0].
   const v4d r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-  auto c = [](int j) { return splat(kInvFact[j]); };
-  const v4d q0 = (c(2) + c(3) * r) + (c(4) + c(5) * r) * r2;
-  const v4d q1 = (c(6) + c(7) * r) + (c(8) + c(9) * r) * r2;
-  const v4d q2 = (c(10) + c(11) * r) + (c(12) + c(13) * r) * r2;
+  const v4d q0 = (ifact(2) + ifact(3) * r) + (ifact(4) + ifact(5) * r) * r2;
+  const v4d q1 = (ifact(6) + ifact(7) * r) + (ifact(8) + ifact(9) * r) * r2;
+  const v4d q2 = (ifact(10) + ifact(11) * r) + (ifact(12) + ifact(13) * r) * r2;
   const v4d p = splat(1.0) + (r + r2 * ((q0 + q1 * r4) + q2 * r8));
   const v4d scale = (v4d)((ki + splatl(1023)) << 52);
   return blend(in, p * scale, splat(0.0));
@@ -336,7 +340,7 @@ FJ_INLINE FJ_FMA_TARGET v4d exp_fma4(v4d x) {
 }
 
 // The same for four arguments in memory (the probe below, and the lane code built without FMA).
-__attribute__((target("avx2,fma"), noinline)) void exp_glibc_fma(const double* xp, double* yp) {
+FJ_FMA_TARGET __attribute__((noinline)) void exp_glibc_fma(const double* xp, double* yp) {
   st(yp, exp_fma4(ld(xp)));
 }
 
@@ -375,6 +379,10 @@ bool exact_vector_exp() { return false; }
 // that exponential and tests masks with one instruction.
 struct IsaBase {
   static FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+  // bit l: lane l of the mask is set
+  static FJ_INLINE int bits(v4l m) {
+    return (m[0] != 0) | (m[1] != 0) << 1 | (m[2] != 0) << 2 | (m[3] != 0) << 3;
+  }
   static FJ_INLINE v4d exp_glibc(v4d x) {
     double a[W], e[W];
     st(a, x);
@@ -390,6 +398,7 @@ struct IsaFma {
     return !_mm256_testz_si256((__m256i)m, (__m256i)m);
   }
   static inline FJ_FMA_TARGET v4d exp_glibc(v4d x) { return exp_fma4(x); }
+  static inline FJ_FMA_TARGET int bits(v4l m) { return _mm256_movemask_pd((__m256d)m); }
 };
 #endif
 
@@ -482,7 +491,9 @@ FJ_INLINE bool lanes_etd_series(double* b, int P, v4d a0, double h) {
     st(b + sB4 * P, splat(e0.b4));
     return true;
   }
-  const double am = std::max(std::max(ac[0], ac[1]), std::max(ac[2], ac[3]));
+  // the largest lane's (std::max's comparisons, written out: no call in the lane code)
+  const double a01 = ac[0] < ac[1] ? ac[1] : ac[0], a23 = ac[2] < ac[3] ? ac[3] : ac[2];
+  const double am = a01 < a23 ? a23 : a01;
   int j0 = -1;  // m_max - 2
   while (j0 < 14 && !(am < kTermLimit[j0 + 2])) ++j0;
   v4d s1 = ld(kInvFact4.v[j0 + 2]), s2 = ld(kInvFact4.v[j0 + 3]), s3 = ld(kInvFact4.v[j0 + 4]);
@@ -531,7 +542,7 @@ FJ_INLINE void lanes_etd(double* b, int P, v4d a0, double h) {
 
 // Plant::step_rk4 for every lane of a group.
 template <class Isa>
-FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact) {
+FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact, bool check) {
   double* x = L.x.data();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
@@ -582,6 +593,11 @@ FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact) {
                   hv * (ld(&L.b1[o]) * ld(k1 + z) + ld(&L.b2[o]) * (ld(k2 + z) + ld(k3 + z)) +
                         ld(&L.b4[o]) * ld(k4 + z)));
   }
+  if (!check) return;
+  const v4d lim = ld(L.lim);
+  v4l ok = (v4l)(vabs(ld(x)) <= lim);
+  for (int j = 1; j < 5 * n; ++j) ok &= (v4l)(vabs(ld(x + j * W)) <= lim);
+  L.bad = Isa::bits(~ok);
 }
 
 // Plant::step_rk4 for every lane of a group of one-joint runs (the 1-DOF testbeds): the
@@ -617,7 +633,7 @@ FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const double* b, const Rhs1& x, v4
 // G lane groups at once (their stages interleaved, so that the groups' dependency chains
 // overlap: the step is latency-bound); each group computes what it computes alone.
 template <int G, class Isa>
-FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
+FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact, bool check) {
   Rhs1 x[G], k1[G], k2[G], k3[G], k4[G];
   v4d a0[G], eh[G], p1h[G], za[G];
   bool lugre[G];
@@ -678,13 +694,24 @@ FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
     double* xp = L.x.data();
     const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &a = k1[g], &bb = k2[g], &c = k3[g], &d = k4[g];
-    st(xp, xg.q + h6 * (a.q + two * bb.q + two * c.q + d.q));
-    st(xp + W, xg.dq + h6 * (a.dq + two * bb.dq + two * c.dq + d.dq));
-    st(xp + 2 * W, xg.th + h6 * (a.th + two * bb.th + two * c.th + d.th));
-    st(xp + 3 * W, xg.v + h6 * (a.v + two * bb.v + two * c.v + d.v));
-    st(xp + 4 * W,
-       ld(b + sEf * W) * xg.z +
-           hv * (ld(b + sB1 * W) * a.z + ld(b + sB2 * W) * (bb.z + c.z) + ld(b + sB4 * W) * d.z));
+    const v4d q = xg.q + h6 * (a.q + two * bb.q + two * c.q + d.q);
+    const v4d dq = xg.dq + h6 * (a.dq + two * bb.dq + two * c.dq + d.dq);
+    const v4d th = xg.th + h6 * (a.th + two * bb.th + two * c.th + d.th);
+    const v4d v = xg.v + h6 * (a.v + two * bb.v + two * c.v + d.v);
+    const v4d z =
+        ld(b + sEf * W) * xg.z +
+        hv * (ld(b + sB1 * W) * a.z + ld(b + sB2 * W) * (bb.z + c.z) + ld(b + sB4 * W) * d.z);
+    st(xp, q);
+    st(xp + W, dq);
+    st(xp + 2 * W, th);
+    st(xp + 3 * W, v);
+    st(xp + 4 * W, z);
+    // Simulator::state_ok's test of every lane (|x| <= lim, false for NaN)
+    if (!check) continue;
+    const v4d lim = ld(L.lim);
+    const v4l ok = (v4l)(vabs(q) <= lim) & (v4l)(vabs(dq) <= lim) & (v4l)(vabs(th) <= lim) &
+                   (v4l)(vabs(v) <= lim) & (v4l)(vabs(z) <= lim);
+    L.bad = Isa::bits(~ok);
   }
 }
 
@@ -700,28 +727,29 @@ FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
 enum LaneCode : int { kGeneric = 0, kAvx2 = 1, kAvx2Fma = 2 };
 constexpr const char* kLaneCodeNames[3] = {"generic", "avx2", "avx2-fma"};
 
-void lanes_n_generic(BatchLanes& L, int n, double h, bool exact) {
-  lanes_step_rk4_n<IsaBase>(L, n, h, exact);
+void lanes_n_generic(BatchLanes& L, int n, double h, bool exact, bool check) {
+  lanes_step_rk4_n<IsaBase>(L, n, h, exact, check);
 }
 template <int G>
-void lanes1_generic(BatchLanes* const* L, double h, bool exact) {
-  lanes_step_rk4_1g<G, IsaBase>(L, h, exact);
+void lanes1_generic(BatchLanes* const* L, double h, bool exact, bool check) {
+  lanes_step_rk4_1g<G, IsaBase>(L, h, exact, check);
 }
 #if FJ_HAVE_CLONES
-FJ_AVX2_TARGET void lanes_n_avx2(BatchLanes& L, int n, double h, bool exact) {
-  lanes_step_rk4_n<IsaBase>(L, n, h, exact);
+FJ_AVX2_TARGET void lanes_n_avx2(BatchLanes& L, int n, double h, bool exact, bool check) {
+  lanes_step_rk4_n<IsaBase>(L, n, h, exact, check);
 }
 template <int G>
-FJ_AVX2_TARGET void lanes1_avx2(BatchLanes* const* L, double h, bool exact) {
-  lanes_step_rk4_1g<G, IsaBase>(L, h, exact);
+FJ_AVX2_TARGET void lanes1_avx2(BatchLanes* const* L, double h, bool exact, bool check) {
+  lanes_step_rk4_1g<G, IsaBase>(L, h, exact, check);
 }
-FJ_FMA_TARGET __attribute__((flatten)) void lanes_n_fma(BatchLanes& L, int n, double h,
-                                                        bool exact) {
-  lanes_step_rk4_n<IsaFma>(L, n, h, exact);
+FJ_FMA_TARGET __attribute__((flatten)) void lanes_n_fma(BatchLanes& L, int n, double h, bool exact,
+                                                        bool check) {
+  lanes_step_rk4_n<IsaFma>(L, n, h, exact, check);
 }
 template <int G>
-FJ_FMA_TARGET __attribute__((flatten)) void lanes1_fma(BatchLanes* const* L, double h, bool exact) {
-  lanes_step_rk4_1g<G, IsaFma>(L, h, exact);
+FJ_FMA_TARGET __attribute__((flatten)) void lanes1_fma(BatchLanes* const* L, double h, bool exact,
+                                                       bool check) {
+  lanes_step_rk4_1g<G, IsaFma>(L, h, exact, check);
 }
 #endif
 
@@ -743,52 +771,54 @@ int cpu_lane_code() {
 // (its exponential inline, no call that spills the registers), two otherwise.
 constexpr int kGroupsTogether = 4;
 
-// The lane code `code` for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0].
-FJ_INLINE void lanes_step(int code, BatchLanes* const* Ls, int count, int n, double h, bool exact) {
+// The lane code `code` for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0];
+// `check`: and each group's divergence test on the new state (BatchLanes::bad).
+FJ_INLINE void lanes_step(int code, BatchLanes* const* Ls, int count, int n, double h, bool exact,
+                          bool check) {
 #if FJ_HAVE_CLONES
   if (code == kAvx2Fma) {
     if (n != 1) {
-      for (int g = 0; g < count; ++g) lanes_n_fma(*Ls[g], n, h, exact);
+      for (int g = 0; g < count; ++g) lanes_n_fma(*Ls[g], n, h, exact, check);
       return;
     }
     switch (count) {
       case 4:
-        lanes1_fma<4>(Ls, h, exact);
+        lanes1_fma<4>(Ls, h, exact, check);
         return;
       case 3:
-        lanes1_fma<3>(Ls, h, exact);
+        lanes1_fma<3>(Ls, h, exact, check);
         return;
       case 2:
-        lanes1_fma<2>(Ls, h, exact);
+        lanes1_fma<2>(Ls, h, exact, check);
         return;
       default:
-        lanes1_fma<1>(Ls, h, exact);
+        lanes1_fma<1>(Ls, h, exact, check);
         return;
     }
   }
   if (code == kAvx2) {
     if (n != 1) {
-      for (int g = 0; g < count; ++g) lanes_n_avx2(*Ls[g], n, h, exact);
+      for (int g = 0; g < count; ++g) lanes_n_avx2(*Ls[g], n, h, exact, check);
       return;
     }
     for (int g = 0; g < count; g += 2) {
       if (g + 1 < count)
-        lanes1_avx2<2>(Ls + g, h, exact);
+        lanes1_avx2<2>(Ls + g, h, exact, check);
       else
-        lanes1_avx2<1>(Ls + g, h, exact);
+        lanes1_avx2<1>(Ls + g, h, exact, check);
     }
     return;
   }
 #endif
   if (n != 1) {
-    for (int g = 0; g < count; ++g) lanes_n_generic(*Ls[g], n, h, exact);
+    for (int g = 0; g < count; ++g) lanes_n_generic(*Ls[g], n, h, exact, check);
     return;
   }
   for (int g = 0; g < count; g += 2) {
     if (g + 1 < count)
-      lanes1_generic<2>(Ls + g, h, exact);
+      lanes1_generic<2>(Ls + g, h, exact, check);
     else
-      lanes1_generic<1>(Ls + g, h, exact);
+      lanes1_generic<1>(Ls + g, h, exact, check);
   }
 }
 }  // namespace
@@ -1110,7 +1140,7 @@ void BatchSimulator::step() {
       else
         fast_inputs(L);
     }
-    lanes_step(lanes_code_, Ls, count, n_, h_, exact_);
+    lanes_step(lanes_code_, Ls, count, n_, h_, exact_, false);
     for (int c = 0; c < count; ++c)
       for (int l = 0; l < Ls[c]->used; ++l) advance(Ls[c]->run[l]);
   }
@@ -1142,7 +1172,6 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
   build_lanes(active);
   std::vector<std::int64_t> rows(N, 0);
   std::int64_t next_log = 0;
-  const int states = 5 * n_;
   for (std::int64_t k = 0; k < steps && !active.empty(); ++k) {
     const bool log_now = k == next_log;
     if (log_now) next_log += log_every;
@@ -1170,18 +1199,14 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
           else
             fast_inputs(L);
         }
-        lanes_step(lanes_code_, Ls, count, n_, h_, exact_);
+        lanes_step(lanes_code_, Ls, count, n_, h_, exact_, true);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
           for (int l = 0; l < L.used; ++l) advance(L.run[l]);
-          // Simulator::state_ok of each run from the lanes: |x| <= lim (false for NaN); in
-          // plain scalar code (this function is not a lane clone: emulated vector
-          // compares would go through the stack)
-          const double* x = L.x.data();
+          // Simulator::state_ok of each run: the lane code's test on the new state
+          if (!(L.bad & ((1 << L.used) - 1))) continue;
           for (int l = 0; l < L.used; ++l) {
-            bool ok = true;
-            for (int j = 0; j < states; ++j) ok &= std::fabs(x[j * W + l]) <= L.lim[l];
-            if (!ok) {
+            if (L.bad >> l & 1) {
               scatter(L, l);
               runs_[L.run[l]]->report_divergence(logs[L.run[l]]);
               stopped = true;
