@@ -171,6 +171,11 @@ struct BatchLanes {
   // Every run of the group has the same external torque signals (term for term, bit for
   // bit): fast_inputs evaluates them once, with the first run's Signals.
   bool shared_ext = false;
+  // An earlier group (index in lanes_) whose shared signals are this group's, term for term
+  // (-1: none), and the step at which a group last evaluated its shared signals in
+  // fast_inputs: at the same step the values are copied from that group's lanes.
+  int ext_src = -1;
+  long ext_k = -1;
   double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
   // After a step, bit l set: lane l's state failed Simulator::state_ok's test (|x| <= lim,
   // false for NaN), computed by the lane code on the new state.
@@ -958,6 +963,15 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.shared_ext = L.shared_ext && same_signal(s.ext_l_[i], s0.ext_l_[i]) &&
                        same_signal(s.ext_m_[i], s0.ext_m_[i]);
     }
+    for (std::size_t q = 0; q < lanes_.size() && L.shared_ext && L.ext_src < 0; ++q) {
+      if (!lanes_[q].shared_ext) continue;
+      const Simulator& sq = *runs_[lanes_[q].run[0]];
+      bool same = true;
+      for (int i = 0; i < n; ++i)
+        same = same && same_signal(sq.ext_l_[i], s0.ext_l_[i]) &&
+               same_signal(sq.ext_m_[i], s0.ext_m_[i]);
+      if (same) L.ext_src = static_cast<int>(q);
+    }
     // The lanes keep the state from here on (only the plant changes it during a run); a
     // run gets it back when it samples its sensors, logs, diverges or ends (scatter).
     for (int l = 0; l < W; ++l) {
@@ -1065,6 +1079,29 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
     c[o] = v[2];
   };
   if (L.shared_ext) {
+    const long k = s0.k_;
+    if (L.ext_src >= 0 && lanes_[L.ext_src].ext_k == k) {
+      // the same signals, evaluated by an earlier group at the same times: their values
+      const BatchLanes& S = lanes_[L.ext_src];
+      for (int i = 0; i < n; ++i) {
+        const int o = i * W;
+        if (!s0.ext_l_[i].empty())
+          for (int l = 0; l < W; ++l) {
+            el[o + l] = S.el[o + l];
+            el_mid[o + l] = S.el_mid[o + l];
+            el_end[o + l] = S.el_end[o + l];
+          }
+        if (!s0.ext_m_[i].empty())
+          for (int l = 0; l < W; ++l) {
+            em[o + l] = S.em[o + l];
+            em_mid[o + l] = S.em_mid[o + l];
+            em_end[o + l] = S.em_end[o + l];
+          }
+      }
+      L.ext_k = k;
+      return;
+    }
+    L.ext_k = k;
     for (int i = 0; i < n; ++i) {
       if (!s0.ext_l_[i].empty()) {
         s0.ext_l_[i].values3(ts, y);

@@ -104,6 +104,30 @@ def test_a_load_every_run_of_a_lane_group_shares_is_evaluated_once_and_bit_ident
     assert len({float(r.theta[-1, 0]) for r in res}) == 8
 
 
+def test_groups_that_share_one_load_take_it_from_the_first_and_stay_bit_identical():
+    # 14 runs (four lane groups, the last padded) with the same link and motor loads
+    # (equal terms, separate objects): the first group evaluates them a step, the others
+    # take its values; logs at two intervals, so that some steps gather the inputs per run
+    runs = []
+    for i in range(14):
+        runs.append(
+            {
+                "robot": _testbed(B=2.0 + 0.1 * i, f_c=10.0 + i, f_s=13.0 + i, J=0.8 + 0.05 * i),
+                "controllers": MotorPD(Kc=60.0 + 5.0 * i, Kd=6.0, rate_hz=500.0),
+                "reference": Sine(0.2 + 0.02 * i, 2.0),
+                "external_torque_link": Pulse(amplitude=15.0, t_on=0.1, t_off=0.4, ramp=0.1),
+                "external_torque_motor": Pulse(amplitude=2.0, t_on=0.2, t_off=0.5, ramp=0.05),
+                "seed": i,
+            }
+        )
+    for log_every in (1, 7):
+        res = simulate_batch(runs, DURATION, log_every=log_every, threads=1, batch_size=14)
+        assert all(res.vectorised) and res.exact
+        for run, got in zip(runs, res):
+            _assert_identical(got, _alone(run, log_every=log_every))
+        assert len({float(r.theta[-1, 0]) for r in res}) == 14
+
+
 def _moving_runs(count=8):
     """_runs() with references that move every motor through the Stribeck region."""
     return [{**r, "reference": Sine(0.3, 3.0 + 0.5 * i)} for i, r in enumerate(_runs(count))]
