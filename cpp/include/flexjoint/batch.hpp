@@ -18,7 +18,8 @@
 // the lanes: a run's Simulator gets its state back only when it samples its sensors, logs a
 // row, diverges or ends; its controllers tick (and their zero-order hold is saturated into
 // the lanes) only on their ticks; an external torque that every run of a group has with the
-// same terms is evaluated once for the group.  The numbers are the same as per run.
+// same terms is evaluated once for the group (and once for all the groups that share it).  The
+// numbers are the same as per run.
 //
 // `exact` (the default) keeps every log bit-identical to Simulator::run's: the lanes' Stribeck
 // exponential is one vector call that gives glibc's exp bits where that was checked for
