@@ -1,6 +1,7 @@
 #include "flexjoint/batch.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -11,17 +12,17 @@
 
 // Lane vectors are GCC/Clang vector extensions: four doubles, one run per lane.  Their +, -,
 // *, / are the IEEE operations of the scalar code, lane by lane, so a lane computes exactly
-// what Plant::step computes for its run as long as no multiply-add is fused: the AVX2 clone
-// below is built for "avx2" only (no "fma"), where the compiler cannot contract.
+// what Plant::step computes for its run as long as no multiply-add is fused: this file is
+// compiled with -ffp-contract=off (CMakeLists.txt), so that the AVX2 + FMA lane code fuses
+// only the multiply-adds written as such (glibc's exp, whose own code fuses them).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 #if defined(__x86_64__) && defined(__GNUC__) && defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
-// Function multiversioning: an AVX2 clone and the x86-64 baseline, chosen by the loader
-// (ifunc) from the CPU at hand; the shipped build never assumes AVX2.
-#define FJ_LANE_CLONES __attribute__((target_clones("avx2", "default")))
+// Lane code for AVX2 and for AVX2 + FMA besides the x86-64 baseline, chosen at run time
+// from the CPU at hand (cpu_lane_code()); the shipped build never assumes AVX2.
 #define FJ_HAVE_CLONES 1
+#include <immintrin.h>
 #else
-#define FJ_LANE_CLONES
 #define FJ_HAVE_CLONES 0
 #endif
 #define FJ_INLINE inline __attribute__((always_inline))
@@ -32,6 +33,7 @@ namespace {
 constexpr int W = 4;  // runs per lane group (one 256-bit register of doubles)
 typedef double v4d __attribute__((vector_size(32)));
 typedef long long v4l __attribute__((vector_size(32)));
+typedef unsigned long long v4q __attribute__((vector_size(32)));
 // The same vector read from or written to memory aligned to a double only.
 typedef double v4u __attribute__((vector_size(32), aligned(8), may_alias));
 
@@ -57,6 +59,21 @@ constexpr double kTermLimit[17] = {
     0.0,     1e-17,   5.47e-9, 4.93e-6, 1.56e-4, 1.29e-3, 5.41e-3, 1.53e-2, 3.40e-2,
     6.40e-2, 1.07e-1, 1.64e-1, 2.36e-1, 3.24e-1, 4.26e-1, 5.42e-1, 6.73e-1};
 // clang-format on
+
+// The same numbers as four-lane rows (memory operands of the lanes' series loop).
+template <std::size_t N>
+struct Rows4 {
+  alignas(32) double v[N][W];
+};
+template <std::size_t N>
+constexpr Rows4<N> rows4(const double (&a)[N]) {
+  Rows4<N> t{};
+  for (std::size_t i = 0; i < N; ++i)
+    for (int l = 0; l < W; ++l) t.v[i][l] = a[i];
+  return t;
+}
+constexpr Rows4<19> kInvFact4 = rows4(kInvFact);
+constexpr Rows4<17> kTermLimit4 = rows4(kTermLimit);
 
 struct Etd {
   double eh, ef, p1h, b1, b2, b4;
@@ -111,6 +128,38 @@ FJ_INLINE Etd etd(double a0, double h) {
 }
 }  // namespace
 
+// The slots of BatchLanes::buf.
+enum Slot : int {
+  sK,
+  sD,
+  sInvB,
+  sInvJ,
+  sFc,
+  sFl,
+  sDfs,
+  sInvVs,
+  sR2m,
+  sSigma0,
+  sSigma1,
+  sFv,
+  sA0,
+  sEh,
+  sEf,
+  sP1h,
+  sB1,
+  sB2,
+  sB4,
+  sZa,
+  sTauM,
+  sEl,
+  sElMid,
+  sElEnd,
+  sEm,
+  sEmMid,
+  sEmEnd,
+  kSlots
+};
+
 // Four runs side by side: element [j * W + l] is value j of lane l (a state component, or a
 // joint's parameter).  Lanes past `used` repeat the last run; their results are dropped.
 struct BatchLanes {
@@ -122,18 +171,40 @@ struct BatchLanes {
   // Every run of the group has the same external torque signals (term for term, bit for
   // bit): fast_inputs evaluates them once, with the first run's Signals.
   bool shared_ext = false;
+  // An earlier group (index in lanes_) whose shared signals are this group's, term for term
+  // (-1: none), and the step at which a group last evaluated its shared signals in
+  // fast_inputs: at the same step the values are copied from that group's lanes.
+  int ext_src = -1;
+  long ext_k = -1;
   double lim[W] = {0, 0, 0, 0};  // per lane: min(state_bound, DBL_MAX) of the run
-  long next_event = 0;           // the first step at which one of the runs ticks
-  bool vexp = false;             // exact mode: exp_glibc_fma may stand for libm's exp
-  std::vector<double> K, D, inv_B, inv_J, f_c, f_l, dfs, inv_vs, sigma0, sigma1, f_v;
-  // Per joint and lane: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
-  // f_s == f_c (no lane's r^2 is below it: no exponential).
-  std::vector<double> r2m;
+  // After a step, bit l set: lane l's state failed Simulator::state_ok's test (|x| <= lim,
+  // false for NaN), computed by the lane code on the new state.
+  int bad = 0;
+  long next_event = 0;  // the first step at which one of the runs ticks
+  bool vexp = false;    // exact mode: exp_glibc_fma may stand for libm's exp
+  // The per-joint values of the lanes, slot by slot in one buffer (Slot; slot s of joint i,
+  // lane l at buf[s * P + i * W + l], P = n W), so that the lane code reaches each from one
+  // base pointer; the named pointers below point into it.
+  std::vector<double> buf;
+  int P = 0;
+  // parameters; r2m: the Stribeck tail's r^2 limit (friction_level_cache), -1 where
+  // f_s == f_c (no lane's r^2 is below it: no exponential)
+  double *K = nullptr, *D = nullptr, *inv_B = nullptr, *inv_J = nullptr, *f_c = nullptr,
+         *f_l = nullptr, *dfs = nullptr, *inv_vs = nullptr, *r2m = nullptr, *sigma0 = nullptr,
+         *sigma1 = nullptr, *f_v = nullptr;
+  // the step's exponential-RK4 coefficients, and its inputs
+  double *a0 = nullptr, *eh = nullptr, *ef = nullptr, *p1h = nullptr, *b1 = nullptr, *b2 = nullptr,
+         *b4 = nullptr, *za = nullptr;
+  double *tau_m = nullptr, *el = nullptr, *el_mid = nullptr, *el_end = nullptr, *em = nullptr,
+         *em_mid = nullptr, *em_end = nullptr;
   std::vector<const FrictionParams*> fric;    // per joint and lane (the static models)
   std::vector<unsigned char> lugre;           // per joint (the same kind in every lane)
   std::vector<double> x, k1, k2, k3, k4, xs;  // 5 n per lane
-  std::vector<double> a0, eh, ef, p1h, b1, b2, b4, za;
-  std::vector<double> tau_m, el, el_mid, el_end, em, em_mid, em_end;
+  BatchLanes() = default;
+  BatchLanes(BatchLanes&&) = default;  // (buf's storage moves with it: the pointers stay valid)
+  BatchLanes& operator=(BatchLanes&&) = default;
+  BatchLanes(const BatchLanes&) = delete;
+  BatchLanes& operator=(const BatchLanes&) = delete;
 };
 
 namespace {
@@ -144,6 +215,8 @@ namespace {
 // r^13 / 13! (truncation < 5e-18 relative), times 2^k built in the exponent bits.  Measured
 // against glibc's exp on 4e6 arguments in [-44, 0]: at most 1 ulp apart, equal for 90 %.  Lanes
 // below -708 (and NaN) give 0: there exp(x) |f_s - f_c| is far below the level's floor.
+FJ_INLINE v4d ifact(int j) { return splat(kInvFact[j]); }
+
 FJ_INLINE v4d vexp_neg(v4d x) {
   const v4l in = (v4l)(x >= splat(-708.0));
   x = blend(in, x, splat(0.0));
@@ -156,10 +229,9 @@ FJ_INLINE v4d vexp_neg(v4d x) {
   // 1 + (r + r^2 Q(r)), Q of degree 11 by Estrin's scheme (a short dependency chain: this
   // exp sits on the RK4 stages' critical path); within 1 ulp of libm's exp on [-44, 0].
   const v4d r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-  auto c = [](int j) { return splat(kInvFact[j]); };
-  const v4d q0 = (c(2) + c(3) * r) + (c(4) + c(5) * r) * r2;
-  const v4d q1 = (c(6) + c(7) * r) + (c(8) + c(9) * r) * r2;
-  const v4d q2 = (c(10) + c(11) * r) + (c(12) + c(13) * r) * r2;
+  const v4d q0 = (ifact(2) + ifact(3) * r) + (ifact(4) + ifact(5) * r) * r2;
+  const v4d q1 = (ifact(6) + ifact(7) * r) + (ifact(8) + ifact(9) * r) * r2;
+  const v4d q2 = (ifact(10) + ifact(11) * r) + (ifact(12) + ifact(13) * r) * r2;
   const v4d p = splat(1.0) + (r + r2 * ((q0 + q1 * r4) + q2 * r8));
   const v4d scale = (v4d)((ki + splatl(1023)) << 52);
   return blend(in, p * scale, splat(0.0));
@@ -243,22 +315,23 @@ const std::uint64_t kExpTab[256] = {
 // clang-format on
 
 #if FJ_HAVE_CLONES
-__attribute__((target("avx2,fma"), optimize("fp-contract=off"), noinline)) void exp_glibc_fma(
-    const double* xp, double* yp) {
-  const v4d x = ld(xp);
+// The four lanes in registers (inlined into the AVX2 + FMA lane code; batch.cpp is compiled
+// with -ffp-contract=off, so only the fused multiply-adds written here are fused): the
+// table's two words of each lane by two AVX2 gathers.
+#define FJ_FMA_TARGET __attribute__((target("avx2,fma")))
+FJ_INLINE FJ_FMA_TARGET v4d exp_fma4(v4d x) {
   v4d kd = __builtin_ia32_vfmaddpd256(x, splat(0x1.71547652b82fep+7), splat(0x1.8p52));
   const v4l ki = (v4l)kd;
   kd = kd - splat(0x1.8p52);
   v4d r = __builtin_ia32_vfmaddpd256(kd, splat(-0x1.62e42fefa0000p-8), x);
   r = __builtin_ia32_vfmaddpd256(kd, splat(-0x1.cf79abc9e3b3ap-47), r);
-  v4d tail;
-  v4l sbits;
-  for (int l = 0; l < W; ++l) {
-    const std::uint64_t k = static_cast<std::uint64_t>(ki[l]), idx = 2 * (k % 128);
-    const std::uint64_t t = kExpTab[idx];
-    std::memcpy(&tail[l], &t, sizeof t);
-    sbits[l] = static_cast<long long>(kExpTab[idx + 1] + (k << 45));
-  }
+  // per lane, as glibc: idx = 2 (k % 128), tail = T[idx], sbits = T[idx + 1] + (k << 45),
+  // k the bits of kd (unsigned arithmetic)
+  const v4q k = (v4q)ki;
+  const __m256i idx = (__m256i)((k & 127) << 1);
+  const auto* tab = reinterpret_cast<const long long*>(kExpTab);
+  const v4d tail = (v4d)_mm256_i64gather_epi64(tab, idx, 8);
+  const v4q sbits = (v4q)_mm256_i64gather_epi64(tab + 1, idx, 8) + (k << 45);
   const v4d p23 =
       __builtin_ia32_vfmaddpd256(r, splat(0x1.555555555543cp-3), splat(0x1.ffffffffffdbdp-2));
   const v4d tr = r + tail;
@@ -268,7 +341,12 @@ __attribute__((target("avx2,fma"), optimize("fp-contract=off"), noinline)) void 
   const v4d t = __builtin_ia32_vfmaddpd256(p23, r2, tr);
   const v4d tmp = __builtin_ia32_vfmaddpd256(r2 * r2, p45, t);
   const v4d scale = (v4d)sbits;
-  st(yp, __builtin_ia32_vfmaddpd256(scale, tmp, scale));
+  return __builtin_ia32_vfmaddpd256(scale, tmp, scale);
+}
+
+// The same for four arguments in memory (the probe below, and the lane code built without FMA).
+FJ_FMA_TARGET __attribute__((noinline)) void exp_glibc_fma(const double* xp, double* yp) {
+  st(yp, exp_fma4(ld(xp)));
 }
 
 // Whether the lanes may take exp_glibc_fma for libm's exp: a CPU with AVX2 and FMA, and the
@@ -300,31 +378,57 @@ void exp_glibc_fma(const double*, double*) {}
 bool exact_vector_exp() { return false; }
 #endif
 
-FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+// The instruction-set specifics of the lane code, as template parameters: IsaBase is the
+// vector-extension code of every clone (the AVX2 clone without FMA and the x86-64 baseline:
+// glibc's exp bits by the out-of-line call); IsaFma the AVX2 + FMA build, which inlines
+// that exponential and tests masks with one instruction.
+struct IsaBase {
+  static FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+  // bit l: lane l of the mask is set
+  static FJ_INLINE int bits(v4l m) {
+    return (m[0] != 0) | (m[1] != 0) << 1 | (m[2] != 0) << 2 | (m[3] != 0) << 3;
+  }
+  static FJ_INLINE v4d exp_glibc(v4d x) {
+    double a[W], e[W];
+    st(a, x);
+    exp_glibc_fma(a, e);
+    return ld(e);
+  }
+};
+#if FJ_HAVE_CLONES
+// (not always_inline: a template below that calls them has no target of its own; the
+// entry points that instantiate them with IsaFma are flattened, which inlines them there)
+struct IsaFma {
+  static inline FJ_FMA_TARGET bool any(v4l m) {
+    return !_mm256_testz_si256((__m256i)m, (__m256i)m);
+  }
+  static inline FJ_FMA_TARGET v4d exp_glibc(v4d x) { return exp_fma4(x); }
+  static inline FJ_FMA_TARGET int bits(v4l m) { return _mm256_movemask_pd((__m256d)m); }
+};
+#endif
 
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of every lane (lugre_rate with the level
 // cache).  The Stribeck exponential exp(-r^2): 1 where r^2 < 2^-54 (the correctly rounded
 // value, which libm returns: glibc's exp takes 1 + x there), so g + (f_s - f_c) exactly;
 // elsewhere, exact: libm's exp per lane (the scalar code's call), else one vector exp.
-FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact) {
-  v4d g = ld(&L.f_c[o]) + ld(&L.f_l[o]) * vabs(tau_s);
-  const v4d r = v * ld(&L.inv_vs[o]);
+// b: the joint's values in the group's buffer (BatchLanes::buf + i W), P its slot stride.
+template <class Isa>
+FJ_INLINE v4d lane_rate(const BatchLanes& L, const double* b, int P, v4d v, v4d tau_s, bool exact) {
+  v4d g = ld(b + sFc * P) + ld(b + sFl * P) * vabs(tau_s);
+  const v4d r = v * ld(b + sInvVs * P);
   const v4d r2 = r * r;
-  const v4l tail = (v4l)(r2 < ld(&L.r2m[o]));
+  const v4l tail = (v4l)(r2 < ld(b + sR2m * P));
   const v4l one = tail & (v4l)(r2 < splat(0x1p-54));
-  const v4d dfs = ld(&L.dfs[o]);
+  const v4d dfs = ld(b + sDfs * P);
   g = blend(one, g + dfs, g);
   const v4l rest = tail & ~one;
-  if (any(rest)) {
-    if (exact && L.vexp && !any(rest & ~(v4l)(r2 < splat(512.0)))) {
-      // libm's bits by one vector call (every lane that needs it in glibc's main path)
-      double arg[W], e[W];
-      st(arg, -r2);
-      exp_glibc_fma(arg, e);
-      g = blend(rest, g + dfs * ld(e), g);
+  if (Isa::any(rest)) {
+    if (exact && L.vexp && !Isa::any(rest & ~(v4l)(r2 < splat(512.0)))) {
+      // libm's bits by the vector exp (every lane that needs it in glibc's main path)
+      g = blend(rest, g + dfs * Isa::exp_glibc(-r2), g);
     } else if (exact) {
       for (int l = 0; l < W; ++l)
-        if (rest[l]) g[l] += L.dfs[o + l] * std::exp(-r2[l]);
+        if (rest[l]) g[l] += b[sDfs * P + l] * std::exp(-r2[l]);
     } else {
       g = blend(rest, g + dfs * vexp_neg(-r2), g);
     }
@@ -332,14 +436,15 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, int o, v4d v, v4d tau_s, bool exact
   // g > 1e-12 ? g : 1e-12, lane by lane (a NaN level takes the floor, as in lugre_rate)
   const v4l big = (v4l)(g > splat(1e-12));
   const v4l sel = (big & (v4l)g) | (~big & (v4l)splat(1e-12));
-  return ld(&L.sigma0[o]) * vabs(v) / (v4d)sel;
+  return ld(b + sSigma0 * P) * vabs(v) / (v4d)sel;
 }
 
 // Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
+template <class Isa>
 FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
                         int stage, bool exact) {
-  const double* el = stage == 0 ? L.el.data() : (stage == 1 ? L.el_mid.data() : L.el_end.data());
-  const double* em = stage == 0 ? L.em.data() : (stage == 1 ? L.em_mid.data() : L.em_end.data());
+  const double* el = stage == 0 ? L.el : (stage == 1 ? L.el_mid : L.el_end);
+  const double* em = stage == 0 ? L.em : (stage == 1 ? L.em_mid : L.em_end);
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
     const v4d qi = ld(x + o), dqi = ld(x + (n + i) * W), th = ld(x + (2 * n + i) * W),
@@ -349,7 +454,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
     if (L.lugre[i]) {
       const v4d z = ld(x + (4 * n + i) * W);
       const v4d a0 = ld(&L.a0[o]);
-      const v4d a = first ? a0 : lane_rate(L, o, v, tau_s, exact);
+      const v4d a = first ? a0 : lane_rate<Isa>(L, L.buf.data() + o, L.P, v, tau_s, exact);
       const v4d zdot = v - a * z;
       tau_f = -(ld(&L.sigma0[o]) * z + ld(&L.sigma1[o]) * zdot + ld(&L.f_v[o]) * v);
       dz = v - (a - a0) * z;
@@ -367,54 +472,46 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
 
 // etd() for the four lanes at once when each lane's bristle rate is 0 or takes the Taylor
 // branch (|a0 h| < 0.5: the sliding and pre-sliding steps); false (nothing written) when
-// a lane needs expm1.  Each lane runs the Horner recursions over its own number of terms
-// m (the steps j > m - 2 leave it unchanged), so it computes exactly what etd() does.
-FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
+// a lane needs expm1.  Lane l's Horner recursions run j = m_l - 2 ... 0 from
+// s = 1 / m_l! (etd()'s m_l terms).  All lanes run j = m_max - 2 ... 0 from
+// s = 1 / m_max!: a step j of lane l's own recursion (j <= m_l - 2) multiplies by c, the
+// steps before it by +0, so that s = 0 + 1 / (j + 1)! exactly and the first step of its own
+// recursion starts from 1 / m_l!, as etd()'s does.  The same operations on the same
+// numbers, so the same bits.  j <= m_l - 2 is ac >= kTermLimit[j + 1] (m_l is 1 + the
+// number of the increasing limits 1..15 that ac reaches).
+template <class Isa>
+FJ_INLINE bool lanes_etd_series(double* b, int P, v4d a0, double h) {
   const v4d c = -a0 * splat(h);
   const v4d ac = vabs(c);
-  const v4l rest = (v4l)(a0 == splat(0.0));  // lanes at rest take etd(0, h)
-  const v4l series = (v4l)(ac < splat(0.5));
-  bool any = false;
-  for (int l = 0; l < W; ++l) {
-    if (rest[l]) continue;
-    if (!series[l]) return false;  // this lane needs expm1 (NaN too)
-    any = true;
-  }
+  // a lane at rest has ac = 0: it passes, and takes etd(0, h) below
+  if (Isa::any(~(v4l)(ac < splat(0.5)))) return false;  // a lane needs expm1 (NaN too)
+  const v4l rest = (v4l)(a0 == splat(0.0));
   const Etd e0 = etd(0.0, h);
-  if (!any) {
-    for (int l = 0; l < W; ++l) {
-      L.eh[o + l] = e0.eh;
-      L.ef[o + l] = e0.ef;
-      L.p1h[o + l] = e0.p1h;
-      L.b1[o + l] = e0.b1;
-      L.b2[o + l] = e0.b2;
-      L.b4[o + l] = e0.b4;
-    }
+  if (!Isa::any(~rest)) {
+    st(b + sEh * P, splat(e0.eh));
+    st(b + sEf * P, splat(e0.ef));
+    st(b + sP1h * P, splat(e0.p1h));
+    st(b + sB1 * P, splat(e0.b1));
+    st(b + sB2 * P, splat(e0.b2));
+    st(b + sB4 * P, splat(e0.b4));
     return true;
   }
-  // Terms of each lane: etd()'s `while (m < 16 && !(ac < kTermLimit[m])) ++m` from m = 1
-  // is 1 + the number of the increasing limits 1..15 that ac reaches (ac is a number
-  // below 0.5 here; a lane at rest has ac = 0 and m = 1, as etd() would use).
-  v4l m = splatl(1);
-  for (int k = 1; k < 16; ++k) m -= (v4l)(ac >= splat(kTermLimit[k]));
-  int m_max = 1;
-  v4d s1, s2, s3, s;
-  for (int l = 0; l < W; ++l) {
-    const int ml = static_cast<int>(m[l]);
-    m_max = ml > m_max ? ml : m_max;
-    s1[l] = kInvFact[ml];
-    s2[l] = kInvFact[ml + 1];
-    s3[l] = kInvFact[ml + 2];
-    s[l] = kInvFact[ml];
-  }
+  // the largest lane's (std::max's comparisons, written out: no call in the lane code)
+  const double a01 = ac[0] < ac[1] ? ac[1] : ac[0], a23 = ac[2] < ac[3] ? ac[3] : ac[2];
+  const double am = a01 < a23 ? a23 : a01;
+  int j0 = -1;  // m_max - 2
+  while (j0 < 14 && !(am < kTermLimit[j0 + 2])) ++j0;
+  v4d s1 = ld(kInvFact4.v[j0 + 2]), s2 = ld(kInvFact4.v[j0 + 3]), s3 = ld(kInvFact4.v[j0 + 4]);
+  v4d s = s1;
   const v4d ch = splat(0.5) * c;
-  const v4l last = m - splatl(2);  // lane l's recursion runs j = m - 2 ... 0
-  for (int j = m_max - 2; j >= 0; --j) {
-    const v4l on = (v4l)(splatl(j) <= last);  // lanes whose recursion includes step j
-    s1 = blend(on, s1 * c + splat(kInvFact[j + 1]), s1);
-    s2 = blend(on, s2 * c + splat(kInvFact[j + 2]), s2);
-    s3 = blend(on, s3 * c + splat(kInvFact[j + 3]), s3);
-    s = blend(on, s * ch + splat(kInvFact[j + 1]), s);
+  for (int j = j0; j >= 0; --j) {
+    const v4l on = (v4l)(ac >= ld(kTermLimit4.v[j + 1]));  // lanes whose recursion has step j
+    const v4d cj = (v4d)(on & (v4l)c), chj = (v4d)(on & (v4l)ch);
+    const v4d f1 = ld(kInvFact4.v[j + 1]);
+    s1 = s1 * cj + f1;
+    s2 = s2 * cj + ld(kInvFact4.v[j + 2]);
+    s3 = s3 * cj + ld(kInvFact4.v[j + 3]);
+    s = s * chj + f1;
   }
   const v4d em1h = ch * s;
   const v4d em1 = em1h * (splat(2.0) + em1h);
@@ -422,17 +519,35 @@ FJ_INLINE bool lanes_etd_series(BatchLanes& L, int o, v4d a0, double h) {
   const v4d b1 = s1 - splat(3.0) * s2 + splat(4.0) * s3;
   const v4d b2 = splat(2.0) * s2 - splat(4.0) * s3;
   const v4d b4 = splat(4.0) * s3 - s2;
-  st(&L.eh[o], blend(rest, splat(e0.eh), eh));
-  st(&L.ef[o], blend(rest, splat(e0.ef), ef));
-  st(&L.p1h[o], blend(rest, splat(e0.p1h), s));
-  st(&L.b1[o], blend(rest, splat(e0.b1), b1));
-  st(&L.b2[o], blend(rest, splat(e0.b2), b2));
-  st(&L.b4[o], blend(rest, splat(e0.b4), b4));
+  st(b + sEh * P, blend(rest, splat(e0.eh), eh));
+  st(b + sEf * P, blend(rest, splat(e0.ef), ef));
+  st(b + sP1h * P, blend(rest, splat(e0.p1h), s));
+  st(b + sB1 * P, blend(rest, splat(e0.b1), b1));
+  st(b + sB2 * P, blend(rest, splat(e0.b2), b2));
+  st(b + sB4 * P, blend(rest, splat(e0.b4), b4));
   return true;
 }
 
+// The exponential-RK4 coefficients of joint offset o of a group: the lanes' series, or
+// etd() lane by lane when one of them needs expm1.
+template <class Isa>
+FJ_INLINE void lanes_etd(double* b, int P, v4d a0, double h) {
+  st(b + sA0 * P, a0);
+  if (lanes_etd_series<Isa>(b, P, a0, h)) return;
+  for (int l = 0; l < W; ++l) {
+    const Etd e = etd(a0[l], h);
+    b[sEh * P + l] = e.eh;
+    b[sEf * P + l] = e.ef;
+    b[sP1h * P + l] = e.p1h;
+    b[sB1 * P + l] = e.b1;
+    b[sB2 * P + l] = e.b2;
+    b[sB4 * P + l] = e.b4;
+  }
+}
+
 // Plant::step_rk4 for every lane of a group.
-FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
+template <class Isa>
+FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact, bool check) {
   double* x = L.x.data();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
@@ -441,20 +556,9 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
       const v4d v = ld(x + (3 * n + i) * W);
       const v4d tau_s = ld(&L.K[o]) * (ld(x + (2 * n + i) * W) - ld(x + o)) +
                         ld(&L.D[o]) * (v - ld(x + (n + i) * W));
-      a0 = lane_rate(L, o, v, tau_s, exact);
+      a0 = lane_rate<Isa>(L, L.buf.data() + o, L.P, v, tau_s, exact);
     }
-    st(&L.a0[o], a0);
-    if (!lanes_etd_series(L, o, a0, h)) {
-      for (int l = 0; l < W; ++l) {
-        const Etd e = etd(a0[l], h);
-        L.eh[o + l] = e.eh;
-        L.ef[o + l] = e.ef;
-        L.p1h[o + l] = e.p1h;
-        L.b1[o + l] = e.b1;
-        L.b2[o + l] = e.b2;
-        L.b4[o + l] = e.b4;
-      }
-    }
+    lanes_etd<Isa>(L.buf.data() + o, L.P, a0, h);
   }
   double* k1 = L.k1.data();
   double* k2 = L.k2.data();
@@ -463,7 +567,7 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
   double* xs = L.xs.data();
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   const int z0 = 4 * n;
-  lane_rhs(L, n, x, k1, true, 0, exact);
+  lane_rhs<Isa>(L, n, x, k1, true, 0, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k1 + j * W));
     const int o = i * W, z = (z0 + i) * W;
@@ -471,19 +575,19 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
     st(&L.za[o], za);
     st(xs + z, za);
   }
-  lane_rhs(L, n, xs, k2, false, 1, exact);
+  lane_rhs<Isa>(L, n, xs, k2, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hh * ld(k2 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(x + z) + hh * ld(&L.p1h[o]) * ld(k2 + z));
   }
-  lane_rhs(L, n, xs, k3, false, 1, exact);
+  lane_rhs<Isa>(L, n, xs, k3, false, 1, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) st(xs + j * W, ld(x + j * W) + hv * ld(k3 + j * W));
     const int o = i * W, z = (z0 + i) * W;
     st(xs + z, ld(&L.eh[o]) * ld(&L.za[o]) + hh * ld(&L.p1h[o]) * (two * ld(k3 + z) - ld(k1 + z)));
   }
-  lane_rhs(L, n, xs, k4, false, 2, exact);
+  lane_rhs<Isa>(L, n, xs, k4, false, 2, exact);
   for (int i = 0; i < n; ++i) {
     for (int j = i; j < z0; j += n) {
       const int e = j * W;
@@ -494,23 +598,29 @@ FJ_LANE_CLONES void lanes_step_rk4(BatchLanes& L, int n, double h, bool exact) {
                   hv * (ld(&L.b1[o]) * ld(k1 + z) + ld(&L.b2[o]) * (ld(k2 + z) + ld(k3 + z)) +
                         ld(&L.b4[o]) * ld(k4 + z)));
   }
+  if (!check) return;
+  const v4d lim = ld(L.lim);
+  v4l ok = (v4l)(vabs(ld(x)) <= lim);
+  for (int j = 1; j < 5 * n; ++j) ok &= (v4l)(vabs(ld(x + j * W)) <= lim);
+  L.bad = Isa::bits(~ok);
 }
 
 // Plant::step_rk4 for every lane of a group of one-joint runs (the 1-DOF testbeds): the
-// expressions of lanes_step_rk4 and lane_rhs with n = 1, in the same order, on local vectors
-// instead of the state and stage arrays (so that the compiler keeps them in registers).
+// expressions of lanes_step_rk4_n and lane_rhs with n = 1, in the same order, on local
+// vectors instead of the state and stage arrays (so that the compiler keeps them in registers).
 struct Rhs1 {
   v4d q, dq, th, v, z;
 };
 
-FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre, bool first, v4d el,
-                         v4d em, bool exact) {
-  const v4d tau_s = ld(&L.K[0]) * (x.th - x.q) + ld(&L.D[0]) * (x.v - x.dq);
+template <class Isa>
+FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const double* b, const Rhs1& x, v4d a0, bool lugre,
+                         bool first, v4d el, v4d em, bool exact) {
+  const v4d tau_s = ld(b + sK * W) * (x.th - x.q) + ld(b + sD * W) * (x.v - x.dq);
   v4d tau_f, dz = splat(0.0);
   if (lugre) {
-    const v4d a = first ? a0 : lane_rate(L, 0, x.v, tau_s, exact);
+    const v4d a = first ? a0 : lane_rate<Isa>(L, b, W, x.v, tau_s, exact);
     const v4d zdot = x.v - a * x.z;
-    tau_f = -(ld(&L.sigma0[0]) * x.z + ld(&L.sigma1[0]) * zdot + ld(&L.f_v[0]) * x.v);
+    tau_f = -(ld(b + sSigma0 * W) * x.z + ld(b + sSigma1 * W) * zdot + ld(b + sFv * W) * x.v);
     dz = x.v - (a - a0) * x.z;
   } else {
     for (int l = 0; l < W; ++l) tau_f[l] = static_friction(*L.fric[l], x.v[l], tau_s[l]);
@@ -518,121 +628,227 @@ FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const Rhs1& x, v4d a0, bool lugre,
   const v4d tl = tau_s + el;
   Rhs1 d;
   d.th = x.v;
-  d.v = (ld(&L.tau_m[0]) + tau_f - tau_s + em) * ld(&L.inv_B[0]);
+  d.v = (ld(b + sTauM * W) + tau_f - tau_s + em) * ld(b + sInvB * W);
   d.z = dz;
   d.q = x.dq;
-  d.dq = tl * ld(&L.inv_J[0]);
+  d.dq = tl * ld(b + sInvJ * W);
   return d;
 }
 
 // G lane groups at once (their stages interleaved, so that the groups' dependency chains
 // overlap: the step is latency-bound); each group computes what it computes alone.
-template <int G>
-FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact) {
+template <int G, class Isa>
+FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact, bool check) {
   Rhs1 x[G], k1[G], k2[G], k3[G], k4[G];
   v4d a0[G], eh[G], p1h[G], za[G];
   bool lugre[G];
   for (int g = 0; g < G; ++g) {
     BatchLanes& L = *Ls[g];
     const double* xp = L.x.data();
+    const double* b = L.buf.data();
     x[g] = Rhs1{ld(xp), ld(xp + W), ld(xp + 2 * W), ld(xp + 3 * W), ld(xp + 4 * W)};
     lugre[g] = L.lugre[0];
     a0[g] = splat(0.0);
     if (lugre[g]) {
-      const v4d tau_s = ld(&L.K[0]) * (x[g].th - x[g].q) + ld(&L.D[0]) * (x[g].v - x[g].dq);
-      a0[g] = lane_rate(L, 0, x[g].v, tau_s, exact);
+      const v4d tau_s = ld(b + sK * W) * (x[g].th - x[g].q) + ld(b + sD * W) * (x[g].v - x[g].dq);
+      a0[g] = lane_rate<Isa>(L, b, W, x[g].v, tau_s, exact);
     }
   }
   for (int g = 0; g < G; ++g) {
-    BatchLanes& L = *Ls[g];
-    st(&L.a0[0], a0[g]);
-    if (!lanes_etd_series(L, 0, a0[g], h)) {
-      for (int l = 0; l < W; ++l) {
-        const Etd e = etd(a0[g][l], h);
-        L.eh[l] = e.eh;
-        L.ef[l] = e.ef;
-        L.p1h[l] = e.p1h;
-        L.b1[l] = e.b1;
-        L.b2[l] = e.b2;
-        L.b4[l] = e.b4;
-      }
-    }
-    eh[g] = ld(&L.eh[0]);
-    p1h[g] = ld(&L.p1h[0]);
+    double* b = Ls[g]->buf.data();
+    lanes_etd<Isa>(b, W, a0[g], h);
+    eh[g] = ld(b + sEh * W);
+    p1h[g] = ld(b + sP1h * W);
   }
   const v4d hh = splat(0.5 * h), hv = splat(h), h6 = splat(h / 6.0), two = splat(2.0);
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
-    k1[g] = lane_rhs1(L, x[g], a0[g], lugre[g], true, ld(&L.el[0]), ld(&L.em[0]), exact);
+    const double* b = L.buf.data();
+    k1[g] =
+        lane_rhs1<Isa>(L, b, x[g], a0[g], lugre[g], true, ld(b + sEl * W), ld(b + sEm * W), exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
+    const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &k = k1[g];
     za[g] = eh[g] * xg.z + hh * p1h[g] * k.z;
     const Rhs1 x2{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v, za[g]};
-    k2[g] = lane_rhs1(L, x2, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+    k2[g] = lane_rhs1<Isa>(L, b, x2, a0[g], lugre[g], false, ld(b + sElMid * W), ld(b + sEmMid * W),
+                           exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
+    const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &k = k2[g];
     const Rhs1 x3{xg.q + hh * k.q, xg.dq + hh * k.dq, xg.th + hh * k.th, xg.v + hh * k.v,
                   eh[g] * xg.z + hh * p1h[g] * k.z};
-    k3[g] = lane_rhs1(L, x3, a0[g], lugre[g], false, ld(&L.el_mid[0]), ld(&L.em_mid[0]), exact);
+    k3[g] = lane_rhs1<Isa>(L, b, x3, a0[g], lugre[g], false, ld(b + sElMid * W), ld(b + sEmMid * W),
+                           exact);
   }
   for (int g = 0; g < G; ++g) {
     const BatchLanes& L = *Ls[g];
+    const double* b = L.buf.data();
     const Rhs1 &xg = x[g], &k = k3[g];
     const Rhs1 x4{xg.q + hv * k.q, xg.dq + hv * k.dq, xg.th + hv * k.th, xg.v + hv * k.v,
                   eh[g] * za[g] + hh * p1h[g] * (two * k.z - k1[g].z)};
-    k4[g] = lane_rhs1(L, x4, a0[g], lugre[g], false, ld(&L.el_end[0]), ld(&L.em_end[0]), exact);
+    k4[g] = lane_rhs1<Isa>(L, b, x4, a0[g], lugre[g], false, ld(b + sElEnd * W), ld(b + sEmEnd * W),
+                           exact);
   }
   for (int g = 0; g < G; ++g) {
     BatchLanes& L = *Ls[g];
     double* xp = L.x.data();
-    const Rhs1 &xg = x[g], &a = k1[g], &b = k2[g], &c = k3[g], &d = k4[g];
-    st(xp, xg.q + h6 * (a.q + two * b.q + two * c.q + d.q));
-    st(xp + W, xg.dq + h6 * (a.dq + two * b.dq + two * c.dq + d.dq));
-    st(xp + 2 * W, xg.th + h6 * (a.th + two * b.th + two * c.th + d.th));
-    st(xp + 3 * W, xg.v + h6 * (a.v + two * b.v + two * c.v + d.v));
-    st(xp + 4 * W, ld(&L.ef[0]) * xg.z +
-                       hv * (ld(&L.b1[0]) * a.z + ld(&L.b2[0]) * (b.z + c.z) + ld(&L.b4[0]) * d.z));
+    const double* b = L.buf.data();
+    const Rhs1 &xg = x[g], &a = k1[g], &bb = k2[g], &c = k3[g], &d = k4[g];
+    const v4d q = xg.q + h6 * (a.q + two * bb.q + two * c.q + d.q);
+    const v4d dq = xg.dq + h6 * (a.dq + two * bb.dq + two * c.dq + d.dq);
+    const v4d th = xg.th + h6 * (a.th + two * bb.th + two * c.th + d.th);
+    const v4d v = xg.v + h6 * (a.v + two * bb.v + two * c.v + d.v);
+    const v4d z =
+        ld(b + sEf * W) * xg.z +
+        hv * (ld(b + sB1 * W) * a.z + ld(b + sB2 * W) * (bb.z + c.z) + ld(b + sB4 * W) * d.z);
+    st(xp, q);
+    st(xp + W, dq);
+    st(xp + 2 * W, th);
+    st(xp + 3 * W, v);
+    st(xp + 4 * W, z);
+    // Simulator::state_ok's test of every lane (|x| <= lim, false for NaN)
+    if (!check) continue;
+    const v4d lim = ld(L.lim);
+    const v4l ok = (v4l)(vabs(q) <= lim) & (v4l)(vabs(dq) <= lim) & (v4l)(vabs(th) <= lim) &
+                   (v4l)(vabs(v) <= lim) & (v4l)(vabs(z) <= lim);
+    L.bad = Isa::bits(~ok);
   }
 }
 
-FJ_LANE_CLONES void lanes_step_rk4_1(BatchLanes* L, double h, bool exact) {
-  lanes_step_rk4_1g<1>(&L, h, exact);
-}
-FJ_LANE_CLONES void lanes_step_rk4_1x2(BatchLanes* const* L, double h, bool exact) {
-  lanes_step_rk4_1g<2>(L, h, exact);
-}
-
-// The lane code for `count` (1 or 2) groups of n joints from Ls[0].
-FJ_INLINE void lanes_step(BatchLanes* const* Ls, int count, int n, double h, bool exact) {
-  if (n != 1) {
-    for (int g = 0; g < count; ++g) lanes_step_rk4(*Ls[g], n, h, exact);
-  } else if (count == 2) {
-    lanes_step_rk4_1x2(Ls, h, exact);
-  } else {
-    lanes_step_rk4_1(Ls[0], h, exact);
-  }
-}
-
-bool lane_path_avx2() {
+// The entry points, one per lane code: the x86-64 baseline (the vector types on SSE2
+// halves), AVX2 without FMA, and AVX2 + FMA (the lane code a CPU with both runs).  The
+// lane code is chosen at run time from the CPU (BatchSimulator::lanes_); the shipped build
+// never assumes more than x86-64.
 #if FJ_HAVE_CLONES
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2");
+#define FJ_AVX2_TARGET __attribute__((target("avx2")))
 #else
-  return false;
+#define FJ_AVX2_TARGET
 #endif
+enum LaneCode : int { kGeneric = 0, kAvx2 = 1, kAvx2Fma = 2 };
+constexpr const char* kLaneCodeNames[3] = {"generic", "avx2", "avx2-fma"};
+
+void lanes_n_generic(BatchLanes& L, int n, double h, bool exact, bool check) {
+  lanes_step_rk4_n<IsaBase>(L, n, h, exact, check);
+}
+template <int G>
+void lanes1_generic(BatchLanes* const* L, double h, bool exact, bool check) {
+  lanes_step_rk4_1g<G, IsaBase>(L, h, exact, check);
+}
+#if FJ_HAVE_CLONES
+FJ_AVX2_TARGET void lanes_n_avx2(BatchLanes& L, int n, double h, bool exact, bool check) {
+  lanes_step_rk4_n<IsaBase>(L, n, h, exact, check);
+}
+template <int G>
+FJ_AVX2_TARGET void lanes1_avx2(BatchLanes* const* L, double h, bool exact, bool check) {
+  lanes_step_rk4_1g<G, IsaBase>(L, h, exact, check);
+}
+FJ_FMA_TARGET __attribute__((flatten)) void lanes_n_fma(BatchLanes& L, int n, double h, bool exact,
+                                                        bool check) {
+  lanes_step_rk4_n<IsaFma>(L, n, h, exact, check);
+}
+template <int G>
+FJ_FMA_TARGET __attribute__((flatten)) void lanes1_fma(BatchLanes* const* L, double h, bool exact,
+                                                       bool check) {
+  lanes_step_rk4_1g<G, IsaFma>(L, h, exact, check);
+}
+#endif
+
+// The best lane code of this CPU.
+int cpu_lane_code() {
+#if FJ_HAVE_CLONES
+  static const int code = [] {
+    __builtin_cpu_init();
+    if (!__builtin_cpu_supports("avx2")) return int{kGeneric};
+    return __builtin_cpu_supports("fma") ? int{kAvx2Fma} : int{kAvx2};
+  }();
+  return code;
+#else
+  return kGeneric;
+#endif
+}
+
+// Lane groups stepped together (their RK4 stages interleaved): up to four with AVX2 + FMA
+// (its exponential inline, no call that spills the registers), two otherwise.
+constexpr int kGroupsTogether = 4;
+
+// The lane code `code` for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0];
+// `check`: and each group's divergence test on the new state (BatchLanes::bad).
+FJ_INLINE void lanes_step(int code, BatchLanes* const* Ls, int count, int n, double h, bool exact,
+                          bool check) {
+#if FJ_HAVE_CLONES
+  if (code == kAvx2Fma) {
+    if (n != 1) {
+      for (int g = 0; g < count; ++g) lanes_n_fma(*Ls[g], n, h, exact, check);
+      return;
+    }
+    switch (count) {
+      case 4:
+        lanes1_fma<4>(Ls, h, exact, check);
+        return;
+      case 3:
+        lanes1_fma<3>(Ls, h, exact, check);
+        return;
+      case 2:
+        lanes1_fma<2>(Ls, h, exact, check);
+        return;
+      default:
+        lanes1_fma<1>(Ls, h, exact, check);
+        return;
+    }
+  }
+  if (code == kAvx2) {
+    if (n != 1) {
+      for (int g = 0; g < count; ++g) lanes_n_avx2(*Ls[g], n, h, exact, check);
+      return;
+    }
+    for (int g = 0; g < count; g += 2) {
+      if (g + 1 < count)
+        lanes1_avx2<2>(Ls + g, h, exact, check);
+      else
+        lanes1_avx2<1>(Ls + g, h, exact, check);
+    }
+    return;
+  }
+#endif
+  if (n != 1) {
+    for (int g = 0; g < count; ++g) lanes_n_generic(*Ls[g], n, h, exact, check);
+    return;
+  }
+  for (int g = 0; g < count; g += 2) {
+    if (g + 1 < count)
+      lanes1_generic<2>(Ls + g, h, exact, check);
+    else
+      lanes1_generic<1>(Ls + g, h, exact, check);
+  }
 }
 }  // namespace
 
-std::string BatchSimulator::simd_path() { return lane_path_avx2() ? "avx2" : "generic"; }
+std::string BatchSimulator::simd_path() { return cpu_lane_code() >= kAvx2 ? "avx2" : "generic"; }
+
+std::string BatchSimulator::lane_code() const { return kLaneCodeNames[lanes_code_]; }
 
 std::string BatchSimulator::exp_path() { return exact_vector_exp() ? "vector" : "libm"; }
 
-BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact)
+BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact, const std::string& lanes)
     : runs_(std::move(runs)), exact_(exact) {
+  lanes_code_ = cpu_lane_code();
+  if (!lanes.empty()) {
+    int code = -1;
+    for (int c = 0; c <= lanes_code_; ++c)
+      if (lanes == kLaneCodeNames[c]) code = c;
+    if (code < 0) {
+      std::string ok;
+      for (int c = 0; c <= lanes_code_; ++c) ok += std::string(c ? ", " : "") + kLaneCodeNames[c];
+      throw std::invalid_argument("lanes: got '" + lanes + "', expected one this CPU runs (" + ok +
+                                  ")");
+    }
+    lanes_code_ = code;
+  }
   if (runs_.empty()) throw std::invalid_argument("runs: got an empty batch, expected >= 1 run");
   for (std::size_t r = 0; r < runs_.size(); ++r)
     if (!runs_[r]) throw std::invalid_argument("runs[" + std::to_string(r) + "]: null");
@@ -702,11 +918,15 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
     L.used = static_cast<int>(std::min<std::size_t>(W, active.size() - g));
     for (int l = 0; l < W; ++l) L.run[l] = active[g + std::min(l, L.used - 1)];
     const std::size_t P = static_cast<std::size_t>(n) * W;
-    for (auto* v : {&L.K,      &L.D,      &L.inv_B,  &L.inv_J,  &L.f_c,    &L.f_l,   &L.dfs,
-                    &L.inv_vs, &L.r2m,    &L.sigma0, &L.sigma1, &L.f_v,    &L.a0,    &L.eh,
-                    &L.ef,     &L.p1h,    &L.b1,     &L.b2,     &L.b4,     &L.za,    &L.tau_m,
-                    &L.el,     &L.el_mid, &L.el_end, &L.em,     &L.em_mid, &L.em_end})
-      v->assign(P, 0.0);
+    L.P = static_cast<int>(P);
+    L.buf.assign(kSlots * P, 0.0);
+    double* const b = L.buf.data();
+    double** const slots[kSlots] = {&L.K,   &L.D,      &L.inv_B, &L.inv_J,  &L.f_c,    &L.f_l,
+                                    &L.dfs, &L.inv_vs, &L.r2m,   &L.sigma0, &L.sigma1, &L.f_v,
+                                    &L.a0,  &L.eh,     &L.ef,    &L.p1h,    &L.b1,     &L.b2,
+                                    &L.b4,  &L.za,     &L.tau_m, &L.el,     &L.el_mid, &L.el_end,
+                                    &L.em,  &L.em_mid, &L.em_end};
+    for (int k = 0; k < kSlots; ++k) *slots[k] = b + k * P;
     for (auto* v : {&L.x, &L.k1, &L.k2, &L.k3, &L.k4, &L.xs}) v->assign(5 * P, 0.0);
     L.fric.assign(P, nullptr);
     L.lugre.assign(n, 0);
@@ -742,6 +962,15 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
       for (int i = 0; i < n; ++i)
         L.shared_ext = L.shared_ext && same_signal(s.ext_l_[i], s0.ext_l_[i]) &&
                        same_signal(s.ext_m_[i], s0.ext_m_[i]);
+    }
+    for (std::size_t q = 0; q < lanes_.size() && L.shared_ext && L.ext_src < 0; ++q) {
+      if (!lanes_[q].shared_ext) continue;
+      const Simulator& sq = *runs_[lanes_[q].run[0]];
+      bool same = true;
+      for (int i = 0; i < n; ++i)
+        same = same && same_signal(sq.ext_l_[i], s0.ext_l_[i]) &&
+               same_signal(sq.ext_m_[i], s0.ext_m_[i]);
+      if (same) L.ext_src = static_cast<int>(q);
     }
     // The lanes keep the state from here on (only the plant changes it during a run); a
     // run gets it back when it samples its sensors, logs, diverges or ends (scatter).
@@ -786,9 +1015,9 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
   }
   // The runs' inputs into the lanes: raw pointers, one test of ext_varying a run (the
   // stage values of a held external torque are its start value).
-  double *tm = L.tau_m.data(), *el = L.el.data(), *em = L.em.data();
-  double *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
-  double *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  double *tm = L.tau_m, *el = L.el, *em = L.em;
+  double *el_mid = L.el_mid, *el_end = L.el_end;
+  double *em_mid = L.em_mid, *em_end = L.em_end;
   for (int l = 0; l < W; ++l) {
     const PlantInputs& in = runs_[L.run[l]]->in_;
     const double *u = in.tau_m.data(), *l0 = in.tau_ext_l.data(), *m0 = in.tau_ext_m.data();
@@ -818,7 +1047,7 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
 // PlantInputs go stale until the next full step, which is the only one that logs them.
 void BatchSimulator::fast_inputs(BatchLanes& L) {
   const int n = n_;
-  double* tm = L.tau_m.data();
+  double* tm = L.tau_m;
   const Simulator& s0 = *runs_[L.run[0]];
   if (s0.k_ >= L.next_event) {  // some run of the group ticks at this step
     long next = std::numeric_limits<long>::max();
@@ -842,14 +1071,37 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
   const double h = h_, t = s0.t_;
   const double ts[3] = {t, t + 0.5 * h, t + h * (1.0 - 1e-9)};  // prepare_inputs' times
   double y[3];
-  double *el = L.el.data(), *el_mid = L.el_mid.data(), *el_end = L.el_end.data();
-  double *em = L.em.data(), *em_mid = L.em_mid.data(), *em_end = L.em_end.data();
+  double *el = L.el, *el_mid = L.el_mid, *el_end = L.el_end;
+  double *em = L.em, *em_mid = L.em_mid, *em_end = L.em_end;
   auto put = [](double* a, double* b, double* c, int o, const double* v) {
     a[o] = v[0];
     b[o] = v[1];
     c[o] = v[2];
   };
   if (L.shared_ext) {
+    const long k = s0.k_;
+    if (L.ext_src >= 0 && lanes_[L.ext_src].ext_k == k) {
+      // the same signals, evaluated by an earlier group at the same times: their values
+      const BatchLanes& S = lanes_[L.ext_src];
+      for (int i = 0; i < n; ++i) {
+        const int o = i * W;
+        if (!s0.ext_l_[i].empty())
+          for (int l = 0; l < W; ++l) {
+            el[o + l] = S.el[o + l];
+            el_mid[o + l] = S.el_mid[o + l];
+            el_end[o + l] = S.el_end[o + l];
+          }
+        if (!s0.ext_m_[i].empty())
+          for (int l = 0; l < W; ++l) {
+            em[o + l] = S.em[o + l];
+            em_mid[o + l] = S.em_mid[o + l];
+            em_end[o + l] = S.em_end[o + l];
+          }
+      }
+      L.ext_k = k;
+      return;
+    }
+    L.ext_k = k;
     for (int i = 0; i < n; ++i) {
       if (!s0.ext_l_[i].empty()) {
         s0.ext_l_[i].values3(ts, y);
@@ -891,6 +1143,12 @@ inline void BatchSimulator::advance(std::size_t r) {
   s.t_ = static_cast<double>(s.k_) * s.opt_.h;
 }
 
+int BatchSimulator::together(std::size_t g, BatchLanes** Ls) {
+  const int count = static_cast<int>(std::min<std::size_t>(kGroupsTogether, lanes_.size() - g));
+  for (int c = 0; c < count; ++c) Ls[c] = &lanes_[g + c];
+  return count;
+}
+
 void BatchSimulator::reset() {
   for (Simulator* s : runs_) s->reset();
   build_lanes(all_);
@@ -909,9 +1167,9 @@ void BatchSimulator::step() {
     return;
   }
   if (lanes_.empty()) build_lanes(all_);
-  for (std::size_t g = 0; g < lanes_.size(); g += 2) {  // two groups at a time
-    const int count = g + 1 < lanes_.size() ? 2 : 1;
-    BatchLanes* Ls[2] = {&lanes_[g], &lanes_[g + count - 1]};
+  for (std::size_t g = 0; g < lanes_.size(); g += kGroupsTogether) {
+    BatchLanes* Ls[kGroupsTogether];
+    const int count = together(g, Ls);
     for (int c = 0; c < count; ++c) {
       BatchLanes& L = *Ls[c];
       if (L.fresh)
@@ -919,7 +1177,7 @@ void BatchSimulator::step() {
       else
         fast_inputs(L);
     }
-    lanes_step(Ls, count, n_, h_, exact_);
+    lanes_step(lanes_code_, Ls, count, n_, h_, exact_, false);
     for (int c = 0; c < count; ++c)
       for (int l = 0; l < Ls[c]->used; ++l) advance(Ls[c]->run[l]);
   }
@@ -951,7 +1209,6 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
   build_lanes(active);
   std::vector<std::int64_t> rows(N, 0);
   std::int64_t next_log = 0;
-  const int states = 5 * n_;
   for (std::int64_t k = 0; k < steps && !active.empty(); ++k) {
     const bool log_now = k == next_log;
     if (log_now) next_log += log_every;
@@ -969,9 +1226,9 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
         }
       }
     } else {
-      for (std::size_t g = 0; g < lanes_.size(); g += 2) {  // two groups at a time
-        const int count = g + 1 < lanes_.size() ? 2 : 1;
-        BatchLanes* Ls[2] = {&lanes_[g], &lanes_[g + count - 1]};
+      for (std::size_t g = 0; g < lanes_.size(); g += kGroupsTogether) {
+        BatchLanes* Ls[kGroupsTogether];
+        const int count = together(g, Ls);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
           if (log_now || L.fresh)
@@ -979,18 +1236,14 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
           else
             fast_inputs(L);
         }
-        lanes_step(Ls, count, n_, h_, exact_);
+        lanes_step(lanes_code_, Ls, count, n_, h_, exact_, true);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
           for (int l = 0; l < L.used; ++l) advance(L.run[l]);
-          // Simulator::state_ok of each run from the lanes: |x| <= lim (false for NaN); in
-          // plain scalar code (this function is not a lane clone: emulated vector
-          // compares would go through the stack)
-          const double* x = L.x.data();
+          // Simulator::state_ok of each run: the lane code's test on the new state
+          if (!(L.bad & ((1 << L.used) - 1))) continue;
           for (int l = 0; l < L.used; ++l) {
-            bool ok = true;
-            for (int j = 0; j < states; ++j) ok &= std::fabs(x[j * W + l]) <= L.lim[l];
-            if (!ok) {
+            if (L.bad >> l & 1) {
               scatter(L, l);
               runs_[L.run[l]]->report_divergence(logs[L.run[l]]);
               stopped = true;

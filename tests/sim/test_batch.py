@@ -104,6 +104,30 @@ def test_a_load_every_run_of_a_lane_group_shares_is_evaluated_once_and_bit_ident
     assert len({float(r.theta[-1, 0]) for r in res}) == 8
 
 
+def test_groups_that_share_one_load_take_it_from_the_first_and_stay_bit_identical():
+    # 14 runs (four lane groups, the last padded) with the same link and motor loads
+    # (equal terms, separate objects): the first group evaluates them a step, the others
+    # take its values; logs at two intervals, so that some steps gather the inputs per run
+    runs = []
+    for i in range(14):
+        runs.append(
+            {
+                "robot": _testbed(B=2.0 + 0.1 * i, f_c=10.0 + i, f_s=13.0 + i, J=0.8 + 0.05 * i),
+                "controllers": MotorPD(Kc=60.0 + 5.0 * i, Kd=6.0, rate_hz=500.0),
+                "reference": Sine(0.2 + 0.02 * i, 2.0),
+                "external_torque_link": Pulse(amplitude=15.0, t_on=0.1, t_off=0.4, ramp=0.1),
+                "external_torque_motor": Pulse(amplitude=2.0, t_on=0.2, t_off=0.5, ramp=0.05),
+                "seed": i,
+            }
+        )
+    for log_every in (1, 7):
+        res = simulate_batch(runs, DURATION, log_every=log_every, threads=1, batch_size=14)
+        assert all(res.vectorised) and res.exact
+        for run, got in zip(runs, res):
+            _assert_identical(got, _alone(run, log_every=log_every))
+        assert len({float(r.theta[-1, 0]) for r in res}) == 14
+
+
 def _moving_runs(count=8):
     """_runs() with references that move every motor through the Stribeck region."""
     return [{**r, "reference": Sine(0.3, 3.0 + 0.5 * i)} for i, r in enumerate(_runs(count))]
@@ -304,6 +328,50 @@ def test_core_batch_refuses_runs_of_another_structure():
         _core.BatchSimulator([a, sim(1e-4, 2)])
     with pytest.raises(ValueError, match=r"^runs\[1\]: the same simulator as runs\[0\]"):
         _core.BatchSimulator([a, a])
+
+
+def test_every_lane_code_this_cpu_runs_gives_the_same_logs():
+    # the AVX2 + FMA lane code (glibc's exp inline, up to four lane groups interleaved),
+    # the AVX2 one and the x86-64 baseline: the same numbers, bit for bit, for 14 moving
+    # runs (four lane groups) with PD and DOB controllers, noisy sensors and loads
+    from flexjoint import _core
+    from flexjoint.sim.experiment import Experiment
+    from flexjoint.sim.simulate import build_run
+
+    def sims():
+        out = []
+        for r in _moving_runs(14):
+            setup = Experiment(
+                duration=0.3,
+                log_every=5,
+                seed=r["seed"],
+                sensors=r["sensors"],
+                reference=r["reference"],
+                external_torque_link=r.get("external_torque_link"),
+            )
+            out.append(build_run(r["robot"], r["controllers"], setup).sim)
+        return out
+
+    logs = {}
+    for code in ("generic", "avx2", "avx2-fma"):
+        try:
+            batch = _core.BatchSimulator(sims(), lanes=code)
+        except ValueError as e:
+            assert str(e).startswith(f"lanes: got '{code}', expected one this CPU runs (")
+            continue
+        assert batch.lane_code == code and batch.vectorised
+        logs[code] = batch.run(0.3)
+    assert "generic" in logs
+    best = _core.BatchSimulator(sims()).lane_code
+    assert best in logs
+    ref = logs["generic"]
+    assert len({float(log["theta"][-1, 0]) for log in ref}) == 14  # the runs differ
+    for code, got in logs.items():
+        for a, b in zip(ref, got):
+            for key in ("t", "q", "theta", "dtheta", "z", "tau_s", "tau_f", "u"):
+                np.testing.assert_array_equal(a[key], b[key], err_msg=f"{code} {key}")
+    with pytest.raises(ValueError, match=r"^lanes: got 'sse9', expected one this CPU runs"):
+        _core.BatchSimulator(sims()[:1], lanes="sse9")
 
 
 def test_to_parquet_round_trip_and_never_replaces_a_foreign_file(tmp_path):
