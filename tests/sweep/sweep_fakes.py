@@ -47,3 +47,35 @@ def crashing_runner(scenario, overrides):
     return analytic_runner(
         scenario, {k: overrides[k] for k in ("a", "b", "delay") if k in overrides}
     )
+
+
+def kim_short_sweep(name: str, title: str, runs: int, seed: int, extra: str = "") -> str:
+    """The sweep file of the end-to-end tests: kim2014-testbed shortened to 12 s (its
+    metric windows moved inside), Q's time constant on a grid and the Coulomb friction
+    drawn, plus ``extra`` (more ``[[vary]]`` tables)."""
+    return f"""
+name = "{name}"
+title = "{title}"
+scenario = "kim2014-testbed"
+runs = {runs}
+seed = {seed}
+
+[overrides]
+duration = 12.0
+"metrics.realised_stiffness_neg.window" = [7.5, 9.0]
+"metrics.residual_after_unload.window" = [11.5, 12.0]
+"metrics.final_residual.window" = [11.0, 12.0]
+"metrics.follow_error_rms.window" = [0.0, 12.0]
+
+[[vary]]
+field = "variants.dob.controllers.0.tau"
+grid = [0.003, 0.01]
+
+[[vary]]
+field = "friction.f_c"
+also = ["friction.f_s"]
+dist = "uniform"
+low = -0.5
+high = 1.0
+mode = "relative"
+{extra}"""

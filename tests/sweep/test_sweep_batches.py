@@ -12,36 +12,12 @@ import sys
 
 import pandas as pd
 import pytest
+from sweep_fakes import kim_short_sweep
 
 from flexjoint.sweep import engines, run_sweep
 
 RUNS = 8
-SHORT = f"""
-name = "kim2014-batches"
-title = "kim2014-testbed, 12 s, for the batch tests"
-scenario = "kim2014-testbed"
-runs = {RUNS}
-seed = 5
-
-[overrides]
-duration = 12.0
-"metrics.realised_stiffness_neg.window" = [7.5, 9.0]
-"metrics.residual_after_unload.window" = [11.5, 12.0]
-"metrics.final_residual.window" = [11.0, 12.0]
-"metrics.follow_error_rms.window" = [0.0, 12.0]
-
-[[vary]]
-field = "variants.dob.controllers.0.tau"
-grid = [0.003, 0.01]
-
-[[vary]]
-field = "friction.f_c"
-also = ["friction.f_s"]
-dist = "uniform"
-low = -0.5
-high = 1.0
-mode = "relative"
-"""
+SHORT = kim_short_sweep("kim2014-batches", "kim2014-testbed, 12 s, for the batch tests", RUNS, 5)
 VOLATILE = ["elapsed_s", "worker", "attempts"]
 
 

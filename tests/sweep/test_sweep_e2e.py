@@ -14,6 +14,7 @@ import time
 import pandas as pd
 import psutil
 import pytest
+from sweep_fakes import kim_short_sweep
 
 from flexjoint.cli import main as cli_main
 from flexjoint.sweep import load_sweep, reproduce_run, run_sweep
@@ -23,39 +24,20 @@ PY = sys.executable
 RUNS = 24
 VOLATILE = ["elapsed_s", "worker", "attempts"]  # where and how fast, not what
 
-SHORT = f"""
-name = "kim2014-short"
-title = "kim2014-testbed, 12 s, for tests"
-scenario = "kim2014-testbed"
-runs = {RUNS}
-seed = 11
-
-[overrides]
-duration = 12.0
-"metrics.realised_stiffness_neg.window" = [7.5, 9.0]
-"metrics.residual_after_unload.window" = [11.5, 12.0]
-"metrics.final_residual.window" = [11.0, 12.0]
-"metrics.follow_error_rms.window" = [0.0, 12.0]
-
-[[vary]]
-field = "variants.dob.controllers.0.tau"
-grid = [0.003, 0.01]
-
-[[vary]]
-field = "friction.f_c"
-also = ["friction.f_s"]
-dist = "uniform"
-low = -0.5
-high = 1.0
-mode = "relative"
-
+SHORT = kim_short_sweep(
+    "kim2014-short",
+    "kim2014-testbed, 12 s, for tests",
+    RUNS,
+    11,
+    extra="""
 [[vary]]
 field = "drive.B"
 dist = "uniform"
 low = -0.3
 high = 0.3
 mode = "relative"
-"""
+""",
+)
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import threading
 
 import pandas as pd
 import pytest
-from sweep_fakes import analytic_runner
+from sweep_fakes import analytic_runner, kim_short_sweep
 
 from flexjoint.cli import main as cli_main
 from flexjoint.sweep import engines, run_sweep
@@ -20,32 +20,7 @@ from flexjoint.sweep.engines import local_engine
 
 VOLATILE = ["elapsed_s", "worker", "attempts"]  # where and how fast, not what
 
-KIM = """
-name = "kim2014-threads"
-title = "kim2014-testbed, 12 s, threads against processes"
-scenario = "kim2014-testbed"
-runs = 8
-seed = 7
-
-[overrides]
-duration = 12.0
-"metrics.realised_stiffness_neg.window" = [7.5, 9.0]
-"metrics.residual_after_unload.window" = [11.5, 12.0]
-"metrics.final_residual.window" = [11.0, 12.0]
-"metrics.follow_error_rms.window" = [0.0, 12.0]
-
-[[vary]]
-field = "variants.dob.controllers.0.tau"
-grid = [0.003, 0.01]
-
-[[vary]]
-field = "friction.f_c"
-also = ["friction.f_s"]
-dist = "uniform"
-low = -0.5
-high = 1.0
-mode = "relative"
-"""
+KIM = kim_short_sweep("kim2014-threads", "kim2014-testbed, 12 s, threads against processes", 8, 7)
 
 # the Panda with Cartesian metrics (one Pinocchio model shared by the threads), Le-Tien's
 # Kq = "auto" designs (one content cache shared by the threads), noise seeds per run
