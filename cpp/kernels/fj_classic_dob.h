@@ -22,6 +22,17 @@ typedef struct {
     fj_dss q;    /* Q(z): u -> Q u */
 } fj_classic_dob;
 
+/* The law, whatever realises the filters: py = (Pn^-1 Q)(z) y[k], q0 = Q's output for
+ * the input 0 (its state's part), dq = Q's direct feedthrough.  Returns u[k]; *d_hat
+ * the disturbance estimate. */
+FJ_INLINE fj_real fj_classic_dob_law(fj_real v, fj_real py, fj_real q0, fj_real dq,
+                                     fj_real *d_hat)
+{
+    const fj_real u = (v - py + q0) / (FJ_C(1.0) - dq);
+    *d_hat = py - (q0 + dq * u);
+    return u;
+}
+
 /* One tick: v the outer controller's command, y the measured position; the filters'
  * states pnq_x, q_x and a scratch tmp (max order values).  Returns u; *d_hat the
  * disturbance estimate. */
@@ -31,9 +42,7 @@ FJ_INLINE fj_real fj_classic_dob_step(const fj_classic_dob *p, fj_real *pnq_x,
 {
     const fj_real py = fj_dss_step(&p->pnq, pnq_x, tmp, y);
     const fj_real qx = fj_dss_output(&p->q, q_x, FJ_C(0.0)); /* C_q x_q[k] */
-    const fj_real dq = p->q.D;
-    const fj_real u = (v - py + qx) / (FJ_C(1.0) - dq);
-    *d_hat = py - (qx + dq * u);
+    const fj_real u = fj_classic_dob_law(v, py, qx, p->q.D, d_hat);
     (void)fj_dss_step(&p->q, q_x, tmp, u);
     return u;
 }

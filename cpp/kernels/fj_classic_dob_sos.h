@@ -1,6 +1,6 @@
 /* fj_classic_dob_sos.h: the classic disturbance observer of Lee & Jung (fj_classic_dob.h)
  * with both filters as cascades of second-order sections (fj_sos.h), one joint at one
- * tick.  The law is the same,
+ * tick.  The law is the same, fj_classic_dob_law of fj_classic_dob.h,
  *
  *   d_hat[k] = (Pn^-1 Q)(z) y[k] - Q(z) u[k],   u[k] = v[k] - d_hat[k],
  *   u[k] = (v[k] - (Pn^-1 Q)(z) y[k] + Q_0[k]) / (1 - D_q),
@@ -15,6 +15,7 @@
 #define FJ_CLASSIC_DOB_SOS_H
 
 #ifndef FJ_EMBEDDED
+#include "fj_classic_dob.h"
 #include "fj_real.h"
 #include "fj_sos.h"
 #endif
@@ -30,9 +31,7 @@ FJ_INLINE fj_real fj_classic_dob_sos_step(const fj_classic_dob_sos* p, fj_real* 
                                           fj_real v, fj_real y, fj_real* d_hat) {
   const fj_real py = fj_sos_step(&p->pnq, pnq_s, y);
   const fj_real q0 = fj_sos_free(&p->q, q_s);
-  const fj_real dq = fj_sos_feedthrough(&p->q);
-  const fj_real u = (v - py + q0) / (FJ_C(1.0) - dq);
-  *d_hat = py - (q0 + dq * u);
+  const fj_real u = fj_classic_dob_law(v, py, q0, fj_sos_feedthrough(&p->q), d_hat);
   (void)fj_sos_step(&p->q, q_s, u);
   return u;
 }

@@ -86,7 +86,10 @@ def test_a_scenario_table_chooses_the_sections(tmp_path):
     args = ["c", str(toml), "--variant", "dob-q31", "--precision", "float", "--out", str(out)]
     assert main([*args, "--prefix", "lj"]) == 0
     code = (out / "lj.c").read_text()
-    assert "fj_classic_dob_sos_step(&par[i]" in code and "fj_classic_dob_step(" not in code
+    # the sections' step is called; the state-space step is not (its kernel is embedded
+    # only for the law both share, fj_classic_dob_law)
+    assert "fj_classic_dob_sos_step(&par[i]" in code and "fj_classic_dob_step(&" not in code
+    assert "fj_classic_dob_law(v, py, q0, fj_sos_feedthrough" in code
     assert "realization = sos" in (out / "lj.h").read_text()
     need("gcc")
     exe = toolchain.compile_c("gcc", [out / "lj.c", out / "lj_test.c"], tmp_path / "t", ["-O2"])

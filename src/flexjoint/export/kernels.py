@@ -20,7 +20,7 @@ KERNELS: dict[str, tuple[str, ...]] = {
     "fj_motor_dob": ("fj_real", "fj_dss"),
     "fj_classic_dob": ("fj_real", "fj_dss"),
     "fj_sos": ("fj_real",),
-    "fj_classic_dob_sos": ("fj_real", "fj_sos"),
+    "fj_classic_dob_sos": ("fj_real", "fj_classic_dob", "fj_sos"),
     "fj_motor_pd": ("fj_real",),
     "fj_gravity_pd": ("fj_real",),
     "fj_inertia_reshaping": ("fj_real",),
