@@ -79,3 +79,24 @@ low = -0.5
 high = 1.0
 mode = "relative"
 {extra}"""
+
+
+def signal_on_write(monkeypatch, sig: int, nth: int = 3) -> None:
+    """Send this process ``sig`` the moment the ``nth`` record file of a sweep is in
+    place (inside ``RunStore.write``, the window where an exception would keep the record
+    out of the table)."""
+    import os
+
+    from flexjoint.sweep.store import RunStore
+
+    real_write = RunStore.write
+    written = []
+
+    def write_then_signal(self, record):
+        stored = real_write(self, record)
+        written.append(record["index"])
+        if len(written) == nth:
+            os.kill(os.getpid(), sig)  # handled at the next bytecode: still inside write
+        return stored
+
+    monkeypatch.setattr(RunStore, "write", write_then_signal)

@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
-from sweep_fakes import analytic_runner, crashing_runner
+from sweep_fakes import analytic_runner, crashing_runner, signal_on_write
 
 from flexjoint.sweep import SweepError, draw, list_sweeps, load_sweep, run_sweep
 from flexjoint.sweep.sampler import grid_cell
@@ -456,17 +456,7 @@ def test_signal_right_after_a_record_is_written_still_tables_it(tmp_path, monkey
     import psutil
 
     sig = getattr(signal, signame)
-    real_write = RunStore.write
-    written = []
-
-    def write_then_signal(self, record):
-        stored = real_write(self, record)
-        written.append(record["index"])
-        if len(written) == 3:
-            os.kill(os.getpid(), sig)  # handled at the next bytecode: still inside write
-        return stored
-
-    monkeypatch.setattr(RunStore, "write", write_then_signal)
+    signal_on_write(monkeypatch, sig)
     before = {p.pid for p in psutil.Process().children(recursive=True)}
     out = tmp_path / "o"
     with pytest.raises(KeyboardInterrupt) as e:

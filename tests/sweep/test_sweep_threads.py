@@ -12,7 +12,7 @@ import threading
 
 import pandas as pd
 import pytest
-from sweep_fakes import analytic_runner, kim_short_sweep
+from sweep_fakes import analytic_runner, kim_short_sweep, signal_on_write
 
 from flexjoint.cli import main as cli_main
 from flexjoint.sweep import engines, run_sweep
@@ -193,24 +193,12 @@ def test_a_signal_on_threads_stops_with_the_table_of_the_records_on_disk(
     """The signal comes the moment the 3rd record file is in place: the sweep stops, its
     threads are joined before run_sweep raises, and the table holds exactly the records
     on disk (that one included)."""
-    import os
     import signal
 
     from flexjoint.sweep.schema import load_sweep
-    from flexjoint.sweep.store import RunStore
 
     sig = getattr(signal, signame)
-    real_write = RunStore.write
-    written = []
-
-    def write_then_signal(self, record):
-        stored = real_write(self, record)
-        written.append(record["index"])
-        if len(written) == 3:
-            os.kill(os.getpid(), sig)  # handled at the next bytecode: still inside write
-        return stored
-
-    monkeypatch.setattr(RunStore, "write", write_then_signal)
+    signal_on_write(monkeypatch, sig)
     spec = load_sweep(
         {
             "name": "fake",
