@@ -117,14 +117,20 @@ int main(void)
 """
 
 
-@pytest.mark.parametrize("precision", ["double", "float"])
-def test_kernels_build_alone_as_strict_c99_and_compute_the_law(tmp_path, precision):
+def _run_alone(tmp_path, program: str, precision: str) -> str:
+    """The output of ``program`` compiled against the kernels' source folder alone (the
+    project's strict C99 flags of ``toolchain.compile_c``), in ``precision``."""
     need("gcc")
     src = tmp_path / "main.c"
-    src.write_text(_PROGRAM)
+    src.write_text(program)
     flags = ["-I", str(SOURCE_KERNELS)] + (["-DFJ_REAL_FLOAT"] if precision == "float" else [])
     exe = toolchain.compile_c("gcc", [src], tmp_path / "main", flags)
-    u, e_n, tau_a, th_n, dth_n = map(float, toolchain.run([exe]).stdout.split())
+    return toolchain.run([exe]).stdout
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_kernels_build_alone_as_strict_c99_and_compute_the_law(tmp_path, precision):
+    u, e_n, tau_a, th_n, dth_n = map(float, _run_alone(tmp_path, _PROGRAM, precision).split())
     # e_n = 1 - 0.75, de = 0 - 0.5, tau_a = 0.5 e_n + 3 de (C0's state 0), u = 2 + tau_a
     assert e_n == 0.25 and tau_a == 0.125 - 1.5 and u == 2.0 + tau_a
     # Dn = 0: double integrator 2 ddth = tau_c - ts = 1 over 0.01 s from rest at th 1
@@ -186,12 +192,7 @@ int main(void)
 
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_the_section_kernels_build_alone_and_compute_the_law(tmp_path, precision):
-    need("gcc")
-    src = tmp_path / "sos.c"
-    src.write_text(_SOS_PROGRAM)
-    flags = ["-I", str(SOURCE_KERNELS)] + (["-DFJ_REAL_FLOAT"] if precision == "float" else [])
-    exe = toolchain.compile_c("gcc", [src], tmp_path / "sos", flags)
-    first, second = toolchain.run([exe]).stdout.splitlines()
+    first, second = _run_alone(tmp_path, _SOS_PROGRAM, precision).splitlines()
     # the impulse response of 0.5/(z - 0.5): 0, 0.5, 0.25, 0.125; no feedthrough
     assert list(map(float, first.split())) == [0.0, 0.5, 0.25, 0.125, 0.0]
     # tick 0: u = v - (Pn^-1 Q) y + Q_0 = 1 - 0 + 0, d_hat = 0; tick 1: (Pn^-1 Q) y = 0.5
