@@ -128,3 +128,9 @@ def test_a_missing_urdf_file_gives_one_error_not_a_wrapped_one(tmp_path):
     msg = str(e.value)
     assert msg.count("robot.urdf") == 1 and "expected a readable URDF file" in msg
     assert "Pinocchio can parse" not in msg
+
+
+def test_a_urdf_path_that_is_no_regular_file_is_refused_without_reading_it():
+    # /dev/zero never ends: hashing it must not start
+    with pytest.raises(ParameterError, match=r"robot\.urdf: got '/dev/zero', expected a regular"):
+        UrdfRobot.available_joints("/dev/zero")

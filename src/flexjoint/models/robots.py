@@ -293,10 +293,16 @@ def _urdf_content(path: str) -> tuple[str, bytes]:
     """A URDF file's cache key: its path (meshes and includes are relative to it) and the
     BLAKE2b digest of its bytes, so that an edited file is parsed again."""
     import hashlib
+    import stat
 
     try:
+        h = hashlib.blake2b(digest_size=20)
         with open(path, "rb") as f:
-            return path, hashlib.blake2b(f.read(), digest_size=20).digest()
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # a FIFO or device never ends
+                raise ParameterError("robot.urdf", path, "a regular URDF file")
+            for chunk in iter(lambda: f.read(1 << 20), b""):  # streamed: no file-sized buffer
+                h.update(chunk)
+        return path, h.digest()
     except OSError as e:  # gone or unreadable since the description was made
         raise ParameterError("robot.urdf", path, f"a readable URDF file ({e.strerror})") from None
 
