@@ -27,6 +27,7 @@ from flexjoint.errors import (
     check_nonnegative,
     check_positive,
 )
+from flexjoint.models._fields import check_fields, checked
 from flexjoint.models.drive import Drive
 from flexjoint.models.friction import Friction
 
@@ -83,12 +84,11 @@ class InvertedStick(LinkModel):
     ``InvertedStick.one_wheel()`` = 10.5 q'' - 58.5 sin q.
     """
 
-    inertia: float = 10.5
-    mgl: float = 58.5
+    inertia: float = checked(check_positive, "kg m^2", default=10.5)
+    mgl: float = checked(check_nonnegative, "Nm", default=58.5)
 
     def __post_init__(self):
-        object.__setattr__(self, "inertia", check_positive("robot.inertia", self.inertia, "kg m^2"))
-        object.__setattr__(self, "mgl", check_nonnegative("robot.mgl", self.mgl, "Nm"))
+        check_fields(self, "robot")
 
     @classmethod
     def one_wheel(cls) -> InvertedStick:
@@ -111,31 +111,18 @@ class PlanarArm2(LinkModel):
     inertias about the centres of mass [kg m^2].
     """
 
-    m1: float = 1.0
-    m2: float = 1.0
-    l1: float = 0.5
-    l2: float = 0.5
-    lc1: float = 0.25
-    lc2: float = 0.25
-    I1: float = 0.02
-    I2: float = 0.02
-    g: float = 9.81
+    m1: float = checked(check_positive, "kg", default=1.0)
+    m2: float = checked(check_positive, "kg", default=1.0)
+    l1: float = checked(check_positive, "m", default=0.5)
+    l2: float = checked(check_positive, "m", default=0.5)
+    lc1: float = checked(check_nonnegative, "m", default=0.25)
+    lc2: float = checked(check_nonnegative, "m", default=0.25)
+    I1: float = checked(check_nonnegative, "kg m^2", default=0.02)
+    I2: float = checked(check_nonnegative, "kg m^2", default=0.02)
+    g: float = checked(check_nonnegative, "m/s^2", default=9.81)
 
     def __post_init__(self):
-        for name, unit in (("m1", "kg"), ("m2", "kg"), ("l1", "m"), ("l2", "m")):
-            object.__setattr__(
-                self, name, check_positive(f"robot.{name}", getattr(self, name), unit)
-            )
-        for name, unit in (
-            ("lc1", "m"),
-            ("lc2", "m"),
-            ("I1", "kg m^2"),
-            ("I2", "kg m^2"),
-            ("g", "m/s^2"),
-        ):
-            object.__setattr__(
-                self, name, check_nonnegative(f"robot.{name}", getattr(self, name), unit)
-            )
+        check_fields(self, "robot")
 
     n = 2
 

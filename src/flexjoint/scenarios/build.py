@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from typing import Any
 
 import numpy as np
 
@@ -90,6 +91,11 @@ def per_joint(name: str, v, n: int, file: str) -> np.ndarray:
     return np.full(n, float(v))
 
 
+def of_table(model: type, table: Any) -> Any:
+    """The frozen ``model`` of its table (:func:`flexjoint.scenarios.schema.declared`)."""
+    return model(**{f.name: getattr(table, f.name) for f in dataclasses.fields(model)})
+
+
 def link_model(sc):
     """The scenario's :class:`~flexjoint.models.LinkModel`."""
     r, file = sc.model.robot, sc.source
@@ -97,9 +103,9 @@ def link_model(sc):
         if r.kind == "inertia":
             return InertiaLinks(tuple(per_joint("robot.J", r.J, sc.n, file)))
         if r.kind == "inverted_stick":
-            return InvertedStick(r.inertia, r.mgl)
+            return of_table(InvertedStick, r)
         if r.kind == "planar2":
-            return PlanarArm2(r.m1, r.m2, r.l1, r.l2, r.lc1, r.lc2, r.I1, r.I2, r.g)
+            return of_table(PlanarArm2, r)
         if r.kind == "panda":
             return UrdfRobot(str(panda_urdf_path()), PANDA_JOINTS, r.gravity, r.dynamics)
         return UrdfRobot(urdf_path(r, sc.base_dir), tuple(r.joints), r.gravity, r.dynamics)
@@ -204,7 +210,7 @@ def sensors(sc, variant=None):
     s = variant.sensors if variant is not None and variant.sensors is not None else sc.model.sensors
     prefix = "sensors"
     try:
-        obj = Sensors(**{f.name: getattr(s, f.name) for f in dataclasses.fields(Sensors)})
+        obj = of_table(Sensors, s)
     except ParameterError as e:
         raise from_parameter_error(sc.source, prefix, e) from None
     return obj, s.delay

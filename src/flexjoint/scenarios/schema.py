@@ -22,14 +22,32 @@ Structure::
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
-from typing import Annotated, Any, Literal, Union, get_args
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, get_args
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictStr
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictStr,
+    create_model,
+)
 
-from flexjoint.errors import ParameterError, check_int, is_finite_number, is_number
-from flexjoint.models.robots import Dynamics
+from flexjoint.errors import (
+    ParameterError,
+    check_finite,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    is_finite_number,
+    is_number,
+)
+from flexjoint.models.robots import Dynamics, InvertedStick, PlanarArm2
+from flexjoint.models.sensors import Sensors
 from flexjoint.scenarios.metrics import MetricKind
 from flexjoint.sim.experiment import MAX_SEED, MAX_STEPS
 
@@ -205,6 +223,28 @@ class _M(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+#: the table's rule of each check of :mod:`flexjoint.errors` a model's field declares
+_RULES = {check_positive: "pos", check_nonnegative: "nonneg", check_finite: "finite"}
+
+
+def declared(model: type, name: str, kind: Any = None, **after: Any) -> type[_M]:
+    """The table of the frozen ``model``, from its fields' declarations
+    (:func:`flexjoint.models._fields.checked`): each with its rule, unit and default (a
+    ``bool`` field strict); ``kind``: the discriminator's literal type, first; ``after``:
+    ``(type, default)`` of the table's own fields, last."""
+    fields: dict[str, Any] = {} if kind is None else {"kind": (kind, ...)}
+    for f in dataclasses.fields(model):
+        check = f.metadata.get("check")
+        if check is not None:
+            typ: Any = Annotated[float, Num(_RULES[check], f.metadata["unit"])]
+        elif f.type in ("bool", bool):
+            typ = StrictBool
+        else:  # (a model's field the tables cannot declare: a programming error)
+            raise TypeError(f"{model.__name__}.{f.name}: no table rule for {f.type!r}")
+        fields[f.name] = (typ, f.default)
+    return create_model(name, __base__=_M, __doc__=model.__doc__, **fields, **after)
+
+
 # ---------------------------------------------------------------------------------------
 # Robot
 # ---------------------------------------------------------------------------------------
@@ -215,27 +255,24 @@ class InertiaRobot(_M):
     J: Annotated[PerJoint, Vec("pos", "kg m^2")]
 
 
-class StickRobot(_M):
-    """Inverted stick ``inertia q'' - mgl sin q = tau`` (Lee & Jung)."""
+if TYPE_CHECKING:  # the tables below are made at run time; for mypy: any field
 
-    kind: Literal["inverted_stick"]
-    inertia: Annotated[float, Num("pos", "kg m^2")] = 10.5
-    mgl: Annotated[float, Num("nonneg", "Nm")] = 58.5
+    class _Declared(_M):
+        def __getattr__(self, name: str) -> Any: ...
 
+    class StickRobot(_Declared):
+        kind: Literal["inverted_stick"]
 
-class Planar2Robot(_M):
-    """Two-link arm in a vertical plane."""
+    class Planar2Robot(_Declared):
+        kind: Literal["planar2"]
 
-    kind: Literal["planar2"]
-    m1: Annotated[float, Num("pos", "kg")] = 1.0
-    m2: Annotated[float, Num("pos", "kg")] = 1.0
-    l1: Annotated[float, Num("pos", "m")] = 0.5
-    l2: Annotated[float, Num("pos", "m")] = 0.5
-    lc1: Annotated[float, Num("nonneg", "m")] = 0.25
-    lc2: Annotated[float, Num("nonneg", "m")] = 0.25
-    I1: Annotated[float, Num("nonneg", "kg m^2")] = 0.02
-    I2: Annotated[float, Num("nonneg", "kg m^2")] = 0.02
-    g: Annotated[float, Num("nonneg", "m/s^2")] = 9.81
+    class SensorsModel(_Declared): ...
+
+else:
+    #: Inverted stick ``inertia q'' - mgl sin q = tau`` (Lee & Jung)
+    StickRobot = declared(InvertedStick, "StickRobot", kind=Literal["inverted_stick"])
+    #: Two-link arm in a vertical plane
+    Planar2Robot = declared(PlanarArm2, "Planar2Robot", kind=Literal["planar2"])
 
 
 def _gravity(v: Any):
@@ -324,15 +361,9 @@ class FrictionModel(_M):
     scale: Annotated[float, Num("nonneg", "-")] = 1.0
 
 
-class SensorsModel(_M):
-    theta_resolution: Annotated[float, Num("nonneg", "rad")] = 0.0
-    q_resolution: Annotated[float, Num("nonneg", "rad")] = 0.0
-    theta_noise: Annotated[float, Num("nonneg", "rad")] = 0.0
-    q_noise: Annotated[float, Num("nonneg", "rad")] = 0.0
-    tau_noise: Annotated[float, Num("nonneg", "Nm")] = 0.0
-    tau_bias: Annotated[float, Num("finite", "Nm")] = 0.0
-    exact_velocity: StrictBool = True
-    delay: Delay = 0
+if not TYPE_CHECKING:
+    #: the sensors of every joint, and the bus's delay [sensor samples]
+    SensorsModel = declared(Sensors, "SensorsModel", delay=(Delay, 0))
 
 
 # ---------------------------------------------------------------------------------------
