@@ -27,7 +27,7 @@ namespace flexjoint {
 struct SimLog;
 }
 // The log of a run as a dict of numpy arrays (bind_engine.cpp; SimulationResult.from_core).
-nb::dict sim_log_to_dict(const flexjoint::SimLog& log);
+nb::dict sim_log_to_dict(flexjoint::SimLog&& log);
 
 // Every array argument of a binding is checked before it reaches the core's raw loops:
 // ValueError "<fn>: <arg> has 3 values, expected 7 (one per joint)".

@@ -41,7 +41,7 @@ void bind_batch(nb::module_& m) {
               logs = b.run(duration);
             }
             nb::list out;
-            for (const SimLog& log : logs) out.append(sim_log_to_dict(log));
+            for (SimLog& log : logs) out.append(sim_log_to_dict(std::move(log)));
             return out;
           },
           "duration"_a,

@@ -23,42 +23,44 @@ namespace {
 
 using Array = nb::ndarray<nb::numpy, double>;
 
-// Copies a row-major (samples x n) buffer into a new numpy array.
-nb::object to_numpy(const std::vector<double>& v, std::size_t rows, std::size_t cols) {
-  const std::size_t count = rows * (cols == 0 ? 1 : cols);
-  auto* data = new double[count];
-  std::copy(v.begin(), v.begin() + count, data);
-  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+// Hands a row-major (samples x n) buffer over to a numpy array, without a copy: the array
+// owns the vector's memory from here on (the first rows * cols values; a longer vector,
+// after a divergence, keeps its unused tail until the array goes).
+nb::object to_numpy(std::vector<double>&& v, std::size_t rows, std::size_t cols) {
+  auto* owned = new std::vector<double>(std::move(v));
+  if (owned->capacity() == 0) owned->reserve(1);  // (an empty log: still a valid pointer)
+  nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
+  double* data = owned->data();
   if (cols == 0) return nb::cast(Array(data, {rows}, owner));
   return nb::cast(Array(data, {rows, cols}, owner));
 }
 
-nb::dict log_to_dict(const SimLog& log) {
+nb::dict log_to_dict(SimLog&& log) {
   nb::dict d;
   const std::size_t S = log.samples, n = log.n;
-  d["t"] = to_numpy(log.t, S, 0);
-  d["q"] = to_numpy(log.q, S, n);
-  d["dq"] = to_numpy(log.dq, S, n);
-  d["theta"] = to_numpy(log.theta, S, n);
-  d["dtheta"] = to_numpy(log.dtheta, S, n);
-  d["z"] = to_numpy(log.z, S, n);
-  d["tau_s"] = to_numpy(log.tau_s, S, n);
-  d["tau_f"] = to_numpy(log.tau_f, S, n);
-  d["u"] = to_numpy(log.u, S, n);
-  d["tau_ext_link"] = to_numpy(log.tau_ext_l, S, n);
-  d["tau_ext_motor"] = to_numpy(log.tau_ext_m, S, n);
-  d["q_d"] = to_numpy(log.q_d, S, n);
+  d["t"] = to_numpy(std::move(log.t), S, 0);
+  d["q"] = to_numpy(std::move(log.q), S, n);
+  d["dq"] = to_numpy(std::move(log.dq), S, n);
+  d["theta"] = to_numpy(std::move(log.theta), S, n);
+  d["dtheta"] = to_numpy(std::move(log.dtheta), S, n);
+  d["z"] = to_numpy(std::move(log.z), S, n);
+  d["tau_s"] = to_numpy(std::move(log.tau_s), S, n);
+  d["tau_f"] = to_numpy(std::move(log.tau_f), S, n);
+  d["u"] = to_numpy(std::move(log.u), S, n);
+  d["tau_ext_link"] = to_numpy(std::move(log.tau_ext_l), S, n);
+  d["tau_ext_motor"] = to_numpy(std::move(log.tau_ext_m), S, n);
+  d["q_d"] = to_numpy(std::move(log.q_d), S, n);
   nb::dict blocks;
   for (std::size_t i = 0; i < log.block_names.size(); ++i)
-    blocks[nb::str(log.block_names[i].c_str())] = to_numpy(log.block_values[i], S, n);
+    blocks[nb::str(log.block_names[i].c_str())] = to_numpy(std::move(log.block_values[i]), S, n);
   d["blocks"] = blocks;
   // the sampled bus (SimOptions::log_bus): empty without it
   nb::dict bus;
   const std::size_t B = static_cast<std::size_t>(log.bus.samples);
   if (!log.bus.names.empty()) {
-    bus["t"] = to_numpy(log.bus.t, B, 0);
+    bus["t"] = to_numpy(std::move(log.bus.t), B, 0);
     for (std::size_t i = 0; i < log.bus.names.size(); ++i)
-      bus[nb::str(log.bus.names[i].c_str())] = to_numpy(log.bus.values[i], B, n);
+      bus[nb::str(log.bus.names[i].c_str())] = to_numpy(std::move(log.bus.values[i]), B, n);
   }
   d["bus"] = bus;
   d["diverged"] = log.diverged;
@@ -222,7 +224,7 @@ void bind_engine(nb::module_& m) {
               nb::gil_scoped_release r;
               log = s.run(duration);
             }
-            return log_to_dict(log);
+            return log_to_dict(std::move(log));
           },
           "duration"_a,
           "Runs from t = 0; LogBudgetError (a ValueError) before anything is allocated when "
@@ -341,4 +343,4 @@ void bind_engine(nb::module_& m) {
 }
 
 // bind.hpp: the same dict for the runs of a batch (bind_batch.cpp).
-nb::dict sim_log_to_dict(const SimLog& log) { return log_to_dict(log); }
+nb::dict sim_log_to_dict(SimLog&& log) { return log_to_dict(std::move(log)); }

@@ -1129,6 +1129,26 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
   }
 }
 
+// A row of each run's log at a step that fast_inputs prepared: the state and the external
+// torques the lanes hold go back to the run (its motor torque is current: fast_inputs
+// saturates it at each tick), then the run logs them as Simulator::record does.  The same
+// numbers as full_inputs' row, without the full path's second evaluation of the signals.
+void BatchSimulator::log_lanes(const BatchLanes& L, std::vector<SimLog>& logs,
+                               std::vector<std::int64_t>& rows) {
+  const int n = n_;
+  for (int l = 0; l < L.used; ++l) {
+    const std::size_t r = L.run[l];
+    Simulator& s = *runs_[r];
+    scatter(L, l);
+    PlantInputs& in = s.in_;
+    for (int i = 0, o = l; i < n; ++i, o += W) {
+      in.tau_ext_l[i] = L.el[o];
+      in.tau_ext_m[i] = L.em[o];
+    }
+    s.record(logs[r], rows[r]++);
+  }
+}
+
 void BatchSimulator::step_plants(const std::vector<std::size_t>& active) {
   // (the plants outside the lanes: one run at a time)
   for (std::size_t r : active) {
@@ -1231,10 +1251,12 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
         const int count = together(g, Ls);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
-          if (log_now || L.fresh)
+          if (L.fresh) {
             full_inputs(L, log_now ? &logs : nullptr, &rows);
-          else
+          } else {
             fast_inputs(L);
+            if (log_now) log_lanes(L, logs, rows);
+          }
         }
         lanes_step(lanes_code_, Ls, count, n_, h_, exact_, true);
         for (int c = 0; c < count; ++c) {

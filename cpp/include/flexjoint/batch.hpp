@@ -87,6 +87,8 @@ class BatchSimulator {
   // a log row) and gathered into the lanes ("full"), or only what changes ("fast").
   void full_inputs(BatchLanes& L, std::vector<SimLog>* logs, std::vector<std::int64_t>* rows);
   void fast_inputs(BatchLanes& L);
+  // after fast_inputs: each run's row of its log, its state and inputs from the lanes
+  void log_lanes(const BatchLanes& L, std::vector<SimLog>& logs, std::vector<std::int64_t>& rows);
   void scatter(const BatchLanes& L, int lane);  // lane's state into its run's Simulator
   long next_event(std::size_t r) const;         // run r's next sensor sample or block tick
   // The lane groups from g stepped together (Ls, at most the lane code's count): how many.
