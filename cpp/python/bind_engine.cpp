@@ -27,6 +27,7 @@ using Array = nb::ndarray<nb::numpy, double>;
 // owns the vector's memory from here on (the first rows * cols values; a longer vector,
 // after a divergence, keeps its unused tail until the array goes).
 nb::object to_numpy(std::vector<double>&& v, std::size_t rows, std::size_t cols) {
+  if (v.size() < rows * (cols == 0 ? 1 : cols)) rows = 0;  // a series not logged (log_only)
   auto* owned = new std::vector<double>(std::move(v));
   if (owned->capacity() == 0) owned->reserve(1);  // (an empty log: still a valid pointer)
   nb::capsule owner(owned, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
@@ -216,6 +217,9 @@ void bind_engine(nb::module_& m) {
            "signal"_a)
       .def("set_feedforward", &Simulator::set_feedforward, "joint"_a, "signal"_a)
       .def("set_initial_state", &Simulator::set_initial_state, "x0"_a)
+      .def("set_log_only", &Simulator::set_log_only, "names"_a,
+           "Log only these series and block signals (full name or last part) from the next "
+           "run on; the others come back with no rows.  [] logs everything.")
       .def(
           "run",
           [](Simulator& s, double duration) {

@@ -263,30 +263,34 @@ void Simulator::step() {
 
 void Simulator::record(SimLog& log, std::int64_t row) {
   const int n = this->n();
-  plant_->outputs(x_, out_);
   log.t[row] = t_;
   const std::size_t o = static_cast<std::size_t>(row) * n;
-  for (int i = 0; i < n; ++i) {
-    log.q[o + i] = x_[i];
-    log.dq[o + i] = x_[n + i];
-    log.theta[o + i] = x_[2 * n + i];
-    log.dtheta[o + i] = x_[3 * n + i];
-    log.z[o + i] = x_[4 * n + i];
-    log.tau_s[o + i] = out_.tau_s[i];
-    log.tau_f[o + i] = out_.tau_f[i];
-    log.u[o + i] = in_.tau_m[i];
-    log.tau_ext_l[o + i] = in_.tau_ext_l[i];
-    log.tau_ext_m[o + i] = in_.tau_ext_m[i];
-    log.q_d[o + i] = bus_.q_d[i];
+  const unsigned pick = log_series_;
+  if (pick & 0x60u) plant_->outputs(x_, out_);  // (tau_s, tau_f)
+  const Vec* src[kLogSeriesCount] = {nullptr,        nullptr,        nullptr,     nullptr,
+                                     nullptr,        &out_.tau_s,    &out_.tau_f, &in_.tau_m,
+                                     &in_.tau_ext_l, &in_.tau_ext_m, &bus_.q_d};
+  std::vector<double>* dst[kLogSeriesCount] = {
+      &log.q,     &log.dq, &log.theta,     &log.dtheta,    &log.z,  &log.tau_s,
+      &log.tau_f, &log.u,  &log.tau_ext_l, &log.tau_ext_m, &log.q_d};
+  for (int k = 0; k < kLogSeriesCount; ++k) {
+    if (!(pick >> k & 1u)) continue;
+    double* out = dst[k]->data() + o;
+    const double* in = k < 5 ? x_.data() + k * n : src[k]->data();
+    for (int i = 0; i < n; ++i) out[i] = in[i];
   }
   std::size_t col = 0;
   for (std::size_t bi = 0; bi < blocks_.size(); ++bi) {
-    const std::size_t names = log_counts_[bi];  // counted once in run()
-    log_buf_.resize(names * n);
+    const std::vector<int>& take = log_pick_[bi];
+    if (take.empty()) continue;  // (a block none of whose signals are logged)
+    log_buf_.resize(log_counts_[bi] * n);
     blocks_[bi]->log(log_buf_.data());
-    const std::vector<double>& buf = log_buf_;
-    for (std::size_t s = 0; s < names; ++s, ++col)
-      for (int i = 0; i < n; ++i) log.block_values[col][o + i] = buf[s * n + i];
+    const double* buf = log_buf_.data();
+    for (std::size_t s = 0; s < take.size(); ++s) {
+      if (take[s] < 0) continue;
+      double* out = log.block_values[col++].data() + o;
+      for (int i = 0; i < n; ++i) out[i] = buf[s * n + i];
+    }
   }
 }
 
@@ -388,15 +392,41 @@ void Simulator::open_log(SimLog& log, std::int64_t steps) {
   const std::size_t cells = static_cast<std::size_t>(samples) * static_cast<std::size_t>(n);
   log.n = n;
   log.t.assign(static_cast<std::size_t>(samples), 0.0);
-  for (auto* v : {&log.q, &log.dq, &log.theta, &log.dtheta, &log.z, &log.tau_s, &log.tau_f, &log.u,
-                  &log.tau_ext_l, &log.tau_ext_m, &log.q_d})
-    v->assign(cells, 0.0);
+  // log_only: a name is logged when it is asked for, a block signal also by its last part
+  const std::vector<std::string>& only = opt_.log_only;
+  auto wanted = [&only](const std::string& full, const std::string& last) {
+    if (only.empty()) return true;
+    for (const std::string& w : only)
+      if (w == full || w == last) return true;
+    return false;
+  };
+  std::vector<double>* series[kLogSeriesCount] = {
+      &log.q,     &log.dq, &log.theta,     &log.dtheta,    &log.z,  &log.tau_s,
+      &log.tau_f, &log.u,  &log.tau_ext_l, &log.tau_ext_m, &log.q_d};
+  log_series_ = 0;
+  for (int k = 0; k < kLogSeriesCount; ++k) {
+    const bool on = wanted(kLogSeries[k], kLogSeries[k]);
+    if (on) log_series_ |= 1u << k;
+    series[k]->assign(on ? cells : 0, 0.0);
+  }
   log_counts_.clear();
+  log_pick_.assign(blocks_.size(), {});
   for (std::size_t b = 0; b < blocks_.size(); ++b) {
     const auto names = blocks_[b]->log_names();
     log_counts_.push_back(names.size());
-    for (const auto& s : names)
-      log.block_names.push_back(std::to_string(b) + "." + blocks_[b]->kind() + "." + s);
+    std::vector<int> take;
+    bool any = false;
+    for (const auto& s : names) {
+      const std::string full = std::to_string(b) + "." + blocks_[b]->kind() + "." + s;
+      if (wanted(full, s)) {
+        take.push_back(static_cast<int>(log.block_names.size()));
+        log.block_names.push_back(full);
+        any = true;
+      } else {
+        take.push_back(-1);
+      }
+    }
+    if (any) log_pick_[b] = std::move(take);
   }
   log.block_values.assign(log.block_names.size(), std::vector<double>(cells, 0.0));
   bus_log_ = BusLog{};

@@ -142,3 +142,55 @@ TEST_CASE("the sampled bus: one row per tick, counted in the budget, nothing aft
   for (int k = 0; k < 20; ++k) on->step();
   CHECK(on->run(0.01).bus.values == b.bus.values);
 }
+
+TEST_CASE("log_only: the series and block signals asked for, the same numbers, the rest empty") {
+  auto make = [](std::vector<std::string> only) {
+    SimOptions o;
+    o.log_every = 3;
+    o.log_only = std::move(only);
+    std::vector<DriveParams> d(2);
+    for (auto& x : d) {
+      x.B = 0.5;
+      x.K = 2000.0;
+      x.D = 5.0;
+    }
+    std::vector<FrictionParams> f(2);
+    f[1].kind = FrictionKind::LuGre;
+    f[1].f_c = 1.0;
+    f[1].f_s = 1.2;
+    f[1].v_s = 0.05;
+    f[1].sigma0 = 1e3;
+    f[1].sigma1 = 5.0;
+    auto plant =
+        std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), d, f);
+    auto sim = std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), o);
+    const Vec one = Vec::Ones(2);
+    sim->add_block(std::make_shared<MotorPID>(200 * one, 50 * one, 10 * one, true, 1, nullptr), 4);
+    SignalTerm r;
+    r.kind = TermKind::Sine;
+    r.a = 0.3;
+    r.f = 20.0;
+    sim->set_reference(0, Signal({r}));
+    return sim;
+  };
+  const SimLog all = make({})->run(0.05);
+  const SimLog some = make({"tau_f", "u", "xi", "0.motor_pid.theta_d"})->run(0.05);
+  REQUIRE(some.samples == all.samples);
+  CHECK(some.t == all.t);
+  CHECK(some.tau_f == all.tau_f);
+  CHECK(some.u == all.u);
+  for (const auto* v : {&some.q, &some.dq, &some.theta, &some.dtheta, &some.z, &some.tau_s,
+                        &some.tau_ext_l, &some.tau_ext_m, &some.q_d})
+    CHECK(v->empty());
+  REQUIRE(some.block_names == std::vector<std::string>{"0.motor_pid.xi", "0.motor_pid.theta_d"});
+  for (std::size_t k = 0; k < all.block_names.size(); ++k) {
+    if (all.block_names[k] == "0.motor_pid.xi") CHECK(some.block_values[0] == all.block_values[k]);
+    if (all.block_names[k] == "0.motor_pid.theta_d")
+      CHECK(some.block_values[1] == all.block_values[k]);
+  }
+  // no name of the log: the times alone
+  const SimLog none = make({"t"})->run(0.05);
+  CHECK(none.t == all.t);
+  CHECK(none.q.empty());
+  CHECK(none.block_names.empty());
+}

@@ -32,3 +32,19 @@ def test_run_many_equals_run_for_the_shipped_testbed():
             assert (got.results[v].theta == want.results[v].theta).all()
     # the two scenarios did differ
     assert many[0].metrics != many[1].metrics
+
+
+def test_without_results_the_runs_log_only_what_the_metrics_read_and_give_the_same_metrics():
+    from flexjoint.scenarios.metrics import series_read
+
+    sc = load("kim2014-testbed")
+    assert series_read(sc, "dob") == ("q", "q_d", "tau_ext_link", "theta_n", "theta")
+    assert series_read(sc, "pd") == ("q", "q_d", "tau_ext_link")  # (no theta_n metric)
+    for name in ("kim2014-testbed", "kim2014-feedback"):
+        sc = load(name)
+        kept, lean = run_many([sc], keep_results=True)[0], run_many([sc], keep_results=False)[0]
+        alone = run(sc, keep_results=False)
+        for got in (lean, alone):
+            assert _same_numbers(kept.metrics, got.metrics)
+            assert kept.claims == got.claims and kept.diverged == got.diverged
+            assert not got.results

@@ -105,3 +105,35 @@ def test_a_scenario_variant_has_one_experiment():
     res, _ = run_variant(sc, var.name)
     again = run_experiment(build.robot(sc), build.controllers(sc, var), exp)
     assert np.array_equal(res.u, again.u)
+
+
+def test_log_only_logs_the_names_asked_for_bit_for_bit_and_leaves_the_rest_empty():
+    from flexjoint.sim.controllers.dob import MotorDOB
+
+    dob = MotorDOB(order="3-2", tau=0.01, Bn=2.3, Dn=0.01, inner=PD)
+    full = run_experiment(ROBOT, dob, Experiment(duration=0.2, **_keywords()))
+    some = run_experiment(
+        ROBOT,
+        dob,
+        Experiment(duration=0.2, log_only=("q", "tau_f", "theta_n"), **_keywords()),
+    )
+    assert np.array_equal(some.t, full.t)
+    for name in ("q", "tau_f"):
+        assert np.array_equal(getattr(some, name), getattr(full, name))
+    for name in ("dq", "theta", "dtheta", "z", "tau_s", "u", "tau_ext_link", "q_d"):
+        assert getattr(some, name).shape == (0, 2)  # not logged
+    # a block signal by its last part: only that one, the same numbers
+    assert list(some.signals) == [k for k in full.signals if k.endswith(".theta_n")]
+    key = next(iter(some.signals))
+    assert np.array_equal(some.signals[key], full.signals[key])
+    assert some.n == 2
+    times = run_experiment(ROBOT, dob, Experiment(duration=0.2, log_only=(), **_keywords()))
+    assert np.array_equal(times.t, full.t) and times.q.shape == (0, 2) and not times.signals
+
+
+def test_log_only_refuses_a_name_the_run_does_not_log_before_running():
+    with pytest.raises(ParameterError, match=r"^log_only: got 'theta_n', expected a series \("):
+        run_experiment(ROBOT, PD, Experiment(duration=0.1, log_only=["q", "theta_n"]))
+    for bad in ("q", 3, [""], [1]):
+        with pytest.raises(ParameterError, match=r"^log_only: got .*expected None or a list"):
+            Experiment(log_only=bad)

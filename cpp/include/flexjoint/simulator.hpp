@@ -30,7 +30,17 @@ struct SimOptions {
   std::uint64_t max_log_bytes = kDefaultMaxLogBytes;
   // Also log the sampled bus (SimLog::bus): what the controllers saw at each tick.
   bool log_bus = false;
+  // Log only these series (kLogSeries names) and block signals (a full name
+  // "<i>.<kind>.<signal>" or its last part); the others stay empty (no rows).  Empty: log
+  // everything.  The times are always logged.
+  std::vector<std::string> log_only;
 };
+
+// The plant's logged series, in SimLog's order (and the names log_only takes).
+inline constexpr const char* kLogSeries[] = {
+    "q",     "dq", "theta",        "dtheta",        "z",  "tau_s",
+    "tau_f", "u",  "tau_ext_link", "tau_ext_motor", "q_d"};
+inline constexpr int kLogSeriesCount = 11;
 
 // Thrown by Simulator::run() when the log of the run would pass SimOptions::max_log_bytes.
 class LogBudgetError : public std::invalid_argument {
@@ -85,6 +95,8 @@ class Simulator {
   void set_external_torque(int joint, bool motor_side, Signal s);
   void set_feedforward(int joint, Signal s);
   void set_initial_state(const Vec& x0);
+  // SimOptions::log_only, for the runs from here on.
+  void set_log_only(std::vector<std::string> names) { opt_.log_only = std::move(names); }
   // Runs for `duration` seconds (finite, > 0) from t = 0 (resets everything first).
   // Throws LogBudgetError before allocating anything when the log would need more than
   // SimOptions::max_log_bytes (log_bytes()).
@@ -144,7 +156,11 @@ class Simulator {
   PlantInputs in_;
   PlantOutputs out_;
   Vec u_held_;
-  std::vector<std::size_t> log_counts_;  // signals logged per block (set by run())
+  std::vector<std::size_t> log_counts_;  // signals each block logs (set by open_log())
+  // what open_log() chose of SimOptions::log_only: the plant series (bit k: kLogSeries[k])
+  // and, per block, the indices of its signals in the log (-1: not logged)
+  unsigned log_series_ = 0;
+  std::vector<std::vector<int>> log_pick_;
   std::vector<double> log_buf_;
   BusLog bus_log_;           // filled during run() when log_bus (moved into the SimLog)
   bool bus_log_on_ = false;  // set by open_log(), cleared by reset() and close_log()

@@ -22,7 +22,15 @@ from flexjoint.scenarios.kinematics import cartesian_error
 from flexjoint.scenarios.series import check_series, known_series, series, series_names
 from flexjoint.sim.result import SERIES
 
-__all__ = ["check_series", "series", "compute", "compute_all", "default_series", "KINDS"]
+__all__ = [
+    "check_series",
+    "series",
+    "compute",
+    "compute_all",
+    "default_series",
+    "series_read",
+    "KINDS",
+]
 
 
 def _window_mask(t: np.ndarray, window) -> np.ndarray:
@@ -152,6 +160,27 @@ def compute(spec, res, sc, cache: dict | None = None) -> float:
     if kind == "peak":
         return float(np.max(np.abs(x)))
     raise ValueError(f"metric kind {kind!r}")  # unreachable: the schema restricts kinds
+
+
+def series_read(sc, variant: str) -> tuple[str, ...]:
+    """The series and block signals :func:`compute_all` reads of ``variant``'s result
+    (each once; a block signal only when the variant logs it, else its metric is NaN
+    either way): all that a run must log whose result feeds only its metrics
+    (:attr:`flexjoint.sim.experiment.Experiment.log_only`)."""
+    logged = sc.derived.get("logged", {}).get(variant, ())
+    names: dict[str, None] = {}
+    for spec in sc.model.metrics:
+        if spec.kind == "diverged" or (spec.variants is not None and variant not in spec.variants):
+            continue
+        if spec.kind.startswith("cartesian"):
+            exprs = ["q_d - q"]  # (kinematics.cartesian_error)
+        else:
+            exprs = [default_series(spec)] + ([spec.load] if spec.kind == "stiffness" else [])
+        for expr in exprs:
+            for nm in series_names(expr):
+                if nm in SERIES or known_series(nm, logged):
+                    names.setdefault(nm)
+    return tuple(names)
 
 
 def compute_all(sc, variant: str, res) -> dict[str, float]:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from flexjoint.scenarios import build
 from flexjoint.scenarios.claims import evaluate_all
 from flexjoint.scenarios.loader import Scenario, ScenarioError, load
-from flexjoint.scenarios.metrics import compute_all
+from flexjoint.scenarios.metrics import compute_all, series_read
 
 __all__ = ["ScenarioRun", "run", "run_many", "run_variant", "variant_arguments"]
 
@@ -161,18 +161,26 @@ def variant_arguments(
 
 
 def run_variant(
-    sc: Scenario, name: str, controllers: list | None = None, *, allow_native: bool = False
+    sc: Scenario,
+    name: str,
+    controllers: list | None = None,
+    *,
+    allow_native: bool = False,
+    metrics_only: bool = False,
 ):
     """Simulate one variant; returns (SimulationResult, wall seconds).  Never raises on
     divergence: the partial result has ``diverged = True``.  ``controllers`` replaces the
     variant's block descriptions (e.g. a generated controller in place of the native
     one), everything else of the scenario kept.  ``allow_native`` loads and runs the
-    shared object of a compiled controller (without it such a variant is refused)."""
+    shared object of a compiled controller (without it such a variant is refused).
+    ``metrics_only``: log only what the scenario's metrics read (:func:`series_read`)."""
     from flexjoint.sim.simulate import run_experiment
 
     var = sc.model.variants[sc.variants.index(name)]
     blocks = build.run_controllers(sc, var, allow_native) if controllers is None else controllers
     exp = build.experiment(sc, var)
+    if metrics_only:
+        exp = exp.replace(log_only=series_read(sc, name))
     t0 = time.perf_counter()
     res = run_experiment(build.robot(sc), blocks, exp, allow_native=allow_native)
     return res, time.perf_counter() - t0
@@ -203,6 +211,8 @@ def run_many(
     for k, sc in enumerate(scs):
         for v in sc.variants:
             args = variant_arguments(sc, v, allow_native=allow_native)
+            if not keep_results:  # log what the metrics read, nothing else
+                args["log_only"] = series_read(sc, v)
             key = tuple(args.pop(a) for a in shared)
             groups.setdefault(key, []).append((k, v, args))
     results: dict[tuple[int, str], typing.Any] = {}
@@ -271,7 +281,7 @@ def run(
         build.run_controllers(sc, sc.model.variants[sc.variants.index(v)], allow_native)
     out = ScenarioRun(sc)
     for v in names:
-        res, wall = run_variant(sc, v, allow_native=allow_native)
+        res, wall = run_variant(sc, v, allow_native=allow_native, metrics_only=not keep_results)
         out.wall_s[v] = wall
         if res.diverged:
             out.diverged[v] = {"t": float(res.t_diverged), "state": str(res.diverged_state)}

@@ -44,6 +44,7 @@ PER_RUN_KEYS = (
     "seed",
     "state_bound",
     "log_sampled_bus",
+    "log_only",
 )
 _DEFAULTS: dict[str, typing.Any] = {
     "controllers": (),

@@ -62,6 +62,13 @@ class Experiment:
     log_sampled_bus : also log the bus as the controllers saw it, one row per controller
         tick (``SimulationResult.bus``: the sampled measurements, the references, the
         command ``u`` and the feed-forward; docs/engine.md); counted in the log budget
+    log_only : log only these series (``"q"``, ``"u"``, ...) and block signals (a full
+        name ``"0.motor_dob.theta_n"`` or its last part ``"theta_n"``; each checked when
+        the run is built); the result's other series have no rows (shape ``(0, n)``), its
+        ``signals`` only the ones asked for, and ``()`` keeps the times alone.  None (the
+        default) logs everything.  For runs whose results only known code reads (a
+        sweep's metrics, :func:`flexjoint.scenarios.metrics.series_read`); the log budget
+        still counts every series
 
     ``replace(**changes)`` gives a copy with some fields changed (checked again).
     """
@@ -82,6 +89,7 @@ class Experiment:
     state_bound: float = 1e6
     raise_on_divergence: bool = True
     log_sampled_bus: bool = False
+    log_only: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         put = object.__setattr__
@@ -99,6 +107,14 @@ class Experiment:
         put(self, "state_bound", check_positive("state_bound", self.state_bound))
         put(self, "raise_on_divergence", _flag("raise_on_divergence", self.raise_on_divergence))
         put(self, "log_sampled_bus", _flag("log_sampled_bus", self.log_sampled_bus))
+        if self.log_only is not None:
+            names = self.log_only
+            if isinstance(names, (str, bytes)) or not hasattr(names, "__iter__"):
+                raise ParameterError("log_only", names, "None or a list of series names")
+            names = tuple(names)
+            if not all(isinstance(x, str) and x for x in names):
+                raise ParameterError("log_only", self.log_only, "None or a list of series names")
+            put(self, "log_only", names)
         s = self.sensors
         if s is not None and not isinstance(s, Sensors):
             if isinstance(s, (str, bytes)) or not hasattr(s, "__iter__"):

@@ -28,7 +28,7 @@ from flexjoint.sim.blocks import (
     with_native,
 )
 from flexjoint.sim.experiment import Experiment
-from flexjoint.sim.result import SimulationResult
+from flexjoint.sim.result import SERIES, SimulationResult
 
 #: the most physics steps of one run (the core's 64-bit step counter; its own check).
 #: What the run's log may take in memory is the core's rule too: the log budget
@@ -311,11 +311,15 @@ def build_run(
         _max_log_bytes(),
         bool(ex.log_sampled_bus),
     )
-    rates = []
-    for c, k in zip(blocks, periods):
+    rates, signals = [], []
+    for i, (c, k) in enumerate(zip(blocks, periods)):
         block = c.build(robot)
         sim.add_block(block, k)
         rates.append(c.rate_hz)
+        signals += [f"{i}.{block.kind}.{s}" for s in block.log_names()]
+    if ex.log_only is not None:
+        _check_log_only(ex.log_only, signals)
+        sim.set_log_only(list(ex.log_only) or ["t"])  # ("t": the times alone)
     for j, s in enumerate(_per_joint_signals("reference", ex.reference, n)):
         if s.terms:
             sim.set_reference(j, s.to_core())
@@ -347,6 +351,25 @@ def build_run(
         "n": n,
     }
     return BuiltRun(sim, meta, duration, int(log_every), ex.state_bound)
+
+
+def _check_log_only(names: Sequence[str], signals: Sequence[str]) -> None:
+    """Every name of ``Experiment.log_only`` is a series or one of the run's block
+    ``signals`` (its full name or last part)."""
+    for name in names:
+        if (
+            name == "t"
+            or name in SERIES
+            or any(k == name or k.endswith("." + name) for k in signals)
+        ):
+            continue
+        raise ParameterError(
+            "log_only",
+            name,
+            f"a series ({', '.join(SERIES)}) or a block signal of this run ("
+            + (", ".join(signals) or "none logged")
+            + ")",
+        )
 
 
 def finish_run(d: dict, run: BuiltRun, *, raise_on_divergence: bool) -> SimulationResult:
