@@ -143,3 +143,31 @@ def test_dask_runs_one_task_per_batch_with_the_same_table(sweep_file, one_by_one
     df = res.frame()
     pd.testing.assert_frame_equal(stable(df), stable(one_by_one))
     assert df.groupby("elapsed_s").size().max() == engines.BATCH_RUNS  # one task a batch
+
+
+def test_the_runs_take_the_scenarios_the_up_front_check_made_and_give_the_same_table(
+    tmp_path, monkeypatch
+):
+    from flexjoint.scenarios.loader import Scenario
+    from flexjoint.sweep import execute
+
+    text = SHORT.split("[[vary]]")[0] + '[[vary]]\nfield = "seed"\ngrid = [0, 1, 2, 3]\n'
+    path = tmp_path / "seeds.toml"
+    path.write_text(text.replace(f"runs = {RUNS}", "runs = 4"))
+    made = []
+    real = Scenario.with_overrides
+
+    def counted(self, overrides):
+        made.append(dict(overrides))
+        return real(self, overrides)
+
+    monkeypatch.setattr(Scenario, "with_overrides", counted)
+    kept = run_sweep(str(path), tmp_path / "kept", workers=2, progress=False, figures=False)
+    assert kept.computed == 4
+    assert len(made) == 4  # each run's scenario checked once, by the up-front check
+    assert not execute._CHECKED  # and each handed to its run
+    made.clear()
+    monkeypatch.setattr(execute, "_CHECKED_MAX", 0)  # nothing kept: every run checks again
+    again = run_sweep(str(path), tmp_path / "again", workers=2, progress=False, figures=False)
+    assert len(made) == 8
+    pd.testing.assert_frame_equal(stable(kept.frame()), stable(again.frame()))

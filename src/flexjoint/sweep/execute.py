@@ -62,15 +62,43 @@ def _load(ref: str):
     return sc
 
 
+# Scenarios with a run's overrides applied, checked by the sweep's up-front check
+# (study.check_scenario_fields) in this process: each is handed to the first run with
+# those overrides instead of being checked again.  Cleared when a sweep starts; bounded.
+_CHECKED: dict[tuple[str, str], Any] = {}
+_CHECKED_MAX = 256
+
+
+def _checked_key(ref: str, overrides: dict[str, Any]) -> tuple[str, str]:
+    import json
+
+    return ref, json.dumps(overrides, sort_keys=True, allow_nan=True, default=repr)
+
+
+def keep_checked(ref: str, overrides: dict[str, Any], sc: Any) -> None:
+    """Keep ``sc``, the scenario ``ref`` with ``overrides`` applied and checked, for the
+    run that asks for the same (:func:`scenario_of`)."""
+    if len(_CHECKED) < _CHECKED_MAX:
+        _CHECKED[_checked_key(ref, overrides)] = sc
+
+
+def scenario_of(ref: str, overrides: dict[str, Any]) -> Any:
+    """The scenario ``ref`` with ``overrides`` applied (checked): the one kept by
+    :func:`keep_checked`, once, else loaded and overridden here."""
+    if overrides:
+        kept = _CHECKED.pop(_checked_key(ref, overrides), None)
+        if kept is not None:
+            return kept
+    sc = _load(ref)
+    return sc.with_overrides(overrides) if overrides else sc
+
+
 def scenario_runner(scenario: str, overrides: dict[str, Any], *, allow_native: bool = False) -> Any:
     """Default runner: ``run(load(scenario).with_overrides(overrides), keep_results=False)``
     (``allow_native``: its compiled controllers may load their shared objects)."""
     from flexjoint.scenarios import run
 
-    sc = _load(scenario)
-    if overrides:
-        sc = sc.with_overrides(overrides)
-    return run(sc, keep_results=False, allow_native=allow_native)
+    return run(scenario_of(scenario, overrides), keep_results=False, allow_native=allow_native)
 
 
 def _get(o: Any, name: str, default=None):
@@ -203,8 +231,7 @@ def execute_batch(tasks: list[RunTask]) -> list[dict]:
     loaded = []
     for t in tasks:  # the scenario of each run (a bad draw fails its own run here)
         try:
-            sc = _load(t.scenario)
-            loaded.append((t, sc.with_overrides(dict(t.overrides)) if t.overrides else sc))
+            loaded.append((t, scenario_of(t.scenario, dict(t.overrides))))
         except Exception:
             out[t.index] = execute(t)
     if loaded:

@@ -174,6 +174,8 @@ def check_scenario_fields(
             for f in (v.field, *v.also):
                 vals[f] = _plain(apply_mode(v, g, nominal, f))
             trials.append(vals)
+    from flexjoint.sweep import execute as _execute
+
     for overrides in trials:
         try:
             trial = sc.with_overrides(overrides)
@@ -185,6 +187,7 @@ def check_scenario_fields(
         if not allow_native:
             for var in trial.model.variants:
                 build.run_controllers(trial, var, False)
+        _execute.keep_checked(spec.scenario_ref(), overrides, trial)  # (checked once)
 
 
 # --------------------------------------------------------------------------------------
@@ -227,6 +230,7 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int, allow_native: bool = F
     from flexjoint.sweep import execute as _execute
 
     _execute._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
+    _execute._CHECKED.clear()
     check_maps(spec, sc)
     nominal = nominal or _Nominal(sc)
     check_scenario_fields(spec, sc, nominal, runs, allow_native=allow_native)
