@@ -1008,6 +1008,7 @@ void BatchSimulator::full_inputs(BatchLanes& L, std::vector<SimLog>* logs,
   const int n = n_;
   for (int l = 0; l < L.used; ++l) {
     const std::size_t r = L.run[l];
+    clock(*runs_[r], k_);
     scatter(L, l);
     run_controllers(r);
     if (logs) runs_[r]->record((*logs)[r], (*rows)[r]++);
@@ -1049,13 +1050,15 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
   const int n = n_;
   double* tm = L.tau_m;
   const Simulator& s0 = *runs_[L.run[0]];
-  if (s0.k_ >= L.next_event) {  // some run of the group ticks at this step
+  const long k = k_;        // (the batch's clock: the runs' own are set when they run)
+  if (k >= L.next_event) {  // some run of the group ticks at this step
     long next = std::numeric_limits<long>::max();
     for (int l = 0; l < L.used; ++l) {
       const std::size_t r = L.run[l];
       Simulator& s = *runs_[r];
-      if (s.k_ == next_event_[r]) {
-        if (!s.blocks_.empty() && s.k_ == s.next_sample_) scatter(L, l);
+      if (k == next_event_[r]) {
+        clock(s, k);
+        if (!s.blocks_.empty() && k == s.next_sample_) scatter(L, l);
         s.tick_controllers();
         s.plant_->saturate(s.u_held_, s.in_.tau_m);
         next_event_[r] = next_event(r);
@@ -1068,7 +1071,7 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
     }
     L.next_event = next;
   }
-  const double h = h_, t = s0.t_;
+  const double h = h_, t = static_cast<double>(k) * h;          // (Simulator's t_ of step k)
   const double ts[3] = {t, t + 0.5 * h, t + h * (1.0 - 1e-9)};  // prepare_inputs' times
   double y[3];
   double *el = L.el, *el_mid = L.el_mid, *el_end = L.el_end;
@@ -1079,7 +1082,6 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
     c[o] = v[2];
   };
   if (L.shared_ext) {
-    const long k = s0.k_;
     if (L.ext_src >= 0 && lanes_[L.ext_src].ext_k == k) {
       // the same signals, evaluated by an earlier group at the same times: their values
       const BatchLanes& S = lanes_[L.ext_src];
@@ -1139,6 +1141,7 @@ void BatchSimulator::log_lanes(const BatchLanes& L, std::vector<SimLog>& logs,
   for (int l = 0; l < L.used; ++l) {
     const std::size_t r = L.run[l];
     Simulator& s = *runs_[r];
+    clock(s, k_);
     scatter(L, l);
     PlantInputs& in = s.in_;
     for (int i = 0, o = l; i < n; ++i, o += W) {
@@ -1163,6 +1166,11 @@ inline void BatchSimulator::advance(std::size_t r) {
   s.t_ = static_cast<double>(s.k_) * s.opt_.h;
 }
 
+inline void BatchSimulator::clock(Simulator& s, long k) {
+  s.k_ = k;
+  s.t_ = static_cast<double>(k) * s.opt_.h;  // (advance()'s time of step k)
+}
+
 int BatchSimulator::together(std::size_t g, BatchLanes** Ls) {
   const int count = static_cast<int>(std::min<std::size_t>(kGroupsTogether, lanes_.size() - g));
   for (int c = 0; c < count; ++c) Ls[c] = &lanes_[g + c];
@@ -1171,12 +1179,16 @@ int BatchSimulator::together(std::size_t g, BatchLanes** Ls) {
 
 void BatchSimulator::reset() {
   for (Simulator* s : runs_) s->reset();
+  k_ = 0;
   build_lanes(all_);
 }
 
 void BatchSimulator::sync() {
   for (const BatchLanes& L : lanes_)
-    for (int l = 0; l < L.used; ++l) scatter(L, l);
+    for (int l = 0; l < L.used; ++l) {
+      scatter(L, l);
+      clock(*runs_[L.run[l]], k_);
+    }
 }
 
 void BatchSimulator::step() {
@@ -1198,9 +1210,8 @@ void BatchSimulator::step() {
         fast_inputs(L);
     }
     lanes_step(lanes_code_, Ls, count, n_, h_, exact_, false);
-    for (int c = 0; c < count; ++c)
-      for (int l = 0; l < Ls[c]->used; ++l) advance(Ls[c]->run[l]);
   }
+  ++k_;  // (the runs in the lanes: their clocks are set when they run, and by sync())
 }
 
 std::vector<SimLog> BatchSimulator::run(double duration) {
@@ -1226,6 +1237,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
     s.open_log(logs[r], steps);
   }
   std::vector<std::size_t> active = all_;
+  k_ = 0;
   build_lanes(active);
   std::vector<std::int64_t> rows(N, 0);
   std::int64_t next_log = 0;
@@ -1261,11 +1273,11 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
         lanes_step(lanes_code_, Ls, count, n_, h_, exact_, true);
         for (int c = 0; c < count; ++c) {
           BatchLanes& L = *Ls[c];
-          for (int l = 0; l < L.used; ++l) advance(L.run[l]);
           // Simulator::state_ok of each run: the lane code's test on the new state
           if (!(L.bad & ((1 << L.used) - 1))) continue;
           for (int l = 0; l < L.used; ++l) {
             if (L.bad >> l & 1) {
+              clock(*runs_[L.run[l]], k_ + 1);  // (after this step)
               scatter(L, l);
               runs_[L.run[l]]->report_divergence(logs[L.run[l]]);
               stopped = true;
@@ -1273,6 +1285,7 @@ std::vector<SimLog> BatchSimulator::run(double duration) {
           }
         }
       }
+      ++k_;
     }
     if (stopped) {  // a diverged run stops alone; the others go on in new lane groups
       sync();

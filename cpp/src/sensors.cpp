@@ -87,9 +87,9 @@ static inline double quantise(double x, double res) {
   return res > 0.0 ? res * std::floor(x / res + 0.5) : x;
 }
 
-void SensorBank::sample(const Vec& q, const Vec& dq, const Vec& theta, const Vec& dtheta,
-                        const Vec& tau_s, const Vec& dtau_s) {
-  head_ = (head_ + 1) % static_cast<int>(line_.size());
+void SensorBank::sample(const double* q, const double* dq, const double* theta,
+                        const double* dtheta, const double* tau_s, const double* dtau_s) {
+  if (++head_ == static_cast<int>(line_.size())) head_ = 0;
   Measurement& m = line_[head_];
   for (int i = 0; i < n_; ++i) {
     const SensorParams& p = p_[i];
@@ -125,9 +125,10 @@ void SensorBank::sample(const Vec& q, const Vec& dq, const Vec& theta, const Vec
 
 int SensorBank::read_index() const {
   // Until the delay line has filled, the oldest available sample is returned.
-  const int L = static_cast<int>(line_.size());
+  // (0 <= back <= delay_ < L and 0 <= head_ < L: one wrap at most)
   const int back = std::min(delay_, count_ - 1 < 0 ? 0 : count_ - 1);
-  return ((head_ - back) % L + L) % L;
+  const int i = head_ - back;
+  return i < 0 ? i + static_cast<int>(line_.size()) : i;
 }
 
 }  // namespace flexjoint

@@ -46,7 +46,6 @@ Simulator::Simulator(std::unique_ptr<Plant> plant, std::vector<SensorParams> sen
   in_.resize(n);
   out_.resize(n);
   u_held_.setZero(n);
-  for (Vec* v : {&sq_, &sdq_, &sth_, &sdth_}) v->setZero(n);
   for (std::size_t i = 0; i < sensor_params_.size(); ++i)
     check_sensor(sensor_params_[i], "sensors[" + std::to_string(i) + "]");
 }
@@ -143,11 +142,8 @@ void Simulator::tick_controllers() {
   if (k_ == next_sample_) {
     next_sample_ += sensor_period_;
     plant_->joint_torques(x_, out_);  // what the sensors read (not the friction)
-    sq_ = x_.head(n);
-    sdq_ = x_.segment(n, n);
-    sth_ = x_.segment(2 * n, n);
-    sdth_ = x_.segment(3 * n, n);
-    sensors_.sample(sq_, sdq_, sth_, sdth_, out_.tau_s, out_.dtau_s);
+    const double* x = x_.data();
+    sensors_.sample(x, x + n, x + 2 * n, x + 3 * n, out_.tau_s.data(), out_.dtau_s.data());
   }
   for (std::size_t b = 0; b < blocks_.size(); ++b) {
     if (k_ != next_tick_[b]) continue;

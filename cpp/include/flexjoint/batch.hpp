@@ -83,6 +83,9 @@ class BatchSimulator {
   void run_controllers(std::size_t r);  // sensors, signals and blocks of run r for one step
   void step_plants(const std::vector<std::size_t>& active);
   void advance(std::size_t r);
+  // A run in the lanes keeps its own step counter and time only when it runs code of its
+  // own (ticks, logs, diverges) or at sync(): the lanes step together, on the batch's k_.
+  void clock(Simulator& s, long k);
   // Lane group L for one step: every run's inputs through prepare_inputs (and, with `log`,
   // a log row) and gathered into the lanes ("full"), or only what changes ("fast").
   void full_inputs(BatchLanes& L, std::vector<SimLog>* logs, std::vector<std::int64_t>* rows);
@@ -102,6 +105,7 @@ class BatchSimulator {
   double h_ = 0.0;
   std::vector<BatchLanes> lanes_;
   std::vector<std::size_t> all_;
+  long k_ = 0;  // the steps the lanes have done since reset() or run()'s start
 };
 
 }  // namespace flexjoint

@@ -45,9 +45,10 @@ class SensorBank {
  public:
   void configure(const std::vector<SensorParams>& params, double Ts, int delay, std::uint64_t seed);
   void reset();
-  // Sample the true state (one sensor period) into the delay line.
-  void sample(const Vec& q, const Vec& dq, const Vec& theta, const Vec& dtheta, const Vec& tau_s,
-              const Vec& dtau_s);
+  // Sample the true state (one sensor period) into the delay line: n values from each
+  // pointer (the plant's state vector holds q, dq, theta, dtheta one after the other).
+  void sample(const double* q, const double* dq, const double* theta, const double* dtheta,
+              const double* tau_s, const double* dtau_s);
   // The delayed measurement as seen by the controller.
   const Measurement& read() const { return line_[read_index()]; }
   int n() const { return n_; }

@@ -149,7 +149,6 @@ class Simulator {
   // of a 64-bit modulo per step on the hot path).
   std::vector<long> next_tick_;
   long next_sample_ = 0;
-  Vec sq_, sdq_, sth_, sdth_;  // sensor inputs (no temporaries when sampling)
   std::vector<Signal> ref_, ext_l_, ext_m_, ff_;
   Vec x0_, x_;
   Bus bus_;
