@@ -1081,24 +1081,26 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
     b[o] = v[1];
     c[o] = v[2];
   };
+  // the three stage values of a joint into all four lanes, or copied from another group's
+  auto put4 = [](double* a, double* b, double* c, int o, const double* v) {
+    st(a + o, splat(v[0]));
+    st(b + o, splat(v[1]));
+    st(c + o, splat(v[2]));
+  };
+  auto copy4 = [](double* a, double* b, double* c, const double* sa, const double* sb,
+                  const double* sc, int o) {
+    st(a + o, ld(sa + o));
+    st(b + o, ld(sb + o));
+    st(c + o, ld(sc + o));
+  };
   if (L.shared_ext) {
     if (L.ext_src >= 0 && lanes_[L.ext_src].ext_k == k) {
       // the same signals, evaluated by an earlier group at the same times: their values
       const BatchLanes& S = lanes_[L.ext_src];
       for (int i = 0; i < n; ++i) {
         const int o = i * W;
-        if (!s0.ext_l_[i].empty())
-          for (int l = 0; l < W; ++l) {
-            el[o + l] = S.el[o + l];
-            el_mid[o + l] = S.el_mid[o + l];
-            el_end[o + l] = S.el_end[o + l];
-          }
-        if (!s0.ext_m_[i].empty())
-          for (int l = 0; l < W; ++l) {
-            em[o + l] = S.em[o + l];
-            em_mid[o + l] = S.em_mid[o + l];
-            em_end[o + l] = S.em_end[o + l];
-          }
+        if (!s0.ext_l_[i].empty()) copy4(el, el_mid, el_end, S.el, S.el_mid, S.el_end, o);
+        if (!s0.ext_m_[i].empty()) copy4(em, em_mid, em_end, S.em, S.em_mid, S.em_end, o);
       }
       L.ext_k = k;
       return;
@@ -1107,11 +1109,11 @@ void BatchSimulator::fast_inputs(BatchLanes& L) {
     for (int i = 0; i < n; ++i) {
       if (!s0.ext_l_[i].empty()) {
         s0.ext_l_[i].values3(ts, y);
-        for (int l = 0; l < W; ++l) put(el, el_mid, el_end, i * W + l, y);
+        put4(el, el_mid, el_end, i * W, y);
       }
       if (!s0.ext_m_[i].empty()) {
         s0.ext_m_[i].values3(ts, y);
-        for (int l = 0; l < W; ++l) put(em, em_mid, em_end, i * W + l, y);
+        put4(em, em_mid, em_end, i * W, y);
       }
     }
     return;
