@@ -19,16 +19,18 @@ using namespace flexjoint;
 
 namespace {
 
-std::unique_ptr<Simulator> arm_sim() {
+// The planar arm of these tests: two elastic joints, ideal sensors.
+std::unique_ptr<Simulator> arm_sim(const SimOptions& o = {}, const std::vector<FrictionParams>& f =
+                                                                 std::vector<FrictionParams>(2)) {
   std::vector<DriveParams> d(2);
   for (auto& x : d) {
     x.B = 0.5;
     x.K = 2000.0;
     x.D = 5.0;
   }
-  auto plant = std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
-                                       d, std::vector<FrictionParams>(2));
-  return std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), SimOptions{});
+  auto plant =
+      std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), d, f);
+  return std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), o);
 }
 
 DiscreteSS lowpass(double a) {
@@ -110,15 +112,7 @@ TEST_CASE("the sampled bus: one row per tick, counted in the budget, nothing aft
   auto make = [](bool on) {
     SimOptions o;
     o.log_bus = on;
-    std::vector<DriveParams> d(2);
-    for (auto& x : d) {
-      x.B = 0.5;
-      x.K = 2000.0;
-      x.D = 5.0;
-    }
-    auto plant = std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81),
-                                         d, std::vector<FrictionParams>(2));
-    auto sim = std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), o);
+    auto sim = arm_sim(o);
     sim->add_block(std::make_shared<MotorPD>(Vec::Constant(2, 50.0), Vec::Constant(2, 5.0)), 4);
     return sim;
   };
@@ -148,12 +142,6 @@ TEST_CASE("log_only: the series and block signals asked for, the same numbers, t
     SimOptions o;
     o.log_every = 3;
     o.log_only = std::move(only);
-    std::vector<DriveParams> d(2);
-    for (auto& x : d) {
-      x.B = 0.5;
-      x.K = 2000.0;
-      x.D = 5.0;
-    }
     std::vector<FrictionParams> f(2);
     f[1].kind = FrictionKind::LuGre;
     f[1].f_c = 1.0;
@@ -161,9 +149,7 @@ TEST_CASE("log_only: the series and block signals asked for, the same numbers, t
     f[1].v_s = 0.05;
     f[1].sigma0 = 1e3;
     f[1].sigma1 = 5.0;
-    auto plant =
-        std::make_unique<Plant>(make_planar2(1, 1, 0.5, 0.5, 0.25, 0.25, 0.02, 0.02, 9.81), d, f);
-    auto sim = std::make_unique<Simulator>(std::move(plant), std::vector<SensorParams>(2), o);
+    auto sim = arm_sim(o, f);
     const Vec one = Vec::Ones(2);
     sim->add_block(std::make_shared<MotorPID>(200 * one, 50 * one, 10 * one, true, 1, nullptr), 4);
     SignalTerm r;
