@@ -171,3 +171,25 @@ def test_the_runs_take_the_scenarios_the_up_front_check_made_and_give_the_same_t
     again = run_sweep(str(path), tmp_path / "again", workers=2, progress=False, figures=False)
     assert len(made) == 8
     pd.testing.assert_frame_equal(stable(kept.frame()), stable(again.frame()))
+
+
+def test_a_scenario_file_edited_between_two_sweeps_of_one_process_is_run_as_edited(
+    tmp_path, monkeypatch
+):
+    from importlib import resources
+
+    from flexjoint.sweep import execute
+
+    base = resources.files("flexjoint.scenarios") / "data" / "kim2014-testbed.toml"
+    scenario = tmp_path / "testbed.toml"
+    scenario.write_text(base.read_text())
+    text = SHORT.replace('scenario = "kim2014-testbed"', f'scenario = "{scenario}"')
+    sweep = tmp_path / "edited.toml"
+    sweep.write_text(text.replace(f"runs = {RUNS}", "runs = 2"))
+    monkeypatch.setattr(execute, "_CHECKED_MAX", 0)  # the workers load the scenario themselves
+    col = "metric:pd.deflection"
+    first = run_sweep(str(sweep), tmp_path / "a", workers=1, progress=False, figures=False)
+    scenario.write_text(base.read_text().replace("Kc = 50.0\nKd = 5.0", "Kc = 80.0\nKd = 5.0", 1))
+    second = run_sweep(str(sweep), tmp_path / "b", workers=1, progress=False, figures=False)
+    a, b = first.frame()[col], second.frame()[col]
+    assert (b < a).all()  # the stiffer PD deflects less: the edited file ran

@@ -229,7 +229,9 @@ def _prepare(spec: SweepSpec, runner, nominal, runs: int, allow_native: bool = F
         raise SweepError("scenario", spec.scenario, f"a loadable scenario ({e})") from None
     from flexjoint.sweep import execute as _execute
 
-    _execute._SCENARIOS.setdefault(spec.scenario_ref(), sc)  # inherited by forked workers
+    # the workers' scenario is the one just loaded and checked (a file edited since an
+    # earlier sweep of this process is read anew); forked workers inherit it
+    _execute._SCENARIOS[spec.scenario_ref()] = sc
     _execute._CHECKED.clear()
     check_maps(spec, sc)
     nominal = nominal or _Nominal(sc)
