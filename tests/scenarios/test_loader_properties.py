@@ -115,3 +115,19 @@ def test_raw_text_edits_load_or_are_one_line(tmp_path, cut, junk, drop):
     p = tmp_path / "raw.toml"
     p.write_bytes(data)
     _check(p)
+
+
+def test_with_overrides_never_changes_the_scenario_it_copies():
+    from flexjoint.scenarios import load
+
+    sc = load("kim2014-testbed")
+    before = repr(sc.raw)
+    other = sc.with_overrides(
+        {"friction.f_c": 8.0, "robot.J": [2.0], "variants.dob.controllers.0.tau": 0.02}
+    )
+    again = other.with_overrides({"robot.J": [3.0]})
+    assert repr(sc.raw) == before
+    assert other.raw["robot"]["J"] == [2.0] and again.raw["robot"]["J"] == [3.0]
+    assert other.raw["friction"]["f_c"] == 8.0 and sc.raw["friction"]["f_c"] == 12.0
+    assert other.raw["variants"][2]["controllers"][0]["tau"] == 0.02
+    assert sc.raw["variants"][2]["controllers"][0]["tau"] == 0.01

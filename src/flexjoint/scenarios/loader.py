@@ -7,7 +7,6 @@ TOML structure (list items by index, e.g. ``variants.1.controllers.0.tau``).
 
 from __future__ import annotations
 
-import copy
 import os
 import tomllib
 import typing
@@ -208,7 +207,7 @@ class Scenario:
         tables (variants, metrics, claims), by name: ``"friction.f_c"``,
         ``"variants.1.controllers.0.tau"``, ``"variants.dob.controllers.0.tau"``.
         """
-        raw = copy.deepcopy(self.raw)
+        raw = _copy_tree(self.raw)
         for path, value in overrides.items():
             if not isinstance(path, str) or not path:
                 raise ScenarioError(self.label, str(path), "expected a dotted path")
@@ -253,6 +252,18 @@ class Scenario:
 
 def _as_key(x: str):
     return int(x) if x.isdigit() else x
+
+
+def _copy_tree(node: Any) -> Any:
+    """A copy of a parsed TOML document: new dicts and lists, the same (immutable)
+    numbers, strings and dates (what ``copy.deepcopy`` gives, several times faster)."""
+    if isinstance(node, dict):
+        return {k: _copy_tree(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_copy_tree(v) for v in node]
+    if isinstance(node, tuple):  # (a value an override put there)
+        return tuple(_copy_tree(v) for v in node)
+    return node
 
 
 def _list_index(node: list, k: str):
