@@ -1,6 +1,7 @@
 #include "flexjoint/simulator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -257,6 +258,14 @@ void Simulator::step() {
   integrate();
 }
 
+namespace {
+// The log's plant series in kLogSeries order.
+std::array<std::vector<double>*, kLogSeriesCount> log_series(SimLog& log) {
+  return {&log.q,     &log.dq, &log.theta,     &log.dtheta,    &log.z,  &log.tau_s,
+          &log.tau_f, &log.u,  &log.tau_ext_l, &log.tau_ext_m, &log.q_d};
+}
+}  // namespace
+
 void Simulator::record(SimLog& log, std::int64_t row) {
   const int n = this->n();
   log.t[row] = t_;
@@ -266,9 +275,7 @@ void Simulator::record(SimLog& log, std::int64_t row) {
   const Vec* src[kLogSeriesCount] = {nullptr,        nullptr,        nullptr,     nullptr,
                                      nullptr,        &out_.tau_s,    &out_.tau_f, &in_.tau_m,
                                      &in_.tau_ext_l, &in_.tau_ext_m, &bus_.q_d};
-  std::vector<double>* dst[kLogSeriesCount] = {
-      &log.q,     &log.dq, &log.theta,     &log.dtheta,    &log.z,  &log.tau_s,
-      &log.tau_f, &log.u,  &log.tau_ext_l, &log.tau_ext_m, &log.q_d};
+  const auto dst = log_series(log);
   for (int k = 0; k < kLogSeriesCount; ++k) {
     if (!(pick >> k & 1u)) continue;
     double* out = dst[k]->data() + o;
@@ -396,9 +403,7 @@ void Simulator::open_log(SimLog& log, std::int64_t steps) {
       if (w == full || w == last) return true;
     return false;
   };
-  std::vector<double>* series[kLogSeriesCount] = {
-      &log.q,     &log.dq, &log.theta,     &log.dtheta,    &log.z,  &log.tau_s,
-      &log.tau_f, &log.u,  &log.tau_ext_l, &log.tau_ext_m, &log.q_d};
+  const auto series = log_series(log);
   log_series_ = 0;
   for (int k = 0; k < kLogSeriesCount; ++k) {
     const bool on = wanted(kLogSeries[k], kLogSeries[k]);
