@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 
 #include "flexjoint/checks.hpp"
+#include "flexjoint/revolute_tree.hpp"
 
 // Lane vectors are GCC/Clang vector extensions: four doubles, one run per lane.  Their +, -,
 // *, / are the IEEE operations of the scalar code, lane by lane, so a lane computes exactly
@@ -128,6 +130,8 @@ FJ_INLINE Etd etd(double a0, double h) {
 }
 }  // namespace
 
+struct BatchTreeLanes;  // below: a RevoluteTree link of four runs
+
 // The slots of BatchLanes::buf.
 enum Slot : int {
   sK,
@@ -200,7 +204,11 @@ struct BatchLanes {
   std::vector<const FrictionParams*> fric;    // per joint and lane (the static models)
   std::vector<unsigned char> lugre;           // per joint (the same kind in every lane)
   std::vector<double> x, k1, k2, k3, k4, xs;  // 5 n per lane
+  // The runs' links are RevoluteTrees (of one shape): their forward dynamics in the lanes
+  // (else the links are independent inertias, inv_J).
+  std::unique_ptr<BatchTreeLanes> tree;
   BatchLanes() = default;
+  ~BatchLanes();
   BatchLanes(BatchLanes&&) = default;  // (buf's storage moves with it: the pointers stay valid)
   BatchLanes& operator=(BatchLanes&&) = default;
   BatchLanes(const BatchLanes&) = delete;
@@ -407,6 +415,252 @@ struct IsaFma {
 };
 #endif
 
+}  // namespace
+
+// ---- The revolute tree of four runs in the lanes ------------------------------------------
+// RevoluteTree::forward_dynamics (kinematics_kernel, then passes_kernel) of four runs side by
+// side, one run per lane: each scalar of the scalar kernels is a v4d here, and each lane
+// performs exactly the scalar kernels' operations in their order (their packets of two rows
+// are elementwise IEEE operations, so a row's sum is the same sum either way), sin and cos by
+// the same libm calls.  The lanes may hold four different trees of the same shape (parents):
+// every fixed number is a lane value too.  (alignas: v4d is 16-byte aligned in the baseline
+// build but its AVX2 clones load it 32-byte aligned, so its storage is 32-byte aligned, every
+// v4d at a multiple of 32.)
+struct alignas(32) BatchTreeBody {
+  v4d R[9], p[3], mass, com[3], inertia[9];  // RevoluteTree::Fixed, lane by lane
+  int parent = -1;
+};
+struct alignas(32) BatchTreeWork {
+  v4d q, dq, tau, ddq;  // the call's arguments and result
+  v4d s, c, R[9], p[3], axis[3], moment[3], w[3], v[3], cw[3], cv[3], com[3], Ic[9], IA[36], pA[6],
+      U[6], D, u;  // RevoluteTree::Work
+};
+struct alignas(32) BatchTreeLanes {
+  alignas(32) v4d gravity[3];
+  std::vector<BatchTreeBody> body;
+  std::vector<BatchTreeWork> work;
+  void (*fd)(BatchTreeLanes&) = nullptr;  // the lane code's tree_fd_* below
+};
+
+namespace {
+// y = A x, A column-major (revolute_tree.cpp's mul3)
+FJ_INLINE void tmul3(const v4d* A, v4d x0, v4d x1, v4d x2, v4d* y) {
+  y[0] = (A[0] * x0 + A[3] * x1) + A[6] * x2;
+  y[1] = (A[1] * x0 + A[4] * x1) + A[7] * x2;
+  y[2] = A[2] * x0 + (A[5] * x1 + A[8] * x2);
+}
+FJ_INLINE void tmul33(const v4d* A, const v4d* B, v4d* C) {
+  for (int j = 0; j < 3; ++j) tmul3(A, B[3 * j], B[3 * j + 1], B[3 * j + 2], C + 3 * j);
+}
+FJ_INLINE v4d tdot3(const v4d* a, const v4d* b) {
+  return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2];
+}
+FJ_INLINE void tcross3(const v4d* a, const v4d* b, v4d* r) {
+  r[0] = a[1] * b[2] - a[2] * b[1];
+  r[1] = a[2] * b[0] - a[0] * b[2];
+  r[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+// RevoluteTree::kinematics_kernel
+FJ_INLINE void tree_kinematics(BatchTreeLanes& T) {
+  const int n = static_cast<int>(T.body.size());
+  BatchTreeWork* work = T.work.data();
+  const BatchTreeBody* fixed = T.body.data();
+  for (int i = 0; i < n; ++i) {
+    BatchTreeWork& w = work[i];
+    for (int l = 0; l < W; ++l) {
+      const double qi = w.q[l];  // one load: sin and cos of it become one sincos call
+      w.s[l] = std::sin(qi);
+      w.c[l] = std::cos(qi);
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const BatchTreeBody& f = fixed[i];
+    BatchTreeWork& w = work[i];
+    v4d* p = w.p;
+    v4d Tm[9];
+    if (f.parent < 0) {
+      for (int k = 0; k < 9; ++k) Tm[k] = f.R[k];
+      for (int k = 0; k < 3; ++k) p[k] = f.p[k];
+    } else {
+      const BatchTreeWork& wp = work[f.parent];
+      tmul33(wp.R, f.R, Tm);
+      v4d t[3];
+      tmul3(wp.R, f.p[0], f.p[1], f.p[2], t);
+      for (int k = 0; k < 3; ++k) p[k] = t[k] + wp.p[k];
+    }
+    const v4d s = w.s, c = w.c;
+    v4d* R = w.R;
+    for (int k = 0; k < 3; ++k) {
+      R[k] = c * Tm[k] + s * Tm[3 + k];
+      R[3 + k] = c * Tm[3 + k] - s * Tm[k];
+      R[6 + k] = Tm[6 + k];
+    }
+    v4d* axis = w.axis;
+    for (int k = 0; k < 3; ++k) axis[k] = Tm[6 + k];
+    v4d* moment = w.moment;
+    tcross3(p, axis, moment);
+    const v4d qd = w.dq;
+    v4d* vw = w.w;
+    v4d* vv = w.v;
+    if (f.parent < 0) {
+      for (int k = 0; k < 3; ++k) {
+        vw[k] = axis[k] * qd;
+        vv[k] = moment[k] * qd;
+        w.cw[k] = splat(0.0);
+        w.cv[k] = splat(0.0);
+      }
+    } else {
+      const BatchTreeWork& wp = work[f.parent];
+      for (int k = 0; k < 3; ++k) {
+        vw[k] = wp.w[k] + axis[k] * qd;
+        vv[k] = wp.v[k] + moment[k] * qd;
+      }
+      v4d a[3], b[3], d[3];
+      tcross3(vw, axis, a);
+      tcross3(vw, moment, b);
+      tcross3(vv, axis, d);
+      for (int k = 0; k < 3; ++k) {
+        w.cw[k] = a[k] * qd;
+        w.cv[k] = (b[k] + d[k]) * qd;
+      }
+    }
+    v4d t[3];
+    tmul3(R, f.com[0], f.com[1], f.com[2], t);
+    for (int k = 0; k < 3; ++k) w.com[k] = t[k] + p[k];
+    v4d RI[9];
+    tmul33(R, f.inertia, RI);
+    for (int j = 0; j < 3; ++j) tmul3(RI, R[j], R[j + 3], R[j + 6], w.Ic + 3 * j);
+  }
+}
+
+// RevoluteTree::passes_kernel (with its articulated_U and articulated_update)
+FJ_INLINE void tree_passes(BatchTreeLanes& T) {
+  const int n = static_cast<int>(T.body.size());
+  BatchTreeWork* work = T.work.data();
+  const BatchTreeBody* fixed = T.body.data();
+  const v4d zero = splat(0.0);
+  for (int i = 0; i < n; ++i) {
+    const v4d m = fixed[i].mass;
+    BatchTreeWork& w = work[i];
+    const v4d* c = w.com;
+    const v4d* Ic = w.Ic;
+    v4d* IA = w.IA;
+    const v4d sn = tdot3(c, c), snz = sn * zero;
+    const v4d mz = m * zero, nm = -m;
+    for (int k = 0; k < 3; ++k)
+      for (int r = 0; r < 3; ++r)
+        IA[r + 6 * k] = Ic[r + 3 * k] + m * ((r == k ? sn : snz) - c[r] * c[k]);
+    const v4d cx[9] = {zero, c[2], -c[1], -c[2], zero, c[0], c[1], -c[0], zero};
+    for (int k = 0; k < 3; ++k)
+      for (int r = 0; r < 3; ++r) {
+        IA[r + 6 * (k + 3)] = m * cx[r + 3 * k];
+        IA[r + 3 + 6 * k] = nm * cx[r + 3 * k];
+      }
+    for (int k = 3; k < 6; ++k)
+      for (int r = 3; r < 6; ++r) IA[r + 6 * k] = r == k ? m : mz;
+    const v4d* vw = w.w;
+    const v4d* vv = w.v;
+    v4d cxw[3], hl[3], ha[3], t[3];
+    tcross3(c, vw, cxw);
+    for (int k = 0; k < 3; ++k) hl[k] = m * (vv[k] - cxw[k]);
+    ha[0] = (Ic[0] * vw[0] + Ic[3] * vw[1]) + Ic[6] * vw[2];
+    ha[1] = (Ic[1] * vw[0] + Ic[4] * vw[1]) + Ic[7] * vw[2];
+    ha[2] = Ic[2] * vw[0] + (Ic[5] * vw[1] + Ic[8] * vw[2]);
+    tcross3(c, hl, t);
+    for (int k = 0; k < 3; ++k) ha[k] += t[k];
+    v4d a[3], b[3];
+    tcross3(vw, ha, a);
+    tcross3(vv, hl, b);
+    v4d* pA = w.pA;
+    for (int k = 0; k < 3; ++k) pA[k] = a[k] + b[k];
+    tcross3(vw, hl, pA + 3);
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    BatchTreeWork& w = work[i];
+    const v4d* axis = w.axis;
+    const v4d* moment = w.moment;
+    const v4d* IA = w.IA;
+    v4d* U = w.U;
+    for (int r = 0; r < 6; ++r)
+      U[r] = ((IA[r] * axis[0] + IA[r + 6] * axis[1]) + IA[r + 12] * axis[2]) +
+             ((IA[r + 18] * moment[0] + IA[r + 24] * moment[1]) + IA[r + 30] * moment[2]);
+    w.D = tdot3(axis, U) + tdot3(moment, U + 3);
+    const v4d* pA = w.pA;
+    w.u = w.tau - (tdot3(axis, pA) + tdot3(moment, pA + 3));
+    const int p = fixed[i].parent;
+    if (p < 0) continue;
+    BatchTreeWork& wp = work[p];
+    const v4d Dinv = splat(1.0) / w.D;
+    v4d UD[6], c6[6];
+    for (int r = 0; r < 6; ++r) UD[r] = U[r] * Dinv;
+    for (int k = 0; k < 3; ++k) {
+      c6[k] = w.cw[k];
+      c6[k + 3] = w.cv[k];
+    }
+    v4d S[6];
+    v4d* pIA = wp.IA;
+    for (int k = 0; k < 6; ++k) {
+      const v4d Uk = U[k], ck = c6[k];
+      for (int r = 0; r < 6; ++r) {
+        const v4d ia = IA[r + 6 * k] - UD[r] * Uk;
+        S[r] = k == 0 ? ia * ck : S[r] + ia * ck;
+        pIA[r + 6 * k] += ia;
+      }
+    }
+    v4d* ppA = wp.pA;
+    for (int r = 0; r < 6; ++r) {
+      ppA[r] += pA[r] + UD[r] * w.u;
+      ppA[r] += S[r];
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    BatchTreeWork& w = work[i];
+    const int p = fixed[i].parent;
+    v4d aw[3], av[3];
+    if (p < 0) {
+      for (int k = 0; k < 3; ++k) {
+        aw[k] = splat(0.0);
+        av[k] = -T.gravity[k];
+      }
+    } else {
+      for (int k = 0; k < 3; ++k) {
+        aw[k] = work[p].cw[k] + w.cw[k];
+        av[k] = work[p].cv[k] + w.cv[k];
+      }
+    }
+    const v4d* U = w.U;
+    const v4d a = (w.u - tdot3(U, aw) - tdot3(U + 3, av)) / w.D;
+    w.ddq = a;
+    for (int k = 0; k < 3; ++k) {
+      w.cw[k] = aw[k] + w.axis[k] * a;
+      w.cv[k] = av[k] + w.moment[k] * a;
+    }
+  }
+}
+
+// The forward dynamics of the four lanes (work[i].q, dq, tau -> work[i].ddq), one entry
+// point per lane code (the function-clone scheme of the plant's lane code below).
+void tree_fd_generic(BatchTreeLanes& T) {
+  tree_kinematics(T);
+  tree_passes(T);
+}
+#if FJ_HAVE_CLONES
+__attribute__((target("avx2"))) void tree_fd_avx2(BatchTreeLanes& T) {
+  tree_kinematics(T);
+  tree_passes(T);
+}
+FJ_FMA_TARGET void tree_fd_fma(BatchTreeLanes& T) {
+  tree_kinematics(T);
+  tree_passes(T);
+}
+#endif
+}  // namespace
+
+BatchLanes::~BatchLanes() = default;
+
+namespace {
+
 // LuGre decay rate a = sigma0 |v| / g(v, tau_s) of every lane (lugre_rate with the level
 // cache).  The Stribeck exponential exp(-r^2): 1 where r^2 < 2^-54 (the correctly rounded
 // value, which libm returns: glibc's exp takes 1 + x there), so g + (f_s - f_c) exactly;
@@ -439,12 +693,14 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, const double* b, int P, v4d v, v4d 
   return ld(b + sSigma0 * P) * vabs(v) / (v4d)sel;
 }
 
-// Plant::rhs_split for every lane (link: independent inertias, ddq = tau_link / J).
+// Plant::rhs_split for every lane: the joint forces joint by joint, then the link's forward
+// dynamics: independent inertias (ddq = tau_link / J), or the lanes' RevoluteTree.
 template <class Isa>
 FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
                         int stage, bool exact) {
   const double* el = stage == 0 ? L.el : (stage == 1 ? L.el_mid : L.el_end);
   const double* em = stage == 0 ? L.em : (stage == 1 ? L.em_mid : L.em_end);
+  BatchTreeLanes* const tree = L.tree.get();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
     const v4d qi = ld(x + o), dqi = ld(x + (n + i) * W), th = ld(x + (2 * n + i) * W),
@@ -466,8 +722,18 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
     st(dx + (3 * n + i) * W, (ld(&L.tau_m[o]) + tau_f - tau_s + ld(em + o)) * ld(&L.inv_B[o]));
     st(dx + (4 * n + i) * W, dz);
     st(dx + o, dqi);
-    st(dx + (n + i) * W, tl * ld(&L.inv_J[o]));
+    if (tree) {
+      BatchTreeWork& w = tree->work[i];
+      w.q = qi;
+      w.dq = dqi;
+      w.tau = tl;
+    } else {
+      st(dx + (n + i) * W, tl * ld(&L.inv_J[o]));
+    }
   }
+  if (!tree) return;
+  tree->fd(*tree);
+  for (int i = 0; i < n; ++i) st(dx + (n + i) * W, tree->work[i].ddq);
 }
 
 // etd() for the four lanes at once when each lane's bristle rate is 0 or takes the Taylor
@@ -834,21 +1100,83 @@ std::string BatchSimulator::lane_code() const { return kLaneCodeNames[lanes_code
 
 std::string BatchSimulator::exp_path() { return exact_vector_exp() ? "vector" : "libm"; }
 
+namespace {
+// The lane code named `lanes` ("" for the best this CPU runs), or std::invalid_argument.
+int lane_code_of(const std::string& lanes) {
+  const int best = cpu_lane_code();
+  if (lanes.empty()) return best;
+  for (int c = 0; c <= best; ++c)
+    if (lanes == kLaneCodeNames[c]) return c;
+  std::string ok;
+  for (int c = 0; c <= best; ++c) ok += std::string(c ? ", " : "") + kLaneCodeNames[c];
+  throw std::invalid_argument("lanes: got '" + lanes + "', expected one this CPU runs (" + ok +
+                              ")");
+}
+
+// The tree forward dynamics of lane code `code`.
+void (*tree_fd_of(int code))(BatchTreeLanes&) {
+#if FJ_HAVE_CLONES
+  if (code == kAvx2Fma) return tree_fd_fma;
+  if (code == kAvx2) return tree_fd_avx2;
+#endif
+  (void)code;
+  return tree_fd_generic;
+}
+
+// Two trees of the same shape (the same parents): the lanes can hold them side by side.
+bool same_shape(const RevoluteTree& a, const RevoluteTree& b) {
+  if (a.nq() != b.nq()) return false;
+  for (int i = 0; i < a.nq(); ++i)
+    if (a.fixed()[i].parent != b.fixed()[i].parent) return false;
+  return true;
+}
+
+// Lane l of T from `tree` (the fixed data and gravity of the run in that lane).
+void load_tree_lane(BatchTreeLanes& T, int l, const RevoluteTree& tree) {
+  const int n = tree.nq();
+  T.body.resize(n);
+  T.work.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const RevoluteTree::Fixed& f = tree.fixed()[i];
+    BatchTreeBody& b = T.body[i];
+    b.parent = f.parent;
+    for (int k = 0; k < 9; ++k) {
+      b.R[k][l] = f.R.data()[k];
+      b.inertia[k][l] = f.inertia.data()[k];
+    }
+    for (int k = 0; k < 3; ++k) {
+      b.p[k][l] = f.p[k];
+      b.com[k][l] = f.com[k];
+    }
+    b.mass[l] = f.mass;
+  }
+  for (int k = 0; k < 3; ++k) T.gravity[k][l] = tree.gravity_vector()[k];
+}
+}  // namespace
+
+void batch_tree_forward_dynamics(const RevoluteTree* const trees[4], const double* q,
+                                 const double* dq, const double* tau, double* ddq,
+                                 const std::string& lanes) {
+  const int code = lane_code_of(lanes);
+  for (int l = 0; l < W; ++l)
+    if (!trees[l] || !same_shape(*trees[l], *trees[0]))
+      throw std::invalid_argument("trees[" + std::to_string(l) +
+                                  "]: expected a tree of trees[0]'s shape");
+  BatchTreeLanes T;
+  for (int l = 0; l < W; ++l) load_tree_lane(T, l, *trees[l]);
+  const int n = trees[0]->nq();
+  for (int i = 0; i < n; ++i) {
+    T.work[i].q = ld(q + i * W);
+    T.work[i].dq = ld(dq + i * W);
+    T.work[i].tau = ld(tau + i * W);
+  }
+  tree_fd_of(code)(T);
+  for (int i = 0; i < n; ++i) st(ddq + i * W, T.work[i].ddq);
+}
+
 BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact, const std::string& lanes)
     : runs_(std::move(runs)), exact_(exact) {
-  lanes_code_ = cpu_lane_code();
-  if (!lanes.empty()) {
-    int code = -1;
-    for (int c = 0; c <= lanes_code_; ++c)
-      if (lanes == kLaneCodeNames[c]) code = c;
-    if (code < 0) {
-      std::string ok;
-      for (int c = 0; c <= lanes_code_; ++c) ok += std::string(c ? ", " : "") + kLaneCodeNames[c];
-      throw std::invalid_argument("lanes: got '" + lanes + "', expected one this CPU runs (" + ok +
-                                  ")");
-    }
-    lanes_code_ = code;
-  }
+  lanes_code_ = lane_code_of(lanes);
   if (runs_.empty()) throw std::invalid_argument("runs: got an empty batch, expected >= 1 run");
   for (std::size_t r = 0; r < runs_.size(); ++r)
     if (!runs_[r]) throw std::invalid_argument("runs[" + std::to_string(r) + "]: null");
@@ -856,6 +1184,11 @@ BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact, const s
   n_ = s0.n();
   h_ = s0.opt_.h;
   vectorised_ = s0.opt_.integrator == Integrator::RK4;
+  // The lanes hold either independent inertias or RevoluteTrees of one shape (the links of
+  // run 0 decide which; a run of the other kind, or of another shape, runs per run).
+  const RevoluteTree* const tree0 =
+      s0.plant_->link().decoupled_inverse_inertia() ? nullptr : s0.plant_->link().revolute_tree();
+  tree_ = tree0 != nullptr;
   for (std::size_t r = 0; r < runs_.size(); ++r) {
     Simulator& s = *runs_[r];
     const std::string where = "runs[" + std::to_string(r) + "]";
@@ -876,7 +1209,13 @@ BatchSimulator::BatchSimulator(std::vector<Simulator*> runs, bool exact, const s
       if (runs_[q] == runs_[r])
         throw std::invalid_argument(where + ": the same simulator as runs[" + std::to_string(q) +
                                     "], expected one simulator per run");
-    if (!s.plant_->link().decoupled_inverse_inertia()) vectorised_ = false;
+    const LinkModel& link = s.plant_->link();
+    if (tree0) {
+      const RevoluteTree* t = link.revolute_tree();
+      if (link.decoupled_inverse_inertia() || !t || !same_shape(*t, *tree0)) vectorised_ = false;
+    } else if (!link.decoupled_inverse_inertia()) {
+      vectorised_ = false;
+    }
     for (int i = 0; i < n_; ++i)
       if ((s.plant_->friction()[i].kind == FrictionKind::LuGre) !=
           (s0.plant_->friction()[i].kind == FrictionKind::LuGre))
@@ -941,7 +1280,7 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.K[o] = d.K;
         L.D[o] = d.D;
         L.inv_B[o] = 1.0 / d.B;
-        L.inv_J[o] = (*p.link().decoupled_inverse_inertia())[i];
+        L.inv_J[o] = tree_ ? 0.0 : (*p.link().decoupled_inverse_inertia())[i];
         L.f_c[o] = f.f_c;
         L.f_l[o] = f.f_l;
         L.dfs[o] = f.f_s - f.f_c;
@@ -952,6 +1291,12 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
         L.f_v[o] = f.f_v;
         L.fric[o] = &f;
       }
+    }
+    if (tree_) {
+      L.tree = std::make_unique<BatchTreeLanes>();
+      for (int l = 0; l < W; ++l)
+        load_tree_lane(*L.tree, l, *runs_[L.run[l]]->plant_->link().revolute_tree());
+      L.tree->fd = tree_fd_of(lanes_code_);
     }
     L.vexp = exact_vector_exp();
     L.shared_ext = true;

@@ -105,6 +105,7 @@ class PinocchioLink final : public LinkModel {
   std::unique_ptr<LinkModel> clone() const override {
     return std::make_unique<PinocchioLink>(*this);
   }
+  const RevoluteTree* revolute_tree() const override { return tree_ ? &*tree_ : nullptr; }
 
  private:
   pin::Model model_;

@@ -5,10 +5,13 @@
 #include <cstring>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "flexjoint/batch.hpp"
 #include "flexjoint/link_model.hpp"
 #include "flexjoint/revolute_tree.hpp"
+#include "test_util.hpp"
 
 using namespace flexjoint;
 
@@ -459,4 +462,109 @@ TEST_CASE("revolute tree forward dynamics: random 7-joint trees, bit for bit") {
     const auto bodies = random_bodies(rng, 7, t % 2 == 0);
     CHECK(differing_states(bodies, Vector3d(0.1, -0.3, -9.81), rng, 1000) == 0);
   }
+}
+
+namespace {
+// The batched engine's lane forward dynamics (batch_tree_forward_dynamics, lane code `code`)
+// against RevoluteTree::forward_dynamics of each lane's tree, on `calls` x 4 random states:
+// the number of lanes whose ddq differs in any bit.  The scalar tree and the lanes are
+// compiled with different flags (the lanes: -ffp-contract=off, AVX2 clones), so this is
+// the promise the batch rests on, in every build.
+int lanes_differing(std::vector<RevoluteTree>& trees, const std::string& code, std::mt19937_64& rng,
+                    int calls) {
+  const int n = trees[0].nq();
+  const RevoluteTree* lanes[4];
+  for (int l = 0; l < 4; ++l) lanes[l] = &trees[l % trees.size()];
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> q(4 * n), dq(4 * n), tau(4 * n), ddq(4 * n);
+  Vec qs(n), dqs(n), taus(n), ddqs(n);
+  int bad = 0;
+  for (int k = 0; k < calls; ++k) {
+    for (int j = 0; j < 4 * n; ++j) {
+      q[j] = 3.2 * U(rng);
+      dq[j] = 3.0 * U(rng);
+      tau[j] = 20.0 * U(rng);
+    }
+    if (k % 7 == 0) q[0] = 0.0, dq[1] = 0.0;  // zeros: signed-zero products
+    batch_tree_forward_dynamics(lanes, q.data(), dq.data(), tau.data(), ddq.data(), code);
+    for (int l = 0; l < 4; ++l) {
+      RevoluteTree t = *lanes[l];  // (a copy: its own workspace)
+      for (int i = 0; i < n; ++i) {
+        qs[i] = q[i * 4 + l];
+        dqs[i] = dq[i * 4 + l];
+        taus[i] = tau[i * 4 + l];
+      }
+      t.forward_dynamics(qs, dqs, taus, ddqs);
+      for (int i = 0; i < n; ++i)
+        if (std::memcmp(&ddqs[i], &ddq[i * 4 + l], sizeof(double)) != 0) {
+          ++bad;
+          break;
+        }
+    }
+  }
+  return bad;
+}
+
+// The lane codes this CPU runs (batch_tree_forward_dynamics refuses the others).
+std::vector<std::string> lane_codes() {
+  std::vector<std::string> out;
+  for (const char* c : {"generic", "avx2", "avx2-fma"}) {
+    try {
+      const RevoluteTree t(panda_bodies(), Vector3d(0, 0, -9.81));
+      const RevoluteTree* four[4] = {&t, &t, &t, &t};
+      double z[28] = {}, r[28];
+      batch_tree_forward_dynamics(four, z, z, z, r, c);
+      out.push_back(c);
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("the batch's lane forward dynamics: the Panda and random trees, bit for bit") {
+  const std::vector<std::string> codes = lane_codes();
+  REQUIRE(!codes.empty());
+  CHECK(codes[0] == "generic");
+  for (const std::string& code : codes) {
+    CAPTURE(code);
+    std::mt19937_64 rng(23);
+    std::vector<RevoluteTree> panda{RevoluteTree(panda_bodies(), Vector3d(0, 0, -9.81))};
+    CHECK(lanes_differing(panda, code, rng, 300) == 0);  // 1200 states
+    // four different Pandas side by side (payloads: the last link's mass and COM moved),
+    // one with a tilted gravity
+    std::vector<RevoluteTree> pandas;
+    for (int l = 0; l < 4; ++l) {
+      auto b = panda_bodies();
+      b[6].mass += 0.5 * l;
+      b[6].com.z() += 0.02 * l;
+      pandas.emplace_back(b, l == 3 ? Vector3d(0.4, -1.1, -9.7) : Vector3d(0, 0, -9.81));
+    }
+    CHECK(lanes_differing(pandas, code, rng, 300) == 0);
+    // random 7-joint trees: one tree in every lane, then four different trees of one
+    // branching shape
+    for (int t = 0; t < 2; ++t) {
+      std::vector<RevoluteTree> one{
+          RevoluteTree(random_bodies(rng, 7, t == 0), Vector3d(0.1, -0.3, -9.81))};
+      CHECK(lanes_differing(one, code, rng, 300) == 0);
+    }
+    const auto shape = random_bodies(rng, 7, false);
+    std::vector<RevoluteTree> four;
+    for (int l = 0; l < 4; ++l) {
+      auto b = random_bodies(rng, 7, false);
+      for (int i = 0; i < 7; ++i) b[i].parent = shape[i].parent;
+      four.emplace_back(b, Vector3d(0.1 * l, -0.3, -9.81));
+    }
+    CHECK(lanes_differing(four, code, rng, 300) == 0);
+  }
+  // trees of another shape are refused, naming the lane
+  std::mt19937_64 rng(5);
+  const RevoluteTree chain(random_bodies(rng, 7, true), Vector3d(0, 0, -9.81));
+  auto branched = random_bodies(rng, 7, true);
+  branched[4].parent = 1;
+  const RevoluteTree other(branched, Vector3d(0, 0, -9.81));
+  const RevoluteTree* mixed[4] = {&chain, &chain, &other, &chain};
+  double z[28] = {}, r[28];
+  CHECK(flexjoint_test::error_of([&] { batch_tree_forward_dynamics(mixed, z, z, z, r); }) ==
+        "trees[2]: expected a tree of trees[0]'s shape");
 }

@@ -414,3 +414,104 @@ def test_python_controllers_run_in_the_batch_threads_and_match():
             got, simulate(run["robot"], run["controllers"], 0.3, log_every=10, **common)
         )
     assert len({float(r.theta[-1, 0]) for r in res}) == 4
+
+
+# ------------------------------------------------- the 7-DOF Panda (RevoluteTree) in lanes
+def _panda_runs(count=6, duration=0.1):
+    """Le-Tien's controllers (1), (4), (5) on the Panda FJR preset (LuGre friction, torque
+    limits), different seeds and sensor noise, a load on some runs: the letien-7dof sweep's
+    batches."""
+    from flexjoint.models.presets import PANDA_READY, panda_fjr
+    from flexjoint.models.signals import Quintic
+    from flexjoint.sim.controllers import letien_controller
+
+    robot = panda_fjr()
+    ctl = {
+        n: letien_controller(n, robot, Kq="auto", Lambda=5.0, lugre_scale=0.7)
+        if n < 5
+        else letien_controller(n, robot, Kq="auto", Lambda=5.0)
+        for n in (1, 4, 5)
+    }
+    ref = [Quintic(0.0, 0.08, y, y + 0.3 * (-1) ** j) for j, y in enumerate(PANDA_READY)]
+    runs = []
+    for i in range(count):
+        run = {
+            "robot": robot,
+            "controllers": ctl[(1, 4, 5)[i % 3]],
+            "seed": 7 + i,
+            "sensors": Sensors(theta_noise=1e-6 * (i % 2), tau_noise=0.02),
+            "reference": ref,
+            "q0": list(PANDA_READY),
+        }
+        if i % 2 == 0:  # a load on the wrist while it moves
+            run["external_torque_link"] = {5: Pulse(amplitude=2.0, t_on=0.02, t_off=0.06)}
+        runs.append(run)
+    return runs, dict(h=1.0 / 12000.0, log_every=12)
+
+
+def test_panda_runs_step_in_simd_lanes_bit_identical_to_one_at_a_time():
+    runs, common = _panda_runs(6)
+    res = simulate_batch(runs, 0.1, threads=1, batch_size=6, **common)
+    assert res.vectorised == (True,) * 6
+    finals = set()
+    for run, got in zip(runs, res):
+        assert not got.diverged
+        _assert_identical(got, _alone(run, 0.1, **common))
+        finals.add(float(got.q[-1, 5]))
+    assert len(finals) == 6  # the runs differ
+    # every lane code this CPU runs gives those bits too
+    from flexjoint import _core
+    from flexjoint.sim.experiment import Experiment
+    from flexjoint.sim.simulate import build_run
+
+    def sims():
+        out = []
+        for r in runs[:5]:  # two lane groups, the second one padded
+            setup = Experiment(
+                duration=0.1,
+                seed=r["seed"],
+                sensors=r["sensors"],
+                reference=r["reference"],
+                q0=r["q0"],
+                external_torque_link=r.get("external_torque_link"),
+                **common,
+            )
+            out.append(build_run(r["robot"], r["controllers"], setup).sim)
+        return out
+
+    for code in ("generic", "avx2", "avx2-fma"):
+        try:
+            batch = _core.BatchSimulator(sims(), lanes=code)
+        except ValueError:
+            continue
+        assert batch.vectorised
+        for log, want in zip(batch.run(0.1), res):
+            for key in ("q", "dq", "theta", "dtheta", "z", "tau_s", "u"):
+                np.testing.assert_array_equal(log[key], getattr(want, key), err_msg=f"{code} {key}")
+
+
+def test_panda_lanes_hold_different_robots_of_one_shape_and_fall_back_for_another():
+    import dataclasses
+
+    from flexjoint.models import UrdfRobot
+
+    runs, common = _panda_runs(4)
+    panda = runs[0]["robot"]
+    tilted = dataclasses.replace(
+        panda,
+        links=dataclasses.replace(panda.links, gravity_vector=(0.6, -0.3, -9.78)),
+        drives=[dataclasses.replace(d, K=d.K * 1.1) for d in panda.drives],
+    )
+    runs[1] = {**runs[1], "robot": tilted}
+    res = simulate_batch(runs, 0.06, threads=1, **common)
+    assert res.vectorised == (True,) * 4  # one tree shape: one lane group
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone(run, 0.06, **common))
+    # Pinocchio's ABA is no RevoluteTree: that batch steps its plants per run
+    aba = dataclasses.replace(panda, links=dataclasses.replace(panda.links, dynamics="pinocchio"))
+    assert isinstance(aba.links, UrdfRobot)
+    runs[2] = {**runs[2], "robot": aba}
+    res = simulate_batch(runs, 0.06, threads=1, **common)
+    assert res.vectorised == (False,) * 4
+    for run, got in zip(runs, res):
+        _assert_identical(got, _alone(run, 0.06, **common))

@@ -40,6 +40,7 @@
 
 namespace flexjoint {
 
+class RevoluteTree;
 struct BatchLanes;  // batch.cpp: the structure-of-arrays plant data of four runs
 
 class BatchSimulator {
@@ -98,6 +99,7 @@ class BatchSimulator {
   int together(std::size_t g, BatchLanes** Ls);
   std::vector<Simulator*> runs_;
   bool vectorised_ = false;
+  bool tree_ = false;  // the lanes' links are RevoluteTrees (else independent inertias)
   bool exact_ = true;
   int lanes_code_ = 0;            // batch.cpp's LaneCode
   std::vector<long> next_event_;  // per run: the step of its next sample or tick
@@ -107,5 +109,13 @@ class BatchSimulator {
   std::vector<std::size_t> all_;
   long k_ = 0;  // the steps the lanes have done since reset() or run()'s start
 };
+
+// For tests: RevoluteTree::forward_dynamics of four trees of one shape (the same parents)
+// side by side in the lanes of the batched engine, lane code `lanes` as BatchSimulator's.
+// q, dq, tau, ddq: n x 4 values, [i * 4 + l] joint i of trees[l].  std::invalid_argument for
+// trees of another shape or a lane code this CPU does not run.
+void batch_tree_forward_dynamics(const RevoluteTree* const trees[4], const double* q,
+                                 const double* dq, const double* tau, double* ddq,
+                                 const std::string& lanes = "");
 
 }  // namespace flexjoint

@@ -9,6 +9,8 @@
 
 namespace flexjoint {
 
+class RevoluteTree;
+
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 
@@ -41,6 +43,9 @@ class LinkModel {
   // integrates joint by joint without calling forward_dynamics (the same products), and
   // the batched engine (batch.hpp) steps such plants across runs in SIMD lanes.
   virtual const Vec* decoupled_inverse_inertia() const { return nullptr; }
+  // The RevoluteTree that forward_dynamics runs on, nullptr for any other dynamics: the
+  // batched engine steps plants of such links across runs in SIMD lanes (batch.hpp).
+  virtual const RevoluteTree* revolute_tree() const { return nullptr; }
   // Potential energy of gravity (for energy checks); kinetic energy is 0.5 dq' M dq.
   virtual double potential_energy(const Vec& q) = 0;
 

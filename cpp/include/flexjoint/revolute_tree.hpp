@@ -49,20 +49,25 @@ class RevoluteTree {
   // g(q).  Allocates nothing.
   void gravity(const Eigen::VectorXd& q, Eigen::VectorXd& g);
 
+  // Constant per-body data, in the re-oriented (axis = z) joint frame: what the forward
+  // dynamics computes with besides the state (the batched engine's lanes read it,
+  // cpp/src/batch.cpp).
+  struct Fixed {
+    int parent;
+    Eigen::Matrix3d R;  // joint frame in the (re-oriented) parent frame at q = 0
+    Eigen::Vector3d p;  // joint origin in the parent frame
+    double mass;
+    Eigen::Vector3d com;
+    Eigen::Matrix3d inertia;
+  };
+  const std::vector<Fixed>& fixed() const { return fixed_; }
+  const Eigen::Vector3d& gravity_vector() const { return gravity_; }
+
  private:
   using Vec3 = Eigen::Vector3d;
   using Mat3 = Eigen::Matrix3d;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   using Mat6 = Eigen::Matrix<double, 6, 6>;
-  // Constant per-body data, in the re-oriented (axis = z) joint frame.
-  struct Fixed {
-    int parent;
-    Mat3 R;  // joint frame in the (re-oriented) parent frame at q = 0
-    Vec3 p;  // joint origin in the parent frame
-    double mass;
-    Vec3 com;
-    Mat3 inertia;
-  };
   // Per-call workspace, world coordinates.  Spatial vectors are [angular; linear] about
   // the world origin.
   struct Work {
