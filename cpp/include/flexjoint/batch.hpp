@@ -5,14 +5,18 @@
 // Each run keeps its own Simulator: its sensors and controller blocks step per run through
 // the engine's own code (Simulator::prepare_inputs, or its tick_controllers on the run's
 // ticks between log rows), so they compute what they compute in Simulator::run.  The plant of
-// runs whose link is a set of independent inertias (the 1-DOF testbeds) integrated with RK4
+// runs whose link is a set of independent inertias (the 1-DOF testbeds), or a RevoluteTree
+// (URDF robots of revolute joints such as the Panda; every run's tree of the same shape, any
+// masses, inertias, frames and gravity), integrated with RK4
 // is stepped across runs in structure-of-arrays lanes, four runs per 256-bit register (AVX2,
 // with FMA, when the CPU has it, chosen at run time; the same code on two SSE2 halves
 // otherwise).  The lanes perform the one-at-a-time plant's operations in its order, without
 // fused multiply-adds (but inside glibc's exp, whose own code fuses them), so every run's log
-// is bit-identical to Simulator::run's (unless exact = false, below).  Any other plant
-// (URDF and closed-form multi-DOF links, the semi-implicit integrator, friction kinds that
-// differ between runs at one joint) is stepped per run inside the same call.
+// is bit-identical to Simulator::run's (unless exact = false, below); a tree's forward
+// dynamics in the lanes is RevoluteTree's kernels' operations in their order, lane by lane.
+// Any other plant (URDF links on Pinocchio's ABA, closed-form multi-DOF links, the
+// semi-implicit integrator, friction kinds that differ between runs at one joint, links of
+// different kinds or tree shapes in one batch) is stepped per run inside the same call.
 //
 // Between the steps that need it, a lane group keeps its runs' plant state and inputs in
 // the lanes: a run's Simulator gets its state back only when it samples its sensors, logs a
