@@ -440,6 +440,9 @@ struct alignas(32) BatchTreeLanes {
   std::vector<BatchTreeBody> body;
   std::vector<BatchTreeWork> work;
   void (*fd)(BatchTreeLanes&) = nullptr;  // the lane code's tree_fd_* below
+  // the lanes of runs (BatchLanes::used): the padding lanes after them repeat the last run
+  // and take its sines and cosines instead of calling libm again (their results are dropped)
+  int used = W;
 };
 
 namespace {
@@ -466,12 +469,17 @@ FJ_INLINE void tree_kinematics(BatchTreeLanes& T) {
   const int n = static_cast<int>(T.body.size());
   BatchTreeWork* work = T.work.data();
   const BatchTreeBody* fixed = T.body.data();
+  const int used = T.used;
   for (int i = 0; i < n; ++i) {
     BatchTreeWork& w = work[i];
-    for (int l = 0; l < W; ++l) {
+    for (int l = 0; l < used; ++l) {
       const double qi = w.q[l];  // one load: sin and cos of it become one sincos call
       w.s[l] = std::sin(qi);
       w.c[l] = std::cos(qi);
+    }
+    for (int l = used; l < W; ++l) {
+      w.s[l] = w.s[used - 1];
+      w.c[l] = w.c[used - 1];
     }
   }
   for (int i = 0; i < n; ++i) {
@@ -1297,6 +1305,7 @@ void BatchSimulator::build_lanes(const std::vector<std::size_t>& active) {
       for (int l = 0; l < W; ++l)
         load_tree_lane(*L.tree, l, *runs_[L.run[l]]->plant_->link().revolute_tree());
       L.tree->fd = tree_fd_of(lanes_code_);
+      L.tree->used = L.used;
     }
     L.vexp = exact_vector_exp();
     L.shared_ext = true;
