@@ -5,14 +5,18 @@
 // Each run keeps its own Simulator: its sensors and controller blocks step per run through
 // the engine's own code (Simulator::prepare_inputs, or its tick_controllers on the run's
 // ticks between log rows), so they compute what they compute in Simulator::run.  The plant of
-// runs whose link is a set of independent inertias (the 1-DOF testbeds) integrated with RK4
+// runs whose link is a set of independent inertias (the 1-DOF testbeds), or a RevoluteTree
+// (URDF robots of revolute joints such as the Panda; every run's tree of the same shape, any
+// masses, inertias, frames and gravity), integrated with RK4
 // is stepped across runs in structure-of-arrays lanes, four runs per 256-bit register (AVX2,
 // with FMA, when the CPU has it, chosen at run time; the same code on two SSE2 halves
 // otherwise).  The lanes perform the one-at-a-time plant's operations in its order, without
 // fused multiply-adds (but inside glibc's exp, whose own code fuses them), so every run's log
-// is bit-identical to Simulator::run's (unless exact = false, below).  Any other plant
-// (URDF and closed-form multi-DOF links, the semi-implicit integrator, friction kinds that
-// differ between runs at one joint) is stepped per run inside the same call.
+// is bit-identical to Simulator::run's (unless exact = false, below); a tree's forward
+// dynamics in the lanes is RevoluteTree's kernels' operations in their order, lane by lane.
+// Any other plant (URDF links on Pinocchio's ABA, closed-form multi-DOF links, the
+// semi-implicit integrator, friction kinds that differ between runs at one joint, links of
+// different kinds or tree shapes in one batch) is stepped per run inside the same call.
 //
 // Between the steps that need it, a lane group keeps its runs' plant state and inputs in
 // the lanes: a run's Simulator gets its state back only when it samples its sensors, logs a
@@ -40,6 +44,7 @@
 
 namespace flexjoint {
 
+class RevoluteTree;
 struct BatchLanes;  // batch.cpp: the structure-of-arrays plant data of four runs
 
 class BatchSimulator {
@@ -98,6 +103,7 @@ class BatchSimulator {
   int together(std::size_t g, BatchLanes** Ls);
   std::vector<Simulator*> runs_;
   bool vectorised_ = false;
+  bool tree_ = false;  // the lanes' links are RevoluteTrees (else independent inertias)
   bool exact_ = true;
   int lanes_code_ = 0;            // batch.cpp's LaneCode
   std::vector<long> next_event_;  // per run: the step of its next sample or tick
@@ -107,5 +113,13 @@ class BatchSimulator {
   std::vector<std::size_t> all_;
   long k_ = 0;  // the steps the lanes have done since reset() or run()'s start
 };
+
+// For tests: RevoluteTree::forward_dynamics of four trees of one shape (the same parents)
+// side by side in the lanes of the batched engine, lane code `lanes` as BatchSimulator's.
+// q, dq, tau, ddq: n x 4 values, [i * 4 + l] joint i of trees[l].  std::invalid_argument for
+// trees of another shape or a lane code this CPU does not run.
+void batch_tree_forward_dynamics(const RevoluteTree* const trees[4], const double* q,
+                                 const double* dq, const double* tau, double* ddq,
+                                 const std::string& lanes = "");
 
 }  // namespace flexjoint
