@@ -27,7 +27,7 @@
 #else
 #define FJ_HAVE_CLONES 0
 #endif
-#define FJ_INLINE inline __attribute__((always_inline))
+#define FJ_LANE_INLINE inline __attribute__((always_inline))
 
 namespace flexjoint {
 
@@ -39,14 +39,16 @@ typedef unsigned long long v4q __attribute__((vector_size(32)));
 // The same vector read from or written to memory aligned to a double only.
 typedef double v4u __attribute__((vector_size(32), aligned(8), may_alias));
 
-FJ_INLINE v4d ld(const double* p) { return *reinterpret_cast<const v4u*>(p); }
-FJ_INLINE void st(double* p, v4d v) { *reinterpret_cast<v4u*>(p) = v; }
-FJ_INLINE v4d splat(double a) { return v4d{a, a, a, a}; }
-FJ_INLINE v4l splatl(long long a) { return v4l{a, a, a, a}; }
+FJ_LANE_INLINE v4d ld(const double* p) { return *reinterpret_cast<const v4u*>(p); }
+FJ_LANE_INLINE void st(double* p, v4d v) { *reinterpret_cast<v4u*>(p) = v; }
+FJ_LANE_INLINE v4d splat(double a) { return v4d{a, a, a, a}; }
+FJ_LANE_INLINE v4l splatl(long long a) { return v4l{a, a, a, a}; }
 // Lane by lane: a where the mask is all ones, b where it is zero (bits copied, no arithmetic).
-FJ_INLINE v4d blend(v4l mask, v4d a, v4d b) { return (v4d)((mask & (v4l)a) | (~mask & (v4l)b)); }
+FJ_LANE_INLINE v4d blend(v4l mask, v4d a, v4d b) {
+  return (v4d)((mask & (v4l)a) | (~mask & (v4l)b));
+}
 // |x| as fabs computes it: the sign bit cleared (vector casts reinterpret the bits).
-FJ_INLINE v4d vabs(v4d x) { return (v4d)((v4l)x & 0x7fffffffffffffffLL); }
+FJ_LANE_INLINE v4d vabs(v4d x) { return (v4d)((v4l)x & 0x7fffffffffffffffLL); }
 
 // The exponential-RK4 coefficients of Plant::etd_coefficients for one run and joint (the
 // same operations in the same order; tests/sim/test_batch.py holds
@@ -81,7 +83,7 @@ struct Etd {
   double eh, ef, p1h, b1, b2, b4;
 };
 
-FJ_INLINE Etd etd(double a0, double h) {
+FJ_LANE_INLINE Etd etd(double a0, double h) {
   Etd e;
   if (a0 == 0.0) {
     e.eh = 1.0;
@@ -223,9 +225,9 @@ namespace {
 // r^13 / 13! (truncation < 5e-18 relative), times 2^k built in the exponent bits.  Measured
 // against glibc's exp on 4e6 arguments in [-44, 0]: at most 1 ulp apart, equal for 90 %.  Lanes
 // below -708 (and NaN) give 0: there exp(x) |f_s - f_c| is far below the level's floor.
-FJ_INLINE v4d ifact(int j) { return splat(kInvFact[j]); }
+FJ_LANE_INLINE v4d ifact(int j) { return splat(kInvFact[j]); }
 
-FJ_INLINE v4d vexp_neg(v4d x) {
+FJ_LANE_INLINE v4d vexp_neg(v4d x) {
   const v4l in = (v4l)(x >= splat(-708.0));
   x = blend(in, x, splat(0.0));
   const v4d shifter = splat(0x1.8p52);
@@ -327,7 +329,7 @@ const std::uint64_t kExpTab[256] = {
 // with -ffp-contract=off, so only the fused multiply-adds written here are fused): the
 // table's two words of each lane by two AVX2 gathers.
 #define FJ_FMA_TARGET __attribute__((target("avx2,fma")))
-FJ_INLINE FJ_FMA_TARGET v4d exp_fma4(v4d x) {
+FJ_LANE_INLINE FJ_FMA_TARGET v4d exp_fma4(v4d x) {
   v4d kd = __builtin_ia32_vfmaddpd256(x, splat(0x1.71547652b82fep+7), splat(0x1.8p52));
   const v4l ki = (v4l)kd;
   kd = kd - splat(0x1.8p52);
@@ -391,12 +393,12 @@ bool exact_vector_exp() { return false; }
 // glibc's exp bits by the out-of-line call); IsaFma the AVX2 + FMA build, which inlines
 // that exponential and tests masks with one instruction.
 struct IsaBase {
-  static FJ_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+  static FJ_LANE_INLINE bool any(v4l m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
   // bit l: lane l of the mask is set
-  static FJ_INLINE int bits(v4l m) {
+  static FJ_LANE_INLINE int bits(v4l m) {
     return (m[0] != 0) | (m[1] != 0) << 1 | (m[2] != 0) << 2 | (m[3] != 0) << 3;
   }
-  static FJ_INLINE v4d exp_glibc(v4d x) {
+  static FJ_LANE_INLINE v4d exp_glibc(v4d x) {
     double a[W], e[W];
     st(a, x);
     exp_glibc_fma(a, e);
@@ -447,25 +449,25 @@ struct alignas(32) BatchTreeLanes {
 
 namespace {
 // y = A x, A column-major (revolute_tree.cpp's mul3)
-FJ_INLINE void tmul3(const v4d* A, v4d x0, v4d x1, v4d x2, v4d* y) {
+FJ_LANE_INLINE void tmul3(const v4d* A, v4d x0, v4d x1, v4d x2, v4d* y) {
   y[0] = (A[0] * x0 + A[3] * x1) + A[6] * x2;
   y[1] = (A[1] * x0 + A[4] * x1) + A[7] * x2;
   y[2] = A[2] * x0 + (A[5] * x1 + A[8] * x2);
 }
-FJ_INLINE void tmul33(const v4d* A, const v4d* B, v4d* C) {
+FJ_LANE_INLINE void tmul33(const v4d* A, const v4d* B, v4d* C) {
   for (int j = 0; j < 3; ++j) tmul3(A, B[3 * j], B[3 * j + 1], B[3 * j + 2], C + 3 * j);
 }
-FJ_INLINE v4d tdot3(const v4d* a, const v4d* b) {
+FJ_LANE_INLINE v4d tdot3(const v4d* a, const v4d* b) {
   return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2];
 }
-FJ_INLINE void tcross3(const v4d* a, const v4d* b, v4d* r) {
+FJ_LANE_INLINE void tcross3(const v4d* a, const v4d* b, v4d* r) {
   r[0] = a[1] * b[2] - a[2] * b[1];
   r[1] = a[2] * b[0] - a[0] * b[2];
   r[2] = a[0] * b[1] - a[1] * b[0];
 }
 
 // RevoluteTree::kinematics_kernel
-FJ_INLINE void tree_kinematics(BatchTreeLanes& T) {
+FJ_LANE_INLINE void tree_kinematics(BatchTreeLanes& T) {
   const int n = static_cast<int>(T.body.size());
   BatchTreeWork* work = T.work.data();
   const BatchTreeBody* fixed = T.body.data();
@@ -543,7 +545,7 @@ FJ_INLINE void tree_kinematics(BatchTreeLanes& T) {
 }
 
 // RevoluteTree::passes_kernel (with its articulated_U and articulated_update)
-FJ_INLINE void tree_passes(BatchTreeLanes& T) {
+FJ_LANE_INLINE void tree_passes(BatchTreeLanes& T) {
   const int n = static_cast<int>(T.body.size());
   BatchTreeWork* work = T.work.data();
   const BatchTreeBody* fixed = T.body.data();
@@ -675,7 +677,8 @@ namespace {
 // elsewhere, exact: libm's exp per lane (the scalar code's call), else one vector exp.
 // b: the joint's values in the group's buffer (BatchLanes::buf + i W), P its slot stride.
 template <class Isa>
-FJ_INLINE v4d lane_rate(const BatchLanes& L, const double* b, int P, v4d v, v4d tau_s, bool exact) {
+FJ_LANE_INLINE v4d lane_rate(const BatchLanes& L, const double* b, int P, v4d v, v4d tau_s,
+                             bool exact) {
   v4d g = ld(b + sFc * P) + ld(b + sFl * P) * vabs(tau_s);
   const v4d r = v * ld(b + sInvVs * P);
   const v4d r2 = r * r;
@@ -704,8 +707,8 @@ FJ_INLINE v4d lane_rate(const BatchLanes& L, const double* b, int P, v4d v, v4d 
 // Plant::rhs_split for every lane: the joint forces joint by joint, then the link's forward
 // dynamics: independent inertias (ddq = tau_link / J), or the lanes' RevoluteTree.
 template <class Isa>
-FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
-                        int stage, bool exact) {
+FJ_LANE_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx, bool first,
+                             int stage, bool exact) {
   const double* el = stage == 0 ? L.el : (stage == 1 ? L.el_mid : L.el_end);
   const double* em = stage == 0 ? L.em : (stage == 1 ? L.em_mid : L.em_end);
   BatchTreeLanes* const tree = L.tree.get();
@@ -754,7 +757,7 @@ FJ_INLINE void lane_rhs(const BatchLanes& L, int n, const double* x, double* dx,
 // numbers, so the same bits.  j <= m_l - 2 is ac >= kTermLimit[j + 1] (m_l is 1 + the
 // number of the increasing limits 1..15 that ac reaches).
 template <class Isa>
-FJ_INLINE bool lanes_etd_series(double* b, int P, v4d a0, double h) {
+FJ_LANE_INLINE bool lanes_etd_series(double* b, int P, v4d a0, double h) {
   const v4d c = -a0 * splat(h);
   const v4d ac = vabs(c);
   // a lane at rest has ac = 0: it passes, and takes etd(0, h) below
@@ -805,7 +808,7 @@ FJ_INLINE bool lanes_etd_series(double* b, int P, v4d a0, double h) {
 // The exponential-RK4 coefficients of joint offset o of a group: the lanes' series, or
 // etd() lane by lane when one of them needs expm1.
 template <class Isa>
-FJ_INLINE void lanes_etd(double* b, int P, v4d a0, double h) {
+FJ_LANE_INLINE void lanes_etd(double* b, int P, v4d a0, double h) {
   st(b + sA0 * P, a0);
   if (lanes_etd_series<Isa>(b, P, a0, h)) return;
   for (int l = 0; l < W; ++l) {
@@ -821,7 +824,7 @@ FJ_INLINE void lanes_etd(double* b, int P, v4d a0, double h) {
 
 // Plant::step_rk4 for every lane of a group.
 template <class Isa>
-FJ_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact, bool check) {
+FJ_LANE_INLINE void lanes_step_rk4_n(BatchLanes& L, int n, double h, bool exact, bool check) {
   double* x = L.x.data();
   for (int i = 0; i < n; ++i) {
     const int o = i * W;
@@ -887,8 +890,8 @@ struct Rhs1 {
 };
 
 template <class Isa>
-FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const double* b, const Rhs1& x, v4d a0, bool lugre,
-                         bool first, v4d el, v4d em, bool exact) {
+FJ_LANE_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const double* b, const Rhs1& x, v4d a0,
+                              bool lugre, bool first, v4d el, v4d em, bool exact) {
   const v4d tau_s = ld(b + sK * W) * (x.th - x.q) + ld(b + sD * W) * (x.v - x.dq);
   v4d tau_f, dz = splat(0.0);
   if (lugre) {
@@ -912,7 +915,7 @@ FJ_INLINE Rhs1 lane_rhs1(const BatchLanes& L, const double* b, const Rhs1& x, v4
 // G lane groups at once (their stages interleaved, so that the groups' dependency chains
 // overlap: the step is latency-bound); each group computes what it computes alone.
 template <int G, class Isa>
-FJ_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact, bool check) {
+FJ_LANE_INLINE void lanes_step_rk4_1g(BatchLanes* const* Ls, double h, bool exact, bool check) {
   Rhs1 x[G], k1[G], k2[G], k3[G], k4[G];
   v4d a0[G], eh[G], p1h[G], za[G];
   bool lugre[G];
@@ -1052,8 +1055,8 @@ constexpr int kGroupsTogether = 4;
 
 // The lane code `code` for `count` (1 .. kGroupsTogether) groups of n joints from Ls[0];
 // `check`: and each group's divergence test on the new state (BatchLanes::bad).
-FJ_INLINE void lanes_step(int code, BatchLanes* const* Ls, int count, int n, double h, bool exact,
-                          bool check) {
+FJ_LANE_INLINE void lanes_step(int code, BatchLanes* const* Ls, int count, int n, double h,
+                               bool exact, bool check) {
 #if FJ_HAVE_CLONES
   if (code == kAvx2Fma) {
     if (n != 1) {
