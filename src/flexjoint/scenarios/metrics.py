@@ -29,6 +29,7 @@ __all__ = [
     "compute_all",
     "default_series",
     "series_read",
+    "series_fields",
     "KINDS",
 ]
 
@@ -162,6 +163,14 @@ def compute(spec, res, sc, cache: dict | None = None) -> float:
     raise ValueError(f"metric kind {kind!r}")  # unreachable: the schema restricts kinds
 
 
+def series_fields(spec) -> list[tuple[str, str]]:
+    """(field, series expression) of each series a metric table reads through
+    :func:`series`: its ``series`` and, for a stiffness, its ``load``."""
+    return [("series", default_series(spec))] + (
+        [("load", spec.load)] if spec.kind == "stiffness" else []
+    )
+
+
 def series_read(sc, variant: str) -> tuple[str, ...]:
     """The series and block signals :func:`compute_all` reads of ``variant``'s result
     (each once; a block signal only when the variant logs it, else its metric is NaN
@@ -175,10 +184,10 @@ def series_read(sc, variant: str) -> tuple[str, ...]:
         if spec.kind.startswith("cartesian"):
             exprs = ["q_d - q"]  # (kinematics.cartesian_error)
         else:
-            exprs = [default_series(spec)] + ([spec.load] if spec.kind == "stiffness" else [])
+            exprs = [expr for _, expr in series_fields(spec)]
         for expr in exprs:
             for nm in series_names(expr):
-                if nm in SERIES or known_series(nm, logged):
+                if known_series(nm, logged):
                     names.setdefault(nm)
     return tuple(names)
 
@@ -199,10 +208,7 @@ def compute_all(sc, variant: str, res) -> dict[str, float]:
             # NaN only for a block signal that another variant logs but this one does not
             pool = [k for v in (spec.variants or sc.variants) for k in logged.get(v, ())]
             pool += list(res.signals)
-            keys = [("series", default_series(spec))] + (
-                [("load", spec.load)] if spec.kind == "stiffness" else []
-            )
-            for key, expr in keys:
+            for key, expr in series_fields(spec):
                 for nm in series_names(expr):
                     if not known_series(nm, pool):
                         raise ScenarioError(

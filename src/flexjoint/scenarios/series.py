@@ -7,7 +7,7 @@ import re
 
 import numpy as np
 
-from flexjoint.sim.result import SERIES
+from flexjoint.sim.result import SERIES, known_series
 
 __all__ = ["check_series", "series_names", "known_series", "series"]
 
@@ -33,11 +33,6 @@ def series_names(expr: str) -> list[str]:
     """The one or two names of a series expression ``name`` / ``name -/+ name``."""
     mt = _parse(expr)
     return [g for g in (mt.group(1), mt.group(3)) if g]
-
-
-def known_series(name: str, logged_names) -> bool:
-    """Is ``name`` a result series, or a full name or suffix of a logged block signal?"""
-    return name in SERIES or any(k == name or k.endswith("." + name) for k in logged_names)
 
 
 def _one(res, name: str) -> np.ndarray:

@@ -10,7 +10,7 @@ from flexjoint.errors import ParameterError
 from flexjoint.scenarios import build
 from flexjoint.scenarios.errors import ScenarioError, from_parameter_error
 from flexjoint.scenarios.kinematics import end_effector, urdf_file
-from flexjoint.scenarios.metrics import default_series
+from flexjoint.scenarios.metrics import series_fields
 from flexjoint.scenarios.series import check_series, known_series, series_names
 from flexjoint.sim.blocks import (
     BlockSpec,
@@ -120,10 +120,7 @@ def check(sc) -> None:
             except ParameterError as e:
                 raise from_parameter_error(file, "", e) from None
         elif mt.kind != "diverged":
-            keys = [("series", default_series(mt))] + (
-                [("load", mt.load)] if mt.kind == "stiffness" else []
-            )
-            for key, expr in keys:
+            for key, expr in series_fields(mt):
                 _check_metric_series(sc, f"metrics.{i}.{key}", expr, mt.variants or names, logged)
         for vn in mt.variants or names:
             full = f"{vn}.{mt.name}"

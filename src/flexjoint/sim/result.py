@@ -27,6 +27,13 @@ UNITS = {
 
 SERIES = tuple(k for k in UNITS if k != "t")
 
+
+def known_series(name: str, signal_names) -> bool:
+    """Is ``name`` a result series, or the full name or last part of one of the block
+    signals ``signal_names`` (``"0.motor_dob.theta_n"`` or ``"theta_n"``)?"""
+    return name in SERIES or any(k == name or k.endswith("." + name) for k in signal_names)
+
+
 #: Units of the blocks' logged signals, by the signal's own name (the last part of
 #: ``"<i>.<kind>.<name>"``); the names are those the native blocks log
 #: (docs/controllers.md, docs/controllers-letien.md).  A name not listed has no unit.
@@ -145,9 +152,7 @@ class SimulationResult:
         (samples, n) array."""
         if name in SERIES:
             return getattr(self, name)
-        if isinstance(name, str) and (
-            name in self.signals or any(k.endswith("." + name) for k in self.signals)
-        ):
+        if isinstance(name, str) and known_series(name, self.signals):
             return self.signal(name)
         from flexjoint.errors import ParameterError, did_you_mean
 

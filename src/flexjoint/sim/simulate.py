@@ -28,7 +28,7 @@ from flexjoint.sim.blocks import (
     with_native,
 )
 from flexjoint.sim.experiment import Experiment
-from flexjoint.sim.result import SERIES, SimulationResult
+from flexjoint.sim.result import SERIES, SimulationResult, known_series
 
 #: the most physics steps of one run (the core's 64-bit step counter; its own check).
 #: What the run's log may take in memory is the core's rule too: the log budget
@@ -357,11 +357,7 @@ def _check_log_only(names: Sequence[str], signals: Sequence[str]) -> None:
     """Every name of ``Experiment.log_only`` is a series or one of the run's block
     ``signals`` (its full name or last part)."""
     for name in names:
-        if (
-            name == "t"
-            or name in SERIES
-            or any(k == name or k.endswith("." + name) for k in signals)
-        ):
+        if name == "t" or known_series(name, signals):
             continue
         raise ParameterError(
             "log_only",
