@@ -81,6 +81,20 @@ mode = "relative"
 {extra}"""
 
 
+def interrupt_after(runs: int):
+    """``(on_record, got)``: an ``on_record`` callback that keeps each record's run index
+    in ``got`` and raises KeyboardInterrupt once ``runs`` records have come (a Ctrl-C
+    between two records)."""
+    got: list[int] = []
+
+    def on_record(rec):
+        got.append(rec["index"])
+        if len(got) == runs:
+            raise KeyboardInterrupt
+
+    return on_record, got
+
+
 def signal_on_write(monkeypatch, sig: int, nth: int = 3) -> None:
     """Send this process ``sig`` the moment the ``nth`` record file of a sweep is in
     place (inside ``RunStore.write``, the window where an exception would keep the record

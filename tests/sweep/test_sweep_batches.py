@@ -12,7 +12,7 @@ import sys
 
 import pandas as pd
 import pytest
-from sweep_fakes import kim_short_sweep
+from sweep_fakes import interrupt_after, kim_short_sweep
 
 from flexjoint.sweep import engines, run_sweep
 
@@ -106,12 +106,7 @@ def test_a_worker_that_dies_in_a_batch_charges_no_run(sweep_file, one_by_one, tm
 
 def test_interrupted_after_one_batch_resumes_to_the_same_table(sweep_file, one_by_one, tmp_path):
     out = tmp_path / "o"
-    got = []
-
-    def stop_after_a_batch(rec):
-        got.append(rec["index"])
-        if len(got) == engines.BATCH_RUNS:
-            raise KeyboardInterrupt
+    stop_after_a_batch, got = interrupt_after(engines.BATCH_RUNS)
 
     with pytest.raises(KeyboardInterrupt):
         run_sweep(

@@ -12,7 +12,7 @@ import threading
 
 import pandas as pd
 import pytest
-from sweep_fakes import analytic_runner, kim_short_sweep, signal_on_write
+from sweep_fakes import analytic_runner, interrupt_after, kim_short_sweep, signal_on_write
 
 from flexjoint.cli import main as cli_main
 from flexjoint.sweep import engines, run_sweep
@@ -108,12 +108,7 @@ def test_local_is_threads_unless_the_sweep_runs_code_we_did_not_write(tmp_path):
 def test_interrupted_on_threads_keeps_what_it_persisted_and_resumes(tmp_path_factory):
     sweep = _file(tmp_path_factory, KIM, "kim")
     out = tmp_path_factory.mktemp("int") / "o"
-    got = []
-
-    def stop_after_a_batch(rec):
-        got.append(rec["index"])
-        if len(got) == engines.BATCH_RUNS:
-            raise KeyboardInterrupt
+    stop_after_a_batch, got = interrupt_after(engines.BATCH_RUNS)
 
     with pytest.raises(KeyboardInterrupt):
         run_sweep(
