@@ -12,8 +12,9 @@ import pytest
 from flexjoint.bench import HEADLINE_KEYS, TARGETS, c_loop, fjr1, verdicts
 from flexjoint.export import toolchain
 
+TB = fjr1.TESTBED
 # the testbed with both load pulses (ramps up, hold, ramps down) inside a 0.4 s run
-EARLY = replace(fjr1.TESTBED, ramp=0.03, pulses=((0.05, 0.15, 1.0), (0.22, 0.3, -1.0)))
+EARLY = replace(TB, ramp=0.03, pulses=((0.05, 0.15, 1.0), (0.22, 0.3, -1.0)))
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +35,8 @@ def _hex(state):
     [
         (EARLY, 0.4),  # stick, both load pulses and their ramps, release
         (fjr1.TESTBED, 5.6),  # the bench's testbed: rest, then the first ramp from 5 s
-        (replace(fjr1.TESTBED, f_s=fjr1.TESTBED.f_c, load=40.0, ramp=0.0), 5.3),  # no Stribeck
+        # no Stribeck
+        (replace(TB, friction=replace(TB.friction, f_s=TB.friction.f_c), load=40.0, ramp=0.0), 5.3),
     ],
 )
 def test_c_loop_equals_engine_bit_for_bit(exe, tb, duration):
@@ -49,14 +51,14 @@ def test_c_loop_equals_engine_bit_for_bit(exe, tb, duration):
 
 def test_comparison_tells_different_arithmetic_apart(exe):
     # one parameter off by one ulp in the C loop's input: the final states differ
-    tb = replace(EARLY, Kc=math.nextafter(EARLY.Kc, math.inf))
+    tb = replace(EARLY, pd=replace(EARLY.pd, Kc=math.nextafter(EARLY.pd.Kc, math.inf)))
     ref, _ = c_loop.c_loop(exe, 0.4, tb)
     got, _ = c_loop.engine(0.4, EARLY)
     assert _hex(got) != _hex(ref)
 
 
 def test_loop_arguments_carry_every_digit():
-    args = c_loop.loop_args(0.4, replace(EARLY, D=17.000000000000004))
+    args = c_loop.loop_args(0.4, replace(EARLY, drive=replace(EARLY.drive, D=17.000000000000004)))
     assert args[:3] == ["4000", "20", "1"]
     assert float.fromhex(args[3 + 4]) == 17.000000000000004  # h, J, B, K, D
     assert args[3 + 14] == "2"  # two pulses follow

@@ -31,13 +31,18 @@ def _simulators(runs: int = RUNS, moving: bool = False):
     from dataclasses import replace
 
     from flexjoint.models import Sine
-    from flexjoint.sim.blocks import MotorPD
     from flexjoint.sim.experiment import Experiment
     from flexjoint.sim.simulate import build_run
 
     sims = []
     for i in range(runs):
-        tb = replace(fjr1.TESTBED, B=2.0 + 0.04 * i, f_c=11.0 + 0.1 * i, Kc=45.0 + 0.5 * i)
+        tb = fjr1.TESTBED
+        tb = replace(
+            tb,
+            drive=replace(tb.drive, B=2.0 + 0.04 * i),
+            friction=replace(tb.friction, f_c=11.0 + 0.1 * i),
+            pd=replace(tb.pd, Kc=45.0 + 0.5 * i),
+        )
         setup = Experiment(
             duration=fjr1.DURATION,
             h=fjr1.H,
@@ -46,7 +51,7 @@ def _simulators(runs: int = RUNS, moving: bool = False):
             seed=i,
             reference=Sine(0.3, 2.0) if moving else None,
         )
-        built = build_run(fjr1.robot(tb), MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=fjr1.RATE_HZ), setup)
+        built = build_run(fjr1.robot(tb), tb.pd, setup)
         sims.append(built.sim)
     return sims
 

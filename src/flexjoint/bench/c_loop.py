@@ -49,13 +49,12 @@ def loop_args(duration: float, tb: fjr1.Testbed = fjr1.TESTBED, repeats: int = 1
     """The command-line arguments of the C loop for ``duration`` seconds of testbed ``tb``:
     the parameters the engine gets (read from the same model objects), as hexadecimal
     floats so that no digit is lost."""
-    rb = fjr1.robot(tb)
-    d, f = rb.drives[0], rb.friction[0]
+    d, f = tb.drive, tb.friction
     steps = int(round(duration / fjr1.H))
-    period = int(round(1.0 / (fjr1.RATE_HZ * fjr1.H)))
-    J = float(rb.links.J[0])
+    period = int(round(1.0 / (tb.pd.rate_hz * fjr1.H)))
+    J = float(tb.links.J[0])
     nums = [fjr1.H, J, d.B, d.K, d.D, f.f_c, f.f_s, f.v_s, f.f_l, f.sigma0, f.sigma1, f.f_v]
-    nums += [tb.Kc, tb.Kd]
+    nums += [tb.pd.Kc, tb.pd.Kd]
     pulses: list[float] = []
     for t_on, t_off, sign in tb.pulses:
         pulses += [sign * tb.load, t_on, t_off, tb.ramp]
@@ -82,11 +81,8 @@ def _simulator(tb: fjr1.Testbed, log_every: int):
     """The native simulator of the testbed, set up as :func:`flexjoint.simulate` sets up
     :func:`flexjoint.bench.fjr1.run`'s (so that ``run`` is the engine's work alone)."""
     from flexjoint.bench.panda import build_simulator
-    from flexjoint.sim.blocks import MotorPD
 
-    rb = fjr1.robot(tb)
-    pd = MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=fjr1.RATE_HZ)
-    sim, _ = build_simulator(rb, [pd], fjr1.H, "rk4", log_every=log_every)
+    sim, _ = build_simulator(fjr1.robot(tb), [tb.pd], fjr1.H, "rk4", log_every=log_every)
     sim.set_external_torque(0, False, fjr1.external_torque(tb).to_core())
     return sim
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from flexjoint.bench._common import median_time
+from flexjoint.models import Drive, Friction, InertiaLinks
+from flexjoint.sim.blocks import MotorPD
 
 DURATION = 30.0  #: simulated time [s]
 H = 1e-4  #: physics step [s]
@@ -23,38 +25,33 @@ LOG_EVERY = 100
 
 @dataclass(frozen=True)
 class Testbed:
-    """Parameters of the 1-DOF testbed (shared with the plain-Python baseline)."""
+    """The 1-DOF testbed as the toolkit's model objects.  The engine runs them; the
+    plain-Python baselines and the C reference loop read their numbers from them."""
 
-    J: float = 1.0
-    B: float = 2.3
-    K: float = 2e4
-    D: float = 17.0
-    f_c: float = 12.0
-    f_s: float = 14.0
-    v_s: float = 0.05
-    sigma0: float = 5e3
-    sigma1: float = 50.0
-    f_v: float = 0.5
-    Kc: float = 50.0
-    Kd: float = 5.0
+    links: InertiaLinks = InertiaLinks((1.0,))
+    drive: Drive = Drive(B=2.3, K=2e4, D=17.0)
+    friction: Friction = Friction.lugre(
+        f_c=12.0, f_s=14.0, v_s=0.05, sigma0=5e3, sigma1=50.0, f_v=0.5
+    )
+    pd: MotorPD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=RATE_HZ)
     load: float = 15.0  #: external link torque amplitude [Nm]
     ramp: float = 1.0  #: ramp time of the load [s]
     pulses: tuple = ((5.0, 10.0, 1.0), (20.0, 25.0, -1.0))  #: (t_on, t_off, sign)
+
+    def numbers(self) -> tuple[float, ...]:
+        """``(J, B, K, D, f_c, f_s, v_s, sigma0, sigma1, f_v)`` of the plant."""
+        d, f = self.drive, self.friction
+        J = float(self.links.J[0])
+        return (J, d.B, d.K, d.D, f.f_c, f.f_s, f.v_s, f.sigma0, f.sigma1, f.f_v)
 
 
 TESTBED = Testbed()
 
 
 def robot(tb: Testbed = TESTBED):
-    from flexjoint.models import Drive, FlexibleJointRobot, Friction, InertiaLinks
+    from flexjoint.models import FlexibleJointRobot
 
-    return FlexibleJointRobot(
-        InertiaLinks((tb.J,)),
-        Drive(B=tb.B, K=tb.K, D=tb.D),
-        Friction.lugre(
-            f_c=tb.f_c, f_s=tb.f_s, v_s=tb.v_s, sigma0=tb.sigma0, sigma1=tb.sigma1, f_v=tb.f_v
-        ),
-    )
+    return FlexibleJointRobot(tb.links, tb.drive, tb.friction)
 
 
 def external_torque(tb: Testbed = TESTBED):
@@ -69,12 +66,11 @@ def external_torque(tb: Testbed = TESTBED):
 
 def run(duration: float = DURATION, tb: Testbed = TESTBED, log_every: int = LOG_EVERY):
     """One simulation of the testbed through the public API (:func:`flexjoint.simulate`)."""
-    from flexjoint.sim.blocks import MotorPD
     from flexjoint.sim.simulate import simulate
 
     return simulate(
         robot(tb),
-        MotorPD(Kc=tb.Kc, Kd=tb.Kd, rate_hz=RATE_HZ),
+        tb.pd,
         duration,
         h=H,
         integrator="rk4",

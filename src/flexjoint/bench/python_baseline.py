@@ -46,11 +46,10 @@ def _load(tb: Testbed, t: float) -> float:
 def simulate_python(duration: float, tb: Testbed = TESTBED, h: float = H):
     """Run the testbed for ``duration`` s; returns (theta, q) at the end and the number
     of steps.  Pure Python, one loop iteration per physics step."""
-    J, B, K, D = tb.J, tb.B, tb.K, tb.D
-    fc, fs, vs, s0, s1, fv = tb.f_c, tb.f_s, tb.v_s, tb.sigma0, tb.sigma1, tb.f_v
-    Kc, Kd = tb.Kc, tb.Kd
+    J, B, K, D, fc, fs, vs, s0, s1, fv = tb.numbers()
+    Kc, Kd = tb.pd.Kc, tb.pd.Kd
     exp, fabs = math.exp, math.fabs
-    period = int(round(1.0 / (RATE_HZ * h)))
+    period = int(round(1.0 / (tb.pd.rate_hz * h)))
 
     def f(q, dq, th, v, z, u, ext):
         ts = K * (th - q) + D * (v - dq)
@@ -94,9 +93,8 @@ def simulate_numpy(duration: float, tb: Testbed = TESTBED, h: float = H):
     prototype is written; slower than scalars for one joint).  Returns the final state."""
     import numpy as np
 
-    J, B, K, D = tb.J, tb.B, tb.K, tb.D
-    fc, fs, vs, s0, s1, fv = tb.f_c, tb.f_s, tb.v_s, tb.sigma0, tb.sigma1, tb.f_v
-    period = int(round(1.0 / (RATE_HZ * h)))
+    J, B, K, D, fc, fs, vs, s0, s1, fv = tb.numbers()
+    period = int(round(1.0 / (tb.pd.rate_hz * h)))
 
     def f(x, u, ext):
         q, dq, th, v, z = x
@@ -110,7 +108,7 @@ def simulate_numpy(duration: float, tb: Testbed = TESTBED, h: float = H):
     u = 0.0
     for k in range(int(round(duration / h))):
         if k % period == 0:
-            u = -tb.Kc * x[2] - tb.Kd * x[3]
+            u = -tb.pd.Kc * x[2] - tb.pd.Kd * x[3]
         t = k * h
         k1 = f(x, u, _load(tb, t))
         k2 = f(x + 0.5 * h * k1, u, _load(tb, t + 0.5 * h))
@@ -122,8 +120,7 @@ def simulate_numpy(duration: float, tb: Testbed = TESTBED, h: float = H):
 
 def _scipy_rhs(tb: Testbed):
     """dx/dt of the testbed for ``solve_ivp`` (continuous load, PD command held)."""
-    J, B, K, D = tb.J, tb.B, tb.K, tb.D
-    fc, fs, vs, s0, s1, fv = tb.f_c, tb.f_s, tb.v_s, tb.sigma0, tb.sigma1, tb.f_v
+    J, B, K, D, fc, fs, vs, s0, s1, fv = tb.numbers()
     exp = math.exp
 
     def f(t, x, u):
@@ -157,12 +154,12 @@ def simulate_scipy(
     from scipy.integrate import solve_ivp
 
     f = _scipy_rhs(tb)
-    Ts = 1.0 / RATE_HZ
+    Ts = 1.0 / tb.pd.rate_hz
     x = np.zeros(5)
     rows = [x] if samples else None
     nfev = 0
     for k in range(int(round(duration / Ts))):
-        u = -tb.Kc * x[2] - tb.Kd * x[3]
+        u = -tb.pd.Kc * x[2] - tb.pd.Kd * x[3]
         t = t_start + k * Ts
         sol = solve_ivp(f, (t, t + Ts), x, method=method, rtol=rtol, atol=atol, args=(u,))
         x = sol.y[:, -1]
@@ -191,13 +188,12 @@ def _engine_samples(t0: float, t1: float, h: float):
     import numpy as np
 
     from flexjoint.bench.fjr1 import external_torque, robot
-    from flexjoint.sim.blocks import MotorPD
     from flexjoint.sim.simulate import simulate
 
     per = int(round(1.0 / (RATE_HZ * h)))
     r = simulate(
         robot(),
-        MotorPD(Kc=TESTBED.Kc, Kd=TESTBED.Kd, rate_hz=RATE_HZ),
+        TESTBED.pd,
         t1,
         h=h,
         integrator="rk4",
