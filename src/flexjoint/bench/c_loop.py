@@ -49,11 +49,10 @@ def loop_args(duration: float, tb: fjr1.Testbed = fjr1.TESTBED, repeats: int = 1
     """The command-line arguments of the C loop for ``duration`` seconds of testbed ``tb``:
     the parameters the engine gets (read from the same model objects), as hexadecimal
     floats so that no digit is lost."""
-    d, f = tb.drive, tb.friction
+    J, B, K, D, fc, fs, vs, s0, s1, fv = tb.numbers()
     steps = int(round(duration / fjr1.H))
     period = int(round(1.0 / (tb.pd.rate_hz * fjr1.H)))
-    J = float(tb.links.J[0])
-    nums = [fjr1.H, J, d.B, d.K, d.D, f.f_c, f.f_s, f.v_s, f.f_l, f.sigma0, f.sigma1, f.f_v]
+    nums = [fjr1.H, J, B, K, D, fc, fs, vs, tb.friction.f_l, s0, s1, fv]
     nums += [tb.pd.Kc, tb.pd.Kd]
     pulses: list[float] = []
     for t_on, t_off, sign in tb.pulses:

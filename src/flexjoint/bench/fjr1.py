@@ -11,6 +11,7 @@ h = 1e-4 s (10 kHz), one log sample every 100 steps.
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass
 
 from flexjoint.bench._common import median_time
@@ -42,7 +43,8 @@ class Testbed:
         """``(J, B, K, D, f_c, f_s, v_s, sigma0, sigma1, f_v)`` of the plant."""
         d, f = self.drive, self.friction
         J = float(self.links.J[0])
-        return (J, d.B, d.K, d.D, f.f_c, f.f_s, f.v_s, f.sigma0, f.sigma1, f.f_v)
+        f_s = typing.cast(float, f.f_s)  # Friction's check sets it (f_c when not given)
+        return (J, d.B, d.K, d.D, f.f_c, f_s, f.v_s, f.sigma0, f.sigma1, f.f_v)
 
 
 TESTBED = Testbed()

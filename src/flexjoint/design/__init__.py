@@ -50,16 +50,9 @@ Bound violations are reported as :class:`DesignWarning`; invalid input raises
 
 from flexjoint._util import lazy_attributes
 
+from . import specs
 from ._common import TAU_RANGE, DesignWarning
-from .specs import (
-    C_METHODS,
-    DOB_METHODS,
-    KIM_ORDERS,
-    MAX_Q_ORDER,
-    METHODS,
-    Q_FAMILIES,
-    parse_q_spec,
-)
+from .specs import *  # noqa: F403  (the names of specs.__all__, written there once)
 
 # The functions are imported on first use: python-control and SciPy's signal module take
 # about a second to import, which every ``flexjoint`` command would otherwise pay.
@@ -110,16 +103,5 @@ _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
 __getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())
 
 
-#: the names above, imported with the package, then those of ``_LAZY``
-__all__ = [
-    "DesignWarning",
-    "TAU_RANGE",
-    "parse_q_spec",
-    "KIM_ORDERS",
-    "METHODS",
-    "C_METHODS",
-    "DOB_METHODS",
-    "Q_FAMILIES",
-    "MAX_Q_ORDER",
-    *_WHERE,
-]
+#: the names imported with the package (``specs``'), then those of ``_LAZY``
+__all__ = ["DesignWarning", "TAU_RANGE", *specs.__all__, *_WHERE]
