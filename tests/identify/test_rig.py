@@ -81,3 +81,16 @@ def test_a_wrong_experiment_is_one_line():
         run_rig(kim_robot(), EXC, PD, experiment={"seed": 1})
     with pytest.raises(ParameterError, match=r"^sensor_delay: got -1"):
         run_rig(kim_robot(), EXC, PD, sensor_delay=-1)
+
+
+def test_the_set_up_fields_the_rig_sets_are_refused_and_the_others_applied():
+    with pytest.raises(ParameterError, match=r"^duration: got 2.*the rig sets it from the"):
+        run_rig(kim_robot(), EXC, PD, duration=2.0)
+    with pytest.raises(ParameterError, match=r"^log_sampled_bus: got False"):
+        run_rig(kim_robot(), EXC, PD, log_sampled_bus=False)
+    with pytest.raises(ParameterError, match=r"^sensor: got .*expected a field of Experiment"):
+        run_rig(kim_robot(), EXC, PD, sensor=Sensors(), seed=3)
+    # any other field of the set-up reaches the run: the integrator changes the log
+    rk4 = run_rig(kim_robot(), EXC, PD)
+    euler = run_rig(kim_robot(), EXC, PD, integrator="semi_implicit")
+    assert len(euler.t) == len(rk4.t) and not np.array_equal(euler.theta, rk4.theta)

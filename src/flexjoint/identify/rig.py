@@ -86,14 +86,9 @@ def run_rig(
     robot: FlexibleJointRobot,
     excitation: Excitation,
     controller: BlockSpec | None = None,
-    sensors: Sensors | None = None,
-    sensor_delay: int | None = None,
-    seed: int | None = None,
-    h: float | None = None,
-    external_torque_link: Any = None,
-    raise_on_divergence: bool | None = None,
     *,
     experiment: Experiment | None = None,
+    **changes: Any,
 ) -> MeasuredData:
     """Run ``excitation`` on joint 0 of ``robot`` and return the rig's log.
 
@@ -110,8 +105,11 @@ def run_rig(
         excitation's, and the excitation drives its channel (``feedforward``, or
         ``reference`` from ``q0`` = the first set-point).  Default: the rig's
         :func:`encoder_sensors`, a delay of 1 sample, seed 0, h = 1e-4 s.
-    sensors, sensor_delay, seed, h, external_torque_link, raise_on_divergence : change
-        these fields of the set-up (None: keep them)
+    **changes : fields of the set-up to change (``sensors=``, ``seed=``, ``h=``,
+        ``external_torque_link=``, ``integrator=``, ...; None keeps a field), checked as
+        :meth:`Experiment.replace <flexjoint.sim.experiment.Experiment.replace>` checks
+        them.  The fields the rig sets from the excitation are refused: ``duration``,
+        ``log_every``, ``log_sampled_bus``, and ``feedforward``, or ``reference`` and ``q0``
 
     Returns
     -------
@@ -138,26 +136,21 @@ def run_rig(
         raise ParameterError(
             "controller.rate_hz", ctrl.rate_hz, f"the excitation's rate {rate:g} Hz"
         )
-    ex = experiment.updated(
-        sensors=sensors,
-        sensor_delay=sensor_delay,
-        seed=seed,
-        h=h,
-        external_torque_link=external_torque_link,
-        raise_on_divergence=raise_on_divergence,
-    )
-    sens = ex.sensors_per_joint(1)[0]
-    steps = int(round(excitation.Ts / ex.h))
-    run: dict[str, Any] = {
-        "duration": (len(excitation) - 1) * excitation.Ts,
-        "log_every": steps,
-        "log_sampled_bus": True,
-    }
+    run: dict[str, Any] = {"duration": (len(excitation) - 1) * excitation.Ts}
     if excitation.channel == "feedforward":
         run["feedforward"] = excitation.signal()
     else:
         run["reference"] = excitation.signal()
         run["q0"] = float(excitation.y[0])
+    owned = [k for k in (*run, "log_every", "log_sampled_bus") if changes.get(k) is not None]
+    if owned:
+        raise ParameterError(
+            owned[0], changes[owned[0]], "not given: the rig sets it from the excitation"
+        )
+    ex = experiment.updated(**changes)
+    sens = ex.sensors_per_joint(1)[0]
+    run["log_every"] = int(round(excitation.Ts / ex.h))
+    run["log_sampled_bus"] = True
     res = run_experiment(robot, [ctrl], ex.replace(**run))
     # one bus row per tick, one log sample per tick: the same ticks (fewer when diverged)
     bus = res.bus
