@@ -553,6 +553,7 @@ def frequency_view(inp: Inputs, points: int = 400) -> dict[str, Any]:
         robust_stability_margin,
         tau_bounds,
     )
+    from flexjoint.design.responses import magnitude_db, phase_deg
 
     check(inp)
     Pn = plant_tf(inp)
@@ -569,18 +570,15 @@ def frequency_view(inp: Inputs, points: int = 400) -> dict[str, Any]:
     wn = plant_natural_frequency(Pn, "physical")
     tb = tau_bounds(inp.Ts, wn, "period")
 
-    def db(x):
-        return 20.0 * np.log10(np.maximum(np.abs(x), 1e-12))
-
     return {
         "f": w / (2 * math.pi),
-        "q_db": db(qv),
-        "s_db": db(1.0 - qv),
-        "q_deg": np.degrees(np.unwrap(np.angle(qv))),
+        "q_db": magnitude_db(qv),
+        "s_db": magnitude_db(1.0 - qv),
+        "q_deg": phase_deg(qv),
         "fz": wz / (2 * math.pi),
-        "qz_db": db(qzv),
-        "sz_db": db(1.0 - qzv),
-        "qz_deg": np.degrees(np.unwrap(np.angle(qzv))),
+        "qz_db": magnitude_db(qzv),
+        "sz_db": magnitude_db(1.0 - qzv),
+        "qz_deg": phase_deg(qzv),
         "w_inv_db": -20.0 * math.log10(W) if W > 0 else math.inf,
         "nyquist_hz": 0.5 / inp.Ts,
         "tau_bounds": (tb.lower, tb.upper),
@@ -674,6 +672,7 @@ def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
     the loop cannot be analysed (then nothing else).
     """
     from flexjoint.design.nyquist import nyquist_data
+    from flexjoint.design.responses import magnitude_db, phase_deg
     from flexjoint.design.sampled import interval_vertices
 
     check(inp)
@@ -691,11 +690,8 @@ def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
     nyq = math.pi / inp.Ts
     w = np.logspace(math.log10(nyq / 1e4), math.log10(nyq), points)
 
-    def db(x):
-        return 20.0 * np.log10(np.maximum(np.abs(x), 1e-12))
-
     def deg(x):
-        p = np.degrees(np.unwrap(np.angle(x)))
+        p = phase_deg(x)
         return p - 360.0 * math.ceil(p[0] / 360.0)  # from (-360, 0] at the lowest frequency
 
     out: dict[str, Any] = {
@@ -713,7 +709,7 @@ def loop_view(inp: Inputs, points: int = 500) -> dict[str, Any]:
     names = {"l": "margins", "lo": "outer_margins", "pd": "pd_margins"}
     for key, lp in (("l", nominal), ("lo", outer), ("pd", alone)):
         g = lp.response(w)
-        out[f"{key}_db"], out[f"{key}_deg"] = db(g), deg(g)
+        out[f"{key}_db"], out[f"{key}_deg"] = magnitude_db(g), deg(g)
         out[names[key]] = _margins(w, g)
     out["nyquist"] = nyquist_data(nominal.open_loop, points=points, max_magnitude=10.0)
     return out

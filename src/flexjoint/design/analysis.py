@@ -7,7 +7,8 @@ The functions live in one module per topic; this module re-exports them so that
 module          contents
 =============== ==========================================================
 ``responses``   ``frequency_response``, ``sensitivity``,
-                ``complementary_sensitivity``, ``rejection_bandwidth``
+                ``complementary_sensitivity``, ``rejection_bandwidth``,
+                ``magnitude_db``, ``phase_deg``
 ``noise``       ``NoiseGain``, ``noise_gain``
 ``robustness``  ``RobustMargin``, ``robust_stability_margin``,
                 ``DelayEffect``, ``delay_effect``

@@ -17,13 +17,19 @@ from flexjoint.errors import ParameterError
 
 from . import _poly as P
 from .qfilter import q_family
+from .responses import magnitude_db, phase_deg
 
-__all__ = ["plot_bode", "plot_tau_sweep", "inline_svg", "magnitude_svg"]
+__all__ = ["plot_bode", "plot_tau_sweep", "inline_svg", "magnitude_svg", "line_style"]
+
+#: continuous responses wide and pale, drawn under discrete ones (thin, dashed): a
+#: Q(z) that follows its Q(s) never hides it (every frequency plot of flexjoint)
+CONTINUOUS_STYLE: dict[str, Any] = {"ls": "-", "lw": 2.8, "alpha": 0.55, "zorder": 2}
+DISCRETE_STYLE: dict[str, Any] = {"ls": "--", "lw": 1.2, "alpha": 1.0, "zorder": 3}
 
 
-def _db(x: np.ndarray) -> np.ndarray:
-    with np.errstate(divide="ignore"):
-        return 20.0 * np.log10(np.maximum(np.abs(x), 1e-300))
+def line_style(discrete: bool) -> dict[str, Any]:
+    """The matplotlib line style of a continuous or discrete response."""
+    return dict(DISCRETE_STYLE if discrete else CONTINUOUS_STYLE)
 
 
 #: the size [in] of the small figures of the notebook summaries
@@ -58,10 +64,22 @@ def magnitude_svg(systems: Mapping[str, Any], title: str) -> str:
         if sys.dt:
             ww = w[w < math.pi / sys.dt]
             v = P.evaluate(num, den, np.exp(1j * ww * sys.dt))
-            ax.semilogx(ww / (2 * math.pi), _db(v), "--", color=f"C{k % 10}", lw=1.2, label=label)
+            ax.semilogx(
+                ww / (2 * math.pi),
+                magnitude_db(v),
+                color=f"C{k % 10}",
+                label=label,
+                **line_style(True),
+            )
         else:
             v = P.evaluate(num, den, 1j * w)
-            ax.semilogx(w / (2 * math.pi), _db(v), color=f"C{k % 10}", lw=1.4, label=label)
+            ax.semilogx(
+                w / (2 * math.pi),
+                magnitude_db(v),
+                color=f"C{k % 10}",
+                label=label,
+                **line_style(False),
+            )
     ax.set_ylim(bottom=max(ax.get_ylim()[0], -80))
     ax.set_xlabel("frequency [Hz]", fontsize=8)
     ax.set_ylabel("magnitude [dB]", fontsize=8)
@@ -70,11 +88,6 @@ def magnitude_svg(systems: Mapping[str, Any], title: str) -> str:
     ax.legend(fontsize=7)
     ax.set_title(title, fontsize=8)
     return inline_svg(fig)
-
-
-#: a continuous filter wide and pale under its discrete form, thin and dashed
-_WIDE: dict[str, Any] = {"lw": 2.8, "alpha": 0.55, "zorder": 2}
-_THIN: dict[str, Any] = {"ls": "--", "lw": 1.2, "zorder": 3}
 
 
 def _default_omega(systems: Sequence[Any]) -> np.ndarray:
@@ -155,28 +168,34 @@ def plot_bode(
         qn, qd = P.tf_coeffs(q, "Q")
         jw = 1j * w
         qv = P.evaluate(qn, qd, jw)
-        axes[0].semilogx(x, _db(qv), color=color, label=f"{label}", **_WIDE)
-        axes[0].semilogx(x, _db(1.0 - qv), color=color, ls=":", lw=1.5, label=f"1 - {label}")
-        axes[1].semilogx(x, np.degrees(np.unwrap(np.angle(qv))), color=color, label=label, **_WIDE)
+        axes[0].semilogx(x, magnitude_db(qv), color=color, label=f"{label}", **line_style(False))
+        axes[0].semilogx(
+            x, magnitude_db(1.0 - qv), color=color, ls=":", lw=1.5, label=f"1 - {label}"
+        )
+        axes[1].semilogx(x, phase_deg(qv), color=color, label=label, **line_style(False))
         filters = dob_filters(Pn, q) if Pn is not None else None
         if filters is not None:
             pv = P.evaluate(*P.tf_coeffs(filters.pn_inv_q), jw)
-            axes[2].semilogx(x, _db(pv), color=color, label=f"Pn^-1 {label}", **_WIDE)
+            axes[2].semilogx(
+                x, magnitude_db(pv), color=color, label=f"Pn^-1 {label}", **line_style(False)
+            )
         if Ts is not None:
             wn = w[w < math.pi / Ts]
             z = np.exp(1j * wn * Ts)
             xd = wn / (2 * math.pi) if hz else wn
             qz = discretize(q, Ts, method)
             qzv = P.evaluate(*P.tf_coeffs(qz), z)
-            axes[0].semilogx(xd, _db(qzv), color=color, label=f"{label}(z) {method}", **_THIN)
+            axes[0].semilogx(
+                xd, magnitude_db(qzv), color=color, label=f"{label}(z) {method}", **line_style(True)
+            )
             if filters is not None:
                 pz = discretize(filters.pn_inv_q, Ts, method)
                 axes[2].semilogx(
                     xd,
-                    _db(P.evaluate(*P.tf_coeffs(pz), z)),
+                    magnitude_db(P.evaluate(*P.tf_coeffs(pz), z)),
                     color=color,
                     label=f"Pn^-1 {label}(z)",
-                    **_THIN,
+                    **line_style(True),
                 )
     axes[0].set_ylabel("magnitude [dB]")
     axes[0].set_ylim(bottom=max(axes[0].get_ylim()[0], -100))
@@ -253,8 +272,8 @@ def plot_tau_sweep(
     for k, tau in enumerate(taus):
         q = make(float(tau))
         v = P.evaluate(*P.tf_coeffs(q, "Q"), 1j * w)
-        ax_q.semilogx(x, _db(v), color=f"C{k % 10}", label=f"tau = {tau:g} s")
-        ax_s.semilogx(x, _db(1.0 - v), color=f"C{k % 10}", label=f"tau = {tau:g} s")
+        ax_q.semilogx(x, magnitude_db(v), color=f"C{k % 10}", label=f"tau = {tau:g} s")
+        ax_s.semilogx(x, magnitude_db(1.0 - v), color=f"C{k % 10}", label=f"tau = {tau:g} s")
     ax_q.set_ylabel("|Q| [dB]")
     ax_s.set_ylabel("|1 - Q| [dB]")
     ax_q.set_ylim(-80, 10)

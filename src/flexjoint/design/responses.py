@@ -21,7 +21,20 @@ __all__ = [
     "sensitivity",
     "complementary_sensitivity",
     "rejection_bandwidth",
+    "magnitude_db",
+    "phase_deg",
 ]
+
+
+def magnitude_db(g: Any) -> np.ndarray:
+    """``20 log10 |g|`` [dB] of a response, ``|g|`` floored at 1e-12 (an exact zero is
+    drawn at -240 dB, not at ``-inf``)."""
+    return 20.0 * np.log10(np.maximum(np.abs(g), 1e-12))
+
+
+def phase_deg(g: Any) -> np.ndarray:
+    """The phase of a response along its frequencies, unwrapped [deg]."""
+    return np.degrees(np.unwrap(np.angle(g)))
 
 
 def frequency_response(sys: Any, omega: Any) -> np.ndarray:

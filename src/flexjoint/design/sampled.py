@@ -33,6 +33,7 @@ import numpy as np
 from flexjoint.errors import ParameterError, check_choice, check_positive
 
 from . import _poly as P
+from .responses import phase_deg
 
 __all__ = [
     "SampledLoop",
@@ -394,7 +395,7 @@ def margins(omega: Any, response: Any) -> dict[str, float]:
     w = np.asarray(omega, float)
     g = np.asarray(response, complex)
     mag = np.abs(g)
-    ph = np.degrees(np.unwrap(np.angle(g)))
+    ph = phase_deg(g)
     out = {"gm": math.inf, "pm": math.inf, "w_pc": math.nan, "w_gc": math.nan}
     lm = np.log(np.maximum(mag, 1e-300))
     for i in np.nonzero(np.sign(lm[:-1]) * np.sign(lm[1:]) < 0)[0]:

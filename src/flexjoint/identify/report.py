@@ -59,6 +59,8 @@ def bode_figure(result: Identification) -> Any:
     """Measured response (dots, coloured by coherence) and the model's ZOH response."""
     from matplotlib.figure import Figure
 
+    from flexjoint.design.responses import phase_deg
+
     from .forms import model_response
 
     fr = result.plots["frequency_response"]
@@ -76,9 +78,9 @@ def bode_figure(result: Identification) -> Any:
     ax1.set_ylabel(f"|{result.info.get('output', 'y')} / ({result.info.get('input', 'u')})|")
     ax1.legend(fontsize=8)
     ax1.set_title(f"{f.name} model: measured ({fr.estimator}) and identified")
-    ph = np.degrees(np.unwrap(np.angle(fr.G)))
+    ph = phase_deg(fr.G)
     ax2.semilogx(fr.f[ok], ph[ok], ".", color="C0", ms=4)
-    ax2.semilogx(fr.f, np.degrees(np.unwrap(np.angle(Gm))), "-", color="C3", lw=1.5)
+    ax2.semilogx(fr.f, phase_deg(Gm), "-", color="C3", lw=1.5)
     ax2.set_ylabel("phase [deg]")
     ax3.semilogx(fr.f, fr.coherence, "-", color="C2")
     ax3.axhline(0.6, color="0.5", lw=0.8, ls="--")

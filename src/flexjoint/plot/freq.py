@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from flexjoint.design.dob import DiscreteDOB, DOBFilters
-from flexjoint.design.responses import frequency_response, sensitivity
+from flexjoint.design.plots import line_style
+from flexjoint.design.responses import frequency_response, magnitude_db, phase_deg, sensitivity
 from flexjoint.errors import ParameterError
 
 __all__ = ["bode", "nyquist", "systems_of", "default_omega", "line_style"]
@@ -80,21 +81,6 @@ def default_omega(systems: Mapping[str, Any], points: int = 600) -> np.ndarray:
     return np.logspace(math.log10(lo), math.log10(hi), points)
 
 
-#: continuous responses wide and pale, drawn under discrete ones (thin, dashed): a
-#: Q(z) that follows its Q(s) never hides it
-CONTINUOUS_STYLE = {"ls": "-", "lw": 2.8, "alpha": 0.55, "zorder": 2}
-DISCRETE_STYLE = {"ls": "--", "lw": 1.2, "alpha": 1.0, "zorder": 3}
-
-
-def line_style(discrete: bool) -> dict[str, Any]:
-    """The matplotlib line style of a continuous or discrete response."""
-    return dict(DISCRETE_STYLE if discrete else CONTINUOUS_STYLE)
-
-
-def _db(x: np.ndarray) -> np.ndarray:
-    return 20.0 * np.log10(np.maximum(np.abs(x), 1e-300))
-
-
 def bode(
     systems: Any,
     *,
@@ -151,7 +137,7 @@ def bode(
         ww = w[w < math.pi / dt] if dt else w
         g = frequency_response(sys, ww)
         color = f"C{k % 10}"
-        for a, y in zip(axs, (_db(g), np.degrees(np.unwrap(np.angle(g))))):
+        for a, y in zip(axs, (magnitude_db(g), phase_deg(g))):
             a.semilogx(ww * scale, y, color=color, label=label, **line_style(bool(dt)))
         if dt:
             nyquists.add(math.pi / dt)

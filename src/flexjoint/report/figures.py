@@ -118,6 +118,8 @@ def _bode_plot(p, sc, variants):
     from matplotlib.figure import Figure
 
     from flexjoint.design import frequency_response
+    from flexjoint.design.plots import line_style
+    from flexjoint.design.responses import magnitude_db, phase_deg
 
     dobs = dob_filters_of(sc, variants)
     if not dobs:
@@ -134,32 +136,14 @@ def _bode_plot(p, sc, variants):
         wz = w[w < math.pi / d.Ts]
         gz = frequency_response(d.qz, wz)
         f, fz = w / (2 * math.pi), wz / (2 * math.pi)
+        cont, disc = line_style(False), line_style(True)
+        mag.semilogx(f, magnitude_db(g), color=c, label=f"Q {d.label} ({d.filter})", **cont)
+        mag.semilogx(f, magnitude_db(1 - g), ":", color=c, lw=1.4, label=f"1 - Q {d.label}")
         mag.semilogx(
-            f,
-            20 * np.log10(np.abs(g)),
-            color=c,
-            lw=3.2,
-            alpha=0.45,
-            label=f"Q {d.label} ({d.filter})",
+            fz, magnitude_db(gz), color=c, label=f"Q(z) {d.method}, Ts = {d.Ts:g} s", **disc
         )
-        mag.semilogx(
-            f,
-            20 * np.log10(np.maximum(np.abs(1 - g), 1e-12)),
-            ":",
-            color=c,
-            lw=1.4,
-            label=f"1 - Q {d.label}",
-        )
-        mag.semilogx(
-            fz,
-            20 * np.log10(np.maximum(np.abs(gz), 1e-12)),
-            "--",
-            color=c,
-            lw=1.1,
-            label=f"Q(z) {d.method}, Ts = {d.Ts:g} s",
-        )
-        ph.semilogx(f, np.degrees(np.unwrap(np.angle(g))), color=c, lw=3.2, alpha=0.45)
-        ph.semilogx(fz, np.degrees(np.unwrap(np.angle(gz))), "--", color=c, lw=1.1)
+        ph.semilogx(f, phase_deg(g), color=c, **cont)
+        ph.semilogx(fz, phase_deg(gz), color=c, **disc)
     for Ts in sorted({d.Ts for d in dobs}):
         for a in (mag, ph):
             a.axvline(

@@ -360,6 +360,7 @@ def _cartesian_figure(p, run, variants, labels):
 
 def _bode_figures(p, sc, variants):
     from flexjoint.design import frequency_response
+    from flexjoint.design.responses import magnitude_db, phase_deg
     from flexjoint.report.figures import dob_filters_of
 
     dobs = dob_filters_of(sc, variants)
@@ -406,11 +407,11 @@ def _bode_figures(p, sc, variants):
         sens = ("1 - Q", "1 - Q", "dotted", 2.0, 1.0)  # the sensitivity S = 1 - Q
         fz = wz / (2 * math.pi)
         for lines, x, y, (style, text, dash, width, alpha) in (
-            (lm, f, 20 * np.log10(np.abs(g)), cont),
-            (lm, fz, 20 * np.log10(np.maximum(np.abs(gz), 1e-12)), disc),
-            (lp, f, np.degrees(np.unwrap(np.angle(g))), cont),
-            (lp, fz, np.degrees(np.unwrap(np.angle(gz))), disc),
-            (lm, f, 20 * np.log10(np.maximum(np.abs(1 - g), 1e-12)), sens),
+            (lm, f, magnitude_db(g), cont),
+            (lm, fz, magnitude_db(gz), disc),
+            (lp, f, phase_deg(g), cont),
+            (lp, fz, phase_deg(gz), disc),
+            (lm, f, magnitude_db(1 - g), sens),
         ):
             lines.line(
                 x,
