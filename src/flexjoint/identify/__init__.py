@@ -40,25 +40,21 @@ robust
 cli
     ``flexjoint identify ...`` and ``flexjoint design auto``.
 
-See docs/identify.md.  The functions are imported on first use (SciPy and
-python-control take a while to import).
+See docs/identify.md.  The excitations (``signals``, numpy only) are imported with the
+package, the other functions on first use (SciPy and python-control take a while to
+import).
 """
 
 from __future__ import annotations
 
 from flexjoint._util import lazy_attributes
 
+from . import signals
+from .signals import *  # noqa: F403  (the excitations, named once in signals.__all__)
+
+# The rest is imported on first use.
 _LAZY = {
     "data": ("MeasuredData", "DataError", "load_data"),
-    "signals": (
-        "Excitation",
-        "chirp",
-        "multisine",
-        "prbs",
-        "plateaus",
-        "torque_ramps",
-        "presliding",
-    ),
     "rig": ("run_rig", "encoder_sensors"),
     "frequency": ("FrequencyResponse", "frequency_response"),
     "plant": ("identify_plant",),
@@ -76,4 +72,4 @@ _WHERE = {name: mod for mod, names in _LAZY.items() for name in names}
 __getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())
 
 
-__all__ = sorted(_WHERE)
+__all__ = sorted([*signals.__all__, *_WHERE])
