@@ -113,11 +113,15 @@ def step(
 
     Examples
     --------
-    >>> from flexjoint.design import binomial_q, discretize
-    >>> q = binomial_q(2, 0, 0.2)
-    >>> fig = step({"Q20": q, "Q20(z)": discretize(q, 0.05, "zoh")})
-    >>> len(fig.axes[0].lines)
-    2
+    A DOB's filter set draws ``Q`` and ``1 - Q``: a constant disturbance is rejected
+    when ``Q`` settles at 1 and the sensitivity at 0.
+
+    >>> import control
+    >>> from flexjoint.design import binomial_q, dob_filters
+    >>> dob = dob_filters(control.tf([1.0], [2.3, 17.0, 0.0]), binomial_q(2, 0, 0.05))
+    >>> ax = step(dob).axes[0]
+    >>> [(ln.get_label(), round(float(ln.get_ydata()[-1]), 3)) for ln in ax.lines]
+    [('Q', 1.0), ('1 - Q', 0.0)]
     """
     import control
 
