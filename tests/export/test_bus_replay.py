@@ -15,7 +15,7 @@ from flexjoint.export.c import generate_c, write_files
 from flexjoint.export.vectors import BUS_FIELDS, Recording, bus_index, bus_size
 from flexjoint.scenarios import build, load
 from flexjoint.sim.blocks import period_steps
-from flexjoint.sim.simulate import run_experiment
+from flexjoint.sim.simulate import simulate
 
 SCENARIO = "leejung-onewheel"
 #: the bound test_equality.py holds the double code to (the exporter's own arithmetic
@@ -40,7 +40,7 @@ def test_a_noisy_run_replays_from_the_native_bus_log_into_the_generated_c(tmp_pa
     var = sc.model.variants[sc.variants.index(variant)]
     blocks, robot = build.controllers(sc, var), build.robot(sc)
     h = sc.model.h
-    res = run_experiment(robot, blocks, build.experiment(sc, var).replace(log_sampled_bus=True))
+    res = simulate(robot, blocks, build.experiment(sc, var).replace(log_sampled_bus=True))
     bus, n = res.bus, robot.n
     assert bus["t"].shape[0] >= 1000 and np.max(np.abs(bus["u"])) > 0.1  # a real run
     # what the controller saw is not the true state: the scenario's sensor noise
@@ -85,7 +85,7 @@ def test_the_recorder_keeps_the_target_ticks_of_the_bus_log():
     rec = record([fast, pd], 1, robot, ticks=50, experiment=setup)
     # the 1 kHz block's ticks: every other row of the 2 kHz bus log, noisy and delayed
     assert np.array_equal(rec.bus[:, 0], (np.arange(50) * 10) * 1e-4)  # t = k h
-    full = run_experiment(
+    full = simulate(
         robot, [fast, pd], rec_setup(setup, robot, 50 * 1e-3).replace(log_sampled_bus=True)
     ).bus
     i = bus_index("theta", 0, 1)

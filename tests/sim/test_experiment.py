@@ -8,7 +8,6 @@ from flexjoint.errors import ParameterError
 from flexjoint.models import Drive, FlexibleJointRobot, InertiaLinks, Sensors, Sine, Step
 from flexjoint.sim import MotorPD, simulate
 from flexjoint.sim.experiment import Experiment
-from flexjoint.sim.simulate import run_experiment
 
 ROBOT = FlexibleJointRobot(InertiaLinks((1.0, 0.5)), Drive(B=2.3, K=2e4, D=17.0))
 PD = MotorPD(Kc=50.0, Kd=5.0, rate_hz=1000.0)
@@ -38,8 +37,7 @@ def test_simulate_of_an_experiment_equals_simulate_of_its_keywords():
     assert np.array_equal(by_keywords.theta, by_value.theta)
     assert np.array_equal(by_keywords.u, by_value.u)
     assert by_value.meta["seed"] == 7 and by_value.meta["integrator"] == "semi_implicit"
-    direct = run_experiment(ROBOT, PD, Experiment(duration=0.3, **_keywords()))
-    assert np.array_equal(direct.q, by_keywords.q)
+    assert np.array_equal(by_value.q, by_keywords.q)
 
 
 def test_keywords_change_single_fields_of_an_experiment():
@@ -103,7 +101,7 @@ def test_a_scenario_variant_has_one_experiment():
     # the scenario's sensors are noisy: the experiment carries them to the run
     assert any(s.theta_noise > 0 or s.q_noise > 0 for s in exp.sensors_per_joint(sc.n))
     res, _ = run_variant(sc, var.name)
-    again = run_experiment(build.robot(sc), build.controllers(sc, var), exp)
+    again = simulate(build.robot(sc), build.controllers(sc, var), exp)
     assert np.array_equal(res.u, again.u)
 
 
@@ -111,8 +109,8 @@ def test_log_only_logs_the_names_asked_for_bit_for_bit_and_leaves_the_rest_empty
     from flexjoint.sim.controllers.dob import MotorDOB
 
     dob = MotorDOB(order="3-2", tau=0.01, Bn=2.3, Dn=0.01, inner=PD)
-    full = run_experiment(ROBOT, dob, Experiment(duration=0.2, **_keywords()))
-    some = run_experiment(
+    full = simulate(ROBOT, dob, Experiment(duration=0.2, **_keywords()))
+    some = simulate(
         ROBOT,
         dob,
         Experiment(duration=0.2, log_only=("q", "tau_f", "theta_n"), **_keywords()),
@@ -127,13 +125,13 @@ def test_log_only_logs_the_names_asked_for_bit_for_bit_and_leaves_the_rest_empty
     key = next(iter(some.signals))
     assert np.array_equal(some.signals[key], full.signals[key])
     assert some.n == 2
-    times = run_experiment(ROBOT, dob, Experiment(duration=0.2, log_only=(), **_keywords()))
+    times = simulate(ROBOT, dob, Experiment(duration=0.2, log_only=(), **_keywords()))
     assert np.array_equal(times.t, full.t) and times.q.shape == (0, 2) and not times.signals
 
 
 def test_log_only_refuses_a_name_the_run_does_not_log_before_running():
     with pytest.raises(ParameterError, match=r"^log_only: got 'theta_n', expected a series \("):
-        run_experiment(ROBOT, PD, Experiment(duration=0.1, log_only=["q", "theta_n"]))
+        simulate(ROBOT, PD, Experiment(duration=0.1, log_only=["q", "theta_n"]))
     for bad in ("q", 3, [""], [1]):
         with pytest.raises(ParameterError, match=r"^log_only: got .*expected None or a list"):
             Experiment(log_only=bad)

@@ -145,7 +145,7 @@ def record(
     ``h``: physics step [s] (default: the experiment's, or without one the block period
     divided into steps of at most 1e-4 s).  Raises :class:`ParameterError` for blocks
     that cannot run, and if the run diverges."""
-    from flexjoint.sim.simulate import run_experiment
+    from flexjoint.sim.simulate import simulate
 
     blocks = list(blocks)
     for b in blocks:  # refused as simulate() does, before its rate (unknown) is read
@@ -192,7 +192,7 @@ def record(
         raise_on_divergence=True,
         log_sampled_bus=True,
     )
-    sampled = run_experiment(robot, blocks, exp).bus
+    sampled = simulate(robot, blocks, exp).bus
     # one row per tick of any block: keep the target's ticks (the multiples of its
     # period); the run's last sample ticks the blocks once more (Simulator::run)
     step = np.rint(sampled["t"] / h).astype(np.int64)

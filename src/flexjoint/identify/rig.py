@@ -1,6 +1,6 @@
 """A simulated rig: run an excitation on a flexjoint robot and log what a real rig logs.
 
-:func:`run_rig` simulates the excitation with :func:`flexjoint.sim.simulate.run_experiment`
+:func:`run_rig` simulates the excitation with :func:`flexjoint.sim.simulate.simulate`
 and the rig's :class:`~flexjoint.models.Sensors` (encoder quantisation, noise, a delay of
 ``sensor_delay`` samples) and records, at every controller tick, the command ``u`` and
 the measurements the controller saw at that tick (quantised, noisy, delayed), from the
@@ -116,7 +116,7 @@ def run_rig(
     MeasuredData with ``t, u, theta, q, tau_s`` and, for a torque excitation, ``r``;
     ``meta["truth"]`` holds :func:`truth_of` and the sensors.
     """
-    from flexjoint.sim.simulate import run_experiment
+    from flexjoint.sim.simulate import simulate
 
     if not isinstance(robot, FlexibleJointRobot) or robot.n != 1:
         raise ParameterError("robot", robot, "a one-joint FlexibleJointRobot")
@@ -151,7 +151,7 @@ def run_rig(
     sens = ex.sensors_per_joint(1)[0]
     run["log_every"] = int(round(excitation.Ts / ex.h))
     run["log_sampled_bus"] = True
-    res = run_experiment(robot, [ctrl], ex.replace(**run))
+    res = simulate(robot, [ctrl], ex.replace(**run))
     # one bus row per tick, one log sample per tick: the same ticks (fewer when diverged)
     bus = res.bus
     n = min(len(bus["t"]), len(res))

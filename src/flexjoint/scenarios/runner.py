@@ -174,7 +174,7 @@ def run_variant(
     one), everything else of the scenario kept.  ``allow_native`` loads and runs the
     shared object of a compiled controller (without it such a variant is refused).
     ``metrics_only``: log only what the scenario's metrics read (:func:`series_read`)."""
-    from flexjoint.sim.simulate import run_experiment
+    from flexjoint.sim.simulate import simulate
 
     var = sc.model.variants[sc.variants.index(name)]
     blocks = build.run_controllers(sc, var, allow_native) if controllers is None else controllers
@@ -182,7 +182,7 @@ def run_variant(
     if metrics_only:
         exp = exp.replace(log_only=series_read(sc, name))
     t0 = time.perf_counter()
-    res = run_experiment(build.robot(sc), blocks, exp, allow_native=allow_native)
+    res = simulate(build.robot(sc), blocks, exp, allow_native=allow_native)
     return res, time.perf_counter() - t0
 
 

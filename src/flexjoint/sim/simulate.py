@@ -213,18 +213,6 @@ def simulate(
         raise_on_divergence=raise_on_divergence,
         log_sampled_bus=log_sampled_bus,
     )
-    return run_experiment(robot, controllers, experiment, allow_native=allow_native)
-
-
-def run_experiment(
-    robot: FlexibleJointRobot,
-    controllers: Sequence[ControllerSpec] | ControllerSpec,
-    experiment: Experiment,
-    *,
-    allow_native: bool = False,
-) -> SimulationResult:
-    """Run ``experiment`` on ``robot`` under ``controllers``: :func:`simulate` with the
-    set-up as one value (see :class:`~flexjoint.sim.experiment.Experiment`)."""
     from flexjoint import _core
 
     run = build_run(robot, controllers, experiment, allow_native=allow_native)
@@ -262,7 +250,7 @@ def build_run(
 ) -> BuiltRun:
     """Check what of ``experiment`` depends on the robot and its controllers (one signal
     and sensor per joint, the delay within the run, the block rates) and build the
-    native simulator of the run.  :func:`run_experiment` runs it alone,
+    native simulator of the run.  :func:`simulate` runs it alone,
     :func:`flexjoint.sim.batch.simulate_batch` in a batch."""
     from flexjoint import _core
 
