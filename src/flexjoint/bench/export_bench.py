@@ -52,7 +52,7 @@ def harness_source(prefix: str, fields: tuple, n: int) -> str:
     setpoint = (
         f"        in[k].has_setpoint = row[{nc - 1}] != 0.0;\n" if "theta_d" in fields else ""
     )
-    return f"""#define _POSIX_C_SOURCE 199309L
+    return f"""#define _POSIX_C_SOURCE 200112L
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -61,19 +61,22 @@ def harness_source(prefix: str, fields: tuple, n: int) -> str:
 
 int main(int argc, char **argv)
 {{
+    /* the state and the command in static storage, as on a target; the inputs
+       page-aligned, so that the layout is the same in every run */
+    static {prefix}_state s;
+    static {prefix}_real u[{n}];
     long ticks, reps, k, r, i;
     double row[{nc}], *dt, t0, sink = 0.0, batch = 0.0;
-    {prefix}_input *in;
-    {prefix}_state s;
-    {prefix}_real u[{n}];
+    {prefix}_input *in = NULL;
     FILE *f;
     if (argc != 4) return 2;
     ticks = atol(argv[2]);
     reps = atol(argv[3]);
     f = fopen(argv[1], "rb");
-    in = malloc((size_t)ticks * sizeof *in);
+    if (ticks < 1 || reps < 1 || posix_memalign((void **)&in, 4096, (size_t)ticks * sizeof *in))
+        return 2;
     dt = malloc((size_t)(ticks * reps) * sizeof *dt);
-    if (!f || !in || !dt || ticks < 1 || reps < 1) return 2;
+    if (!f || !in || !dt) return 2;
     for (k = 0; k < ticks; ++k) {{
         if (fread(row, sizeof(double), {nc}, f) != {nc}) return 2;
         for (i = 0; i < {n}; ++i) {{
@@ -81,6 +84,13 @@ int main(int argc, char **argv)
         }}
 {setpoint}    }}
     fclose(f);
+    /* one untimed pass first: the figures are of warm code, caches and clock (without
+       it the median of a short run moved by up to 3x from one run to the next) */
+    {prefix}_init(&s);
+    for (k = 0; k < ticks; ++k) {{
+        {prefix}_step(&s, &in[k], u);
+        sink += u[0];
+    }}
     for (r = 0; r < reps; ++r) {{
         {prefix}_init(&s);
         for (k = 0; k < ticks; ++k) {{
@@ -127,7 +137,7 @@ def _one(key: str, quick: bool, work: Path) -> dict:
     n = robot.n
     q0, theta0 = build.initial_state(sc)
     ticks = 3000 if quick else 30000
-    reps = 1 if quick else 3
+    reps = 1 if quick else 10
     progress(f"export: {scenario}:{variant}, {ticks} ticks, native and generated")
     setup = Experiment(
         h=sc.model.h,
