@@ -52,6 +52,20 @@ def _alone(run, duration=DURATION, **kw):
     return simulate(robot, ctl, duration, raise_on_divergence=False, **kw, **args)
 
 
+def _native_sims(runs, duration, **setup):
+    """The native simulators of ``runs``: each run's fields (seed, sensors, reference,
+    load, ...) and ``setup`` as its Experiment, built as simulate() builds them."""
+    from flexjoint.sim.experiment import Experiment
+    from flexjoint.sim.simulate import build_run
+
+    out = []
+    for r in runs:
+        fields = {k: v for k, v in r.items() if k not in ("robot", "controllers")}
+        exp = Experiment(duration=duration, **fields, **setup)
+        out.append(build_run(r["robot"], r["controllers"], exp).sim)
+    return out
+
+
 def _assert_identical(a, b):
     assert len(a) == len(b)
     np.testing.assert_array_equal(a.t, b.t)
@@ -335,22 +349,9 @@ def test_every_lane_code_this_cpu_runs_gives_the_same_logs():
     # the AVX2 one and the x86-64 baseline: the same numbers, bit for bit, for 14 moving
     # runs (four lane groups) with PD and DOB controllers, noisy sensors and loads
     from flexjoint import _core
-    from flexjoint.sim.experiment import Experiment
-    from flexjoint.sim.simulate import build_run
 
     def sims():
-        out = []
-        for r in _moving_runs(14):
-            setup = Experiment(
-                duration=0.3,
-                log_every=5,
-                seed=r["seed"],
-                sensors=r["sensors"],
-                reference=r["reference"],
-                external_torque_link=r.get("external_torque_link"),
-            )
-            out.append(build_run(r["robot"], r["controllers"], setup).sim)
-        return out
+        return _native_sims(_moving_runs(14), 0.3, log_every=5)
 
     logs = {}
     for code in ("generic", "avx2", "avx2-fma"):
@@ -461,23 +462,9 @@ def test_panda_runs_step_in_simd_lanes_bit_identical_to_one_at_a_time():
     assert len(finals) == 6  # the runs differ
     # every lane code this CPU runs gives those bits too
     from flexjoint import _core
-    from flexjoint.sim.experiment import Experiment
-    from flexjoint.sim.simulate import build_run
 
     def sims():
-        out = []
-        for r in runs[:5]:  # two lane groups, the second one padded
-            setup = Experiment(
-                duration=0.1,
-                seed=r["seed"],
-                sensors=r["sensors"],
-                reference=r["reference"],
-                q0=r["q0"],
-                external_torque_link=r.get("external_torque_link"),
-                **common,
-            )
-            out.append(build_run(r["robot"], r["controllers"], setup).sim)
-        return out
+        return _native_sims(runs[:5], 0.1, **common)  # two lane groups, the second padded
 
     for code in ("generic", "avx2", "avx2-fma"):
         try:
